@@ -1,0 +1,65 @@
+"""Errors a user can fix: each carries one line that names what is wrong and what is allowed.
+
+The command line prints ``error: <message>`` and exits with status 2 on any
+:class:`DilaflowError`; the Python API lets them propagate.
+"""
+from __future__ import annotations
+
+import json
+
+
+class DilaflowError(Exception):
+    """Base of every user-facing error (bad input, unwritable path, missing feature)."""
+
+
+_NO_VALUE = object()
+
+
+class CaseError(DilaflowError):
+    """A case file (or a ``--set`` override) is invalid.
+
+    ``key`` is the dotted key (``physics.closure``), ``value`` the offending value (if any),
+    ``message`` what is allowed, ``source`` the file it came from.
+    """
+
+    def __init__(self, key: str, message: str, value=_NO_VALUE, source: str | None = None):
+        self.key = key
+        self.message = message
+        self.value = value
+        self.source = source
+        super().__init__(str(self))
+
+    def with_source(self, source: str) -> "CaseError":
+        return CaseError(self.key, self.message, self.value, source)
+
+    def __str__(self) -> str:
+        head = self.key if self.value is _NO_VALUE else f"{self.key} = {show(self.value, 6)}"
+        body = f"{head}: {self.message}" if head else self.message
+        return f"{self.source}: {body}" if self.source else body
+
+
+class OutputError(DilaflowError):
+    """An output file cannot be written or read back."""
+
+
+class NotAvailableError(DilaflowError):
+    """A feature the case asks for is not implemented yet."""
+
+
+def show(value, limit: int | None = None) -> str:
+    """A value written the way a TOML file spells it (strings quoted, lists bracketed).
+
+    ``limit``: lists longer than this are abbreviated (for messages, not for files).
+    """
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, str):
+        return json.dumps(value)
+    if isinstance(value, (list, tuple)):
+        if limit is not None and len(value) > limit:
+            head = ", ".join(show(v) for v in value[:limit - 1])
+            return f"[{head}, ..., {show(value[-1])}] ({len(value)} values)"
+        return "[" + ", ".join(show(v) for v in value) + "]"
+    if isinstance(value, dict):
+        return "{...} (a table)"
+    return repr(value)
