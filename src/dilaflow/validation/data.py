@@ -1,0 +1,151 @@
+"""Loaders for the two digitized laboratory data sets in ``shared/data`` (read-only).
+
+Every loader returns SI values (s, m, m/s, Pa), rows sorted by the abscissa, and the
+source file name, so that the quirks listed in ``shared/data/README.md`` are handled in one
+place:
+
+* rows out of order (the loose Rondon pressure file, one dense profile): sorted by the abscissa;
+* cm vs m: Rondon FRONT files are in cm, profiles in m except ``..._T9s_cm.tsv`` (cm);
+  Pailha velocities are in mm/s;
+* time origins: the Rondon pressure time origin is not documented; we keep the stored times
+  (t = 0 assumed at the gate opening, as for the front data) and say so in the report.
+
+The experimental setups (every physical value the model uses) are the constants
+:data:`PAILHA_SETUP` and :data:`RONDON_SETUP`, copied from the data README.
+"""
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import DilaflowError
+
+#: Pailha, Nicolas & Pouliquen (2008), from shared/data/README.md
+PAILHA_SETUP = dict(d=160e-6, rho_s=2500.0, h_m=4.9e-3, rho_f=1041.0, nu=9.22e-5,
+                    eta_f=1041.0 * 9.22e-5, theta_deg=25.0)
+PAILHA_PHI0 = (0.562, 0.571, 0.578, 0.588, 0.592)
+
+#: Rondon, Pouliquen & Aussillous (2011), from shared/data/README.md
+RONDON_SETUP = dict(d=225e-6, rho_s=2500.0, rho_f=1010.0, nu=1.2e-5,
+                    eta_f=1010.0 * 1.2e-5, L0=0.06, theta_deg=0.0)
+RONDON_CASES = {
+    "loose": dict(H0=0.048, phi0=0.55, stem="RondonLooseL6H4.8"),
+    "dense": dict(H0=0.042, phi0=0.60, stem="RondonDenseL6H4.2"),
+}
+
+
+class DataError(DilaflowError):
+    """A laboratory data file is missing or malformed."""
+
+
+@dataclass(frozen=True)
+class Series:
+    """A digitized curve y(x), SI units, sorted by x."""
+    x: np.ndarray
+    y: np.ndarray
+    source: str
+    x_name: str = "time"
+    y_name: str = ""
+    time: float | None = None    # for free-surface profiles: the time of the snapshot (s)
+
+
+def data_root(root: str | os.PathLike | None = None) -> Path:
+    """The data folder: ``root``, else $DILAFLOW_DATA, else the first ``shared/data``
+    found beside or above the package (``/work/shared/data`` in this project)."""
+    if root is None:
+        root = os.environ.get("DILAFLOW_DATA")
+    if root is not None:
+        p = Path(root)
+        if not p.is_dir():
+            raise DataError(f"data folder {str(p)!r} does not exist")
+        return p
+    here = Path(__file__).resolve()
+    for parent in here.parents:
+        for cand in (parent / "shared" / "data", parent.parent / "shared" / "data"):
+            if (cand / "pailha2008").is_dir():
+                return cand
+    raise DataError("laboratory data not found: set DILAFLOW_DATA to the shared/data folder")
+
+
+def read_table(path: Path, ncol: int = 2) -> tuple[np.ndarray, list[str]]:
+    """Read a tab-separated table with one header line; rows sorted by the first column."""
+    if not path.is_file():
+        raise DataError(f"data file {str(path)!r} not found")
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip().split("\t")
+        try:
+            a = np.loadtxt(fh, ndmin=2)
+        except ValueError as exc:
+            raise DataError(f"{path}: not a numeric table ({exc})") from None
+    if a.shape[1] != ncol or a.shape[0] < 2 or not np.all(np.isfinite(a)):
+        raise DataError(f"{path}: expected >= 2 finite rows of {ncol} columns, got {a.shape}")
+    a = a[np.argsort(a[:, 0], kind="stable")]
+    return a, header
+
+
+def _series(path: Path, xs: float, ys: float, y_name: str, x_name="time", time=None):
+    a, _ = read_table(path)
+    return Series(a[:, 0] * xs, a[:, 1] * ys, path.name, x_name, y_name, time)
+
+
+def _check_phi0(phi0: float) -> str:
+    tag = f"{round(phi0 * 1000):03d}"
+    if not any(abs(phi0 - p) < 5e-4 for p in PAILHA_PHI0):
+        raise DataError(f"Pailha phi0 = {phi0!r}: allowed {PAILHA_PHI0}")
+    return tag
+
+
+def pailha_velocity(phi0: float, root=None) -> Series:
+    """Surface velocity of the layer (m/s; the file is in mm/s) against time (s)."""
+    tag = _check_phi0(phi0)
+    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{tag}.tsv", 1.0, 1e-3,
+                   "v_surface")
+
+
+def pailha_pressure(phi0: float, root=None) -> Series:
+    """Basal excess pore pressure (Pa) against time (s)."""
+    tag = _check_phi0(phi0)
+    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{tag}.tsv", 1.0, 1.0,
+                   "p_e_base")
+
+
+def _rondon_stem(kind: str) -> str:
+    if kind not in RONDON_CASES:
+        raise DataError(f"Rondon case {kind!r}: allowed {sorted(RONDON_CASES)}")
+    return RONDON_CASES[kind]["stem"]
+
+
+def rondon_front(kind: str, root=None) -> Series:
+    """Front position from the back wall (m; the file is in cm) against time (s)."""
+    stem = _rondon_stem(kind)
+    return _series(data_root(root) / "rondon2011" / f"{stem}_FRONT.tsv", 1.0, 1e-2, "front")
+
+
+def rondon_pressure(kind: str, root=None) -> Series:
+    """Basal excess pore pressure under the column (Pa) against time (s, stored origin)."""
+    stem = _rondon_stem(kind)
+    return _series(data_root(root) / "rondon2011" / f"{stem}_Pressure.tsv", 1.0, 1.0,
+                   "p_e_base")
+
+
+_PROFILE = re.compile(r"_T([0-9.]+)s(_cm)?\.tsv$")
+
+
+def rondon_profiles(kind: str, root=None) -> list[Series]:
+    """Free-surface profiles Y(X) (m) of the pile, one per snapshot, sorted by time."""
+    stem = _rondon_stem(kind)
+    folder = data_root(root) / "rondon2011"
+    out = []
+    for path in sorted(folder.glob(f"{stem}_T*s*.tsv")):
+        m = _PROFILE.search(path.name)
+        if m is None:
+            continue
+        scale = 1e-2 if m.group(2) else 1.0
+        out.append(_series(path, scale, scale, "surface", x_name="x", time=float(m.group(1))))
+    if not out:
+        raise DataError(f"no free-surface profiles {stem}_T*s.tsv in {folder}")
+    return sorted(out, key=lambda s: s.time)
