@@ -1,0 +1,90 @@
+"""The Python API: ``load_case``, ``run``, ``write`` (the command line is a thin layer over it).
+
+    import dilaflow
+    case = dilaflow.load_case("examples/uniform_layer_loose.toml", ["numerics.t_end=2"])
+    ds = dilaflow.run(case)          # an xarray.Dataset with CF attributes
+    dilaflow.write(ds, "out.nc")     # atomic NetCDF
+
+Solvers are imported inside :func:`run`, so loading and checking cases never compiles them.
+"""
+from __future__ import annotations
+
+import importlib
+from datetime import datetime, timezone
+from typing import Callable, NamedTuple
+
+import xarray as xr
+
+from . import __version__
+from .case import Case, dump_toml, load_case
+from .errors import NotAvailableError
+from .output import annotate, write_netcdf
+from .progress import ProgressBar, NullProgress
+
+__all__ = ["load_case", "run", "write", "Checkpoint"]
+
+REFERENCE = ("F. Bouchut, E. D. Fernandez-Nieto, A. Mangeney, G. Narbona-Reina, J. Fluid Mech. "
+             "801 (2016) 166-221, doi:10.1017/jfm.2016.420")
+
+
+class Checkpoint(NamedTuple):
+    """Where and how often a gridded run saves its state (for ``restart``)."""
+    path: str
+    interval: float     # simulated seconds between checkpoints
+
+
+def run(case: Case, progress: bool | Callable[[float], None] = False, *,
+        checkpoint: Checkpoint | None = None, restart: str | None = None) -> xr.Dataset:
+    """Solve ``case`` and return its dataset, annotated, with the resolved case attached.
+
+    ``progress``: False (silent), True (a rich progress bar on a terminal, after one
+    second), or a callable ``progress(t)``.
+    """
+    bar = progress_reporter(progress, case)
+    with bar:
+        ds = solve(case, bar if progress else None, checkpoint, restart)
+    return attach_metadata(annotate(ds), case)
+
+
+def progress_reporter(progress, case: Case):
+    if callable(progress):
+        return NullProgress(progress)
+    if progress:
+        return ProgressBar(case.numerics.t_end, label=case.name)
+    return NullProgress(None)
+
+
+def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
+    """Dispatch on the dimension to the solver's ``solve`` (contract: docs/architecture.md)."""
+    num = case.numerics
+    if case.dimension == 0:
+        solver = importlib.import_module("dilaflow.solver0d")
+        return solver.solve(case.params, dict(case.init), t_end=num.t_end, times=num.times,
+                            surface=case.surface, rtol=num.rtol, atol=num.atol,
+                            progress=progress)
+    if case.dimension == 1:
+        solver = importlib.import_module("dilaflow.solver1d")
+        return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
+                            t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+                            progress=progress, checkpoint=checkpoint, restart=restart)
+    raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
+                            "not available yet in this version (use 0 or 1)")
+
+
+def attach_metadata(ds: xr.Dataset, case: Case) -> xr.Dataset:
+    """Global CF attributes; the resolved case as a TOML string in ``case``."""
+    stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
+    history = f"{stamp} dilaflow {__version__} run {case.source}"
+    previous = ds.attrs.get("history")
+    ds.attrs.update(
+        title=case.description or case.name, Conventions="CF-1.8",
+        source=f"dilaflow {__version__} (dimension {case.dimension})",
+        history=f"{previous}\n{history}" if previous else history,
+        references=REFERENCE, dilaflow_version=__version__, case_name=case.name,
+        case=dump_toml(case.resolved))
+    return ds
+
+
+def write(ds: xr.Dataset, path) -> None:
+    """Write ``ds`` as NetCDF atomically (annotating known variables first)."""
+    write_netcdf(ds, path)

@@ -1,0 +1,146 @@
+"""The ``dilaflow`` command line: run, check, plot, animate (``--version``).
+
+Each subcommand is one ``add_<name>(subparsers)`` function that declares its arguments and
+its handler; :data:`SUBCOMMANDS` lists them. Handlers raise :class:`DilaflowError` for
+anything the user can fix: :func:`main` prints it as one line ``error: ...`` and returns 2.
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+from . import __version__
+from .errors import DilaflowError
+
+EXIT_USAGE = 2
+
+
+# --------------------------------------------------------------------------- run
+def add_run(sub) -> None:
+    p = sub.add_parser("run", help="run a case file and write a NetCDF output")
+    p.add_argument("case", help="case file (TOML), see docs/case-format.md")
+    p.add_argument("-o", "--output", help="output NetCDF file (default: [output] path of "
+                   "the case, else <case.name>.nc in the current directory)")
+    add_set_option(p)
+    p.add_argument("--restart", metavar="CHECKPOINT", help="continue a 1D run from a "
+                   "checkpoint file")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
+    p.set_defaults(handler=cmd_run)
+
+
+def add_set_option(p) -> None:
+    p.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                   help="override a case value before validation (VALUE read as TOML, "
+                   "else as a string); repeatable")
+
+
+def cmd_run(args) -> int:
+    from . import api
+    from .output import check_writable
+    case = api.load_case(args.case, args.set)
+    out = check_writable(args.output or case.output_path or f"{case.name}.nc")
+    checkpoint = None
+    if case.numerics.checkpoint_interval > 0:
+        checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.nc")),
+                                    case.numerics.checkpoint_interval)
+    ds = api.run(case, progress=not args.quiet, checkpoint=checkpoint, restart=args.restart)
+    api.write(ds, out)
+    if not args.quiet:
+        print(f"wrote {out} ({ds.sizes.get('time', 0)} output times, "
+              f"{len(ds.data_vars)} variables)")
+    return 0
+
+
+# ------------------------------------------------------------------------- check
+def add_check(sub) -> None:
+    p = sub.add_parser("check", help="validate a case file and print the resolved case")
+    p.add_argument("case", help="case file (TOML)")
+    add_set_option(p)
+    p.set_defaults(handler=cmd_check)
+
+
+def cmd_check(args) -> int:
+    from .case import dump_toml, load_case
+    case = load_case(args.case, args.set)
+    print(f"# {args.case}: valid; resolved by dilaflow {__version__} (defaults filled)")
+    print(dump_toml(case.resolved), end="")
+    return 0
+
+
+# -------------------------------------------------------------------------- plot
+def add_plot(sub) -> None:
+    p = sub.add_parser("plot", help="plot a saved output (0D time series, 1D profiles)")
+    p.add_argument("output", help="NetCDF file written by dilaflow run")
+    p.add_argument("-o", "--figure", help="figure file (default: OUTPUT with .png)")
+    p.add_argument("--times", type=parse_times, help="1D: comma-separated times of the "
+                   "profiles (nearest saved times), e.g. 0,0.5,1")
+    p.set_defaults(handler=cmd_plot)
+
+
+def parse_times(text: str) -> list[float]:
+    try:
+        return [float(t) for t in text.split(",") if t.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected numbers separated by commas")
+
+
+def cmd_plot(args) -> int:
+    from .output import read_dataset
+    from .plot import default_figure_path, figure_for, save_figure
+    ds = read_dataset(args.output)
+    path = save_figure(figure_for(ds, args.times),
+                       args.figure or default_figure_path(args.output))
+    print(f"wrote {path}")
+    return 0
+
+
+# ----------------------------------------------------------------------- animate
+def add_animate(sub) -> None:
+    p = sub.add_parser("animate", help="animate the profiles of a 1D output (.gif or .mp4)")
+    p.add_argument("output", help="NetCDF file written by dilaflow run (1D)")
+    p.add_argument("-o", "--movie", required=True, help="movie file: .gif (Pillow) or "
+                   ".mp4 (needs ffmpeg)")
+    p.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
+    p.set_defaults(handler=cmd_animate)
+
+
+def cmd_animate(args) -> int:
+    from .output import read_dataset
+    from .plot import animate
+    if args.fps <= 0:
+        raise DilaflowError(f"--fps {args.fps}: must be a positive integer")
+    path = animate(read_dataset(args.output), Path(args.movie), fps=args.fps)
+    print(f"wrote {path}")
+    return 0
+
+
+# -------------------------------------------------------------------------- main
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate]
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dilaflow", description="Two-phase two-layer thin-layer flows with dilatancy "
+        "(Bouchut, Fernandez-Nieto, Mangeney & Narbona-Reina, JFM 2016).")
+    parser.add_argument("--version", action="version", version=f"dilaflow {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for add in SUBCOMMANDS:
+        add(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return EXIT_USAGE
+    try:
+        return args.handler(args)
+    except DilaflowError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print("error: interrupted (no output written)", file=sys.stderr)
+        return 130

@@ -1,0 +1,78 @@
+"""Progress reporting for runs: a rich bar over simulated time, shown only when useful.
+
+Solvers call ``progress(t)`` now and then. :class:`ProgressBar` shows nothing for the first
+``delay`` seconds of wall time (short runs stay silent) and nothing at all unless both stdout
+and stderr are terminals (pipes, files and CI logs get no escape codes).
+"""
+from __future__ import annotations
+
+import sys
+import time
+from typing import Callable
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, \
+    TimeRemainingColumn
+
+
+def terminal_attached() -> bool:
+    return sys.stdout.isatty() and sys.stderr.isatty()
+
+
+class NullProgress:
+    """Context manager forwarding ``progress(t)`` to a callable (or to nothing)."""
+
+    def __init__(self, callback: Callable[[float], None] | None):
+        self.callback = callback
+
+    def __call__(self, t: float) -> None:
+        if self.callback is not None:
+            self.callback(t)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc) -> None:
+        return None
+
+
+class ProgressBar:
+    """``progress(t)`` for a run to ``t_end``; a bar on stderr after ``delay`` seconds."""
+
+    def __init__(self, t_end: float, label: str = "run", *, delay: float = 1.0,
+                 enabled: bool | None = None, console: Console | None = None):
+        self.t_end = float(t_end)
+        self.label = label
+        self.delay = delay
+        self.enabled = terminal_attached() if enabled is None else enabled
+        self.console = console or Console(stderr=True)
+        self.started_at = time.monotonic()
+        self.bar: Progress | None = None
+        self.task = None
+
+    def __call__(self, t: float) -> None:
+        if not self.enabled:
+            return
+        if self.bar is None:
+            if time.monotonic() - self.started_at < self.delay:
+                return
+            self.start()
+        self.bar.update(self.task, completed=min(float(t), self.t_end))
+
+    def start(self) -> None:
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(),
+                            TextColumn("t = {task.completed:.4g} / {task.total:.4g} s"),
+                            TimeElapsedColumn(), TimeRemainingColumn(),
+                            console=self.console, transient=False)
+        self.task = self.bar.add_task(self.label, total=self.t_end)
+        self.bar.start()
+
+    def __enter__(self):
+        self.started_at = time.monotonic()
+        return self
+
+    def __exit__(self, exc_type, *exc) -> None:
+        if self.bar is not None:
+            if exc_type is None:
+                self.bar.update(self.task, completed=self.t_end)
+            self.bar.stop()
