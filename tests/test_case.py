@@ -1,0 +1,342 @@
+"""Case loading: schema validation (property test over mutations), mapping to Params, grids."""
+import math
+import subprocess
+import sys
+import tomllib
+
+import numpy as np
+import pytest
+import tomli_w
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from case_data import valid
+from dilaflow import case_schema as S
+from dilaflow.case import apply_overrides, dump_toml, load_case, validate
+from dilaflow.errors import CaseError, DilaflowError
+from dilaflow.params import CLOSURE_A52, CLOSURE_NONE, DRAG_CONSTANT, PEQ_POWER
+
+# --------------------------------------------------------------------- helpers
+REQUIRED = {
+    0: ["case.name", "case.dimension", "physics.rho_s", "physics.rho_f", "physics.theta_deg",
+        "physics.delta_deg", "physics.closure", "physics.eta_f", "numerics.t_end",
+        "initial.phi", "initial.h_m"],
+    1: ["case.name", "physics.rho_s", "physics.closure", "physics.drag.beta",
+        "numerics.t_end", "domain.x_min", "domain.x_max", "domain.nx", "bed.amplitude",
+        "bed.width", "initial.phi", "initial.region[0].x_min", "initial.region[0].x_max",
+        "initial.table.x"],
+}
+TABLES = {
+    0: ["case", "physics", "physics.p_eq", "physics.drag", "numerics", "initial", "output"],
+    1: ["case", "physics", "physics.p_eq", "physics.drag", "numerics", "domain", "bed",
+        "initial", "initial.region[0]", "initial.table", "output"],
+}
+NUMBER_KEYS = {
+    0: ["physics.rho_s", "physics.g", "physics.K", "numerics.t_end", "numerics.rtol",
+        "initial.phi", "initial.h_m", "initial.v", "physics.p_eq.lambda"],
+    1: ["physics.rho_f", "numerics.cfl", "domain.x_max", "bed.center", "initial.eta",
+        "initial.region[0].h_m", "physics.drag.beta", "physics.p_eq.exponent"],
+}
+STRING_KEYS = {0: ["case.name", "physics.closure", "initial.surface", "physics.p_eq.law"],
+               1: ["physics.pressure_model", "domain.bc_right", "bed.kind", "physics.drag.law"]}
+INTEGER_KEYS = {0: ["case.dimension", "numerics.n_output"], 1: ["domain.nx", "numerics.order"]}
+LIST_KEYS = {0: [], 1: ["numerics.output_times", "initial.table.x", "initial.table.v"]}
+OUT_OF_RANGE = {
+    0: {"physics.rho_s": [0.0, -1.0], "physics.rho_f": [-1.0, 2500.0, 3000.0],
+        "physics.theta_deg": [90.0, -95.0], "physics.delta_deg": [-1.0, 90.0],
+        "physics.K": [-0.5], "physics.phi_stat": [0.0, 1.0], "physics.eta_f": [0.0, -1e-3],
+        "numerics.t_end": [0.0, -2.0], "numerics.n_output": [1, 0], "numerics.rtol": [0.0, 1.0],
+        "initial.phi": [0.0, 1.0, 1.5, -0.1], "initial.h_m": [0.0, -1e-3],
+        "initial.h_f": [-0.01], "physics.p_eq.p_ref": [0.0], "physics.drag.d": [-1e-4],
+        "numerics.h_dry": [0.0], "case.dimension": [3, -1], "physics.g": [0.0]},
+    1: {"domain.nx": [3, 0], "domain.x_max": [0.0, -1.0], "numerics.cfl": [0.0, 1.5],
+        "bed.width": [0.0], "initial.region[0].x_min": [-5.0], "initial.region[0].x_max":
+        [2.0, 0.0], "initial.region[0].phi": [1.0, 0.0], "initial.phi": [1.2],
+        "output.checkpoint_interval": [-1.0], "physics.drag.beta": [0.0],
+        "numerics.output_times": [[0.0, 2.0], [0.5, 0.2], [-1.0, 0.5]],
+        "initial.table.x": [[0.2, 1.0], [0.0, 0.0, 1.0]], "initial.table.v": [[0.0, 1.0, 2.0]]},
+}
+ENUM_KEYS = {0: ["physics.closure", "physics.pressure_model", "physics.velocity_model",
+                 "physics.limit", "physics.p_eq.law", "physics.drag.law", "initial.surface"],
+             1: ["domain.bc_left", "domain.bc_right", "bed.kind", "physics.closure",
+                 "physics.limit"]}
+
+
+def split(key: str) -> list:
+    """'initial.region[0].x_min' -> ['initial', 'region', 0, 'x_min']"""
+    out = []
+    for part in key.split("."):
+        name, _, index = part.partition("[")
+        out.append(name)
+        if index:
+            out.append(int(index.rstrip("]")))
+    return out
+
+
+def parent_and_name(case: dict, key: str):
+    path = split(key)
+    node = case
+    for p in path[:-1]:
+        node = node[p]
+    return node, path[-1]
+
+
+def set_key(case: dict, key: str, value) -> None:
+    node, name = parent_and_name(case, key)
+    node[name] = value
+
+
+def error_of(case: dict, tmp_path) -> CaseError:
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    with pytest.raises(DilaflowError) as info:
+        load_case(path)
+    return info.value
+
+
+def assert_names(error: Exception, key: str, path) -> None:
+    text = str(error)
+    assert "\n" not in text
+    assert text.startswith(f"{path}: {key}: ") or text.startswith(f"{path}: {key} = "), text
+
+
+# ------------------------------------------------------------ property test
+dimension = st.sampled_from([0, 1])
+identifier = st.from_regex(r"[a-z][a-z_]{0,12}", fullmatch=True)
+
+
+@st.composite
+def mutation(draw):
+    """(dimension, key the error must name, function that applies the mutation)."""
+    dim = draw(dimension)
+    kind = draw(st.sampled_from(["drop", "unknown", "type", "range", "enum"]))
+    if kind == "drop":
+        key = draw(st.sampled_from(REQUIRED[dim]))
+        return dim, key, lambda c: parent_and_name(c, key)[0].pop(parent_and_name(c, key)[1])
+    if kind == "unknown":
+        table = draw(st.sampled_from(TABLES[dim]))
+        name = draw(identifier.filter(lambda n: n not in known_names(table)))
+        return dim, f"{table}.{name}", lambda c: parent_and_name(c, f"{table}.{name}")[0]\
+            .__setitem__(name, 1.0)
+    if kind == "type":
+        key, value = draw(wrong_type(dim))
+    elif kind == "range":
+        key = draw(st.sampled_from(sorted(OUT_OF_RANGE[dim])))
+        value = draw(st.sampled_from(OUT_OF_RANGE[dim][key]))
+    else:
+        key = draw(st.sampled_from(ENUM_KEYS[dim]))
+        value = draw(st.text(min_size=1, max_size=8).filter(lambda v: v not in all_choices()))
+    return dim, key, lambda c: set_key(c, key, value)
+
+
+@st.composite
+def wrong_type(draw, dim):
+    groups = [(NUMBER_KEYS, ["abc", True, [1.0], {"a": 1}]), (STRING_KEYS, [1.5, 2, False]),
+              (INTEGER_KEYS, [1.5, "4", True]), (LIST_KEYS, ["abc", 3.0, ["a", "b"], []])]
+    keys, values = draw(st.sampled_from([g for g in groups if g[0][dim]]))
+    return draw(st.sampled_from(keys[dim])), draw(st.sampled_from(values))
+
+
+def known_names(table: str) -> set:
+    specs = {"case": S.CASE, "physics": S.PHYSICS, "physics.p_eq": S.P_EQ,
+             "physics.drag": S.DRAG, "numerics": S.NUMERICS, "initial": S.INITIAL_1D,
+             "domain": S.DOMAIN, "bed": S.BED, "initial.region[0]": S.REGION,
+             "initial.table": S.FIELD_TABLE, "output": S.OUTPUT}
+    return set(specs[table]) | {"p_eq", "drag", "region", "table", "surface"}
+
+
+def all_choices() -> set:
+    return {c for spec in (S.PHYSICS, S.P_EQ, S.DRAG, S.INITIAL_0D, S.DOMAIN, S.BED)
+            for key in spec.values() for c in key.choices}
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(mutation())
+def test_every_mutation_is_a_one_line_error_naming_the_key(tmp_path, m):
+    dim, key, mutate = m
+    case = valid(dim)
+    mutate(case)
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    with pytest.raises(DilaflowError) as info:
+        load_case(path)
+    assert_names(info.value, key, path)
+    assert list(tmp_path.iterdir()) == [path]       # nothing written next to the case
+
+
+@pytest.mark.parametrize("dim", [0, 1])
+def test_unmutated_cases_are_valid(dim, tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(valid(dim)))
+    assert load_case(path).dimension == dim
+
+
+CLI_MUTATIONS = [(0, "physics.closure", "D"), (0, "initial.h_m", -1.0),
+                 (1, "domain.nx", 2.5), (1, "bed.kind", "wavy")]
+
+
+@pytest.mark.parametrize("dim,key,value", CLI_MUTATIONS)
+def test_cli_rejects_mutation_with_exit_2_and_no_traceback(dim, key, value, tmp_path):
+    case = valid(dim)
+    set_key(case, key, value)
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    out = tmp_path / "out.nc"
+    proc = subprocess.run([sys.executable, "-m", "dilaflow", "run", str(path), "-o", str(out)],
+                          capture_output=True, text=True, timeout=60)
+    assert proc.returncode == 2
+    assert "Traceback" not in proc.stderr
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith(f"error: {path}: {key} = ")
+    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
+
+
+# -------------------------------------------------------------- exact messages
+def test_bad_closure_message_lists_the_choices(tmp_path):
+    case = valid(0)
+    case["physics"]["closure"] = "D"
+    assert str(error_of(case, tmp_path)).endswith(
+        'physics.closure = "D": must be one of "A52", "A53", "B", "C"')
+
+
+def test_unknown_key_suggests_the_close_match(tmp_path):
+    case = valid(0)
+    case["physics"]["rho_ss"] = 2.0
+    assert str(error_of(case, tmp_path)).endswith('physics.rho_ss: unknown key; did you mean '
+                                                  '"rho_s"?')
+
+
+def test_periodic_on_one_side_only_is_an_error(tmp_path):
+    case = valid(1)
+    case["domain"]["bc_left"] = "periodic"
+    assert 'domain.bc_right = "outflow": "periodic" must be set on both sides' in \
+        str(error_of(case, tmp_path))
+
+
+def test_region_between_cell_centres_is_an_error(tmp_path):
+    case = valid(1)
+    case["initial"]["region"][0].update(x_min=0.0, x_max=0.02)    # dx = 0.05
+    assert "initial.region[0]: [0.0, 0.02) contains no cell centre" in \
+        str(error_of(case, tmp_path))
+
+
+def test_toml_syntax_error_is_one_line(tmp_path):
+    path = tmp_path / "bad.toml"
+    path.write_text("[case]\nname = \n")
+    with pytest.raises(DilaflowError) as info:
+        load_case(path)
+    assert str(info.value).startswith(f"{path}: TOML syntax error") and \
+        "\n" not in str(info.value)
+
+
+def test_missing_file_is_named(tmp_path):
+    with pytest.raises(DilaflowError, match="no such case file"):
+        load_case(tmp_path / "nope.toml")
+
+
+def test_dry_limit_rejects_a_fluid_layer(tmp_path):
+    case = valid(0)
+    case["physics"].update(limit="dry")
+    del case["physics"]["rho_f"], case["physics"]["eta_f"]
+    assert "initial.h_f = 0.05: must be 0 when physics.rho_f = 0" in str(error_of(case, tmp_path))
+
+
+def test_long_lists_are_abbreviated_in_messages(tmp_path):
+    case = valid(1)
+    case["initial"]["table"] = {"x": [float(v) for v in range(10, 0, -1)], "v": [0.0] * 10}
+    text = str(error_of(case, tmp_path))
+    assert "initial.table.x = [10.0, 9.0, 8.0, 7.0, 6.0, ..., 1.0] (10 values)" in text
+
+
+# --------------------------------------------------------- mapping to Params
+def write_case(tmp_path, case) -> str:
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    return str(path)
+
+
+def test_0d_case_maps_onto_params_and_numerics(tmp_path):
+    case = valid(0)
+    case["physics"].update(bottom_viscous=3.0, velocity_model="simplified")
+    c = load_case(write_case(tmp_path, case), overrides=["numerics.h_dry=1e-6"])
+    P = c.params
+    assert (P.rho_s, P.rho_f, P.eta_f, P.k_visc, P.h_dry, P.simplified) == \
+        (2500.0, 1041.0, 0.096, 3.0, 1e-6, 1)
+    assert math.isclose(P.theta, math.radians(25.0)) and P.rigid_drag == 0
+    np.testing.assert_allclose(c.numerics.times, np.linspace(0, 2.0, 11))
+    assert c.init == {"phi": 0.56, "h_m": 4.9e-3, "h_f": 0.05, "v": 0.0, "u": 0.0, "u_f": 0.0}
+    assert (c.surface, c.output_path, c.numerics.rtol) == ("horizontal", "loose.nc", 1e-8)
+
+
+def test_1d_laws_map_onto_params(tmp_path):
+    c = load_case(write_case(tmp_path, valid(1)))
+    P = c.params
+    assert (P.closure, P.peq_law, P.lam, P.drag_law, P.beta_const, P.pressure_model) == \
+        (CLOSURE_A52, PEQ_POWER, 10.0, DRAG_CONSTANT, 1e5, 1)
+    assert (c.numerics.cfl, c.numerics.order, c.bc) == (0.4, 2, ("wall", "outflow"))
+
+
+@pytest.mark.parametrize("limit,closure,K,rigid", [("two_layer", CLOSURE_NONE, 1.0, 0),
+                                                    ("fernandez_nieto", CLOSURE_NONE, 0.0, 1)])
+def test_limits_force_their_closure_settings(tmp_path, limit, closure, K, rigid):
+    c = load_case(write_case(tmp_path, valid(0)), overrides=[f"physics.limit={limit}"])
+    assert (c.params.closure, c.params.K, c.params.rigid_drag) == (closure, K, rigid)
+
+
+def test_dry_limit_sets_rho_f_and_eta_f_to_zero(tmp_path):
+    case = valid(0)
+    case["physics"]["limit"] = "dry"
+    case["initial"]["h_f"] = 0.0
+    del case["physics"]["rho_f"], case["physics"]["eta_f"]
+    c = load_case(write_case(tmp_path, case))
+    assert (c.params.rho_f, c.params.eta_f) == (0.0, 0.0)
+
+
+def test_shallow_water_requires_phi_zero_and_two_layer_allows_one(tmp_path):
+    path = write_case(tmp_path, valid(0))
+    assert load_case(path, ["physics.limit=shallow_water", "initial.phi=0"]).init["phi"] == 0
+    assert load_case(path, ["physics.limit=two_layer", "initial.phi=1.0"]).init["phi"] == 1
+    with pytest.raises(CaseError, match='initial.phi = 0.56: must be 0 with physics.limit'):
+        load_case(path, ["physics.limit=shallow_water"])
+
+
+# ------------------------------------------------------------------ 1D grid
+def test_1d_grid_bed_and_initial_fields(tmp_path):
+    c = load_case(write_case(tmp_path, valid(1)))
+    dx = 1.0 / 20
+    np.testing.assert_allclose(c.x, dx * (np.arange(20) + 0.5))
+    np.testing.assert_allclose(c.b, 0.01 * np.exp(-0.5 * ((c.x - 0.5) / 0.1) ** 2))
+    inside = c.x < 0.3
+    np.testing.assert_allclose(c.fields["h_m"], np.where(inside, 0.05, 0.0))
+    np.testing.assert_allclose(c.fields["phi"], np.where(inside, 0.6, 0.55))
+    np.testing.assert_allclose(c.fields["h_f"], np.maximum(0.1 - c.b - c.fields["h_m"], 0))
+    np.testing.assert_allclose(c.fields["v"], c.x)          # table v = x
+    assert set(c.fields) == {"phi", "h_m", "h_f", "v", "u", "u_f"}
+
+
+def test_bed_table_is_interpolated(tmp_path):
+    case = valid(1)
+    case["bed"] = {"kind": "table", "x": [0.0, 1.0], "b": [0.2, 0.0]}
+    c = load_case(write_case(tmp_path, case))
+    np.testing.assert_allclose(c.b, 0.2 * (1 - c.x))
+
+
+# ------------------------------------------------------ overrides, resolved case
+def test_overrides_are_toml_values_or_strings():
+    raw = apply_overrides({"physics": {}}, ["physics.closure=B", 'physics.pressure_model="I"',
+                                            "numerics.t_end=3", "new.table.key=[1, 2]"])
+    assert raw == {"physics": {"closure": "B", "pressure_model": "I"}, "numerics": {"t_end": 3},
+                   "new": {"table": {"key": [1, 2]}}}
+
+
+def test_override_without_equals_sign_is_an_error():
+    with pytest.raises(CaseError, match=r'--set = "physics.closure": expected section.key'):
+        apply_overrides({}, ["physics.closure"])
+
+
+@pytest.mark.parametrize("dim", [0, 1])
+def test_resolved_case_round_trips_through_toml(dim, tmp_path):
+    c = load_case(write_case(tmp_path, valid(dim)))
+    text = dump_toml(c.resolved)
+    assert tomllib.loads(text) == c.resolved
+    assert validate(tomllib.loads(text)) == c.resolved
+    assert c.resolved["physics"]["g"] == 9.81 and c.resolved["physics"]["limit"] == "none"
