@@ -20,8 +20,12 @@ from .pressure import shear_rate, excess_pressure_coeffs, p_s_hydro
 
 @njit(cache=True)
 def _positive_root(a, c):
-    """Positive root of p^2 - a p - c = 0 (c >= 0), cancellation-free."""
-    s = math.sqrt(a * a + 4.0 * c)
+    """Positive root of p^2 - a p - c = 0 (c > 0), cancellation-free and overflow-safe.
+
+    a >= 0: p = (a + s)/2; a < 0: p = 2c/(s - a) (= 2c/(s + |a|)), s = hypot(a, 2 sqrt(c)).
+    Neither form subtracts nearly equal numbers.
+    """
+    s = math.hypot(a, 2.0 * math.sqrt(c))
     if a >= 0.0:
         return 0.5 * (a + s)
     return 2.0 * c / (s - a)
@@ -29,23 +33,32 @@ def _positive_root(a, c):
 
 @njit(cache=True)
 def _tan_psi_a52(phi, gd, pb0, Cb, P):
-    """(4.51) with (4.52): Phi = K gd (phi - phi_stat + K_2 eta_f gd / p), p = pb0 + Cb Phi.
+    """(4.51) with (4.52): Phi = K gd (phi - phi_eq), phi_eq = phi_stat - K_2 eta_f gd / p,
+    p = p_s|b = pb0 + Cb Phi (Cb >= 0).
 
-    Multiplying by p gives p^2 - a p - c = 0 with a = pb0 + Cb K gd (phi - phi_stat),
-    c = Cb K K_2 eta_f gd^2 >= 0; its positive root is the unique admissible p [R].
+    For p > 0, f(p) = (p - pb0)/Cb - K gd (phi - phi_stat) - K K_2 eta_f gd^2 / p is strictly
+    increasing from -inf to +inf, so the root is unique [R]; multiplying by Cb p gives
+    p^2 - a p - c = 0, a = pb0 + Cb K gd (phi - phi_stat), c = Cb K K_2 eta_f gd^2 > 0, whose
+    roots have opposite signs: p is the positive one. tan psi is then formed as
+    K (phi - phi_eq) from p (no subtraction p - pb0, exact also for tiny Cb).
+    phi_eq is clipped at 0 [C] (a volume fraction; continuous as Cb -> 0, where p = pb0 and
+    p <= 0 gives phi_eq = 0); the clipped equation is still monotone and its unique root is
+    the unclipped one when phi_eq >= 0 there, else Phi = K gd phi.
     Returns tan psi = Phi / gd.
     """
     if gd <= 0.0:
         return P.K * (phi - P.phi_stat)
-    c = Cb * P.K * P.K_2 * P.eta_f * gd * gd
-    if Cb <= 0.0 or c <= 0.0:
-        # no pore-pressure feedback: explicit (4.52) at p = pb0
-        if pb0 <= 0.0:
-            return P.K * phi               # phi_eq clipped at 0: no pressure, loosest state
-        return P.K * (phi - max(P.phi_stat - P.K_2 * P.eta_f * gd / pb0, 0.0))
-    a = pb0 + Cb * P.K * gd * (phi - P.phi_stat)
-    p = _positive_root(a, c)
-    return (p - pb0) / (Cb * gd)
+    kap = P.K_2 * P.eta_f * gd                  # phi_stat - phi_eq = kap / p
+    if kap <= 0.0 or P.K == 0.0:
+        return P.K * (phi - P.phi_stat)        # (4.52) without rate dependence (or K = 0)
+    if Cb <= 0.0:
+        p = pb0                                 # no pore-pressure feedback: explicit (4.52)
+    else:
+        a = pb0 + Cb * P.K * gd * (phi - P.phi_stat)
+        p = _positive_root(a, Cb * P.K * kap * gd)
+    if p <= 0.0:
+        return P.K * phi                        # phi_eq clipped at 0: loosest state
+    return P.K * (phi - max(P.phi_stat - kap / p, 0.0))
 
 
 @njit(cache=True)
@@ -120,8 +133,8 @@ def closure_state(phi, h_m, v, A, divq, P):
     elif cl == CLOSURE_B:
         tan_psi = P.K * (phi - phi_eq_c_of_p(phyd, P))                    # (4.54)
     else:  # CLOSURE_C: (4.55) with p_s = ps0 + Cm Phi, solved explicitly: (4.56)
-        Phi_c = P.K_p * gd * (p_eq_c(phi, P) - ps0) / (1.0 + P.K_p * gd * Cm)
-        tan_psi = P.K_p * (p_eq_c(phi, P) - ps0 - Cm * Phi_c)
+        # tan psi = K_p (p_eq_c - p_s) = Phi / gd with (1 + K_p gd Cm) Phi = K_p gd (p_eq_c - ps0)
+        tan_psi = P.K_p * (p_eq_c(phi, P) - ps0) / (1.0 + P.K_p * gd * Cm)
     Phi = gd * tan_psi                                                    # (4.51)
     p_e_b = eb0 + eb1 * Phi
     p_e_mean = em0 + em1 * Phi

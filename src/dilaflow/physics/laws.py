@@ -36,29 +36,43 @@ def phi_eq_c_of_p(p, P):
 
 @njit(cache=True)
 def _int_peq_over_s2(a, b, P):
-    """Composite Gauss-Legendre integral of p_eq_c(s)/s^2 from a to b (a, b >= _PHI_LO)."""
-    n = int(abs(b - a) / (2.0 * P.lam)) + 1 if P.peq_law != PEQ_POWER else 4
-    w = (b - a) / n
+    """Integral of p_eq_c(s)/s^2 from a to b (a, b >= _PHI_LO), composite 8-point
+    Gauss-Legendre on a graded partition: each panel [s, s + w] has w <= s/2 (resolves 1/s^2)
+    and, for the critical-state line, w <= 2 lambda (resolves the exponential)."""
+    lo = min(a, b)
+    hi = max(a, b)
+    cap = 2.0 * P.lam if P.peq_law != PEQ_POWER else 1.0
     tot = 0.0
-    for k in range(n):
-        c = a + (k + 0.5) * w
+    s = lo
+    while s < hi:
+        s1 = min(s + min(cap, 0.5 * s), hi)
+        if s1 <= s:
+            break
+        c = 0.5 * (s + s1)
+        r = 0.5 * (s1 - s)
         for j in range(_GL_X.size):
-            s = c + 0.5 * w * _GL_X[j]
-            tot += 0.5 * w * _GL_W[j] * p_eq_c(s, P) / (s * s)
-    return tot
+            t = c + r * _GL_X[j]
+            tot += r * _GL_W[j] * p_eq_c(t, P) / (t * t)
+        s = s1
+    return tot if b >= a else -tot
 
 
 @njit(cache=True)
 def skeleton_energy(phi, P):
     """Skeleton energy per unit solid volume e(phi), phi^2 e'(phi) = p_eq_c(phi), e(phi_ref) = 0.
 
-    ENERGY.md §1.3 (closures B and C; zero under A). Below phi = 1e-3 the law is frozen,
-    where p_eq_c is negligible anyway.
+    ENERGY.md §1.3 (closures B and C; zero under A). Power law p_ref (phi/phi_ref)^n: closed
+    form (n = 1: logarithm). Critical-state line: quadrature (:func:`_int_peq_over_s2`).
+    Below phi = 1e-3 the law is frozen at its value there (p_eq_c is negligible anyway):
+    e = e(1e-3) + p_eq_c(1e-3) (1/1e-3 - 1/phi).
     """
-    if P.peq_law == PEQ_POWER and abs(P.lam - 1.0) > 1e-12:
+    if P.peq_law == PEQ_POWER:
         n = P.lam
-        c = P.p_ref / P.phi_ref ** n / (n - 1.0)
-        return c * (max(phi, 1e-300) ** (n - 1.0) - P.phi_ref ** (n - 1.0))
+        c = P.p_ref / P.phi_ref ** n
+        x = max(phi, 1e-300)
+        if abs(n - 1.0) <= 1e-12:
+            return c * math.log(x / P.phi_ref)
+        return c / (n - 1.0) * (x ** (n - 1.0) - P.phi_ref ** (n - 1.0))
     if phi >= _PHI_LO:
         return _int_peq_over_s2(P.phi_ref, phi, P)
     e_lo = _int_peq_over_s2(P.phi_ref, _PHI_LO, P)
