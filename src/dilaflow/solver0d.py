@@ -183,10 +183,17 @@ def _phase(y0, t0, t_end, stuck, s, c, P, rtol, atol, progress):
             return s * y[IV]
         ev.direction = -1.0
     ev.terminal = True
+
+    def dry(t, y):                              # the paper's model needs h_f > 0
+        return c[1] - y[IH] - P.h_dry
+    dry.terminal, dry.direction = True, -1.0
     sol = solve_ivp(f, (t0, t_end), y0, method="Radau", rtol=rtol, atol=atol,
-                    dense_output=True, events=ev)
+                    dense_output=True, events=[ev, dry])
     if sol.status < 0:
         raise RuntimeError(f"0D integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
+    if sol.t_events[1].size:
+        raise RuntimeError(f"0D: the upper fluid layer is exhausted (h_f -> 0) at t = "
+                           f"{sol.t_events[1][0]:.6g} s; the model assumes h_f > 0")
     if sol.status == 1:
         return sol.sol, float(sol.t_events[0][0]), sol.y_events[0][0].copy()
     return sol.sol, float(sol.t[-1]), sol.y[:, -1].copy()
