@@ -115,6 +115,20 @@ def _rhs(y, s, stuck, c, P):
 
 
 @njit(cache=True)
+def _jac(y, s, stuck, c, P):
+    """Forward-difference Jacobian of _rhs; the columns of W and D are zero (no feedback)."""
+    J = np.zeros((6, 6))
+    f0 = _rhs(y, s, stuck, c, P)
+    vs = max(abs(y[IV]), abs(y[IU]), abs(y[IUF]), 1e-8)
+    for j in range(4):
+        yj = y.copy()
+        dj = 1.5e-8 * max(abs(y[j]), y[IH] if j == IH else vs)
+        yj[j] += dj
+        J[:, j] = (_rhs(yj, s, stuck, c, P) - f0) / dj
+    return J
+
+
+@njit(cache=True)
 def _stick_force(y, c, P):
     """Force on the grains at v = 0 without friction, and the static threshold T(v = 0)."""
     m, H, fs, gf = c[0], c[1], c[2], c[3]
@@ -188,7 +202,8 @@ def _phase(y0, t0, t_end, stuck, s, c, P, rtol, atol, progress):
         return c[1] - y[IH] - P.h_dry
     dry.terminal, dry.direction = True, -1.0
     sol = solve_ivp(f, (t0, t_end), y0, method="Radau", rtol=rtol, atol=atol,
-                    dense_output=True, events=[ev, dry])
+                    jac=lambda t, y: _jac(y, s, stuck, c, P), dense_output=True,
+                    events=[ev, dry])
     if sol.status < 0:
         raise RuntimeError(f"0D integration failed at t = {sol.t[-1]:.6g} s: {sol.message}")
     if sol.t_events[1].size:
