@@ -53,13 +53,13 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
 def save_dataset(ds, path) -> Path:
     """Write an xarray Dataset as NetCDF atomically (output.py's writer when available)."""
     path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
     try:
-        from ..output import write_dataset  # type: ignore[attr-defined]
+        from ..output import write_netcdf
     except ImportError:
-        write_dataset = None
-    if write_dataset is not None:
-        write_dataset(ds, path)
-        return path
+        write_netcdf = None
+    if write_netcdf is not None:
+        return write_netcdf(ds, path)
     tmp = _tmp_beside(path, ".nc")
     try:
         ds.to_netcdf(tmp)

@@ -1,0 +1,66 @@
+"""The calibrated model constants: one TOML file beside this module, ``calibrated.toml``.
+
+``python -m dilaflow.validation.calibrate`` rewrites it; ``dilaflow validate`` only reads it.
+Physical values of the experiments are never here (they come from the data README, see
+:mod:`dilaflow.validation.data`); only the constants the experiments do not give.
+"""
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+from .report import write_text
+
+PATH = Path(__file__).with_name("calibrated.toml")
+
+#: calibrated constants (every one must be present in [constants])
+CALIBRATED = ("delta_deg", "K", "K_2", "phi_stat", "b_visc")
+#: fixed, stated choices (in [constants] too, not optimised)
+FIXED = ("kc",)
+#: model variant choices ([model])
+CHOICES = dict(closure=("A52", "A53"), pressure_model=("I", "II"),
+               velocity_model=("full", "simplified"))
+
+_BOUNDS = dict(delta_deg=(0.0, 45.0), K=(0.0, 100.0), K_2=(0.0, 1e5), phi_stat=(0.4, 0.7),
+               b_visc=(0.0, 1e6), kc=(1.0, 1e4))
+
+
+def check(table: dict) -> dict:
+    """Validate a parsed calibrated.toml; return it (raises ValueError naming the key)."""
+    for sec in ("calibration", "model", "constants"):
+        if not isinstance(table.get(sec), dict):
+            raise ValueError(f"{PATH.name}: missing table [{sec}]")
+    for key, allowed in CHOICES.items():
+        if table["model"].get(key) not in allowed:
+            raise ValueError(f"model.{key} = {table['model'].get(key)!r}: allowed {allowed}")
+    for key in CALIBRATED + FIXED:
+        val = table["constants"].get(key)
+        lo, hi = _BOUNDS[key]
+        if not isinstance(val, (int, float)) or not lo <= val <= hi:
+            raise ValueError(f"constants.{key} = {val!r}: a number in [{lo}, {hi}]")
+    return table
+
+
+def load(path=None) -> dict:
+    """The calibrated constants as {'calibration': ..., 'model': ..., 'constants': ...}."""
+    with open(path or PATH, "rb") as fh:
+        return check(tomllib.load(fh))
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, (list, tuple)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(float(v)) if isinstance(v, float) else repr(v)
+
+
+def dump(table: dict, path=None, header: str = "") -> Path:
+    """Write the constants TOML atomically (after validation)."""
+    check(table)
+    lines = [f"# {ln}" for ln in header.splitlines()]
+    for sec in ("calibration", "model", "constants"):
+        lines += ["", f"[{sec}]"] + [f"{k} = {_toml_value(v)}" for k, v in table[sec].items()]
+    return write_text(path or PATH, "\n".join(lines) + "\n")

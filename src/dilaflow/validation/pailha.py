@@ -1,0 +1,129 @@
+"""Uniform underwater avalanche, Pailha, Nicolas & Pouliquen (2008): the 0D cases.
+
+Setup (data README): glass beads d = 160 um, rho_s = 2500, layer 4.9 mm, liquid
+rho_f = 1041, nu = 9.22e-5 (eta_f = 0.096 Pa s), plane inclined to 25 deg at t = 0,
+ambient fluid at rest: ``solver0d.solve(..., surface="horizontal")``.
+
+Model/data conversions, stated in the report:
+* the lab measures the surface velocity; the model's ``v_surface`` = 1.5 v (semi-parabolic
+  profile, documented by solver0d) is compared with it;
+* bottom viscous friction k v: k = b_visc eta_f / h_m0 (the linear part b J of a
+  rate-dependent friction mu(J), J = eta_f gamma_dot / p, with gamma_dot = v / h_m0);
+* delay: first time v_surface reaches DELAY_FRAC of its maximum over the data window.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .. import solver0d
+from ..params import make_params
+from . import data as D
+from . import metrics as M
+
+DELAY_FRAC = 0.5        # delay = first time v_surface >= DELAY_FRAC * max over the window
+EARLY_FRAC = 0.1        # early sign of p_e: mean over the first EARLY_FRAC of the window
+H_F0 = 0.05             # fluid depth above the layer (m); irrelevant with a horizontal surface
+
+
+def params(consts: dict, *, setup=D.PAILHA_SETUP):
+    """Params of the Pailha layer with the calibrated constants ``consts`` (load()['...'])."""
+    c, m = consts["constants"], consts["model"]
+    k_visc = c["b_visc"] * setup["eta_f"] / setup["h_m"]
+    return make_params(rho_s=setup["rho_s"], rho_f=setup["rho_f"], g=9.81,
+                       theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
+                       K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
+                       closure=m["closure"], pressure_model=m["pressure_model"],
+                       simplified=m["velocity_model"] == "simplified",
+                       d=setup["d"], kc=c["kc"], k_visc=k_visc, delta_c=setup["d"])
+
+
+def window(phi0: float) -> float:
+    """Observation window (s): up to the last data sample of either series."""
+    return float(max(D.pailha_velocity(phi0).x[-1], D.pailha_pressure(phi0).x[-1]))
+
+
+def run(phi0: float, consts: dict, *, dt: float = 1.0, rtol=1e-7, atol=1e-11):
+    """The 0D solution for one initial volume fraction, output every ``dt`` s."""
+    t_end = math.ceil(window(phi0))
+    times = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+    init = dict(phi=phi0, h_m=D.PAILHA_SETUP["h_m"], h_f=H_F0, v=0.0, u=0.0, u_f=0.0)
+    ds = solver0d.solve(params(consts), init, t_end=float(t_end), times=times,
+                        surface="horizontal", rtol=rtol, atol=atol)
+    ds.attrs.update(case=f"pailha2008_phi{round(phi0 * 1000):03d}", phi0=phi0)
+    return ds
+
+
+def early_sign(t, p, t_win: float) -> int:
+    """Sign of the mean excess pressure over the first EARLY_FRAC of the window."""
+    t = np.asarray(t)
+    keep = t <= EARLY_FRAC * t_win
+    if keep.sum() < 1:
+        keep = np.arange(t.size) < 2
+    return int(np.sign(np.mean(np.asarray(p)[keep])))
+
+
+def compare(phi0: float, ds) -> dict:
+    """Metrics of one case: RMS errors, delays, peak and early sign of p_e_base."""
+    vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
+    t = ds.time.values
+    vm, pm = ds.v_surface.values, ds.p_e_base.values
+    tw = window(phi0)
+    tm_grid = t[t <= tw + 1e-9]
+    t_dp, p_dp = M.signed_peak(pd.x, pd.y)
+    t_mp, p_mp = M.signed_peak(t, pm, t_max=tw)
+    tv = float(vd.x[-1])                     # the velocity record's own window
+    d_data = M.delay_time(vd.x, vd.y, DELAY_FRAC, t_max=tv)
+    d_model = M.delay_time(t, vm, DELAY_FRAC, t_max=tv)
+    # model early sign on the data's early abscissae (same window)
+    p_on = np.interp(pd.x, t, pm)
+    return dict(
+        phi0=phi0, window=tw, n_model=int(tm_grid.size),
+        rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),
+        vmax_model=float(vm[t <= tv + 1e-9].max()),
+        rms_p=M.rms_error(pd.x, pd.y, t, pm), pmax_data=float(np.abs(pd.y).max()),
+        delay_data=d_data, delay_model=d_model,
+        delay_ratio=d_model / d_data if d_data > 0 else math.nan,
+        peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
+        peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
+        sign_data=early_sign(pd.x, pd.y, tw), sign_model=early_sign(pd.x, p_on, tw),
+    )
+
+
+def objective(phi0: float, ds) -> float:
+    """Calibration objective: RMS(v)/max v_data + RMS(p)/max |p_data| (dimensionless)."""
+    r = compare(phi0, ds)
+    return r["rms_v"] / r["vmax_data"] + r["rms_p"] / r["pmax_data"]
+
+
+def figure(phi0: float, ds, path, role: str):
+    """Data points over model curves: surface velocity and basal excess pressure."""
+    from .report import new_figure, save_figure
+    vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
+    fig, ax = new_figure(1, 2)
+    t = ds.time.values
+    ax[0, 0].plot(vd.x, vd.y * 1e3, "o", ms=4, label="Pailha et al. 2008")
+    ax[0, 0].plot(t, ds.v_surface.values * 1e3, "-", label="dilaflow 0D (1.5 v)")
+    ax[0, 0].set(xlabel="t (s)", ylabel="surface velocity (mm/s)")
+    ax[0, 1].plot(pd.x, pd.y, "o", ms=4, label="data")
+    ax[0, 1].plot(t, ds.p_e_base.values, "-", label="model")
+    ax[0, 1].axhline(0.0, color="k", lw=0.5)
+    ax[0, 1].set(xlabel="t (s)", ylabel="basal excess pore pressure (Pa)")
+    ax[0, 0].legend(fontsize=8)
+    fig.suptitle(f"Pailha 2008, phi0 = {phi0:.3f} ({role})")
+    fig.tight_layout()
+    return save_figure(fig, path)
+
+
+def delay_figure(rows: list[dict], path):
+    """Delay before acceleration against phi0, data vs model."""
+    from .report import new_figure, save_figure
+    fig, ax = new_figure(1, 1, width=5.5)
+    phi = [r["phi0"] for r in rows]
+    ax[0, 0].semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")
+    ax[0, 0].semilogy(phi, [r["delay_model"] for r in rows], "s-", mfc="none", label="model")
+    ax[0, 0].set(xlabel="phi0", ylabel=f"delay to {DELAY_FRAC:g} max v_surface (s)")
+    ax[0, 0].legend()
+    fig.tight_layout()
+    return save_figure(fig, path)
