@@ -78,7 +78,10 @@ def test_slope_below_friction_stops_in_finite_time_at_hydrostatic_equilibrium():
 @pytest.mark.parametrize("surface", ["horizontal", "parallel"])
 def test_mass_below_threshold_stays_exactly_at_rest(surface):
     # parallel: the seepage drag adds the pore fluid's downslope weight; still below T(v=0)
-    ds = run(dict(theta_deg=10.0, delta_deg=25.0), layer(0.58), 10.0, surface=surface)
+    seen = []
+    ds = run(dict(theta_deg=10.0, delta_deg=25.0), layer(0.58), 10.0, surface=surface,
+             progress=seen.append)
+    assert seen and seen[-1] == 10.0 and all(np.diff(seen) >= 0)   # progress(t) reported
     assert np.all(ds.v.values == 0.0) and np.all(ds.stuck.values == 1)
     assert np.all(ds.h_m.values == 4.9e-3) and np.all(ds.phi.values == 0.58)
     assert np.all(ds.dissipation.values <= 0.0)
