@@ -340,3 +340,10 @@ def test_resolved_case_round_trips_through_toml(dim, tmp_path):
     assert tomllib.loads(text) == c.resolved
     assert validate(tomllib.loads(text)) == c.resolved
     assert c.resolved["physics"]["g"] == 9.81 and c.resolved["physics"]["limit"] == "none"
+
+
+def test_table_of_the_other_dimension_is_named(tmp_path):
+    case = valid(0)
+    case["domain"] = {"x_min": 0.0, "x_max": 1.0, "nx": 10}
+    assert str(error_of(case, tmp_path)).endswith(
+        "domain: table [domain] is not used with case.dimension = 0")

@@ -103,3 +103,12 @@ def test_read_dataset_errors_name_the_file(tmp_path):
     junk.write_text("not netcdf")
     with pytest.raises(OutputError, match="not a readable NetCDF file"):
         read_dataset(junk)
+
+
+def test_os_errors_while_writing_become_one_line_output_errors(tmp_path, monkeypatch):
+    def refuse(ds, path):
+        raise PermissionError(13, "Permission denied")
+    monkeypatch.setattr(output, "_to_netcdf", refuse)
+    with pytest.raises(OutputError, match=r"out.nc: cannot write \(Permission denied\)"):
+        write_netcdf(dataset_0d(), tmp_path / "out.nc")
+    assert list(tmp_path.iterdir()) == []

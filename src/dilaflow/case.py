@@ -119,8 +119,7 @@ def validate(raw: dict) -> dict:
     if case["dimension"] == 2:
         raise CaseError("case.dimension", "2D cases are not available yet in this version; "
                         "must be 0 or 1", 2)
-    sections = S.SECTIONS_0D if case["dimension"] == 0 else S.SECTIONS_1D
-    S.check_no_unknown("", raw, sections)
+    check_sections(raw, case["dimension"])
     out = {"case": case, "physics": validate_physics(table_at(raw, "physics", True), ctx)}
     out["numerics"] = validate_numerics(table_at(raw, "numerics", True), ctx)
     if case["dimension"] == 0:
@@ -129,6 +128,15 @@ def validate(raw: dict) -> dict:
         validate_grid(raw, out, ctx)
     out["output"] = S.take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
     return {k: v for k, v in out.items() if v != {}}
+
+
+def check_sections(raw: dict, dimension: int) -> None:
+    sections = S.SECTIONS_0D if dimension == 0 else S.SECTIONS_1D
+    for name in raw:
+        if name not in sections and name in S.SECTIONS_0D + S.SECTIONS_1D:
+            raise CaseError(name, f"table [{name}] is not used with case.dimension = "
+                            f"{dimension}")
+    S.check_no_unknown("", raw, sections)
 
 
 def validate_physics(table: dict, ctx: dict) -> dict:

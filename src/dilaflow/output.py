@@ -47,6 +47,13 @@ VARIABLES: dict[str, Var] = {
     "solid_volume": Var("solid volume (integral of phi h_m)", ("m", "m2", "m3")),
     "fluid_volume": Var("fluid volume (integral of (1 - phi) h_m + h_f)",
                         ("m", "m2", "m3")),
+    "v_surface": Var("surface velocity of the grains, 1.5 v (semi-parabolic profile)",
+                     "m s-1"),
+    "energy_dissipated": Var("energy dissipated since t = 0 (integral of -R)",
+                             ("J m-2", "J m-1", "J")),
+    "work_driving": Var("work of the downslope driving forces since t = 0",
+                        ("J m-2", "J m-1", "J")),
+    "stuck": Var("1 while the grains are at rest (stuck phase), else 0", "1"),
     # maxima over time, per cell
     "h_m_max": Var("maximum over time of h_m", "m"),
     "h_f_max": Var("maximum over time of h_f", "m"),
@@ -118,12 +125,18 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
     path = check_writable(path)
     ds = annotate(ds.copy())
     ds.attrs = netcdf_safe_attrs(ds.attrs)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
     os.close(fd)
     try:
         _to_netcdf(ds, tmp)
         fsync_file(tmp)
         os.replace(tmp, path)
+    except OSError as exc:
+        Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"{path}: cannot write ({exc.strerror or exc})") from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
