@@ -83,13 +83,24 @@ def test_2d_cases_are_refused_as_not_available(tmp_path, capsys):
     assert "case.dimension = 2: 2D cases are not available yet" in capsys.readouterr().err
 
 
-def test_solver_crash_leaves_no_output_file(tmp_path, monkeypatch):
+def test_unexpected_crash_propagates_and_leaves_no_output_file(tmp_path, monkeypatch):
     def crash(*args):
-        raise RuntimeError("solver blew up")
+        raise ZeroDivisionError("a bug")
     monkeypatch.setattr(api, "solve", crash)
     path = write_case(tmp_path, valid(0))
-    with pytest.raises(RuntimeError, match="blew up"):
+    with pytest.raises(ZeroDivisionError, match="a bug"):
         main(["run", str(path), "-o", str(tmp_path / "out.nc"), "--quiet"])
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
+
+
+def test_solver_failure_is_one_line_exit_1_and_no_output(tmp_path, monkeypatch, capsys):
+    def stop(*args):
+        raise RuntimeError("the upper fluid layer is exhausted at t = 3 s")
+    monkeypatch.setattr(api, "solve", stop)
+    path = write_case(tmp_path, valid(0))
+    assert main(["run", str(path), "-o", str(tmp_path / "out.nc"), "--quiet"]) == 1
+    assert capsys.readouterr().err == ("error: run failed: the upper fluid layer is exhausted "
+                                       "at t = 3 s (no output written)\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
 
 

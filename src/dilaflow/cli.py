@@ -2,17 +2,20 @@
 
 Each subcommand is one ``add_<name>(subparsers)`` function that declares its arguments and
 its handler; :data:`SUBCOMMANDS` lists them. Handlers raise :class:`DilaflowError` for
-anything the user can fix: :func:`main` prints it as one line ``error: ...`` and returns 2.
+anything the user can fix: :func:`main` prints it as one line ``error: ...`` and returns 2
+(1 for a valid run the solver cannot finish, :class:`SolverError`).
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from . import __version__
-from .errors import DilaflowError
+from .errors import DilaflowError, SolverError
 
+EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
 
 
@@ -44,12 +47,24 @@ def cmd_run(args) -> int:
     if case.numerics.checkpoint_interval > 0:
         checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.nc")),
                                     case.numerics.checkpoint_interval)
-    ds = api.run(case, progress=not args.quiet, checkpoint=checkpoint, restart=args.restart)
+    ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
+                                  checkpoint=checkpoint, restart=args.restart)
     api.write(ds, out)
     if not args.quiet:
         print(f"wrote {out} ({ds.sizes.get('time', 0)} output times, "
               f"{len(ds.data_vars)} variables)")
     return 0
+
+
+def solve_reporting_failures(run, case, **kwargs):
+    """A solver's RuntimeError (its deliberate "cannot go on") becomes a SolverError;
+    set DILAFLOW_DEBUG=1 to get the traceback instead."""
+    try:
+        return run(case, **kwargs)
+    except RuntimeError as exc:
+        if type(exc) is not RuntimeError or os.environ.get("DILAFLOW_DEBUG"):
+            raise
+        raise SolverError(f"run failed: {exc} (no output written)") from exc
 
 
 # ------------------------------------------------------------------------- check
@@ -138,6 +153,9 @@ def main(argv=None) -> int:
         return EXIT_USAGE
     try:
         return args.handler(args)
+    except SolverError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return EXIT_RUN_FAILED
     except DilaflowError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE

@@ -42,6 +42,10 @@ class OutputError(DilaflowError):
     """An output file cannot be written or read back."""
 
 
+class SolverError(DilaflowError, RuntimeError):
+    """A valid run that cannot go on (integration failure, exhausted layer): exit status 1."""
+
+
 class NotAvailableError(DilaflowError):
     """A feature the case asks for is not implemented yet."""
 
