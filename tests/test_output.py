@@ -1,4 +1,5 @@
 """Output metadata table, annotate, atomic NetCDF writer, reader errors."""
+import os
 import re
 from pathlib import Path
 
@@ -112,3 +113,10 @@ def test_os_errors_while_writing_become_one_line_output_errors(tmp_path, monkeyp
     with pytest.raises(OutputError, match=r"out.nc: cannot write \(Permission denied\)"):
         write_netcdf(dataset_0d(), tmp_path / "out.nc")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_written_file_has_the_umask_permissions_not_mkstemps_0600(tmp_path):
+    path = write_netcdf(dataset_0d(), tmp_path / "out.nc")
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask

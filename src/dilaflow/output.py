@@ -132,6 +132,7 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
     os.close(fd)
     try:
         _to_netcdf(ds, tmp)
+        os.chmod(tmp, default_file_mode())     # mkstemp makes 0600; use the usual umask
         fsync_file(tmp)
         os.replace(tmp, path)
     except OSError as exc:
@@ -142,6 +143,12 @@ def write_netcdf(ds: xr.Dataset, path) -> Path:
         raise
     fsync_dir(path.parent)
     return path
+
+
+def default_file_mode() -> int:
+    umask = os.umask(0)
+    os.umask(umask)
+    return 0o666 & ~umask
 
 
 def fsync_file(path) -> None:
