@@ -1,0 +1,221 @@
+"""1D finite-volume solver: transport (kernels/transport1d) + implicit source step
+(kernels/sources), split per time step (docs/numerics.md).
+
+    solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
+          progress=None, checkpoint=None, restart=None) -> xarray.Dataset
+
+Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
+variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)).
+"""
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+
+from .kernels import diagnostics1d as dg
+from .kernels.muscl1d import LIM_MC, LIM_MINMOD, new_work
+from .kernels.transport1d import euler_stage
+from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset, fingerprint,
+                          initial_state, load_checkpoint, new_record, save_checkpoint)
+
+NDIAG = 6
+MAX_HALVINGS = 8
+
+
+class HyperbolicityWarning(UserWarning):
+    """The fluid-over-mixture two-layer system has complex eigenvalues somewhere."""
+
+
+def load_source_step():
+    """The implicit source step (owned by kernels/sources.py)."""
+    from .kernels.sources import source_step
+    return source_step
+
+
+class _Stepper:
+    """Work arrays (allocated once) and one split time step."""
+
+    def __init__(self, P, grid, order, limiter, splitting):
+        self.P, self.g, self.order, self.splitting = P, grid, order, splitting
+        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        N = grid.N
+        self.W, self.Rm, self.Rp = new_work(N)
+        self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
+        self.S = np.zeros(6)
+        self.U1, self.U2, self.Ub = np.zeros((6, N)), np.zeros((6, N)), np.zeros((6, N))
+        self.source = load_source_step()
+
+    def _stage(self, U, U0, Uout, c0, c1, dt, rest):
+        g = self.g
+        g.fill(U)
+        return euler_stage(U, U0, Uout, c0, c1, dt, g.dx, g.bt, self.W, self.Rm, self.Rp,
+                           self.FL, self.FR, self.S, rest, NG, self.order, self.lim, self.P)
+
+    def transport(self, U, dt, rest):
+        """SSP-RK2 (Heun) or forward Euler on the interior of U, in place."""
+        self.g.fill(U, rest)
+        if self.order == 1:
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
+        else:
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
+            self._stage(self.U1, U, self.U1, 0.5, 0.5, dt, rest)
+        U[:, NG:-NG] = self.U1[:, NG:-NG]
+
+    def sources(self, U, dt, diag, rest):
+        self.g.fill(U, rest)
+        self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
+
+    def step(self, U, dt, diag, rest, tol):
+        """One split step; halves dt (from the same state) if positivity was lost.
+        Returns the dt actually used."""
+        np.copyto(self.Ub, U)
+        for _ in range(MAX_HALVINGS):
+            if self.splitting == "strang":
+                self.sources(U, 0.5 * dt, diag, rest)
+            self.transport(U, dt, rest)
+            if dg.clean_up(U, NG, self.P.h_dry, tol) >= 0.0:
+                self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
+                if dg.clean_up(U, NG, self.P.h_dry, tol) >= 0.0:
+                    return dt
+            np.copyto(U, self.Ub)
+            dt *= 0.5
+        raise FloatingPointError("positivity lost even after halving the time step "
+                                 f"{MAX_HALVINGS} times")
+
+
+def _initial_diag(stepper, U):
+    """diag of the initial state: a zero-length source step on a copy."""
+    diag = np.zeros((NDIAG, stepper.g.N))
+    rest = np.zeros(stepper.g.N, dtype=np.int8)
+    stepper.sources(U.copy(), 0.0, diag, rest)
+    return diag
+
+
+def _initial_rest(U, h_dry):
+    """Grains at rest at t = 0 where v == 0 (the source step updates it every step)."""
+    m = U[0] + U[1]
+    return ((U[3] == 0.0) & (m > h_dry)).astype(np.int8)
+
+
+class _Run:
+    """The time loop on one run record."""
+
+    def __init__(self, P, grid, stepper, rec, times, t_end, cfl, progress, checkpoint):
+        self.P, self.g, self.st, self.rec = P, grid, stepper, rec
+        self.times, self.t_end, self.cfl = np.asarray(times, float), float(t_end), cfl
+        self.progress, self.ckpt = progress, checkpoint
+        self.tol, self.h_thr = float(rec["tol"]), float(rec["h_thr"])
+        self.prim = np.zeros((6, grid.nx))
+
+    def record_output(self):
+        rec, k, g = self.rec, int(self.rec["out_idx"]), self.g
+        U, diag = rec["U"], rec["diag"]
+        dg.primitive_rows(U, NG, self.P.h_dry, self.prim)
+        for j, name in enumerate(FIELD_NAMES):
+            rec["fields"][k, j] = (self.prim[j] if j < 6
+                                   else diag[DIAG_ROWS[name], NG:-NG])
+        rec["series"][k] = dg.integrals(U, g.b, g.xg, diag, NG, g.dx, self.P)
+        rec["out_idx"] = np.int64(k + 1)
+
+    def update_maxima(self):
+        rec = self.rec
+        mx = rec["maxima"]
+        dg.update_maxima(rec["U"], rec["diag"], float(rec["t"]), NG, self.h_thr, self.P,
+                         mx[0], mx[1], mx[2], mx[3], mx[4], mx[5])
+
+    def check_hyperbolicity(self):
+        count, worst, val = dg.hyperbolicity_check(self.rec["U"], NG, self.P)
+        if count == 0:
+            return
+        hyp, t = self.rec["hyp"], float(self.rec["t"])
+        if hyp[0] == 0:
+            hyp[1], hyp[2] = t, self.g.xg[worst]
+            warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, x = "
+                          f"{self.g.xg[worst]:.6g} m ({count} cells; |v - u_f|/sqrt(g' "
+                          f"(h_m + h_f)) = {val:.3g}); no damping is added",
+                          HyperbolicityWarning, stacklevel=4)
+        hyp[0] += 1
+        hyp[3] = max(hyp[3], val)
+
+    def next_dt(self, target):
+        s = dg.wave_speed_bound(self.rec["U"], NG, self.P)
+        dt = target - float(self.rec["t"])
+        return dt if s <= 0.0 else min(dt, self.cfl * self.g.dx / s)
+
+    def advance(self, target):
+        rec = self.rec
+        while float(rec["t"]) < target:
+            t = float(rec["t"])
+            dt = self.next_dt(target)
+            used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], self.tol)
+            rec["t"] = np.float64(target if used == target - t else t + used)
+            rec["nstep"] += 1
+            bad = dg.is_finite(rec["U"], NG)
+            if bad >= 0:
+                raise FloatingPointError(f"non-finite state at t = {float(rec['t']):.6g} s, "
+                                         f"x = {self.g.xg[bad]:.6g} m")
+            self.update_maxima()
+            self.check_hyperbolicity()
+            self.maybe_checkpoint()
+            if self.progress is not None and rec["nstep"] % 50 == 0:
+                self.progress(float(rec["t"]))
+
+    def maybe_checkpoint(self):
+        if self.ckpt is None:
+            return
+        path, interval, fp = self.ckpt
+        rec = self.rec
+        if float(rec["t"]) >= float(rec["next_ckpt"]):
+            while float(rec["next_ckpt"]) <= float(rec["t"]):
+                rec["next_ckpt"] = np.float64(float(rec["next_ckpt"]) + interval)
+            save_checkpoint(path, rec, fp)
+
+    def run(self):
+        rec = self.rec
+        while int(rec["out_idx"]) < self.times.size:
+            target = self.times[int(rec["out_idx"])]
+            self.advance(target)
+            self.record_output()
+        self.advance(self.t_end)
+        if self.progress is not None:
+            self.progress(float(rec["t"]))
+
+
+def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
+          progress=None, checkpoint=None, restart=None, limiter="minmod", splitting="lie"):
+    """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
+        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
+                         f"{splitting!r} ('lie'|'strang')")
+    grid = Grid(P, x, b, bc)
+    stepper = _Stepper(P, grid, order, limiter, splitting)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting)
+    if restart is not None:
+        rec = load_checkpoint(restart, fp)
+    else:
+        U = initial_state(grid, fields)
+        grid.fill(U)
+        ck_int = float(checkpoint[1]) if checkpoint else np.inf
+        rec = new_record(U, _initial_rest(U, P.h_dry), _initial_diag(stepper, U),
+                         len(times), grid.nx, ck_int)
+        rec["tol"] = np.float64(1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry))
+        rec["h_thr"] = np.float64(max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))))
+    ck = None
+    if checkpoint is not None and float(checkpoint[1]) > 0.0:
+        ck = (checkpoint[0], float(checkpoint[1]), fp)
+    run = _Run(P, grid, stepper, rec, times, t_end, cfl, progress, ck)
+    if restart is None:
+        run.update_maxima()
+    run.run()
+    return build_dataset(rec, grid, times, _attrs(rec, run, order, cfl, limiter, splitting))
+
+
+def _attrs(rec, run, order, cfl, limiter, splitting):
+    hyp = rec["hyp"]
+    return {"solver": "dilaflow.solver1d", "order": int(order), "cfl": float(cfl),
+            "limiter": limiter, "splitting": splitting, "n_steps": int(rec["nstep"]),
+            "arrival_threshold": run.h_thr, "hyperbolicity_lost_steps": int(hyp[0]),
+            "hyperbolicity_first_time": float(hyp[1]),
+            "hyperbolicity_first_x": float(hyp[2]),
+            "hyperbolicity_worst_ratio": float(hyp[3])}

@@ -1,0 +1,149 @@
+"""Grid set-up, run record, checkpoints and the output dataset of the 1D solver.
+
+Everything that must survive a restart lives in one dict of numpy arrays (``RunRecord``), so
+a checkpoint is ``np.savez`` of that dict and a restart continues bit-identically.
+"""
+from __future__ import annotations
+
+import math
+import os
+import tempfile
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+from .kernels.bc1d import BC_CODES, fill_scalar, fill_state
+from .output import annotate
+
+NG = 2
+FIELD_NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "Phi",
+               "tan_delta_eff")
+SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
+MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
+             "arrival_time")
+DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
+
+
+class Grid:
+    """Uniform grid with NG ghost cells per side; bt = b - x tan(theta) (the bed that carries
+    the downslope gravity), ghosts filled by the boundary conditions (docs/numerics.md §6)."""
+
+    def __init__(self, P, x, b, bc):
+        x = np.asarray(x, dtype=float)
+        if x.ndim != 1 or x.size < 4:
+            raise ValueError(f"x: need a 1D array of at least 4 cell centres, got {x.shape}")
+        dx = np.diff(x)
+        if not np.allclose(dx, dx[0], rtol=1e-9, atol=0.0) or dx[0] <= 0.0:
+            raise ValueError("x: cell centres must be uniform and increasing")
+        self.nx, self.dx, self.x = x.size, float(dx[0]), x
+        self.N = self.nx + 2 * NG
+        self.bc = tuple(bc)
+        codes = [BC_CODES.get(s) for s in self.bc]
+        if None in codes or (("periodic" in self.bc) and self.bc[0] != self.bc[1]):
+            raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic' "
+                             "(periodic on both sides)")
+        self.bcL, self.bcR = codes
+        self.xg = x[0] + self.dx * (np.arange(self.N) - NG)
+        self.b = self._ghosted(np.asarray(b, dtype=float))
+        self.bt = self._bed_tilde(P)
+
+    def _ghosted(self, a):
+        out = np.zeros(self.N)
+        out[NG:-NG] = a
+        fill_scalar(out, NG, self.bcL, self.bcR)
+        return out
+
+    def _bed_tilde(self, P):
+        """Wall: mirror of b~ (a lake at rest is mirrored exactly); outflow, periodic: the
+        ghost's b minus x_ghost tan(theta) (the plane continues)."""
+        bt = self.b - self.xg * math.tan(P.theta)
+        mirror = self._ghosted(bt[NG:-NG])
+        for side, code in ((slice(0, NG), self.bcL), (slice(-NG, None), self.bcR)):
+            if code == BC_CODES["wall"]:
+                bt[side] = mirror[side]
+        return bt
+
+    def fill(self, U, rest=None):
+        fill_state(U, NG, self.bcL, self.bcR)
+        if rest is not None:
+            fill_scalar(rest, NG, self.bcL, self.bcR)
+
+
+def initial_state(grid, fields):
+    """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
+    f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), (grid.nx,))
+         for k in ("phi", "h_m", "h_f", "v", "u", "u_f")}
+    if np.any(f["h_m"] < 0) or np.any(f["h_f"] < 0):
+        raise ValueError("fields: h_m and h_f must be >= 0")
+    wet = f["h_m"] > 0
+    if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
+        raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
+    m = f["phi"] * f["h_m"]
+    n = f["h_m"] - m
+    U = np.zeros((6, grid.N))
+    U[:, NG:-NG] = [m, n, f["h_f"], m * f["v"], n * f["u"], f["h_f"] * f["u_f"]]
+    return U
+
+
+def new_record(U, rest, diag, ntimes, nx, next_ckpt):
+    """Everything a restart needs, as numpy arrays."""
+    maxima = np.zeros((len(MAX_NAMES), nx))
+    maxima[3] = -np.inf
+    maxima[4] = np.inf
+    maxima[5] = np.nan
+    return {"U": U, "rest": rest, "diag": diag, "t": np.float64(0.0), "nstep": np.int64(0),
+            "out_idx": np.int64(0),
+            "fields": np.full((ntimes, len(FIELD_NAMES), nx), np.nan),
+            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
+            "next_ckpt": np.float64(next_ckpt),
+            "hyp": np.array([0.0, np.nan, np.nan, 0.0])}   # steps, first t, first x, worst
+
+
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting):
+    """Settings a restart must share with the run that wrote the checkpoint."""
+    nums = [grid.nx, grid.dx, grid.x[0], t_end, cfl, order, grid.bcL, grid.bcR]
+    nums += [float(v) for v in P] + list(np.asarray(times, float))
+    return np.array(nums, dtype=float), f"{limiter}|{splitting}"
+
+
+def save_checkpoint(path, rec, fp):
+    """np.savez to a temporary file next to ``path``, then os.replace (atomic)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            np.savez(fh, fp_num=fp[0], fp_str=np.array(fp[1]), **rec)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def load_checkpoint(path, fp):
+    """The run record stored in ``path``; ValueError if it was written with other settings."""
+    with np.load(path) as z:
+        if (z["fp_num"].shape != fp[0].shape or not np.array_equal(z["fp_num"], fp[0])
+                or str(z["fp_str"]) != fp[1]):
+            raise ValueError(f"restart={path}: checkpoint written with different settings "
+                             "(grid, times, cfl, order, bc, limiter, splitting or params)")
+        rec = {k: z[k].copy() for k in z.files if not k.startswith("fp_")}
+    for k in ("t", "next_ckpt", "tol", "h_thr"):
+        rec[k] = np.float64(rec[k])
+    for k in ("nstep", "out_idx"):
+        rec[k] = np.int64(rec[k])
+    return rec
+
+
+def build_dataset(rec, grid, times, attrs):
+    """xarray.Dataset with the names of docs/architecture.md (metadata from output.py)."""
+    coords = {"time": np.asarray(times, float), "x": grid.x}
+    data = {name: (("time", "x"), rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
+    data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
+    mx = rec["maxima"].copy()
+    mx[3:5][~np.isfinite(mx[3:5])] = np.nan
+    data.update({name: ("x", mx[k]) for k, name in enumerate(MAX_NAMES)})
+    data["b"] = ("x", grid.b[NG:-NG].copy())
+    ds = xr.Dataset(data, coords=coords, attrs=attrs)
+    return annotate(ds)
