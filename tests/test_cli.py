@@ -76,6 +76,32 @@ def test_run_to_a_missing_directory_fails_before_solving(tmp_path, capsys, monke
     assert not out.parent.exists()
 
 
+def test_restart_needs_an_existing_checkpoint_of_a_1d_run(tmp_path, capsys, monkeypatch):
+    monkeypatch.setattr(api, "solve", lambda *a: pytest.fail("solver must not start"))
+    out = str(tmp_path / "o.nc")
+    assert main(["run", str(write_case(tmp_path, valid(0))), "-o", out, "--restart", "c"]) == 2
+    assert main(["run", str(write_case(tmp_path, valid(1), "d.toml")), "-o", out,
+                 "--restart", str(tmp_path / "none.npz")]) == 2
+    err = capsys.readouterr().err.splitlines()
+    assert err == ["error: --restart c: checkpoints exist for 1D runs only",
+                   f"error: --restart {tmp_path / 'none.npz'}: no such checkpoint file"]
+
+
+def test_checkpoint_interval_gives_the_solver_a_checkpoint_next_to_the_output(tmp_path,
+                                                                               monkeypatch):
+    seen = {}
+
+    def solve(case, progress, checkpoint, restart):
+        seen.update(checkpoint=checkpoint)
+        raise ZeroDivisionError("stop here")
+    monkeypatch.setattr(api, "solve", solve)
+    out = tmp_path / "dam.nc"
+    with pytest.raises(ZeroDivisionError):
+        main(["run", str(write_case(tmp_path, valid(1))), "-o", str(out), "-q",
+              "--set", "output.checkpoint_interval=0.25"])
+    assert seen["checkpoint"] == (str(tmp_path / "dam.checkpoint.npz"), 0.25)
+
+
 def test_2d_cases_are_refused_as_not_available(tmp_path, capsys):
     case = valid(0)
     case["case"]["dimension"] = 2

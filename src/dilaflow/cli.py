@@ -43,9 +43,10 @@ def cmd_run(args) -> int:
     from .output import check_writable
     case = api.load_case(args.case, args.set)
     out = check_writable(args.output or case.output_path or f"{case.name}.nc")
+    check_restart(args.restart, case.dimension)
     checkpoint = None
     if case.numerics.checkpoint_interval > 0:
-        checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.nc")),
+        checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.npz")),
                                     case.numerics.checkpoint_interval)
     ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
                                   checkpoint=checkpoint, restart=args.restart)
@@ -54,6 +55,15 @@ def cmd_run(args) -> int:
         print(f"wrote {out} ({ds.sizes.get('time', 0)} output times, "
               f"{len(ds.data_vars)} variables)")
     return 0
+
+
+def check_restart(restart, dimension: int) -> None:
+    if restart is None:
+        return
+    if dimension == 0:
+        raise DilaflowError(f"--restart {restart}: checkpoints exist for 1D runs only")
+    if not Path(restart).is_file():
+        raise DilaflowError(f"--restart {restart}: no such checkpoint file")
 
 
 def solve_reporting_failures(run, case, **kwargs):
