@@ -99,3 +99,129 @@ def test_report_table_and_atomic_write(tmp_path):
     assert fmt(True) == "yes"
     with pytest.raises(ValueError):
         md_table(["a"], [[1, 2]])
+
+
+# --------------------------------------------------------------------------- cases (--quick)
+import importlib.util  # noqa: E402
+
+from dilaflow.validation import constants as C  # noqa: E402
+from dilaflow.validation import calibrate as CAL  # noqa: E402
+from dilaflow.validation import cli as VCLI  # noqa: E402
+
+HAVE_1D = importlib.util.find_spec("dilaflow.solver1d") is not None
+TOL_CAL_OBJECTIVE = 0.55     # docs/validation.md: each calibration layer's objective <= 0.55
+TOL_CAL_DELAY = (0.8, 1.25)  # and its delay ratio model/data within this band
+
+
+@pytest.fixture(scope="module")
+def quick(tmp_path_factory):
+    """One `validate --quick` run shared by the case tests (Pailha 0D + Rondon 1D)."""
+    from dilaflow.validation.runner import validate
+    out = tmp_path_factory.mktemp("validation")
+    res = validate(out, quick=True, log=lambda *a: None)
+    return out, res
+
+
+def test_quick_report_files(quick):
+    out, res = quick
+    text = (out / "report.md").read_text()
+    assert "## Headline" in text and "calibrated on" in text
+    for r in res["pailha"]:
+        assert (out / "figures" / r["figure"]).stat().st_size > 10_000
+        assert r["role"] in text
+    assert len(list((out / "netcdf").glob("pailha_*.nc"))) == 5
+    if not HAVE_1D:
+        assert "the 1D solver is not available" in text
+
+
+def test_pailha_peak_sign_of_p_e_matches_data(quick):
+    for r in quick[1]["pailha"]:
+        assert np.sign(r["peak_p_model"]) == np.sign(r["peak_p_data"]), r["phi0"]
+
+
+def test_pailha_early_sign_matches_except_the_documented_miss(quick):
+    """Early (first 10 % of the record) sign of p_e: all but 0.571, whose short positive
+    phase (+0.4..+0.9 Pa for 20 s) the model misses; the report must say MISSED."""
+    out, res = quick
+    for r in res["pailha"]:
+        if abs(r["phi0"] - 0.571) < 1e-6:
+            assert r["sign_data"] == 1
+            assert "MISSED" in (out / "report.md").read_text().split("| 0.571 |")[1]
+        else:
+            assert r["sign_model"] == r["sign_data"], r["phi0"]
+
+
+def test_pailha_calibrated_layers_within_stated_error(quick):
+    cal = [r for r in quick[1]["pailha"] if r["role"] == "calibration"]
+    assert [r["phi0"] for r in cal] == C.load()["calibration"]["phi0"]
+    for r in cal:
+        assert r["objective"] <= TOL_CAL_OBJECTIVE, r
+        assert TOL_CAL_DELAY[0] <= r["delay_ratio"] <= TOL_CAL_DELAY[1], r
+
+
+def test_pailha_delay_grows_with_phi0_like_the_data(quick):
+    rows = quick[1]["pailha"]
+    dm = [r["delay_model"] for r in rows]
+    dd = [r["delay_data"] for r in rows]
+    assert all(b > a for a, b in zip(dd[1:], dd[2:]))          # data: 0.571 < ... < 0.592
+    assert all(b > a for a, b in zip(dm[1:], dm[2:]))          # model: same order
+    assert dm[-1] > 100.0 * dm[0]                               # steep growth (data: ~570x)
+
+
+def test_calibration_reproduces_the_stored_objective():
+    table = C.load()
+    cal = table["calibration"]
+    x = CAL._to_x({k: table["constants"][k] for k in C.CALIBRATED})
+    assert CAL.cost(x, cal["phi0"]) == pytest.approx(cal["objective_value"], rel=1e-3)
+    assert cal["objective_value"] < cal["objective_start"]
+
+
+def test_constants_are_validated(tmp_path):
+    table = C.load()
+    table["constants"]["phi_stat"] = 1.5
+    with pytest.raises(ValueError, match="constants.phi_stat"):
+        C.check(table)
+    table = C.load()
+    table["model"]["closure"] = "Z"
+    with pytest.raises(ValueError, match="model.closure"):
+        C.dump(table, tmp_path / "c.toml")
+    assert not (tmp_path / "c.toml").exists()
+
+
+def test_validate_cli_refuses_a_file_as_output(tmp_path, capsys):
+    f = tmp_path / "file"
+    f.write_text("x")
+    assert VCLI.main(["-o", str(f), "--pailha-only", "-q"]) == 2
+    assert "must be a folder" in capsys.readouterr().err
+
+
+def test_main_cli_has_validate():
+    from dilaflow.cli import build_parser
+    args = build_parser().parse_args(["validate", "--quick", "-o", "x"])
+    assert args.quick and args.output == "x" and args.handler is VCLI.run
+
+
+need_1d = pytest.mark.skipif(not HAVE_1D, reason="dilaflow.solver1d not available yet")
+
+
+@need_1d
+def test_rondon_loose_runs_farther_than_dense(quick):
+    rows = {r["kind"]: r for r in quick[1]["rondon"]}
+    ratio = rows["loose"]["runout_model"] / rows["dense"]["runout_model"]
+    assert 1.8 <= ratio <= 3.0, ratio
+
+
+@need_1d
+def test_rondon_early_excess_pressure_signs(quick):
+    rows = {r["kind"]: r for r in quick[1]["rondon"]}
+    assert rows["loose"]["early_p_mean"] > 0.0 and rows["loose"]["early_p_max"] > 0.0
+    assert rows["dense"]["early_p_mean"] < 0.0 and rows["dense"]["early_p_min"] < 0.0
+
+
+@need_1d
+def test_rondon_report_and_figures(quick):
+    out, res = quick
+    for r in res["rondon"]:
+        assert (out / "figures" / r["figure"]).stat().st_size > 10_000
+        assert (out / "netcdf" / f"rondon_{r['kind']}.nc").is_file()
+    assert "Runout ratio loose/dense" in (out / "report.md").read_text()

@@ -86,6 +86,7 @@ def calibrate(phis=CAL_PHI0, maxfev: int = 300, verbose: bool = True) -> dict:
     best = _to_consts(res.x)
     tag = ", ".join(f"{p:.3f}" for p in phis)
     info = dict(case=f"pailha2008 phi0 = {tag} (velocity and pressure series)",
+                phi0=list(phis),
                 objective="sum over the calibration layers of "
                           "RMS(v_surface)/max(v_data) + RMS(p_e_base)/max|p_data|",
                 method=f"scipy.optimize.minimize Nelder-Mead, maxfev = {maxfev}, "

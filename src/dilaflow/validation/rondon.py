@@ -1,0 +1,159 @@
+"""Granular column collapse in a viscous fluid, Rondon, Pouliquen & Aussillous (2011): 1D.
+
+Setup (data README): glass beads d = 225 um, rho_s = 2500; fluid rho_f = 1010,
+nu = 1.2e-5 (eta_f = 0.0121 Pa s); column of length L0 = 6 cm against the back wall x = 0,
+loose H0 = 4.8 cm, phi0 = 0.55; dense H0 = 4.2 cm, phi0 = 0.60; horizontal bed.
+Choices stated in the report (not in the data): the free surface of the fluid at
+ETA0 = 0.20 m (about 4 H0, "several times H0"), a closed tank of length X_MAX (walls both
+sides), pressure probe at X_PROBE under the column, front = last x with h_m > FRONT_H,
+k = b_visc eta_f / H0 (the rate-friction slope of the calibration with h = H0).
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..params import make_params
+from . import data as D
+from . import metrics as M
+
+ETA0 = 0.20          # m, free-surface level of the fluid above the bed
+X_MAX = 0.40         # m, tank length in the model (loose runout 0.21 m)
+X_PROBE = 0.03       # m, where the basal excess pressure is read (middle of the column)
+FRONT_H = 1e-3       # m, front = last x where h_m > FRONT_H
+EARLY_T = 3.0        # s, "first seconds" for the sign of p_e_base
+T_END = dict(loose=30.0, dense=60.0)
+T_END_QUICK = dict(loose=6.0, dense=12.0)
+NX = 400             # full resolution: dx = 1 mm
+NX_QUICK = 100       # --quick: dx = 4 mm
+
+
+def params(kind: str, consts: dict, *, setup=D.RONDON_SETUP):
+    """Params of the Rondon case ``kind`` with the calibrated constants held fixed."""
+    c, m = consts["constants"], consts["model"]
+    H0 = D.RONDON_CASES[kind]["H0"]
+    return make_params(rho_s=setup["rho_s"], rho_f=setup["rho_f"], g=9.81,
+                       theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
+                       K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
+                       closure=m["closure"], pressure_model=m["pressure_model"],
+                       simplified=m["velocity_model"] == "simplified",
+                       d=setup["d"], kc=c["kc"], k_visc=c["b_visc"] * setup["eta_f"] / H0,
+                       delta_c=setup["d"], h_dry=1e-6)
+
+
+def initial_fields(kind: str, nx: int):
+    """Cell centres, flat bed and the initial fields: column [0, L0) x [0, H0] at phi0."""
+    case = D.RONDON_CASES[kind]
+    dx = X_MAX / nx
+    x = (np.arange(nx) + 0.5) * dx
+    col = x < D.RONDON_SETUP["L0"]
+    h_m = np.where(col, case["H0"], 0.0)
+    zero = np.zeros(nx)
+    fields = dict(phi=np.full(nx, case["phi0"]), h_m=h_m, h_f=ETA0 - h_m,
+                  v=zero.copy(), u=zero.copy(), u_f=zero.copy())
+    return x, np.zeros(nx), fields
+
+
+def output_times(kind: str, t_end: float) -> np.ndarray:
+    """Every 0.1 s, plus the profile times of the data (within t_end)."""
+    base = np.round(np.arange(0.0, t_end + 1e-9, 0.1), 10)
+    snaps = [p.time for p in D.rondon_profiles(kind) if p.time <= t_end]
+    return np.unique(np.concatenate([base, snaps, [t_end]]))
+
+
+def run(kind: str, consts: dict, *, quick: bool = False, progress=None):
+    """The 1D solution of one Rondon case (solver1d contract, docs/architecture.md)."""
+    from .. import solver1d
+    nx = NX_QUICK if quick else NX
+    t_end = (T_END_QUICK if quick else T_END)[kind]
+    x, b, fields = initial_fields(kind, nx)
+    ds = solver1d.solve(params(kind, consts), x, b, fields, bc=("wall", "wall"),
+                        t_end=t_end, times=output_times(kind, t_end), cfl=0.45, order=2,
+                        progress=progress)
+    ds.attrs.update(case=f"rondon2011_{kind}", nx=nx, eta0=ETA0, x_probe=X_PROBE)
+    return ds
+
+
+def model_front(ds) -> tuple[np.ndarray, np.ndarray]:
+    """(t, front position) of the model, m."""
+    x = ds.x.values
+    h = ds.h_m.values
+    return ds.time.values, np.array([M.front_position(x, hk, FRONT_H) for hk in h])
+
+
+def model_probe(ds) -> tuple[np.ndarray, np.ndarray]:
+    """(t, p_e_base at X_PROBE), Pa."""
+    return ds.time.values, ds.p_e_base.sel(x=X_PROBE, method="nearest").values
+
+
+def _nearest(ds, t):
+    i = int(np.argmin(np.abs(ds.time.values - t)))
+    return i, float(ds.time.values[i])
+
+
+def compare(kind: str, ds) -> dict:
+    """Front, runout, profiles and pressure metrics of one case."""
+    L0 = D.RONDON_SETUP["L0"]
+    fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
+    tm, xf = model_front(ds)
+    tp, pm = model_probe(ds)
+    t_last = float(fd.x[-1])
+    xf_last_model = float(np.interp(t_last, tm, xf)) if t_last <= tm[-1] else math.nan
+    run_d, run_m = float(fd.y[-1]) - L0, float(xf[-1]) - L0
+    t_dp, p_dp = M.signed_peak(pd.x, pd.y)
+    t_mp, p_mp = M.signed_peak(tp, pm)
+    early = tp <= EARLY_T
+    prof = {}
+    for p in D.rondon_profiles(kind):
+        if p.time <= tm[-1] + 1e-9:
+            i, _ = _nearest(ds, p.time)
+            prof[p.time] = M.profile_rms(p.x, p.y, ds.x.values, ds.h_m.values[i])
+    return dict(
+        kind=kind, t_end=float(tm[-1]), nx=int(ds.x.size),
+        front_rms=M.rms_error(fd.x, fd.y, tm, xf),
+        front_last_data=float(fd.y[-1]), front_last_model=xf_last_model, t_front_last=t_last,
+        front_last_err=xf_last_model - float(fd.y[-1]),
+        front_last_err_pct=M.rel_error(xf_last_model, float(fd.y[-1])),
+        runout_data=run_d, runout_model=run_m, runout_err=run_m - run_d,
+        runout_err_pct=M.rel_error(run_m, run_d),
+        peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
+        peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
+        rms_p=M.rms_error(pd.x, pd.y, tp, pm),
+        early_p_mean=float(np.mean(pm[early])) if early.any() else math.nan,
+        early_p_min=float(np.min(pm[early])) if early.any() else math.nan,
+        early_p_max=float(np.max(pm[early])) if early.any() else math.nan,
+        profile_rms=prof,
+    )
+
+
+def figure(kind: str, ds, path):
+    """Front, free-surface profiles and basal excess pressure: data points over model lines."""
+    from .report import new_figure, save_figure
+    fig, ax = new_figure(1, 3, width=14.0, height=4.0)
+    fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
+    tm, xf = model_front(ds)
+    ax[0, 0].plot(fd.x, fd.y * 100, "o", ms=4, label="Rondon et al. 2011")
+    ax[0, 0].plot(tm, xf * 100, "-", label=f"dilaflow 1D (h_m > {FRONT_H * 1e3:g} mm)")
+    ax[0, 0].set(xlabel="t (s)", ylabel="front position (cm)", xlim=(0, max(fd.x[-1], 1) * 1.3))
+    ax[0, 0].legend(fontsize=8)
+    for k, p in enumerate(D.rondon_profiles(kind)):
+        if p.time > tm[-1] + 1e-9:
+            continue
+        col = f"C{k}"
+        i, ti = _nearest(ds, p.time)
+        ax[0, 1].plot(p.x * 100, p.y * 100, "o", ms=3, color=col)
+        ax[0, 1].plot(ds.x.values * 100, ds.h_m.values[i] * 100, "-", color=col,
+                      label=f"t = {ti:g} s")
+    ax[0, 1].plot(ds.x.values * 100, ds.h_m.values[0] * 100, "k:", lw=1, label="t = 0")
+    ax[0, 1].set(xlabel="x (cm)", ylabel="h_m (cm)", xlim=(0, 30))
+    ax[0, 1].legend(fontsize=7)
+    tp, pm = model_probe(ds)
+    ax[0, 2].plot(pd.x, pd.y, "o", ms=4, label="data")
+    ax[0, 2].plot(tp, pm, "-", label=f"model, x = {X_PROBE * 100:g} cm")
+    ax[0, 2].axhline(0.0, color="k", lw=0.5)
+    ax[0, 2].set(xlabel="t (s)", ylabel="basal excess pore pressure (Pa)")
+    ax[0, 2].legend(fontsize=8)
+    fig.suptitle(f"Rondon 2011 {kind} column (prediction)")
+    fig.tight_layout()
+    return save_figure(fig, path)
