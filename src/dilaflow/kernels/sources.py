@@ -1,0 +1,258 @@
+"""The implicit source step of the 1D solver (docs/sources.md, "Source step").
+
+    source_step(U, b, dx, dt, ng, P, diag, rest) -> number of fluid-limited cells
+
+U (6, N): rows m = phi h_m, n = (1 - phi) h_m, h_f, m v, n u, h_f u_f; ghosts filled by the
+transport step. Updated in place on the interior [ng, N - ng). Everything except the
+transport part (mass fluxes m v, n v, h_f u_f; momentum fluxes; hydrostatic/bed terms and
+downslope gravity) happens here, in this order:
+
+  1. closure at the input state: q = (1 - phi)(u - v), A = q d_x b, divq = d_x q (centred),
+     physics.closure_state -> Phi, pressures; T = coulomb_threshold; diag (input state).
+  2. stage A: implicit drag + Model (II) excess-pressure stresses for w = u - v, mixture
+     momentum unchanged (sources_coupling.relative_solve; SPD tridiagonal).
+  3. stage B: Coulomb friction (+ k_visc) jointly with the implicit drag (coulomb_stage).
+  4. dilatancy: implicit phi update (sources_dilatancy.dilatancy_update) with the new v,
+     limited by the available upper fluid.
+  5. pore flux G = n (u - v) (new velocities) at interfaces, limited so h_f >= 0, its
+     momentum G u (upwind) and the exchange rho_f V u_I (upwind) between pore and upper
+     fluid (sum of the fluid momenta changes only by the flux difference of G u).
+  6. write-back, dry cells, u_f of a vanishing upper layer, simplified-model merge.
+
+Scratch: one (NS, N) array and five nx arrays are allocated per call (no per-cell
+allocation); the cost is negligible next to the closure evaluations.
+"""
+import math
+
+import numpy as np
+from numba import njit
+
+from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
+from ..physics.energy import dissipation
+from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT, S_PHI0,
+                             S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_G, S_ALPHA,
+                             S_NF, S_DIVQ, S_AQ, EPS_PHASE, primitives, ghost_map)
+from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage
+from .sources_dilatancy import dilatancy_update
+
+DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
+NDIAG = 6
+
+
+@njit(cache=True)
+def _prepare(U, b, dx, ng, P, S, diag, srcL, srcR):
+    """Primitive rows of every cell, closure of the interior, Psi coefficients, diag."""
+    N = U.shape[1]
+    for j in range(N):
+        h, phi, v, u, uf = primitives(U, j, P)
+        S[S_H, j], S[S_PHI, j], S[S_V, j], S[S_U, j], S[S_UF, j] = h, phi, v, u, uf
+        S[S_Q, j] = (1.0 - phi) * (u - v)
+        S[S_G, j] = U[1, j] * (u - v)                          # G = n (u - v) = h_m q
+        S[S_BETA, j] = drag_beta(phi, P)
+        S[S_NF, j] = U[1, j] + (U[2, j] if P.simplified == 1 else 0.0)
+        sm = EPS_PHASE * h
+        S[S_ACT, j] = 1.0 if (h > P.h_dry and U[0, j] > sm and U[1, j] > sm) else 0.0
+    for i in range(ng, N - ng):
+        h, phi, v = S[S_H, i], S[S_PHI, i], S[S_V, i]
+        q = S[S_Q, i]
+        A = q * (b[i + 1] - b[i - 1]) / (2.0 * dx)
+        divq = (S[S_Q, i + 1] - S[S_Q, i - 1]) / (2.0 * dx)
+        S[S_AQ, i], S[S_DIVQ, i] = A, divq
+        Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
+        T = coulomb_threshold(tpsi, psb, P)
+        S[S_PHI0, i], S[S_T, i] = Phi, T
+        V = h * Phi + (S[S_G, i + 1] - S[S_G, i - 1]) / (2.0 * dx)
+        diag[DIAG_PHI, i] = Phi
+        diag[DIAG_PE_BASE, i] = peb
+        diag[DIAG_PS_BASE, i] = psb
+        diag[DIAG_TAN_DELTA_EFF, i] = tan_delta_eff(tpsi, P)
+        diag[DIAG_V, i] = V
+        diag[DIAG_R, i] = dissipation(phi, h, v, S[S_U, i], S[S_UF, i], V, Phi, ps, T,
+                                      S[S_BETA, i], A, divq, P)
+    # Phi of the ghosts: that of the cell they copy (else of the nearest interior cell)
+    gL, gR = ng - 1, N - ng
+    if ng > 0:
+        S[S_PHI0, gL] = S[S_PHI0, srcL if srcL >= 0 else ng]
+        S[S_PHI0, gR] = S[S_PHI0, srcR if srcR >= 0 else N - ng - 1]
+    for j in range(max(ng - 1, 0), min(N - ng + 1, N)):
+        a, bb, c, piP, pbP = stress_coeffs(S[S_PHI, j], S[S_H, j], S[S_BETA, j],
+                                           S[S_PHI0, j], P)
+        if S[S_ACT, j] <= 0.0:
+            a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
+        S[S_A, j], S[S_B, j], S[S_C, j], S[S_PIPHI, j], S[S_PBPHI, j] = a, bb, c, piP, pbP
+
+
+@njit(cache=True)
+def _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR):
+    """First ghosts take the updated velocities of the cell they copy (signs for walls)."""
+    N = S.shape[1]
+    for g, src, sg in ((ng - 1, srcL, sgnL), (N - ng, srcR, sgnR)):
+        if src >= 0:
+            S[S_V, g] = sg * S[S_V, src]
+            S[S_U, g] = sg * S[S_U, src]
+
+
+@njit(cache=True)
+def _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR):
+    """Interface pore fluxes G_{j+1/2} (row S_W holds them, index j = left cell), limited
+    by the donor's upper fluid after dilatancy (hf1) so that h_f >= 0."""
+    N = U.shape[1]
+    for j in range(N):
+        S[S_G, j] = U[1, j] * (S[S_U, j] - S[S_V, j]) if S[S_ACT, j] > 0.0 else 0.0
+        S[S_W, j] = 0.0
+        S[S_ALPHA, j] = 1.0
+    lo = max(ng - 1, 0)
+    for j in range(lo, N - ng):
+        if S[S_ACT, j] > 0.0 and S[S_ACT, j + 1] > 0.0:
+            S[S_W, j] = 0.5 * (S[S_G, j] + S[S_G, j + 1])
+    for i in range(lo, min(N - ng + 1, N)):                    # donor limiter
+        out = 0.0
+        if i < N - 1:
+            out += max(S[S_W, i], 0.0)
+        if i > 0:
+            out += max(-S[S_W, i - 1], 0.0)
+        out *= dt / dx
+        avail = hf1[i] if (i >= ng and i < N - ng) else U[2, i]
+        if out > avail:
+            S[S_ALPHA, i] = max(avail / out * (1.0 - 1e-14), 0.0)
+    if ng > 0:
+        if srcL >= 0:
+            S[S_ALPHA, ng - 1] = S[S_ALPHA, srcL]
+        if srcR >= 0:
+            S[S_ALPHA, N - ng] = S[S_ALPHA, srcR]
+    for j in range(lo, N - ng):
+        G = S[S_W, j]
+        S[S_W, j] = G * (S[S_ALPHA, j] if G > 0.0 else S[S_ALPHA, j + 1])
+
+
+@njit(cache=True)
+def _write_back(U, S, dx, dt, ng, P, n1, hf1):
+    """New state of the interior: masses, pore flux, exchange momentum, dry cells."""
+    N = U.shape[1]
+    rs, rf = P.rho_s, P.rho_f
+    for i in range(ng, N - ng):
+        m, n, hf = U[0, i], U[1, i], U[2, i]
+        h = S[S_H, i]
+        if h <= P.h_dry:                                       # dry mixture: no grains move
+            M = rs * U[3, i] + rf * U[4, i]
+            U[3, i] = 0.0
+            U[4, i] = 0.0
+            if hf > P.h_dry and rf > 0.0:
+                U[5, i] += M / rf                              # momentum kept by the fluid
+            elif hf <= P.h_dry:
+                U[5, i] = 0.0
+            continue
+        v, u, uf = S[S_V, i], S[S_U, i], S[S_UF, i]
+        Gp, Gm = S[S_W, i], S[S_W, i - 1]
+        uup_p = u if Gp > 0.0 else S[S_U, i + 1]
+        uup_m = S[S_U, i - 1] if Gm > 0.0 else u
+        dG = dt / dx * (Gp - Gm)
+        Vdt = (n1[i] - n) + dG                                 # V dt, V = h_m Phi + d_x G
+        uI = uf if Vdt > 0.0 else u
+        hf2 = max(hf1[i] - dG, 0.0)
+        nu = n * u - dt / dx * (Gp * uup_p - Gm * uup_m) + Vdt * uI
+        hfuf = hf * uf - Vdt * uI
+        if hf2 <= P.h_dry:                                     # vanishing upper layer
+            up_ = nu / n1[i]                                   # u_f := u, momentum kept
+            nu += hfuf - hf2 * up_
+            hfuf = hf2 * up_
+        if P.simplified == 1:                                  # one fluid velocity
+            uc = (nu + hfuf) / (n1[i] + hf2)
+            nu, hfuf = n1[i] * uc, hf2 * uc
+        U[1, i] = n1[i]
+        U[2, i] = hf2
+        U[3, i] = m * v
+        U[4, i] = nu
+        U[5, i] = hfuf
+
+
+@njit(cache=True)
+def source_step(U, b, dx, dt, ng, P, diag, rest):
+    """One implicit source step of length dt on the interior (in place); see module doc.
+
+    diag (6, N) gets Phi, p_e|b, p_s|b, tan delta_eff, R, V at the *input* state; rest (N,)
+    int8 gets 1 where v == 0.0 after the Coulomb projection. Returns the number of cells in
+    which dilation was limited by the available upper fluid.
+    """
+    N = U.shape[1]
+    nx = N - 2 * ng
+    S = np.empty((NS, N))
+    srcL, sgnL, srcR, sgnR = ghost_map(U, ng)
+    _prepare(U, b, dx, ng, P, S, diag, srcL, srcR)
+    lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
+    relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)          # stage A
+    coulomb_stage(U, S, dt, ng, P, rest)                               # stage B
+    if P.simplified == 1:
+        for i in range(ng, N - ng):
+            S[S_UF, i] = S[S_U, i]
+    n1 = U[1].copy()
+    hf1 = U[2].copy()
+    nlim = 0
+    for i in range(ng, N - ng):                                        # dilatancy (4.6)
+        if S[S_H, i] > P.h_dry:
+            n1[i], hf1[i], lim = dilatancy_update(U[0, i], U[1, i], U[2, i], S[S_V, i],
+                                                  S[S_AQ, i], S[S_DIVQ, i], dt, P)
+            nlim += lim
+    _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR)
+    _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR)
+    _write_back(U, S, dx, dt, ng, P, n1, hf1)
+    return nlim
+
+
+@njit(cache=True)
+def fill_periodic(U, ng):
+    """Ghosts = copies of the opposite interior cells (periodic)."""
+    N = U.shape[1]
+    for k in range(ng):
+        for r in range(6):
+            U[r, k] = U[r, N - 2 * ng + k]
+            U[r, N - ng + k] = U[r, ng + k]
+
+
+@njit(cache=True)
+def uniform_source_run(col, dt, nsteps, P, accel, ncell=3, ng=2):
+    """Repeated (gravity step, source_step) on a uniform periodic column.
+
+    col: conserved state (6,) of the cell; accel: downslope acceleration added to every
+    layer before each source step (g sin(theta) for the infinite slope "parallel" case).
+    Returns (nsteps + 1, 6) conserved states and (nsteps + 1,) rest flags.
+    """
+    N = ncell + 2 * ng
+    U = np.empty((6, N))
+    for j in range(N):
+        U[:, j] = col
+    b = np.zeros(N)
+    diag = np.zeros((NDIAG, N))
+    rest = np.zeros(N, dtype=np.int8)
+    out = np.empty((nsteps + 1, 6))
+    flags = np.zeros(nsteps + 1, dtype=np.int8)
+    out[0] = U[:, ng]
+    for k in range(nsteps):
+        for j in range(N):
+            U[3, j] += accel * dt * U[0, j]
+            U[4, j] += accel * dt * U[1, j]
+            U[5, j] += accel * dt * U[2, j]
+        source_step(U, b, 1.0, dt, ng, P, diag, rest)
+        fill_periodic(U, ng)
+        out[k + 1] = U[:, ng]
+        flags[k + 1] = rest[ng]
+    return out, flags
+
+
+def to_conserved(phi, h_m, h_f, v, u, u_f):
+    """Conserved column(s) (6, ...) from primitive values (numpy broadcasting)."""
+    m = np.asarray(phi) * h_m
+    n = (1.0 - np.asarray(phi)) * h_m
+    return np.array([m, n, h_f * np.ones_like(m), m * v, n * u, h_f * u_f], dtype=float)
+
+
+def from_conserved(U, h_dry=0.0):
+    """(phi, h_m, h_f, v, u, u_f) from conserved rows (numpy, for tests and diagnostics)."""
+    m, n, hf = U[0], U[1], U[2]
+    h = m + n
+    with np.errstate(divide="ignore", invalid="ignore"):
+        phi = np.where(h > 0, m / h, 0.0)
+        v = np.where(m > 0, U[3] / m, 0.0)
+        u = np.where(n > 0, U[4] / n, v)
+        uf = np.where(hf > h_dry, U[5] / hf, u)
+    return phi, h, hf, v, u, uf

@@ -1,0 +1,248 @@
+"""Interphase coupling of the source step: drag + Model (II) stresses (stage A), Coulomb
+friction jointly with the drag (stage B).
+
+Stage A (implicit, linear). Per cell the grains get +F + beta h (u - v), the pore fluid
+-F - beta h (u - v) (MODEL.md §5, (4.10b)), with the tangential excess-pressure force
+
+    F = (1 - phi) (d_x Pi + p^e|b d_x b),  Pi = h pbar^e                    (4.15)/(4.16)
+
+Both are internal forces: the mixture momentum rho_s m v + rho_f n u is unchanged, and only
+the relative velocity w = u - v moves:  mu dw/dt = -(F + beta h w),  mu = rho_s m rho_f n /
+(rho_s m + rho_f n). p^e|b and Pi are affine in q = (1 - phi) w (through A = q d_x b and
+d_x q) and in Phi (frozen at the closure value). The q-part derives from the discrete
+dissipation potential (ENERGY.md §2, D_n)
+
+    Psi(q) = 1/2 sum_{j+1/2} dx [a A^2 - b A D + c D^2]_{j+1/2},   A = d_x b (q_j + q_{j+1})/2,
+             D = (q_{j+1} - q_j)/dx,  a, b, c = interface means of the cell coefficients
+             (Model II: a = beta_D h, b = beta_D h^2, c = beta_D h^3/3; Model I: 0)
+
+with F^q_i = (1 - phi_i) dPsi/dq_i / dx  (= (1 - phi)(d_x Pi^q + p^e|b^q d_x b)). Psi is a
+convex quadratic form (a c >= b^2/4 after averaging, Cauchy-Schwarz), so backward Euler
+for w is an SPD tridiagonal system (Thomas, no pivoting needed): unconditionally stable,
+and it dissipates kinetic energy like -beta h w^2 - D_n. The coefficients are read off
+physics.excess_pressure_coeffs (affine in A, divq), so the model variant enters only there.
+Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a ghost that
+mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
+its input q (lagged, Dirichlet-like: adds to the diagonal).
+
+Stage B (Coulomb + viscous bottom friction, exact per cell). Backward Euler of
+  rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
+s in Sign(v), reduces after eliminating u to a scalar projection with the effective mass
+M_e = rho_s m + kappa, kappa = c rho_f n, c = dt beta h / (rho_f n + dt beta h):
+  M_e v_A  -> shrink by T dt (0 if |M_e v_A| <= T dt), then / (M_e + k dt),
+  u += c (v - v_A)   (v_A: stage A result; the response of the implicit drag).
+So the friction holds the grains *and the pore fluid they lock* (kappa -> rho_f n for stiff
+drag: a projection on the mixture momentum; kappa -> 0 without drag), and a mass below
+threshold stays exactly at rest (v == 0.0). Above threshold the total momentum drops by
+exactly T dt.
+"""
+import numpy as np
+from numba import njit
+
+from ..physics import excess_pressure_coeffs
+from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, EPS_PHASE)
+
+
+@njit(cache=True)
+def stress_coeffs(phi, h, beta, Phi, P):
+    """(a, b, c, Pi_Phi, pb_Phi): the Psi coefficients and the Phi-parts of Pi, p^e|b.
+
+    From the affine maps p^e|b = eb0(A, divq) + eb1 Phi, pbar^e = em0(A, divq) + em1 Phi
+    (physics.pressure): a = d p^e|b/dA, b = d Pi/dA - d p^e|b/d(divq), c = -d Pi/d(divq).
+    """
+    e0b, e1b, e0m, e1m = excess_pressure_coeffs(phi, h, beta, 0.0, 0.0, P)
+    aAb, _, aAm, _ = excess_pressure_coeffs(phi, h, beta, 1.0, 0.0, P)
+    aDb, _, aDm, _ = excess_pressure_coeffs(phi, h, beta, 0.0, 1.0, P)
+    a = aAb - e0b
+    b = h * (aAm - e0m) - (aDb - e0b)
+    c = -h * (aDm - e0m)
+    return a, b, c, h * (e0m + e1m * Phi), e0b + e1b * Phi
+
+
+@njit(cache=True)
+def reduced_mass(m, nf, P):
+    """mu = rho_s m rho_f nf / (rho_s m + rho_f nf) (0 if either phase is absent)."""
+    ms, mf = P.rho_s * m, P.rho_f * nf
+    if ms <= 0.0 or mf <= 0.0:
+        return 0.0
+    return ms * mf / (ms + mf)
+
+
+@njit(cache=True)
+def thomas(lo, di, up, r, x):
+    """Solve the tridiagonal system (lo: sub, di: diagonal, up: super) in place into x.
+    di is overwritten. SPD systems need no pivoting."""
+    n = di.size
+    for k in range(1, n):
+        f = lo[k] / di[k - 1]
+        di[k] -= f * up[k - 1]
+        r[k] -= f * r[k - 1]
+    x[n - 1] = r[n - 1] / di[n - 1]
+    for k in range(n - 2, -1, -1):
+        x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
+
+
+@njit(cache=True)
+def _interface(S, b, dx, j):
+    """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R."""
+    L, R = j, j + 1
+    ab = 0.5 * (S[S_A, L] + S[S_A, R])
+    bb = 0.5 * (S[S_B, L] + S[S_B, R])
+    cb = 0.5 * (S[S_C, L] + S[S_C, R])
+    db = (b[R] - b[L]) / dx
+    al, de = 0.5 * db, 1.0 / dx
+    hLL = ab * al * al + bb * al * de + cb * de * de
+    hRR = ab * al * al - bb * al * de + cb * de * de
+    hLR = ab * al * al - cb * de * de
+    piP = 0.5 * (S[S_PIPHI, L] + S[S_PIPHI, R])
+    pbP = 0.5 * (S[S_PBPHI, L] + S[S_PBPHI, R])
+    fL = piP / dx + 0.5 * pbP * db          # (d_x Pi + p^e|b d_x b) on L, Phi-part
+    fR = -piP / dx + 0.5 * pbP * db
+    return hLL, hRR, hLR, fL, fR
+
+
+@njit(cache=True)
+def cyclic_solve(lo, di, up, cl, cu, r, x):
+    """Periodic tridiagonal system (corners: A[n-1, 0] = cl, A[0, n-1] = cu), Sherman-Morrison
+    on top of :func:`thomas` (n >= 3). lo, di, up, r are overwritten."""
+    n = di.size
+    gam = -di[0]
+    d2 = di.copy()
+    d2[0] -= gam
+    d2[n - 1] -= cl * cu / gam
+    r2 = r.copy()
+    lo2 = lo.copy()
+    up2 = up.copy()
+    thomas(lo, d2.copy(), up, r2, x)                   # y = T'^-1 r  (into x)
+    z = np.zeros(n)
+    z[0] = gam
+    z[n - 1] = cl
+    zz = np.empty(n)
+    thomas(lo2, d2, up2, z, zz)                        # z = T'^-1 u
+    fac = (x[0] + cu * x[n - 1] / gam) / (1.0 + zz[0] + cu * zz[n - 1] / gam)
+    for k in range(n):
+        x[k] -= fac * zz[k]
+
+
+@njit(cache=True)
+def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
+    """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
+    periodic seam (src = the far interior cell), else folds the ghost into the row of the
+    interior cell kin: implicit when the ghost copies that very cell (wall, copy, mirror,
+    and the diagonal stays >= 0), else lagged with the ghost's input q (Dirichlet-like)."""
+    L, R = j, j + 1
+    hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
+    i, g = (L, R) if inner_is_left else (R, L)
+    si = 1.0 - S[S_PHI, i]
+    hii = hLL if inner_is_left else hRR
+    di[kin] += si * si * hii
+    r[kin] -= si * (fL if inner_is_left else fR)
+    if src >= 0 and src != i:                          # periodic seam: a corner entry
+        return si * (1.0 - S[S_PHI, src]) * hLR
+    if src == i and hii + sgn * hLR >= 0.0:            # ghost = sgn * this cell
+        di[kin] += si * si * sgn * hLR
+    else:
+        r[kin] -= si * hLR * S[S_Q, g]
+    return 0.0
+
+
+@njit(cache=True)
+def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
+    """Stage A: new v, u (rows S_V, S_U) of the interior; mixture momentum kept per cell.
+
+    lo, di, up, r, x: scratch of size nx. Rigid drag (limit 3): u = v = centre-of-mass.
+    Periodic ghosts (src = far end) give a cyclic system, so a uniform periodic state
+    stays exactly uniform.
+    """
+    N = U.shape[1]
+    nx = N - 2 * ng
+    rs, rf = P.rho_s, P.rho_f
+    if P.rigid_drag == 1:
+        for i in range(ng, N - ng):
+            m, nf = U[0, i], S[S_NF, i]
+            if rs * m + rf * nf > 0.0:
+                vc = (rs * m * S[S_V, i] + rf * nf * S[S_U, i]) / (rs * m + rf * nf)
+                S[S_V, i] = vc
+                S[S_U, i] = vc
+        return
+    for k in range(nx):                              # local terms: mu/dt + beta h
+        i = ng + k
+        lo[k] = 0.0
+        up[k] = 0.0
+        w0 = S[S_U, i] - S[S_V, i]
+        mu = reduced_mass(U[0, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
+        if mu > 0.0:
+            di[k] = mu / dt + S[S_BETA, i] * S[S_H, i]
+            r[k] = mu / dt * w0
+        else:                                        # no coupling (a phase or rho_f absent)
+            S[S_ACT, i] = 0.0
+            di[k] = 1.0
+            r[k] = w0
+    cl, cu = 0.0, 0.0
+    for j in range(ng - 1, N - ng):                  # interfaces j+1/2
+        L, R = j, j + 1
+        if S[S_ACT, L] <= 0.0 or S[S_ACT, R] <= 0.0:
+            continue
+        kL, kR = L - ng, R - ng
+        if kL < 0:
+            cu = _boundary(S, b, dx, j, False, srcL, sgnL, nx, ng, di, r, kR)
+            continue
+        if kR >= nx:
+            cl = _boundary(S, b, dx, j, True, srcR, sgnR, nx, ng, di, r, kL)
+            continue
+        hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
+        sL, sR = 1.0 - S[S_PHI, L], 1.0 - S[S_PHI, R]    # w-units: q = (1 - phi) w
+        di[kL] += sL * sL * hLL
+        r[kL] -= sL * fL
+        up[kL] = sL * sR * hLR
+        di[kR] += sR * sR * hRR
+        r[kR] -= sR * fR
+        lo[kR] = sL * sR * hLR
+    if (cl != 0.0 or cu != 0.0) and nx >= 3:
+        cyclic_solve(lo, di, up, cl, cu, r, x)
+    else:
+        if nx == 2:                                  # the seam doubles the off-diagonal
+            up[0] += cu
+            lo[1] += cl
+        thomas(lo, di, up, r, x)
+    for k in range(nx):
+        i = ng + k
+        if S[S_ACT, i] <= 0.0:
+            continue
+        m, nf = U[0, i], S[S_NF, i]
+        Mx = rs * m * S[S_V, i] + rf * nf * S[S_U, i]
+        v = (Mx - rf * nf * x[k]) / (rs * m + rf * nf)
+        S[S_V, i] = v
+        S[S_U, i] = v + x[k]
+
+
+@njit(cache=True)
+def coulomb_stage(U, S, dt, ng, P, rest):
+    """Stage B: friction T (row S_T) and k_visc jointly with the implicit drag; rest flag."""
+    N = U.shape[1]
+    rs, rf = P.rho_s, P.rho_f
+    for i in range(ng, N - ng):
+        m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
+        rest[i] = 0
+        if h <= P.h_dry or m <= EPS_PHASE * h:
+            if S[S_V, i] == 0.0:
+                rest[i] = 1
+            continue
+        if P.rigid_drag == 1:
+            c = 1.0
+        else:
+            bh = dt * S[S_BETA, i] * h
+            c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+        Me = rs * m + c * rf * nf
+        vA = S[S_V, i]
+        p = Me * vA
+        thr = S[S_T, i] * dt
+        if abs(p) <= thr:
+            v = 0.0
+        else:
+            v = (p - thr * np.sign(p)) / (Me + P.k_visc * dt)
+        if v == 0.0:
+            rest[i] = 1
+        S[S_U, i] += c * (v - vA)
+        S[S_V, i] = v
