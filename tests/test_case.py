@@ -278,7 +278,10 @@ def test_1d_laws_map_onto_params(tmp_path):
 @pytest.mark.parametrize("limit,closure,K,rigid", [("two_layer", CLOSURE_NONE, 1.0, 0),
                                                     ("fernandez_nieto", CLOSURE_NONE, 0.0, 1)])
 def test_limits_force_their_closure_settings(tmp_path, limit, closure, K, rigid):
-    c = load_case(write_case(tmp_path, valid(0)), overrides=[f"physics.limit={limit}"])
+    case = valid(1)
+    if limit == "two_layer":
+        case["initial"]["phi"] = case["initial"]["region"][0]["phi"] = 1.0
+    c = load_case(write_case(tmp_path, case), overrides=[f"physics.limit={limit}"])
     assert (c.params.closure, c.params.K, c.params.rigid_drag) == (closure, K, rigid)
 
 
@@ -292,11 +295,24 @@ def test_dry_limit_sets_rho_f_and_eta_f_to_zero(tmp_path):
 
 
 def test_shallow_water_requires_phi_zero_and_two_layer_allows_one(tmp_path):
+    case = valid(1)
+    case["initial"]["region"][0]["phi"] = 0.0
+    case["initial"]["phi"] = 0.0
+    c = load_case(write_case(tmp_path, case), ["physics.limit=shallow_water"])
+    assert np.all(c.fields["phi"] == 0)
+    case["initial"]["region"][0]["phi"] = 1.0
+    case["initial"]["phi"] = 1.0
+    c = load_case(write_case(tmp_path, case), ["physics.limit=two_layer"])
+    assert np.all(c.fields["phi"] == 1)
+    with pytest.raises(CaseError, match="initial.phi = 0.55: must be 0 with physics.limit"):
+        load_case(write_case(tmp_path, valid(1)), ["physics.limit=shallow_water"])
+
+
+def test_0d_refuses_the_pure_fluid_and_pure_grain_limits(tmp_path):
     path = write_case(tmp_path, valid(0))
-    assert load_case(path, ["physics.limit=shallow_water", "initial.phi=0"]).init["phi"] == 0
-    assert load_case(path, ["physics.limit=two_layer", "initial.phi=1.0"]).init["phi"] == 1
-    with pytest.raises(CaseError, match='initial.phi = 0.56: must be 0 with physics.limit'):
-        load_case(path, ["physics.limit=shallow_water"])
+    for limit in ("shallow_water", "two_layer"):
+        with pytest.raises(CaseError, match=f'physics.limit = "{limit}": must be "none"'):
+            load_case(path, [f"physics.limit={limit}", "initial.phi=0"])
 
 
 # ------------------------------------------------------------------ 1D grid

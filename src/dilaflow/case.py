@@ -193,6 +193,10 @@ def check_increasing(key: str, values) -> None:
 
 def validate_initial_0d(table: dict, ctx: dict) -> dict:
     init = S.take_table("initial", table, S.INITIAL_0D, ctx)
+    if ctx["physics.limit"] in ("shallow_water", "two_layer"):
+        raise CaseError("physics.limit", "must be \"none\", \"fernandez_nieto\" or \"dry\" "
+                        "with case.dimension = 0 (a uniform layer of pure fluid or pure "
+                        "grains has no dilatancy: use dimension 1)", ctx["physics.limit"])
     check_phi("initial.phi", init["phi"], ctx["physics.limit"])
     if ctx["physics.rho_f"] == 0 and init["h_f"] != 0:
         raise CaseError("initial.h_f", "must be 0 when physics.rho_f = 0 (dry: no fluid "
