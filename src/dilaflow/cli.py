@@ -141,7 +141,8 @@ def cmd_animate(args) -> int:
 
 
 # -------------------------------------------------------------------------- main
-SUBCOMMANDS = [add_run, add_check, add_plot, add_animate]
+from .validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate]
 
 
 def build_parser() -> argparse.ArgumentParser:
