@@ -85,10 +85,11 @@ class _Stepper:
 
 
 def _initial_diag(stepper, U):
-    """diag of the initial state: a zero-length source step on a copy."""
+    """diag of the initial state (the source step reports it at its input state): a very
+    short source step on a copy (dt = 0 is not accepted by the source step)."""
     diag = np.zeros((NDIAG, stepper.g.N))
     rest = np.zeros(stepper.g.N, dtype=np.int8)
-    stepper.sources(U.copy(), 0.0, diag, rest)
+    stepper.sources(U.copy(), 1e-9, diag, rest)
     return diag
 
 
@@ -219,3 +220,23 @@ def _attrs(rec, run, order, cfl, limiter, splitting):
             "hyperbolicity_first_time": float(hyp[1]),
             "hyperbolicity_first_x": float(hyp[2]),
             "hyperbolicity_worst_ratio": float(hyp[3])}
+
+
+def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=0.45, order=2,
+              limiter="minmod", splitting="lie"):
+    """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
+    For tests and benchmarks."""
+    grid = Grid(P, x, b, bc)
+    stepper = _Stepper(P, grid, order, limiter, splitting)
+    U = initial_state(grid, fields)
+    grid.fill(U)
+    rest, diag = _initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))
+    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    t = 0.0
+    for _ in range(nsteps):
+        s = dg.wave_speed_bound(U, NG, P)
+        dt = cfl * grid.dx / s if s > 0.0 else 1e-3
+        t += stepper.step(U, dt, diag, rest, tol)
+        if dg.is_finite(U, NG) >= 0:
+            raise FloatingPointError(f"non-finite state at t = {t:.6g} s")
+    return U[:, NG:-NG].copy(), t

@@ -1,0 +1,163 @@
+"""Unit tests of the 1D transport kernels (one RK stage, no source step): conservation,
+well-balance, positivity, wall flux, HLL limits, the hyperbolicity criterion."""
+import numpy as np
+import pytest
+
+from dilaflow.params import make_params
+from dilaflow.kernels.bc1d import BC_CODES, fill_scalar
+from dilaflow.kernels.diagnostics1d import two_layer_hyperbolic
+from dilaflow.kernels.muscl1d import new_work
+from dilaflow.kernels.transport1d import euler_stage, hll_coefficients
+from dilaflow.solver1d_io import NG, Grid, initial_state
+
+P0 = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10)
+I = slice(NG, -NG)
+
+
+def stage(P, grid, U, dt, rest, order=2, lim=0):
+    """One forward-Euler transport stage; returns the new state (ghosts as U)."""
+    grid.fill(U, rest)
+    W, Rm, Rp = new_work(grid.N)
+    FL, FR = np.zeros((6, grid.N)), np.zeros((6, grid.N))
+    U1 = U.copy()
+    smax = euler_stage(U, U, U1, 0.0, 1.0, dt, grid.dx, grid.bt, W, Rm, Rp, FL, FR,
+                       np.zeros(6), rest, NG, order, lim, P)
+    return U1, smax
+
+
+def random_fields(rng, nx, dry=0.2):
+    wet_m = rng.random(nx) > dry
+    wet_f = rng.random(nx) > dry
+    return dict(phi=rng.uniform(0.3, 0.7, nx), h_m=rng.uniform(0, 1, nx) * wet_m,
+                h_f=rng.uniform(0, 1, nx) * wet_f, v=rng.normal(0, 1, nx),
+                u=rng.normal(0, 1, nx), u_f=rng.normal(0, 1, nx))
+
+
+def momentum(P, U):
+    return float(np.sum(P.rho_s * U[3, I] + P.rho_f * (U[4, I] + U[5, I])))
+
+
+def test_hll_coefficients_upwind_and_symmetric():
+    assert hll_coefficients(0.5, 2.0) == (1.0, 0.0, 0.0)      # all waves to the right
+    assert hll_coefficients(-2.0, -0.5) == (0.0, 1.0, 0.0)
+    aL, aR, d = hll_coefficients(-1.0, 1.0)
+    assert (aL, aR, d) == (0.5, 0.5, -0.5)
+
+
+@pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
+def test_conservation_periodic_flat(order, lim):
+    """m, h_m + h_f and total momentum rho_s m v + rho_f (n u + h_f u_f): flux form on a
+    flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest."""
+    rng = np.random.default_rng(7)
+    nx = 64
+    x = (np.arange(nx) + 0.5) / nx
+    for _ in range(10):
+        grid = Grid(P0, x, np.zeros(nx), ("periodic", "periodic"))
+        U = initial_state(grid, random_fields(rng, nx))
+        rest = (rng.random(grid.N) > 0.7).astype(np.int8)
+        fill_scalar(rest, NG, 0, 0)
+        U1, _ = stage(P0, grid, U, 1e-3, rest, order, lim)
+        vol = U[:3, I].sum()
+        assert abs(U1[0, I].sum() - U[0, I].sum()) <= 1e-14 * vol
+        assert abs(U1[:3, I].sum() - vol) <= 1e-14 * vol
+        scale = np.sum(np.abs([P0.rho_s * U[3, I], P0.rho_f * U[4, I], P0.rho_f * U[5, I]]))
+        assert abs(momentum(P0, U1) - momentum(P0, U)) <= 1e-14 * scale
+
+
+def bumpy(x):
+    return 0.3 * np.exp(-(x - 3) ** 2 / 0.3) + 0.8 * np.exp(-(x - 7) ** 2 / 0.2) \
+        + 0.05 * np.sin(5 * x)
+
+
+@pytest.mark.parametrize("theta", [0.0, 12.0])
+@pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
+def test_lake_at_rest_with_island(theta, order, lim):
+    """Horizontal free surface (in the inclined frame, b~ = b - x tan theta) over a bed
+    that emerges (dry cells): every increment <= 1e-14 (round-off)."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=theta, h_dry=1e-10)
+    nx, L = 200, 10.0
+    x = (np.arange(nx) + 0.5) * L / nx
+    b = bumpy(x)
+    grid = Grid(P, x, b, ("wall", "wall"))
+    hf = np.maximum(0.6 - 5.0 * np.tan(P.theta) - grid.bt[I], 0.0)
+    assert np.sum(hf == 0.0) > 5
+    z = np.zeros(nx)
+    U = initial_state(grid, dict(phi=z, h_m=z, h_f=hf, v=z, u=z, u_f=z))
+    U1, _ = stage(P, grid, U, 0.01, np.zeros(grid.N, np.int8), order, lim)
+    assert np.max(np.abs(U1[:, I] - U[:, I])) <= 1e-14
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_fluid_at_rest_over_mass_at_rest(order):
+    """Mass at rest (rest flags set) under a fluid at rest over a bumpy bed: the mixture
+    masses do not move at all, fluid and pore momenta stay at round-off; the grain momentum
+    is the physical force (pressure + bed) that the Coulomb projection must hold."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=8.0, h_dry=1e-10)
+    nx, L = 100, 10.0
+    x = (np.arange(nx) + 0.5) * L / nx
+    grid = Grid(P, x, bumpy(x), ("wall", "wall"))
+    hm = np.where(np.abs(x - 5) < 1.5, 0.2 * np.cos((x - 5) * np.pi / 3) ** 2, 0.0)
+    hf = 1.5 - 5.0 * np.tan(P.theta) - grid.bt[I] - hm
+    z = np.zeros(nx)
+    U = initial_state(grid, dict(phi=np.full(nx, 0.6), h_m=hm, h_f=hf, v=z, u=z, u_f=z))
+    rest = np.ones(grid.N, np.int8)
+    U1, _ = stage(P, grid, U, 0.01, rest, order)
+    assert np.array_equal(U1[:2, I], U[:2, I])
+    assert np.max(np.abs(U1[2, I] - U[2, I])) <= 1e-14
+    assert np.max(np.abs(U1[4:, I])) <= 1e-14
+    assert np.max(np.abs(U1[3, I])) > 1e-6          # the force is there
+
+
+@pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
+def test_positivity_one_stage(order, lim):
+    """Random states with dry cells, dt at the CFL limit of the scheme (1/2 for MUSCL):
+    thicknesses >= 0 and phi in (0, 1) where the mixture is wet."""
+    rng = np.random.default_rng(3)
+    nx = 50
+    x = (np.arange(nx) + 0.5) / nx
+    for _ in range(20):
+        b = rng.uniform(0.0, 0.5, nx)
+        grid = Grid(P0, x, b, ("wall", "outflow"))
+        U = initial_state(grid, random_fields(rng, nx, dry=0.4))
+        rest = np.zeros(grid.N, np.int8)
+        _, smax = stage(P0, grid, U, 1e-9, rest, order, lim)
+        dt = (0.5 if order == 2 else 1.0) * grid.dx / smax
+        U1, _ = stage(P0, grid, U, dt, rest, order, lim)
+        assert U1[:3, I].min() >= -1e-15
+        h = U1[0, I] + U1[1, I]
+        wet = h > 1e-12
+        phi = U1[0, I][wet] / h[wet]
+        assert phi.min() > 0.0 and phi.max() < 1.0
+
+
+def test_wall_has_zero_mass_flux():
+    rng = np.random.default_rng(5)
+    nx = 20
+    x = (np.arange(nx) + 0.5) / nx
+    grid = Grid(P0, x, rng.uniform(0, 0.1, nx), ("wall", "wall"))
+    U = initial_state(grid, random_fields(rng, nx, dry=0.0))
+    U1, _ = stage(P0, grid, U, 1e-3, np.zeros(grid.N, np.int8))
+    for row in range(3):
+        assert abs(U1[row, I].sum() - U[row, I].sum()) <= 1e-14 * U[row, I].sum()
+
+
+def test_two_layer_criterion_matches_quartic_roots():
+    """The real-eigenvalue test agrees with numpy's roots of the characteristic quartic."""
+    rng = np.random.default_rng(11)
+    g, agree, flips = 9.81, 0, 0
+    for _ in range(400):
+        h1, h2 = rng.uniform(0.05, 1.0, 2)
+        u1, u2 = rng.uniform(-4.0, 4.0, 2)
+        r = rng.uniform(0.2, 0.95)
+        poly = np.polymul(np.poly([u1 - np.sqrt(g * h1), u1 + np.sqrt(g * h1)]),
+                          np.poly([u2 - np.sqrt(g * h2), u2 + np.sqrt(g * h2)]))
+        poly[-1] -= r * g * g * h1 * h2
+        roots = np.roots(poly)
+        real = np.max(np.abs(roots.imag)) < 1e-6 * np.max(np.abs(roots))
+        agree += real == two_layer_hyperbolic(h1, u1, h2, u2, r, g)
+        flips += not real
+    assert agree >= 398 and flips > 20
+
+
+def test_bc_codes():
+    assert set(BC_CODES) == {"periodic", "wall", "outflow"}
