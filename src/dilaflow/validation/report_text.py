@@ -107,6 +107,11 @@ def rondon_section(rows: list[dict], note: str) -> str:
              r["peak_p_data"], r["peak_p_model"], r["peak_p_err"], r["peak_p_err_pct"],
              r["early_p_mean"], r["rms_p"], rondon_verdict(r)] for r in rows]
     out += [md_table(head, body), ""]
+    out += ["The probe reads one point; the extremum of the model's p_e_base anywhere under the "
+            "initial column (0 <= x < L0, any time) shows where the excess pressure is:", "",
+            md_table(["case", "extremum (Pa)", "at x (cm)", "at t (s)"],
+                     [[r["kind"], r["peak_p_footprint"], r["x_peak_p_footprint"] * 100,
+                       r["t_peak_p_footprint"]] for r in rows]), ""]
     if len(rows) == 2:
         rl, rd = rows
         out += [f"Runout ratio loose/dense: data {fmt(rl['runout_data'] / rd['runout_data'])}, "

@@ -23,7 +23,7 @@ X_MAX = 0.40         # m, tank length in the model (loose runout 0.21 m)
 X_PROBE = 0.03       # m, where the basal excess pressure is read (middle of the column)
 FRONT_H = 1e-3       # m, front = last x where h_m > FRONT_H
 EARLY_T = 3.0        # s, "first seconds" for the sign of p_e_base
-T_END = dict(loose=30.0, dense=60.0)
+T_END = dict(loose=20.0, dense=60.0)
 T_END_QUICK = dict(loose=6.0, dense=12.0)
 NX = 400             # full resolution: dx = 1 mm
 NX_QUICK = 100       # --quick: dx = 4 mm
@@ -104,6 +104,8 @@ def compare(kind: str, ds) -> dict:
     t_dp, p_dp = M.signed_peak(pd.x, pd.y)
     t_mp, p_mp = M.signed_peak(tp, pm)
     early = tp <= EARLY_T
+    foot = ds.p_e_base.values[:, ds.x.values < L0]          # under the initial column
+    k_f = np.unravel_index(int(np.argmax(np.abs(foot))), foot.shape)
     prof = {}
     for p in D.rondon_profiles(kind):
         if p.time <= tm[-1] + 1e-9:
@@ -120,6 +122,8 @@ def compare(kind: str, ds) -> dict:
         peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
         peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
         rms_p=M.rms_error(pd.x, pd.y, tp, pm),
+        peak_p_footprint=float(foot[k_f]), t_peak_p_footprint=float(tp[k_f[0]]),
+        x_peak_p_footprint=float(ds.x.values[k_f[1]]),
         early_p_mean=float(np.mean(pm[early])) if early.any() else math.nan,
         early_p_min=float(np.min(pm[early])) if early.any() else math.nan,
         early_p_max=float(np.max(pm[early])) if early.any() else math.nan,
