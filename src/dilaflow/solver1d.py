@@ -74,9 +74,9 @@ class _Stepper:
             if self.splitting == "strang":
                 self.sources(U, 0.5 * dt, diag, rest)
             self.transport(U, dt, rest)
-            if dg.clean_up(U, NG, self.P.h_dry, tol) >= 0.0:
+            if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
                 self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
-                if dg.clean_up(U, NG, self.P.h_dry, tol) >= 0.0:
+                if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
                     return dt
             np.copyto(U, self.Ub)
             dt *= 0.5

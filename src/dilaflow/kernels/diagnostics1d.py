@@ -25,8 +25,9 @@ def wave_speed_bound(U, ng, P):
 
 
 @njit(cache=True)
-def clean_up(U, ng, h_dry, tol):
-    """Round-off negatives in [-tol, 0) -> 0; momenta of layers thinner than h_dry -> 0.
+def clean_up(U, ng, h_dry, tol, slave_pore):
+    """Round-off negatives in [-tol, 0) -> 0; momenta of layers thinner than h_dry -> 0;
+    slave_pore (rho_f = 0, limit 4: the pore volume has no momentum): n u = n v.
     Returns the most negative thickness left (< -tol means positivity was lost)."""
     N = U.shape[1]
     worst = 0.0
@@ -42,6 +43,8 @@ def clean_up(U, ng, h_dry, tol):
             U[4, i] = 0.0
         if U[2, i] <= h_dry:
             U[5, i] = 0.0
+        if slave_pore and U[0, i] > 0.0:
+            U[4, i] = U[1, i] * U[3, i] / U[0, i]
     return worst
 
 
