@@ -205,26 +205,35 @@ def test_coulomb_below_threshold_stays_exactly_at_rest():
     assert np.all(out[:, 3] == 0.0) and np.all(out[:, 4] == 0.0)
 
 
+def friction_applied(U, v_in, P):
+    """T of stage B: the threshold at the dilated state (phi', h_m' after the step) with the
+    input shear rate (uniform column: A = divq = 0)."""
+    phi, h = U[0, NG] / (U[0, NG] + U[1, NG]), U[0, NG] + U[1, NG]
+    r = closure_state(phi, h, v_in, 0.0, 0.0, P)
+    return coulomb_threshold(r[1], r[5], P)
+
+
 def test_coulomb_deceleration_exact():
     """Above threshold one step decelerates by exactly T dt / (rho_s m) (dry grains,
     rho_f = 0), and with a coupled pore fluid the total momentum drops by exactly T dt."""
     P = make_params(rho_f=0.0, theta_deg=0, delta_deg=30, closure="C")
     col = to_conserved(0.58, 0.1, 0.0, 2.0, 2.0, 0.0)
     U = np.repeat(col[:, None], 5, axis=1)
-    diag, rest, _ = run_step(U, P, 1e-3)
-    T = max(diag[DIAG_TAN_DELTA_EFF, NG], 0) * max(diag[DIAG_PS_BASE, NG], 0)
+    run_step(U, P, 1e-3)
+    T = friction_applied(U, 2.0, P)
     v1 = U[3, NG] / U[0, NG]
     dec = (2.0 - v1) / 1e-3
     print("dry: deceleration %.12f, T/(rho_s m) %.12f" % (dec, T / (P.rho_s * col[0])))
-    assert T > 0 and abs(dec - T / (P.rho_s * col[0])) < 1e-9 * dec
+    assert T > 0 and abs(dec - T / (P.rho_s * col[0])) < 1e-10 * dec
     P = make_params(theta_deg=0, delta_deg=30, closure="C", d=5e-4)
     for phi in (0.55, 0.6):
         col = to_conserved(phi, 0.1, 0.05, 2.0, 2.1, 1.0)
         U = np.repeat(col[:, None], 5, axis=1)
         M0 = momentum(U, P)[NG]
-        diag, rest, _ = run_step(U, P, 1e-3)
-        T = max(diag[DIAG_TAN_DELTA_EFF, NG], 0) * max(diag[DIAG_PS_BASE, NG], 0)
+        run_step(U, P, 1e-3)
+        T = friction_applied(U, 2.0, P)
         dM = M0 - momentum(U, P)[NG]
+        print("coupled, phi = %.2f: momentum drop / (T dt) - 1 = %.1e" % (phi, dM / (T * 1e-3) - 1))
         assert T > 0 and abs(dM - T * 1e-3) < 1e-10 * T * 1e-3 + 1e-13 * abs(M0)
 
 
@@ -339,5 +348,36 @@ def test_uniform_run_matches_0d(name):
         errs.append(np.max(np.abs(st_ - ref) / scale))
     ratios = [errs[i] / errs[i + 1] for i in range(3)]
     print(name, "max rel. error vs 0D:", ["%.2e" % e for e in errs], "ratios",
+          ["%.2f" % r for r in ratios])
+    assert all(r > 1.6 for r in ratios) and errs[-1] < 2e-2
+
+
+def test_solver1d_uniform_periodic_matches_0d():
+    """The same comparison through solver1d.solve (periodic, 4 cells, transport + source
+    step at the CFL time step): the state stays uniform and converges at first order."""
+    solver0d = pytest.importorskip("dilaflow.solver0d")
+    solver1d = pytest.importorskip("dilaflow.solver1d")
+    pk, init, t_end = UNIFORM_CASES["sliding, dilating (C, II)"]
+    P = make_params(**pk)
+    keys = ["phi", "h_m", "h_f", "v", "u", "u_f"]
+    ds0 = solver0d.solve(P, init, t_end=t_end, times=np.array([0.0, t_end]), surface="parallel",
+                         rtol=1e-10, atol=1e-13)
+    ref = np.array([float(ds0[k][-1]) for k in keys])
+    scale = np.array([1.0, init["h_m"], init["h_m"], 1.0, 1.0, 1.0])
+    errs, steps = [], []
+    for dx in (0.01, 0.005, 0.0025):
+        nx = 4
+        x = (np.arange(nx) + 0.5) * dx
+        f = {k: np.full(nx, float(init[k])) for k in keys}
+        with __import__("warnings").catch_warnings():
+            __import__("warnings").simplefilter("ignore")
+            ds = solver1d.solve(P, x, np.zeros(nx), f, bc=("periodic", "periodic"), t_end=t_end,
+                                times=np.array([0.0, t_end]))
+        st_ = np.array([ds[k].values[-1] for k in keys])          # (6, nx)
+        assert np.ptp(st_, axis=1).max() < 1e-13                  # stays uniform
+        errs.append(np.max(np.abs(st_[:, 0] - ref) / scale))
+        steps.append(int(ds.attrs["n_steps"]))
+    ratios = [errs[i] / errs[i + 1] for i in range(2)]
+    print("solver1d vs 0D: steps", steps, "errors", ["%.2e" % e for e in errs], "ratios",
           ["%.2f" % r for r in ratios])
     assert all(r > 1.6 for r in ratios) and errs[-1] < 2e-2

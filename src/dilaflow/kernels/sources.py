@@ -9,16 +9,20 @@ downslope gravity) happens here, in this order:
 
   1. closure at the input state: q = (1 - phi)(u - v), A = q d_x b, divq = d_x q (centred),
      physics.closure_state -> Phi, pressures; T = coulomb_threshold; diag (input state).
-  2. stage A: implicit drag + Model (II) excess-pressure stresses for w = u - v, mixture
-     momentum unchanged (sources_coupling.relative_solve; SPD tridiagonal).
-  3. stage B: Coulomb friction (+ k_visc) jointly with the implicit drag (coulomb_stage).
-  4. dilatancy: implicit phi update (sources_dilatancy.dilatancy_update) with the new v,
-     limited by the available upper fluid.
+  2. stick test (backward Euler: at v' = 0, Phi = 0 and T is static); cells that slide get
+     the implicit phi update (sources_dilatancy.dilatancy_update) at the input shear
+     rate, limited by the available upper fluid; n += h_m Phi dt, h_f -= h_m Phi dt with the
+     exchange momentum (upwind); T re-evaluated at the dilated state.
+  3. stage A: implicit drag + Model (II) excess-pressure stresses for w = u - v, mixture
+     momentum unchanged (sources_coupling.relative_solve; SPD (cyclic) tridiagonal).
+  4. stage B: Coulomb friction (+ k_visc) jointly with the implicit drag (coulomb_stage);
+     A followed by B is exactly backward Euler of drag + friction per cell.
   5. pore flux G = n (u - v) (new velocities) at interfaces, limited so h_f >= 0, its
-     momentum G u (upwind) and the exchange rho_f V u_I (upwind) between pore and upper
-     fluid (sum of the fluid momenta changes only by the flux difference of G u).
-  6. write-back, dry cells, u_f of a vanishing upper layer, simplified-model merge.
+     momentum G u (upwind) and the exchange rho_f (d_x G) u_I (upwind) between pore and
+     upper fluid; write-back, dry cells, u_f of a vanishing upper layer, simplified merge.
 
+b: bed elevation at the cell centres (ghosts included), the perturbation b(x) of the
+reference plane (without the - x tan(theta) of the slope).
 Scratch: one (NS, N) array and five nx arrays are allocated per call (no per-cell
 allocation); the cost is negligible next to the closure evaluations.
 """
@@ -90,15 +94,86 @@ def _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR):
         if src >= 0:
             S[S_V, g] = sg * S[S_V, src]
             S[S_U, g] = sg * S[S_U, src]
+            S[S_ACT, g] = S[S_ACT, src]
 
 
 @njit(cache=True)
-def _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR):
-    """Interface pore fluxes G_{j+1/2} (row S_W holds them, index j = left cell), limited
-    by the donor's upper fluid after dilatancy (hf1) so that h_f >= 0."""
+def _sticks(U, S, dt, i, P):
+    """Stick test of backward Euler: at v' = 0 the shear rate, hence Phi, vanish, so the
+    cell sticks iff the momentum the implicit drag leaves to the grains and the fluid they
+    lock, M_e |v_free|, is within the *static* threshold T(phi, h_m, v = 0) dt. Then the
+    threshold of stage B is that static one and phi is not updated (a resting mass keeps
+    its phi exactly)."""
+    m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
+    if m <= EPS_PHASE * h:
+        return False
+    rs, rf = P.rho_s, P.rho_f
+    if P.rigid_drag == 1:
+        c = 1.0
+    else:
+        bh = dt * S[S_BETA, i] * h
+        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+    kap = c * rf * nf
+    p = rs * m * S[S_V, i] + kap * S[S_U, i]           # = M_e v_free
+    r = closure_state(S[S_PHI, i], h, 0.0, S[S_AQ, i], S[S_DIVQ, i], P)
+    T0 = coulomb_threshold(r[1], r[5], P)
+    if abs(p) <= T0 * dt:
+        S[S_T, i] = T0
+        return True
+    return False
+
+
+@njit(cache=True)
+def _dilatancy_stage(U, S, dt, ng, P):
+    """(4.6) implicit per cell (input shear rate), n += h_m Phi dt, h_f -= h_m Phi dt, and
+    the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the state
+    rows of S (h_m, phi, beta, coupled fluid, velocities) and the friction threshold T at
+    the dilated state. Cells that stick (:func:`_sticks`) are left alone.
+    Returns the number of fluid-limited cells."""
+    N = U.shape[1]
+    nlim = 0
+    for i in range(ng, N - ng):
+        m, n, hf = U[0, i], U[1, i], U[2, i]
+        if S[S_H, i] <= P.h_dry:
+            continue
+        if _sticks(U, S, dt, i, P):
+            continue
+        n1, hf1, lim = dilatancy_update(m, n, hf, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], dt, P)
+        nlim += lim
+        dn = n1 - n
+        if dn != 0.0:
+            uI = S[S_UF, i] if dn > 0.0 else S[S_U, i]
+            U[1, i], U[2, i] = n1, hf1
+            U[4, i] += dn * uI
+            U[5, i] -= dn * uI
+            if P.simplified == 0:                      # (simplified: N u is unchanged)
+                S[S_U, i] = U[4, i] / n1
+                if hf1 > P.h_dry:
+                    S[S_UF, i] = U[5, i] / hf1
+            h = m + n1
+            phi = m / h
+            S[S_H, i], S[S_PHI, i] = h, phi
+            S[S_BETA, i] = drag_beta(phi, P)
+            S[S_NF, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
+            r = closure_state(phi, h, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], P)
+            S[S_T, i] = coulomb_threshold(r[1], r[5], P)
+    return nlim
+
+
+@njit(cache=True)
+def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
+    """Interface pore fluxes G_{j+1/2} = (G_j + G_{j+1})/2, G = n (u - v) with the updated
+    velocities (row S_W, index j = left cell), zero next to a cell without both phases;
+    limited by the donor's upper fluid (the cell whose upper layer refills the pore space
+    the flux leaves) so that h_f >= 0."""
     N = U.shape[1]
     for j in range(N):
-        S[S_G, j] = U[1, j] * (S[S_U, j] - S[S_V, j]) if S[S_ACT, j] > 0.0 else 0.0
+        jn = j                                         # a mapped ghost: its source's n
+        if ng > 0 and j == ng - 1 and srcL >= 0:
+            jn = srcL
+        elif ng > 0 and j == N - ng and srcR >= 0:
+            jn = srcR
+        S[S_G, j] = U[1, jn] * (S[S_U, j] - S[S_V, j]) if S[S_ACT, j] > 0.0 else 0.0
         S[S_W, j] = 0.0
         S[S_ALPHA, j] = 1.0
     lo = max(ng - 1, 0)
@@ -112,9 +187,8 @@ def _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR):
         if i > 0:
             out += max(-S[S_W, i - 1], 0.0)
         out *= dt / dx
-        avail = hf1[i] if (i >= ng and i < N - ng) else U[2, i]
-        if out > avail:
-            S[S_ALPHA, i] = max(avail / out * (1.0 - 1e-14), 0.0)
+        if out > U[2, i]:
+            S[S_ALPHA, i] = max(U[2, i] / out * (1.0 - 1e-14), 0.0)
     if ng > 0:
         if srcL >= 0:
             S[S_ALPHA, ng - 1] = S[S_ALPHA, srcL]
@@ -126,14 +200,15 @@ def _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR):
 
 
 @njit(cache=True)
-def _write_back(U, S, dx, dt, ng, P, n1, hf1):
-    """New state of the interior: masses, pore flux, exchange momentum, dry cells."""
+def _write_back(U, S, dx, dt, ng, P):
+    """New state of the interior: pore flux with its momentum G u (upwind) and the exchange
+    rho_f (d_x G) u_I (upwind on the sign of d_x G), dry cells, u_f of a vanishing upper
+    layer, simplified-model merge."""
     N = U.shape[1]
     rs, rf = P.rho_s, P.rho_f
     for i in range(ng, N - ng):
         m, n, hf = U[0, i], U[1, i], U[2, i]
-        h = S[S_H, i]
-        if h <= P.h_dry:                                       # dry mixture: no grains move
+        if S[S_H, i] <= P.h_dry:                               # dry mixture: no grains move
             M = rs * U[3, i] + rf * U[4, i]
             U[3, i] = 0.0
             U[4, i] = 0.0
@@ -146,20 +221,18 @@ def _write_back(U, S, dx, dt, ng, P, n1, hf1):
         Gp, Gm = S[S_W, i], S[S_W, i - 1]
         uup_p = u if Gp > 0.0 else S[S_U, i + 1]
         uup_m = S[S_U, i - 1] if Gm > 0.0 else u
-        dG = dt / dx * (Gp - Gm)
-        Vdt = (n1[i] - n) + dG                                 # V dt, V = h_m Phi + d_x G
-        uI = uf if Vdt > 0.0 else u
-        hf2 = max(hf1[i] - dG, 0.0)
-        nu = n * u - dt / dx * (Gp * uup_p - Gm * uup_m) + Vdt * uI
-        hfuf = hf * uf - Vdt * uI
+        dG = dt / dx * (Gp - Gm)                               # (d_x G) dt
+        uI = uf if dG > 0.0 else u
+        hf2 = max(hf - dG, 0.0)
+        nu = n * u - dt / dx * (Gp * uup_p - Gm * uup_m) + dG * uI
+        hfuf = hf * uf - dG * uI
         if hf2 <= P.h_dry:                                     # vanishing upper layer
-            up_ = nu / n1[i]                                   # u_f := u, momentum kept
+            up_ = nu / n                                       # u_f := u, momentum kept
             nu += hfuf - hf2 * up_
             hfuf = hf2 * up_
         if P.simplified == 1:                                  # one fluid velocity
-            uc = (nu + hfuf) / (n1[i] + hf2)
-            nu, hfuf = n1[i] * uc, hf2 * uc
-        U[1, i] = n1[i]
+            uc = (nu + hfuf) / (n + hf2)
+            nu, hfuf = n * uc, hf2 * uc
         U[2, i] = hf2
         U[3, i] = m * v
         U[4, i] = nu
@@ -172,30 +245,28 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
 
     diag (6, N) gets Phi, p_e|b, p_s|b, tan delta_eff, R, V at the *input* state; rest (N,)
     int8 gets 1 where v == 0.0 after the Coulomb projection. Returns the number of cells in
-    which dilation was limited by the available upper fluid.
+    which dilation was limited by the available upper fluid. dt <= 0: diag and rest only,
+    U untouched.
     """
     N = U.shape[1]
     nx = N - 2 * ng
     S = np.empty((NS, N))
     srcL, sgnL, srcR, sgnR = ghost_map(U, ng)
     _prepare(U, b, dx, ng, P, S, diag, srcL, srcR)
+    if dt <= 0.0:                                   # diagnostics of the state only
+        for i in range(ng, N - ng):
+            rest[i] = 1 if U[3, i] == 0.0 else 0
+        return 0
+    nlim = _dilatancy_stage(U, S, dt, ng, P)
     lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-    relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)          # stage A
-    coulomb_stage(U, S, dt, ng, P, rest)                               # stage B
+    relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)  # A
+    coulomb_stage(U, S, dt, ng, P, rest)                                            # B
     if P.simplified == 1:
         for i in range(ng, N - ng):
             S[S_UF, i] = S[S_U, i]
-    n1 = U[1].copy()
-    hf1 = U[2].copy()
-    nlim = 0
-    for i in range(ng, N - ng):                                        # dilatancy (4.6)
-        if S[S_H, i] > P.h_dry:
-            n1[i], hf1[i], lim = dilatancy_update(U[0, i], U[1, i], U[2, i], S[S_V, i],
-                                                  S[S_AQ, i], S[S_DIVQ, i], dt, P)
-            nlim += lim
     _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR)
-    _pore_flux(U, S, dx, dt, ng, P, n1, hf1, srcL, srcR)
-    _write_back(U, S, dx, dt, ng, P, n1, hf1)
+    _pore_flux(U, S, dx, dt, ng, P, srcL, srcR)
+    _write_back(U, S, dx, dt, ng, P)
     return nlim
 
 
