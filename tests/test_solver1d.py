@@ -220,3 +220,116 @@ def test_momentum_conservation_periodic_flat():
     U, _ = solver1d.run_steps(P, x, 0 * x, f, bc=("periodic", "periodic"), nsteps=100)
     scale = np.sum(np.abs(P.rho_s * U0[3]) + np.abs(P.rho_f * U0[4]) + np.abs(P.rho_f * U0[5]))
     assert abs(m0(U) - m0(U0)) <= 1e-12 * scale
+
+
+# ---------------------------------------------------------------- limits 2 and 3
+LIMITS = {
+    "fernandez_nieto": dict(closure="none", rigid_drag=True, K=0.0, delta_deg=20.0),
+    "two_layer": dict(closure="none", K=0.0, delta_deg=20.0, drag_law="constant",
+                      beta_const=0.0),
+}
+
+
+def limit_run(name, nx, phi):
+    """Symmetric mound of mixture under fluid between walls, symmetric bump."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10, **LIMITS[name])
+    x = grid(nx, 2.0)
+    b = 0.05 * np.exp(-(x - 1.0) ** 2 / 0.05)
+    b = 0.5 * (b + b[::-1])                               # bitwise symmetric
+    hm = np.where(np.abs(x - 1.0) < 0.3, 0.2, 0.0)
+    f = fields(nx, phi=phi, h_m=hm, h_f=0.5 - b - hm)
+    return solver1d.solve(P, x, b, f, t_end=0.4, times=[0.0, 0.4])
+
+
+@pytest.mark.parametrize("name,phi", [("fernandez_nieto", 0.6), ("two_layer", 1 - 1e-9)])
+def test_limit_symmetry_conservation_refinement(name, phi):
+    """Limits 3 (rigid drag, Fernandez-Nieto et al. 2008) and 2 (phi ~ 1, two-layer SW):
+    mirror symmetry (h_m to 1e-12 m, h_m v to 1e-12 max|h_m v|; the operation order is not
+    mirrored, so round-off differs), solid and total volume to 1e-12, and the L1 distance to a
+    nx = 800 reference halves at least 1.6x per refinement (100 -> 200 -> 400)."""
+    ref = limit_run(name, 800, phi)
+    errs = []
+    for nx in (100, 200, 400):
+        ds = limit_run(name, nx, phi)
+        hm = ds.h_m[-1].values
+        assert np.max(np.abs(hm - hm[::-1])) <= 1e-12
+        q = hm * ds.v[-1].values
+        assert np.max(np.abs(q + q[::-1])) <= 1e-12 * np.max(np.abs(q))
+        sv, fv = ds.solid_volume.values, ds.fluid_volume.values
+        assert abs(sv[-1] - sv[0]) <= 1e-12 * sv[0]
+        assert abs(sv[-1] + fv[-1] - sv[0] - fv[0]) <= 1e-12 * (sv[0] + fv[0])
+        coarse = ref.h_m[-1].values.reshape(nx, -1).mean(axis=1)
+        errs.append(l1(hm, coarse, 2.0))
+    assert errs[0] / errs[1] > 1.6 and errs[1] / errs[2] > 1.6
+    assert float(ds.speed_max.max()) > 0.05          # the mound did collapse
+
+
+# ---------------------------------------------------------------- random states
+CLOSURES = ("A52", "A53", "B", "C")
+
+
+@settings(max_examples=200, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(seed=st.integers(0, 2 ** 31 - 1), closure=st.sampled_from(CLOSURES),
+       model=st.sampled_from(("I", "II")), theta=st.floats(0.0, 30.0),
+       bc=st.sampled_from((("wall", "wall"), ("wall", "outflow"), ("periodic", "periodic"))),
+       order=st.sampled_from((1, 2)))
+def test_random_admissible_states(seed, closure, model, theta, bc, order):
+    """50 steps from a random admissible state (dry patches of either layer, bumpy bed,
+    velocities up to 1 m/s) with the real source step: finite, h_m, h_f >= 0, phi in (0,1)."""
+    rng = np.random.default_rng(seed)
+    nx = 16
+    P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=theta, closure=closure,
+                    pressure_model=model, delta_deg=25.0, K=2.0, h_dry=1e-8)
+    x = grid(nx, 0.5)
+    wet = rng.random((2, nx)) > 0.25
+    f = fields(nx, phi=rng.uniform(0.45, 0.64, nx), h_m=rng.uniform(0.0, 0.05, nx) * wet[0],
+               h_f=rng.uniform(0.0, 0.1, nx) * wet[1], v=rng.uniform(-1, 1, nx),
+               u=rng.uniform(-1, 1, nx), u_f=rng.uniform(-1, 1, nx))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
+        U, _ = solver1d.run_steps(P, x, rng.uniform(0, 0.02, nx), f, bc=bc, nsteps=50,
+                                  order=order)
+    assert np.all(np.isfinite(U)) and U[:3].min() >= 0.0
+    h = U[0] + U[1]
+    wet = h > P.h_dry
+    assert np.all(U[0][wet] > 0) and np.all(U[1][wet] > 0)     # 0 < phi < 1
+
+
+# ---------------------------------------------------------------- hyperbolicity warning
+@pytest.mark.parametrize("du,expect", [(3.0, True), (0.5, False)])
+def test_hyperbolicity_warning(du, expect):
+    """h_m = h_f = 0.5 m, phi = 0.6: the two-layer system (mixture density) loses real
+    internal eigenvalues near |v - u_f| ~ 2.2 m/s; the warning names time and place."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, **NONE)
+    x = grid(40, 4.0)
+    f = fields(40, phi=0.6, h_m=0.5, h_f=0.5, u_f=du)
+    with warnings.catch_warnings(record=True) as rec:
+        warnings.simplefilter("always")
+        ds = solver1d.solve(P, x, 0 * x, f, bc=("periodic", "periodic"), t_end=0.05,
+                            times=[0.05])
+    hyp = [w for w in rec if issubclass(w.category, solver1d.HyperbolicityWarning)]
+    assert (len(hyp) == 1) == expect and (ds.attrs["hyperbolicity_lost_steps"] > 0) == expect
+    if expect:
+        assert "t = " in str(hyp[0].message) and "x = " in str(hyp[0].message)
+
+
+# ---------------------------------------------------------------- checkpoint / restart
+def test_checkpoint_restart_bit_identical(tmp_path):
+    """A run restarted from its last checkpoint gives a bit-identical dataset."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", delta_deg=20.0, h_dry=1e-10)
+    x = grid(80, 1.0)
+    hm = np.where(x < 0.3, 0.1, 0.0)
+    f = fields(80, phi=0.58, h_m=hm, h_f=0.3 - hm)
+    kw = dict(bc=("wall", "outflow"), t_end=0.3, times=np.linspace(0, 0.3, 7))
+    ck = tmp_path / "run.ckpt.npz"
+    full = solver1d.solve(P, x, 0 * x, f, checkpoint=(ck, 0.1), **kw)
+    with np.load(ck) as z:
+        t_ck = float(z["t"])
+    assert 0.2 <= t_ck < 0.3
+    again = solver1d.solve(P, x, 0 * x, f, restart=ck, **kw)
+    for name in full.variables:
+        assert np.array_equal(full[name].values, again[name].values, equal_nan=True), name
+    assert full.attrs["n_steps"] == again.attrs["n_steps"]
+    with pytest.raises(ValueError, match="different settings"):
+        solver1d.solve(P, x, 0 * x, f, restart=ck, **{**kw, "t_end": 0.4})
