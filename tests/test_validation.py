@@ -205,10 +205,8 @@ need_1d = pytest.mark.skipif(not HAVE_1D, reason="dilaflow.solver1d not availabl
 
 
 @need_1d
-@pytest.mark.xfail(strict=True, reason="documented miss (docs/validation.md): with the "
-                   "constants calibrated on Pailha the dense column is locked by dilatancy "
-                   "(runout ~1 cm instead of 6 cm); strict: flags it when it starts passing")
 def test_rondon_loose_runs_farther_than_dense(quick):
+    """Runout = final front - L0 (data: 15.2 / 6.1 = 2.49); --quick grid dx = 2 mm."""
     rows = {r["kind"]: r for r in quick[1]["rondon"]}
     ratio = rows["loose"]["runout_model"] / rows["dense"]["runout_model"]
     assert 1.8 <= ratio <= 3.0, ratio

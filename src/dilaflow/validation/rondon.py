@@ -26,7 +26,7 @@ EARLY_T = 3.0        # s, "first seconds" for the sign of p_e_base
 T_END = dict(loose=20.0, dense=60.0)
 T_END_QUICK = dict(loose=6.0, dense=12.0)
 NX = 400             # full resolution: dx = 1 mm
-NX_QUICK = 100       # --quick: dx = 4 mm
+NX_QUICK = 200       # --quick: dx = 2 mm
 
 
 def params(kind: str, consts: dict, *, setup=D.RONDON_SETUP):
