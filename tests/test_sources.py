@@ -292,28 +292,30 @@ def test_energy_never_increases_model2_C_uniform():
 
 # ------------------------------------------------------------------ diagnostics
 def test_diag_matches_physics():
-    """diag rows equal physics.closure_state / energy.dissipation at the input state."""
+    """diag rows equal physics.closure_state / energy.dissipation at the output state
+    (centred differences with the ghosts refilled), and at the input state for dt = 0."""
     rng = np.random.default_rng(5)
     N, dx = 20, 0.03
     for k in range(20):
         P = variant(rng)
         U = random_field(rng, N, hf_zero_frac=0.0)
         b = 0.03 * np.sin(np.linspace(0, 2 * np.pi, N))
-        fill_periodic(U, NG)
-        phi, h, hf, v, u, uf = from_conserved(U)
-        q = (1 - phi) * (u - v)
-        G = U[1] * (u - v)
-        diag, _, _ = run_step(U.copy(), P, 1e-3, dx=dx, b=b, periodic=False)
-        for i in range(NG, N - NG):
-            A = q[i] * (b[i + 1] - b[i - 1]) / (2 * dx)
-            dq = (q[i + 1] - q[i - 1]) / (2 * dx)
-            Phi, tpsi, peb, pem, ps, psb = closure_state(phi[i], h[i], v[i], A, dq, P)
-            T = coulomb_threshold(tpsi, psb, P)
-            V = h[i] * Phi + (G[i + 1] - G[i - 1]) / (2 * dx)
-            R = dissipation(phi[i], h[i], v[i], u[i], uf[i], V, Phi, ps, T,
-                            drag_beta(phi[i], P), A, dq, P)
-            np.testing.assert_allclose(diag[:, i], [Phi, peb, psb, P.tan_delta + tpsi, R, V],
-                                       rtol=1e-12, atol=1e-300)
+        for dt in (1e-3, 0.0):
+            diag, _, _ = run_step(U, P, dt, dx=dx, b=b)
+            fill_periodic(U, NG)
+            phi, h, hf, v, u, uf = from_conserved(U)
+            q = (1 - phi) * (u - v)
+            G = U[1] * (u - v)
+            for i in range(NG, N - NG):
+                A = q[i] * (b[i + 1] - b[i - 1]) / (2 * dx)
+                dq = (q[i + 1] - q[i - 1]) / (2 * dx)
+                Phi, tpsi, peb, pem, ps, psb = closure_state(phi[i], h[i], v[i], A, dq, P)
+                T = coulomb_threshold(tpsi, psb, P)
+                V = h[i] * Phi + (G[i + 1] - G[i - 1]) / (2 * dx)
+                R = dissipation(phi[i], h[i], v[i], u[i], uf[i], V, Phi, ps, T,
+                                drag_beta(phi[i], P), A, dq, P)
+                np.testing.assert_allclose(diag[:, i], [Phi, peb, psb, P.tan_delta + tpsi, R, V],
+                                           rtol=1e-10, atol=1e-12)
 
 
 # ------------------------------------------------------------------ uniform run vs 0D

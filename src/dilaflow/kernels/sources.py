@@ -7,8 +7,9 @@ transport step. Updated in place on the interior [ng, N - ng). Everything except
 transport part (mass fluxes m v, n v, h_f u_f; momentum fluxes; hydrostatic/bed terms and
 downslope gravity) happens here, in this order:
 
-  1. closure at the input state: q = (1 - phi)(u - v), A = q d_x b, divq = d_x q (centred),
-     physics.closure_state -> Phi, pressures; T = coulomb_threshold; diag (input state).
+  1. closure at the input state with the drag-relaxed q (local implicit drag of
+     u - v; _relaxed_q), A = q d_x b, divq = d_x q (centred): physics.closure_state -> Phi,
+     pressures; T = coulomb_threshold.
   2. stick test (backward Euler: at v' = 0, Phi = 0 and T is static); cells that slide get
      the implicit phi update (sources_dilatancy.dilatancy_update) at the input shear
      rate, limited by the available upper fluid; n += h_m Phi dt, h_f -= h_m Phi dt with the
@@ -20,6 +21,7 @@ downslope gravity) happens here, in this order:
   5. pore flux G = n (u - v) (new velocities) at interfaces, limited so h_f >= 0, its
      momentum G u (upwind) and the exchange rho_f (d_x G) u_I (upwind) between pore and
      upper fluid; write-back, dry cells, u_f of a vanishing upper layer, simplified merge.
+  6. diag at the output state (centred differences, first ghosts from the cells they copy).
 
 b: bed elevation at the cell centres (ghosts included), the perturbation b(x) of the
 reference plane (without the - x tan(theta) of the slope).
@@ -35,8 +37,8 @@ from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT, S_PHI0,
                              S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_G, S_ALPHA,
-                             S_NF, S_DIVQ, S_AQ, EPS_PHASE, primitives, ghost_map)
-from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage
+                             S_NF, S_DIVQ, S_AQ, S_STK, EPS_PHASE, primitives, ghost_map)
+from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage, reduced_mass
 from .sources_dilatancy import dilatancy_update
 
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
@@ -44,35 +46,40 @@ NDIAG = 6
 
 
 @njit(cache=True)
-def _prepare(U, b, dx, ng, P, S, diag, srcL, srcR):
-    """Primitive rows of every cell, closure of the interior, Psi coefficients, diag."""
+def _relaxed_q(U, j, S, dt, P):
+    """Predictor of q = (1 - phi)(u - v) for the closure inputs A, divq: the relative
+    velocity after the local implicit drag, w* mu / (mu + dt beta h) (0 for rigid drag).
+    The transport hands over w* with the grains' unshared gravity impulse; with stiff drag
+    the relaxed value is the Darcy one, so the excess pressures (4.16) do not see the
+    transient. A function of the cell alone: ghosts get the same value as their source."""
+    if P.rigid_drag == 1:
+        return 0.0
+    w = S[S_U, j] - S[S_V, j]
+    mu = reduced_mass(U[0, j], S[S_NF, j], P) if S[S_ACT, j] > 0.0 else 0.0
+    if mu > 0.0 and dt > 0.0:
+        w *= mu / (mu + dt * S[S_BETA, j] * S[S_H, j])
+    return (1.0 - S[S_PHI, j]) * w
+
+
+@njit(cache=True)
+def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
+    """Primitive rows of every cell, closure of the interior (relaxed q), Psi coefficients."""
     N = U.shape[1]
     for j in range(N):
         h, phi, v, u, uf = primitives(U, j, P)
         S[S_H, j], S[S_PHI, j], S[S_V, j], S[S_U, j], S[S_UF, j] = h, phi, v, u, uf
-        S[S_Q, j] = (1.0 - phi) * (u - v)
-        S[S_G, j] = U[1, j] * (u - v)                          # G = n (u - v) = h_m q
         S[S_BETA, j] = drag_beta(phi, P)
         S[S_NF, j] = U[1, j] + (U[2, j] if P.simplified == 1 else 0.0)
         sm = EPS_PHASE * h
         S[S_ACT, j] = 1.0 if (h > P.h_dry and U[0, j] > sm and U[1, j] > sm) else 0.0
+        S[S_STK, j] = 0.0
+        S[S_Q, j] = _relaxed_q(U, j, S, dt, P)
     for i in range(ng, N - ng):
-        h, phi, v = S[S_H, i], S[S_PHI, i], S[S_V, i]
-        q = S[S_Q, i]
-        A = q * (b[i + 1] - b[i - 1]) / (2.0 * dx)
+        A = S[S_Q, i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
         divq = (S[S_Q, i + 1] - S[S_Q, i - 1]) / (2.0 * dx)
         S[S_AQ, i], S[S_DIVQ, i] = A, divq
-        Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
-        T = coulomb_threshold(tpsi, psb, P)
-        S[S_PHI0, i], S[S_T, i] = Phi, T
-        V = h * Phi + (S[S_G, i + 1] - S[S_G, i - 1]) / (2.0 * dx)
-        diag[DIAG_PHI, i] = Phi
-        diag[DIAG_PE_BASE, i] = peb
-        diag[DIAG_PS_BASE, i] = psb
-        diag[DIAG_TAN_DELTA_EFF, i] = tan_delta_eff(tpsi, P)
-        diag[DIAG_V, i] = V
-        diag[DIAG_R, i] = dissipation(phi, h, v, S[S_U, i], S[S_UF, i], V, Phi, ps, T,
-                                      S[S_BETA, i], A, divq, P)
+        r = closure_state(S[S_PHI, i], S[S_H, i], S[S_V, i], A, divq, P)
+        S[S_PHI0, i], S[S_T, i] = r[0], coulomb_threshold(r[1], r[5], P)
     # Phi of the ghosts: that of the cell they copy (else of the nearest interior cell)
     gL, gR = ng - 1, N - ng
     if ng > 0:
@@ -84,6 +91,19 @@ def _prepare(U, b, dx, ng, P, S, diag, srcL, srcR):
         if S[S_ACT, j] <= 0.0:
             a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
         S[S_A, j], S[S_B, j], S[S_C, j], S[S_PIPHI, j], S[S_PBPHI, j] = a, bb, c, piP, pbP
+
+
+@njit(cache=True)
+def _map_phi_parts(S, ng, srcL, srcR):
+    """First ghosts take the Phi-parts of Pi, p^e|b of the cell they copy (after the stick
+    test zeroed them in resting cells)."""
+    N = S.shape[1]
+    if ng == 0:
+        return
+    for g, src in ((ng - 1, srcL), (N - ng, srcR)):
+        if src >= 0 and S[S_ACT, g] > 0.0:
+            S[S_PIPHI, g] = S[S_PIPHI, src]
+            S[S_PBPHI, g] = S[S_PBPHI, src]
 
 
 @njit(cache=True)
@@ -119,6 +139,9 @@ def _sticks(U, S, dt, i, P):
     T0 = coulomb_threshold(r[1], r[5], P)
     if abs(p) <= T0 * dt:
         S[S_T, i] = T0
+        S[S_STK, i] = 1.0
+        S[S_PIPHI, i] = 0.0                            # Phi = 0 at rest
+        S[S_PBPHI, i] = 0.0
         return True
     return False
 
@@ -240,10 +263,45 @@ def _write_back(U, S, dx, dt, ng, P):
 
 
 @njit(cache=True)
+def _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR):
+    """diag at the state in U (the output state of the step): centred q, A, divq, G with
+    the first ghosts taken from the cells they copy (temporarily written, then restored)."""
+    N = U.shape[1]
+    gL, gR = ng - 1, N - ng
+    keepL, keepR = U[:, gL].copy(), U[:, gR].copy()
+    for g, src, sg in ((gL, srcL, sgnL), (gR, srcR, sgnR)):
+        if src >= 0:
+            for r_ in range(6):
+                U[r_, g] = U[r_, src] * (sg if r_ >= 3 else 1.0)
+    q = np.zeros(N)
+    G = np.zeros(N)
+    for j in range(gL, gR + 1):
+        h, phi, v, u, uf = primitives(U, j, P)
+        q[j] = (1.0 - phi) * (u - v)
+        G[j] = U[1, j] * (u - v)
+    for i in range(ng, N - ng):
+        h, phi, v, u, uf = primitives(U, i, P)
+        A = q[i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
+        divq = (q[i + 1] - q[i - 1]) / (2.0 * dx)
+        Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
+        T = coulomb_threshold(tpsi, psb, P)
+        V = h * Phi + (G[i + 1] - G[i - 1]) / (2.0 * dx)
+        diag[DIAG_PHI, i] = Phi
+        diag[DIAG_PE_BASE, i] = peb
+        diag[DIAG_PS_BASE, i] = psb
+        diag[DIAG_TAN_DELTA_EFF, i] = tan_delta_eff(tpsi, P)
+        diag[DIAG_V, i] = V
+        diag[DIAG_R, i] = dissipation(phi, h, v, u, uf, V, Phi, ps, T, drag_beta(phi, P),
+                                      A, divq, P)
+    U[:, gL] = keepL
+    U[:, gR] = keepR
+
+
+@njit(cache=True)
 def source_step(U, b, dx, dt, ng, P, diag, rest):
     """One implicit source step of length dt on the interior (in place); see module doc.
 
-    diag (6, N) gets Phi, p_e|b, p_s|b, tan delta_eff, R, V at the *input* state; rest (N,)
+    diag (6, N) gets Phi, p_e|b, p_s|b, tan delta_eff, R, V at the *output* state; rest (N,)
     int8 gets 1 where v == 0.0 after the Coulomb projection. Returns the number of cells in
     which dilation was limited by the available upper fluid. dt <= 0: diag and rest only,
     U untouched.
@@ -252,12 +310,14 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
     nx = N - 2 * ng
     S = np.empty((NS, N))
     srcL, sgnL, srcR, sgnR = ghost_map(U, ng)
-    _prepare(U, b, dx, ng, P, S, diag, srcL, srcR)
     if dt <= 0.0:                                   # diagnostics of the state only
+        _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR)
         for i in range(ng, N - ng):
             rest[i] = 1 if U[3, i] == 0.0 else 0
         return 0
+    _prepare(U, b, dx, dt, ng, P, S, srcL, srcR)
     nlim = _dilatancy_stage(U, S, dt, ng, P)
+    _map_phi_parts(S, ng, srcL, srcR)
     lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
     relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)  # A
     coulomb_stage(U, S, dt, ng, P, rest)                                            # B
@@ -267,6 +327,7 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
     _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR)
     _pore_flux(U, S, dx, dt, ng, P, srcL, srcR)
     _write_back(U, S, dx, dt, ng, P)
+    _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR)
     return nlim
 
 

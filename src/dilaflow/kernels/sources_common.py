@@ -10,8 +10,8 @@ from numba import njit
 # scratch rows (one column per cell, ghosts included)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
 S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
-S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ = 16, 17, 18, 19, 20
-NS = 21
+S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
+NS = 22
 
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
 

@@ -25,6 +25,9 @@ Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a 
 mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
 its input q (lagged, Dirichlet-like: adds to the diagonal).
 
+Cells that stick (the stick test of sources._sticks: |M_e v_free| <= T_static dt) enter
+stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n).
+
 Stage B (Coulomb + viscous bottom friction, exact per cell). Backward Euler of
   rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
 s in Sign(v), reduces after eliminating u to a scalar projection with the effective mass
@@ -41,7 +44,7 @@ from numba import njit
 
 from ..physics import excess_pressure_coeffs
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
-                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, EPS_PHASE)
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE)
 
 
 @njit(cache=True)
@@ -161,7 +164,10 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
     if P.rigid_drag == 1:
         for i in range(ng, N - ng):
             m, nf = U[0, i], S[S_NF, i]
-            if rs * m + rf * nf > 0.0:
+            if S[S_STK, i] > 0.0:                      # stuck: the locked fluid rests too
+                S[S_V, i] = 0.0
+                S[S_U, i] = 0.0
+            elif rs * m + rf * nf > 0.0:
                 vc = (rs * m * S[S_V, i] + rf * nf * S[S_U, i]) / (rs * m + rf * nf)
                 S[S_V, i] = vc
                 S[S_U, i] = vc
@@ -170,8 +176,12 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
         i = ng + k
         lo[k] = 0.0
         up[k] = 0.0
+        if S[S_STK, i] > 0.0:                        # stuck grains (stick test): v = 0,
+            S[S_V, i] = 0.0                          # the friction takes the reaction,
+            mu = rf * S[S_NF, i] if S[S_ACT, i] > 0.0 else 0.0   # only the fluid moves
+        else:
+            mu = reduced_mass(U[0, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
         w0 = S[S_U, i] - S[S_V, i]
-        mu = reduced_mass(U[0, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
         if mu > 0.0:
             di[k] = mu / dt + S[S_BETA, i] * S[S_H, i]
             r[k] = mu / dt * w0
@@ -209,6 +219,9 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
     for k in range(nx):
         i = ng + k
         if S[S_ACT, i] <= 0.0:
+            continue
+        if S[S_STK, i] > 0.0:
+            S[S_U, i] = x[k]
             continue
         m, nf = U[0, i], S[S_NF, i]
         Mx = rs * m * S[S_V, i] + rf * nf * S[S_U, i]
