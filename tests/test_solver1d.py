@@ -161,10 +161,8 @@ def test_dry_mass_at_rest_on_bumpy_slope():
     assert_at_rest(*mass_at_rest(P, submerged=False))
 
 
-@pytest.mark.xfail(strict=True, reason="source step: stage A (drag) hands part of the "
-                   "transient grain impulse to the pore fluid before the Coulomb projection "
-                   "stops the grains; u ~ 1e-4 m/s remains (reported to the sources engineer)")
 def test_submerged_mass_at_rest_real_sources():
+    """Fluid at rest over a submerged mass at rest (closure C, Model II): 1e-12 over 1 s."""
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=8.0, delta_deg=35.0, closure="C",
                     h_dry=1e-10)
     assert_at_rest(*mass_at_rest(P, submerged=True))

@@ -20,8 +20,8 @@ def stage(P, grid, U, dt, rest, order=2, lim=0):
     W, Rm, Rp = new_work(grid.N)
     FL, FR = np.zeros((6, grid.N)), np.zeros((6, grid.N))
     U1 = U.copy()
-    smax = euler_stage(U, U, U1, 0.0, 1.0, dt, grid.dx, grid.bt, W, Rm, Rp, FL, FR,
-                       np.zeros(6), rest, NG, order, lim, P)
+    smax = euler_stage(U, U, U1, 0.0, 1.0, dt, grid.dx, grid.bt, W, Rm, Rp, FL, FR, rest,
+                       NG, order, lim, P)
     return U1, smax
 
 

@@ -42,7 +42,6 @@ class _Stepper:
         N = grid.N
         self.W, self.Rm, self.Rp = new_work(N)
         self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
-        self.S = np.zeros(6)
         self.U1, self.U2, self.Ub = np.zeros((6, N)), np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
 
@@ -50,7 +49,7 @@ class _Stepper:
         g = self.g
         g.fill(U)
         return euler_stage(U, U0, Uout, c0, c1, dt, g.dx, g.bt, self.W, self.Rm, self.Rp,
-                           self.FL, self.FR, self.S, rest, NG, self.order, self.lim, self.P)
+                           self.FL, self.FR, rest, NG, self.order, self.lim, self.P)
 
     def transport(self, U, dt, rest):
         """SSP-RK2 (Heun) or forward Euler on the interior of U, in place."""
@@ -85,11 +84,10 @@ class _Stepper:
 
 
 def _initial_diag(stepper, U):
-    """diag of the initial state (the source step reports it at its input state): a very
-    short source step on a copy (dt = 0 is not accepted by the source step)."""
+    """diag of the initial state: the source step with dt = 0 (diag only), on a copy."""
     diag = np.zeros((NDIAG, stepper.g.N))
     rest = np.zeros(stepper.g.N, dtype=np.int8)
-    stepper.sources(U.copy(), 1e-9, diag, rest)
+    stepper.sources(U.copy(), 0.0, diag, rest)
     return diag
 
 

@@ -19,7 +19,7 @@ LIM_MC = 1
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def cell_velocities(m, n, q_m, q_n, h_dry):
     """(v, u) of a mixture cell; a dry mixture has v = u = 0, an absent phase moves with
     the other one (phi -> 0: the mixture mass moves with u; phi -> 1: u = v)."""
@@ -52,14 +52,14 @@ def primitives(U, bt, W, h_dry):
         W[W_ETA, i] = bt[i] + h + hf
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def minmod(a, b):
     if a * b <= 0.0:
         return 0.0
     return a if abs(a) < abs(b) else b
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def limited_slope(a, b, lim):
     """Limited slope (per cell) from the left and right differences a, b."""
     if lim == LIM_MINMOD or a * b <= 0.0:
@@ -68,65 +68,49 @@ def limited_slope(a, b, lim):
     return s if a > 0.0 else -s
 
 
-@njit(cache=True)
-def _slope(W, row, i, lim):
-    return limited_slope(W[row, i] - W[row, i - 1], W[row, i + 1] - W[row, i], lim)
+@njit(cache=True, inline="always")
+def _slope(wl, wc, wr, lim):
+    return limited_slope(wc - wl, wr - wc, lim)
 
 
-@njit(cache=True)
-def _first_order_cell(W, Rm, Rp, i):
-    Rm[R_BT, i] = Rp[R_BT, i] = W[W_BT, i]
-    Rm[R_ZETA, i] = Rp[R_ZETA, i] = W[W_ZETA, i]
-    Rm[R_ETA, i] = Rp[R_ETA, i] = W[W_ETA, i]
-
-
-@njit(cache=True)
-def _surfaces(W, Rm, Rp, i, lim):
-    """Surface-type variables of cell i; order 1 where a thickness would turn negative."""
-    sb = _slope(W, W_BT, i, lim)
-    sz = _slope(W, W_ZETA, i, lim)
-    se = _slope(W, W_ETA, i, lim)
-    Rm[R_BT, i] = W[W_BT, i] - 0.5 * sb
-    Rp[R_BT, i] = W[W_BT, i] + 0.5 * sb
-    Rm[R_ZETA, i] = W[W_ZETA, i] - 0.5 * sz
-    Rp[R_ZETA, i] = W[W_ZETA, i] + 0.5 * sz
-    Rm[R_ETA, i] = W[W_ETA, i] - 0.5 * se
-    Rp[R_ETA, i] = W[W_ETA, i] + 0.5 * se
-    for R in (Rm, Rp):
-        if R[R_ZETA, i] < R[R_BT, i] or R[R_ETA, i] < R[R_ZETA, i]:
-            _first_order_cell(W, Rm, Rp, i)
-            return
-
-
-@njit(cache=True)
-def _wet3(W, row, i, h_dry):
-    return W[row, i - 1] > h_dry and W[row, i] > h_dry and W[row, i + 1] > h_dry
-
-
-@njit(cache=True)
-def _bounded(W, Rm, Rp, i, wrow, rrow, wet):
-    """phi and velocities: minmod, zero slope next to a dry neighbour of that layer."""
-    s = _slope(W, wrow, i, LIM_MINMOD) if wet else 0.0
-    Rm[rrow, i] = W[wrow, i] - 0.5 * s
-    Rp[rrow, i] = W[wrow, i] + 0.5 * s
+@njit(cache=True, inline="always")
+def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
+    sb = 0.5 * _slope(bl, bc, br, lim)
+    sz = 0.5 * _slope(zl, zc, zr, lim)
+    se = 0.5 * _slope(el, ec, er, lim)
+    bm, bp, zm, zp, em, ep = bc - sb, bc + sb, zc - sz, zc + sz, ec - se, ec + se
+    if zm < bm or zp < bp or em < zm or ep < zp:
+        return bc, bc, zc, zc, ec, ec
+    return bm, bp, zm, zp, em, ep
 
 
 @njit(cache=True)
 def reconstruct(W, Rm, Rp, order, lim, h_dry):
-    """Interface values of cells 1 .. N-2 (the ghosts 0 and N-1 are never needed)."""
+    """Interface values of cells 1 .. N-2 (the ghosts 0 and N-1 are never needed):
+    surface-type variables with the chosen limiter (order 1 fallback against negative
+    thicknesses); phi and velocities with minmod, zero slope next to a dry neighbour."""
     N = W.shape[1]
     for i in range(1, N - 1):
         if order == 1:
-            _first_order_cell(W, Rm, Rp, i)
-            for wrow, rrow in ((W_PHI, R_PHI), (W_V, R_V), (W_U, R_U), (W_UF, R_UF)):
-                Rm[rrow, i] = Rp[rrow, i] = W[wrow, i]
+            for k in range(3):
+                Rm[R_BT + k, i] = Rp[R_BT + k, i] = W[W_BT + k, i]
+            for k in range(4):
+                Rm[R_PHI + k, i] = Rp[R_PHI + k, i] = W[W_PHI + k, i]
             continue
-        _surfaces(W, Rm, Rp, i, lim)
-        wet_m = _wet3(W, W_HM, i, h_dry)
-        _bounded(W, Rm, Rp, i, W_PHI, R_PHI, wet_m)
-        _bounded(W, Rm, Rp, i, W_V, R_V, wet_m)
-        _bounded(W, Rm, Rp, i, W_U, R_U, wet_m)
-        _bounded(W, Rm, Rp, i, W_UF, R_UF, _wet3(W, W_HF, i, h_dry))
+        bm, bp, zm, zp, em, ep = _surf(
+            W[W_BT, i - 1], W[W_BT, i], W[W_BT, i + 1], W[W_ZETA, i - 1], W[W_ZETA, i],
+            W[W_ZETA, i + 1], W[W_ETA, i - 1], W[W_ETA, i], W[W_ETA, i + 1], lim)
+        Rm[R_BT, i], Rp[R_BT, i] = bm, bp
+        Rm[R_ZETA, i], Rp[R_ZETA, i] = zm, zp
+        Rm[R_ETA, i], Rp[R_ETA, i] = em, ep
+        wet_m = W[W_HM, i - 1] > h_dry and W[W_HM, i] > h_dry and W[W_HM, i + 1] > h_dry
+        wet_f = W[W_HF, i - 1] > h_dry and W[W_HF, i] > h_dry and W[W_HF, i + 1] > h_dry
+        for k in range(4):                    # phi, v, u (mixture), u_f (upper fluid)
+            wet = wet_f if k == 3 else wet_m
+            c = W[W_PHI + k, i]
+            s = 0.5 * minmod(c - W[W_PHI + k, i - 1], W[W_PHI + k, i + 1] - c) if wet else 0.0
+            Rm[R_PHI + k, i] = c - s
+            Rp[R_PHI + k, i] = c + s
 
 
 def new_work(N):

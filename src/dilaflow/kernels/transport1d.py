@@ -15,13 +15,15 @@ for all six components; mass fluxes at hydrostatically reconstructed states (Aud
 Luna 2008); the fluid-pressure force on the mixture is the centred total -g' H d_x eta~ minus
 the upper fluid's share, so total momentum is conserved on a flat bed.
 """
+import math
+
 from numba import njit
 
 from .muscl1d import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM, W_PHI,
                       primitives, reconstruct)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def hll_coefficients(sL, sR):
     """(aL, aR, d): F = aL F(L) + aR F(R) + d (U_R - U_L); speeds clamped so sL <= 0 <= sR
     (this is exactly the upwind flux when both speeds have one sign)."""
@@ -33,55 +35,42 @@ def hll_coefficients(sL, sR):
     return sR / w, -sL / w, sL * sR / w
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def side_speeds(hm, hf, v, uf, g, h_dry):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
     celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4)."""
-    c = (g * (hm + hf)) ** 0.5
-    lo, hi = 0.0, 0.0
-    first = True
-    for h, w in ((hm, v), (hf, uf)):
-        if h > h_dry:
-            lo = w - c if first else min(lo, w - c)
-            hi = w + c if first else max(hi, w + c)
-            first = False
-    if first:
-        return -c, c
-    return lo, hi
+    c = math.sqrt(g * max(hm + hf, 0.0))
+    wm, wf = hm > h_dry, hf > h_dry
+    if wm and wf:
+        return min(v, uf) - c, max(v, uf) + c
+    if wm:
+        return v - c, v + c
+    if wf:
+        return uf - c, uf + c
+    return -c, c
 
 
-@njit(cache=True)
-def _side(R, i):
-    """(bt, zeta, eta, h_m, h_f, phi, v, u, u_f) of one reconstructed interface value."""
-    bt, z, e = R[R_BT, i], R[R_ZETA, i], R[R_ETA, i]
-    return bt, z, e, z - bt, e - z, R[R_PHI, i], R[R_V, i], R[R_U, i], R[R_UF, i]
-
-
-@njit(cache=True)
-def _mixture_flux(k, F, aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
-    """HLL fluxes of m, n, m v, n u (rows 0, 1, 3, 4 of F at interface k). At a blocked
-    interface (both sides at rest after the Coulomb projection) only the grain pressure acts."""
+@njit(cache=True, inline="always")
+def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
+    """HLL fluxes (m, n, m v, n u). At a blocked interface (both sides at rest after the
+    Coulomb projection, or dry) only the grain pressure acts (docs/numerics.md §5)."""
     if blocked:
-        F[0, k] = 0.0
-        F[1, k] = 0.0
-        F[3, k] = aL * pm + aR * pp
-        F[4, k] = 0.0
-        return
-    F[0, k] = aL * mm * vL + aR * mp * vR + d * (mp - mm)
-    F[1, k] = aL * nm * vL + aR * np_ * vR + d * (np_ - nm)
-    F[3, k] = aL * (mm * vL * vL + pm) + aR * (mp * vR * vR + pp) + d * (mp * vR - mm * vL)
-    F[4, k] = aL * nm * vL * uL + aR * np_ * vR * uR + d * (np_ * uR - nm * uL)
+        return 0.0, 0.0, aL * pm + aR * pp, 0.0
+    return (aL * mm * vL + aR * mp * vR + d * (mp - mm),
+            aL * nm * vL + aR * np_ * vR + d * (np_ - nm),
+            aL * (mm * vL * vL + pm) + aR * (mp * vR * vR + pp) + d * (mp * vR - mm * vL),
+            aL * nm * vL * uL + aR * np_ * vR * uR + d * (np_ * uR - nm * uL))
 
 
-@njit(cache=True)
-def _fluid_flux(k, F, aL, aR, d, hfm, ufL, hfp, ufR, g):
-    """HLL fluxes of h_f, h_f u_f at the hydrostatically reconstructed states."""
-    F[2, k] = aL * hfm * ufL + aR * hfp * ufR + d * (hfp - hfm)
-    F[5, k] = (aL * (hfm * ufL * ufL + 0.5 * g * hfm * hfm)
-               + aR * (hfp * ufR * ufR + 0.5 * g * hfp * hfp) + d * (hfp * ufR - hfm * ufL))
+@njit(cache=True, inline="always")
+def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
+    """HLL fluxes (h_f, h_f u_f) at the hydrostatically reconstructed states."""
+    return (aL * hfm * ufL + aR * hfp * ufR + d * (hfp - hfm),
+            aL * (hfm * ufL * ufL + 0.5 * g * hfm * hfm)
+            + aR * (hfp * ufR * ufR + 0.5 * g * hfp * hfp) + d * (hfp * ufR - hfm * ufL))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
     total -g' (H_L + H_R)/2 (eta_R - eta_L) minus the upper fluid's hydrostatic-reconstruction
@@ -95,14 +84,17 @@ def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
     return min(max(total - fluid, -bound), bound)
 
 
-@njit(cache=True)
-def interface_flux(Rp, Rm, k, blocked, P, FL, FR):
-    """Fluxes seen by the left (FL) and right (FR) cell of interface k (cells k-1 | k)."""
+@njit(cache=True, inline="always")
+def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
+                   blocked, P):
+    """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
+    left and right F_mv, left and right F_nu, left and right F_q), and the largest |speed|.
+    Left/right differ by the hydrostatic-reconstruction corrections and the fluid-pressure
+    force on the mixture (a force received by a cell is written as minus/plus a flux)."""
     g, h_dry = P.g_n, P.h_dry
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
-    btL, zL, eL, hmL, hfL, phiL, vL, uL, ufL = _side(Rp, k - 1)
-    btR, zR, eR, hmR, hfR, phiR, vR, uR, ufR = _side(Rm, k)
+    hmL, hfL, hmR, hfR = zL - btL, eL - zL, zR - btR, eR - zR
     bs = max(btL, btR)                       # hydrostatic reconstruction, mixture on b~
     hmm, hmp = max(0.0, zL - bs), max(0.0, zR - bs)
     zs = max(zL, zR)                         # upper fluid on zeta~
@@ -112,80 +104,87 @@ def interface_flux(Rp, Rm, k, blocked, P, FL, FR):
     aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
     pm = 0.5 * dl * g * phiL * hmm * hmm
     pp = 0.5 * dl * g * phiR * hmp * hmp
-    _mixture_flux(k, FL, aL, aR, d, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
-                  (1.0 - phiR) * hmp, vL, uL, vR, uR, pm, pp, blocked)
-    _fluid_flux(k, FL, aL, aR, d, hfm, ufL, hfp, ufR, g)
-    for row in range(6):
-        FR[row, k] = FL[row, k]
-    FL[3, k] += 0.5 * dl * g * phiL * (hmL * hmL - hmm * hmm)
-    FR[3, k] += 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
-    FL[5, k] += 0.5 * g * (hfL * hfL - hfm * hfm)
-    FR[5, k] += 0.5 * g * (hfR * hfR - hfp * hfp)
-    nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
+    Fm, Fn, Fmv, Fnu = mixture_flux(aL, aR, d, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
+                                    (1.0 - phiR) * hmp, vL, uL, vR, uR, pm, pp, blocked)
+    Fh, Fq = fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g)
+    mvL = Fmv + 0.5 * dl * g * phiL * (hmL * hmL - hmm * hmm)
+    mvR = Fmv + 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
+    qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
+    qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
+    nuL, nuR = Fnu, Fnu
     if hmL + hmR > 0.0:
+        nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
         fl = nc * hmL / (hmL + hmR)
         fr = nc - fl
-        FL[3, k] -= r * phiL * fl            # a force received by the left cell
-        FL[4, k] -= (1.0 - phiL) * fl
-        FR[3, k] += r * phiR * fr
-        FR[4, k] += (1.0 - phiR) * fr
-    return max(-min(loL, loR), max(hiL, hiR))
+        mvL -= r * phiL * fl
+        nuL -= (1.0 - phiL) * fl
+        mvR += r * phiR * fr
+        nuR += (1.0 - phiR) * fr
+    smax = max(-min(loL, loR), max(hiL, hiR))
+    return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax
 
 
-@njit(cache=True)
-def cell_source(Rm, Rp, W, i, P, S):
-    """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for cell i, written on
-    the reconstructed values (zero at order 1); same splitting as at the interfaces."""
+@njit(cache=True, inline="always")
+def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
+    """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for one cell from its
+    reconstructed values at x_{i-1/2} (m) and x_{i+1/2} (p): (S_mv, S_nu, S_q); zero at
+    order 1; same splitting as at the interfaces."""
     g = P.g_n
     r = P.rho_f / P.rho_s
-    btm, zm, em, hmm, hfm, phim, _, _, _ = _side(Rm, i)
-    btp, zp, ep, hmp, hfp, phip, _, _, _ = _side(Rp, i)
-    S[0] = 0.0
-    S[1] = 0.0
-    S[2] = 0.0
-    S[5] = -0.5 * g * (hfm + hfp) * (zp - zm)
-    S[3] = -0.5 * (1.0 - r) * g * (phim * hmm + phip * hmp) * (btp - btm)
+    hmm, hfm, hmp, hfp = zm - btm, em - zm, zp - btp, ep - zp
+    s_q = -0.5 * g * (hfm + hfp) * (zp - zm)
+    s_mv = -0.5 * (1.0 - r) * g * (phim * hmm + phip * hmp) * (btp - btm)
     f = -0.5 * g * (hmm + hmp) * (ep - em)
-    phi = W[W_PHI, i]
-    S[3] += r * phi * f
-    S[4] = (1.0 - phi) * f
-
-
-@njit(cache=True)
-def _blocked(W, rest, k, h_dry):
-    a = rest[k - 1] == 1 or W[W_HM, k - 1] <= h_dry
-    b = rest[k] == 1 or W[W_HM, k] <= h_dry
-    return a and b
+    return s_mv + r * phi * f, (1.0 - phi) * f, s_q
 
 
 @njit(cache=True)
 def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
-    """Primitives, reconstruction and all interface fluxes k = ng .. N-ng; returns the
-    largest |wave speed| used."""
+    """Primitives, reconstruction and all interface fluxes k = ng .. N-ng (interface k
+    between cells k-1 and k); returns the largest |wave speed| used."""
     N = U.shape[1]
     primitives(U, bt, W, P.h_dry)
     reconstruct(W, Rm, Rp, order, lim, P.h_dry)
     smax = 0.0
     for k in range(ng, N - ng + 1):
-        s = interface_flux(Rp, Rm, k, _blocked(W, rest, k, P.h_dry), P, FL, FR)
-        smax = max(smax, s)
+        L = k - 1
+        blocked = ((rest[L] == 1 or W[W_HM, L] <= P.h_dry)
+                   and (rest[k] == 1 or W[W_HM, k] <= P.h_dry))
+        f = interface_flux(Rp[R_BT, L], Rp[R_ZETA, L], Rp[R_ETA, L], Rp[R_PHI, L],
+                           Rp[R_V, L], Rp[R_U, L], Rp[R_UF, L], Rm[R_BT, k], Rm[R_ZETA, k],
+                           Rm[R_ETA, k], Rm[R_PHI, k], Rm[R_V, k], Rm[R_U, k], Rm[R_UF, k],
+                           blocked, P)
+        FL[0, k] = FR[0, k] = f[0]
+        FL[1, k] = FR[1, k] = f[1]
+        FL[2, k] = FR[2, k] = f[2]
+        FL[3, k], FR[3, k] = f[3], f[4]
+        FL[4, k], FR[4, k] = f[5], f[6]
+        FL[5, k], FR[5, k] = f[7], f[8]
+        smax = max(smax, f[9])
     return smax
 
 
 @njit(cache=True)
-def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, S, rest, ng, order,
-                lim, P):
+def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim,
+                P):
     """Uout = c0 U0 + c1 (U + dt L(U)) on interior cells (SSP-RK2 stage); ghosts of U
-    must be filled. Returns the largest wave speed used."""
+    must be filled; Uout may be U. Returns the largest wave speed used."""
     N = U.shape[1]
     smax = compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P)
     lam = dt / dx
     for i in range(ng, N - ng):
+        s_mv, s_nu, s_q = 0.0, 0.0, 0.0
         if order == 2:
-            cell_source(Rm, Rp, W, i, P, S)
-        else:
-            S[:] = 0.0
+            s_mv, s_nu, s_q = cell_source(Rm[R_BT, i], Rm[R_ZETA, i], Rm[R_ETA, i],
+                                          Rm[R_PHI, i], Rp[R_BT, i], Rp[R_ZETA, i],
+                                          Rp[R_ETA, i], Rp[R_PHI, i], W[W_PHI, i], P)
         for row in range(6):
-            du = -(FL[row, i + 1] - FR[row, i]) + S[row]
+            du = -(FL[row, i + 1] - FR[row, i])
+            if row == 3:
+                du += s_mv
+            elif row == 4:
+                du += s_nu
+            elif row == 5:
+                du += s_q
             Uout[row, i] = c0 * U0[row, i] + c1 * (U[row, i] + lam * du)
     return smax
