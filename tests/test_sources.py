@@ -323,10 +323,14 @@ UNIFORM_CASES = {
     "sliding, dilating (C, II)": (dict(theta_deg=25.0, delta_deg=20.0, closure="C",
                                        pressure_model="II", d=1e-3),
                                   dict(phi=0.6, h_m=0.05, h_f=0.02, v=0.5, u=0.5, u_f=0.5), 0.5),
-    "decelerating to rest (A52, I)": (dict(theta_deg=15.0, delta_deg=25.0, closure="A52",
+    "decelerating to rest (A52, I)": (dict(theta_deg=10.0, delta_deg=30.0, closure="A52",
                                            pressure_model="I", d=1e-3),
-                                      dict(phi=0.57, h_m=0.05, h_f=0.02, v=1.0, u=1.0,
-                                           u_f=1.0), 0.6),
+                                      dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0,
+                                           u_f=1.0), 1.5),
+    "stopping, compacting (C, II)": (dict(theta_deg=10.0, delta_deg=30.0, closure="C",
+                                          pressure_model="II", d=1e-3),
+                                     dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0,
+                                          u_f=1.0), 1.5),
 }
 
 
@@ -343,11 +347,13 @@ def test_uniform_run_matches_0d(name):
     ref = np.array([float(ds[k][-1]) for k in keys])
     scale = np.array([1.0, init["h_m"], init["h_m"], 1.0, 1.0, 1.0])
     col = to_conserved(*[init[k] for k in keys])
+    stuck = bool(ds["stuck"].values[-1])
     errs = []
     for nst in (250, 500, 1000, 2000):
-        out, _ = uniform_source_run(col, t_end / nst, nst, P, P.g_t)
+        out, rest = uniform_source_run(col, t_end / nst, nst, P, P.g_t)
         st_ = np.array(from_conserved(out[-1][:, None])).ravel()
         errs.append(np.max(np.abs(st_ - ref) / scale))
+        assert bool(rest[-1]) == stuck and (st_[3] == 0.0) == stuck
     ratios = [errs[i] / errs[i + 1] for i in range(3)]
     print(name, "max rel. error vs 0D:", ["%.2e" % e for e in errs], "ratios",
           ["%.2f" % r for r in ratios])
@@ -383,3 +389,53 @@ def test_solver1d_uniform_periodic_matches_0d():
     print("solver1d vs 0D: steps", steps, "errors", ["%.2e" % e for e in errs], "ratios",
           ["%.2f" % r for r in ratios])
     assert all(r > 1.6 for r in ratios) and errs[-1] < 2e-2
+
+
+# ------------------------------------------------------------------ dilatancy details
+def test_dilation_limited_by_upper_fluid():
+    """A dense, fast, strongly dilating layer with almost no fluid above: dilation takes
+    at most the whole upper layer (h_f = 0 exactly, n + h_f kept, counted)."""
+    P = make_params(closure="C", K_p=1e-2, delta_deg=0.0)
+    col = to_conserved(0.62, 0.1, 1e-6, 5.0, 5.0, 5.0)
+    U = np.repeat(col[:, None], 5, axis=1)
+    diag, rest, nlim = run_step(U, P, 1e-2)
+    print("fluid-limited cells: %d, h_f after = %g" % (nlim, U[2, NG]))
+    assert nlim == 1 and U[2, NG] == 0.0
+    assert abs(U[1, NG] + U[2, NG] - col[1] - col[2]) < 1e-16
+    assert U[0, NG] / (U[0, NG] + U[1, NG]) < 0.62
+
+
+@pytest.mark.parametrize("closure", ["A52", "A53", "B", "C"])
+def test_implicit_phi_never_crosses_equilibrium(closure):
+    """Huge dt: phi' lies between phi and the equilibrium (Phi(phi') has the sign of Phi(phi)
+    or vanishes), both for dilation and compaction, and 0 < phi' < 1."""
+    P = make_params(closure=closure, K=5.0, K_p=1e-2, delta_deg=0.0, rho_f=1000.0)
+    for phi0 in (0.3, 0.5, 0.62, 0.7):
+        col = to_conserved(phi0, 0.1, 1.0, 3.0, 3.0, 3.0)
+        U = np.repeat(col[:, None], 5, axis=1)
+        r0 = closure_state(phi0, 0.1, 3.0, 0.0, 0.0, P)[0]
+        run_step(U, P, 10.0)
+        phi1 = U[0, NG] / (U[0, NG] + U[1, NG])
+        r1 = closure_state(phi1, U[0, NG] + U[1, NG], 3.0, 0.0, 0.0, P)[0]
+        assert 0.0 < phi1 < 1.0 and r0 * r1 >= -1e-12 * abs(r0)
+        assert (phi1 - phi0) * r0 <= 0.0
+
+
+def test_dry_and_thin_cells():
+    """Cells with h_m <= h_dry or h_f = 0 next to wet ones: finite, h_f >= 0, no dilatancy
+    in dry cells, momentum kept (dry mixture momentum goes to the fluid above it)."""
+    P = make_params(closure="C", h_dry=1e-8)._replace(tan_delta=-1e12)
+    N = 12
+    U = to_conserved(np.full(N, 0.55), np.r_[np.full(6, 0.1), np.full(6, 1e-9)],
+                     np.r_[np.zeros(3), np.full(9, 0.05)], np.full(N, 1.0), np.full(N, 1.2),
+                     np.full(N, 0.5))
+    fill_periodic(U, NG)
+    I = slice(NG, N - NG)
+    M0 = momentum(U, P)[I].sum()
+    U0 = U.copy()
+    run_step(U, P, 1e-3)
+    assert np.all(np.isfinite(U)) and np.all(U[2] >= 0)
+    dry = (U0[0] + U0[1] <= P.h_dry)
+    dry[:NG] = dry[-NG:] = False
+    assert np.all(U[1, dry] == U0[1, dry]) and np.all(U[3, dry] == 0.0)
+    assert abs(momentum(U, P)[I].sum() - M0) < 1e-13 * abs(M0)
