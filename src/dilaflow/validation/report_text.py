@@ -109,9 +109,10 @@ def rondon_section(rows: list[dict], note: str) -> str:
     out += [md_table(head, body), ""]
     out += ["The probe reads one point; the extremum of the model's p_e_base anywhere under the "
             "initial column (0 <= x < L0, any time) shows where the excess pressure is:", "",
-            md_table(["case", "extremum (Pa)", "at x (cm)", "at t (s)"],
+            md_table(["case", "extremum (Pa)", "at x (cm)", "at t (s)",
+                      f"extremum for t <= {rondon.EARLY_T:g} s (Pa)"],
                      [[r["kind"], r["peak_p_footprint"], r["x_peak_p_footprint"] * 100,
-                       r["t_peak_p_footprint"]] for r in rows]), ""]
+                       r["t_peak_p_footprint"], r["early_p_footprint"]] for r in rows]), ""]
     if len(rows) == 2:
         rl, rd = rows
         out += [f"Runout ratio loose/dense: data {fmt(rl['runout_data'] / rd['runout_data'])}, "

@@ -106,6 +106,8 @@ def compare(kind: str, ds) -> dict:
     early = tp <= EARLY_T
     foot = ds.p_e_base.values[:, ds.x.values < L0]          # under the initial column
     k_f = np.unravel_index(int(np.argmax(np.abs(foot))), foot.shape)
+    fe = foot[early]
+    early_foot = float(fe.flat[int(np.argmax(np.abs(fe)))]) if fe.size else math.nan
     prof = {}
     for p in D.rondon_profiles(kind):
         if p.time <= tm[-1] + 1e-9:
@@ -123,7 +125,7 @@ def compare(kind: str, ds) -> dict:
         peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
         rms_p=M.rms_error(pd.x, pd.y, tp, pm),
         peak_p_footprint=float(foot[k_f]), t_peak_p_footprint=float(tp[k_f[0]]),
-        x_peak_p_footprint=float(ds.x.values[k_f[1]]),
+        x_peak_p_footprint=float(ds.x.values[k_f[1]]), early_p_footprint=early_foot,
         early_p_mean=float(np.mean(pm[early])) if early.any() else math.nan,
         early_p_min=float(np.min(pm[early])) if early.any() else math.nan,
         early_p_max=float(np.max(pm[early])) if early.any() else math.nan,
