@@ -10,6 +10,7 @@ from numba import njit
 
 from ..params import CLOSURE_B, CLOSURE_C, MODEL_I
 from .laws import p_eq_c, skeleton_energy
+from .pressure import no_darcy_pressure
 
 
 @njit(cache=True)
@@ -44,7 +45,7 @@ def dilatancy_power(phi, h_m, Phi, p_s, P):
 def normal_darcy_dissipation(phi, h_m, beta, Phi, A, divq, P):
     """D_n = beta_D int_0^h w^2 dz >= 0: Model (II) beta_D h [(A - S h/2)^2 + (S h)^2/12],
     S = Phi + divq; Model (I) beta_D h^3 Phi^2 / 3."""
-    if P.rigid_drag == 1:
+    if no_darcy_pressure(phi, beta, P):
         return 0.0
     bD = beta / ((1.0 - phi) * (1.0 - phi))
     h = h_m
@@ -57,7 +58,7 @@ def normal_darcy_dissipation(phi, h_m, beta, Phi, A, divq, P):
 @njit(cache=True)
 def model_i_remainder(phi, h_m, beta, Phi, A, divq, P):
     """X_I = beta_D h^2 Phi (A/2 - h divq/3), the unsigned Model (I) remainder (0 in Model II)."""
-    if P.pressure_model != MODEL_I or P.rigid_drag == 1:
+    if P.pressure_model != MODEL_I or no_darcy_pressure(phi, beta, P):
         return 0.0
     bD = beta / ((1.0 - phi) * (1.0 - phi))
     return bD * h_m * h_m * Phi * (0.5 * A - h_m * divq / 3.0)

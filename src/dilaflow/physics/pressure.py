@@ -28,6 +28,13 @@ def p_s_hydro(phi, h_m, P):
 
 
 @njit(cache=True)
+def no_darcy_pressure(phi, beta, P):
+    """True where p^e = 0: no drag (dry, beta = 0), rigid drag (limit 3, q = 0), or no pore
+    fluid (phi >= 1, limit 2: the Darcy balance has no fluid to act on)."""
+    return P.rigid_drag == 1 or beta <= 0.0 or phi >= 1.0
+
+
+@njit(cache=True)
 def excess_pressure_coeffs(phi, h_m, beta, A, divq, P):
     """Coefficients (eb0, eb1, em0, em1) of p^e|b and pbar^e as affine maps of Phi.
 
@@ -36,7 +43,7 @@ def excess_pressure_coeffs(phi, h_m, beta, A, divq, P):
     S = Phi + div q.  Model (I), (4.15): the same with A = 0 and S = Phi.
     With rigid drag (limit 3, beta -> infinity, q = 0) p^e = 0.
     """
-    if P.rigid_drag == 1 or beta <= 0.0:
+    if no_darcy_pressure(phi, beta, P):
         return 0.0, 0.0, 0.0, 0.0
     bD = beta / ((1.0 - phi) * (1.0 - phi))
     if P.pressure_model == MODEL_I:
