@@ -106,7 +106,7 @@ def test_second_order_smooth_two_layer():
     for nx in (50, 100, 200, 800):
         x = grid(nx, 1.0)
         s = np.sin(2 * np.pi * x)
-        f = fields(nx, phi=1 - 1e-9, h_m=0.3 + 0.05 * s, h_f=0.4 - 0.03 * np.cos(2 * np.pi * x),
+        f = fields(nx, phi=1.0, h_m=0.3 + 0.05 * s, h_f=0.4 - 0.03 * np.cos(2 * np.pi * x),
                    v=0.1 * s, u_f=0.2)
         ds = solver1d.solve(P, x, 0 * x, f, bc=("periodic", "periodic"), t_end=0.1,
                             times=[0.1], cfl=0.4)
@@ -239,7 +239,8 @@ def limit_run(name, nx, phi):
     return solver1d.solve(P, x, b, f, t_end=0.4, times=[0.0, 0.4])
 
 
-@pytest.mark.parametrize("name,phi", [("fernandez_nieto", 0.6), ("two_layer", 1 - 1e-9)])
+@pytest.mark.parametrize("name,phi", [("fernandez_nieto", 0.6), ("two_layer", 1 - 1e-9),
+                                      ("two_layer", 1.0)])
 def test_limit_symmetry_conservation_refinement(name, phi):
     """Limits 3 (rigid drag, Fernandez-Nieto et al. 2008) and 2 (phi ~ 1, two-layer SW):
     mirror symmetry (h_m to 1e-12 m, h_m v to 1e-12 max|h_m v|; the operation order is not
