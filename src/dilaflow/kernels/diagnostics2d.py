@@ -1,0 +1,138 @@
+"""Reductions of the 2D solver (kernels/diagnostics1d per cell, vectors): clean-up, finite
+check, integrals, running maxima, output primitives, hyperbolicity check."""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..physics.energy import energy_density
+from .diagnostics1d import two_layer_hyperbolic
+from .muscl1d import cell_velocities
+
+
+@njit(cache=True, parallel=True)
+def clean_up2d(U, ng, h_dry, tol, slave_pore):
+    """diagnostics1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component);
+    returns the most negative thickness left."""
+    NY, NX = U.shape[1], U.shape[2]
+    worst = np.zeros(NY)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            for row in range(3):
+                if U[row, j, i] < 0.0:
+                    if U[row, j, i] >= -tol:
+                        U[row, j, i] = 0.0
+                    else:
+                        worst[j] = min(worst[j], U[row, j, i])
+            if U[0, j, i] + U[1, j, i] <= h_dry:
+                for row in (3, 4, 6, 7):
+                    U[row, j, i] = 0.0
+            if U[2, j, i] <= h_dry:
+                U[5, j, i] = 0.0
+                U[8, j, i] = 0.0
+            if slave_pore and U[0, j, i] > 0.0:
+                U[4, j, i] = U[1, j, i] * U[3, j, i] / U[0, j, i]
+                U[7, j, i] = U[1, j, i] * U[6, j, i] / U[0, j, i]
+    return worst.min()
+
+
+@njit(cache=True)
+def is_finite2d(U, ng):
+    """(j, i) of the first interior cell holding a NaN/inf, (-1, -1) if none."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in range(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            for row in range(9):
+                if not np.isfinite(U[row, j, i]):
+                    return j, i
+    return -1, -1
+
+
+@njit(cache=True)
+def velocities(U, j, i, h_dry):
+    """(v_x, v_y, u_x, u_y, u_f_x, u_f_y) of a cell, as diagnostics1d (dry layers: 0)."""
+    m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+    vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
+    vy, uy = cell_velocities(m, n, U[6, j, i], U[7, j, i], h_dry)
+    ufx = U[5, j, i] / hf if hf > h_dry else 0.0
+    ufy = U[8, j, i] / hf if hf > h_dry else 0.0
+    return vx, vy, ux, uy, ufx, ufy
+
+
+@njit(cache=True)
+def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
+    """(energy, dissipation, solid volume, fluid volume) over the interior."""
+    NY, NX = U.shape[1], U.shape[2]
+    E, R, sv, fv = 0.0, 0.0, 0.0, 0.0
+    for j in range(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+            h = m + n
+            vx, vy, ux, uy, ufx, ufy = velocities(U, j, i, P.h_dry)
+            phi = m / h if h > 0.0 else 0.0
+            E += energy_density(phi, h, hf, vx, ux, ufx, b2[j, i], xg[i], P)
+            E += 0.5 * (P.rho_s * m * vy * vy + P.rho_f * n * uy * uy
+                        + P.rho_f * hf * ufy * ufy)
+            R += diag[4, j, i]
+            sv += m
+            fv += n + hf
+    a = dx * dy
+    return E * a, R * a, sv * a, fv * a
+
+
+@njit(cache=True, parallel=True)
+def update_maxima2d(U, diag, t, ng, h_thr, P, mx):
+    """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            a, c = j - ng, i - ng
+            h = U[0, j, i] + U[1, j, i]
+            vx, vy, _, _, _, _ = velocities(U, j, i, P.h_dry)
+            mx[0, a, c] = max(mx[0, a, c], h)
+            mx[1, a, c] = max(mx[1, a, c], U[2, j, i])
+            mx[2, a, c] = max(mx[2, a, c], math.hypot(vx, vy))
+            mx[3, a, c] = max(mx[3, a, c], diag[1, j, i])
+            mx[4, a, c] = min(mx[4, a, c], diag[1, j, i])
+            if h > h_thr and np.isnan(mx[5, a, c]):
+                mx[5, a, c] = t
+
+
+@njit(cache=True, parallel=True)
+def primitive_fields(U, ng, h_dry, out):
+    """out (9, ny, nx) = h_m, h_f, phi, v_x, v_y, u_x, u_y, u_f_x, u_f_y of the interior."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            a, c = j - ng, i - ng
+            m, n = U[0, j, i], U[1, j, i]
+            h = m + n
+            out[0, a, c] = h
+            out[1, a, c] = U[2, j, i]
+            out[2, a, c] = m / h if h > h_dry else 0.0
+            vel = velocities(U, j, i, h_dry)
+            for k in range(6):
+                out[3 + k, a, c] = vel[k]
+
+
+@njit(cache=True)
+def hyperbolicity_check2d(U, ng, P):
+    """diagnostics1d.hyperbolicity_check along the relative velocity u_f - v (the worst
+    direction: the criterion depends on the velocity jump only). (count, j, i, worst)."""
+    NY, NX = U.shape[1], U.shape[2]
+    count, wj, wi, wval = 0, -1, -1, 0.0
+    for j in range(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+            h = m + n
+            if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
+                continue
+            vx, vy, _, _, ufx, ufy = velocities(U, j, i, P.h_dry)
+            du = math.hypot(ufx - vx, ufy - vy)
+            r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
+            if not two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n):
+                count += 1
+                val = du / math.sqrt(P.g_n * (h + hf))
+                if val > wval:
+                    wj, wi, wval = j, i, val
+    return count, wj, wi, wval

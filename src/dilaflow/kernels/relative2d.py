@@ -1,0 +1,214 @@
+"""Stage A of the 2D source step: implicit drag + Model (II) stresses for the relative
+velocity w = u - v (docs/numerics2d.md §5.2).
+
+Each grid line is gathered into the 1D layout (U (6, N), S (NS, N), b (N), momenta of the
+line's direction) and solved by the 1D kernel sources_coupling.relative_solve (the SPD
+tridiagonal of the dissipation potential along that line, ghost folding, cyclic seams).
+The excess-pressure stresses couple q_x and q_y through A = q.grad b and div q; the part
+of the force on the x-line that comes from (A_y, D_y) = (q_y d_y b, d_y q_y) (and vice
+versa) enters the line's right-hand side explicitly (lagged): F^c = (1 - phi)(d Pi^c +
+p^c|b d b) with Pi^c, p^c|b the pressures of physics.excess_pressure_coeffs at (A_o, D_o).
+The two lines families are taken in both orders (x then y with the updated q_x, y then x)
+and the results averaged: one symmetric block Gauss-Seidel sweep of the backward-Euler
+system (symmetric under x <-> y; in the stiff limit it projects onto the kernel of the
+stresses instead of oscillating like a block-Jacobi step).
+"""
+import numpy as np
+from numba import njit, prange
+
+from ..physics import excess_pressure_coeffs
+from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_A,
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
+from .sources_coupling import reduced_mass, relative_solve
+from .sources_common import S_STK
+from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_NF,
+                               Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, pos)
+
+
+class LineScratch:
+    """1D-layout buffers of every line of both directions (allocated once per solve)."""
+
+    def __init__(self, NY, NX):
+        n = max(NY, NX)
+        self.U = np.zeros((n, 6, n))
+        self.S = np.zeros((n, NS, n))
+        self.b = np.zeros((n, n))
+        self.tri = np.zeros((n, 5, n))
+        self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
+
+
+@njit(cache=True)
+def _build(U, Q, b2, axis, line, N, Ul, Sl, bl):
+    o = 3 + 3 * axis
+    for p in range(N):
+        j, i = pos(axis, line, p)
+        for r in range(3):
+            Ul[r, p] = U[r, j, i]
+            Ul[3 + r, p] = U[o + r, j, i]
+        Sl[S_H, p], Sl[S_PHI, p] = Q[Q_H, j, i], Q[Q_PHI, j, i]
+        Sl[S_V, p], Sl[S_U, p] = Q[Q_V + axis, j, i], Q[Q_U + axis, j, i]
+        Sl[S_Q, p], Sl[S_BETA, p] = Q[Q_Q + axis, j, i], Q[Q_BETA, j, i]
+        Sl[S_ACT, p], Sl[S_PHI0, p], Sl[S_NF, p] = Q[Q_ACT, j, i], Q[Q_PHI0, j, i], Q[Q_NF, j, i]
+        Sl[S_STK, p], Sl[S_A, p], Sl[S_B, p] = Q[Q_STK, j, i], Q[Q_CA, j, i], Q[Q_CB, j, i]
+        Sl[S_C, p], Sl[S_PIPHI, p], Sl[S_PBPHI, p] = (Q[Q_CC, j, i], Q[Q_CPI, j, i],
+                                                      Q[Q_CPB, j, i])
+        bl[p] = b2[j, i]
+
+
+@njit(cache=True, parallel=True)
+def ghost_maps(U, ng, LU, GM, axis):
+    """sources_common.ghost_map of every interior line of direction axis (into GM)."""
+    NY, NX = U.shape[1], U.shape[2]
+    N = NX if axis == 0 else NY
+    o = 3 + 3 * axis
+    for k in prange((NY if axis == 0 else NX) - 2 * ng):
+        line = ng + k
+        Ul = LU[k]
+        for p in range(N):
+            j, i = pos(axis, line, p)
+            for r in range(3):
+                Ul[r, p] = U[r, j, i]
+                Ul[3 + r, p] = U[o + r, j, i]
+        srcL, sgnL, srcR, sgnR = ghost_map(Ul[:, :N], ng)
+        GM[axis, line, 0], GM[axis, line, 1] = srcL, sgnL
+        GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
+
+
+@njit(cache=True)
+def _cross_shift(Q, axis, line, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
+    """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0."""
+    rs, rf = P.rho_s, P.rho_f
+    for p in range(ng, N - ng):
+        pm = p - 1 if p - 1 >= ng else (srcL if srcL >= 0 else ng)
+        pp = p + 1 if p + 1 < N - ng else (srcR if srcR >= 0 else N - ng - 1)
+        jm, im = pos(axis, line, pm)
+        jp, ip = pos(axis, line, pp)
+        j, i = pos(axis, line, p)
+        F = (1.0 - Sl[S_PHI, p]) * ((Q[Q_PIC, jp, ip] - Q[Q_PIC, jm, im]) / (2.0 * d)
+                                    + Q[Q_PC, j, i] * (bl[p + 1] - bl[p - 1]) / (2.0 * d))
+        m, nf = Ul[0, p], Sl[S_NF, p]
+        mu = reduced_mass(m, nf, P) if Sl[S_ACT, p] > 0.0 else 0.0
+        if F == 0.0 or mu <= 0.0:
+            continue
+        dw = -dt * F / mu
+        v = Sl[S_V, p] - rf * nf * dw / (rs * m + rf * nf)
+        Sl[S_U, p] = v + (Sl[S_U, p] - Sl[S_V, p]) + dw
+        Sl[S_V, p] = v
+
+
+@njit(cache=True)
+def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap):
+    """Implicit relative-velocity solve of one line; new v, u of the line's component."""
+    N = U.shape[2] if axis == 0 else U.shape[1]
+    _build(U, Q, b2, axis, line, N, Ul[:, :N], Sl[:, :N], bl[:N])
+    Uv, Sv, bv = Ul[:, :N], Sl[:, :N], bl[:N]
+    srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
+    _cross_shift(Q, axis, line, N, ng, d, dt, Uv, Sv, bv, srcL, srcR, P)
+    n = N - 2 * ng
+    relative_solve(Uv, Sv, bv, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
+                   tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
+    for p in range(ng, N - ng):
+        j, i = pos(axis, line, p)
+        Q[Q_V + axis, j, i] = Sv[S_V, p]
+        Q[Q_U + axis, j, i] = Sv[S_U, p]
+        Q[Q_ACT, j, i] = Sv[S_ACT, p]
+
+
+@njit(cache=True, parallel=True)
+def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM):
+    """line_solve on every interior line of direction axis."""
+    nl = (U.shape[1] if axis == 0 else U.shape[2]) - 2 * ng
+    for k in prange(nl):
+        line_solve(U, Q, b2, axis, ng + k, d, dt, ng, P, LU[k], LS[k], LB[k], LT[k],
+                   GM[axis, ng + k])
+
+
+@njit(cache=True, parallel=True)
+def cross_terms(Q, b2, other, d, ng, qrow, P):
+    """Pi^c, p^c|b (rows Q_PIC, Q_PC) of the interior from (A_o, D_o) of direction
+    `other` (q from rows qrow + other); 0 in inactive cells."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    dj, di = (0, 1) if other == 0 else (1, 0)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            Q[Q_PIC, j, i] = 0.0
+            Q[Q_PC, j, i] = 0.0
+            if Q[Q_ACT, j, i] <= 0.0:
+                continue
+            q = Q[qrow + other, j, i]
+            Ao = q * (b2[j + dj, i + di] - b2[j - dj, i - di]) / (2.0 * d)
+            Do = (Q[qrow + other, j + dj, i + di] - Q[qrow + other, j - dj, i - di]) / (2.0 * d)
+            h = Q[Q_H, j, i]
+            eb0, _, em0, _ = excess_pressure_coeffs(Q[Q_PHI, j, i], h, Q[Q_BETA, j, i], Ao,
+                                                    Do, P)
+            Q[Q_PIC, j, i] = h * em0
+            Q[Q_PC, j, i] = eb0
+
+
+@njit(cache=True, parallel=True)
+def new_q(Q, axis, ng, GM):
+    """q' = (1 - phi)(u' - v') of direction axis into Q_QN + axis (interior, and the first
+    ghosts of every line through its ghost map; other ghosts keep the input q)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    r = Q_QN + axis
+    for j in prange(NY):
+        for i in range(NX):
+            Q[r, j, i] = Q[Q_Q + axis, j, i]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            Q[r, j, i] = (1.0 - Q[Q_PHI, j, i]) * (Q[Q_U + axis, j, i] - Q[Q_V + axis, j, i])
+    N = NX if axis == 0 else NY
+    nl = (NY if axis == 0 else NX) - 2 * ng
+    for k in prange(nl):
+        line = ng + k
+        for side in range(2):
+            src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+            g = ng - 1 if side == 0 else N - ng
+            if src >= 0:
+                jg, ig = pos(axis, line, g)
+                js, is_ = pos(axis, line, src)
+                Q[r, jg, ig] = sgn * Q[r, js, is_]
+
+
+@njit(cache=True, parallel=True)
+def copy_rows(Q, dst, src, nrows):
+    for j in prange(Q.shape[1]):
+        for r in range(nrows):
+            for i in range(Q.shape[2]):
+                Q[dst + r, j, i] = Q[src + r, j, i]
+
+
+def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first):
+    """Lines of direction `first` (cross force from the input q of the other direction),
+    then of the other one (cross force from the updated q of `first`)."""
+    second = 1 - first
+    d = (dx, dy)
+    args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
+    cross_terms(Q, b2, second, d[second], ng, Q_Q, P)
+    lines(U, Q, b2, first, d[first], dt, ng, P, *args)
+    new_q(Q, first, ng, ls.gmap)
+    cross_terms(Q, b2, first, d[first], ng, Q_QN, P)
+    lines(U, Q, b2, second, d[second], dt, ng, P, *args)
+
+
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls):
+    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps."""
+    copy_rows(Q, Q_V0, Q_V, 2)
+    copy_rows(Q, Q_U0, Q_U, 2)
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0)
+    copy_rows(Q, Q_VA, Q_V, 2)
+    copy_rows(Q, Q_UA, Q_U, 2)
+    copy_rows(Q, Q_V, Q_V0, 2)
+    copy_rows(Q, Q_U, Q_U0, 2)
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1)
+    average(Q, ng)
+
+
+@njit(cache=True, parallel=True)
+def average(Q, ng):
+    for j in prange(ng, Q.shape[1] - ng):
+        for a in range(2):
+            for i in range(ng, Q.shape[2] - ng):
+                Q[Q_V + a, j, i] = 0.5 * (Q[Q_VA + a, j, i] + Q[Q_V + a, j, i])
+                Q[Q_U + a, j, i] = 0.5 * (Q[Q_UA + a, j, i] + Q[Q_U + a, j, i])

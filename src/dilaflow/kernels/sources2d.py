@@ -1,0 +1,295 @@
+"""The implicit source step of the 2D solver (docs/numerics2d.md §5): the 1D source step
+(kernels/sources.py, same order, same pointwise physics) with vector velocities.
+
+    source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls)
+
+  1. closure at the input state with the drag-relaxed q (vector), A = q.grad b,
+     divq = div q (centred), gamma_dot = |v|/h_m; T; Psi coefficients (input state).
+  2. stick test (|M_e v_free| <= T_static dt, the vector threshold) or the implicit phi
+     update (4.6) with its exchange momentum; T at the dilated state.
+  3. stage A: drag + Model (II) stresses, line-implicit (kernels/relative2d).
+  4. stage B: Coulomb friction |tau| <= T jointly with the implicit drag: M_e v_A shrunk
+     by T dt along its direction (zero inside the disc): sources_coupling.coulomb_stage.
+  5. pore flux G = n (u - v) at x- and y-faces, donor-limited (h_f >= 0), its momentum G u
+     (upwind) and the exchange rho_f (div G) u_I (upwind); write-back (sources2d_flux).
+  6. diag at the output state.
+First ghosts of every line follow the 1D ghost map (sources_common.ghost_map of the line).
+"""
+import math
+
+from numba import njit, prange
+
+from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
+from ..physics.energy import dissipation
+from .sources_coupling import stress_coeffs
+from .sources_dilatancy import dilatancy_update
+from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
+                               Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
+                               Q_CPI, Q_CPB, EPS_PHASE, cell_primitives, pos)
+from .relative2d import ghost_maps, relative_stage
+from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_ghosts,
+                             write_back)
+
+DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
+
+
+@njit(cache=True, parallel=True)
+def prepare(U, Q, dt, P):
+    for j in prange(U.shape[1]):
+        for i in range(U.shape[2]):
+            cell_primitives(U, Q, j, i, dt, P)
+
+
+@njit(cache=True)
+def _grad_terms(Q, b2, dx, dy, j, i):
+    """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
+    A = (Q[Q_Q, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
+         + Q[Q_Q + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
+    divq = ((Q[Q_Q, j, i + 1] - Q[Q_Q, j, i - 1]) / (2.0 * dx)
+            + (Q[Q_Q + 1, j + 1, i] - Q[Q_Q + 1, j - 1, i]) / (2.0 * dy))
+    dG = ((Q[Q_G, j, i + 1] - Q[Q_G, j, i - 1]) / (2.0 * dx)
+          + (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy))
+    return A, divq, dG
+
+
+@njit(cache=True)
+def cell_coeffs(Q, j, i, P):
+    """Psi coefficients of sources_coupling.stress_coeffs (0 where inactive)."""
+    a, bb, c, piP, pbP = stress_coeffs(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i],
+                                       Q[Q_PHI0, j, i], P)
+    if Q[Q_ACT, j, i] <= 0.0:
+        a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
+    Q[Q_CA, j, i], Q[Q_CB, j, i], Q[Q_CC, j, i] = a, bb, c
+    Q[Q_CPI, j, i], Q[Q_CPB, j, i] = piP, pbP
+
+
+@njit(cache=True, parallel=True)
+def closures(Q, b2, dx, dy, ng, P):
+    """Step 1 on the interior: A, divq, Phi (row Q_PHI0), T, Psi coefficients."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            A, divq, _ = _grad_terms(Q, b2, dx, dy, j, i)
+            Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
+            sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+            r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq, P)
+            Q[Q_PHI0, j, i], Q[Q_T, j, i] = r[0], coulomb_threshold(r[1], r[5], P)
+            cell_coeffs(Q, j, i, P)
+
+
+@njit(cache=True)
+def ghost_coeffs(Q, ng, GM, P):
+    """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
+    cell), then their Psi coefficients (as sources._prepare)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                g = ng - 1 if side == 0 else N - ng
+                near = ng if side == 0 else N - ng - 1
+                jg, ig = pos(axis, line, g)
+                js, is_ = pos(axis, line, src if src >= 0 else near)
+                Q[Q_PHI0, jg, ig] = Q[Q_PHI0, js, is_]
+                cell_coeffs(Q, jg, ig, P)
+
+
+@njit(cache=True)
+def _sticks(U, Q, dt, j, i, P):
+    """sources._sticks with vectors: stuck iff |M_e v_free| <= T(phi, h_m, v = 0) dt."""
+    m, h, nf = U[0, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
+    if m <= EPS_PHASE * h:
+        return False
+    rs, rf = P.rho_s, P.rho_f
+    if P.rigid_drag == 1:
+        c = 1.0
+    else:
+        bh = dt * Q[Q_BETA, j, i] * h
+        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+    kap = c * rf * nf
+    px = rs * m * Q[Q_V, j, i] + kap * Q[Q_U, j, i]
+    py = rs * m * Q[Q_V + 1, j, i] + kap * Q[Q_U + 1, j, i]
+    r = closure_state(Q[Q_PHI, j, i], h, 0.0, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
+    T0 = coulomb_threshold(r[1], r[5], P)
+    if math.hypot(px, py) <= T0 * dt:
+        Q[Q_T, j, i] = T0
+        Q[Q_STK, j, i] = 1.0
+        Q[Q_CPI, j, i] = 0.0                           # Phi = 0 at rest
+        Q[Q_CPB, j, i] = 0.0
+        return True
+    return False
+
+
+@njit(cache=True)
+def _dilate(U, Q, dt, j, i, P):
+    """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
+    m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+    sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+    n1, hf1, _ = dilatancy_update(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt, P)
+    dn = n1 - n
+    if dn == 0.0:
+        return
+    U[1, j, i], U[2, j, i] = n1, hf1
+    for a in range(2):
+        o = 3 + 3 * a
+        uI = Q[Q_UF + a, j, i] if dn > 0.0 else Q[Q_U + a, j, i]
+        U[o + 1, j, i] += dn * uI
+        U[o + 2, j, i] -= dn * uI
+        if P.simplified == 0:                          # (simplified: N u is unchanged)
+            Q[Q_U + a, j, i] = U[o + 1, j, i] / n1
+            if hf1 > P.h_dry:
+                Q[Q_UF + a, j, i] = U[o + 2, j, i] / hf1
+    h = m + n1
+    phi = m / h
+    Q[Q_H, j, i], Q[Q_PHI, j, i] = h, phi
+    Q[Q_BETA, j, i] = drag_beta(phi, P)
+    Q[Q_NF, j, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
+    r = closure_state(phi, h, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
+    Q[Q_T, j, i] = coulomb_threshold(r[1], r[5], P)
+
+
+@njit(cache=True, parallel=True)
+def dilatancy_stage(U, Q, dt, ng, P):
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if Q[Q_H, j, i] > P.h_dry and not _sticks(U, Q, dt, j, i, P):
+                _dilate(U, Q, dt, j, i, P)
+
+
+@njit(cache=True)
+def map_phi_parts(Q, ng, GM):
+    """First ghosts take the Phi-parts of the cell they copy (after the stick test)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
+                    Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
+
+
+@njit(cache=True)
+def _coulomb_cell(U, Q, dt, j, i, P, rest):
+    """Stage B of one cell (sources_coupling.coulomb_stage with vectors)."""
+    rs, rf = P.rho_s, P.rho_f
+    m, h, nf = U[0, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
+    rest[j, i] = 0
+    if h <= P.h_dry or m <= EPS_PHASE * h:
+        if Q[Q_V, j, i] == 0.0 and Q[Q_V + 1, j, i] == 0.0:
+            rest[j, i] = 1
+        return
+    if P.rigid_drag == 1:
+        c = 1.0
+    else:
+        bh = dt * Q[Q_BETA, j, i] * h
+        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+    Me = rs * m + c * rf * nf
+    vAx, vAy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
+    px, py = Me * vAx, Me * vAy
+    pn = math.hypot(px, py)
+    thr = Q[Q_T, j, i] * dt
+    if pn <= thr:
+        vx, vy = 0.0, 0.0
+    else:                                     # p/|p| is exactly sign(p) in 1D
+        vx = (px - thr * (px / pn)) / (Me + P.k_visc * dt)
+        vy = (py - thr * (py / pn)) / (Me + P.k_visc * dt)
+    if vx == 0.0 and vy == 0.0:
+        rest[j, i] = 1
+    Q[Q_U, j, i] += c * (vx - vAx)
+    Q[Q_U + 1, j, i] += c * (vy - vAy)
+    Q[Q_V, j, i] = vx
+    Q[Q_V + 1, j, i] = vy
+
+
+@njit(cache=True, parallel=True)
+def coulomb(U, Q, dt, ng, P, rest):
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            _coulomb_cell(U, Q, dt, j, i, P, rest)
+            if P.simplified == 1:
+                Q[Q_UF, j, i] = Q[Q_U, j, i]
+                Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
+
+
+@njit(cache=True)
+def _dissipation_y(h, beta, vy, uy, ufy, V, P):
+    """The y-velocity terms of physics.energy.dissipation (drag, exchange, viscous)."""
+    R = 0.0
+    if P.rigid_drag == 0:
+        R -= beta * h * (uy - vy) ** 2
+    if P.simplified == 0:
+        R -= 0.5 * P.rho_f * abs(V) * (uy - ufy) ** 2
+    return R - P.k_visc * vy * vy
+
+
+@njit(cache=True)
+def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
+    h, phi, beta = Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i]
+    vx, vy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
+    A, divq, dG = _grad_terms(Q, b2, dx, dy, j, i)
+    sp = math.hypot(vx, vy)
+    Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, sp, A, divq, P)
+    T = coulomb_threshold(tpsi, psb, P)
+    V = h * Phi + dG
+    diag[DIAG_PHI, j, i] = Phi
+    diag[DIAG_PE_BASE, j, i] = peb
+    diag[DIAG_PS_BASE, j, i] = psb
+    diag[DIAG_TAN_DELTA_EFF, j, i] = tan_delta_eff(tpsi, P)
+    diag[DIAG_V, j, i] = V
+    R = dissipation(phi, h, vx, Q[Q_U, j, i], Q[Q_UF, j, i], V, Phi, ps, T, beta, A, divq, P)
+    R += _dissipation_y(h, beta, vy, Q[Q_U + 1, j, i], Q[Q_UF + 1, j, i], V, P)
+    diag[DIAG_R, j, i] = R - T * (sp - abs(vx))     # Coulomb power T |v|, not T |v_x|
+
+
+@njit(cache=True, parallel=True)
+def diagnostics(U, Q, b2, dx, dy, ng, P, diag):
+    """diag of the state in U (unrelaxed q; first ghosts mapped beforehand)."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(NY):
+        for i in range(NX):
+            cell_primitives(U, Q, j, i, 0.0, P)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            _diag_cell(Q, b2, dx, dy, j, i, P, diag)
+
+
+@njit(cache=True, parallel=True)
+def rest_flags(U, ng, rest):
+    """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
+    for j in prange(ng, U.shape[1] - ng):
+        for i in range(ng, U.shape[2] - ng):
+            rest[j, i] = 1 if (U[3, j, i] == 0.0 and U[6, j, i] == 0.0) else 0
+
+
+def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls):
+    """One implicit source step of length dt on the interior of U (in place), module doc.
+    diag (6, NY, NX) gets the diagnostics of the output state; Q, ls: scratch."""
+    ghost_maps(U, ng, ls.U, ls.gmap, 0)
+    ghost_maps(U, ng, ls.U, ls.gmap, 1)
+    if dt <= 0.0:
+        map_state_ghosts(U, ng, ls.gmap)
+        diagnostics(U, Q, b2, dx, dy, ng, P, diag)
+        rest_flags(U, ng, rest)
+        return
+    prepare(U, Q, dt, P)
+    closures(Q, b2, dx, dy, ng, P)
+    ghost_coeffs(Q, ng, ls.gmap, P)
+    dilatancy_stage(U, Q, dt, ng, P)
+    map_phi_parts(Q, ng, ls.gmap)
+    relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
+    coulomb(U, Q, dt, ng, P, rest)
+    map_ghosts(Q, ng, ls.gmap)
+    face_fluxes(U, Q, ng, ls.gmap)
+    limit_faces(U, Q, dx, dy, dt, ng, ls.gmap)
+    write_back(U, Q, dx, dy, dt, ng, P)
+    map_state_ghosts(U, ng, ls.gmap)
+    diagnostics(U, Q, b2, dx, dy, ng, P, diag)

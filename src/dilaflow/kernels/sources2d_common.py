@@ -1,0 +1,94 @@
+"""Scratch layout and per-cell primitives of the 2D source step (docs/numerics2d.md §5).
+
+The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take two
+consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
+"""
+import numpy as np
+from numba import njit
+
+from ..physics import drag_beta
+from .sources_coupling import reduced_mass
+
+Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_W = 0, 1, 2, 4, 6, 8, 10, 12
+Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_ALPHA = 14, 15, 16, 17, 18, 19, 20, 21
+Q_N1, Q_HF1, Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30, 32, 34
+Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 36, 37, 38, 39, 40, 41   # stick flag, Psi coeffs
+NQ = 42
+EPS_PHASE = 1e-14      # as sources_common.EPS_PHASE
+
+
+@njit(cache=True)
+def phase_velocities(m, n, hf, qm, qn, qf, P):
+    """(v, u, u_f) of one component: sources_common.primitives on scalars (same rules:
+    degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f)."""
+    h = m + n
+    rs, rf = P.rho_s, P.rho_f
+    small = EPS_PHASE * h
+    if m > small and n > small:
+        v, u = qm / m, qn / n
+    elif m > small:
+        v = qm / m
+        u = v
+    elif n > small:
+        u = qn / n
+        v = u
+    elif h > 0.0 and rs * m + rf * n > 0.0:
+        v = (rs * qm + rf * qn) / (rs * m + rf * n)
+        u = v
+    else:
+        v, u = 0.0, 0.0
+    uf = qf / hf if hf > P.h_dry else u
+    if P.simplified == 1:
+        tot = n + hf
+        if tot > 0.0 and hf > P.h_dry:
+            u = (qn + qf) / tot
+        uf = u
+    return v, u, uf
+
+
+@njit(cache=True)
+def cell_primitives(U, Q, j, i, dt, P):
+    """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
+    drag-relaxed one for dt > 0 (sources._relaxed_q per component), else (1 - phi)(u - v)."""
+    m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+    h = m + n
+    phi = m / h if h > 0.0 else 0.0
+    Q[Q_H, j, i] = h
+    Q[Q_PHI, j, i] = phi
+    Q[Q_BETA, j, i] = drag_beta(phi, P)
+    for a in range(2):
+        o = 3 + 3 * a
+        v, u, uf = phase_velocities(m, n, hf, U[o, j, i], U[o + 1, j, i], U[o + 2, j, i], P)
+        Q[Q_V + a, j, i] = v
+        Q[Q_U + a, j, i] = u
+        Q[Q_UF + a, j, i] = uf
+        Q[Q_G + a, j, i] = n * (u - v)                     # G = n (u - v) = h_m q
+    Q[Q_NF, j, i] = n + (hf if P.simplified == 1 else 0.0)
+    sm = EPS_PHASE * h
+    act = h > P.h_dry and m > sm and n > sm
+    Q[Q_ACT, j, i] = 1.0 if act else 0.0
+    Q[Q_STK, j, i] = 0.0
+    f = 1.0
+    if P.rigid_drag == 1:
+        f = 0.0
+    elif dt > 0.0:
+        mu = reduced_mass(m, Q[Q_NF, j, i], P) if act else 0.0
+        if mu > 0.0:
+            f = mu / (mu + dt * Q[Q_BETA, j, i] * h)
+    for a in range(2):
+        w = Q[Q_U + a, j, i] - Q[Q_V + a, j, i]
+        if f != 1.0:
+            w *= f
+        Q[Q_Q + a, j, i] = (1.0 - phi) * w
+
+
+@njit(cache=True)
+def pos(axis, line, p):
+    """(j, i) of position p on line `line` of direction axis (0: rows, 1: columns)."""
+    if axis == 0:
+        return line, p
+    return p, line
+
+
+def new_scratch(NY, NX):
+    return np.zeros((NQ, NY, NX))

@@ -1,0 +1,199 @@
+"""Pore flux, exchange and write-back of the 2D source step (steps 5-6 of
+kernels/sources2d; the 1D sources._map_ghosts/_pore_flux/_write_back per face direction).
+
+Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i).
+"""
+import numpy as np
+from numba import njit, prange
+
+from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos
+
+
+@njit(cache=True)
+def map_ghosts(Q, ng, GM):
+    """First ghosts of every line take the updated velocities of the cell they copy
+    (normal component times the ghost-map sign, tangential one unchanged)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        nl = (NY if axis == 0 else NX) - 2 * ng
+        for k in range(nl):
+            line = ng + k
+            for side in range(2):
+                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+                if src < 0:
+                    continue
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                js, is_ = pos(axis, line, src)
+                for a in range(2):
+                    s = sgn if a == axis else 1.0
+                    Q[Q_V + a, jg, ig] = s * Q[Q_V + a, js, is_]
+                    Q[Q_U + a, jg, ig] = s * Q[Q_U + a, js, is_]
+                Q[Q_ACT, jg, ig] = Q[Q_ACT, js, is_]
+
+
+@njit(cache=True)
+def map_state_ghosts(U, ng, GM):
+    """First ghosts of every line := the cell they copy (normal momenta times the sign),
+    as sources._diagnostics does before its centred differences."""
+    NY, NX = U.shape[1], U.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+                if src < 0:
+                    continue
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                js, is_ = pos(axis, line, src)
+                for r in range(9):
+                    normal = r >= 3 + 3 * axis and r < 6 + 3 * axis
+                    U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
+
+
+@njit(cache=True)
+def _n_source(U, GM, jj, ii, ng):
+    """n of cell (j, i), or of the cell a mapped first ghost copies."""
+    NY, NX = U.shape[1], U.shape[2]
+    j, i = np.int64(jj), np.int64(ii)          # (a prange index is unsigned)
+    gx = i == ng - 1 or i == NX - ng
+    gy = j == ng - 1 or j == NY - ng
+    if gx == gy:
+        return U[1, j, i]
+    axis, line, side = 0, j, 0
+    if gx:
+        side = 0 if i < ng else 1
+    else:
+        axis, line, side = 1, i, (0 if j < ng else 1)
+    src = int(GM[axis, line, 2 * side])
+    if src < 0 or line < ng or line >= (NY if axis == 0 else NX) - ng:
+        return U[1, j, i]
+    js, is_ = pos(axis, line, src)
+    return U[1, js, is_]
+
+
+@njit(cache=True, parallel=True)
+def face_fluxes(U, Q, ng, GM):
+    """G = n (u - v) per cell (0 where inactive); raw face means between active cells."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(NY):
+        for i in range(NX):
+            n = _n_source(U, GM, j, i, ng)
+            for a in range(2):
+                Q[Q_G + a, j, i] = (n * (Q[Q_U + a, j, i] - Q[Q_V + a, j, i])
+                                    if Q[Q_ACT, j, i] > 0.0 else 0.0)
+                Q[Q_W + a, j, i] = 0.0
+            Q[Q_ALPHA, j, i] = 1.0
+    for j in prange(ng - 1, NY - ng):
+        for i in range(ng - 1, NX - ng):
+            act = Q[Q_ACT, j, i] > 0.0
+            if j >= ng and act and Q[Q_ACT, j, i + 1] > 0.0:
+                Q[Q_W, j, i] = 0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1])
+            if i >= ng and act and Q[Q_ACT, j + 1, i] > 0.0:
+                Q[Q_W + 1, j, i] = 0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i])
+
+
+@njit(cache=True)
+def _outflow(Q, j, i, a):
+    """Volume leaving cell (j, i) through its two faces of direction a (per unit dt/d)."""
+    dj, di = (0, 1) if a == 0 else (1, 0)
+    out = 0.0
+    if j - dj >= 0 and i - di >= 0:
+        out += max(Q[Q_W + a, j, i], 0.0) + max(-Q[Q_W + a, j - dj, i - di], 0.0)
+    return out
+
+
+@njit(cache=True, parallel=True)
+def limit_faces(U, Q, dx, dy, dt, ng, GM):
+    """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
+    then face fluxes times the donor's alpha."""
+    NY, NX = U.shape[1], U.shape[2]
+    for j in prange(ng - 1, NY - ng + 1):
+        for i in range(ng - 1, NX - ng + 1):
+            gx = i < ng or i >= NX - ng
+            gy = j < ng or j >= NY - ng
+            if gx and gy:
+                continue
+            out = 0.0 if gy else _outflow(Q, j, i, 0) * (dt / dx)
+            out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
+            avail = U[2, j, i]
+            if out > avail:
+                Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                if src >= 0:
+                    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_ALPHA, jg, ig] = Q[Q_ALPHA, js, is_]
+    for j in prange(ng - 1, NY - ng):
+        for i in range(ng - 1, NX - ng):
+            G = Q[Q_W, j, i]
+            Q[Q_W, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j, i + 1])
+            G = Q[Q_W + 1, j, i]
+            Q[Q_W + 1, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j + 1, i])
+
+
+@njit(cache=True)
+def _dry_cell(U, j, i, P):
+    """Dry mixture: no grains move, their momentum is kept by the fluid (1D rule)."""
+    for a in range(2):
+        o = 3 + 3 * a
+        M = P.rho_s * U[o, j, i] + P.rho_f * U[o + 1, j, i]
+        U[o, j, i] = 0.0
+        U[o + 1, j, i] = 0.0
+        if U[2, j, i] > P.h_dry and P.rho_f > 0.0:
+            U[o + 2, j, i] += M / P.rho_f
+        elif U[2, j, i] <= P.h_dry:
+            U[o + 2, j, i] = 0.0
+
+
+@njit(cache=True)
+def _pore_momentum(Q, j, i, a, lx, ly):
+    """Flux difference of G u_a (upwind u_a) through the four faces of cell (j, i)."""
+    u = Q[Q_U + a, j, i]
+    Gp, Gm = Q[Q_W, j, i], Q[Q_W, j, i - 1]
+    fx = Gp * (u if Gp > 0.0 else Q[Q_U + a, j, i + 1]) - Gm * (Q[Q_U + a, j, i - 1]
+                                                              if Gm > 0.0 else u)
+    Gp, Gm = Q[Q_W + 1, j, i], Q[Q_W + 1, j - 1, i]
+    fy = Gp * (u if Gp > 0.0 else Q[Q_U + a, j + 1, i]) - Gm * (Q[Q_U + a, j - 1, i]
+                                                              if Gm > 0.0 else u)
+    return lx * fx, ly * fy
+
+
+@njit(cache=True, parallel=True)
+def write_back(U, Q, dx, dy, dt, ng, P):
+    """New state of the interior (sources._write_back with vectors)."""
+    NY, NX = U.shape[1], U.shape[2]
+    lx, ly = dt / dx, dt / dy
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if Q[Q_H, j, i] <= P.h_dry:
+                _dry_cell(U, j, i, P)
+                continue
+            n, hf = U[1, j, i], U[2, j, i]
+            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - 1]) + ly * (Q[Q_W + 1, j, i]
+                                                                - Q[Q_W + 1, j - 1, i])
+            hf2 = max(hf - dG, 0.0)                            # (div G) dt
+            for a in range(2):
+                o = 3 + 3 * a
+                u, uf = Q[Q_U + a, j, i], Q[Q_UF + a, j, i]
+                uI = uf if dG > 0.0 else u
+                fx, fy = _pore_momentum(Q, j, i, a, lx, ly)
+                nu = n * u - fx - fy + dG * uI
+                hfuf = hf * uf - dG * uI
+                if hf2 <= P.h_dry:                             # vanishing upper layer
+                    up_ = nu / n                               # u_f := u, momentum kept
+                    nu += hfuf - hf2 * up_
+                    hfuf = hf2 * up_
+                if P.simplified == 1:                          # one fluid velocity
+                    uc = (nu + hfuf) / (n + hf2)
+                    nu, hfuf = n * uc, hf2 * uc
+                U[o, j, i] = U[0, j, i] * Q[Q_V + a, j, i]
+                U[o + 1, j, i] = nu
+                U[o + 2, j, i] = hfuf
+            U[2, j, i] = hf2

@@ -1,0 +1,230 @@
+"""2D finite-volume solver on a uniform grid over b(x, y) (docs/numerics2d.md).
+
+    solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None)
+        -> xarray.Dataset on (time, y, x)
+
+fields: dict of (ny, nx) arrays phi, h_m, h_f, v_x, v_y, u_x, u_y, u_f_x, u_f_y; bc: dict
+(left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic". Each step:
+unsplit transport (kernels/transport2d, SSP-RK2 + MUSCL, the 1D interface flux per
+direction), then the implicit source step (kernels/sources2d), dt halved from the same
+state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
+bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
+"""
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+
+from .kernels import diagnostics2d as dg
+from .kernels.bc1d import BC_CODES
+from .kernels.bc2d import fill_scalar2d, fill_state2d
+from .kernels.muscl1d import LIM_MC, LIM_MINMOD
+from .kernels.relative2d import LineScratch
+from .kernels.sources2d import source_step2d
+from .kernels.sources2d_common import new_scratch
+from .kernels.transport2d import LineWork, sweep_x, sweep_y, update, wave_speeds
+from .solver1d import HyperbolicityWarning, MAX_HALVINGS, NDIAG
+from .solver1d_io import Grid
+from .solver2d_io import NG, build_dataset, initial_state, new_record, record_output
+
+SIDES = ("left", "right", "bottom", "top")
+
+
+class Grid2D:
+    """Uniform grid with NG ghosts per side; b2 (ghosted bed), btx (rows: b~ = b - x tan
+    theta, ghosts as solver1d_io.Grid), bty (columns, the same b~ with the y-ghosts)."""
+
+    def __init__(self, P, x, y, b, bc):
+        self.bc = _bc_tuple(bc)
+        codes = [BC_CODES.get(s) for s in self.bc]
+        if None in codes or any((self.bc[k] == "periodic") != (self.bc[k + 1] == "periodic")
+                                for k in (0, 2)):
+            raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic' (periodic on "
+                             "both sides of a direction)")
+        self.codes = tuple(codes)
+        b = np.asarray(b, dtype=float)
+        self.gx = Grid(P, x, b[0], self.bc[:2])
+        self.gy = Grid(P, y, b[:, 0], self.bc[2:])
+        self.nx, self.ny, self.dx, self.dy = self.gx.nx, self.gy.nx, self.gx.dx, self.gy.dx
+        if b.shape != (self.ny, self.nx):
+            raise ValueError(f"b: shape {b.shape}, expected (ny, nx) = {(self.ny, self.nx)}")
+        self.x, self.y, self.xg = self.gx.x, self.gy.x, self.gx.xg
+        self.NX, self.NY = self.nx + 2 * NG, self.ny + 2 * NG
+        self.b = np.zeros((self.NY, self.NX))
+        self.b[NG:-NG, NG:-NG] = b
+        fill_scalar2d(self.b, NG, *self.codes)
+        self.btx = np.zeros((self.NY, self.NX))
+        for j in range(self.ny):
+            self.btx[NG + j] = Grid(P, x, b[j], self.bc[:2]).bt
+        self.bty = np.ascontiguousarray((self.b - (self.xg * math.tan(P.theta))[None, :]).T)
+
+    def fill(self, U, rest=None):
+        fill_state2d(U, NG, *self.codes)
+        if rest is not None:
+            fill_scalar2d(rest, NG, *self.codes)
+
+
+def _bc_tuple(bc):
+    if isinstance(bc, dict):
+        unknown = set(bc) - set(SIDES)
+        if unknown or len(bc) != 4:
+            raise ValueError(f"bc={bc!r}: need the keys {SIDES}")
+        return tuple(bc[s] for s in SIDES)
+    bc = tuple(bc)
+    if len(bc) != 4:
+        raise ValueError(f"bc={bc!r}: need 4 sides (left, right, bottom, top)")
+    return bc
+
+
+class Stepper2D:
+    """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
+
+    def __init__(self, P, grid, order, limiter):
+        self.P, self.g, self.order = P, grid, order
+        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        shape = (9, grid.NY, grid.NX)
+        self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
+        self.Dx, self.Dy = np.zeros(shape), np.zeros(shape)
+        self.wx, self.wy = LineWork(grid.ny, grid.NX), LineWork(grid.nx, grid.NY)
+        self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
+
+    def _stage(self, U, U0, Uout, c0, c1, dt, rest):
+        g, P = self.g, self.P
+        g.fill(U)
+        sweep_x(U, g.btx, rest, *self.wx.args(), self.Dx, NG, self.order, self.lim, P)
+        sweep_y(U, g.bty, rest, *self.wy.args(), self.Dy, NG, self.order, self.lim, P)
+        update(U, U0, Uout, self.Dx, self.Dy, c0, c1, dt / g.dx, dt / g.dy, NG)
+
+    def transport(self, U, dt, rest):
+        self.g.fill(U, rest)
+        self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
+        if self.order == 2:
+            self._stage(self.U1, U, self.U1, 0.5, 0.5, dt, rest)
+        U[:, NG:-NG, NG:-NG] = self.U1[:, NG:-NG, NG:-NG]
+
+    def sources(self, U, dt, diag, rest):
+        g = self.g
+        g.fill(U, rest)
+        source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls)
+
+    def step(self, U, dt, diag, rest, tol):
+        """One Lie step; halves dt (from the same state) if positivity was lost."""
+        np.copyto(self.Ub, U)
+        for _ in range(MAX_HALVINGS):
+            self.transport(U, dt, rest)
+            if dg.clean_up2d(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
+                self.sources(U, dt, diag, rest)
+                if dg.clean_up2d(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
+                    return dt
+            np.copyto(U, self.Ub)
+            dt *= 0.5
+        raise FloatingPointError("positivity lost even after halving the time step "
+                                 f"{MAX_HALVINGS} times")
+
+    def next_dt(self, U, cfl):
+        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed)."""
+        sx, sy = wave_speeds(U, NG, self.P)
+        cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
+        cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
+        return min(cx, cy)
+
+
+class _Run:
+    """The time loop (solver1d._Run without checkpoints)."""
+
+    def __init__(self, P, grid, st, rec, times, t_end, cfl, progress):
+        self.P, self.g, self.st, self.rec = P, grid, st, rec
+        self.times, self.t_end, self.cfl, self.progress = times, float(t_end), cfl, progress
+        self.prim = np.zeros((9, grid.ny, grid.nx))
+
+    def advance(self, target):
+        rec = self.rec
+        while rec["t"] < target:
+            t = rec["t"]
+            dt = min(target - t, self.st.next_dt(rec["U"], self.cfl))
+            used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
+            rec["t"] = target if used == target - t else t + used
+            rec["nstep"] += 1
+            bad = dg.is_finite2d(rec["U"], NG)
+            if bad[0] >= 0:
+                raise FloatingPointError(f"non-finite state at t = {rec['t']:.6g} s, (x, y) = "
+                                         f"({self.g.xg[bad[1]]:.6g}, "
+                                         f"{self.g.gy.xg[bad[0]]:.6g}) m")
+            dg.update_maxima2d(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
+                               rec["maxima"])
+            self.check_hyperbolicity()
+            if self.progress is not None and rec["nstep"] % 50 == 0:
+                self.progress(rec["t"])
+
+    def check_hyperbolicity(self):
+        count, j, i, val = dg.hyperbolicity_check2d(self.rec["U"], NG, self.P)
+        if count == 0:
+            return
+        hyp, t = self.rec["hyp"], self.rec["t"]
+        if hyp[0] == 0:
+            hyp[1:3] = t, self.g.xg[i]
+            warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, (x, y) = "
+                          f"({self.g.xg[i]:.6g}, {self.g.gy.xg[j]:.6g}) m ({count} cells; "
+                          f"|u_f - v|/sqrt(g' (h_m + h_f)) = {val:.3g}); no damping is added",
+                          HyperbolicityWarning, stacklevel=4)
+        hyp[0] += 1
+        hyp[3] = max(hyp[3], val)
+
+    def run(self):
+        rec = self.rec
+        while rec["out_idx"] < self.times.size:
+            self.advance(self.times[rec["out_idx"]])
+            record_output(rec, self.g, self.P, self.prim)
+        self.advance(self.t_end)
+        if self.progress is not None:
+            self.progress(rec["t"])
+
+
+def _setup(P, x, y, b, fields, bc, order, cfl, limiter):
+    if order not in (1, 2) or not 0.0 < cfl < 1.0:
+        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1)")
+    grid = Grid2D(P, x, y, b, bc)
+    st = Stepper2D(P, grid, order, limiter)
+    U = initial_state(grid, fields)
+    grid.fill(U)
+    m = U[0] + U[1]
+    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (m > P.h_dry)).astype(np.int8)
+    diag = np.zeros((NDIAG, grid.NY, grid.NX))
+    st.sources(U.copy(), 0.0, diag, rest.copy())     # diag of the initial state (as 1D)
+    return grid, st, U, rest, diag
+
+
+def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None,
+          limiter="minmod"):
+    """Run the 2D model (module doc, docs/numerics2d.md)."""
+    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter)
+    times = np.asarray(times, float)
+    rec = new_record(U, rest, diag, times.size, grid, P)
+    run = _Run(P, grid, st, rec, times, t_end, cfl, progress)
+    dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"])
+    run.run()
+    hyp = rec["hyp"]
+    attrs = {"solver": "dilaflow.solver2d", "order": int(order), "cfl": float(cfl),
+             "limiter": limiter, "splitting": "lie", "n_steps": int(rec["nstep"]),
+             "arrival_threshold": float(rec["h_thr"]),
+             "hyperbolicity_lost_steps": int(hyp[0]),
+             "hyperbolicity_first_time": float(hyp[1]),
+             "hyperbolicity_first_x": float(hyp[2]),
+             "hyperbolicity_worst_ratio": float(hyp[3])}
+    return build_dataset(rec, grid, times, attrs)
+
+
+def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=0.25, order=2, limiter="minmod"):
+    """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
+    For tests and benchmarks."""
+    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter)
+    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    t = 0.0
+    for _ in range(nsteps):
+        dt = st.next_dt(U, cfl)
+        t += st.step(U, dt if math.isfinite(dt) else 1e-3, diag, rest, tol)
+        if dg.is_finite2d(U, NG)[0] >= 0:
+            raise FloatingPointError(f"non-finite state at t = {t:.6g} s")
+    return U[:, NG:-NG, NG:-NG].copy(), t
