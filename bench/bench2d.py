@@ -1,0 +1,187 @@
+"""Speed of dilaflow's 2D solver against clawpack on one machine, in one run.
+
+    .venv/bin/python bench/bench2d.py [--sizes 256,512,1024] [--skip-claw] [--skip-ours]
+
+Prints cell updates per second (cells x time steps / wall time; stages per step noted) of
+  (a) our phi = 0 limit (shallow water) - dilaflow.solver2d, "not available" without it;
+  (b) clawpack 2D shallow water, Fortran kernels: sw_aug_2D (GeoClaw's dry-capable solver)
+      on the dam break over a partly dry bed, shallow_hlle_2D on the fully wet variant;
+      and the ratios (a)/(b);
+  (c) the full model (Model II + closure C, second order) and its ratio to (a);
+  (d) the speed-up of (a) from 1 to 2 threads (NUMBA_NUM_THREADS);
+  (e) bytes of memory per cell (peak RSS growth of the run / cells);
+  (f) compile time of a first run (empty numba cache) and of a cached second run.
+Every run is a fresh subprocess. clawpack lives in its own environment bench/.venv-claw,
+built here on first use (gfortran from apt if missing, then pip). Not part of the tests.
+"""
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import json
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+CLAW_VENV = HERE / ".venv-claw"
+CLAW_PY = CLAW_VENV / "bin" / "python"
+TIMEOUT = 1800
+
+
+# ------------------------------------------------------------- environments
+def ensure_gfortran() -> None:
+    if shutil.which("gfortran"):
+        return
+    print("installing gfortran (apt-get)", flush=True)
+    if subprocess.run(["apt-get", "install", "-y", "gfortran"]).returncode:
+        subprocess.run(["apt-get", "update"], check=True)
+        subprocess.run(["apt-get", "install", "-y", "gfortran"], check=True)
+
+
+def claw_ready() -> bool:
+    probe = "import clawpack.pyclaw, clawpack.riemann.sw_aug_2D, clawpack.riemann.shallow_hlle_2D"
+    return CLAW_PY.exists() and subprocess.run([str(CLAW_PY), "-c", probe],
+                                               capture_output=True).returncode == 0
+
+
+def ensure_claw_env() -> None:
+    """bench/.venv-claw with numpy and clawpack built from source (a few minutes once)."""
+    if claw_ready():
+        return
+    ensure_gfortran()
+    print(f"building clawpack in {CLAW_VENV} (a few minutes)", flush=True)
+    subprocess.run([sys.executable, "-m", "venv", str(CLAW_VENV)], check=True)
+    pip = [str(CLAW_PY), "-m", "pip", "install", "--quiet"]
+    subprocess.run(pip + ["numpy", "meson-python", "meson", "ninja"], check=True)
+    env = {**os.environ, "PATH": f"{CLAW_VENV / 'bin'}:{os.environ['PATH']}"}
+    subprocess.run(pip + ["--no-build-isolation", "clawpack"], check=True, env=env)
+
+
+def ours_available() -> bool:
+    try:
+        return importlib.util.find_spec("dilaflow.solver2d") is not None
+    except ImportError:
+        return False
+
+
+# ------------------------------------------------------------------- runs
+def run_json(cmd, env=None) -> dict:
+    """Run one benchmark subprocess; its JSON line (or an error record)."""
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT,
+                          env={**os.environ, **(env or {})}, cwd=HERE)
+    lines = [s for s in proc.stdout.splitlines() if s.startswith("{")]
+    if proc.returncode or not lines:
+        tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
+        return {"error": f"exit {proc.returncode}: {tail[0]}"}
+    result = json.loads(lines[-1])
+    result["negative_depth_warnings"] = proc.stdout.count("Negative input")
+    return result
+
+
+def claw(n, solver, variant) -> dict:
+    return run_json([str(CLAW_PY), "claw_run.py", str(n), solver, variant])
+
+
+def ours(n, model, variant, threads=None) -> dict:
+    env = {"NUMBA_NUM_THREADS": str(threads)} if threads else None
+    return run_json([sys.executable, "ours_run.py", str(n), model, variant], env)
+
+
+# ---------------------------------------------------------------- printing
+def show(label, r) -> str:
+    if r is None:
+        return f"{label:44s} not available (no dilaflow.solver2d, or --skip-ours)"
+    if "error" in r:
+        return f"{label:44s} failed: {r['error']}"
+    extra = f", {r['negative_depth_warnings']} negative-depth warnings" \
+        if r.get("negative_depth_warnings") else ""
+    return (f"{label:44s} {r['cells']:>8d} cells {r['steps']:>6d} steps x {r['stages']} "
+            f"stage(s) {r['wall_s']:8.2f} s  {r['updates_per_s'] / 1e6:7.3f} M cell "
+            f"updates/s ({r['stage_updates_per_s'] / 1e6:.3f} M per stage){extra}")
+
+
+def ratio(a, b) -> str:
+    if not a or not b or "error" in a or "error" in b:
+        return "not available"
+    return f"{a['updates_per_s'] / b['updates_per_s']:.3f} (per stage " \
+           f"{a['stage_updates_per_s'] / b['stage_updates_per_s']:.3f})"
+
+
+def load() -> str:
+    try:
+        return "load average %.2f %.2f %.2f on %d cores" % (*os.getloadavg(), os.cpu_count())
+    except OSError:
+        return "load unknown"
+
+
+# --------------------------------------------------------------- sections
+def section_ab(sizes, skip_claw, have_ours) -> dict:
+    results = {}
+    for n in sizes:
+        for variant, solver in (("dry", "sw_aug_2D"), ("wet", "shallow_hlle_2D")):
+            a = ours(n, "swe", variant) if have_ours else None
+            b = None if skip_claw else claw(n, solver, variant)
+            print(show(f"(a) ours phi=0 limit, {variant}, {n}^2", a))
+            if b is not None:
+                print(show(f"(b) clawpack {solver}, {variant}, {n}^2", b))
+            print(f"    ratio (a)/(b) {n}^2 {variant}: {ratio(a, b)}    [{load()}]",
+                  flush=True)
+            results[(n, variant)] = (a, b)
+    return results
+
+
+def section_c(sizes, ab, have_ours) -> None:
+    for n in sizes:
+        c = ours(n, "full", "dry") if have_ours else None
+        print(show(f"(c) ours Model II + closure C, dry, {n}^2", c))
+        print(f"    ratio (c)/(a) {n}^2: {ratio(c, ab.get((n, 'dry'), (None,))[0])}",
+              flush=True)
+
+
+def section_def(have_ours, n=256) -> None:
+    if not have_ours:
+        for label in ("(d) threads 1 -> 2", "(e) bytes per cell", "(f) compile time"):
+            print(f"{label:44s} not available (no dilaflow.solver2d)")
+        return
+    one, two = ours(n, "swe", "dry", threads=1), ours(n, "swe", "dry", threads=2)
+    print(show(f"(d) ours phi=0, {n}^2, 1 thread", one))
+    print(show(f"(d) ours phi=0, {n}^2, 2 threads", two))
+    print(f"    speed-up 1 -> 2 threads: {ratio(two, one)}")
+    for r in (one, two):
+        if "error" not in r:
+            print(f"(e) bytes per cell ({r['threads']} thread(s)): {r['bytes_per_cell']:.0f}")
+    with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache:
+        env = {"NUMBA_CACHE_DIR": cache}
+        first = run_json([sys.executable, "ours_run.py", "compile"], env)
+        second = run_json([sys.executable, "ours_run.py", "compile"], env)
+    for label, r in (("first run (empty cache)", first), ("second run (cached)", second)):
+        text = r.get("error") or f"{r['wall_s']:.2f} s (import + 32^2 solves of both models)"
+        print(f"(f) compile, {label}: {text}")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default="256,512", help="comma-separated n (n x n cells); "
+                    "default 256,512 (add 1024 when the machine is free)")
+    ap.add_argument("--skip-claw", action="store_true", help="do not run clawpack")
+    ap.add_argument("--skip-ours", action="store_true", help="do not run dilaflow")
+    args = ap.parse_args(argv)
+    sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
+    have_ours = ours_available() and not args.skip_ours
+    if not args.skip_claw:
+        ensure_claw_env()
+    status = "skipped" if args.skip_ours else "present" if have_ours else "not available"
+    print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solver2d {status}", flush=True)
+    ab = section_ab(sizes, args.skip_claw, have_ours)
+    section_c(sizes, ab, have_ours)
+    section_def(have_ours)
+    print(f"# done; {load()}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
