@@ -7,7 +7,9 @@ import xarray as xr
 
 from .kernels import diagnostics2d as dg
 from .output import annotate
-from .solver1d_io import NG, SERIES_NAMES
+from .solver1d_io import NG
+
+SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
 PRIM_NAMES = ("h_m", "h_f", "phi", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 DIAG_NAMES = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
