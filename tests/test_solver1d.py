@@ -94,7 +94,9 @@ def test_dry_granular_dam_break_inclined():
         ds = solver1d.solve(P, x, 0 * x, f, bc=("outflow", "outflow"), t_end=T, times=[T])
         exact = ritter(1.0, P.g_n, (x - 0.5 * a * T * T) / T)
         errs.append(l1(ds.h_m[-1].values, exact, L))
-    assert errs[0] < 0.115 and rate(errs) > 0.9
+    # 0.1074 with the one-step start delay of the rest rule, 0.1183 since a released cell is
+    # unflagged and its step redone (docs/numerics.md §5; the delay had offset the front)
+    assert errs[0] < 0.125 and rate(errs) > 0.9
 
 
 # ---------------------------------------------------------------- smooth order

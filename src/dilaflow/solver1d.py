@@ -21,6 +21,7 @@ from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset, finge
 
 NDIAG = 6
 MAX_HALVINGS = 8
+MAX_RELEASES = 16
 
 
 class HyperbolicityWarning(UserWarning):
@@ -44,6 +45,8 @@ class _Stepper:
         self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
         self.U1, self.U2, self.Ub = np.zeros((6, N)), np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
+        self.rest0 = np.zeros(N, dtype=np.int8)
+        self.used = np.zeros(N, dtype=np.int8)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
         g = self.g
@@ -65,18 +68,33 @@ class _Stepper:
         self.g.fill(U, rest)
         self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
 
+    def _split(self, U, dt, diag, rest, tol):
+        """Transport then sources (or Strang); False if positivity was lost."""
+        if self.splitting == "strang":
+            self.sources(U, 0.5 * dt, diag, rest)
+        self.transport(U, dt, rest)
+        if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) < 0.0:
+            return False
+        self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
+        return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
+
     def step(self, U, dt, diag, rest, tol):
         """One split step; halves dt (from the same state) if positivity was lost.
+        A cell flagged at rest that the source step releases (v != 0 after it) is unflagged
+        and the step redone from the same state (docs/numerics.md §5: the blocked
+        interface must not apply a force without the mass flux that pays its work).
         Returns the dt actually used."""
         np.copyto(self.Ub, U)
+        np.copyto(self.rest0, rest)
         for _ in range(MAX_HALVINGS):
-            if self.splitting == "strang":
-                self.sources(U, 0.5 * dt, diag, rest)
-            self.transport(U, dt, rest)
-            if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
-                self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
-                if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
+            np.copyto(self.used, self.rest0)
+            for k in range(MAX_RELEASES):
+                np.copyto(rest, self.used)
+                if not self._split(U, dt, diag, rest, tol):
+                    break
+                if dg.release(self.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                     return dt
+                np.copyto(U, self.Ub)
             np.copyto(U, self.Ub)
             dt *= 0.5
         raise FloatingPointError("positivity lost even after halving the time step "
@@ -114,7 +132,8 @@ class _Run:
         for j, name in enumerate(FIELD_NAMES):
             rec["fields"][k, j] = (self.prim[j] if j < 6
                                    else diag[DIAG_ROWS[name], NG:-NG])
-        rec["series"][k] = dg.integrals(U, g.b, g.xg, diag, NG, g.dx, self.P)
+        rec["series"][k, :4] = dg.integrals(U, g.b, g.xg, diag, NG, g.dx, self.P)
+        rec["series"][k, 4] = rec["dissipated"]
         rec["out_idx"] = np.int64(k + 1)
 
     def update_maxima(self):
@@ -149,6 +168,9 @@ class _Run:
             dt = self.next_dt(target)
             used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], self.tol)
             rec["t"] = np.float64(target if used == target - t else t + used)
+            rec["dissipated"] = np.float64(float(rec["dissipated"])
+                                           - used * dg.total_dissipation(rec["diag"], NG,
+                                                                         self.g.dx))
             rec["nstep"] += 1
             bad = dg.is_finite(rec["U"], NG)
             if bad >= 0:

@@ -19,7 +19,7 @@ from .output import annotate
 NG = 2
 FIELD_NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "Phi",
                "tan_delta_eff")
-SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
+SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume", "energy_dissipated")
 MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
@@ -96,7 +96,7 @@ def new_record(U, rest, diag, ntimes, nx, next_ckpt):
             "out_idx": np.int64(0),
             "fields": np.full((ntimes, len(FIELD_NAMES), nx), np.nan),
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
-            "next_ckpt": np.float64(next_ckpt),
+            "next_ckpt": np.float64(next_ckpt), "dissipated": np.float64(0.0),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0])}   # steps, first t, first x, worst
 
 
@@ -129,7 +129,7 @@ def load_checkpoint(path, fp):
             raise ValueError(f"restart={path}: checkpoint written with different settings "
                              "(grid, times, cfl, order, bc, limiter, splitting or params)")
         rec = {k: z[k].copy() for k in z.files if not k.startswith("fp_")}
-    for k in ("t", "next_ckpt", "tol", "h_thr"):
+    for k in ("t", "next_ckpt", "tol", "h_thr", "dissipated"):
         rec[k] = np.float64(rec[k])
     for k in ("nstep", "out_idx"):
         rec[k] = np.int64(rec[k])

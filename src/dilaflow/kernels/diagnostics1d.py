@@ -49,6 +49,18 @@ def clean_up(U, ng, h_dry, tol, slave_pore):
 
 
 @njit(cache=True)
+def release(used, rest, ng):
+    """Cells flagged at rest in ``used`` whose grains move after the source step
+    (rest == 0): unflag them in ``used``; returns how many."""
+    count = 0
+    for i in range(ng, used.shape[0] - ng):
+        if used[i] == 1 and rest[i] == 0:
+            used[i] = 0
+            count += 1
+    return count
+
+
+@njit(cache=True)
 def is_finite(U, ng):
     """Index of the first interior cell holding a NaN/inf, -1 if none."""
     N = U.shape[1]
@@ -75,6 +87,16 @@ def integrals(U, b, x, diag, ng, dx, P):
         sv += m
         fv += n + hf
     return E * dx, R * dx, sv * dx, fv * dx
+
+
+@njit(cache=True)
+def total_dissipation(diag, ng, dx):
+    """R integrated over the interior (diag row 4), W per unit width."""
+    N = diag.shape[1]
+    R = 0.0
+    for i in range(ng, N - ng):
+        R += diag[4, i]
+    return R * dx
 
 
 @njit(cache=True)
