@@ -34,7 +34,8 @@ def test_version_via_python_m():
 def test_every_subcommand_is_registered():
     parser = build_parser()
     names = set(parser._subparsers._group_actions[0].choices)
-    assert names == {"run", "check", "plot", "animate"} and len(SUBCOMMANDS) == 4
+    assert names == {"run", "check", "plot", "animate", "validate", "export"}
+    assert len(SUBCOMMANDS) == len(names)
 
 
 def test_check_prints_the_resolved_case_as_loadable_toml(tmp_path, capsys):

@@ -142,7 +142,8 @@ def cmd_animate(args) -> int:
 
 # -------------------------------------------------------------------------- main
 from .validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
-SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate]
+from .export import add_parser as add_export  # noqa: E402  (export.py)
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export]
 
 
 def build_parser() -> argparse.ArgumentParser:
