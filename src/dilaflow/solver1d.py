@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 
 from .kernels import diagnostics1d as dg
+from .kernels import step1d
 from .kernels.muscl1d import LIM_MC, LIM_MINMOD, new_work
 from .kernels.transport1d import euler_stage
 from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset, fingerprint,
@@ -45,8 +46,12 @@ class _Stepper:
         self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
         self.U1, self.U2, self.Ub = np.zeros((6, N)), np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
+        self.fused = self.source is step1d.source_step
+        self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
+                   grid.bcR, grid.dx)
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
+        self.sc = (self.Ub, self.rest0, self.used)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
         g = self.g
@@ -162,6 +167,8 @@ class _Run:
         return dt if s <= 0.0 else min(dt, self.cfl * self.g.dx / s)
 
     def advance(self, target):
+        if self.st.fused:
+            return self.advance_fused(target)
         rec = self.rec
         while float(rec["t"]) < target:
             t = float(rec["t"])
@@ -181,6 +188,41 @@ class _Run:
             self.maybe_checkpoint()
             if self.progress is not None and rec["nstep"] % 50 == 0:
                 self.progress(float(rec["t"]))
+
+    def advance_fused(self, target):
+        """The same loop compiled (kernels/step1d.advance): Python only at stops."""
+        rec, st, g = self.rec, self.st, self.g
+        state = np.array([float(rec["t"]), float(rec["nstep"]), float(rec["dissipated"]),
+                          float(rec["next_ckpt"]) if self.ckpt else np.inf])
+        info = np.zeros(3)
+        while True:
+            code = step1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
+                                  st.sc, rec["maxima"], rec["hyp"], state, info,
+                                  float(target), self.cfl, self.tol, self.h_thr, st.order,
+                                  st.lim, st.splitting == "strang",
+                                  self.progress is not None, self.P)
+            rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
+            rec["dissipated"] = np.float64(state[2])
+            if code == step1d.POSITIVITY:
+                raise FloatingPointError("positivity lost even after halving the time "
+                                         f"step {MAX_HALVINGS} times")
+            if code == step1d.NONFINITE:
+                raise FloatingPointError(f"non-finite state at t = {state[0]:.6g} s, "
+                                         f"x = {g.xg[int(info[0])]:.6g} m")
+            if code == step1d.HYP_LOST:
+                self.warn_hyperbolicity(state[0], int(info[0]), info[1], info[2])
+            self.maybe_checkpoint()
+            if self.ckpt is not None:
+                state[3] = float(rec["next_ckpt"])
+            if self.progress is not None and rec["nstep"] % 50 == 0:
+                self.progress(float(rec["t"]))
+            if state[0] >= target:
+                return
+
+    def warn_hyperbolicity(self, t, count, x, val):
+        warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, x = {x:.6g} m "
+                      f"({count} cells; |v - u_f|/sqrt(g' (h_m + h_f)) = {val:.3g}); no "
+                      "damping is added", HyperbolicityWarning, stacklevel=5)
 
     def maybe_checkpoint(self):
         if self.ckpt is None:
