@@ -56,7 +56,7 @@ def solve(n: int, model: str, wet: bool, t_end: float):
 def run(n: int, model: str, wet: bool, warmup: bool = True) -> dict:
     start = time.perf_counter()
     if warmup:
-        small = solve(32, model, wet, t_end=1e-3)
+        solve(32, model, wet, t_end=1e-3)
     warmup_s = time.perf_counter() - start
     rss0 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     start = time.perf_counter()
