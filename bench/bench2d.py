@@ -69,10 +69,10 @@ def ours_available() -> bool:
 
 
 # ------------------------------------------------------------------- runs
-def run_json(cmd, env=None) -> dict:
+def run_json(cmd, env=None, cwd=HERE) -> dict:
     """Run one benchmark subprocess; its JSON line (or an error record)."""
     proc = subprocess.run(cmd, capture_output=True, text=True, timeout=TIMEOUT,
-                          env={**os.environ, **(env or {})}, cwd=HERE)
+                          env={**os.environ, **(env or {})}, cwd=cwd)
     lines = [s for s in proc.stdout.splitlines() if s.startswith("{")]
     if proc.returncode or not lines:
         tail = (proc.stderr or proc.stdout).strip().splitlines()[-1:] or ["no output"]
@@ -83,7 +83,10 @@ def run_json(cmd, env=None) -> dict:
 
 
 def claw(n, solver, variant) -> dict:
-    return run_json([str(CLAW_PY), "claw_run.py", str(n), solver, variant])
+    """pyclaw writes pyclaw.log into its working directory: run it in a temporary one."""
+    with tempfile.TemporaryDirectory(prefix="bench-claw-") as work:
+        return run_json([str(CLAW_PY), str(HERE / "claw_run.py"), str(n), solver, variant],
+                        cwd=work)
 
 
 def ours(n, model, variant, threads=None) -> dict:
