@@ -15,11 +15,15 @@ from pathlib import Path
 import numpy as np
 
 from . import case_schema as S
-from .case_fields import bed_profile, cell_centres, initial_fields, check_phi
+from .case2d import default_theta, validate_grid_2d
+from .case_fields2d import build_grid_2d
+from .case_fields import bed_profile, cell_centres, check_field_values, check_phi, \
+    initial_fields
 from .errors import CaseError, DilaflowError, show
 from .params import Params, make_params
 
 FORCED_NO_CLOSURE = ("two_layer", "fernandez_nieto")
+DEFAULT_CFL = {1: 0.45, 2: 0.25}      # 2D: cfl <= 0.25 keeps the 1D positivity bound
 
 
 @dataclass(frozen=True)
@@ -43,10 +47,13 @@ class Case:
     source: str = "<case>"
     init: dict | None = None   # dimension 0: phi, h_m, h_f, v, u, u_f
     surface: str = "horizontal"
-    x: np.ndarray | None = None        # dimension 1: cell centres
-    b: np.ndarray | None = None        # dimension 1: bed at cell centres
-    fields: dict | None = None         # dimension 1: phi, h_m, h_f, v, u, u_f arrays
-    bc: tuple = ("wall", "wall")
+    x: np.ndarray | None = None        # dimensions 1, 2: cell centres in x
+    b: np.ndarray | None = None        # bed at cell centres: (nx,) in 1D, (ny, nx) in 2D
+    fields: dict | None = None         # 1D: phi, h_m, h_f, v, u, u_f (nx,); 2D: the nine
+                                       # solver2d fields phi, h_m, h_f, v_x, ..., u_f_y (ny, nx)
+    bc: tuple = ("wall", "wall")       # 1D: (left, right); 2D: (left, right, bottom, top)
+    y: np.ndarray | None = None        # dimension 2: cell centres in y
+    crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)
     output_path: str | None = None
     description: str = field(default="")
 
@@ -97,7 +104,7 @@ def load_case(path, overrides=()) -> Case:
     source = str(path)
     try:
         raw = apply_overrides(read_toml(path), overrides)
-        resolved = validate(raw)
+        resolved = validate(raw, Path(path).resolve().parent)
         return build_case(resolved, source)
     except CaseError as exc:
         raise exc.with_source(source) from None
@@ -112,20 +119,26 @@ def table_at(raw: dict, name: str, required: bool) -> dict:
     return S.as_table(name, raw[name])
 
 
-def validate(raw: dict) -> dict:
-    """Check a raw case dict; return the resolved nested dict (defaults filled)."""
+def validate(raw: dict, base_dir=None) -> dict:
+    """Check a raw case dict; return the resolved nested dict (defaults filled).
+
+    ``base_dir``: the folder relative raster paths are read from (default: the current one).
+    """
     ctx: dict = {}
     case = S.take_table("case", table_at(raw, "case", True), S.CASE, ctx)
-    if case["dimension"] == 2:
-        raise CaseError("case.dimension", "2D cases are not available yet in this version; "
-                        "must be 0 or 1", 2)
     check_sections(raw, case["dimension"])
+    if case["dimension"] == 2:
+        raw = default_theta(raw)
     out = {"case": case, "physics": validate_physics(table_at(raw, "physics", True), ctx)}
     out["numerics"] = validate_numerics(table_at(raw, "numerics", True), ctx)
     if case["dimension"] == 0:
         out["initial"] = validate_initial_0d(table_at(raw, "initial", True), ctx)
-    else:
+    elif case["dimension"] == 1:
         validate_grid(raw, out, ctx)
+    else:
+        tables = {name: table_at(raw, name, name != "bed") for name in ("domain", "bed",
+                                                                        "initial")}
+        validate_grid_2d(tables, out, ctx, Path(base_dir or ".").resolve())
     out["output"] = S.take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
     return {k: v for k, v in out.items() if v != {}}
 
@@ -173,6 +186,8 @@ def check_densities(phys: dict) -> None:
 
 def validate_numerics(table: dict, ctx: dict) -> dict:
     num = S.take_table("numerics", table, S.NUMERICS, ctx)
+    if "cfl" in num and "cfl" not in table:
+        num["cfl"] = DEFAULT_CFL[ctx["case.dimension"]]
     if "output_times" in num:
         if "n_output" in num:
             raise CaseError("numerics.output_times", "give either numerics.n_output or "
@@ -271,20 +286,6 @@ def validate_region(i: int, region, dom: dict, ctx: dict) -> dict:
     return reg
 
 
-def check_field_values(prefix: str, values: dict, ctx: dict) -> None:
-    """Rules on initial fields that depend on other tables (phi by limit, h_f vs eta, dry)."""
-    if "phi" in values:
-        check_phi(f"{prefix}.phi", values["phi"], ctx["physics.limit"])
-    if "h_f" in values and "eta" in values:
-        raise CaseError(f"{prefix}.eta", f"give either {prefix}.h_f or {prefix}.eta, not both",
-                        values["eta"])
-    if ctx["physics.rho_f"] == 0:
-        for name in ("h_f", "eta"):
-            if name in values and (name == "eta" or np.any(np.asarray(values[name]) != 0)):
-                raise CaseError(f"{prefix}.{name}", "must be 0 (or left out) when "
-                                "physics.rho_f = 0 (dry: no fluid layer)", values[name])
-
-
 # -------------------------------------------------------------------------- building
 def params_of(phys: dict, numerics: dict) -> Params:
     """Map the resolved [physics] table (with its limit) onto the flat Params record."""
@@ -329,6 +330,10 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
         if simplified:
             init["u_f"] = init["u"]
         return Case(init=init, surface=resolved["initial"]["surface"], **common)
+    if case["dimension"] == 2:
+        g = build_grid_2d(resolved, simplified)
+        return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=g.bc, crs_wkt=g.crs_wkt,
+                    **common)
     dom = resolved["domain"]
     x = cell_centres(dom)
     b = bed_profile(resolved["bed"], x)

@@ -1,4 +1,4 @@
-"""Gridded inputs of a 1D case: cell centres, bed b(x), initial fields (from validated tables).
+"""Gridded inputs of a 1D case (2D: case_fields2d.py): cell centres, bed b(x), initial fields.
 
 Initial fields are built in this order: the background values of ``[initial]``, then the
 columns of ``[initial.table]`` (linear interpolation), then each ``[[initial.region]]`` in
@@ -70,12 +70,27 @@ def initial_fields(initial: dict, x: np.ndarray, b: np.ndarray, simplified: bool
     return values
 
 
-def assign(values: dict, eta: np.ndarray, source: dict, mask: np.ndarray, convert) -> None:
-    """Write each field that ``source`` gives into the cells of ``mask``."""
-    for name in SOLVER_FIELDS:
+def assign(values: dict, eta: np.ndarray, source: dict, mask: np.ndarray, convert,
+           names=SOLVER_FIELDS) -> None:
+    """Write each field of ``names`` that ``source`` gives into the cells of ``mask``."""
+    for name in names:
         if name in source:
             values[name][mask] = np.broadcast_to(convert(source[name]), mask.shape)[mask]
             if name == "h_f":
                 eta[mask] = np.nan
     if "eta" in source:
         eta[mask] = np.broadcast_to(convert(source["eta"]), mask.shape)[mask]
+
+
+def check_field_values(prefix: str, values: dict, ctx: dict) -> None:
+    """Rules on initial fields that depend on other tables (phi by limit, h_f vs eta, dry)."""
+    if "phi" in values:
+        check_phi(f"{prefix}.phi", values["phi"], ctx["physics.limit"])
+    if "h_f" in values and "eta" in values:
+        raise CaseError(f"{prefix}.eta", f"give either {prefix}.h_f or {prefix}.eta, not both",
+                        values["eta"])
+    if ctx["physics.rho_f"] == 0:
+        for name in ("h_f", "eta"):
+            if name in values and (name == "eta" or np.any(np.asarray(values[name]) != 0)):
+                raise CaseError(f"{prefix}.{name}", "must be 0 (or left out) when "
+                                "physics.rho_f = 0 (dry: no fluid layer)", values[name])

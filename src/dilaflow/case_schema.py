@@ -280,9 +280,81 @@ BED = {
 
 OUTPUT = {
     "path": Key(STRING, OPTIONAL),
-    "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=GRIDDED),
+    "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=("case.dimension", (1,))),
+}
+
+# ------------------------------------------------------------------------------ 2D
+VECTOR_FIELDS_2D = ("v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
+FIELDS_2D = ("phi", "h_m", "h_f", "eta") + VECTOR_FIELDS_2D
+SHAPES = ("rectangle", "disc", "ellipse", "polygon")
+
+
+def field_keys_2d(default_h_m=OPTIONAL, velocity_default=OPTIONAL) -> dict:
+    """phi, h_m, h_f, eta and the six velocity components (u_f_* only with full velocities)."""
+    keys = {"phi": Key(NUMBER, OPTIONAL), "h_m": Key(NUMBER, default_h_m, ge(0)),
+            "h_f": Key(NUMBER, OPTIONAL, ge(0)), "eta": Key(NUMBER, OPTIONAL)}
+    for name in VECTOR_FIELDS_2D:
+        only = FULL_VELOCITIES if name.startswith("u_f") else ()
+        keys[name] = Key(NUMBER, velocity_default, None, (), only)
+    return keys
+
+
+DOMAIN_2D = {
+    "x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
+    "nx": Key(INTEGER, REQUIRED, ge(4)),
+    "y_min": Key(NUMBER, REQUIRED), "y_max": Key(NUMBER, REQUIRED),
+    "ny": Key(INTEGER, REQUIRED, ge(4)),
+    "bc_left": choice(*BCS, default="wall"), "bc_right": choice(*BCS, default="wall"),
+    "bc_bottom": choice(*BCS, default="wall"), "bc_top": choice(*BCS, default="wall"),
+}
+
+GAUSSIAN_2D = ("bed.kind", ("gaussian",))
+RASTER_BED = ("bed.kind", ("raster",))
+BED_2D = {
+    "kind": choice("flat", "gaussian", "raster", default="flat"),
+    "amplitude": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "center_x": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "center_y": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "width": Key(NUMBER, REQUIRED, gt(0), only=GAUSSIAN_2D),
+    "file": Key(STRING, REQUIRED, only=RASTER_BED),
+    "band": Key(INTEGER, 1, ge(1), only=RASTER_BED),
+    "offset": Key(NUMBER, 0.0, only=RASTER_BED),
+    "scale": Key(NUMBER, 1.0, only=RASTER_BED),
+}
+
+INITIAL_2D = {**field_keys_2d(default_h_m=0.0, velocity_default=0.0),
+              "phi": Key(NUMBER, REQUIRED)}
+
+REGION_KEY = "initial.region.shape"
+RECTANGLE, ROUND = ("rectangle",), ("disc", "ellipse")
+REGION_2D = {
+    "shape": choice(*SHAPES),
+    "x_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "x_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "y_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "y_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "center_x": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
+    "center_y": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
+    "radius": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("disc",))),
+    "radius_x": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    "radius_y": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    "angle_deg": Key(NUMBER, 0.0, only=(REGION_KEY, ("ellipse",))),
+    "x": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    "y": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    **field_keys_2d(),
+}
+
+RASTER_FIELD = {
+    "field": choice(*FIELDS_2D),
+    "file": Key(STRING, REQUIRED),
+    "band": Key(INTEGER, 1, ge(1)),
+    "method": choice("bilinear", "nearest", default="bilinear"),
+    "offset": Key(NUMBER, 0.0),
+    "scale": Key(NUMBER, 1.0),
+    "fill": Key(NUMBER, OPTIONAL),      # value for nodata pixels (absent: nodata is an error)
 }
 
 # top-level tables per dimension, in validation order
 SECTIONS_0D = ("case", "physics", "numerics", "initial", "output")
 SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "output")
+SECTIONS_2D = SECTIONS_1D
