@@ -108,6 +108,6 @@ def test_cli_plot_errors_exit_2(tmp_path, capsys):
     assert main(["plot", str(nc), "--times", "1"]) == 2
     assert main(["plot", str(tmp_path / "missing.nc")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[0].startswith("error: --times applies to 1D outputs only")
+    assert err[0].startswith("error: --times applies to 1D and 2D outputs only")
     assert err[1] == f"error: {tmp_path / 'missing.nc'}: no such output file"
     assert not (tmp_path / "run0.png").exists()

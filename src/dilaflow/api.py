@@ -67,8 +67,25 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
         return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
                             t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
                             progress=progress, checkpoint=checkpoint, restart=restart)
+    if case.dimension == 2:
+        solver = importlib.import_module("dilaflow.solver2d")
+        ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), bc=case.bc,
+                          t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+                          progress=progress)
+        return georeference(ds, case)
     raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
-                            "not available yet in this version (use 0 or 1)")
+                            "not available in this version (use 0, 1 or 2)")
+
+
+def georeference(ds: xr.Dataset, case: Case) -> xr.Dataset:
+    """A raster bed's CRS as the CF grid mapping ``crs`` (docs/dem.md); x, y in its units."""
+    if case.resolved["bed"]["kind"] != "raster":
+        return ds
+    for name, axis in (("x", "easting"), ("y", "northing")):
+        ds[name].attrs.update(long_name=f"{name} ({axis} in the raster's CRS, reference "
+                              "plane horizontal)", standard_name=f"projection_{name}_coordinate")
+    from .export import with_crs
+    return with_crs(ds, case.crs_wkt)
 
 
 def attach_metadata(ds: xr.Dataset, case: Case) -> xr.Dataset:

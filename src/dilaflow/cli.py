@@ -1,4 +1,4 @@
-"""The ``dilaflow`` command line: run, check, plot, animate (``--version``).
+"""The ``dilaflow`` command line: run, check, plot, animate, validate, export (``--version``).
 
 Each subcommand is one ``add_<name>(subparsers)`` function that declares its arguments and
 its handler; :data:`SUBCOMMANDS` lists them. Handlers raise :class:`DilaflowError` for
@@ -60,7 +60,7 @@ def cmd_run(args) -> int:
 def check_restart(restart, dimension: int) -> None:
     if restart is None:
         return
-    if dimension == 0:
+    if dimension != 1:
         raise DilaflowError(f"--restart {restart}: checkpoints exist for 1D runs only")
     if not Path(restart).is_file():
         raise DilaflowError(f"--restart {restart}: no such checkpoint file")
@@ -95,11 +95,13 @@ def cmd_check(args) -> int:
 
 # -------------------------------------------------------------------------- plot
 def add_plot(sub) -> None:
-    p = sub.add_parser("plot", help="plot a saved output (0D time series, 1D profiles)")
+    p = sub.add_parser("plot", help="plot a saved output (0D time series, 1D profiles, 2D "
+                       "maps over a hillshade)")
     p.add_argument("output", help="NetCDF file written by dilaflow run")
-    p.add_argument("-o", "--figure", help="figure file (default: OUTPUT with .png)")
-    p.add_argument("--times", type=parse_times, help="1D: comma-separated times of the "
-                   "profiles (nearest saved times), e.g. 0,0.5,1")
+    p.add_argument("-o", "--figure", help="figure file (default: OUTPUT with .png); 2D: "
+                   "thickness maps there and the max maps in FIGURE_max.png")
+    p.add_argument("--times", type=parse_times, help="1D, 2D: comma-separated times of the "
+                   "profiles or maps (nearest saved times), e.g. 0,0.5,1")
     p.set_defaults(handler=cmd_plot)
 
 
@@ -111,19 +113,25 @@ def parse_times(text: str) -> list[float]:
 
 
 def cmd_plot(args) -> int:
-    from .output import read_dataset
+    from .output import read_dataset, spatial_dimension
     from .plot import default_figure_path, figure_for, save_figure
     ds = read_dataset(args.output)
-    path = save_figure(figure_for(ds, args.times),
-                       args.figure or default_figure_path(args.output))
-    print(f"wrote {path}")
+    target = Path(args.figure or default_figure_path(args.output))
+    if spatial_dimension(ds) == 2:
+        from .plot_maps import save_maps
+        paths = save_maps(ds, target, args.times)
+    else:
+        paths = [save_figure(figure_for(ds, args.times), target)]
+    for path in paths:
+        print(f"wrote {path}")
     return 0
 
 
 # ----------------------------------------------------------------------- animate
 def add_animate(sub) -> None:
-    p = sub.add_parser("animate", help="animate the profiles of a 1D output (.gif or .mp4)")
-    p.add_argument("output", help="NetCDF file written by dilaflow run (1D)")
+    p = sub.add_parser("animate", help="animate a 1D output (profiles) or a 2D output "
+                       "(thickness maps) as .gif or .mp4")
+    p.add_argument("output", help="NetCDF file written by dilaflow run (1D or 2D)")
     p.add_argument("-o", "--movie", required=True, help="movie file: .gif (Pillow) or "
                    ".mp4 (needs ffmpeg)")
     p.add_argument("--fps", type=int, default=10, help="frames per second (default 10)")
@@ -131,11 +139,14 @@ def add_animate(sub) -> None:
 
 
 def cmd_animate(args) -> int:
-    from .output import read_dataset
+    from .output import read_dataset, spatial_dimension
     from .plot import animate
     if args.fps <= 0:
         raise DilaflowError(f"--fps {args.fps}: must be a positive integer")
-    path = animate(read_dataset(args.output), Path(args.movie), fps=args.fps)
+    ds = read_dataset(args.output)
+    if spatial_dimension(ds) == 2:
+        from .plot_maps import animate_maps as animate
+    path = animate(ds, Path(args.movie), fps=args.fps)
     print(f"wrote {path}")
     return 0
 

@@ -22,7 +22,7 @@ import numpy as np
 import xarray as xr
 
 from .errors import DilaflowError, OutputError
-from .output import check_writable, fsync_dir, fsync_file
+from .output import check_writable, default_file_mode, fsync_dir, fsync_file
 
 GRID_MAPPING = "crs"
 
@@ -124,6 +124,7 @@ def _write_atomic(path: Path, data, profile, tags) -> None:
         with rasterio.open(tmp, "w", **profile) as dst:
             dst.write(data, 1)
             dst.update_tags(**tags)
+        os.chmod(tmp, default_file_mode())      # mkstemp makes 0600; use the usual umask
         fsync_file(tmp)
         os.replace(tmp, path)
     except (OSError, rasterio.errors.RasterioError) as exc:

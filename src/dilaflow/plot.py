@@ -38,13 +38,20 @@ def title_of(ds: xr.Dataset) -> str:
 
 
 def figure_for(ds: xr.Dataset, times=None) -> Figure:
-    """The standard figure: time series (0D, no ``x``) or profiles + x-t diagram (1D)."""
+    """The standard figure: time series (0D, no ``x``), profiles + x-t diagram (1D), or
+    thickness maps over a hillshade (2D, ``y`` present)."""
     if "time" not in ds.dims:
         raise OutputError("dataset has no time dimension: not a dilaflow output")
+    if "y" in ds.dims:
+        from .plot2d import thickness_maps          # 2D (max maps: plot2d.max_maps)
+        if times is not None:
+            select_times(ds, times)
+        return thickness_maps(ds, times)
     if "x" in ds.dims:
         return plot_1d(ds, times)
     if times is not None:
-        raise DilaflowError("--times applies to 1D outputs only (this one has no x dimension)")
+        raise DilaflowError("--times applies to 1D and 2D outputs only (this one has no x "
+                            "dimension)")
     return plot_0d(ds)
 
 

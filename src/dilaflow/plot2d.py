@@ -22,7 +22,7 @@ import xarray as xr
 from matplotlib.colors import LightSource, Normalize
 
 from .errors import DilaflowError, OutputError
-from .output import check_writable, fsync_dir
+from .output import check_writable, default_file_mode, fsync_dir
 from .plot import axis_label, new_figure, title_of
 
 DRY_DEFAULT = 1e-6      # m: thinner layers are not drawn (dataset attr "dry_threshold" wins)
@@ -152,6 +152,7 @@ def save_png(fig, path) -> Path:
     os.close(fd)
     try:
         fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
+        os.chmod(tmp, default_file_mode())      # mkstemp makes 0600; use the usual umask
         os.replace(tmp, path)
     except OSError as exc:
         Path(tmp).unlink(missing_ok=True)

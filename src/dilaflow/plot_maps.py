@@ -1,0 +1,68 @@
+"""2D outputs on the command line: ``dilaflow plot`` (two PNG files of maps over a hillshade,
+drawn by :mod:`dilaflow.plot2d`) and ``dilaflow animate`` (one thickness map per saved time).
+
+``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
+(h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time) to ``FIG_max.png``, each
+atomically.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from matplotlib.colors import Normalize
+
+from . import plot2d
+from .errors import DilaflowError
+from .output import check_writable
+from .plot import axis_label, movie_writer, new_figure, select_times, title_of
+
+
+def max_path(path: Path) -> Path:
+    return path.with_name(f"{path.stem}_max{path.suffix or '.png'}")
+
+
+def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
+    """Thickness maps (at ``times``, nearest saved) in ``path``, max maps beside it."""
+    path = Path(path)
+    if times is not None:
+        select_times(ds, times)                # saved-range check, one-line error
+    check_writable(path), check_writable(max_path(path))
+    thickness = plot2d.thickness_maps(ds, times)
+    maxima = plot2d.max_maps(ds)
+    return [plot2d.save_png(thickness, path), plot2d.save_png(maxima, max_path(path))]
+
+
+def wet(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
+    return np.ma.masked_where(~(field > plot2d.dry_threshold(ds)), field)
+
+
+def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str = "h_m") -> Path:
+    """One frame per saved time: ``var`` over the hillshade (.gif via Pillow, .mp4 ffmpeg)."""
+    from matplotlib.animation import FuncAnimation
+    plot2d.check_2d(ds)
+    if var not in ds or ds[var].dims != ("time", "y", "x"):
+        raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
+    path = check_writable(path)
+    writer = movie_writer(path, fps)
+    values = ds[var].values
+    fig = new_figure(7, 6)
+    ax = fig.subplots()
+    norm = Normalize(0.0, float(np.nanmax(values)) or 1.0)
+    image = plot2d.draw_map(ax, ds, wet(ds, values[0]), label=var, norm=norm)
+    fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
+    times = ds["time"].values
+
+    def draw(i: int):
+        image.set_data(wet(ds, values[i]))
+        ax.set_title(f"{title_of(ds)}   {var}, t = {float(times[i]):.4g} s")
+        return [image]
+    draw(0)
+    movie = FuncAnimation(fig, draw, frames=len(times), blit=False, repeat=False)
+    try:
+        movie.save(path, writer=writer)
+    except BaseException:
+        path.unlink(missing_ok=True)
+        raise
+    return path
