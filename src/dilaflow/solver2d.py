@@ -15,6 +15,7 @@ from __future__ import annotations
 import math
 import warnings
 
+import numba
 import numpy as np
 
 from .kernels import diagnostics2d as dg
@@ -24,7 +25,7 @@ from .kernels.muscl1d import LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
-from .kernels.transport2d import LineWork, sweep_x, sweep_y, update, wave_speeds
+from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
 from .solver1d import HyperbolicityWarning, MAX_HALVINGS, NDIAG
 from .solver1d_io import Grid
 from .solver2d_io import NG, build_dataset, initial_state, new_record, record_output
@@ -33,8 +34,9 @@ SIDES = ("left", "right", "bottom", "top")
 
 
 class Grid2D:
-    """Uniform grid with NG ghosts per side; b2 (ghosted bed), btx (rows: b~ = b - x tan
-    theta, ghosts as solver1d_io.Grid), bty (columns, the same b~ with the y-ghosts)."""
+    """Uniform grid with NG ghosts per side; b (ghosted bed), btx (b~ = b - x tan theta of
+    the rows, x-ghosts as solver1d_io.Grid), bty (the same b~ with the y-ghosts of b), both
+    (NY, NX)."""
 
     def __init__(self, P, x, y, b, bc):
         self.bc = _bc_tuple(bc)
@@ -58,12 +60,17 @@ class Grid2D:
         self.btx = np.zeros((self.NY, self.NX))
         for j in range(self.ny):
             self.btx[NG + j] = Grid(P, x, b[j], self.bc[:2]).bt
-        self.bty = np.ascontiguousarray((self.b - (self.xg * math.tan(P.theta))[None, :]).T)
+        self.bty = self.b - (self.xg * math.tan(P.theta))[None, :]
 
     def fill(self, U, rest=None):
         fill_state2d(U, NG, *self.codes)
         if rest is not None:
             fill_scalar2d(rest, NG, *self.codes)
+
+
+def n_blocks(ny):
+    """Row blocks of the transport stage: 4 per thread (load balance), >= 4 rows each."""
+    return max(1, min(4 * numba.get_num_threads(), ny // 4))
 
 
 def _bc_tuple(bc):
@@ -86,23 +93,24 @@ class Stepper2D:
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         shape = (9, grid.NY, grid.NX)
         self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
-        self.Dx, self.Dy = np.zeros(shape), np.zeros(shape)
-        self.wx, self.wy = LineWork(grid.ny, grid.NX), LineWork(grid.nx, grid.NY)
+        self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
-        g, P = self.g, self.P
+        g, P, w = self.g, self.P, self.work
         g.fill(U)
-        sweep_x(U, g.btx, rest, *self.wx.args(), self.Dx, NG, self.order, self.lim, P)
-        sweep_y(U, g.bty, rest, *self.wy.args(), self.Dy, NG, self.order, self.lim, P)
-        update(U, U0, Uout, self.Dx, self.Dy, c0, c1, dt / g.dx, dt / g.dy, NG)
+        primitives2d(U, w.W, P.h_dry)
+        stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
+              NG, self.order, self.lim, P)
 
     def transport(self, U, dt, rest):
+        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U)."""
         self.g.fill(U, rest)
-        self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
         if self.order == 2:
-            self._stage(self.U1, U, self.U1, 0.5, 0.5, dt, rest)
-        U[:, NG:-NG, NG:-NG] = self.U1[:, NG:-NG, NG:-NG]
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
+            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest)
+        else:
+            self._stage(U, U, U, 0.0, 1.0, dt, rest)
 
     def sources(self, U, dt, diag, rest):
         g = self.g

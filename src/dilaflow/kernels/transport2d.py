@@ -1,181 +1,206 @@
-"""Explicit transport of the 2D two-layer system (docs/numerics2d.md §2-§3).
+"""Explicit transport of the 2D two-layer system (docs/numerics2d.md §2), fused kernels.
 
 State U (9, NY, NX), volumetric momenta (MODEL.md §1), NG ghost cells per side:
     0 m, 1 n, 2 h_f, 3 m v_x, 4 n u_x, 5 h_f u_f_x, 6 m v_y, 7 n u_y, 8 h_f u_f_y.
 
-Unsplit finite volumes: each grid line (a row for the x-fluxes, a column for the y-fluxes)
-is gathered into a "line" buffer (9, N) whose rows 3-5 hold the momenta *normal* to the
-faces and rows 6-8 the tangential ones; the 1D kernels (muscl1d.primitives/reconstruct,
-transport1d.interface_flux/cell_source) act on rows 0-5 unchanged, so the normal fluxes are
-exactly the 1D fluxes (hydrostatic reconstruction per direction, grains-at-rest rule per
-interface). The tangential momenta are passively upwinded with the mass flux of their
-phase (m v_t with F_m, n u_t with F_n, h_f u_f_t with F_hf) at MUSCL-reconstructed
-tangential velocities (minmod, zero slope next to a dry neighbour, as 1D velocities).
-The increments of the x- and y-lines are stored separately and combined in
-:func:`update`: U_out = c0 U0 + c1 (U + dt/dx Dx + dt/dy Dy) (SSP-RK2 stage).
+Unsplit finite volumes, one SSP-RK2 stage per call of :func:`stage`: a parallel loop over
+blocks of rows reads the cell primitives W (:func:`primitives2d`) directly, reconstructs
+each cell along x and along y (:func:`recon_cell`, the pointwise form of
+muscl1d.reconstruct: surfaces with the chosen limiter and the order-1 fallback, phi and
+velocities with minmod and a zero slope next to a dry neighbour), calls the 1D
+transport1d.interface_flux (HLL, hydrostatic reconstruction, grains-at-rest rule) and
+transport1d.cell_source per direction, and writes U_out = c0 U0 + c1 (U + dt/dx Dx +
+dt/dy Dy) in the same loop. The x-fluxes of a row live in a row buffer; the y-fluxes of
+the face below a row are kept from the previous row (one extra face row per block). The
+tangential momenta are upwinded with the mass flux of their phase (m v_t with F_m, n u_t
+with F_n, h_f u_f_t with F_hf) at the reconstructed tangential velocities (the normal
+velocities' rule). Same operations in the same order as the 1D kernels on a gathered line
+(tests/test_solver2d_fused.py: the stored line-gather reference, and y-invariant == 1D).
 """
 import math
 
 import numpy as np
 from numba import njit, prange
 
-from .muscl1d import (R_BT, R_ZETA, R_ETA, R_PHI, W_HM, W_HF, W_PHI, LIM_MINMOD,
-                      cell_velocities, limited_slope)
-from .transport1d import cell_source, compute_fluxes
+from .muscl1d import _surf, cell_velocities, minmod
+from .transport1d import cell_source, interface_flux
 
 NV = 9
-PERM_X = (0, 1, 2, 3, 4, 5, 6, 7, 8)   # line row -> state row (x-lines)
-PERM_Y = (0, 1, 2, 6, 7, 8, 3, 4, 5)   # y-lines: normal = y momenta
+NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
+NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangential x3
+# W rows (primitives2d): 0 h_m, 1 h_f, 2 phi, 3-5 (v_x, u_x, u_f_x), 6-8 (v_y, u_y, u_f_y)
 
 
-class LineWork:
-    """Per-line work arrays of one sweep direction, allocated once per solve."""
+@njit(cache=True, parallel=True)
+def primitives2d(U, W, h_dry):
+    """Cell primitives of every cell (ghosts included), as muscl1d.primitives per
+    direction."""
+    for j in prange(U.shape[1]):
+        for i in range(U.shape[2]):
+            m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+            h = m + n
+            vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
+            vy, uy = cell_velocities(m, n, U[6, j, i], U[7, j, i], h_dry)
+            W[0, j, i] = h
+            W[1, j, i] = hf
+            W[2, j, i] = m / h if h > 0.0 else 0.0
+            W[3, j, i], W[4, j, i] = vx, ux
+            W[5, j, i] = U[5, j, i] / hf if hf > h_dry else 0.0
+            W[6, j, i], W[7, j, i] = vy, uy
+            W[8, j, i] = U[8, j, i] / hf if hf > h_dry else 0.0
 
-    def __init__(self, nlines, N):
-        from .muscl1d import NW, NR
-        self.L = np.zeros((nlines, NV, N))
-        self.bt = np.zeros((nlines, N))
-        self.rest = np.zeros((nlines, N), dtype=np.int8)
-        self.W = np.zeros((nlines, NW, N))
-        self.Rm = np.zeros((nlines, NR, N))
-        self.Rp = np.zeros((nlines, NR, N))
-        self.FL = np.zeros((nlines, NV, N))
-        self.FR = np.zeros((nlines, NV, N))
-        self.Tm = np.zeros((nlines, 3, N))
-        self.Tp = np.zeros((nlines, 3, N))
-        self.S = np.zeros((nlines, 3, N))     # tangential cell velocities
+
+@njit(cache=True, inline="always")
+def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
+    """Values of cell (j, i) at its lower (R[0, :, k]) and upper (R[1, :, k]) face of
+    direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction."""
+    jl, il, jr, ir = j - dj, i - di, j + dj, i + di
+    on, ot = 3 + 3 * a, 6 - 3 * a
+    if order == 1:
+        bc = bt[j, i]
+        zc = bc + W[0, j, i]
+        R[0, 0, k] = R[1, 0, k] = bc
+        R[0, 1, k] = R[1, 1, k] = zc
+        R[0, 2, k] = R[1, 2, k] = zc + W[1, j, i]
+        R[0, 3, k] = R[1, 3, k] = W[2, j, i]
+        for q in range(3):
+            R[0, 4 + q, k] = R[1, 4 + q, k] = W[on + q, j, i]
+            R[0, 7 + q, k] = R[1, 7 + q, k] = W[ot + q, j, i]
+        return
+    bl, bc, br = bt[jl, il], bt[j, i], bt[jr, ir]
+    hl, hc, hr = W[0, jl, il], W[0, j, i], W[0, jr, ir]
+    fl, fc, fr = W[1, jl, il], W[1, j, i], W[1, jr, ir]
+    bm, bp, zm, zp, em, ep = _surf(bl, bc, br, bl + hl, bc + hc, br + hr,
+                                   bl + hl + fl, bc + hc + fc, br + hr + fr, lim)
+    R[0, 0, k], R[1, 0, k] = bm, bp
+    R[0, 1, k], R[1, 1, k] = zm, zp
+    R[0, 2, k], R[1, 2, k] = em, ep
+    wet_m = hl > h_dry and hc > h_dry and hr > h_dry
+    wet_f = fl > h_dry and fc > h_dry and fr > h_dry
+    for q in range(7):                     # phi, normal (v, u, uf), tangential (v, u, uf)
+        row = 2 if q == 0 else (on + q - 1 if q < 4 else ot + q - 4)
+        wet = wet_f if (q == 3 or q == 6) else wet_m
+        c = W[row, j, i]
+        s = 0.5 * minmod(c - W[row, jl, il], W[row, jr, ir] - c) if wet else 0.0
+        R[0, 3 + q, k] = c - s
+        R[1, 3 + q, k] = c + s
+
+
+@njit(cache=True, inline="always")
+def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
+    """Fluxes of the face between cell A (upper side values RA[1, :, kA]) and cell B (lower
+    side values RB[0, :, kB]) into F[:, kf]: transport1d.interface_flux and the upwinded
+    tangential fluxes."""
+    blocked = ((rest[jA, iA] == 1 or W[0, jA, iA] <= h_dry)
+               and (rest[jB, iB] == 1 or W[0, jB, iB] <= h_dry))
+    f = interface_flux(RA[1, 0, kA], RA[1, 1, kA], RA[1, 2, kA], RA[1, 3, kA], RA[1, 4, kA],
+                       RA[1, 5, kA], RA[1, 6, kA], RB[0, 0, kB], RB[0, 1, kB], RB[0, 2, kB],
+                       RB[0, 3, kB], RB[0, 4, kB], RB[0, 5, kB], RB[0, 6, kB], blocked, P)
+    for r in range(9):
+        F[r, kf] = f[r]
+    for r in range(3):
+        fm = f[r]
+        F[9 + r, kf] = fm * (RA[1, 7 + r, kA] if fm > 0.0 else RB[0, 7 + r, kB])
+
+
+@njit(cache=True, inline="always")
+def cell_du(Flo, klo, Fhi, khi, r, src):
+    """Increment of line row r (0-2 masses, 3-5 normal, 6-8 tangential momenta) of a cell
+    between faces Flo[:, klo] and Fhi[:, khi], plus its cell source src (rows 3-5), as
+    transport1d.euler_stage."""
+    if r < 3:
+        return -(Fhi[r, khi] - Flo[r, klo])
+    if r >= 6:
+        return -(Fhi[3 + r, khi] - Flo[3 + r, klo])
+    q = 3 + 2 * (r - 3)
+    return -(Fhi[q, khi] - Flo[q + 1, klo]) + src[r - 3]
+
+
+@njit(cache=True, inline="always")
+def cell_src(R, k, phi, order, P):
+    """transport1d.cell_source of the cell with reconstruction R[:, :, k] (0 at order 1)."""
+    if order != 2:
+        return 0.0, 0.0, 0.0
+    return cell_source(R[0, 0, k], R[0, 1, k], R[0, 2, k], R[0, 3, k], R[1, 0, k],
+                       R[1, 1, k], R[1, 2, k], R[1, 3, k], phi, P)
+
+
+@njit(cache=True)
+def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
+    for i in range(ng, NX - ng):
+        recon_cell(W, bty, j, i, 1, 0, 1, R, i, order, lim, h_dry)
+
+
+@njit(cache=True)
+def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
+    """Faces (j + 1/2, i) of the interior columns."""
+    for i in range(ng, NX - ng):
+        face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
+
+
+@njit(cache=True)
+def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
+    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng."""
+    for i in range(1, NX - 1):
+        recon_cell(W, btx, j, i, 0, 1, 0, R, i, order, lim, h_dry)
+    for k in range(ng, NX - ng + 1):
+        face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
+
+
+@njit(cache=True)
+def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
+                order, P):
+    for i in range(ng, NX - ng):
+        phi = W[2, j, i]
+        sx = cell_src(RX, i, phi, order, P)
+        sy = cell_src(RY, i, phi, order, P)
+        for s in range(NV):
+            ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
+            dx_ = cell_du(FX, i, FX, i + 1, s, sx)
+            dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
+            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
+
+
+@njit(cache=True, parallel=True)
+def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, c0, c1, lamx, lamy, ng, order,
+          lim, P):
+    """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior; W = primitives2d(U),
+    ghosts of U filled; Uout may be U or U0 (only W is read off the cell itself).
+    RX (nb, 2, NRC, NX), FX (nb, NF, NX + 1), RY (nb, 2, 2, NRC, NX), FY (nb, 2, NF, NX):
+    work of the nb row blocks."""
+    NY, NX = U.shape[1], U.shape[2]
+    nb, nint = RX.shape[0], NY - 2 * ng
+    h_dry = P.h_dry
+    for blk in prange(nb):
+        ja, jb = ng + blk * nint // nb, ng + (blk + 1) * nint // nb
+        if jb <= ja:
+            continue
+        rx, fx, ry, fy = RX[blk], FX[blk], RY[blk], FY[blk]
+        _row_y(W, bty, ja - 1, NX, ng, ry[0], order, lim, h_dry)
+        _row_y(W, bty, ja, NX, ng, ry[1], order, lim, h_dry)
+        _faces_y(W, rest, ja - 1, NX, ng, ry[0], ry[1], fy[0], h_dry, P)
+        for j in range(ja, jb):
+            c, nx_ = (j - ja + 1) % 2, (j - ja) % 2        # slots of rows j and j + 1
+            lo, hi = (j - ja) % 2, (j - ja + 1) % 2        # faces j - 1/2 and j + 1/2
+            _row_y(W, bty, j + 1, NX, ng, ry[nx_], order, lim, h_dry)
+            _faces_y(W, rest, j, NX, ng, ry[c], ry[nx_], fy[hi], h_dry, P)
+            _row_x(W, btx, rest, j, NX, ng, rx, fx, order, lim, h_dry, P)
+            _update_row(U, U0, Uout, W, j, NX, ng, rx, fx, ry[c], fy[lo], fy[hi], c0, c1,
+                        lamx, lamy, order, P)
+
+
+class StageWork:
+    """Work arrays of :func:`stage` for nb row blocks (allocated once per solve)."""
+
+    def __init__(self, NY, NX, nb):
+        self.W = np.zeros((NV, NY, NX))
+        self.RX = np.zeros((nb, 2, NRC, NX))
+        self.FX = np.zeros((nb, NF, NX + 1))
+        self.RY = np.zeros((nb, 2, 2, NRC, NX))
+        self.FY = np.zeros((nb, 2, NF, NX))
 
     def args(self):
-        return (self.L, self.bt, self.rest, self.W, self.Rm, self.Rp, self.FL, self.FR,
-                self.Tm, self.Tp, self.S)
-
-
-@njit(cache=True)
-def tangential_cells(L, T, h_dry):
-    """Cell tangential velocities (v_t, u_t, u_f_t) into row 0-2 of T (as 1D velocities)."""
-    for i in range(L.shape[1]):
-        v, u = cell_velocities(L[0, i], L[1, i], L[6, i], L[7, i], h_dry)
-        T[0, i] = v
-        T[1, i] = u
-        T[2, i] = L[8, i] / L[2, i] if L[2, i] > h_dry else 0.0
-
-
-@njit(cache=True)
-def tangential_reconstruct(W, Tc, Tm, Tp, order, h_dry):
-    """Tm/Tp of the tangential velocities from the cell values Tc (in Tm on entry is fine):
-    minmod, zero slope next to a dry neighbour of that layer; order 1: cell values."""
-    N = W.shape[1]
-    for i in range(1, N - 1):
-        for r in range(3):
-            wrow = W_HF if r == 2 else W_HM
-            s = 0.0
-            if order == 2 and (W[wrow, i - 1] > h_dry and W[wrow, i] > h_dry
-                               and W[wrow, i + 1] > h_dry):
-                s = limited_slope(Tc[r, i] - Tc[r, i - 1], Tc[r, i + 1] - Tc[r, i],
-                                  LIM_MINMOD)
-            Tm[r, i] = Tc[r, i] - 0.5 * s
-            Tp[r, i] = Tc[r, i] + 0.5 * s
-
-
-@njit(cache=True)
-def tangential_flux(FL, FR, Tm, Tp, k):
-    """Upwinded tangential momentum fluxes (rows 6-8) at interface k from the mass fluxes."""
-    for r in range(3):
-        f = FL[r, k]
-        w = Tp[r, k - 1] if f > 0.0 else Tm[r, k]
-        FL[6 + r, k] = f * w
-        FR[6 + r, k] = f * w
-
-
-@njit(cache=True)
-def line_increment(L, bt, rest, W, Rm, Rp, FL, FR, Tm, Tp, S, ng, order, lim, P):
-    """Fluxes of one gathered line (transport1d.compute_fluxes on rows 0-5, then the
-    tangential rows); the increment du = -(F_{i+1/2} - F_{i-1/2}) + S_i (as
-    transport1d.euler_stage) is left in FL[:, i] for the interior cells."""
-    N = L.shape[1]
-    compute_fluxes(L, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P)
-    tangential_cells(L, S, P.h_dry)
-    tangential_reconstruct(W, S, Tm, Tp, order, P.h_dry)
-    for k in range(ng, N - ng + 1):
-        tangential_flux(FL, FR, Tm, Tp, k)
-    for i in range(ng, N - ng):                 # in place: FL[:, i] is no longer needed
-        s_mv, s_nu, s_q = 0.0, 0.0, 0.0
-        if order == 2:
-            s_mv, s_nu, s_q = cell_source(Rm[R_BT, i], Rm[R_ZETA, i], Rm[R_ETA, i],
-                                          Rm[R_PHI, i], Rp[R_BT, i], Rp[R_ZETA, i],
-                                          Rp[R_ETA, i], Rp[R_PHI, i], W[W_PHI, i], P)
-        for row in range(NV):
-            du = -(FL[row, i + 1] - FR[row, i])
-            if row == 3:
-                du += s_mv
-            elif row == 4:
-                du += s_nu
-            elif row == 5:
-                du += s_q
-            FL[row, i] = du
-    return 0.0
-
-
-@njit(cache=True)
-def _gather_row(U, bt2, rest2, j, L, bt, rest):
-    for r in range(NV):
-        for i in range(U.shape[2]):
-            L[r, i] = U[r, j, i]
-    for i in range(U.shape[2]):
-        bt[i] = bt2[j, i]
-        rest[i] = rest2[j, i]
-
-
-@njit(cache=True)
-def _gather_col(U, bt2, rest2, i, L, bt, rest, perm):
-    for r in range(NV):
-        pr = perm[r]
-        for j in range(U.shape[1]):
-            L[r, j] = U[pr, j, i]
-    for j in range(U.shape[1]):
-        bt[j] = bt2[i, j]
-        rest[j] = rest2[j, i]
-
-
-@njit(cache=True, parallel=True)
-def sweep_x(U, btx, rest2, L, bt, rl, W, Rm, Rp, FL, FR, Tm, Tp, S, D, ng, order, lim, P):
-    """x-fluxes of every interior row j: D[:, j, i] = du of the x-line (per dx)."""
-    NY, NX = U.shape[1], U.shape[2]
-    for k in prange(NY - 2 * ng):
-        j = ng + k
-        _gather_row(U, btx, rest2, j, L[k], bt[k], rl[k])
-        line_increment(L[k], bt[k], rl[k], W[k], Rm[k], Rp[k], FL[k], FR[k], Tm[k], Tp[k],
-                       S[k], ng, order, lim, P)
-        for r in range(NV):
-            for i in range(ng, NX - ng):
-                D[r, j, i] = FL[k, r, i]
-
-
-@njit(cache=True, parallel=True)
-def sweep_y(U, bty, rest2, L, bt, rl, W, Rm, Rp, FL, FR, Tm, Tp, S, D, ng, order, lim, P):
-    """y-fluxes of every interior column i (line rows permuted: normal = y momenta)."""
-    NY, NX = U.shape[1], U.shape[2]
-    perm = np.array(PERM_Y)
-    for k in prange(NX - 2 * ng):
-        i = ng + k
-        _gather_col(U, bty, rest2, i, L[k], bt[k], rl[k], perm)
-        line_increment(L[k], bt[k], rl[k], W[k], Rm[k], Rp[k], FL[k], FR[k], Tm[k], Tp[k],
-                       S[k], ng, order, lim, P)
-        for r in range(NV):
-            pr = perm[r]
-            for j in range(ng, NY - ng):
-                D[pr, j, i] = FL[k, r, j]
-
-
-@njit(cache=True, parallel=True)
-def update(U, U0, Uout, Dx, Dy, c0, c1, lamx, lamy, ng):
-    """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior (SSP-RK2 stage)."""
-    NY, NX = U.shape[1], U.shape[2]
-    for j in prange(ng, NY - ng):
-        for r in range(NV):
-            for i in range(ng, NX - ng):
-                Uout[r, j, i] = c0 * U0[r, j, i] + c1 * (U[r, j, i] + lamx * Dx[r, j, i]
-                                                        + lamy * Dy[r, j, i])
+        return self.RX, self.FX, self.RY, self.FY
 
 
 @njit(cache=True, parallel=True)
