@@ -117,21 +117,24 @@ def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
     return fig
 
 
-def max_fields(ds: xr.Dataset) -> dict[str, np.ndarray]:
-    """The max/min maps in the file (h_m_max computed from h_m if absent)."""
-    maps = {n: ds[n].values for n in MAX_NAMES if n in ds and ds[n].dims == ("y", "x")}
-    if "h_m_max" not in maps and "h_m" in ds:
-        maps = {"h_m_max": ds["h_m"].max("time").values, **maps}
+def max_fields(ds: xr.Dataset, var: str = "h_m") -> dict[str, np.ndarray]:
+    """The max/min maps in the file (``var``_max, default h_m_max, computed from ``var`` if
+    absent; var = "h_f" for a pure-fluid run)."""
+    top = f"{var}_max"
+    names = (top,) + MAX_NAMES[1:]
+    maps = {n: ds[n].values for n in names if n in ds and ds[n].dims == ("y", "x")}
+    if top not in maps and var in ds:
+        maps = {top: ds[var].max("time").values, **maps}
     if not maps:
-        raise DilaflowError(f"no max maps ({', '.join(MAX_NAMES)}) nor h_m in this output")
+        raise DilaflowError(f"no max maps ({', '.join(names)}) nor {var} in this output")
     return maps
 
 
-def max_maps(ds: xr.Dataset):
-    """One panel per max/min map; cells never wet (h_m_max <= dry threshold) masked."""
+def max_maps(ds: xr.Dataset, var: str = "h_m"):
+    """One panel per max/min map; cells never wet (``var``_max <= dry threshold) masked."""
     check_2d(ds)
-    maps = max_fields(ds)
-    reached = maps.get("h_m_max", ds["h_m"].max("time").values if "h_m" in ds else None)
+    maps = max_fields(ds, var)
+    reached = maps.get(f"{var}_max", ds[var].max("time").values if var in ds else None)
     fig = new_figure(11, 4.2 * -(-len(maps) // 2))
     for ax, (name, values) in zip(panel_grid(fig, len(maps)), maps.items()):
         never = ~np.isfinite(values)

@@ -3,7 +3,7 @@ drawn by :mod:`dilaflow.plot2d`) and ``dilaflow animate`` (one thickness map per
 
 ``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
 (h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time) to ``FIG_max.png``, each
-atomically.
+atomically. A pure-fluid run (no grains: the phi = 0 limit) is mapped by h_f instead.
 """
 from __future__ import annotations
 
@@ -29,19 +29,28 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     if times is not None:
         select_times(ds, times)                # saved-range check, one-line error
     check_writable(path), check_writable(max_path(path))
-    thickness = plot2d.thickness_maps(ds, times)
-    maxima = plot2d.max_maps(ds)
+    var = layer_of(ds)
+    thickness = plot2d.thickness_maps(ds, times, var=var)
+    maxima = plot2d.max_maps(ds, var=var)
     return [plot2d.save_png(thickness, path), plot2d.save_png(maxima, max_path(path))]
+
+
+def layer_of(ds: xr.Dataset) -> str:
+    """The layer to map: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
+    has_grains = "h_m" in ds and bool((ds["h_m"] > plot2d.dry_threshold(ds)).any())
+    return "h_f" if not has_grains and "h_f" in ds else "h_m"
 
 
 def wet(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
     return np.ma.masked_where(~(field > plot2d.dry_threshold(ds)), field)
 
 
-def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str = "h_m") -> Path:
-    """One frame per saved time: ``var`` over the hillshade (.gif via Pillow, .mp4 ffmpeg)."""
+def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
+    """One frame per saved time: ``var`` (default :func:`layer_of`) over the hillshade
+    (.gif via Pillow, .mp4 via ffmpeg)."""
     from matplotlib.animation import FuncAnimation
     plot2d.check_2d(ds)
+    var = var or layer_of(ds)
     if var not in ds or ds[var].dims != ("time", "y", "x"):
         raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
     path = check_writable(path)
