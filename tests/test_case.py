@@ -24,22 +24,35 @@ REQUIRED = {
         "numerics.t_end", "domain.x_min", "domain.x_max", "domain.nx", "bed.amplitude",
         "bed.width", "initial.phi", "initial.region[0].x_min", "initial.region[0].x_max",
         "initial.table.x"],
+    2: ["case.name", "physics.rho_s", "domain.ny", "domain.y_max", "bed.file", "initial.phi",
+        "initial.region[0].shape", "initial.region[0].y_min", "initial.region[1].radius",
+        "initial.region[2].y", "initial.region[3].radius_y", "initial.raster[0].file",
+        "initial.raster[0].field"],
 }
 TABLES = {
     0: ["case", "physics", "physics.p_eq", "physics.drag", "numerics", "initial", "output"],
     1: ["case", "physics", "physics.p_eq", "physics.drag", "numerics", "domain", "bed",
         "initial", "initial.region[0]", "initial.table", "output"],
+    2: ["case", "physics", "numerics", "domain", "bed", "initial", "initial.region[0]",
+        "initial.region[2]", "initial.raster[0]", "output"],
 }
 NUMBER_KEYS = {
     0: ["physics.rho_s", "physics.g", "physics.K", "numerics.t_end", "numerics.rtol",
         "initial.phi", "initial.h_m", "initial.v", "physics.p_eq.lambda"],
     1: ["physics.rho_f", "numerics.cfl", "domain.x_max", "bed.center", "initial.eta",
         "initial.region[0].h_m", "physics.drag.beta", "physics.p_eq.exponent"],
+    2: ["domain.y_max", "bed.offset", "initial.v_y", "initial.region[0].y_min",
+        "initial.region[1].radius", "initial.region[3].angle_deg", "initial.raster[0].scale",
+        "initial.region[1].v_x"],
 }
 STRING_KEYS = {0: ["case.name", "physics.closure", "initial.surface", "physics.p_eq.law"],
-               1: ["physics.pressure_model", "domain.bc_right", "bed.kind", "physics.drag.law"]}
-INTEGER_KEYS = {0: ["case.dimension", "numerics.n_output"], 1: ["domain.nx", "numerics.order"]}
-LIST_KEYS = {0: [], 1: ["numerics.output_times", "initial.table.x", "initial.table.v"]}
+               1: ["physics.pressure_model", "domain.bc_right", "bed.kind", "physics.drag.law"],
+               2: ["bed.file", "initial.region[0].shape", "initial.raster[0].field",
+                   "domain.bc_top", "initial.raster[0].file"]}
+INTEGER_KEYS = {0: ["case.dimension", "numerics.n_output"], 1: ["domain.nx", "numerics.order"],
+                2: ["domain.ny", "bed.band", "initial.raster[0].band"]}
+LIST_KEYS = {0: [], 1: ["numerics.output_times", "initial.table.x", "initial.table.v"],
+             2: ["initial.region[2].x", "initial.region[2].y"]}
 OUT_OF_RANGE = {
     0: {"physics.rho_s": [0.0, -1.0], "physics.rho_f": [-1.0, 2500.0, 3000.0],
         "physics.theta_deg": [90.0, -95.0], "physics.delta_deg": [-1.0, 90.0],
@@ -54,11 +67,35 @@ OUT_OF_RANGE = {
         "output.checkpoint_interval": [-1.0], "physics.drag.beta": [0.0],
         "numerics.output_times": [[0.0, 2.0], [0.5, 0.2], [-1.0, 0.5]],
         "initial.table.x": [[0.2, 1.0], [0.0, 0.0, 1.0]], "initial.table.v": [[0.0, 1.0, 2.0]]},
+    2: {"domain.ny": [3], "domain.y_max": [0.1, -1.0],
+        "initial.region[0].y_max": [5.0, 0.05], "initial.region[0].x_min": [0.0],
+        "initial.region[1].center_x": [-3.0, 1.9], "initial.region[1].radius": [0.0],
+        "initial.region[2].x": [[1.2, 1.8], [1.2, 1.8, 2.5]], "initial.region[2].y": [[0.1, 0.2]],
+        "initial.region[3].radius_x": [-0.1], "bed.band": [0], "initial.raster[0].band": [0],
+        "initial.phi": [1.0], "initial.region[1].h_m": [-0.1], "numerics.cfl": [1.0]},
 }
+# mutations named by another key: (key set, value, key the error must name)
+CROSS = {0: [], 1: [], 2: [
+    ("domain.x_max", 2.5, "bed.file"),                      # raster does not cover the domain
+    ("domain.y_min", -0.2, "bed.file"),
+    ("bed.file", "no_such_dem.tif", "bed.file"),             # missing (relative to the case)
+    ("initial.raster[0].file", "/nonexistent/h.asc", "initial.raster[0].file"),
+    ("initial.raster[0].scale", -0.01, "initial.raster[0].file"),   # h_f < 0 from the raster
+    ("initial.region[1].radius", 0.01, "initial.region[1]"),        # no cell centre inside
+    ("initial.region[0].radius", 0.3, "initial.region[0].radius"),  # not for a rectangle
+    ("initial.region[2].center_x", 1.0, "initial.region[2].center_x"),
+    ("bed.center", 0.5, "bed.center"),                       # the 1D key name
+    ("initial.v", 0.5, "initial.v"),                         # 1D field name
+    ("initial.region[1].phi", 1.2, "initial.region[1].phi"),
+    ("domain.bc_bottom", "periodic", "domain.bc_top"),
+    ("domain.bc_top", "periodic", "domain.bc_bottom")]}
 ENUM_KEYS = {0: ["physics.closure", "physics.pressure_model", "physics.velocity_model",
                  "physics.limit", "physics.p_eq.law", "physics.drag.law", "initial.surface"],
              1: ["domain.bc_left", "domain.bc_right", "bed.kind", "physics.closure",
-                 "physics.limit"]}
+                 "physics.limit"],
+             2: ["domain.bc_bottom", "bed.kind", "initial.region[0].shape",
+                 "initial.region[3].shape", "initial.raster[0].field",
+                 "initial.raster[0].method"]}
 
 
 def split(key: str) -> list:
@@ -100,7 +137,7 @@ def assert_names(error: Exception, key: str, path) -> None:
 
 
 # ------------------------------------------------------------ property test
-dimension = st.sampled_from([0, 1])
+dimension = st.sampled_from([0, 1, 2])
 identifier = st.from_regex(r"[a-z][a-z_]{0,12}", fullmatch=True)
 
 
@@ -108,13 +145,17 @@ identifier = st.from_regex(r"[a-z][a-z_]{0,12}", fullmatch=True)
 def mutation(draw):
     """(dimension, key the error must name, function that applies the mutation)."""
     dim = draw(dimension)
-    kind = draw(st.sampled_from(["drop", "unknown", "type", "range", "enum"]))
+    kind = draw(st.sampled_from(["drop", "unknown", "type", "range", "enum"] +
+                                ["cross"] * bool(CROSS[dim])))
+    if kind == "cross":
+        key, value, named = draw(st.sampled_from(CROSS[dim]))
+        return dim, named, lambda c: set_key(c, key, value)
     if kind == "drop":
         key = draw(st.sampled_from(REQUIRED[dim]))
         return dim, key, lambda c: parent_and_name(c, key)[0].pop(parent_and_name(c, key)[1])
     if kind == "unknown":
         table = draw(st.sampled_from(TABLES[dim]))
-        name = draw(identifier.filter(lambda n: n not in known_names(table)))
+        name = draw(identifier.filter(lambda n: n not in known_names(table, dim)))
         return dim, f"{table}.{name}", lambda c: parent_and_name(c, f"{table}.{name}")[0]\
             .__setitem__(name, 1.0)
     if kind == "type":
@@ -136,20 +177,25 @@ def wrong_type(draw, dim):
     return draw(st.sampled_from(keys[dim])), draw(st.sampled_from(values))
 
 
-def known_names(table: str) -> set:
+def known_names(table: str, dim: int) -> set:
     specs = {"case": S.CASE, "physics": S.PHYSICS, "physics.p_eq": S.P_EQ,
              "physics.drag": S.DRAG, "numerics": S.NUMERICS, "initial": S.INITIAL_1D,
              "domain": S.DOMAIN, "bed": S.BED, "initial.region[0]": S.REGION,
              "initial.table": S.FIELD_TABLE, "output": S.OUTPUT}
-    return set(specs[table]) | {"p_eq", "drag", "region", "table", "surface"}
+    if dim == 2:
+        specs.update({"initial": S.INITIAL_2D, "domain": S.DOMAIN_2D, "bed": S.BED_2D,
+                      "initial.region[0]": S.REGION_2D, "initial.region[2]": S.REGION_2D,
+                      "initial.raster[0]": S.RASTER_FIELD})
+    return set(specs[table]) | {"p_eq", "drag", "region", "table", "surface", "raster"}
 
 
 def all_choices() -> set:
-    return {c for spec in (S.PHYSICS, S.P_EQ, S.DRAG, S.INITIAL_0D, S.DOMAIN, S.BED)
+    return {c for spec in (S.PHYSICS, S.P_EQ, S.DRAG, S.INITIAL_0D, S.DOMAIN, S.BED,
+                           S.DOMAIN_2D, S.BED_2D, S.REGION_2D, S.RASTER_FIELD)
             for key in spec.values() for c in key.choices}
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@settings(max_examples=120, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(mutation())
 def test_every_mutation_is_a_one_line_error_naming_the_key(tmp_path, m):
     dim, key, mutate = m
@@ -163,7 +209,7 @@ def test_every_mutation_is_a_one_line_error_naming_the_key(tmp_path, m):
     assert list(tmp_path.iterdir()) == [path]       # nothing written next to the case
 
 
-@pytest.mark.parametrize("dim", [0, 1])
+@pytest.mark.parametrize("dim", [0, 1, 2])
 def test_unmutated_cases_are_valid(dim, tmp_path):
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(valid(dim)))
@@ -171,7 +217,8 @@ def test_unmutated_cases_are_valid(dim, tmp_path):
 
 
 CLI_MUTATIONS = [(0, "physics.closure", "D"), (0, "initial.h_m", -1.0),
-                 (1, "domain.nx", 2.5), (1, "bed.kind", "wavy")]
+                 (1, "domain.nx", 2.5), (1, "bed.kind", "wavy"),
+                 (2, "initial.region[0].shape", "hexagon"), (2, "bed.file", "missing.tif")]
 
 
 @pytest.mark.parametrize("dim,key,value", CLI_MUTATIONS)
@@ -349,7 +396,7 @@ def test_override_without_equals_sign_is_an_error():
         apply_overrides({}, ["physics.closure"])
 
 
-@pytest.mark.parametrize("dim", [0, 1])
+@pytest.mark.parametrize("dim", [0, 1, 2])
 def test_resolved_case_round_trips_through_toml(dim, tmp_path):
     c = load_case(write_case(tmp_path, valid(dim)))
     text = dump_toml(c.resolved)

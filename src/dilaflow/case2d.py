@@ -18,9 +18,9 @@ from .errors import CaseError, show
 def default_theta(raw: dict) -> dict:
     """A raster bed is a DEM: the reference plane is horizontal (theta = 0) unless the
     case sets physics.theta_deg (docs/dem.md). Returns ``raw`` with that default filled."""
-    bed, phys = raw.get("bed"), raw.get("physics")
-    if isinstance(bed, dict) and bed.get("kind") == "raster" and isinstance(phys, dict) \
-            and "theta_deg" not in phys:
+    bed, phys = raw.get("bed", {}), raw.get("physics")
+    kind = S.take_key("bed.kind", S.as_table("bed", bed), "kind", S.BED_2D["kind"], {})
+    if kind == "raster" and isinstance(phys, dict) and "theta_deg" not in phys:
         raw = {**raw, "physics": {**phys, "theta_deg": 0.0}}
     return raw
 
