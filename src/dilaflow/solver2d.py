@@ -26,7 +26,7 @@ from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
-from .solver1d import HyperbolicityWarning, MAX_HALVINGS, NDIAG
+from .solver1d import HyperbolicityWarning, MAX_HALVINGS, MAX_RELEASES, NDIAG
 from .solver1d_io import Grid
 from .solver2d_io import NG, build_dataset, initial_state, new_record, record_output
 
@@ -93,6 +93,8 @@ class Stepper2D:
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         shape = (9, grid.NY, grid.NX)
         self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
+        self.rest0 = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
 
@@ -117,15 +119,30 @@ class Stepper2D:
         g.fill(U, rest)
         source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls)
 
+    def _split(self, U, dt, diag, rest, tol):
+        """Transport then sources; False if positivity was lost."""
+        h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
+        self.transport(U, dt, rest)
+        if dg.clean_up2d(U, NG, h_dry, tol, slave) < 0.0:
+            return False
+        self.sources(U, dt, diag, rest)
+        return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
+
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step; halves dt (from the same state) if positivity was lost."""
+        """One Lie step (solver1d._Stepper.step): a cell flagged at rest that the source
+        step releases is unflagged and the step redone from the same state; dt halved
+        (from the same state) if positivity was lost. Returns the dt used."""
         np.copyto(self.Ub, U)
+        np.copyto(self.rest0, rest)
         for _ in range(MAX_HALVINGS):
-            self.transport(U, dt, rest)
-            if dg.clean_up2d(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
-                self.sources(U, dt, diag, rest)
-                if dg.clean_up2d(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0:
+            np.copyto(self.used, self.rest0)
+            for k in range(MAX_RELEASES):
+                np.copyto(rest, self.used)
+                if not self._split(U, dt, diag, rest, tol):
+                    break
+                if dg.release2d(self.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                     return dt
+                np.copyto(U, self.Ub)
             np.copyto(U, self.Ub)
             dt *= 0.5
         raise FloatingPointError("positivity lost even after halving the time step "

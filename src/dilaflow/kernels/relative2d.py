@@ -192,8 +192,34 @@ def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first):
     lines(U, Q, b2, second, d[second], dt, ng, P, *args)
 
 
+@njit(cache=True, parallel=True)
+def coupled_cells(U, Q, ng, P):
+    """Interior cells the line solves would change: stuck (v := 0) or active with a
+    reduced mass mu > 0 (drag and stresses act); all of them with the rigid drag (centre
+    of mass velocity). Where none, the stage is the identity but for ACT := 0 where mu = 0
+    (relative_solve's 'no coupling' rule), which this kernel writes."""
+    NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if P.rigid_drag == 1 or Q[Q_STK, j, i] > 0.0:
+                cnt[j] += 1
+            elif Q[Q_ACT, j, i] > 0.0:
+                if reduced_mass(U[0, j, i], Q[Q_NF, j, i], P) > 0.0:
+                    cnt[j] += 1
+    n = cnt.sum()
+    if n == 0:
+        for j in prange(ng, NY - ng):
+            for i in range(ng, NX - ng):
+                Q[Q_ACT, j, i] = 0.0
+    return n
+
+
 def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls):
-    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps."""
+    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; skipped
+    where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells)."""
+    if coupled_cells(U, Q, ng, P) == 0:
+        return
     copy_rows(Q, Q_V0, Q_V, 2)
     copy_rows(Q, Q_U0, Q_U, 2)
     _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0)
