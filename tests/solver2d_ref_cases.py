@@ -1,5 +1,6 @@
 """Small 2D cases whose end states are stored in tests/data/solver2d_ref.npz (made by the
-line-gather implementation of commit 7181dba, before the fused kernels), for
+line-gather implementation of commit 6741301, before the fused kernels, with the release
+rule of solver1d added to its Stepper2D.step as committed after it), for
 tests/test_solver2d_fused.py.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
