@@ -4,6 +4,7 @@ import subprocess
 import sys
 import tomllib
 
+import numpy as np
 import pytest
 import tomli_w
 import xarray as xr
@@ -103,11 +104,11 @@ def test_checkpoint_interval_gives_the_solver_a_checkpoint_next_to_the_output(tm
     assert seen["checkpoint"] == (str(tmp_path / "dam.checkpoint.npz"), 0.25)
 
 
-def test_2d_cases_are_refused_as_not_available(tmp_path, capsys):
+def test_dimension_3_is_refused_with_the_allowed_values(tmp_path, capsys):
     case = valid(0)
-    case["case"]["dimension"] = 2
+    case["case"]["dimension"] = 3
     assert main(["check", str(write_case(tmp_path, case))]) == 2
-    assert "case.dimension = 2: 2D cases are not available yet" in capsys.readouterr().err
+    assert "case.dimension = 3: must be one of 0, 1, 2" in capsys.readouterr().err
 
 
 def test_unexpected_crash_propagates_and_leaves_no_output_file(tmp_path, monkeypatch):
@@ -205,3 +206,63 @@ def test_1d_run_end_to_end_with_the_real_solver(tmp_path):
         assert ds["h_m"].attrs["units"] == "m"
     movie = tmp_path / "dam.gif"
     assert run_cli("animate", out, "-o", movie).returncode == 0 and movie.stat().st_size > 0
+
+
+# ------------------------------------------------------------------- 2D end to end
+def tiny_2d_case(tmp_path):
+    """valid(2) on a GeoTIFF with a CRS (EPSG:32633), 8 x 6 cells, 3 outputs in 0.02 s."""
+    rasterio = pytest.importorskip("rasterio")
+    from rasterio.crs import CRS
+    from rasterio.transform import Affine
+    X, Y = np.meshgrid(0.05 + 0.1 * np.arange(20), 1.45 - 0.1 * np.arange(15))
+    with rasterio.open(tmp_path / "dem.tif", "w", driver="GTiff", width=20, height=15,
+                       count=1, dtype="float64", crs=CRS.from_epsg(32633),
+                       transform=Affine(0.1, 0, 0.0, 0, -0.1, 1.5)) as dst:
+        dst.write(0.1 * X - 0.05 * Y, 1)
+    case = valid(2)
+    case["bed"] = {"kind": "raster", "file": "dem.tif"}
+    return write_case(tmp_path, case)
+
+
+def test_2d_run_plot_animate_export_end_to_end(tmp_path):
+    rasterio = pytest.importorskip("rasterio")
+    out = tmp_path / "dem.nc"
+    proc = run_cli("run", tiny_2d_case(tmp_path), "-o", out)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith(f"wrote {out} (3 output times")
+    with xr.open_dataset(out) as ds:
+        assert ds["h_m"].dims == ("time", "y", "x") and ds["h_m"].shape == (3, 6, 8)
+        assert ds["v_y"].attrs["units"] == "m s-1" and ds["h_m_max"].dims == ("y", "x")
+        assert ds["h_m"].attrs["grid_mapping"] == "crs"
+        assert "UTM zone 33N" in ds["crs"].attrs["crs_wkt"]
+        assert ds["x"].attrs["standard_name"] == "projection_x_coordinate"
+        np.testing.assert_allclose(ds["solid_volume"], ds["solid_volume"][0], rtol=1e-10)
+        assert float(ds["h_m"][0].max()) == pytest.approx(0.05)       # the rectangle
+        h_m_max = ds["h_m_max"].values
+        assert tomllib.loads(ds.attrs["case"])["case"]["dimension"] == 2
+    proc = run_cli("plot", out, "--times", "0,0.02")
+    assert proc.returncode == 0, proc.stderr
+    for name in ("dem.png", "dem_max.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    movie = tmp_path / "dem.gif"
+    assert run_cli("animate", out, "-o", movie, "--fps", "4").returncode == 0
+    from PIL import Image
+    with Image.open(movie) as gif:
+        assert gif.n_frames == 3
+    tif = tmp_path / "hmax.tif"
+    proc = run_cli("export", out, "h_m_max", "-o", tif)
+    assert proc.returncode == 0, proc.stderr
+    with rasterio.open(tif) as src:
+        assert src.crs.to_epsg() == 32633
+        assert src.transform.to_gdal() == pytest.approx((0.2, 0.2, 0.0, 1.3, 0.0, -0.2))
+        np.testing.assert_array_equal(src.read(1), h_m_max[::-1])      # north-up rows
+
+
+def test_2d_progress_reports_the_simulated_time(tmp_path):
+    pytest.importorskip("rasterio")
+    case = api.load_case(tiny_2d_case(tmp_path), ["numerics.t_end=0.03",
+                                                   "numerics.output_times=[0.0, 0.03]"])
+    seen = []
+    ds = api.run(case, progress=seen.append)
+    assert seen and seen[-1] == pytest.approx(0.03) and seen == sorted(seen)
+    assert ds.sizes["time"] == 2 and ds.attrs["n_steps"] >= 1
