@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import rasterio
 from rasterio.crs import CRS
-from rasterio.transform import from_origin
+from rasterio.transform import Affine
 
 N, PIXEL = 64, 1.0
 X0, Y0 = 500000.0, 5100000.0            # lower-left corner (m, UTM 33N)
@@ -35,8 +35,8 @@ def write(path: Path) -> Path:
     X, Y = np.meshgrid(centres, centres[::-1])                   # first row: north
     z = elevation(X, Y).astype("float32")
     profile = dict(driver="GTiff", width=N, height=N, count=1, dtype="float32",
-                   crs=CRS.from_epsg(EPSG), transform=from_origin(X0, Y0 + N * PIXEL,
-                                                                  PIXEL, PIXEL),
+                   crs=CRS.from_epsg(EPSG),
+                   transform=Affine(PIXEL, 0.0, X0, 0.0, -PIXEL, Y0 + N * PIXEL),
                    nodata=-9999.0, compress="deflate", predictor=3)
     with rasterio.open(path, "w", **profile) as dst:
         dst.write(z, 1)

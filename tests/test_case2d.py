@@ -1,5 +1,8 @@
 """2D case files: grid, beds (gaussian, raster = the analytic function at the cell centres),
-shapes as cell masks, raster fields, relative paths, exact error messages."""
+shapes as cell masks, raster fields, relative paths, exact error messages; the examples."""
+import importlib.util
+from pathlib import Path
+
 import numpy as np
 import pytest
 import tomli_w
@@ -198,3 +201,42 @@ def test_exact_messages_for_rasters(tmp_path):
     case["initial"]["raster"][0].update(scale=-1.0)
     assert "h_m from this raster (times scale, plus offset) must be >= 0" in \
         message(tmp_path, case)
+
+
+# ---------------------------------------------------------------------- examples
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_shipped_dem_is_what_make_dem_writes_and_the_case_reads_it(tmp_path):
+    spec = importlib.util.spec_from_file_location("make_dem", ROOT / "examples" / "make_dem.py")
+    make_dem = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(make_dem)
+    fresh = make_dem.write(tmp_path / "valley.tif")
+    with rasterio.open(fresh) as a, rasterio.open(ROOT / "examples" / "valley_dem.tif") as b:
+        np.testing.assert_array_equal(a.read(1), b.read(1))
+        assert a.crs == b.crs and a.transform == b.transform
+    assert (ROOT / "examples" / "valley_dem.tif").stat().st_size < 100_000
+    c = load_case(ROOT / "examples" / "dem_collapse.toml")
+    X, Y = np.meshgrid(c.x - make_dem.X0, c.y - make_dem.Y0)
+    np.testing.assert_allclose(c.b, make_dem.elevation(X, Y), atol=2e-5)   # float32 pixels
+    assert CRS.from_wkt(c.crs_wkt).to_epsg() == 32633 and c.params.theta == 0.0
+
+
+def test_dem_example_flows_downhill_conserving_grains():
+    c = load_case(ROOT / "examples" / "dem_collapse.toml",
+                  ["numerics.t_end=1.0", "numerics.n_output=2"])
+    from dilaflow import api
+    ds = api.run(c)
+    m = (ds["phi"] * ds["h_m"]).fillna(0.0)
+    centroid = [float((m[k] * ds["x"]).sum() / m[k].sum()) for k in (0, 1)]
+    assert centroid[1] > centroid[0] + 1.0                      # eastwards, down the valley
+    np.testing.assert_allclose(ds["solid_volume"], ds["solid_volume"][0], rtol=1e-10)
+    assert ds["crs"].attrs["crs_wkt"] == c.crs_wkt
+
+
+def test_dam_break_example_is_a_pure_fluid_on_a_partly_dry_bed():
+    c = load_case(ROOT / "examples" / "dam_break_2d.toml")
+    h_f = c.fields["h_f"]
+    assert np.all(c.fields["phi"] == 0) and np.all(c.fields["h_m"] == 0)
+    assert h_f.max() == 1.0 and 0.2 < (h_f == 0).mean() < 0.9     # wet and dry cells
+    assert c.b.max() == pytest.approx(0.4, rel=0.05)
