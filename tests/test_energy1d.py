@@ -2,6 +2,8 @@
 Model (II) + closure (C) on a dam break and a collapse, the budget written to the output
 (energy_dissipated = -int R dt) leaves a non-negative numerical dissipation, and a collapse
 that stops ends at hydrostatic equilibrium (v, u, u_f -> 0, p_e_base -> 0)."""
+import math
+
 import numpy as np
 import pytest
 
@@ -32,12 +34,15 @@ def dam_break():
     return solver1d.solve(P, x, 0 * x, f, t_end=0.5, times=np.linspace(0, 0.5, 501))
 
 
-def collapse(model="II", delta=22.27, phi=0.55, T=1.0, nout=201):
-    """examples/collapse_loose.toml, coarse (dx = 5 mm), shallower water (0.1 m), closure C."""
-    P = make_params(rho_s=2500.0, rho_f=1010.0, closure="C", pressure_model=model,
+def collapse(model="II", delta=22.27, phi=0.55, T=1.0, nout=201, closure="C", ramp=0.0):
+    """examples/collapse_loose.toml, coarse (dx = 5 mm), shallower water (0.1 m), closure C.
+    ramp > 0: the column's edge is a slope of that length (a mound instead of a step)."""
+    P = make_params(rho_s=2500.0, rho_f=1010.0, closure=closure, pressure_model=model,
                     delta_deg=delta, K=1.92, eta_f=0.0121, d=2.25e-4, h_dry=1e-6)
     x = grid(60, 0.3)
     hm = np.where(x < 0.06, 0.048, 0.0)
+    if ramp > 0.0:
+        hm = 0.048 * np.clip((0.06 + ramp - x) / ramp, 0.0, 1.0)
     f = fields(60, phi=phi, h_m=hm, h_f=0.1 - hm)
     return solver1d.solve(P, x, 0 * x, f, t_end=T, times=np.linspace(0, T, nout)), P
 
@@ -103,15 +108,21 @@ def test_collapse_stops_at_hydrostatic_equilibrium():
     assert kinetic_window(ds, P, 2.0, 2.5) < kinetic_window(ds, P, 0.5, 1.0)
 
 
-@pytest.mark.xfail(strict=True, reason="Model (II) source step: a column held by friction "
-                   "(v == 0) drives a spurious pore flow |u| ~ 5e-5 m/s and |p_e_base| ~ 500 "
-                   "Pa (~ the hydrostatic solid pressure) that does not decay; see "
-                   "docs/numerics.md §12")
-def test_model_ii_column_at_rest_has_no_excess_pressure():
-    """Model (II) + (C), delta = 30 deg: the column never moves (v == 0 throughout);
-    p_e_base should stay ~0 (<= 1e-3 of the hydrostatic solid pressure) and u ~ 0."""
-    ds, P = collapse(model="II", delta=30.0, phi=0.6, T=0.3, nout=31)
+@pytest.mark.parametrize("closure,tan_delta,ramp", [("C", math.tan(math.radians(30.0)), 0.0),
+                                                    ("A52", 3.0, 0.0), ("A52", 3.0, 0.16)])
+def test_model_ii_column_at_rest_has_no_excess_pressure(closure, tan_delta, ramp):
+    """Model (II): the mass is held by friction from the start (closure C, delta = 30 deg:
+    the 4.8 cm step of the collapse, its dilatancy angle holds it; A52 at phi = phi_stat has
+    tan delta_eff = tan delta, so tan delta = 3 for the step, and a 16 cm ramp), hence the
+    grains, the pore fluid and the water stay at rest and p^e vanishes (MODEL.md §7; the
+    stick/slip decision precedes the coupling, docs/sources.md step 2). Bounds over 1 s:
+    v == 0 exactly at every output, |u|, |u_f| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa
+    (measured 0, 6e-17 m/s, 0 on the steps; 1e-18, 1.2e-15, 4e-13 on the ramp. Before the
+    fix the two steps moved within 1 s, with |u| ~ 4e-5 / 4e-3 m/s, |p_e_base| ~ 1e2 Pa)."""
+    ds, P = collapse(model="II", delta=math.degrees(math.atan(tan_delta)), phi=0.6, T=1.0,
+                     nout=11, closure=closure, ramp=ramp)
+    assert float(ds.time[-1]) == 1.0
     assert np.all(ds.v.values == 0.0)
-    p_hydro = float(((P.rho_s - P.rho_f) * ds.phi[0] * P.g_n * ds.h_m[0]).max())
-    assert float(np.abs(ds.p_e_base[-1]).max()) <= 1e-3 * p_hydro
-    assert float(np.abs(ds.u[-1]).max()) <= 1e-8
+    assert float(np.abs(ds.u).max()) <= 1e-12
+    assert float(np.abs(ds.u_f).max()) <= 1e-12
+    assert float(np.abs(ds.p_e_base).max()) <= 1e-9

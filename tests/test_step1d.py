@@ -1,5 +1,5 @@
 """The fused compiled time loop of solver1d against a reference stored from the step-by-step
-Python loop (commit 87b9b32): final fields of two small runs must agree to 1e-14 (relative
+Python loop (commit 87b9b32; regenerated with the stick/slip-before-coupling source step, still from the Python loop, equal to the fused one bit for bit): final fields of two small runs must agree to 1e-14 (relative
 to each field's max |value|). Regenerate (only after a deliberate change of the scheme):
     .venv/bin/python tests/test_step1d.py"""
 from pathlib import Path

@@ -37,9 +37,11 @@ from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT, S_PHI0,
                              S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_G, S_ALPHA,
-                             S_NF, S_DIVQ, S_AQ, S_STK, EPS_PHASE, primitives, ghost_map)
+                             S_NF, S_DIVQ, S_AQ, S_STK, S_V0, S_U0, S_PIP0, S_PBP0,
+                             EPS_PHASE, primitives, ghost_map)
 from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage, reduced_mass
 from .sources_dilatancy import dilatancy_update
+from .sources_stick import stick_set
 
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
 NDIAG = 6
@@ -73,6 +75,7 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         sm = EPS_PHASE * h
         S[S_ACT, j] = 1.0 if (h > P.h_dry and U[0, j] > sm and U[1, j] > sm) else 0.0
         S[S_STK, j] = 0.0
+        S[S_V0, j], S[S_U0, j] = v, u
         S[S_Q, j] = _relaxed_q(U, j, S, dt, P)
     for i in range(ng, N - ng):
         A = S[S_Q, i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
@@ -91,6 +94,7 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         if S[S_ACT, j] <= 0.0:
             a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
         S[S_A, j], S[S_B, j], S[S_C, j], S[S_PIPHI, j], S[S_PBPHI, j] = a, bb, c, piP, pbP
+        S[S_PIP0, j], S[S_PBP0, j] = piP, pbP
 
 
 @njit(cache=True)
@@ -118,40 +122,11 @@ def _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR):
 
 
 @njit(cache=True)
-def _sticks(U, S, dt, i, P):
-    """Stick test of backward Euler: at v' = 0 the shear rate, hence Phi, vanish, so the
-    cell sticks iff the momentum the implicit drag leaves to the grains and the fluid they
-    lock, M_e |v_free|, is within the *static* threshold T(phi, h_m, v = 0) dt. Then the
-    threshold of stage B is that static one and phi is not updated (a resting mass keeps
-    its phi exactly)."""
-    m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
-    if m <= EPS_PHASE * h:
-        return False
-    rs, rf = P.rho_s, P.rho_f
-    if P.rigid_drag == 1:
-        c = 1.0
-    else:
-        bh = dt * S[S_BETA, i] * h
-        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
-    kap = c * rf * nf
-    p = rs * m * S[S_V, i] + kap * S[S_U, i]           # = M_e v_free
-    r = closure_state(S[S_PHI, i], h, 0.0, S[S_AQ, i], S[S_DIVQ, i], P)
-    T0 = coulomb_threshold(r[1], r[5], P)
-    if abs(p) <= T0 * dt:
-        S[S_T, i] = T0
-        S[S_STK, i] = 1.0
-        S[S_PIPHI, i] = 0.0                            # Phi = 0 at rest
-        S[S_PBPHI, i] = 0.0
-        return True
-    return False
-
-
-@njit(cache=True)
 def _dilatancy_stage(U, S, dt, ng, P):
     """(4.6) implicit per cell (input shear rate), n += h_m Phi dt, h_f -= h_m Phi dt, and
     the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the state
     rows of S (h_m, phi, beta, coupled fluid, velocities) and the friction threshold T at
-    the dilated state. Cells that stick (:func:`_sticks`) are left alone.
+    the dilated state. Cells that stick (S_STK, sources_stick.stick_set) are left alone.
     Returns the number of fluid-limited cells."""
     N = U.shape[1]
     nlim = 0
@@ -159,7 +134,7 @@ def _dilatancy_stage(U, S, dt, ng, P):
         m, n, hf = U[0, i], U[1, i], U[2, i]
         if S[S_H, i] <= P.h_dry:
             continue
-        if _sticks(U, S, dt, i, P):
+        if S[S_STK, i] > 0.0:                          # held by friction: phi kept
             continue
         n1, hf1, lim = dilatancy_update(m, n, hf, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], dt, P)
         nlim += lim
@@ -316,9 +291,10 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
             rest[i] = 1 if U[3, i] == 0.0 else 0
         return 0
     _prepare(U, b, dx, dt, ng, P, S, srcL, srcR)
+    lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
+    stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)
     nlim = _dilatancy_stage(U, S, dt, ng, P)
     _map_phi_parts(S, ng, srcL, srcR)
-    lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
     relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)  # A
     coulomb_stage(U, S, dt, ng, P, rest)                                            # B
     if P.simplified == 1:
