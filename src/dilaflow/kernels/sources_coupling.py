@@ -25,8 +25,8 @@ Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a 
 mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
 its input q (lagged, Dirichlet-like: adds to the diagonal).
 
-Cells that stick (the stick test of sources._sticks: |M_e v_free| <= T_static dt) enter
-stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n).
+Cells that stick (S_STK, decided by sources_stick.stick_set on this very solve) enter
+stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n_f).
 
 Stage B (Coulomb + viscous bottom friction, exact per cell). Backward Euler of
   rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
