@@ -10,10 +10,11 @@ downslope gravity) happens here, in this order:
   1. closure at the input state with the drag-relaxed q (local implicit drag of
      u - v; _relaxed_q), A = q d_x b, divq = d_x q (centred): physics.closure_state -> Phi,
      pressures; T = coulomb_threshold.
-  2. stick test (backward Euler: at v' = 0, Phi = 0 and T is static); cells that slide get
-     the implicit phi update (sources_dilatancy.dilatancy_update) at the input shear
-     rate, limited by the available upper fluid; n += h_m Phi dt, h_f -= h_m Phi dt with the
-     exchange momentum (upwind); T re-evaluated at the dilated state.
+  2. stick/slip decision before any coupling (sources_stick.stick_set: active set on the
+     stage-A solve with the stuck grains held at v = 0, static threshold at the end-state
+     q'); cells that slide get the implicit phi update (sources_dilatancy.dilatancy_update)
+     at the input shear rate, limited by the available upper fluid; n += h_m Phi dt,
+     h_f -= h_m Phi dt with the exchange momentum (upwind); T re-evaluated at the dilated state.
   3. stage A: implicit drag + Model (II) excess-pressure stresses for w = u - v, mixture
      momentum unchanged (sources_coupling.relative_solve; SPD (cyclic) tridiagonal).
   4. stage B: Coulomb friction (+ k_visc) jointly with the implicit drag (coulomb_stage);
@@ -40,7 +41,7 @@ from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT,
                              S_NF, S_DIVQ, S_AQ, S_STK, S_V0, S_U0, S_PIP0, S_PBP0,
                              EPS_PHASE, primitives, ghost_map)
 from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage, reduced_mass
-from .sources_dilatancy import dilatancy_update
+from .sources_dilatancy import dilatancy_update_f0
 from .sources_stick import stick_set
 
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
@@ -136,7 +137,8 @@ def _dilatancy_stage(U, S, dt, ng, P):
             continue
         if S[S_STK, i] > 0.0:                          # held by friction: phi kept
             continue
-        n1, hf1, lim = dilatancy_update(m, n, hf, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], dt, P)
+        n1, hf1, lim = dilatancy_update_f0(m, n, hf, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i],
+                                           dt, S[S_PHI0, i], P)      # Phi0: same closure
         nlim += lim
         dn = n1 - n
         if dn != 0.0:

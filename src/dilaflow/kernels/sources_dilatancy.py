@@ -62,8 +62,19 @@ def dilatancy_update(m, n, hf, v, A, divq, dt, P):
     h = m + n
     if m <= 0.0 or h <= P.h_dry or n <= 0.0:
         return n, hf, 0
-    s0 = math.log(m / h)
     F0 = closure_state(m / h, h, v, A, divq, P)[0]
+    return dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P)
+
+
+@njit(cache=True)
+def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
+    """:func:`dilatancy_update` with Phi at the input state given (F0 = closure_state(m/h,
+    h, v, A, divq, P)[0], h = m + n), e.g. from the closure the caller has already
+    evaluated; identical results."""
+    h = m + n
+    if m <= 0.0 or h <= P.h_dry or n <= 0.0:
+        return n, hf, 0
+    s0 = math.log(m / h)
     if F0 == 0.0 or not math.isfinite(F0):
         return n, hf, 0
     s_min = math.log(m / (h + hf))
