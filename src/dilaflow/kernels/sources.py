@@ -82,6 +82,9 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         A = S[S_Q, i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
         divq = (S[S_Q, i + 1] - S[S_Q, i - 1]) / (2.0 * dx)
         S[S_AQ, i], S[S_DIVQ, i] = A, divq
+        if S[S_H, i] <= P.h_dry:                   # closure: Phi = 0 (gamma = tan psi = 0);
+            S[S_PHI0, i], S[S_T, i] = 0.0, 0.0      # T is never read for a dry cell
+            continue
         r = closure_state(S[S_PHI, i], S[S_H, i], S[S_V, i], A, divq, P)
         S[S_PHI0, i], S[S_T, i] = r[0], coulomb_threshold(r[1], r[5], P)
     # Phi of the ghosts: that of the cell they copy (else of the nearest interior cell)
@@ -90,10 +93,10 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         S[S_PHI0, gL] = S[S_PHI0, srcL if srcL >= 0 else ng]
         S[S_PHI0, gR] = S[S_PHI0, srcR if srcR >= 0 else N - ng - 1]
     for j in range(max(ng - 1, 0), min(N - ng + 1, N)):
-        a, bb, c, piP, pbP = stress_coeffs(S[S_PHI, j], S[S_H, j], S[S_BETA, j],
-                                           S[S_PHI0, j], P)
-        if S[S_ACT, j] <= 0.0:
-            a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
+        a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0   # no coupling in an inactive cell
+        if S[S_ACT, j] > 0.0:
+            a, bb, c, piP, pbP = stress_coeffs(S[S_PHI, j], S[S_H, j], S[S_BETA, j],
+                                               S[S_PHI0, j], P)
         S[S_A, j], S[S_B, j], S[S_C, j], S[S_PIPHI, j], S[S_PBPHI, j] = a, bb, c, piP, pbP
         S[S_PIP0, j], S[S_PBP0, j] = piP, pbP
 
@@ -240,6 +243,16 @@ def _write_back(U, S, dx, dt, ng, P):
 
 
 @njit(cache=True)
+def _diag_cell(phi, h, v, u, uf, A, divq, dGdx, P):
+    """The diag column (rows DIAG_*) of one state."""
+    Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
+    T = coulomb_threshold(tpsi, psb, P)
+    V = h * Phi + dGdx
+    R = dissipation(phi, h, v, u, uf, V, Phi, ps, T, drag_beta(phi, P), A, divq, P)
+    return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
+
+
+@njit(cache=True)
 def _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR):
     """diag at the state in U (the output state of the step): centred q, A, divq, G with
     the first ghosts taken from the cells they copy (temporarily written, then restored)."""
@@ -256,20 +269,18 @@ def _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR):
         h, phi, v, u, uf = primitives(U, j, P)
         q[j] = (1.0 - phi) * (u - v)
         G[j] = U[1, j] * (u - v)
+    e = _diag_cell(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)    # an empty, quiet cell
     for i in range(ng, N - ng):
         h, phi, v, u, uf = primitives(U, i, P)
-        A = q[i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
-        divq = (q[i + 1] - q[i - 1]) / (2.0 * dx)
-        Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
-        T = coulomb_threshold(tpsi, psb, P)
-        V = h * Phi + (G[i + 1] - G[i - 1]) / (2.0 * dx)
-        diag[DIAG_PHI, i] = Phi
-        diag[DIAG_PE_BASE, i] = peb
-        diag[DIAG_PS_BASE, i] = psb
-        diag[DIAG_TAN_DELTA_EFF, i] = tan_delta_eff(tpsi, P)
-        diag[DIAG_V, i] = V
-        diag[DIAG_R, i] = dissipation(phi, h, v, u, uf, V, Phi, ps, T, drag_beta(phi, P),
-                                      A, divq, P)
+        if (h == 0.0 and v == 0.0 and u == 0.0 and q[i - 1] == 0.0 and q[i] == 0.0
+                and q[i + 1] == 0.0 and G[i - 1] == 0.0 and G[i + 1] == 0.0):
+            r = e                        # the same values (u_f enters R only times V = 0)
+        else:
+            A = q[i] * (b[i + 1] - b[i - 1]) / (2.0 * dx)
+            divq = (q[i + 1] - q[i - 1]) / (2.0 * dx)
+            r = _diag_cell(phi, h, v, u, uf, A, divq, (G[i + 1] - G[i - 1]) / (2.0 * dx), P)
+        for k in range(NDIAG):
+            diag[k, i] = r[k]
     U[:, gL] = keepL
     U[:, gR] = keepR
 
