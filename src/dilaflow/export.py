@@ -14,15 +14,13 @@ The command-line hook is :func:`add_parser` (declares ``export`` and its handler
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from .errors import DilaflowError, OutputError
-from .output import check_writable, default_file_mode, fsync_dir, fsync_file
+from .errors import DilaflowError
+from .output import atomic_write, check_writable
 
 GRID_MAPPING = "crs"
 
@@ -115,26 +113,12 @@ def _tags(da, time) -> dict:
 
 def _write_atomic(path: Path, data, profile, tags) -> None:
     rasterio = _rasterio()
-    try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    except OSError as exc:
-        raise OutputError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
-    os.close(fd)
-    try:
+
+    def write(tmp):
         with rasterio.open(tmp, "w", **profile) as dst:
             dst.write(data, 1)
             dst.update_tags(**tags)
-        os.chmod(tmp, default_file_mode())      # mkstemp makes 0600; use the usual umask
-        fsync_file(tmp)
-        os.replace(tmp, path)
-    except (OSError, rasterio.errors.RasterioError) as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise OutputError(f"{path}: cannot write GeoTIFF ({str(exc).splitlines()[0]})") \
-            from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    fsync_dir(path.parent)
+    atomic_write(path, write, "GeoTIFF", (OSError, rasterio.errors.RasterioError))
 
 
 def _rasterio():

@@ -120,29 +120,41 @@ def _to_netcdf(ds: xr.Dataset, path: str) -> None:
     ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
 
 
-def write_netcdf(ds: xr.Dataset, path) -> Path:
-    """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left."""
+def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
+                 suffix: str = ".tmp") -> Path:
+    """Create ``path`` atomically: ``write(tmp)`` fills a temporary file beside it, which is
+    given the usual umask mode, fsynced and renamed over ``path``. On any failure neither
+    ``path`` (an older file stays as it was) nor the temporary file is left behind; the
+    exceptions in ``errors`` become one-line :class:`OutputError` messages. ``suffix`` ends
+    the temporary name (writers that pick the format from the extension need it)."""
     path = check_writable(path)
-    ds = annotate(ds.copy())
-    ds.attrs = netcdf_safe_attrs(ds.attrs)
     try:
-        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     except OSError as exc:
         raise OutputError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
     os.close(fd)
     try:
-        _to_netcdf(ds, tmp)
+        write(tmp)
         os.chmod(tmp, default_file_mode())     # mkstemp makes 0600; use the usual umask
         fsync_file(tmp)
         os.replace(tmp, path)
-    except OSError as exc:
+    except errors as exc:
         Path(tmp).unlink(missing_ok=True)
-        raise OutputError(f"{path}: cannot write ({exc.strerror or exc})") from None
+        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        raise OutputError(f"{path}: cannot write{' ' + what if what else ''} ({reason})") \
+            from None
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
     fsync_dir(path.parent)
     return path
+
+
+def write_netcdf(ds: xr.Dataset, path) -> Path:
+    """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left."""
+    ds = annotate(ds.copy())
+    ds.attrs = netcdf_safe_attrs(ds.attrs)
+    return atomic_write(path, lambda tmp: _to_netcdf(ds, tmp))
 
 
 def default_file_mode() -> int:

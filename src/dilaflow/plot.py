@@ -14,7 +14,7 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .errors import DilaflowError, OutputError
-from .output import check_writable
+from .output import atomic_write, check_writable
 
 VELOCITIES = (("v", "-"), ("u", "--"), ("u_f", ":"))
 PRESSURES = (("p_e_base", "-"), ("p_s_base", "--"))
@@ -179,14 +179,9 @@ def xt_panel(fig, ax, ds, name: str) -> None:
 
 # -------------------------------------------------------------------------- files
 def save_figure(fig: Figure, path) -> Path:
-    """Save to ``path`` (format from the suffix); nothing is left behind on failure."""
-    path = check_writable(path)
-    try:
-        fig.savefig(path, dpi=110)
-    except BaseException:
-        path.unlink(missing_ok=True)
-        raise
-    return path
+    """Save to ``path`` atomically (format from the suffix); nothing is left behind on failure."""
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt), "figure")
 
 
 def default_figure_path(nc_path) -> Path:
@@ -262,9 +257,10 @@ def animate(ds: xr.Dataset, path, fps: int = 10) -> Path:
     writer = movie_writer(path, fps)
     fig, draw = animation_frames(ds)
     movie = FuncAnimation(fig, draw, frames=ds.sizes["time"], blit=False, repeat=False)
-    try:
-        movie.save(path, writer=writer)
-    except BaseException:
-        path.unlink(missing_ok=True)
-        raise
-    return path
+    return save_movie(movie, path, writer)
+
+
+def save_movie(movie, path, writer) -> Path:
+    """Save an animation atomically (the temporary file keeps the movie's extension)."""
+    return atomic_write(path, lambda tmp: movie.save(tmp, writer=writer), "animation",
+                        suffix=f".tmp{Path(path).suffix}")

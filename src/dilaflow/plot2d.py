@@ -13,16 +13,14 @@ callers can find it by; its array is the dataset's values, dry cells masked.
 """
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 from matplotlib.colors import LightSource, Normalize
 
-from .errors import DilaflowError, OutputError
-from .output import check_writable, default_file_mode, fsync_dir
+from .errors import DilaflowError
+from .output import atomic_write
 from .plot import axis_label, new_figure, title_of
 
 DRY_DEFAULT = 1e-6      # m: thinner layers are not drawn (dataset attr "dry_threshold" wins)
@@ -150,18 +148,5 @@ def max_maps(ds: xr.Dataset, var: str = "h_m"):
 
 def save_png(fig, path) -> Path:
     """Save atomically (temporary file beside ``path``, then ``os.replace``)."""
-    path = check_writable(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=110, format=path.suffix.lstrip(".") or "png")
-        os.chmod(tmp, default_file_mode())      # mkstemp makes 0600; use the usual umask
-        os.replace(tmp, path)
-    except OSError as exc:
-        Path(tmp).unlink(missing_ok=True)
-        raise OutputError(f"{path}: cannot write figure ({exc.strerror or exc})") from None
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    fsync_dir(path.parent)
-    return path
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt), "figure")

@@ -16,7 +16,7 @@ from matplotlib.colors import Normalize
 from . import plot2d
 from .errors import DilaflowError
 from .output import check_writable
-from .plot import axis_label, movie_writer, new_figure, select_times, title_of
+from .plot import axis_label, movie_writer, new_figure, save_movie, select_times, title_of
 
 
 def max_path(path: Path) -> Path:
@@ -69,9 +69,4 @@ def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) ->
         return [image]
     draw(0)
     movie = FuncAnimation(fig, draw, frames=len(times), blit=False, repeat=False)
-    try:
-        movie.save(path, writer=writer)
-    except BaseException:
-        path.unlink(missing_ok=True)
-        raise
-    return path
+    return save_movie(movie, path, writer)

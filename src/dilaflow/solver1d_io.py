@@ -6,15 +6,12 @@ a checkpoint is ``np.savez`` of that dict and a restart continues bit-identicall
 from __future__ import annotations
 
 import math
-import os
-import tempfile
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .kernels.bc1d import BC_CODES, fill_scalar, fill_state
-from .output import annotate
+from .output import annotate, atomic_write
 
 NG = 2
 FIELD_NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "Phi",
@@ -109,16 +106,10 @@ def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting):
 
 def save_checkpoint(path, rec, fp):
     """np.savez to a temporary file next to ``path``, then os.replace (atomic)."""
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name + ".", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as fh:
+    def write(tmp):
+        with open(tmp, "wb") as fh:
             np.savez(fh, fp_num=fp[0], fp_str=np.array(fp[1]), **rec)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    atomic_write(path, write, "checkpoint")
 
 
 def load_checkpoint(path, fp):

@@ -2,8 +2,6 @@
 from __future__ import annotations
 
 import math
-import os
-import tempfile
 from pathlib import Path
 
 import matplotlib
@@ -11,64 +9,35 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
+from ..output import atomic_write, write_netcdf  # noqa: E402
 
-def _tmp_beside(path: Path, suffix: str) -> str:
+
+def _mkdir_for(path) -> Path:
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
-    os.close(fd)
-    return tmp
+    return path
 
 
 def write_text(path, text: str) -> Path:
     """Write ``text`` to ``path`` atomically (temp file in the same folder, then os.replace)."""
-    path = Path(path)
-    tmp = _tmp_beside(path, ".tmp")
-    try:
+    def write(tmp):
         with open(tmp, "w", encoding="utf-8") as fh:
             fh.write(text)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return atomic_write(_mkdir_for(path), write)
 
 
 def save_figure(fig, path, dpi: int = 110) -> Path:
     """Save a matplotlib figure as PNG atomically and close it."""
-    path = Path(path)
-    tmp = _tmp_beside(path, ".png")
     try:
-        fig.savefig(tmp, dpi=dpi, format="png")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+        return atomic_write(_mkdir_for(path),
+                            lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"), "figure")
     finally:
         plt.close(fig)
-    return path
 
 
 def save_dataset(ds, path) -> Path:
-    """Write an xarray Dataset as NetCDF atomically (output.py's writer when available)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        from ..output import write_netcdf
-    except ImportError:
-        write_netcdf = None
-    if write_netcdf is not None:
-        return write_netcdf(ds, path)
-    tmp = _tmp_beside(path, ".nc")
-    try:
-        ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    """Write an xarray Dataset as NetCDF atomically (output.py's writer)."""
+    return write_netcdf(ds, _mkdir_for(path))
 
 
 def fmt(x, digits: int = 3) -> str:
