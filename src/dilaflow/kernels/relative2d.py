@@ -88,10 +88,14 @@ def _cross_shift(Q, axis, line, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
         F = (1.0 - Sl[S_PHI, p]) * ((Q[Q_PIC, jp, ip] - Q[Q_PIC, jm, im]) / (2.0 * d)
                                     + Q[Q_PC, j, i] * (bl[p + 1] - bl[p - 1]) / (2.0 * d))
         m, nf = Ul[0, p], Sl[S_NF, p]
-        mu = reduced_mass(m, nf, P) if Sl[S_ACT, p] > 0.0 else 0.0
+        held = Sl[S_STK, p] > 0.0                      # grains held at v = 0: fluid only
+        mu = (rf * nf if held else reduced_mass(m, nf, P)) if Sl[S_ACT, p] > 0.0 else 0.0
         if F == 0.0 or mu <= 0.0:
             continue
         dw = -dt * F / mu
+        if held:
+            Sl[S_U, p] += dw
+            continue
         v = Sl[S_V, p] - rf * nf * dw / (rs * m + rf * nf)
         Sl[S_U, p] = v + (Sl[S_U, p] - Sl[S_V, p]) + dw
         Sl[S_V, p] = v

@@ -5,8 +5,10 @@
 
   1. closure at the input state with the drag-relaxed q (vector), A = q.grad b,
      divq = div q (centred), gamma_dot = |v|/h_m; T; Psi coefficients (input state).
-  2. stick test (|M_e v_free| <= T_static dt, the vector threshold) or the implicit phi
-     update (4.6) with its exchange momentum; T at the dilated state.
+  2. stick/slip decision before any coupling (kernels/sources2d_stick: active set on the
+     stage-A solve with stuck grains held at v = 0, |tau| <= T_static at the end-state
+     q'), then the implicit phi update (4.6) of the sliding cells with its exchange
+     momentum; T at the dilated state.
   3. stage A: drag + Model (II) stresses, line-implicit (kernels/relative2d).
   4. stage B: Coulomb friction |tau| <= T jointly with the implicit drag: M_e v_A shrunk
      by T dt along its direction (zero inside the disc): sources_coupling.coulomb_stage.
@@ -22,11 +24,13 @@ from numba import njit, prange
 from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_coupling import stress_coeffs
-from .sources_dilatancy import dilatancy_update
+from .sources_dilatancy import dilatancy_update_f0
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
-                               Q_CPI, Q_CPB, EPS_PHASE, cell_primitives, pos)
+                               Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, cell_primitives,
+                               pos)
 from .relative2d import ghost_maps, relative_stage
+from .sources2d_stick import map_phi_parts, stick_set2d
 from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_ghosts,
                              write_back)
 
@@ -61,6 +65,7 @@ def cell_coeffs(Q, j, i, P):
         a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
     Q[Q_CA, j, i], Q[Q_CB, j, i], Q[Q_CC, j, i] = a, bb, c
     Q[Q_CPI, j, i], Q[Q_CPB, j, i] = piP, pbP
+    Q[Q_PIP0, j, i], Q[Q_PBP0, j, i] = piP, pbP
 
 
 @njit(cache=True, parallel=True)
@@ -71,6 +76,10 @@ def closures(Q, b2, dx, dy, ng, P):
         for i in range(ng, NX - ng):
             A, divq, _ = _grad_terms(Q, b2, dx, dy, j, i)
             Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
+            if Q[Q_H, j, i] <= P.h_dry:            # closure: Phi = 0; T never read (dry)
+                Q[Q_PHI0, j, i], Q[Q_T, j, i] = 0.0, 0.0
+                cell_coeffs(Q, j, i, P)
+                continue
             sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
             r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq, P)
             Q[Q_PHI0, j, i], Q[Q_T, j, i] = r[0], coulomb_threshold(r[1], r[5], P)
@@ -97,37 +106,12 @@ def ghost_coeffs(Q, ng, GM, P):
 
 
 @njit(cache=True)
-def _sticks(U, Q, dt, j, i, P):
-    """sources._sticks with vectors: stuck iff |M_e v_free| <= T(phi, h_m, v = 0) dt."""
-    m, h, nf = U[0, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
-    if m <= EPS_PHASE * h:
-        return False
-    rs, rf = P.rho_s, P.rho_f
-    if P.rigid_drag == 1:
-        c = 1.0
-    else:
-        bh = dt * Q[Q_BETA, j, i] * h
-        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
-    kap = c * rf * nf
-    px = rs * m * Q[Q_V, j, i] + kap * Q[Q_U, j, i]
-    py = rs * m * Q[Q_V + 1, j, i] + kap * Q[Q_U + 1, j, i]
-    r = closure_state(Q[Q_PHI, j, i], h, 0.0, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
-    T0 = coulomb_threshold(r[1], r[5], P)
-    if math.hypot(px, py) <= T0 * dt:
-        Q[Q_T, j, i] = T0
-        Q[Q_STK, j, i] = 1.0
-        Q[Q_CPI, j, i] = 0.0                           # Phi = 0 at rest
-        Q[Q_CPB, j, i] = 0.0
-        return True
-    return False
-
-
-@njit(cache=True)
 def _dilate(U, Q, dt, j, i, P):
     """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
-    n1, hf1, _ = dilatancy_update(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt, P)
+    n1, hf1, _ = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
+                                     Q[Q_PHI0, j, i], P)        # Phi0: the same closure
     dn = n1 - n
     if dn == 0.0:
         return
@@ -155,25 +139,8 @@ def dilatancy_stage(U, Q, dt, ng, P):
     NY, NX = U.shape[1], U.shape[2]
     for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
-            if Q[Q_H, j, i] > P.h_dry and not _sticks(U, Q, dt, j, i, P):
+            if Q[Q_H, j, i] > P.h_dry and Q[Q_STK, j, i] <= 0.0:   # stuck: phi kept
                 _dilate(U, Q, dt, j, i, P)
-
-
-@njit(cache=True)
-def map_phi_parts(Q, ng, GM):
-    """First ghosts take the Phi-parts of the cell they copy (after the stick test)."""
-    NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
-            for side in range(2):
-                src = int(GM[axis, line, 2 * side])
-                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
-                    js, is_ = pos(axis, line, src)
-                    Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
-                    Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
 
 
 @njit(cache=True)
@@ -283,6 +250,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls):
     prepare(U, Q, dt, P)
     closures(Q, b2, dx, dy, ng, P)
     ghost_coeffs(Q, ng, ls.gmap, P)
+    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls)
     dilatancy_stage(U, Q, dt, ng, P)
     map_phi_parts(Q, ng, ls.gmap)
     relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)

@@ -1,0 +1,127 @@
+"""Stick/slip decision of the 2D source step, before the coupling: kernels/sources_stick
+(docs/sources.md step 2, "vector version") with vector velocities.
+
+Every cell with grains starts stuck; stage A (relative2d.relative_stage, the x-/y-line
+solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
+cell is tested with the static threshold at the end state,
+
+    tau dt = rho_s m v* + rho_f n_f (u* - u')   (vectors),   |tau| <= T(phi, h_m, 0, A', div q'),
+    q' = (1 - phi)(u' - v'),  A' = q'.grad b,  div q'  (centred; first ghosts mapped),
+
+the cells that fail are dropped, and the solve is repeated until none drops. On return the
+velocities are the input ones again, the Phi-parts those of the final set (zero where
+stuck, first ghosts mapped), T = T_static in the stuck cells.
+"""
+import math
+
+import numpy as np
+from numba import njit, prange
+
+from ..physics import closure_state, coulomb_threshold
+from .relative2d import copy_rows, new_q, relative_stage
+from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
+                               Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos)
+from .sources_stick import MAX_PASSES
+
+
+@njit(cache=True, parallel=True)
+def _start_stuck(U, Q, ng, P):
+    """S_STK := 1 in every interior cell with grains; returns their number."""
+    NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            h = Q[Q_H, j, i]
+            g = h > P.h_dry and U[0, j, i] > EPS_PHASE * h
+            Q[Q_STK, j, i] = 1.0 if g else 0.0
+            cnt[j] += 1 if g else 0
+    return cnt.sum()
+
+
+@njit(cache=True, parallel=True)
+def _restore(Q, ng):
+    """Input velocities and Phi-parts of the interior; Phi-parts 0 where held."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            for a in range(2):
+                Q[Q_V + a, j, i], Q[Q_U + a, j, i] = Q[Q_VI + a, j, i], Q[Q_UI + a, j, i]
+            if Q[Q_STK, j, i] > 0.0:
+                Q[Q_CPI, j, i], Q[Q_CPB, j, i] = 0.0, 0.0
+            else:
+                Q[Q_CPI, j, i], Q[Q_CPB, j, i] = Q[Q_PIP0, j, i], Q[Q_PBP0, j, i]
+
+
+@njit(cache=True)
+def map_phi_parts(Q, ng, GM):
+    """First ghosts take the Phi-parts of the cell they copy (after the stick decision)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
+                    Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
+
+
+@njit(cache=True)
+def _end_terms(Q, b2, dx, dy, j, i):
+    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as sources2d._grad_terms."""
+    A = (Q[Q_QN, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
+         + Q[Q_QN + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
+    divq = ((Q[Q_QN, j, i + 1] - Q[Q_QN, j, i - 1]) / (2.0 * dx)
+            + (Q[Q_QN + 1, j + 1, i] - Q[Q_QN + 1, j - 1, i]) / (2.0 * dy))
+    return A, divq
+
+
+@njit(cache=True, parallel=True)
+def _test_pass(U, Q, b2, dx, dy, dt, ng, P):
+    """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
+    reaction exceeds the static threshold, T = T_static for the others. Returns the
+    number dropped."""
+    NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
+    rs, rf = P.rho_s, P.rho_f
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if Q[Q_STK, j, i] <= 0.0:
+                continue
+            A, divq = _end_terms(Q, b2, dx, dy, j, i)
+            r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], 0.0, A, divq, P)
+            T0 = coulomb_threshold(r[1], r[5], P)
+            m, nf = U[0, j, i], Q[Q_NF, j, i]
+            tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
+            ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
+            if math.hypot(tx, ty) <= T0 * dt:
+                Q[Q_T, j, i] = T0
+            else:
+                Q[Q_STK, j, i] = 0.0
+                cnt[j] += 1
+    return cnt.sum()
+
+
+def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls):
+    """Final stuck set in row Q_STK (module doc). Returns the number of stuck cells."""
+    nstk = _start_stuck(U, Q, ng, P)
+    if nstk == 0:
+        return 0
+    copy_rows(Q, Q_VI, Q_V, 2)
+    copy_rows(Q, Q_UI, Q_U, 2)
+    for _ in range(MAX_PASSES):
+        _restore(Q, ng)
+        map_phi_parts(Q, ng, ls.gmap)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
+        new_q(Q, 0, ng, ls.gmap)
+        new_q(Q, 1, ng, ls.gmap)
+        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P)
+        nstk -= dropped
+        if dropped == 0:
+            break
+    _restore(Q, ng)
+    map_phi_parts(Q, ng, ls.gmap)
+    return nstk
