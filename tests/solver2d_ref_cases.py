@@ -3,8 +3,10 @@ line-gather implementation of commit 6741301, before the fused kernels, with the
 rule of solver1d added to its Stepper2D.step as committed after it), for
 tests/test_solver2d_fused.py. The two full-model cases were regenerated (fused kernels)
 when the stick/slip decision moved before the coupling (kernels/sources2d_stick, the 1D
-change of 2840abb): the stuck set changes where masses stop (end states differ by 3e-3
-and 1e-2 rel.); model1_order1 and swe_dry came out bit-identical.
+change of 2840abb) and again when the lagged cross force of stage A took the held q of
+stuck cells (relative2d.held_q): the stuck set changes where masses stop (end states
+differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_dry came
+out bit-identical.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

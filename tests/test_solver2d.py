@@ -159,12 +159,16 @@ def test_dry_mass_at_rest_bumpy_slope():
     _still(*_mound(P, False), 1e-12)
 
 
-@pytest.mark.xfail(strict=False, reason="2D: pore fluid creeps (|u| ~ 1e-6 m/s after 0.2 s)"
-                   " although solver1d keeps its submerged mound still; not yet found why")
 def test_submerged_mass_at_rest_bumpy_slope():
-    """Closure C, Model II, fluid at rest over the mound: still to 1e-12."""
+    """Closure C, Model II, fluid at rest over the mound (as solver1d): the grains stay held
+    (v == 0 exactly), |u|, |u_f| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa, h_m, h_f still to
+    1e-12. (Was an xfail: the lagged cross force of stage A used the drag-relaxed q of the
+    *input* grain velocity in held cells, and the pore fluid crept at 1e-6 m/s.)"""
     P = make_params(theta_deg=8.0, delta_deg=35.0, closure="C", h_dry=1e-10)
-    _still(*_mound(P, True), 1e-12)
+    d, hm, hf = _mound(P, True)
+    _still(d, hm, hf, 1e-12)
+    assert np.all(d["v_x"].values == 0.0) and np.all(d["v_y"].values == 0.0)
+    assert np.max(np.abs(d["p_e_base"].values)) <= 1e-9
 
 
 # ------------------------------------------------------------ Thacker (phi = 0 limit)

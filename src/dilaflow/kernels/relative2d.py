@@ -23,7 +23,7 @@ from .sources_coupling import reduced_mass, relative_solve
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_NF,
                                Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
-                               Q_CB, Q_CC, Q_CPI, Q_CPB, pos)
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos)
 
 
 class LineScratch:
@@ -183,13 +183,47 @@ def copy_rows(Q, dst, src, nrows):
                 Q[dst + r, j, i] = Q[src + r, j, i]
 
 
+@njit(cache=True, parallel=True)
+def held_q(Q, dt, ng, GM, P):
+    """Input q of stage A (rows Q_QH) for the lagged cross force of the first line family:
+    the drag-relaxed q (Q_Q), but in a stuck cell, whose grains are held at v = 0, the
+    relaxed q of its pore fluid alone, (1 - phi) u rho_f n_f / (rho_f n_f + dt beta h) (0
+    with the rigid drag); first ghosts of every line through its ghost map."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    rf = P.rho_f
+    for j in prange(NY):
+        for i in range(NX):
+            for a in range(2):
+                Q[Q_QH + a, j, i] = Q[Q_Q + a, j, i]
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if Q[Q_STK, j, i] <= 0.0:
+                continue
+            mu = rf * Q[Q_NF, j, i] if Q[Q_ACT, j, i] > 0.0 else 0.0
+            f = 0.0
+            if P.rigid_drag == 0 and mu > 0.0:
+                f = mu / (mu + dt * Q[Q_BETA, j, i] * Q[Q_H, j, i])
+            for a in range(2):
+                Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+                if src >= 0:
+                    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
+
+
 def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first):
     """Lines of direction `first` (cross force from the input q of the other direction),
     then of the other one (cross force from the updated q of `first`)."""
     second = 1 - first
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
-    cross_terms(Q, b2, second, d[second], ng, Q_Q, P)
+    cross_terms(Q, b2, second, d[second], ng, Q_QH, P)
     lines(U, Q, b2, first, d[first], dt, ng, P, *args)
     new_q(Q, first, ng, ls.gmap)
     cross_terms(Q, b2, first, d[first], ng, Q_QN, P)
@@ -224,6 +258,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls):
     where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells)."""
     if coupled_cells(U, Q, ng, P) == 0:
         return
+    held_q(Q, dt, ng, ls.gmap, P)
     copy_rows(Q, Q_V0, Q_V, 2)
     copy_rows(Q, Q_U0, Q_U, 2)
     _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0)

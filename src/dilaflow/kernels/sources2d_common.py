@@ -14,7 +14,8 @@ Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_ALPHA = 14, 15, 16, 17, 18, 19
 Q_N1, Q_HF1, Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30, 32, 34
 Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 36, 37, 38, 39, 40, 41   # stick flag, Psi coeffs
 Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 42, 44, 46, 47    # input v, u, Phi-parts (stick iteration)
-NQ = 48
+Q_QH = 48                                      # input q of stage A, grains held where stuck
+NQ = 50
 EPS_PHASE = 1e-14      # as sources_common.EPS_PHASE
 
 
