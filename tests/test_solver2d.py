@@ -246,3 +246,35 @@ def test_random_states_stay_admissible(seed, closure, model):
     wet = h > 1e-6
     phi = U[0][wet] / h[wet]
     assert np.all((phi > 0.0) & (phi < 1.0))
+
+
+# ------------------------------------------------------------ benchmark setups (bench/)
+def _bench_fields(n, full, wet):
+    """bench/problem.py + bench/ours_run.py on n x n: a 1 m column of radius 20 m in a
+    100 m closed square, dry (or 0.1 m wet) around; full: phi = 0.58 under 5 cm of fluid."""
+    x = centres(n, 100.0)
+    X, Y = np.meshgrid(x, x)
+    h = np.where((X - 50.0) ** 2 + (Y - 50.0) ** 2 <= 400.0, 1.0, 0.1 if wet else 0.0)
+    if full:
+        f = fields2d((n, n), phi=0.58, h_m=h, h_f=np.where(h > 0, 0.05, 0.0))
+    else:
+        f = fields2d((n, n), phi=0.0, h_m=h)
+    return x, f
+
+
+@pytest.mark.parametrize("full, wet", [(True, False), (False, True)])
+def test_bench_setups_run_and_conserve(full, wet):
+    """The two benchmark runs that failed at 256^2 (full model over a dry bed: 'positivity
+    lost after halving 8 times'; phi = 0 wet variant: a broadcast ValueError), on 32^2 for
+    25 steps at order 2: they run, h >= 0, solid and fluid volumes kept to 1e-12 rel."""
+    P = (make_params(theta_deg=0.0, delta_deg=25.0, pressure_model="II", closure="C") if full
+         else make_params(theta_deg=0.0, pressure_model="II", closure="C"))
+    x, f = _bench_fields(32, full, wet)
+    U, t = solver2d.run_steps(P, x, x, np.zeros((32, 32)), f, bc=("wall",) * 4, nsteps=25,
+                              order=2)
+    assert t > 0.5 and np.all(U[:3] >= 0.0)
+    m0 = f["phi"] * f["h_m"]
+    for got, want in ((U[0].sum(), m0.sum()), (U[1].sum() + U[2].sum(),
+                                               (f["h_m"] - m0 + f["h_f"]).sum())):
+        assert abs(got - want) <= 1e-12 * want
+    assert np.max(np.abs(U[3:])) > 1e-2                      # it did move
