@@ -25,6 +25,27 @@ MAX_HALVINGS = 8
 MAX_RELEASES = 16
 
 
+def step_with_release(st, U, dt, diag, rest, tol, release):
+    """The retry logic of a split step, shared by the 1D and 2D steppers: ``st._split``
+    is redone from the saved state when ``release(used, rest, NG)`` unflags released rest
+    cells (at most MAX_RELEASES times), and dt is halved when positivity is lost."""
+    np.copyto(st.Ub, U)
+    np.copyto(st.rest0, rest)
+    for _ in range(MAX_HALVINGS):
+        np.copyto(st.used, st.rest0)
+        for k in range(MAX_RELEASES):
+            np.copyto(rest, st.used)
+            if not st._split(U, dt, diag, rest, tol):
+                break
+            if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
+                return dt
+            np.copyto(U, st.Ub)
+        np.copyto(U, st.Ub)
+        dt *= 0.5
+    raise FloatingPointError("positivity lost even after halving the time step "
+                             f"{MAX_HALVINGS} times")
+
+
 class HyperbolicityWarning(UserWarning):
     """The fluid-over-mixture two-layer system has complex eigenvalues somewhere."""
 
@@ -89,21 +110,7 @@ class _Stepper:
         and the step redone from the same state (docs/numerics.md §5: the blocked
         interface must not apply a force without the mass flux that pays its work).
         Returns the dt actually used."""
-        np.copyto(self.Ub, U)
-        np.copyto(self.rest0, rest)
-        for _ in range(MAX_HALVINGS):
-            np.copyto(self.used, self.rest0)
-            for k in range(MAX_RELEASES):
-                np.copyto(rest, self.used)
-                if not self._split(U, dt, diag, rest, tol):
-                    break
-                if dg.release(self.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
-                    return dt
-                np.copyto(U, self.Ub)
-            np.copyto(U, self.Ub)
-            dt *= 0.5
-        raise FloatingPointError("positivity lost even after halving the time step "
-                                 f"{MAX_HALVINGS} times")
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release)
 
 
 def _initial_diag(stepper, U):

@@ -26,7 +26,7 @@ from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
-from .solver1d import HyperbolicityWarning, MAX_HALVINGS, MAX_RELEASES, NDIAG
+from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid
 from .solver2d_io import NG, build_dataset, initial_state, new_record, record_output
 
@@ -129,24 +129,10 @@ class Stepper2D:
         return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (solver1d._Stepper.step): a cell flagged at rest that the source
+        """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
         (from the same state) if positivity was lost. Returns the dt used."""
-        np.copyto(self.Ub, U)
-        np.copyto(self.rest0, rest)
-        for _ in range(MAX_HALVINGS):
-            np.copyto(self.used, self.rest0)
-            for k in range(MAX_RELEASES):
-                np.copyto(rest, self.used)
-                if not self._split(U, dt, diag, rest, tol):
-                    break
-                if dg.release2d(self.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
-                    return dt
-                np.copyto(U, self.Ub)
-            np.copyto(U, self.Ub)
-            dt *= 0.5
-        raise FloatingPointError("positivity lost even after halving the time step "
-                                 f"{MAX_HALVINGS} times")
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
 
     def next_dt(self, U, cfl):
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed)."""
