@@ -67,15 +67,21 @@ class Grid:
             fill_scalar(rest, NG, self.bcL, self.bcR)
 
 
-def initial_state(grid, fields):
-    """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
-    f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), (grid.nx,))
-         for k in ("phi", "h_m", "h_f", "v", "u", "u_f")}
+def checked_fields(fields, names, shape) -> dict:
+    """The named fields as float arrays of ``shape``; ValueError unless h_m, h_f >= 0 and
+    phi in [0, 1] where h_m > 0 (shared by the 1D and 2D solvers)."""
+    f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), shape) for k in names}
     if np.any(f["h_m"] < 0) or np.any(f["h_f"] < 0):
         raise ValueError("fields: h_m and h_f must be >= 0")
     wet = f["h_m"] > 0
     if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
         raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
+    return f
+
+
+def initial_state(grid, fields):
+    """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
+    f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
     U = np.zeros((6, grid.N))

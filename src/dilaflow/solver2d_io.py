@@ -7,7 +7,7 @@ import xarray as xr
 
 from .kernels import diagnostics2d as dg
 from .output import annotate
-from .solver1d_io import NG
+from .solver1d_io import NG, checked_fields
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
@@ -24,13 +24,7 @@ def initial_state(grid, fields):
     missing = [k for k in INPUT_NAMES if k not in fields]
     if missing:
         raise ValueError(f"fields: missing {missing}")
-    f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), (grid.ny, grid.nx))
-         for k in INPUT_NAMES}
-    if np.any(f["h_m"] < 0) or np.any(f["h_f"] < 0):
-        raise ValueError("fields: h_m and h_f must be >= 0")
-    wet = f["h_m"] > 0
-    if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
-        raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
+    f = checked_fields(fields, INPUT_NAMES, (grid.ny, grid.nx))
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
     hf = f["h_f"]
