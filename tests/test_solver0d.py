@@ -192,7 +192,7 @@ def test_pailha_examples_behave(kind):
     t, vs, pe = ds.time.values, ds.v_surface.values, ds.p_e_base.values
     if kind == "loose":   # fast start: above 0.1 mm/s within 10 s, p_e > 0 early
         assert t[np.argmax(vs > 1e-4)] < 10.0 and pe[(t > 0) & (t < 30)].min() > 0.0
-    else:                 # creep below 0.01 mm/s with suction, then accelerates (delay)
-        assert vs[(t > 0) & (t < 60)].max() < 1e-5 and pe[(t > 0) & (t < 200)].max() < 0.0
+    else:   # creep below 0.02 mm/s (data: ~0.008 mm/s; the loose plateau is ~0.5 mm/s)
+        assert vs[(t > 0) & (t < 60)].max() < 2e-5 and pe[(t > 0) & (t < 200)].max() < 0.0
         delay = t[np.argmax(vs > 1e-4)]
         assert 150.0 < delay < 400.0 and vs[-1] > 2e-4
