@@ -122,12 +122,13 @@ def load() -> str:
 
 
 # --------------------------------------------------------------- sections
-def section_ab(sizes, skip_claw, have_ours) -> dict:
+def section_ab(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_hlle_2D")
+               ) -> dict:
     results = {}
     for n in sizes:
         for variant, solver in (("dry", "sw_aug_2D"), ("wet", "shallow_hlle_2D")):
             a = ours(n, "swe", variant) if have_ours else None
-            b = None if skip_claw else claw(n, solver, variant)
+            b = None if skip_claw or solver not in claw_solvers else claw(n, solver, variant)
             print(show(f"(a) ours phi=0 limit, {variant}, {n}^2", a))
             if b is not None:
                 print(show(f"(b) clawpack {solver}, {variant}, {n}^2", b))
@@ -172,6 +173,10 @@ def main(argv=None) -> int:
                     "default 256,512 (add 1024 when the machine is free)")
     ap.add_argument("--skip-claw", action="store_true", help="do not run clawpack")
     ap.add_argument("--skip-ours", action="store_true", help="do not run dilaflow")
+    ap.add_argument("--only", default="abcdef", help="sections to run, e.g. 'ab' or 'c' "
+                    "(default abcdef; d-f always at 256^2)")
+    ap.add_argument("--claw-solvers", default="sw_aug_2D,shallow_hlle_2D",
+                    help="clawpack solvers to run in (b) (e.g. shallow_hlle_2D alone)")
     args = ap.parse_args(argv)
     sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
     have_ours = ours_available() and not args.skip_ours
@@ -179,9 +184,12 @@ def main(argv=None) -> int:
         ensure_claw_env()
     status = "skipped" if args.skip_ours else "present" if have_ours else "not available"
     print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solver2d {status}", flush=True)
-    ab = section_ab(sizes, args.skip_claw, have_ours)
-    section_c(sizes, ab, have_ours)
-    section_def(have_ours)
+    ab = section_ab(sizes, args.skip_claw, have_ours, args.claw_solvers.split(",")) \
+        if set("ab") & set(args.only) else {}
+    if "c" in args.only:
+        section_c(sizes, ab, have_ours)
+    if set("def") & set(args.only):
+        section_def(have_ours)
     print(f"# done; {load()}")
     return 0
 
