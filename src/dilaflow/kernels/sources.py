@@ -203,6 +203,25 @@ def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
 
 
 @njit(cache=True)
+def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
+    """Pore and upper-fluid momenta (n u, h_f u_f) after the pore flux: nu0 = n u minus the
+    flux difference of G u; exchange rho_f (d_x G) u_I upwind on the sign of d_x G; u_f := u
+    in a vanishing upper layer (momentum kept); one fluid velocity in the simplified model.
+    Shared by the 1D and 2D source steps."""
+    uI = uf if dG > 0.0 else u
+    nu = nu0 + dG * uI
+    hfuf = hf * uf - dG * uI
+    if hf2 <= P.h_dry:                                         # vanishing upper layer
+        up_ = nu / n                                           # u_f := u, momentum kept
+        nu += hfuf - hf2 * up_
+        hfuf = hf2 * up_
+    if P.simplified == 1:                                      # one fluid velocity
+        uc = (nu + hfuf) / (n + hf2)
+        nu, hfuf = n * uc, hf2 * uc
+    return nu, hfuf
+
+
+@njit(cache=True)
 def _write_back(U, S, dx, dt, ng, P):
     """New state of the interior: pore flux with its momentum G u (upwind) and the exchange
     rho_f (d_x G) u_I (upwind on the sign of d_x G), dry cells, u_f of a vanishing upper
@@ -225,17 +244,9 @@ def _write_back(U, S, dx, dt, ng, P):
         uup_p = u if Gp > 0.0 else S[S_U, i + 1]
         uup_m = S[S_U, i - 1] if Gm > 0.0 else u
         dG = dt / dx * (Gp - Gm)                               # (d_x G) dt
-        uI = uf if dG > 0.0 else u
         hf2 = max(hf - dG, 0.0)
-        nu = n * u - dt / dx * (Gp * uup_p - Gm * uup_m) + dG * uI
-        hfuf = hf * uf - dG * uI
-        if hf2 <= P.h_dry:                                     # vanishing upper layer
-            up_ = nu / n                                       # u_f := u, momentum kept
-            nu += hfuf - hf2 * up_
-            hfuf = hf2 * up_
-        if P.simplified == 1:                                  # one fluid velocity
-            uc = (nu + hfuf) / (n + hf2)
-            nu, hfuf = n * uc, hf2 * uc
+        nu, hfuf = fluid_momenta(n, u, uf, hf, hf2, n * u - dt / dx * (Gp * uup_p - Gm * uup_m),
+                                 dG, P)
         U[2, i] = hf2
         U[3, i] = m * v
         U[4, i] = nu

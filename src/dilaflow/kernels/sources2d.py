@@ -25,7 +25,7 @@ from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_coupling import stress_coeffs
 from .sources_dilatancy import dilatancy_update_f0
-from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
+from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
                                Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, cell_primitives,
                                pos)
@@ -47,10 +47,7 @@ def prepare(U, Q, dt, P):
 @njit(cache=True)
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
-    A = (Q[Q_Q, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
-         + Q[Q_Q + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
-    divq = ((Q[Q_Q, j, i + 1] - Q[Q_Q, j, i - 1]) / (2.0 * dx)
-            + (Q[Q_Q + 1, j + 1, i] - Q[Q_Q + 1, j - 1, i]) / (2.0 * dy))
+    A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
     dG = ((Q[Q_G, j, i + 1] - Q[Q_G, j, i - 1]) / (2.0 * dx)
           + (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy))
     return A, divq, dG

@@ -94,3 +94,13 @@ def pos(axis, line, p):
 
 def new_scratch(NY, NX):
     return np.zeros((NQ, NY, NX))
+
+
+@njit(cache=True)
+def centred_A_divq(Q, row, b2, dx, dy, j, i):
+    """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
+    A = (Q[row, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
+         + Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
+    divq = ((Q[row, j, i + 1] - Q[row, j, i - 1]) / (2.0 * dx)
+            + (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy))
+    return A, divq

@@ -6,6 +6,7 @@ Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2
 import numpy as np
 from numba import njit, prange
 
+from .sources import fluid_momenta
 from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos
 
 
@@ -182,17 +183,8 @@ def write_back(U, Q, dx, dy, dt, ng, P):
             for a in range(2):
                 o = 3 + 3 * a
                 u, uf = Q[Q_U + a, j, i], Q[Q_UF + a, j, i]
-                uI = uf if dG > 0.0 else u
                 fx, fy = _pore_momentum(Q, j, i, a, lx, ly)
-                nu = n * u - fx - fy + dG * uI
-                hfuf = hf * uf - dG * uI
-                if hf2 <= P.h_dry:                             # vanishing upper layer
-                    up_ = nu / n                               # u_f := u, momentum kept
-                    nu += hfuf - hf2 * up_
-                    hfuf = hf2 * up_
-                if P.simplified == 1:                          # one fluid velocity
-                    uc = (nu + hfuf) / (n + hf2)
-                    nu, hfuf = n * uc, hf2 * uc
+                nu, hfuf = fluid_momenta(n, u, uf, hf, hf2, n * u - fx - fy, dG, P)
                 U[o, j, i] = U[0, j, i] * Q[Q_V + a, j, i]
                 U[o + 1, j, i] = nu
                 U[o + 2, j, i] = hfuf

@@ -19,7 +19,7 @@ from numba import njit, prange
 
 from ..physics import closure_state, coulomb_threshold
 from .relative2d import copy_rows, new_q, relative_stage
-from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
+from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
                                Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos)
 from .sources_stick import MAX_PASSES
 
@@ -72,11 +72,7 @@ def map_phi_parts(Q, ng, GM):
 @njit(cache=True)
 def _end_terms(Q, b2, dx, dy, j, i):
     """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as sources2d._grad_terms."""
-    A = (Q[Q_QN, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
-         + Q[Q_QN + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
-    divq = ((Q[Q_QN, j, i + 1] - Q[Q_QN, j, i - 1]) / (2.0 * dx)
-            + (Q[Q_QN + 1, j + 1, i] - Q[Q_QN + 1, j - 1, i]) / (2.0 * dy))
-    return A, divq
+    return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
 
 
 @njit(cache=True, parallel=True)
