@@ -15,7 +15,7 @@ import numpy as np
 
 from .kernels import diagnostics1d as dg
 from .kernels import step1d
-from .kernels.muscl1d import LIM_MC, LIM_MINMOD, new_work
+from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from .kernels.transport1d import euler_stage
 from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset, fingerprint,
                           initial_state, load_checkpoint, new_record, save_checkpoint)
@@ -122,9 +122,10 @@ def _initial_diag(stepper, U):
 
 
 def _initial_rest(U, h_dry):
-    """Grains at rest at t = 0 where v == 0 (the source step updates it every step)."""
-    m = U[0] + U[1]
-    return ((U[3] == 0.0) & (m > h_dry)).astype(np.int8)
+    """Grains at rest at t = 0 where v == 0 and the cell has grains (the source step
+    updates it every step; cells without grains are never at rest)."""
+    h = U[0] + U[1]
+    return ((U[3] == 0.0) & (h > h_dry) & (U[0] > EPS_PHASE * h)).astype(np.int8)
 
 
 class _Run:

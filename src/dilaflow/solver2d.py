@@ -21,7 +21,7 @@ import numpy as np
 from .kernels import diagnostics2d as dg
 from .kernels.bc1d import BC_CODES
 from .kernels.bc2d import fill_scalar2d, fill_state2d
-from .kernels.muscl1d import LIM_MC, LIM_MINMOD
+from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
@@ -200,8 +200,9 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter):
     st = Stepper2D(P, grid, order, limiter)
     U = initial_state(grid, fields)
     grid.fill(U)
-    m = U[0] + U[1]
-    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (m > P.h_dry)).astype(np.int8)
+    h = U[0] + U[1]
+    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (h > P.h_dry)
+            & (U[0] > EPS_PHASE * h)).astype(np.int8)
     diag = np.zeros((NDIAG, grid.NY, grid.NX))
     st.sources(U.copy(), 0.0, diag, rest.copy())     # diag of the initial state (as 1D)
     return grid, st, U, rest, diag

@@ -146,9 +146,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     rs, rf = P.rho_s, P.rho_f
     m, h, nf = U[0, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
     rest[j, i] = 0
-    if h <= P.h_dry or m <= EPS_PHASE * h:
-        if Q[Q_V, j, i] == 0.0 and Q[Q_V + 1, j, i] == 0.0:
-            rest[j, i] = 1
+    if h <= P.h_dry or m <= EPS_PHASE * h:          # no grains: never "at rest"
         return
     if P.rigid_drag == 1:
         c = 1.0

@@ -238,10 +238,8 @@ def coulomb_stage(U, S, dt, ng, P, rest):
     for i in range(ng, N - ng):
         m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
         rest[i] = 0
-        if h <= P.h_dry or m <= EPS_PHASE * h:
-            if S[S_V, i] == 0.0:
-                rest[i] = 1
-            continue
+        if h <= P.h_dry or m <= EPS_PHASE * h:      # no grains: never "at rest" (dry
+            continue                                 # faces are blocked anyway)
         if P.rigid_drag == 1:
             c = 1.0
         else:
