@@ -6,7 +6,10 @@ when the stick/slip decision moved before the coupling (kernels/sources2d_stick,
 change of 2840abb) and again when the lagged cross force of stage A took the held q of
 stuck cells (relative2d.held_q): the stuck set changes where masses stop (end states
 differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_dry came
-out bit-identical.
+out bit-identical. All four were regenerated when transport1d.side_speeds started counting a
+layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
+there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
+granular dam break).
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

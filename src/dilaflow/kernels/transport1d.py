@@ -38,9 +38,11 @@ def hll_coefficients(sL, sR):
 @njit(cache=True, inline="always")
 def side_speeds(hm, hf, v, uf, g, h_dry):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
-    celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4)."""
+    celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
+    its face thickness is > 0: the flux carries h u there even below h_dry (a face of a wet
+    cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u."""
     c = math.sqrt(g * max(hm + hf, 0.0))
-    wm, wf = hm > h_dry, hf > h_dry
+    wm, wf = hm > 0.0, hf > 0.0
     if wm and wf:
         return min(v, uf) - c, max(v, uf) + c
     if wm:
