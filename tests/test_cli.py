@@ -78,14 +78,14 @@ def test_run_to_a_missing_directory_fails_before_solving(tmp_path, capsys, monke
     assert not out.parent.exists()
 
 
-def test_restart_needs_an_existing_checkpoint_of_a_1d_run(tmp_path, capsys, monkeypatch):
+def test_restart_needs_an_existing_checkpoint_of_a_1d_or_2d_run(tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(api, "solve", lambda *a: pytest.fail("solver must not start"))
     out = str(tmp_path / "o.nc")
     assert main(["run", str(write_case(tmp_path, valid(0))), "-o", out, "--restart", "c"]) == 2
     assert main(["run", str(write_case(tmp_path, valid(1), "d.toml")), "-o", out,
                  "--restart", str(tmp_path / "none.npz")]) == 2
     err = capsys.readouterr().err.splitlines()
-    assert err == ["error: --restart c: checkpoints exist for 1D runs only",
+    assert err == ["error: --restart c: checkpoints exist for 1D and 2D runs only",
                    f"error: --restart {tmp_path / 'none.npz'}: no such checkpoint file"]
 
 

@@ -38,7 +38,10 @@ def run(case: Case, progress: bool | Callable[[float], None] = False, *,
     """Solve ``case`` and return its dataset, annotated, with the resolved case attached.
 
     ``progress``: False (silent), True (a rich progress bar on a terminal, after one
-    second), or a callable ``progress(t)``.
+    second), or a callable ``progress(t)``. ``checkpoint``, ``restart`` (1D and 2D runs):
+    save the run's state every ``checkpoint.interval`` simulated seconds; continue from a
+    saved state (bit-identical to the uninterrupted run; a ValueError if the checkpoint
+    was written with other settings).
     """
     bar = progress_reporter(progress, case)
     with bar:
@@ -71,7 +74,7 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
         solver = importlib.import_module("dilaflow.solver2d")
         ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), bc=case.bc,
                           t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                          progress=progress)
+                          progress=progress, checkpoint=checkpoint, restart=restart)
         return georeference(ds, case)
     raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
                             "not available in this version (use 0, 1 or 2)")

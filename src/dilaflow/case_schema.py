@@ -280,7 +280,7 @@ BED = {
 
 OUTPUT = {
     "path": Key(STRING, OPTIONAL),
-    "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=("case.dimension", (1,))),
+    "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=("case.dimension", (1, 2))),
 }
 
 # ------------------------------------------------------------------------------ 2D

@@ -26,7 +26,7 @@ def add_run(sub) -> None:
     p.add_argument("-o", "--output", help="output NetCDF file (default: [output] path of "
                    "the case, else <case.name>.nc in the current directory)")
     add_set_option(p)
-    p.add_argument("--restart", metavar="CHECKPOINT", help="continue a 1D run from a "
+    p.add_argument("--restart", metavar="CHECKPOINT", help="continue a 1D or 2D run from a "
                    "checkpoint file")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar, no summary")
     p.set_defaults(handler=cmd_run)
@@ -60,8 +60,8 @@ def cmd_run(args) -> int:
 def check_restart(restart, dimension: int) -> None:
     if restart is None:
         return
-    if dimension != 1:
-        raise DilaflowError(f"--restart {restart}: checkpoints exist for 1D runs only")
+    if dimension not in (1, 2):
+        raise DilaflowError(f"--restart {restart}: checkpoints exist for 1D and 2D runs only")
     if not Path(restart).is_file():
         raise DilaflowError(f"--restart {restart}: no such checkpoint file")
 

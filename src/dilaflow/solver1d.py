@@ -17,8 +17,9 @@ from .kernels import diagnostics1d as dg
 from .kernels import step1d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from .kernels.transport1d import euler_stage
-from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset, fingerprint,
-                          initial_state, load_checkpoint, new_record, save_checkpoint)
+from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
+                          checkpoint_if_due, fingerprint, initial_state, load_checkpoint,
+                          new_record)
 
 NDIAG = 6
 MAX_HALVINGS = 8
@@ -233,14 +234,7 @@ class _Run:
                       "damping is added", HyperbolicityWarning, stacklevel=5)
 
     def maybe_checkpoint(self):
-        if self.ckpt is None:
-            return
-        path, interval, fp = self.ckpt
-        rec = self.rec
-        if float(rec["t"]) >= float(rec["next_ckpt"]):
-            while float(rec["next_ckpt"]) <= float(rec["t"]):
-                rec["next_ckpt"] = np.float64(float(rec["next_ckpt"]) + interval)
-            save_checkpoint(path, rec, fp)
+        checkpoint_if_due(self.ckpt, self.rec)
 
     def run(self):
         rec = self.rec

@@ -1,16 +1,20 @@
 """Grid set-up, run record, checkpoints and the output dataset of the 1D solver.
 
 Everything that must survive a restart lives in one dict of numpy arrays (``RunRecord``), so
-a checkpoint is ``np.savez`` of that dict and a restart continues bit-identically.
+a checkpoint is ``np.savez`` of that dict and a restart continues bit-identically. The
+checkpoint helpers (fingerprint of the settings, save, load) serve the 2D solver too.
 """
 from __future__ import annotations
 
 import math
+import zipfile
+from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
 from .kernels.bc1d import BC_CODES, fill_scalar, fill_state
+from .errors import DilaflowError
 from .output import annotate, atomic_write
 
 NG = 2
@@ -20,6 +24,7 @@ SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume", "energy
 MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
+FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 
 
 class Grid:
@@ -103,34 +108,80 @@ def new_record(U, rest, diag, ntimes, nx, next_ckpt):
             "hyp": np.array([0.0, np.nan, np.nan, 0.0])}   # steps, first t, first x, worst
 
 
+class CheckpointError(DilaflowError, ValueError):
+    """A restart file that cannot be used: unreadable, or written with other settings."""
+
+
 def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting):
     """Settings a restart must share with the run that wrote the checkpoint."""
-    nums = [grid.nx, grid.dx, grid.x[0], t_end, cfl, order, grid.bcL, grid.bcR]
-    nums += [float(v) for v in P] + list(np.asarray(times, float))
-    return np.array(nums, dtype=float), f"{limiter}|{splitting}"
+    return settings_fingerprint(P, grid=[grid.nx], extent=[grid.x[0], grid.dx], bc=grid.bc,
+                                bed=grid.b[NG:-NG], t_end=t_end, times=times, cfl=cfl,
+                                order=order, limiter=limiter, splitting=splitting)
+
+
+def settings_fingerprint(P, **settings) -> dict:
+    """Name -> array of each setting and of each parameter (``params.NAME``); shared by the
+    1D and 2D solvers."""
+    fp = {name: np.asarray(value) for name, value in settings.items()}
+    fp.update({f"params.{name}": np.asarray(float(v)) for name, v in zip(P._fields, P)})
+    return fp
 
 
 def save_checkpoint(path, rec, fp):
     """np.savez to a temporary file next to ``path``, then os.replace (atomic)."""
     def write(tmp):
         with open(tmp, "wb") as fh:
-            np.savez(fh, fp_num=fp[0], fp_str=np.array(fp[1]), **rec)
+            np.savez(fh, **{FP_PREFIX + k: v for k, v in fp.items()}, **rec)
     atomic_write(path, write, "checkpoint")
 
 
+def checkpoint_if_due(ckpt, rec):
+    """``ckpt = (path, interval, fp)`` or None: save ``rec`` once t reaches
+    ``rec["next_ckpt"]``, which then moves past t by whole intervals."""
+    if ckpt is None or float(rec["t"]) < float(rec["next_ckpt"]):
+        return
+    path, interval, fp = ckpt
+    while float(rec["next_ckpt"]) <= float(rec["t"]):
+        rec["next_ckpt"] = np.float64(float(rec["next_ckpt"]) + interval)
+    save_checkpoint(path, rec, fp)
+
+
 def load_checkpoint(path, fp):
-    """The run record stored in ``path``; ValueError if it was written with other settings."""
-    with np.load(path) as z:
-        if (z["fp_num"].shape != fp[0].shape or not np.array_equal(z["fp_num"], fp[0])
-                or str(z["fp_str"]) != fp[1]):
-            raise ValueError(f"restart={path}: checkpoint written with different settings "
-                             "(grid, times, cfl, order, bc, limiter, splitting or params)")
-        rec = {k: z[k].copy() for k in z.files if not k.startswith("fp_")}
-    for k in ("t", "next_ckpt", "tol", "h_thr", "dissipated"):
-        rec[k] = np.float64(rec[k])
-    for k in ("nstep", "out_idx"):
-        rec[k] = np.int64(rec[k])
-    return rec
+    """The run record stored in ``path`` (scalars as numpy scalars); CheckpointError (a
+    ValueError) if it cannot be read or was written with other settings (named)."""
+    if not Path(path).is_file():
+        raise CheckpointError(f"{path}: no such checkpoint file")
+    try:
+        if not zipfile.is_zipfile(path):
+            raise ValueError("not an .npz archive")
+        with np.load(path) as z:
+            stored = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
+        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
+        raise CheckpointError(f"{path}: not a readable checkpoint file ({reason})") from None
+    differ = [_difference(k, stored.get(FP_PREFIX + k), v) for k, v in fp.items()
+              if not _same(stored.get(FP_PREFIX + k), v)]
+    if differ:
+        shown = differ[:4] + ([f"... ({len(differ)} settings)"] if len(differ) > 4 else [])
+        raise CheckpointError(f"{path}: checkpoint written with different settings: "
+                              + "; ".join(shown))
+    return {k: v[()] if v.ndim == 0 else v for k, v in stored.items()
+            if not k.startswith(FP_PREFIX)}
+
+
+def _same(old, new) -> bool:
+    if old is None or old.shape != new.shape or (old.dtype.kind in "US") != (
+            new.dtype.kind in "US"):
+        return False
+    return bool(np.array_equal(old, new, equal_nan=new.dtype.kind == "f"))
+
+
+def _difference(name, old, new) -> str:
+    """``name``, with both values where they are scalars (``cfl (0.25 in the checkpoint,
+    0.2 now)``)."""
+    if old is None or old.ndim or new.ndim:
+        return name
+    return f"{name} ({old[()]} in the checkpoint, {new[()]} now)"
 
 
 def build_dataset(rec, grid, times, attrs):

@@ -1,7 +1,7 @@
 """2D finite-volume solver on a uniform grid over b(x, y) (docs/numerics2d.md).
 
-    solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None)
-        -> xarray.Dataset on (time, y, x)
+    solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None,
+          checkpoint=None, restart=None) -> xarray.Dataset on (time, y, x)
 
 fields: dict of (ny, nx) arrays phi, h_m, h_f, v_x, v_y, u_x, u_y, u_f_x, u_f_y; bc: dict
 (left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic". Each step:
@@ -9,6 +9,7 @@ unsplit transport (kernels/transport2d, SSP-RK2 + MUSCL, the 1D interface flux p
 direction), then the implicit source step (kernels/sources2d), dt halved from the same
 state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
 bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
+checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
 """
 from __future__ import annotations
 
@@ -27,8 +28,9 @@ from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
-from .solver1d_io import Grid
-from .solver2d_io import NG, build_dataset, initial_state, new_record, record_output
+from .solver1d_io import Grid, checkpoint_if_due, load_checkpoint
+from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
+                          record_output)
 
 SIDES = ("left", "right", "bottom", "top")
 
@@ -143,11 +145,12 @@ class Stepper2D:
 
 
 class _Run:
-    """The time loop (solver1d._Run without checkpoints)."""
+    """The time loop (solver1d._Run); ckpt = (path, interval, fingerprint) or None."""
 
-    def __init__(self, P, grid, st, rec, times, t_end, cfl, progress):
+    def __init__(self, P, grid, st, rec, times, t_end, cfl, progress, ckpt=None):
         self.P, self.g, self.st, self.rec = P, grid, st, rec
         self.times, self.t_end, self.cfl, self.progress = times, float(t_end), cfl, progress
+        self.ckpt = ckpt
         self.prim = np.zeros((9, grid.ny, grid.nx))
 
     def advance(self, target):
@@ -166,6 +169,7 @@ class _Run:
             dg.update_maxima2d(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
                                rec["maxima"])
             self.check_hyperbolicity()
+            checkpoint_if_due(self.ckpt, rec)
             if self.progress is not None and rec["nstep"] % 50 == 0:
                 self.progress(rec["t"])
 
@@ -209,14 +213,20 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter):
 
 
 def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None,
-          limiter="minmod"):
+          limiter="minmod", checkpoint=None, restart=None):
     """Run the 2D model (module doc, docs/numerics2d.md)."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter)
     times = np.asarray(times, float)
-    rec = new_record(U, rest, diag, times.size, grid, P)
-    run = _Run(P, grid, st, rec, times, t_end, cfl, progress)
-    dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"])
-    run.run()
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter)
+    ck = None
+    if checkpoint is not None and float(checkpoint[1]) > 0.0:
+        ck = (checkpoint[0], float(checkpoint[1]), fp)
+    if restart is not None:
+        rec = load_checkpoint(restart, fp)
+    else:
+        rec = new_record(U, rest, diag, times.size, grid, P, ck[1] if ck else np.inf)
+        dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"])
+    _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     hyp = rec["hyp"]
     attrs = {"solver": "dilaflow.solver2d", "order": int(order), "cfl": float(cfl),
              "limiter": limiter, "splitting": "lie", "n_steps": int(rec["nstep"]),

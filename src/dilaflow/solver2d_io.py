@@ -1,5 +1,5 @@
-"""Initial state, run record and the output dataset of the 2D solver (names of
-docs/architecture.md on (time, y, x); metadata from output.py)."""
+"""Initial state, run record, checkpoint fingerprint and the output dataset of the 2D
+solver (names of docs/architecture.md on (time, y, x); metadata from output.py)."""
 from __future__ import annotations
 
 import numpy as np
@@ -7,7 +7,7 @@ import xarray as xr
 
 from .kernels import diagnostics2d as dg
 from .output import annotate
-from .solver1d_io import NG, checked_fields
+from .solver1d_io import NG, checked_fields, settings_fingerprint
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
@@ -36,7 +36,8 @@ def initial_state(grid, fields):
     return U
 
 
-def new_record(U, rest, diag, ntimes, grid, P):
+def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
+    """Everything a restart needs (saved whole by solver1d_io.save_checkpoint)."""
     maxima = np.zeros((len(MAX_NAMES), grid.ny, grid.nx))
     maxima[3] = -np.inf
     maxima[4] = np.inf
@@ -44,9 +45,17 @@ def new_record(U, rest, diag, ntimes, grid, P):
     return {"U": U, "rest": rest, "diag": diag, "t": 0.0, "nstep": 0, "out_idx": 0,
             "fields": np.full((ntimes, len(FIELD_NAMES), grid.ny, grid.nx), np.nan),
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
-            "hyp": np.array([0.0, np.nan, np.nan, 0.0]),
+            "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
             "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
             "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1])))}
+
+
+def fingerprint(P, grid, t_end, times, cfl, order, limiter):
+    """Settings a restart must share with the run that wrote the checkpoint."""
+    return settings_fingerprint(P, grid=[grid.nx, grid.ny],
+                                extent=[grid.x[0], grid.dx, grid.y[0], grid.dy], bc=grid.bc,
+                                bed=grid.b[NG:-NG, NG:-NG], t_end=t_end, times=times,
+                                cfl=cfl, order=order, limiter=limiter)
 
 
 def record_output(rec, grid, P, prim):
