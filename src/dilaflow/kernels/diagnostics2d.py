@@ -48,7 +48,7 @@ def is_finite2d(U, ng):
     return -1, -1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def velocities(U, j, i, h_dry):
     """(v_x, v_y, u_x, u_y, u_f_x, u_f_y) of a cell, as diagnostics1d (dry layers: 0)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]

@@ -37,14 +37,43 @@ from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_gho
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
 
 
+@njit(cache=True, inline="always")
+def empty(U, j, i):
+    """No grains, no pore fluid, no upper fluid (exactly)."""
+    return U[0, j, i] == 0.0 and U[1, j, i] == 0.0 and U[2, j, i] == 0.0
+
+
+@njit(cache=True, inline="always")
+def empty_cross(U, j, i):
+    """The cell and its four neighbours are empty: every centred difference is 0."""
+    return (empty(U, j, i) and empty(U, j, i - 1) and empty(U, j, i + 1)
+            and empty(U, j - 1, i) and empty(U, j + 1, i))
+
+
+@njit(cache=True, inline="always")
+def empty_primitives(Q, j, i, beta0):
+    """What sources2d_common.cell_primitives writes for an empty cell (beta0 =
+    drag_beta(0)), without evaluating it."""
+    for r in (Q_H, Q_PHI, Q_NF, Q_ACT, Q_STK):
+        Q[r, j, i] = 0.0
+    for a in range(2):
+        for r in (Q_V, Q_U, Q_UF, Q_G, Q_Q):
+            Q[r + a, j, i] = 0.0
+    Q[Q_BETA, j, i] = beta0
+
+
 @njit(cache=True, parallel=True)
 def prepare(U, Q, dt, P):
+    beta0 = drag_beta(0.0, P)
     for j in prange(U.shape[1]):
         for i in range(U.shape[2]):
-            cell_primitives(U, Q, j, i, dt, P)
+            if empty(U, j, i):
+                empty_primitives(Q, j, i, beta0)
+            else:
+                cell_primitives(U, Q, j, i, dt, P)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
@@ -53,13 +82,14 @@ def _grad_terms(Q, b2, dx, dy, j, i):
     return A, divq, dG
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def cell_coeffs(Q, j, i, P):
     """Psi coefficients of sources_coupling.stress_coeffs (0 where inactive)."""
-    a, bb, c, piP, pbP = stress_coeffs(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i],
-                                       Q[Q_PHI0, j, i], P)
     if Q[Q_ACT, j, i] <= 0.0:
         a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
+    else:
+        a, bb, c, piP, pbP = stress_coeffs(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i],
+                                           Q[Q_PHI0, j, i], P)
     Q[Q_CA, j, i], Q[Q_CB, j, i], Q[Q_CC, j, i] = a, bb, c
     Q[Q_CPI, j, i], Q[Q_CPB, j, i] = piP, pbP
     Q[Q_PIP0, j, i], Q[Q_PBP0, j, i] = piP, pbP
@@ -102,7 +132,7 @@ def ghost_coeffs(Q, ng, GM, P):
                 cell_coeffs(Q, jg, ig, P)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P):
     """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
@@ -140,7 +170,7 @@ def dilatancy_stage(U, Q, dt, ng, P):
                 _dilate(U, Q, dt, j, i, P)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _coulomb_cell(U, Q, dt, j, i, P, rest):
     """Stage B of one cell (sources_coupling.coulomb_stage with vectors)."""
     rs, rf = P.rho_s, P.rho_f
@@ -194,34 +224,52 @@ def _dissipation_y(h, beta, vy, uy, ufy, V, P):
 
 
 @njit(cache=True)
-def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
-    h, phi, beta = Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i]
-    vx, vy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
-    A, divq, dG = _grad_terms(Q, b2, dx, dy, j, i)
+def _diag_values(h, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
+    """(Phi, p_e_base, p_s_base, tan_delta_eff, R, V) of one cell."""
     sp = math.hypot(vx, vy)
     Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, sp, A, divq, P)
     T = coulomb_threshold(tpsi, psb, P)
     V = h * Phi + dG
-    diag[DIAG_PHI, j, i] = Phi
-    diag[DIAG_PE_BASE, j, i] = peb
-    diag[DIAG_PS_BASE, j, i] = psb
-    diag[DIAG_TAN_DELTA_EFF, j, i] = tan_delta_eff(tpsi, P)
-    diag[DIAG_V, j, i] = V
-    R = dissipation(phi, h, vx, Q[Q_U, j, i], Q[Q_UF, j, i], V, Phi, ps, T, beta, A, divq, P)
-    R += _dissipation_y(h, beta, vy, Q[Q_U + 1, j, i], Q[Q_UF + 1, j, i], V, P)
-    diag[DIAG_R, j, i] = R - T * (sp - abs(vx))     # Coulomb power T |v|, not T |v_x|
+    R = dissipation(phi, h, vx, ux, ufx, V, Phi, ps, T, beta, A, divq, P)
+    R += _dissipation_y(h, beta, vy, uy, ufy, V, P)
+    R -= T * (sp - abs(vx))                         # Coulomb power T |v|, not T |v_x|
+    return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
+
+
+@njit(cache=True, inline="always")
+def _put_diag(diag, j, i, d):
+    diag[DIAG_PHI, j, i], diag[DIAG_PE_BASE, j, i], diag[DIAG_PS_BASE, j, i] = d[0], d[1], d[2]
+    diag[DIAG_TAN_DELTA_EFF, j, i], diag[DIAG_R, j, i], diag[DIAG_V, j, i] = d[3], d[4], d[5]
+
+
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
+    A, divq, dG = _grad_terms(Q, b2, dx, dy, j, i)
+    _put_diag(diag, j, i, _diag_values(
+        Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i], Q[Q_V, j, i], Q[Q_V + 1, j, i],
+        Q[Q_U, j, i], Q[Q_U + 1, j, i], Q[Q_UF, j, i], Q[Q_UF + 1, j, i], A, divq, dG, P))
 
 
 @njit(cache=True, parallel=True)
 def diagnostics(U, Q, b2, dx, dy, ng, P, diag):
-    """diag of the state in U (unrelaxed q; first ghosts mapped beforehand)."""
+    """diag of the state in U (unrelaxed q; first ghosts mapped beforehand). An empty cell
+    with empty neighbours gets the values of the empty state (all its centred
+    differences are 0), evaluated once."""
     NY, NX = U.shape[1], U.shape[2]
+    beta0 = drag_beta(0.0, P)
+    d0 = _diag_values(0.0, 0.0, beta0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)
     for j in prange(NY):
         for i in range(NX):
-            cell_primitives(U, Q, j, i, 0.0, P)
+            if empty(U, j, i):
+                empty_primitives(Q, j, i, beta0)
+            else:
+                cell_primitives(U, Q, j, i, 0.0, P)
     for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
-            _diag_cell(Q, b2, dx, dy, j, i, P, diag)
+            if empty_cross(U, j, i):
+                _put_diag(diag, j, i, d0)
+            else:
+                _diag_cell(Q, b2, dx, dy, j, i, P, diag)
 
 
 @njit(cache=True, parallel=True)

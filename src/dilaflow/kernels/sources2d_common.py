@@ -48,7 +48,7 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
     return v, u, uf
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
     """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
     drag-relaxed one for dt > 0 (sources._relaxed_q per component), else (1 - phi)(u - v)."""
@@ -96,7 +96,7 @@ def new_scratch(NY, NX):
     return np.zeros((NQ, NY, NX))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def centred_A_divq(Q, row, b2, dx, dy, j, i):
     """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
     A = (Q[row, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)

@@ -53,7 +53,7 @@ def map_state_ghosts(U, ng, GM):
                     U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _n_source(U, GM, jj, ii, ng):
     """n of cell (j, i), or of the cell a mapped first ghost copies."""
     NY, NX = U.shape[1], U.shape[2]
@@ -95,7 +95,7 @@ def face_fluxes(U, Q, ng, GM):
                 Q[Q_W + 1, j, i] = 0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _outflow(Q, j, i, a):
     """Volume leaving cell (j, i) through its two faces of direction a (per unit dt/d)."""
     dj, di = (0, 1) if a == 0 else (1, 0)
@@ -139,7 +139,7 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM):
             Q[Q_W + 1, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j + 1, i])
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _dry_cell(U, j, i, P):
     """Dry mixture: no grains move, their momentum is kept by the fluid (1D rule)."""
     for a in range(2):
@@ -153,7 +153,7 @@ def _dry_cell(U, j, i, P):
             U[o + 2, j, i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _pore_momentum(Q, j, i, a, lx, ly):
     """Flux difference of G u_a (upwind u_a) through the four faces of cell (j, i)."""
     u = Q[Q_U + a, j, i]

@@ -125,9 +125,27 @@ def cell_src(R, k, phi, order, P):
                        R[1, 1, k], R[1, 2, k], R[1, 3, k], phi, P)
 
 
+@njit(cache=True, inline="always")
+def empty(W, j, i):
+    """No mixture and no upper fluid at all (h_m = h_f = 0 exactly)."""
+    return W[0, j, i] == 0.0 and W[1, j, i] == 0.0
+
+
+@njit(cache=True, inline="always")
+def zero_face(F, kf):
+    """The flux of a face between two empty cells: exactly 0 (HR thicknesses 0, no
+    pressure, no share, speeds 0), written without evaluating it."""
+    for r in range(NF):
+        F[r, kf] = 0.0
+
+
 @njit(cache=True)
 def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
+    """Reconstruction along y of row j; skipped where the cell and both y-neighbours are
+    empty (those values are read by no computed face and by no cell source)."""
     for i in range(ng, NX - ng):
+        if empty(W, j, i) and empty(W, j - 1, i) and empty(W, j + 1, i):
+            continue
         recon_cell(W, bty, j, i, 1, 0, 1, R, i, order, lim, h_dry)
 
 
@@ -135,25 +153,41 @@ def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
 def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
     """Faces (j + 1/2, i) of the interior columns."""
     for i in range(ng, NX - ng):
-        face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
+        if empty(W, j, i) and empty(W, j + 1, i):
+            zero_face(F, i)
+        else:
+            face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
 
 
 @njit(cache=True)
 def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
-    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng."""
+    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng
+    (empty cells with empty x-neighbours and faces between empty cells skipped)."""
     for i in range(1, NX - 1):
+        if empty(W, j, i) and empty(W, j, i - 1) and empty(W, j, i + 1):
+            continue
         recon_cell(W, btx, j, i, 0, 1, 0, R, i, order, lim, h_dry)
     for k in range(ng, NX - ng + 1):
-        face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
+        if empty(W, j, k - 1) and empty(W, j, k):
+            zero_face(F, k)
+        else:
+            face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
 
 
 @njit(cache=True)
 def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
                 order, P):
     for i in range(ng, NX - ng):
+        e = empty(W, j, i)
+        ex = e and empty(W, j, i - 1) and empty(W, j, i + 1)     # x-reconstruction skipped
+        ey = e and empty(W, j - 1, i) and empty(W, j + 1, i)     # y-reconstruction skipped
+        if ex and ey:
+            for s in range(NV):                     # zero fluxes, zero cell sources
+                Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+            continue
         phi = W[2, j, i]
-        sx = cell_src(RX, i, phi, order, P)
-        sy = cell_src(RY, i, phi, order, P)
+        sx = (0.0, 0.0, 0.0) if ex else cell_src(RX, i, phi, order, P)
+        sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
         for s in range(NV):
             ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
             dx_ = cell_du(FX, i, FX, i + 1, s, sx)
