@@ -3,4 +3,16 @@
 1D transport: ``muscl1d`` (primitives, reconstruction), ``transport1d`` (fluxes, RK stage),
 ``bc1d`` (ghost cells), ``diagnostics1d`` (CFL bound, integrals, maxima, hyperbolicity).
 Source step: ``sources`` and its helpers (see that module).
+
+Two rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):
+
+- A per-cell helper that takes arrays costs ~5 ns per call in numba's reference counting
+  (NRT incref/decref of each array argument), inlined (``inline="always"``) or not, and a
+  non-inlined one ~25 ns; helpers of scalars cost nothing (LLVM inlines them). A cell loop
+  with three such helpers runs at ~17 ns per cell instead of ~3.
+- Hence the serial row and line kernels that allocate nothing are compiled with
+  ``_nrt=False`` (numba's flag for code without reference counting; it applies to their
+  callees too, so nothing they call may allocate: ``sources_coupling.cyclic_solve`` works
+  in place for that reason). Results are bit-identical either way (the stored references
+  of tests/test_solver2d_fused.py and tests/test_step1d.py).
 """

@@ -17,11 +17,11 @@ import numpy as np
 from numba import njit, prange
 
 from ..physics import excess_pressure_coeffs
-from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_A,
+from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
 from .sources_coupling import reduced_mass, relative_solve
 from .sources_common import S_STK
-from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_NF,
+from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos)
 
@@ -38,53 +38,85 @@ class LineScratch:
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
 
 
-@njit(cache=True)
-def _build(U, Q, b2, axis, line, N, Ul, Sl, bl):
-    o = 3 + 3 * axis
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+def _build(U, Q, b2, axis, line, off, N, Ul, Sl, bl):
+    """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
+    the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
+    the other rows of Ul are left as they are)."""
     for p in range(N):
-        j, i = pos(axis, line, p)
-        for r in range(3):
-            Ul[r, p] = U[r, j, i]
-            Ul[3 + r, p] = U[o + r, j, i]
+        j, i = pos(axis, line, off + p)
+        Ul[0, p] = U[0, j, i]
         Sl[S_H, p], Sl[S_PHI, p] = Q[Q_H, j, i], Q[Q_PHI, j, i]
         Sl[S_V, p], Sl[S_U, p] = Q[Q_V + axis, j, i], Q[Q_U + axis, j, i]
         Sl[S_Q, p], Sl[S_BETA, p] = Q[Q_Q + axis, j, i], Q[Q_BETA, j, i]
-        Sl[S_ACT, p], Sl[S_PHI0, p], Sl[S_NF, p] = Q[Q_ACT, j, i], Q[Q_PHI0, j, i], Q[Q_NF, j, i]
+        Sl[S_ACT, p], Sl[S_NF, p] = Q[Q_ACT, j, i], Q[Q_NF, j, i]
         Sl[S_STK, p], Sl[S_A, p], Sl[S_B, p] = Q[Q_STK, j, i], Q[Q_CA, j, i], Q[Q_CB, j, i]
         Sl[S_C, p], Sl[S_PIPHI, p], Sl[S_PBPHI, p] = (Q[Q_CC, j, i], Q[Q_CPI, j, i],
                                                       Q[Q_CPB, j, i])
         bl[p] = b2[j, i]
 
 
+@njit(cache=True, inline="always")
+def _window(Q, axis, line, N, ng, srcL, srcR):
+    """Part of the line the solve can change: (off, n) = the cells off .. off + n - 1,
+    n = 0 where none. Only cells with ACT > 0 or STK > 0 are changed by the solve
+    (relative_solve, _cross_shift: every other row is the identity and uncoupled), so
+    the window is their range widened by ng + 1 cells per side (the widened cells are
+    uncoupled, so its ends act as the identity rows of the whole line, and a stencil of
+    _cross_shift never reaches past them); clipped to the line, whose ghosts then stay;
+    the whole line where a ghost is a periodic image (the seam couples the two ends)."""
+    c0, c1 = -1, -1
+    for p in range(ng, N - ng):
+        j, i = pos(axis, line, p)
+        if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
+            if c0 < 0:
+                c0 = p
+            c1 = p
+    if c0 < 0:
+        return 0, 0
+    if srcL == N - ng - 1 or srcR == ng:                 # periodic pattern of ghost_map
+        return 0, N
+    lo = c0 - ng - 1 if c0 - ng - 1 > 0 else 0
+    hi = c1 + ng + 2 if c1 + ng + 2 < N else N
+    return lo, hi - lo
 @njit(cache=True, parallel=True)
 def ghost_maps(U, ng, LU, GM, axis):
-    """sources_common.ghost_map of every interior line of direction axis (into GM)."""
+    """sources_common.ghost_map of every interior line of direction axis (into GM). It
+    reads only the 2 ng cells at each end, so those are gathered (4 ng cells: ends
+    side by side, the far interior cell hi at 3 ng - 1) where the line is long enough."""
     NY, NX = U.shape[1], U.shape[2]
     N = NX if axis == 0 else NY
     o = 3 + 3 * axis
+    M = 4 * ng if N >= 4 * ng else N
     for k in prange((NY if axis == 0 else NX) - 2 * ng):
         line = ng + k
         Ul = LU[k]
-        for p in range(N):
+        for c in range(M):
+            p = c if c < 2 * ng or M == N else N - M + c
             j, i = pos(axis, line, p)
             for r in range(3):
-                Ul[r, p] = U[r, j, i]
-                Ul[3 + r, p] = U[o + r, j, i]
-        srcL, sgnL, srcR, sgnR = ghost_map(Ul[:, :N], ng)
+                Ul[r, c] = U[r, j, i]
+                Ul[3 + r, c] = U[o + r, j, i]
+        srcL, sgnL, srcR, sgnR = ghost_map(Ul[:, :M], ng)
+        if srcL == M - ng - 1:                          # the far interior cell (periodic)
+            srcL = N - ng - 1
+        if srcR == M - ng - 1:                          # the right interior cell
+            srcR = N - ng - 1
         GM[axis, line, 0], GM[axis, line, 1] = srcL, sgnL
         GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
 
 
-@njit(cache=True)
-def _cross_shift(Q, axis, line, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
-    """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0."""
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
+    """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0.
+    The 1D layout holds the cells off .. off + N - 1 of the line."""
     rs, rf = P.rho_s, P.rho_f
     for p in range(ng, N - ng):
         pm = p - 1 if p - 1 >= ng else (srcL if srcL >= 0 else ng)
         pp = p + 1 if p + 1 < N - ng else (srcR if srcR >= 0 else N - ng - 1)
-        jm, im = pos(axis, line, pm)
-        jp, ip = pos(axis, line, pp)
-        j, i = pos(axis, line, p)
+        jm, im = pos(axis, line, off + pm)
+        jp, ip = pos(axis, line, off + pp)
+        j, i = pos(axis, line, off + p)
         F = (1.0 - Sl[S_PHI, p]) * ((Q[Q_PIC, jp, ip] - Q[Q_PIC, jm, im]) / (2.0 * d)
                                     + Q[Q_PC, j, i] * (bl[p + 1] - bl[p - 1]) / (2.0 * d))
         m, nf = Ul[0, p], Sl[S_NF, p]
@@ -101,19 +133,29 @@ def _cross_shift(Q, axis, line, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
         Sl[S_V, p] = v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap):
-    """Implicit relative-velocity solve of one line; new v, u of the line's component."""
+    """Implicit relative-velocity solve of one line; new v, u of the line's component.
+    Solved on the window of the line that it can change (_window), nothing where none."""
     N = U.shape[2] if axis == 0 else U.shape[1]
-    _build(U, Q, b2, axis, line, N, Ul[:, :N], Sl[:, :N], bl[:N])
-    Uv, Sv, bv = Ul[:, :N], Sl[:, :N], bl[:N]
     srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
-    _cross_shift(Q, axis, line, N, ng, d, dt, Uv, Sv, bv, srcL, srcR, P)
-    n = N - 2 * ng
+    off, Nw = _window(Q, axis, line, N, ng, srcL, srcR)
+    if Nw == 0:
+        return
+    if off > 0:
+        srcL, sgnL = -1, 1.0                 # window ends inside the line: no ghost map
+    if off + Nw < N:
+        srcR, sgnR = -1, 1.0
+    elif srcR >= 0:
+        srcR -= off
+    _build(U, Q, b2, axis, line, off, Nw, Ul[:, :Nw], Sl[:, :Nw], bl[:Nw])
+    Uv, Sv, bv = Ul[:, :Nw], Sl[:, :Nw], bl[:Nw]
+    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Uv, Sv, bv, srcL, srcR, P)
+    n = Nw - 2 * ng
     relative_solve(Uv, Sv, bv, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
                    tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
-    for p in range(ng, N - ng):
-        j, i = pos(axis, line, p)
+    for p in range(ng, Nw - ng):
+        j, i = pos(axis, line, off + p)
         Q[Q_V + axis, j, i] = Sv[S_V, p]
         Q[Q_U + axis, j, i] = Sv[S_U, p]
         Q[Q_ACT, j, i] = Sv[S_ACT, p]

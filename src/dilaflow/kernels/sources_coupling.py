@@ -72,7 +72,7 @@ def reduced_mass(m, nf, P):
     return ms * mf / (ms + mf)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def thomas(lo, di, up, r, x):
     """Solve the tridiagonal system (lo: sub, di: diagonal, up: super) in place into x.
     di is overwritten. SPD systems need no pivoting."""
@@ -86,7 +86,7 @@ def thomas(lo, di, up, r, x):
         x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _interface(S, b, dx, j):
     """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R."""
     L, R = j, j + 1
@@ -105,30 +105,33 @@ def _interface(S, b, dx, j):
     return hLL, hRR, hLR, fL, fR
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def cyclic_solve(lo, di, up, cl, cu, r, x):
     """Periodic tridiagonal system (corners: A[n-1, 0] = cl, A[0, n-1] = cu), Sherman-Morrison
-    on top of :func:`thomas` (n >= 3). lo, di, up, r are overwritten."""
+    on top of :func:`thomas` (n >= 3): T' y = r and T' z = u (u = (gam, 0, .., 0, cl)) in
+    one sweep, z kept in lo (each lo[k] is read before z[k] is written), no allocation.
+    lo, di, up, r are overwritten."""
     n = di.size
     gam = -di[0]
-    d2 = di.copy()
-    d2[0] -= gam
-    d2[n - 1] -= cl * cu / gam
-    r2 = r.copy()
-    lo2 = lo.copy()
-    up2 = up.copy()
-    thomas(lo, d2.copy(), up, r2, x)                   # y = T'^-1 r  (into x)
-    z = np.zeros(n)
-    z[0] = gam
-    z[n - 1] = cl
-    zz = np.empty(n)
-    thomas(lo2, d2, up2, z, zz)                        # z = T'^-1 u
-    fac = (x[0] + cu * x[n - 1] / gam) / (1.0 + zz[0] + cu * zz[n - 1] / gam)
+    di[0] -= gam
+    di[n - 1] -= cl * cu / gam
+    lo[0] = gam
+    for k in range(1, n):
+        f = lo[k] / di[k - 1]
+        di[k] -= f * up[k - 1]
+        r[k] -= f * r[k - 1]
+        lo[k] = (cl if k == n - 1 else 0.0) - f * lo[k - 1]
+    x[n - 1] = r[n - 1] / di[n - 1]
+    lo[n - 1] = lo[n - 1] / di[n - 1]
+    for k in range(n - 2, -1, -1):
+        x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
+        lo[k] = (lo[k] - up[k] * lo[k + 1]) / di[k]
+    fac = (x[0] + cu * x[n - 1] / gam) / (1.0 + lo[0] + cu * lo[n - 1] / gam)
     for k in range(n):
-        x[k] -= fac * zz[k]
+        x[k] -= fac * lo[k]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
     """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
     periodic seam (src = the far interior cell), else folds the ghost into the row of the
@@ -150,7 +153,7 @@ def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """Stage A: new v, u (rows S_V, S_U) of the interior; mixture momentum kept per cell.
 

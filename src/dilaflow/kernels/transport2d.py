@@ -139,7 +139,7 @@ def zero_face(F, kf):
         F[r, kf] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
     """Reconstruction along y of row j; skipped where the cell and both y-neighbours are
     empty (those values are read by no computed face and by no cell source)."""
@@ -149,7 +149,7 @@ def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
         recon_cell(W, bty, j, i, 1, 0, 1, R, i, order, lim, h_dry)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
     """Faces (j + 1/2, i) of the interior columns."""
     for i in range(ng, NX - ng):
@@ -159,7 +159,7 @@ def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
             face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
     """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng
     (empty cells with empty x-neighbours and faces between empty cells skipped)."""
@@ -174,7 +174,7 @@ def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
             face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
                 order, P):
     for i in range(ng, NX - ng):
