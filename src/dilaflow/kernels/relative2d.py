@@ -26,15 +26,20 @@ from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos)
 
 
+NBLK = 64           # line blocks of a sweep: one set of 1D buffers each, reused line by line
+
+
 class LineScratch:
-    """1D-layout buffers of every line of both directions (allocated once per solve)."""
+    """1D-layout buffers of the line blocks (allocated once per solve): a block's lines
+    are solved one after the other in its buffers, which so stay in cache."""
 
     def __init__(self, NY, NX):
         n = max(NY, NX)
-        self.U = np.zeros((n, 6, n))
-        self.S = np.zeros((n, NS, n))
-        self.b = np.zeros((n, n))
-        self.tri = np.zeros((n, 5, n))
+        nb = min(n, NBLK)
+        self.U = np.zeros((nb, 6, n))
+        self.S = np.zeros((nb, NS, n))
+        self.b = np.zeros((nb, n))
+        self.tri = np.zeros((nb, 5, n))
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
 
 
@@ -42,18 +47,42 @@ class LineScratch:
 def _build(U, Q, b2, axis, line, off, N, Ul, Sl, bl):
     """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
     the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
-    the other rows of Ul are left as they are)."""
-    for p in range(N):
-        j, i = pos(axis, line, off + p)
-        Ul[0, p] = U[0, j, i]
-        Sl[S_H, p], Sl[S_PHI, p] = Q[Q_H, j, i], Q[Q_PHI, j, i]
-        Sl[S_V, p], Sl[S_U, p] = Q[Q_V + axis, j, i], Q[Q_U + axis, j, i]
-        Sl[S_Q, p], Sl[S_BETA, p] = Q[Q_Q + axis, j, i], Q[Q_BETA, j, i]
-        Sl[S_ACT, p], Sl[S_NF, p] = Q[Q_ACT, j, i], Q[Q_NF, j, i]
-        Sl[S_STK, p], Sl[S_A, p], Sl[S_B, p] = Q[Q_STK, j, i], Q[Q_CA, j, i], Q[Q_CB, j, i]
-        Sl[S_C, p], Sl[S_PIPHI, p], Sl[S_PBPHI, p] = (Q[Q_CC, j, i], Q[Q_CPI, j, i],
-                                                      Q[Q_CPB, j, i])
-        bl[p] = b2[j, i]
+    the other rows of Ul are left as they are). One copy loop per source row (row lines:
+    contiguous copies)."""
+    _gather(U, 0, line, off, N, axis == 0, Ul, 0)
+    _gather_b(b2, line, off, N, axis == 0, bl)
+    for k in range(len(_ROWS)):
+        src, dst = _ROWS[k]
+        if src == Q_V or src == Q_U or src == Q_Q:
+            src += axis
+        _gather(Q, src, line, off, N, axis == 0, Sl, dst)
+
+
+_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_V, S_V), (Q_U, S_U), (Q_Q, S_Q), (Q_BETA, S_BETA),
+         (Q_ACT, S_ACT), (Q_NF, S_NF), (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B),
+         (Q_CC, S_C), (Q_CPI, S_PIPHI), (Q_CPB, S_PBPHI))
+
+
+@njit(cache=True, inline="always")
+def _gather(A, r, line, off, N, row, D, d):
+    """D[d, p] = A[r, cell off + p of the line]."""
+    if row:
+        for p in range(N):
+            D[d, p] = A[r, line, off + p]
+    else:
+        for p in range(N):
+            D[d, p] = A[r, off + p, line]
+
+
+@njit(cache=True, inline="always")
+def _gather_b(b2, line, off, N, row, bl):
+    """bl[p] = b2[cell off + p of the line]."""
+    if row:
+        for p in range(N):
+            bl[p] = b2[line, off + p]
+    else:
+        for p in range(N):
+            bl[p] = b2[off + p, line]
 
 
 @njit(cache=True, inline="always")
@@ -85,25 +114,32 @@ def ghost_maps(U, ng, LU, GM, axis):
     reads only the 2 ng cells at each end, so those are gathered (4 ng cells: ends
     side by side, the far interior cell hi at 3 ng - 1) where the line is long enough."""
     NY, NX = U.shape[1], U.shape[2]
+    nl = (NY if axis == 0 else NX) - 2 * ng
+    nb = LU.shape[0]
+    for blk in prange(nb):
+        for k in range(blk * nl // nb, (blk + 1) * nl // nb):
+            _ghost_map_line(U, ng, LU[blk], GM, axis, ng + k)
+
+
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+def _ghost_map_line(U, ng, Ul, GM, axis, line):
+    NY, NX = U.shape[1], U.shape[2]
     N = NX if axis == 0 else NY
     o = 3 + 3 * axis
     M = 4 * ng if N >= 4 * ng else N
-    for k in prange((NY if axis == 0 else NX) - 2 * ng):
-        line = ng + k
-        Ul = LU[k]
-        for c in range(M):
-            p = c if c < 2 * ng or M == N else N - M + c
-            j, i = pos(axis, line, p)
-            for r in range(3):
-                Ul[r, c] = U[r, j, i]
-                Ul[3 + r, c] = U[o + r, j, i]
-        srcL, sgnL, srcR, sgnR = ghost_map(Ul[:, :M], ng)
-        if srcL == M - ng - 1:                          # the far interior cell (periodic)
-            srcL = N - ng - 1
-        if srcR == M - ng - 1:                          # the right interior cell
-            srcR = N - ng - 1
-        GM[axis, line, 0], GM[axis, line, 1] = srcL, sgnL
-        GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
+    for c in range(M):
+        p = c if c < 2 * ng or M == N else N - M + c
+        j, i = pos(axis, line, p)
+        for r in range(3):
+            Ul[r, c] = U[r, j, i]
+            Ul[3 + r, c] = U[o + r, j, i]
+    srcL, sgnL, srcR, sgnR = ghost_map(Ul[:, :M], ng)
+    if srcL == M - ng - 1:                              # the far interior cell (periodic)
+        srcL = N - ng - 1
+    if srcR == M - ng - 1:                              # the right interior cell
+        srcR = N - ng - 1
+    GM[axis, line, 0], GM[axis, line, 1] = srcL, sgnL
+    GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
@@ -163,11 +199,14 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap):
 
 @njit(cache=True, parallel=True)
 def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM):
-    """line_solve on every interior line of direction axis."""
+    """line_solve on every interior line of direction axis (blocks of lines, one set of
+    buffers each)."""
     nl = (U.shape[1] if axis == 0 else U.shape[2]) - 2 * ng
-    for k in prange(nl):
-        line_solve(U, Q, b2, axis, ng + k, d, dt, ng, P, LU[k], LS[k], LB[k], LT[k],
-                   GM[axis, ng + k])
+    nb = LU.shape[0]
+    for blk in prange(nb):
+        for k in range(blk * nl // nb, (blk + 1) * nl // nb):
+            line_solve(U, Q, b2, axis, ng + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
+                       LT[blk], GM[axis, ng + k])
 
 
 @njit(cache=True, parallel=True)

@@ -69,7 +69,7 @@ def map_phi_parts(Q, ng, GM):
                     Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _end_terms(Q, b2, dx, dy, j, i):
     """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as sources2d._grad_terms."""
     return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
@@ -116,8 +116,8 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls):
         new_q(Q, 1, ng, ls.gmap)
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P)
         nstk -= dropped
-        if dropped == 0:
-            break
+        if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
+            break                         # held) would change nothing that _restore keeps
     _restore(Q, ng)
     map_phi_parts(Q, ng, ls.gmap)
     return nstk
