@@ -125,6 +125,15 @@ def _quartic(lam, u1, c1, u2, c2):
 
 
 @njit(cache=True)
+def _middle_two(x0, x1, x2, x3):
+    """2nd and 3rd smallest of four finite numbers (np.sort's, without an array)."""
+    lo1, hi1 = min(x0, x1), max(x0, x1)
+    lo2, hi2 = min(x2, x3), max(x2, x3)
+    p, q = max(lo1, lo2), min(hi1, hi2)
+    return min(p, q), max(p, q)
+
+
+@njit(cache=True)
 def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
     """Are the four eigenvalues of the two-layer system real? Characteristic polynomial
     ((l-u1)^2 - g h1)((l-u2)^2 - g h2) = r g^2 h1 h2 (layer 1 the upper fluid): the product
@@ -132,8 +141,7 @@ def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
     maximum there reaches C = r g^2 h1 h2 (golden-section search, f1 f2 unimodal there)."""
     c1, c2 = math.sqrt(g * h1), math.sqrt(g * h2)
     C = r * g * g * h1 * h2
-    roots = np.sort(np.array([u1 - c1, u1 + c1, u2 - c2, u2 + c2]))
-    a, b = roots[1], roots[2]
+    a, b = _middle_two(u1 - c1, u1 + c1, u2 - c2, u2 + c2)
     if _quartic(0.5 * (a + b), u1, c1, u2, c2) >= C:
         return True
     x1 = b - GOLDEN * (b - a)

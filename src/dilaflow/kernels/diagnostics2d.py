@@ -36,15 +36,23 @@ def clean_up2d(U, ng, h_dry, tol, slave_pore):
     return worst.min()
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def is_finite2d(U, ng):
-    """(j, i) of the first interior cell holding a NaN/inf, (-1, -1) if none."""
+    """(j, i) of the first interior cell (row-major) holding a NaN/inf, (-1, -1) if none."""
     NY, NX = U.shape[1], U.shape[2]
-    for j in range(ng, NY - ng):
+    first = np.full(NY, -1, dtype=np.int64)
+    for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
+            bad = False
             for row in range(9):
                 if not np.isfinite(U[row, j, i]):
-                    return j, i
+                    bad = True
+            if bad:
+                first[j] = i
+                break
+    for j in range(ng, NY - ng):
+        if first[j] >= 0:
+            return j, first[j]
     return -1, -1
 
 
@@ -115,13 +123,16 @@ def primitive_fields(U, ng, h_dry, out):
                 out[3 + k, a, c] = vel[k]
 
 
-@njit(cache=True)
+@njit(cache=True, parallel=True)
 def hyperbolicity_check2d(U, ng, P):
     """diagnostics1d.hyperbolicity_check along the relative velocity u_f - v (the worst
-    direction: the criterion depends on the velocity jump only). (count, j, i, worst)."""
+    direction: the criterion depends on the velocity jump only). (count, j, i, worst):
+    the worst is the first in row-major order, as a serial scan finds it."""
     NY, NX = U.shape[1], U.shape[2]
-    count, wj, wi, wval = 0, -1, -1, 0.0
-    for j in range(ng, NY - ng):
+    cnt = np.zeros(NY, dtype=np.int64)
+    wis = np.full(NY, -1, dtype=np.int64)
+    wvals = np.zeros(NY)
+    for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             h = m + n
@@ -131,10 +142,15 @@ def hyperbolicity_check2d(U, ng, P):
             du = math.hypot(ufx - vx, ufy - vy)
             r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
             if not two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n):
-                count += 1
+                cnt[j] += 1
                 val = du / math.sqrt(P.g_n * (h + hf))
-                if val > wval:
-                    wj, wi, wval = j, i, val
+                if val > wvals[j]:
+                    wis[j], wvals[j] = i, val
+    count, wj, wi, wval = 0, -1, -1, 0.0
+    for j in range(ng, NY - ng):
+        count += cnt[j]
+        if wvals[j] > wval:
+            wj, wi, wval = j, wis[j], wvals[j]
     return count, wj, wi, wval
 
 
