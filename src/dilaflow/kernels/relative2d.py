@@ -210,13 +210,48 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM):
 
 
 @njit(cache=True, parallel=True)
-def cross_terms(Q, b2, other, d, ng, qrow, P):
-    """Pi^c, p^c|b (rows Q_PIC, Q_PC) of the interior from (A_o, D_o) of direction
-    `other` (q from rows qrow + other); 0 in inactive cells."""
+def active_box(Q, ng):
+    """(ja, jb, ia, ib): the rows ja .. jb - 1 and columns ia .. ib - 1 that stage A
+    reads or changes, i.e. the box of the cells it can change (ACT > 0 or STK > 0)
+    widened by ng + 1 (the windows of line_solve, the centred stencils of cross_terms,
+    new_q and the stick test). Where that box would reach a ghost cell (or no cell can
+    change), the whole array (0, NY, 0, NX): then the ghost maps are applied as well."""
     NY, NX = Q.shape[1], Q.shape[2]
-    dj, di = (0, 1) if other == 0 else (1, 0)
+    lo = np.full(NY, NX, dtype=np.int64)
+    hi = np.full(NY, -1, dtype=np.int64)
     for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
+            if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
+                lo[j] = min(lo[j], i)
+                hi[j] = max(hi[j], i)
+    ja, jb, ia, ib = NY, -1, NX, -1
+    for j in range(ng, NY - ng):
+        if hi[j] >= 0:
+            ja, jb = min(ja, j), j
+            ia, ib = min(ia, lo[j]), max(ib, hi[j])
+    w = ng + 1
+    if jb < 0 or ja - w < ng or jb + w >= NY - ng or ia - w < ng or ib + w >= NX - ng:
+        return 0, NY, 0, NX
+    return ja - w, jb + w + 1, ia - w, ib + w + 1
+
+
+@njit(cache=True, inline="always")
+def _inner(ng, NY, NX, box):
+    """Interior part of the box: (j0, j1, i0, i1); and whether the box is the whole array."""
+    ja, jb, ia, ib = box
+    full = ja == 0 and jb == NY and ia == 0 and ib == NX
+    return max(ja, ng), min(jb, NY - ng), max(ia, ng), min(ib, NX - ng), full
+
+
+@njit(cache=True, parallel=True)
+def cross_terms(Q, b2, other, d, ng, qrow, P, box):
+    """Pi^c, p^c|b (rows Q_PIC, Q_PC) of the interior part of the box from (A_o, D_o) of
+    direction `other` (q from rows qrow + other); 0 in inactive cells."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
+    dj, di = (0, 1) if other == 0 else (1, 0)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             Q[Q_PIC, j, i] = 0.0
             Q[Q_PC, j, i] = 0.0
             if Q[Q_ACT, j, i] <= 0.0:
@@ -232,17 +267,22 @@ def cross_terms(Q, b2, other, d, ng, qrow, P):
 
 
 @njit(cache=True, parallel=True)
-def new_q(Q, axis, ng, GM):
-    """q' = (1 - phi)(u' - v') of direction axis into Q_QN + axis (interior, and the first
-    ghosts of every line through its ghost map; other ghosts keep the input q)."""
+def new_q(Q, axis, ng, GM, box):
+    """q' = (1 - phi)(u' - v') of direction axis into Q_QN + axis on the box (interior
+    cells; the others keep the input q), and, where the box is the whole array, in the
+    first ghosts of every line through its ghost map."""
     NY, NX = Q.shape[1], Q.shape[2]
+    ja, jb, ia, ib = box
+    j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
     r = Q_QN + axis
-    for j in prange(NY):
-        for i in range(NX):
+    for j in prange(ja, jb):
+        for i in range(ia, ib):
             Q[r, j, i] = Q[Q_Q + axis, j, i]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             Q[r, j, i] = (1.0 - Q[Q_PHI, j, i]) * (Q[Q_U + axis, j, i] - Q[Q_V + axis, j, i])
+    if not full:
+        return
     N = NX if axis == 0 else NY
     nl = (NY if axis == 0 else NX) - 2 * ng
     for k in prange(nl):
@@ -257,27 +297,32 @@ def new_q(Q, axis, ng, GM):
 
 
 @njit(cache=True, parallel=True)
-def copy_rows(Q, dst, src, nrows):
-    for j in prange(Q.shape[1]):
+def copy_rows(Q, dst, src, nrows, box):
+    """Q[dst + r] = Q[src + r], r < nrows, on the box."""
+    ja, jb, ia, ib = box
+    for j in prange(ja, jb):
         for r in range(nrows):
-            for i in range(Q.shape[2]):
+            for i in range(ia, ib):
                 Q[dst + r, j, i] = Q[src + r, j, i]
 
 
 @njit(cache=True, parallel=True)
-def held_q(Q, dt, ng, GM, P):
-    """Input q of stage A (rows Q_QH) for the lagged cross force of the first line family:
-    the drag-relaxed q (Q_Q), but in a stuck cell, whose grains are held at v = 0, the
-    relaxed q of its pore fluid alone, (1 - phi) u rho_f n_f / (rho_f n_f + dt beta h) (0
-    with the rigid drag); first ghosts of every line through its ghost map."""
+def held_q(Q, dt, ng, GM, P, box):
+    """Input q of stage A (rows Q_QH) for the lagged cross force of the first line family,
+    on the box: the drag-relaxed q (Q_Q), but in a stuck cell, whose grains are held at
+    v = 0, the relaxed q of its pore fluid alone, (1 - phi) u rho_f n_f / (rho_f n_f + dt
+    beta h) (0 with the rigid drag); where the box is the whole array, first ghosts of
+    every line through its ghost map."""
     NY, NX = Q.shape[1], Q.shape[2]
+    ja, jb, ia, ib = box
+    j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
     rf = P.rho_f
-    for j in prange(NY):
-        for i in range(NX):
+    for j in prange(ja, jb):
+        for i in range(ia, ib):
             for a in range(2):
                 Q[Q_QH + a, j, i] = Q[Q_Q + a, j, i]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if Q[Q_STK, j, i] <= 0.0:
                 continue
             mu = rf * Q[Q_NF, j, i] if Q[Q_ACT, j, i] > 0.0 else 0.0
@@ -286,6 +331,8 @@ def held_q(Q, dt, ng, GM, P):
                 f = mu / (mu + dt * Q[Q_BETA, j, i] * Q[Q_H, j, i])
             for a in range(2):
                 Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
+    if not full:
+        return
     for axis in range(2):
         N = NX if axis == 0 else NY
         for k in range((NY if axis == 0 else NX) - 2 * ng):
@@ -298,16 +345,16 @@ def held_q(Q, dt, ng, GM, P):
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
-def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first):
+def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box):
     """Lines of direction `first` (cross force from the input q of the other direction),
     then of the other one (cross force from the updated q of `first`)."""
     second = 1 - first
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
-    cross_terms(Q, b2, second, d[second], ng, Q_QH, P)
+    cross_terms(Q, b2, second, d[second], ng, Q_QH, P, box)
     lines(U, Q, b2, first, d[first], dt, ng, P, *args)
-    new_q(Q, first, ng, ls.gmap)
-    cross_terms(Q, b2, first, d[first], ng, Q_QN, P)
+    new_q(Q, first, ng, ls.gmap, box)
+    cross_terms(Q, b2, first, d[first], ng, Q_QN, P, box)
     lines(U, Q, b2, second, d[second], dt, ng, P, *args)
 
 
@@ -334,27 +381,32 @@ def coupled_cells(U, Q, ng, P):
     return n
 
 
-def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls):
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box=None):
     """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; skipped
-    where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells)."""
+    where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells). The
+    whole-array passes run on active_box (computed here unless given)."""
     if coupled_cells(U, Q, ng, P) == 0:
         return
-    held_q(Q, dt, ng, ls.gmap, P)
-    copy_rows(Q, Q_V0, Q_V, 2)
-    copy_rows(Q, Q_U0, Q_U, 2)
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0)
-    copy_rows(Q, Q_VA, Q_V, 2)
-    copy_rows(Q, Q_UA, Q_U, 2)
-    copy_rows(Q, Q_V, Q_V0, 2)
-    copy_rows(Q, Q_U, Q_U0, 2)
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1)
-    average(Q, ng)
+    if box is None:
+        box = active_box(Q, ng)
+    held_q(Q, dt, ng, ls.gmap, P, box)
+    copy_rows(Q, Q_V0, Q_V, 2, box)
+    copy_rows(Q, Q_U0, Q_U, 2, box)
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0, box)
+    copy_rows(Q, Q_VA, Q_V, 2, box)
+    copy_rows(Q, Q_UA, Q_U, 2, box)
+    copy_rows(Q, Q_V, Q_V0, 2, box)
+    copy_rows(Q, Q_U, Q_U0, 2, box)
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1, box)
+    average(Q, ng, box)
 
 
 @njit(cache=True, parallel=True)
-def average(Q, ng):
-    for j in prange(ng, Q.shape[1] - ng):
+def average(Q, ng, box):
+    NY, NX = Q.shape[1], Q.shape[2]
+    j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
+    for j in prange(j0, j1):
         for a in range(2):
-            for i in range(ng, Q.shape[2] - ng):
+            for i in range(i0, i1):
                 Q[Q_V + a, j, i] = 0.5 * (Q[Q_VA + a, j, i] + Q[Q_V + a, j, i])
                 Q[Q_U + a, j, i] = 0.5 * (Q[Q_UA + a, j, i] + Q[Q_U + a, j, i])

@@ -18,7 +18,7 @@ import numpy as np
 from numba import njit, prange
 
 from ..physics import closure_state, coulomb_threshold
-from .relative2d import copy_rows, new_q, relative_stage
+from .relative2d import active_box, copy_rows, new_q, relative_stage
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
                                Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos)
 from .sources_stick import MAX_PASSES
@@ -106,14 +106,16 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls):
     nstk = _start_stuck(U, Q, ng, P)
     if nstk == 0:
         return 0
-    copy_rows(Q, Q_VI, Q_V, 2)
-    copy_rows(Q, Q_UI, Q_U, 2)
+    whole = (0, Q.shape[1], 0, Q.shape[2])
+    copy_rows(Q, Q_VI, Q_V, 2, whole)
+    copy_rows(Q, Q_UI, Q_U, 2, whole)
+    box = active_box(Q, ng)          # the held set and ACT only shrink over the passes
     for _ in range(MAX_PASSES):
         _restore(Q, ng)
         map_phi_parts(Q, ng, ls.gmap)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
-        new_q(Q, 0, ng, ls.gmap)
-        new_q(Q, 1, ng, ls.gmap)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
+        new_q(Q, 0, ng, ls.gmap, box)
+        new_q(Q, 1, ng, ls.gmap, box)
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
