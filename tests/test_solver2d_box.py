@@ -1,0 +1,58 @@
+"""Stage A on the box of the cells it can change (relative2d.active_box) equals stage A on
+the whole array bit for bit: a granular column (Model II + closure C, fluid layer, held
+cells in the stick test) collapsing in the middle of a larger grid over a bumpy bed, next
+to a grain-free layer that flows outside the box."""
+import numpy as np
+import pytest
+
+from dilaflow import solver2d
+from dilaflow.kernels import relative2d, sources2d_stick
+from dilaflow.params import make_params
+
+pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solver1d.HyperbolicityWarning")
+
+NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
+
+
+def column(nx=48, ny=40):
+    x = (np.arange(nx) + 0.5) * 2.4 / nx
+    y = (np.arange(ny) + 0.5) * 2.0 / ny
+    X, Y = np.meshgrid(x, y)
+    r = np.hypot(X - 1.1, Y - 0.95)
+    f = {k: np.zeros((ny, nx)) for k in NAMES}
+    water = (X > 2.0) & (Y > 1.5)                      # grain-free mixture layer: it
+    f.update(phi=np.where(water, 0.0, 0.58),           # moves, but stage A leaves it be
+             h_m=np.where(r < 0.3, 0.12, np.where(water, 0.05, 0.0)),
+             h_f=np.where(r < 0.35, 0.03, 0.0))
+    b = 0.02 * np.sin(5.0 * X) * np.cos(4.0 * Y) - 0.05 * X
+    return x, y, b, f
+
+
+def solve():
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    return solver2d.solve(P, *column(), bc=("wall",) * 4, t_end=0.25,
+                          times=[0.125, 0.25], order=2)
+
+
+def test_box_equals_whole_array(monkeypatch):
+    seen = []
+    box = relative2d.active_box
+
+    def spy(Q, ng):
+        seen.append((box(Q, ng), Q.shape))
+        return seen[-1][0]
+    monkeypatch.setattr(relative2d, "active_box", spy)
+    monkeypatch.setattr(sources2d_stick, "active_box", spy)
+    a = solve()
+    partial = [b for b, shape in seen if b != (0, shape[1], 0, shape[2])]
+    assert len(partial) >= 10                          # the box path did run
+
+    def whole(Q, ng):
+        return 0, Q.shape[1], 0, Q.shape[2]
+    monkeypatch.setattr(relative2d, "active_box", whole)
+    monkeypatch.setattr(sources2d_stick, "active_box", whole)
+    c = solve()
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    assert float(np.nanmax(np.abs(a["u_x"].values[:, -5:, -5:]))) > 0.05   # so does the water
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
