@@ -103,7 +103,7 @@ class Stepper2D:
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        primitives2d(U, w.W, P.h_dry)
+        primitives2d(U, w.W, P.h_dry, w.EXT)
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P)
 

@@ -32,10 +32,12 @@ NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangenti
 
 
 @njit(cache=True, parallel=True)
-def primitives2d(U, W, h_dry):
+def primitives2d(U, W, h_dry, ext):
     """Cell primitives of every cell (ghosts included), as muscl1d.primitives per
-    direction."""
+    direction; ext[j] = (first, last) column of row j with a cell that is not empty
+    (h_m + h_f > 0), (NX, -1) where there is none."""
     for j in prange(U.shape[1]):
+        lo, hi = U.shape[2], -1
         for i in range(U.shape[2]):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             h = m + n
@@ -48,6 +50,23 @@ def primitives2d(U, W, h_dry):
             W[5, j, i] = U[5, j, i] / hf if hf > h_dry else 0.0
             W[6, j, i], W[7, j, i] = vy, uy
             W[8, j, i] = U[8, j, i] / hf if hf > h_dry else 0.0
+            if h != 0.0 or hf != 0.0:
+                lo = min(lo, i)
+                hi = i
+        ext[j, 0], ext[j, 1] = lo, hi
+
+
+@njit(cache=True, inline="always")
+def _span(ext, j, NY):
+    """Columns (a, b) outside which every cell of rows j - 1 .. j + 2 is empty and has
+    only empty neighbours: the first/last non-empty column of rows j - 2 .. j + 3,
+    widened by 2. What the row kernels of rows j and j + 1 compute outside it is never
+    read (recon skipped, faces 0, update c0 U0 + c1 U), so they run on it only."""
+    a, b = 1 << 30, -(1 << 30)
+    for jj in range(max(j - 2, 0), min(j + 4, NY)):
+        a = min(a, ext[jj, 0])
+        b = max(b, ext[jj, 1])
+    return a - 2, b + 2
 
 
 @njit(cache=True, inline="always")
@@ -140,19 +159,20 @@ def zero_face(F, kf):
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
-def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry):
-    """Reconstruction along y of row j; skipped where the cell and both y-neighbours are
-    empty (those values are read by no computed face and by no cell source)."""
-    for i in range(ng, NX - ng):
+def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry, a, b):
+    """Reconstruction along y of row j (columns a .. b, _span); skipped where the cell
+    and both y-neighbours are empty (those values are read by no computed face and by no
+    cell source)."""
+    for i in range(max(ng, a), min(NX - ng, b + 1)):
         if empty(W, j, i) and empty(W, j - 1, i) and empty(W, j + 1, i):
             continue
         recon_cell(W, bty, j, i, 1, 0, 1, R, i, order, lim, h_dry)
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
-def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
-    """Faces (j + 1/2, i) of the interior columns."""
-    for i in range(ng, NX - ng):
+def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P, a, b):
+    """Faces (j + 1/2, i) of the interior columns a .. b (_span)."""
+    for i in range(max(ng, a), min(NX - ng, b + 1)):
         if empty(W, j, i) and empty(W, j + 1, i):
             zero_face(F, i)
         else:
@@ -160,14 +180,15 @@ def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P):
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
-def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
-    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng
-    (empty cells with empty x-neighbours and faces between empty cells skipped)."""
-    for i in range(1, NX - 1):
+def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
+    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng, in
+    columns a - 1 .. b + 1 (_span; empty cells with empty x-neighbours and faces between
+    empty cells skipped)."""
+    for i in range(max(1, a - 1), min(NX - 1, b + 2)):
         if empty(W, j, i) and empty(W, j, i - 1) and empty(W, j, i + 1):
             continue
         recon_cell(W, btx, j, i, 0, 1, 0, R, i, order, lim, h_dry)
-    for k in range(ng, NX - ng + 1):
+    for k in range(max(ng, a), min(NX - ng + 1, b + 2)):
         if empty(W, j, k - 1) and empty(W, j, k):
             zero_face(F, k)
         else:
@@ -176,8 +197,18 @@ def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P):
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
-                order, P):
-    for i in range(ng, NX - ng):
+                order, P, a, b):
+    """U_out of row j; outside columns a .. b (_span) every cell is empty with empty
+    neighbours: U_out = c0 U0 + c1 U there."""
+    lo = min(max(ng, a), NX - ng)
+    hi = max(min(NX - ng, b + 1), lo)
+    for i in range(ng, lo):
+        for s in range(NV):
+            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+    for i in range(hi, NX - ng):
+        for s in range(NV):
+            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+    for i in range(lo, hi):
         e = empty(W, j, i)
         ex = e and empty(W, j, i - 1) and empty(W, j, i + 1)     # x-reconstruction skipped
         ey = e and empty(W, j - 1, i) and empty(W, j + 1, i)     # y-reconstruction skipped
@@ -196,12 +227,13 @@ def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
 
 
 @njit(cache=True, parallel=True)
-def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, c0, c1, lamx, lamy, ng, order,
-          lim, P):
+def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, EXT, c0, c1, lamx, lamy, ng,
+          order, lim, P):
     """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior; W = primitives2d(U),
     ghosts of U filled; Uout may be U or U0 (only W is read off the cell itself).
     RX (nb, 2, NRC, NX), FX (nb, NF, NX + 1), RY (nb, 2, 2, NRC, NX), FY (nb, 2, NF, NX):
-    work of the nb row blocks."""
+    work of the nb row blocks; EXT (NY, 2): the non-empty columns of each row
+    (primitives2d)."""
     NY, NX = U.shape[1], U.shape[2]
     nb, nint = RX.shape[0], NY - 2 * ng
     h_dry = P.h_dry
@@ -210,17 +242,20 @@ def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, c0, c1, lamx, lamy, ng
         if jb <= ja:
             continue
         rx, fx, ry, fy = RX[blk], FX[blk], RY[blk], FY[blk]
-        _row_y(W, bty, ja - 1, NX, ng, ry[0], order, lim, h_dry)
-        _row_y(W, bty, ja, NX, ng, ry[1], order, lim, h_dry)
-        _faces_y(W, rest, ja - 1, NX, ng, ry[0], ry[1], fy[0], h_dry, P)
+        a, b = _span(EXT, ja - 1, NY)
+        _row_y(W, bty, ja - 1, NX, ng, ry[0], order, lim, h_dry, a, b)
+        _row_y(W, bty, ja, NX, ng, ry[1], order, lim, h_dry, a, b)
+        _faces_y(W, rest, ja - 1, NX, ng, ry[0], ry[1], fy[0], h_dry, P, a, b)
         for j in range(ja, jb):
             c, nx_ = (j - ja + 1) % 2, (j - ja) % 2        # slots of rows j and j + 1
             lo, hi = (j - ja) % 2, (j - ja + 1) % 2        # faces j - 1/2 and j + 1/2
-            _row_y(W, bty, j + 1, NX, ng, ry[nx_], order, lim, h_dry)
-            _faces_y(W, rest, j, NX, ng, ry[c], ry[nx_], fy[hi], h_dry, P)
-            _row_x(W, btx, rest, j, NX, ng, rx, fx, order, lim, h_dry, P)
+            a, b = _span(EXT, j, NY)
+            _row_y(W, bty, j + 1, NX, ng, ry[nx_], order, lim, h_dry, a, b)
+            _faces_y(W, rest, j, NX, ng, ry[c], ry[nx_], fy[hi], h_dry, P, a, b)
+            a, b = _span(EXT, j - 1, NY)                   # rows j - 3 .. j + 2
+            _row_x(W, btx, rest, j, NX, ng, rx, fx, order, lim, h_dry, P, a, b)
             _update_row(U, U0, Uout, W, j, NX, ng, rx, fx, ry[c], fy[lo], fy[hi], c0, c1,
-                        lamx, lamy, order, P)
+                        lamx, lamy, order, P, a, b)
 
 
 class StageWork:
@@ -232,9 +267,10 @@ class StageWork:
         self.FX = np.zeros((nb, NF, NX + 1))
         self.RY = np.zeros((nb, 2, 2, NRC, NX))
         self.FY = np.zeros((nb, 2, NF, NX))
+        self.EXT = np.zeros((NY, 2), dtype=np.int64)
 
     def args(self):
-        return self.RX, self.FX, self.RY, self.FY
+        return self.RX, self.FX, self.RY, self.FY, self.EXT
 
 
 @njit(cache=True, parallel=True)
