@@ -5,8 +5,10 @@ A grain-free mixture layer (phi = 0, lower-layer water) running into a granular 
 the junction a film of h_m ~ 1e-7 m (h_dry = 1e-8) gets a pore velocity u ~ 400 m/s from
 the transport step, the dilatancy step then drains its pore fluid (n -> 1e-20), the
 write-back divides by it and the state goes non-finite (t = 0.124 s here). Present since
-the 2D solver landed (same failure at 7588eb7). The supported way to put water next to a
-granular mass is the upper layer h_f."""
+the 2D solver landed (same failure at 7588eb7). The 1D solver has it too: the same column
+next to a phi = 0 layer on a 96-cell line stalls at t = 0.150 s (dt ~ 1e-18; films of
+h_m ~ 3e-7 with u ~ 1.5e3 m/s, trace grains (phi ~ 1e-8) in the water at v ~ 20 m/s).
+The supported way to put water next to a granular mass is the upper layer h_f."""
 import numpy as np
 import pytest
 
