@@ -121,14 +121,19 @@ def test_unexpected_crash_propagates_and_leaves_no_output_file(tmp_path, monkeyp
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
 
 
-def test_solver_failure_is_one_line_exit_1_and_no_output(tmp_path, monkeypatch, capsys):
+@pytest.mark.parametrize("error,text", [
+    (RuntimeError, "the upper fluid layer is exhausted at t = 3 s"),
+    (FloatingPointError, "positivity lost even after halving the time step 8 times"),
+    (FloatingPointError, "non-finite state at t = 0.124 s, (x, y) = (1.6, 0.98) m"),
+])
+def test_solver_failure_is_one_line_exit_1_and_no_output(tmp_path, monkeypatch, capsys,
+                                                         error, text):
     def stop(*args):
-        raise RuntimeError("the upper fluid layer is exhausted at t = 3 s")
+        raise error(text)
     monkeypatch.setattr(api, "solve", stop)
     path = write_case(tmp_path, valid(0))
     assert main(["run", str(path), "-o", str(tmp_path / "out.nc"), "--quiet"]) == 1
-    assert capsys.readouterr().err == ("error: run failed: the upper fluid layer is exhausted "
-                                       "at t = 3 s (no output written)\n")
+    assert capsys.readouterr().err == f"error: run failed: {text} (no output written)\n"
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
 
 

@@ -67,12 +67,14 @@ def check_restart(restart, dimension: int) -> None:
 
 
 def solve_reporting_failures(run, case, **kwargs):
-    """A solver's RuntimeError (its deliberate "cannot go on") becomes a SolverError;
-    set DILAFLOW_DEBUG=1 to get the traceback instead."""
+    """A solver's RuntimeError or FloatingPointError (its deliberate "cannot go on":
+    exhausted layer, positivity lost, non-finite state) becomes a SolverError; set
+    DILAFLOW_DEBUG=1 to get the traceback instead."""
     try:
         return run(case, **kwargs)
-    except RuntimeError as exc:
-        if type(exc) is not RuntimeError or os.environ.get("DILAFLOW_DEBUG"):
+    except (RuntimeError, FloatingPointError) as exc:
+        if (type(exc) not in (RuntimeError, FloatingPointError)
+                or os.environ.get("DILAFLOW_DEBUG")):
             raise
         raise SolverError(f"run failed: {exc} (no output written)") from exc
 
