@@ -18,8 +18,8 @@ from .kernels import step1d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from .kernels.transport1d import euler_stage
 from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
-                          checkpoint_if_due, fingerprint, initial_state, load_checkpoint,
-                          new_record)
+                          checkpoint_if_due, collapsed_error, dt_floor, fingerprint,
+                          initial_state, load_checkpoint, new_record)
 
 NDIAG = 6
 MAX_HALVINGS = 8
@@ -137,6 +137,7 @@ class _Run:
         self.times, self.t_end, self.cfl = np.asarray(times, float), float(t_end), cfl
         self.progress, self.ckpt = progress, checkpoint
         self.tol, self.h_thr = float(rec["tol"]), float(rec["h_thr"])
+        self.dt_min = float(rec["dt_min"]) if "dt_min" in rec else 0.0
         self.prim = np.zeros((6, grid.nx))
 
     def record_output(self):
@@ -173,7 +174,15 @@ class _Run:
     def next_dt(self, target):
         s = dg.wave_speed_bound(self.rec["U"], NG, self.P)
         dt = target - float(self.rec["t"])
+        if s > 0.0 and self.cfl * self.g.dx / s < self.dt_min:
+            self.collapsed(self.cfl * self.g.dx / s)
         return dt if s <= 0.0 else min(dt, self.cfl * self.g.dx / s)
+
+    def collapsed(self, dt):
+        """Raise solver1d_io.collapsed_error at the fastest cell."""
+        dg.primitive_rows(self.rec["U"], NG, self.P.h_dry, self.prim)
+        i = int(np.argmax(np.max(np.abs(self.prim[3:6]), axis=0)))
+        raise collapsed_error(dt, float(self.rec["t"]), f", x = {self.g.x[i]:.6g} m")
 
     def advance(self, target):
         if self.st.fused:
@@ -209,7 +218,7 @@ class _Run:
                                   st.sc, rec["maxima"], rec["hyp"], state, info,
                                   float(target), self.cfl, self.tol, self.h_thr, st.order,
                                   st.lim, st.splitting == "strang",
-                                  self.progress is not None, self.P)
+                                  self.progress is not None, self.dt_min, self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])
             if code == step1d.POSITIVITY:
@@ -218,6 +227,8 @@ class _Run:
             if code == step1d.NONFINITE:
                 raise FloatingPointError(f"non-finite state at t = {state[0]:.6g} s, "
                                          f"x = {g.xg[int(info[0])]:.6g} m")
+            if code == step1d.COLLAPSED:
+                self.collapsed(info[0])
             if code == step1d.HYP_LOST:
                 self.warn_hyperbolicity(state[0], int(info[0]), info[1], info[2])
             self.maybe_checkpoint()
@@ -266,6 +277,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order
                          len(times), grid.nx, ck_int)
         rec["tol"] = np.float64(1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry))
         rec["h_thr"] = np.float64(max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))))
+        rec["dt_min"] = np.float64(dt_floor(U, P, grid.dx))
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
         ck = (checkpoint[0], float(checkpoint[1]), fp)

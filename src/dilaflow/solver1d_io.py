@@ -25,6 +25,7 @@ MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
+DT_FLOOR = 1e-8       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
 class Grid:
@@ -106,6 +107,22 @@ def new_record(U, rest, diag, ntimes, nx, next_ckpt):
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
             "next_ckpt": np.float64(next_ckpt), "dissipated": np.float64(0.0),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0])}   # steps, first t, first x, worst
+
+
+def dt_floor(U, P, d):
+    """The CFL time step below which a run stops instead of crawling on: DT_FLOOR times
+    the time a wave of the initial celerity sqrt(g' H0) takes over a cell of size d, H0 =
+    the largest h_m + h_f of the initial state (U, ghosts included). A CFL step that short
+    means wave speeds 1e8 times the initial celerity: a blown-up state."""
+    H0 = float(np.max(U[0] + U[1] + U[2]))
+    return DT_FLOOR * d / math.sqrt(P.g_n * max(H0, P.h_dry))
+
+
+def collapsed_error(dt, t, where):
+    """The error of a run whose CFL step fell below dt_floor (``where``: ', x = .. m')."""
+    return FloatingPointError(
+        f"time step collapsed to {dt:.3g} s at t = {t:.6g} s{where} (below {DT_FLOOR:g} of "
+        "a cell's crossing time at the initial celerity): the state has blown up there")
 
 
 class CheckpointError(DilaflowError, ValueError):

@@ -28,7 +28,7 @@ from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
-from .solver1d_io import Grid, checkpoint_if_due, load_checkpoint
+from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
                           record_output)
 
@@ -157,7 +157,10 @@ class _Run:
         rec = self.rec
         while rec["t"] < target:
             t = rec["t"]
-            dt = min(target - t, self.st.next_dt(rec["U"], self.cfl))
+            cfl_dt = self.st.next_dt(rec["U"], self.cfl)
+            if cfl_dt < float(rec.get("dt_min", 0.0)):
+                self.collapsed(cfl_dt)
+            dt = min(target - t, cfl_dt)
             used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
             rec["t"] = target if used == target - t else t + used
             rec["nstep"] += 1
@@ -172,6 +175,16 @@ class _Run:
             checkpoint_if_due(self.ckpt, rec)
             if self.progress is not None and rec["nstep"] % 50 == 0:
                 self.progress(rec["t"])
+
+    def collapsed(self, dt):
+        """Raise solver1d_io.collapsed_error at the fastest cell."""
+        dg.primitive_fields(self.rec["U"], NG, self.P.h_dry, self.prim)
+        p = self.prim
+        speed = np.maximum(np.maximum(np.hypot(p[3], p[4]), np.hypot(p[5], p[6])),
+                           np.hypot(p[7], p[8]))
+        j, i = np.unravel_index(int(np.argmax(speed)), speed.shape)
+        raise collapsed_error(dt, float(self.rec["t"]), f", (x, y) = ({self.g.x[i]:.6g}, "
+                              f"{self.g.gy.x[j]:.6g}) m")
 
     def check_hyperbolicity(self):
         count, j, i, val = dg.hyperbolicity_check2d(self.rec["U"], NG, self.P)

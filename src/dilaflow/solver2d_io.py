@@ -7,7 +7,7 @@ import xarray as xr
 
 from .kernels import diagnostics2d as dg
 from .output import annotate
-from .solver1d_io import NG, checked_fields, settings_fingerprint
+from .solver1d_io import NG, checked_fields, dt_floor, settings_fingerprint
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
@@ -47,7 +47,8 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
             "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
             "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
-            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1])))}
+            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))),
+            "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
 
 
 def fingerprint(P, grid, t_end, times, cfl, order, limiter):

@@ -14,7 +14,7 @@ NG = 2
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
-DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY = 0, 1, 2, 3, 4, 5
+DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
 
 
 @njit(cache=True)
@@ -78,15 +78,19 @@ def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
 
 @njit(cache=True)
 def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h_thr,
-            order, lim, strang, progress, P):
+            order, lim, strang, progress, dt_min, P):
     """Steps until t == target or a stop; st = [t, nstep, dissipated, next_ckpt] (updated);
-    info gets (bad cell | hyperbolicity count, worst x, worst ratio). Returns a stop code."""
+    info gets (bad cell | hyperbolicity count, worst x, worst ratio | CFL dt). Returns a
+    stop code (COLLAPSED: the CFL step fell below dt_min, solver1d_io.dt_floor)."""
     dx = wk[9]
     while st[0] < target:
         t = st[0]
         s = wave_speed_bound(U, NG, P)
         dt = target - t
         if s > 0.0:
+            if cfl * dx / s < dt_min:
+                info[0] = cfl * dx / s
+                return COLLAPSED
             dt = min(dt, cfl * dx / s)
         used = step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P)
         if used < 0.0:
