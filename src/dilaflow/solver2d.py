@@ -151,6 +151,7 @@ class _Run:
         self.P, self.g, self.st, self.rec = P, grid, st, rec
         self.times, self.t_end, self.cfl, self.progress = times, float(t_end), cfl, progress
         self.ckpt = ckpt
+        self.dt_min = float(rec["dt_min"]) if "dt_min" in rec else 0.0
         self.prim = np.zeros((9, grid.ny, grid.nx))
 
     def advance(self, target):
@@ -158,7 +159,7 @@ class _Run:
         while rec["t"] < target:
             t = rec["t"]
             cfl_dt = self.st.next_dt(rec["U"], self.cfl)
-            if cfl_dt < float(rec.get("dt_min", 0.0)):
+            if cfl_dt < self.dt_min:
                 self.collapsed(cfl_dt)
             dt = min(target - t, cfl_dt)
             used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])

@@ -108,6 +108,8 @@ def _window(Q, axis, line, N, ng, srcL, srcR):
     lo = c0 - ng - 1 if c0 - ng - 1 > 0 else 0
     hi = c1 + ng + 2 if c1 + ng + 2 < N else N
     return lo, hi - lo
+
+
 @njit(cache=True, parallel=True)
 def ghost_maps(U, ng, LU, GM, axis):
     """sources_common.ghost_map of every interior line of direction axis (into GM). It

@@ -195,6 +195,13 @@ def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
             face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
 
 
+@njit(cache=True, inline="always")
+def _no_flux(U, U0, Uout, j, i, c0, c1):
+    """U_out of a cell with zero fluxes and zero cell sources."""
+    for s in range(NV):
+        Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+
+
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
                 order, P, a, b):
@@ -203,18 +210,15 @@ def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
     lo = min(max(ng, a), NX - ng)
     hi = max(min(NX - ng, b + 1), lo)
     for i in range(ng, lo):
-        for s in range(NV):
-            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+        _no_flux(U, U0, Uout, j, i, c0, c1)
     for i in range(hi, NX - ng):
-        for s in range(NV):
-            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+        _no_flux(U, U0, Uout, j, i, c0, c1)
     for i in range(lo, hi):
         e = empty(W, j, i)
         ex = e and empty(W, j, i - 1) and empty(W, j, i + 1)     # x-reconstruction skipped
         ey = e and empty(W, j - 1, i) and empty(W, j + 1, i)     # y-reconstruction skipped
         if ex and ey:
-            for s in range(NV):                     # zero fluxes, zero cell sources
-                Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
+            _no_flux(U, U0, Uout, j, i, c0, c1)
             continue
         phi = W[2, j, i]
         sx = (0.0, 0.0, 0.0) if ex else cell_src(RX, i, phi, order, P)
