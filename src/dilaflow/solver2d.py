@@ -99,6 +99,7 @@ class Stepper2D:
         self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
+        self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
         g, P, w = self.g, self.P, self.work
@@ -119,7 +120,8 @@ class Stepper2D:
     def sources(self, U, dt, diag, rest):
         g = self.g
         g.fill(U, rest)
-        source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls)
+        source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
+                      self.full_diag)
 
     def _split(self, U, dt, diag, rest, tol):
         """Transport then sources; False if positivity was lost."""
@@ -162,6 +164,7 @@ class _Run:
             if cfl_dt < self.dt_min:
                 self.collapsed(cfl_dt)
             dt = min(target - t, cfl_dt)
+            self.st.full_diag = dt == target - t     # a step that lands on an output time
             used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
             rec["t"] = target if used == target - t else t + used
             rec["nstep"] += 1
@@ -171,7 +174,7 @@ class _Run:
                                          f"({self.g.xg[bad[1]]:.6g}, "
                                          f"{self.g.gy.xg[bad[0]]:.6g}) m")
             dg.update_maxima2d(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
-                               rec["maxima"])
+                               rec["maxima"], self.st.ls.done)
             self.check_hyperbolicity()
             checkpoint_if_due(self.ckpt, rec)
             if self.progress is not None and rec["nstep"] % 50 == 0:
@@ -239,7 +242,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=N
         rec = load_checkpoint(restart, fp)
     else:
         rec = new_record(U, rest, diag, times.size, grid, P, ck[1] if ck else np.inf)
-        dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"])
+        dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
+                           (0, grid.NY, 0, grid.NX))
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     hyp = rec["hyp"]
     attrs = {"solver": "dilaflow.solver2d", "order": int(order), "cfl": float(cfl),

@@ -89,11 +89,15 @@ def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
 
 
 @njit(cache=True, parallel=True)
-def update_maxima2d(U, diag, t, ng, h_thr, P, mx):
-    """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time."""
+def update_maxima2d(U, diag, t, ng, h_thr, P, mx, box):
+    """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time,
+    on the interior cells of box (ja, jb, ia, ib): outside the box of the last source
+    step (sources2d.source_step2d) the cells are empty with the diag of the empty state,
+    and the update there, done at the cell's last pass, would change nothing."""
     NY, NX = U.shape[1], U.shape[2]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    ja, jb, ia, ib = box
+    for j in prange(max(ja, ng), min(jb, NY - ng)):
+        for i in range(max(ia, ng), min(ib, NX - ng)):
             a, c = j - ng, i - ng
             h = U[0, j, i] + U[1, j, i]
             vx, vy, _, _, _, _ = velocities(U, j, i, P.h_dry)

@@ -41,6 +41,8 @@ class LineScratch:
         self.b = np.zeros((nb, n))
         self.tri = np.zeros((nb, 5, n))
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
+        self.box = (0, NY, 0, NX)            # occupied box of the last source step and
+        self.done = (0, NY, 0, NX)           # the box it ran on (sources2d.source_step2d)
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py

@@ -27,8 +27,8 @@ from .sources_coupling import stress_coeffs
 from .sources_dilatancy import dilatancy_update_f0
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
-                               Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, cell_primitives,
-                               pos)
+                               Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN,
+                               cell_primitives, occupied_box, pos, within)
 from .relative2d import ghost_maps, relative_stage
 from .sources2d_stick import map_phi_parts, stick_set2d
 from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_ghosts,
@@ -63,10 +63,11 @@ def empty_primitives(Q, j, i, beta0):
 
 
 @njit(cache=True, parallel=True)
-def prepare(U, Q, dt, P):
+def prepare(U, Q, dt, P, box):
     beta0 = drag_beta(0.0, P)
-    for j in prange(U.shape[1]):
-        for i in range(U.shape[2]):
+    j0, j1, i0, i1 = within(box, 0, 0, U.shape[1], U.shape[2])
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if empty(U, j, i):
                 empty_primitives(Q, j, i, beta0)
             else:
@@ -96,11 +97,13 @@ def cell_coeffs(Q, j, i, P):
 
 
 @njit(cache=True, parallel=True)
-def closures(Q, b2, dx, dy, ng, P):
-    """Step 1 on the interior: A, divq, Phi (row Q_PHI0), T, Psi coefficients."""
+def closures(Q, b2, dx, dy, ng, P, box):
+    """Step 1 on the interior (of the box): A, divq, Phi (row Q_PHI0), T, Psi
+    coefficients."""
     NY, NX = Q.shape[1], Q.shape[2]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             A, divq, _ = _grad_terms(Q, b2, dx, dy, j, i)
             Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
             if Q[Q_H, j, i] <= P.h_dry:            # closure: Phi = 0; T never read (dry)
@@ -162,10 +165,11 @@ def _dilate(U, Q, dt, j, i, P):
 
 
 @njit(cache=True, parallel=True)
-def dilatancy_stage(U, Q, dt, ng, P):
+def dilatancy_stage(U, Q, dt, ng, P, box):
     NY, NX = U.shape[1], U.shape[2]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if Q[Q_H, j, i] > P.h_dry and Q[Q_STK, j, i] <= 0.0:   # stuck: phi kept
                 _dilate(U, Q, dt, j, i, P)
 
@@ -202,10 +206,11 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
 
 
 @njit(cache=True, parallel=True)
-def coulomb(U, Q, dt, ng, P, rest):
+def coulomb(U, Q, dt, ng, P, rest, box):
     NY, NX = U.shape[1], U.shape[2]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             _coulomb_cell(U, Q, dt, j, i, P, rest)
             if P.simplified == 1:
                 Q[Q_UF, j, i] = Q[Q_U, j, i]
@@ -250,26 +255,44 @@ def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
         Q[Q_U, j, i], Q[Q_U + 1, j, i], Q[Q_UF, j, i], Q[Q_UF + 1, j, i], A, divq, dG, P))
 
 
+@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
+    """Only p_e_base of _diag_cell (the same closure_state call)."""
+    A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
+    sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+    diag[DIAG_PE_BASE, j, i] = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq,
+                                             P)[2]
+
+
 @njit(cache=True, parallel=True)
-def diagnostics(U, Q, b2, dx, dy, ng, P, diag):
-    """diag of the state in U (unrelaxed q; first ghosts mapped beforehand). An empty cell
-    with empty neighbours gets the values of the empty state (all its centred
-    differences are 0), evaluated once."""
+def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
+    """diag of the state in U (unrelaxed q; first ghosts mapped beforehand), on the box;
+    all rows if full, else only p_e_base (the running extremes need it every step, the
+    other rows are read at the outputs only: solver2d). An empty cell with empty
+    neighbours gets the values of the empty state (all its centred differences are 0),
+    evaluated once."""
     NY, NX = U.shape[1], U.shape[2]
     beta0 = drag_beta(0.0, P)
     d0 = _diag_values(0.0, 0.0, beta0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)
-    for j in prange(NY):
-        for i in range(NX):
+    j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if empty(U, j, i):
                 empty_primitives(Q, j, i, beta0)
             else:
                 cell_primitives(U, Q, j, i, 0.0, P)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if empty_cross(U, j, i):
-                _put_diag(diag, j, i, d0)
-            else:
+                if full:
+                    _put_diag(diag, j, i, d0)
+                else:
+                    diag[DIAG_PE_BASE, j, i] = d0[1]
+            elif full:
                 _diag_cell(Q, b2, dx, dy, j, i, P, diag)
+            else:
+                _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag)
 
 
 @njit(cache=True, parallel=True)
@@ -280,27 +303,45 @@ def rest_flags(U, ng, rest):
             rest[j, i] = 1 if (U[3, j, i] == 0.0 and U[6, j, i] == 0.0) else 0
 
 
-def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls):
+def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True):
     """One implicit source step of length dt on the interior of U (in place), module doc.
-    diag (6, NY, NX) gets the diagnostics of the output state; Q, ls: scratch."""
+    diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
+    unless full_diag); Q, ls: scratch.
+
+    The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
+    BOX_MARGIN, joined with the same box of the previous call (ls.box; the whole array
+    on the first call of a solve). Outside it every cell is empty, at least BOX_MARGIN
+    cells from an occupied one, and was so at its last pass, which wrote the values of
+    the empty state into Q, diag and rest: the step there is the identity, and the
+    result equals that of the passes over the whole array."""
     ghost_maps(U, ng, ls.U, ls.gmap, 0)
     ghost_maps(U, ng, ls.U, ls.gmap, 1)
+    whole = (0, U.shape[1], 0, U.shape[2])
     if dt <= 0.0:
         map_state_ghosts(U, ng, ls.gmap)
-        diagnostics(U, Q, b2, dx, dy, ng, P, diag)
+        diagnostics(U, Q, b2, dx, dy, ng, P, diag, whole, True)
         rest_flags(U, ng, rest)
+        ls.box = ls.done = whole
         return
-    prepare(U, Q, dt, P)
-    closures(Q, b2, dx, dy, ng, P)
+    new = occupied_box(U, ng, BOX_MARGIN)
+    box = _join(new, ls.box)
+    ls.box, ls.done = new, box
+    prepare(U, Q, dt, P, box)
+    closures(Q, b2, dx, dy, ng, P, box)
     ghost_coeffs(Q, ng, ls.gmap, P)
-    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls)
-    dilatancy_stage(U, Q, dt, ng, P)
+    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box)
+    dilatancy_stage(U, Q, dt, ng, P, box)
     map_phi_parts(Q, ng, ls.gmap)
     relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
-    coulomb(U, Q, dt, ng, P, rest)
+    coulomb(U, Q, dt, ng, P, rest, box)
     map_ghosts(Q, ng, ls.gmap)
-    face_fluxes(U, Q, ng, ls.gmap)
-    limit_faces(U, Q, dx, dy, dt, ng, ls.gmap)
-    write_back(U, Q, dx, dy, dt, ng, P)
+    face_fluxes(U, Q, ng, ls.gmap, box)
+    limit_faces(U, Q, dx, dy, dt, ng, ls.gmap, box)
+    write_back(U, Q, dx, dy, dt, ng, P, box)
     map_state_ghosts(U, ng, ls.gmap)
-    diagnostics(U, Q, b2, dx, dy, ng, P, diag)
+    diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
+
+
+def _join(a, b):
+    """Bounding box of two boxes."""
+    return min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])

@@ -4,7 +4,7 @@ The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take t
 consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
 """
 import numpy as np
-from numba import njit
+from numba import njit, prange
 
 from ..physics import drag_beta
 from .sources_coupling import reduced_mass
@@ -94,6 +94,41 @@ def pos(axis, line, p):
 
 def new_scratch(NY, NX):
     return np.zeros((NQ, NY, NX))
+
+
+BOX_MARGIN = 4      # cells between the occupied cells and the edge of the source box
+
+
+@njit(cache=True, inline="always")
+def within(box, lo, hi, NY, NX):
+    """(j0, j1, i0, i1): the rows j0 .. j1 - 1 and columns i0 .. i1 - 1 of the box
+    (ja, jb, ia, ib) that lie in lo .. N - hi - 1; the whole box (0, NY, 0, NX) gives
+    exactly lo .. N - hi - 1."""
+    ja, jb, ia, ib = box
+    return max(ja, lo), min(jb, NY - hi), max(ia, lo), min(ib, NX - hi)
+
+
+@njit(cache=True, parallel=True)
+def occupied_box(U, ng, w):
+    """The box (ja, jb, ia, ib) of the interior cells that are not empty (some of m, n,
+    h_f non-zero), widened by w cells; the whole array (0, NY, 0, NX) where it would come
+    within w cells of a ghost, or where every cell is empty."""
+    NY, NX = U.shape[1], U.shape[2]
+    lo = np.full(NY, NX, dtype=np.int64)
+    hi = np.full(NY, -1, dtype=np.int64)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if U[0, j, i] != 0.0 or U[1, j, i] != 0.0 or U[2, j, i] != 0.0:
+                lo[j] = min(lo[j], i)
+                hi[j] = max(hi[j], i)
+    ja, jb, ia, ib = NY, -1, NX, -1
+    for j in range(ng, NY - ng):
+        if hi[j] >= 0:
+            ja, jb = min(ja, j), j
+            ia, ib = min(ia, lo[j]), max(ib, hi[j])
+    if jb < 0 or ja - w < ng or jb + w >= NY - ng or ia - w < ng or ib + w >= NX - ng:
+        return 0, NY, 0, NX
+    return ja - w, jb + w + 1, ia - w, ib + w + 1
 
 
 @njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns

@@ -7,7 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from .sources import fluid_momenta
-from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos
+from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos, within
 
 
 @njit(cache=True)
@@ -75,19 +75,22 @@ def _n_source(U, GM, jj, ii, ng):
 
 
 @njit(cache=True, parallel=True)
-def face_fluxes(U, Q, ng, GM):
-    """G = n (u - v) per cell (0 where inactive); raw face means between active cells."""
+def face_fluxes(U, Q, ng, GM, box):
+    """G = n (u - v) per cell (0 where inactive); raw face means between active cells
+    (on the box)."""
     NY, NX = U.shape[1], U.shape[2]
-    for j in prange(NY):
-        for i in range(NX):
+    j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             n = _n_source(U, GM, j, i, ng)
             for a in range(2):
                 Q[Q_G + a, j, i] = (n * (Q[Q_U + a, j, i] - Q[Q_V + a, j, i])
                                     if Q[Q_ACT, j, i] > 0.0 else 0.0)
                 Q[Q_W + a, j, i] = 0.0
             Q[Q_ALPHA, j, i] = 1.0
-    for j in prange(ng - 1, NY - ng):
-        for i in range(ng - 1, NX - ng):
+    j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             act = Q[Q_ACT, j, i] > 0.0
             if j >= ng and act and Q[Q_ACT, j, i + 1] > 0.0:
                 Q[Q_W, j, i] = 0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1])
@@ -106,12 +109,13 @@ def _outflow(Q, j, i, a):
 
 
 @njit(cache=True, parallel=True)
-def limit_faces(U, Q, dx, dy, dt, ng, GM):
+def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
     """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
-    then face fluxes times the donor's alpha."""
+    then face fluxes times the donor's alpha (on the box)."""
     NY, NX = U.shape[1], U.shape[2]
-    for j in prange(ng - 1, NY - ng + 1):
-        for i in range(ng - 1, NX - ng + 1):
+    j0, j1, i0, i1 = within(box, ng - 1, ng - 1, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             gx = i < ng or i >= NX - ng
             gy = j < ng or j >= NY - ng
             if gx and gy:
@@ -131,8 +135,9 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM):
                     jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
                     js, is_ = pos(axis, line, src)
                     Q[Q_ALPHA, jg, ig] = Q[Q_ALPHA, js, is_]
-    for j in prange(ng - 1, NY - ng):
-        for i in range(ng - 1, NX - ng):
+    j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             G = Q[Q_W, j, i]
             Q[Q_W, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j, i + 1])
             G = Q[Q_W + 1, j, i]
@@ -167,12 +172,13 @@ def _pore_momentum(Q, j, i, a, lx, ly):
 
 
 @njit(cache=True, parallel=True)
-def write_back(U, Q, dx, dy, dt, ng, P):
-    """New state of the interior (sources._write_back with vectors)."""
+def write_back(U, Q, dx, dy, dt, ng, P, box):
+    """New state of the interior of the box (sources._write_back with vectors)."""
     NY, NX = U.shape[1], U.shape[2]
     lx, ly = dt / dx, dt / dy
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if Q[Q_H, j, i] <= P.h_dry:
                 _dry_cell(U, j, i, P)
                 continue

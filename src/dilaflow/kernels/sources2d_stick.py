@@ -20,17 +20,19 @@ from numba import njit, prange
 from ..physics import closure_state, coulomb_threshold
 from .relative2d import active_box, copy_rows, new_q, relative_stage
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
-                               Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos)
+                               Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos,
+                               within)
 from .sources_stick import MAX_PASSES
 
 
 @njit(cache=True, parallel=True)
-def _start_stuck(U, Q, ng, P):
-    """S_STK := 1 in every interior cell with grains; returns their number."""
+def _start_stuck(U, Q, ng, P, box):
+    """S_STK := 1 in every interior cell (of the box) with grains; returns their number."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             h = Q[Q_H, j, i]
             g = h > P.h_dry and U[0, j, i] > EPS_PHASE * h
             Q[Q_STK, j, i] = 1.0 if g else 0.0
@@ -39,11 +41,13 @@ def _start_stuck(U, Q, ng, P):
 
 
 @njit(cache=True, parallel=True)
-def _restore(Q, ng):
-    """Input velocities and Phi-parts of the interior; Phi-parts 0 where held."""
+def _restore(Q, ng, box):
+    """Input velocities and Phi-parts of the interior (of the box); Phi-parts 0 where
+    held."""
     NY, NX = Q.shape[1], Q.shape[2]
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             for a in range(2):
                 Q[Q_V + a, j, i], Q[Q_U + a, j, i] = Q[Q_VI + a, j, i], Q[Q_UI + a, j, i]
             if Q[Q_STK, j, i] > 0.0:
@@ -76,15 +80,16 @@ def _end_terms(Q, b2, dx, dy, j, i):
 
 
 @njit(cache=True, parallel=True)
-def _test_pass(U, Q, b2, dx, dy, dt, ng, P):
+def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
     reaction exceeds the static threshold, T = T_static for the others. Returns the
     number dropped."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
     rs, rf = P.rho_s, P.rho_f
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if Q[Q_STK, j, i] <= 0.0:
                 continue
             A, divq = _end_terms(Q, b2, dx, dy, j, i)
@@ -101,25 +106,25 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P):
     return cnt.sum()
 
 
-def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls):
-    """Final stuck set in row Q_STK (module doc). Returns the number of stuck cells."""
-    nstk = _start_stuck(U, Q, ng, P)
+def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
+    """Final stuck set in row Q_STK (module doc) on the source box sbox
+    (sources2d.source_step2d). Returns the number of stuck cells."""
+    nstk = _start_stuck(U, Q, ng, P, sbox)
     if nstk == 0:
         return 0
-    whole = (0, Q.shape[1], 0, Q.shape[2])
-    copy_rows(Q, Q_VI, Q_V, 2, whole)
-    copy_rows(Q, Q_UI, Q_U, 2, whole)
+    copy_rows(Q, Q_VI, Q_V, 2, sbox)
+    copy_rows(Q, Q_UI, Q_U, 2, sbox)
     box = active_box(Q, ng)          # the held set and ACT only shrink over the passes
     for _ in range(MAX_PASSES):
-        _restore(Q, ng)
+        _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, ls.gmap)
         relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
         new_q(Q, 0, ng, ls.gmap, box)
         new_q(Q, 1, ng, ls.gmap, box)
-        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P)
+        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
             break                         # held) would change nothing that _restore keeps
-    _restore(Q, ng)
+    _restore(Q, ng, sbox)
     map_phi_parts(Q, ng, ls.gmap)
     return nstk
