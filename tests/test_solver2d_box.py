@@ -56,3 +56,56 @@ def test_box_equals_whole_array(monkeypatch):
     assert float(np.nanmax(np.abs(a["u_x"].values[:, -5:, -5:]))) > 0.05   # so does the water
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def centred_column(nx=56, ny=48):
+    """A granular column under a fluid layer beside a grain-free puddle, all well inside
+    the grid (the occupied box stays off the ghosts)."""
+    x = (np.arange(nx) + 0.5) * 2.8 / nx
+    y = (np.arange(ny) + 0.5) * 2.4 / ny
+    X, Y = np.meshgrid(x, y)
+    r = np.hypot(X - 1.3, Y - 1.2)
+    puddle = np.hypot(X - 1.75, Y - 1.2) < 0.12
+    f = {k: np.zeros((ny, nx)) for k in NAMES}
+    f.update(phi=np.where(puddle, 0.0, 0.58),
+             h_m=np.where(r < 0.3, 0.12, np.where(puddle, 0.04, 0.0)),
+             h_f=np.where(r < 0.33, 0.03, 0.0))
+    b = 0.02 * np.sin(5.0 * X) * np.cos(4.0 * Y) - 0.05 * X
+    return x, y, b, f
+
+
+def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
+    """sources2d.source_step2d on the occupied box, with the diag rows other than p_e_base
+    only on the steps that land on an output time, gives the outputs (fields, diag rows,
+    time series, maxima maps) of the passes over the whole array with the full diag
+    every step, bit for bit."""
+    from dilaflow.kernels import sources2d
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    boxes, flags = [], []
+    occ = sources2d.occupied_box
+
+    def spy(U, ng, w):
+        boxes.append((occ(U, ng, w), U.shape))
+        return boxes[-1][0]
+    step = solver2d.source_step2d
+
+    def spy_step(*a):
+        flags.append(a[-1] if len(a) > 11 else True)
+        return step(*a)
+    monkeypatch.setattr(sources2d, "occupied_box", spy)
+    monkeypatch.setattr(solver2d, "source_step2d", spy_step)
+    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.1, 0.2, 0.3], order=2)
+    a = solver2d.solve(P, *centred_column(), **run)
+    partial = [b for b, s in boxes if b != (0, s[1], 0, s[2])]
+    assert len(partial) > 40                           # the box path did run
+    assert flags.count(False) > 10 and flags.count(True) >= 3
+
+    def whole(U, ng, w):
+        return 0, U.shape[1], 0, U.shape[2]
+    monkeypatch.setattr(sources2d, "occupied_box", whole)
+    monkeypatch.setattr(solver2d, "source_step2d",
+                        lambda *a: step(*(a[:11] if len(a) > 11 else a), True))
+    c = solver2d.solve(P, *centred_column(), **run)
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
