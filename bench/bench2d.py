@@ -8,7 +8,8 @@ Prints cell updates per second (cells x time steps / wall time; stages per step 
       on the dam break over a partly dry bed, shallow_hlle_2D on the fully wet variant;
       and the ratios (a)/(b);
   (c) the full model (Model II + closure C, second order) and its ratio to (a);
-  (d) the speed-up of (a) from 1 to 2 threads (NUMBA_NUM_THREADS);
+  (d) the speed-up of (a) from 1 to 2 threads (NUMBA_NUM_THREADS; fastest of 3 alternated
+      pairs of runs);
   (e) bytes of memory per cell (peak RSS growth of the run / cells);
   (f) compile time of a first run (empty numba cache) and of a cached second run.
 Every run is a fresh subprocess. clawpack lives in its own environment bench/.venv-claw,
@@ -146,15 +147,31 @@ def section_c(sizes, ab, have_ours) -> None:
               flush=True)
 
 
+THREAD_PAIRS = 3
+
+
+def _fastest(runs):
+    ok = [r for r in runs if "error" not in r]
+    return min(ok, key=lambda r: r["wall_s"]) if ok else runs[0]
+
+
 def section_def(have_ours, n=256) -> None:
     if not have_ours:
         for label in ("(d) threads 1 -> 2", "(e) bytes per cell", "(f) compile time"):
             print(f"{label:44s} not available (no dilaflow.solver2d)")
         return
-    one, two = ours(n, "swe", "dry", threads=1), ours(n, "swe", "dry", threads=2)
-    print(show(f"(d) ours phi=0, {n}^2, 1 thread", one))
-    print(show(f"(d) ours phi=0, {n}^2, 2 threads", two))
-    print(f"    speed-up 1 -> 2 threads: {ratio(two, one)}")
+    # alternated pairs, fastest of each: single runs here swing by 1.5x (a busy neighbour
+    # slows whichever run it meets), which a lone pair turns into a speed-up of 1.2 or 2.4
+    pairs = [(ours(n, "swe", "dry", threads=1), ours(n, "swe", "dry", threads=2))
+             for _ in range(THREAD_PAIRS)]
+    for k, (p1, p2) in enumerate(pairs):
+        if "error" not in p1 and "error" not in p2:
+            print(f"(d) pair {k + 1}: 1 thread {p1['wall_s']:.2f} s, 2 threads "
+                  f"{p2['wall_s']:.2f} s")
+    one, two = (_fastest([p[k] for p in pairs]) for k in (0, 1))
+    print(show(f"(d) ours phi=0, {n}^2, 1 thread, fastest", one))
+    print(show(f"(d) ours phi=0, {n}^2, 2 threads, fastest", two))
+    print(f"    speed-up 1 -> 2 threads (fastest of {THREAD_PAIRS} each): {ratio(two, one)}")
     for r in (one, two):
         if "error" not in r:
             print(f"(e) bytes per cell ({r['threads']} thread(s)): {r['bytes_per_cell']:.0f}")
