@@ -1,6 +1,7 @@
 """Speed of dilaflow's 2D solver against clawpack on one machine, in one run.
 
     .venv/bin/python bench/bench2d.py [--sizes 256,512,1024] [--skip-claw] [--skip-ours]
+                                      [--only abcdef] [--repeat N]
 
 Prints cell updates per second (cells x time steps / wall time; stages per step noted) of
   (a) our phi = 0 limit (shallow water) - dilaflow.solver2d, "not available" without it;
@@ -12,8 +13,10 @@ Prints cell updates per second (cells x time steps / wall time; stages per step 
       pairs of runs);
   (e) bytes of memory per cell (peak RSS growth of the run / cells);
   (f) compile time of a first run (empty numba cache) and of a cached second run.
-Every run is a fresh subprocess. clawpack lives in its own environment bench/.venv-claw,
-built here on first use (gfortran from apt if missing, then pip). Not part of the tests.
+--repeat N runs each (a), (b), (c) case N times and reports the fastest (the host's
+noise is one-sided: a busy neighbour only slows a run down). Every run is a fresh
+subprocess. clawpack lives in its own environment bench/.venv-claw, built here on first
+use (gfortran from apt if missing, then pip). Not part of the tests.
 """
 from __future__ import annotations
 
@@ -123,13 +126,32 @@ def load() -> str:
 
 
 # --------------------------------------------------------------- sections
-def section_ab(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_hlle_2D")
-               ) -> dict:
+THREAD_PAIRS = 3
+
+
+def _fastest(runs):
+    ok = [r for r in runs if "error" not in r]
+    return min(ok, key=lambda r: r["wall_s"]) if ok else runs[0]
+
+
+def repeated(run, repeat, label):
+    """The fastest of `repeat` runs (each one's wall time printed when repeat > 1)."""
+    runs = [run() for _ in range(repeat)]
+    if repeat > 1 and all(r is not None for r in runs):
+        walls = ", ".join(f"{r['wall_s']:.2f}" if "error" not in r else "failed" for r in runs)
+        print(f"    {label}: {repeat} runs, wall {walls} s; the fastest is shown")
+    return None if runs[0] is None else _fastest(runs)
+
+
+def section_ab(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_hlle_2D"),
+               repeat=1) -> dict:
     results = {}
     for n in sizes:
         for variant, solver in (("dry", "sw_aug_2D"), ("wet", "shallow_hlle_2D")):
-            a = ours(n, "swe", variant) if have_ours else None
-            b = None if skip_claw or solver not in claw_solvers else claw(n, solver, variant)
+            a = repeated(lambda: ours(n, "swe", variant), repeat, f"(a) {variant} {n}^2") \
+                if have_ours else None
+            b = None if skip_claw or solver not in claw_solvers else \
+                repeated(lambda: claw(n, solver, variant), repeat, f"(b) {solver} {n}^2")
             print(show(f"(a) ours phi=0 limit, {variant}, {n}^2", a))
             if b is not None:
                 print(show(f"(b) clawpack {solver}, {variant}, {n}^2", b))
@@ -139,20 +161,13 @@ def section_ab(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_
     return results
 
 
-def section_c(sizes, ab, have_ours) -> None:
+def section_c(sizes, ab, have_ours, repeat=1) -> None:
     for n in sizes:
-        c = ours(n, "full", "dry") if have_ours else None
+        c = repeated(lambda: ours(n, "full", "dry"), repeat, f"(c) {n}^2") \
+            if have_ours else None
         print(show(f"(c) ours Model II + closure C, dry, {n}^2", c))
         print(f"    ratio (c)/(a) {n}^2: {ratio(c, ab.get((n, 'dry'), (None,))[0])}",
               flush=True)
-
-
-THREAD_PAIRS = 3
-
-
-def _fastest(runs):
-    ok = [r for r in runs if "error" not in r]
-    return min(ok, key=lambda r: r["wall_s"]) if ok else runs[0]
 
 
 def section_def(have_ours, n=256) -> None:
@@ -192,6 +207,8 @@ def main(argv=None) -> int:
     ap.add_argument("--skip-ours", action="store_true", help="do not run dilaflow")
     ap.add_argument("--only", default="abcdef", help="sections to run, e.g. 'ab' or 'c' "
                     "(default abcdef; d-f always at 256^2)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs of each (a), (b), (c) "
+                    "case; the fastest is reported (default 1)")
     ap.add_argument("--claw-solvers", default="sw_aug_2D,shallow_hlle_2D",
                     help="clawpack solvers to run in (b) (e.g. shallow_hlle_2D alone)")
     args = ap.parse_args(argv)
@@ -201,10 +218,10 @@ def main(argv=None) -> int:
         ensure_claw_env()
     status = "skipped" if args.skip_ours else "present" if have_ours else "not available"
     print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solver2d {status}", flush=True)
-    ab = section_ab(sizes, args.skip_claw, have_ours, args.claw_solvers.split(",")) \
-        if set("ab") & set(args.only) else {}
+    ab = section_ab(sizes, args.skip_claw, have_ours, args.claw_solvers.split(","),
+                    args.repeat) if set("ab") & set(args.only) else {}
     if "c" in args.only:
-        section_c(sizes, ab, have_ours)
+        section_c(sizes, ab, have_ours, args.repeat)
     if set("def") & set(args.only):
         section_def(have_ours)
     print(f"# done; {load()}")
