@@ -23,7 +23,7 @@ from .sources_coupling import reduced_mass, relative_solve
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
-                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos)
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box)
 
 
 NBLK = 64           # line blocks of a sweep: one set of 1D buffers each, reused line by line
@@ -228,15 +228,7 @@ def active_box(Q, ng):
             if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
                 lo[j] = min(lo[j], i)
                 hi[j] = max(hi[j], i)
-    ja, jb, ia, ib = NY, -1, NX, -1
-    for j in range(ng, NY - ng):
-        if hi[j] >= 0:
-            ja, jb = min(ja, j), j
-            ia, ib = min(ia, lo[j]), max(ib, hi[j])
-    w = ng + 1
-    if jb < 0 or ja - w < ng or jb + w >= NY - ng or ia - w < ng or ib + w >= NX - ng:
-        return 0, NY, 0, NX
-    return ja - w, jb + w + 1, ia - w, ib + w + 1
+    return widened_box(lo, hi, ng, ng + 1, NY, NX)
 
 
 @njit(cache=True, inline="always")

@@ -121,6 +121,15 @@ def occupied_box(U, ng, w):
             if U[0, j, i] != 0.0 or U[1, j, i] != 0.0 or U[2, j, i] != 0.0:
                 lo[j] = min(lo[j], i)
                 hi[j] = max(hi[j], i)
+    return widened_box(lo, hi, ng, w, NY, NX)
+
+
+@njit(cache=True, inline="always")
+def widened_box(lo, hi, ng, w, NY, NX):
+    """The box (ja, jb, ia, ib) of the interior cells flagged in rows ng .. NY - ng - 1
+    (row j: columns lo[j] .. hi[j], none where hi[j] < 0) widened by w cells; the whole
+    array (0, NY, 0, NX) where the widened box would reach a ghost cell or where no cell
+    is flagged."""
     ja, jb, ia, ib = NY, -1, NX, -1
     for j in range(ng, NY - ng):
         if hi[j] >= 0:
