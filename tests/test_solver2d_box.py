@@ -109,3 +109,42 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
+    """A mass removed from the grid leaves the box two source steps later; a step that
+    lands on an output time (all diag rows) then gives, outside the box, the empty
+    state's diag exactly as the whole-array passes do (no stale rows of the mass)."""
+    from dilaflow.kernels import sources2d
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    x, y, b, f = centred_column(72, 48)
+    X = np.meshgrid(x, y)[0]
+    second = (X > 2.0) & (X < 2.5) & (np.meshgrid(x, y)[1] > 0.9) & \
+        (np.meshgrid(x, y)[1] < 1.5)                   # a second mass, removed later
+    f["h_m"] = np.where(second, 0.08, f["h_m"])
+    f["phi"] = np.where(second, 0.55, f["phi"])
+    f["v_x"] = np.where(second, 0.3, 0.0)
+    f["u_x"] = np.where(second, 0.2, 0.0)
+
+    def run(whole):
+        if whole:
+            monkeypatch.setattr(sources2d, "occupied_box",
+                                lambda U, ng, w: (0, U.shape[1], 0, U.shape[2]))
+        grid, st, U, rest, diag = solver2d._setup(P, x, y, b, f, ("wall",) * 4, 2, 0.25,
+                                                  "minmod")
+        boxes = []
+        for k, full in enumerate((False, False, False, False, True)):
+            if k == 1:                                 # remove the second mass
+                ng = solver2d.NG
+                U[:, ng:-ng, ng:-ng][:, second] = 0.0
+            st.full_diag = full
+            st.sources(U, 2e-3, diag, rest)
+            boxes.append(st.ls.done)
+        return U, rest, diag, boxes
+    Ub, rb, db, boxes = run(False)
+    Uw, rw, dw, _ = run(True)
+    ng = solver2d.NG
+    ncol = 72 + 2 * ng
+    assert boxes[1][3] > boxes[3][3] and boxes[3] != (0, 48 + 2 * ng, 0, ncol)  # it shrank
+    assert np.array_equal(Ub, Uw) and np.array_equal(rb, rw)
+    assert np.array_equal(db, dw)

@@ -269,7 +269,7 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     """diag of the state in U (unrelaxed q; first ghosts mapped beforehand), on the box;
     all rows if full, else only p_e_base (the running extremes need it every step, the
     other rows are read at the outputs only: solver2d). An empty cell with empty
-    neighbours gets the values of the empty state (all its centred differences are 0),
+    neighbours gets all rows of the empty state (all its centred differences are 0),
     evaluated once."""
     NY, NX = U.shape[1], U.shape[2]
     beta0 = drag_beta(0.0, P)
@@ -284,11 +284,8 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
-            if empty_cross(U, j, i):
-                if full:
-                    _put_diag(diag, j, i, d0)
-                else:
-                    diag[DIAG_PE_BASE, j, i] = d0[1]
+            if empty_cross(U, j, i):      # all rows even if not full: the cell may leave
+                _put_diag(diag, j, i, d0)   # the source box (source_step2d) after this
             elif full:
                 _diag_cell(Q, b2, dx, dy, j, i, P, diag)
             else:
