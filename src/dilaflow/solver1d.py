@@ -174,9 +174,12 @@ class _Run:
     def next_dt(self, target):
         s = dg.wave_speed_bound(self.rec["U"], NG, self.P)
         dt = target - float(self.rec["t"])
-        if s > 0.0 and self.cfl * self.g.dx / s < self.dt_min:
-            self.collapsed(self.cfl * self.g.dx / s)
-        return dt if s <= 0.0 else min(dt, self.cfl * self.g.dx / s)
+        if s <= 0.0:
+            return dt
+        cfl_dt = self.cfl * self.g.dx / s
+        if cfl_dt < self.dt_min:
+            self.collapsed(cfl_dt)
+        return min(dt, cfl_dt)
 
     def collapsed(self, dt):
         """Raise solver1d_io.collapsed_error at the fastest cell."""

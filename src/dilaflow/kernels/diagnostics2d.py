@@ -8,6 +8,7 @@ from numba import njit, prange
 from ..physics.energy import energy_density
 from .diagnostics1d import two_layer_hyperbolic
 from .muscl1d import cell_velocities
+from .sources2d_common import within
 
 
 @njit(cache=True, parallel=True)
@@ -95,9 +96,9 @@ def update_maxima2d(U, diag, t, ng, h_thr, P, mx, box):
     step (sources2d.source_step2d) the cells are empty with the diag of the empty state,
     and the update there, done at the cell's last pass, would change nothing."""
     NY, NX = U.shape[1], U.shape[2]
-    ja, jb, ia, ib = box
-    for j in prange(max(ja, ng), min(jb, NY - ng)):
-        for i in range(max(ia, ng), min(ib, NX - ng)):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             a, c = j - ng, i - ng
             h = U[0, j, i] + U[1, j, i]
             vx, vy, _, _, _, _ = velocities(U, j, i, P.h_dry)

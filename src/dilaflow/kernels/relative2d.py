@@ -23,7 +23,8 @@ from .sources_coupling import reduced_mass, relative_solve
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
-                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box)
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box,
+                               within)
 
 
 NBLK = 64           # line blocks of a sweep: one set of 1D buffers each, reused line by line
@@ -234,9 +235,8 @@ def active_box(Q, ng):
 @njit(cache=True, inline="always")
 def _inner(ng, NY, NX, box):
     """Interior part of the box: (j0, j1, i0, i1); and whether the box is the whole array."""
-    ja, jb, ia, ib = box
-    full = ja == 0 and jb == NY and ia == 0 and ib == NX
-    return max(ja, ng), min(jb, NY - ng), max(ia, ng), min(ib, NX - ng), full
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    return j0, j1, i0, i1, box == (0, NY, 0, NX)
 
 
 @njit(cache=True, parallel=True)
