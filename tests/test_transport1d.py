@@ -47,14 +47,21 @@ def test_hll_coefficients_upwind_and_symmetric():
 @pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
 def test_conservation_periodic_flat(order, lim):
     """m, h_m + h_f and total momentum rho_s m v + rho_f (n u + h_f u_f): flux form on a
-    flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest."""
+    flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest
+    (none beside a dry cell: there the grain pressure of a blocked interface is withheld
+    from the dry side, test_blocked_interface_gives_a_dry_cell_no_grain_force)."""
     rng = np.random.default_rng(7)
     nx = 64
     x = (np.arange(nx) + 0.5) / nx
     for _ in range(10):
         grid = Grid(P0, x, np.zeros(nx), ("periodic", "periodic"))
-        U = initial_state(grid, random_fields(rng, nx))
-        rest = (rng.random(grid.N) > 0.7).astype(np.int8)
+        f = random_fields(rng, nx)
+        U = initial_state(grid, f)
+        wet = f["h_m"] > 0.0
+        beside_wet = wet & np.roll(wet, 1) & np.roll(wet, -1)
+        rest = np.zeros(grid.N, np.int8)
+        rest[I] = (rng.random(nx) > 0.5) & beside_wet
+        assert rest.sum() >= 3
         fill_scalar(rest, NG, 0, 0)
         U1, _ = stage(P0, grid, U, 1e-3, rest, order, lim)
         vol = U[:3, I].sum()
@@ -62,6 +69,31 @@ def test_conservation_periodic_flat(order, lim):
         assert abs(U1[:3, I].sum() - vol) <= 1e-14 * vol
         scale = np.sum(np.abs([P0.rho_s * U[3, I], P0.rho_f * U[4, I], P0.rho_f * U[5, I]]))
         assert abs(momentum(P0, U1) - momentum(P0, U)) <= 1e-14 * scale
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_blocked_interface_gives_a_dry_cell_no_grain_force(order):
+    """A resting layer (flagged) beside a dry cell that a moving film wets within the same
+    stage: the dry side of the blocked interface gets no grain-pressure force (before, it
+    took the resting layer's HLL-weighted pressure with no mass: 1e3 m/s films), and the
+    new film's grain velocity stays within the speeds of its neighbours."""
+    P = make_params(rho_s=2500.0, rho_f=0.0, h_dry=1e-10)
+    nx = 12
+    x = (np.arange(nx) + 0.5) * 0.1
+    h = np.where(x < 0.5, 0.03, 0.0)           # resting layer, cells 0-4
+    h[6:] = 1e-4                                 # thin film moving towards it
+    v = np.where(x > 0.6, -0.2, 0.0)
+    grid = Grid(P, x, np.zeros(nx), ("wall", "wall"))
+    U = initial_state(grid, dict(phi=np.full(nx, 0.6), h_m=h, h_f=0 * x, v=v, u=v,
+                                 u_f=0 * x))
+    rest = np.zeros(grid.N, np.int8)
+    rest[NG:NG + 5] = 1
+    fill_scalar(rest, NG, 0, 0)
+    U1, _ = stage(P, grid, U, 0.01, rest, order)
+    k = NG + 5                                   # the dry cell
+    assert U1[0, k] > 1e-7                       # the film reached it
+    assert abs(U1[3, k] / U1[0, k]) <= 0.2 + np.sqrt(P.g_n * 1e-4)
+    assert np.all(U1[0, NG:k] == U[0, NG:k])     # the resting layer kept its mass
 
 
 def bumpy(x):

@@ -88,11 +88,15 @@ def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
 
 @njit(cache=True, inline="always")
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
-                   blocked, P):
+                   blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
     left and right F_mv, left and right F_nu, left and right F_q), and the largest |speed|.
     Left/right differ by the hydrostatic-reconstruction corrections and the fluid-pressure
-    force on the mixture (a force received by a cell is written as minus/plus a flux)."""
+    force on the mixture (a force received by a cell is written as minus/plus a flux).
+    dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
+    side receives no grain-pressure force (it has no mixture to carry it: given to a film
+    that the cell's other faces wet within the same stage, it was an impulse without mass,
+    docs/numerics.md §5)."""
     g, h_dry = P.g_n, P.h_dry
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
@@ -113,6 +117,10 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     mvR = Fmv + 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
     qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
     qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
+    if blocked and dryL:
+        mvL = 0.0
+    if blocked and dryR:
+        mvR = 0.0
     nuL, nuR = Fnu, Fnu
     if hmL + hmR > 0.0:
         nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
@@ -150,12 +158,12 @@ def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
     smax = 0.0
     for k in range(ng, N - ng + 1):
         L = k - 1
-        blocked = ((rest[L] == 1 or W[W_HM, L] <= P.h_dry)
-                   and (rest[k] == 1 or W[W_HM, k] <= P.h_dry))
+        dryL, dryR = W[W_HM, L] <= P.h_dry, W[W_HM, k] <= P.h_dry
+        blocked = (rest[L] == 1 or dryL) and (rest[k] == 1 or dryR)
         f = interface_flux(Rp[R_BT, L], Rp[R_ZETA, L], Rp[R_ETA, L], Rp[R_PHI, L],
                            Rp[R_V, L], Rp[R_U, L], Rp[R_UF, L], Rm[R_BT, k], Rm[R_ZETA, k],
                            Rm[R_ETA, k], Rm[R_PHI, k], Rm[R_V, k], Rm[R_U, k], Rm[R_UF, k],
-                           blocked, P)
+                           blocked, dryL, dryR, P)
         FL[0, k] = FR[0, k] = f[0]
         FL[1, k] = FR[1, k] = f[1]
         FL[2, k] = FR[2, k] = f[2]

@@ -110,11 +110,12 @@ def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
     """Fluxes of the face between cell A (upper side values RA[1, :, kA]) and cell B (lower
     side values RB[0, :, kB]) into F[:, kf]: transport1d.interface_flux and the upwinded
     tangential fluxes."""
-    blocked = ((rest[jA, iA] == 1 or W[0, jA, iA] <= h_dry)
-               and (rest[jB, iB] == 1 or W[0, jB, iB] <= h_dry))
+    dryA, dryB = W[0, jA, iA] <= h_dry, W[0, jB, iB] <= h_dry
+    blocked = (rest[jA, iA] == 1 or dryA) and (rest[jB, iB] == 1 or dryB)
     f = interface_flux(RA[1, 0, kA], RA[1, 1, kA], RA[1, 2, kA], RA[1, 3, kA], RA[1, 4, kA],
                        RA[1, 5, kA], RA[1, 6, kA], RB[0, 0, kB], RB[0, 1, kB], RB[0, 2, kB],
-                       RB[0, 3, kB], RB[0, 4, kB], RB[0, 5, kB], RB[0, 6, kB], blocked, P)
+                       RB[0, 3, kB], RB[0, 4, kB], RB[0, 5, kB], RB[0, 6, kB], blocked,
+                       dryA, dryB, P)
     for r in range(9):
         F[r, kf] = f[r]
     for r in range(3):
