@@ -9,9 +9,8 @@ differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_d
 out bit-identical. All four were regenerated when transport1d.side_speeds started counting a
 layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
 there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
-granular dam break), and again when a released cell was held through its step instead of
-the step being redone and a dry cell stopped taking grain pressure from a blocked interface
-(docs/numerics.md §5; the three moving cases changed by 2-3e-2 of max |U|, swe_dry not).
+granular dam break), and again when a dry cell stopped taking grain pressure from a
+blocked interface (docs/numerics.md §5).
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

@@ -1,5 +1,5 @@
 """A blown-up state stops the run with a clear error instead of crawling on with a CFL
-step of 1e-18 s (solver1d_io.dt_floor: 1e-8 of a cell's crossing time at the initial
+step of 1e-18 s (solver1d_io.dt_floor: 1e-5 of a cell's crossing time at the initial
 celerity), in 1D (compiled and step-by-step loops) and 2D, naming t and the fastest cell.
 t_end = 1e-9 s: without the floor these runs end normally after ~100 steps."""
 import numpy as np

@@ -95,10 +95,9 @@ def test_dry_granular_dam_break_inclined():
         exact = ritter(1.0, P.g_n, (x - 0.5 * a * T * T) / T)
         errs.append(l1(ds.h_m[-1].values, exact, L))
     # 0.1074 with the one-step start delay of the rest rule, 0.1183 since a released cell is
-    # unflagged and its step redone (docs/numerics.md §5; the delay had offset the front),
-    # 0.0794 (0.0380 at nx = 400, 0.0193 at 800) since a released cell is held through its
-    # step and a dry cell takes no grain pressure from a blocked interface
-    assert errs[0] < 0.09 and rate(errs) > 0.9
+    # unflagged and its step redone (docs/numerics.md §5; the delay had offset the front;
+    # unchanged, 0.1183, since a dry cell takes no grain pressure from a blocked interface)
+    assert errs[0] < 0.125 and rate(errs) > 0.9
 
 
 # ---------------------------------------------------------------- smooth order

@@ -23,18 +23,25 @@ from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
 
 NDIAG = 6
 MAX_HALVINGS = 8
+MAX_RELEASES = 16
 
 
-def step_with_halving(st, U, dt, diag, rest, tol):
-    """The retry logic of a split step, shared by the 1D and 2D steppers: ``st._split`` is
-    redone from the saved state (U, rest flags) with dt halved when positivity is lost."""
+def step_with_release(st, U, dt, diag, rest, tol, release):
+    """The retry logic of a split step, shared by the 1D and 2D steppers: ``st._split``
+    is redone from the saved state when ``release(used, rest, NG)`` unflags released rest
+    cells (at most MAX_RELEASES times), and dt is halved when positivity is lost."""
     np.copyto(st.Ub, U)
     np.copyto(st.rest0, rest)
     for _ in range(MAX_HALVINGS):
-        if st._split(U, dt, diag, rest, tol):
-            return dt
+        np.copyto(st.used, st.rest0)
+        for k in range(MAX_RELEASES):
+            np.copyto(rest, st.used)
+            if not st._split(U, dt, diag, rest, tol):
+                break
+            if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
+                return dt
+            np.copyto(U, st.Ub)
         np.copyto(U, st.Ub)
-        np.copyto(rest, st.rest0)
         dt *= 0.5
     raise FloatingPointError("positivity lost even after halving the time step "
                              f"{MAX_HALVINGS} times")
@@ -65,7 +72,8 @@ class _Stepper:
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
                    grid.bcR, grid.dx)
         self.rest0 = np.zeros(N, dtype=np.int8)
-        self.sc = (self.Ub, self.rest0)
+        self.used = np.zeros(N, dtype=np.int8)
+        self.sc = (self.Ub, self.rest0, self.used)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):
         g = self.g
@@ -98,12 +106,12 @@ class _Stepper:
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One split step; halves dt (from the same state) if positivity was lost. A cell
-        at rest in the transport whose threshold the source step finds exceeded is held
-        through the step and set moving at its end (docs/numerics.md §5: a blocked
+        """One split step; halves dt (from the same state) if positivity was lost.
+        A cell flagged at rest that the source step releases (v != 0 after it) is unflagged
+        and the step redone from the same state (docs/numerics.md §5: the blocked
         interface must not apply a force without the mass flux that pays its work).
         Returns the dt actually used."""
-        return step_with_halving(self, U, dt, diag, rest, tol)
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release)
 
 
 def _initial_diag(stepper, U):

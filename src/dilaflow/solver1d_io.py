@@ -25,7 +25,7 @@ MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
-DT_FLOOR = 1e-8       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
+DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
 class Grid:
@@ -113,7 +113,8 @@ def dt_floor(U, P, d):
     """The CFL time step below which a run stops instead of crawling on: DT_FLOOR times
     the time a wave of the initial celerity sqrt(g' H0) takes over a cell of size d, H0 =
     the largest h_m + h_f of the initial state (U, ghosts included). A CFL step that short
-    means wave speeds 1e8 times the initial celerity: a blown-up state."""
+    means wave speeds 1e5 times the initial celerity (3e5 m/s for a 1 m deep initial state):
+    a blown-up state."""
     H0 = float(np.max(U[0] + U[1] + U[2]))
     return DT_FLOOR * d / math.sqrt(P.g_n * max(H0, P.h_dry))
 

@@ -27,7 +27,7 @@ from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
-from .solver1d import HyperbolicityWarning, NDIAG, step_with_halving
+from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
                           record_output)
@@ -96,6 +96,7 @@ class Stepper2D:
         shape = (9, grid.NY, grid.NX)
         self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
         self.rest0 = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
         self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
@@ -132,11 +133,10 @@ class Stepper2D:
         return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (solver1d.step_with_halving): dt halved (from the same state) if
-        positivity was lost; a cell at rest in the transport whose threshold the source
-        step finds exceeded is held through the step and set moving at its end. Returns the
-        dt used."""
-        return step_with_halving(self, U, dt, diag, rest, tol)
+        """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
+        step releases is unflagged and the step redone from the same state; dt halved
+        (from the same state) if positivity was lost. Returns the dt used."""
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
 
     def next_dt(self, U, cfl):
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed)."""

@@ -48,6 +48,17 @@ def clean_up(U, ng, h_dry, tol, slave_pore):
     return worst
 
 
+@njit(cache=True)
+def release(used, rest, ng):
+    """Cells flagged at rest in ``used`` whose grains move after the source step
+    (rest == 0): unflag them in ``used``; returns how many."""
+    count = 0
+    for i in range(ng, used.shape[0] - ng):
+        if used[i] == 1 and rest[i] == 0:
+            used[i] = 0
+            count += 1
+    return count
+
 
 @njit(cache=True)
 def is_finite(U, ng):

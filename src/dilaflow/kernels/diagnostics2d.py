@@ -157,3 +157,16 @@ def hyperbolicity_check2d(U, ng, P):
         if wvals[j] > wval:
             wj, wi, wval = j, wis[j], wvals[j]
     return count, wj, wi, wval
+
+
+@njit(cache=True)
+def release2d(used, rest, ng):
+    """diagnostics1d.release per cell: cells flagged at rest in ``used`` whose grains move
+    after the source step (rest == 0) are unflagged in ``used``; returns how many."""
+    count = 0
+    for j in range(ng, used.shape[0] - ng):
+        for i in range(ng, used.shape[1] - ng):
+            if used[j, i] == 1 and rest[j, i] == 0:
+                used[j, i] = 0
+                count += 1
+    return count

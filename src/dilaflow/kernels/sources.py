@@ -316,7 +316,7 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
         return 0
     _prepare(U, b, dx, dt, ng, P, S, srcL, srcR)
     lo, di, up, r, x = np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx), np.empty(nx)
-    stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x, rest)
+    stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)
     nlim = _dilatancy_stage(U, S, dt, ng, P)
     _map_phi_parts(S, ng, srcL, srcR)
     relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)  # A

@@ -27,7 +27,7 @@ from .sources_coupling import stress_coeffs
 from .sources_dilatancy import dilatancy_update_f0
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
-                               Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, REST_DUE, BOX_MARGIN,
+                               Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN,
                                cell_primitives, occupied_box, pos, within)
 from .relative2d import ghost_maps, relative_stage
 from .sources2d_stick import map_phi_parts, stick_set2d
@@ -179,7 +179,6 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     """Stage B of one cell (sources_coupling.coulomb_stage with vectors)."""
     rs, rf = P.rho_s, P.rho_f
     m, h, nf = U[0, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
-    due = rest[j, i] == REST_DUE
     rest[j, i] = 0
     if h <= P.h_dry or m <= EPS_PHASE * h:          # no grains: never "at rest"
         return
@@ -198,7 +197,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     else:                                     # p/|p| is exactly sign(p) in 1D
         vx = (px - thr * (px / pn)) / (Me + P.k_visc * dt)
         vy = (py - thr * (py / pn)) / (Me + P.k_visc * dt)
-    if vx == 0.0 and vy == 0.0 and not due:
+    if vx == 0.0 and vy == 0.0:
         rest[j, i] = 1
     Q[Q_U, j, i] += c * (vx - vAx)
     Q[Q_U + 1, j, i] += c * (vy - vAy)
@@ -327,7 +326,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True):
     prepare(U, Q, dt, P, box)
     closures(Q, b2, dx, dy, ng, P, box)
     ghost_coeffs(Q, ng, ls.gmap, P)
-    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box, rest)
+    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box)
     dilatancy_stage(U, Q, dt, ng, P, box)
     map_phi_parts(Q, ng, ls.gmap)
     relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)

@@ -17,7 +17,6 @@ Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 42, 44, 46, 47    # input v, u, Phi-parts (stick it
 Q_QH = 48                                      # input q of stage A, grains held where stuck
 NQ = 50
 EPS_PHASE = 1e-14      # as sources_common.EPS_PHASE
-REST_DUE = 2           # as sources_common.REST_DUE
 
 
 @njit(cache=True)

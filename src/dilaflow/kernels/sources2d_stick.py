@@ -20,7 +20,7 @@ from numba import njit, prange
 from ..physics import closure_state, coulomb_threshold
 from .relative2d import active_box, copy_rows, new_q, relative_stage
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
-                               Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, REST_DUE, pos,
+                               Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos,
                                within)
 from .sources_stick import MAX_PASSES
 
@@ -80,11 +80,10 @@ def _end_terms(Q, b2, dx, dy, j, i):
 
 
 @njit(cache=True, parallel=True)
-def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box, rest):
+def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
-    reaction exceeds the static threshold, T = T_static for the others; a cell at rest in
-    this step's transport is held instead (sources_stick._test_pass). Returns the number
-    dropped."""
+    reaction exceeds the static threshold, T = T_static for the others. Returns the
+    number dropped."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
     rs, rf = P.rho_s, P.rho_f
@@ -101,18 +100,13 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box, rest):
             ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
             if math.hypot(tx, ty) <= T0 * dt:
                 Q[Q_T, j, i] = T0
-                if rest[j, i] == REST_DUE:
-                    rest[j, i] = 1
-            elif rest[j, i] != 0:         # held through the step (sources_stick doc)
-                Q[Q_T, j, i] = T0
-                rest[j, i] = REST_DUE
             else:
                 Q[Q_STK, j, i] = 0.0
                 cnt[j] += 1
     return cnt.sum()
 
 
-def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, rest):
+def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
     """Final stuck set in row Q_STK (module doc) on the source box sbox
     (sources2d.source_step2d). Returns the number of stuck cells."""
     nstk = _start_stuck(U, Q, ng, P, sbox)
@@ -127,7 +121,7 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, rest):
         relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
         new_q(Q, 0, ng, ls.gmap, box)
         new_q(Q, 1, ng, ls.gmap, box)
-        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox, rest)
+        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
             break                         # held) would change nothing that _restore keeps

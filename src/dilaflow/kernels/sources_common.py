@@ -15,10 +15,6 @@ S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick
 NS = 26
 
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
-# rest flags (solver's `rest`): 0 moving, 1 at rest (the transport blocks faces between two
-# such cells); inside a source step only, REST_DUE: at rest in this step's transport, its
-# threshold exceeded, so held through this step and set moving (0) at its end
-REST_DUE = 2
 
 
 @njit(cache=True)

@@ -44,8 +44,7 @@ from numba import njit
 
 from ..physics import excess_pressure_coeffs
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
-                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE,
-                             REST_DUE)
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE)
 
 
 @njit(cache=True)
@@ -241,7 +240,6 @@ def coulomb_stage(U, S, dt, ng, P, rest):
     rs, rf = P.rho_s, P.rho_f
     for i in range(ng, N - ng):
         m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
-        due = rest[i] == REST_DUE
         rest[i] = 0
         if h <= P.h_dry or m <= EPS_PHASE * h:      # no grains: never "at rest" (dry
             continue                                 # faces are blocked anyway)
@@ -258,7 +256,7 @@ def coulomb_stage(U, S, dt, ng, P, rest):
             v = 0.0
         else:
             v = (p - thr * np.sign(p)) / (Me + P.k_visc * dt)
-        if v == 0.0 and not due:
+        if v == 0.0:
             rest[i] = 1
         S[S_U, i] += c * (v - vA)
         S[S_V, i] = v

@@ -23,7 +23,7 @@ from numba import njit
 
 from ..physics import closure_state, coulomb_threshold
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_NF, S_STK, S_T, S_ACT, S_PIPHI, S_PBPHI,
-                             S_V0, S_U0, S_PIP0, S_PBP0, EPS_PHASE, REST_DUE)
+                             S_V0, S_U0, S_PIP0, S_PBP0, EPS_PHASE)
 from .sources_coupling import relative_solve
 
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
@@ -77,11 +77,9 @@ def _map_phi_ghosts(S, ng, srcL, srcR):
 
 
 @njit(cache=True)
-def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, rest):
+def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR):
     """Stick test of every held cell at the solve in S; drops (S_STK = 0) the cells whose
-    reaction exceeds the static threshold, stores T = T_static for the others. A cell at
-    rest in this step's transport (rest 1) is never dropped: it is held through the step,
-    and rest = REST_DUE (set moving at its end) while its reaction exceeds the threshold.
+    reaction exceeds the static threshold, stores T = T_static for the others.
     Returns the number of cells dropped."""
     N = U.shape[1]
     dropped = 0
@@ -99,11 +97,6 @@ def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, rest):
         tau = rs * U[0, i] * S[S_V0, i] + rf * S[S_NF, i] * (S[S_U0, i] - S[S_U, i])
         if abs(tau) <= T0 * dt:
             S[S_T, i] = T0
-            if rest[i] == REST_DUE:
-                rest[i] = 1
-        elif rest[i] != 0:              # held through the step (module doc, "release")
-            S[S_T, i] = T0
-            rest[i] = REST_DUE
         else:
             S[S_STK, i] = 0.0
             dropped += 1
@@ -111,7 +104,7 @@ def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, rest):
 
 
 @njit(cache=True)
-def stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x, rest):
+def stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """Final stuck set in row S_STK (1 = the grains end at rest, T = T_static in S_T).
 
     Needs S from sources._prepare (rows S_V0, S_U0, S_PIP0, S_PBP0 filled there). On return
@@ -129,7 +122,7 @@ def stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x, 
         _restore(S, ng)
         _map_phi_ghosts(S, ng, srcL, srcR)
         relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)
-        dropped = _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, rest)
+        dropped = _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR)
         nstk -= dropped
         if dropped == 0:
             break

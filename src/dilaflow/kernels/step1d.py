@@ -1,16 +1,18 @@
 """The 1D time loop compiled: one split step (ghosts, SSP-RK2 transport, clean-up, source
-step, dt halving) and the loop of steps up to the next stop (output time,
+step, release redo, dt halving) and the loop of steps up to the next stop (output time,
 checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
 same order, as the step-by-step Python loop of solver1d (tests/test_step1d.py)."""
 from numba import njit
 
 from .bc1d import fill_scalar, fill_state
-from .diagnostics1d import (clean_up, hyperbolicity_check, is_finite, total_dissipation, update_maxima, wave_speed_bound)
+from .diagnostics1d import (clean_up, hyperbolicity_check, is_finite, release,
+                            total_dissipation, update_maxima, wave_speed_bound)
 from .sources import source_step
 from .transport1d import euler_stage
 
 NG = 2
 MAX_HALVINGS = 8
+MAX_RELEASES = 16
 # stop codes of advance()
 DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
 
@@ -55,16 +57,21 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
 
 @njit(cache=True)
 def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
-    """One split step with dt halving (solver1d._Stepper.step); returns the dt used, or
-    -1.0 if positivity was lost after all halvings."""
-    Ub, rest0 = sc
+    """One split step with the release redo and dt halving (solver1d._Stepper.step);
+    returns the dt used, or -1.0 if positivity was lost after all halvings."""
+    Ub, rest0, used = sc
     Ub[:, :] = U
     rest0[:] = rest
     for _ in range(MAX_HALVINGS):
-        if split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
-            return dt
+        used[:] = rest0
+        for k in range(MAX_RELEASES):
+            rest[:] = used
+            if not split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
+                break
+            if release(used, rest, NG) == 0 or k == MAX_RELEASES - 1:
+                return dt
+            U[:, :] = Ub
         U[:, :] = Ub
-        rest[:] = rest0
         dt *= 0.5
     return -1.0
 
