@@ -9,8 +9,8 @@ differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_d
 out bit-identical. All four were regenerated when transport1d.side_speeds started counting a
 layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
 there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
-granular dam break), and again when a dry cell stopped taking grain pressure from a
-blocked interface (docs/numerics.md §5).
+granular dam break). The dry-side rule of docs/numerics.md §5 (a dry cell takes no grain
+pressure from a blocked interface) left all four bit-identical.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)
