@@ -87,6 +87,15 @@ def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
 
 
 @njit(cache=True, inline="always")
+def face_blocking(restL, restR, hmL, hmR, h_dry):
+    """(blocked, dryL, dryR) of a face from the rest flags and mixture thicknesses of its
+    two cells: dry means h_m <= h_dry; the face is blocked where each side is at rest or
+    dry (docs/numerics.md §5). The one rule of transport1d and transport2d."""
+    dryL, dryR = hmL <= h_dry, hmR <= h_dry
+    return (restL == 1 or dryL) and (restR == 1 or dryR), dryL, dryR
+
+
+@njit(cache=True, inline="always")
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
                    blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
@@ -158,8 +167,8 @@ def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
     smax = 0.0
     for k in range(ng, N - ng + 1):
         L = k - 1
-        dryL, dryR = W[W_HM, L] <= P.h_dry, W[W_HM, k] <= P.h_dry
-        blocked = (rest[L] == 1 or dryL) and (rest[k] == 1 or dryR)
+        blocked, dryL, dryR = face_blocking(rest[L], rest[k], W[W_HM, L], W[W_HM, k],
+                                            P.h_dry)
         f = interface_flux(Rp[R_BT, L], Rp[R_ZETA, L], Rp[R_ETA, L], Rp[R_PHI, L],
                            Rp[R_V, L], Rp[R_U, L], Rp[R_UF, L], Rm[R_BT, k], Rm[R_ZETA, k],
                            Rm[R_ETA, k], Rm[R_PHI, k], Rm[R_V, k], Rm[R_U, k], Rm[R_UF, k],

@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from .muscl1d import _surf, cell_velocities, minmod
-from .transport1d import cell_source, interface_flux
+from .transport1d import cell_source, face_blocking, interface_flux
 
 NV = 9
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
@@ -110,8 +110,8 @@ def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
     """Fluxes of the face between cell A (upper side values RA[1, :, kA]) and cell B (lower
     side values RB[0, :, kB]) into F[:, kf]: transport1d.interface_flux and the upwinded
     tangential fluxes."""
-    dryA, dryB = W[0, jA, iA] <= h_dry, W[0, jB, iB] <= h_dry
-    blocked = (rest[jA, iA] == 1 or dryA) and (rest[jB, iB] == 1 or dryB)
+    blocked, dryA, dryB = face_blocking(rest[jA, iA], rest[jB, iB], W[0, jA, iA],
+                                        W[0, jB, iB], h_dry)
     f = interface_flux(RA[1, 0, kA], RA[1, 1, kA], RA[1, 2, kA], RA[1, 3, kA], RA[1, 4, kA],
                        RA[1, 5, kA], RA[1, 6, kA], RB[0, 0, kB], RB[0, 1, kB], RB[0, 2, kB],
                        RB[0, 3, kB], RB[0, 4, kB], RB[0, 5, kB], RB[0, 6, kB], blocked,
