@@ -10,7 +10,10 @@ out bit-identical. All four were regenerated when transport1d.side_speeds starte
 layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
 there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
 granular dam break). The dry-side rule of docs/numerics.md §5 (a dry cell takes no grain
-pressure from a blocked interface) left all four bit-identical.
+pressure from a blocked interface) left all four bit-identical. The three grain cases were
+regenerated when a film beside a resting column started taking at most the contact force
+of a blocked interface (transport1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
+3.9e-4 of their largest value); swe_dry came out bit-identical.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

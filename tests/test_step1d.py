@@ -2,8 +2,10 @@
 Python loop (commit 87b9b32; regenerated, again from the Python loop, which equals the fused
 loop bit for bit, when the source step took the stick/slip decision before the coupling, and
 again when cells without grains stopped being flagged at rest, and when side_speeds started
-counting a layer's velocity on faces thinner than h_dry, and when a dry cell stopped taking
-grain pressure from a blocked interface):
+counting a layer's velocity on faces thinner than h_dry, when a dry cell stopped taking
+grain pressure from a blocked interface, and when a film beside a resting column started
+taking at most the contact force there, transport1d.blocked_contact: 4e-4 m in h_m, 3e-4 m/s
+in v, 3e-3 in phi where h_m > 1 mm, more only in films thinner than 1 mm):
 final fields of two small runs must agree to 1e-14 (relative to each field's max |value|). Regenerate (only after a deliberate change of the scheme):
     .venv/bin/python tests/test_step1d.py"""
 from pathlib import Path

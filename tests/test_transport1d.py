@@ -44,24 +44,43 @@ def test_hll_coefficients_upwind_and_symmetric():
     assert (aL, aR, d) == (0.5, 0.5, -0.5)
 
 
+def plateaus(f, at_rest):
+    """Each run of adjacent resting cells (periodic) takes the h_m and phi of its first
+    cell, so that the two sides of every blocked interface are equal (their reconstructed
+    values too: a limited slope is 0 beside an equal neighbour)."""
+    nx = at_rest.size
+    s = int(np.argmin(at_rest))                  # a moving cell (the tests have one)
+    for k in range(1, nx + 1):
+        i, j = (s + k) % nx, (s + k - 1) % nx
+        if at_rest[i] and at_rest[j]:
+            f["h_m"][i], f["phi"][i] = f["h_m"][j], f["phi"][j]
+
+
 @pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
 def test_conservation_periodic_flat(order, lim):
     """m, h_m + h_f and total momentum rho_s m v + rho_f (n u + h_f u_f): flux form on a
-    flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest
-    (none beside a dry cell: there the grain pressure of a blocked interface is withheld
-    from the dry side, test_blocked_interface_gives_a_dry_cell_no_grain_force)."""
+    flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest.
+    At a blocked interface the grain-pressure force is paired only where neither side is
+    pushed harder than the contact bound allows (transport1d.blocked_contact: a dry side,
+    or a film beside a thicker column, receives less than the other side gives,
+    test_blocked_interface_bounds_the_force_on_a_film): so no resting cell is beside a dry
+    cell, and each run of resting cells is a plateau (its blocked faces have equal sides,
+    where the pair is exact)."""
     rng = np.random.default_rng(7)
     nx = 64
     x = (np.arange(nx) + 0.5) / nx
+    blocked = 0
     for _ in range(10):
         grid = Grid(P0, x, np.zeros(nx), ("periodic", "periodic"))
         f = random_fields(rng, nx)
-        U = initial_state(grid, f)
         wet = f["h_m"] > 0.0
         beside_wet = wet & np.roll(wet, 1) & np.roll(wet, -1)
+        at_rest = (rng.random(nx) > 0.5) & beside_wet
+        blocked += int(np.sum(at_rest & np.roll(at_rest, 1)))
+        plateaus(f, at_rest)
+        U = initial_state(grid, f)
         rest = np.zeros(grid.N, np.int8)
-        rest[I] = (rng.random(nx) > 0.5) & beside_wet
-        assert rest.sum() >= 3
+        rest[I] = at_rest
         fill_scalar(rest, NG, 0, 0)
         U1, _ = stage(P0, grid, U, 1e-3, rest, order, lim)
         vol = U[:3, I].sum()
@@ -69,6 +88,42 @@ def test_conservation_periodic_flat(order, lim):
         assert abs(U1[:3, I].sum() - vol) <= 1e-14 * vol
         scale = np.sum(np.abs([P0.rho_s * U[3, I], P0.rho_f * U[4, I], P0.rho_f * U[5, I]]))
         assert abs(momentum(P0, U1) - momentum(P0, U)) <= 1e-14 * scale
+    assert blocked >= 10                          # blocked interfaces were there
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_blocked_interface_bounds_the_force_on_a_film(order):
+    """A resting column (h_c = 0.5 m, flagged) beside a resting film (1 mm, flagged) with a
+    dry bed beyond, flat, no fluid, one stage. The column keeps the full HLL share of the
+    pressure difference, aR (p_c - p_f) towards the film (the driving force the source
+    step tests); the film receives only the contact force c phi h_f (h_c - h_f) of the
+    column's stress over its own height (transport1d.blocked_contact), plus its own
+    share towards the dry side: its velocity stays ~ g h_c dt / dx (given the HLL share it
+    was ~60 m/s)."""
+    P = make_params(rho_s=2500.0, rho_f=0.0, h_dry=1e-10)
+    nx, dx, dt, phi, hc, hf = 12, 0.1, 0.01, 0.6, 0.5, 1e-3
+    x = (np.arange(nx) + 0.5) * dx
+    h = np.where(x < 0.6, hc, 0.0)                # column: cells 0-5
+    h[6] = hf                                     # the film; cells 7-11 dry
+    z = 0 * x
+    grid = Grid(P, x, z, ("wall", "wall"))
+    U = initial_state(grid, dict(phi=np.full(nx, phi), h_m=h, h_f=z, v=z, u=z, u_f=z))
+    rest = np.zeros(grid.N, np.int8)
+    rest[NG:NG + 7] = 1
+    fill_scalar(rest, NG, 0, 0)
+    U1, _ = stage(P, grid, U, dt, rest, order)
+    g = P.g_n
+    p = lambda hm: 0.5 * g * phi * hm ** 2        # grain pressure (rho_f = 0)
+    hl, hr = (hf, hf) if order == 1 else (1.5 * hf, 0.5 * hf)   # the film's face values
+    k = NG + 6                                    # the film
+    assert np.all(U1[0, NG:NG + 12] == U[0, NG:NG + 12])     # no mass moved
+    column = dt / dx * 0.5 * (p(hc) - p(hl))      # aL = aR = 1/2: speeds +-sqrt(g h_c)
+    assert abs(U1[3, k - 1] - column) <= 1e-12 * column
+    assert np.all(U1[3, NG:k - 1] == 0.0)         # plateau: nothing inside the column
+    film = dt / dx * (p(hl) + g * phi * hl * (hc - hl) - 0.5 * p(hr))   # film | dry: 1/2
+    assert abs(U1[3, k] - film) <= 1e-12 * film
+    v_film = U1[3, k] / U1[0, k]
+    assert 0.0 < v_film <= 2.0 * g * hc * dt / dx
 
 
 @pytest.mark.parametrize("order", [1, 2])

@@ -96,6 +96,35 @@ def face_blocking(restL, restR, hmL, hmR, h_dry):
 
 
 @njit(cache=True, inline="always")
+def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, c):
+    """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5).
+
+    Each side receives its own face pressure (a wall) plus the HLL share of the pressure
+    difference: aR (pp - pm) pushes L away from the face, aL (pm - pp) pushes R. The
+    pushing (thicker) side keeps its full share: it is the driving force the source step
+    tests against the threshold. The pushed side receives at most the contact force of
+    the other side's lithostatic stress over its own height, c phi_o h (h_o - h) (c =
+    (1 - r) g', h, h_o the hydrostatically reconstructed mixture thicknesses): a film of
+    height h against a column gets a force ~ h, so its acceleration stays bounded as h
+    -> 0 (given the HLL share, ~ h_o^2, a 2.6 mm film beside a 1.4 m resting column on
+    the DEM example reached 47 m/s in one step and its pore fluid left a -286 kPa
+    p_e_base spike in the column). A dry side (h_m <= h_dry) receives nothing."""
+    if dryL:
+        mvL = 0.0
+    elif pp > pm:
+        over = aR * (pp - pm) - c * phiR * hmm * max(hmp - hmm, 0.0)
+        if over > 0.0:
+            mvL -= over
+    if dryR:
+        mvR = 0.0
+    elif pm > pp:
+        over = aL * (pm - pp) - c * phiL * hmp * max(hmm - hmp, 0.0)
+        if over > 0.0:
+            mvR -= over
+    return mvL, mvR
+
+
+@njit(cache=True, inline="always")
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
                    blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
@@ -126,10 +155,9 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     mvR = Fmv + 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
     qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
     qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
-    if blocked and dryL:
-        mvL = 0.0
-    if blocked and dryR:
-        mvR = 0.0
+    if blocked:
+        mvL, mvR = blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL,
+                                   dryR, dl * g)
     nuL, nuR = Fnu, Fnu
     if hmL + hmR > 0.0:
         nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
