@@ -13,7 +13,9 @@ granular dam break). The dry-side rule of docs/numerics.md §5 (a dry cell takes
 pressure from a blocked interface) left all four bit-identical. The three grain cases were
 regenerated when a film beside a resting column started taking at most the contact force
 of a blocked interface (transport1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
-3.9e-4 of their largest value); swe_dry came out bit-identical.
+3.9e-4 of their largest value); swe_dry came out bit-identical. The cap of the face pore
+flux by the thinner side's pore fluid (sources_common.content_capped) left all four
+bit-identical.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

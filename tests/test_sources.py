@@ -440,3 +440,31 @@ def test_dry_and_thin_cells():
     assert np.all(U[1, dry] == U0[1, dry]) and np.all(U[3, dry] == 0.0)
     assert abs(momentum(U, P)[I].sum() - M0) < 1e-13 * abs(M0)
 
+
+
+@pytest.mark.parametrize("model", ["I", "II"])
+def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
+    """A film (h_m = 1e-8 m) between thick cells whose pore fluid slides past the grains
+    (u - v = 0.5 m/s, weak drag, no friction): the face means of G = n (u - v) are set by
+    the thick sides and, uncapped, move ~5e5 times the film's pore fluid in one step, so
+    its pore velocity came out at 1e6 m/s. Capped at a quarter of the thinner side's pore
+    fluid per face (sources_common.content_capped), the film's new u is a convex
+    combination of the velocities involved; mass and momentum stay conserved."""
+    P = make_params(closure="none", pressure_model=model, drag_law="constant",
+                    beta_const=1.0, h_dry=1e-10)._replace(tan_delta=-1e12)
+    N = 12
+    h = np.full(N, 0.1)
+    h[6] = 1e-8
+    v = np.where(np.arange(N) < 6, 1.0, -1.0)
+    U = to_conserved(np.full(N, 0.55), h, np.full(N, 0.05), v, v + 0.5, np.zeros(N))
+    fill_periodic(U, NG)
+    I = slice(NG, N - NG)
+    m0, M0 = U[0, I].sum(), momentum(U, P)[I].sum()
+    vol0 = U[:3, I].sum()
+    run_step(U, P, 1e-2)
+    u_film = U[4, 6] / U[1, 6]
+    assert np.all(np.isfinite(U))
+    assert -1.0 - 1e-12 <= u_film <= 1.5 + 1e-12      # within the velocities involved
+    assert abs(U[0, I].sum() - m0) <= 1e-15 * m0
+    assert abs(U[:3, I].sum() - vol0) <= 1e-14 * vol0
+    assert abs(momentum(U, P)[I].sum() - M0) <= 1e-13 * np.abs(momentum(U, P)[I]).sum()

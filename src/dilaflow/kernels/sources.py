@@ -39,7 +39,7 @@ from ..physics.energy import dissipation
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT, S_PHI0,
                              S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_G, S_ALPHA,
                              S_NF, S_DIVQ, S_AQ, S_STK, S_V0, S_U0, S_PIP0, S_PBP0,
-                             EPS_PHASE, primitives, ghost_map)
+                             EPS_PHASE, content_capped, primitives, ghost_map)
 from .sources_coupling import stress_coeffs, relative_solve, coulomb_stage, reduced_mass
 from .sources_dilatancy import dilatancy_update_f0
 from .sources_stick import stick_set
@@ -163,26 +163,35 @@ def _dilatancy_stage(U, S, dt, ng, P):
     return nlim
 
 
+@njit(cache=True, inline="always")
+def _mapped(j, N, ng, srcL, srcR):
+    """Index whose n cell j uses: a mapped first ghost takes its source's."""
+    if ng > 0 and j == ng - 1 and srcL >= 0:
+        return srcL
+    if ng > 0 and j == N - ng and srcR >= 0:
+        return srcR
+    return j
+
+
 @njit(cache=True)
 def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
     """Interface pore fluxes G_{j+1/2} = (G_j + G_{j+1})/2, G = n (u - v) with the updated
     velocities (row S_W, index j = left cell), zero next to a cell without both phases;
-    limited by the donor's upper fluid (the cell whose upper layer refills the pore space
+    capped by the thinner side's pore fluid (sources_common.content_capped); limited by the donor's upper fluid (the cell whose upper layer refills the pore space
     the flux leaves) so that h_f >= 0."""
     N = U.shape[1]
     for j in range(N):
-        jn = j                                         # a mapped ghost: its source's n
-        if ng > 0 and j == ng - 1 and srcL >= 0:
-            jn = srcL
-        elif ng > 0 and j == N - ng and srcR >= 0:
-            jn = srcR
+        jn = _mapped(j, N, ng, srcL, srcR)
         S[S_G, j] = U[1, jn] * (S[S_U, j] - S[S_V, j]) if S[S_ACT, j] > 0.0 else 0.0
         S[S_W, j] = 0.0
         S[S_ALPHA, j] = 1.0
     lo = max(ng - 1, 0)
+    lam = dt / dx
     for j in range(lo, N - ng):
         if S[S_ACT, j] > 0.0 and S[S_ACT, j + 1] > 0.0:
-            S[S_W, j] = 0.5 * (S[S_G, j] + S[S_G, j + 1])
+            S[S_W, j] = content_capped(0.5 * (S[S_G, j] + S[S_G, j + 1]),
+                                       U[1, _mapped(j, N, ng, srcL, srcR)],
+                                       U[1, _mapped(j + 1, N, ng, srcL, srcR)], lam)
     for i in range(lo, min(N - ng + 1, N)):                    # donor limiter
         out = 0.0
         if i < N - 1:

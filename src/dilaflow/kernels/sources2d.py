@@ -332,7 +332,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True):
     relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
     coulomb(U, Q, dt, ng, P, rest, box)
     map_ghosts(Q, ng, ls.gmap)
-    face_fluxes(U, Q, ng, ls.gmap, box)
+    face_fluxes(U, Q, ng, ls.gmap, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, ls.gmap, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
     map_state_ghosts(U, ng, ls.gmap)

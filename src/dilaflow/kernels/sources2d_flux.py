@@ -7,6 +7,7 @@ import numpy as np
 from numba import njit, prange
 
 from .sources import fluid_momenta
+from .sources_common import content_capped
 from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos, within
 
 
@@ -75,9 +76,10 @@ def _n_source(U, GM, jj, ii, ng):
 
 
 @njit(cache=True, parallel=True)
-def face_fluxes(U, Q, ng, GM, box):
-    """G = n (u - v) per cell (0 where inactive); raw face means between active cells
-    (on the box)."""
+def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
+    """G = n (u - v) per cell (0 where inactive); face means between active cells, capped
+    by the thinner side's pore fluid (sources_common.content_capped, as in 1D), on the
+    box."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
@@ -88,14 +90,19 @@ def face_fluxes(U, Q, ng, GM, box):
                                     if Q[Q_ACT, j, i] > 0.0 else 0.0)
                 Q[Q_W + a, j, i] = 0.0
             Q[Q_ALPHA, j, i] = 1.0
+    lx, ly = dt / dx, dt / dy
     j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
             act = Q[Q_ACT, j, i] > 0.0
             if j >= ng and act and Q[Q_ACT, j, i + 1] > 0.0:
-                Q[Q_W, j, i] = 0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1])
+                Q[Q_W, j, i] = content_capped(0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1]),
+                                              _n_source(U, GM, j, i, ng),
+                                              _n_source(U, GM, j, i + 1, ng), lx)
             if i >= ng and act and Q[Q_ACT, j + 1, i] > 0.0:
-                Q[Q_W + 1, j, i] = 0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i])
+                Q[Q_W + 1, j, i] = content_capped(
+                    0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i]),
+                    _n_source(U, GM, j, i, ng), _n_source(U, GM, j + 1, i, ng), ly)
 
 
 @njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns

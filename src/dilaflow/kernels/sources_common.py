@@ -119,3 +119,24 @@ def ghost_map(U, ng):
 def new_scratch(N):
     """Scratch for ``source_step`` (optional: the kernel allocates its own when None)."""
     return np.empty((NS, N))
+
+
+CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step
+
+
+@njit(cache=True, inline="always")
+def content_capped(W, nA, nB, lam):
+    """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
+    CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
+    step moves through a cell's faces is at most its own pore fluid, so the upwind update of
+    its pore momentum (sources.fluid_momenta) is a convex combination of the velocities
+    involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
+    1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
+    side and without the cap the film's pore velocity flipped sign and grew ~6x per step
+    (docs/sources.md, 'Pore flux beside a film'). Shared by the 1D and 2D source steps."""
+    cap = CONTENT_SHARE * min(nA, nB) / lam
+    if W > cap:
+        return cap
+    if W < -cap:
+        return -cap
+    return W
