@@ -109,19 +109,21 @@ def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, 
     -> 0 (given the HLL share, ~ h_o^2, a 2.6 mm film beside a 1.4 m resting column on
     the DEM example reached 47 m/s in one step and its pore fluid left a -286 kPa
     p_e_base spike in the column). A dry side (h_m <= h_dry) receives nothing."""
-    if dryL:
-        mvL = 0.0
-    elif pp > pm:
-        over = aR * (pp - pm) - c * phiR * hmm * max(hmp - hmm, 0.0)
+    return (_pushed_side(mvL, dryL, pp > pm, aR * (pp - pm), c * phiR * hmm, hmp - hmm),
+            _pushed_side(mvR, dryR, pm > pp, aL * (pm - pp), c * phiL * hmp, hmm - hmp))
+
+
+@njit(cache=True, inline="always")
+def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
+    """One side of blocked_contact: 0 if dry; if pushed, its HLL share reduced to the
+    contact force c_h max(excess_h, 0) where the share is larger."""
+    if dry:
+        return 0.0
+    if pushed:
+        over = share - c_h * max(excess_h, 0.0)
         if over > 0.0:
-            mvL -= over
-    if dryR:
-        mvR = 0.0
-    elif pm > pp:
-        over = aL * (pm - pp) - c * phiL * hmp * max(hmm - hmp, 0.0)
-        if over > 0.0:
-            mvR -= over
-    return mvL, mvR
+            return mv - over
+    return mv
 
 
 @njit(cache=True, inline="always")
