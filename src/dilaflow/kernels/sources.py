@@ -177,8 +177,9 @@ def _mapped(j, N, ng, srcL, srcR):
 def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
     """Interface pore fluxes G_{j+1/2} = (G_j + G_{j+1})/2, G = n (u - v) with the updated
     velocities (row S_W, index j = left cell), zero next to a cell without both phases;
-    capped by the thinner side's pore fluid (sources_common.content_capped); limited by the donor's upper fluid (the cell whose upper layer refills the pore space
-    the flux leaves) so that h_f >= 0."""
+    capped by the thinner side's pore fluid (sources_common.content_capped); limited by
+    the donor's upper fluid (the cell whose upper layer refills the pore space the flux
+    leaves) so that h_f >= 0."""
     N = U.shape[1]
     for j in range(N):
         jn = _mapped(j, N, ng, srcL, srcR)
