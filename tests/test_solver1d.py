@@ -298,6 +298,40 @@ def test_random_admissible_states(seed, closure, model, theta, bc, order):
     assert np.all(U[0][wet] > 0) and np.all(U[1][wet] > 0)     # 0 < phi < 1
 
 
+def test_random_film_states_stay_finite_and_admissible():
+    """200 random states of thin films beside thick cells: thicknesses of either layer
+    log-uniform in 1e-8 .. 1e-1 m (h_dry = 1e-8), a quarter of the cells grain-free (phi =
+    0), velocities up to 1 m/s, all closures and both models, 50 steps: finite, h >= 0,
+    0 < phi < 1 where wet. Before the blocked-interface contact bound and the pore-flux cap
+    (docs/numerics.md §5, docs/sources.md step 6), 4 of these 200 went non-finite and 56
+    had speeds above 20 m/s, up to 1e163 m/s. One still reaches 9e4 m/s in its films
+    (seed 87, docs/sources.md "Known limits"), so speed is not asserted here."""
+    worst = 0.0
+    for seed in range(200):
+        rng = np.random.default_rng(seed)
+        nx = 16
+        P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=float(rng.uniform(0, 30)),
+                        closure=CLOSURES[seed % 4], pressure_model=("I", "II")[seed // 4 % 2],
+                        delta_deg=25.0, K=2.0, h_dry=1e-8)
+        x = grid(nx, 0.5)
+        wet = rng.random((2, nx)) > 0.25
+        f = fields(nx, h_m=10 ** rng.uniform(-8, -1, nx) * wet[0],
+                   h_f=10 ** rng.uniform(-8, -1, nx) * wet[1],
+                   phi=np.where(rng.random(nx) < 0.25, 0.0, rng.uniform(0.45, 0.64, nx)),
+                   v=rng.uniform(-1, 1, nx), u=rng.uniform(-1, 1, nx), u_f=rng.uniform(-1, 1, nx))
+        bc = (("wall", "wall"), ("wall", "outflow"), ("periodic", "periodic"))[seed % 3]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
+            U, _ = solver1d.run_steps(P, x, rng.uniform(0, 0.02, nx), f, bc=bc, nsteps=50,
+                                      order=1 + seed % 2)
+        assert np.all(np.isfinite(U)) and U[:3].min() >= 0.0, seed
+        h = U[0] + U[1]
+        wet = h > P.h_dry
+        assert np.all(U[0][wet] >= 0) and np.all(U[1][wet] > 0), seed   # 0 <= phi < 1
+        worst = max(worst, float(np.abs(U[3][U[0] > 1e-5] / U[0][U[0] > 1e-5]).max(initial=0)))
+    assert worst > 0.0                                # some grains moved
+
+
 # ---------------------------------------------------------------- hyperbolicity warning
 @pytest.mark.parametrize("du,expect", [(3.0, True), (0.5, False)])
 def test_hyperbolicity_warning(du, expect):
