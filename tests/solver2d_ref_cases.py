@@ -15,7 +15,9 @@ regenerated when a film beside a resting column started taking at most the conta
 of a blocked interface (transport1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
 3.9e-4 of their largest value); swe_dry came out bit-identical. The cap of the face pore
 flux by the thinner side's pore fluid (sources_common.content_capped) left all four
-bit-identical.
+bit-identical. The three grain cases were regenerated when stage A took its Phi-parts at
+the dilated state's rate (docs/sources.md step 4): full_mixed moved by 1.2e-3 of its
+largest value, full_walls by 1.8e-5, model1_order1 by 3e-7; swe_dry bit-identical.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

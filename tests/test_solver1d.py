@@ -302,10 +302,13 @@ def test_random_film_states_stay_finite_and_admissible():
     """200 random states of thin films beside thick cells: thicknesses of either layer
     log-uniform in 1e-8 .. 1e-1 m (h_dry = 1e-8), a quarter of the cells grain-free (phi =
     0), velocities up to 1 m/s, all closures and both models, 50 steps: finite, h >= 0,
-    0 < phi < 1 where wet. Before the blocked-interface contact bound and the pore-flux cap
-    (docs/numerics.md §5, docs/sources.md step 6), 4 of these 200 went non-finite and 56
-    had speeds above 20 m/s, up to 1e163 m/s. One still reaches 9e4 m/s in its films
-    (seed 87, docs/sources.md "Known limits"), so speed is not asserted here."""
+    0 < phi < 1 where wet, and no velocity above 5 m/s in a layer thicker than 1e-5 m
+    (measured: 2.5 m/s). Before the blocked-interface contact bound and the pore-flux cap
+    (docs/numerics.md §5, docs/sources.md step 6), 4 of these 200 went non-finite and such
+    layers reached 1e158 m/s; with those two but stage A's Phi-parts still at the input
+    rate (docs/sources.md step 4), one (seed 87) reached 8.6e4 m/s. Films thinner than
+    1e-7 m still reach up to 7e3 m/s (docs/sources.md "Known limits"), so they are not
+    bounded here."""
     worst = 0.0
     for seed in range(200):
         rng = np.random.default_rng(seed)
@@ -328,8 +331,10 @@ def test_random_film_states_stay_finite_and_admissible():
         h = U[0] + U[1]
         wet = h > P.h_dry
         assert np.all(U[0][wet] >= 0) and np.all(U[1][wet] > 0), seed   # 0 <= phi < 1
-        worst = max(worst, float(np.abs(U[3][U[0] > 1e-5] / U[0][U[0] > 1e-5]).max(initial=0)))
-    assert worst > 0.0                                # some grains moved
+        for k, d in ((3, U[0]), (4, U[1]), (5, U[2])):
+            thick = d > 1e-5
+            worst = max(worst, float(np.abs(U[k][thick] / d[thick]).max(initial=0.0)))
+    assert 0.0 < worst <= 5.0
 
 
 # ---------------------------------------------------------------- hyperbolicity warning

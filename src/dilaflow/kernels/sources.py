@@ -130,7 +130,9 @@ def _dilatancy_stage(U, S, dt, ng, P):
     """(4.6) implicit per cell (input shear rate), n += h_m Phi dt, h_f -= h_m Phi dt, and
     the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the state
     rows of S (h_m, phi, beta, coupled fluid, velocities) and the friction threshold T at
-    the dilated state. Cells that stick (S_STK, sources_stick.stick_set) are left alone.
+    the dilated state, and the Phi-parts of stage A scaled to the dilated state's Phi (not
+    where the upper fluid limited the dilation). Cells that stick (S_STK,
+    sources_stick.stick_set) are left alone.
     Returns the number of fluid-limited cells."""
     N = U.shape[1]
     nlim = 0
@@ -160,6 +162,10 @@ def _dilatancy_stage(U, S, dt, ng, P):
             S[S_NF, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
             r = closure_state(phi, h, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], P)
             S[S_T, i] = coulomb_threshold(r[1], r[5], P)
+            if lim == 0:                # stage A's Phi-parts at the dilated state's rate
+                f = r[0] / S[S_PHI0, i]                 # (docs/sources.md step 4)
+                S[S_PIPHI, i] *= f
+                S[S_PBPHI, i] *= f
     return nlim
 
 

@@ -140,8 +140,8 @@ def _dilate(U, Q, dt, j, i, P):
     """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
-    n1, hf1, _ = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
-                                     Q[Q_PHI0, j, i], P)        # Phi0: the same closure
+    n1, hf1, lim = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
+                                       Q[Q_PHI0, j, i], P)      # Phi0: the same closure
     dn = n1 - n
     if dn == 0.0:
         return
@@ -162,6 +162,10 @@ def _dilate(U, Q, dt, j, i, P):
     Q[Q_NF, j, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
     r = closure_state(phi, h, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
     Q[Q_T, j, i] = coulomb_threshold(r[1], r[5], P)
+    if lim == 0:                        # stage A's Phi-parts at the dilated state's rate
+        f = r[0] / Q[Q_PHI0, j, i]                      # (as 1D: docs/sources.md step 4)
+        Q[Q_CPI, j, i] *= f
+        Q[Q_CPB, j, i] *= f
 
 
 @njit(cache=True, parallel=True)
