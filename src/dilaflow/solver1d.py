@@ -22,8 +22,7 @@ from .solver1d_io import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           initial_state, load_checkpoint, new_record)
 
 NDIAG = 6
-MAX_HALVINGS = 8
-MAX_RELEASES = 16
+MAX_HALVINGS, MAX_RELEASES = step1d.MAX_HALVINGS, step1d.MAX_RELEASES   # one retry rule
 
 
 def step_with_release(st, U, dt, diag, rest, tol, release):

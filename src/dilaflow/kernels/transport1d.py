@@ -136,7 +136,7 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
     side receives no grain-pressure force (it has no mixture to carry it: given to a film
     that the cell's other faces wet within the same stage, it was an impulse without mass,
-    docs/numerics.md §5)."""
+    docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact)."""
     g, h_dry = P.g_n, P.h_dry
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
