@@ -95,8 +95,12 @@ def _window(Q, axis, line, N, ng, srcL, srcR):
     (relative_solve, _cross_shift: every other row is the identity and uncoupled), so
     the window is their range widened by ng + 1 cells per side (the widened cells are
     uncoupled, so its ends act as the identity rows of the whole line, and a stencil of
-    _cross_shift never reaches past them); clipped to the line, whose ghosts then stay;
-    the whole line where a ghost is a periodic image (the seam couples the two ends)."""
+    _cross_shift never reaches past them); clipped to the line, whose ghosts then stay.
+    Where a ghost is a periodic image and the widened range reaches an end of the line,
+    the whole line (the seam couples the two ends). A line with dry ends matches the
+    periodic pattern of ghost_map whatever its BCs; a window inside the line then gives
+    the same solve, since the cells outside it are uncoupled identity rows (Thomas'
+    elimination passes them exactly)."""
     c0, c1 = -1, -1
     for p in range(ng, N - ng):
         j, i = pos(axis, line, p)
@@ -106,10 +110,12 @@ def _window(Q, axis, line, N, ng, srcL, srcR):
             c1 = p
     if c0 < 0:
         return 0, 0
-    if srcL == N - ng - 1 or srcR == ng:                 # periodic pattern of ghost_map
-        return 0, N
-    lo = c0 - ng - 1 if c0 - ng - 1 > 0 else 0
-    hi = c1 + ng + 2 if c1 + ng + 2 < N else N
+    lo, hi = c0 - ng - 1, c1 + ng + 2
+    if lo <= 0 or hi >= N:
+        if srcL == N - ng - 1 or srcR == ng:             # periodic pattern of ghost_map
+            return 0, N
+    lo = lo if lo > 0 else 0
+    hi = hi if hi < N else N
     return lo, hi - lo
 
 
