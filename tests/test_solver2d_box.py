@@ -148,3 +148,28 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     assert boxes[1][3] > boxes[3][3] and boxes[3] != (0, 48 + 2 * ng, 0, ncol)  # it shrank
     assert np.array_equal(Ub, Uw) and np.array_equal(rb, rw)
     assert np.array_equal(db, dw)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, order):
+    """A release redo runs the transport only around the released cells and takes the
+    kept attempt's output elsewhere (solver2d.Stepper2D.redo_box): the outputs equal those
+    of redos that transport the whole grid, bit for bit."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    boxes = []
+    changed = solver2d.changed_box
+
+    def spy(a, b, ng, w):
+        boxes.append((changed(a, b, ng, w), a.shape))
+        return boxes[-1][0]
+    monkeypatch.setattr(solver2d, "changed_box", spy)
+    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=order)
+    a = solver2d.solve(P, *centred_column(), **run)
+    ng = solver2d.NG
+    partial = [b for b, s in boxes if b != (ng, s[0] - ng, ng, s[1] - ng)]
+    assert len(partial) >= 10                          # local redos did run
+    monkeypatch.setattr(solver2d.Stepper2D, "redo_box", lambda self, dt, rest: self.whole)
+    c = solver2d.solve(P, *centred_column(), **run)
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name

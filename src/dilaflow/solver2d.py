@@ -26,7 +26,9 @@ from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
 from .kernels.sources2d import source_step2d
 from .kernels.sources2d_common import new_scratch
-from .kernels.transport2d import StageWork, primitives2d, stage, wave_speeds
+from .kernels.sources2d_common import occupied_box
+from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
+                                  primitives2d, stage, wave_speeds)
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
@@ -100,22 +102,57 @@ class Stepper2D:
         self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
         self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
+        self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
+        self.Ut, self.flags = np.zeros(shape), np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
 
-    def _stage(self, U, U0, Uout, c0, c1, dt, rest):
+    def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
         g, P, w = self.g, self.P, self.work
         g.fill(U)
         primitives2d(U, w.W, P.h_dry, w.EXT)
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
-              NG, self.order, self.lim, P)
+              NG, self.order, self.lim, P, box)
 
     def transport(self, U, dt, rest):
-        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U)."""
+        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U); in a
+        release redo only near the released cells (redo_box)."""
         self.g.fill(U, rest)
+        box = self.redo_box(dt, rest)
+        if box == self.whole:
+            self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
         if self.order == 2:
-            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
-            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest)
+            inner = box if box == self.whole else (box[0] + 2, box[1] - 2, box[2] + 2,
+                                                   box[3] - 2)
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest, inner)
+            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, box)
         else:
-            self._stage(U, U, U, 0.0, 1.0, dt, rest)
+            self._stage(U, U, U, 0.0, 1.0, dt, rest, box)
+        if box != self.whole:
+            copy_outside(U, self.Ut, self.sbox, box)
+        self.box = box
+
+    REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
+
+    def redo_box(self, dt, rest):
+        """Interior box the transport runs on. A redo (same start state and dt as the
+        attempt kept by keep_transport) differs from that attempt only in the flags of
+        the released cells, and a flag reaches the cells of its faces in a stage: the
+        order-2 output can differ only within 3 cells of them, the stage-1 output within
+        1. So the transport runs on the released cells' box widened by REDO_MARGIN
+        (stage 1: by REDO_MARGIN - 2; U1 keeps the kept attempt's stage 1 elsewhere),
+        and every other cell takes the kept attempt's output: bit for bit a transport of
+        the whole grid. The whole interior otherwise, or where that box would reach a
+        ghost cell (ghosts copy interior cells). Outside sbox (the start state's occupied
+        cells widened by REDO_MARGIN + 1) the transport leaves every cell as it was."""
+        if self.saved != dt:
+            return self.whole
+        return changed_box(self.flags, rest, NG, self.REDO_MARGIN)
+
+    def keep_transport(self, U, dt, rest):
+        """Keep the transport's output (after the clean-up) and its flags for redo_box."""
+        copy_box(self.Ut, U, self.sbox if self.box == self.whole else self.box)
+        np.copyto(self.flags, rest)
+        self.saved = dt
 
     def sources(self, U, dt, diag, rest):
         g = self.g
@@ -129,6 +166,7 @@ class Stepper2D:
         self.transport(U, dt, rest)
         if dg.clean_up2d(U, NG, h_dry, tol, slave) < 0.0:
             return False
+        self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest)
         return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
 
@@ -136,6 +174,7 @@ class Stepper2D:
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
         (from the same state) if positivity was lost. Returns the dt used."""
+        self.saved = None                       # a new start state: redo_box
         return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
 
     def next_dt(self, U, cfl):

@@ -23,6 +23,7 @@ import numpy as np
 from numba import njit, prange
 
 from .muscl1d import _surf, cell_velocities, minmod
+from .sources2d_common import widened_box
 from .transport1d import cell_source, face_blocking, interface_flux
 
 NV = 9
@@ -204,15 +205,15 @@ def _no_flux(U, U0, Uout, j, i, c0, c1):
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
-def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
+def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
                 order, P, a, b):
-    """U_out of row j; outside columns a .. b (_span) every cell is empty with empty
-    neighbours: U_out = c0 U0 + c1 U there."""
-    lo = min(max(ng, a), NX - ng)
-    hi = max(min(NX - ng, b + 1), lo)
-    for i in range(ng, lo):
+    """U_out of row j in columns ia .. ib - 1 (a .. b: _span clipped to them); outside
+    a .. b every cell is empty with empty neighbours: U_out = c0 U0 + c1 U there."""
+    lo = min(max(ia, a), ib)
+    hi = max(min(ib, b + 1), lo)
+    for i in range(ia, lo):
         _no_flux(U, U0, Uout, j, i, c0, c1)
-    for i in range(hi, NX - ng):
+    for i in range(hi, ib):
         _no_flux(U, U0, Uout, j, i, c0, c1)
     for i in range(lo, hi):
         e = empty(W, j, i)
@@ -231,35 +232,46 @@ def _update_row(U, U0, Uout, W, j, NX, ng, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
 
 
+@njit(cache=True, inline="always")
+def _clip(ab, ia, ib):
+    """_span (a, b) clipped to the columns ia .. ib - 1 (a no-op on the whole interior:
+    every loop of the row kernels already starts at ng and ends at NX - ng)."""
+    return max(ab[0], ia), min(ab[1], ib - 1)
+
+
 @njit(cache=True, parallel=True)
 def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, EXT, c0, c1, lamx, lamy, ng,
-          order, lim, P):
-    """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior; W = primitives2d(U),
-    ghosts of U filled; Uout may be U or U0 (only W is read off the cell itself).
-    RX (nb, 2, NRC, NX), FX (nb, NF, NX + 1), RY (nb, 2, 2, NRC, NX), FY (nb, 2, NF, NX):
-    work of the nb row blocks; EXT (NY, 2): the non-empty columns of each row
-    (primitives2d)."""
-    NY, NX = U.shape[1], U.shape[2]
-    nb, nint = RX.shape[0], NY - 2 * ng
+          order, lim, P, box):
+    """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior cells of box = (j0, j1,
+    i0, i1) (rows j0 .. j1 - 1, columns i0 .. i1 - 1; Uout elsewhere untouched); W =
+    primitives2d(U), ghosts of U filled; Uout may be U or U0 (only W is read off the cell
+    itself). A cell's value does not depend on the box: it reads W and rest only, and
+    computes its own faces. RX (nb, 2, NRC, NX), FX (nb, NF, NX + 1), RY (nb, 2, 2, NRC,
+    NX), FY (nb, 2, NF, NX): work of the nb row blocks; EXT (NY, 2): the non-empty
+    columns of each row (primitives2d)."""
+    NY = U.shape[1]
+    NX = U.shape[2]
+    j0, j1, i0, i1 = box
+    nb, nint = RX.shape[0], j1 - j0
     h_dry = P.h_dry
     for blk in prange(nb):
-        ja, jb = ng + blk * nint // nb, ng + (blk + 1) * nint // nb
+        ja, jb = j0 + blk * nint // nb, j0 + (blk + 1) * nint // nb
         if jb <= ja:
             continue
         rx, fx, ry, fy = RX[blk], FX[blk], RY[blk], FY[blk]
-        a, b = _span(EXT, ja - 1, NY)
+        a, b = _clip(_span(EXT, ja - 1, NY), i0, i1)
         _row_y(W, bty, ja - 1, NX, ng, ry[0], order, lim, h_dry, a, b)
         _row_y(W, bty, ja, NX, ng, ry[1], order, lim, h_dry, a, b)
         _faces_y(W, rest, ja - 1, NX, ng, ry[0], ry[1], fy[0], h_dry, P, a, b)
         for j in range(ja, jb):
             c, nx_ = (j - ja + 1) % 2, (j - ja) % 2        # slots of rows j and j + 1
             lo, hi = (j - ja) % 2, (j - ja + 1) % 2        # faces j - 1/2 and j + 1/2
-            a, b = _span(EXT, j, NY)
+            a, b = _clip(_span(EXT, j, NY), i0, i1)
             _row_y(W, bty, j + 1, NX, ng, ry[nx_], order, lim, h_dry, a, b)
             _faces_y(W, rest, j, NX, ng, ry[c], ry[nx_], fy[hi], h_dry, P, a, b)
-            a, b = _span(EXT, j - 1, NY)                   # rows j - 3 .. j + 2
+            a, b = _clip(_span(EXT, j - 1, NY), i0, i1)     # rows j - 3 .. j + 2
             _row_x(W, btx, rest, j, NX, ng, rx, fx, order, lim, h_dry, P, a, b)
-            _update_row(U, U0, Uout, W, j, NX, ng, rx, fx, ry[c], fy[lo], fy[hi], c0, c1,
+            _update_row(U, U0, Uout, W, j, i0, i1, rx, fx, ry[c], fy[lo], fy[hi], c0, c1,
                         lamx, lamy, order, P, a, b)
 
 
@@ -296,3 +308,45 @@ def wave_speeds(U, ng, P):
             sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
             sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
     return sx.max(), sy.max()
+
+
+@njit(cache=True, parallel=True)
+def changed_box(a, b, ng, w):
+    """Interior box (j0, j1, i0, i1) of the cells where the flags a and b differ, widened
+    by w; the whole interior where none differs or where the widened box would reach a
+    ghost cell (sources2d_common.widened_box)."""
+    NY, NX = a.shape[0], a.shape[1]
+    lo = np.full(NY, NX, dtype=np.int64)
+    hi = np.full(NY, -1, dtype=np.int64)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if a[j, i] != b[j, i]:
+                lo[j] = min(lo[j], i)
+                hi[j] = max(hi[j], i)
+    box = widened_box(lo, hi, ng, w, NY, NX)
+    if box == (0, NY, 0, NX):
+        return (ng, NY - ng, ng, NX - ng)
+    return box
+
+
+@njit(cache=True, parallel=True)
+def copy_box(dst, src, box):
+    """dst = src on the box (all rows of the state)."""
+    j0, j1, i0, i1 = box
+    for j in prange(j0, j1):
+        for r in range(dst.shape[0]):
+            for i in range(i0, i1):
+                dst[r, j, i] = src[r, j, i]
+
+
+@njit(cache=True, parallel=True)
+def copy_outside(dst, src, box, inner):
+    """dst = src on the cells of box that are not in inner."""
+    j0, j1, i0, i1 = box
+    k0, k1, l0, l1 = inner
+    for j in prange(j0, j1):
+        inside = k0 <= j < k1
+        for r in range(dst.shape[0]):
+            for i in range(i0, i1):
+                if not (inside and l0 <= i < l1):
+                    dst[r, j, i] = src[r, j, i]
