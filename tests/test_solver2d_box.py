@@ -76,12 +76,12 @@ def centred_column(nx=56, ny=48):
 
 def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     """sources2d.source_step2d on the occupied box, with the diag rows other than p_e_base
-    only on the steps that land on an output time, gives the outputs (fields, diag rows,
-    time series, maxima maps) of the passes over the whole array with the full diag
-    every step, bit for bit."""
+    only on the steps that land on an output time and no diag in an attempt that a
+    release redoes, gives the outputs (fields, diag rows, time series, maxima maps) of
+    the passes over the whole array with the full diag every attempt, bit for bit."""
     from dilaflow.kernels import sources2d
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
-    boxes, flags = [], []
+    boxes, flags, skipped = [], [], []
     occ = sources2d.occupied_box
 
     def spy(U, ng, w):
@@ -90,8 +90,9 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     step = solver2d.source_step2d
 
     def spy_step(*a):
-        flags.append(a[-1] if len(a) > 11 else True)
-        return step(*a)
+        flags.append(a[11] if len(a) > 11 else True)
+        skipped.append(step(*a))
+        return skipped[-1]
     monkeypatch.setattr(sources2d, "occupied_box", spy)
     monkeypatch.setattr(solver2d, "source_step2d", spy_step)
     run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.1, 0.2, 0.3], order=2)
@@ -99,6 +100,7 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     partial = [b for b, s in boxes if b != (0, s[1], 0, s[2])]
     assert len(partial) > 40                           # the box path did run
     assert flags.count(False) > 10 and flags.count(True) >= 3
+    assert skipped.count(True) >= 5                    # attempts redone without a diag
 
     def whole(U, ng, w):
         return 0, U.shape[1], 0, U.shape[2]

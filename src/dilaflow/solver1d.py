@@ -35,7 +35,7 @@ def step_with_release(st, U, dt, diag, rest, tol, release):
         np.copyto(st.used, st.rest0)
         for k in range(MAX_RELEASES):
             np.copyto(rest, st.used)
-            if not st._split(U, dt, diag, rest, tol):
+            if not st._split(U, dt, diag, rest, tol, k == MAX_RELEASES - 1):
                 break
             if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                 return dt
@@ -94,8 +94,9 @@ class _Stepper:
         self.g.fill(U, rest)
         self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
 
-    def _split(self, U, dt, diag, rest, tol):
-        """Transport then sources (or Strang); False if positivity was lost."""
+    def _split(self, U, dt, diag, rest, tol, last=True):
+        """Transport then sources (or Strang); False if positivity was lost. (last: the
+        2D stepper's; every 1D attempt writes its diag.)"""
         if self.splitting == "strang":
             self.sources(U, 0.5 * dt, diag, rest)
         self.transport(U, dt, rest)

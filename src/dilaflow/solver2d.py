@@ -154,20 +154,22 @@ class Stepper2D:
         np.copyto(self.flags, rest)
         self.saved = dt
 
-    def sources(self, U, dt, diag, rest):
+    def sources(self, U, dt, diag, rest, used=None):
         g = self.g
         g.fill(U, rest)
         source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
-                      self.full_diag)
+                      self.full_diag, used)
 
-    def _split(self, U, dt, diag, rest, tol):
-        """Transport then sources; False if positivity was lost."""
+    def _split(self, U, dt, diag, rest, tol, last=True):
+        """Transport then sources; False if positivity was lost. Unless last (the attempt
+        is kept whatever it releases), an attempt that releases a flagged cell writes no
+        diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
         if dg.clean_up2d(U, NG, h_dry, tol, slave) < 0.0:
             return False
         self.keep_transport(U, dt, rest)
-        self.sources(U, dt, diag, rest)
+        self.sources(U, dt, diag, rest, None if last else self.used)
         return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):

@@ -19,6 +19,7 @@ First ghosts of every line follow the 1D ghost map (sources_common.ghost_map of 
 """
 import math
 
+import numpy as np
 from numba import njit, prange
 
 from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
@@ -297,6 +298,20 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
 
 
 @njit(cache=True, parallel=True)
+def releases(used, rest, ng, box):
+    """Interior cells of the box flagged in used that are not at rest (diagnostics2d.
+    release2d without unflagging them)."""
+    NY, NX = rest.shape[0], rest.shape[1]
+    cnt = np.zeros(NY, dtype=np.int64)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            if used[j, i] == 1 and rest[j, i] == 0:
+                cnt[j] += 1
+    return cnt.sum()
+
+
+@njit(cache=True, parallel=True)
 def rest_flags(U, ng, rest):
     """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
     for j in prange(ng, U.shape[1] - ng):
@@ -304,10 +319,13 @@ def rest_flags(U, ng, rest):
             rest[j, i] = 1 if (U[3, j, i] == 0.0 and U[6, j, i] == 0.0) else 0
 
 
-def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True):
+def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
+                  used=None):
     """One implicit source step of length dt on the interior of U (in place), module doc.
     diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
-    unless full_diag); Q, ls: scratch.
+    unless full_diag); Q, ls: scratch. used: the rest flags of the step's transport, if
+    the caller redoes a step that releases one of them (solver1d.step_with_release);
+    then diag is not written when one is released (returns True), the redo writes it.
 
     The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
     BOX_MARGIN, joined with the same box of the previous call (ls.box; the whole array
@@ -339,8 +357,12 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True):
     face_fluxes(U, Q, ng, ls.gmap, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, ls.gmap, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
+    if used is not None and releases(used, rest, ng, box) > 0:
+        ls.box = box            # the redo's box covers every cell this call left unwritten
+        return True
     map_state_ghosts(U, ng, ls.gmap)
     diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
+    return False
 
 
 def _join(a, b):
