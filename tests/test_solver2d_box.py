@@ -175,3 +175,30 @@ def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, o
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
+    """In a release redo, sources2d.dilatancy_stage replays the kept attempt's result in
+    the cells whose inputs the redo's transport left bit for bit as they were: the
+    outputs equal those of redos that recompute every cell, bit for bit."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    seen = []
+    step = solver2d.source_step2d
+
+    def spy(*a):
+        U, memo = a[0], a[13]
+        if memo[2] == 2:                               # a redo: replay allowed
+            seen.append((int(memo[3].sum()), int(np.count_nonzero(U[0]))))
+        return step(*a)
+    monkeypatch.setattr(solver2d, "source_step2d", spy)
+    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=2)
+    a = solver2d.solve(P, *centred_column(), **run)
+    assert len(seen) >= 10
+    assert sum(g - 5 * c > 0 for c, g in seen) >= 10   # most grain cells unchanged
+
+    def recompute(*a):
+        return step(*a[:13], (*a[13][:2], 1, a[13][3]))
+    monkeypatch.setattr(solver2d, "source_step2d", recompute)
+    c = solver2d.solve(P, *centred_column(), **run)
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name

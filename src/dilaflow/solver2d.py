@@ -24,11 +24,11 @@ from .kernels.bc1d import BC_CODES
 from .kernels.bc2d import fill_scalar2d, fill_state2d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
-from .kernels.sources2d import source_step2d
+from .kernels.sources2d import new_memo, source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.sources2d_common import occupied_box
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
-                                  primitives2d, stage, wave_speeds)
+                                  keep_changed, primitives2d, stage, wave_speeds)
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
@@ -105,6 +105,8 @@ class Stepper2D:
         self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
         self.Ut, self.flags = np.zeros(shape), np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
+        self.memo = new_memo(grid.NY, grid.NX)
+        self.changed = np.zeros((grid.NY, grid.NX), dtype=np.int8)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
         g, P, w = self.g, self.P, self.work
@@ -149,16 +151,22 @@ class Stepper2D:
         return changed_box(self.flags, rest, NG, self.REDO_MARGIN)
 
     def keep_transport(self, U, dt, rest):
-        """Keep the transport's output (after the clean-up) and its flags for redo_box."""
-        copy_box(self.Ut, U, self.sbox if self.box == self.whole else self.box)
+        """Keep the transport's output (after the clean-up) and its flags for redo_box;
+        after a redo's transport, flag the cells where it differs from the kept one
+        (self.changed, for the source step's replay: sources2d.dilatancy_stage)."""
+        if self.box == self.whole:
+            copy_box(self.Ut, U, self.sbox)
+        else:
+            keep_changed(self.Ut, U, self.sbox, self.box, self.changed)
         np.copyto(self.flags, rest)
         self.saved = dt
 
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
         g.fill(U, rest)
+        mode = 1 if self.box == self.whole else 2     # 2: a redo (transport), replays
         source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
-                      self.full_diag, used)
+                      self.full_diag, used, (*self.memo, mode, self.changed))
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources; False if positivity was lost. Unless last (the attempt

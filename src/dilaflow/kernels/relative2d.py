@@ -89,9 +89,10 @@ def _gather_b(b2, line, off, N, row, bl):
 
 
 @njit(cache=True, inline="always")
-def _window(Q, axis, line, N, ng, srcL, srcR):
+def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
     """Part of the line the solve can change: (off, n) = the cells off .. off + n - 1,
-    n = 0 where none. Only cells with ACT > 0 or STK > 0 are changed by the solve
+    n = 0 where none; its cells with ACT > 0 or STK > 0 lie in p0 .. p1 - 1 (the box of
+    lines). Only cells with ACT > 0 or STK > 0 are changed by the solve
     (relative_solve, _cross_shift: every other row is the identity and uncoupled), so
     the window is their range widened by ng + 1 cells per side (the widened cells are
     uncoupled, so its ends act as the identity rows of the whole line, and a stencil of
@@ -102,7 +103,7 @@ def _window(Q, axis, line, N, ng, srcL, srcR):
     the same solve, since the cells outside it are uncoupled identity rows (Thomas'
     elimination passes them exactly)."""
     c0, c1 = -1, -1
-    for p in range(ng, N - ng):
+    for p in range(p0, p1):
         j, i = pos(axis, line, p)
         if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
             if c0 < 0:
@@ -181,12 +182,13 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
-def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap):
+def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1):
     """Implicit relative-velocity solve of one line; new v, u of the line's component.
-    Solved on the window of the line that it can change (_window), nothing where none."""
+    Solved on the window of the line that it can change (_window; its cells that can
+    change lie in p0 .. p1 - 1), nothing where none."""
     N = U.shape[2] if axis == 0 else U.shape[1]
     srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
-    off, Nw = _window(Q, axis, line, N, ng, srcL, srcR)
+    off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
     if Nw == 0:
         return
     if off > 0:
@@ -209,15 +211,20 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap):
 
 
 @njit(cache=True, parallel=True)
-def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM):
-    """line_solve on every interior line of direction axis (blocks of lines, one set of
-    buffers each)."""
-    nl = (U.shape[1] if axis == 0 else U.shape[2]) - 2 * ng
+def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
+    """line_solve on every interior line of direction axis that crosses the box (blocks
+    of lines, one set of buffers each). box: rows and columns that hold every cell the
+    solve can change (active_box); the other lines have none, and the line's part
+    outside the box none either."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    l0, l1, p0, p1 = (j0, j1, i0, i1) if axis == 0 else (i0, i1, j0, j1)
+    nl = l1 - l0
     nb = LU.shape[0]
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
-            line_solve(U, Q, b2, axis, ng + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
-                       LT[blk], GM[axis, ng + k])
+            line_solve(U, Q, b2, axis, l0 + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
+                       LT[blk], GM[axis, l0 + k], p0, p1)
 
 
 @njit(cache=True, parallel=True)
@@ -354,10 +361,10 @@ def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box):
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
     cross_terms(Q, b2, second, d[second], ng, Q_QH, P, box)
-    lines(U, Q, b2, first, d[first], dt, ng, P, *args)
+    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box)
     new_q(Q, first, ng, ls.gmap, box)
     cross_terms(Q, b2, first, d[first], ng, Q_QN, P, box)
-    lines(U, Q, b2, second, d[second], dt, ng, P, *args)
+    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box)
 
 
 @njit(cache=True, parallel=True)

@@ -169,14 +169,60 @@ def _dilate(U, Q, dt, j, i, P):
         Q[Q_CPB, j, i] *= f
 
 
+MEMO_U = (1, 2, 4, 5, 7, 8)             # what _dilate writes: state rows, Q rows
+MEMO_Q = (Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI, Q_CPB)
+NMEMO = len(MEMO_U) + len(MEMO_Q)
+
+
+def new_memo(NY, NX):
+    """Record of dilatancy_stage (allocated once per solve): what _dilate left in each
+    cell, and the cell's stick flag."""
+    return np.zeros((NMEMO, NY, NX)), np.zeros((NY, NX))
+
+
+@njit(cache=True, inline="always")
+def _replay(U, Q, M, j, i, record):
+    """record: M := the cell's _dilate outputs; else the outputs := M."""
+    for k in range(len(MEMO_U)):
+        if record:
+            M[k, j, i] = U[MEMO_U[k], j, i]
+        else:
+            U[MEMO_U[k], j, i] = M[k, j, i]
+    for k in range(len(MEMO_Q)):
+        if record:
+            M[len(MEMO_U) + k, j, i] = Q[MEMO_Q[k], j, i]
+        else:
+            Q[MEMO_Q[k], j, i] = M[len(MEMO_U) + k, j, i]
+
+
+NO_MEMO = (np.zeros((NMEMO, 1, 1)), np.zeros((1, 1)), 0, np.zeros((1, 1), np.int8))
+
+
 @njit(cache=True, parallel=True)
-def dilatancy_stage(U, Q, dt, ng, P, box):
+def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
+    """_dilate in every sliding cell of the box; mode 0: that only, 1: recorded in (M,
+    stk), 2: as 1, but this call redoes the recorded one (same start state and dt), and
+    the state it starts from differs from the record's only in the cells flagged in
+    changed (solver2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
+    those of the record in a cell whose four neighbours (their q enter A and div q) and
+    itself are not flagged and whose stick flag is the recorded one: there the record is
+    replayed instead."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
-            if Q[Q_H, j, i] > P.h_dry and Q[Q_STK, j, i] <= 0.0:   # stuck: phi kept
-                _dilate(U, Q, dt, j, i, P)
+            st = Q[Q_STK, j, i]
+            if Q[Q_H, j, i] > P.h_dry and st <= 0.0:   # stuck: phi kept
+                if (mode == 2 and stk[j, i] == st and changed[j, i] == 0
+                        and changed[j - 1, i] == 0 and changed[j + 1, i] == 0
+                        and changed[j, i - 1] == 0 and changed[j, i + 1] == 0):
+                    _replay(U, Q, M, j, i, False)
+                else:
+                    _dilate(U, Q, dt, j, i, P)
+                    if mode > 0:
+                        _replay(U, Q, M, j, i, True)
+            if mode > 0:
+                stk[j, i] = st
 
 
 @njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
@@ -320,12 +366,13 @@ def rest_flags(U, ng, rest):
 
 
 def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
-                  used=None):
+                  used=None, memo=None):
     """One implicit source step of length dt on the interior of U (in place), module doc.
     diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
     unless full_diag); Q, ls: scratch. used: the rest flags of the step's transport, if
     the caller redoes a step that releases one of them (solver1d.step_with_release);
     then diag is not written when one is released (returns True), the redo writes it.
+    memo: (M, stk, mode, near) of dilatancy_stage (M, stk: new_memo), else NO_MEMO.
 
     The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
     BOX_MARGIN, joined with the same box of the previous call (ls.box; the whole array
@@ -349,7 +396,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     closures(Q, b2, dx, dy, ng, P, box)
     ghost_coeffs(Q, ng, ls.gmap, P)
     stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-    dilatancy_stage(U, Q, dt, ng, P, box)
+    dilatancy_stage(U, Q, dt, ng, P, box, *(NO_MEMO if memo is None else memo))
     map_phi_parts(Q, ng, ls.gmap)
     relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
     coulomb(U, Q, dt, ng, P, rest, box)

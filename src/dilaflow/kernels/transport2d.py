@@ -350,3 +350,20 @@ def copy_outside(dst, src, box, inner):
             for i in range(i0, i1):
                 if not (inside and l0 <= i < l1):
                     dst[r, j, i] = src[r, j, i]
+
+
+@njit(cache=True, parallel=True)
+def keep_changed(kept, U, box, inner, changed):
+    """changed := 1 in the cells of inner where some row of U differs from kept, 0 in the
+    rest of box; then kept = U on inner."""
+    j0, j1, i0, i1 = box
+    k0, k1, l0, l1 = inner
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            c = 0
+            if k0 <= j < k1 and l0 <= i < l1:
+                for r in range(U.shape[0]):
+                    if U[r, j, i] != kept[r, j, i]:
+                        c = 1
+                    kept[r, j, i] = U[r, j, i]
+            changed[j, i] = c
