@@ -38,8 +38,8 @@ def test_box_equals_whole_array(monkeypatch):
     seen = []
     box = relative2d.active_box
 
-    def spy(Q, ng):
-        seen.append((box(Q, ng), Q.shape))
+    def spy(Q, ng, sbox):
+        seen.append((box(Q, ng, sbox), Q.shape))
         return seen[-1][0]
     monkeypatch.setattr(relative2d, "active_box", spy)
     monkeypatch.setattr(sources2d_stick, "active_box", spy)
@@ -47,7 +47,7 @@ def test_box_equals_whole_array(monkeypatch):
     partial = [b for b, shape in seen if b != (0, shape[1], 0, shape[2])]
     assert len(partial) >= 10                          # the box path did run
 
-    def whole(Q, ng):
+    def whole(Q, ng, sbox):
         return 0, Q.shape[1], 0, Q.shape[2]
     monkeypatch.setattr(relative2d, "active_box", whole)
     monkeypatch.setattr(sources2d_stick, "active_box", whole)

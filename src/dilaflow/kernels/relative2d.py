@@ -22,7 +22,7 @@ from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
 from .sources_coupling import reduced_mass, relative_solve
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
-                               Q_PIC, Q_PC, Q_V0, Q_U0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
+                               Q_PIC, Q_PC, Q_V0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box,
                                within)
 
@@ -228,17 +228,19 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
 
 
 @njit(cache=True, parallel=True)
-def active_box(Q, ng):
+def active_box(Q, ng, sbox):
     """(ja, jb, ia, ib): the rows ja .. jb - 1 and columns ia .. ib - 1 that stage A
     reads or changes, i.e. the box of the cells it can change (ACT > 0 or STK > 0)
     widened by ng + 1 (the windows of line_solve, the centred stencils of cross_terms,
     new_q and the stick test). Where that box would reach a ghost cell (or no cell can
-    change), the whole array (0, NY, 0, NX): then the ghost maps are applied as well."""
+    change), the whole array (0, NY, 0, NX): then the ghost maps are applied as well.
+    sbox: a box that holds every such cell (the source box)."""
     NY, NX = Q.shape[1], Q.shape[2]
     lo = np.full(NY, NX, dtype=np.int64)
     hi = np.full(NY, -1, dtype=np.int64)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(sbox, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
                 lo[j] = min(lo[j], i)
                 hi[j] = max(hi[j], i)
@@ -368,15 +370,18 @@ def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box):
 
 
 @njit(cache=True, parallel=True)
-def coupled_cells(U, Q, ng, P):
-    """Interior cells the line solves would change: stuck (v := 0) or active with a
-    reduced mass mu > 0 (drag and stresses act); all of them with the rigid drag (centre
-    of mass velocity). Where none, the stage is the identity but for ACT := 0 where mu = 0
-    (relative_solve's 'no coupling' rule), which this kernel writes."""
+def coupled_cells(U, Q, ng, P, box):
+    """Interior cells (of the active box) the line solves would change: stuck (v := 0) or
+    active with a reduced mass mu > 0 (drag and stresses act); all of them with the rigid
+    drag (centre of mass velocity). Where none, the stage is the identity but for ACT :=
+    0 where mu = 0 (relative_solve's 'no coupling' rule), which this kernel writes.
+    Outside the box no cell is stuck or active, so the count is > 0 exactly when it is
+    over the whole interior."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             if P.rigid_drag == 1 or Q[Q_STK, j, i] > 0.0:
                 cnt[j] += 1
             elif Q[Q_ACT, j, i] > 0.0:
@@ -384,28 +389,26 @@ def coupled_cells(U, Q, ng, P):
                     cnt[j] += 1
     n = cnt.sum()
     if n == 0:
-        for j in prange(ng, NY - ng):
-            for i in range(ng, NX - ng):
+        for j in prange(j0, j1):
+            for i in range(i0, i1):
                 Q[Q_ACT, j, i] = 0.0
     return n
 
 
-def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box=None):
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None):
     """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; skipped
     where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells). The
-    whole-array passes run on active_box (computed here unless given)."""
-    if coupled_cells(U, Q, ng, P) == 0:
-        return
+    whole-array passes run on active_box (computed here within the source box sbox
+    unless given)."""
     if box is None:
-        box = active_box(Q, ng)
+        box = active_box(Q, ng, sbox)
+    if coupled_cells(U, Q, ng, P, box) == 0:
+        return
     held_q(Q, dt, ng, ls.gmap, P, box)
-    copy_rows(Q, Q_V0, Q_V, 2, box)
-    copy_rows(Q, Q_U0, Q_U, 2, box)
+    copy_rows(Q, Q_V0, Q_V, 4, box)                    # v, u -> v0, u0 (adjacent rows)
     _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0, box)
-    copy_rows(Q, Q_VA, Q_V, 2, box)
-    copy_rows(Q, Q_UA, Q_U, 2, box)
-    copy_rows(Q, Q_V, Q_V0, 2, box)
-    copy_rows(Q, Q_U, Q_U0, 2, box)
+    copy_rows(Q, Q_VA, Q_V, 4, box)
+    copy_rows(Q, Q_V, Q_V0, 4, box)
     _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1, box)
     average(Q, ng, box)
 

@@ -398,7 +398,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box)
     dilatancy_stage(U, Q, dt, ng, P, box, *(NO_MEMO if memo is None else memo))
     map_phi_parts(Q, ng, ls.gmap)
-    relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls)
+    relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
     coulomb(U, Q, dt, ng, P, rest, box)
     map_ghosts(Q, ng, ls.gmap)
     face_fluxes(U, Q, ng, ls.gmap, box, dt, dx, dy)

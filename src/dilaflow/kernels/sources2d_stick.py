@@ -112,13 +112,12 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
     nstk = _start_stuck(U, Q, ng, P, sbox)
     if nstk == 0:
         return 0
-    copy_rows(Q, Q_VI, Q_V, 2, sbox)
-    copy_rows(Q, Q_UI, Q_U, 2, sbox)
-    box = active_box(Q, ng)          # the held set and ACT only shrink over the passes
+    copy_rows(Q, Q_VI, Q_V, 4, sbox)                   # v, u -> v_I, u_I (adjacent rows)
+    box = active_box(Q, ng, sbox)    # the held set and ACT only shrink over the passes
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, ls.gmap)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box)
         new_q(Q, 0, ng, ls.gmap, box)
         new_q(Q, 1, ng, ls.gmap, box)
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
