@@ -187,7 +187,7 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
 
     def spy(*a):
         U, memo = a[0], a[13]
-        if memo[2] == 2:                               # a redo: replay allowed
+        if memo is not None and memo[2] == 2:          # a redo: replay allowed
             seen.append((int(memo[3].sum()), int(np.count_nonzero(U[0]))))
         return step(*a)
     monkeypatch.setattr(solver2d, "source_step2d", spy)
@@ -197,7 +197,7 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
     assert sum(g - 5 * c > 0 for c, g in seen) >= 10   # most grain cells unchanged
 
     def recompute(*a):
-        return step(*a[:13], (*a[13][:2], 1, a[13][3]))
+        return step(*a[:13], a[13] if a[13] is None else (*a[13][:2], 1, a[13][3]))
     monkeypatch.setattr(solver2d, "source_step2d", recompute)
     c = solver2d.solve(P, *centred_column(), **run)
     for name in a.variables:

@@ -103,10 +103,9 @@ class Stepper2D:
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
         self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
         self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
-        self.Ut, self.flags = np.zeros(shape), np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
-        self.memo = new_memo(grid.NY, grid.NX)
-        self.changed = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.flagged = False         # a cell flagged at rest: a redo is possible
+        self.Ut = None               # keep_transport's arrays, allocated on first use
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
         g, P, w = self.g, self.P, self.work
@@ -119,6 +118,7 @@ class Stepper2D:
         """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U); in a
         release redo only near the released cells (redo_box)."""
         self.g.fill(U, rest)
+        self.flagged = bool(rest.any())
         box = self.redo_box(dt, rest)
         if box == self.whole:
             self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
@@ -153,7 +153,15 @@ class Stepper2D:
     def keep_transport(self, U, dt, rest):
         """Keep the transport's output (after the clean-up) and its flags for redo_box;
         after a redo's transport, flag the cells where it differs from the kept one
-        (self.changed, for the source step's replay: sources2d.dilatancy_stage)."""
+        (self.changed, for the source step's replay: sources2d.dilatancy_stage). Nothing
+        where no cell is flagged at rest (no release, no redo: the phi = 0 limit)."""
+        if not self.flagged:
+            return
+        if self.Ut is None:
+            NY, NX = self.g.NY, self.g.NX
+            self.Ut, self.flags = np.zeros((9, NY, NX)), np.zeros((NY, NX), dtype=np.int8)
+            self.memo = new_memo(NY, NX)
+            self.changed = np.zeros((NY, NX), dtype=np.int8)
         if self.box == self.whole:
             copy_box(self.Ut, U, self.sbox)
         else:
@@ -164,9 +172,12 @@ class Stepper2D:
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
         g.fill(U, rest)
-        mode = 1 if self.box == self.whole else 2     # 2: a redo (transport), replays
+        memo = None                                  # no redo possible: no record
+        if self.flagged:
+            mode = 1 if self.box == self.whole else 2   # 2: a redo (transport): replay
+            memo = (*self.memo, mode, self.changed)
         source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
-                      self.full_diag, used, (*self.memo, mode, self.changed))
+                      self.full_diag, used, memo)
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources; False if positivity was lost. Unless last (the attempt
