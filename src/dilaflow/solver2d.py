@@ -120,7 +120,7 @@ class Stepper2D:
         self.g.fill(U, rest)
         self.flagged = bool(rest.any())
         box = self.redo_box(dt, rest)
-        if box == self.whole:
+        if box == self.whole and self.flagged:         # keep_transport's box
             self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
         if self.order == 2:
             inner = box if box == self.whole else (box[0] + 2, box[1] - 2, box[2] + 2,
