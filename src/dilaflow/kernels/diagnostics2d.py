@@ -159,14 +159,24 @@ def hyperbolicity_check2d(U, ng, P):
     return count, wj, wi, wval
 
 
+@njit(cache=True, parallel=True)
+def released(used, rest, ng, box, unflag):
+    """Interior cells of box flagged at rest in ``used`` whose grains move after the
+    source step (rest == 0): how many; unflagged in ``used`` if unflag."""
+    NY, NX = used.shape[0], used.shape[1]
+    cnt = np.zeros(NY, dtype=np.int64)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            if used[j, i] == 1 and rest[j, i] == 0:
+                if unflag:
+                    used[j, i] = 0
+                cnt[j] += 1
+    return cnt.sum()
+
+
 @njit(cache=True)
 def release2d(used, rest, ng):
     """diagnostics1d.release per cell: cells flagged at rest in ``used`` whose grains move
     after the source step (rest == 0) are unflagged in ``used``; returns how many."""
-    count = 0
-    for j in range(ng, used.shape[0] - ng):
-        for i in range(ng, used.shape[1] - ng):
-            if used[j, i] == 1 and rest[j, i] == 0:
-                used[j, i] = 0
-                count += 1
-    return count
+    return released(used, rest, ng, (0, used.shape[0], 0, used.shape[1]), True)

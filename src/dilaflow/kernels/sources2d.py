@@ -30,6 +30,7 @@ from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, 
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
                                Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN,
                                cell_primitives, occupied_box, pos, within)
+from .diagnostics2d import released
 from .relative2d import ghost_maps, relative_stage
 from .sources2d_stick import map_phi_parts, stick_set2d
 from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_ghosts,
@@ -344,20 +345,6 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
 
 
 @njit(cache=True, parallel=True)
-def releases(used, rest, ng, box):
-    """Interior cells of the box flagged in used that are not at rest (diagnostics2d.
-    release2d without unflagging them)."""
-    NY, NX = rest.shape[0], rest.shape[1]
-    cnt = np.zeros(NY, dtype=np.int64)
-    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
-    for j in prange(j0, j1):
-        for i in range(i0, i1):
-            if used[j, i] == 1 and rest[j, i] == 0:
-                cnt[j] += 1
-    return cnt.sum()
-
-
-@njit(cache=True, parallel=True)
 def rest_flags(U, ng, rest):
     """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
     for j in prange(ng, U.shape[1] - ng):
@@ -372,7 +359,8 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     unless full_diag); Q, ls: scratch. used: the rest flags of the step's transport, if
     the caller redoes a step that releases one of them (solver1d.step_with_release);
     then diag is not written when one is released (returns True), the redo writes it.
-    memo: (M, stk, mode, near) of dilatancy_stage (M, stk: new_memo), else NO_MEMO.
+    memo: (M, stk, mode, changed) of dilatancy_stage (M, stk: new_memo), or None
+    (NO_MEMO: no record).
 
     The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
     BOX_MARGIN, joined with the same box of the previous call (ls.box; the whole array
@@ -404,7 +392,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     face_fluxes(U, Q, ng, ls.gmap, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, ls.gmap, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
-    if used is not None and releases(used, rest, ng, box) > 0:
+    if used is not None and released(used, rest, ng, box, False) > 0:
         ls.box = box            # the redo's box covers every cell this call left unwritten
         return True
     map_state_ghosts(U, ng, ls.gmap)
