@@ -28,7 +28,8 @@ from .kernels.sources2d import new_memo, source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.sources2d_common import occupied_box
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
-                                  keep_changed, primitives2d, stage, wave_speeds)
+                                  keep_changed, primitives2d, stage, stage_region,
+                                  wave_speeds)
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from .solver2d_io import (NG, build_dataset, fingerprint, initial_state, new_record,
@@ -110,7 +111,7 @@ class Stepper2D:
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        primitives2d(U, w.W, P.h_dry, w.EXT)
+        primitives2d(U, w.W, P.h_dry, w.EXT, stage_region(box, g.NY, g.NX))
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P, box)
 
@@ -185,11 +186,11 @@ class Stepper2D:
         diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
-        if dg.clean_up2d(U, NG, h_dry, tol, slave) < 0.0:
-            return False
+        if dg.clean_up2d(U, NG, h_dry, tol, slave, self.box) < 0.0:   # elsewhere: the
+            return False                      # kept attempt's cleaned cells (redo_box)
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
-        return dg.clean_up2d(U, NG, h_dry, tol, slave) >= 0.0
+        return dg.clean_up2d(U, NG, h_dry, tol, slave, self.whole) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source

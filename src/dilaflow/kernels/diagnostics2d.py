@@ -12,13 +12,16 @@ from .sources2d_common import within
 
 
 @njit(cache=True, parallel=True)
-def clean_up2d(U, ng, h_dry, tol, slave_pore):
-    """diagnostics1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component);
-    returns the most negative thickness left."""
-    NY, NX = U.shape[1], U.shape[2]
+def clean_up2d(U, ng, h_dry, tol, slave_pore, box):
+    """diagnostics1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component) on
+    the interior box = (j0, j1, i0, i1); returns the most negative thickness left. The
+    clean-up of a cleaned cell changes nothing (a thickness it leaves negative is below
+    -tol, and the caller rejects the state)."""
+    NY = U.shape[1]
+    j0, j1, i0, i1 = box
     worst = np.zeros(NY)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
             for row in range(3):
                 if U[row, j, i] < 0.0:
                     if U[row, j, i] >= -tol:

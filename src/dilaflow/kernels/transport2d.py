@@ -33,13 +33,19 @@ NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangenti
 
 
 @njit(cache=True, parallel=True)
-def primitives2d(U, W, h_dry, ext):
-    """Cell primitives of every cell (ghosts included), as muscl1d.primitives per
-    direction; ext[j] = (first, last) column of row j with a cell that is not empty
-    (h_m + h_f > 0), (NX, -1) where there is none."""
-    for j in prange(U.shape[1]):
+def primitives2d(U, W, h_dry, ext, region):
+    """Cell primitives of the cells of region = (j0, j1, i0, i1) (ghosts included where
+    it holds them), as muscl1d.primitives per direction; ext[j] = (first, last) column of
+    row j of the region with a cell of the region that is not empty (h_m + h_f > 0),
+    (NX, -1) where there is none. The other rows of W and ext are left as they are.
+    stage on a box reads W and ext only within the box widened by STENCIL
+    (stage_region), and its result does not change where ext spans only the region's
+    part of a row: every cell outside a span it reads is still empty with empty
+    neighbours."""
+    j0, j1, i0, i1 = region
+    for j in prange(j0, j1):
         lo, hi = U.shape[2], -1
-        for i in range(U.shape[2]):
+        for i in range(i0, i1):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             h = m + n
             vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
@@ -55,6 +61,18 @@ def primitives2d(U, W, h_dry, ext):
                 lo = min(lo, i)
                 hi = i
         ext[j, 0], ext[j, 1] = lo, hi
+
+
+STENCIL = 4      # stage on a box reads W and ext within the box widened by 3 (rows j - 3
+                 # .. j + 3 of _span, faces and reconstructions of the box's edge cells)
+
+
+def stage_region(box, NY, NX):
+    """The part of the array whose primitives a stage on box reads: the box widened by
+    STENCIL (clipped to the array; the whole array for the whole interior)."""
+    j0, j1, i0, i1 = box
+    return (max(j0 - STENCIL, 0), min(j1 + STENCIL, NY), max(i0 - STENCIL, 0),
+            min(i1 + STENCIL, NX))
 
 
 @njit(cache=True, inline="always")
