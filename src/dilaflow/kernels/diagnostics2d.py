@@ -9,6 +9,7 @@ from ..physics.energy import energy_density
 from .diagnostics1d import two_layer_hyperbolic
 from .muscl1d import cell_velocities
 from .sources2d_common import within
+from .uindex import ix
 
 
 @njit(cache=True, parallel=True)
@@ -21,7 +22,7 @@ def clean_up2d(U, ng, h_dry, tol, slave_pore, box):
     j0, j1, i0, i1 = box
     worst = np.zeros(NY)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             for row in range(3):
                 if U[row, j, i] < 0.0:
                     if U[row, j, i] >= -tol:
@@ -170,7 +171,7 @@ def released(used, rest, ng, box, unflag):
     cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if used[j, i] == 1 and rest[j, i] == 0:
                 if unflag:
                     used[j, i] = 0

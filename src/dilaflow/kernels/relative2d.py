@@ -14,12 +14,13 @@ system (symmetric under x <-> y; in the stiff limit it projects onto the kernel 
 stresses instead of oscillating like a block-Jacobi step).
 """
 import numpy as np
-from numba import njit, prange
+from numba import int64, njit, prange
 
 from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
 from .sources_coupling import reduced_mass, relative_solve
+from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PC, Q_V0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
@@ -69,23 +70,25 @@ _ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_V, S_V), (Q_U, S_U), (Q_Q, S_Q), (Q_BETA
 @njit(cache=True, inline="always")
 def _gather(A, r, line, off, N, row, D, d):
     """D[d, p] = A[r, cell off + p of the line]."""
+    o = ix(off)
     if row:
-        for p in range(N):
-            D[d, p] = A[r, line, off + p]
+        for p in range(ix(N)):
+            D[d, p] = A[r, line, o + p]
     else:
-        for p in range(N):
-            D[d, p] = A[r, off + p, line]
+        for p in range(ix(N)):
+            D[d, p] = A[r, o + p, line]
 
 
 @njit(cache=True, inline="always")
 def _gather_b(b2, line, off, N, row, bl):
     """bl[p] = b2[cell off + p of the line]."""
+    o = ix(off)
     if row:
-        for p in range(N):
-            bl[p] = b2[line, off + p]
+        for p in range(ix(N)):
+            bl[p] = b2[line, o + p]
     else:
-        for p in range(N):
-            bl[p] = b2[off + p, line]
+        for p in range(ix(N)):
+            bl[p] = b2[o + p, line]
 
 
 @njit(cache=True, inline="always")
@@ -103,12 +106,13 @@ def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
     the same solve, since the cells outside it are uncoupled identity rows (Thomas'
     elimination passes them exactly)."""
     c0, c1 = -1, -1
-    for p in range(p0, p1):
-        j, i = pos(axis, line, p)
+    ul = ix(line)
+    for p in range(ix(p0), ix(p1)):
+        j, i = pos(axis, ul, p)
         if Q[Q_ACT, j, i] > 0.0 or Q[Q_STK, j, i] > 0.0:
             if c0 < 0:
-                c0 = p
-            c1 = p
+                c0 = int64(p)
+            c1 = int64(p)
     if c0 < 0:
         return 0, 0
     lo, hi = c0 - ng - 1, c1 + ng + 2
@@ -159,14 +163,15 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
     """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0.
     The 1D layout holds the cells off .. off + N - 1 of the line."""
     rs, rf = P.rho_s, P.rho_f
-    for p in range(ng, N - ng):
-        pm = p - 1 if p - 1 >= ng else (srcL if srcL >= 0 else ng)
-        pp = p + 1 if p + 1 < N - ng else (srcR if srcR >= 0 else N - ng - 1)
-        jm, im = pos(axis, line, off + pm)
-        jp, ip = pos(axis, line, off + pp)
-        j, i = pos(axis, line, off + p)
+    o, ul = ix(off), ix(line)
+    for p in range(ix(ng), ix(N - ng)):
+        pm = p - ONE if p > ng else ix(srcL if srcL >= 0 else ng)
+        pp = p + ONE if p + ONE < N - ng else ix(srcR if srcR >= 0 else N - ng - 1)
+        jm, im = pos(axis, ul, o + pm)
+        jp, ip = pos(axis, ul, o + pp)
+        j, i = pos(axis, ul, o + p)
         F = (1.0 - Sl[S_PHI, p]) * ((Q[Q_PIC, jp, ip] - Q[Q_PIC, jm, im]) / (2.0 * d)
-                                    + Q[Q_PC, j, i] * (bl[p + 1] - bl[p - 1]) / (2.0 * d))
+                                    + Q[Q_PC, j, i] * (bl[p + ONE] - bl[p - ONE]) / (2.0 * d))
         m, nf = Ul[0, p], Sl[S_NF, p]
         held = Sl[S_STK, p] > 0.0                      # grains held at v = 0: fluid only
         mu = (rf * nf if held else reduced_mass(m, nf, P)) if Sl[S_ACT, p] > 0.0 else 0.0
@@ -203,8 +208,9 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
     n = Nw - 2 * ng
     relative_solve(Uv, Sv, bv, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
                    tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
-    for p in range(ng, Nw - ng):
-        j, i = pos(axis, line, off + p)
+    o, ul = ix(off), ix(line)
+    for p in range(ix(ng), ix(Nw - ng)):
+        j, i = pos(axis, ul, o + p)
         Q[Q_V + axis, j, i] = Sv[S_V, p]
         Q[Q_U + axis, j, i] = Sv[S_U, p]
         Q[Q_ACT, j, i] = Sv[S_ACT, p]
@@ -260,9 +266,9 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box):
     direction `other` (q from rows qrow + other); 0 in inactive cells."""
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
-    dj, di = (0, 1) if other == 0 else (1, 0)
+    dj, di = (0, ix(1)) if other == 0 else (1, ix(0))
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             Q[Q_PIC, j, i] = 0.0
             Q[Q_PC, j, i] = 0.0
             if Q[Q_ACT, j, i] <= 0.0:
@@ -287,10 +293,10 @@ def new_q(Q, axis, ng, GM, box):
     j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
     r = Q_QN + axis
     for j in prange(ja, jb):
-        for i in range(ia, ib):
+        for i in range(ix(ia), ix(ib)):
             Q[r, j, i] = Q[Q_Q + axis, j, i]
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             Q[r, j, i] = (1.0 - Q[Q_PHI, j, i]) * (Q[Q_U + axis, j, i] - Q[Q_V + axis, j, i])
     if not full:
         return
@@ -313,7 +319,7 @@ def copy_rows(Q, dst, src, nrows, box):
     ja, jb, ia, ib = box
     for j in prange(ja, jb):
         for r in range(nrows):
-            for i in range(ia, ib):
+            for i in range(ix(ia), ix(ib)):
                 Q[dst + r, j, i] = Q[src + r, j, i]
 
 
@@ -329,11 +335,11 @@ def held_q(Q, dt, ng, GM, P, box):
     j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
     rf = P.rho_f
     for j in prange(ja, jb):
-        for i in range(ia, ib):
+        for i in range(ix(ia), ix(ib)):
             for a in range(2):
                 Q[Q_QH + a, j, i] = Q[Q_Q + a, j, i]
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if Q[Q_STK, j, i] <= 0.0:
                 continue
             mu = rf * Q[Q_NF, j, i] if Q[Q_ACT, j, i] > 0.0 else 0.0
@@ -419,6 +425,6 @@ def average(Q, ng, box):
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
     for j in prange(j0, j1):
         for a in range(2):
-            for i in range(i0, i1):
+            for i in range(ix(i0), ix(i1)):
                 Q[Q_V + a, j, i] = 0.5 * (Q[Q_VA + a, j, i] + Q[Q_V + a, j, i])
                 Q[Q_U + a, j, i] = 0.5 * (Q[Q_UA + a, j, i] + Q[Q_U + a, j, i])

@@ -26,6 +26,7 @@ from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_coupling import stress_coeffs
 from .sources_dilatancy import dilatancy_update_f0
+from .uindex import ONE, ix
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_BETA, Q_ACT,
                                Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC,
                                Q_CPI, Q_CPB, Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN,
@@ -48,7 +49,7 @@ def empty(U, j, i):
 @njit(cache=True, inline="always")
 def empty_cross(U, j, i):
     """The cell and its four neighbours are empty: every centred difference is 0."""
-    return (empty(U, j, i) and empty(U, j, i - 1) and empty(U, j, i + 1)
+    return (empty(U, j, i) and empty(U, j, i - ONE) and empty(U, j, i + ONE)
             and empty(U, j - 1, i) and empty(U, j + 1, i))
 
 
@@ -69,7 +70,7 @@ def prepare(U, Q, dt, P, box):
     beta0 = drag_beta(0.0, P)
     j0, j1, i0, i1 = within(box, 0, 0, U.shape[1], U.shape[2])
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if empty(U, j, i):
                 empty_primitives(Q, j, i, beta0)
             else:
@@ -80,7 +81,7 @@ def prepare(U, Q, dt, P, box):
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
-    dG = ((Q[Q_G, j, i + 1] - Q[Q_G, j, i - 1]) / (2.0 * dx)
+    dG = ((Q[Q_G, j, i + ONE] - Q[Q_G, j, i - ONE]) / (2.0 * dx)
           + (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy))
     return A, divq, dG
 
@@ -105,7 +106,7 @@ def closures(Q, b2, dx, dy, ng, P, box):
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             A, divq, _ = _grad_terms(Q, b2, dx, dy, j, i)
             Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
             if Q[Q_H, j, i] <= P.h_dry:            # closure: Phi = 0; T never read (dry)
@@ -211,12 +212,12 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             st = Q[Q_STK, j, i]
             if Q[Q_H, j, i] > P.h_dry and st <= 0.0:   # stuck: phi kept
                 if (mode == 2 and stk[j, i] == st and changed[j, i] == 0
                         and changed[j - 1, i] == 0 and changed[j + 1, i] == 0
-                        and changed[j, i - 1] == 0 and changed[j, i + 1] == 0):
+                        and changed[j, i - ONE] == 0 and changed[j, i + ONE] == 0):
                     _replay(U, Q, M, j, i, False)
                 else:
                     _dilate(U, Q, dt, j, i, P)
@@ -262,7 +263,7 @@ def coulomb(U, Q, dt, ng, P, rest, box):
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             _coulomb_cell(U, Q, dt, j, i, P, rest)
             if P.simplified == 1:
                 Q[Q_UF, j, i] = Q[Q_U, j, i]
@@ -328,14 +329,14 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     d0 = _diag_values(0.0, 0.0, beta0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if empty(U, j, i):
                 empty_primitives(Q, j, i, beta0)
             else:
                 cell_primitives(U, Q, j, i, 0.0, P)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if empty_cross(U, j, i):      # all rows even if not full: the cell may leave
                 _put_diag(diag, j, i, d0)   # the source box (source_step2d) after this
             elif full:

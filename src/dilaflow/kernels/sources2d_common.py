@@ -8,6 +8,7 @@ from numba import njit, prange
 
 from ..physics import drag_beta
 from .sources_coupling import reduced_mass
+from .uindex import ONE
 
 Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_W = 0, 1, 2, 4, 6, 8, 10, 12
 Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_ALPHA = 14, 15, 16, 17, 18, 19, 20, 21
@@ -145,8 +146,8 @@ def widened_box(lo, hi, ng, w, NY, NX):
 @njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def centred_A_divq(Q, row, b2, dx, dy, j, i):
     """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
-    A = (Q[row, j, i] * (b2[j, i + 1] - b2[j, i - 1]) / (2.0 * dx)
+    A = (Q[row, j, i] * (b2[j, i + ONE] - b2[j, i - ONE]) / (2.0 * dx)
          + Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
-    divq = ((Q[row, j, i + 1] - Q[row, j, i - 1]) / (2.0 * dx)
+    divq = ((Q[row, j, i + ONE] - Q[row, j, i - ONE]) / (2.0 * dx)
             + (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy))
     return A, divq

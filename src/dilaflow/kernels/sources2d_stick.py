@@ -23,6 +23,7 @@ from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK
                                Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos,
                                within)
 from .sources_stick import MAX_PASSES
+from .uindex import ix
 
 
 @njit(cache=True, parallel=True)
@@ -32,7 +33,7 @@ def _start_stuck(U, Q, ng, P, box):
     cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             h = Q[Q_H, j, i]
             g = h > P.h_dry and U[0, j, i] > EPS_PHASE * h
             Q[Q_STK, j, i] = 1.0 if g else 0.0
@@ -47,7 +48,7 @@ def _restore(Q, ng, box):
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             for a in range(2):
                 Q[Q_V + a, j, i], Q[Q_U + a, j, i] = Q[Q_VI + a, j, i], Q[Q_UI + a, j, i]
             if Q[Q_STK, j, i] > 0.0:
@@ -89,7 +90,7 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     rs, rf = P.rho_s, P.rho_f
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if Q[Q_STK, j, i] <= 0.0:
                 continue
             A, divq = _end_terms(Q, b2, dx, dy, j, i)

@@ -40,11 +40,12 @@ threshold stays exactly at rest (v == 0.0). Above threshold the total momentum d
 exactly T dt.
 """
 import numpy as np
-from numba import njit
+from numba import int64, njit
 
 from ..physics import excess_pressure_coeffs
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE)
+from .uindex import ONE, ix
 
 
 @njit(cache=True)
@@ -88,8 +89,9 @@ def thomas(lo, di, up, r, x):
 
 @njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
 def _interface(S, b, dx, j):
-    """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R."""
-    L, R = j, j + 1
+    """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R
+    (j unsigned: kernels/uindex)."""
+    L, R = j, j + ONE
     ab = 0.5 * (S[S_A, L] + S[S_A, R])
     bb = 0.5 * (S[S_B, L] + S[S_B, R])
     cb = 0.5 * (S[S_C, L] + S[S_C, R])
@@ -136,8 +138,9 @@ def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
     """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
     periodic seam (src = the far interior cell), else folds the ghost into the row of the
     interior cell kin: implicit when the ghost copies that very cell (wall, copy, mirror,
-    and the diagonal stays >= 0), else lagged with the ghost's input q (Dirichlet-like)."""
-    L, R = j, j + 1
+    and the diagonal stays >= 0), else lagged with the ghost's input q (Dirichlet-like).
+    j unsigned (kernels/uindex)."""
+    L, R = j, j + ONE
     hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
     i, g = (L, R) if inner_is_left else (R, L)
     si = 1.0 - S[S_PHI, i]
@@ -175,8 +178,9 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
                 S[S_V, i] = vc
                 S[S_U, i] = vc
         return
-    for k in range(nx):                              # local terms: mu/dt + beta h
-        i = ng + k
+    ung = ix(ng)                                     # unsigned indices: kernels/uindex
+    for k in range(ix(nx)):                          # local terms: mu/dt + beta h
+        i = ung + k
         lo[k] = 0.0
         up[k] = 0.0
         if S[S_STK, i] > 0.0:                        # stuck grains (stick test): v = 0,
@@ -193,11 +197,12 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
             di[k] = 1.0
             r[k] = w0
     cl, cu = 0.0, 0.0
-    for j in range(ng - 1, N - ng):                  # interfaces j+1/2
-        L, R = j, j + 1
+    for j in range(ix(ng - 1), ix(N - ng)):          # interfaces j+1/2 (ng >= 1)
+        L, R = j, j + ONE
         if S[S_ACT, L] <= 0.0 or S[S_ACT, R] <= 0.0:
             continue
-        kL, kR = L - ng, R - ng
+        kL = int64(j) - ng
+        kR = kL + 1
         if kL < 0:
             cu = _boundary(S, b, dx, j, False, srcL, sgnL, nx, ng, di, r, kR)
             continue
@@ -206,12 +211,14 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
             continue
         hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
         sL, sR = 1.0 - S[S_PHI, L], 1.0 - S[S_PHI, R]    # w-units: q = (1 - phi) w
-        di[kL] += sL * sL * hLL
-        r[kL] -= sL * fL
-        up[kL] = sL * sR * hLR
-        di[kR] += sR * sR * hRR
-        r[kR] -= sR * fR
-        lo[kR] = sL * sR * hLR
+        ul = ix(kL)
+        ur = ul + ONE
+        di[ul] += sL * sL * hLL
+        r[ul] -= sL * fL
+        up[ul] = sL * sR * hLR
+        di[ur] += sR * sR * hRR
+        r[ur] -= sR * fR
+        lo[ur] = sL * sR * hLR
     if (cl != 0.0 or cu != 0.0) and nx >= 3:
         cyclic_solve(lo, di, up, cl, cu, r, x)
     else:
@@ -219,8 +226,8 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
             up[0] += cu
             lo[1] += cl
         thomas(lo, di, up, r, x)
-    for k in range(nx):
-        i = ng + k
+    for k in range(ix(nx)):
+        i = ung + k
         if S[S_ACT, i] <= 0.0:
             continue
         if S[S_STK, i] > 0.0:

@@ -20,11 +20,12 @@ velocities' rule). Same operations in the same order as the 1D kernels on a gath
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import int64, njit, prange
 
 from .muscl1d import _surf, cell_velocities, minmod
 from .sources2d_common import widened_box
 from .transport1d import cell_source, face_blocking, interface_flux
+from .uindex import ix
 
 NV = 9
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
@@ -45,7 +46,7 @@ def primitives2d(U, W, h_dry, ext, region):
     j0, j1, i0, i1 = region
     for j in prange(j0, j1):
         lo, hi = U.shape[2], -1
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             h = m + n
             vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
@@ -58,8 +59,8 @@ def primitives2d(U, W, h_dry, ext, region):
             W[6, j, i], W[7, j, i] = vy, uy
             W[8, j, i] = U[8, j, i] / hf if hf > h_dry else 0.0
             if h != 0.0 or hf != 0.0:
-                lo = min(lo, i)
-                hi = i
+                lo = min(lo, int64(i))
+                hi = int64(i)
         ext[j, 0], ext[j, 1] = lo, hi
 
 
@@ -353,7 +354,7 @@ def copy_box(dst, src, box):
     j0, j1, i0, i1 = box
     for j in prange(j0, j1):
         for r in range(dst.shape[0]):
-            for i in range(i0, i1):
+            for i in range(ix(i0), ix(i1)):
                 dst[r, j, i] = src[r, j, i]
 
 
@@ -365,7 +366,7 @@ def copy_outside(dst, src, box, inner):
     for j in prange(j0, j1):
         inside = k0 <= j < k1
         for r in range(dst.shape[0]):
-            for i in range(i0, i1):
+            for i in range(ix(i0), ix(i1)):
                 if not (inside and l0 <= i < l1):
                     dst[r, j, i] = src[r, j, i]
 
@@ -377,7 +378,7 @@ def keep_changed(kept, U, box, inner, changed):
     j0, j1, i0, i1 = box
     k0, k1, l0, l1 = inner
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             c = 0
             if k0 <= j < k1 and l0 <= i < l1:
                 for r in range(U.shape[0]):
