@@ -9,6 +9,7 @@ from numba import njit, prange
 from .sources import fluid_momenta
 from .sources_common import content_capped
 from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos, within
+from .uindex import ONE, ix
 
 
 @njit(cache=True)
@@ -169,8 +170,8 @@ def _dry_cell(U, j, i, P):
 def _pore_momentum(Q, j, i, a, lx, ly):
     """Flux difference of G u_a (upwind u_a) through the four faces of cell (j, i)."""
     u = Q[Q_U + a, j, i]
-    Gp, Gm = Q[Q_W, j, i], Q[Q_W, j, i - 1]
-    fx = Gp * (u if Gp > 0.0 else Q[Q_U + a, j, i + 1]) - Gm * (Q[Q_U + a, j, i - 1]
+    Gp, Gm = Q[Q_W, j, i], Q[Q_W, j, i - ONE]
+    fx = Gp * (u if Gp > 0.0 else Q[Q_U + a, j, i + ONE]) - Gm * (Q[Q_U + a, j, i - ONE]
                                                               if Gm > 0.0 else u)
     Gp, Gm = Q[Q_W + 1, j, i], Q[Q_W + 1, j - 1, i]
     fy = Gp * (u if Gp > 0.0 else Q[Q_U + a, j + 1, i]) - Gm * (Q[Q_U + a, j - 1, i]
@@ -185,12 +186,12 @@ def write_back(U, Q, dx, dy, dt, ng, P, box):
     lx, ly = dt / dx, dt / dy
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
+        for i in range(ix(i0), ix(i1)):
             if Q[Q_H, j, i] <= P.h_dry:
                 _dry_cell(U, j, i, P)
                 continue
             n, hf = U[1, j, i], U[2, j, i]
-            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - 1]) + ly * (Q[Q_W + 1, j, i]
+            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE]) + ly * (Q[Q_W + 1, j, i]
                                                                 - Q[Q_W + 1, j - 1, i])
             hf2 = max(hf - dG, 0.0)                            # (div G) dt
             for a in range(2):
