@@ -25,7 +25,7 @@ from numba import int64, njit, prange
 from .muscl1d import _surf, cell_velocities, minmod
 from .sources2d_common import widened_box
 from .transport1d import cell_source, face_blocking, interface_flux
-from .uindex import ix
+from .uindex import ONE, ix
 
 NV = 9
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
@@ -92,7 +92,8 @@ def _span(ext, j, NY):
 @njit(cache=True, inline="always")
 def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     """Values of cell (j, i) at its lower (R[0, :, k]) and upper (R[1, :, k]) face of
-    direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction."""
+    direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction. i, di
+    unsigned (kernels/uindex)."""
     jl, il, jr, ir = j - dj, i - di, j + dj, i + di
     on, ot = 3 + 3 * a, 6 - 3 * a
     if order == 1:
@@ -184,16 +185,16 @@ def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry, a, b):
     """Reconstruction along y of row j (columns a .. b, _span); skipped where the cell
     and both y-neighbours are empty (those values are read by no computed face and by no
     cell source)."""
-    for i in range(max(ng, a), min(NX - ng, b + 1)):
+    for i in range(ix(max(ng, a)), ix(max(ng, a, min(NX - ng, b + 1)))):
         if empty(W, j, i) and empty(W, j - 1, i) and empty(W, j + 1, i):
             continue
-        recon_cell(W, bty, j, i, 1, 0, 1, R, i, order, lim, h_dry)
+        recon_cell(W, bty, j, i, 1, ix(0), 1, R, i, order, lim, h_dry)
 
 
 @njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
 def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P, a, b):
     """Faces (j + 1/2, i) of the interior columns a .. b (_span)."""
-    for i in range(max(ng, a), min(NX - ng, b + 1)):
+    for i in range(ix(max(ng, a)), ix(max(ng, a, min(NX - ng, b + 1)))):
         if empty(W, j, i) and empty(W, j + 1, i):
             zero_face(F, i)
         else:
@@ -205,15 +206,15 @@ def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
     """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng, in
     columns a - 1 .. b + 1 (_span; empty cells with empty x-neighbours and faces between
     empty cells skipped)."""
-    for i in range(max(1, a - 1), min(NX - 1, b + 2)):
-        if empty(W, j, i) and empty(W, j, i - 1) and empty(W, j, i + 1):
+    for i in range(ix(max(1, a - 1)), ix(max(1, a - 1, min(NX - 1, b + 2)))):
+        if empty(W, j, i) and empty(W, j, i - ONE) and empty(W, j, i + ONE):
             continue
-        recon_cell(W, btx, j, i, 0, 1, 0, R, i, order, lim, h_dry)
-    for k in range(max(ng, a), min(NX - ng + 1, b + 2)):
-        if empty(W, j, k - 1) and empty(W, j, k):
+        recon_cell(W, btx, j, i, 0, ONE, 0, R, i, order, lim, h_dry)
+    for k in range(ix(max(ng, a)), ix(max(ng, a, min(NX - ng + 1, b + 2)))):
+        if empty(W, j, k - ONE) and empty(W, j, k):
             zero_face(F, k)
         else:
-            face_flux(W, rest, j, k - 1, j, k, R, k - 1, R, k, F, k, h_dry, P)
+            face_flux(W, rest, j, k - ONE, j, k, R, k - ONE, R, k, F, k, h_dry, P)
 
 
 @njit(cache=True, inline="always")
@@ -230,13 +231,13 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
     a .. b every cell is empty with empty neighbours: U_out = c0 U0 + c1 U there."""
     lo = min(max(ia, a), ib)
     hi = max(min(ib, b + 1), lo)
-    for i in range(ia, lo):
+    for i in range(ix(ia), ix(lo)):
         _no_flux(U, U0, Uout, j, i, c0, c1)
-    for i in range(hi, ib):
+    for i in range(ix(hi), ix(ib)):
         _no_flux(U, U0, Uout, j, i, c0, c1)
-    for i in range(lo, hi):
+    for i in range(ix(lo), ix(hi)):
         e = empty(W, j, i)
-        ex = e and empty(W, j, i - 1) and empty(W, j, i + 1)     # x-reconstruction skipped
+        ex = e and empty(W, j, i - ONE) and empty(W, j, i + ONE)     # x-reconstruction skipped
         ey = e and empty(W, j - 1, i) and empty(W, j + 1, i)     # y-reconstruction skipped
         if ex and ey:
             _no_flux(U, U0, Uout, j, i, c0, c1)
@@ -246,7 +247,7 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
         sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
         for s in range(NV):
             ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
-            dx_ = cell_du(FX, i, FX, i + 1, s, sx)
+            dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
             dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
 
