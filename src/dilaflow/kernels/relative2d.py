@@ -202,7 +202,7 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
         srcR, sgnR = -1, 1.0
     elif srcR >= 0:
         srcR -= off
-    _build(U, Q, b2, axis, line, off, Nw, Ul[:, :Nw], Sl[:, :Nw], bl[:Nw])
+    _build(U, Q, b2, axis, line, off, Nw, Ul, Sl, bl)   # whole (C-contiguous) buffers
     Uv, Sv, bv = Ul[:, :Nw], Sl[:, :Nw], bl[:Nw]
     _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Uv, Sv, bv, srcL, srcR, P)
     n = Nw - 2 * ng
