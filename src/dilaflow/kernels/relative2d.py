@@ -19,7 +19,7 @@ from numba import int64, njit, prange
 from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
-from .sources_coupling import reduced_mass, relative_solve
+from .sources_coupling import reduced_mass, relative_solve_n
 from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
@@ -202,18 +202,18 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
         srcR, sgnR = -1, 1.0
     elif srcR >= 0:
         srcR -= off
-    _build(U, Q, b2, axis, line, off, Nw, Ul, Sl, bl)   # whole (C-contiguous) buffers
-    Uv, Sv, bv = Ul[:, :Nw], Sl[:, :Nw], bl[:Nw]
-    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Uv, Sv, bv, srcL, srcR, P)
+    # the line in the first Nw places of the whole (C-contiguous) buffers: constant strides
+    _build(U, Q, b2, axis, line, off, Nw, Ul, Sl, bl)
+    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P)
     n = Nw - 2 * ng
-    relative_solve(Uv, Sv, bv, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
-                   tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
+    relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
+                     tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
     o, ul = ix(off), ix(line)
     for p in range(ix(ng), ix(Nw - ng)):
         j, i = pos(axis, ul, o + p)
-        Q[Q_V + axis, j, i] = Sv[S_V, p]
-        Q[Q_U + axis, j, i] = Sv[S_U, p]
-        Q[Q_ACT, j, i] = Sv[S_ACT, p]
+        Q[Q_V + axis, j, i] = Sl[S_V, p]
+        Q[Q_U + axis, j, i] = Sl[S_U, p]
+        Q[Q_ACT, j, i] = Sl[S_ACT, p]
 
 
 @njit(cache=True, parallel=True)

@@ -164,7 +164,15 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
     Periodic ghosts (src = far end) give a cyclic system, so a uniform periodic state
     stays exactly uniform.
     """
-    N = U.shape[1]
+    relative_solve_n(U, S, b, U.shape[1], dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di,
+                     up, r, x)
+
+
+@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
+    """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
+    places of whole line buffers (relative2d.line_solve), whose C layout lets the compiler
+    use their strides as constants (a slice of them has run-time strides)."""
     nx = N - 2 * ng
     rs, rf = P.rho_s, P.rho_f
     if P.rigid_drag == 1:
