@@ -202,3 +202,34 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
     c = solver2d.solve(P, *centred_column(), **run)
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def test_redo_restart_copies_only_what_the_attempt_changed(monkeypatch):
+    """Before a release redo, Stepper2D.restart copies the saved start state back only on
+    the box that the attempt's transport and source step can have changed: the outputs
+    equal those of restarts that copy the whole array, bit for bit."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    boxes, partial = [], []
+    copy, restart = solver2d.copy_box, solver2d.Stepper2D.restart
+
+    def spy(dst, src, box):
+        boxes.append((box, dst.shape))
+        return copy(dst, src, box)
+
+    def counted(self, U):
+        boxes.clear()
+        restart(self, U)
+        partial.extend(b for b, s in boxes if b != (0, s[1], 0, s[2]))
+    monkeypatch.setattr(solver2d, "copy_box", spy)
+    monkeypatch.setattr(solver2d.Stepper2D, "restart", counted)
+    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=2)
+    a = solver2d.solve(P, *centred_column(), **run)
+    assert len(partial) >= 10                          # partial restarts did run
+
+    def whole(self, U):
+        np.copyto(U, self.Ub)
+    monkeypatch.setattr(solver2d.Stepper2D, "restart", whole)
+    c = solver2d.solve(P, *centred_column(), **run)
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name

@@ -39,7 +39,7 @@ def step_with_release(st, U, dt, diag, rest, tol, release):
                 break
             if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                 return dt
-            np.copyto(U, st.Ub)
+            st.restart(U)                        # back to the saved state for the redo
         np.copyto(U, st.Ub)
         dt *= 0.5
     raise FloatingPointError("positivity lost even after halving the time step "
@@ -93,6 +93,10 @@ class _Stepper:
     def sources(self, U, dt, diag, rest):
         self.g.fill(U, rest)
         self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
+
+    def restart(self, U):
+        """U = the saved start state, before a release redo (step_with_release)."""
+        np.copyto(U, self.Ub)
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the

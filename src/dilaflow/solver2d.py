@@ -170,6 +170,19 @@ class Stepper2D:
         np.copyto(self.flags, rest)
         self.saved = dt
 
+    def restart(self, U):
+        """U = the saved start state, before a release redo (step_with_release), copied
+        only on the cells the attempt can have changed: its transport leaves every cell
+        outside sbox as it was (redo_box), its source step every cell outside the box it
+        ran on (ls.done), and the redo's transport refills the ghosts from the interior.
+        The whole array where either box is (or reaches) it."""
+        a, b = self.sbox, self.ls.done
+        box = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
+        NY, NX = self.g.NY, self.g.NX
+        if box[0] < NG or box[1] > NY - NG or box[2] < NG or box[3] > NX - NG:
+            box = (0, NY, 0, NX)
+        copy_box(U, self.Ub, box)
+
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
         g.fill(U, rest)
