@@ -24,7 +24,7 @@ from .kernels.bc1d import BC_CODES
 from .kernels.bc2d import fill_scalar2d, fill_state2d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
-from .kernels.sources2d import new_memo, source_step2d
+from .kernels.sources2d import join_boxes, new_memo, source_step2d
 from .kernels.sources2d_common import new_scratch
 from .kernels.sources2d_common import occupied_box
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
@@ -175,13 +175,9 @@ class Stepper2D:
         only on the cells the attempt can have changed: its transport leaves every cell
         outside sbox as it was (redo_box), its source step every cell outside the box it
         ran on (ls.done), and the redo's transport refills the ghosts from the interior.
-        The whole array where either box is (or reaches) it."""
-        a, b = self.sbox, self.ls.done
-        box = (min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3]))
-        NY, NX = self.g.NY, self.g.NX
-        if box[0] < NG or box[1] > NY - NG or box[2] < NG or box[3] > NX - NG:
-            box = (0, NY, 0, NX)
-        copy_box(U, self.Ub, box)
+        Both boxes are the whole array or keep off the ghosts (occupied_box), and so is
+        their join."""
+        copy_box(U, self.Ub, join_boxes(self.sbox, self.ls.done))
 
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
@@ -199,11 +195,11 @@ class Stepper2D:
         diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
-        if dg.clean_up2d(U, NG, h_dry, tol, slave, self.box) < 0.0:   # elsewhere: the
+        if dg.clean_up2d(U, h_dry, tol, slave, self.box) < 0.0:   # elsewhere: the
             return False                      # kept attempt's cleaned cells (redo_box)
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
-        return dg.clean_up2d(U, NG, h_dry, tol, slave, self.whole) >= 0.0
+        return dg.clean_up2d(U, h_dry, tol, slave, self.whole) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source

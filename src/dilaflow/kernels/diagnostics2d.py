@@ -13,7 +13,7 @@ from .uindex import ix
 
 
 @njit(cache=True, parallel=True)
-def clean_up2d(U, ng, h_dry, tol, slave_pore, box):
+def clean_up2d(U, h_dry, tol, slave_pore, box):
     """diagnostics1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component) on
     the interior box = (j0, j1, i0, i1); returns the most negative thickness left. The
     clean-up of a cleaned cell changes nothing (a thickness it leaves negative is below

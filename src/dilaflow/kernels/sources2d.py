@@ -379,7 +379,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
         ls.box = ls.done = whole
         return
     new = occupied_box(U, ng, BOX_MARGIN)
-    box = _join(new, ls.box)
+    box = join_boxes(new, ls.box)
     ls.box, ls.done = new, box
     prepare(U, Q, dt, P, box)
     closures(Q, b2, dx, dy, ng, P, box)
@@ -401,6 +401,6 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     return False
 
 
-def _join(a, b):
+def join_boxes(a, b):
     """Bounding box of two boxes."""
     return min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])
