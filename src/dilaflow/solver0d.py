@@ -23,9 +23,9 @@ from __future__ import annotations
 
 import numpy as np
 import xarray as xr
-from numba import njit
 from scipy.integrate import solve_ivp
 
+from .jit import kernel
 from .physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from .physics.energy import dissipation, energy_density
 
@@ -34,7 +34,7 @@ _MAX_PHASES = 100_000
 
 
 # ----------------------------------------------------------------------------- compiled RHS
-@njit(cache=True)
+@kernel
 def _accel(m, h_m, h_f, v, u, u_f, V, fric, beta, fs, gf, P):
     """(d_t v, d_t u, d_t u_f) from the momentum equations (ENERGY.md §1.4, §1.5).
 
@@ -62,7 +62,7 @@ def _accel(m, h_m, h_f, v, u, u_f, V, fric, beta, fs, gf, P):
     return dv, du, duf
 
 
-@njit(cache=True)
+@kernel
 def _power_drive(m, h_m, h_f, v, u, u_f, fs, gf, P):
     """Power of the downslope driving forces (gravity along the slope + d_x eta)."""
     n = h_m - m
@@ -71,7 +71,7 @@ def _power_drive(m, h_m, h_f, v, u, u_f, fs, gf, P):
     return fs * v + P.rho_f * gf * (n * u + h_f * u_f)
 
 
-@njit(cache=True)
+@kernel
 def _rhs(y, s, stuck, c, P):
     """dy/dt; s = direction of sliding (+-1); stuck = 1: v = 0, Phi = 0, grains at rest.
 
@@ -114,7 +114,7 @@ def _rhs(y, s, stuck, c, P):
     return dy
 
 
-@njit(cache=True)
+@kernel
 def _jac(y, s, stuck, c, P):
     """Forward-difference Jacobian of _rhs; the columns of W and D are zero (no feedback)."""
     J = np.zeros((6, 6))
@@ -128,7 +128,7 @@ def _jac(y, s, stuck, c, P):
     return J
 
 
-@njit(cache=True)
+@kernel
 def _stick_force(y, c, P):
     """Force on the grains at v = 0 without friction, and the static threshold T(v = 0)."""
     m, H, fs, gf = c[0], c[1], c[2], c[3]
@@ -256,7 +256,7 @@ def _integrate(P, c, y0, t_end, times, rtol, atol, progress):
 
 
 # ----------------------------------------------------------------------------- diagnostics
-@njit(cache=True)
+@kernel
 def _diagnostics(Y, c, P):
     """Per output time: phi, h_f, u, u_f (as used), Phi, p_e|b, p_s|b, tan delta_eff, E_0D, R."""
     m, H = c[0], c[1]

@@ -1,4 +1,5 @@
-"""Compiled hot loops (numba, module-level ``@njit(cache=True)`` functions only).
+"""Compiled hot loops (numba: module-level ``@kernel`` functions only, dilaflow.jit, which
+is ``numba.njit`` with cache=True and error_model="numpy").
 
 1D transport: ``muscl1d`` (primitives, reconstruction), ``transport1d`` (fluxes, RK stage),
 ``bc1d`` (ghost cells), ``diagnostics1d`` (CFL bound, integrals, maxima, hyperbolicity).

@@ -3,7 +3,7 @@
 Codes: BC_PERIODIC, BC_WALL (mirror, momenta negated), BC_OUTFLOW (copy of the nearest
 interior cell). These are the patterns the source step reads back (sources_common.ghost_map).
 """
-from numba import njit
+from ..jit import kernel
 
 BC_PERIODIC = 0
 BC_WALL = 1
@@ -11,7 +11,7 @@ BC_OUTFLOW = 2
 BC_CODES = {"periodic": BC_PERIODIC, "wall": BC_WALL, "outflow": BC_OUTFLOW}
 
 
-@njit(cache=True)
+@kernel
 def ghost_source(N, ng, g, left, code):
     """(source cell, momentum sign) of ghost g."""
     lo, hi = ng, N - ng - 1
@@ -23,7 +23,7 @@ def ghost_source(N, ng, g, left, code):
     return (lo, 1.0) if left else (hi, 1.0)
 
 
-@njit(cache=True)
+@kernel
 def fill_state(U, ng, bcL, bcR):
     """Fill the ghosts of the state U (6, N) in place."""
     N = U.shape[1]
@@ -37,7 +37,7 @@ def fill_state(U, ng, bcL, bcR):
                 U[row, g] = sgn * U[row, src]
 
 
-@njit(cache=True)
+@kernel
 def fill_scalar(a, ng, bcL, bcR):
     """Fill the ghosts of a cell array (bed, rest flags) in place (no sign change)."""
     N = a.shape[0]

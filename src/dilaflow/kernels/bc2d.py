@@ -2,12 +2,13 @@
 direction. A wall mirrors the state and negates the momenta *normal* to it (free slip);
 outflow copies the nearest interior cell; periodic wraps. y-ghosts are filled first on the
 interior columns, then x-ghosts on every row, so the corners are defined too."""
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from .bc1d import ghost_source
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
     """Fill the ghosts of U (9, NY, NX) in place; codes of kernels/bc1d."""
     NY, NX = U.shape[1], U.shape[2]
@@ -29,7 +30,7 @@ def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
                     U[r, j, g] = s * U[r, j, src]
 
 
-@njit(cache=True)
+@kernel
 def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
     """Ghosts of a cell array (NY, NX) (bed, rest flags), no sign change."""
     NY, NX = a.shape

@@ -3,15 +3,15 @@ hyperbolicity check (docs/numerics.md §4, §7, §8)."""
 import math
 
 import numpy as np
-from numba import njit
 
+from ..jit import kernel
 from ..physics.energy import energy_density
 from .muscl1d import cell_velocities
 
 GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
-@njit(cache=True)
+@kernel
 def wave_speed_bound(U, ng, P):
     """max over interior cells of max(|v|, |u_f|) + sqrt(g' (h_m + h_f)) (wet layers)."""
     N = U.shape[1]
@@ -24,7 +24,7 @@ def wave_speed_bound(U, ng, P):
     return smax
 
 
-@njit(cache=True)
+@kernel
 def clean_up(U, ng, h_dry, tol, slave_pore):
     """Round-off negatives in [-tol, 0) -> 0; momenta of layers thinner than h_dry -> 0;
     slave_pore (rho_f = 0, limit 4: the pore volume has no momentum): n u = n v.
@@ -48,7 +48,7 @@ def clean_up(U, ng, h_dry, tol, slave_pore):
     return worst
 
 
-@njit(cache=True)
+@kernel
 def release(used, rest, ng):
     """Cells flagged at rest in ``used`` whose grains move after the source step
     (rest == 0): unflag them in ``used``; returns how many."""
@@ -60,7 +60,7 @@ def release(used, rest, ng):
     return count
 
 
-@njit(cache=True)
+@kernel
 def is_finite(U, ng):
     """Index of the first interior cell holding a NaN/inf, -1 if none."""
     N = U.shape[1]
@@ -71,7 +71,7 @@ def is_finite(U, ng):
     return -1
 
 
-@njit(cache=True)
+@kernel
 def integrals(U, b, x, diag, ng, dx, P):
     """(energy, dissipation, solid volume, fluid volume) integrated over the interior."""
     N = U.shape[1]
@@ -89,7 +89,7 @@ def integrals(U, b, x, diag, ng, dx, P):
     return E * dx, R * dx, sv * dx, fv * dx
 
 
-@njit(cache=True)
+@kernel
 def total_dissipation(diag, ng, dx):
     """R integrated over the interior (diag row 4), W per unit width."""
     N = diag.shape[1]
@@ -99,7 +99,7 @@ def total_dissipation(diag, ng, dx):
     return R * dx
 
 
-@njit(cache=True)
+@kernel
 def update_maxima(U, diag, t, ng, h_thr, P, hm_max, hf_max, sp_max, pe_max, pe_min, arrival):
     """Running maxima per interior cell (arrays of length nx); arrival: first t with
     h_m > h_thr (NaN before)."""
@@ -117,14 +117,14 @@ def update_maxima(U, diag, t, ng, h_thr, P, hm_max, hf_max, sp_max, pe_max, pe_m
             arrival[j] = t
 
 
-@njit(cache=True)
+@kernel
 def _quartic(lam, u1, c1, u2, c2):
     a = lam - u1
     b = lam - u2
     return (a * a - c1 * c1) * (b * b - c2 * c2)
 
 
-@njit(cache=True)
+@kernel
 def _middle_two(x0, x1, x2, x3):
     """2nd and 3rd smallest of four finite numbers (np.sort's, without an array)."""
     lo1, hi1 = min(x0, x1), max(x0, x1)
@@ -133,7 +133,7 @@ def _middle_two(x0, x1, x2, x3):
     return min(p, q), max(p, q)
 
 
-@njit(cache=True)
+@kernel
 def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
     """Are the four eigenvalues of the two-layer system real? Characteristic polynomial
     ((l-u1)^2 - g h1)((l-u2)^2 - g h2) = r g^2 h1 h2 (layer 1 the upper fluid): the product
@@ -161,7 +161,7 @@ def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
     return max(f1, f2) >= C * (1.0 - 1e-10)
 
 
-@njit(cache=True)
+@kernel
 def hyperbolicity_check(U, ng, P):
     """(count, worst cell, worst |v - u_f| / sqrt(g' (h_m + h_f))) of the interior cells where
     the fluid-over-mixture two-layer system (mixture density rho_s phi + rho_f (1 - phi),
@@ -184,7 +184,7 @@ def hyperbolicity_check(U, ng, P):
     return count, worst, wval
 
 
-@njit(cache=True)
+@kernel
 def primitive_rows(U, ng, h_dry, out):
     """out (6, nx) = h_m, h_f, phi, v, u, u_f of the interior (dry layers: phi = 0, velocity 0)."""
     N = U.shape[1]

@@ -3,8 +3,9 @@ check, integrals, running maxima, output primitives, hyperbolicity check."""
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from ..physics.energy import energy_density
 from .diagnostics1d import two_layer_hyperbolic
 from .muscl1d import cell_velocities
@@ -12,7 +13,7 @@ from .sources2d_common import within
 from .uindex import ix
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def clean_up2d(U, h_dry, tol, slave_pore, box):
     """diagnostics1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component) on
     the interior box = (j0, j1, i0, i1); returns the most negative thickness left. The
@@ -41,7 +42,7 @@ def clean_up2d(U, h_dry, tol, slave_pore, box):
     return worst.min()
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def is_finite2d(U, ng):
     """(j, i) of the first interior cell (row-major) holding a NaN/inf, (-1, -1) if none."""
     NY, NX = U.shape[1], U.shape[2]
@@ -61,7 +62,7 @@ def is_finite2d(U, ng):
     return -1, -1
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def velocities(U, j, i, h_dry):
     """(v_x, v_y, u_x, u_y, u_f_x, u_f_y) of a cell, as diagnostics1d (dry layers: 0)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
@@ -72,7 +73,7 @@ def velocities(U, j, i, h_dry):
     return vx, vy, ux, uy, ufx, ufy
 
 
-@njit(cache=True)
+@kernel
 def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
     """(energy, dissipation, solid volume, fluid volume) over the interior."""
     NY, NX = U.shape[1], U.shape[2]
@@ -93,7 +94,7 @@ def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
     return E * a, R * a, sv * a, fv * a
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def update_maxima2d(U, diag, t, ng, h_thr, P, mx, box):
     """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time,
     on the interior cells of box (ja, jb, ia, ib): outside the box of the last source
@@ -115,7 +116,7 @@ def update_maxima2d(U, diag, t, ng, h_thr, P, mx, box):
                 mx[5, a, c] = t
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def primitive_fields(U, ng, h_dry, out):
     """out (9, ny, nx) = h_m, h_f, phi, v_x, v_y, u_x, u_y, u_f_x, u_f_y of the interior."""
     NY, NX = U.shape[1], U.shape[2]
@@ -132,7 +133,7 @@ def primitive_fields(U, ng, h_dry, out):
                 out[3 + k, a, c] = vel[k]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def hyperbolicity_check2d(U, ng, P):
     """diagnostics1d.hyperbolicity_check along the relative velocity u_f - v (the worst
     direction: the criterion depends on the velocity jump only). (count, j, i, worst):
@@ -163,7 +164,7 @@ def hyperbolicity_check2d(U, ng, P):
     return count, wj, wi, wval
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def released(used, rest, ng, box, unflag):
     """Interior cells of box flagged at rest in ``used`` whose grains move after the
     source step (rest == 0): how many; unflagged in ``used`` if unflag."""
@@ -179,7 +180,7 @@ def released(used, rest, ng, box, unflag):
     return cnt.sum()
 
 
-@njit(cache=True)
+@kernel
 def release2d(used, rest, ng):
     """diagnostics1d.release per cell: cells flagged at rest in ``used`` whose grains move
     after the source step (rest == 0) are unflagged in ``used``; returns how many."""

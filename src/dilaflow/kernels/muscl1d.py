@@ -8,7 +8,8 @@ reconstructed (so a horizontal free surface stays exactly horizontal), thickness
 differences; a cell whose reconstructed thicknesses would be negative falls back to order 1.
 """
 import numpy as np
-from numba import njit
+
+from ..jit import kernel
 
 W_HM, W_HF, W_PHI, W_V, W_U, W_UF, W_BT, W_ZETA, W_ETA = 0, 1, 2, 3, 4, 5, 6, 7, 8
 NW = 9
@@ -19,7 +20,7 @@ LIM_MC = 1
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cell_velocities(m, n, q_m, q_n, h_dry):
     """(v, u) of a mixture cell; a dry mixture has v = u = 0, an absent phase moves with
     the other one (phi -> 0: the mixture mass moves with u; phi -> 1: u = v)."""
@@ -34,7 +35,7 @@ def cell_velocities(m, n, q_m, q_n, h_dry):
     return q_n / n, q_n / n
 
 
-@njit(cache=True)
+@kernel
 def primitives(U, bt, W, h_dry):
     """Fill W from U for every cell (ghosts included)."""
     for i in range(U.shape[1]):
@@ -52,14 +53,14 @@ def primitives(U, bt, W, h_dry):
         W[W_ETA, i] = bt[i] + h + hf
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def minmod(a, b):
     if a * b <= 0.0:
         return 0.0
     return a if abs(a) < abs(b) else b
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def limited_slope(a, b, lim):
     """Limited slope (per cell) from the left and right differences a, b."""
     if lim == LIM_MINMOD or a * b <= 0.0:
@@ -68,12 +69,12 @@ def limited_slope(a, b, lim):
     return s if a > 0.0 else -s
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _slope(wl, wc, wr, lim):
     return limited_slope(wc - wl, wr - wc, lim)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     sb = 0.5 * _slope(bl, bc, br, lim)
     sz = 0.5 * _slope(zl, zc, zr, lim)
@@ -84,7 +85,7 @@ def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     return bm, bp, zm, zp, em, ep
 
 
-@njit(cache=True)
+@kernel
 def reconstruct(W, Rm, Rp, order, lim, h_dry):
     """Interface values of cells 1 .. N-2 (the ghosts 0 and N-1 are never needed):
     surface-type variables with the chosen limiter (order 1 fallback against negative

@@ -14,8 +14,9 @@ system (symmetric under x <-> y; in the stiff limit it projects onto the kernel 
 stresses instead of oscillating like a block-Jacobi step).
 """
 import numpy as np
-from numba import int64, njit, prange
+from numba import int64, prange
 
+from ..jit import kernel
 from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
@@ -47,7 +48,7 @@ class LineScratch:
         self.done = (0, NY, 0, NX)           # the box it ran on (sources2d.source_step2d)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _build(U, Q, b2, axis, line, off, N, Ul, Sl, bl):
     """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
     the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
@@ -67,7 +68,7 @@ _ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_V, S_V), (Q_U, S_U), (Q_Q, S_Q), (Q_BETA
          (Q_CC, S_C), (Q_CPI, S_PIPHI), (Q_CPB, S_PBPHI))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _gather(A, r, line, off, N, row, D, d):
     """D[d, p] = A[r, cell off + p of the line]."""
     o = ix(off)
@@ -79,7 +80,7 @@ def _gather(A, r, line, off, N, row, D, d):
             D[d, p] = A[r, o + p, line]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _gather_b(b2, line, off, N, row, bl):
     """bl[p] = b2[cell off + p of the line]."""
     o = ix(off)
@@ -91,7 +92,7 @@ def _gather_b(b2, line, off, N, row, bl):
             bl[p] = b2[o + p, line]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
     """Part of the line the solve can change: (off, n) = the cells off .. off + n - 1,
     n = 0 where none; its cells with ACT > 0 or STK > 0 lie in p0 .. p1 - 1 (the box of
@@ -124,7 +125,7 @@ def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
     return lo, hi - lo
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def ghost_maps(U, ng, LU, GM, axis):
     """sources_common.ghost_map of every interior line of direction axis (into GM). It
     reads only the 2 ng cells at each end, so those are gathered (4 ng cells: ends
@@ -137,7 +138,7 @@ def ghost_maps(U, ng, LU, GM, axis):
             _ghost_map_line(U, ng, LU[blk], GM, axis, ng + k)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _ghost_map_line(U, ng, Ul, GM, axis, line):
     NY, NX = U.shape[1], U.shape[2]
     N = NX if axis == 0 else NY
@@ -158,7 +159,7 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
     GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
     """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0.
     The 1D layout holds the cells off .. off + N - 1 of the line."""
@@ -186,7 +187,7 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
         Sl[S_V, p] = v
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1):
     """Implicit relative-velocity solve of one line; new v, u of the line's component.
     Solved on the window of the line that it can change (_window; its cells that can
@@ -216,7 +217,7 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
         Q[Q_ACT, j, i] = Sl[S_ACT, p]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
     """line_solve on every interior line of direction axis that crosses the box (blocks
     of lines, one set of buffers each). box: rows and columns that hold every cell the
@@ -233,7 +234,7 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
                        LT[blk], GM[axis, l0 + k], p0, p1)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def active_box(Q, ng, sbox):
     """(ja, jb, ia, ib): the rows ja .. jb - 1 and columns ia .. ib - 1 that stage A
     reads or changes, i.e. the box of the cells it can change (ACT > 0 or STK > 0)
@@ -253,14 +254,14 @@ def active_box(Q, ng, sbox):
     return widened_box(lo, hi, ng, ng + 1, NY, NX)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _inner(ng, NY, NX, box):
     """Interior part of the box: (j0, j1, i0, i1); and whether the box is the whole array."""
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     return j0, j1, i0, i1, box == (0, NY, 0, NX)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def cross_terms(Q, b2, other, d, ng, qrow, P, box):
     """Pi^c, p^c|b (rows Q_PIC, Q_PC) of the interior part of the box from (A_o, D_o) of
     direction `other` (q from rows qrow + other); 0 in inactive cells."""
@@ -283,7 +284,7 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box):
             Q[Q_PC, j, i] = eb0
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def new_q(Q, axis, ng, GM, box):
     """q' = (1 - phi)(u' - v') of direction axis into Q_QN + axis on the box (interior
     cells; the others keep the input q), and, where the box is the whole array, in the
@@ -313,7 +314,7 @@ def new_q(Q, axis, ng, GM, box):
                 Q[r, jg, ig] = sgn * Q[r, js, is_]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def copy_rows(Q, dst, src, nrows, box):
     """Q[dst + r] = Q[src + r], r < nrows, on the box."""
     ja, jb, ia, ib = box
@@ -323,7 +324,7 @@ def copy_rows(Q, dst, src, nrows, box):
                 Q[dst + r, j, i] = Q[src + r, j, i]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def held_q(Q, dt, ng, GM, P, box):
     """Input q of stage A (rows Q_QH) for the lagged cross force of the first line family,
     on the box: the drag-relaxed q (Q_Q), but in a stuck cell, whose grains are held at
@@ -375,7 +376,7 @@ def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box):
     lines(U, Q, b2, second, d[second], dt, ng, P, *args, box)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def coupled_cells(U, Q, ng, P, box):
     """Interior cells (of the active box) the line solves would change: stuck (v := 0) or
     active with a reduced mass mu > 0 (drag and stresses act); all of them with the rigid
@@ -419,7 +420,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None):
     average(Q, ng, box)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def average(Q, ng, box):
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)

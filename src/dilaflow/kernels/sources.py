@@ -32,8 +32,8 @@ allocation); the cost is negligible next to the closure evaluations.
 import math
 
 import numpy as np
-from numba import njit
 
+from ..jit import kernel
 from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT, S_PHI0,
@@ -48,7 +48,7 @@ DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range
 NDIAG = 6
 
 
-@njit(cache=True)
+@kernel
 def _relaxed_q(U, j, S, dt, P):
     """Predictor of q = (1 - phi)(u - v) for the closure inputs A, divq: the relative
     velocity after the local implicit drag, w* mu / (mu + dt beta h) (0 for rigid drag).
@@ -64,7 +64,7 @@ def _relaxed_q(U, j, S, dt, P):
     return (1.0 - S[S_PHI, j]) * w
 
 
-@njit(cache=True)
+@kernel
 def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
     """Primitive rows of every cell, closure of the interior (relaxed q), Psi coefficients."""
     N = U.shape[1]
@@ -101,7 +101,7 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         S[S_PIP0, j], S[S_PBP0, j] = piP, pbP
 
 
-@njit(cache=True)
+@kernel
 def _map_phi_parts(S, ng, srcL, srcR):
     """First ghosts take the Phi-parts of Pi, p^e|b of the cell they copy (after the stick
     test zeroed them in resting cells)."""
@@ -114,7 +114,7 @@ def _map_phi_parts(S, ng, srcL, srcR):
             S[S_PBPHI, g] = S[S_PBPHI, src]
 
 
-@njit(cache=True)
+@kernel
 def _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR):
     """First ghosts take the updated velocities of the cell they copy (signs for walls)."""
     N = S.shape[1]
@@ -125,7 +125,7 @@ def _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR):
             S[S_ACT, g] = S[S_ACT, src]
 
 
-@njit(cache=True)
+@kernel
 def _dilatancy_stage(U, S, dt, ng, P):
     """(4.6) implicit per cell (input shear rate), n += h_m Phi dt, h_f -= h_m Phi dt, and
     the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the state
@@ -169,7 +169,7 @@ def _dilatancy_stage(U, S, dt, ng, P):
     return nlim
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _mapped(j, N, ng, srcL, srcR):
     """Index whose n cell j uses: a mapped first ghost takes its source's."""
     if ng > 0 and j == ng - 1 and srcL >= 0:
@@ -179,7 +179,7 @@ def _mapped(j, N, ng, srcL, srcR):
     return j
 
 
-@njit(cache=True)
+@kernel
 def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
     """Interface pore fluxes G_{j+1/2} = (G_j + G_{j+1})/2, G = n (u - v) with the updated
     velocities (row S_W, index j = left cell), zero next to a cell without both phases;
@@ -218,7 +218,7 @@ def _pore_flux(U, S, dx, dt, ng, P, srcL, srcR):
         S[S_W, j] = G * (S[S_ALPHA, j] if G > 0.0 else S[S_ALPHA, j + 1])
 
 
-@njit(cache=True)
+@kernel
 def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
     """Pore and upper-fluid momenta (n u, h_f u_f) after the pore flux: nu0 = n u minus the
     flux difference of G u; exchange rho_f (d_x G) u_I upwind on the sign of d_x G; u_f := u
@@ -237,7 +237,7 @@ def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
     return nu, hfuf
 
 
-@njit(cache=True)
+@kernel
 def _write_back(U, S, dx, dt, ng, P):
     """New state of the interior: pore flux with its momentum G u (upwind) and the exchange
     rho_f (d_x G) u_I (upwind on the sign of d_x G), dry cells, u_f of a vanishing upper
@@ -269,7 +269,7 @@ def _write_back(U, S, dx, dt, ng, P):
         U[5, i] = hfuf
 
 
-@njit(cache=True)
+@kernel
 def _diag_cell(phi, h, v, u, uf, A, divq, dGdx, P):
     """The diag column (rows DIAG_*) of one state."""
     Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, v, A, divq, P)
@@ -279,7 +279,7 @@ def _diag_cell(phi, h, v, u, uf, A, divq, dGdx, P):
     return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
 
 
-@njit(cache=True)
+@kernel
 def _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR):
     """diag at the state in U (the output state of the step): centred q, A, divq, G with
     the first ghosts taken from the cells they copy (temporarily written, then restored)."""
@@ -312,7 +312,7 @@ def _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR):
     U[:, gR] = keepR
 
 
-@njit(cache=True)
+@kernel
 def source_step(U, b, dx, dt, ng, P, diag, rest):
     """One implicit source step of length dt on the interior (in place); see module doc.
 
@@ -347,7 +347,7 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
     return nlim
 
 
-@njit(cache=True)
+@kernel
 def fill_periodic(U, ng):
     """Ghosts = copies of the opposite interior cells (periodic)."""
     N = U.shape[1]
@@ -357,7 +357,7 @@ def fill_periodic(U, ng):
             U[r, N - ng + k] = U[r, ng + k]
 
 
-@njit(cache=True)
+@kernel
 def uniform_source_run(col, dt, nsteps, P, accel, ncell=3, ng=2):
     """Repeated (gravity step, source_step) on a uniform periodic column.
 

@@ -20,8 +20,9 @@ First ghosts of every line follow the 1D ghost map (sources_common.ghost_map of 
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from ..physics import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from ..physics.energy import dissipation
 from .sources_coupling import stress_coeffs
@@ -40,20 +41,20 @@ from .sources2d_flux import (face_fluxes, limit_faces, map_ghosts, map_state_gho
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def empty(U, j, i):
     """No grains, no pore fluid, no upper fluid (exactly)."""
     return U[0, j, i] == 0.0 and U[1, j, i] == 0.0 and U[2, j, i] == 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def empty_cross(U, j, i):
     """The cell and its four neighbours are empty: every centred difference is 0."""
     return (empty(U, j, i) and empty(U, j, i - ONE) and empty(U, j, i + ONE)
             and empty(U, j - 1, i) and empty(U, j + 1, i))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def empty_primitives(Q, j, i, beta0):
     """What sources2d_common.cell_primitives writes for an empty cell (beta0 =
     drag_beta(0)), without evaluating it."""
@@ -65,7 +66,7 @@ def empty_primitives(Q, j, i, beta0):
     Q[Q_BETA, j, i] = beta0
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def prepare(U, Q, dt, P, box):
     beta0 = drag_beta(0.0, P)
     j0, j1, i0, i1 = within(box, 0, 0, U.shape[1], U.shape[2])
@@ -77,7 +78,7 @@ def prepare(U, Q, dt, P, box):
                 cell_primitives(U, Q, j, i, dt, P)
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
@@ -86,7 +87,7 @@ def _grad_terms(Q, b2, dx, dy, j, i):
     return A, divq, dG
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_coeffs(Q, j, i, P):
     """Psi coefficients of sources_coupling.stress_coeffs (0 where inactive)."""
     if Q[Q_ACT, j, i] <= 0.0:
@@ -99,7 +100,7 @@ def cell_coeffs(Q, j, i, P):
     Q[Q_PIP0, j, i], Q[Q_PBP0, j, i] = piP, pbP
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def closures(Q, b2, dx, dy, ng, P, box):
     """Step 1 on the interior (of the box): A, divq, Phi (row Q_PHI0), T, Psi
     coefficients."""
@@ -119,7 +120,7 @@ def closures(Q, b2, dx, dy, ng, P, box):
             cell_coeffs(Q, j, i, P)
 
 
-@njit(cache=True)
+@kernel
 def ghost_coeffs(Q, ng, GM, P):
     """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
     cell), then their Psi coefficients (as sources._prepare)."""
@@ -138,7 +139,7 @@ def ghost_coeffs(Q, ng, GM, P):
                 cell_coeffs(Q, jg, ig, P)
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P):
     """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
@@ -182,7 +183,7 @@ def new_memo(NY, NX):
     return np.zeros((NMEMO, NY, NX)), np.zeros((NY, NX))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _replay(U, Q, M, j, i, record):
     """record: M := the cell's _dilate outputs; else the outputs := M."""
     for k in range(len(MEMO_U)):
@@ -200,7 +201,7 @@ def _replay(U, Q, M, j, i, record):
 NO_MEMO = (np.zeros((NMEMO, 1, 1)), np.zeros((1, 1)), 0, np.zeros((1, 1), np.int8))
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
     """_dilate in every sliding cell of the box; mode 0: that only, 1: recorded in (M,
     stk), 2: as 1, but this call redoes the recorded one (same start state and dt), and
@@ -227,7 +228,7 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
                 stk[j, i] = st
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _coulomb_cell(U, Q, dt, j, i, P, rest):
     """Stage B of one cell (sources_coupling.coulomb_stage with vectors)."""
     rs, rf = P.rho_s, P.rho_f
@@ -258,7 +259,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     Q[Q_V + 1, j, i] = vy
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def coulomb(U, Q, dt, ng, P, rest, box):
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
@@ -270,7 +271,7 @@ def coulomb(U, Q, dt, ng, P, rest, box):
                 Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
 
 
-@njit(cache=True)
+@kernel
 def _dissipation_y(h, beta, vy, uy, ufy, V, P):
     """The y-velocity terms of physics.energy.dissipation (drag, exchange, viscous)."""
     R = 0.0
@@ -281,7 +282,7 @@ def _dissipation_y(h, beta, vy, uy, ufy, V, P):
     return R - P.k_visc * vy * vy
 
 
-@njit(cache=True)
+@kernel
 def _diag_values(h, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
     """(Phi, p_e_base, p_s_base, tan_delta_eff, R, V) of one cell."""
     sp = math.hypot(vx, vy)
@@ -294,13 +295,13 @@ def _diag_values(h, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
     return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _put_diag(diag, j, i, d):
     diag[DIAG_PHI, j, i], diag[DIAG_PE_BASE, j, i], diag[DIAG_PS_BASE, j, i] = d[0], d[1], d[2]
     diag[DIAG_TAN_DELTA_EFF, j, i], diag[DIAG_R, j, i], diag[DIAG_V, j, i] = d[3], d[4], d[5]
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
     A, divq, dG = _grad_terms(Q, b2, dx, dy, j, i)
     _put_diag(diag, j, i, _diag_values(
@@ -308,7 +309,7 @@ def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
         Q[Q_U, j, i], Q[Q_U + 1, j, i], Q[Q_UF, j, i], Q[Q_UF + 1, j, i], A, divq, dG, P))
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
     """Only p_e_base of _diag_cell (the same closure_state call)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
@@ -317,7 +318,7 @@ def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
                                              P)[2]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     """diag of the state in U (unrelaxed q; first ghosts mapped beforehand), on the box;
     all rows if full, else only p_e_base (the running extremes need it every step, the
@@ -345,7 +346,7 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
                 _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def rest_flags(U, ng, rest):
     """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
     for j in prange(ng, U.shape[1] - ng):

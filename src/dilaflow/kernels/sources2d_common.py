@@ -4,8 +4,9 @@ The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take t
 consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
 """
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from ..physics import drag_beta
 from .sources_coupling import reduced_mass
 from .uindex import ONE
@@ -22,7 +23,7 @@ NQ = 50
 EPS_PHASE = 1e-14      # as sources_common.EPS_PHASE
 
 
-@njit(cache=True)
+@kernel
 def phase_velocities(m, n, hf, qm, qn, qf, P):
     """(v, u, u_f) of one component: sources_common.primitives on scalars (same rules:
     degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f)."""
@@ -51,7 +52,7 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
     return v, u, uf
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
     """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
     drag-relaxed one for dt > 0 (sources._relaxed_q per component), else (1 - phi)(u - v)."""
@@ -87,7 +88,7 @@ def cell_primitives(U, Q, j, i, dt, P):
         Q[Q_Q + a, j, i] = (1.0 - phi) * w
 
 
-@njit(cache=True)
+@kernel
 def pos(axis, line, p):
     """(j, i) of position p on line `line` of direction axis (0: rows, 1: columns)."""
     if axis == 0:
@@ -102,7 +103,7 @@ def new_scratch(NY, NX):
 BOX_MARGIN = 4      # cells between the occupied cells and the edge of the source box
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def within(box, lo, hi, NY, NX):
     """(j0, j1, i0, i1): the rows j0 .. j1 - 1 and columns i0 .. i1 - 1 of the box
     (ja, jb, ia, ib) that lie in lo .. N - hi - 1; the whole box (0, NY, 0, NX) gives
@@ -111,7 +112,7 @@ def within(box, lo, hi, NY, NX):
     return max(ja, lo), min(jb, NY - hi), max(ia, lo), min(ib, NX - hi)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def occupied_box(U, ng, w):
     """The box (ja, jb, ia, ib) of the interior cells that are not empty (some of m, n,
     h_f non-zero), widened by w cells; the whole array (0, NY, 0, NX) where it would come
@@ -127,7 +128,7 @@ def occupied_box(U, ng, w):
     return widened_box(lo, hi, ng, w, NY, NX)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def widened_box(lo, hi, ng, w, NY, NX):
     """The box (ja, jb, ia, ib) of the interior cells flagged in rows ng .. NY - ng - 1
     (row j: columns lo[j] .. hi[j], none where hi[j] < 0) widened by w cells; the whole
@@ -143,7 +144,7 @@ def widened_box(lo, hi, ng, w, NY, NX):
     return ja - w, jb + w + 1, ia - w, ib + w + 1
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def centred_A_divq(Q, row, b2, dx, dy, j, i):
     """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
     A = (Q[row, j, i] * (b2[j, i + ONE] - b2[j, i - ONE]) / (2.0 * dx)

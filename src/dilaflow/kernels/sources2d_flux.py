@@ -4,15 +4,16 @@ kernels/sources2d; the 1D sources._map_ghosts/_pore_flux/_write_back per face di
 Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i).
 """
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from .sources import fluid_momenta
 from .sources_common import content_capped
 from .sources2d_common import Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA, pos, within
 from .uindex import ONE, ix
 
 
-@njit(cache=True)
+@kernel
 def map_ghosts(Q, ng, GM):
     """First ghosts of every line take the updated velocities of the cell they copy
     (normal component times the ghost-map sign, tangential one unchanged)."""
@@ -35,7 +36,7 @@ def map_ghosts(Q, ng, GM):
                 Q[Q_ACT, jg, ig] = Q[Q_ACT, js, is_]
 
 
-@njit(cache=True)
+@kernel
 def map_state_ghosts(U, ng, GM):
     """First ghosts of every line := the cell they copy (normal momenta times the sign),
     as sources._diagnostics does before its centred differences."""
@@ -55,7 +56,7 @@ def map_state_ghosts(U, ng, GM):
                     U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _n_source(U, GM, jj, ii, ng):
     """n of cell (j, i), or of the cell a mapped first ghost copies."""
     NY, NX = U.shape[1], U.shape[2]
@@ -76,7 +77,7 @@ def _n_source(U, GM, jj, ii, ng):
     return U[1, js, is_]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
     """G = n (u - v) per cell (0 where inactive); face means between active cells, capped
     by the thinner side's pore fluid (sources_common.content_capped, as in 1D), on the
@@ -106,7 +107,7 @@ def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
                     _n_source(U, GM, j, i, ng), _n_source(U, GM, j + 1, i, ng), ly)
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _outflow(Q, j, i, a):
     """Volume leaving cell (j, i) through its two faces of direction a (per unit dt/d)."""
     dj, di = (0, 1) if a == 0 else (1, 0)
@@ -116,7 +117,7 @@ def _outflow(Q, j, i, a):
     return out
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
     """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
     then face fluxes times the donor's alpha (on the box)."""
@@ -152,7 +153,7 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
             Q[Q_W + 1, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j + 1, i])
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dry_cell(U, j, i, P):
     """Dry mixture: no grains move, their momentum is kept by the fluid (1D rule)."""
     for a in range(2):
@@ -166,7 +167,7 @@ def _dry_cell(U, j, i, P):
             U[o + 2, j, i] = 0.0
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _pore_momentum(Q, j, i, a, lx, ly):
     """Flux difference of G u_a (upwind u_a) through the four faces of cell (j, i)."""
     u = Q[Q_U + a, j, i]
@@ -179,7 +180,7 @@ def _pore_momentum(Q, j, i, a, lx, ly):
     return lx * fx, ly * fy
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def write_back(U, Q, dx, dy, dt, ng, P, box):
     """New state of the interior of the box (sources._write_back with vectors)."""
     NY, NX = U.shape[1], U.shape[2]

@@ -15,8 +15,9 @@ stuck, first ghosts mapped), T = T_static in the stuck cells.
 import math
 
 import numpy as np
-from numba import njit, prange
+from numba import prange
 
+from ..jit import kernel
 from ..physics import closure_state, coulomb_threshold
 from .relative2d import active_box, copy_rows, new_q, relative_stage
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
@@ -26,7 +27,7 @@ from .sources_stick import MAX_PASSES
 from .uindex import ix
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _start_stuck(U, Q, ng, P, box):
     """S_STK := 1 in every interior cell (of the box) with grains; returns their number."""
     NY, NX = U.shape[1], U.shape[2]
@@ -41,7 +42,7 @@ def _start_stuck(U, Q, ng, P, box):
     return cnt.sum()
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _restore(Q, ng, box):
     """Input velocities and Phi-parts of the interior (of the box); Phi-parts 0 where
     held."""
@@ -57,7 +58,7 @@ def _restore(Q, ng, box):
                 Q[Q_CPI, j, i], Q[Q_CPB, j, i] = Q[Q_PIP0, j, i], Q[Q_PBP0, j, i]
 
 
-@njit(cache=True)
+@kernel
 def map_phi_parts(Q, ng, GM):
     """First ghosts take the Phi-parts of the cell they copy (after the stick decision)."""
     NY, NX = Q.shape[1], Q.shape[2]
@@ -74,13 +75,13 @@ def map_phi_parts(Q, ng, GM):
                     Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _end_terms(Q, b2, dx, dy, j, i):
     """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as sources2d._grad_terms."""
     return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
     reaction exceeds the static threshold, T = T_static for the others. Returns the

@@ -5,7 +5,8 @@ The scratch array S (NS, N) is allocated once per call of ``source_step`` (docum
 there); its rows are named below.
 """
 import numpy as np
-from numba import njit
+
+from ..jit import kernel
 
 # scratch rows (one column per cell, ghosts included)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
@@ -17,7 +18,7 @@ NS = 26
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
 
 
-@njit(cache=True)
+@kernel
 def primitives(U, j, P):
     """(h_m, phi, v, u, u_f) of cell j; degenerate phases take the centre-of-mass velocity.
 
@@ -53,7 +54,7 @@ def primitives(U, j, P):
     return h, phi, v, u, uf
 
 
-@njit(cache=True)
+@kernel
 def _same(U, a, b, sgn):
     """Column a equals column b, momenta multiplied by sgn (exact comparison)."""
     for r in range(3):
@@ -65,7 +66,7 @@ def _same(U, a, b, sgn):
     return True
 
 
-@njit(cache=True)
+@kernel
 def _side_matches(U, ng, left, pattern):
     """Every ghost on one side follows `pattern`: 0 periodic, 1 wall (mirror, momenta
     negated), 2 copy of the nearest interior cell, 3 mirror (momenta kept)."""
@@ -86,7 +87,7 @@ def _side_matches(U, ng, left, pattern):
     return True
 
 
-@njit(cache=True)
+@kernel
 def ghost_map(U, ng):
     """Source cell and velocity sign of the first ghost on each side, read off the ghosts.
 
@@ -124,7 +125,7 @@ def new_scratch(N):
 CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
     CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a

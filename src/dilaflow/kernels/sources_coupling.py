@@ -40,15 +40,16 @@ threshold stays exactly at rest (v == 0.0). Above threshold the total momentum d
 exactly T dt.
 """
 import numpy as np
-from numba import int64, njit
+from numba import int64
 
+from ..jit import kernel
 from ..physics import excess_pressure_coeffs
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE)
 from .uindex import ONE, ix
 
 
-@njit(cache=True)
+@kernel
 def stress_coeffs(phi, h, beta, Phi, P):
     """(a, b, c, Pi_Phi, pb_Phi): the Psi coefficients and the Phi-parts of Pi, p^e|b.
 
@@ -64,7 +65,7 @@ def stress_coeffs(phi, h, beta, Phi, P):
     return a, b, c, h * (e0m + e1m * Phi), e0b + e1b * Phi
 
 
-@njit(cache=True)
+@kernel
 def reduced_mass(m, nf, P):
     """mu = rho_s m rho_f nf / (rho_s m + rho_f nf) (0 if either phase is absent)."""
     ms, mf = P.rho_s * m, P.rho_f * nf
@@ -73,7 +74,7 @@ def reduced_mass(m, nf, P):
     return ms * mf / (ms + mf)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def thomas(lo, di, up, r, x):
     """Solve the tridiagonal system (lo: sub, di: diagonal, up: super) in place into x.
     di is overwritten. SPD systems need no pivoting."""
@@ -87,7 +88,7 @@ def thomas(lo, di, up, r, x):
         x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
 
 
-@njit(cache=True, inline="always")   # array arguments: a call costs ~25 ns
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _interface(S, b, dx, j):
     """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R
     (j unsigned: kernels/uindex)."""
@@ -107,7 +108,7 @@ def _interface(S, b, dx, j):
     return hLL, hRR, hLR, fL, fR
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def cyclic_solve(lo, di, up, cl, cu, r, x):
     """Periodic tridiagonal system (corners: A[n-1, 0] = cl, A[0, n-1] = cu), Sherman-Morrison
     on top of :func:`thomas` (n >= 3): T' y = r and T' z = u (u = (gam, 0, .., 0, cl)) in
@@ -133,7 +134,7 @@ def cyclic_solve(lo, di, up, cl, cu, r, x):
         x[k] -= fac * lo[k]
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
     """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
     periodic seam (src = the far interior cell), else folds the ghost into the row of the
@@ -156,7 +157,7 @@ def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
     return 0.0
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """Stage A: new v, u (rows S_V, S_U) of the interior; mixture momentum kept per cell.
 
@@ -168,7 +169,7 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
                      up, r, x)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
     places of whole line buffers (relative2d.line_solve), whose C layout lets the compiler
@@ -248,7 +249,7 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
         S[S_U, i] = v + x[k]
 
 
-@njit(cache=True)
+@kernel
 def coulomb_stage(U, S, dt, ng, P, rest):
     """Stage B: friction T (row S_T) and k_visc jointly with the implicit drag; rest flag."""
     N = U.shape[1]

@@ -8,21 +8,21 @@ and the fluid momenta (§5, volumetric):
 """
 import math
 
-from numba import njit
 
+from ..jit import kernel
 from ..physics import closure_state
 
 PHI_MAX_LOG = -1e-12        # ln(phi) <= this: phi <= 1 - 1e-12, so n > 0 always
 
 
-@njit(cache=True)
+@kernel
 def _g(s, s0, m, v, A, divq, dt, P):
     """Residual of backward Euler for (4.6) in s = ln phi: s - s0 + dt Phi(e^s), h_m = m e^-s."""
     phi = math.exp(s)
     return s - s0 + dt * closure_state(phi, m / phi, v, A, divq, P)[0]
 
 
-@njit(cache=True)
+@kernel
 def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
     """Illinois (regula falsi) root of _g on [sa, sb], ga < 0 < gb (or reversed)."""
     side = 0
@@ -47,7 +47,7 @@ def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
     return s
 
 
-@njit(cache=True)
+@kernel
 def dilatancy_update(m, n, hf, v, A, divq, dt, P):
     """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi'.
 
@@ -66,7 +66,7 @@ def dilatancy_update(m, n, hf, v, A, divq, dt, P):
     return dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P)
 
 
-@njit(cache=True)
+@kernel
 def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     """:func:`dilatancy_update` with Phi at the input state given (F0 = closure_state(m/h,
     h, v, A, divq, P)[0], h = m + n), e.g. from the closure the caller has already

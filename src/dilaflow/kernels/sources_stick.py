@@ -19,8 +19,8 @@ either confirms the set or shrinks it, so it ends (typically in 1-2 passes). The
 remain satisfy the stick condition for the solve of the final set: a fluid and a granular
 mass at rest below threshold give u' = 0, q' = 0, p^e = 0 exactly.
 """
-from numba import njit
 
+from ..jit import kernel
 from ..physics import closure_state, coulomb_threshold
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_NF, S_STK, S_T, S_ACT, S_PIPHI, S_PBPHI,
                              S_V0, S_U0, S_PIP0, S_PBP0, EPS_PHASE)
@@ -29,13 +29,13 @@ from .sources_coupling import relative_solve
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
 
 
-@njit(cache=True)
+@kernel
 def _has_grains(U, S, i, P):
     h = S[S_H, i]
     return h > P.h_dry and U[0, i] > EPS_PHASE * h
 
 
-@njit(cache=True)
+@kernel
 def _end_q(S, j, ng, srcL, sgnL, srcR, sgnR):
     """q' = (1 - phi)(u - v) of cell j after a solve; the first ghosts take that of the cell
     they copy (sign for a wall), an unmapped ghost its input (relaxed) q."""
@@ -51,7 +51,7 @@ def _end_q(S, j, ng, srcL, sgnL, srcR, sgnR):
     return sg * (1.0 - S[S_PHI, src]) * (S[S_U, src] - S[S_V, src])
 
 
-@njit(cache=True)
+@kernel
 def _restore(S, ng):
     """Input velocities and Phi-parts (copies in S_V0, S_U0, S_PIP0, S_PBP0) of the
     interior; Phi-parts zero where the grains are held (Phi = 0 at rest)."""
@@ -64,7 +64,7 @@ def _restore(S, ng):
             S[S_PIPHI, i], S[S_PBPHI, i] = S[S_PIP0, i], S[S_PBP0, i]
 
 
-@njit(cache=True)
+@kernel
 def _map_phi_ghosts(S, ng, srcL, srcR):
     """First ghosts that copy a cell take its (current) Phi-parts."""
     N = S.shape[1]
@@ -76,7 +76,7 @@ def _map_phi_ghosts(S, ng, srcL, srcR):
         S[S_PIPHI, N - ng], S[S_PBPHI, N - ng] = S[S_PIPHI, srcR], S[S_PBPHI, srcR]
 
 
-@njit(cache=True)
+@kernel
 def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR):
     """Stick test of every held cell at the solve in S; drops (S_STK = 0) the cells whose
     reaction exceeds the static threshold, stores T = T_static for the others.
@@ -103,7 +103,7 @@ def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR):
     return dropped
 
 
-@njit(cache=True)
+@kernel
 def stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """Final stuck set in row S_STK (1 = the grains end at rest, T = T_static in S_T).
 

@@ -2,8 +2,8 @@
 step, release redo, dt halving) and the loop of steps up to the next stop (output time,
 checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
 same order, as the step-by-step Python loop of solver1d (tests/test_step1d.py)."""
-from numba import njit
 
+from ..jit import kernel
 from .bc1d import fill_scalar, fill_state
 from .diagnostics1d import (clean_up, hyperbolicity_check, is_finite, release,
                             total_dissipation, update_maxima, wave_speed_bound)
@@ -17,7 +17,7 @@ MAX_RELEASES = 16
 DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
 
 
-@njit(cache=True)
+@kernel
 def transport(U, dt, rest, wk, order, lim, P):
     """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
     (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx) = wk
@@ -35,14 +35,14 @@ def transport(U, dt, rest, wk, order, lim, P):
             U[r, i] = U1[r, i]
 
 
-@njit(cache=True)
+@kernel
 def sources(U, dt, diag, rest, b, wk, P):
     fill_state(U, NG, wk[7], wk[8])
     fill_scalar(rest, NG, wk[7], wk[8])
     source_step(U, b, wk[9], dt, NG, P, diag, rest)
 
 
-@njit(cache=True)
+@kernel
 def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
     """Transport then sources (Lie) or S(dt/2) T(dt) S(dt/2); False if positivity was lost."""
     slave = P.rho_f <= 0.0
@@ -55,7 +55,7 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
     return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
 
 
-@njit(cache=True)
+@kernel
 def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
     """One split step with the release redo and dt halving (solver1d._Stepper.step);
     returns the dt used, or -1.0 if positivity was lost after all halvings."""
@@ -76,7 +76,7 @@ def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
     return -1.0
 
 
-@njit(cache=True)
+@kernel
 def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h_thr,
             order, lim, strang, progress, dt_min, P):
     """Steps until t == target or a stop; st = [t, nstep, dissipated, next_ckpt] (updated);

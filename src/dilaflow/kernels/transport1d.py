@@ -17,13 +17,13 @@ the upper fluid's share, so total momentum is conserved on a flat bed.
 """
 import math
 
-from numba import njit
 
+from ..jit import kernel
 from .muscl1d import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM, W_PHI,
                       primitives, reconstruct)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def hll_coefficients(sL, sR):
     """(aL, aR, d): F = aL F(L) + aR F(R) + d (U_R - U_L); speeds clamped so sL <= 0 <= sR
     (this is exactly the upwind flux when both speeds have one sign)."""
@@ -35,7 +35,7 @@ def hll_coefficients(sL, sR):
     return sR / w, -sL / w, sL * sR / w
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def side_speeds(hm, hf, v, uf, g, h_dry):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
     celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
@@ -52,7 +52,7 @@ def side_speeds(hm, hf, v, uf, g, h_dry):
     return -c, c
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
     """HLL fluxes (m, n, m v, n u). At a blocked interface (both sides at rest after the
     Coulomb projection, or dry) only the grain pressure acts (docs/numerics.md §5)."""
@@ -64,7 +64,7 @@ def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
             aL * nm * vL * uL + aR * np_ * vR * uR + d * (np_ * uR - nm * uL))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
     """HLL fluxes (h_f, h_f u_f) at the hydrostatically reconstructed states."""
     return (aL * hfm * ufL + aR * hfp * ufR + d * (hfp - hfm),
@@ -72,7 +72,7 @@ def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
             + aR * (hfp * ufR * ufR + 0.5 * g * hfp * hfp) + d * (hfp * ufR - hfm * ufL))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
     total -g' (H_L + H_R)/2 (eta_R - eta_L) minus the upper fluid's hydrostatic-reconstruction
@@ -86,7 +86,7 @@ def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
     return min(max(total - fluid, -bound), bound)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def face_blocking(restL, restR, hmL, hmR, h_dry):
     """(blocked, dryL, dryR) of a face from the rest flags and mixture thicknesses of its
     two cells: dry means h_m <= h_dry; the face is blocked where each side is at rest or
@@ -95,7 +95,7 @@ def face_blocking(restL, restR, hmL, hmR, h_dry):
     return (restL == 1 or dryL) and (restR == 1 or dryR), dryL, dryR
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, c):
     """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5).
 
@@ -113,7 +113,7 @@ def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, 
             _pushed_side(mvR, dryR, pm > pp, aL * (pm - pp), c * phiL * hmp, hmm - hmp))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
     """One side of blocked_contact: 0 if dry; if pushed, its HLL share reduced to the
     contact force c_h max(excess_h, 0) where the share is larger."""
@@ -126,7 +126,7 @@ def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
     return mv
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
                    blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
@@ -173,7 +173,7 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
     """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for one cell from its
     reconstructed values at x_{i-1/2} (m) and x_{i+1/2} (p): (S_mv, S_nu, S_q); zero at
@@ -187,7 +187,7 @@ def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
     return s_mv + r * phi * f, (1.0 - phi) * f, s_q
 
 
-@njit(cache=True)
+@kernel
 def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
     """Primitives, reconstruction and all interface fluxes k = ng .. N-ng (interface k
     between cells k-1 and k); returns the largest |wave speed| used."""
@@ -213,7 +213,7 @@ def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
     return smax
 
 
-@njit(cache=True)
+@kernel
 def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim,
                 P):
     """Uout = c0 U0 + c1 (U + dt L(U)) on interior cells (SSP-RK2 stage); ghosts of U

@@ -20,8 +20,9 @@ velocities' rule). Same operations in the same order as the 1D kernels on a gath
 import math
 
 import numpy as np
-from numba import int64, njit, prange
+from numba import int64, prange
 
+from ..jit import kernel
 from .muscl1d import _surf, cell_velocities, minmod
 from .sources2d_common import widened_box
 from .transport1d import cell_source, face_blocking, interface_flux
@@ -33,7 +34,7 @@ NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangenti
 # W rows (primitives2d): 0 h_m, 1 h_f, 2 phi, 3-5 (v_x, u_x, u_f_x), 6-8 (v_y, u_y, u_f_y)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def primitives2d(U, W, h_dry, ext, region):
     """Cell primitives of the cells of region = (j0, j1, i0, i1) (ghosts included where
     it holds them), as muscl1d.primitives per direction; ext[j] = (first, last) column of
@@ -76,7 +77,7 @@ def stage_region(box, NY, NX):
             min(i1 + STENCIL, NX))
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _span(ext, j, NY):
     """Columns (a, b) outside which every cell of rows j - 1 .. j + 2 is empty and has
     only empty neighbours: the first/last non-empty column of rows j - 2 .. j + 3,
@@ -89,7 +90,7 @@ def _span(ext, j, NY):
     return a - 2, b + 2
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     """Values of cell (j, i) at its lower (R[0, :, k]) and upper (R[1, :, k]) face of
     direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction. i, di
@@ -126,7 +127,7 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
         R[1, 3 + q, k] = c + s
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
     """Fluxes of the face between cell A (upper side values RA[1, :, kA]) and cell B (lower
     side values RB[0, :, kB]) into F[:, kf]: transport1d.interface_flux and the upwinded
@@ -144,7 +145,7 @@ def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
         F[9 + r, kf] = fm * (RA[1, 7 + r, kA] if fm > 0.0 else RB[0, 7 + r, kB])
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cell_du(Flo, klo, Fhi, khi, r, src):
     """Increment of line row r (0-2 masses, 3-5 normal, 6-8 tangential momenta) of a cell
     between faces Flo[:, klo] and Fhi[:, khi], plus its cell source src (rows 3-5), as
@@ -157,7 +158,7 @@ def cell_du(Flo, klo, Fhi, khi, r, src):
     return -(Fhi[q, khi] - Flo[q + 1, klo]) + src[r - 3]
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def cell_src(R, k, phi, order, P):
     """transport1d.cell_source of the cell with reconstruction R[:, :, k] (0 at order 1)."""
     if order != 2:
@@ -166,13 +167,13 @@ def cell_src(R, k, phi, order, P):
                        R[1, 1, k], R[1, 2, k], R[1, 3, k], phi, P)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def empty(W, j, i):
     """No mixture and no upper fluid at all (h_m = h_f = 0 exactly)."""
     return W[0, j, i] == 0.0 and W[1, j, i] == 0.0
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def zero_face(F, kf):
     """The flux of a face between two empty cells: exactly 0 (HR thicknesses 0, no
     pressure, no share, speeds 0), written without evaluating it."""
@@ -180,7 +181,7 @@ def zero_face(F, kf):
         F[r, kf] = 0.0
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry, a, b):
     """Reconstruction along y of row j (columns a .. b, _span); skipped where the cell
     and both y-neighbours are empty (those values are read by no computed face and by no
@@ -191,7 +192,7 @@ def _row_y(W, bty, j, NX, ng, R, order, lim, h_dry, a, b):
         recon_cell(W, bty, j, i, 1, ix(0), 1, R, i, order, lim, h_dry)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P, a, b):
     """Faces (j + 1/2, i) of the interior columns a .. b (_span)."""
     for i in range(ix(max(ng, a)), ix(max(ng, a, min(NX - ng, b + 1)))):
@@ -201,7 +202,7 @@ def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P, a, b):
             face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
     """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng, in
     columns a - 1 .. b + 1 (_span; empty cells with empty x-neighbours and faces between
@@ -217,14 +218,14 @@ def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
             face_flux(W, rest, j, k - ONE, j, k, R, k - ONE, R, k, F, k, h_dry, P)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _no_flux(U, U0, Uout, j, i, c0, c1):
     """U_out of a cell with zero fluxes and zero cell sources."""
     for s in range(NV):
         Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
 
 
-@njit(cache=True, _nrt=False)   # no refcounts: kernels/__init__.py
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
                 order, P, a, b):
     """U_out of row j in columns ia .. ib - 1 (a .. b: _span clipped to them); outside
@@ -252,14 +253,14 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
 
 
-@njit(cache=True, inline="always")
+@kernel(inline="always")
 def _clip(ab, ia, ib):
     """_span (a, b) clipped to the columns ia .. ib - 1 (a no-op on the whole interior:
     every loop of the row kernels already starts at ng and ends at NX - ng)."""
     return max(ab[0], ia), min(ab[1], ib - 1)
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, EXT, c0, c1, lamx, lamy, ng,
           order, lim, P, box):
     """Uout = c0 U0 + c1 (U + lamx Dx + lamy Dy) on the interior cells of box = (j0, j1,
@@ -310,7 +311,7 @@ class StageWork:
         return self.RX, self.FX, self.RY, self.FY, self.EXT
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def wave_speeds(U, ng, P):
     """(s_x, s_y): max over interior cells of max(|v_d|, |u_f_d|) + sqrt(g' (h_m + h_f)),
     d = x, y (diagnostics1d.wave_speed_bound per direction)."""
@@ -330,7 +331,7 @@ def wave_speeds(U, ng, P):
     return sx.max(), sy.max()
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def changed_box(a, b, ng, w):
     """Interior box (j0, j1, i0, i1) of the cells where the flags a and b differ, widened
     by w; the whole interior where none differs or where the widened box would reach a
@@ -349,7 +350,7 @@ def changed_box(a, b, ng, w):
     return box
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def copy_box(dst, src, box):
     """dst = src on the box (all rows of the state)."""
     j0, j1, i0, i1 = box
@@ -359,7 +360,7 @@ def copy_box(dst, src, box):
                 dst[r, j, i] = src[r, j, i]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def copy_outside(dst, src, box, inner):
     """dst = src on the cells of box that are not in inner."""
     j0, j1, i0, i1 = box
@@ -372,7 +373,7 @@ def copy_outside(dst, src, box, inner):
                     dst[r, j, i] = src[r, j, i]
 
 
-@njit(cache=True, parallel=True)
+@kernel(parallel=True)
 def keep_changed(kept, U, box, inner, changed):
     """changed := 1 in the cells of inner where some row of U differs from kept, 0 in the
     rest of box; then kept = U on inner."""

@@ -11,14 +11,14 @@ mean excess pore pressures and the mean and basal solid pressures. The model var
 """
 import math
 
-from numba import njit
 
+from ..jit import kernel
 from ..params import CLOSURE_A52, CLOSURE_A53, CLOSURE_B, CLOSURE_C, CLOSURE_NONE
 from .laws import p_eq_c, phi_eq_c_of_p, drag_beta
 from .pressure import shear_rate, excess_pressure_coeffs, p_s_hydro
 
 
-@njit(cache=True)
+@kernel
 def _positive_root(a, c):
     """Positive root of p^2 - a p - c = 0 (c > 0), cancellation-free and overflow-safe.
 
@@ -31,7 +31,7 @@ def _positive_root(a, c):
     return 2.0 * c / (s - a)
 
 
-@njit(cache=True)
+@kernel
 def _tan_psi_a52(phi, gd, pb0, Cb, P):
     """(4.51) with (4.52): Phi = K gd (phi - phi_eq), phi_eq = phi_stat - K_2 eta_f gd / p,
     p = p_s|b = pb0 + Cb Phi (Cb >= 0).
@@ -61,7 +61,7 @@ def _tan_psi_a52(phi, gd, pb0, Cb, P):
     return P.K * (phi - max(P.phi_stat - kap / p, 0.0))
 
 
-@njit(cache=True)
+@kernel
 def _phi_eq_a53(gd, p, P):
     """(4.53): phi_eq = phi_stat / (1 + sqrt(N)), N = eta_f gd / (rho_s gd^2 delta_c^2 + p_+)."""
     den = P.rho_s * gd * gd * P.delta_c * P.delta_c + max(p, 0.0)
@@ -70,7 +70,7 @@ def _phi_eq_a53(gd, p, P):
     return P.phi_stat / (1.0 + math.sqrt(P.eta_f * gd / den))
 
 
-@njit(cache=True)
+@kernel
 def _tan_psi_a53(phi, gd, pb0, Cb, P):
     """(4.51) with (4.53), implicit in p_s|b = pb0 + Cb Phi.
 
@@ -108,7 +108,7 @@ def _tan_psi_a53(phi, gd, pb0, Cb, P):
     return x / gd
 
 
-@njit(cache=True)
+@kernel
 def closure_state(phi, h_m, v, A, divq, P):
     """Dilatancy rate and pressures of one state.
 

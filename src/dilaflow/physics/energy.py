@@ -6,20 +6,20 @@
 
 The skeleton energy m e(phi) (and the p_eq_c term in R) exists under (B) and (C) only.
 """
-from numba import njit
 
+from ..jit import kernel
 from ..params import CLOSURE_B, CLOSURE_C, MODEL_I
 from .laws import p_eq_c, skeleton_energy
 from .pressure import no_darcy_pressure
 
 
-@njit(cache=True)
+@kernel
 def has_skeleton_energy(P):
     """Closures (B), (C) carry the skeleton energy m e(phi); (A) has p_compr = 0 [E]."""
     return P.closure == CLOSURE_B or P.closure == CLOSURE_C
 
 
-@njit(cache=True)
+@kernel
 def energy_density(phi, h_m, h_f, v, u, u_f, b, x, P):
     """E per unit bed area (J/m^2), ENERGY.md §2, including the slope potential -g_t x."""
     m = phi * h_m
@@ -34,14 +34,14 @@ def energy_density(phi, h_m, h_f, v, u, u_f, b, x, P):
     return E
 
 
-@njit(cache=True)
+@kernel
 def dilatancy_power(phi, h_m, Phi, p_s, P):
     """(p_s - p_eq_c(phi)) h_m Phi; under (C) it equals -h_m Phi^2 / (K_p gamma_dot) <= 0."""
     peq = p_eq_c(phi, P) if has_skeleton_energy(P) else 0.0
     return (p_s - peq) * h_m * Phi
 
 
-@njit(cache=True)
+@kernel
 def normal_darcy_dissipation(phi, h_m, beta, Phi, A, divq, P):
     """D_n = beta_D int_0^h w^2 dz >= 0: Model (II) beta_D h [(A - S h/2)^2 + (S h)^2/12],
     S = Phi + divq; Model (I) beta_D h^3 Phi^2 / 3."""
@@ -55,7 +55,7 @@ def normal_darcy_dissipation(phi, h_m, beta, Phi, A, divq, P):
     return bD * h * ((A - 0.5 * S * h) ** 2 + (S * h) ** 2 / 12.0)
 
 
-@njit(cache=True)
+@kernel
 def model_i_remainder(phi, h_m, beta, Phi, A, divq, P):
     """X_I = beta_D h^2 Phi (A/2 - h divq/3), the unsigned Model (I) remainder (0 in Model II)."""
     if P.pressure_model != MODEL_I or no_darcy_pressure(phi, beta, P):
@@ -64,7 +64,7 @@ def model_i_remainder(phi, h_m, beta, Phi, A, divq, P):
     return bD * h_m * h_m * Phi * (0.5 * A - h_m * divq / 3.0)
 
 
-@njit(cache=True)
+@kernel
 def dissipation(phi, h_m, v, u, u_f, V, Phi, p_s, T, beta, A, divq, P):
     """R (W/m^2) of one state, the sum of the terms above (u_I upwind)."""
     R = dilatancy_power(phi, h_m, Phi, p_s, P)

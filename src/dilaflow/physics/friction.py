@@ -1,15 +1,15 @@
 """Basal Coulomb friction with dilatancy, (4.50) and the threshold T of (4.10b)."""
-from numba import njit
+from ..jit import kernel
 
 
-@njit(cache=True)
+@kernel
 def tan_delta_eff(tan_psi, P):
     """(4.50): tan delta_eff = tan delta + tan psi, tan psi = K (phi - phi_eq_c) (A, B)
     or K_p (p_eq_c - p_s) (C)."""
     return P.tan_delta + tan_psi
 
 
-@njit(cache=True)
+@kernel
 def coulomb_threshold(tan_psi, p_s_b, P):
     """Friction force per unit area T = (tan delta_eff)_+ (p_s|b)_+ (MODEL.md §3).
 

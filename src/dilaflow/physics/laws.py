@@ -5,8 +5,8 @@ MODEL.md §1, §3 and ENERGY.md §1.3.
 import math
 
 import numpy as np
-from numba import njit
 
+from ..jit import kernel
 from ..params import PEQ_POWER, DRAG_CONSTANT
 
 # 8-point Gauss-Legendre rule on [-1, 1] (composite rule for the skeleton energy)
@@ -14,7 +14,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(8)
 _PHI_LO = 1e-3   # below this the law is frozen at its value there (energy only)
 
 
-@njit(cache=True)
+@kernel
 def p_eq_c(phi, P):
     """Static critical-state pressure p_eq_c(phi) (Pa), increasing [E]: used by (B), (C)."""
     if P.peq_law == PEQ_POWER:
@@ -22,7 +22,7 @@ def p_eq_c(phi, P):
     return P.p_ref * math.exp((phi - P.phi_ref) / P.lam)      # critical-state line
 
 
-@njit(cache=True)
+@kernel
 def phi_eq_c_of_p(p, P):
     """Inverse law phi_eq_c(p) of (4.54), clipped to [0, 1] [C] (sign-preserving clip)."""
     if p <= 0.0:
@@ -34,7 +34,7 @@ def phi_eq_c_of_p(p, P):
     return min(max(phi, 0.0), 1.0)
 
 
-@njit(cache=True)
+@kernel
 def _int_peq_over_s2(a, b, P):
     """Integral of p_eq_c(s)/s^2 from a to b (a, b >= _PHI_LO), composite 8-point
     Gauss-Legendre on a graded partition: each panel [s, s + w] has w <= s/2 (resolves 1/s^2)
@@ -57,7 +57,7 @@ def _int_peq_over_s2(a, b, P):
     return tot if b >= a else -tot
 
 
-@njit(cache=True)
+@kernel
 def skeleton_energy(phi, P):
     """Skeleton energy per unit solid volume e(phi), phi^2 e'(phi) = p_eq_c(phi), e(phi_ref) = 0.
 
@@ -79,7 +79,7 @@ def skeleton_energy(phi, P):
     return e_lo + p_eq_c(_PHI_LO, P) * (1.0 / _PHI_LO - 1.0 / max(phi, 1e-300))
 
 
-@njit(cache=True)
+@kernel
 def drag_beta(phi, P):
     """Interphase drag coefficient beta (Pa s / m^2), force per unit volume beta (u - v).
 

@@ -8,12 +8,12 @@ basal and mean values *affine* in the dilatancy rate Phi:
 so every closure is written once, against these coefficients; the model variant only
 changes the coefficients.
 """
-from numba import njit
 
+from ..jit import kernel
 from ..params import MODEL_I
 
 
-@njit(cache=True)
+@kernel
 def shear_rate(v, h_m, P):
     """Mean shear rate (4.18): gamma_dot = |v| / h_m (zero on dry cells)."""
     if h_m <= P.h_dry:
@@ -21,20 +21,20 @@ def shear_rate(v, h_m, P):
     return abs(v) / h_m
 
 
-@njit(cache=True)
+@kernel
 def p_s_hydro(phi, h_m, P):
     """Hydrostatic mean solid pressure (4.54): 1/2 (rho_s - rho_f) phi g cos(theta) h_m."""
     return 0.5 * (P.rho_s - P.rho_f) * phi * P.g_n * h_m
 
 
-@njit(cache=True)
+@kernel
 def no_darcy_pressure(phi, beta, P):
     """True where p^e = 0: no drag (dry, beta = 0), rigid drag (limit 3, q = 0), or no pore
     fluid (phi >= 1, limit 2: the Darcy balance has no fluid to act on)."""
     return P.rigid_drag == 1 or beta <= 0.0 or phi >= 1.0
 
 
-@njit(cache=True)
+@kernel
 def excess_pressure_coeffs(phi, h_m, beta, A, divq, P):
     """Coefficients (eb0, eb1, em0, em1) of p^e|b and pbar^e as affine maps of Phi.
 
