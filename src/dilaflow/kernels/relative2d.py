@@ -24,7 +24,7 @@ from .sources_coupling import reduced_mass, relative_solve_n
 from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
-                               Q_PIC, Q_PC, Q_V0, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
+                               Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box,
                                within)
 
@@ -49,23 +49,28 @@ class LineScratch:
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _build(U, Q, b2, axis, line, off, N, Ul, Sl, bl):
+def _build(U, Q, b2, axis, line, off, N, ng, vrow, Ul, Sl, bl):
     """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
     the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
-    the other rows of Ul are left as they are). One copy loop per source row (row lines:
-    contiguous copies)."""
+    the other rows of Ul are left as they are); v and u of the line's component from
+    rows vrow + axis and vrow + 2 + axis. One copy loop per source row (row lines:
+    contiguous copies). q (row S_Q) only in the two first ghosts (positions ng - 1 and
+    N - ng): the solve reads it nowhere else (sources_coupling._boundary)."""
     _gather(U, 0, line, off, N, axis == 0, Ul, 0)
     _gather_b(b2, line, off, N, axis == 0, bl)
+    _gather(Q, vrow + axis, line, off, N, axis == 0, Sl, S_V)
+    _gather(Q, vrow + 2 + axis, line, off, N, axis == 0, Sl, S_U)
     for k in range(len(_ROWS)):
         src, dst = _ROWS[k]
-        if src == Q_V or src == Q_U or src == Q_Q:
-            src += axis
         _gather(Q, src, line, off, N, axis == 0, Sl, dst)
+    for p in (ng - 1, N - ng):
+        j, i = pos(axis, line, off + p)
+        Sl[S_Q, p] = Q[Q_Q + axis, j, i]
 
 
-_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_V, S_V), (Q_U, S_U), (Q_Q, S_Q), (Q_BETA, S_BETA),
-         (Q_ACT, S_ACT), (Q_NF, S_NF), (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B),
-         (Q_CC, S_C), (Q_CPI, S_PIPHI), (Q_CPB, S_PBPHI))
+_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
+         (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B), (Q_CC, S_C), (Q_CPI, S_PIPHI),
+         (Q_CPB, S_PBPHI))
 
 
 @kernel(inline="always")
@@ -188,10 +193,11 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1):
-    """Implicit relative-velocity solve of one line; new v, u of the line's component.
-    Solved on the window of the line that it can change (_window; its cells that can
-    change lie in p0 .. p1 - 1), nothing where none."""
+def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1, vrow):
+    """Implicit relative-velocity solve of one line; new v, u of the line's component
+    (rows vrow + axis, vrow + 2 + axis). Solved on the window of the line that it can
+    change (_window; its cells that can change lie in p0 .. p1 - 1), nothing where
+    none."""
     N = U.shape[2] if axis == 0 else U.shape[1]
     srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
     off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
@@ -204,7 +210,7 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
     elif srcR >= 0:
         srcR -= off
     # the line in the first Nw places of the whole (C-contiguous) buffers: constant strides
-    _build(U, Q, b2, axis, line, off, Nw, Ul, Sl, bl)
+    _build(U, Q, b2, axis, line, off, Nw, ng, vrow, Ul, Sl, bl)
     _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P)
     n = Nw - 2 * ng
     relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
@@ -212,15 +218,15 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
     o, ul = ix(off), ix(line)
     for p in range(ix(ng), ix(Nw - ng)):
         j, i = pos(axis, ul, o + p)
-        Q[Q_V + axis, j, i] = Sl[S_V, p]
-        Q[Q_U + axis, j, i] = Sl[S_U, p]
+        Q[vrow + axis, j, i] = Sl[S_V, p]
+        Q[vrow + 2 + axis, j, i] = Sl[S_U, p]
         Q[Q_ACT, j, i] = Sl[S_ACT, p]
 
 
 @kernel(parallel=True)
-def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
+def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow):
     """line_solve on every interior line of direction axis that crosses the box (blocks
-    of lines, one set of buffers each). box: rows and columns that hold every cell the
+    of lines, one set of buffers each), with v, u in rows vrow, vrow + 2 (+ axis). box: rows and columns that hold every cell the
     solve can change (active_box); the other lines have none, and the line's part
     outside the box none either."""
     NY, NX = U.shape[1], U.shape[2]
@@ -231,7 +237,7 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box):
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
             line_solve(U, Q, b2, axis, l0 + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
-                       LT[blk], GM[axis, l0 + k], p0, p1)
+                       LT[blk], GM[axis, l0 + k], p0, p1, vrow)
 
 
 @kernel(parallel=True)
@@ -285,10 +291,11 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box):
 
 
 @kernel(parallel=True)
-def new_q(Q, axis, ng, GM, box):
-    """q' = (1 - phi)(u' - v') of direction axis into Q_QN + axis on the box (interior
-    cells; the others keep the input q), and, where the box is the whole array, in the
-    first ghosts of every line through its ghost map."""
+def new_q(Q, axis, ng, GM, box, vrow):
+    """q' = (1 - phi)(u' - v') of direction axis (v', u' in rows vrow + axis, vrow + 2 +
+    axis) into Q_QN + axis on the box (interior cells; the others keep the input q),
+    and, where the box is the whole array, in the first ghosts of every line through
+    its ghost map."""
     NY, NX = Q.shape[1], Q.shape[2]
     ja, jb, ia, ib = box
     j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
@@ -298,7 +305,8 @@ def new_q(Q, axis, ng, GM, box):
             Q[r, j, i] = Q[Q_Q + axis, j, i]
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            Q[r, j, i] = (1.0 - Q[Q_PHI, j, i]) * (Q[Q_U + axis, j, i] - Q[Q_V + axis, j, i])
+            Q[r, j, i] = (1.0 - Q[Q_PHI, j, i]) * (Q[vrow + 2 + axis, j, i]
+                                                  - Q[vrow + axis, j, i])
     if not full:
         return
     N = NX if axis == 0 else NY
@@ -363,17 +371,18 @@ def held_q(Q, dt, ng, GM, P, box):
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
-def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box):
+def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box, vrow):
     """Lines of direction `first` (cross force from the input q of the other direction),
-    then of the other one (cross force from the updated q of `first`)."""
+    then of the other one (cross force from the updated q of `first`), on the v, u of
+    rows vrow, vrow + 2."""
     second = 1 - first
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
     cross_terms(Q, b2, second, d[second], ng, Q_QH, P, box)
-    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box)
-    new_q(Q, first, ng, ls.gmap, box)
+    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box, vrow)
+    new_q(Q, first, ng, ls.gmap, box, vrow)
     cross_terms(Q, b2, first, d[first], ng, Q_QN, P, box)
-    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box)
+    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box, vrow)
 
 
 @kernel(parallel=True)
@@ -412,16 +421,15 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None):
     if coupled_cells(U, Q, ng, P, box) == 0:
         return
     held_q(Q, dt, ng, ls.gmap, P, box)
-    copy_rows(Q, Q_V0, Q_V, 4, box)                    # v, u -> v0, u0 (adjacent rows)
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0, box)
-    copy_rows(Q, Q_VA, Q_V, 4, box)
-    copy_rows(Q, Q_V, Q_V0, 4, box)
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1, box)
+    copy_rows(Q, Q_VA, Q_V, 4, box)                    # v, u -> rows of the y-x order
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0, box, Q_V)
+    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1, box, Q_VA)
     average(Q, ng, box)
 
 
 @kernel(parallel=True)
 def average(Q, ng, box):
+    """v, u := the mean of the x-y order (rows Q_V, Q_U) and the y-x order (Q_VA, Q_UA)."""
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
     for j in prange(j0, j1):

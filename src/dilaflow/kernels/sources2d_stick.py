@@ -120,8 +120,8 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
         _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, ls.gmap)
         relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box)
-        new_q(Q, 0, ng, ls.gmap, box)
-        new_q(Q, 1, ng, ls.gmap, box)
+        new_q(Q, 0, ng, ls.gmap, box, Q_V)
+        new_q(Q, 1, ng, ls.gmap, box, Q_V)
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
