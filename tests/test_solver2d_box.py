@@ -233,3 +233,30 @@ def test_redo_restart_copies_only_what_the_attempt_changed(monkeypatch):
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
+    """A line solve reuses the window of the line's first solve in its source step
+    (relative2d.line_solve): the set of cells it can change only shrinks within a step,
+    and a wider window gives the same solve. Finding every window again (a new stamp for
+    each sweep) gives the same run bit for bit, and the reuse did happen."""
+    orig = relative2d.lines
+    calls = {"all": 0, "reused": 0}
+
+    def counted(*a):
+        calls["all"] += 1
+        WIN, stamp = a[-2], a[-1]
+        calls["reused"] += int(np.any(WIN[a[3], :, 2] == stamp))
+        return orig(*a)
+    monkeypatch.setattr(relative2d, "lines", counted)
+    a = solve()
+    assert calls["reused"] >= calls["all"] // 2        # windows of earlier sweeps reused
+    fresh = iter(range(-10, -10**9, -1))               # stamps no window carries
+
+    def always_fresh(*a):
+        return orig(*a[:-1], next(fresh))
+    monkeypatch.setattr(relative2d, "lines", always_fresh)
+    c = solve()
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name

@@ -5,7 +5,7 @@ is ``numba.njit`` with cache=True and error_model="numpy").
 ``bc1d`` (ghost cells), ``diagnostics1d`` (CFL bound, integrals, maxima, hyperbolicity).
 Source step: ``sources`` and its helpers (see that module).
 
-Two rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):
+Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):
 
 - A per-cell helper that takes arrays costs ~5 ns per call in numba's reference counting
   (NRT incref/decref of each array argument), inlined (``inline="always"``) or not, and a
@@ -19,4 +19,8 @@ Two rules of speed, measured with numba 0.68 (docs/performance.md, "What costs t
 - A signed index that LLVM cannot prove >= 0 (a loop from a run-time bound) costs a
   wrap-around select per access and blocks vectorisation: the inner loops of the 2D
   kernels index with uint64 (``uindex``).
+- numba's default error model tests every float divisor and raises ZeroDivisionError: a
+  compare and a branch per division, and no vectorisation. ``dilaflow.jit.kernel``
+  compiles with ``error_model="numpy"`` (inf or nan, as numpy; the finiteness checks
+  report them), bit-identical wherever no divisor is zero.
 """

@@ -44,6 +44,8 @@ class LineScratch:
         self.b = np.zeros((nb, n))
         self.tri = np.zeros((nb, 5, n))
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
+        self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (line_solve)
+        self.stamp = 0                       # source steps so far (sources2d.source_step2d)
         self.box = (0, NY, 0, NX)            # occupied box of the last source step and
         self.done = (0, NY, 0, NX)           # the box it ran on (sources2d.source_step2d)
 
@@ -193,14 +195,24 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1, vrow):
+def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1, vrow,
+               win, stamp):
     """Implicit relative-velocity solve of one line; new v, u of the line's component
     (rows vrow + axis, vrow + 2 + axis). Solved on the window of the line that it can
     change (_window; its cells that can change lie in p0 .. p1 - 1), nothing where
-    none."""
+    none. win = (off, Nw, stamp) of the line: the window of the first solve of the line
+    in this source step (stamp), reused by its later solves. Their windows can only be
+    smaller: the cells with ACT > 0 or STK > 0 only lose members within a source step
+    (the stick passes drop STK, the solves set ACT := 0 where mu = 0, nothing sets
+    either), and a wider window gives the same solve (its extra cells are uncoupled
+    identity rows; _window)."""
     N = U.shape[2] if axis == 0 else U.shape[1]
     srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
-    off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
+    if win[2] == stamp:
+        off, Nw = win[0], win[1]
+    else:
+        off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
+        win[0], win[1], win[2] = off, Nw, stamp
     if Nw == 0:
         return
     if off > 0:
@@ -224,11 +236,11 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
 
 
 @kernel(parallel=True)
-def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow):
+def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp):
     """line_solve on every interior line of direction axis that crosses the box (blocks
     of lines, one set of buffers each), with v, u in rows vrow, vrow + 2 (+ axis). box: rows and columns that hold every cell the
     solve can change (active_box); the other lines have none, and the line's part
-    outside the box none either."""
+    outside the box none either. WIN (2, n, 3), stamp: the windows (line_solve)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     l0, l1, p0, p1 = (j0, j1, i0, i1) if axis == 0 else (i0, i1, j0, j1)
@@ -237,7 +249,7 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow):
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
             line_solve(U, Q, b2, axis, l0 + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
-                       LT[blk], GM[axis, l0 + k], p0, p1, vrow)
+                       LT[blk], GM[axis, l0 + k], p0, p1, vrow, WIN[axis, l0 + k], stamp)
 
 
 @kernel(parallel=True)
@@ -379,10 +391,10 @@ def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box, vrow):
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
     cross_terms(Q, b2, second, d[second], ng, Q_QH, P, box)
-    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box, vrow)
+    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box, vrow, ls.win, ls.stamp)
     new_q(Q, first, ng, ls.gmap, box, vrow)
     cross_terms(Q, b2, first, d[first], ng, Q_QN, P, box)
-    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box, vrow)
+    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box, vrow, ls.win, ls.stamp)
 
 
 @kernel(parallel=True)

@@ -372,6 +372,7 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
     result equals that of the passes over the whole array."""
     ghost_maps(U, ng, ls.U, ls.gmap, 0)
     ghost_maps(U, ng, ls.U, ls.gmap, 1)
+    ls.stamp += 1                    # a new source step: line windows to be found again
     whole = (0, U.shape[1], 0, U.shape[2])
     if dt <= 0.0:
         map_state_ghosts(U, ng, ls.gmap)
