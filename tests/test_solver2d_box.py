@@ -204,37 +204,6 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
 
 
-def test_redo_restart_copies_only_what_the_attempt_changed(monkeypatch):
-    """Before a release redo, Stepper2D.restart copies the saved start state back only on
-    the box that the attempt's transport and source step can have changed: the outputs
-    equal those of restarts that copy the whole array, bit for bit."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
-    boxes, partial = [], []
-    copy, restart = solver2d.copy_box, solver2d.Stepper2D.restart
-
-    def spy(dst, src, box):
-        boxes.append((box, dst.shape))
-        return copy(dst, src, box)
-
-    def counted(self, U):
-        boxes.clear()
-        restart(self, U)
-        partial.extend(b for b, s in boxes if b != (0, s[1], 0, s[2]))
-    monkeypatch.setattr(solver2d, "copy_box", spy)
-    monkeypatch.setattr(solver2d.Stepper2D, "restart", counted)
-    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=2)
-    a = solver2d.solve(P, *centred_column(), **run)
-    assert len(partial) >= 10                          # partial restarts did run
-
-    def whole(self, U):
-        np.copyto(U, self.Ub)
-    monkeypatch.setattr(solver2d.Stepper2D, "restart", whole)
-    c = solver2d.solve(P, *centred_column(), **run)
-    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
-    for name in a.variables:
-        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
-
-
 def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     """A line solve reuses the window of the line's first solve in its source step
     (relative2d.line_solve): the set of cells it can change only shrinks within a step,
@@ -257,6 +226,90 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
         return orig(*a[:-1], next(fresh))
     monkeypatch.setattr(relative2d, "lines", always_fresh)
     c = solve()
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+def two_masses():
+    """centred_column beside a second mass, and the cells (x > 1.95 m) that the test
+    empties to remove it."""
+    x, y, b, f = centred_column(72, 48)
+    X, Y = np.meshgrid(x, y)
+    second = (X > 2.0) & (X < 2.4) & (Y > 0.9) & (Y < 1.5)
+    f["h_m"] = np.where(second, 0.08, f["h_m"])
+    f["phi"] = np.where(second, 0.55, f["phi"])
+    return x, y, b, f, X > 1.95
+
+
+def test_transport_primitives_and_clean_up_on_the_occupied_box_equal_whole_array():
+    """A transport of the whole grid computes the cell primitives only around the
+    occupied cells and those of the previous step (Stepper2D.wbox) and cleans up only
+    there, and the clean-up after the source step runs on its box: 28 steps equal those
+    with primitives and clean-ups on the whole array, bit for bit, also when a mass is
+    removed from the grid between two steps (its stale primitives must be overwritten)."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    x, y, b, f, removed = two_masses()
+    ng = solver2d.NG
+
+    def run(whole):
+        grid, st, U, rest, diag = solver2d._setup(P, x, y, b, f, ("wall",) * 4, 2, 0.25,
+                                                  "minmod")
+        full = (0, grid.NY, 0, grid.NX)
+        if whole:
+            transport = st.transport
+
+            def whole_transport(U, dt, rest):
+                st.pbox = full                       # wbox := the whole array
+                transport(U, dt, rest)
+            st.transport = whole_transport
+            st.interior = lambda box: st.whole
+        tol = 1e-12 * float(np.max(U[:3].sum(axis=0)))
+        boxes = []
+        for k in range(28):
+            if k == 12:
+                U[:, ng:-ng, ng:-ng][:, removed] = 0.0
+            st.step(U, st.next_dt(U, 0.25), diag, rest, tol)
+            boxes.append((st.wbox, st.sbox))
+        return U, rest, diag, boxes
+    Ub, rb, db, boxes = run(False)
+    Uw, rw, dw, _ = run(True)
+    full = (0, 48 + 2 * ng, 0, 72 + 2 * ng)
+    assert boxes[0][0] == full and all(w != full for w, s in boxes[1:])   # partial boxes
+    assert boxes[12][0] != boxes[12][1]             # the removed mass's cells: in wbox
+    assert np.count_nonzero(Ub[0]) > 100            # the column is still there
+    assert np.array_equal(Ub, Uw) and np.array_equal(rb, rw) and np.array_equal(db, dw)
+
+
+def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatch):
+    """Stepper2D.save keeps a step's start state only on the box of the cells that an
+    attempt can change (ubox), and the restarts before release redos and the restores
+    before halved steps copy it back there: the outputs equal those of saves and
+    restarts of the whole array, bit for bit."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    calls = {"restart": 0, "restore": 0}           # with a partial ubox
+    restore, restart = solver2d.Stepper2D.restore, solver2d.Stepper2D.restart
+
+    def partial(st):
+        return st.ubox != (0, st.Ub.shape[1], 0, st.Ub.shape[2])
+
+    def counted(name, f):
+        def spy(self, U):
+            calls[name] += partial(self)
+            f(self, U)
+        return spy
+    monkeypatch.setattr(solver2d.Stepper2D, "restore", counted("restore", restore))
+    monkeypatch.setattr(solver2d.Stepper2D, "restart", counted("restart", restart))
+    run = dict(bc=("wall",) * 4, t_end=0.2, times=[0.1, 0.2], order=2, cfl=0.9)
+    a = solver2d.solve(P, *centred_column(80, 64), **run)
+    # a restart restores; the other restores come before halved steps
+    assert calls["restart"] >= 10 and calls["restore"] > calls["restart"]
+
+    def whole(self, U):
+        self.ubox = (0, U.shape[1], 0, U.shape[2])
+        np.copyto(self.Ub, U)
+    monkeypatch.setattr(solver2d.Stepper2D, "save", whole)
+    c = solver2d.solve(P, *centred_column(80, 64), **run)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name

@@ -29,7 +29,7 @@ def step_with_release(st, U, dt, diag, rest, tol, release):
     """The retry logic of a split step, shared by the 1D and 2D steppers: ``st._split``
     is redone from the saved state when ``release(used, rest, NG)`` unflags released rest
     cells (at most MAX_RELEASES times), and dt is halved when positivity is lost."""
-    np.copyto(st.Ub, U)
+    st.save(U)
     np.copyto(st.rest0, rest)
     for _ in range(MAX_HALVINGS):
         np.copyto(st.used, st.rest0)
@@ -40,7 +40,7 @@ def step_with_release(st, U, dt, diag, rest, tol, release):
             if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                 return dt
             st.restart(U)                        # back to the saved state for the redo
-        np.copyto(U, st.Ub)
+        st.restore(U)
         dt *= 0.5
     raise FloatingPointError("positivity lost even after halving the time step "
                              f"{MAX_HALVINGS} times")
@@ -94,9 +94,17 @@ class _Stepper:
         self.g.fill(U, rest)
         self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
 
+    def save(self, U):
+        """Ub = U: the start state of a step (step_with_release)."""
+        np.copyto(self.Ub, U)
+
+    def restore(self, U):
+        """U = the saved start state, before the step is tried again."""
+        np.copyto(U, self.Ub)
+
     def restart(self, U):
         """U = the saved start state, before a release redo (step_with_release)."""
-        np.copyto(U, self.Ub)
+        self.restore(U)
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the

@@ -25,7 +25,7 @@ from .kernels.bc2d import fill_scalar2d, fill_state2d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
 from .kernels.sources2d import join_boxes, new_memo, source_step2d
-from .kernels.sources2d_common import new_scratch
+from .kernels.sources2d_common import BOX_MARGIN, new_scratch
 from .kernels.sources2d_common import occupied_box
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
                                   keep_changed, primitives2d, stage, stage_region,
@@ -105,13 +105,16 @@ class Stepper2D:
         self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
         self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
         self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
+        self.pbox = (0, grid.NY, 0, grid.NX)   # sbox of the last whole transport: wbox
+        self.wbox = self.cbox = self.pbox
         self.flagged = False         # a cell flagged at rest: a redo is possible
         self.Ut = None               # keep_transport's arrays, allocated on first use
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        primitives2d(U, w.W, P.h_dry, w.EXT, stage_region(box, g.NY, g.NX))
+        wbox = self.wbox if box == self.whole else box
+        primitives2d(U, w.W, P.h_dry, w.EXT, stage_region(wbox, g.NY, g.NX))
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P, box)
 
@@ -121,8 +124,12 @@ class Stepper2D:
         self.g.fill(U, rest)
         self.flagged = bool(rest.any())
         box = self.redo_box(dt, rest)
-        if box == self.whole and self.flagged:         # keep_transport's box
+        if box == self.whole:                          # keep_transport's box, wbox
             self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
+            self.wbox, self.pbox = join_boxes(self.sbox, self.pbox), self.sbox
+            self.cbox = self.interior(self.wbox)
+        else:
+            self.cbox = box
         if self.order == 2:
             inner = box if box == self.whole else (box[0] + 2, box[1] - 2, box[2] + 2,
                                                    box[3] - 2)
@@ -135,6 +142,27 @@ class Stepper2D:
         self.box = box
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
+
+    # The transport of the whole interior computes the primitives (W, EXT) only on
+    # stage_region(wbox), wbox = sbox joined with the sbox of the previous whole transport
+    # (pbox; the whole array on the first one), and cleans up only cbox (wbox within the
+    # interior). Outside sbox the transport changes no cell, and every cell outside
+    # stage_region(sbox) is empty in U and in U1 (sbox holds the occupied cells widened
+    # by REDO_MARGIN + 1), so its primitives are those of the empty state, and so is EXT
+    # of a row without a cell of stage_region(sbox). A cell or row outside
+    # stage_region(wbox) is outside stage_region(pbox): it got those values at the last
+    # whole transport, and a redo writes W and EXT only within its box, inside sbox. So W
+    # and EXT equal those of the whole array wherever stage reads them. The clean-up
+    # leaves a cleaned cell as it is (diagnostics2d.clean_up2d), the cells outside sbox
+    # are as the last step's clean-ups left them, and the first step cleans the whole
+    # interior. The source step changes no cell outside ls.done: the clean-up after it
+    # runs there (docs/numerics2d.md §5).
+
+    def interior(self, box):
+        """The interior cells of box."""
+        g = self.g
+        return (max(box[0], NG), min(box[1], g.NY - NG), max(box[2], NG),
+                min(box[3], g.NX - NG))
 
     def redo_box(self, dt, rest):
         """Interior box the transport runs on. A redo (same start state and dt as the
@@ -170,14 +198,29 @@ class Stepper2D:
         np.copyto(self.flags, rest)
         self.saved = dt
 
+    SAVE_MARGIN = max(REDO_MARGIN + 1, BOX_MARGIN + 2)   # save: sbox, and ls.done's
+
+    def save(self, U):
+        """Ub = U (the start state of a step, step_with_release) on ubox, the box of the
+        cells that an attempt of the step can change: its transport changes no cell
+        outside sbox (the occupied cells widened by REDO_MARGIN + 1, redo_box) and
+        empties none; a stage wets only neighbours of occupied cells, so after the
+        transport the occupied cells lie within 2 cells of those before. Its source step
+        changes no cell farther than BOX_MARGIN from those, and none outside the box it
+        runs on, which joins ls.box (at the start of the step, the previous step's
+        occupied box or a redo's box, within ubox) with that occupied box. The ghosts are
+        not saved: each attempt's transport refills them from the interior. Both boxes
+        are the whole array or keep off the ghosts (occupied_box), and so is their join."""
+        self.ubox = join_boxes(occupied_box(U, NG, self.SAVE_MARGIN), self.ls.box)
+        copy_box(self.Ub, U, self.ubox)
+
+    def restore(self, U):
+        """U = the saved start state (save) before the step is tried again."""
+        copy_box(U, self.Ub, self.ubox)
+
     def restart(self, U):
-        """U = the saved start state, before a release redo (step_with_release), copied
-        only on the cells the attempt can have changed: its transport leaves every cell
-        outside sbox as it was (redo_box), its source step every cell outside the box it
-        ran on (ls.done), and the redo's transport refills the ghosts from the interior.
-        Both boxes are the whole array or keep off the ghosts (occupied_box), and so is
-        their join."""
-        copy_box(U, self.Ub, join_boxes(self.sbox, self.ls.done))
+        """U = the saved start state before a release redo (step_with_release)."""
+        self.restore(U)
 
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
@@ -195,11 +238,11 @@ class Stepper2D:
         diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
-        if dg.clean_up2d(U, h_dry, tol, slave, self.box) < 0.0:   # elsewhere: the
-            return False                      # kept attempt's cleaned cells (redo_box)
+        if dg.clean_up2d(U, h_dry, tol, slave, self.cbox) < 0.0:   # elsewhere: the
+            return False                      # cleaned cells of a step or an attempt
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
-        return dg.clean_up2d(U, h_dry, tol, slave, self.whole) >= 0.0
+        return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
