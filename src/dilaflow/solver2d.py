@@ -25,8 +25,7 @@ from .kernels.bc2d import fill_scalar2d, fill_state2d
 from .kernels.muscl1d import EPS_PHASE, LIM_MC, LIM_MINMOD
 from .kernels.relative2d import LineScratch
 from .kernels.sources2d import join_boxes, new_memo, source_step2d
-from .kernels.sources2d_common import BOX_MARGIN, new_scratch
-from .kernels.sources2d_common import occupied_box
+from .kernels.sources2d_common import BOX_MARGIN, new_scratch, occupied_box, within
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
                                   keep_changed, primitives2d, stage, stage_region,
                                   wave_speeds)
@@ -106,7 +105,7 @@ class Stepper2D:
         self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
         self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
         self.pbox = (0, grid.NY, 0, grid.NX)   # sbox of the last whole transport: wbox
-        self.wbox = self.cbox = self.pbox
+        self.wbox = self.pbox
         self.flagged = False         # a cell flagged at rest: a redo is possible
         self.Ut = None               # keep_transport's arrays, allocated on first use
 
@@ -127,9 +126,6 @@ class Stepper2D:
         if box == self.whole:                          # keep_transport's box, wbox
             self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
             self.wbox, self.pbox = join_boxes(self.sbox, self.pbox), self.sbox
-            self.cbox = self.interior(self.wbox)
-        else:
-            self.cbox = box
         if self.order == 2:
             inner = box if box == self.whole else (box[0] + 2, box[1] - 2, box[2] + 2,
                                                    box[3] - 2)
@@ -145,7 +141,7 @@ class Stepper2D:
 
     # The transport of the whole interior computes the primitives (W, EXT) only on
     # stage_region(wbox), wbox = sbox joined with the sbox of the previous whole transport
-    # (pbox; the whole array on the first one), and cleans up only cbox (wbox within the
+    # (pbox; the whole array on the first one), and cleans up only wbox (within the
     # interior). Outside sbox the transport changes no cell, and every cell outside
     # stage_region(sbox) is empty in U and in U1 (sbox holds the occupied cells widened
     # by REDO_MARGIN + 1), so its primitives are those of the empty state, and so is EXT
@@ -160,9 +156,7 @@ class Stepper2D:
 
     def interior(self, box):
         """The interior cells of box."""
-        g = self.g
-        return (max(box[0], NG), min(box[1], g.NY - NG), max(box[2], NG),
-                min(box[3], g.NX - NG))
+        return within(box, NG, NG, self.g.NY, self.g.NX)
 
     def redo_box(self, dt, rest):
         """Interior box the transport runs on. A redo (same start state and dt as the
@@ -238,8 +232,9 @@ class Stepper2D:
         diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
-        if dg.clean_up2d(U, h_dry, tol, slave, self.cbox) < 0.0:   # elsewhere: the
-            return False                      # cleaned cells of a step or an attempt
+        cbox = self.interior(self.wbox) if self.box == self.whole else self.box
+        if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
+            return False                                  # cells of a step or an attempt
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
         return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
