@@ -1,5 +1,6 @@
 """Unit tests of the validation data loaders and metrics (synthetic series, no solver)."""
 import math
+import os
 
 import numpy as np
 import pytest
@@ -7,6 +8,24 @@ import pytest
 from dilaflow.validation import data as D
 from dilaflow.validation import metrics as M
 from dilaflow.validation.report import md_table, write_text, fmt
+
+
+def _data_missing():
+    """Why the laboratory data cannot be found (None when it can)."""
+    try:
+        D.data_root()
+    except D.DataError as exc:
+        return str(exc)
+    return None
+
+
+# The lab-data tests need shared/data (the project layout) or $DILAFLOW_DATA. A clone
+# elsewhere skips them and says why; DILAFLOW_REQUIRE_DATA=1 (set by .ci/run) makes a
+# missing data folder a failure instead, so CI cannot pass without them.
+MISSING_DATA = _data_missing()
+need_data = pytest.mark.skipif(
+    MISSING_DATA is not None and os.environ.get("DILAFLOW_REQUIRE_DATA") != "1",
+    reason=f"{MISSING_DATA} (DILAFLOW_REQUIRE_DATA=1 turns this skip into a failure)")
 
 
 def test_rms_error_of_a_constant_offset_is_the_offset():
@@ -67,6 +86,7 @@ def test_bad_curves_are_rejected():
         M.delay_time([0, 1], [0, 1], frac=1.5)
 
 
+@need_data
 def test_loaders_give_si_sorted_values():
     lp = D.rondon_pressure("loose")
     assert np.all(np.diff(lp.x) >= 0) and lp.y.max() == pytest.approx(144.078)
@@ -122,6 +142,7 @@ def quick(tmp_path_factory):
     return out, res
 
 
+@need_data
 def test_quick_report_files(quick):
     out, res = quick
     text = (out / "report.md").read_text()
@@ -134,11 +155,13 @@ def test_quick_report_files(quick):
         assert "the 1D solver is not available" in text
 
 
+@need_data
 def test_pailha_peak_sign_of_p_e_matches_data(quick):
     for r in quick[1]["pailha"]:
         assert np.sign(r["peak_p_model"]) == np.sign(r["peak_p_data"]), r["phi0"]
 
 
+@need_data
 def test_pailha_early_sign_matches_except_the_documented_miss(quick):
     """Early (first 10 % of the record) sign of p_e: all but 0.571, whose short positive
     phase (+0.4..+0.9 Pa for 20 s) the model misses; the report must say MISSED."""
@@ -151,6 +174,7 @@ def test_pailha_early_sign_matches_except_the_documented_miss(quick):
             assert r["sign_model"] == r["sign_data"], r["phi0"]
 
 
+@need_data
 def test_pailha_calibrated_layers_within_stated_error(quick):
     cal = [r for r in quick[1]["pailha"] if r["role"] == "calibration"]
     assert [r["phi0"] for r in cal] == C.load()["calibration"]["phi0"]
@@ -159,6 +183,7 @@ def test_pailha_calibrated_layers_within_stated_error(quick):
         assert TOL_CAL_DELAY[0] <= r["delay_ratio"] <= TOL_CAL_DELAY[1], r
 
 
+@need_data
 def test_pailha_delay_grows_with_phi0_like_the_data(quick):
     rows = quick[1]["pailha"]
     dm = [r["delay_model"] for r in rows]
@@ -168,6 +193,7 @@ def test_pailha_delay_grows_with_phi0_like_the_data(quick):
     assert dm[-1] > 100.0 * dm[0]                               # steep growth (data: ~570x)
 
 
+@need_data
 def test_calibration_reproduces_the_stored_objective():
     table = C.load()
     cal = table["calibration"]
@@ -205,6 +231,7 @@ need_1d = pytest.mark.skipif(not HAVE_1D, reason="dilaflow.solver1d not availabl
 
 
 @need_1d
+@need_data
 def test_rondon_loose_runs_farther_than_dense(quick):
     """Runout = final front - L0 (data: 15.2 / 6.1 = 2.49); --quick grid dx = 2 mm."""
     rows = {r["kind"]: r for r in quick[1]["rondon"]}
@@ -213,6 +240,7 @@ def test_rondon_loose_runs_farther_than_dense(quick):
 
 
 @need_1d
+@need_data
 def test_rondon_early_excess_pressure_signs(quick):
     """Under the column during t <= 3 s: the extremum of p_e_base over 0 <= x < L0 has the
     data's sign (loose > 0, dense < 0, |.| > 10 Pa). At the single probe x = 3 cm the loose
@@ -224,6 +252,7 @@ def test_rondon_early_excess_pressure_signs(quick):
 
 
 @need_1d
+@need_data
 def test_rondon_report_and_figures(quick):
     out, res = quick
     for r in res["rondon"]:
