@@ -58,11 +58,11 @@ def test_box_equals_whole_array(monkeypatch):
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
 
 
-def centred_column(nx=56, ny=48):
+def centred_column(nx=56, ny=48, ly=2.4):
     """A granular column under a fluid layer beside a grain-free puddle, all well inside
-    the grid (the occupied box stays off the ghosts)."""
+    the grid (the occupied box stays off the ghosts); ly: the grid's height (m)."""
     x = (np.arange(nx) + 0.5) * 2.8 / nx
-    y = (np.arange(ny) + 0.5) * 2.4 / ny
+    y = (np.arange(ny) + 0.5) * ly / ny
     X, Y = np.meshgrid(x, y)
     r = np.hypot(X - 1.3, Y - 1.2)
     puddle = np.hypot(X - 1.75, Y - 1.2) < 0.12
@@ -264,6 +264,7 @@ def test_transport_primitives_and_clean_up_on_the_occupied_box_equal_whole_array
                 transport(U, dt, rest)
             st.transport = whole_transport
             st.interior = lambda box: st.whole
+            st.stage_boxes = lambda sbox: None       # stages on the whole interior
         tol = 1e-12 * float(np.max(U[:3].sum(axis=0)))
         boxes = []
         for k in range(28):
@@ -313,3 +314,53 @@ def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatc
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_transport_on_the_occupied_box_equals_whole_interior(order):
+    """A transport whose stages stay off the ghosts runs its last stage on the occupied
+    box (sbox) and stage 1 on it widened by the stencil (Stepper2D.stage_boxes), and
+    computes the primitives only there. 32 steps of a collapsing column beside a second
+    mass in other rows, removed after 10 steps (the column's upper half after 16), with
+    stages on the whole interior in the
+    first 2 steps and from step 24 on (whose primitives must then overwrite the
+    removed mass's stale rows: Stepper2D.pbox), equal the steps with every stage,
+    primitive and clean-up on the whole interior, bit for bit."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    x, y, b, f = centred_column(96, 120, 3.6)
+    X, Y = np.meshgrid(x, y)
+    second = (np.abs(X - 1.3) < 0.1) & (Y > 2.7) & (Y < 2.85)
+    f["h_m"] = np.where(second, 0.005, f["h_m"])      # a thin grain-free layer: never
+    f["phi"] = np.where(second, 0.0, f["phi"])        # at rest, so no redo rewrites it
+    ng = solver2d.NG
+
+    def run(whole):
+        grid, st, U, rest, diag = solver2d._setup(P, x, y, b, f, ("wall",) * 4, order,
+                                                  0.25, "minmod")
+        full, boxes, paths = (0, grid.NY, 0, grid.NX), st.stage_boxes, []
+        k = 0
+
+        def spy(sbox):
+            paths.append(None if whole or k < 2 or k >= 24 else boxes(sbox))
+            return paths[-1]
+        st.stage_boxes = spy
+        if whole:
+            transport = st.transport
+
+            def whole_transport(U, dt, rest):
+                st.pbox = full                       # primitives on the whole array
+                transport(U, dt, rest)
+            st.transport = whole_transport
+            st.interior = lambda box: st.whole
+        tol = 1e-12 * float(np.max(U[:3].sum(axis=0)))
+        for k in range(32):
+            if k in (10, 16):                    # the second mass, then the upper half
+                U[:, ng:-ng, ng:-ng][:, Y > (2.3 if k == 10 else 1.25)] = 0.0   # of the
+                                                 # column: stale U1, W, EXT next to sbox
+            st.step(U, st.next_dt(U, 0.25), diag, rest, tol)
+        return U, rest, diag, paths
+    Ub, rb, db, paths = run(False)
+    Uw, rw, dw, _ = run(True)
+    assert sum(p is not None for p in paths) >= 22      # the box path did run
+    assert np.count_nonzero(Ub[0]) > 100 and np.count_nonzero(Ub[1][-30:]) == 0
+    assert np.array_equal(Ub, Uw) and np.array_equal(rb, rw) and np.array_equal(db, dw)

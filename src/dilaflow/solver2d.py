@@ -27,7 +27,7 @@ from .kernels.relative2d import LineScratch
 from .kernels.sources2d import join_boxes, new_memo, source_step2d
 from .kernels.sources2d_common import BOX_MARGIN, new_scratch, occupied_box, within
 from .kernels.transport2d import (StageWork, changed_box, copy_box, copy_outside,
-                                  keep_changed, primitives2d, stage, stage_region,
+                                  keep_changed, primitives2d, stage, stage_region, STENCIL,
                                   wave_speeds)
 from .solver1d import HyperbolicityWarning, NDIAG, step_with_release
 from .solver1d_io import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
@@ -89,6 +89,17 @@ def _bc_tuple(bc):
     return bc
 
 
+def _contains(outer, box):
+    """box lies within outer."""
+    return (outer[0] <= box[0] and box[1] <= outer[1] and outer[2] <= box[2]
+            and box[3] <= outer[3])
+
+
+def _widen(box, w):
+    """box widened by w cells on every side (not clipped)."""
+    return box[0] - w, box[1] + w, box[2] - w, box[3] + w
+
+
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
@@ -108,34 +119,67 @@ class Stepper2D:
         self.wbox = self.pbox
         self.flagged = False         # a cell flagged at rest: a redo is possible
         self.Ut = None               # keep_transport's arrays, allocated on first use
+        self.u1box = self.pbox       # where the last stage 1 wrote U1 (redo_box)
 
-    def _stage(self, U, U0, Uout, c0, c1, dt, rest, box):
+    def _stage(self, U, U0, Uout, c0, c1, dt, rest, box, region):
+        """One stage on box, the primitives of U computed on region (stage_region of box,
+        or of wbox for the whole interior)."""
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        wbox = self.wbox if box == self.whole else box
-        primitives2d(U, w.W, P.h_dry, w.EXT, stage_region(wbox, g.NY, g.NX))
+        primitives2d(U, w.W, P.h_dry, w.EXT, region)
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P, box)
 
     def transport(self, U, dt, rest):
-        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U); in a
-        release redo only near the released cells (redo_box)."""
-        self.g.fill(U, rest)
+        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U): on
+        the occupied box (stage_boxes) or on the whole interior; in a release redo only
+        near the released cells (redo_box)."""
+        g = self.g
+        g.fill(U, rest)
         self.flagged = bool(rest.any())
         box = self.redo_box(dt, rest)
         if box == self.whole:                          # keep_transport's box, wbox
             self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
-            self.wbox, self.pbox = join_boxes(self.sbox, self.pbox), self.sbox
-        if self.order == 2:
-            inner = box if box == self.whole else (box[0] + 2, box[1] - 2, box[2] + 2,
-                                                   box[3] - 2)
-            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest, inner)
-            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, box)
+            boxes = self.stage_boxes(self.sbox)
+            if boxes is None:
+                self.wbox, self.pbox = join_boxes(self.sbox, self.pbox), self.sbox
+                region = stage_region(self.wbox, g.NY, g.NX)
+                boxes = ((box, region), (box, region))
+                self.u1box = (0, g.NY, 0, g.NX)        # where stage 1 wrote U1
+            else:
+                self.wbox, self.pbox = self.sbox, join_boxes(self.sbox, self.pbox)
+                self.u1box = boxes[0][0] if self.order == 2 else None
         else:
-            self._stage(U, U, U, 0.0, 1.0, dt, rest, box)
+            inner = box if self.order == 1 else (box[0] + 2, box[1] - 2, box[2] + 2,
+                                                 box[3] - 2)
+            boxes = tuple((b, stage_region(b, g.NY, g.NX)) for b in (inner, box))
+        if self.order == 2:
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest, *boxes[0])
+            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, *boxes[1])
+        else:
+            self._stage(U, U, U, 0.0, 1.0, dt, rest, *boxes[1])
         if box != self.whole:
             copy_outside(U, self.Ut, self.sbox, box)
         self.box = box
+
+    def stage_boxes(self, sbox):
+        """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
+        of a transport on the occupied box, or None (the whole interior) where a stage would read a ghost
+        cell. The transport changes no cell outside sbox and leaves a cell's value as a
+        stage of the whole interior computes it (transport2d.stage), so the last stage runs
+        on sbox; it reads the stage-1 output U1 only on stage_region(sbox), so stage 1
+        runs on sbox widened by STENCIL (there U1 = U outside sbox: empty cells without
+        fluxes). No ghost is read: the ghosts of U1 need not be filled."""
+        s = STENCIL
+        last = (sbox, _widen(sbox, s))
+        if self.order == 1:
+            return (None, last) if self._inside(last[1]) else None
+        first = (_widen(sbox, s), _widen(sbox, 2 * s))
+        return (first, last) if self._inside(first[1]) else None
+
+    def _inside(self, box):
+        """box keeps off the ghost cells."""
+        return box == self.interior(box)
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
 
@@ -164,14 +208,19 @@ class Stepper2D:
         the released cells, and a flag reaches the cells of its faces in a stage: the
         order-2 output can differ only within 3 cells of them, the stage-1 output within
         1. So the transport runs on the released cells' box widened by REDO_MARGIN
-        (stage 1: by REDO_MARGIN - 2; U1 keeps the kept attempt's stage 1 elsewhere),
-        and every other cell takes the kept attempt's output: bit for bit a transport of
+        (stage 1: by REDO_MARGIN - 2; U1 keeps the kept attempt's stage 1 elsewhere, which
+        covers that box widened by STENCIL unless the attempt ran on the occupied box
+        and a released cell lies near its edge: a cell emptied at rest), and every other
+        cell takes the kept attempt's output: bit for bit a transport of
         the whole grid. The whole interior otherwise, or where that box would reach a
         ghost cell (ghosts copy interior cells). Outside sbox (the start state's occupied
         cells widened by REDO_MARGIN + 1) the transport leaves every cell as it was."""
         if self.saved != dt:
             return self.whole
-        return changed_box(self.flags, rest, NG, self.REDO_MARGIN)
+        box = changed_box(self.flags, rest, NG, self.REDO_MARGIN)
+        if self.order == 2 and not _contains(self.u1box, _widen(box, STENCIL)):
+            return self.whole           # its last stage would read U1 where the kept
+        return box                      # attempt's stage 1 did not write it (stage_boxes)
 
     def keep_transport(self, U, dt, rest):
         """Keep the transport's output (after the clean-up) and its flags for redo_box;
