@@ -31,7 +31,10 @@ from .uindex import ONE, ix
 NV = 9
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
 NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangential x3
-# W rows (primitives2d): 0 h_m, 1 h_f, 2 phi, 3-5 (v_x, u_x, u_f_x), 6-8 (v_y, u_y, u_f_y)
+# W (NY, NX, NV) (primitives2d), W[j, i, :]: 0 h_m, 1 h_f, 2 phi, 3-5 (v_x, u_x, u_f_x),
+# 6-8 (v_y, u_y, u_f_y). The work arrays keep a cell's (a face's) values together, the
+# cell (face) index before the value index: W[j, i, r], R[k, side, q], F[k, r]
+# (about 25 % faster stages than planes of values, W[r, j, i])
 
 
 @kernel(parallel=True)
@@ -39,7 +42,8 @@ def primitives2d(U, W, h_dry, ext, region):
     """Cell primitives of the cells of region = (j0, j1, i0, i1) (ghosts included where
     it holds them), as muscl1d.primitives per direction; ext[j] = (first, last) column of
     row j of the region with a cell of the region that is not empty (h_m + h_f > 0),
-    (NX, -1) where there is none. The other rows of W and ext are left as they are.
+    (NX, -1) where there is none. The other cells of W and rows of ext are left as they
+    are.
     stage on a box reads W and ext only within the box widened by STENCIL
     (stage_region), and its result does not change where ext spans only the region's
     part of a row: every cell outside a span it reads is still empty with empty
@@ -52,13 +56,13 @@ def primitives2d(U, W, h_dry, ext, region):
             h = m + n
             vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
             vy, uy = cell_velocities(m, n, U[6, j, i], U[7, j, i], h_dry)
-            W[0, j, i] = h
-            W[1, j, i] = hf
-            W[2, j, i] = m / h if h > 0.0 else 0.0
-            W[3, j, i], W[4, j, i] = vx, ux
-            W[5, j, i] = U[5, j, i] / hf if hf > h_dry else 0.0
-            W[6, j, i], W[7, j, i] = vy, uy
-            W[8, j, i] = U[8, j, i] / hf if hf > h_dry else 0.0
+            W[j, i, 0] = h
+            W[j, i, 1] = hf
+            W[j, i, 2] = m / h if h > 0.0 else 0.0
+            W[j, i, 3], W[j, i, 4] = vx, ux
+            W[j, i, 5] = U[5, j, i] / hf if hf > h_dry else 0.0
+            W[j, i, 6], W[j, i, 7] = vy, uy
+            W[j, i, 8] = U[8, j, i] / hf if hf > h_dry else 0.0
             if h != 0.0 or hf != 0.0:
                 lo = min(lo, int64(i))
                 hi = int64(i)
@@ -92,85 +96,85 @@ def _span(ext, j, NY):
 
 @kernel(inline="always")
 def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
-    """Values of cell (j, i) at its lower (R[0, :, k]) and upper (R[1, :, k]) face of
+    """Values of cell (j, i) at its lower (R[k, 0, :]) and upper (R[k, 1, :]) face of
     direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction. i, di
     unsigned (kernels/uindex)."""
     jl, il, jr, ir = j - dj, i - di, j + dj, i + di
     on, ot = 3 + 3 * a, 6 - 3 * a
     if order == 1:
         bc = bt[j, i]
-        zc = bc + W[0, j, i]
-        R[0, 0, k] = R[1, 0, k] = bc
-        R[0, 1, k] = R[1, 1, k] = zc
-        R[0, 2, k] = R[1, 2, k] = zc + W[1, j, i]
-        R[0, 3, k] = R[1, 3, k] = W[2, j, i]
+        zc = bc + W[j, i, 0]
+        R[k, 0, 0] = R[k, 1, 0] = bc
+        R[k, 0, 1] = R[k, 1, 1] = zc
+        R[k, 0, 2] = R[k, 1, 2] = zc + W[j, i, 1]
+        R[k, 0, 3] = R[k, 1, 3] = W[j, i, 2]
         for q in range(3):
-            R[0, 4 + q, k] = R[1, 4 + q, k] = W[on + q, j, i]
-            R[0, 7 + q, k] = R[1, 7 + q, k] = W[ot + q, j, i]
+            R[k, 0, 4 + q] = R[k, 1, 4 + q] = W[j, i, on + q]
+            R[k, 0, 7 + q] = R[k, 1, 7 + q] = W[j, i, ot + q]
         return
     bl, bc, br = bt[jl, il], bt[j, i], bt[jr, ir]
-    hl, hc, hr = W[0, jl, il], W[0, j, i], W[0, jr, ir]
-    fl, fc, fr = W[1, jl, il], W[1, j, i], W[1, jr, ir]
+    hl, hc, hr = W[jl, il, 0], W[j, i, 0], W[jr, ir, 0]
+    fl, fc, fr = W[jl, il, 1], W[j, i, 1], W[jr, ir, 1]
     bm, bp, zm, zp, em, ep = _surf(bl, bc, br, bl + hl, bc + hc, br + hr,
                                    bl + hl + fl, bc + hc + fc, br + hr + fr, lim)
-    R[0, 0, k], R[1, 0, k] = bm, bp
-    R[0, 1, k], R[1, 1, k] = zm, zp
-    R[0, 2, k], R[1, 2, k] = em, ep
+    R[k, 0, 0], R[k, 1, 0] = bm, bp
+    R[k, 0, 1], R[k, 1, 1] = zm, zp
+    R[k, 0, 2], R[k, 1, 2] = em, ep
     wet_m = hl > h_dry and hc > h_dry and hr > h_dry
     wet_f = fl > h_dry and fc > h_dry and fr > h_dry
     for q in range(7):                     # phi, normal (v, u, uf), tangential (v, u, uf)
         row = 2 if q == 0 else (on + q - 1 if q < 4 else ot + q - 4)
         wet = wet_f if (q == 3 or q == 6) else wet_m
-        c = W[row, j, i]
-        s = 0.5 * minmod(c - W[row, jl, il], W[row, jr, ir] - c) if wet else 0.0
-        R[0, 3 + q, k] = c - s
-        R[1, 3 + q, k] = c + s
+        c = W[j, i, row]
+        s = 0.5 * minmod(c - W[jl, il, row], W[jr, ir, row] - c) if wet else 0.0
+        R[k, 0, 3 + q] = c - s
+        R[k, 1, 3 + q] = c + s
 
 
 @kernel(inline="always")
 def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
-    """Fluxes of the face between cell A (upper side values RA[1, :, kA]) and cell B (lower
-    side values RB[0, :, kB]) into F[:, kf]: transport1d.interface_flux and the upwinded
+    """Fluxes of the face between cell A (upper side values RA[kA, 1, :]) and cell B (lower
+    side values RB[kB, 0, :]) into F[kf, :]: transport1d.interface_flux and the upwinded
     tangential fluxes."""
-    blocked, dryA, dryB = face_blocking(rest[jA, iA], rest[jB, iB], W[0, jA, iA],
-                                        W[0, jB, iB], h_dry)
-    f = interface_flux(RA[1, 0, kA], RA[1, 1, kA], RA[1, 2, kA], RA[1, 3, kA], RA[1, 4, kA],
-                       RA[1, 5, kA], RA[1, 6, kA], RB[0, 0, kB], RB[0, 1, kB], RB[0, 2, kB],
-                       RB[0, 3, kB], RB[0, 4, kB], RB[0, 5, kB], RB[0, 6, kB], blocked,
+    blocked, dryA, dryB = face_blocking(rest[jA, iA], rest[jB, iB], W[jA, iA, 0],
+                                        W[jB, iB, 0], h_dry)
+    f = interface_flux(RA[kA, 1, 0], RA[kA, 1, 1], RA[kA, 1, 2], RA[kA, 1, 3], RA[kA, 1, 4],
+                       RA[kA, 1, 5], RA[kA, 1, 6], RB[kB, 0, 0], RB[kB, 0, 1], RB[kB, 0, 2],
+                       RB[kB, 0, 3], RB[kB, 0, 4], RB[kB, 0, 5], RB[kB, 0, 6], blocked,
                        dryA, dryB, P)
     for r in range(9):
-        F[r, kf] = f[r]
+        F[kf, r] = f[r]
     for r in range(3):
         fm = f[r]
-        F[9 + r, kf] = fm * (RA[1, 7 + r, kA] if fm > 0.0 else RB[0, 7 + r, kB])
+        F[kf, 9 + r] = fm * (RA[kA, 1, 7 + r] if fm > 0.0 else RB[kB, 0, 7 + r])
 
 
 @kernel(inline="always")
 def cell_du(Flo, klo, Fhi, khi, r, src):
     """Increment of line row r (0-2 masses, 3-5 normal, 6-8 tangential momenta) of a cell
-    between faces Flo[:, klo] and Fhi[:, khi], plus its cell source src (rows 3-5), as
+    between faces Flo[klo, :] and Fhi[khi, :], plus its cell source src (rows 3-5), as
     transport1d.euler_stage."""
     if r < 3:
-        return -(Fhi[r, khi] - Flo[r, klo])
+        return -(Fhi[khi, r] - Flo[klo, r])
     if r >= 6:
-        return -(Fhi[3 + r, khi] - Flo[3 + r, klo])
+        return -(Fhi[khi, 3 + r] - Flo[klo, 3 + r])
     q = 3 + 2 * (r - 3)
-    return -(Fhi[q, khi] - Flo[q + 1, klo]) + src[r - 3]
+    return -(Fhi[khi, q] - Flo[klo, q + 1]) + src[r - 3]
 
 
 @kernel(inline="always")
 def cell_src(R, k, phi, order, P):
-    """transport1d.cell_source of the cell with reconstruction R[:, :, k] (0 at order 1)."""
+    """transport1d.cell_source of the cell with reconstruction R[k, :, :] (0 at order 1)."""
     if order != 2:
         return 0.0, 0.0, 0.0
-    return cell_source(R[0, 0, k], R[0, 1, k], R[0, 2, k], R[0, 3, k], R[1, 0, k],
-                       R[1, 1, k], R[1, 2, k], R[1, 3, k], phi, P)
+    return cell_source(R[k, 0, 0], R[k, 0, 1], R[k, 0, 2], R[k, 0, 3], R[k, 1, 0],
+                       R[k, 1, 1], R[k, 1, 2], R[k, 1, 3], phi, P)
 
 
 @kernel(inline="always")
 def empty(W, j, i):
     """No mixture and no upper fluid at all (h_m = h_f = 0 exactly)."""
-    return W[0, j, i] == 0.0 and W[1, j, i] == 0.0
+    return W[j, i, 0] == 0.0 and W[j, i, 1] == 0.0
 
 
 @kernel(inline="always")
@@ -178,7 +182,7 @@ def zero_face(F, kf):
     """The flux of a face between two empty cells: exactly 0 (HR thicknesses 0, no
     pressure, no share, speeds 0), written without evaluating it."""
     for r in range(NF):
-        F[r, kf] = 0.0
+        F[kf, r] = 0.0
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
@@ -243,7 +247,7 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
         if ex and ey:
             _no_flux(U, U0, Uout, j, i, c0, c1)
             continue
-        phi = W[2, j, i]
+        phi = W[j, i, 2]
         sx = (0.0, 0.0, 0.0) if ex else cell_src(RX, i, phi, order, P)
         sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
         for s in range(NV):
@@ -267,8 +271,8 @@ def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, EXT, c0, c1, lamx, lam
     i0, i1) (rows j0 .. j1 - 1, columns i0 .. i1 - 1; Uout elsewhere untouched); W =
     primitives2d(U), ghosts of U filled; Uout may be U or U0 (only W is read off the cell
     itself). A cell's value does not depend on the box: it reads W and rest only, and
-    computes its own faces. RX (nb, 2, NRC, NX), FX (nb, NF, NX + 1), RY (nb, 2, 2, NRC,
-    NX), FY (nb, 2, NF, NX): work of the nb row blocks; EXT (NY, 2): the non-empty
+    computes its own faces. RX (nb, NX, 2, NRC), FX (nb, NX + 1, NF), RY (nb, 2, NX, 2,
+    NRC), FY (nb, 2, NX, NF): work of the nb row blocks; EXT (NY, 2): the non-empty
     columns of each row (primitives2d)."""
     NY = U.shape[1]
     NX = U.shape[2]
@@ -300,11 +304,11 @@ class StageWork:
     """Work arrays of :func:`stage` for nb row blocks (allocated once per solve)."""
 
     def __init__(self, NY, NX, nb):
-        self.W = np.zeros((NV, NY, NX))
-        self.RX = np.zeros((nb, 2, NRC, NX))
-        self.FX = np.zeros((nb, NF, NX + 1))
-        self.RY = np.zeros((nb, 2, 2, NRC, NX))
-        self.FY = np.zeros((nb, 2, NF, NX))
+        self.W = np.zeros((NY, NX, NV))
+        self.RX = np.zeros((nb, NX, 2, NRC))
+        self.FX = np.zeros((nb, NX + 1, NF))
+        self.RY = np.zeros((nb, 2, NX, 2, NRC))
+        self.FY = np.zeros((nb, 2, NX, NF))
         self.EXT = np.zeros((NY, 2), dtype=np.int64)
 
     def args(self):
