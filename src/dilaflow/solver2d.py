@@ -296,8 +296,11 @@ class Stepper2D:
         return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
 
     def next_dt(self, U, cfl):
-        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed)."""
-        sx, sy = wave_speeds(U, NG, self.P)
+        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed). The speeds are
+        taken on the box of the last source step (the whole array before the first): after
+        a step, every cell outside it is empty (that box holds the occupied cells after
+        the step's transport, and the source step changes no cell outside it)."""
+        sx, sy = wave_speeds(U, NG, self.P, self.ls.done)
         cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
         cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
         return min(cx, cy)

@@ -24,7 +24,7 @@ from numba import int64, prange
 
 from ..jit import kernel
 from .muscl1d import _surf, cell_velocities, minmod
-from .sources2d_common import widened_box
+from .sources2d_common import widened_box, within
 from .transport1d import cell_source, face_blocking, interface_flux
 from .uindex import ONE, ix
 
@@ -316,14 +316,17 @@ class StageWork:
 
 
 @kernel(parallel=True)
-def wave_speeds(U, ng, P):
-    """(s_x, s_y): max over interior cells of max(|v_d|, |u_f_d|) + sqrt(g' (h_m + h_f)),
-    d = x, y (diagnostics1d.wave_speed_bound per direction)."""
+def wave_speeds(U, ng, P, box):
+    """(s_x, s_y): max over the interior cells of box of max(|v_d|, |u_f_d|) + sqrt(g'
+    (h_m + h_f)), d = x, y (diagnostics1d.wave_speed_bound per direction). An empty cell
+    has the speed 0: a box that holds every cell that is not empty gives the max over
+    the interior."""
     NY, NX = U.shape[1], U.shape[2]
     sx = np.zeros(NY)
     sy = np.zeros(NY)
-    for j in prange(ng, NY - ng):
-        for i in range(ng, NX - ng):
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             c = math.sqrt(P.g_n * max(m + n + hf, 0.0))
             vx, _ = cell_velocities(m, n, U[3, j, i], U[4, j, i], P.h_dry)
