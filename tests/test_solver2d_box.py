@@ -364,3 +364,33 @@ def test_transport_on_the_occupied_box_equals_whole_interior(order):
     assert sum(p is not None for p in paths) >= 22      # the box path did run
     assert np.count_nonzero(Ub[0]) > 100 and np.count_nonzero(Ub[1][-30:]) == 0
     assert np.array_equal(Ub, Uw) and np.array_equal(rb, rw) and np.array_equal(db, dw)
+
+
+def test_transport_box_path_with_mass_leaving_through_an_outflow_side(monkeypatch):
+    """A column sliding out through an outflow side: the transport runs on the occupied
+    box while the mass keeps off the ghosts, on the whole interior once it reaches them,
+    and the outputs equal those of a transport on the whole interior at every step, bit
+    for bit (also in the ghosts' outflow copies, which the box path never reads)."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=25.0, delta_deg=22.0)
+    x, y, b, f = centred_column(96, 64)
+    for k in ("v_x", "u_x"):
+        f[k] = np.where(f["h_m"] > 0.0, 2.0, 0.0)
+    f["u_f_x"] = np.where(f["h_f"] > 0.0, 2.0, 0.0)
+    run = dict(bc=("outflow", "outflow", "wall", "wall"), t_end=1.0, times=[0.5, 1.0],
+               order=2)
+    paths = []
+    boxes = solver2d.Stepper2D.stage_boxes
+
+    def spy(self, sbox):
+        paths.append(boxes(self, sbox))
+        return paths[-1]
+    monkeypatch.setattr(solver2d.Stepper2D, "stage_boxes", spy)
+    a = solver2d.solve(P, x, y, b, f, **run)
+    monkeypatch.setattr(solver2d.Stepper2D, "stage_boxes", lambda self, sbox: None)
+    c = solver2d.solve(P, x, y, b, f, **run)
+    assert sum(p is not None for p in paths) >= 20           # the box path ran,
+    assert sum(p is None for p in paths) >= 20               # and the whole one
+    m = a["h_m"].values
+    assert np.nansum(m[-1]) < 0.8 * np.nansum(m[0])          # mass has left the grid
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
