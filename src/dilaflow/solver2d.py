@@ -152,7 +152,7 @@ class Stepper2D:
         else:
             inner = box if self.order == 1 else (box[0] + 2, box[1] - 2, box[2] + 2,
                                                  box[3] - 2)
-            boxes = tuple((b, stage_region(b, g.NY, g.NX)) for b in (inner, box))
+            boxes = self._regions(inner, box)
         if self.order == 2:
             self._stage(U, U, self.U1, 0.0, 1.0, dt, rest, *boxes[0])
             self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, *boxes[1])
@@ -164,22 +164,25 @@ class Stepper2D:
 
     def stage_boxes(self, sbox):
         """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
-        of a transport on the occupied box, or None (the whole interior) where a stage would read a ghost
-        cell. The transport changes no cell outside sbox and leaves a cell's value as a
+        of a transport on the occupied box, or None (the whole interior) where a stage
+        would read a ghost cell. The transport changes no cell outside sbox and leaves a cell's value as a
         stage of the whole interior computes it (transport2d.stage), so the last stage runs
         on sbox; it reads the stage-1 output U1 only on stage_region(sbox), so stage 1
         runs on sbox widened by STENCIL (there U1 = U outside sbox: empty cells without
         fluxes). No ghost is read: the ghosts of U1 need not be filled."""
-        s = STENCIL
-        last = (sbox, _widen(sbox, s))
-        if self.order == 1:
-            return (None, last) if self._inside(last[1]) else None
-        first = (_widen(sbox, s), _widen(sbox, 2 * s))
-        return (first, last) if self._inside(first[1]) else None
+        stages = (sbox,) if self.order == 1 else (_widen(sbox, STENCIL), sbox)
+        boxes = self._regions(*stages)
+        if not self._inside(boxes[0][1]):    # the widest region
+            return None
+        return boxes if self.order == 2 else (None, boxes[0])
 
-    def _inside(self, box):
-        """box keeps off the ghost cells."""
-        return box == self.interior(box)
+    def _regions(self, *boxes):
+        """(box, stage_region(box)) of each box: a stage's box, its primitives' region."""
+        return tuple((b, stage_region(b, self.g.NY, self.g.NX)) for b in boxes)
+
+    def _inside(self, region):
+        """region (stage_region, clipped to the array) keeps off the ghost cells."""
+        return region == self.interior(region)
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
 
