@@ -37,10 +37,19 @@ def dam_break_1d(nx):
 
 
 # ------------------------------------------------------------ y-invariant == 1D
-def test_y_invariant_equals_1d_full_model():
-    """Model II + closure C dam break over a wavy bed on a 10 deg slope; dy > dx so the
-    2D time step is the 1D one. Tolerance 1e-12 relative (observed: 0, bit-identical)."""
-    P = make_params(**FULL)
+VARIANTS = {"II-C": {}, "I-C": dict(pressure_model="I"), "II-A52": dict(closure="A52"),
+            "II-A53": dict(closure="A53"), "I-B": dict(closure="B", pressure_model="I"),
+            "no-closure": dict(closure="none"), "simplified": dict(simplified=True),
+            "bottom-viscous": dict(k_visc=0.5), "rigid-drag": dict(rigid_drag=True)}
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_y_invariant_equals_1d(variant):
+    """Dam break over a wavy bed on a 10 deg slope, in each model variant (Model I / II,
+    closures A52, A53, B, C and none, the simplified two-velocity model, bottom viscous
+    friction, rigid drag); dy > dx so the 2D time step is the 1D one. Tolerance 1e-12
+    relative (observed: 0, bit-identical, in every variant)."""
+    P = make_params(**{**FULL, **VARIANTS[variant]})
     nx, ny = 60, 4
     x, b, f1 = dam_break_1d(nx)
     y = centres(ny, ny * 1.25 * (x[1] - x[0]))
