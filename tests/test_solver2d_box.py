@@ -211,10 +211,11 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     each sweep) gives the same run bit for bit, and the reuse did happen."""
     orig = relative2d.lines
     calls = {"all": 0, "reused": 0}
+    W = 15                         # lines(U, Q, b2, axis, .., vrow, WIN, stamp, prow, ..)
 
     def counted(*a):
         calls["all"] += 1
-        WIN, stamp = a[-2], a[-1]
+        WIN, stamp = a[W], a[W + 1]
         calls["reused"] += int(np.any(WIN[a[3], :, 2] == stamp))
         return orig(*a)
     monkeypatch.setattr(relative2d, "lines", counted)
@@ -223,7 +224,7 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     fresh = iter(range(-10, -10**9, -1))               # stamps no window carries
 
     def always_fresh(*a):
-        return orig(*a[:-1], next(fresh))
+        return orig(*a[:W + 1], next(fresh), *a[W + 2:])
     monkeypatch.setattr(relative2d, "lines", always_fresh)
     c = solve()
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves

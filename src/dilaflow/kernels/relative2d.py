@@ -19,12 +19,12 @@ from numba import int64, prange
 from ..jit import kernel
 from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
-                             S_B, S_C, S_PIPHI, S_PBPHI, S_NF, ghost_map)
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, ghost_map)
 from .sources_coupling import reduced_mass, relative_solve_n
 from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
-                               Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
+                               Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box,
                                within)
 
@@ -42,7 +42,7 @@ class LineScratch:
         self.U = np.zeros((nb, 6, n))
         self.S = np.zeros((nb, NS, n))
         self.b = np.zeros((nb, n))
-        self.tri = np.zeros((nb, 5, n))
+        self.tri = np.zeros((nb, 7, n))     # lo, di, up, r, x, r2, x2 (relative_solve_n)
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
         self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (line_solve)
         self.stamp = 0                       # source steps so far (sources2d.source_step2d)
@@ -51,17 +51,21 @@ class LineScratch:
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _build(U, Q, b2, axis, line, off, N, ng, vrow, Ul, Sl, bl):
+def _build(U, Q, b2, axis, line, off, N, ng, vrow, vrow2, two, Ul, Sl, bl):
     """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
     the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
     the other rows of Ul are left as they are); v and u of the line's component from
-    rows vrow + axis and vrow + 2 + axis. One copy loop per source row (row lines:
+    rows vrow + axis and vrow + 2 + axis (if two, the second pair from vrow2 + axis,
+    vrow2 + 2 + axis into S_V2, S_U2). One copy loop per source row (row lines:
     contiguous copies). q (row S_Q) only in the two first ghosts (positions ng - 1 and
     N - ng): the solve reads it nowhere else (sources_coupling._boundary)."""
     _gather(U, 0, line, off, N, axis == 0, Ul, 0)
     _gather_b(b2, line, off, N, axis == 0, bl)
     _gather(Q, vrow + axis, line, off, N, axis == 0, Sl, S_V)
     _gather(Q, vrow + 2 + axis, line, off, N, axis == 0, Sl, S_U)
+    if two:
+        _gather(Q, vrow2 + axis, line, off, N, axis == 0, Sl, S_V2)
+        _gather(Q, vrow2 + 2 + axis, line, off, N, axis == 0, Sl, S_U2)
     for k in range(len(_ROWS)):
         src, dst = _ROWS[k]
         _gather(Q, src, line, off, N, axis == 0, Sl, dst)
@@ -167,9 +171,11 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
-    """Shift w0 by the lagged cross force (mixture momentum kept); nothing where it is 0.
-    The 1D layout holds the cells off .. off + N - 1 of the line."""
+def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow, sv,
+                 su):
+    """Shift w0 = u - v (rows sv, su of Sl) by the lagged cross force of (Pi^c, p^c|b) in
+    rows prow, prow + 1 of Q (mixture momentum kept); nothing where it is 0. The 1D
+    layout holds the cells off .. off + N - 1 of the line."""
     rs, rf = P.rho_s, P.rho_f
     o, ul = ix(off), ix(line)
     for p in range(ix(ng), ix(N - ng)):
@@ -178,8 +184,8 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
         jm, im = pos(axis, ul, o + pm)
         jp, ip = pos(axis, ul, o + pp)
         j, i = pos(axis, ul, o + p)
-        F = (1.0 - Sl[S_PHI, p]) * ((Q[Q_PIC, jp, ip] - Q[Q_PIC, jm, im]) / (2.0 * d)
-                                    + Q[Q_PC, j, i] * (bl[p + ONE] - bl[p - ONE]) / (2.0 * d))
+        F = (1.0 - Sl[S_PHI, p]) * ((Q[prow, jp, ip] - Q[prow, jm, im]) / (2.0 * d)
+                                    + Q[prow + 1, j, i] * (bl[p + ONE] - bl[p - ONE]) / (2.0 * d))
         m, nf = Ul[0, p], Sl[S_NF, p]
         held = Sl[S_STK, p] > 0.0                      # grains held at v = 0: fluid only
         mu = (rf * nf if held else reduced_mass(m, nf, P)) if Sl[S_ACT, p] > 0.0 else 0.0
@@ -187,18 +193,21 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P):
             continue
         dw = -dt * F / mu
         if held:
-            Sl[S_U, p] += dw
+            Sl[su, p] += dw
             continue
-        v = Sl[S_V, p] - rf * nf * dw / (rs * m + rf * nf)
-        Sl[S_U, p] = v + (Sl[S_U, p] - Sl[S_V, p]) + dw
-        Sl[S_V, p] = v
+        v = Sl[sv, p] - rf * nf * dw / (rs * m + rf * nf)
+        Sl[su, p] = v + (Sl[su, p] - Sl[sv, p]) + dw
+        Sl[sv, p] = v
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1, vrow,
-               win, stamp):
+               win, stamp, prow, vrow2, prow2, two):
     """Implicit relative-velocity solve of one line; new v, u of the line's component
-    (rows vrow + axis, vrow + 2 + axis). Solved on the window of the line that it can
+    (rows vrow + axis, vrow + 2 + axis) with the lagged cross force of rows prow, prow +
+    1; if two, also those of rows vrow2 (+ 2) + axis with the cross force of rows prow2,
+    prow2 + 1: the same matrix, so one gather, assembly and elimination serve both, and
+    each comes out bit for bit as solved alone. Solved on the window of the line that it can
     change (_window; its cells that can change lie in p0 .. p1 - 1), nothing where
     none. win = (off, Nw, stamp) of the line: the window of the first solve of the line
     in this source step (stamp), reused by its later solves. Their windows can only be
@@ -222,23 +231,33 @@ def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1
     elif srcR >= 0:
         srcR -= off
     # the line in the first Nw places of the whole (C-contiguous) buffers: constant strides
-    _build(U, Q, b2, axis, line, off, Nw, ng, vrow, Ul, Sl, bl)
-    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P)
+    _build(U, Q, b2, axis, line, off, Nw, ng, vrow, vrow2, two, Ul, Sl, bl)
+    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow, S_V,
+                 S_U)
+    if two:
+        _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow2,
+                     S_V2, S_U2)
     n = Nw - 2 * ng
     relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
-                     tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n])
+                     tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n], tri[5, :n],
+                     tri[6, :n], two)
     o, ul = ix(off), ix(line)
     for p in range(ix(ng), ix(Nw - ng)):
         j, i = pos(axis, ul, o + p)
         Q[vrow + axis, j, i] = Sl[S_V, p]
         Q[vrow + 2 + axis, j, i] = Sl[S_U, p]
         Q[Q_ACT, j, i] = Sl[S_ACT, p]
+        if two:
+            Q[vrow2 + axis, j, i] = Sl[S_V2, p]
+            Q[vrow2 + 2 + axis, j, i] = Sl[S_U2, p]
 
 
 @kernel(parallel=True)
-def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp):
+def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp, prow,
+          vrow2, prow2, two):
     """line_solve on every interior line of direction axis that crosses the box (blocks
-    of lines, one set of buffers each), with v, u in rows vrow, vrow + 2 (+ axis). box: rows and columns that hold every cell the
+    of lines, one set of buffers each), with v, u in rows vrow, vrow + 2 (+ axis) and the
+    cross terms in rows prow, prow + 1 (if two, also vrow2 with prow2). box: rows and columns that hold every cell the
     solve can change (active_box); the other lines have none, and the line's part
     outside the box none either. WIN (2, n, 3), stamp: the windows (line_solve)."""
     NY, NX = U.shape[1], U.shape[2]
@@ -249,7 +268,8 @@ def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stam
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
             line_solve(U, Q, b2, axis, l0 + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
-                       LT[blk], GM[axis, l0 + k], p0, p1, vrow, WIN[axis, l0 + k], stamp)
+                       LT[blk], GM[axis, l0 + k], p0, p1, vrow, WIN[axis, l0 + k], stamp,
+                       prow, vrow2, prow2, two)
 
 
 @kernel(parallel=True)
@@ -280,16 +300,16 @@ def _inner(ng, NY, NX, box):
 
 
 @kernel(parallel=True)
-def cross_terms(Q, b2, other, d, ng, qrow, P, box):
-    """Pi^c, p^c|b (rows Q_PIC, Q_PC) of the interior part of the box from (A_o, D_o) of
-    direction `other` (q from rows qrow + other); 0 in inactive cells."""
+def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow):
+    """Pi^c, p^c|b (rows prow, prow + 1) of the interior part of the box from (A_o, D_o)
+    of direction `other` (q from rows qrow + other); 0 in inactive cells."""
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
     dj, di = (0, ix(1)) if other == 0 else (1, ix(0))
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            Q[Q_PIC, j, i] = 0.0
-            Q[Q_PC, j, i] = 0.0
+            Q[prow, j, i] = 0.0
+            Q[prow + 1, j, i] = 0.0
             if Q[Q_ACT, j, i] <= 0.0:
                 continue
             q = Q[qrow + other, j, i]
@@ -298,8 +318,8 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box):
             h = Q[Q_H, j, i]
             eb0, _, em0, _ = excess_pressure_coeffs(Q[Q_PHI, j, i], h, Q[Q_BETA, j, i], Ao,
                                                     Do, P)
-            Q[Q_PIC, j, i] = h * em0
-            Q[Q_PC, j, i] = eb0
+            Q[prow, j, i] = h * em0
+            Q[prow + 1, j, i] = eb0
 
 
 @kernel(parallel=True)
@@ -383,18 +403,25 @@ def held_q(Q, dt, ng, GM, P, box):
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
-def _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, first, box, vrow):
-    """Lines of direction `first` (cross force from the input q of the other direction),
-    then of the other one (cross force from the updated q of `first`), on the v, u of
-    rows vrow, vrow + 2."""
-    second = 1 - first
+def _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box):
+    """The x-y sweep on the v, u of rows Q_V, Q_U and the y-x sweep on those of rows Q_VA,
+    Q_UA (module doc): x-lines (x-y, cross force from the input q_y), y-lines of both
+    sweeps in one pass (x-y: from the updated q_x; y-x: from the input q_x; the same
+    matrices), x-lines (y-x: from its updated q_y). Each line family of a sweep sees the
+    same inputs as when the two sweeps ran one after the other."""
     d = (dx, dy)
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
-    cross_terms(Q, b2, second, d[second], ng, Q_QH, P, box)
-    lines(U, Q, b2, first, d[first], dt, ng, P, *args, box, vrow, ls.win, ls.stamp)
-    new_q(Q, first, ng, ls.gmap, box, vrow)
-    cross_terms(Q, b2, first, d[first], ng, Q_QN, P, box)
-    lines(U, Q, b2, second, d[second], dt, ng, P, *args, box, vrow, ls.win, ls.stamp)
+    one = (Q_V, Q_PIC, False)                # no second set
+    cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one)
+    new_q(Q, 0, ng, ls.gmap, box, Q_V)
+    cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC)
+    cross_terms(Q, b2, 0, dx, ng, Q_QH, P, box, Q_PIC2)
+    lines(U, Q, b2, 1, dy, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, Q_VA,
+          Q_PIC2, True)
+    new_q(Q, 1, ng, ls.gmap, box, Q_VA)
+    cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one)
 
 
 @kernel(parallel=True)
@@ -434,8 +461,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None):
         return
     held_q(Q, dt, ng, ls.gmap, P, box)
     copy_rows(Q, Q_VA, Q_V, 4, box)                    # v, u -> rows of the y-x order
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 0, box, Q_V)
-    _one_order(U, Q, b2, dx, dy, dt, ng, P, ls, 1, box, Q_VA)
+    _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box)
     average(Q, ng, box)
 
 

@@ -13,13 +13,14 @@ from .uindex import ONE
 
 Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_W = 0, 1, 2, 4, 6, 8, 10, 12
 Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_ALPHA = 14, 15, 16, 17, 18, 19, 20, 21
-Q_N1, Q_HF1, Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30
+Q_PIC2, Q_PC2, Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30
 Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 32, 33, 34, 35, 36, 37   # stick flag, Psi coeffs
 Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 38, 40, 42, 43    # input v, u, Phi-parts (stick iteration)
 Q_QH = 44                                      # input q of stage A, grains held where stuck
 # v and u rows are adjacent (relative2d, sources2d_stick copy both in one pass of 4 rows;
 # relative2d's line solves find u at the v row + 2)
 assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
+assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
 NQ = 46
 EPS_PHASE = 1e-14      # as sources_common.EPS_PHASE
 

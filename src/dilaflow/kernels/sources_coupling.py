@@ -45,7 +45,8 @@ from numba import int64
 from ..jit import kernel
 from ..physics import excess_pressure_coeffs
 from .sources_common import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0, S_T, S_A,
-                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, EPS_PHASE)
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, S_V2, S_U2,
+                             EPS_PHASE)
 from .uindex import ONE, ix
 
 
@@ -75,17 +76,25 @@ def reduced_mass(m, nf, P):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def thomas(lo, di, up, r, x):
-    """Solve the tridiagonal system (lo: sub, di: diagonal, up: super) in place into x.
-    di is overwritten. SPD systems need no pivoting."""
+def thomas(lo, di, up, r, x, r2, x2, two):
+    """Solve the tridiagonal system (lo: sub, di: diagonal, up: super) in place into x,
+    and if two for a second right-hand side r2 into x2 (each bit for bit as alone: the
+    same operations; the two back substitutions interleave). di is overwritten. SPD
+    systems need no pivoting."""
     n = di.size
     for k in range(1, n):
         f = lo[k] / di[k - 1]
         di[k] -= f * up[k - 1]
         r[k] -= f * r[k - 1]
+        if two:
+            r2[k] -= f * r2[k - 1]
     x[n - 1] = r[n - 1] / di[n - 1]
+    if two:
+        x2[n - 1] = r2[n - 1] / di[n - 1]
     for k in range(n - 2, -1, -1):
         x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
+        if two:
+            x2[k] = (r2[k] - up[k] * x2[k + 1]) / di[k]
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -109,11 +118,11 @@ def _interface(S, b, dx, j):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def cyclic_solve(lo, di, up, cl, cu, r, x):
+def cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two):
     """Periodic tridiagonal system (corners: A[n-1, 0] = cl, A[0, n-1] = cu), Sherman-Morrison
     on top of :func:`thomas` (n >= 3): T' y = r and T' z = u (u = (gam, 0, .., 0, cl)) in
-    one sweep, z kept in lo (each lo[k] is read before z[k] is written), no allocation.
-    lo, di, up, r are overwritten."""
+    one sweep, z kept in lo (each lo[k] is read before z[k] is written), no allocation;
+    if two, r2 into x2 as well (thomas). lo, di, up, r (r2) are overwritten."""
     n = di.size
     gam = -di[0]
     di[0] -= gam
@@ -123,37 +132,55 @@ def cyclic_solve(lo, di, up, cl, cu, r, x):
         f = lo[k] / di[k - 1]
         di[k] -= f * up[k - 1]
         r[k] -= f * r[k - 1]
+        if two:
+            r2[k] -= f * r2[k - 1]
         lo[k] = (cl if k == n - 1 else 0.0) - f * lo[k - 1]
     x[n - 1] = r[n - 1] / di[n - 1]
+    if two:
+        x2[n - 1] = r2[n - 1] / di[n - 1]
     lo[n - 1] = lo[n - 1] / di[n - 1]
     for k in range(n - 2, -1, -1):
         x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
+        if two:
+            x2[k] = (r2[k] - up[k] * x2[k + 1]) / di[k]
         lo[k] = (lo[k] - up[k] * lo[k + 1]) / di[k]
-    fac = (x[0] + cu * x[n - 1] / gam) / (1.0 + lo[0] + cu * lo[n - 1] / gam)
+    den = 1.0 + lo[0] + cu * lo[n - 1] / gam
+    fac = (x[0] + cu * x[n - 1] / gam) / den
     for k in range(n):
         x[k] -= fac * lo[k]
+    if two:
+        fac2 = (x2[0] + cu * x2[n - 1] / gam) / den
+        for k in range(n):
+            x2[k] -= fac2 * lo[k]
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin):
+def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin, r2, two):
     """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
     periodic seam (src = the far interior cell), else folds the ghost into the row of the
     interior cell kin: implicit when the ghost copies that very cell (wall, copy, mirror,
     and the diagonal stays >= 0), else lagged with the ghost's input q (Dirichlet-like).
-    j unsigned (kernels/uindex)."""
+    The right-hand side terms go to r, and to r2 as well if two. j unsigned
+    (kernels/uindex)."""
     L, R = j, j + ONE
     hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
     i, g = (L, R) if inner_is_left else (R, L)
     si = 1.0 - S[S_PHI, i]
     hii = hLL if inner_is_left else hRR
     di[kin] += si * si * hii
-    r[kin] -= si * (fL if inner_is_left else fR)
+    t = si * (fL if inner_is_left else fR)
+    r[kin] -= t
+    if two:
+        r2[kin] -= t
     if src >= 0 and src != i:                          # periodic seam: a corner entry
         return si * (1.0 - S[S_PHI, src]) * hLR
     if src == i and hii + sgn * hLR >= 0.0:            # ghost = sgn * this cell
         di[kin] += si * si * sgn * hLR
     else:
-        r[kin] -= si * hLR * S[S_Q, g]
+        t = si * hLR * S[S_Q, g]
+        r[kin] -= t
+        if two:
+            r2[kin] -= t
     return 0.0
 
 
@@ -166,26 +193,32 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
     stays exactly uniform.
     """
     relative_solve_n(U, S, b, U.shape[1], dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di,
-                     up, r, x)
+                     up, r, x, r, x, False)
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
+def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x,
+                     r2, x2, two):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
     places of whole line buffers (relative2d.line_solve), whose C layout lets the compiler
-    use their strides as constants (a slice of them has run-time strides)."""
+    use their strides as constants (a slice of them has run-time strides). If two, the
+    second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same matrix: each
+    bit for bit as solved alone (the matrix depends on neither)."""
     nx = N - 2 * ng
     rs, rf = P.rho_s, P.rho_f
     if P.rigid_drag == 1:
         for i in range(ng, N - ng):
             m, nf = U[0, i], S[S_NF, i]
-            if S[S_STK, i] > 0.0:                      # stuck: the locked fluid rests too
-                S[S_V, i] = 0.0
-                S[S_U, i] = 0.0
-            elif rs * m + rf * nf > 0.0:
-                vc = (rs * m * S[S_V, i] + rf * nf * S[S_U, i]) / (rs * m + rf * nf)
-                S[S_V, i] = vc
-                S[S_U, i] = vc
+            for sv, su in ((S_V, S_U), (S_V2, S_U2)):
+                if sv == S_V2 and not two:
+                    break
+                if S[S_STK, i] > 0.0:                  # stuck: the locked fluid rests too
+                    S[sv, i] = 0.0
+                    S[su, i] = 0.0
+                elif rs * m + rf * nf > 0.0:
+                    vc = (rs * m * S[sv, i] + rf * nf * S[su, i]) / (rs * m + rf * nf)
+                    S[sv, i] = vc
+                    S[su, i] = vc
         return
     ung = ix(ng)                                     # unsigned indices: kernels/uindex
     for k in range(ix(nx)):                          # local terms: mu/dt + beta h
@@ -194,17 +227,24 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
         up[k] = 0.0
         if S[S_STK, i] > 0.0:                        # stuck grains (stick test): v = 0,
             S[S_V, i] = 0.0                          # the friction takes the reaction,
+            if two:
+                S[S_V2, i] = 0.0
             mu = rf * S[S_NF, i] if S[S_ACT, i] > 0.0 else 0.0   # only the fluid moves
         else:
             mu = reduced_mass(U[0, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
         w0 = S[S_U, i] - S[S_V, i]
+        w2 = S[S_U2, i] - S[S_V2, i] if two else 0.0
         if mu > 0.0:
             di[k] = mu / dt + S[S_BETA, i] * S[S_H, i]
             r[k] = mu / dt * w0
+            if two:
+                r2[k] = mu / dt * w2
         else:                                        # no coupling (a phase or rho_f absent)
             S[S_ACT, i] = 0.0
             di[k] = 1.0
             r[k] = w0
+            if two:
+                r2[k] = w2
     cl, cu = 0.0, 0.0
     for j in range(ix(ng - 1), ix(N - ng)):          # interfaces j+1/2 (ng >= 1)
         L, R = j, j + ONE
@@ -213,10 +253,10 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
         kL = int64(j) - ng
         kR = kL + 1
         if kL < 0:
-            cu = _boundary(S, b, dx, j, False, srcL, sgnL, nx, ng, di, r, kR)
+            cu = _boundary(S, b, dx, j, False, srcL, sgnL, nx, ng, di, r, kR, r2, two)
             continue
         if kR >= nx:
-            cl = _boundary(S, b, dx, j, True, srcR, sgnR, nx, ng, di, r, kL)
+            cl = _boundary(S, b, dx, j, True, srcR, sgnR, nx, ng, di, r, kL, r2, two)
             continue
         hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
         sL, sR = 1.0 - S[S_PHI, L], 1.0 - S[S_PHI, R]    # w-units: q = (1 - phi) w
@@ -228,25 +268,35 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
         di[ur] += sR * sR * hRR
         r[ur] -= sR * fR
         lo[ur] = sL * sR * hLR
+        if two:
+            r2[ul] -= sL * fL
+            r2[ur] -= sR * fR
     if (cl != 0.0 or cu != 0.0) and nx >= 3:
-        cyclic_solve(lo, di, up, cl, cu, r, x)
+        cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
     else:
         if nx == 2:                                  # the seam doubles the off-diagonal
             up[0] += cu
             lo[1] += cl
-        thomas(lo, di, up, r, x)
+        thomas(lo, di, up, r, x, r2, x2, two)
     for k in range(ix(nx)):
         i = ung + k
         if S[S_ACT, i] <= 0.0:
             continue
         if S[S_STK, i] > 0.0:
             S[S_U, i] = x[k]
+            if two:
+                S[S_U2, i] = x2[k]
             continue
         m, nf = U[0, i], S[S_NF, i]
         Mx = rs * m * S[S_V, i] + rf * nf * S[S_U, i]
         v = (Mx - rf * nf * x[k]) / (rs * m + rf * nf)
         S[S_V, i] = v
         S[S_U, i] = v + x[k]
+        if two:
+            Mx = rs * m * S[S_V2, i] + rf * nf * S[S_U2, i]
+            v = (Mx - rf * nf * x2[k]) / (rs * m + rf * nf)
+            S[S_V2, i] = v
+            S[S_U2, i] = v + x2[k]
 
 
 @kernel
