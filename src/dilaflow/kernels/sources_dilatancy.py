@@ -24,13 +24,20 @@ def _g(s, s0, m, v, A, divq, dt, P):
 
 @kernel
 def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
-    """Illinois (regula falsi) root of _g on [sa, sb], ga < 0 < gb (or reversed)."""
+    """Illinois (regula falsi) root of _g on [sa, sb], ga < 0 < gb (or reversed); stops
+    where the bracket has shrunk to round-off or the new iterate repeats the last one to
+    within half an ulp (the secant has converged: a further evaluation of _g moves s by
+    at most an ulp or two)."""
     side = 0
     s = sa
+    sp = math.inf
     for _ in range(100):
         s = (sa * gb - sb * ga) / (gb - ga)
         if abs(sb - sa) <= 4e-16 * (abs(sa) + abs(sb)) + 1e-300:
             break
+        if abs(s - sp) <= 1e-16 * abs(s):
+            break
+        sp = s
         gs = _g(s, s0, m, v, A, divq, dt, P)
         if gs == 0.0:
             break
