@@ -300,26 +300,34 @@ def _inner(ng, NY, NX, box):
 
 
 @kernel(parallel=True)
-def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow):
+def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow, qrow2=-1, prow2=-1):
     """Pi^c, p^c|b (rows prow, prow + 1) of the interior part of the box from (A_o, D_o)
-    of direction `other` (q from rows qrow + other); 0 in inactive cells."""
+    of direction `other` (q from rows qrow + other); 0 in inactive cells. If qrow2 >= 0,
+    also those of q from rows qrow2 + other into rows prow2, prow2 + 1, in the same pass
+    (each the same numbers as computed alone)."""
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
     dj, di = (0, ix(1)) if other == 0 else (1, ix(0))
+    two = qrow2 >= 0
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
             Q[prow, j, i] = 0.0
             Q[prow + 1, j, i] = 0.0
+            if two:
+                Q[prow2, j, i] = 0.0
+                Q[prow2 + 1, j, i] = 0.0
             if Q[Q_ACT, j, i] <= 0.0:
                 continue
-            q = Q[qrow + other, j, i]
-            Ao = q * (b2[j + dj, i + di] - b2[j - dj, i - di]) / (2.0 * d)
-            Do = (Q[qrow + other, j + dj, i + di] - Q[qrow + other, j - dj, i - di]) / (2.0 * d)
-            h = Q[Q_H, j, i]
-            eb0, _, em0, _ = excess_pressure_coeffs(Q[Q_PHI, j, i], h, Q[Q_BETA, j, i], Ao,
-                                                    Do, P)
-            Q[prow, j, i] = h * em0
-            Q[prow + 1, j, i] = eb0
+            db = b2[j + dj, i + di] - b2[j - dj, i - di]
+            h, phi, beta = Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i]
+            for k in range(2 if two else 1):
+                qr, pr = (qrow, prow) if k == 0 else (qrow2, prow2)
+                q = Q[qr + other, j, i]
+                Ao = q * db / (2.0 * d)
+                Do = (Q[qr + other, j + dj, i + di] - Q[qr + other, j - dj, i - di]) / (2.0 * d)
+                eb0, _, em0, _ = excess_pressure_coeffs(phi, h, beta, Ao, Do, P)
+                Q[pr, j, i] = h * em0
+                Q[pr + 1, j, i] = eb0
 
 
 @kernel(parallel=True)
@@ -415,8 +423,7 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box):
     cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC)
     lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one)
     new_q(Q, 0, ng, ls.gmap, box, Q_V)
-    cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC)
-    cross_terms(Q, b2, 0, dx, ng, Q_QH, P, box, Q_PIC2)
+    cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC, Q_QH, Q_PIC2)
     lines(U, Q, b2, 1, dy, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, Q_VA,
           Q_PIC2, True)
     new_q(Q, 1, ng, ls.gmap, box, Q_VA)
@@ -450,28 +457,42 @@ def coupled_cells(U, Q, ng, P, box):
     return n
 
 
-def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None):
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None, with_q=False):
     """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; skipped
     where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells). The
     whole-array passes run on active_box (computed here within the source box sbox
-    unless given)."""
+    unless given). with_q: also q' of both directions from the output v, u into rows
+    Q_QN (new_q on the box), in the averaging pass where the box is not the whole array."""
     if box is None:
         box = active_box(Q, ng, sbox)
     if coupled_cells(U, Q, ng, P, box) == 0:
+        if with_q:
+            new_q(Q, 0, ng, ls.gmap, box, Q_V)
+            new_q(Q, 1, ng, ls.gmap, box, Q_V)
         return
     held_q(Q, dt, ng, ls.gmap, P, box)
     copy_rows(Q, Q_VA, Q_V, 4, box)                    # v, u -> rows of the y-x order
     _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-    average(Q, ng, box)
+    whole = box == (0, Q.shape[1], 0, Q.shape[2])
+    average(Q, ng, box, with_q and not whole)
+    if with_q and whole:                               # ghosts of q' too: new_q
+        new_q(Q, 0, ng, ls.gmap, box, Q_V)
+        new_q(Q, 1, ng, ls.gmap, box, Q_V)
 
 
 @kernel(parallel=True)
-def average(Q, ng, box):
-    """v, u := the mean of the x-y order (rows Q_V, Q_U) and the y-x order (Q_VA, Q_UA)."""
+def average(Q, ng, box, with_q):
+    """v, u := the mean of the x-y order (rows Q_V, Q_U) and the y-x order (Q_VA, Q_UA);
+    with_q: q' = (1 - phi)(u - v) of the mean into rows Q_QN as well (new_q's interior
+    values; the box must lie in the interior: new_q's other cells are then none)."""
     NY, NX = Q.shape[1], Q.shape[2]
     j0, j1, i0, i1, _ = _inner(ng, NY, NX, box)
     for j in prange(j0, j1):
         for a in range(2):
             for i in range(ix(i0), ix(i1)):
-                Q[Q_V + a, j, i] = 0.5 * (Q[Q_VA + a, j, i] + Q[Q_V + a, j, i])
-                Q[Q_U + a, j, i] = 0.5 * (Q[Q_UA + a, j, i] + Q[Q_U + a, j, i])
+                v = 0.5 * (Q[Q_VA + a, j, i] + Q[Q_V + a, j, i])
+                u = 0.5 * (Q[Q_UA + a, j, i] + Q[Q_U + a, j, i])
+                Q[Q_V + a, j, i] = v
+                Q[Q_U + a, j, i] = u
+                if with_q:
+                    Q[Q_QN + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * (u - v)

@@ -19,7 +19,7 @@ from numba import prange
 
 from ..jit import kernel
 from ..physics import closure_state, coulomb_threshold
-from .relative2d import active_box, copy_rows, new_q, relative_stage
+from .relative2d import active_box, copy_rows, relative_stage
 from .sources2d_common import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF, Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB,
                                Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos,
                                within)
@@ -119,9 +119,7 @@ def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, ls.gmap)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box)
-        new_q(Q, 0, ng, ls.gmap, box, Q_V)
-        new_q(Q, 1, ng, ls.gmap, box, Q_V)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box, True)   # and q'
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
