@@ -43,37 +43,51 @@ VARIANTS = {"II-C": {}, "I-C": dict(pressure_model="I"), "II-A52": dict(closure=
             "bottom-viscous": dict(k_visc=0.5), "rigid-drag": dict(rigid_drag=True)}
 
 
-@pytest.mark.parametrize("variant", list(VARIANTS))
-def test_y_invariant_equals_1d(variant):
-    """Dam break over a wavy bed on a 10 deg slope, in each model variant (Model I / II,
-    closures A52, A53, B, C and none, the simplified two-velocity model, bottom viscous
-    friction, rigid drag); dy > dx so the 2D time step is the 1D one. Tolerance 1e-12
-    relative (observed: 0, bit-identical, in every variant)."""
-    P = make_params(**{**FULL, **VARIANTS[variant]})
+def y_invariant_runs(P, phi=None, dry=False, tol=1e-12):
+    """The dam break of test_y_invariant_equals_1d in solver1d and, tiled over 4 rows, in
+    solver2d (phi: a uniform phi instead of 0.58; dry: h_f = 0). Asserts the same step
+    count, every field within tol relative of 1D (exactly 0 where 1D's is 0), the
+    y-velocities exactly 0, the series per unit width within tol; returns the 1D run."""
     nx, ny = 60, 4
     x, b, f1 = dam_break_1d(nx)
+    if phi is not None:
+        f1["phi"][:] = phi
+    if dry:
+        f1["h_f"][:] = 0.0
     y = centres(ny, ny * 1.25 * (x[1] - x[0]))
     times = [0.05, 0.1]
+    tile = lambda a: np.tile(a, (ny, 1))                               # noqa: E731
+    f2 = fields2d((ny, nx), phi=tile(f1["phi"]), h_m=tile(f1["h_m"]), h_f=tile(f1["h_f"]))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
         d1 = solver1d.solve(P, x, b, f1, bc=("wall", "outflow"), t_end=0.1, times=times,
                             cfl=0.45)
-    tile = lambda a: np.tile(a, (ny, 1))
-    f2 = fields2d((ny, nx), phi=tile(f1["phi"]), h_m=tile(f1["h_m"]), h_f=tile(f1["h_f"]))
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
         d2 = solver2d.solve(P, x, y, tile(b), f2, bc=("wall", "outflow", "wall", "wall"),
                             t_end=0.1, times=times, cfl=0.45)
     assert d1.attrs["n_steps"] == d2.attrs["n_steps"]
     for n1, n2 in (("h_m", "h_m"), ("h_f", "h_f"), ("phi", "phi"), ("v", "v_x"),
                    ("u", "u_x"), ("u_f", "u_f_x"), ("p_e_base", "p_e_base"),
                    ("p_s_base", "p_s_base"), ("Phi", "Phi")):
-        assert rel(d2[n2].values, d1[n1].values[:, None, :]) <= 1e-12, n1
+        want = d1[n1].values[:, None, :]
+        if np.any(want):
+            assert rel(d2[n2].values, want) <= tol, n1
+        else:
+            assert np.all(d2[n2].values == 0.0), n1
     for n in ("v_y", "u_y", "u_f_y"):
         assert np.all(d2[n].values == 0.0)
     area = y.size * (y[1] - y[0])
     for s in ("energy", "solid_volume", "fluid_volume", "dissipation"):
-        assert rel(d2[s].values / area, d1[s].values) <= 1e-12, s
+        assert rel(d2[s].values / area, d1[s].values) <= tol, s
+    return d1
+
+
+@pytest.mark.parametrize("variant", list(VARIANTS))
+def test_y_invariant_equals_1d(variant):
+    """Dam break over a wavy bed on a 10 deg slope, in each model variant (Model I / II,
+    closures A52, A53, B, C and none, the simplified two-velocity model, bottom viscous
+    friction, rigid drag); dy > dx so the 2D time step is the 1D one. Tolerance 1e-12
+    relative (observed: 0, bit-identical, in every variant)."""
+    y_invariant_runs(make_params(**{**FULL, **VARIANTS[variant]}))
 
 
 # ------------------------------------------------------------ symmetries

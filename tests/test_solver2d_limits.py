@@ -9,14 +9,13 @@ limit_run): the 8 symmetries of the square, solid and total volume, convergence 
 refinement against a finer run, the identities of each limit at the final time, and
 y-invariant runs against solver1d."""
 import functools
-import warnings
 
 import numpy as np
 import pytest
 
-from dilaflow import solver1d, solver2d
+from dilaflow import solver2d
 from dilaflow.params import make_params
-from test_solver2d import centres, dam_break_1d, fields2d, rel
+from test_solver2d import centres, fields2d, rel, y_invariant_runs
 
 COMMON = dict(rho_s=2500.0, delta_deg=20.0, h_dry=1e-10)
 LIMITS = {   # name: (make_params keywords, initial phi)
@@ -249,34 +248,5 @@ def test_y_invariant_limit_equals_1d(name):
     exchange), at t = 0.1 the grain fields by <= 1.6e-15, h_f by 4e-14 and u_f (the air
     expelled by compaction, thin) by 4.5e-13 relative."""
     P = limit_params(name, theta_deg=10.0)
-    nx, ny = 60, 4
-    x, b, f1 = dam_break_1d(nx)
-    f1["phi"][:] = LIMITS[name][1]
-    if P.rho_f == 0.0:
-        f1["h_f"][:] = 0.0
-    y = centres(ny, ny * 1.25 * (x[1] - x[0]))
-    times = [0.05, 0.1]
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
-        d1 = solver1d.solve(P, x, b, f1, bc=("wall", "outflow"), t_end=0.1, times=times,
-                            cfl=0.45)
-        tile = lambda a: np.tile(a, (ny, 1))                       # noqa: E731
-        f2 = fields2d((ny, nx), phi=tile(f1["phi"]), h_m=tile(f1["h_m"]),
-                      h_f=tile(f1["h_f"]))
-        d2 = solver2d.solve(P, x, y, tile(b), f2, bc=("wall", "outflow", "wall", "wall"),
-                            t_end=0.1, times=times, cfl=0.45)
-    assert d1.attrs["n_steps"] == d2.attrs["n_steps"]
-    for n1, n2 in (("h_m", "h_m"), ("h_f", "h_f"), ("phi", "phi"), ("v", "v_x"),
-                   ("u", "u_x"), ("u_f", "u_f_x"), ("p_e_base", "p_e_base"),
-                   ("p_s_base", "p_s_base"), ("Phi", "Phi")):
-        want = d1[n1].values[:, None, :]
-        if np.any(want):
-            assert rel(d2[n2].values, want) <= 1e-12, n1
-        else:
-            assert np.all(d2[n2].values == 0.0), n1
-    for n in ("v_y", "u_y", "u_f_y"):
-        assert np.all(d2[n].values == 0.0)
-    area = y.size * (y[1] - y[0])
-    for s in ("energy", "solid_volume", "fluid_volume", "dissipation"):
-        assert rel(d2[s].values / area, d1[s].values) <= 1e-12, s
+    d1 = y_invariant_runs(P, phi=LIMITS[name][1], dry=P.rho_f == 0.0)
     assert float(d1["speed_max"].max()) > 0.1
