@@ -1,0 +1,68 @@
+"""The numba cache guard of dilaflow.jit: a kernel whose callee in another file changed is
+recompiled (numba alone stamps a cached kernel with its own file's source only), and an
+unchanged one still loads from the cache."""
+import subprocess
+import sys
+import textwrap
+
+from dilaflow.jit import STAMPED, StampedLocator, sources_hash
+
+RUNNER = textwrap.dedent("""
+    import json, sys
+    from dilaflow.jit import StampedLocator, sources_hash
+    root = sys.argv[1]
+    StampedLocator.ROOT = __import__("pathlib").Path(root).resolve()
+    StampedLocator.STAMP = sources_hash(root, ("a.py", "b.py"))
+    sys.path.insert(0, root)
+    import a
+    y = a.f(1.0)
+    print(json.dumps(dict(y=y, hits=sum(a.f.stats.cache_hits.values()),
+                          misses=sum(a.f.stats.cache_misses.values()))))
+""")
+
+
+def _run(root):
+    out = subprocess.run([sys.executable, "-c", RUNNER, str(root)], capture_output=True,
+                         text=True, check=True).stdout
+    import json
+    return json.loads(out.strip().splitlines()[-1])
+
+
+def test_kernel_recompiled_when_a_callee_in_another_file_changes(tmp_path):
+    (tmp_path / "a.py").write_text("from dilaflow.jit import kernel\nfrom b import g\n\n\n"
+                                   "@kernel\ndef f(x):\n    return g(x) + 1.0\n")
+    b = tmp_path / "b.py"
+    b.write_text("from dilaflow.jit import kernel\n\n\n@kernel\ndef g(x):\n"
+                 "    return x * 2.0\n")
+    first = _run(tmp_path)
+    assert first == dict(y=3.0, hits=0, misses=1)
+    second = _run(tmp_path)                       # unchanged: loaded, not compiled
+    assert second == dict(y=3.0, hits=1, misses=0)
+    b.write_text(b.read_text().replace("2.0", "3.0"))   # a.py itself unchanged
+    third = _run(tmp_path)
+    assert third == dict(y=4.0, hits=0, misses=1)
+
+
+def test_sources_hash_follows_the_stamped_files_only(tmp_path):
+    for part in ("kernels/x.py", "physics/y.py", "jit.py", "params.py", "cli.py"):
+        (tmp_path / part).parent.mkdir(parents=True, exist_ok=True)
+        (tmp_path / part).write_text(f"# {part}\n")
+    h0 = sources_hash(tmp_path)
+    (tmp_path / "cli.py").write_text("# changed\n")
+    assert sources_hash(tmp_path) == h0                 # not compiled code
+    for part in ("kernels/x.py", "physics/y.py", "params.py"):
+        f = tmp_path / part
+        f.write_text(f.read_text() + "# changed\n")
+        h1 = sources_hash(tmp_path)
+        assert h1 != h0, part
+        h0 = h1
+    (tmp_path / "kernels" / "new.py").write_text("")    # a new file counts too
+    assert sources_hash(tmp_path) != h0
+
+
+def test_package_kernels_are_stamped_with_the_package_hash():
+    from dilaflow.kernels import sources_dilatancy as sd
+    loc = StampedLocator.from_function(sd._root.py_func, sd.__file__)
+    assert loc is not None and loc.get_source_stamp()[1] == sources_hash(StampedLocator.ROOT)
+    assert StampedLocator.from_function(sd._root.py_func, subprocess.__file__) is None
+    assert "kernels" in STAMPED
