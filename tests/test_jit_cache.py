@@ -1,6 +1,7 @@
 """The numba cache guard of dilaflow.jit: a kernel whose callee in another file changed is
 recompiled (numba alone stamps a cached kernel with its own file's source only), and an
 unchanged one still loads from the cache."""
+import json
 import subprocess
 import sys
 import textwrap
@@ -24,7 +25,6 @@ RUNNER = textwrap.dedent("""
 def _run(root):
     out = subprocess.run([sys.executable, "-c", RUNNER, str(root)], capture_output=True,
                          text=True, check=True).stdout
-    import json
     return json.loads(out.strip().splitlines()[-1])
 
 

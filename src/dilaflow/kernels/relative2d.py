@@ -465,17 +465,14 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None, with_q=False
     Q_QN (new_q on the box), in the averaging pass where the box is not the whole array."""
     if box is None:
         box = active_box(Q, ng, sbox)
-    if coupled_cells(U, Q, ng, P, box) == 0:
-        if with_q:
-            new_q(Q, 0, ng, ls.gmap, box, Q_V)
-            new_q(Q, 1, ng, ls.gmap, box, Q_V)
-        return
-    held_q(Q, dt, ng, ls.gmap, P, box)
-    copy_rows(Q, Q_VA, Q_V, 4, box)                    # v, u -> rows of the y-x order
-    _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-    whole = box == (0, Q.shape[1], 0, Q.shape[2])
-    average(Q, ng, box, with_q and not whole)
-    if with_q and whole:                               # ghosts of q' too: new_q
+    fused = False                        # q' computed in the averaging pass
+    if coupled_cells(U, Q, ng, P, box) > 0:
+        held_q(Q, dt, ng, ls.gmap, P, box)
+        copy_rows(Q, Q_VA, Q_V, 4, box)                # v, u -> rows of the y-x order
+        _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box)
+        fused = with_q and box != (0, Q.shape[1], 0, Q.shape[2])   # whole: ghosts of q'
+        average(Q, ng, box, fused)
+    if with_q and not fused:
         new_q(Q, 0, ng, ls.gmap, box, Q_V)
         new_q(Q, 1, ng, ls.gmap, box, Q_V)
 
