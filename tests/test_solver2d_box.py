@@ -206,7 +206,7 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
 
 def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     """A line solve reuses the window of the line's first solve in its source step
-    (relative2d.line_solve): the set of cells it can change only shrinks within a step,
+    (relative2d._line_window): the set of cells it can change only shrinks within a step,
     and a wider window gives the same solve. Finding every window again (a new stamp for
     each sweep) gives the same run bit for bit, and the reuse did happen."""
     orig = relative2d.lines
@@ -230,6 +230,31 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
+
+
+@pytest.mark.parametrize("case", ["column", "periodic"])
+def test_y_lines_gathered_in_groups_equal_one_at_a_time(monkeypatch, case):
+    """The y-line passes gather GY adjacent columns together (relative2d.lines, _build):
+    groups of 3 and of 8 columns give the run of one column at a time bit for bit, on the
+    collapsing column (walls; windows inside the lines, groups cut short at their ends)
+    and on a case periodic in y (cyclic lines whose windows are the whole line)."""
+    import solver2d_ref_cases as rc
+
+    def run(gy):
+        monkeypatch.setattr(relative2d, "GY", gy)
+        if case == "column":
+            ds = solve()
+            return {k: ds[k].values for k in ds.variables}
+        return {"U": rc.run("full_mixed")[0]}
+    one = run(1)
+    for gy in (3, 8):
+        other = run(gy)
+        for k in one:
+            assert np.array_equal(one[k], other[k], equal_nan=True), (gy, k)
+    if case == "column":                                   # the column moves in y
+        assert float(np.nanmax(np.abs(one["v_y"]))) > 0.05
+    else:                                                  # grains moving in y (U row 6)
+        assert float(np.abs(one["U"][6]).max()) > 1e-4
 
 
 def two_masses():

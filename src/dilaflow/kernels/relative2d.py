@@ -4,6 +4,8 @@ velocity w = u - v (docs/numerics2d.md §5.2).
 Each grid line is gathered into the 1D layout (U (6, N), S (NS, N), b (N), momenta of the
 line's direction) and solved by the 1D kernel sources_coupling.relative_solve (the SPD
 tridiagonal of the dissipation potential along that line, ghost folding, cyclic seams).
+Columns (y-lines) are gathered GY at a time, so that each cache line of Q is read once
+for GY cells (lines).
 The excess-pressure stresses couple q_x and q_y through A = q.grad b and div q; the part
 of the force on the x-line that comes from (A_y, D_y) = (q_y d_y b, d_y q_y) (and vice
 versa) enters the line's right-hand side explicitly (lagged): F^c = (1 - phi)(d Pi^c +
@@ -19,7 +21,8 @@ from numba import int64, prange
 from ..jit import kernel
 from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
-                             S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, ghost_map)
+                             S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, S_XP, S_XB,
+                             S_XP2, S_XB2, ghost_map)
 from .sources_coupling import reduced_mass, relative_solve_n
 from .uindex import ONE, ix
 from .sources_common import S_STK
@@ -29,78 +32,29 @@ from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                within)
 
 
-NBLK = 64           # line blocks of a sweep: one set of 1D buffers each, reused line by line
+NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
+GY = 8              # y-lines (columns) gathered together: 8 doubles = one 64-byte cache line
+PB = 64             # positions per block of a column gather (_copy_in)
 
 
 class LineScratch:
-    """1D-layout buffers of the line blocks (allocated once per solve): a block's lines
-    are solved one after the other in its buffers, which so stay in cache."""
+    """1D-layout buffers of the line passes (allocated once per solve): a pass runs in
+    groups of lines, each with its own buffer sets, whose lines are solved one after
+    the other in those buffers, which so stay in cache (lines)."""
 
     def __init__(self, NY, NX):
         n = max(NY, NX)
-        nb = min(n, NBLK)
+        nb = max(min(n, NBLK), GY)           # >= GY: a group of y-lines (lines)
         self.U = np.zeros((nb, 6, n))
         self.S = np.zeros((nb, NS, n))
-        self.b = np.zeros((nb, n))
+        self.b = np.zeros((nb, 1, n))
         self.tri = np.zeros((nb, 7, n))     # lo, di, up, r, x, r2, x2 (relative_solve_n)
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
-        self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (line_solve)
+        self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (_line_window)
         self.stamp = 0                       # source steps so far (sources2d.source_step2d)
+        self.gy = GY                         # y-lines per gather (lines)
         self.box = (0, NY, 0, NX)            # occupied box of the last source step and
         self.done = (0, NY, 0, NX)           # the box it ran on (sources2d.source_step2d)
-
-
-@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _build(U, Q, b2, axis, line, off, N, ng, vrow, vrow2, two, Ul, Sl, bl):
-    """Cells off .. off + N - 1 of the line into the 1D layout (positions 0 .. N - 1):
-    the rows that _cross_shift and sources_coupling.relative_solve read (of U only m;
-    the other rows of Ul are left as they are); v and u of the line's component from
-    rows vrow + axis and vrow + 2 + axis (if two, the second pair from vrow2 + axis,
-    vrow2 + 2 + axis into S_V2, S_U2). One copy loop per source row (row lines:
-    contiguous copies). q (row S_Q) only in the two first ghosts (positions ng - 1 and
-    N - ng): the solve reads it nowhere else (sources_coupling._boundary)."""
-    _gather(U, 0, line, off, N, axis == 0, Ul, 0)
-    _gather_b(b2, line, off, N, axis == 0, bl)
-    _gather(Q, vrow + axis, line, off, N, axis == 0, Sl, S_V)
-    _gather(Q, vrow + 2 + axis, line, off, N, axis == 0, Sl, S_U)
-    if two:
-        _gather(Q, vrow2 + axis, line, off, N, axis == 0, Sl, S_V2)
-        _gather(Q, vrow2 + 2 + axis, line, off, N, axis == 0, Sl, S_U2)
-    for k in range(len(_ROWS)):
-        src, dst = _ROWS[k]
-        _gather(Q, src, line, off, N, axis == 0, Sl, dst)
-    for p in (ng - 1, N - ng):
-        j, i = pos(axis, line, off + p)
-        Sl[S_Q, p] = Q[Q_Q + axis, j, i]
-
-
-_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
-         (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B), (Q_CC, S_C), (Q_CPI, S_PIPHI),
-         (Q_CPB, S_PBPHI))
-
-
-@kernel(inline="always")
-def _gather(A, r, line, off, N, row, D, d):
-    """D[d, p] = A[r, cell off + p of the line]."""
-    o = ix(off)
-    if row:
-        for p in range(ix(N)):
-            D[d, p] = A[r, line, o + p]
-    else:
-        for p in range(ix(N)):
-            D[d, p] = A[r, o + p, line]
-
-
-@kernel(inline="always")
-def _gather_b(b2, line, off, N, row, bl):
-    """bl[p] = b2[cell off + p of the line]."""
-    o = ix(off)
-    if row:
-        for p in range(ix(N)):
-            bl[p] = b2[line, o + p]
-    else:
-        for p in range(ix(N)):
-            bl[p] = b2[o + p, line]
 
 
 @kernel(inline="always")
@@ -170,22 +124,128 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
     GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
 
 
+@kernel(inline="always")
+def _copy_in(A, r, line, G, Wa, row, p0, p1, D, s, dd):
+    """D[s + g, dd, q] = A[r, cell off + q of line line + g] for q < Nw, g < G, (off, Nw)
+    = Wa[line + g, :2] (the windows, _line_window; p0 .. p1 - 1 their union). Row lines
+    (G = 1): one contiguous copy. Column lines: position by position across the G
+    adjacent columns, so that each 64-byte line of A is read once for 8 cells (one
+    column at a time read a line per cell, and the ~20 rows of a cell lay in as many)."""
+    if row:
+        o = ix(Wa[line, 0])
+        for q in range(ix(Wa[line, 1])):
+            D[s, dd, q] = A[r, line, o + q]
+        return
+    for pb in range(p0, p1, PB):          # blocks of PB positions: PB lines of A in L1
+        pe = min(pb + PB, p1)
+        for g in range(G):
+            o = Wa[line + g, 0]
+            lo, hi = max(pb, o), min(pe, o + Wa[line + g, 1])
+            c, uo = ix(line + g), ix(o)
+            for p in range(ix(lo), ix(max(lo, hi))):   # ix of a negative: 2^64 - k
+                D[s + g, dd, p - uo] = A[r, p, c]
+
+
+@kernel(inline="always")
+def _copy_out(A, r, line, G, Wa, ng, row, p0, p1, D, s, dd):
+    """A[r, cell off + q of line line + g] = D[s + g, dd, q] on the interior positions
+    ng <= q < Nw - ng of each window (_copy_in's layout; a line with Nw = 0 has none)."""
+    if row:
+        o, n = ix(Wa[line, 0]), Wa[line, 1]
+        if n > 2 * ng:
+            for q in range(ix(ng), ix(n - ng)):
+                A[r, line, o + q] = D[s, dd, q]
+        return
+    for pb in range(p0, p1, PB):
+        pe = min(pb + PB, p1)
+        for g in range(G):
+            o = Wa[line + g, 0]
+            lo, hi = max(pb, o + ng), min(pe, o + Wa[line + g, 1] - ng)
+            c, uo = ix(line + g), ix(o)
+            for p in range(ix(lo), ix(max(lo, hi))):
+                A[r, p, c] = D[s + g, dd, p - uo]
+
+
+_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
+         (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B), (Q_CC, S_C), (Q_CPI, S_PIPHI),
+         (Q_CPB, S_PBPHI))
+
+
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow, sv,
-                 su):
+def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, LU, LS,
+           LB, s):
+    """Lines line .. line + G - 1 into the 1D layout of buffer sets s .. s + G - 1 (the
+    cells of each line's window at positions 0 .. Nw - 1): the rows that _cross_shift
+    and sources_coupling.relative_solve read (of U only m; the other rows of the U
+    buffer are left as they are); v and u of the line's component from rows vrow + axis
+    and vrow + 2 + axis, the lagged cross terms from rows prow, prow + 1 (if two, also
+    those of vrow2, prow2 into S_V2, S_U2, S_XP2, S_XB2). One copy per source row. q
+    (row S_Q) is gathered by _solve_line (only its two first ghosts are read)."""
+    row = axis == 0
+    _copy_in(U, 0, line, G, Wa, row, p0, p1, LU, s, 0)
+    _copy_in(b3, 0, line, G, Wa, row, p0, p1, LB, s, 0)
+    _copy_in(Q, vrow + axis, line, G, Wa, row, p0, p1, LS, s, S_V)
+    _copy_in(Q, vrow + 2 + axis, line, G, Wa, row, p0, p1, LS, s, S_U)
+    _copy_in(Q, prow, line, G, Wa, row, p0, p1, LS, s, S_XP)
+    _copy_in(Q, prow + 1, line, G, Wa, row, p0, p1, LS, s, S_XB)
+    if two:
+        _copy_in(Q, vrow2 + axis, line, G, Wa, row, p0, p1, LS, s, S_V2)
+        _copy_in(Q, vrow2 + 2 + axis, line, G, Wa, row, p0, p1, LS, s, S_U2)
+        _copy_in(Q, prow2, line, G, Wa, row, p0, p1, LS, s, S_XP2)
+        _copy_in(Q, prow2 + 1, line, G, Wa, row, p0, p1, LS, s, S_XB2)
+    for k in range(len(_ROWS)):
+        src, dst = _ROWS[k]
+        _copy_in(Q, src, line, G, Wa, row, p0, p1, LS, s, dst)
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def _scatter(Q, axis, line, G, Wa, ng, p0, p1, vrow, vrow2, two, LS, s):
+    """New v, u of the lines' component (rows vrow + axis, vrow + 2 + axis; if two, also
+    vrow2) and ACT of the interior of each window back into Q (_build's layout)."""
+    row = axis == 0
+    _copy_out(Q, vrow + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_V)
+    _copy_out(Q, vrow + 2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_U)
+    _copy_out(Q, Q_ACT, line, G, Wa, ng, row, p0, p1, LS, s, S_ACT)
+    if two:
+        _copy_out(Q, vrow2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_V2)
+        _copy_out(Q, vrow2 + 2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_U2)
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def _line_window(Q, axis, line, N, ng, gm, p0, p1, win, stamp):
+    """(off, Nw, srcL, sgnL, srcR, sgnR) of a line: the window of its solve (_window;
+    Nw = 0 where it has none) and its ghost map (gm) relative to it. win = (off, Nw,
+    stamp): the window of the line's first solve in this source step (stamp), reused by
+    its later solves. Their windows can only be smaller: the cells with ACT > 0 or STK >
+    0 only lose members within a source step (the stick passes drop STK, the solves set
+    ACT := 0 where mu = 0, nothing sets either), and a wider window gives the same solve
+    (its extra cells are uncoupled identity rows; _window)."""
+    srcL, sgnL, srcR, sgnR = int(gm[0]), gm[1], int(gm[2]), gm[3]
+    if win[2] == stamp:
+        off, Nw = win[0], win[1]
+    else:
+        off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
+        win[0], win[1], win[2] = off, Nw, stamp
+    if off > 0:
+        srcL, sgnL = -1, 1.0                 # window ends inside the line: no ghost map
+    if off + Nw < N:
+        srcR, sgnR = -1, 1.0
+    elif srcR >= 0:
+        srcR -= off
+    return off, Nw, srcL, sgnL, srcR, sgnR
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def _cross_shift(N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, xp, sv, su):
     """Shift w0 = u - v (rows sv, su of Sl) by the lagged cross force of (Pi^c, p^c|b) in
-    rows prow, prow + 1 of Q (mixture momentum kept); nothing where it is 0. The 1D
-    layout holds the cells off .. off + N - 1 of the line."""
+    rows xp, xp + 1 of Sl (mixture momentum kept); nothing where it is 0. The 1D layout
+    holds the N cells of the line's window."""
     rs, rf = P.rho_s, P.rho_f
-    o, ul = ix(off), ix(line)
     for p in range(ix(ng), ix(N - ng)):
         pm = p - ONE if p > ng else ix(srcL if srcL >= 0 else ng)
         pp = p + ONE if p + ONE < N - ng else ix(srcR if srcR >= 0 else N - ng - 1)
-        jm, im = pos(axis, ul, o + pm)
-        jp, ip = pos(axis, ul, o + pp)
-        j, i = pos(axis, ul, o + p)
-        F = (1.0 - Sl[S_PHI, p]) * ((Q[prow, jp, ip] - Q[prow, jm, im]) / (2.0 * d)
-                                    + Q[prow + 1, j, i] * (bl[p + ONE] - bl[p - ONE]) / (2.0 * d))
+        F = (1.0 - Sl[S_PHI, p]) * ((Sl[xp, pp] - Sl[xp, pm]) / (2.0 * d)
+                                    + Sl[xp + 1, p] * (bl[p + ONE] - bl[p - ONE]) / (2.0 * d))
         m, nf = Ul[0, p], Sl[S_NF, p]
         held = Sl[S_STK, p] > 0.0                      # grains held at v = 0: fluid only
         mu = (rf * nf if held else reduced_mass(m, nf, P)) if Sl[S_ACT, p] > 0.0 else 0.0
@@ -201,82 +261,81 @@ def _cross_shift(Q, axis, line, off, N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, pr
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def line_solve(U, Q, b2, axis, line, d, dt, ng, P, Ul, Sl, bl, tri, gmap, p0, p1, vrow,
-               win, stamp, prow, vrow2, prow2, two):
-    """Implicit relative-velocity solve of one line; new v, u of the line's component
-    (rows vrow + axis, vrow + 2 + axis) with the lagged cross force of rows prow, prow +
-    1; if two, also those of rows vrow2 (+ 2) + axis with the cross force of rows prow2,
-    prow2 + 1: the same matrix, so one gather, assembly and elimination serve both, and
-    each comes out bit for bit as solved alone. Solved on the window of the line that it can
-    change (_window; its cells that can change lie in p0 .. p1 - 1), nothing where
-    none. win = (off, Nw, stamp) of the line: the window of the first solve of the line
-    in this source step (stamp), reused by its later solves. Their windows can only be
-    smaller: the cells with ACT > 0 or STK > 0 only lose members within a source step
-    (the stick passes drop STK, the solves set ACT := 0 where mu = 0, nothing sets
-    either), and a wider window gives the same solve (its extra cells are uncoupled
-    identity rows; _window)."""
-    N = U.shape[2] if axis == 0 else U.shape[1]
-    srcL, sgnL, srcR, sgnR = int(gmap[0]), gmap[1], int(gmap[2]), gmap[3]
-    if win[2] == stamp:
-        off, Nw = win[0], win[1]
-    else:
-        off, Nw = _window(Q, axis, line, N, ng, srcL, srcR, p0, p1)
-        win[0], win[1], win[2] = off, Nw, stamp
+def _solve_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, win, stamp,
+                two):
+    """Implicit relative-velocity solve of one line, gathered by _build: new v, u (rows
+    S_V, S_U; if two, also S_V2, S_U2 with the cross terms of S_XP2: the same matrix, so
+    one assembly and elimination serve both, and each comes out bit for bit as solved
+    alone), on the window of the line that it can change (_line_window)."""
+    off, Nw, srcL, sgnL, srcR, sgnR = _line_window(Q, axis, line, N, ng, gm, p0, p1, win,
+                                                   stamp)
     if Nw == 0:
         return
-    if off > 0:
-        srcL, sgnL = -1, 1.0                 # window ends inside the line: no ghost map
-    if off + Nw < N:
-        srcR, sgnR = -1, 1.0
-    elif srcR >= 0:
-        srcR -= off
-    # the line in the first Nw places of the whole (C-contiguous) buffers: constant strides
-    _build(U, Q, b2, axis, line, off, Nw, ng, vrow, vrow2, two, Ul, Sl, bl)
-    _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow, S_V,
-                 S_U)
+    for p in (ng - 1, Nw - ng):      # q: only its two first ghosts are read (_boundary)
+        j, i = pos(axis, line, off + p)
+        Sl[S_Q, p] = Q[Q_Q + axis, j, i]
+    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP, S_V, S_U)
     if two:
-        _cross_shift(Q, axis, line, off, Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, prow2,
-                     S_V2, S_U2)
+        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP2, S_V2, S_U2)
     n = Nw - 2 * ng
     relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
                      tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n], tri[5, :n],
                      tri[6, :n], two)
-    o, ul = ix(off), ix(line)
-    for p in range(ix(ng), ix(Nw - ng)):
-        j, i = pos(axis, ul, o + p)
-        Q[vrow + axis, j, i] = Sl[S_V, p]
-        Q[vrow + 2 + axis, j, i] = Sl[S_U, p]
-        Q[Q_ACT, j, i] = Sl[S_ACT, p]
-        if two:
-            Q[vrow2 + axis, j, i] = Sl[S_V2, p]
-            Q[vrow2 + 2 + axis, j, i] = Sl[S_U2, p]
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1, vrow,
+           WIN, stamp, prow, vrow2, prow2, two):
+    """Lines line .. line + G - 1 of direction axis in buffer sets s .. s + G - 1: their
+    windows, one gather (_build), the solves one after the other, one scatter."""
+    N = U.shape[2] if axis == 0 else U.shape[1]
+    Wa = WIN[axis]
+    q0, q1 = N, 0                                      # the union of the windows
+    for g in range(G):
+        off, Nw, _, _, _, _ = _line_window(Q, axis, line + g, N, ng, GM[axis, line + g],
+                                           p0, p1, Wa[line + g], stamp)
+        if Nw > 0:
+            q0, q1 = min(q0, off), max(q1, off + Nw)
+    if q1 == 0:
+        return
+    _build(U, Q, b3, axis, line, G, Wa, q0, q1, vrow, prow, vrow2, prow2, two, LU, LS, LB,
+           s)
+    for g in range(G):
+        _solve_line(Q, axis, line + g, N, d, dt, ng, P, LU[s + g], LS[s + g],
+                    LB[s + g, 0], LT[s + g], GM[axis, line + g], p0, p1, Wa[line + g],
+                    stamp, two)
+    _scatter(Q, axis, line, G, Wa, ng, q0, q1, vrow, vrow2, two, LS, s)
 
 
 @kernel(parallel=True)
 def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp, prow,
-          vrow2, prow2, two):
-    """line_solve on every interior line of direction axis that crosses the box (blocks
-    of lines, one set of buffers each), with v, u in rows vrow, vrow + 2 (+ axis) and the
-    cross terms in rows prow, prow + 1 (if two, also vrow2 with prow2). box: rows and columns that hold every cell the
+          vrow2, prow2, two, gy):
+    """The implicit solve of every interior line of direction axis that crosses the box,
+    with v, u in rows vrow, vrow + 2 (+ axis) and the cross terms in rows prow, prow + 1
+    (if two, also vrow2 with prow2). box: rows and columns that hold every cell the
     solve can change (active_box); the other lines have none, and the line's part
-    outside the box none either. WIN (2, n, 3), stamp: the windows (line_solve)."""
+    outside the box none either. WIN (2, n, 3), stamp: the windows (_line_window).
+    The lines run in groups (one per G buffer sets), each a range of lines taken G at a
+    time (_group): G = 1 for x-lines (rows: contiguous), GY for y-lines (columns)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     l0, l1, p0, p1 = (j0, j1, i0, i1) if axis == 0 else (i0, i1, j0, j1)
     nl = l1 - l0
-    nb = LU.shape[0]
-    for blk in prange(nb):
-        for k in range(blk * nl // nb, (blk + 1) * nl // nb):
-            line_solve(U, Q, b2, axis, l0 + k, d, dt, ng, P, LU[blk], LS[blk], LB[blk],
-                       LT[blk], GM[axis, l0 + k], p0, p1, vrow, WIN[axis, l0 + k], stamp,
-                       prow, vrow2, prow2, two)
+    G = 1 if axis == 0 else gy
+    ngr = LU.shape[0] // G
+    b3 = b2.reshape((1, NY, NX))
+    for grp in prange(ngr):
+        a, e = l0 + grp * nl // ngr, l0 + (grp + 1) * nl // ngr
+        for c in range(a, e, G):
+            _group(U, Q, b3, axis, c, min(G, e - c), d, dt, ng, P, LU, LS, LB, LT, grp * G,
+                   GM, p0, p1, vrow, WIN, stamp, prow, vrow2, prow2, two)
 
 
 @kernel(parallel=True)
 def active_box(Q, ng, sbox):
     """(ja, jb, ia, ib): the rows ja .. jb - 1 and columns ia .. ib - 1 that stage A
     reads or changes, i.e. the box of the cells it can change (ACT > 0 or STK > 0)
-    widened by ng + 1 (the windows of line_solve, the centred stencils of cross_terms,
+    widened by ng + 1 (the windows of _line_window, the centred stencils of cross_terms,
     new_q and the stick test). Where that box would reach a ghost cell (or no cell can
     change), the whole array (0, NY, 0, NX): then the ghost maps are applied as well.
     sbox: a box that holds every such cell (the source box)."""
@@ -421,14 +480,14 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box):
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
     one = (Q_V, Q_PIC, False)                # no second set
     cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one, ls.gy)
     new_q(Q, 0, ng, ls.gmap, box, Q_V)
     cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC, Q_QH, Q_PIC2)
     lines(U, Q, b2, 1, dy, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, Q_VA,
-          Q_PIC2, True)
+          Q_PIC2, True, ls.gy)
     new_q(Q, 1, ng, ls.gmap, box, Q_VA)
     cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one, ls.gy)
 
 
 @kernel(parallel=True)

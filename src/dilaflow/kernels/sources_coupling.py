@@ -200,7 +200,7 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
 def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x,
                      r2, x2, two):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
-    places of whole line buffers (relative2d.line_solve), whose C layout lets the compiler
+    places of whole line buffers (relative2d._solve_line), whose C layout lets the compiler
     use their strides as constants (a slice of them has run-time strides). If two, the
     second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same matrix: each
     bit for bit as solved alone (the matrix depends on neither)."""
