@@ -14,8 +14,9 @@ Prints cell updates per second (cells x time steps / wall time; stages per step 
   (e) bytes of memory per cell (peak RSS growth of the run / cells);
   (f) compile time of a first run (empty numba cache) and of a cached second run.
 --repeat N runs each (a), (b), (c) case N times and reports the fastest (the host's
-noise is one-sided: a busy neighbour only slows a run down). Every run is a fresh
-subprocess. clawpack lives in its own environment bench/.venv-claw, built here on first
+noise is one-sided: a busy neighbour only slows a run down); the runs of one size are
+interleaved (a, b, c, a, b, c, ...), so that each ratio compares runs made side by side.
+Every run is a fresh subprocess. clawpack lives in its own environment bench/.venv-claw, built here on first
 use (gfortran from apt if missing, then pip). Not part of the tests.
 """
 from __future__ import annotations
@@ -134,40 +135,53 @@ def _fastest(runs):
     return min(ok, key=lambda r: r["wall_s"]) if ok else runs[0]
 
 
-def repeated(run, repeat, label):
-    """The fastest of `repeat` runs (each one's wall time printed when repeat > 1)."""
-    runs = [run() for _ in range(repeat)]
-    if repeat > 1 and all(r is not None for r in runs):
-        walls = ", ".join(f"{r['wall_s']:.2f}" if "error" not in r else "failed" for r in runs)
-        print(f"    {label}: {repeat} runs, wall {walls} s; the fastest is shown")
-    return None if runs[0] is None else _fastest(runs)
+def interleaved(runs, repeat):
+    """runs: {label: callable}; each called `repeat` times, round robin (a, b, c, a, b, c,
+    ...: a slow spell of the host then meets every case, not one, so the ratios of one size
+    compare runs made side by side); the fastest of each (each run's wall time printed when
+    repeat > 1). A label whose callable gives None (not available) maps to None."""
+    got = {label: [] for label in runs}
+    for _ in range(repeat):
+        for label, run in runs.items():
+            got[label].append(run())
+    out = {}
+    for label, rs in got.items():
+        if repeat > 1 and all(r is not None for r in rs):
+            walls = ", ".join(f"{r['wall_s']:.2f}" if "error" not in r else "failed"
+                              for r in rs)
+            print(f"    {label}: {repeat} runs, wall {walls} s; the fastest is shown")
+        out[label] = None if rs[0] is None else _fastest(rs)
+    return out
 
 
-def section_ab(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_hlle_2D"),
-               repeat=1) -> dict:
-    results = {}
+def section_abc(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow_hlle_2D"),
+                repeat=1, with_ab=True, with_c=False) -> None:
+    """(a) and (b) on both variants and (c) of each size; the runs of one size and variant
+    interleaved (interleaved: (c) with the dry (a) and (b), whose ratios it is printed
+    with)."""
     for n in sizes:
         for variant, solver in (("dry", "sw_aug_2D"), ("wet", "shallow_hlle_2D")):
-            a = repeated(lambda: ours(n, "swe", variant), repeat, f"(a) {variant} {n}^2") \
-                if have_ours else None
-            b = None if skip_claw or solver not in claw_solvers else \
-                repeated(lambda: claw(n, solver, variant), repeat, f"(b) {solver} {n}^2")
-            print(show(f"(a) ours phi=0 limit, {variant}, {n}^2", a))
-            if b is not None:
-                print(show(f"(b) clawpack {solver}, {variant}, {n}^2", b))
-            print(f"    ratio (a)/(b) {n}^2 {variant}: {ratio(a, b)}    [{load()}]",
-                  flush=True)
-            results[(n, variant)] = (a, b)
-    return results
-
-
-def section_c(sizes, ab, have_ours, repeat=1) -> None:
-    for n in sizes:
-        c = repeated(lambda: ours(n, "full", "dry"), repeat, f"(c) {n}^2") \
-            if have_ours else None
-        print(show(f"(c) ours Model II + closure C, dry, {n}^2", c))
-        print(f"    ratio (c)/(a) {n}^2: {ratio(c, ab.get((n, 'dry'), (None,))[0])}",
-              flush=True)
+            runs = {}
+            if with_ab:
+                runs["a"] = (lambda: ours(n, "swe", variant)) if have_ours else (lambda: None)
+                if not skip_claw and solver in claw_solvers:
+                    runs["b"] = lambda: claw(n, solver, variant)
+            if with_c and variant == "dry":
+                runs["c"] = (lambda: ours(n, "full", "dry")) if have_ours else (lambda: None)
+            if not runs:
+                continue
+            names = {"a": f"(a) {variant} {n}^2", "b": f"(b) {solver} {n}^2", "c": f"(c) {n}^2"}
+            got = interleaved({names[k]: f for k, f in runs.items()}, repeat)
+            a, b, c = (got.get(names[k]) for k in "abc")
+            if with_ab:
+                print(show(f"(a) ours phi=0 limit, {variant}, {n}^2", a))
+                if "b" in runs:
+                    print(show(f"(b) clawpack {solver}, {variant}, {n}^2", b))
+                print(f"    ratio (a)/(b) {n}^2 {variant}: {ratio(a, b)}    [{load()}]",
+                      flush=True)
+            if "c" in runs:
+                print(show(f"(c) ours Model II + closure C, dry, {n}^2", c))
+                print(f"    ratio (c)/(a) {n}^2: {ratio(c, a)}    [{load()}]", flush=True)
 
 
 def section_def(have_ours, n=256) -> None:
@@ -218,10 +232,9 @@ def main(argv=None) -> int:
         ensure_claw_env()
     status = "skipped" if args.skip_ours else "present" if have_ours else "not available"
     print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solver2d {status}", flush=True)
-    ab = section_ab(sizes, args.skip_claw, have_ours, args.claw_solvers.split(","),
-                    args.repeat) if set("ab") & set(args.only) else {}
-    if "c" in args.only:
-        section_c(sizes, ab, have_ours, args.repeat)
+    section_abc(sizes, args.skip_claw, have_ours, args.claw_solvers.split(","),
+                args.repeat, with_ab=bool(set("ab") & set(args.only)),
+                with_c="c" in args.only)
     if set("def") & set(args.only):
         section_def(have_ours)
     print(f"# done; {load()}")

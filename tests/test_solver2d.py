@@ -194,6 +194,46 @@ def test_submerged_mass_at_rest_bumpy_slope():
     assert np.max(np.abs(d["p_e_base"].values)) <= 1e-9
 
 
+def test_lake_at_rest_over_a_dem_with_grains_at_rest(tmp_path):
+    """The bed read from a GeoTIFF (dilaflow.dem.read_bed: cropped, bilinear onto a grid
+    whose cells do not line up with the pixels): a 4.6 deg slope with a hill that stands
+    out of the lake as a dry island and +-2 mm of random roughness per pixel; a lake at rest
+    (flat surface) over it, and under the lake a mound of grains below its Coulomb
+    threshold (closure C, Model II). Everything stays still to round-off (as
+    test_submerged_mass_at_rest_bumpy_slope), the grains held (v == 0 exactly)."""
+    rasterio = pytest.importorskip("rasterio")
+    from rasterio.crs import CRS
+    from rasterio.transform import from_origin
+
+    from dilaflow import dem
+    X0, Y0, res, nxr, nyr = 1000.0, 2000.0, 0.04, 40, 35      # pixels over 1.6 x 1.4 m
+    xc = X0 + res * (np.arange(nxr) + 0.5)
+    yc = Y0 + nyr * res - res * (np.arange(nyr) + 0.5)       # row 0 at the top
+    XR, YR = np.meshgrid(xc - X0, yc - Y0)
+    rough = np.random.default_rng(7).uniform(-0.002, 0.002, XR.shape)
+    z = 0.08 * XR + 0.12 * np.exp(-((XR - 1.0) ** 2 + (YR - 0.8) ** 2) / 0.02) + rough
+    path = tmp_path / "bed.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=nxr, height=nyr, count=1,
+                       dtype="float64", crs=CRS.from_epsg(32632),
+                       transform=from_origin(X0, Y0 + nyr * res, res, res)) as dst:
+        dst.write(z, 1)
+    x, y = X0 + 0.1 + 0.05 * (np.arange(24) + 0.5), Y0 + 0.1 + 0.05 * (np.arange(20) + 0.5)
+    b = dem.read_bed(path, x, y).b
+    X, Y = np.meshgrid(x - X0, y - Y0)
+    r = np.hypot(X - 0.45, Y - 0.55)
+    hm = np.where(r < 0.25, 0.03 * np.cos(r * np.pi / 0.5) ** 2, 0.0)
+    eta = 0.15
+    hf = np.maximum(eta - b - hm, 0.0)
+    assert np.any(b > eta) and np.all(hf[hm > 0] > 0.0)     # a dry island; grains under
+    P = make_params(theta_deg=0.0, delta_deg=35.0, closure="C", pressure_model="II",
+                    h_dry=1e-10)
+    d = solver2d.solve(P, x, y, b, fields2d(b.shape, phi=0.6, h_m=hm, h_f=hf),
+                       bc=("wall",) * 4, t_end=0.2, times=[0.2])
+    _still(d, hm, hf, 1e-12)
+    assert np.all(d["v_x"].values == 0.0) and np.all(d["v_y"].values == 0.0)
+    assert np.max(np.abs(d["p_e_base"].values)) <= 1e-9
+
+
 # ------------------------------------------------------------ Thacker (phi = 0 limit)
 def thacker(X, Y, t, g, a=1.0, h0=0.1, eta=0.5):
     """Planar oscillation in a paraboloid (Thacker 1981): bed z = -h0 (1 - r^2/a^2)."""
