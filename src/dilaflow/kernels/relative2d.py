@@ -128,9 +128,10 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
 def _copy_in(A, r, line, G, Wa, row, p0, p1, D, s, dd):
     """D[s + g, dd, q] = A[r, cell off + q of line line + g] for q < Nw, g < G, (off, Nw)
     = Wa[line + g, :2] (the windows, _line_window; p0 .. p1 - 1 their union). Row lines
-    (G = 1): one contiguous copy. Column lines: position by position across the G
-    adjacent columns, so that each 64-byte line of A is read once for 8 cells (one
-    column at a time read a line per cell, and the ~20 rows of a cell lay in as many)."""
+    (G = 1): one contiguous copy. Column lines: in blocks of PB positions, each of the G
+    adjacent columns in turn, so that the block's PB cache lines of A stay in L1 while
+    the G columns read them: each 64-byte line is fetched once for 8 cells (one column
+    at a time fetched a line per cell, and at 512² the next column found it evicted)."""
     if row:
         o = ix(Wa[line, 0])
         for q in range(ix(Wa[line, 1])):
