@@ -233,11 +233,13 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
 
 
 @pytest.mark.parametrize("case", ["column", "periodic"])
-def test_y_lines_gathered_in_groups_equal_one_at_a_time(monkeypatch, case):
-    """The y-line passes gather GY adjacent columns together (relative2d.lines, _build):
-    groups of 3 and of 8 columns give the run of one column at a time bit for bit, on the
-    collapsing column (walls; windows inside the lines, groups cut short at their ends)
-    and on a case periodic in y (cyclic lines whose windows are the whole line)."""
+def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
+    """The line passes take GY adjacent lines together (relative2d.lines, _group):
+    gathered together (_build) and their tridiagonal systems eliminated together
+    (sources_coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
+    lines give the run of one line at a time bit for bit, on the collapsing column
+    (walls; windows inside the lines, groups cut short at their ends) and on a case
+    periodic in y (cyclic lines, solved alone, beside x-lines that are not)."""
     import solver2d_ref_cases as rc
 
     def run(gy):

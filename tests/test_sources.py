@@ -468,3 +468,45 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
     assert abs(U[0, I].sum() - m0) <= 1e-15 * m0
     assert abs(U[:3, I].sum() - vol0) <= 1e-14 * vol0
     assert abs(momentum(U, P)[I].sum() - M0) <= 1e-13 * np.abs(momentum(U, P)[I]).sum()
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.integers(0, 40), min_size=1, max_size=8), st.booleans(),
+       st.integers(0, 2**32 - 1))
+def test_tridiagonal_systems_eliminated_together_equal_one_at_a_time(sizes, two, seed):
+    """sources_coupling.thomas_lockstep (the line passes' G systems stepped together,
+    relative2d._group) gives every system bit for bit what thomas gives it alone, for
+    systems of different sizes (0: none, left untouched), and x solves the system (SPD,
+    diagonally dominant like stage A's: residual <= 1e-12 of |r|)."""
+    from dilaflow.kernels.sources_coupling import thomas, thomas_lockstep
+    rng = np.random.default_rng(seed)
+    G, n = len(sizes), 41
+    T = np.full((G + 2, 7, n), np.nan)                 # sets 1 .. G used (s = 1)
+    for g, m in enumerate(sizes):
+        off = rng.uniform(-1.0, 1.0, (2, m))
+        if m:                                          # lo[0], up[m-1]: not entries
+            off[0, 0] = off[1, m - 1] = 0.0
+        T[1 + g, 0, :m], T[1 + g, 2, :m] = off[0], off[1]
+        T[1 + g, 1, :m] = 2.5 + rng.uniform(0.0, 3.0, m)
+        T[1 + g, 3, :m], T[1 + g, 5, :m] = rng.normal(size=(2, m))
+    A = T.copy()
+    nn = np.zeros(G + 2, dtype=np.int64)
+    nn[1:G + 1] = sizes
+    thomas_lockstep(T, 1, G, nn, two)
+    for g, m in enumerate(sizes):
+        a = A[1 + g].copy()
+        if m:
+            thomas(a[0, :m], a[1, :m], a[2, :m], a[3, :m], a[4, :m], a[5, :m], a[6, :m], two)
+        rows = [4, 6] if two else [4]
+        assert np.array_equal(T[1 + g, rows], a[rows], equal_nan=True), (g, m)
+        if m == 0:                                     # untouched
+            assert np.array_equal(T[1 + g], A[1 + g], equal_nan=True)
+            continue
+        lo, di, up = A[1 + g, 0, :m], A[1 + g, 1, :m], A[1 + g, 2, :m]
+        for xr, rr in zip(rows, [3, 5]):
+            x, r = T[1 + g, xr, :m], A[1 + g, rr, :m]
+            Ax = di * x
+            Ax[1:] += lo[1:] * x[:-1]
+            Ax[:-1] += up[:-1] * x[1:]
+            assert np.max(np.abs(Ax - r)) <= 1e-12 * max(1.0, np.max(np.abs(r)))
+    assert np.isnan(T[0]).all() and np.isnan(T[G + 1]).all()   # other sets untouched

@@ -4,8 +4,10 @@ velocity w = u - v (docs/numerics2d.md §5.2).
 Each grid line is gathered into the 1D layout (U (6, N), S (NS, N), b (N), momenta of the
 line's direction) and solved by the 1D kernel sources_coupling.relative_solve (the SPD
 tridiagonal of the dissipation potential along that line, ghost folding, cyclic seams).
-Columns (y-lines) are gathered GY at a time, so that each cache line of Q is read once
-for GY cells (lines).
+Lines are taken GY at a time (lines, _group): gathered together, so that each cache line
+of Q is read once for GY cells of adjacent columns, and their tridiagonal systems
+eliminated together (sources_coupling.thomas_lockstep), so that their chains of
+divisions overlap.
 The excess-pressure stresses couple q_x and q_y through A = q.grad b and div q; the part
 of the force on the x-line that comes from (A_y, D_y) = (q_y d_y b, d_y q_y) (and vice
 versa) enters the line's right-hand side explicitly (lagged): F^c = (1 - phi)(d Pi^c +
@@ -23,7 +25,8 @@ from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, S_XP, S_XB,
                              S_XP2, S_XB2, ghost_map)
-from .sources_coupling import reduced_mass, relative_solve_n
+from .sources_coupling import (cyclic_solve, reduced_mass, relative_assemble_n,
+                               relative_update_n, rigid_update_n, thomas_lockstep)
 from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
@@ -33,7 +36,7 @@ from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
 
 
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
-GY = 8              # y-lines (columns) gathered together: 8 doubles = one 64-byte cache line
+GY = 8              # lines per group: 8 doubles = one 64-byte cache line of a column
 PB = 64             # positions per block of a column gather (_copy_in)
 
 
@@ -44,7 +47,7 @@ class LineScratch:
 
     def __init__(self, NY, NX):
         n = max(NY, NX)
-        nb = max(min(n, NBLK), GY)           # >= GY: a group of y-lines (lines)
+        nb = max(min(n, NBLK), GY)           # >= GY: a group of lines (lines)
         self.U = np.zeros((nb, 6, n))
         self.S = np.zeros((nb, NS, n))
         self.b = np.zeros((nb, 1, n))
@@ -52,7 +55,8 @@ class LineScratch:
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
         self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (_line_window)
         self.stamp = 0                       # source steps so far (sources2d.source_step2d)
-        self.gy = GY                         # y-lines per gather (lines)
+        self.gy = GY                         # lines per gather (lines)
+        self.nsol = np.zeros(nb, dtype=np.int64)   # sizes of their systems (_group)
         self.box = (0, NY, 0, NX)            # occupied box of the last source step and
         self.done = (0, NY, 0, NX)           # the box it ran on (sources2d.source_step2d)
 
@@ -127,15 +131,16 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
 @kernel(inline="always")
 def _copy_in(A, r, line, G, Wa, row, p0, p1, D, s, dd):
     """D[s + g, dd, q] = A[r, cell off + q of line line + g] for q < Nw, g < G, (off, Nw)
-    = Wa[line + g, :2] (the windows, _line_window; p0 .. p1 - 1 their union). Row lines
-    (G = 1): one contiguous copy. Column lines: in blocks of PB positions, each of the G
+    = Wa[line + g, :2] (the windows, _line_window; p0 .. p1 - 1 their union). Row lines:
+    one contiguous copy each. Column lines: in blocks of PB positions, each of the G
     adjacent columns in turn, so that the block's PB cache lines of A stay in L1 while
     the G columns read them: each 64-byte line is fetched once for 8 cells (one column
     at a time fetched a line per cell, and at 512² the next column found it evicted)."""
     if row:
-        o = ix(Wa[line, 0])
-        for q in range(ix(Wa[line, 1])):
-            D[s, dd, q] = A[r, line, o + q]
+        for g in range(G):
+            o = ix(Wa[line + g, 0])
+            for q in range(ix(Wa[line + g, 1])):
+                D[s + g, dd, q] = A[r, line + g, o + q]
         return
     for pb in range(p0, p1, PB):          # blocks of PB positions: PB lines of A in L1
         pe = min(pb + PB, p1)
@@ -152,10 +157,11 @@ def _copy_out(A, r, line, G, Wa, ng, row, p0, p1, D, s, dd):
     """A[r, cell off + q of line line + g] = D[s + g, dd, q] on the interior positions
     ng <= q < Nw - ng of each window (_copy_in's layout; a line with Nw = 0 has none)."""
     if row:
-        o, n = ix(Wa[line, 0]), Wa[line, 1]
-        if n > 2 * ng:
-            for q in range(ix(ng), ix(n - ng)):
-                A[r, line, o + q] = D[s, dd, q]
+        for g in range(G):
+            o, n = ix(Wa[line + g, 0]), Wa[line + g, 1]
+            if n > 2 * ng:
+                for q in range(ix(ng), ix(n - ng)):
+                    A[r, line + g, o + q] = D[s + g, dd, q]
         return
     for pb in range(p0, p1, PB):
         pe = min(pb + PB, p1)
@@ -262,33 +268,47 @@ def _cross_shift(N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, xp, sv, su):
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
-def _solve_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, win, stamp,
-                two):
+def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, win, stamp,
+                  two):
     """Implicit relative-velocity solve of one line, gathered by _build: new v, u (rows
     S_V, S_U; if two, also S_V2, S_U2 with the cross terms of S_XP2: the same matrix, so
     one assembly and elimination serve both, and each comes out bit for bit as solved
-    alone), on the window of the line that it can change (_line_window)."""
+    alone), on the window of the line that it can change (_line_window). Returns the size
+    of its tridiagonal system (rows of tri) when that is left to solve (thomas_lockstep,
+    then relative_update_n: _group); 0 where the line is done (no window, rigid drag, a
+    cyclic system: sources_coupling.relative_solve_n's other branches)."""
     off, Nw, srcL, sgnL, srcR, sgnR = _line_window(Q, axis, line, N, ng, gm, p0, p1, win,
                                                    stamp)
     if Nw == 0:
-        return
+        return 0
     for p in (ng - 1, Nw - ng):      # q: only its two first ghosts are read (_boundary)
         j, i = pos(axis, line, off + p)
         Sl[S_Q, p] = Q[Q_Q + axis, j, i]
     _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP, S_V, S_U)
     if two:
         _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP2, S_V2, S_U2)
+    if P.rigid_drag == 1:
+        rigid_update_n(Ul, Sl, Nw, ng, P, two)
+        return 0
     n = Nw - 2 * ng
-    relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR, tri[0, :n],
-                     tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n], tri[5, :n],
-                     tri[6, :n], two)
+    lo, di, up, r, x, r2, x2 = (tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n],
+                                tri[4, :n], tri[5, :n], tri[6, :n])
+    cl, cu, cyc = relative_assemble_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
+                                      lo, di, up, r, r2, two)
+    if not cyc:
+        return n
+    cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
+    relative_update_n(Ul, Sl, Nw, ng, P, x, x2, two)
+    return 0
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1, vrow,
-           WIN, stamp, prow, vrow2, prow2, two):
+           WIN, stamp, prow, vrow2, prow2, two, NN):
     """Lines line .. line + G - 1 of direction axis in buffer sets s .. s + G - 1: their
-    windows, one gather (_build), the solves one after the other, one scatter."""
+    windows, one gather (_build), their systems assembled one after the other
+    (_prepare_line), eliminated together (sources_coupling.thomas_lockstep: the G
+    recurrences overlap), v, u updated, one scatter. NN: the systems' sizes."""
     N = U.shape[2] if axis == 0 else U.shape[1]
     Wa = WIN[axis]
     q0, q1 = N, 0                                      # the union of the windows
@@ -302,34 +322,40 @@ def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1,
     _build(U, Q, b3, axis, line, G, Wa, q0, q1, vrow, prow, vrow2, prow2, two, LU, LS, LB,
            s)
     for g in range(G):
-        _solve_line(Q, axis, line + g, N, d, dt, ng, P, LU[s + g], LS[s + g],
-                    LB[s + g, 0], LT[s + g], GM[axis, line + g], p0, p1, Wa[line + g],
-                    stamp, two)
+        NN[s + g] = _prepare_line(Q, axis, line + g, N, d, dt, ng, P, LU[s + g], LS[s + g],
+                                  LB[s + g, 0], LT[s + g], GM[axis, line + g], p0, p1,
+                                  Wa[line + g], stamp, two)
+    thomas_lockstep(LT, s, G, NN, two)
+    for g in range(G):
+        if NN[s + g] > 0:
+            relative_update_n(LU[s + g], LS[s + g], Wa[line + g, 1], ng, P, LT[s + g, 4],
+                              LT[s + g, 6], two)
     _scatter(Q, axis, line, G, Wa, ng, q0, q1, vrow, vrow2, two, LS, s)
 
 
 @kernel(parallel=True)
 def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp, prow,
-          vrow2, prow2, two, gy):
+          vrow2, prow2, two, gy, NN):
     """The implicit solve of every interior line of direction axis that crosses the box,
     with v, u in rows vrow, vrow + 2 (+ axis) and the cross terms in rows prow, prow + 1
     (if two, also vrow2 with prow2). box: rows and columns that hold every cell the
     solve can change (active_box); the other lines have none, and the line's part
     outside the box none either. WIN (2, n, 3), stamp: the windows (_line_window).
-    The lines run in groups (one per G buffer sets), each a range of lines taken G at a
-    time (_group): G = 1 for x-lines (rows: contiguous), GY for y-lines (columns)."""
+    The lines run in groups (one per gy buffer sets), each a range of lines taken gy at
+    a time (_group: gathered together, eliminated together). NN: scratch of the
+    systems' sizes (LineScratch.nsol)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     l0, l1, p0, p1 = (j0, j1, i0, i1) if axis == 0 else (i0, i1, j0, j1)
     nl = l1 - l0
-    G = 1 if axis == 0 else gy
+    G = gy
     ngr = LU.shape[0] // G
     b3 = b2.reshape((1, NY, NX))
     for grp in prange(ngr):
         a, e = l0 + grp * nl // ngr, l0 + (grp + 1) * nl // ngr
         for c in range(a, e, G):
             _group(U, Q, b3, axis, c, min(G, e - c), d, dt, ng, P, LU, LS, LB, LT, grp * G,
-                   GM, p0, p1, vrow, WIN, stamp, prow, vrow2, prow2, two)
+                   GM, p0, p1, vrow, WIN, stamp, prow, vrow2, prow2, two, NN)
 
 
 @kernel(parallel=True)
@@ -481,14 +507,16 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box):
     args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
     one = (Q_V, Q_PIC, False)                # no second set
     cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one, ls.gy)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one, ls.gy,
+          ls.nsol)
     new_q(Q, 0, ng, ls.gmap, box, Q_V)
     cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC, Q_QH, Q_PIC2)
     lines(U, Q, b2, 1, dy, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, Q_VA,
-          Q_PIC2, True, ls.gy)
+          Q_PIC2, True, ls.gy, ls.nsol)
     new_q(Q, 1, ng, ls.gmap, box, Q_VA)
     cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one, ls.gy)
+    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one,
+          ls.gy, ls.nsol)
 
 
 @kernel(parallel=True)

@@ -97,6 +97,44 @@ def thomas(lo, di, up, r, x, r2, x2, two):
             x2[k] = (r2[k] - up[k] * x2[k + 1]) / di[k]
 
 
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def thomas_lockstep(T, s, G, nn, two):
+    """thomas on the G systems of T[s] .. T[s + G - 1] (rows lo, di, up, r, x, r2, x2;
+    sizes nn[s + g], 0: none) stepped together: row k of every system, then row k + 1.
+    Each system gets the operations of thomas in its order, so it comes out bit for bit
+    as solved alone; the G recurrences are independent, so the core overlaps their
+    divisions (one system's chain of divisions runs at ~12 ns a row)."""
+    nmax = 0
+    for g in range(G):
+        nmax = max(nmax, nn[s + g])
+    for k in range(ONE, ix(nmax)):               # unsigned indices: kernels/uindex
+        km = k - ONE
+        for g in range(ix(G)):
+            c = ix(s) + g
+            if k < ix(nn[c]):
+                f = T[c, 0, k] / T[c, 1, km]
+                T[c, 1, k] -= f * T[c, 2, km]
+                T[c, 3, k] -= f * T[c, 3, km]
+                if two:
+                    T[c, 5, k] -= f * T[c, 5, km]
+    for g in range(ix(G)):
+        c = ix(s) + g
+        if nn[c] > 0:
+            n1 = ix(nn[c] - 1)
+            T[c, 4, n1] = T[c, 3, n1] / T[c, 1, n1]
+            if two:
+                T[c, 6, n1] = T[c, 5, n1] / T[c, 1, n1]
+    for kk in range(nmax - 2, -1, -1):
+        k = ix(kk)
+        kp = k + ONE
+        for g in range(ix(G)):
+            c = ix(s) + g
+            if kk < nn[c] - 1:
+                T[c, 4, k] = (T[c, 3, k] - T[c, 2, k] * T[c, 4, kp]) / T[c, 1, k]
+                if two:
+                    T[c, 6, k] = (T[c, 5, k] - T[c, 2, k] * T[c, 6, kp]) / T[c, 1, k]
+
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _interface(S, b, dx, j):
     """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R
@@ -203,23 +241,48 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
     places of whole line buffers (relative2d._solve_line), whose C layout lets the compiler
     use their strides as constants (a slice of them has run-time strides). If two, the
     second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same matrix: each
-    bit for bit as solved alone (the matrix depends on neither)."""
-    nx = N - 2 * ng
-    rs, rf = P.rho_s, P.rho_f
+    bit for bit as solved alone (the matrix depends on neither). The three parts
+    (relative_assemble_n, the elimination, relative_update_n) are also called one by one
+    by relative2d._group, which eliminates several lines together (thomas_lockstep)."""
     if P.rigid_drag == 1:
-        for i in range(ng, N - ng):
-            m, nf = U[0, i], S[S_NF, i]
-            for sv, su in ((S_V, S_U), (S_V2, S_U2)):
-                if sv == S_V2 and not two:
-                    break
-                if S[S_STK, i] > 0.0:                  # stuck: the locked fluid rests too
-                    S[sv, i] = 0.0
-                    S[su, i] = 0.0
-                elif rs * m + rf * nf > 0.0:
-                    vc = (rs * m * S[sv, i] + rf * nf * S[su, i]) / (rs * m + rf * nf)
-                    S[sv, i] = vc
-                    S[su, i] = vc
+        rigid_update_n(U, S, N, ng, P, two)
         return
+    cl, cu, cyc = relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR,
+                                      lo, di, up, r, r2, two)
+    if cyc:
+        cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
+    else:
+        thomas(lo, di, up, r, x, r2, x2, two)
+    relative_update_n(U, S, N, ng, P, x, x2, two)
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def rigid_update_n(U, S, N, ng, P, two):
+    """Rigid drag (limit 3): u = v = the centre-of-mass velocity of the first N cells'
+    interior (stuck cells: both 0)."""
+    rs, rf = P.rho_s, P.rho_f
+    for i in range(ng, N - ng):
+        m, nf = U[0, i], S[S_NF, i]
+        for sv, su in ((S_V, S_U), (S_V2, S_U2)):
+            if sv == S_V2 and not two:
+                break
+            if S[S_STK, i] > 0.0:                  # stuck: the locked fluid rests too
+                S[sv, i] = 0.0
+                S[su, i] = 0.0
+            elif rs * m + rf * nf > 0.0:
+                vc = (rs * m * S[sv, i] + rf * nf * S[su, i]) / (rs * m + rf * nf)
+                S[sv, i] = vc
+                S[su, i] = vc
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r,
+                        r2, two):
+    """The tridiagonal system of relative_solve_n in lo, di, up, r (r2 if two): returns
+    (cl, cu, cyc), the corners of a periodic seam and whether the system is cyclic
+    (cyclic_solve); otherwise (thomas) a seam of two cells is folded in here."""
+    nx = N - 2 * ng
+    rf = P.rho_f
     ung = ix(ng)                                     # unsigned indices: kernels/uindex
     for k in range(ix(nx)):                          # local terms: mu/dt + beta h
         i = ung + k
@@ -271,13 +334,20 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
         if two:
             r2[ul] -= sL * fL
             r2[ur] -= sR * fR
-    if (cl != 0.0 or cu != 0.0) and nx >= 3:
-        cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
-    else:
-        if nx == 2:                                  # the seam doubles the off-diagonal
-            up[0] += cu
-            lo[1] += cl
-        thomas(lo, di, up, r, x, r2, x2, two)
+    cyc = (cl != 0.0 or cu != 0.0) and nx >= 3
+    if not cyc and nx == 2:                          # the seam doubles the off-diagonal
+        up[0] += cu
+        lo[1] += cl
+    return cl, cu, cyc
+
+
+@kernel(_nrt=False)   # no refcounts: kernels/__init__.py
+def relative_update_n(U, S, N, ng, P, x, x2, two):
+    """New v, u of the interior of the first N cells from the solved w = x (x2 if two):
+    the mixture momentum kept per cell; stuck cells: only u."""
+    nx = N - 2 * ng
+    rs, rf = P.rho_s, P.rho_f
+    ung = ix(ng)
     for k in range(ix(nx)):
         i = ung + k
         if S[S_ACT, i] <= 0.0:
