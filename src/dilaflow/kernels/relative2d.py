@@ -25,8 +25,8 @@ from ..physics import excess_pressure_coeffs
 from .sources_common import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, S_XP, S_XB,
                              S_XP2, S_XB2, ghost_map)
-from .sources_coupling import (cyclic_solve, reduced_mass, relative_assemble_n,
-                               relative_update_n, rigid_update_n, thomas_lockstep)
+from .sources_coupling import (reduced_mass, relative_solve_n, relative_update_n,
+                               thomas_lockstep)
 from .uindex import ONE, ix
 from .sources_common import S_STK
 from .sources2d_common import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
@@ -187,7 +187,7 @@ def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, L
     buffer are left as they are); v and u of the line's component from rows vrow + axis
     and vrow + 2 + axis, the lagged cross terms from rows prow, prow + 1 (if two, also
     those of vrow2, prow2 into S_V2, S_U2, S_XP2, S_XB2). One copy per source row. q
-    (row S_Q) is gathered by _solve_line (only its two first ghosts are read)."""
+    (row S_Q) is gathered by _prepare_line (only its two first ghosts are read)."""
     row = axis == 0
     _copy_in(U, 0, line, G, Wa, row, p0, p1, LU, s, 0)
     _copy_in(b3, 0, line, G, Wa, row, p0, p1, LB, s, 0)
@@ -275,8 +275,8 @@ def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, w
     one assembly and elimination serve both, and each comes out bit for bit as solved
     alone), on the window of the line that it can change (_line_window). Returns the size
     of its tridiagonal system (rows of tri) when that is left to solve (thomas_lockstep,
-    then relative_update_n: _group); 0 where the line is done (no window, rigid drag, a
-    cyclic system: sources_coupling.relative_solve_n's other branches)."""
+    then relative_update_n: _group); 0 where the line is done (no window, or
+    sources_coupling.relative_solve_n's rigid drag or cyclic system)."""
     off, Nw, srcL, sgnL, srcR, sgnR = _line_window(Q, axis, line, N, ng, gm, p0, p1, win,
                                                    stamp)
     if Nw == 0:
@@ -287,19 +287,10 @@ def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, w
     _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP, S_V, S_U)
     if two:
         _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP2, S_V2, S_U2)
-    if P.rigid_drag == 1:
-        rigid_update_n(Ul, Sl, Nw, ng, P, two)
-        return 0
     n = Nw - 2 * ng
-    lo, di, up, r, x, r2, x2 = (tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n],
-                                tri[4, :n], tri[5, :n], tri[6, :n])
-    cl, cu, cyc = relative_assemble_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
-                                      lo, di, up, r, r2, two)
-    if not cyc:
-        return n
-    cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
-    relative_update_n(Ul, Sl, Nw, ng, P, x, x2, two)
-    return 0
+    return relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
+                            tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n],
+                            tri[5, :n], tri[6, :n], two, True)
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py

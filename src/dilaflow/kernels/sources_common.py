@@ -13,7 +13,7 @@ S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
 S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
 S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
 S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick iteration)
-S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (relative2d._solve_line)
+S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (relative2d._prepare_line)
 S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (relative2d)
 NS = 32
 

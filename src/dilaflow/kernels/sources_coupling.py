@@ -236,24 +236,28 @@ def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
 def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x,
-                     r2, x2, two):
+                     r2, x2, two, defer=False):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
-    places of whole line buffers (relative2d._solve_line), whose C layout lets the compiler
-    use their strides as constants (a slice of them has run-time strides). If two, the
-    second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same matrix: each
-    bit for bit as solved alone (the matrix depends on neither). The three parts
-    (relative_assemble_n, the elimination, relative_update_n) are also called one by one
-    by relative2d._group, which eliminates several lines together (thomas_lockstep)."""
+    places of whole line buffers (relative2d._prepare_line), whose C layout lets the
+    compiler use their strides as constants (a slice of them has run-time strides). If
+    two, the second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same
+    matrix: each bit for bit as solved alone (the matrix depends on neither). Returns 0;
+    if defer, a non-cyclic system is only assembled, and its size is returned: the
+    caller eliminates it (thomas_lockstep, with other lines: relative2d._group), then
+    calls relative_update_n."""
     if P.rigid_drag == 1:
         rigid_update_n(U, S, N, ng, P, two)
-        return
+        return 0
     cl, cu, cyc = relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR,
                                       lo, di, up, r, r2, two)
     if cyc:
         cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two)
+    elif defer:
+        return N - 2 * ng
     else:
         thomas(lo, di, up, r, x, r2, x2, two)
     relative_update_n(U, S, N, ng, P, x, x2, two)
+    return 0
 
 
 @kernel(_nrt=False)   # no refcounts: kernels/__init__.py
