@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 
-from dilaflow import solver1d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d
+from dilaflow.model.params import make_params
 
 
 def dam_break(nx):

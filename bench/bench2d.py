@@ -4,7 +4,7 @@
                                       [--only abcdef] [--repeat N]
 
 Prints cell updates per second (cells x time steps / wall time; stages per step noted) of
-  (a) our phi = 0 limit (shallow water) - dilaflow.solver2d, "not available" without it;
+  (a) our phi = 0 limit (shallow water) - dilaflow.solvers.solver2d, "not available" without it;
   (b) clawpack 2D shallow water, Fortran kernels: sw_aug_2D (GeoClaw's dry-capable solver)
       on the dam break over a partly dry bed, shallow_hlle_2D on the fully wet variant;
       and the ratios (a)/(b);
@@ -68,7 +68,7 @@ def ensure_claw_env() -> None:
 
 def ours_available() -> bool:
     try:
-        return importlib.util.find_spec("dilaflow.solver2d") is not None
+        return importlib.util.find_spec("dilaflow.solvers.solver2d") is not None
     except ImportError:
         return False
 
@@ -102,7 +102,7 @@ def ours(n, model, variant, threads=None) -> dict:
 # ---------------------------------------------------------------- printing
 def show(label, r) -> str:
     if r is None:
-        return f"{label:44s} not available (no dilaflow.solver2d, or --skip-ours)"
+        return f"{label:44s} not available (no dilaflow.solvers.solver2d, or --skip-ours)"
     if "error" in r:
         return f"{label:44s} failed: {r['error']}"
     extra = f", {r['negative_depth_warnings']} negative-depth warnings" \
@@ -187,7 +187,7 @@ def section_abc(sizes, skip_claw, have_ours, claw_solvers=("sw_aug_2D", "shallow
 def section_def(have_ours, n=256) -> None:
     if not have_ours:
         for label in ("(d) threads 1 -> 2", "(e) bytes per cell", "(f) compile time"):
-            print(f"{label:44s} not available (no dilaflow.solver2d)")
+            print(f"{label:44s} not available (no dilaflow.solvers.solver2d)")
         return
     # alternated pairs, fastest of each: single runs here swing by 1.5x (a busy neighbour
     # slows whichever run it meets), which a lone pair turns into a speed-up of 1.2 or 2.4
@@ -231,7 +231,7 @@ def main(argv=None) -> int:
     if not args.skip_claw:
         ensure_claw_env()
     status = "skipped" if args.skip_ours else "present" if have_ours else "not available"
-    print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solver2d {status}", flush=True)
+    print(f"# bench2d: sizes {sizes}; {load()}; dilaflow.solvers.solver2d {status}", flush=True)
     section_abc(sizes, args.skip_claw, have_ours, args.claw_solvers.split(","),
                 args.repeat, with_ab=bool(set("ab") & set(args.only)),
                 with_c="c" in args.only)

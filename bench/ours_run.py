@@ -1,4 +1,4 @@
-"""One dilaflow.solver2d run of the benchmark; prints one JSON line (runs in the main venv).
+"""One dilaflow.solvers.solver2d run of the benchmark; prints one JSON line (runs in the main venv).
 
 usage: python ours_run.py N MODEL VARIANT [--no-warmup]  |  python ours_run.py compile
     MODEL: swe  - the phi = 0 limit (pure fluid in the mixture layer, h_m = h, h_f = 0):
@@ -28,7 +28,7 @@ PHI_FULL, H_F_FULL = 0.58, 0.05
 
 
 def params(model: str):
-    from dilaflow.params import make_params
+    from dilaflow.model.params import make_params
     if model == "swe":
         return make_params(theta_deg=0.0, pressure_model="II", closure="C")
     return make_params(theta_deg=0.0, delta_deg=25.0, pressure_model="II", closure="C")
@@ -46,7 +46,7 @@ def fields(n: int, model: str, wet: bool) -> dict:
 
 
 def solve(n: int, model: str, wet: bool, t_end: float):
-    from dilaflow import solver2d
+    from dilaflow.solvers import solver2d
     x, y, _ = problem.grid(n)
     return solver2d.solve(params(model), x, y, np.zeros((n, n)), fields(n, model, wet),
                           bc=("wall", "wall", "wall", "wall"), t_end=t_end, times=[t_end],
@@ -76,7 +76,7 @@ def run(n: int, model: str, wet: bool, warmup: bool = True) -> dict:
 def compile_only() -> dict:
     """Import + a 2-step-sized solve on 32^2 of both models: the JIT (or cache load) cost."""
     start = time.perf_counter()
-    import dilaflow.solver2d  # noqa: F401
+    import dilaflow.solvers.solver2d  # noqa: F401
     for model in ("swe", "full"):
         solve(32, model, False, t_end=1e-3)
     return dict(code="dilaflow", mode="compile", wall_s=time.perf_counter() - start,

@@ -16,7 +16,7 @@ import problem  # noqa: E402
 
 
 def setup(n, model):
-    from dilaflow import solver2d
+    from dilaflow.solvers import solver2d
     x, y, _ = problem.grid(n)
     P = ours_run.params(model)
     return P, solver2d._setup(P, x, y, np.zeros((n, n)), ours_run.fields(n, model, False),
@@ -40,7 +40,7 @@ def steps(n, model, k):
 
 def compile_time():
     t0 = time.perf_counter()
-    from dilaflow import solver2d
+    from dilaflow.solvers import solver2d
     for model in ("swe", "full"):
         x, y, _ = problem.grid(16)
         solver2d.run_steps(ours_run.params(model), x, y, np.zeros((16, 16)),

@@ -2,19 +2,19 @@
 line-gather implementation of commit 6741301, before the fused kernels, with the release
 rule of solver1d added to its Stepper2D.step as committed after it), for
 tests/test_solver2d_fused.py. The two full-model cases were regenerated (fused kernels)
-when the stick/slip decision moved before the coupling (kernels/sources2d_stick, the 1D
+when the stick/slip decision moved before the coupling (numerics/sources/stick2d, the 1D
 change of 2840abb) and again when the lagged cross force of stage A took the held q of
-stuck cells (relative2d.held_q): the stuck set changes where masses stop (end states
+stuck cells (lines2d.held_q): the stuck set changes where masses stop (end states
 differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_dry came
-out bit-identical. All four were regenerated when transport1d.side_speeds started counting a
+out bit-identical. All four were regenerated when stage1d.side_speeds started counting a
 layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
 there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
 granular dam break). The dry-side rule of docs/numerics.md §5 (a dry cell takes no grain
 pressure from a blocked interface) left all four bit-identical. The three grain cases were
 regenerated when a film beside a resting column started taking at most the contact force
-of a blocked interface (transport1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
+of a blocked interface (stage1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
 3.9e-4 of their largest value); swe_dry came out bit-identical. The cap of the face pore
-flux by the thinner side's pore fluid (sources_common.content_capped) left all four
+flux by the thinner side's pore fluid (cells1d.content_capped) left all four
 bit-identical. The three grain cases were regenerated when stage A took its Phi-parts at
 the dilated state's rate (docs/sources.md step 4): full_mixed moved by 1.2e-3 of its
 largest value, full_walls by 1.8e-5, model1_order1 by 3e-7; swe_dry bit-identical.
@@ -78,8 +78,8 @@ def cases():
 
 
 def run(name):
-    from dilaflow import solver2d
-    from dilaflow.params import make_params
+    from dilaflow.solvers import solver2d
+    from dilaflow.model.params import make_params
     kw, (x, y, b, f), rk = cases()[name]
     return solver2d.run_steps(make_params(**kw), x, y, b, f, **rk)
 

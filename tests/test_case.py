@@ -10,10 +10,10 @@ import tomli_w
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from case_data import valid
-from dilaflow import case_schema as S
-from dilaflow.case import apply_overrides, dump_toml, load_case, validate
+from dilaflow.case import schema as S
+from dilaflow.case.load import apply_overrides, dump_toml, load_case, validate
 from dilaflow.errors import CaseError, DilaflowError
-from dilaflow.params import CLOSURE_A52, CLOSURE_NONE, DRAG_CONSTANT, PEQ_POWER
+from dilaflow.model.params import CLOSURE_A52, CLOSURE_NONE, DRAG_CONSTANT, PEQ_POWER
 
 # --------------------------------------------------------------------- helpers
 REQUIRED = {

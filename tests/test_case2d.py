@@ -8,7 +8,7 @@ import pytest
 import tomli_w
 
 from case_data import valid
-from dilaflow.case import load_case
+from dilaflow.case.load import load_case
 from dilaflow.errors import CaseError
 
 rasterio = pytest.importorskip("rasterio")

@@ -9,12 +9,12 @@ import tomli_w
 import xarray as xr
 
 from case_data import valid
-from dilaflow import solver1d_io, solver2d
+from dilaflow.solvers import record1d, solver2d
 from dilaflow.cli import main
 from dilaflow.errors import OutputError
-from dilaflow.params import make_params
+from dilaflow.model.params import make_params
 
-pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solver1d.HyperbolicityWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")
 
 T = 0.15
 INTERVAL = 0.4 * T                      # checkpoints after t = 0.06 and t = 0.12
@@ -48,13 +48,13 @@ def uninterrupted(tmp_path_factory):
     """The full run with checkpoints; the times at which each checkpoint was saved."""
     ck = tmp_path_factory.mktemp("ck") / "run.checkpoint.npz"
     saved = []
-    save = solver1d_io.save_checkpoint
+    save = record1d.save_checkpoint
 
     def recording(path, rec, fp):
         saved.append(float(rec["t"]))
         save(path, rec, fp)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(solver1d_io, "save_checkpoint", recording)
+        mp.setattr(record1d, "save_checkpoint", recording)
         ds = solver2d.solve(P, *collapse(), checkpoint=(str(ck), INTERVAL), **KW)
     return ds, ck, saved
 
@@ -103,7 +103,7 @@ def case_file(tmp_path):
     case["domain"].update(nx=16, ny=12)
     case["numerics"].update(t_end=0.2, output_times=[0.0, 0.1, 0.2])
     case["output"] = {"checkpoint_interval": 0.07}
-    path = tmp_path / "case2d.toml"
+    path = tmp_path / "domain2d.toml"
     path.write_text(tomli_w.dumps(case))
     return path
 

@@ -11,8 +11,9 @@ import math
 import numpy as np
 import pytest
 
-from dilaflow.params import make_params
-from dilaflow.physics import closure_state, coulomb_threshold, drag_beta, energy
+from dilaflow.model.params import make_params
+from dilaflow.model import closure_state, coulomb_threshold, drag_beta
+from dilaflow.model import energy
 
 # ENERGY.md §3.3 parameters (SI)
 TABLE_PARAMS = dict(rho_s=2500.0, rho_f=1000.0, theta_deg=20.0, delta_deg=25.0, K=1.0,

@@ -184,7 +184,7 @@ def test_progress_bar_is_off_without_a_terminal():
 
 # ------------------------------------------------------------- with the solvers
 def test_0d_run_end_to_end_with_the_real_solver(tmp_path):
-    pytest.importorskip("dilaflow.solver0d")
+    pytest.importorskip("dilaflow.solvers.solver0d")
     case = valid(0)
     case["numerics"].update(t_end=0.5, n_output=6)
     out = tmp_path / "loose.nc"
@@ -200,7 +200,7 @@ def test_0d_run_end_to_end_with_the_real_solver(tmp_path):
 
 
 def test_1d_run_end_to_end_with_the_real_solver(tmp_path):
-    pytest.importorskip("dilaflow.solver1d")
+    pytest.importorskip("dilaflow.solvers.solver1d")
     case = valid(1)
     case["numerics"].update(t_end=0.02, output_times=[0.0, 0.01, 0.02])
     out = tmp_path / "dam.nc"

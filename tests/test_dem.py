@@ -1,4 +1,4 @@
-"""dem.py: rasters (GeoTIFF, ESRI ASCII grid) onto the run's cell-centre grid; shapes."""
+"""io/dem.py: rasters (GeoTIFF, ESRI ASCII grid) onto the run's cell-centre grid; shapes."""
 import numpy as np
 import pytest
 
@@ -6,7 +6,7 @@ rasterio = pytest.importorskip("rasterio")
 from rasterio.crs import CRS  # noqa: E402
 from rasterio.transform import from_origin  # noqa: E402
 
-from dilaflow import dem  # noqa: E402
+from dilaflow.io import dem  # noqa: E402
 from dilaflow.errors import DilaflowError  # noqa: E402
 
 UTM = CRS.from_epsg(32632)

@@ -1,12 +1,12 @@
 """A blown-up state stops the run with a clear error instead of crawling on with a CFL
-step of 1e-18 s (solver1d_io.dt_floor: 1e-5 of a cell's crossing time at the initial
+step of 1e-18 s (record1d.dt_floor: 1e-5 of a cell's crossing time at the initial
 celerity), in 1D (compiled and step-by-step loops) and 2D, naming t and the fastest cell.
 t_end = 1e-9 s: without the floor these runs end normally after ~100 steps."""
 import numpy as np
 import pytest
 
-from dilaflow import solver1d, solver2d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d, solver2d
+from dilaflow.model.params import make_params
 
 P = make_params(closure="C", pressure_model="II")
 

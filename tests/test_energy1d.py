@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
-from dilaflow import solver1d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d
+from dilaflow.model.params import make_params
 
 TOL = 1e-10          # per output interval, relative to the initial energy (datum z = 0)
 

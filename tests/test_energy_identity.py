@@ -24,8 +24,8 @@ import numpy as np
 import pytest
 import sympy as sp
 
-from dilaflow.params import make_params, CLOSURE_B, CLOSURE_C
-from dilaflow.physics import (closure_state, coulomb_threshold, drag_beta, p_eq_c,
+from dilaflow.model.params import make_params, CLOSURE_B, CLOSURE_C
+from dilaflow.model import (closure_state, coulomb_threshold, drag_beta, p_eq_c,
                               skeleton_energy, energy)
 
 ORDER = 4                                   # highest x-derivative jet kept

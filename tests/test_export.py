@@ -1,4 +1,4 @@
-"""export.py: 2D maps of an output dataset as GeoTIFF (values, CRS, transform, atomicity)."""
+"""io/export.py: 2D maps of an output dataset as GeoTIFF (values, CRS, transform, atomicity)."""
 import argparse
 
 import numpy as np
@@ -8,9 +8,9 @@ import xarray as xr
 rasterio = pytest.importorskip("rasterio")
 from rasterio.crs import CRS  # noqa: E402
 
-from dilaflow import export  # noqa: E402
+from dilaflow.io import export  # noqa: E402
 from dilaflow.errors import DilaflowError, OutputError  # noqa: E402
-from dilaflow.output import read_dataset, write_netcdf  # noqa: E402
+from dilaflow.io.output import read_dataset, write_netcdf  # noqa: E402
 
 UTM = CRS.from_epsg(32633)
 NX, NY, DX, DY = 12, 7, 5.0, 4.0

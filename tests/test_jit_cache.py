@@ -44,25 +44,25 @@ def test_kernel_recompiled_when_a_callee_in_another_file_changes(tmp_path):
 
 
 def test_sources_hash_follows_the_stamped_files_only(tmp_path):
-    for part in ("kernels/x.py", "physics/y.py", "jit.py", "params.py", "cli.py"):
+    for part in ("numerics/x.py", "model/y.py", "jit.py", "model/params.py", "cli.py"):
         (tmp_path / part).parent.mkdir(parents=True, exist_ok=True)
         (tmp_path / part).write_text(f"# {part}\n")
     h0 = sources_hash(tmp_path)
     (tmp_path / "cli.py").write_text("# changed\n")
     assert sources_hash(tmp_path) == h0                 # not compiled code
-    for part in ("kernels/x.py", "physics/y.py", "params.py"):
+    for part in ("numerics/x.py", "model/y.py", "model/params.py"):
         f = tmp_path / part
         f.write_text(f.read_text() + "# changed\n")
         h1 = sources_hash(tmp_path)
         assert h1 != h0, part
         h0 = h1
-    (tmp_path / "kernels" / "new.py").write_text("")    # a new file counts too
+    (tmp_path / "numerics" / "new.py").write_text("")    # a new file counts too
     assert sources_hash(tmp_path) != h0
 
 
 def test_package_kernels_are_stamped_with_the_package_hash():
-    from dilaflow.kernels import sources_dilatancy as sd
+    from dilaflow.numerics.sources import dilatancy as sd
     loc = StampedLocator.from_function(sd._root.py_func, sd.__file__)
     assert loc is not None and loc.get_source_stamp()[1] == sources_hash(StampedLocator.ROOT)
     assert StampedLocator.from_function(sd._root.py_func, subprocess.__file__) is None
-    assert "kernels" in STAMPED
+    assert "numerics" in STAMPED and "model" in STAMPED

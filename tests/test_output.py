@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dilaflow import output
+from dilaflow.io import output
 from dilaflow.errors import OutputError
-from dilaflow.output import VARIABLES, annotate, metadata, read_dataset, write_netcdf
+from dilaflow.io.output import VARIABLES, annotate, metadata, read_dataset, write_netcdf
 
 ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
 

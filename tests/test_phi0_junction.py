@@ -9,18 +9,18 @@ through the film's faces, so the explicit upwind update of the film's pore momen
 not a convex combination: the film's pore velocity flipped sign and grew ~6x per step
 (0.13, -8.6, 52, -263, 399 m/s), and the state went non-finite at t = 0.124 s (2D) or the
 time step collapsed at t = 0.150 s (1D). Since then a face carries at most a quarter of the
-thinner side's pore fluid per step (sources_common.content_capped, docs/sources.md): both
+thinner side's pore fluid per step (cells1d.content_capped, docs/sources.md): both
 runs finish, with speeds of ~1 m/s and the total volume kept to round-off."""
 import numpy as np
 import pytest
 
-from dilaflow import solver1d, solver2d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d, solver2d
+from dilaflow.model.params import make_params
 
 NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 
 
-@pytest.mark.filterwarnings("ignore::dilaflow.solver1d.HyperbolicityWarning")
+@pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")
 def test_grain_free_mixture_layer_meets_granular_film():
     nx, ny = 48, 40
     x = (np.arange(nx) + 0.5) * 2.4 / nx
@@ -43,7 +43,7 @@ def test_grain_free_mixture_layer_meets_granular_film():
     assert abs(vol[1] - vol[0]) <= 1e-12 * vol[0]    # walls: the total volume is kept
 
 
-@pytest.mark.filterwarnings("ignore::dilaflow.solver1d.HyperbolicityWarning")
+@pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")
 def test_1d_grain_free_mixture_layer_meets_granular_film():
     nx = 96
     x = (np.arange(nx) + 0.5) * 2.4 / nx

@@ -8,11 +8,11 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from dilaflow.params import make_params
-from dilaflow.physics import (closure_state, coulomb_threshold, drag_beta, energy,
+from dilaflow.model.params import make_params
+from dilaflow.model import (closure_state, coulomb_threshold, drag_beta, energy,
                               excess_pressure_coeffs, p_eq_c, p_s_hydro, phi_eq_c_of_p,
                               shear_rate, skeleton_energy, tan_delta_eff)
-from dilaflow.physics.closures import _positive_root
+from dilaflow.model.closures import _positive_root
 
 BASE = dict(rho_s=2500.0, rho_f=1000.0, theta_deg=20.0, delta_deg=25.0, K=1.0, K_p=1e-3,
             K_2=0.5, phi_stat=0.60, eta_f=0.01, delta_c=2e-4, d=2e-4, p_ref=1000.0,

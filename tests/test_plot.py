@@ -6,8 +6,8 @@ from PIL import Image
 
 from dilaflow.cli import main
 from dilaflow.errors import DilaflowError
-from dilaflow.output import annotate, write_netcdf
-from dilaflow.plot import animate, figure_for, save_figure, select_times
+from dilaflow.io.output import annotate, write_netcdf
+from dilaflow.plot.figures import animate, figure_for, save_figure, select_times
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 

@@ -1,10 +1,10 @@
-"""plot2d.py: maps over a hillshade from a saved (time, y, x) dataset."""
+"""plot/maps2d.py: maps over a hillshade from a saved (time, y, x) dataset."""
 import numpy as np
 import pytest
 import xarray as xr
 from matplotlib.image import imread
 
-from dilaflow import plot2d
+from dilaflow.plot import maps2d
 from dilaflow.errors import DilaflowError
 
 NX, NY = 24, 16
@@ -30,13 +30,13 @@ def images(fig, label):
 
 def test_thickness_maps_show_the_dataset():
     ds = dataset_2d()
-    fig = plot2d.thickness_maps(ds, times=[0.4, 2.0])
+    fig = maps2d.thickness_maps(ds, times=[0.4, 2.0])
     maps = [images(fig, f"h_m t={t:g}") for t in (0.5, 2.0)]       # nearest saved times
     assert [len(m) for m in maps] == [1, 1]
     for (im,), t in zip(maps, (0.5, 2.0)):
         data = im.get_array()
         expected = ds.h_m.sel(time=t).values
-        np.testing.assert_array_equal(data.mask, expected <= plot2d.DRY_DEFAULT)
+        np.testing.assert_array_equal(data.mask, expected <= maps2d.DRY_DEFAULT)
         np.testing.assert_array_equal(data.compressed(), expected[expected > 1e-6])
         assert im.get_extent() == pytest.approx([0, 48, 0, 32])
         assert im.origin == "lower"
@@ -45,7 +45,7 @@ def test_thickness_maps_show_the_dataset():
 
 
 def test_default_times_span_the_run():
-    fig = plot2d.thickness_maps(dataset_2d())
+    fig = maps2d.thickness_maps(dataset_2d())
     labels = sorted(im.get_label() for ax in fig.axes for im in ax.get_images())
     assert [s for s in labels if s.startswith("h_m")] == [
         "h_m t=0", "h_m t=0.5", "h_m t=1.5", "h_m t=2"]
@@ -56,15 +56,15 @@ def test_hillshade_orientation():
     east and to the south) is lit more than the opposite slope."""
     x = np.arange(20.0)
     Xg, Yg = np.meshgrid(x, x)
-    lit = plot2d.hillshade(0.5 * (Xg - Yg), 1.0, 1.0)        # rises to the east and south
-    dark = plot2d.hillshade(-0.5 * (Xg - Yg), 1.0, 1.0)
+    lit = maps2d.hillshade(0.5 * (Xg - Yg), 1.0, 1.0)        # rises to the east and south
+    dark = maps2d.hillshade(-0.5 * (Xg - Yg), 1.0, 1.0)
     assert lit.mean() > dark.mean() + 0.2
     assert 0 <= lit.min() and lit.max() <= 1
 
 
 def test_max_maps_from_file_and_computed():
     ds = dataset_2d()
-    fig = plot2d.max_maps(ds)
+    fig = maps2d.max_maps(ds)
     (h_max,), (speed,) = images(fig, "h_m_max"), images(fig, "speed_max")
     expected = ds.h_m.max("time").values
     np.testing.assert_array_equal(h_max.get_array().compressed(), expected[expected > 1e-6])
@@ -73,7 +73,7 @@ def test_max_maps_from_file_and_computed():
 
 
 def test_png_is_valid(tmp_path):
-    path = plot2d.save_png(plot2d.max_maps(dataset_2d()), tmp_path / "max.png")
+    path = maps2d.save_png(maps2d.max_maps(dataset_2d()), tmp_path / "max.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     pixels = imread(path)
     assert pixels.shape[0] > 300 and pixels.shape[2] == 4
@@ -85,8 +85,8 @@ def test_errors():
     one_d = xr.Dataset({"h_m": (("time", "x"), np.zeros((2, 3)))},
                        coords={"time": [0, 1], "x": [0, 1, 2]})
     with pytest.raises(DilaflowError, match="need dims \\(time, y, x\\)"):
-        plot2d.thickness_maps(one_d)
+        maps2d.thickness_maps(one_d)
     with pytest.raises(DilaflowError, match="no field 'phi'"):
-        plot2d.thickness_maps(dataset_2d(), var="phi")
+        maps2d.thickness_maps(dataset_2d(), var="phi")
     with pytest.raises(DilaflowError, match="no max maps"):
-        plot2d.max_maps(dataset_2d().drop_vars(["h_m", "speed_max"]))
+        maps2d.max_maps(dataset_2d().drop_vars(["h_m", "speed_max"]))

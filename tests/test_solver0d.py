@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dilaflow import solver0d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver0d
+from dilaflow.model.params import make_params
 
 ROOT = Path(__file__).resolve().parents[1]
 G = 9.81
@@ -184,7 +184,7 @@ def test_drag_relaxation_matches_exact_exponential():
 # ------------------------------------------------------------------------- examples
 @pytest.mark.parametrize("kind", ["loose", "dense"])
 def test_pailha_examples_behave(kind):
-    case = pytest.importorskip("dilaflow.case")
+    case = pytest.importorskip("dilaflow.case.load")
     c = case.load_case(ROOT / "examples" / f"uniform_layer_{kind}.toml")
     assert c.dimension == 0 and c.surface == "horizontal"
     ds = solver0d.solve(c.params, c.init, t_end=c.numerics.t_end, times=c.numerics.times,

@@ -1,4 +1,4 @@
-"""Integration tests of solver1d with the real source step (kernels/sources.py): exact
+"""Integration tests of solver1d with the real source step (numerics/sources/source_step1d.py): exact
 dam breaks, smooth-order, well-balance, conservation, limits, random states, the
 hyperbolicity warning, checkpoint/restart."""
 import warnings
@@ -8,8 +8,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 from scipy.optimize import brentq
 
-from dilaflow import solver1d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d
+from dilaflow.model.params import make_params
 
 NONE = dict(closure="none", delta_deg=0.0, K=0.0, h_dry=1e-10)
 

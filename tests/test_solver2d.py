@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
-from dilaflow import solver1d, solver2d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d, solver2d
+from dilaflow.model.params import make_params
 
 VEC = ("v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 FULL = dict(closure="C", pressure_model="II", theta_deg=10.0, delta_deg=20.0)
@@ -195,7 +195,7 @@ def test_submerged_mass_at_rest_bumpy_slope():
 
 
 def test_lake_at_rest_over_a_dem_with_grains_at_rest(tmp_path):
-    """The bed read from a GeoTIFF (dilaflow.dem.read_bed: cropped, bilinear onto a grid
+    """The bed read from a GeoTIFF (dilaflow.io.dem.read_bed: cropped, bilinear onto a grid
     whose cells do not line up with the pixels): a 4.6 deg slope with a hill that stands
     out of the lake as a dry island and +-2 mm of random roughness per pixel; a lake at rest
     (flat surface) over it, and under the lake a mound of grains below its Coulomb
@@ -205,7 +205,7 @@ def test_lake_at_rest_over_a_dem_with_grains_at_rest(tmp_path):
     from rasterio.crs import CRS
     from rasterio.transform import from_origin
 
-    from dilaflow import dem
+    from dilaflow.io import dem
     X0, Y0, res, nxr, nyr = 1000.0, 2000.0, 0.04, 40, 35      # pixels over 1.6 x 1.4 m
     xc = X0 + res * (np.arange(nxr) + 0.5)
     yc = Y0 + nyr * res - res * (np.arange(nyr) + 0.5)       # row 0 at the top

@@ -1,15 +1,15 @@
-"""Stage A on the box of the cells it can change (relative2d.active_box) equals stage A on
+"""Stage A on the box of the cells it can change (lines2d.active_box) equals stage A on
 the whole array bit for bit: a granular column (Model II + closure C, fluid layer, held
 cells in the stick test) collapsing in the middle of a larger grid over a bumpy bed, next
 to a grain-free layer that flows outside the box."""
 import numpy as np
 import pytest
 
-from dilaflow import solver2d
-from dilaflow.kernels import relative2d, sources2d_stick
-from dilaflow.params import make_params
+from dilaflow.solvers import solver2d
+from dilaflow.numerics.sources import lines2d, stick2d
+from dilaflow.model.params import make_params
 
-pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solver1d.HyperbolicityWarning")
+pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")
 
 NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 
@@ -36,21 +36,21 @@ def solve():
 
 def test_box_equals_whole_array(monkeypatch):
     seen = []
-    box = relative2d.active_box
+    box = lines2d.active_box
 
     def spy(Q, ng, sbox):
         seen.append((box(Q, ng, sbox), Q.shape))
         return seen[-1][0]
-    monkeypatch.setattr(relative2d, "active_box", spy)
-    monkeypatch.setattr(sources2d_stick, "active_box", spy)
+    monkeypatch.setattr(lines2d, "active_box", spy)
+    monkeypatch.setattr(stick2d, "active_box", spy)
     a = solve()
     partial = [b for b, shape in seen if b != (0, shape[1], 0, shape[2])]
     assert len(partial) >= 10                          # the box path did run
 
     def whole(Q, ng, sbox):
         return 0, Q.shape[1], 0, Q.shape[2]
-    monkeypatch.setattr(relative2d, "active_box", whole)
-    monkeypatch.setattr(sources2d_stick, "active_box", whole)
+    monkeypatch.setattr(lines2d, "active_box", whole)
+    monkeypatch.setattr(stick2d, "active_box", whole)
     c = solve()
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     assert float(np.nanmax(np.abs(a["u_x"].values[:, -5:, -5:]))) > 0.05   # so does the water
@@ -75,14 +75,14 @@ def centred_column(nx=56, ny=48, ly=2.4):
 
 
 def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
-    """sources2d.source_step2d on the occupied box, with the diag rows other than p_e_base
+    """source_step2d.source_step2d on the occupied box, with the diag rows other than p_e_base
     only on the steps that land on an output time and no diag in an attempt that a
     release redoes, gives the outputs (fields, diag rows, time series, maxima maps) of
     the passes over the whole array with the full diag every attempt, bit for bit."""
-    from dilaflow.kernels import sources2d
+    from dilaflow.numerics.sources import source_step2d
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
     boxes, flags, skipped = [], [], []
-    occ = sources2d.occupied_box
+    occ = source_step2d.occupied_box
 
     def spy(U, ng, w):
         boxes.append((occ(U, ng, w), U.shape))
@@ -93,7 +93,7 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
         flags.append(a[11] if len(a) > 11 else True)
         skipped.append(step(*a))
         return skipped[-1]
-    monkeypatch.setattr(sources2d, "occupied_box", spy)
+    monkeypatch.setattr(source_step2d, "occupied_box", spy)
     monkeypatch.setattr(solver2d, "source_step2d", spy_step)
     run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.1, 0.2, 0.3], order=2)
     a = solver2d.solve(P, *centred_column(), **run)
@@ -104,7 +104,7 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
 
     def whole(U, ng, w):
         return 0, U.shape[1], 0, U.shape[2]
-    monkeypatch.setattr(sources2d, "occupied_box", whole)
+    monkeypatch.setattr(source_step2d, "occupied_box", whole)
     monkeypatch.setattr(solver2d, "source_step2d",
                         lambda *a: step(*(a[:11] if len(a) > 11 else a), True))
     c = solver2d.solve(P, *centred_column(), **run)
@@ -117,7 +117,7 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     """A mass removed from the grid leaves the box two source steps later; a step that
     lands on an output time (all diag rows) then gives, outside the box, the empty
     state's diag exactly as the whole-array passes do (no stale rows of the mass)."""
-    from dilaflow.kernels import sources2d
+    from dilaflow.numerics.sources import source_step2d
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
     x, y, b, f = centred_column(72, 48)
     X = np.meshgrid(x, y)[0]
@@ -130,7 +130,7 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
 
     def run(whole):
         if whole:
-            monkeypatch.setattr(sources2d, "occupied_box",
+            monkeypatch.setattr(source_step2d, "occupied_box",
                                 lambda U, ng, w: (0, U.shape[1], 0, U.shape[2]))
         grid, st, U, rest, diag = solver2d._setup(P, x, y, b, f, ("wall",) * 4, 2, 0.25,
                                                   "minmod")
@@ -178,7 +178,7 @@ def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, o
 
 
 def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
-    """In a release redo, sources2d.dilatancy_stage replays the kept attempt's result in
+    """In a release redo, source_step2d.dilatancy_stage replays the kept attempt's result in
     the cells whose inputs the redo's transport left bit for bit as they were: the
     outputs equal those of redos that recompute every cell, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
@@ -206,10 +206,10 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
 
 def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     """A line solve reuses the window of the line's first solve in its source step
-    (relative2d._line_window): the set of cells it can change only shrinks within a step,
+    (lines2d._line_window): the set of cells it can change only shrinks within a step,
     and a wider window gives the same solve. Finding every window again (a new stamp for
     each sweep) gives the same run bit for bit, and the reuse did happen."""
-    orig = relative2d.lines
+    orig = lines2d.lines
     calls = {"all": 0, "reused": 0}
     W = 15                         # lines(U, Q, b2, axis, .., vrow, WIN, stamp, prow, ..)
 
@@ -218,14 +218,14 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
         WIN, stamp = a[W], a[W + 1]
         calls["reused"] += int(np.any(WIN[a[3], :, 2] == stamp))
         return orig(*a)
-    monkeypatch.setattr(relative2d, "lines", counted)
+    monkeypatch.setattr(lines2d, "lines", counted)
     a = solve()
     assert calls["reused"] >= calls["all"] // 2        # windows of earlier sweeps reused
     fresh = iter(range(-10, -10**9, -1))               # stamps no window carries
 
     def always_fresh(*a):
         return orig(*a[:W + 1], next(fresh), *a[W + 2:])
-    monkeypatch.setattr(relative2d, "lines", always_fresh)
+    monkeypatch.setattr(lines2d, "lines", always_fresh)
     c = solve()
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
@@ -234,16 +234,16 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
 
 @pytest.mark.parametrize("case", ["column", "periodic"])
 def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
-    """The line passes take GY adjacent lines together (relative2d.lines, _group):
+    """The line passes take GY adjacent lines together (lines2d.lines, _group):
     gathered together (_build) and their tridiagonal systems eliminated together
-    (sources_coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
+    (coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
     lines give the run of one line at a time bit for bit, on the collapsing column
     (walls; windows inside the lines, groups cut short at their ends) and on a case
     periodic in y (cyclic lines, solved alone, beside x-lines that are not)."""
     import solver2d_ref_cases as rc
 
     def run(gy):
-        monkeypatch.setattr(relative2d, "GY", gy)
+        monkeypatch.setattr(lines2d, "GY", gy)
         if case == "column":
             ds = solve()
             return {k: ds[k].values for k in ds.variables}

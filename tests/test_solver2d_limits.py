@@ -13,8 +13,8 @@ import functools
 import numpy as np
 import pytest
 
-from dilaflow import solver2d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver2d
+from dilaflow.model.params import make_params
 from test_solver2d import centres, fields2d, rel, y_invariant_runs
 
 COMMON = dict(rho_s=2500.0, delta_deg=20.0, h_dry=1e-10)

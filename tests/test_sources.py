@@ -5,10 +5,10 @@ import numpy as np
 import pytest
 from hypothesis import given, settings, strategies as st, HealthCheck
 
-from dilaflow.params import make_params
-from dilaflow.physics import closure_state, coulomb_threshold, drag_beta
-from dilaflow.physics.energy import dissipation, energy_density
-from dilaflow.kernels.sources import (source_step, uniform_source_run, fill_periodic,
+from dilaflow.model.params import make_params
+from dilaflow.model import closure_state, coulomb_threshold, drag_beta
+from dilaflow.model.energy import dissipation, energy_density
+from dilaflow.numerics.sources.source_step1d import (source_step, uniform_source_run, fill_periodic,
                                       to_conserved, from_conserved, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 
@@ -338,7 +338,7 @@ UNIFORM_CASES = {
 def test_uniform_run_matches_0d(name):
     """(gravity step + source_step) on a uniform periodic column converges at first order
     in dt to solver0d.solve(..., surface="parallel")."""
-    solver0d = pytest.importorskip("dilaflow.solver0d")
+    solver0d = pytest.importorskip("dilaflow.solvers.solver0d")
     pk, init, t_end = UNIFORM_CASES[name]
     P = make_params(**pk)
     ds = solver0d.solve(P, init, t_end=t_end, times=np.array([0.0, t_end]), surface="parallel",
@@ -363,8 +363,8 @@ def test_uniform_run_matches_0d(name):
 def test_solver1d_uniform_periodic_matches_0d():
     """The same comparison through solver1d.solve (periodic, 4 cells, transport + source
     step at the CFL time step): the state stays uniform and converges at first order."""
-    solver0d = pytest.importorskip("dilaflow.solver0d")
-    solver1d = pytest.importorskip("dilaflow.solver1d")
+    solver0d = pytest.importorskip("dilaflow.solvers.solver0d")
+    solver1d = pytest.importorskip("dilaflow.solvers.solver1d")
     pk, init, t_end = UNIFORM_CASES["sliding, dilating (C, II)"]
     P = make_params(**pk)
     keys = ["phi", "h_m", "h_f", "v", "u", "u_f"]
@@ -448,7 +448,7 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
     (u - v = 0.5 m/s, weak drag, no friction): the face means of G = n (u - v) are set by
     the thick sides and, uncapped, move ~5e5 times the film's pore fluid in one step, so
     its pore velocity came out at 1e6 m/s. Capped at a quarter of the thinner side's pore
-    fluid per face (sources_common.content_capped), the film's new u is a convex
+    fluid per face (cells1d.content_capped), the film's new u is a convex
     combination of the velocities involved; mass and momentum stay conserved."""
     P = make_params(closure="none", pressure_model=model, drag_law="constant",
                     beta_const=1.0, h_dry=1e-10)._replace(tan_delta=-1e12)
@@ -474,11 +474,11 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
 @given(st.lists(st.integers(0, 40), min_size=1, max_size=8), st.booleans(),
        st.integers(0, 2**32 - 1))
 def test_tridiagonal_systems_eliminated_together_equal_one_at_a_time(sizes, two, seed):
-    """sources_coupling.thomas_lockstep (the line passes' G systems stepped together,
-    relative2d._group) gives every system bit for bit what thomas gives it alone, for
+    """coupling.thomas_lockstep (the line passes' G systems stepped together,
+    lines2d._group) gives every system bit for bit what thomas gives it alone, for
     systems of different sizes (0: none, left untouched), and x solves the system (SPD,
     diagonally dominant like stage A's: residual <= 1e-12 of |r|)."""
-    from dilaflow.kernels.sources_coupling import thomas, thomas_lockstep
+    from dilaflow.numerics.sources.coupling import thomas, thomas_lockstep
     rng = np.random.default_rng(seed)
     G, n = len(sizes), 41
     T = np.full((G + 2, 7, n), np.nan)                 # sets 1 .. G used (s = 1)

@@ -1,13 +1,14 @@
-"""Stick/slip decision of the source step before the coupling (kernels/sources_stick.py,
+"""Stick/slip decision of the source step before the coupling (numerics/sources/stick1d.py,
 docs/sources.md step 2): a mass held by friction leaves its pore fluid at rest."""
 import math
 
 import numpy as np
 import pytest
 
-from dilaflow.params import make_params
-from dilaflow.kernels.bc1d import fill_state, BC_WALL
-from dilaflow.kernels.sources import source_step, to_conserved, from_conserved, DIAG_PE_BASE
+from dilaflow.model.params import make_params
+from dilaflow.numerics.ghosts1d import fill_state, BC_WALL
+from dilaflow.numerics.sources.source_step1d import (source_step, to_conserved, from_conserved,
+    DIAG_PE_BASE)
 
 NG = 2
 

@@ -4,14 +4,14 @@ loop bit for bit, when the source step took the stick/slip decision before the c
 again when cells without grains stopped being flagged at rest, and when side_speeds started
 counting a layer's velocity on faces thinner than h_dry, when a dry cell stopped taking
 grain pressure from a blocked interface, and when a film beside a resting column started
-taking at most the contact force there, transport1d.blocked_contact: 4e-4 m in h_m, 3e-4 m/s
+taking at most the contact force there, stage1d.blocked_contact: 4e-4 m in h_m, 3e-4 m/s
 in v, 3e-3 in phi where h_m > 1 mm, more only in films thinner than 1 mm; and when the face
-pore flux was capped by the thinner side's pore fluid, sources_common.content_capped: the
+pore flux was capped by the thinner side's pore fluid, cells1d.content_capped: the
 dam break by 1.4e-5 of u_f's largest value, collapse_slope bit-identical; and when stage A
 took its Phi-parts at the dilated state's rate: dam break 1e-4 m in h_m, 2 % of p_e_base's
 largest value, 3.7 % of speed_max's, collapse_slope 2.4e-4 of u's; and when the Illinois
 root of the implicit dilatancy update stopped on a repeated iterate,
-kernels/sources_dilatancy._root: at most 6e-13 of a field's largest value, 5e-11 in u, the
+numerics/sources/dilatancy._root: at most 6e-13 of a field's largest value, 5e-11 in u, the
 latter only in films thinner than 1 mm (2e-15 m/s where h_m > 1 mm)):
 final fields of two small runs must agree to 1e-14 (relative to each field's max |value|). Regenerate (only after a deliberate change of the scheme):
     .venv/bin/python tests/test_step1d.py"""
@@ -20,8 +20,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from dilaflow import solver1d
-from dilaflow.params import make_params
+from dilaflow.solvers import solver1d
+from dilaflow.model.params import make_params
 
 REF = Path(__file__).parent / "data" / "solver1d_ref.npz"
 NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "energy",

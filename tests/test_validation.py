@@ -128,7 +128,7 @@ from dilaflow.validation import constants as C  # noqa: E402
 from dilaflow.validation import calibrate as CAL  # noqa: E402
 from dilaflow.validation import cli as VCLI  # noqa: E402
 
-HAVE_1D = importlib.util.find_spec("dilaflow.solver1d") is not None
+HAVE_1D = importlib.util.find_spec("dilaflow.solvers.solver1d") is not None
 TOL_CAL_OBJECTIVE = 0.55     # docs/validation.md: each calibration layer's objective <= 0.55
 TOL_CAL_DELAY = (0.8, 1.25)  # and its delay ratio model/data within this band
 
@@ -227,7 +227,7 @@ def test_main_cli_has_validate():
     assert args.quick and args.output == "x" and args.handler is VCLI.run
 
 
-need_1d = pytest.mark.skipif(not HAVE_1D, reason="dilaflow.solver1d not available yet")
+need_1d = pytest.mark.skipif(not HAVE_1D, reason="dilaflow.solvers.solver1d not available yet")
 
 
 @need_1d

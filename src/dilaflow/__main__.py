@@ -1,4 +1,4 @@
 """``python -m dilaflow``: the same as the ``dilaflow`` command."""
-from .cli import main
+from dilaflow.cli import main
 
 raise SystemExit(main())

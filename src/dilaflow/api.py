@@ -15,11 +15,11 @@ from typing import Callable, NamedTuple
 
 import xarray as xr
 
-from . import __version__
-from .case import Case, dump_toml, load_case
-from .errors import NotAvailableError
-from .output import annotate, write_netcdf
-from .progress import ProgressBar, NullProgress
+from dilaflow import __version__
+from dilaflow.case.load import Case, dump_toml, load_case
+from dilaflow.errors import NotAvailableError
+from dilaflow.io.output import annotate, write_netcdf
+from dilaflow.progress import ProgressBar, NullProgress
 
 __all__ = ["load_case", "run", "write", "Checkpoint"]
 
@@ -61,17 +61,17 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
     """Dispatch on the dimension to the solver's ``solve`` (contract: docs/architecture.md)."""
     num = case.numerics
     if case.dimension == 0:
-        solver = importlib.import_module("dilaflow.solver0d")
+        solver = importlib.import_module("dilaflow.solvers.solver0d")
         return solver.solve(case.params, dict(case.init), t_end=num.t_end, times=num.times,
                             surface=case.surface, rtol=num.rtol, atol=num.atol,
                             progress=progress)
     if case.dimension == 1:
-        solver = importlib.import_module("dilaflow.solver1d")
+        solver = importlib.import_module("dilaflow.solvers.solver1d")
         return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
                             t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
                             progress=progress, checkpoint=checkpoint, restart=restart)
     if case.dimension == 2:
-        solver = importlib.import_module("dilaflow.solver2d")
+        solver = importlib.import_module("dilaflow.solvers.solver2d")
         ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), bc=case.bc,
                           t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
                           progress=progress, checkpoint=checkpoint, restart=restart)
@@ -87,7 +87,7 @@ def georeference(ds: xr.Dataset, case: Case) -> xr.Dataset:
     for name, axis in (("x", "easting"), ("y", "northing")):
         ds[name].attrs.update(long_name=f"{name} ({axis} in the raster's CRS, reference "
                               "plane horizontal)", standard_name=f"projection_{name}_coordinate")
-    from .export import with_crs
+    from dilaflow.io.export import with_crs
     return with_crs(ds, case.crs_wkt)
 
 

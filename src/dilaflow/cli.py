@@ -12,8 +12,8 @@ import os
 import sys
 from pathlib import Path
 
-from . import __version__
-from .errors import DilaflowError, SolverError
+from dilaflow import __version__
+from dilaflow.errors import DilaflowError, SolverError
 
 EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
@@ -39,8 +39,8 @@ def add_set_option(p) -> None:
 
 
 def cmd_run(args) -> int:
-    from . import api
-    from .output import check_writable
+    from dilaflow import api
+    from dilaflow.io.output import check_writable
     case = api.load_case(args.case, args.set)
     out = check_writable(args.output or case.output_path or f"{case.name}.nc")
     check_restart(args.restart, case.dimension)
@@ -88,7 +88,7 @@ def add_check(sub) -> None:
 
 
 def cmd_check(args) -> int:
-    from .case import dump_toml, load_case
+    from dilaflow.case.load import dump_toml, load_case
     case = load_case(args.case, args.set)
     print(f"# {args.case}: valid; resolved by dilaflow {__version__} (defaults filled)")
     print(dump_toml(case.resolved), end="")
@@ -115,12 +115,12 @@ def parse_times(text: str) -> list[float]:
 
 
 def cmd_plot(args) -> int:
-    from .output import read_dataset, spatial_dimension
-    from .plot import default_figure_path, figure_for, save_figure
+    from dilaflow.io.output import read_dataset, spatial_dimension
+    from dilaflow.plot.figures import default_figure_path, figure_for, save_figure
     ds = read_dataset(args.output)
     target = Path(args.figure or default_figure_path(args.output))
     if spatial_dimension(ds) == 2:
-        from .plot_maps import save_maps
+        from dilaflow.plot.hillshade import save_maps
         paths = save_maps(ds, target, args.times)
     else:
         paths = [save_figure(figure_for(ds, args.times), target)]
@@ -141,21 +141,21 @@ def add_animate(sub) -> None:
 
 
 def cmd_animate(args) -> int:
-    from .output import read_dataset, spatial_dimension
-    from .plot import animate
+    from dilaflow.io.output import read_dataset, spatial_dimension
+    from dilaflow.plot.figures import animate
     if args.fps <= 0:
         raise DilaflowError(f"--fps {args.fps}: must be a positive integer")
     ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:
-        from .plot_maps import animate_maps as animate
+        from dilaflow.plot.hillshade import animate_maps as animate
     path = animate(ds, Path(args.movie), fps=args.fps)
     print(f"wrote {path}")
     return 0
 
 
 # -------------------------------------------------------------------------- main
-from .validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
-from .export import add_parser as add_export  # noqa: E402  (export.py)
+from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
+from dilaflow.io.export import add_parser as add_export  # noqa: E402  (io/export.py)
 SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export]
 
 

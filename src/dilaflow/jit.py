@@ -11,13 +11,13 @@
   and the 2D full-model step ~9 % faster).
 
 Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
-(kernels/__init__.py for when to use them).
+(numerics/__init__.py for when to use them).
 
 Stale caches. numba stamps a cached kernel with the source of the file that defines it
 only, so a kernel whose callee in another file has changed (a ``git pull``, an edit)
 would load its old machine code. Every kernel of dilaflow is therefore stamped with the
-hash of all the sources compiled code can come from (``STAMPED``: kernels/, physics/,
-this file, params.py, solver0d.py): :class:`StampedLocator`, put first in numba's list of
+hash of all the sources compiled code can come from (``STAMPED``: numerics/, model/,
+this file, model/params.py, solvers/solver0d.py): :class:`StampedLocator`, put first in numba's list of
 cache locators, applies to the files under the package and keeps the place numba would
 choose (__pycache__, or NUMBA_CACHE_DIR, or the user-wide cache), adding that hash to
 the stamp. A change to any of those files recompiles every kernel once (~2 minutes).
@@ -32,7 +32,7 @@ from numba.core import caching
 OPTIONS = dict(cache=True, error_model="numpy")
 _IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl     # older numba: _CacheImpl
 PACKAGE = Path(__file__).resolve().parent
-STAMPED = ("kernels", "physics", "jit.py", "params.py", "solver0d.py")
+STAMPED = ("numerics", "model", "jit.py", "solvers/solver0d.py")
 
 
 def sources_hash(root, parts=STAMPED):

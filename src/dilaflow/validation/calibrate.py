@@ -20,8 +20,8 @@ import sys
 import numpy as np
 from scipy.optimize import minimize
 
-from . import constants as C
-from . import pailha
+from dilaflow.validation import constants as C
+from dilaflow.validation import pailha
 
 CAL_PHI0 = (0.562, 0.588)
 START = dict(delta_deg=21.0, K=4.0, K_2=20.0, phi_stat=0.58, b_visc=300.0)

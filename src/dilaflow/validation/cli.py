@@ -6,7 +6,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import DilaflowError
+from dilaflow.errors import DilaflowError
 
 
 def add_parser(sub) -> None:
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from .runner import validate
+    from dilaflow.validation.runner import validate
     out = Path(args.output)
     if out.exists() and not out.is_dir():
         raise DilaflowError(f"{out}: -o must be a folder, not a file")

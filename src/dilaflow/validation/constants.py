@@ -9,7 +9,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from .report import write_text
+from dilaflow.validation.report import write_text
 
 PATH = Path(__file__).with_name("calibrated.toml")
 

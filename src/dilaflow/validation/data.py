@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import DilaflowError
+from dilaflow.errors import DilaflowError
 
 #: Pailha, Nicolas & Pouliquen (2008), from shared/data/README.md
 PAILHA_SETUP = dict(d=160e-6, rho_s=2500.0, h_m=4.9e-3, rho_f=1041.0, nu=9.22e-5,

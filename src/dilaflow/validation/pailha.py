@@ -17,10 +17,10 @@ import math
 
 import numpy as np
 
-from .. import solver0d
-from ..params import make_params
-from . import data as D
-from . import metrics as M
+from dilaflow.solvers import solver0d
+from dilaflow.model.params import make_params
+from dilaflow.validation import data as D
+from dilaflow.validation import metrics as M
 
 DELAY_FRAC = 0.5        # delay = first time v_surface >= DELAY_FRAC * max over the window
 EARLY_FRAC = 0.1        # early sign of p_e: mean over the first EARLY_FRAC of the window
@@ -99,7 +99,7 @@ def objective(phi0: float, ds) -> float:
 
 def figure(phi0: float, ds, path, role: str):
     """Data points over model curves: surface velocity and basal excess pressure."""
-    from .report import new_figure, save_figure
+    from dilaflow.validation.report import new_figure, save_figure
     vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
     fig, ax = new_figure(1, 2)
     t = ds.time.values
@@ -118,7 +118,7 @@ def figure(phi0: float, ds, path, role: str):
 
 def delay_figure(rows: list[dict], path):
     """Delay before acceleration against phi0, data vs model."""
-    from .report import new_figure, save_figure
+    from dilaflow.validation.report import new_figure, save_figure
     fig, ax = new_figure(1, 1, width=5.5)
     phi = [r["phi0"] for r in rows]
     ax[0, 0].semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")

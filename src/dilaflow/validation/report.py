@@ -9,7 +9,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 
-from ..output import atomic_write, write_netcdf  # noqa: E402
+from dilaflow.io.output import atomic_write, write_netcdf  # noqa: E402
 
 
 def _mkdir_for(path) -> Path:
@@ -36,7 +36,7 @@ def save_figure(fig, path, dpi: int = 110) -> Path:
 
 
 def save_dataset(ds, path) -> Path:
-    """Write an xarray Dataset as NetCDF atomically (output.py's writer)."""
+    """Write an xarray Dataset as NetCDF atomically (io/output.py's writer)."""
     return write_netcdf(ds, _mkdir_for(path))
 
 

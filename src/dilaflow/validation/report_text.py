@@ -3,9 +3,9 @@ from __future__ import annotations
 
 import math
 
-from . import pailha, rondon
-from . import data as D
-from .report import fmt, md_table
+from dilaflow.validation import pailha, rondon
+from dilaflow.validation import data as D
+from dilaflow.validation.report import fmt, md_table
 
 # verdict thresholds (stated in the report)
 DELAY_OK = (0.5, 2.0)       # delay ratio model/data
@@ -141,7 +141,7 @@ def headline(res: dict) -> str:
 
 
 def report_markdown(res: dict) -> str:
-    from .runner import environment
+    from dilaflow.validation.runner import environment
     mode = "--quick (coarse grids, shorter runs)" if res["quick"] else "full resolution"
     parts = ["# dilaflow validation against laboratory experiments", "",
              f"Produced by `dilaflow validate{' --quick' if res['quick'] else ''}` ({mode}); "

@@ -14,9 +14,9 @@ import math
 
 import numpy as np
 
-from ..params import make_params
-from . import data as D
-from . import metrics as M
+from dilaflow.model.params import make_params
+from dilaflow.validation import data as D
+from dilaflow.validation import metrics as M
 
 ETA0 = 0.20          # m, free-surface level of the fluid above the bed
 X_MAX = 0.40         # m, tank length in the model (loose runout 0.21 m)
@@ -64,7 +64,7 @@ def output_times(kind: str, t_end: float) -> np.ndarray:
 
 def run(kind: str, consts: dict, *, quick: bool = False, progress=None):
     """The 1D solution of one Rondon case (solver1d contract, docs/architecture.md)."""
-    from .. import solver1d
+    from dilaflow.solvers import solver1d
     nx = NX_QUICK if quick else NX
     t_end = (T_END_QUICK if quick else T_END)[kind]
     x, b, fields = initial_fields(kind, nx)
@@ -135,7 +135,7 @@ def compare(kind: str, ds) -> dict:
 
 def figure(kind: str, ds, path):
     """Front, free-surface profiles and basal excess pressure: data points over model lines."""
-    from .report import new_figure, save_figure
+    from dilaflow.validation.report import new_figure, save_figure
     fig, ax = new_figure(1, 3, width=14.0, height=4.0)
     fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
     tm, xf = model_front(ds)

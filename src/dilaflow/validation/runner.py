@@ -6,11 +6,11 @@ import platform
 import time
 from pathlib import Path
 
-from .. import __version__
-from . import constants as C
-from . import data as D
-from . import pailha
-from .report import save_dataset, write_text
+from dilaflow import __version__
+from dilaflow.validation import constants as C
+from dilaflow.validation import data as D
+from dilaflow.validation import pailha
+from dilaflow.validation.report import save_dataset, write_text
 
 
 def _cal_phis(consts: dict) -> tuple[float, ...]:
@@ -43,9 +43,9 @@ def run_pailha(out: Path, consts: dict, log=print) -> list[dict]:
 
 def run_rondon(out: Path, consts: dict, quick: bool, log=print) -> tuple[list[dict], str]:
     """Rondon cases; returns (rows, note). Note is non-empty if the 1D solver is missing."""
-    from . import rondon
+    from dilaflow.validation import rondon
     try:
-        from .. import solver1d  # noqa: F401
+        from dilaflow.solvers import solver1d  # noqa: F401
     except ImportError as exc:
         return [], f"not run: the 1D solver is not available ({exc})"
     rows, notes = [], []
@@ -80,7 +80,7 @@ def validate(out, *, quick: bool = False, pailha_only: bool = False, log=print) 
         rrow, note = run_rondon(out, consts, quick, log)
     res = dict(pailha=prow, rondon=rrow, rondon_note=note, consts=consts, quick=quick,
                seconds=time.time() - t0)
-    from .report_text import report_markdown
+    from dilaflow.validation.report_text import report_markdown
     write_text(out / "report.md", report_markdown(res))
     return res
 

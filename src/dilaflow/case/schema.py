@@ -1,0 +1,360 @@
+"""The case-file schema as data, and the generic checks that walk it.
+
+Each table of a case file is a ``dict`` of :class:`Key` (kind, default, range, choices,
+``only``: the condition under which the key may appear). :func:`take_table` validates one
+table against it and returns the resolved values; every failure is a one-line
+:class:`~dilaflow.errors.CaseError` naming the dotted key, the value and what is allowed.
+Cross-key rules (rho_f < rho_s, regions inside the domain, ...) live in ``dilaflow.case.load``.
+"""
+from __future__ import annotations
+
+import difflib
+import math
+import re
+from dataclasses import dataclass
+from typing import Callable
+
+from dilaflow.errors import CaseError, show
+
+REQUIRED = object()   # no default: the key must be given (when its ``only`` condition holds)
+OPTIONAL = object()   # no default: absent stays absent (cross-key rules decide)
+
+NUMBER, INTEGER, STRING, NUMBERS = "a number", "an integer", "a string", "a list of numbers"
+
+
+@dataclass(frozen=True)
+class Check:
+    """A range condition and its wording (``must be > 0``)."""
+    ok: Callable[[object], bool]
+    text: str
+
+
+def gt(a):
+    return Check(lambda v: v > a, f"must be > {a}")
+
+
+def ge(a):
+    return Check(lambda v: v >= a, f"must be >= {a}")
+
+
+def open_interval(a, b):
+    return Check(lambda v: a < v < b, f"must be in ({a}, {b})")
+
+
+def half_open(a, b):
+    return Check(lambda v: a <= v < b, f"must be in [{a}, {b})")
+
+
+NAME_PATTERN = re.compile(r"[A-Za-z0-9_.-]+")
+NAME = Check(lambda v: NAME_PATTERN.fullmatch(v) is not None,
+             "must match [A-Za-z0-9_.-]+ (letters, digits, '_', '.', '-')")
+
+
+@dataclass(frozen=True)
+class Key:
+    kind: str
+    default: object = REQUIRED
+    check: Check | None = None
+    choices: tuple = ()
+    only: tuple = ()      # (dotted key, allowed values): the key exists only under that setting
+
+
+def choice(*names, default=REQUIRED, only=()):
+    return Key(STRING, default, None, tuple(names), only)
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
+def check_kind(key: str, value, kind: str):
+    """Type check; returns the value normalised (numbers as float)."""
+    if kind == STRING and isinstance(value, str):
+        return value
+    if kind == INTEGER and isinstance(value, int) and not isinstance(value, bool):
+        return value
+    if kind == NUMBER and _is_number(value):
+        return check_finite(key, value)
+    if kind == NUMBERS and isinstance(value, list) and value and all(map(_is_number, value)):
+        return [check_finite(key, v, value) for v in value]
+    raise CaseError(key, f"must be {kind}", value)
+
+
+def check_finite(key: str, v, shown=None) -> float:
+    if not math.isfinite(v):
+        raise CaseError(key, "must be a finite number", v if shown is None else shown)
+    return float(v)
+
+
+def choices_text(choices) -> str:
+    return "must be one of " + ", ".join(show(c) for c in choices)
+
+
+def check_value(key: str, value, spec: Key) -> None:
+    if spec.choices and value not in spec.choices:
+        raise CaseError(key, choices_text(spec.choices), value)
+    values = value if isinstance(value, list) else [value]
+    if spec.check is not None and not all(spec.check.ok(v) for v in values):
+        raise CaseError(key, spec.check.text + (" (every entry)" if spec.kind == NUMBERS else ""),
+                        value)
+
+
+def only_text(only) -> str:
+    path, allowed = only
+    return f"only used with {path} = " + " or ".join(show(a) for a in allowed)
+
+
+def unknown_key_error(prefix: str, name: str, known) -> CaseError:
+    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+    hint = f"; did you mean {show(close[0])}?" if close else \
+        "; allowed here: " + ", ".join(sorted(known))
+    return CaseError(dotted(prefix, name), "unknown key" + hint)
+
+
+def dotted(prefix: str, name: str) -> str:
+    return f"{prefix}.{name}" if prefix else name
+
+
+def check_no_unknown(prefix: str, table: dict, known) -> None:
+    for name in table:
+        if name not in known:
+            raise unknown_key_error(prefix, name, known)
+
+
+def as_table(key: str, value) -> dict:
+    if not isinstance(value, dict):
+        raise CaseError(key, "must be a table ([" + key + "])", value)
+    return value
+
+
+def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
+    """Resolve one key: presence rules, type, choices, range. Returns the value or OPTIONAL."""
+    applies = not spec.only or context.get(spec.only[0]) in spec.only[1]
+    if name not in table:
+        if spec.default is REQUIRED and applies:
+            raise CaseError(key, f"required key missing ({spec.kind})")
+        return spec.default if applies and spec.default is not REQUIRED else OPTIONAL
+    value = check_kind(key, table[name], spec.kind)
+    if not applies:
+        raise CaseError(key, only_text(spec.only), table[name])
+    check_value(key, value, spec)
+    return value
+
+
+def take_table(prefix: str, table: dict, spec: dict, context: dict, children=()) -> dict:
+    """Validate ``table`` (the TOML table at ``prefix``) against ``spec``.
+
+    ``context`` maps dotted keys resolved so far to values (read by ``Key.only``, and
+    extended here). ``children`` names sub-tables allowed inside this table.
+    """
+    check_no_unknown(prefix, table, list(spec) + list(children))
+    out = {}
+    for name, key_spec in spec.items():
+        key = dotted(prefix, name)
+        value = take_key(key, table, name, key_spec, context)
+        if value is not OPTIONAL:
+            out[name] = value
+            context[key] = value
+    return out
+
+
+# ---------------------------------------------------------------- the tables of a case file
+CLOSURE_NAMES = ("A52", "A53", "B", "C")
+LIMITS = ("none", "shallow_water", "two_layer", "fernandez_nieto", "dry")
+BCS = ("wall", "outflow", "periodic")
+FIELDS = ("phi", "h_m", "h_f", "eta", "v", "u", "u_f")
+GRIDDED = ("case.dimension", (1, 2))
+FULL_VELOCITIES = ("physics.velocity_model", ("full",))
+
+CASE = {
+    "name": Key(STRING, REQUIRED, NAME),
+    "dimension": Key(INTEGER, REQUIRED, None, (0, 1, 2)),
+    "description": Key(STRING, OPTIONAL),
+}
+
+PHYSICS = {
+    "limit": choice(*LIMITS, default="none"),
+    "rho_s": Key(NUMBER, REQUIRED, gt(0)),
+    "rho_f": Key(NUMBER, OPTIONAL, ge(0)),     # required, < rho_s, 0 under "dry": case/load.py
+    "g": Key(NUMBER, 9.81, gt(0)),
+    "theta_deg": Key(NUMBER, REQUIRED, open_interval(-90, 90)),
+    "delta_deg": Key(NUMBER, REQUIRED, half_open(0, 90)),
+    "closure": choice(*CLOSURE_NAMES),
+    "pressure_model": choice("I", "II", default="II"),
+    "velocity_model": choice("full", "simplified", default="full"),
+    "K": Key(NUMBER, 1.0, ge(0)),
+    "K_p": Key(NUMBER, 1e-3, ge(0)),
+    "K_2": Key(NUMBER, 0.5, ge(0)),
+    "phi_stat": Key(NUMBER, 0.58, open_interval(0, 1)),
+    "eta_f": Key(NUMBER, OPTIONAL, gt(0)),     # required unless rho_f = 0: see case/load.py
+    "delta_c": Key(NUMBER, 1.6e-4, gt(0)),
+    "bottom_viscous": Key(NUMBER, 0.0, ge(0)),
+}
+
+P_EQ = {
+    "law": choice("critical_state", "power", default="critical_state"),
+    "p_ref": Key(NUMBER, 100.0, gt(0)),
+    "phi_ref": Key(NUMBER, 0.58, open_interval(0, 1)),
+    "lambda": Key(NUMBER, 0.02, gt(0), only=("physics.p_eq.law", ("critical_state",))),
+    "exponent": Key(NUMBER, 20.0, gt(0), only=("physics.p_eq.law", ("power",))),
+}
+
+DRAG = {
+    "law": choice("kozeny_carman", "constant", default="kozeny_carman"),
+    "d": Key(NUMBER, 1.6e-4, gt(0), only=("physics.drag.law", ("kozeny_carman",))),
+    "kc": Key(NUMBER, 150.0, gt(0), only=("physics.drag.law", ("kozeny_carman",))),
+    "beta": Key(NUMBER, REQUIRED, gt(0), only=("physics.drag.law", ("constant",))),
+}
+
+NUMERICS = {
+    "t_end": Key(NUMBER, REQUIRED, gt(0)),
+    "n_output": Key(INTEGER, OPTIONAL, ge(2)),         # default 101 unless output_times
+    "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
+    "cfl": Key(NUMBER, 0.45, open_interval(0, 1), only=GRIDDED),
+    "order": Key(INTEGER, 2, None, (1, 2), only=GRIDDED),
+    "h_dry": Key(NUMBER, 1e-8, gt(0)),
+    "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
+    "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),
+}
+
+# phi's range depends on physics.limit and is checked in case/load.py
+INITIAL_0D = {
+    "phi": Key(NUMBER, REQUIRED),
+    "h_m": Key(NUMBER, REQUIRED, gt(0)),
+    "h_f": Key(NUMBER, 0.0, ge(0)),
+    "v": Key(NUMBER, 0.0),
+    "u": Key(NUMBER, 0.0),
+    "u_f": Key(NUMBER, 0.0, only=FULL_VELOCITIES),
+    "surface": choice("horizontal", "parallel", default="horizontal"),
+}
+
+INITIAL_1D = {
+    "phi": Key(NUMBER, REQUIRED),
+    "h_m": Key(NUMBER, 0.0, ge(0)),
+    "h_f": Key(NUMBER, OPTIONAL, ge(0)),      # h_f or eta (default h_f = 0)
+    "eta": Key(NUMBER, OPTIONAL),
+    "v": Key(NUMBER, 0.0),
+    "u": Key(NUMBER, 0.0),
+    "u_f": Key(NUMBER, 0.0, only=FULL_VELOCITIES),
+}
+
+REGION = {
+    "x_min": Key(NUMBER, REQUIRED),
+    "x_max": Key(NUMBER, REQUIRED),
+    "phi": Key(NUMBER, OPTIONAL),
+    "h_m": Key(NUMBER, OPTIONAL, ge(0)),
+    "h_f": Key(NUMBER, OPTIONAL, ge(0)),
+    "eta": Key(NUMBER, OPTIONAL),
+    "v": Key(NUMBER, OPTIONAL),
+    "u": Key(NUMBER, OPTIONAL),
+    "u_f": Key(NUMBER, OPTIONAL, only=FULL_VELOCITIES),
+}
+
+FIELD_TABLE = {
+    "x": Key(NUMBERS, REQUIRED),
+    "phi": Key(NUMBERS, OPTIONAL),
+    "h_m": Key(NUMBERS, OPTIONAL, ge(0)),
+    "h_f": Key(NUMBERS, OPTIONAL, ge(0)),
+    "eta": Key(NUMBERS, OPTIONAL),
+    "v": Key(NUMBERS, OPTIONAL),
+    "u": Key(NUMBERS, OPTIONAL),
+    "u_f": Key(NUMBERS, OPTIONAL, only=FULL_VELOCITIES),
+}
+
+DOMAIN = {
+    "x_min": Key(NUMBER, REQUIRED),
+    "x_max": Key(NUMBER, REQUIRED),
+    "nx": Key(INTEGER, REQUIRED, ge(4)),
+    "bc_left": choice(*BCS, default="wall"),
+    "bc_right": choice(*BCS, default="wall"),
+}
+
+BED = {
+    "kind": choice("flat", "table", "gaussian", default="flat"),
+    "x": Key(NUMBERS, REQUIRED, only=("bed.kind", ("table",))),
+    "b": Key(NUMBERS, REQUIRED, only=("bed.kind", ("table",))),
+    "amplitude": Key(NUMBER, REQUIRED, only=("bed.kind", ("gaussian",))),
+    "center": Key(NUMBER, REQUIRED, only=("bed.kind", ("gaussian",))),
+    "width": Key(NUMBER, REQUIRED, gt(0), only=("bed.kind", ("gaussian",))),
+}
+
+OUTPUT = {
+    "path": Key(STRING, OPTIONAL),
+    "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=("case.dimension", (1, 2))),
+}
+
+# ------------------------------------------------------------------------------ 2D
+VECTOR_FIELDS_2D = ("v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
+FIELDS_2D = ("phi", "h_m", "h_f", "eta") + VECTOR_FIELDS_2D
+SHAPES = ("rectangle", "disc", "ellipse", "polygon")
+
+
+def field_keys_2d(default_h_m=OPTIONAL, velocity_default=OPTIONAL) -> dict:
+    """phi, h_m, h_f, eta and the six velocity components (u_f_* only with full velocities)."""
+    keys = {"phi": Key(NUMBER, OPTIONAL), "h_m": Key(NUMBER, default_h_m, ge(0)),
+            "h_f": Key(NUMBER, OPTIONAL, ge(0)), "eta": Key(NUMBER, OPTIONAL)}
+    for name in VECTOR_FIELDS_2D:
+        only = FULL_VELOCITIES if name.startswith("u_f") else ()
+        keys[name] = Key(NUMBER, velocity_default, None, (), only)
+    return keys
+
+
+DOMAIN_2D = {
+    "x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
+    "nx": Key(INTEGER, REQUIRED, ge(4)),
+    "y_min": Key(NUMBER, REQUIRED), "y_max": Key(NUMBER, REQUIRED),
+    "ny": Key(INTEGER, REQUIRED, ge(4)),
+    "bc_left": choice(*BCS, default="wall"), "bc_right": choice(*BCS, default="wall"),
+    "bc_bottom": choice(*BCS, default="wall"), "bc_top": choice(*BCS, default="wall"),
+}
+
+GAUSSIAN_2D = ("bed.kind", ("gaussian",))
+RASTER_BED = ("bed.kind", ("raster",))
+BED_2D = {
+    "kind": choice("flat", "gaussian", "raster", default="flat"),
+    "amplitude": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "center_x": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "center_y": Key(NUMBER, REQUIRED, only=GAUSSIAN_2D),
+    "width": Key(NUMBER, REQUIRED, gt(0), only=GAUSSIAN_2D),
+    "file": Key(STRING, REQUIRED, only=RASTER_BED),
+    "band": Key(INTEGER, 1, ge(1), only=RASTER_BED),
+    "offset": Key(NUMBER, 0.0, only=RASTER_BED),
+    "scale": Key(NUMBER, 1.0, only=RASTER_BED),
+}
+
+INITIAL_2D = {**field_keys_2d(default_h_m=0.0, velocity_default=0.0),
+              "phi": Key(NUMBER, REQUIRED)}
+
+REGION_KEY = "initial.region.shape"
+RECTANGLE, ROUND = ("rectangle",), ("disc", "ellipse")
+REGION_2D = {
+    "shape": choice(*SHAPES),
+    "x_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "x_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "y_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "y_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
+    "center_x": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
+    "center_y": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
+    "radius": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("disc",))),
+    "radius_x": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    "radius_y": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    "angle_deg": Key(NUMBER, 0.0, only=(REGION_KEY, ("ellipse",))),
+    "x": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    "y": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    **field_keys_2d(),
+}
+
+RASTER_FIELD = {
+    "field": choice(*FIELDS_2D),
+    "file": Key(STRING, REQUIRED),
+    "band": Key(INTEGER, 1, ge(1)),
+    "method": choice("bilinear", "nearest", default="bilinear"),
+    "offset": Key(NUMBER, 0.0),
+    "scale": Key(NUMBER, 1.0),
+    "fill": Key(NUMBER, OPTIONAL),      # value for nodata pixels (absent: nodata is an error)
+}
+
+# top-level tables per dimension, in validation order
+SECTIONS_0D = ("case", "physics", "numerics", "initial", "output")
+SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "output")
+SECTIONS_2D = SECTIONS_1D

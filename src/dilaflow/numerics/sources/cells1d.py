@@ -1,0 +1,145 @@
+"""Shared pieces of the source step: scratch layout, primitive variables, ghost map.
+
+State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f.
+The scratch array S (NS, N) is allocated once per call of ``source_step`` (documented
+there); its rows are named below.
+"""
+import numpy as np
+
+from dilaflow.jit import kernel
+
+# scratch rows (one column per cell, ghosts included)
+S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
+S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
+S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
+S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick iteration)
+S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (lines2d._prepare_line)
+S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (lines2d)
+NS = 32
+
+EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
+
+
+@kernel
+def primitives(U, j, P):
+    """(h_m, phi, v, u, u_f) of cell j; degenerate phases take the centre-of-mass velocity.
+
+    Simplified model (4.33)-(4.34): pore and upper fluid share u (momentum-weighted merge).
+    No division by a zero (or round-off) thickness anywhere.
+    """
+    m, n, hf = U[0, j], U[1, j], U[2, j]
+    h = m + n
+    rs, rf = P.rho_s, P.rho_f
+    phi = m / h if h > 0.0 else 0.0
+    small = EPS_PHASE * h
+    if m > small and n > small:
+        v = U[3, j] / m
+        u = U[4, j] / n
+    elif m > small:
+        v = U[3, j] / m
+        u = v
+    elif n > small:
+        u = U[4, j] / n
+        v = u
+    elif h > 0.0 and rs * m + rf * n > 0.0:
+        v = (rs * U[3, j] + rf * U[4, j]) / (rs * m + rf * n)
+        u = v
+    else:
+        v = 0.0
+        u = 0.0
+    uf = U[5, j] / hf if hf > P.h_dry else u
+    if P.simplified == 1:
+        tot = n + hf
+        if tot > 0.0 and hf > P.h_dry:
+            u = (U[4, j] + U[5, j]) / tot
+        uf = u
+    return h, phi, v, u, uf
+
+
+@kernel
+def _same(U, a, b, sgn):
+    """Column a equals column b, momenta multiplied by sgn (exact comparison)."""
+    for r in range(3):
+        if U[r, a] != U[r, b]:
+            return False
+    for r in range(3, 6):
+        if U[r, a] != sgn * U[r, b]:
+            return False
+    return True
+
+
+@kernel
+def _side_matches(U, ng, left, pattern):
+    """Every ghost on one side follows `pattern`: 0 periodic, 1 wall (mirror, momenta
+    negated), 2 copy of the nearest interior cell, 3 mirror (momenta kept)."""
+    N = U.shape[1]
+    lo, hi = ng, N - ng - 1
+    for k in range(ng):
+        g = ng - 1 - k if left else hi + 1 + k
+        if pattern == 0:
+            src, sgn = (hi - k, 1.0) if left else (lo + k, 1.0)
+        elif pattern == 1:
+            src, sgn = (lo + k, -1.0) if left else (hi - k, -1.0)
+        elif pattern == 2:
+            src, sgn = (lo, 1.0) if left else (hi, 1.0)
+        else:
+            src, sgn = (lo + k, 1.0) if left else (hi - k, 1.0)
+        if not _same(U, g, src, sgn):
+            return False
+    return True
+
+
+@kernel
+def ghost_map(U, ng):
+    """Source cell and velocity sign of the first ghost on each side, read off the ghosts.
+
+    The ghosts are filled by the transport step according to the BCs; the source step needs
+    the *updated* velocities of the cell a ghost copies (mass flux of the pore fluid and
+    Model (II) stresses through a boundary interface). Recognised patterns, in this order:
+    periodic (ghost k = interior cell N-2ng+k), wall (mirror, momenta negated), copy
+    (every ghost equal to the nearest interior cell), mirror with momenta kept.
+    Returns (srcL, sgnL, srcR, sgnR); src = -1 where no pattern matches: that ghost then
+    keeps its own (input) values.
+    """
+    N = U.shape[1]
+    lo, hi = ng, N - ng - 1
+    srcL, sgnL, srcR, sgnR = -1, 1.0, -1, 1.0
+    if ng == 0:
+        return srcL, sgnL, srcR, sgnR
+    for pat in range(4):
+        if _side_matches(U, ng, True, pat):
+            srcL = hi if pat == 0 else lo
+            sgnL = -1.0 if pat == 1 else 1.0
+            break
+    for pat in range(4):
+        if _side_matches(U, ng, False, pat):
+            srcR = lo if pat == 0 else hi
+            sgnR = -1.0 if pat == 1 else 1.0
+            break
+    return srcL, sgnL, srcR, sgnR
+
+
+def new_scratch(N):
+    """Scratch for ``source_step`` (optional: the kernel allocates its own when None)."""
+    return np.empty((NS, N))
+
+
+CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step
+
+
+@kernel(inline="always")
+def content_capped(W, nA, nB, lam):
+    """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
+    CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
+    step moves through a cell's faces is at most its own pore fluid, so the upwind update of
+    its pore momentum (sources.fluid_momenta) is a convex combination of the velocities
+    involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
+    1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
+    side and without the cap the film's pore velocity flipped sign and grew ~6x per step
+    (docs/sources.md, 'Pore flux beside a film'). Shared by the 1D and 2D source steps."""
+    cap = CONTENT_SHARE * min(nA, nB) / lam
+    if W > cap:
+        return cap
+    if W < -cap:
+        return -cap
+    return W

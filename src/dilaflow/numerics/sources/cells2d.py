@@ -1,0 +1,156 @@
+"""Scratch layout and per-cell primitives of the 2D source step (docs/numerics2d.md §5).
+
+The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take two
+consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
+"""
+import numpy as np
+from numba import prange
+
+from dilaflow.jit import kernel
+from dilaflow.model import drag_beta
+from dilaflow.numerics.sources.coupling import reduced_mass
+from dilaflow.numerics.uindex import ONE
+
+Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_W = 0, 1, 2, 4, 6, 8, 10, 12
+Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_ALPHA = 14, 15, 16, 17, 18, 19, 20, 21
+Q_PIC2, Q_PC2, Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30
+Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 32, 33, 34, 35, 36, 37   # stick flag, Psi coeffs
+Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 38, 40, 42, 43    # input v, u, Phi-parts (stick iteration)
+Q_QH = 44                                      # input q of stage A, grains held where stuck
+# v and u rows are adjacent (lines2d, stick2d copy both in one pass of 4 rows;
+# lines2d's line solves find u at the v row + 2)
+assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
+assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
+NQ = 46
+EPS_PHASE = 1e-14      # as cells1d.EPS_PHASE
+
+
+@kernel
+def phase_velocities(m, n, hf, qm, qn, qf, P):
+    """(v, u, u_f) of one component: cells1d.primitives on scalars (same rules:
+    degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f)."""
+    h = m + n
+    rs, rf = P.rho_s, P.rho_f
+    small = EPS_PHASE * h
+    if m > small and n > small:
+        v, u = qm / m, qn / n
+    elif m > small:
+        v = qm / m
+        u = v
+    elif n > small:
+        u = qn / n
+        v = u
+    elif h > 0.0 and rs * m + rf * n > 0.0:
+        v = (rs * qm + rf * qn) / (rs * m + rf * n)
+        u = v
+    else:
+        v, u = 0.0, 0.0
+    uf = qf / hf if hf > P.h_dry else u
+    if P.simplified == 1:
+        tot = n + hf
+        if tot > 0.0 and hf > P.h_dry:
+            u = (qn + qf) / tot
+        uf = u
+    return v, u, uf
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def cell_primitives(U, Q, j, i, dt, P):
+    """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
+    drag-relaxed one for dt > 0 (sources._relaxed_q per component), else (1 - phi)(u - v)."""
+    m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+    h = m + n
+    phi = m / h if h > 0.0 else 0.0
+    Q[Q_H, j, i] = h
+    Q[Q_PHI, j, i] = phi
+    Q[Q_BETA, j, i] = drag_beta(phi, P)
+    for a in range(2):
+        o = 3 + 3 * a
+        v, u, uf = phase_velocities(m, n, hf, U[o, j, i], U[o + 1, j, i], U[o + 2, j, i], P)
+        Q[Q_V + a, j, i] = v
+        Q[Q_U + a, j, i] = u
+        Q[Q_UF + a, j, i] = uf
+        Q[Q_G + a, j, i] = n * (u - v)                     # G = n (u - v) = h_m q
+    Q[Q_NF, j, i] = n + (hf if P.simplified == 1 else 0.0)
+    sm = EPS_PHASE * h
+    act = h > P.h_dry and m > sm and n > sm
+    Q[Q_ACT, j, i] = 1.0 if act else 0.0
+    Q[Q_STK, j, i] = 0.0
+    f = 1.0
+    if P.rigid_drag == 1:
+        f = 0.0
+    elif dt > 0.0:
+        mu = reduced_mass(m, Q[Q_NF, j, i], P) if act else 0.0
+        if mu > 0.0:
+            f = mu / (mu + dt * Q[Q_BETA, j, i] * h)
+    for a in range(2):
+        w = Q[Q_U + a, j, i] - Q[Q_V + a, j, i]
+        if f != 1.0:
+            w *= f
+        Q[Q_Q + a, j, i] = (1.0 - phi) * w
+
+
+@kernel
+def pos(axis, line, p):
+    """(j, i) of position p on line `line` of direction axis (0: rows, 1: columns)."""
+    if axis == 0:
+        return line, p
+    return p, line
+
+
+def new_scratch(NY, NX):
+    return np.zeros((NQ, NY, NX))
+
+
+BOX_MARGIN = 4      # cells between the occupied cells and the edge of the source box
+
+
+@kernel(inline="always")
+def within(box, lo, hi, NY, NX):
+    """(j0, j1, i0, i1): the rows j0 .. j1 - 1 and columns i0 .. i1 - 1 of the box
+    (ja, jb, ia, ib) that lie in lo .. N - hi - 1; the whole box (0, NY, 0, NX) gives
+    exactly lo .. N - hi - 1."""
+    ja, jb, ia, ib = box
+    return max(ja, lo), min(jb, NY - hi), max(ia, lo), min(ib, NX - hi)
+
+
+@kernel(parallel=True)
+def occupied_box(U, ng, w):
+    """The box (ja, jb, ia, ib) of the interior cells that are not empty (some of m, n,
+    h_f non-zero), widened by w cells; the whole array (0, NY, 0, NX) where it would come
+    within w cells of a ghost, or where every cell is empty."""
+    NY, NX = U.shape[1], U.shape[2]
+    lo = np.full(NY, NX, dtype=np.int64)
+    hi = np.full(NY, -1, dtype=np.int64)
+    for j in prange(ng, NY - ng):
+        for i in range(ng, NX - ng):
+            if U[0, j, i] != 0.0 or U[1, j, i] != 0.0 or U[2, j, i] != 0.0:
+                lo[j] = min(lo[j], i)
+                hi[j] = max(hi[j], i)
+    return widened_box(lo, hi, ng, w, NY, NX)
+
+
+@kernel(inline="always")
+def widened_box(lo, hi, ng, w, NY, NX):
+    """The box (ja, jb, ia, ib) of the interior cells flagged in rows ng .. NY - ng - 1
+    (row j: columns lo[j] .. hi[j], none where hi[j] < 0) widened by w cells; the whole
+    array (0, NY, 0, NX) where the widened box would reach a ghost cell or where no cell
+    is flagged."""
+    ja, jb, ia, ib = NY, -1, NX, -1
+    for j in range(ng, NY - ng):
+        if hi[j] >= 0:
+            ja, jb = min(ja, j), j
+            ia, ib = min(ia, lo[j]), max(ib, hi[j])
+    if jb < 0 or ja - w < ng or jb + w >= NY - ng or ia - w < ng or ib + w >= NX - ng:
+        return 0, NY, 0, NX
+    return ja - w, jb + w + 1, ia - w, ib + w + 1
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def centred_A_divq(Q, row, b2, dx, dy, j, i):
+    """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
+    A = (Q[row, j, i] * (b2[j, i + ONE] - b2[j, i - ONE]) / (2.0 * dx)
+         + Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
+    divq = ((Q[row, j, i + ONE] - Q[row, j, i - ONE]) / (2.0 * dx)
+            + (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy))
+    return A, divq

@@ -1,0 +1,110 @@
+"""Dilatancy (phi update) and the relative pore flux G = n (u - v) with its momentum.
+
+Mass (MODEL.md §2, contract of docs/sources.md): in the source step
+    d_t n   = h_m Phi,     d_t h_f = -h_m Phi - d_x G,     d_t m = 0
+and the fluid momenta (§5, volumetric):
+    d_t (n u)     = -d_x (G u) + V u_I,   d_t (h_f u_f) = -V u_I,   V = h_m Phi + d_x G,
+    u_I = u_f if V > 0 else u  (upwind, [C]).
+"""
+import math
+
+
+from dilaflow.jit import kernel
+from dilaflow.model import closure_state
+
+PHI_MAX_LOG = -1e-12        # ln(phi) <= this: phi <= 1 - 1e-12, so n > 0 always
+
+
+@kernel
+def _g(s, s0, m, v, A, divq, dt, P):
+    """Residual of backward Euler for (4.6) in s = ln phi: s - s0 + dt Phi(e^s), h_m = m e^-s."""
+    phi = math.exp(s)
+    return s - s0 + dt * closure_state(phi, m / phi, v, A, divq, P)[0]
+
+
+@kernel
+def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
+    """Illinois (regula falsi) root of _g on [sa, sb], ga < 0 < gb (or reversed); stops
+    where the bracket has shrunk to round-off or the new iterate repeats the last one to
+    within half an ulp (the secant has converged: a further evaluation of _g moves s by
+    at most an ulp or two)."""
+    side = 0
+    s = sa
+    sp = math.inf
+    for _ in range(100):
+        s = (sa * gb - sb * ga) / (gb - ga)
+        if abs(sb - sa) <= 4e-16 * (abs(sa) + abs(sb)) + 1e-300:
+            break
+        if abs(s - sp) <= 1e-16 * abs(s):
+            break
+        sp = s
+        gs = _g(s, s0, m, v, A, divq, dt, P)
+        if gs == 0.0:
+            break
+        if (gs > 0.0) == (gb > 0.0):
+            sb, gb = s, gs
+            if side == 1:
+                ga *= 0.5
+            side = 1
+        else:
+            sa, ga = s, gs
+            if side == -1:
+                gb *= 0.5
+            side = -1
+    return s
+
+
+@kernel
+def dilatancy_update(m, n, hf, v, A, divq, dt, P):
+    """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi'.
+
+    Phi is re-evaluated at phi' (v, A, divq frozen), so with an attracting closure (Phi
+    increasing in phi) phi' lies between phi and the explicit exponential update
+    phi e^{-Phi dt} and never crosses the equilibrium (Phi(phi') has the sign of Phi(phi)).
+    Bounds: phi' <= 1 - 1e-12 (n' > 0), and dilation draws at most the whole upper layer:
+    n' - n <= h_f (the mixture cannot dilate without fluid; 'limited' = 1 then, h_f' = 0).
+    If the closure is not monotone on the bracket, the explicit exponential (clipped) is
+    taken. Returns (n', h_f', limited); n' + h_f' = n + h_f to round-off.
+    """
+    h = m + n
+    if m <= 0.0 or h <= P.h_dry or n <= 0.0:
+        return n, hf, 0
+    F0 = closure_state(m / h, h, v, A, divq, P)[0]
+    return dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P)
+
+
+@kernel
+def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
+    """:func:`dilatancy_update` with Phi at the input state given (F0 = closure_state(m/h,
+    h, v, A, divq, P)[0], h = m + n), e.g. from the closure the caller has already
+    evaluated; identical results."""
+    h = m + n
+    if m <= 0.0 or h <= P.h_dry or n <= 0.0:
+        return n, hf, 0
+    s0 = math.log(m / h)
+    if F0 == 0.0 or not math.isfinite(F0):
+        return n, hf, 0
+    s_min = math.log(m / (h + hf))
+    s_e = s0 - dt * F0
+    limited = 0
+    if F0 > 0.0:                                       # dilation: phi decreases
+        sa = max(s_e, s_min)
+        ga = _g(sa, s0, m, v, A, divq, dt, P)
+        if ga >= 0.0:
+            s = sa
+            limited = 1 if sa == s_min else 0
+        else:
+            s = _root(sa, ga, s0, dt * F0, s0, m, v, A, divq, dt, P)
+    else:                                              # compaction: phi increases
+        sb = min(s_e, PHI_MAX_LOG)
+        gb = _g(sb, s0, m, v, A, divq, dt, P)
+        if gb <= 0.0:
+            s = sb
+        else:
+            s = _root(s0, dt * F0, sb, gb, s0, m, v, A, divq, dt, P)
+    tot = n + hf
+    n1 = m * math.expm1(-s) if limited == 0 else tot
+    if n1 >= tot:
+        n1 = tot
+        limited = 1 if F0 > 0.0 and hf > 0.0 else limited
+    return n1, tot - n1, limited

@@ -1,0 +1,207 @@
+"""Pore flux, exchange and write-back of the 2D source step (steps 5-6 of
+numerics/sources/source_step2d; the 1D sources._map_ghosts/_pore_flux/_write_back per face direction).
+
+Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i).
+"""
+import numpy as np
+from numba import prange
+
+from dilaflow.jit import kernel
+from dilaflow.numerics.sources.source_step1d import fluid_momenta
+from dilaflow.numerics.sources.cells1d import content_capped
+from dilaflow.numerics.sources.cells2d import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
+    pos, within)
+from dilaflow.numerics.uindex import ONE, ix
+
+
+@kernel
+def map_ghosts(Q, ng, GM):
+    """First ghosts of every line take the updated velocities of the cell they copy
+    (normal component times the ghost-map sign, tangential one unchanged)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        nl = (NY if axis == 0 else NX) - 2 * ng
+        for k in range(nl):
+            line = ng + k
+            for side in range(2):
+                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+                if src < 0:
+                    continue
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                js, is_ = pos(axis, line, src)
+                for a in range(2):
+                    s = sgn if a == axis else 1.0
+                    Q[Q_V + a, jg, ig] = s * Q[Q_V + a, js, is_]
+                    Q[Q_U + a, jg, ig] = s * Q[Q_U + a, js, is_]
+                Q[Q_ACT, jg, ig] = Q[Q_ACT, js, is_]
+
+
+@kernel
+def map_state_ghosts(U, ng, GM):
+    """First ghosts of every line := the cell they copy (normal momenta times the sign),
+    as sources._diagnostics does before its centred differences."""
+    NY, NX = U.shape[1], U.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+                if src < 0:
+                    continue
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                js, is_ = pos(axis, line, src)
+                for r in range(9):
+                    normal = r >= 3 + 3 * axis and r < 6 + 3 * axis
+                    U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def _n_source(U, GM, jj, ii, ng):
+    """n of cell (j, i), or of the cell a mapped first ghost copies."""
+    NY, NX = U.shape[1], U.shape[2]
+    j, i = np.int64(jj), np.int64(ii)          # (a prange index is unsigned)
+    gx = i == ng - 1 or i == NX - ng
+    gy = j == ng - 1 or j == NY - ng
+    if gx == gy:
+        return U[1, j, i]
+    axis, line, side = 0, j, 0
+    if gx:
+        side = 0 if i < ng else 1
+    else:
+        axis, line, side = 1, i, (0 if j < ng else 1)
+    src = int(GM[axis, line, 2 * side])
+    if src < 0 or line < ng or line >= (NY if axis == 0 else NX) - ng:
+        return U[1, j, i]
+    js, is_ = pos(axis, line, src)
+    return U[1, js, is_]
+
+
+@kernel(parallel=True)
+def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
+    """G = n (u - v) per cell (0 where inactive); face means between active cells, capped
+    by the thinner side's pore fluid (cells1d.content_capped, as in 1D), on the
+    box."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            n = _n_source(U, GM, j, i, ng)
+            for a in range(2):
+                Q[Q_G + a, j, i] = (n * (Q[Q_U + a, j, i] - Q[Q_V + a, j, i])
+                                    if Q[Q_ACT, j, i] > 0.0 else 0.0)
+                Q[Q_W + a, j, i] = 0.0
+            Q[Q_ALPHA, j, i] = 1.0
+    lx, ly = dt / dx, dt / dy
+    j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            act = Q[Q_ACT, j, i] > 0.0
+            if j >= ng and act and Q[Q_ACT, j, i + 1] > 0.0:
+                Q[Q_W, j, i] = content_capped(0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1]),
+                                              _n_source(U, GM, j, i, ng),
+                                              _n_source(U, GM, j, i + 1, ng), lx)
+            if i >= ng and act and Q[Q_ACT, j + 1, i] > 0.0:
+                Q[Q_W + 1, j, i] = content_capped(
+                    0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i]),
+                    _n_source(U, GM, j, i, ng), _n_source(U, GM, j + 1, i, ng), ly)
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def _outflow(Q, j, i, a):
+    """Volume leaving cell (j, i) through its two faces of direction a (per unit dt/d)."""
+    dj, di = (0, 1) if a == 0 else (1, 0)
+    out = 0.0
+    if j - dj >= 0 and i - di >= 0:
+        out += max(Q[Q_W + a, j, i], 0.0) + max(-Q[Q_W + a, j - dj, i - di], 0.0)
+    return out
+
+
+@kernel(parallel=True)
+def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
+    """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
+    then face fluxes times the donor's alpha (on the box)."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng - 1, ng - 1, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            gx = i < ng or i >= NX - ng
+            gy = j < ng or j >= NY - ng
+            if gx and gy:
+                continue
+            out = 0.0 if gy else _outflow(Q, j, i, 0) * (dt / dx)
+            out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
+            avail = U[2, j, i]
+            if out > avail:
+                Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                if src >= 0:
+                    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_ALPHA, jg, ig] = Q[Q_ALPHA, js, is_]
+    j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            G = Q[Q_W, j, i]
+            Q[Q_W, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j, i + 1])
+            G = Q[Q_W + 1, j, i]
+            Q[Q_W + 1, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j + 1, i])
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def _dry_cell(U, j, i, P):
+    """Dry mixture: no grains move, their momentum is kept by the fluid (1D rule)."""
+    for a in range(2):
+        o = 3 + 3 * a
+        M = P.rho_s * U[o, j, i] + P.rho_f * U[o + 1, j, i]
+        U[o, j, i] = 0.0
+        U[o + 1, j, i] = 0.0
+        if U[2, j, i] > P.h_dry and P.rho_f > 0.0:
+            U[o + 2, j, i] += M / P.rho_f
+        elif U[2, j, i] <= P.h_dry:
+            U[o + 2, j, i] = 0.0
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def _pore_momentum(Q, j, i, a, lx, ly):
+    """Flux difference of G u_a (upwind u_a) through the four faces of cell (j, i)."""
+    u = Q[Q_U + a, j, i]
+    Gp, Gm = Q[Q_W, j, i], Q[Q_W, j, i - ONE]
+    fx = Gp * (u if Gp > 0.0 else Q[Q_U + a, j, i + ONE]) - Gm * (Q[Q_U + a, j, i - ONE]
+                                                              if Gm > 0.0 else u)
+    Gp, Gm = Q[Q_W + 1, j, i], Q[Q_W + 1, j - 1, i]
+    fy = Gp * (u if Gp > 0.0 else Q[Q_U + a, j + 1, i]) - Gm * (Q[Q_U + a, j - 1, i]
+                                                              if Gm > 0.0 else u)
+    return lx * fx, ly * fy
+
+
+@kernel(parallel=True)
+def write_back(U, Q, dx, dy, dt, ng, P, box):
+    """New state of the interior of the box (sources._write_back with vectors)."""
+    NY, NX = U.shape[1], U.shape[2]
+    lx, ly = dt / dx, dt / dy
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            if Q[Q_H, j, i] <= P.h_dry:
+                _dry_cell(U, j, i, P)
+                continue
+            n, hf = U[1, j, i], U[2, j, i]
+            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE]) + ly * (Q[Q_W + 1, j, i]
+                                                                - Q[Q_W + 1, j - 1, i])
+            hf2 = max(hf - dG, 0.0)                            # (div G) dt
+            for a in range(2):
+                o = 3 + 3 * a
+                u, uf = Q[Q_U + a, j, i], Q[Q_UF + a, j, i]
+                fx, fy = _pore_momentum(Q, j, i, a, lx, ly)
+                nu, hfuf = fluid_momenta(n, u, uf, hf, hf2, n * u - fx - fy, dG, P)
+                U[o, j, i] = U[0, j, i] * Q[Q_V + a, j, i]
+                U[o + 1, j, i] = nu
+                U[o + 2, j, i] = hfuf
+            U[2, j, i] = hf2

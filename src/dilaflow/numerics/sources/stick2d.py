@@ -1,0 +1,128 @@
+"""Stick/slip decision of the 2D source step, before the coupling: numerics/sources/stick1d
+(docs/sources.md step 2, "vector version") with vector velocities.
+
+Every cell with grains starts stuck; stage A (lines2d.relative_stage, the x-/y-line
+solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
+cell is tested with the static threshold at the end state,
+
+    tau dt = rho_s m v* + rho_f n_f (u* - u')   (vectors),   |tau| <= T(phi, h_m, 0, A', div q'),
+    q' = (1 - phi)(u' - v'),  A' = q'.grad b,  div q'  (centred; first ghosts mapped),
+
+the cells that fail are dropped, and the solve is repeated until none drops. On return the
+velocities are the input ones again, the Phi-parts those of the final set (zero where
+stuck, first ghosts mapped), T = T_static in the stuck cells.
+"""
+import math
+
+import numpy as np
+from numba import prange
+
+from dilaflow.jit import kernel
+from dilaflow.model import closure_state, coulomb_threshold
+from dilaflow.numerics.sources.lines2d import active_box, copy_rows, relative_stage
+from dilaflow.numerics.sources.cells2d import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
+    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos, within)
+from dilaflow.numerics.sources.stick1d import MAX_PASSES
+from dilaflow.numerics.uindex import ix
+
+
+@kernel(parallel=True)
+def _start_stuck(U, Q, ng, P, box):
+    """S_STK := 1 in every interior cell (of the box) with grains; returns their number."""
+    NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            h = Q[Q_H, j, i]
+            g = h > P.h_dry and U[0, j, i] > EPS_PHASE * h
+            Q[Q_STK, j, i] = 1.0 if g else 0.0
+            cnt[j] += 1 if g else 0
+    return cnt.sum()
+
+
+@kernel(parallel=True)
+def _restore(Q, ng, box):
+    """Input velocities and Phi-parts of the interior (of the box); Phi-parts 0 where
+    held."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            for a in range(2):
+                Q[Q_V + a, j, i], Q[Q_U + a, j, i] = Q[Q_VI + a, j, i], Q[Q_UI + a, j, i]
+            if Q[Q_STK, j, i] > 0.0:
+                Q[Q_CPI, j, i], Q[Q_CPB, j, i] = 0.0, 0.0
+            else:
+                Q[Q_CPI, j, i], Q[Q_CPB, j, i] = Q[Q_PIP0, j, i], Q[Q_PBP0, j, i]
+
+
+@kernel
+def map_phi_parts(Q, ng, GM):
+    """First ghosts take the Phi-parts of the cell they copy (after the stick decision)."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    for axis in range(2):
+        N = NX if axis == 0 else NY
+        for k in range((NY if axis == 0 else NX) - 2 * ng):
+            line = ng + k
+            for side in range(2):
+                src = int(GM[axis, line, 2 * side])
+                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+                if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
+                    js, is_ = pos(axis, line, src)
+                    Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
+                    Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
+
+
+@kernel(inline="always")
+def _end_terms(Q, b2, dx, dy, j, i):
+    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as source_step2d._grad_terms."""
+    return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
+
+
+@kernel(parallel=True)
+def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
+    """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
+    reaction exceeds the static threshold, T = T_static for the others. Returns the
+    number dropped."""
+    NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
+    rs, rf = P.rho_s, P.rho_f
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            if Q[Q_STK, j, i] <= 0.0:
+                continue
+            A, divq = _end_terms(Q, b2, dx, dy, j, i)
+            r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], 0.0, A, divq, P)
+            T0 = coulomb_threshold(r[1], r[5], P)
+            m, nf = U[0, j, i], Q[Q_NF, j, i]
+            tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
+            ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
+            if math.hypot(tx, ty) <= T0 * dt:
+                Q[Q_T, j, i] = T0
+            else:
+                Q[Q_STK, j, i] = 0.0
+                cnt[j] += 1
+    return cnt.sum()
+
+
+def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
+    """Final stuck set in row Q_STK (module doc) on the source box sbox
+    (source_step2d.source_step2d). Returns the number of stuck cells."""
+    nstk = _start_stuck(U, Q, ng, P, sbox)
+    if nstk == 0:
+        return 0
+    copy_rows(Q, Q_VI, Q_V, 4, sbox)                   # v, u -> v_I, u_I (adjacent rows)
+    box = active_box(Q, ng, sbox)    # the held set and ACT only shrink over the passes
+    for _ in range(MAX_PASSES):
+        _restore(Q, ng, sbox)
+        map_phi_parts(Q, ng, ls.gmap)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box, True)   # and q'
+        dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
+        nstk -= dropped
+        if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
+            break                         # held) would change nothing that _restore keeps
+    _restore(Q, ng, sbox)
+    map_phi_parts(Q, ng, ls.gmap)
+    return nstk

@@ -1,0 +1,122 @@
+"""The 1D time loop compiled: one split step (ghosts, SSP-RK2 transport, clean-up, source
+step, release redo, dt halving) and the loop of steps up to the next stop (output time,
+checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
+same order, as the step-by-step Python loop of solver1d (tests/test_step1d.py)."""
+
+from dilaflow.jit import kernel
+from dilaflow.numerics.ghosts1d import fill_scalar, fill_state
+from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
+                            total_dissipation, update_maxima, wave_speed_bound)
+from dilaflow.numerics.sources.source_step1d import source_step
+from dilaflow.numerics.transport.stage1d import euler_stage
+
+NG = 2
+MAX_HALVINGS = 8
+MAX_RELEASES = 16
+# stop codes of advance()
+DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
+
+
+@kernel
+def transport(U, dt, rest, wk, order, lim, P):
+    """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
+    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx) = wk
+    fill_state(U, NG, bcL, bcR)
+    fill_scalar(rest, NG, bcL, bcR)
+    fill_state(U, NG, bcL, bcR)
+    euler_stage(U, U, U1, 0.0, 1.0, dt, dx, bt, W, Rm, Rp, FL, FR, rest, NG, order, lim, P)
+    if order != 1:
+        fill_state(U1, NG, bcL, bcR)
+        euler_stage(U1, U, U1, 0.5, 0.5, dt, dx, bt, W, Rm, Rp, FL, FR, rest, NG, order,
+                    lim, P)
+    N = U.shape[1]
+    for r in range(6):
+        for i in range(NG, N - NG):
+            U[r, i] = U1[r, i]
+
+
+@kernel
+def sources(U, dt, diag, rest, b, wk, P):
+    fill_state(U, NG, wk[7], wk[8])
+    fill_scalar(rest, NG, wk[7], wk[8])
+    source_step(U, b, wk[9], dt, NG, P, diag, rest)
+
+
+@kernel
+def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
+    """Transport then sources (Lie) or S(dt/2) T(dt) S(dt/2); False if positivity was lost."""
+    slave = P.rho_f <= 0.0
+    if strang:
+        sources(U, 0.5 * dt, diag, rest, b, wk, P)
+    transport(U, dt, rest, wk, order, lim, P)
+    if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+        return False
+    sources(U, 0.5 * dt if strang else dt, diag, rest, b, wk, P)
+    return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
+
+
+@kernel
+def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
+    """One split step with the release redo and dt halving (solver1d._Stepper.step);
+    returns the dt used, or -1.0 if positivity was lost after all halvings."""
+    Ub, rest0, used = sc
+    Ub[:, :] = U
+    rest0[:] = rest
+    for _ in range(MAX_HALVINGS):
+        used[:] = rest0
+        for k in range(MAX_RELEASES):
+            rest[:] = used
+            if not split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
+                break
+            if release(used, rest, NG) == 0 or k == MAX_RELEASES - 1:
+                return dt
+            U[:, :] = Ub
+        U[:, :] = Ub
+        dt *= 0.5
+    return -1.0
+
+
+@kernel
+def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h_thr,
+            order, lim, strang, progress, dt_min, P):
+    """Steps until t == target or a stop; st = [t, nstep, dissipated, next_ckpt] (updated);
+    info gets (bad cell | hyperbolicity count, worst x, worst ratio | CFL dt). Returns a
+    stop code (COLLAPSED: the CFL step fell below dt_min, record1d.dt_floor)."""
+    dx = wk[9]
+    while st[0] < target:
+        t = st[0]
+        s = wave_speed_bound(U, NG, P)
+        dt = target - t
+        if s > 0.0:
+            if cfl * dx / s < dt_min:
+                info[0] = cfl * dx / s
+                return COLLAPSED
+            dt = min(dt, cfl * dx / s)
+        used = step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P)
+        if used < 0.0:
+            return POSITIVITY
+        st[0] = target if used == target - t else t + used
+        st[2] = st[2] - used * total_dissipation(diag, NG, dx)
+        st[1] += 1.0
+        bad = is_finite(U, NG)
+        if bad >= 0:
+            info[0] = bad
+            return NONFINITE
+        update_maxima(U, diag, st[0], NG, h_thr, P, mx[0], mx[1], mx[2], mx[3], mx[4],
+                      mx[5])
+        count, worst, val = hyperbolicity_check(U, NG, P)
+        code = DONE
+        if count > 0:
+            if hyp[0] == 0:
+                hyp[1], hyp[2] = st[0], xg[worst]
+                info[0], info[1], info[2] = count, xg[worst], val
+                code = HYP_LOST
+            hyp[0] += 1
+            hyp[3] = max(hyp[3], val)
+        if st[0] >= st[3]:
+            return CKPT if code == DONE else code
+        if code != DONE:
+            return code
+        if progress and int(st[1]) % 50 == 0:
+            return PROGRESS
+    return DONE

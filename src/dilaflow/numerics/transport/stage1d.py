@@ -1,0 +1,239 @@
+"""Explicit transport of the 1D two-layer system (docs/numerics.md §2-§5).
+
+Hyperbolic part of ENERGY.md §1.1/§1.4 handled here, per unit rho (volumetric momenta):
+
+    m   : d_t m + d_x(m v) = 0               n : d_t n + d_x(n v) = 0
+    h_f : d_t h_f + d_x(h_f u_f) = 0
+    m v : d_t(m v) + d_x(m v^2 + Dl g' phi h_m^2/2) = -r g' m d_x eta~ - Dl g' m d_x b~
+    n u : d_t(n u) + d_x(n v u) = -g' n d_x eta~
+    h_f u_f : d_t(h_f u_f) + d_x(h_f u_f^2 + g' h_f^2/2) = -g' h_f d_x zeta~
+
+r = rho_f/rho_s, Dl = 1 - r, b~ = b - x tan(theta) (downslope gravity as a bed term),
+zeta~ = b~ + h_m, eta~ = zeta~ + h_f. One HLL speed pair per interface (external-mode bound)
+for all six components; mass fluxes at hydrostatically reconstructed states (Audusse et al.
+2004) of each layer on its own bed (mixture on b~, upper fluid on zeta~, Bouchut & Morales de
+Luna 2008); the fluid-pressure force on the mixture is the centred total -g' H d_x eta~ minus
+the upper fluid's share, so total momentum is conserved on a flat bed.
+"""
+import math
+
+
+from dilaflow.jit import kernel
+from dilaflow.numerics.transport.muscl import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM,
+    W_PHI, primitives, reconstruct)
+
+
+@kernel(inline="always")
+def hll_coefficients(sL, sR):
+    """(aL, aR, d): F = aL F(L) + aR F(R) + d (U_R - U_L); speeds clamped so sL <= 0 <= sR
+    (this is exactly the upwind flux when both speeds have one sign)."""
+    sL = min(sL, 0.0)
+    sR = max(sR, 0.0)
+    w = sR - sL
+    if w <= 0.0:
+        return 0.5, 0.5, 0.0
+    return sR / w, -sL / w, sL * sR / w
+
+
+@kernel(inline="always")
+def side_speeds(hm, hf, v, uf, g, h_dry):
+    """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
+    celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
+    its face thickness is > 0: the flux carries h u there even below h_dry (a face of a wet
+    cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u."""
+    c = math.sqrt(g * max(hm + hf, 0.0))
+    wm, wf = hm > 0.0, hf > 0.0
+    if wm and wf:
+        return min(v, uf) - c, max(v, uf) + c
+    if wm:
+        return v - c, v + c
+    if wf:
+        return uf - c, uf + c
+    return -c, c
+
+
+@kernel(inline="always")
+def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
+    """HLL fluxes (m, n, m v, n u). At a blocked interface (both sides at rest after the
+    Coulomb projection, or dry) only the grain pressure acts (docs/numerics.md §5)."""
+    if blocked:
+        return 0.0, 0.0, aL * pm + aR * pp, 0.0
+    return (aL * mm * vL + aR * mp * vR + d * (mp - mm),
+            aL * nm * vL + aR * np_ * vR + d * (np_ - nm),
+            aL * (mm * vL * vL + pm) + aR * (mp * vR * vR + pp) + d * (mp * vR - mm * vL),
+            aL * nm * vL * uL + aR * np_ * vR * uR + d * (np_ * uR - nm * uL))
+
+
+@kernel(inline="always")
+def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
+    """HLL fluxes (h_f, h_f u_f) at the hydrostatically reconstructed states."""
+    return (aL * hfm * ufL + aR * hfp * ufR + d * (hfp - hfm),
+            aL * (hfm * ufL * ufL + 0.5 * g * hfm * hfm)
+            + aR * (hfp * ufR * ufR + 0.5 * g * hfp * hfp) + d * (hfp * ufR - hfm * ufL))
+
+
+@kernel(inline="always")
+def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
+    """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
+    total -g' (H_L + H_R)/2 (eta_R - eta_L) minus the upper fluid's hydrostatic-reconstruction
+    share -g'/2 (h_f+^2 - h_f-^2), bounded by g' |d eta| (h_mL + h_mR) (never engaged on a
+    flat bed, see docs/numerics.md §5; it keeps a film on a bed step from taking the
+    fluid's bed reaction)."""
+    de = eR - eL
+    total = -0.5 * g * (HL + HR) * de
+    fluid = -0.5 * g * (hfp * hfp - hfm * hfm)
+    bound = g * abs(de) * (hmL + hmR)
+    return min(max(total - fluid, -bound), bound)
+
+
+@kernel(inline="always")
+def face_blocking(restL, restR, hmL, hmR, h_dry):
+    """(blocked, dryL, dryR) of a face from the rest flags and mixture thicknesses of its
+    two cells: dry means h_m <= h_dry; the face is blocked where each side is at rest or
+    dry (docs/numerics.md §5). The one rule of stage1d and stage2d."""
+    dryL, dryR = hmL <= h_dry, hmR <= h_dry
+    return (restL == 1 or dryL) and (restR == 1 or dryR), dryL, dryR
+
+
+@kernel(inline="always")
+def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, c):
+    """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5).
+
+    Each side receives its own face pressure (a wall) plus the HLL share of the pressure
+    difference: aR (pp - pm) pushes L away from the face, aL (pm - pp) pushes R. The
+    pushing (thicker) side keeps its full share: it is the driving force the source step
+    tests against the threshold. The pushed side receives at most the contact force of
+    the other side's lithostatic stress over its own height, c phi_o h (h_o - h) (c =
+    (1 - r) g', h, h_o the hydrostatically reconstructed mixture thicknesses): a film of
+    height h against a column gets a force ~ h, so its acceleration stays bounded as h
+    -> 0 (given the HLL share, ~ h_o^2, a 2.6 mm film beside a 1.4 m resting column on
+    the DEM example reached 47 m/s in one step and its pore fluid left a -286 kPa
+    p_e_base spike in the column). A dry side (h_m <= h_dry) receives nothing."""
+    return (_pushed_side(mvL, dryL, pp > pm, aR * (pp - pm), c * phiR * hmm, hmp - hmm),
+            _pushed_side(mvR, dryR, pm > pp, aL * (pm - pp), c * phiL * hmp, hmm - hmp))
+
+
+@kernel(inline="always")
+def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
+    """One side of blocked_contact: 0 if dry; if pushed, its HLL share reduced to the
+    contact force c_h max(excess_h, 0) where the share is larger."""
+    if dry:
+        return 0.0
+    if pushed:
+        over = share - c_h * max(excess_h, 0.0)
+        if over > 0.0:
+            return mv - over
+    return mv
+
+
+@kernel(inline="always")
+def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
+                   blocked, dryL, dryR, P):
+    """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
+    left and right F_mv, left and right F_nu, left and right F_q), and the largest |speed|.
+    Left/right differ by the hydrostatic-reconstruction corrections and the fluid-pressure
+    force on the mixture (a force received by a cell is written as minus/plus a flux).
+    dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
+    side receives no grain-pressure force (it has no mixture to carry it: given to a film
+    that the cell's other faces wet within the same stage, it was an impulse without mass,
+    docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact)."""
+    g, h_dry = P.g_n, P.h_dry
+    r = P.rho_f / P.rho_s
+    dl = 1.0 - r
+    hmL, hfL, hmR, hfR = zL - btL, eL - zL, zR - btR, eR - zR
+    bs = max(btL, btR)                       # hydrostatic reconstruction, mixture on b~
+    hmm, hmp = max(0.0, zL - bs), max(0.0, zR - bs)
+    zs = max(zL, zR)                         # upper fluid on zeta~
+    hfm, hfp = max(0.0, eL - zs), max(0.0, eR - zs)
+    loL, hiL = side_speeds(hmL, hfL, vL, ufL, g, h_dry)
+    loR, hiR = side_speeds(hmR, hfR, vR, ufR, g, h_dry)
+    aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
+    pm = 0.5 * dl * g * phiL * hmm * hmm
+    pp = 0.5 * dl * g * phiR * hmp * hmp
+    Fm, Fn, Fmv, Fnu = mixture_flux(aL, aR, d, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
+                                    (1.0 - phiR) * hmp, vL, uL, vR, uR, pm, pp, blocked)
+    Fh, Fq = fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g)
+    mvL = Fmv + 0.5 * dl * g * phiL * (hmL * hmL - hmm * hmm)
+    mvR = Fmv + 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
+    qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
+    qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
+    if blocked:
+        mvL, mvR = blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL,
+                                   dryR, dl * g)
+    nuL, nuR = Fnu, Fnu
+    if hmL + hmR > 0.0:
+        nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
+        fl = nc * hmL / (hmL + hmR)
+        fr = nc - fl
+        mvL -= r * phiL * fl
+        nuL -= (1.0 - phiL) * fl
+        mvR += r * phiR * fr
+        nuR += (1.0 - phiR) * fr
+    smax = max(-min(loL, loR), max(hiL, hiR))
+    return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax
+
+
+@kernel(inline="always")
+def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
+    """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for one cell from its
+    reconstructed values at x_{i-1/2} (m) and x_{i+1/2} (p): (S_mv, S_nu, S_q); zero at
+    order 1; same splitting as at the interfaces."""
+    g = P.g_n
+    r = P.rho_f / P.rho_s
+    hmm, hfm, hmp, hfp = zm - btm, em - zm, zp - btp, ep - zp
+    s_q = -0.5 * g * (hfm + hfp) * (zp - zm)
+    s_mv = -0.5 * (1.0 - r) * g * (phim * hmm + phip * hmp) * (btp - btm)
+    f = -0.5 * g * (hmm + hmp) * (ep - em)
+    return s_mv + r * phi * f, (1.0 - phi) * f, s_q
+
+
+@kernel
+def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
+    """Primitives, reconstruction and all interface fluxes k = ng .. N-ng (interface k
+    between cells k-1 and k); returns the largest |wave speed| used."""
+    N = U.shape[1]
+    primitives(U, bt, W, P.h_dry)
+    reconstruct(W, Rm, Rp, order, lim, P.h_dry)
+    smax = 0.0
+    for k in range(ng, N - ng + 1):
+        L = k - 1
+        blocked, dryL, dryR = face_blocking(rest[L], rest[k], W[W_HM, L], W[W_HM, k],
+                                            P.h_dry)
+        f = interface_flux(Rp[R_BT, L], Rp[R_ZETA, L], Rp[R_ETA, L], Rp[R_PHI, L],
+                           Rp[R_V, L], Rp[R_U, L], Rp[R_UF, L], Rm[R_BT, k], Rm[R_ZETA, k],
+                           Rm[R_ETA, k], Rm[R_PHI, k], Rm[R_V, k], Rm[R_U, k], Rm[R_UF, k],
+                           blocked, dryL, dryR, P)
+        FL[0, k] = FR[0, k] = f[0]
+        FL[1, k] = FR[1, k] = f[1]
+        FL[2, k] = FR[2, k] = f[2]
+        FL[3, k], FR[3, k] = f[3], f[4]
+        FL[4, k], FR[4, k] = f[5], f[6]
+        FL[5, k], FR[5, k] = f[7], f[8]
+        smax = max(smax, f[9])
+    return smax
+
+
+@kernel
+def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim,
+                P):
+    """Uout = c0 U0 + c1 (U + dt L(U)) on interior cells (SSP-RK2 stage); ghosts of U
+    must be filled; Uout may be U. Returns the largest wave speed used."""
+    N = U.shape[1]
+    smax = compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P)
+    lam = dt / dx
+    for i in range(ng, N - ng):
+        s_mv, s_nu, s_q = 0.0, 0.0, 0.0
+        if order == 2:
+            s_mv, s_nu, s_q = cell_source(Rm[R_BT, i], Rm[R_ZETA, i], Rm[R_ETA, i],
+                                          Rm[R_PHI, i], Rp[R_BT, i], Rp[R_ZETA, i],
+                                          Rp[R_ETA, i], Rp[R_PHI, i], W[W_PHI, i], P)
+        for row in range(6):
+            du = -(FL[row, i + 1] - FR[row, i])
+            if row == 3:
+                du += s_mv
+            elif row == 4:
+                du += s_nu
+            elif row == 5:
+                du += s_q
+            Uout[row, i] = c0 * U0[row, i] + c1 * (U[row, i] + lam * du)
+    return smax

@@ -1,0 +1,82 @@
+"""Initial state, run record, checkpoint fingerprint and the output dataset of the 2D
+solver (names of docs/architecture.md on (time, y, x); metadata from io/output.py)."""
+from __future__ import annotations
+
+import numpy as np
+import xarray as xr
+
+from dilaflow.numerics import reductions2d as dg
+from dilaflow.io.output import annotate
+from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, settings_fingerprint
+
+SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
+
+PRIM_NAMES = ("h_m", "h_f", "phi", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
+DIAG_NAMES = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
+FIELD_NAMES = PRIM_NAMES + tuple(DIAG_NAMES)
+MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
+             "arrival_time")
+INPUT_NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
+
+
+def initial_state(grid, fields):
+    """Conserved state (9, NY, NX) from the primitive fields (ny, nx)."""
+    missing = [k for k in INPUT_NAMES if k not in fields]
+    if missing:
+        raise ValueError(f"fields: missing {missing}")
+    f = checked_fields(fields, INPUT_NAMES, (grid.ny, grid.nx))
+    m = f["phi"] * f["h_m"]
+    n = f["h_m"] - m
+    hf = f["h_f"]
+    U = np.zeros((9, grid.NY, grid.NX))
+    rows = [m, n, hf, m * f["v_x"], n * f["u_x"], hf * f["u_f_x"], m * f["v_y"],
+            n * f["u_y"], hf * f["u_f_y"]]
+    for r, a in enumerate(rows):
+        U[r, NG:-NG, NG:-NG] = a
+    return U
+
+
+def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
+    """Everything a restart needs (saved whole by record1d.save_checkpoint)."""
+    maxima = np.zeros((len(MAX_NAMES), grid.ny, grid.nx))
+    maxima[3] = -np.inf
+    maxima[4] = np.inf
+    maxima[5] = np.nan
+    return {"U": U, "rest": rest, "diag": diag, "t": 0.0, "nstep": 0, "out_idx": 0,
+            "fields": np.full((ntimes, len(FIELD_NAMES), grid.ny, grid.nx), np.nan),
+            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
+            "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
+            "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
+            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))),
+            "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
+
+
+def fingerprint(P, grid, t_end, times, cfl, order, limiter):
+    """Settings a restart must share with the run that wrote the checkpoint."""
+    return settings_fingerprint(P, grid=[grid.nx, grid.ny],
+                                extent=[grid.x[0], grid.dx, grid.y[0], grid.dy], bc=grid.bc,
+                                bed=grid.b[NG:-NG, NG:-NG], t_end=t_end, times=times,
+                                cfl=cfl, order=order, limiter=limiter)
+
+
+def record_output(rec, grid, P, prim):
+    k, U, diag = rec["out_idx"], rec["U"], rec["diag"]
+    dg.primitive_fields(U, NG, P.h_dry, prim)
+    out = rec["fields"][k]
+    out[:len(PRIM_NAMES)] = prim
+    for j, name in enumerate(DIAG_NAMES):
+        out[len(PRIM_NAMES) + j] = diag[DIAG_NAMES[name], NG:-NG, NG:-NG]
+    rec["series"][k] = dg.integrals2d(U, grid.b, grid.xg, diag, NG, grid.dx, grid.dy, P)
+    rec["out_idx"] = k + 1
+
+
+def build_dataset(rec, grid, times, attrs):
+    coords = {"time": np.asarray(times, float), "y": grid.y, "x": grid.x}
+    dims = ("time", "y", "x")
+    data = {name: (dims, rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
+    data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
+    mx = rec["maxima"].copy()
+    mx[3:5][~np.isfinite(mx[3:5])] = np.nan
+    data.update({name: (("y", "x"), mx[k]) for k, name in enumerate(MAX_NAMES)})
+    data["b"] = (("y", "x"), grid.b[NG:-NG, NG:-NG].copy())
+    return annotate(xr.Dataset(data, coords=coords, attrs=attrs))
