@@ -126,18 +126,22 @@ def bumpy(x):
         + 0.05 * np.sin(5 * x)
 
 
-def test_lake_at_rest_inclined_with_island():
+@pytest.mark.parametrize("layer,velocity", [("h_f", "u_f"), ("h_m", "u")])
+def test_lake_at_rest_inclined_with_island(layer, velocity):
     """Fluid at rest (horizontal surface on a 10 deg plane) over an emerging bumpy bed,
-    2 s with the real source step: |dh_f|, |u_f| <= 1e-12."""
+    2 s with the real source step, held in the upper layer or in the mixture layer as a
+    grain-free mixture (phi = 0, the paper's limit 1): |dh|, |velocity| <= 1e-12 at every
+    shore (the mixture's fluid-pressure force at an emerged face, stage1d.mixture_share)."""
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=10.0, closure="C", delta_deg=30.0,
                     h_dry=1e-10)
     x = grid(200, 10.0)
     b = bumpy(x)
-    hf = np.maximum(0.6 + (x - 5.0) * np.tan(P.theta) - b, 0.0)
-    assert np.sum(hf == 0) > 20
-    ds = solver1d.solve(P, x, b, fields(200, h_f=hf), t_end=2.0, times=[0.0, 2.0])
-    assert float(np.abs(ds.h_f[-1] - ds.h_f[0]).max()) <= 1e-12
-    assert float(np.abs(ds.u_f[-1]).max()) <= 1e-12
+    h = np.maximum(0.6 + (x - 5.0) * np.tan(P.theta) - b, 0.0)
+    assert np.sum(h == 0) > 20 and np.sum(np.diff(h == 0) != 0) == 3     # 3 shores
+    ds = solver1d.solve(P, x, b, fields(200, **{layer: h}), t_end=2.0, times=[0.0, 2.0])
+    assert float(np.abs(ds[layer][-1] - ds[layer][0]).max()) <= 1e-12
+    assert float(np.abs(ds[velocity][-1]).max()) <= 1e-12
+    assert float(np.abs(ds.h_m[-1] + ds.h_f[-1] - h).max()) <= 1e-12
 
 
 def mass_at_rest(P, submerged):

@@ -164,6 +164,19 @@ def test_lake_at_rest_bumpy_bed():
     _still(d, np.zeros_like(hf), hf, 1e-12)
 
 
+def test_lake_at_rest_in_the_mixture_layer_with_an_emerged_island():
+    """The lake of test_lake_at_rest_bumpy_bed held in h_m as a grain-free mixture (phi = 0,
+    the paper's limit 1) instead of h_f: its shores (x- and y-faces, the island corner)
+    push nothing across an emerged face (stage1d.mixture_share), still to 1e-12."""
+    P = make_params(closure="C")
+    x, X, Y, b = _bumpy(20)
+    h = np.maximum(0.02 - b, 0.0)
+    assert np.any(h == 0.0) and np.any(h > 0.0)
+    d = solver2d.solve(P, x, x, b, fields2d((20, 20), phi=0.0, h_m=h), bc=("wall",) * 4,
+                       t_end=0.1, times=[0.1])
+    _still(d, h, np.zeros_like(h), 1e-12)
+
+
 def _mound(P, submerged):
     """Smooth mound of grains (below the delta = 35 deg threshold) on a bumpy 8 deg bed,
     optionally under a fluid at rest (horizontal surface), as tests/test_solver1d."""

@@ -73,13 +73,18 @@ def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
 
 
 @kernel(inline="always")
-def mixture_share(eL, eR, HL, HR, hmL, hmR, hfm, hfp, g):
+def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
-    total -g' (H_L + H_R)/2 (eta_R - eta_L) minus the upper fluid's hydrostatic-reconstruction
-    share -g'/2 (h_f+^2 - h_f-^2), bounded by g' |d eta| (h_mL + h_mR) (never engaged on a
+    total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the upper fluid's hydrostatic-reconstruction
+    share -g'/2 (h_f+^2 - h_f-^2), bounded by g' |d eta*| (h_mL + h_mR) (never engaged on a
     flat bed, see docs/numerics.md §5; it keeps a film on a bed step from taking the
-    fluid's bed reaction)."""
-    de = eR - eL
+    fluid's bed reaction). eta* = max(eta, bs) is the free surface of the hydrostatic
+    reconstruction of the whole column on the face bed bs = max(b~_L, b~_R) (Audusse et al.
+    2004): where both columns reach above bs it is eta, and a column that ends below the
+    other side's bed (an emerged shore, a dry side) pushes nothing across the face, so a
+    lake at rest in the mixture layer stays at rest against an emerged bed as one in the
+    upper layer does."""
+    de = max(eR, bs) - max(eL, bs)
     total = -0.5 * g * (HL + HR) * de
     fluid = -0.5 * g * (hfp * hfp - hfm * hfm)
     bound = g * abs(de) * (hmL + hmR)
@@ -162,7 +167,7 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
                                    dryR, dl * g)
     nuL, nuR = Fnu, Fnu
     if hmL + hmR > 0.0:
-        nc = mixture_share(eL, eR, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
+        nc = mixture_share(eL, eR, bs, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
         fl = nc * hmL / (hmL + hmR)
         fr = nc - fl
         mvL -= r * phiL * fl
