@@ -144,6 +144,23 @@ def test_lake_at_rest_inclined_with_island(layer, velocity):
     assert float(np.abs(ds.h_m[-1] + ds.h_f[-1] - h).max()) <= 1e-12
 
 
+@pytest.mark.parametrize("layer,velocities", [("h_m", ("v", "u")), ("h_f", ("u_f",))])
+def test_supercritical_film_on_an_incline_stays_uniform(layer, velocities):
+    """A uniform film (1 cm at 0.72 m/s, Froude 2.3) down a 5 deg plane, zero-gradient ends,
+    held in the mixture layer as a grain-free mixture (phi = 0) or in the upper layer: the
+    exact solution stays uniform, h = h0 and u = u0 + g sin(theta) t, to 1e-12 over 5 s."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=5.0, closure="none", K=0.0,
+                    delta_deg=0.0, h_dry=1e-10)
+    nx, h0, u0, t = 100, 0.01, 0.72, 5.0
+    f = fields(nx, **{layer: h0}, **{v: u0 for v in velocities})
+    ds = solver1d.solve(P, grid(nx, 10.0), np.zeros(nx), f, bc=("outflow", "outflow"),
+                        t_end=t, times=[0.0, t])
+    assert float(np.abs(ds[layer][-1] - h0).max()) <= 1e-12 * h0
+    exact = u0 + P.g_t * t
+    for v in velocities:
+        assert float(np.abs(ds[v][-1] - exact).max()) <= 1e-12 * exact, v
+
+
 def mass_at_rest(P, submerged):
     """A mound of grains on a bumpy 8 deg bed (below its Coulomb threshold, delta = 35 deg),
     optionally under a fluid at rest; returns (initial, final) datasets."""
