@@ -2,7 +2,7 @@
 
 usage: python ours_run.py N MODEL VARIANT [--no-warmup]  |  python ours_run.py compile
     MODEL: swe  - the phi = 0 limit (pure fluid in the mixture layer, h_m = h, h_f = 0):
-                  standard shallow water for h_m + h_f and u (MODEL.md section 7.1)
+                  standard shallow water for h_m + h_f and u (docs/model.md §6, limit 1)
            full - Model II + closure C: a granular column phi = 0.58 under a 5 cm fluid layer
     VARIANT: dry | wet (outside the column: nothing, or the wet variant's layer)
 

@@ -1,23 +1,7 @@
-"""Small 2D cases whose end states are stored in tests/data/solver2d_ref.npz (made by the
-line-gather implementation of commit 6741301, before the fused kernels, with the release
-rule of solver1d added to its Stepper2D.step as committed after it), for
-tests/test_solver2d_fused.py. The two full-model cases were regenerated (fused kernels)
-when the stick/slip decision moved before the coupling (numerics/sources/stick2d, the 1D
-change of 2840abb) and again when the lagged cross force of stage A took the held q of
-stuck cells (lines2d.held_q): the stuck set changes where masses stop (end states
-differ from the line-gather ones by 3e-3 and 1e-2 rel.); model1_order1 and swe_dry came
-out bit-identical. All four were regenerated when stage1d.side_speeds started counting a
-layer's velocity on faces thinner than h_dry (the HLL speeds did not bound the film velocity
-there: thin films went negative by ~1e-11 and dt was halved 3-4 times per step on the
-granular dam break). The dry-side rule of docs/numerics.md §5 (a dry cell takes no grain
-pressure from a blocked interface) left all four bit-identical. The three grain cases were
-regenerated when a film beside a resting column started taking at most the contact force
-of a blocked interface (stage1d.blocked_contact; end states moved by 1.4e-3, 6.9e-4 and
-3.9e-4 of their largest value); swe_dry came out bit-identical. The cap of the face pore
-flux by the thinner side's pore fluid (cells1d.content_capped) left all four
-bit-identical. The three grain cases were regenerated when stage A took its Phi-parts at
-the dilated state's rate (docs/sources.md step 4): full_mixed moved by 1.2e-3 of its
-largest value, full_walls by 1.8e-5, model1_order1 by 3e-7; swe_dry bit-identical.
+"""Small 2D cases whose end states are stored in tests/data/solver2d_ref.npz, for
+tests/test_solver2d_fused.py: the phi = 0 dam break on a dry bed (swe_dry), two full-model
+cases (full_mixed, full_walls) and a Model (I) case at order 1 (model1_order1). The stored
+states are those of the present scheme; the history of each regeneration is in git.
 
     .venv/bin/python tests/solver2d_ref_cases.py   # rewrites the reference (do not, unless
                                                    # the scheme is meant to change)

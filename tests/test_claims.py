@@ -1,10 +1,10 @@
-"""The paper's energy claims (MODEL.md §6, ENERGY.md §3), evaluated with the package's own
+"""The paper's energy claims (docs/model.md §8, docs/energy.md §2-§4), evaluated with the package's own
 closure code (closure_state, coulomb_threshold, drag_beta) and energy.dissipation.
 
 (b) Model (II) + (C): R <= 0 for every admissible state, friction and fluidized regimes.
-(c) (A) (4.52), (A) (4.53), (B): explicit admissible states with R > 0 (ENERGY.md §3.3 table),
+(c) (A) (4.52), (A) (4.53), (B): explicit admissible states with R > 0 (docs/energy.md §3, the table),
     which need x-gradients: R <= 0 in a uniform layer and in the dry limit for every closure.
-    Model (I) + (C) is not fully dissipative (ENERGY.md §3.2 item 3).
+    Model (I) + (C) is not fully dissipative (docs/energy.md §2 item 3).
 """
 import math
 
@@ -15,7 +15,7 @@ from dilaflow.model.params import make_params
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta
 from dilaflow.model import energy
 
-# ENERGY.md §3.3 parameters (SI)
+# docs/energy.md §3 parameters (SI)
 TABLE_PARAMS = dict(rho_s=2500.0, rho_f=1000.0, theta_deg=20.0, delta_deg=25.0, K=1.0,
                     K_p=1e-3, K_2=0.5, phi_stat=0.60, eta_f=0.01, delta_c=2e-4, d=2e-4,
                     drag_law="kozeny_carman", peq_law="critical_state", p_ref=1000.0,
@@ -101,7 +101,7 @@ def test_model_II_closure_C_dissipative(simplified):
 
 def test_clip_of_tan_delta_eff_is_needed():
     """Without the clip (tan delta_eff)_+ (T = tan delta_eff (p_s|b)_+), Model II + (C) has
-    states with R > 0: the clip is what makes (b) hold (ENERGY.md §3.2 item 1)."""
+    states with R > 0: the clip is what makes (b) hold (docs/energy.md §2 item 1)."""
     rng = np.random.default_rng(7)
     found = 0
     for _ in range(4000):
@@ -115,7 +115,7 @@ def test_clip_of_tan_delta_eff_is_needed():
 
 
 # ------------------------------------------------------------------------------------------
-# (c) explicit states with R > 0 (ENERGY.md §3.3 and §3.2 item 3)
+# (c) explicit states with R > 0 (docs/energy.md §3 and §2 item 3)
 
 def _close(value, printed):
     """value agrees with the printed decimal string to 0.6 units of its last digit."""
@@ -148,7 +148,7 @@ TABLE = [
 
 @pytest.mark.parametrize("row", TABLE, ids=[f"{r[0]}-{r[1]}-phi{r[2]}" for r in TABLE])
 def test_energy_table_rows(row):
-    """ENERGY.md §3.3: R > 0, tan delta_eff > 0, and Phi, p_s, p_s|b, R and the main terms equal
+    """docs/energy.md §3: R > 0, tan delta_eff > 0, and Phi, p_s, p_s|b, R and the main terms equal
     the table to its printed precision (0.6 units of the last printed digit)."""
     pm, cl, phi, h, v, u, uf, dq, hx, bx, Phi_s, ps_s, psb_s, R_s, main = row
     P = make_params(closure=cl, pressure_model=pm, **TABLE_PARAMS)
@@ -164,7 +164,7 @@ def test_energy_table_rows(row):
 
 
 def test_model_I_closure_C_counterexample():
-    """ENERGY.md §3.2 item 3: Model (I) + (C) at phi = 0.5, h_m = 0.5, v = u = u_f = 0.05,
+    """docs/energy.md §2 item 3: Model (I) + (C) at phi = 0.5, h_m = 0.5, v = u = u_f = 0.05,
     d_x q = 0.5 gives R = +406 W/m^2 with X_I = +427 (to 1 W/m^2), the dilatancy term itself
     being <= 0 as (C) demands."""
     P = make_params(closure="C", pressure_model="I", **TABLE_PARAMS)

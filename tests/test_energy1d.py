@@ -1,4 +1,4 @@
-"""Energy of the 1D solver (MODEL.md §6, §7): the discrete energy never increases for
+"""Energy of the 1D solver (docs/model.md §8, §6): the discrete energy never increases for
 Model (II) + closure (C) on a dam break and a collapse, the budget written to the output
 (energy_dissipated = -int R dt) leaves a non-negative numerical dissipation, and a collapse
 that stops ends at hydrostatic equilibrium (v, u, u_f -> 0, p_e_base -> 0)."""
@@ -114,7 +114,7 @@ def test_model_ii_column_at_rest_has_no_excess_pressure(closure, tan_delta, ramp
     """Model (II): the mass is held by friction from the start (closure C, delta = 30 deg:
     the 4.8 cm step of the collapse, its dilatancy angle holds it; A52 at phi = phi_stat has
     tan delta_eff = tan delta, so tan delta = 3 for the step, and a 16 cm ramp), hence the
-    grains, the pore fluid and the water stay at rest and p^e vanishes (MODEL.md §7; the
+    grains, the pore fluid and the water stay at rest and p^e vanishes (docs/model.md §6; the
     stick/slip decision precedes the coupling, docs/sources.md step 2). Bounds over 1 s:
     v == 0 exactly at every output, |u|, |u_f| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa
     (measured 0, 6e-17 m/s, 0 on the steps; 1e-18, 1.2e-15, 4e-13 on the ramp. Before the

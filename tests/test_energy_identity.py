@@ -1,4 +1,4 @@
-"""Symbolic check of the 1D energy identity  d_t E + d_x F = R  (docs/model.md §8, ENERGY.md §2).
+"""Symbolic check of the 1D energy identity  d_t E + d_x F = R  (docs/model.md §8).
 
 The fields are *jet variables*: a symbol for the value of each field and one for each of its
 x-derivatives (phi, phi_x, phi_xx, ...). The total x-derivative D_x acts by the chain rule on the

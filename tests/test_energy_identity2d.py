@@ -1,5 +1,5 @@
 """Symbolic check of the 2D energy identity  d_t E + d_x F_x + d_y F_y = R  (docs/model.md,
-section "2D energy identity"; ENERGY.md §2 generalised to vectors).
+section "2D energy identity"; docs/model.md §8 generalised to vectors).
 
 As tests/test_energy_identity.py, in two space dimensions: the fields are *jet variables*, a
 symbol for the value of each field and one for each mixed derivative d_x^i d_y^j (phi,

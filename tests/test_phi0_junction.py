@@ -1,15 +1,13 @@
 """A grain-free mixture layer (phi = 0, water in the lower layer) running into a granular
-film: the junction that blew up until 2026-12-18 (strict xfails in tests/test_known_limits.py
-until then).
+film, in 1D and 2D.
 
-What went wrong: at the junction a film of h_m ~ 1e-8-1e-7 m (h_dry = 1e-8) sat beside
-cells a thousand times thicker. The face pore flux W = (G_L + G_R)/2, G = n (u - v), was
-set by the thick side, and in one step it moved up to ~100 times the film's own pore fluid
-through the film's faces, so the explicit upwind update of the film's pore momentum was
-not a convex combination: the film's pore velocity flipped sign and grew ~6x per step
-(0.13, -8.6, 52, -263, 399 m/s), and the state went non-finite at t = 0.124 s (2D) or the
-time step collapsed at t = 0.150 s (1D). Since then a face carries at most a quarter of the
-thinner side's pore fluid per step (cells1d.content_capped, docs/sources.md): both
+At the junction a film of h_m ~ 1e-8-1e-7 m (h_dry = 1e-8) sits beside cells a thousand
+times thicker. The face pore flux W = (G_L + G_R)/2, G = n (u - v), is set by the thick
+side, and in one step it can move up to ~100 times the film's own pore fluid through the
+film's faces; the explicit upwind update of the film's pore momentum is then not a convex
+combination: the film's pore velocity flips sign and grows ~6x per step, and the state goes
+non-finite (2D) or the time step collapses (1D). A face therefore carries at most a quarter
+of the thinner side's pore fluid per step (cells1d.content_capped, docs/sources.md): both
 runs finish, with speeds of ~1 m/s and the total volume kept to round-off."""
 import numpy as np
 import pytest
@@ -38,7 +36,7 @@ def test_grain_free_mixture_layer_meets_granular_film():
                         order=2)
     assert all(np.isfinite(ds[k].values).all() for k in NAMES)
     speed = max(float(np.nanmax(np.hypot(ds[f"{w}_x"], ds[f"{w}_y"]))) for w in ("v", "u", "u_f"))
-    assert speed < 3.0                               # ~1.2 m/s; it was 1e40 before the cap
+    assert speed < 3.0                               # ~1.2 m/s; ~1e40 without the cap
     vol = (ds["h_m"] + ds["h_f"]).sum(("x", "y")).values
     assert abs(vol[1] - vol[0]) <= 1e-12 * vol[0]    # walls: the total volume is kept
 

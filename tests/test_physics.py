@@ -1,4 +1,4 @@
-"""Unit tests of the pointwise physics (src/dilaflow/physics) against hand formulas, mpmath
+"""Unit tests of the pointwise physics (src/dilaflow/model) against hand formulas, mpmath
 references, numerical integration and limits. Equation numbers are the paper's (docs/model.md).
 """
 import math
@@ -332,7 +332,7 @@ def test_closure_B_454():
 
 @pytest.mark.parametrize("pm", ["I", "II"])
 def test_closure_C_456_as_printed(pm):
-    """(4.56) as printed (MODEL.md §3), with explicit div((1-phi)(u-v)) and (u-v).grad b:
+    """(4.56) as printed (docs/model.md §3.3), with explicit div((1-phi)(u-v)) and (u-v).grad b:
     (1 + beta K_p gd h^2/(3(1-phi)^2)) Phi = K_p gd [p_eq - (rho_s-rho_f) phi g cos h / 2
         - beta/(1-phi) (h^2/(3(1-phi)) divq - (h/2)(u-v) b_x)]   (last line Model II only);
     1e-12 relative. Also tan psi = K_p (p_eq_c - p_s) = Phi/gd, i.e. (4.55)."""
@@ -399,7 +399,7 @@ def test_limit_dry_models_coincide(closure):
 
 
 def test_energy_density_hand():
-    """E at a state by hand (ENERGY.md §2), closure (A) (no skeleton energy)."""
+    """E at a state by hand (docs/model.md §8), closure (A) (no skeleton energy)."""
     P = params(closure="A52")
     phi, h, hf, v, u, uf, b, x = 0.5, 0.2, 0.3, 1.0, 2.0, -1.0, 0.1, 2.0
     m, n, eta = 0.1, 0.1, 0.6

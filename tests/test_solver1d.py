@@ -94,9 +94,8 @@ def test_dry_granular_dam_break_inclined():
         ds = solver1d.solve(P, x, 0 * x, f, bc=("outflow", "outflow"), t_end=T, times=[T])
         exact = ritter(1.0, P.g_n, (x - 0.5 * a * T * T) / T)
         errs.append(l1(ds.h_m[-1].values, exact, L))
-    # 0.1074 with the one-step start delay of the rest rule, 0.1183 since a released cell is
-    # unflagged and its step redone (docs/numerics.md §5; the delay had offset the front;
-    # unchanged, 0.1183, since a dry cell takes no grain pressure from a blocked interface)
+    # 0.1183: a released cell is unflagged and its step redone (docs/numerics.md §5); a
+    # one-step start delay of the rest rule would offset the front (0.1074)
     assert errs[0] < 0.125 and rate(errs) > 0.9
 
 
@@ -303,11 +302,10 @@ def test_random_film_states_stay_finite_and_admissible():
     log-uniform in 1e-8 .. 1e-1 m (h_dry = 1e-8), a quarter of the cells grain-free (phi =
     0), velocities up to 1 m/s, all closures and both models, 50 steps: finite, h >= 0,
     0 < phi < 1 where wet, and no velocity above 5 m/s in a layer thicker than 1e-5 m
-    (measured: 2.5 m/s). Before the blocked-interface contact bound and the pore-flux cap
-    (docs/numerics.md §5, docs/sources.md step 6), 4 of these 200 went non-finite and such
-    layers reached 1e158 m/s; with those two but stage A's Phi-parts still at the input
-    rate (docs/sources.md step 4), one (seed 87) reached 8.6e4 m/s. Films thinner than
-    1e-7 m still reach up to 7e3 m/s (docs/sources.md "Known limits"), so they are not
+    (measured: 2.5 m/s). What keeps them so: the blocked-interface contact bound and the
+    pore-flux cap (docs/numerics.md §5, docs/sources.md step 6), and stage A's Phi-parts at
+    the dilated state's rate (docs/sources.md step 4). Films thinner than 1e-7 m reach up
+    to 7e3 m/s (docs/sources.md "Known limits"), so they are not
     bounded here."""
     worst = 0.0
     for seed in range(200):

@@ -1,4 +1,4 @@
-"""solver2d in the limit systems of MODEL.md §7 other than phi = 0 (tests/test_solver2d.py has
+"""solver2d in the limit systems of docs/model.md §6 other than phi = 0 (tests/test_solver2d.py has
 Thacker and the lake at rest): 2. phi == 1 (two-layer shallow water, grains under fluid,
 Phi == 0), 3. rigid drag (beta -> infinity: u = v, p^e = 0, no exchange; Fernandez-Nieto et
 al. 2008), 4. rho_f = 0 (dry dilatant grains; Models (I) and (II) coincide).

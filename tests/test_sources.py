@@ -1,4 +1,4 @@
-"""Tests of the implicit source step (src/dilaflow/kernels/sources*.py, docs/sources.md)."""
+"""Tests of the implicit source step (src/dilaflow/numerics/sources/, docs/sources.md)."""
 import math
 
 import numpy as np
@@ -292,7 +292,7 @@ def test_energy_never_increases_model2_C_uniform():
 
 # ------------------------------------------------------------------ diagnostics
 def test_diag_matches_physics():
-    """diag rows equal physics.closure_state / energy.dissipation at the output state
+    """diag rows equal model.closures.closure_state / energy.dissipation at the output state
     (centred differences with the ghosts refilled), and at the input state for dt = 0."""
     rng = np.random.default_rng(5)
     N, dx = 20, 0.03

@@ -24,8 +24,8 @@ def test_held_column_gives_no_pore_flow(closure, model):
     pressure-gradient push at the edge (v* = 2e-2 m/s in the last cell, 3e-4 in the one
     before, fluid at rest): friction holds it (delta = 30 deg; closure C: its dilatancy
     angle, A52: a steeper friction, tan delta = 2), so backward Euler gives v = u = u_f = 0
-    and p^e = 0 (docs/sources.md step 2). Before the stick/slip decision preceded the
-    coupling, Model II gave |u| ~ 2e-4 m/s next to the edge here. Bounds: v == 0 exactly,
+    and p^e = 0 (docs/sources.md step 2; with a local stick test after the coupling, Model
+    II gives |u| ~ 2e-4 m/s next to the edge here). Bounds: v == 0 exactly,
     |u| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa, phi unchanged, n + h_f per cell to 1e-15."""
     delta = 30.0 if closure == "C" else math.degrees(math.atan(2.0))
     P = make_params(rho_s=2500.0, rho_f=1010.0, closure=closure, pressure_model=model,

@@ -1,19 +1,7 @@
 """The fused compiled time loop of solver1d against a reference stored from the step-by-step
-Python loop (commit 87b9b32; regenerated, again from the Python loop, which equals the fused
-loop bit for bit, when the source step took the stick/slip decision before the coupling, and
-again when cells without grains stopped being flagged at rest, and when side_speeds started
-counting a layer's velocity on faces thinner than h_dry, when a dry cell stopped taking
-grain pressure from a blocked interface, and when a film beside a resting column started
-taking at most the contact force there, stage1d.blocked_contact: 4e-4 m in h_m, 3e-4 m/s
-in v, 3e-3 in phi where h_m > 1 mm, more only in films thinner than 1 mm; and when the face
-pore flux was capped by the thinner side's pore fluid, cells1d.content_capped: the
-dam break by 1.4e-5 of u_f's largest value, collapse_slope bit-identical; and when stage A
-took its Phi-parts at the dilated state's rate: dam break 1e-4 m in h_m, 2 % of p_e_base's
-largest value, 3.7 % of speed_max's, collapse_slope 2.4e-4 of u's; and when the Illinois
-root of the implicit dilatancy update stopped on a repeated iterate,
-numerics/sources/dilatancy._root: at most 6e-13 of a field's largest value, 5e-11 in u, the
-latter only in films thinner than 1 mm (2e-15 m/s where h_m > 1 mm)):
-final fields of two small runs must agree to 1e-14 (relative to each field's max |value|). Regenerate (only after a deliberate change of the scheme):
+Python loop of the present scheme (the two equal bit for bit): the final fields of two small
+runs (dam_break, collapse_slope) must agree to 1e-14 (relative to each field's max
+|value|). Regenerate (only after a deliberate change of the scheme):
     .venv/bin/python tests/test_step1d.py"""
 from pathlib import Path
 

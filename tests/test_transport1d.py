@@ -88,7 +88,7 @@ def test_conservation_periodic_flat(order, lim):
         assert abs(U1[:3, I].sum() - vol) <= 1e-14 * vol
         scale = np.sum(np.abs([P0.rho_s * U[3, I], P0.rho_f * U[4, I], P0.rho_f * U[5, I]]))
         assert abs(momentum(P0, U1) - momentum(P0, U)) <= 1e-14 * scale
-    assert blocked >= 10                          # blocked interfaces were there
+    assert blocked >= 10                          # the runs had blocked interfaces
 
 
 @pytest.mark.parametrize("order", [1, 2])
@@ -99,7 +99,7 @@ def test_blocked_interface_bounds_the_force_on_a_film(order):
     step tests); the film receives only the contact force c phi h_f (h_c - h_f) of the
     column's stress over its own height (stage1d.blocked_contact), plus its own
     share towards the dry side: its velocity stays ~ g h_c dt / dx (given the HLL share it
-    was ~60 m/s)."""
+    would be ~60 m/s)."""
     P = make_params(rho_s=2500.0, rho_f=0.0, h_dry=1e-10)
     nx, dx, dt, phi, hc, hf = 12, 0.1, 0.01, 0.6, 0.5, 1e-3
     x = (np.arange(nx) + 0.5) * dx
@@ -129,8 +129,8 @@ def test_blocked_interface_bounds_the_force_on_a_film(order):
 @pytest.mark.parametrize("order", [1, 2])
 def test_blocked_interface_gives_a_dry_cell_no_grain_force(order):
     """A resting layer (flagged) beside a dry cell that a moving film wets within the same
-    stage: the dry side of the blocked interface gets no grain-pressure force (before, it
-    took the resting layer's HLL-weighted pressure with no mass: 1e3 m/s films), and the
+    stage: the dry side of the blocked interface gets no grain-pressure force (with the
+    resting layer's HLL-weighted pressure and no mass it would make 1e3 m/s films), and the
     new film's grain velocity stays within the speeds of its neighbours."""
     P = make_params(rho_s=2500.0, rho_f=0.0, h_dry=1e-10)
     nx = 12

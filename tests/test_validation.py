@@ -19,7 +19,7 @@ def _data_missing():
     return None
 
 
-# The lab-data tests need shared/data (the project layout) or $DILAFLOW_DATA. A clone
+# The lab-data tests need the data folder (validation.data.data_root) or $DILAFLOW_DATA. A clone
 # elsewhere skips them and says why; DILAFLOW_REQUIRE_DATA=1 (set by .ci/run) makes a
 # missing data folder a failure instead, so CI cannot pass without them.
 MISSING_DATA = _data_missing()

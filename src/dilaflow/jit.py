@@ -7,8 +7,8 @@
   the solvers' finiteness checks then report), where numba's default ("python") tests
   every divisor and raises ZeroDivisionError. The test is a compare and a branch per
   division, and it keeps LLVM from vectorising a loop; no result changes where no divisor
-  is zero (docs/numerics2d.md §5: the stored references and eight 2D runs bit for bit,
-  and the 2D full-model step ~9 % faster).
+  is zero (docs/numerics2d.md §5; the 2D full-model step is ~9 % faster with it,
+  docs/performance.md).
 
 Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
 (numerics/__init__.py for when to use them).

@@ -1,4 +1,4 @@
-"""Energy density and the dissipation R term by term (ENERGY.md §2, docs/model.md).
+"""Energy density and the dissipation R term by term (docs/model.md §8; claims: docs/energy.md).
 
     dE/dt + dF/dx = R
     R = (p_s - p_eq_c) h_m Phi - T |v| - beta h_m (u - v)^2 - D_n - rho_f |V| (u - u_f)^2 / 2
@@ -21,7 +21,7 @@ def has_skeleton_energy(P):
 
 @kernel
 def energy_density(phi, h_m, h_f, v, u, u_f, b, x, P):
-    """E per unit bed area (J/m^2), ENERGY.md §2, including the slope potential -g_t x."""
+    """E per unit bed area (J/m^2), docs/model.md §8, including the slope potential -g_t x."""
     m = phi * h_m
     n = (1.0 - phi) * h_m
     eta = b + h_m + h_f

@@ -11,7 +11,7 @@ def tan_delta_eff(tan_psi, P):
 
 @kernel
 def coulomb_threshold(tan_psi, p_s_b, P):
-    """Friction force per unit area T = (tan delta_eff)_+ (p_s|b)_+ (MODEL.md §3).
+    """Friction force per unit area T = (tan delta_eff)_+ (p_s|b)_+ (docs/model.md §3).
 
     The clip of tan delta_eff is [E]: loose states reduce the friction, never reverse it;
     the clip of p_s|b is the paper's fluidization (p_s|b <= 0 => no friction).

@@ -1,6 +1,6 @@
 """Constitutive laws: the static critical-state law, its skeleton energy, the drag.
 
-MODEL.md §1, §3 and ENERGY.md §1.3.
+docs/model.md §3 and §7 (the laws), §8 and §10 item 3 (the skeleton energy).
 """
 import math
 
@@ -61,7 +61,7 @@ def _int_peq_over_s2(a, b, P):
 def skeleton_energy(phi, P):
     """Skeleton energy per unit solid volume e(phi), phi^2 e'(phi) = p_eq_c(phi), e(phi_ref) = 0.
 
-    ENERGY.md §1.3 (closures B and C; zero under A). Power law p_ref (phi/phi_ref)^n: closed
+    docs/model.md §8 (closures B and C; zero under A). Power law p_ref (phi/phi_ref)^n: closed
     form (n = 1: logarithm). Critical-state line: quadrature (:func:`_int_peq_over_s2`).
     Below phi = 1e-3 the law is frozen at its value there (p_eq_c is negligible anyway):
     e = e(1e-3) + p_eq_c(1e-3) (1/1e-3 - 1/phi).

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
-# closure codes (MODEL.md §3)
+# closure codes (docs/model.md §3)
 CLOSURE_A52 = 0   # (A) with (4.52), Pailha & Pouliquen 2009
 CLOSURE_A53 = 1   # (A) with (4.53), Iverson & George 2014
 CLOSURE_B = 2     # (B), (4.54)
@@ -19,7 +19,7 @@ CLOSURE_NONE = 4  # Phi = 0 (limit systems 2 and 3)
 CLOSURES = {"A52": CLOSURE_A52, "A53": CLOSURE_A53, "B": CLOSURE_B, "C": CLOSURE_C,
             "none": CLOSURE_NONE}
 
-# excess pore pressure models (MODEL.md §4)
+# excess pore pressure models (docs/model.md §4)
 MODEL_I = 1       # (4.15)
 MODEL_II = 2      # (4.16)
 PRESSURE_MODELS = {"I": MODEL_I, "II": MODEL_II}

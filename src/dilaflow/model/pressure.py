@@ -1,6 +1,6 @@
 """Shear rate, excess pore pressure (4.15)/(4.16) and solid pressures (4.48).
 
-The Darcy normal balance makes p^e parabolic in depth (MODEL.md §4). Both models give
+The Darcy normal balance makes p^e parabolic in depth (docs/model.md §4). Both models give
 basal and mean values *affine* in the dilatancy rate Phi:
 
     p^e|b  = eb0 + eb1 Phi,      pbar^e = em0 + em1 Phi

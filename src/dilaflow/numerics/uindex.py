@@ -3,9 +3,9 @@
 numba gives a signed integer index Python's wrap-around (i < 0 means i + n) on every
 array access that LLVM cannot prove to be >= 0, and for a loop that starts at a run-time
 bound (a box, ng) it cannot: each access then carries a compare and a select, and the loop
-is not vectorised. A 9-row copy of a 256^2 box took 5.2 ms with signed indices and 0.45 ms
-with unsigned ones (2 threads, 2026-12-21; docs/performance-history.md, run AE). An unsigned index has no
-wrap-around. Use
+is not vectorised: a 9-row copy of a 256^2 box takes about ten times as long with signed
+indices as with unsigned ones (2 threads; docs/performance.md, "Rules of speed"). An
+unsigned index has no wrap-around. Use
 
     for i in range(ix(i0), ix(i1)):
         ... Q[r, j, i - ONE] ... Q[r, j, i + ONE] ...

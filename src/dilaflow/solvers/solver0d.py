@@ -1,16 +1,16 @@
 """Uniform layer (0D): the model without x-dependence is a system of ODEs in time.
 
-State (ENERGY.md §1 with every x-derivative zero except d_x eta = s_eta):
+State (docs/model.md §2-§5 with every x-derivative zero except d_x eta = s_eta):
 
     y = [h_m, v, u, u_f, W, D]
 
-    m = phi h_m = const,  phi = m / h_m,  h_f = H - h_m  (H = h_m + h_f const)      mass, §1.1
+    m = phi h_m = const,  phi = m / h_m,  h_f = H - h_m  (H = h_m + h_f const)      mass, §2
     d_t h_m = h_m Phi = V,  d_t phi = -phi Phi (4.6),  d_t h_f = -V
-    rho_s m d_t v  = m (rho_s g_t - rho_f g_n s_eta) - T sgn(v) - k v + beta h_m (u - v)   §1.4
+    rho_s m d_t v  = m (rho_s g_t - rho_f g_n s_eta) - T sgn(v) - k v + beta h_m (u - v)   §5
     rho_f n d_t u  = rho_f V (u_I - u) + rho_f n g_f - beta h_m (u - v)
     rho_f h_f d_t u_f = -rho_f V (u_I - u_f) + rho_f h_f g_f,   g_f = g_t - g_n s_eta
     u_I = u_f if V > 0 else u (upwind)
-    d_t W = driving power,  d_t D = R (physics.energy.dissipation)
+    d_t W = driving power,  d_t D = R (model.energy.dissipation)
 
 The 0D energy E_0D = kinetic + normal potential + skeleton energy - W satisfies
 d_t E_0D = R exactly (docs/solver0d.md).  Sliding phases (v of fixed sign s) are
@@ -36,7 +36,7 @@ _MAX_PHASES = 100_000
 # ----------------------------------------------------------------------------- compiled RHS
 @kernel
 def _accel(m, h_m, h_f, v, u, u_f, V, fric, beta, fs, gf, P):
-    """(d_t v, d_t u, d_t u_f) from the momentum equations (ENERGY.md §1.4, §1.5).
+    """(d_t v, d_t u, d_t u_f) from the momentum equations (docs/model.md §5, full and simplified).
 
     fric: friction force on the grains (-T s - k v); fs: driving force on the grains
     per unit solid mass times m, i.e. m (rho_s g_t - rho_f g_n s_eta); gf: fluid driving.

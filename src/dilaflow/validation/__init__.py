@@ -1,6 +1,6 @@
 """Validation against laboratory experiments (Pailha et al. 2008, Rondon et al. 2011).
 
-Modules: ``data`` (loaders of shared/data), ``metrics`` (comparison metrics), ``report``
+Modules: ``data`` (loaders of the laboratory data), ``metrics`` (comparison metrics), ``report``
 (atomic markdown/figure/NetCDF writers), ``constants`` (the calibrated constants, one TOML),
 ``pailha`` and ``rondon`` (the cases), ``calibrate`` (the script that produced the
 constants), ``runner`` (runs every case and writes report.md), ``cli`` (``dilaflow validate``).

@@ -1,7 +1,7 @@
-"""Loaders for the two digitized laboratory data sets in ``shared/data`` (read-only).
+"""Loaders for the two digitized laboratory data sets (read-only; the folder: :func:`data_root`).
 
 Every loader returns SI values (s, m, m/s, Pa), rows sorted by the abscissa, and the
-source file name, so that the quirks listed in ``shared/data/README.md`` are handled in one
+source file name, so that the quirks listed in the data set's README are handled in one
 place:
 
 * rows out of order (the loose Rondon pressure file, one dense profile): sorted by the abscissa;
@@ -24,12 +24,12 @@ import numpy as np
 
 from dilaflow.errors import DilaflowError
 
-#: Pailha, Nicolas & Pouliquen (2008), from shared/data/README.md
+#: Pailha, Nicolas & Pouliquen (2008), from the data set's README
 PAILHA_SETUP = dict(d=160e-6, rho_s=2500.0, h_m=4.9e-3, rho_f=1041.0, nu=9.22e-5,
                     eta_f=1041.0 * 9.22e-5, theta_deg=25.0)
 PAILHA_PHI0 = (0.562, 0.571, 0.578, 0.588, 0.592)
 
-#: Rondon, Pouliquen & Aussillous (2011), from shared/data/README.md
+#: Rondon, Pouliquen & Aussillous (2011), from the data set's README
 RONDON_SETUP = dict(d=225e-6, rho_s=2500.0, rho_f=1010.0, nu=1.2e-5,
                     eta_f=1010.0 * 1.2e-5, L0=0.06, theta_deg=0.0)
 RONDON_CASES = {
@@ -55,7 +55,7 @@ class Series:
 
 def data_root(root: str | os.PathLike | None = None) -> Path:
     """The data folder: ``root``, else $DILAFLOW_DATA, else the first ``shared/data``
-    found beside or above the package (``/work/shared/data`` in this project)."""
+    folder found beside or above the package."""
     if root is None:
         root = os.environ.get("DILAFLOW_DATA")
     if root is not None:

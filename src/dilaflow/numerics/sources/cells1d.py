@@ -132,7 +132,7 @@ def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
     CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
     step moves through a cell's faces is at most its own pore fluid, so the upwind update of
-    its pore momentum (sources.fluid_momenta) is a convex combination of the velocities
+    its pore momentum (source_step1d.fluid_momenta) is a convex combination of the velocities
     involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
     1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
     side and without the cap the film's pore velocity flipped sign and grew ~6x per step

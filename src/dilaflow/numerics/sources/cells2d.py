@@ -57,7 +57,7 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
     """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
-    drag-relaxed one for dt > 0 (sources._relaxed_q per component), else (1 - phi)(u - v)."""
+    drag-relaxed one for dt > 0 (source_step1d._relaxed_q per component), else (1 - phi)(u - v)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     h = m + n
     phi = m / h if h > 0.0 else 0.0

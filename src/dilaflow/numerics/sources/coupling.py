@@ -2,7 +2,7 @@
 friction jointly with the drag (stage B).
 
 Stage A (implicit, linear). Per cell the grains get +F + beta h (u - v), the pore fluid
--F - beta h (u - v) (MODEL.md §5, (4.10b)), with the tangential excess-pressure force
+-F - beta h (u - v) (docs/model.md §5, (4.10b)), with the tangential excess-pressure force
 
     F = (1 - phi) (d_x Pi + p^e|b d_x b),  Pi = h pbar^e                    (4.15)/(4.16)
 
@@ -10,7 +10,7 @@ Both are internal forces: the mixture momentum rho_s m v + rho_f n u is unchange
 the relative velocity w = u - v moves:  mu dw/dt = -(F + beta h w),  mu = rho_s m rho_f n /
 (rho_s m + rho_f n). p^e|b and Pi are affine in q = (1 - phi) w (through A = q d_x b and
 d_x q) and in Phi (frozen at the closure value). The q-part derives from the discrete
-dissipation potential (ENERGY.md §2, D_n)
+dissipation potential (docs/model.md §8, D_n)
 
     Psi(q) = 1/2 sum_{j+1/2} dx [a A^2 - b A D + c D^2]_{j+1/2},   A = d_x b (q_j + q_{j+1})/2,
              D = (q_{j+1} - q_j)/dx,  a, b, c = interface means of the cell coefficients
@@ -20,7 +20,7 @@ with F^q_i = (1 - phi_i) dPsi/dq_i / dx  (= (1 - phi)(d_x Pi^q + p^e|b^q d_x b))
 convex quadratic form (a c >= b^2/4 after averaging, Cauchy-Schwarz), so backward Euler
 for w is an SPD tridiagonal system (Thomas, no pivoting needed): unconditionally stable,
 and it dissipates kinetic energy like -beta h w^2 - D_n. The coefficients are read off
-physics.excess_pressure_coeffs (affine in A, divq), so the model variant enters only there.
+model.pressure.excess_pressure_coeffs (affine in A, divq), so the model variant enters only there.
 Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a ghost that
 mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
 its input q (lagged, Dirichlet-like: adds to the diagonal).
@@ -54,7 +54,7 @@ def stress_coeffs(phi, h, beta, Phi, P):
     """(a, b, c, Pi_Phi, pb_Phi): the Psi coefficients and the Phi-parts of Pi, p^e|b.
 
     From the affine maps p^e|b = eb0(A, divq) + eb1 Phi, pbar^e = em0(A, divq) + em1 Phi
-    (physics.pressure): a = d p^e|b/dA, b = d Pi/dA - d p^e|b/d(divq), c = -d Pi/d(divq).
+    (model.pressure): a = d p^e|b/dA, b = d Pi/dA - d p^e|b/d(divq), c = -d Pi/d(divq).
     """
     e0b, e1b, e0m, e1m = excess_pressure_coeffs(phi, h, beta, 0.0, 0.0, P)
     aAb, _, aAm, _ = excess_pressure_coeffs(phi, h, beta, 1.0, 0.0, P)

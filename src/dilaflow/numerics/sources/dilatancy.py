@@ -1,8 +1,8 @@
 """Dilatancy (phi update) and the relative pore flux G = n (u - v) with its momentum.
 
-Mass (MODEL.md §2, contract of docs/sources.md): in the source step
+Mass (docs/model.md §2, contract of docs/sources.md): in the source step
     d_t n   = h_m Phi,     d_t h_f = -h_m Phi - d_x G,     d_t m = 0
-and the fluid momenta (§5, volumetric):
+and the fluid momenta (docs/model.md §5, volumetric):
     d_t (n u)     = -d_x (G u) + V u_I,   d_t (h_f u_f) = -V u_I,   V = h_m Phi + d_x G,
     u_I = u_f if V > 0 else u  (upwind, [C]).
 """

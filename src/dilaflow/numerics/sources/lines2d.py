@@ -1,5 +1,5 @@
 """Stage A of the 2D source step: implicit drag + Model (II) stresses for the relative
-velocity w = u - v (docs/numerics2d.md §5.2).
+velocity w = u - v (docs/numerics2d.md §3).
 
 Each grid line is gathered into the 1D layout (U (6, N), S (NS, N), b (N), momenta of the
 line's direction) and solved by the 1D kernel coupling.relative_solve (the SPD
@@ -11,7 +11,7 @@ divisions overlap.
 The excess-pressure stresses couple q_x and q_y through A = q.grad b and div q; the part
 of the force on the x-line that comes from (A_y, D_y) = (q_y d_y b, d_y q_y) (and vice
 versa) enters the line's right-hand side explicitly (lagged): F^c = (1 - phi)(d Pi^c +
-p^c|b d b) with Pi^c, p^c|b the pressures of physics.excess_pressure_coeffs at (A_o, D_o).
+p^c|b d b) with Pi^c, p^c|b the pressures of model.pressure.excess_pressure_coeffs at (A_o, D_o).
 The two lines families are taken in both orders (x then y with the updated q_x, y then x)
 and the results averaged: one symmetric block Gauss-Seidel sweep of the backward-Euler
 system (symmetric under x <-> y; in the stiff limit it projects onto the kernel of the

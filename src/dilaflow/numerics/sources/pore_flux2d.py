@@ -1,5 +1,5 @@
 """Pore flux, exchange and write-back of the 2D source step (steps 5-6 of
-numerics/sources/source_step2d; the 1D sources._map_ghosts/_pore_flux/_write_back per face direction).
+numerics/sources/source_step2d; the 1D source_step1d._map_ghosts/_pore_flux/_write_back per face direction).
 
 Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i).
 """
@@ -40,7 +40,7 @@ def map_ghosts(Q, ng, GM):
 @kernel
 def map_state_ghosts(U, ng, GM):
     """First ghosts of every line := the cell they copy (normal momenta times the sign),
-    as sources._diagnostics does before its centred differences."""
+    as source_step1d._diagnostics does before its centred differences."""
     NY, NX = U.shape[1], U.shape[2]
     for axis in range(2):
         N = NX if axis == 0 else NY
@@ -183,7 +183,7 @@ def _pore_momentum(Q, j, i, a, lx, ly):
 
 @kernel(parallel=True)
 def write_back(U, Q, dx, dy, dt, ng, P, box):
-    """New state of the interior of the box (sources._write_back with vectors)."""
+    """New state of the interior of the box (source_step1d._write_back with vectors)."""
     NY, NX = U.shape[1], U.shape[2]
     lx, ly = dt / dx, dt / dy
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)

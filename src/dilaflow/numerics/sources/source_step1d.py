@@ -8,7 +8,7 @@ transport part (mass fluxes m v, n v, h_f u_f; momentum fluxes; hydrostatic/bed 
 downslope gravity) happens here, in this order:
 
   1. closure at the input state with the drag-relaxed q (local implicit drag of
-     u - v; _relaxed_q), A = q d_x b, divq = d_x q (centred): physics.closure_state -> Phi,
+     u - v; _relaxed_q), A = q d_x b, divq = d_x q (centred): model.closures.closure_state -> Phi,
      pressures; T = coulomb_threshold.
   2. stick/slip decision before any coupling (stick1d.stick_set: active set on the
      stage-A solve with the stuck grains held at v = 0, static threshold at the end-state

@@ -122,7 +122,7 @@ def closures(Q, b2, dx, dy, ng, P, box):
 @kernel
 def ghost_coeffs(Q, ng, GM, P):
     """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
-    cell), then their Psi coefficients (as sources._prepare)."""
+    cell), then their Psi coefficients (as source_step1d._prepare)."""
     NY, NX = Q.shape[1], Q.shape[2]
     for axis in range(2):
         N = NX if axis == 0 else NY
@@ -140,7 +140,7 @@ def ghost_coeffs(Q, ng, GM, P):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P):
-    """(4.6) implicit with the exchange momentum (sources._dilatancy_stage per cell)."""
+    """(4.6) implicit with the exchange momentum (source_step1d._dilatancy_stage per cell)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     n1, hf1, lim = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
@@ -272,7 +272,7 @@ def coulomb(U, Q, dt, ng, P, rest, box):
 
 @kernel
 def _dissipation_y(h, beta, vy, uy, ufy, V, P):
-    """The y-velocity terms of physics.energy.dissipation (drag, exchange, viscous)."""
+    """The y-velocity terms of model.energy.dissipation (drag, exchange, viscous)."""
     R = 0.0
     if P.rigid_drag == 0:
         R -= beta * h * (uy - vy) ** 2

@@ -107,7 +107,7 @@ def _test_pass(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR):
 def stick_set(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
     """Final stuck set in row S_STK (1 = the grains end at rest, T = T_static in S_T).
 
-    Needs S from sources._prepare (rows S_V0, S_U0, S_PIP0, S_PBP0 filled there). On return
+    Needs S from source_step1d._prepare (rows S_V0, S_U0, S_PIP0, S_PBP0 filled there). On return
     S_V, S_U are the input velocities again and the Phi-parts are those of the final set
     (zero in stuck cells; first ghosts mapped). lo, di, up, r, x: size-nx scratch.
     Returns the number of stuck cells."""

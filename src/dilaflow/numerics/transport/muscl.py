@@ -1,6 +1,6 @@
 """Primitive variables and MUSCL reconstruction for the 1D transport (docs/numerics.md §2).
 
-State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f (MODEL.md §1).
+State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f (docs/model.md §1).
 Cell primitives W (NW, N): rows W_* below; bt is the inclined-frame bed b~ = b - x tan(theta).
 Reconstructed interface values Rm (value at x_{i-1/2} seen from cell i) and Rp (at x_{i+1/2}),
 shape (NR, N), rows R_*: the surface-type variables bt, zeta = bt + h_m, eta = zeta + h_f are

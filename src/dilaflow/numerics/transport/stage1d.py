@@ -1,6 +1,6 @@
 """Explicit transport of the 1D two-layer system (docs/numerics.md §2-§5).
 
-Hyperbolic part of ENERGY.md §1.1/§1.4 handled here, per unit rho (volumetric momenta):
+Hyperbolic part of docs/model.md §2/§5 handled here, per unit rho (volumetric momenta):
 
     m   : d_t m + d_x(m v) = 0               n : d_t n + d_x(n v) = 0
     h_f : d_t h_f + d_x(h_f u_f) = 0
@@ -135,8 +135,8 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     force on the mixture (a force received by a cell is written as minus/plus a flux).
     dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
     side receives no grain-pressure force (it has no mixture to carry it: given to a film
-    that the cell's other faces wet within the same stage, it was an impulse without mass,
-    docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact)."""
+    that the cell's other faces wet within the same stage, it would be an impulse without
+    mass, docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact)."""
     g, h_dry = P.g_n, P.h_dry
     r = P.rho_f / P.rho_s
     dl = 1.0 - r

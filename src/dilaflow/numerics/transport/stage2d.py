@@ -1,6 +1,6 @@
 """Explicit transport of the 2D two-layer system (docs/numerics2d.md §2), fused kernels.
 
-State U (9, NY, NX), volumetric momenta (MODEL.md §1), NG ghost cells per side:
+State U (9, NY, NX), volumetric momenta (docs/model.md §1), NG ghost cells per side:
     0 m, 1 n, 2 h_f, 3 m v_x, 4 n u_x, 5 h_f u_f_x, 6 m v_y, 7 n u_y, 8 h_f u_f_y.
 
 Unsplit finite volumes, one SSP-RK2 stage per call of :func:`stage`: a parallel loop over
