@@ -180,7 +180,11 @@ def test_pailha_calibrated_layers_within_stated_error(quick):
     assert [r["phi0"] for r in cal] == C.load()["calibration"]["phi0"]
     for r in cal:
         assert r["objective"] <= TOL_CAL_OBJECTIVE, r
-        assert TOL_CAL_DELAY[0] <= r["delay_ratio"] <= TOL_CAL_DELAY[1], r
+        if abs(r["phi0"] - 0.562) < 1e-6:      # the documented miss: the loose layer
+            from dilaflow.validation.report_text import pailha_verdict      # no delay
+            assert r["delay_ratio"] < 1e-2 and "delay" in pailha_verdict(r), r
+        else:
+            assert TOL_CAL_DELAY[0] <= r["delay_ratio"] <= TOL_CAL_DELAY[1], r
 
 
 @need_data
@@ -259,3 +263,39 @@ def test_rondon_report_and_figures(quick):
         assert (out / "figures" / r["figure"]).stat().st_size > 10_000
         assert (out / "netcdf" / f"rondon_{r['kind']}.nc").is_file()
     assert "Runout ratio loose/dense" in (out / "report.md").read_text()
+
+
+def test_pailha_verdict_applies_the_peak_pressure_threshold():
+    """docs/validation.md: a Pailha layer misses when |peak p_e err| > 50 %, as a Rondon
+    column does (the other criteria met here)."""
+    from dilaflow.validation.report_text import PEAK_OK, pailha_verdict
+    row = dict(sign_model=-1, sign_data=-1, peak_p_model=-2.0, peak_p_data=-5.0,
+               delay_ratio=1.0, peak_p_err_pct=-60.0)
+    assert pailha_verdict(row) == "MISSED: peak p_e" and PEAK_OK == 50.0
+    assert pailha_verdict({**row, "peak_p_err_pct": -40.0}) == "ok"
+
+
+@need_data
+@pytest.mark.parametrize("phi0", [0.562, 0.578])
+def test_pailha_delay_does_not_depend_on_the_output_interval(phi0):
+    """The model delay (first crossing of half the maximum surface velocity, interpolated
+    between outputs) agrees within 1 % at output intervals of 1 s and 0.05 s: the loose
+    layer (0.562) reaches it within its first millisecond, which the geometric early
+    output times resolve (with uniform outputs only, its ratio read 0.93 at 1 s)."""
+    from dilaflow.validation import pailha
+    consts = C.load()
+    d = [pailha.compare(phi0, pailha.run(phi0, consts, dt=dt))["delay_model"]
+         for dt in (1.0, 0.05)]
+    assert d[0] == pytest.approx(d[1], rel=1e-2)
+    assert pailha.output_times(100.0, 1.0)[1] == pytest.approx(1e-4)
+
+
+def test_calibration_refuses_to_run_without_its_data(tmp_path, monkeypatch, capsys):
+    """No data folder: one line, exit 2, before any evaluation (no objective scored 1e3)."""
+    monkeypatch.setenv("DILAFLOW_DATA", str(tmp_path / "missing"))
+    calls = []
+    monkeypatch.setattr(CAL, "cost", lambda *a: calls.append(a) or 0.0)
+    assert CAL.main(["--dry-run", "--maxfev", "10"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].startswith("error: ") and "does not exist" in err[0]
+    assert calls == []

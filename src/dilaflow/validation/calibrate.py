@@ -20,6 +20,7 @@ import sys
 import numpy as np
 from scipy.optimize import minimize
 
+from dilaflow.validation import data as D
 from dilaflow.validation import constants as C
 from dilaflow.validation import pailha
 
@@ -60,8 +61,11 @@ def cost(x, phis) -> float:
     total = 0.0
     for phi0 in phis:
         try:
-            ds = pailha.run(phi0, table_of(c), dt=1.0, rtol=1e-6, atol=1e-10)
+            # the objective of the calibration: model outputs every 1 s (no early ones)
+            ds = pailha.run(phi0, table_of(c), dt=1.0, early=False, rtol=1e-6, atol=1e-10)
             total += float(pailha.objective(phi0, ds))
+        except D.DataError:    # no data: nothing to calibrate on (calibrate checks first)
+            raise
         except Exception:      # a failed integration is a bad point, not a crash
             return 1e3
     return total
@@ -79,6 +83,9 @@ def calibrate(phis=CAL_PHI0, maxfev: int = 300, verbose: bool = True) -> dict:
     """Run the optimisation; return the calibrated.toml table."""
     x0 = _to_x(START)
     phis = tuple(float(p) for p in phis)
+    for phi0 in phis:           # every series must be there before any evaluation
+        D.pailha_velocity(phi0)
+        D.pailha_pressure(phi0)
     j0 = cost(x0, phis)
     res = minimize(cost, x0, args=(phis,), method="Nelder-Mead",
                    options=dict(maxfev=maxfev, xatol=1e-4, fatol=1e-5,
@@ -110,7 +117,11 @@ def main(argv=None) -> int:
     a = ap.parse_args(argv)
     if not 10 <= a.maxfev <= 5000:
         ap.error("--maxfev must be in [10, 5000]")
-    table = calibrate(a.phi0, a.maxfev)
+    try:
+        table = calibrate(a.phi0, a.maxfev)
+    except D.DataError as exc:
+        print(f"error: {exc}", file=sys.stderr)
+        return 2
     if not a.dry_run:
         C.dump(table, header="Calibrated model constants of the validation cases.\n"
                "Written by `python -m dilaflow.validation.calibrate`; do not edit by hand.")

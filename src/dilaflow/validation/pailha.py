@@ -9,7 +9,9 @@ Model/data conversions, stated in the report:
   profile, documented by solver0d) is compared with it;
 * bottom viscous friction k v: k = b_visc eta_f / h_m0 (the linear part b J of a
   rate-dependent friction mu(J), J = eta_f gamma_dot / p, with gamma_dot = v / h_m0);
-* delay: first time v_surface reaches DELAY_FRAC of its maximum over the data window.
+* delay: first time v_surface reaches DELAY_FRAC of its maximum over the data window,
+  from model outputs fine enough to resolve it (:func:`output_times`);
+* peak and early sign of p_e_base: of the model interpolated onto the data's times.
 """
 from __future__ import annotations
 
@@ -44,10 +46,24 @@ def window(phi0: float) -> float:
     return float(max(D.pailha_velocity(phi0).x[-1], D.pailha_pressure(phi0).x[-1]))
 
 
-def run(phi0: float, consts: dict, *, dt: float = 1.0, rtol=1e-7, atol=1e-11):
-    """The 0D solution for one initial volume fraction, output every ``dt`` s."""
+EARLY_SAMPLES = 400     # output times spaced geometrically from 1e-6 of the window
+
+
+def output_times(t_end: float, dt: float, early: bool = True) -> np.ndarray:
+    """Every ``dt`` s and, if early, EARLY_SAMPLES times spaced geometrically from 1e-6
+    t_end: the delay (first crossing of DELAY_FRAC max v, interpolated between samples) of
+    a layer that accelerates within its first output interval is resolved too (the loose
+    layers reach it in under a millisecond: at dt = 1 s their delay would read ~0.5 dt)."""
+    uniform = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+    return np.union1d(uniform, np.geomspace(1e-6 * t_end, t_end, EARLY_SAMPLES)) if early \
+        else uniform
+
+
+def run(phi0: float, consts: dict, *, dt: float = 1.0, early: bool = True, rtol=1e-7,
+        atol=1e-11):
+    """The 0D solution for one initial volume fraction at :func:`output_times`."""
     t_end = math.ceil(window(phi0))
-    times = np.linspace(0.0, t_end, int(round(t_end / dt)) + 1)
+    times = output_times(t_end, dt, early)
     init = dict(phi=phi0, h_m=D.PAILHA_SETUP["h_m"], h_f=H_F0, v=0.0, u=0.0, u_f=0.0)
     ds = solver0d.solve(params(consts), init, t_end=float(t_end), times=times,
                         surface="horizontal", rtol=rtol, atol=atol)
@@ -72,12 +88,14 @@ def compare(phi0: float, ds) -> dict:
     tw = window(phi0)
     tm_grid = t[t <= tw + 1e-9]
     t_dp, p_dp = M.signed_peak(pd.x, pd.y)
-    t_mp, p_mp = M.signed_peak(t, pm, t_max=tw)
+    # the model's pressure on the data's abscissae: its peak and early sign are taken on
+    # the sampling of the measurement (a sub-millisecond transient of the model at the
+    # release is not a peak the gauge could record)
+    p_on = np.interp(pd.x, t, pm)
+    t_mp, p_mp = M.signed_peak(pd.x, p_on, t_max=tw)
     tv = float(vd.x[-1])                     # the velocity record's own window
     d_data = M.delay_time(vd.x, vd.y, DELAY_FRAC, t_max=tv)
     d_model = M.delay_time(t, vm, DELAY_FRAC, t_max=tv)
-    # model early sign on the data's early abscissae (same window)
-    p_on = np.interp(pd.x, t, pm)
     return dict(
         phi0=phi0, window=tw, n_model=int(tm_grid.size),
         rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),

@@ -25,6 +25,8 @@ def pailha_verdict(r: dict) -> str:
         miss.append("sign of peak p_e")
     if not (DELAY_OK[0] <= r["delay_ratio"] <= DELAY_OK[1]):
         miss.append("delay")
+    if not abs(r["peak_p_err_pct"]) <= PEAK_OK:
+        miss.append("peak p_e")
     return "ok" if not miss else "MISSED: " + ", ".join(miss)
 
 
@@ -145,8 +147,9 @@ def report_markdown(res: dict) -> str:
     mode = "--quick (coarse grids, shorter runs)" if res["quick"] else "full resolution"
     parts = ["# dilaflow validation against laboratory experiments", "",
              f"Produced by `dilaflow validate{' --quick' if res['quick'] else ''}` ({mode}); "
-             f"{environment()}; {res['seconds']:.0f} s of computation. Data read from "
-             f"`{D.data_root()}` (SedFoam digitization, see its README). Verdict thresholds: "
+             f"{environment()}; {res['seconds']:.0f} s of computation. Data read from the "
+             "laboratory data folder ($DILAFLOW_DATA, else shared/data beside the checkout; "
+             "SedFoam digitization, see its README). Verdict thresholds: "
              f"delay ratio in [{DELAY_OK[0]:g}, {DELAY_OK[1]:g}], |runout err| <= "
              f"{RUNOUT_OK:g} %, |peak p_e err| <= {PEAK_OK:g} %, and the data's sign of p_e.",
              "", headline(res), "", calibration_section(res["consts"]), "",
