@@ -1,0 +1,124 @@
+"""One member: build its case, run it, reduce it to what the ensemble keeps, write it.
+
+:func:`run_member` is the Dask task (and the serial runner's step). It never raises for a
+member that cannot run: a case error or a solver failure comes back as a result with
+``status = "failed"`` and the one-line error, and the ensemble goes on. The member's NetCDF
+is written atomically (io/output.atomic_write): a worker killed mid-member leaves no file
+under its name (at most a hidden temporary file, which the runner sweeps).
+"""
+from __future__ import annotations
+
+import copy
+import os
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+
+MEMBER_ATTRS = ("member", "member_digest", "ensemble_digest")
+
+
+def case_of(raw: dict, base_dir, source: str):
+    from dilaflow.case.load import build_case, validate
+    return build_case(validate(copy.deepcopy(raw), base_dir), source)
+
+
+def run_member(job: dict) -> dict:
+    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result."""
+    started = time.perf_counter()
+    result = {"index": job["index"], "status": "failed", "error": None,
+              "host": socket.gethostname(), "pid": os.getpid(), "measures": {}}
+    try:
+        from dilaflow import api
+        case = case_of(job["raw"], job["base_dir"], job["source"])
+        ds = api.run(case)
+        out = reduce_member(ds, job["keep"], case.dimension)
+        out.attrs.update(member=job["index"], member_digest=job["member_digest"],
+                         ensemble_digest=job["ensemble_digest"])
+        for name, value in job["values"].items():
+            out.attrs[f"param_{name}"] = value
+        api.write(out, job["path"])
+        result["measures"] = {k: float(out[k]) for k in out.data_vars if out[k].ndim == 0}
+        result["status"] = "done"
+    except Exception as exc:            # noqa: BLE001  (a member's failure is data)
+        result["error"] = one_line(exc)
+    result["wall_s"] = time.perf_counter() - started
+    return result
+
+
+def one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    head = text[0] if text else ""
+    from dilaflow.errors import DilaflowError
+    if isinstance(exc, DilaflowError):
+        return head
+    return f"{type(exc).__name__}: {head}" if head else type(exc).__name__
+
+
+# ------------------------------------------------------------------ reduction
+def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
+    """The kept fields, the front position over time, and the scalar measures."""
+    names = [f for f in keep["fields"] if f in ds.data_vars]
+    out = xr.Dataset({k: ds[k] for k in names})
+    if "b" in ds and "b" not in out:
+        out["b"] = ds["b"]
+    for k in ("solid_volume", "fluid_volume", "energy"):
+        if k in ds:
+            out[k] = ds[k]
+    if keep["time_series"]:
+        for k, v in ds.data_vars.items():
+            if "time" in v.dims and k not in out:
+                out[k] = v
+    thr = keep["h_threshold"]
+    x = ds["x"].values
+    wet = ds["h_m"].values > thr                         # (time, [y,] x)
+    if dimension == 2:
+        cols = wet.any(axis=1)
+    else:
+        cols = wet
+    idx = cols.shape[-1] - 1 - np.argmax(cols[..., ::-1], axis=-1)   # last wet column
+    last = np.where(cols.any(axis=-1), x[idx], np.nan)
+    out["front"] = xr.DataArray(last, dims=("time",), attrs={
+        "long_name": f"largest x where h_m > {thr:g} m (front position)", "units": "m"})
+    reach = ds["h_m_max"].values > thr
+    reach_cols = reach.any(axis=0) if dimension == 2 else reach
+    runout = float(x[np.nonzero(reach_cols)[0][-1]]) if reach_cols.any() else np.nan
+    scalars = {"runout": (runout, "m"),
+               "h_m_peak": (float(np.nanmax(ds["h_m_max"].values)), "m"),
+               "speed_peak": (float(np.nanmax(ds["speed_max"].values)), "m s-1"),
+               "p_e_base_peak": (float(np.nanmax(ds["p_e_base_max"].values)), "Pa"),
+               "p_e_base_low": (float(np.nanmin(ds["p_e_base_min"].values)), "Pa")}
+    h = ds["h_m"].isel(time=-1).values
+    phi = ds["phi"].isel(time=-1).values
+    scalars["phi_final"] = (float(np.sum(phi * h) / np.sum(h)) if np.sum(h) > 0 else np.nan,
+                            "1")
+    if dimension == 2:
+        y = ds["y"].values
+        cell = abs(x[1] - x[0]) * abs(y[1] - y[0])
+        scalars["reach_area"] = (float(reach.sum() * cell), "m2")
+    arrival = ds["arrival_time"]
+    for pname, where in keep["points"].items():
+        at = {"x": where[0]} if dimension != 2 else {"x": where[0], "y": where[1]}
+        scalars[f"arrival_{pname}"] = (float(arrival.sel(at, method="nearest")), "s")
+    for k, (v, units) in scalars.items():
+        from dilaflow.ensemble.spec import MEASURES_DOC
+        long = MEASURES_DOC.get(k, f"first time h_m exceeds the dry threshold at point "
+                                   f"{k[8:]}" if k.startswith("arrival_") else k)
+        out[k] = xr.DataArray(v, attrs={"long_name": long, "units": units})
+    out.attrs.update({k: v for k, v in ds.attrs.items() if k not in ("case",)})
+    out.attrs["case"] = ds.attrs.get("case", "")
+    return out
+
+
+def read_member(path) -> xr.Dataset | None:
+    """A member file, or None when it is missing or unreadable."""
+    p = Path(path)
+    if not p.is_file():
+        return None
+    try:
+        with xr.open_dataset(p, engine="netcdf4") as ds:
+            return ds.load()
+    except (OSError, ValueError):
+        return None
