@@ -9,6 +9,6 @@ Python API (see README.md)::
 """
 __version__ = "0.1.0"
 
-from dilaflow.api import load_case, run, write  # noqa: E402  (needs __version__ defined first)
+from dilaflow.api import ensemble, load_case, run, write  # noqa: E402  (needs __version__ defined first)
 
-__all__ = ["__version__", "load_case", "run", "write"]
+__all__ = ["__version__", "ensemble", "load_case", "run", "write"]

@@ -21,7 +21,7 @@ from dilaflow.errors import NotAvailableError
 from dilaflow.io.output import annotate, write_netcdf
 from dilaflow.progress import ProgressBar, NullProgress
 
-__all__ = ["load_case", "run", "write", "Checkpoint"]
+__all__ = ["load_case", "run", "write", "Checkpoint", "ensemble"]
 
 REFERENCE = ("F. Bouchut, E. D. Fernandez-Nieto, A. Mangeney, G. Narbona-Reina, J. Fluid Mech. "
              "801 (2016) 166-221, doi:10.1017/jfm.2016.420")
@@ -108,3 +108,23 @@ def attach_metadata(ds: xr.Dataset, case: Case) -> xr.Dataset:
 def write(ds: xr.Dataset, path) -> None:
     """Write ``ds`` as NetCDF atomically (annotating known variables first)."""
     write_netcdf(ds, path)
+
+
+def ensemble(path, output, *, client=None, scheduler: str | None = None, serial: bool = False,
+             n_workers: int | None = None, overrides=(), retry_failed: bool = True,
+             figures: bool = False, progress: bool = False) -> xr.Dataset:
+    """Run (or resume) the ensemble file ``path`` into the folder ``output``; return the
+    gathered dataset (``member`` dimension) with its products (docs/ensembles.md).
+
+    ``client``: a ``distributed.Client`` of your own (a notebook's); else ``scheduler``
+    (an address), else an embedded LocalCluster; ``serial=True``: no Dask.
+    """
+    from dilaflow.ensemble.report import save_settings, write_report
+    from dilaflow.ensemble.runner import run_ensemble
+    from dilaflow.ensemble.spec import load_ensemble
+    ens = load_ensemble(path, overrides)
+    run_ensemble(ens, output, client=client, scheduler=scheduler, serial=serial,
+                 n_workers=n_workers, retry_failed=retry_failed, progress=progress,
+                 log=lambda *a, **k: None)
+    save_settings(output, ens)
+    return write_report(output, figures=figures)

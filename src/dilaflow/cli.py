@@ -156,7 +156,8 @@ def cmd_animate(args) -> int:
 # -------------------------------------------------------------------------- main
 from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
 from dilaflow.io.export import add_parser as add_export  # noqa: E402  (io/export.py)
-SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export]
+from dilaflow.ensemble.cli import add_parser as add_ensemble  # noqa: E402  (ensemble/)
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export, add_ensemble]
 
 
 def build_parser() -> argparse.ArgumentParser:
