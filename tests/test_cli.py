@@ -35,7 +35,8 @@ def test_version_via_python_m():
 def test_every_subcommand_is_registered():
     parser = build_parser()
     names = set(parser._subparsers._group_actions[0].choices)
-    assert names == {"run", "check", "plot", "animate", "validate", "export"}
+    assert names == {"run", "check", "plot", "animate", "validate", "export", "ensemble",
+                     "ensemble-report"}
     assert len(SUBCOMMANDS) == len(names)
 
 

@@ -156,8 +156,9 @@ def cmd_animate(args) -> int:
 # -------------------------------------------------------------------------- main
 from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
 from dilaflow.io.export import add_parser as add_export  # noqa: E402  (io/export.py)
-from dilaflow.ensemble.cli import add_parser as add_ensemble  # noqa: E402  (ensemble/)
-SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export, add_ensemble]
+from dilaflow.ensemble.cli import add_ensemble, add_report  # noqa: E402  (ensemble/)
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export, add_ensemble,
+               add_report]
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -1,6 +1,7 @@
 """``dilaflow ensemble FILE -o DIR`` and ``dilaflow ensemble-report DIR``.
 
-cli.py registers both with ``add_parser(subparsers)``; the handlers are :func:`cmd_ensemble`
+cli.py registers them with :func:`add_ensemble` and :func:`add_report` (or both with
+:func:`add_parser`); the handlers are :func:`cmd_ensemble`
 and :func:`cmd_report`. Exit status of ``ensemble``: 0 when every member finished, 1 when
 some failed (recorded in DIR/manifest.json and DIR/report.md; rerun to retry them), 2 for
 an invalid ensemble file (nothing run).

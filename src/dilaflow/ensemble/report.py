@@ -97,6 +97,15 @@ def measure_names(ds: xr.Dataset) -> list[str]:
 def products(ds: xr.Dataset, report: dict | None = None, h_threshold: float = 1e-4) \
         -> xr.Dataset:
     """Add the probability, percentile, envelope and sensitivity products to ``ds``."""
+    import warnings
+    with warnings.catch_warnings():     # cells no member reaches: NaN arrival, NaN products
+        warnings.filterwarnings("ignore", "All-NaN slice", RuntimeWarning)
+        warnings.filterwarnings("ignore", "Degrees of freedom", RuntimeWarning)
+        warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
+        return _products(ds, report, h_threshold)
+
+
+def _products(ds: xr.Dataset, report: dict | None, h_threshold: float) -> xr.Dataset:
     report = report or {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}
     done = ds["status"] == "done"
     sub = ds.isel(member=np.nonzero(done.values)[0])

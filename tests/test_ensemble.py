@@ -1,0 +1,288 @@
+"""Ensembles without Dask: the file, its validation, the sampling, the serial runner, the
+manifest and resume, a member against ``dilaflow run``, failures, the report's products
+against known answers, Sobol' indices (the Dask runs are in test_ensemble_dask.py)."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from dilaflow.cli import main
+from dilaflow.ensemble.report import gather, products, write_report
+from dilaflow.ensemble.runner import run_ensemble
+from dilaflow.ensemble.sensitivity import rank_correlations, saltelli_rows, sobol_indices
+from dilaflow.ensemble.spec import load_ensemble
+from dilaflow.errors import DilaflowError
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ROOT / "examples" / "collapse_loose.toml"
+FIXED = '["domain.nx=50", "numerics.t_end=0.4", "numerics.n_output=9"]'
+FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time", "front")
+
+
+def ens_file(tmp_path, params: str, head: str = 'members = 4\nsampling = "latin_hypercube"',
+             extra: str = "", name="ens.toml") -> Path:
+    path = tmp_path / name
+    path.write_text(f'[ensemble]\nname = "t"\nbase = "{BASE}"\nseed = 3\n{head}\n'
+                    f"set = {FIXED}\n\n{params}\n{extra}\n")
+    return path
+
+
+K_PHI = """
+[parameters.K]
+keys = "physics.K"
+distribution = "uniform"
+low = 1.0
+high = 3.0
+
+[parameters.phi0]
+keys = ["initial.region[0].phi"]
+distribution = "normal"
+mean = 0.55
+std = 0.01
+low = 0.535
+high = 0.565
+"""
+K_GRID = """
+[parameters.K]
+keys = "physics.K"
+distribution = "values"
+values = [1.5, 2.5]
+
+[parameters.phi_bg]
+keys = "initial.phi"
+distribution = "values"
+values = [0.54, 0.56]
+"""
+
+
+def same_bits(a: xr.Dataset, b: xr.Dataset, names) -> bool:
+    return all(np.asarray(a[n].values).tobytes() == np.asarray(b[n].values).tobytes()
+               for n in names)
+
+
+# ------------------------------------------------------------------ sampling
+def test_same_file_same_samples_and_latin_strata(tmp_path):
+    path = ens_file(tmp_path, K_PHI, 'members = 16\nsampling = "latin_hypercube"')
+    a, b = load_ensemble(path), load_ensemble(path)
+    va = np.array([[m.values["K"], m.values["phi0"]] for m in a.members])
+    vb = np.array([[m.values["K"], m.values["phi0"]] for m in b.members])
+    assert va.tobytes() == vb.tobytes() and a.digest == b.digest
+    # one sample of K in each of the 16 equal strata of [1, 3] (a Latin hypercube)
+    strata = np.floor((va[:, 0] - 1.0) / 2.0 * 16).astype(int)
+    assert sorted(strata) == list(range(16))
+    # truncation respected, and the sample enters the member's case
+    assert np.all((va[:, 1] >= 0.535) & (va[:, 1] <= 0.565))
+    assert [m.raw["initial"]["region"][0]["phi"] for m in a.members] == list(va[:, 1])
+    other = load_ensemble(path, ["ensemble.seed=4"])
+    assert other.digest != a.digest
+
+
+def test_grid_scale_and_dummy(tmp_path):
+    params = K_GRID + """
+[parameters.length]
+keys = "initial.region[0].x_max"
+distribution = "values"
+op = "scale"
+values = [1.0, 1.5]
+
+[parameters.dummy]
+keys = []
+distribution = "uniform"
+low = 0.0
+high = 1.0
+levels = 3
+"""
+    ens = load_ensemble(ens_file(tmp_path, params, 'sampling = "grid"'))
+    assert len(ens.members) == 2 * 2 * 2 * 3
+    x_max = {m.raw["initial"]["region"][0]["x_max"] for m in ens.members}
+    assert x_max == {0.06, 0.06 * 1.5}
+    assert {m.values["dummy"] for m in ens.members} == {0.0, 0.5, 1.0}
+
+
+@pytest.mark.parametrize("params, key", [
+    (K_PHI.replace("high = 0.565", "high = 1.2").replace("std = 0.01", "std = 0.3"),
+     "initial.region[0].phi"),
+    (K_PHI.replace('keys = "physics.K"', 'keys = "physics.KK"'), "physics.KK"),
+])
+def test_bad_member_is_one_line_naming_member_and_key(tmp_path, capsys, params, key):
+    path = ens_file(tmp_path, params, 'members = 64\nsampling = "monte_carlo"')
+    with pytest.raises(DilaflowError) as exc:
+        load_ensemble(path)
+    text = str(exc.value)
+    assert "\n" not in text and "member " in text and key in text
+    out = tmp_path / "out"
+    assert main(["ensemble", str(path), "-o", str(out), "-q"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and key in err[0] and not out.exists()
+
+
+def test_bad_ensemble_key(tmp_path):
+    path = ens_file(tmp_path, K_PHI.replace("std = 0.01", "std = -0.01"))
+    with pytest.raises(DilaflowError, match=r"parameters\.phi0\.std = -0\.01: must be > 0"):
+        load_ensemble(path)
+
+
+# ------------------------------------------------------------- serial runs
+@pytest.fixture(scope="module")
+def grid_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("grid")
+    path = ens_file(tmp, K_GRID, 'sampling = "grid"', '[keep]\npoints = {x10 = 0.1}')
+    ens = load_ensemble(path)
+    manifest = run_ensemble(ens, tmp / "out", serial=True, progress=False, log=lambda *a: 0)
+    return ens, tmp / "out", manifest
+
+
+def test_member_equals_dilaflow_run(grid_run, tmp_path):
+    ens, out, manifest = grid_run
+    assert [e["status"] for e in manifest["members"]] == ["done"] * 4
+    m = ens.members[2]
+    sets = ["domain.nx=50", "numerics.t_end=0.4", "numerics.n_output=9",
+            f"physics.K={m.values['K']!r}", f"initial.phi={m.values['phi_bg']!r}"]
+    target = tmp_path / "run.nc"
+    args = ["run", str(BASE), "-o", str(target), "-q"]
+    for s in sets:
+        args += ["--set", s]
+    assert main(args) == 0
+    with xr.open_dataset(target) as ref, xr.open_dataset(out / "members/m00002.nc") as got:
+        assert same_bits(ref, got, FIELDS[:-1] + ("solid_volume", "energy"))
+        h = ref["h_m"].values > ens.keep["h_threshold"]
+        front = [ref.x.values[np.nonzero(r)[0][-1]] for r in h]
+        assert np.array_equal(got["front"].values, front)
+        assert float(got["arrival_x10"]) == float(ref["arrival_time"].sel(x=0.1,
+                                                                          method="nearest"))
+
+
+def test_resume_runs_only_missing_members(grid_run, tmp_path):
+    ens, ref_out, _ = grid_run
+    import shutil
+    out = tmp_path / "out"
+    shutil.copytree(ref_out, out)
+    man = json.loads((out / "manifest.json").read_text())
+    # the states an interrupted run leaves: member 0 written but not yet in the manifest
+    # (client killed between the two), member 1 in the manifest but its file gone, a
+    # temporary file of a killed writer, member 3 never started
+    man["members"][0]["status"] = "pending"
+    man["members"][3].update(status="pending", attempts=0)
+    (out / "manifest.json").write_text(json.dumps(man))
+    (out / "members/m00001.nc").unlink()
+    (out / "members/m00003.nc").unlink()
+    (out / "members/.m00002.nc.abc.tmp").write_text("partial")
+    keep = {i: os.stat(out / f"members/m{i:05d}.nc").st_mtime_ns for i in (0, 2)}
+    manifest = run_ensemble(ens, out, serial=True, progress=False, log=lambda *a: 0)
+    assert [e["status"] for e in manifest["members"]] == ["done"] * 4
+    assert [e["attempts"] for e in manifest["members"]] == [1, 2, 1, 1]
+    assert {i: os.stat(out / f"members/m{i:05d}.nc").st_mtime_ns for i in (0, 2)} == keep
+    assert sorted(p.name for p in (out / "members").iterdir()) == \
+        [f"m{i:05d}.nc" for i in range(4)]
+    a, b = gather(ref_out), gather(out)
+    assert same_bits(a, b, FIELDS + ("runout", "param_K"))
+
+
+def test_other_design_in_folder_is_refused(grid_run, tmp_path):
+    ens, out, _ = grid_run
+    other = load_ensemble(ens_file(tmp_path, K_GRID.replace("2.5]", "2.6]"), 'sampling = "grid"'))
+    with pytest.raises(DilaflowError, match="holds another ensemble design"):
+        run_ensemble(other, out, serial=True, progress=False)
+
+
+def test_failing_member_is_recorded_and_others_complete(tmp_path, capsys):
+    params = K_GRID.replace("values = [1.5, 2.5]", "values = [1.5, 1e307, 2.5]") \
+        .replace("values = [0.54, 0.56]", "values = [0.55]")
+    path = ens_file(tmp_path, params, 'sampling = "grid"')
+    out = tmp_path / "out"
+    assert main(["ensemble", str(path), "-o", str(out), "--serial", "-q"]) == 1
+    man = json.loads((out / "manifest.json").read_text())
+    status = [e["status"] for e in man["members"]]
+    assert status == ["done", "failed", "done"]
+    assert "non-finite state" in man["members"][1]["error"]
+    assert not (out / "members/m00001.nc").exists()
+    report = (out / "report.md").read_text()
+    assert "## Failed members" in report and "| 1 | " in report
+    with xr.open_dataset(out / "ensemble.nc") as ds:
+        assert list(ds.status.values) == status
+        assert np.isnan(ds.runout.values[1]) and np.all(np.isfinite(ds.runout.values[[0, 2]]))
+        assert int(ds.attrs["n_done"]) == 2
+
+
+# ----------------------------------------------------------------- products
+def test_probabilities_and_percentiles_known_answers(grid_run):
+    _, out, _ = grid_run
+    ds = gather(out)
+    big = float(ds.h_m_max.max()) * 2
+    rep = {"thresholds": {"h_m_max": [1e-3, big], "speed_max": [0.0]},
+           "percentiles": [0.0, 50.0, 100.0]}
+    p = products(ds, rep)
+    prob = p["P_h_m_max"]
+    # inside the initial column every member is at least 4.8 cm thick: probability 1;
+    # a threshold above every maximum: probability 0; far downstream nobody arrives
+    assert np.all(prob.sel(threshold_h_m_max=1e-3).values[ds.x.values < 0.06] == 1.0)
+    assert np.all(prob.sel(threshold_h_m_max=big).values == 0.0)
+    assert prob.sel(threshold_h_m_max=1e-3).values[-1] == 0.0
+    manual = np.mean([ds.h_m_max.values[i] > 1e-3 for i in range(4)], axis=0)
+    assert np.array_equal(prob.sel(threshold_h_m_max=1e-3).values, manual)
+    assert np.array_equal(p.h_m_max_percentile.sel(percentile=100.0).values,
+                          ds.h_m_max.max("member").values)
+    assert np.array_equal(p.h_m_max_percentile.sel(percentile=0.0).values,
+                          ds.h_m_max.min("member").values)
+    assert p.rank_correlation.dims == ("measure", "parameter")
+
+
+def test_report_files(grid_run):
+    _, out, _ = grid_run
+    ds = write_report(out)
+    assert {p.name for p in (out / "figures").iterdir()} == {
+        "P_h_m_max.png", "front_fan.png", "scatter_runout.png", "sensitivity.png"}
+    with xr.open_dataset(out / "ensemble.nc") as back:
+        assert back.sizes["member"] == 4
+        assert np.array_equal(back.P_h_m_max.values, ds.P_h_m_max.values)
+    assert "| runout |" in (out / "report.md").read_text()
+
+
+# --------------------------------------------------------------- sensitivity
+def test_sobol_indices_of_ishigami_function():
+    """Ishigami f = sin x1 + 7 sin^2 x2 + 0.1 x3^4 sin x1, x_i ~ U(-pi, pi): S1 = (0.3139,
+    0.4424, 0), ST = (0.5576, 0.4424, 0.2437) (Saltelli et al. 2010)."""
+    from scipy.stats import qmc
+    d, n = 3, 2 ** 13
+    ab = qmc.Sobol(d=2 * d, scramble=True, seed=1).random(n) * 2 * np.pi - np.pi
+    x = saltelli_rows(ab[:, :d], ab[:, d:])
+    y = np.sin(x[:, 0]) + 7 * np.sin(x[:, 1]) ** 2 + 0.1 * x[:, 2] ** 4 * np.sin(x[:, 0])
+    res = sobol_indices(y, d, n_boot=20)
+    assert np.allclose(res["S1"], [0.3139, 0.4424, 0.0], atol=0.02)
+    assert np.allclose(res["ST"], [0.5576, 0.4424, 0.2437], atol=0.02)
+
+
+def test_rank_correlation_of_monotone_and_independent():
+    rng = np.random.default_rng(0)
+    x = rng.random((200, 2))
+    rho = rank_correlations(x, np.exp(3 * x[:, 0]))
+    assert rho[0] == pytest.approx(1.0, abs=1e-12) and abs(rho[1]) < 0.2
+
+
+def test_dummy_parameter_has_zero_sobol_indices(tmp_path):
+    params = """
+[parameters.K]
+keys = "physics.K"
+distribution = "uniform"
+low = 1.0
+high = 3.0
+
+[parameters.dummy]
+keys = []
+distribution = "uniform"
+low = 0.0
+high = 1.0
+"""
+    path = ens_file(tmp_path, params, 'members = 4\nsampling = "saltelli"')
+    ens = load_ensemble(path)
+    assert len(ens.members) == 4 * (2 + 2)
+    run_ensemble(ens, tmp_path / "out", serial=True, progress=False)
+    ds = products(gather(tmp_path / "out"))
+    j = list(ds.parameter.values).index("dummy")
+    for m in ("runout", "p_e_base_peak", "speed_peak"):
+        assert ds.sobol_S1.sel(measure=m).values[j] == 0.0
+        assert ds.sobol_ST.sel(measure=m).values[j] == 0.0
+    assert ds.sobol_ST.sel(measure="speed_peak", parameter="K") > 0.1
