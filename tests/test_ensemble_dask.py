@@ -1,0 +1,160 @@
+"""Ensembles on real Dask processes: a LocalCluster of 2 worker processes gives the serial
+run's members bit for bit; a worker killed mid-member is replaced and the member rerun; a
+client killed mid-ensemble resumes; a scheduler and a worker started as separate processes
+(on 127.0.0.1, free ports) are used through --scheduler."""
+import json
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import xarray as xr
+
+from dilaflow.cli import main
+from dilaflow.ensemble.report import gather
+from dilaflow.ensemble.runner import WORKER_ENV, run_ensemble
+from dilaflow.ensemble.spec import load_ensemble
+
+from test_ensemble import FIELDS, K_PHI, ens_file, same_bits
+
+SRC = Path(__file__).resolve().parents[1] / "src"
+COMPARED = FIELDS + ("runout", "p_e_base_peak", "phi_final", "solid_volume", "param_K")
+
+
+def env_with_src() -> dict:
+    env = dict(os.environ, **WORKER_ENV)
+    env["PYTHONPATH"] = os.pathsep.join([str(SRC), env.get("PYTHONPATH", "")]).rstrip(os.pathsep)
+    return env
+
+
+def members_equal(a: Path, b: Path, n: int) -> bool:
+    for i in range(n):
+        with xr.open_dataset(a / f"members/m{i:05d}.nc") as x, \
+                xr.open_dataset(b / f"members/m{i:05d}.nc") as y:
+            if not same_bits(x, y, [v for v in x.data_vars]):
+                return False
+    return True
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory):
+    """The serial run of a 6-member Latin hypercube ensemble."""
+    tmp = tmp_path_factory.mktemp("ref")
+    path = ens_file(tmp, K_PHI, 'members = 6\nsampling = "latin_hypercube"')
+    run_ensemble(load_ensemble(path), tmp / "serial", serial=True, progress=False)
+    return path, tmp / "serial", gather(tmp / "serial")
+
+
+def test_local_cluster_equals_serial_bit_for_bit(reference, tmp_path):
+    path, serial, ref = reference
+    out = tmp_path / "cluster"
+    assert main(["ensemble", str(path), "-o", str(out), "--workers", "2", "-q"]) == 0
+    assert members_equal(serial, out, 6)
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert len({e["host"] for e in manifest["members"]}) >= 1
+    with xr.open_dataset(out / "ensemble.nc") as ds:
+        assert same_bits(ref, ds, COMPARED)
+
+
+def free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.mark.slow
+def test_worker_killed_mid_member_is_replaced(reference, tmp_path):
+    from distributed import Client, LocalCluster
+    path, serial, ref = reference
+    ens = load_ensemble(path)
+    out = tmp_path / "fault"
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True, env=dict(WORKER_ENV),
+                      dashboard_address=None, host="127.0.0.1") as cluster, \
+            Client(cluster) as client:
+        before = client.run(os.getpid)
+        box = {}
+        thread = threading.Thread(target=lambda: box.update(manifest=run_ensemble(
+            ens, out, client=client, progress=False)))
+        thread.start()
+        victim = None
+        while victim is None and thread.is_alive():     # the first member a worker runs
+            busy = [w for w, keys in client.processing().items() if keys]
+            victim = busy[0] if busy else None
+            time.sleep(0.01)
+        assert victim is not None
+        os.kill(before[victim], signal.SIGKILL)
+        thread.join()
+        after = client.run(os.getpid)
+    assert before[victim] not in after.values()          # the worker died and was replaced
+    manifest = box["manifest"]
+    assert [e["status"] for e in manifest["members"]] == ["done"] * 6
+    assert sorted(p.name for p in (out / "members").iterdir()) == \
+        [f"m{i:05d}.nc" for i in range(6)]
+    assert members_equal(serial, out, 6)
+
+
+@pytest.mark.slow
+def test_killed_client_resumes(reference, tmp_path):
+    path, serial, ref = reference
+    out = tmp_path / "resume"
+    proc = subprocess.Popen([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o",
+                             str(out), "--workers", "2", "-q", "--no-report"],
+                            env=env_with_src(), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        done = []
+        while proc.poll() is None and not done:
+            try:
+                man = json.loads((out / "manifest.json").read_text())
+                done = [e["index"] for e in man["members"] if e["status"] == "done"]
+            except (OSError, ValueError):
+                pass
+            time.sleep(0.01)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)         # the client and its cluster
+        proc.wait()
+    assert done
+    stamps = {i: os.stat(out / f"members/m{i:05d}.nc").st_mtime_ns for i in done}
+    manifest = run_ensemble(load_ensemble(path), out, serial=True, progress=False)
+    assert [e["status"] for e in manifest["members"]] == ["done"] * 6
+    assert {i: os.stat(out / f"members/m{i:05d}.nc").st_mtime_ns for i in done} == stamps
+    assert not list((out / "members").glob(".*"))
+    assert same_bits(ref, gather(out), COMPARED)
+
+
+@pytest.mark.slow
+def test_external_scheduler_and_worker(reference, tmp_path):
+    path, serial, ref = reference
+    port = free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    dask = [sys.executable, "-m", "distributed.cli.dask_scheduler"]
+    procs = []
+    try:
+        procs.append(subprocess.Popen(dask + ["--host", "127.0.0.1", "--port", str(port),
+                                              "--no-dashboard"], env=env_with_src(),
+                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        procs.append(subprocess.Popen(
+            [sys.executable, "-m", "distributed.cli.dask_worker", address, "--nworkers", "1",
+             "--nthreads", "1", "--host", "127.0.0.1", "--no-dashboard"],
+            env=env_with_src(), stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
+        from distributed import Client
+        with Client(address, timeout="120s") as c:
+            c.wait_for_workers(1, timeout=120)
+        out = tmp_path / "external"
+        assert main(["ensemble", str(path), "-o", str(out), "--scheduler", address,
+                     "-q"]) == 0
+        assert members_equal(serial, out, 6)
+        with xr.open_dataset(out / "ensemble.nc") as ds:
+            assert same_bits(ref, ds, COMPARED)
+    finally:
+        for p in procs:
+            p.kill()
+        for p in procs:
+            p.wait()
