@@ -33,7 +33,9 @@ def run_member(job: dict) -> dict:
     try:
         from dilaflow import api
         case = case_of(job["raw"], job["base_dir"], job["source"])
+        t0 = time.perf_counter()
         ds = api.run(case)
+        result["solve_s"] = time.perf_counter() - t0
         out = reduce_member(ds, job["keep"], case.dimension)
         out.attrs.update(member=job["index"], member_digest=job["member_digest"],
                          ensemble_digest=job["ensemble_digest"])

@@ -156,6 +156,7 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
         def record(res: dict) -> None:
             entry = manifest["members"][res["index"]]
             entry.update(status=res["status"], wall_s=res.get("wall_s"),
+                         solve_s=res.get("solve_s"),
                          error=res.get("error"), host=res.get("host"),
                          attempts=entry["attempts"] + 1, measures=res.get("measures", {}))
             write_manifest(out, manifest)
