@@ -286,3 +286,33 @@ high = 1.0
         assert ds.sobol_S1.sel(measure=m).values[j] == 0.0
         assert ds.sobol_ST.sel(measure=m).values[j] == 0.0
     assert ds.sobol_ST.sel(measure="speed_peak", parameter="K") > 0.1
+
+
+def test_0d_base_is_refused(tmp_path):
+    path = ens_file(tmp_path, K_PHI)
+    path.write_text(path.read_text().replace(str(BASE), str(BASE.parent /
+                                                            "uniform_layer_loose.toml")))
+    with pytest.raises(DilaflowError, match="ensemble.base: ensembles need a 1D or 2D"):
+        load_ensemble(path)
+
+
+@pytest.mark.slow
+def test_2d_probability_of_reach_geotiff_in_dem_crs(tmp_path):
+    import rasterio
+    path = ROOT / "examples" / "ensemble_dem_collapse.toml"
+    out = tmp_path / "dem"
+    assert main(["ensemble", str(path), "-o", str(out), "--serial", "-q",
+                 "--set", "ensemble.members=2",
+                 "--set", 'ensemble.set=["numerics.t_end=0.2", "numerics.n_output=3"]']) == 0
+    with rasterio.open(ROOT / "examples" / "valley_dem.tif") as dem:
+        crs = dem.crs
+    with rasterio.open(out / "maps" / "P_h_m_max_gt_0.01.tif") as tif:
+        assert tif.crs == crs
+        prob = tif.read(1)[::-1]                     # north-up rows -> ascending y
+    with xr.open_dataset(out / "ensemble.nc") as ds:
+        assert np.array_equal(prob, ds.P_h_m_max.sel(threshold_h_m_max=0.01).values)
+        # the release disc (h_m = 1.5 m at t = 0) is reached by every member
+        first = xr.open_dataset(out / "members/m00000.nc")
+        inside = first.h_m_max.values > 1.0
+        assert inside.any() and np.all(prob[inside] == 1.0)
+        first.close()

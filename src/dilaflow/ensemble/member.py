@@ -64,8 +64,9 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     """The kept fields, the front position over time, and the scalar measures."""
     names = [f for f in keep["fields"] if f in ds.data_vars]
     out = xr.Dataset({k: ds[k] for k in names})
-    if "b" in ds and "b" not in out:
-        out["b"] = ds["b"]
+    for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
+        if k in ds and k not in out:
+            out[k] = ds[k]
     for k in ("solid_volume", "fluid_volume", "energy"):
         if k in ds:
             out[k] = ds[k]

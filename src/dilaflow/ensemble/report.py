@@ -242,9 +242,10 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
                   "|---|---|" + "---|" * len(pct)]
         for m in measures:
             v = done[m].values
-            q = np.nanpercentile(v, pct) if np.isfinite(v).any() else [np.nan] * len(pct)
-            lines.append(f"| {m} | {np.nanmean(v):.4g} | " +
-                         " | ".join(f"{x:.4g}" for x in q) + " |")
+            ok = np.isfinite(v).any()
+            q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
+            mean = np.nanmean(v) if ok else np.nan
+            lines.append(f"| {m} | {mean:.6g} | " + " | ".join(f"{x:.6g}" for x in q) + " |")
         lines += ["", "## Sensitivity: rank correlation (Spearman)", "",
                   "| measure | " + " | ".join(params) + " |", "|---|" + "---|" * len(params)]
         for i, m in enumerate(measures):

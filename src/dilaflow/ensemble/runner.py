@@ -28,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-from dilaflow.ensemble.member import read_member, run_member
+from dilaflow.ensemble.member import run_member
 from dilaflow.ensemble.spec import Ensemble, member_digest
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
@@ -72,8 +72,15 @@ def new_manifest(ens: Ensemble) -> dict:
 
 
 def member_file_ok(path: Path, digest: str) -> bool:
-    ds = read_member(path)
-    return ds is not None and str(ds.attrs.get("member_digest")) == digest
+    """The file is a readable NetCDF stamped with the member's case digest."""
+    import xarray as xr
+    if not path.is_file():
+        return False
+    try:
+        with xr.open_dataset(path, engine="netcdf4") as ds:
+            return str(ds.attrs.get("member_digest")) == digest
+    except (OSError, ValueError):
+        return False
 
 
 def reconcile(ens: Ensemble, out: Path, retry_failed: bool) -> dict:

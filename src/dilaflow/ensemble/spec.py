@@ -361,6 +361,9 @@ def load_ensemble(path, overrides=()) -> Ensemble:
     base_raw = read_toml(base)
     dimension = base_raw.get("case", {}).get("dimension") if isinstance(
         base_raw.get("case"), dict) else None
+    if dimension not in (1, 2):
+        raise fail(source, "ensemble.base", "ensembles need a 1D or 2D base case "
+                   f"(case.dimension = 1 or 2; {ens['base']} has {show(dimension)})")
     keep = parse_keep(source, raw.get("keep", {}), dimension)
     report = parse_report(source, raw.get("report", {}))
     values = design(sampling, params, n or 0, seed)
