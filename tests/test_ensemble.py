@@ -316,3 +316,18 @@ def test_2d_probability_of_reach_geotiff_in_dem_crs(tmp_path):
         inside = first.h_m_max.values > 1.0
         assert inside.any() and np.all(prob[inside] == 1.0)
         first.close()
+
+
+def test_progress_bar_counts_done_failed_running():
+    import io
+    from rich.console import Console
+    from dilaflow.ensemble.runner import MemberProgress
+    manifest = {"members": [{"status": s} for s in ("done", "done", "failed", "pending")]}
+    buf = io.StringIO()
+    bar = MemberProgress(4, manifest, console=Console(file=buf, width=150))
+    with bar:
+        bar.running = 1
+        manifest["members"][3]["status"] = "done"
+        bar.update()
+    text = buf.getvalue()
+    assert "done 3  failed 1  running 1" in text and "4/4" in text

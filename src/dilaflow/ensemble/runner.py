@@ -262,11 +262,13 @@ def has_dashboard() -> bool:
 class MemberProgress:
     """A bar over members: done / failed / running, time left (a terminal only)."""
 
-    def __init__(self, total: int, manifest: dict, enabled: bool = True):
+    def __init__(self, total: int, manifest: dict, enabled: bool = True, *,
+                 console=None):
         from dilaflow.progress import terminal_attached
         self.total = total
         self.manifest = manifest
-        self.enabled = enabled and terminal_attached()
+        self.console = console        # a rich Console: shown there whatever the terminal
+        self.enabled = enabled and (console is not None or terminal_attached())
         self.bar = self.task = self.client = None
         self.running = 0
 
@@ -296,7 +298,8 @@ class MemberProgress:
                 TimeElapsedColumn, TimeRemainingColumn
             self.bar = Progress(TextColumn("members"), BarColumn(), MofNCompleteColumn(),
                                 TextColumn("{task.fields[status]}"), TimeElapsedColumn(),
-                                TimeRemainingColumn(), console=Console(file=sys.stderr))
+                                TimeRemainingColumn(),
+                                console=self.console or Console(file=sys.stderr))
             done, failed = self.counts()
             self.task = self.bar.add_task("members", total=self.total,
                                           completed=done + failed, status="")
