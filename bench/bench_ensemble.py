@@ -8,8 +8,9 @@ Both runs use examples/ensemble_collapse_loose.toml with ``ensemble.members`` an
 process first. Printed: the wall time of each, the speed-up, and the overhead per member:
 (workers x wall - sum of the members' solve times) / members, for the cluster, and
 (wall - sum of solve times) / members for the serial run (case building, reduction,
-NetCDF writing, manifest; in the cluster also task scheduling, transfers and each worker's
-first load of the kernels), as a fraction of the mean solve time.
+NetCDF writing, manifest; in the cluster also the cluster's start, task scheduling,
+transfers and each worker's first load of the kernels), as a fraction of the mean solve
+time; and the part of it spent inside the task around the solve.
 """
 import argparse
 import shutil
@@ -29,7 +30,8 @@ def timed(ens, out, **kw):
     wall = time.perf_counter() - t0
     assert all(e["status"] == "done" for e in man["members"]), "a member failed"
     solve = sum(e["solve_s"] for e in man["members"])
-    return wall, solve
+    task = sum(e["wall_s"] - e["solve_s"] for e in man["members"])
+    return wall, solve, task
 
 
 def main():
@@ -43,8 +45,8 @@ def main():
     warm_kernels(ens, ens.members[0])
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
     try:
-        w_s, s_s = timed(ens, tmp / "serial", serial=True)
-        w_c, s_c = timed(ens, tmp / "cluster", n_workers=args.workers)
+        w_s, s_s, k_s = timed(ens, tmp / "serial", serial=True)
+        w_c, s_c, k_c = timed(ens, tmp / "cluster", n_workers=args.workers)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     n = args.members
@@ -55,6 +57,8 @@ def main():
     print(f"LocalCluster ({args.workers} workers):     {w_c:8.2f} s   overhead per member "
           f"{(args.workers * w_c - s_c) / n:.3f} s = "
           f"{100 * (args.workers * w_c - s_c) / s_c:.1f} % of a solve")
+    print(f"in the task, around the solve (case, reduction, NetCDF): {k_s / n:.3f} s serial, "
+          f"{k_c / n:.3f} s in the workers, per member")
     print(f"speed-up serial / cluster: {w_s / w_c:.2f}")
 
 
