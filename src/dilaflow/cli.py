@@ -9,11 +9,13 @@ from __future__ import annotations
 
 import argparse
 import os
+import signal
 import sys
+import tempfile
 from pathlib import Path
 
 from dilaflow import __version__
-from dilaflow.errors import DilaflowError, SolverError
+from dilaflow.errors import DilaflowError, Interrupted, OutputError, SolverError
 
 EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
@@ -23,8 +25,12 @@ EXIT_USAGE = 2
 def add_run(sub) -> None:
     p = sub.add_parser("run", help="run a case file and write a NetCDF output")
     p.add_argument("case", help="case file (TOML), see docs/case-format.md")
-    p.add_argument("-o", "--output", help="output NetCDF file (default: [output] path of "
-                   "the case, else <case.name>.nc in the current directory)")
+    p.add_argument("-o", "--output", help="output NetCDF file, anywhere (default: [output] "
+                   "path of the case, else <case.name>.nc in the current directory); an "
+                   "existing folder (or a name ending in /, which must exist) gets "
+                   "<case.name>.nc inside")
+    p.add_argument("--force", action="store_true", help="replace an existing file that is "
+                   "not a dilaflow output (a dilaflow output is replaced without it)")
     add_set_option(p)
     p.add_argument("--restart", metavar="CHECKPOINT", help="continue a 1D or 2D run from a "
                    "checkpoint file")
@@ -40,21 +46,71 @@ def add_set_option(p) -> None:
 
 def cmd_run(args) -> int:
     from dilaflow import api
-    from dilaflow.io.output import check_writable
+    from dilaflow.io.output import OutputLock, check_replaceable, check_writable, \
+        remove_stale_temporaries
     case = api.load_case(args.case, args.set)
-    out = check_writable(args.output or case.output_path or f"{case.name}.nc")
+    out = check_writable(output_path(args.output, case))
     check_restart(args.restart, case.dimension)
+    check_replaceable(out, args.force)
     checkpoint = None
     if case.numerics.checkpoint_interval > 0:
         checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.npz")),
                                     case.numerics.checkpoint_interval)
-    ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
-                                  checkpoint=checkpoint, restart=args.restart)
-    api.write(ds, out)
+    with OutputLock(out):
+        remove_stale_temporaries(out)
+        if checkpoint is not None:
+            remove_stale_temporaries(checkpoint.path)
+        ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
+                                      checkpoint=checkpoint, restart=args.restart)
+        write_result(ds, out, case, checkpoint)
     if not args.quiet:
         print(f"wrote {out} ({ds.sizes.get('time', 0)} output times, "
               f"{len(ds.data_vars)} variables)")
     return 0
+
+
+def output_path(option: str | None, case) -> Path:
+    """The output file: ``-o`` as given (a folder gets <case.name>.nc inside), else the
+    case's [output] path, which must stay inside the working directory, else
+    <case.name>.nc."""
+    default_name = f"{case.name}.nc"
+    if option is not None:
+        path = Path(option)
+        if option.endswith(("/", os.sep)) and not path.is_dir():
+            raise OutputError(f"-o {option}: no such folder (create it first, or name a "
+                              "file)")
+        return path / default_name if path.is_dir() else path
+    if case.output_path is None:
+        return Path(default_name)
+    path = Path(case.output_path)
+    cwd = Path.cwd().resolve()
+    if not (cwd / path).resolve().is_relative_to(cwd):
+        raise OutputError(f"[output] path = {case.output_path!r}: leads outside the working "
+                          f"directory {cwd} (through a link); use -o to write there")
+    return path / default_name if path.is_dir() else path
+
+
+def write_result(ds, out: Path, case, checkpoint) -> None:
+    """Write the run's dataset; if that fails (a full disk, ...), save it in the temporary
+    folder instead and say where, so that the computed result is not lost."""
+    from dilaflow.io.output import write_netcdf
+    try:
+        write_netcdf(ds, out, isolate=True)
+        return
+    except OutputError as exc:
+        failure = str(exc)
+    note = ""
+    if checkpoint is not None and Path(checkpoint.path).is_file():
+        note = f"; the last checkpoint is kept at {checkpoint.path} (--restart)"
+    rescue = Path(tempfile.gettempdir()) / f"{case.name}-{os.getpid()}.nc"
+    if rescue.parent.resolve() == out.parent.resolve():
+        raise OutputError(f"{failure}; the result could not be saved elsewhere{note}")
+    try:
+        write_netcdf(ds, rescue, isolate=True)
+    except OutputError:
+        raise OutputError(f"{failure}; the result could not be saved elsewhere either "
+                          f"({rescue.parent}){note}") from None
+    raise OutputError(f"{failure}; the result was saved to {rescue} instead{note}")
 
 
 def check_restart(restart, dimension: int) -> None:
@@ -170,13 +226,31 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def on_signal(signum, frame) -> None:
+    from dilaflow.io.output import deliver_signal
+    deliver_signal(Interrupted(signum))
+
+
+def install_signal_handlers() -> dict:
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (held back during cleanups);
+    returns the previous handlers (none outside the main thread)."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return EXIT_USAGE
+    previous = install_signal_handlers()
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_USAGE
         return args.handler(args)
     except SolverError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -184,6 +258,12 @@ def main(argv=None) -> int:
     except DilaflowError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("error: interrupted (no output written)", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        name = signal.Signals(signum).name
+        print(f"error: interrupted ({name}); no output written, an earlier output file is "
+              "kept as it was", file=sys.stderr)
+        return 128 + signum
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

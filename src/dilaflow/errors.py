@@ -46,6 +46,19 @@ class SolverError(DilaflowError, RuntimeError):
     """A valid run that cannot go on (integration failure, exhausted layer): exit status 1."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by a signal (SIGINT, SIGTERM or SIGHUP); ``signum`` says which."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signum)
+
+    @property
+    def name(self) -> str:
+        import signal
+        return signal.Signals(self.signum).name
+
+
 class NotAvailableError(DilaflowError):
     """A feature the case asks for is not implemented yet."""
 

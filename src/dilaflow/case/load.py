@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import tomllib
 from dataclasses import dataclass, field
-from pathlib import Path
+from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import numpy as np
 
@@ -140,7 +140,24 @@ def validate(raw: dict, base_dir=None) -> dict:
                                                                         "initial")}
         validate_grid_2d(tables, out, ctx, Path(base_dir or ".").resolve())
     out["output"] = S.take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
+    if "path" in out["output"]:
+        check_output_path(out["output"]["path"])
     return {k: v for k, v in out.items() if v != {}}
+
+
+def check_output_path(text: str) -> None:
+    """[output] path: relative, inside the working directory (``-o`` may go anywhere)."""
+    inside = "relative path that stays inside the working directory (-o may name any path)"
+    parts = PurePosixPath(text.replace("\\", "/")).parts
+    if not text.strip() or "\0" in text:
+        raise CaseError("output.path", f"must be a {inside}", text)
+    if PurePosixPath(text).is_absolute() or PureWindowsPath(text).drive or text.startswith("~"):
+        raise CaseError("output.path", f"must be a {inside}", text)
+    depth = 0
+    for part in parts:
+        depth += -1 if part == ".." else 0 if part == "." else 1
+        if depth < 0:
+            raise CaseError("output.path", f"must be a {inside}", text)
 
 
 def check_sections(raw: dict, dimension: int) -> None:

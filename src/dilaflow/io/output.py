@@ -2,12 +2,25 @@
 
 Every name in docs/architecture.md has an entry in :data:`VARIABLES`. :func:`annotate` fills
 missing attributes of a solver's dataset; :func:`write_netcdf` writes it atomically (temporary
-file in the target directory, fsync, ``os.replace``): a reader never sees a partial file, and
-a failed write leaves nothing behind.
+file ``.NAME.XXXXXXXX.tmp`` in the target directory, fsync, ``os.replace``): a reader never
+sees a partial file, and a failed write leaves nothing behind.
+
+Faults. ``write_netcdf(..., isolate=True)`` (the command line) writes in a forked child
+process: an interrupt (Ctrl-C, SIGTERM, SIGHUP) kills the child and removes its temporary
+file at once, so no lock inside the NetCDF/HDF5 libraries can hang the run, and a crash of
+those libraries is one line. A write error names its cause (a full disk is "no space left
+on device", found from errno or from the free space of the folder). :func:`remove_stale_temporaries`
+removes what a killed run (SIGKILL) left; :class:`OutputLock` keeps two runs off one output.
+Cleanups run under :func:`shielded`, which holds back the command line's signal handlers.
 """
 from __future__ import annotations
 
+import contextlib
+import errno
+import fcntl
 import os
+import re
+import signal
 import tempfile
 from pathlib import Path
 from typing import NamedTuple
@@ -103,6 +116,157 @@ def netcdf_safe_attrs(attrs: dict) -> dict:
     return {k: int(v) if isinstance(v, bool) else v for k, v in attrs.items() if v is not None}
 
 
+# ---------------------------------------------------------------- faults and cleanups
+_shield = {"depth": 0, "pending": None}
+
+
+@contextlib.contextmanager
+def shielded():
+    """Hold back signals routed through :func:`deliver_signal` (the command line's handlers)
+    while a cleanup runs; a signal that came meanwhile is raised at the end."""
+    _shield["depth"] += 1
+    try:
+        yield
+    finally:
+        _shield["depth"] -= 1
+        pending = _shield["pending"]
+        if _shield["depth"] == 0 and pending is not None:
+            _shield["pending"] = None
+            raise pending
+
+
+def deliver_signal(exc: BaseException) -> None:
+    """Raise ``exc`` now, or at the end of the current :func:`shielded` block."""
+    if _shield["depth"] > 0:
+        if _shield["pending"] is None:
+            _shield["pending"] = exc
+        return
+    raise exc
+
+
+SPACE_ERRNOS = (errno.ENOSPC, getattr(errno, "EDQUOT", errno.ENOSPC))
+LOW_SPACE = 1 << 20      # a failed write into a folder with less free space than this: disk full
+
+
+def free_bytes(directory) -> int | None:
+    try:
+        st = os.statvfs(directory)
+    except OSError:
+        return None
+    return st.f_bavail * st.f_frsize
+
+
+def write_error_reason(exc: BaseException, directory) -> str:
+    """The cause of a failed write in words: a full disk whatever the library said
+    (netCDF's "HDF error", a misleading "Permission denied"), else errno's text or the
+    first line of the message."""
+    if getattr(exc, "errno", None) in SPACE_ERRNOS:
+        return "no space left on device"
+    free = free_bytes(directory)
+    if free is not None and free < LOW_SPACE:
+        return f"no space left on device ({free} bytes free in {directory})"
+    text = getattr(exc, "strerror", None) or str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
+def temporary_pattern(path: Path, suffix: str = ".tmp") -> re.Pattern:
+    """Names mkstemp gives the temporaries of ``path`` (``.NAME.`` 8 random chars SUFFIX)."""
+    return re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}" + re.escape(suffix))
+
+
+def remove_stale_temporaries(path, suffixes=(".tmp",)) -> list[Path]:
+    """Remove the temporaries a killed writer of ``path`` left beside it; returns them.
+    Call it while holding the output's :class:`OutputLock` (no live writer then)."""
+    path = Path(path)
+    removed = []
+    try:
+        entries = list(path.parent.iterdir())
+    except OSError:
+        return removed
+    patterns = [temporary_pattern(path, s) for s in suffixes]
+    for entry in entries:
+        if any(p.fullmatch(entry.name) for p in patterns) and entry.is_file():
+            with contextlib.suppress(OSError):
+                entry.unlink()
+                removed.append(entry)
+    return removed
+
+
+class OutputLock:
+    """An exclusive ``flock`` on ``.NAME.lock`` beside the output, held for a whole run; a
+    second run on the same output is refused (OutputError) instead of silently racing.
+    The lock file is removed on release."""
+
+    def __init__(self, path):
+        self.path = Path(path)
+        self.lock_path = self.path.parent / f".{self.path.name}.lock"
+        self.fd = None
+
+    def acquire(self) -> "OutputLock":
+        try:
+            fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
+        except OSError as exc:
+            raise OutputError(f"{self.path}: cannot create the lock file {self.lock_path} "
+                              f"({write_error_reason(exc, self.path.parent)})") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            os.close(fd)
+            raise OutputError(f"{self.path}: another dilaflow run is writing this output "
+                              f"(lock file {self.lock_path}); wait for it or choose another "
+                              "output with -o") from None
+        os.ftruncate(fd, 0)
+        os.write(fd, f"{os.getpid()}\n".encode())
+        self.fd = fd
+        return self
+
+    def release(self) -> None:
+        if self.fd is None:
+            return
+        with shielded():
+            with contextlib.suppress(OSError):
+                self.lock_path.unlink()
+            os.close(self.fd)
+            self.fd = None
+
+    def __enter__(self):
+        return self.acquire()
+
+    def __exit__(self, *exc) -> None:
+        self.release()
+
+
+NETCDF_MAGIC = (b"CDF\x01", b"CDF\x02", b"CDF\x05", b"\x89HDF\r\n\x1a\n")
+
+
+def is_dilaflow_output(path) -> bool:
+    """True if ``path`` is a NetCDF file with the ``dilaflow_version`` attribute (a file
+    dilaflow wrote); False for anything else (text, other NetCDF, unreadable)."""
+    try:
+        with open(path, "rb") as f:
+            head = f.read(8)
+    except OSError:
+        return False
+    if not head.startswith(NETCDF_MAGIC):
+        return False
+    try:
+        import netCDF4
+        with netCDF4.Dataset(path, "r") as nc:
+            return "dilaflow_version" in nc.ncattrs()
+    except Exception:      # noqa: BLE001  (any unreadable file is "not ours")
+        return False
+
+
+def check_replaceable(path, force: bool = False) -> None:
+    """Refuse to replace an existing file that dilaflow did not write (unless ``force``)."""
+    path = Path(path)
+    if force or not path.exists() or path.is_dir():
+        return
+    if not is_dilaflow_output(path):
+        raise OutputError(f"{path}: exists and is not a dilaflow output; it is kept (choose "
+                          "another output, or pass --force to replace it)")
+
+
 def check_writable(path) -> Path:
     """Raise OutputError unless ``path`` can be created or replaced."""
     path = Path(path)
@@ -121,40 +285,94 @@ def _to_netcdf(ds: xr.Dataset, path: str) -> None:
 
 
 def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
-                 suffix: str = ".tmp") -> Path:
+                 suffix: str = ".tmp", isolate: bool = False) -> Path:
     """Create ``path`` atomically: ``write(tmp)`` fills a temporary file beside it, which is
-    given the usual umask mode, fsynced and renamed over ``path``. On any failure neither
-    ``path`` (an older file stays as it was) nor the temporary file is left behind; the
-    exceptions in ``errors`` become one-line :class:`OutputError` messages. ``suffix`` ends
-    the temporary name (writers that pick the format from the extension need it)."""
+    given the usual umask mode, fsynced and renamed over ``path``. On any failure or
+    interrupt neither ``path`` (an older file stays as it was) nor the temporary file is
+    left behind; the exceptions in ``errors`` become one-line :class:`OutputError` messages
+    naming the cause. ``suffix`` ends the temporary name (writers that pick the format from
+    the extension need it). ``isolate``: run ``write`` in a forked child process (any
+    exception of it, or its death, is then an OutputError; an interrupt kills it)."""
     path = check_writable(path)
+    what = f" {what}" if what else ""
     try:
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=suffix, dir=path.parent)
     except OSError as exc:
-        raise OutputError(f"{path}: cannot write in {path.parent} ({exc.strerror})") from None
+        raise OutputError(f"{path}: cannot write{what} in {path.parent} "
+                          f"({write_error_reason(exc, path.parent)})") from None
     os.close(fd)
     try:
-        write(tmp)
+        if isolate:
+            reason = write_in_child(write, tmp, path.parent)
+            if reason is not None:
+                raise OutputError(f"{path}: cannot write{what} ({reason})")
+        else:
+            write(tmp)
         os.chmod(tmp, default_file_mode())     # mkstemp makes 0600; use the usual umask
         fsync_file(tmp)
         os.replace(tmp, path)
     except errors as exc:
-        Path(tmp).unlink(missing_ok=True)
-        reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
-        raise OutputError(f"{path}: cannot write{' ' + what if what else ''} ({reason})") \
-            from None
+        with shielded():
+            Path(tmp).unlink(missing_ok=True)
+        raise OutputError(f"{path}: cannot write{what} "
+                          f"({write_error_reason(exc, path.parent)})") from None
     except BaseException:
-        Path(tmp).unlink(missing_ok=True)
+        with shielded():
+            Path(tmp).unlink(missing_ok=True)
         raise
     fsync_dir(path.parent)
     return path
 
 
-def write_netcdf(ds: xr.Dataset, path) -> Path:
-    """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left."""
+def write_in_child(write, tmp: str, directory) -> str | None:
+    """Run ``write(tmp)`` in a forked child; None on success, else the cause in words.
+    An exception here (an interrupt) kills the child first, so the caller's cleanup never
+    races with it."""
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:                                  # the child: never returns
+        code = 1
+        try:
+            os.close(r)
+            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+                signal.signal(sig, signal.SIG_DFL)
+            null = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(null, 2)                      # HDF5 prints its error stacks on fd 2
+            try:
+                write(tmp)
+                code = 0
+            except BaseException as exc:          # noqa: BLE001  (reported to the parent)
+                os.write(w, write_error_reason(exc, directory).encode()[:4000])
+        finally:
+            os._exit(code)
+    os.close(w)
+    try:
+        with os.fdopen(r, "rb") as pipe:
+            message = pipe.read().decode(errors="replace")
+        _, status = os.waitpid(pid, 0)
+        pid = None
+    finally:
+        if pid is not None:                      # interrupted: stop the child, then clean up
+            with shielded():
+                with contextlib.suppress(OSError):
+                    os.kill(pid, signal.SIGKILL)
+                with contextlib.suppress(OSError):
+                    os.waitpid(pid, 0)
+    if os.WIFEXITED(status) and os.WEXITSTATUS(status) == 0:
+        return None
+    if message:
+        return message
+    if os.WIFSIGNALED(status):
+        return f"the writer died of {signal.Signals(os.WTERMSIG(status)).name}"
+    return f"the writer failed (exit status {os.WEXITSTATUS(status)})"
+
+
+def write_netcdf(ds: xr.Dataset, path, isolate: bool = False) -> Path:
+    """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left.
+    ``isolate``: write in a child process (see the module docstring)."""
     ds = annotate(ds.copy())
     ds.attrs = netcdf_safe_attrs(ds.attrs)
-    return atomic_write(path, lambda tmp: _to_netcdf(ds, tmp))
+    return atomic_write(path, lambda tmp: _to_netcdf(ds, tmp), isolate=isolate)
 
 
 def default_file_mode() -> int:
