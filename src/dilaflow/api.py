@@ -13,6 +13,7 @@ import importlib
 from datetime import datetime, timezone
 from typing import Callable, NamedTuple
 
+import numpy as np
 import xarray as xr
 
 from dilaflow import __version__
@@ -46,7 +47,92 @@ def run(case: Case, progress: bool | Callable[[float], None] = False, *,
     bar = progress_reporter(progress, case)
     with bar:
         ds = solve(case, bar if progress else None, checkpoint, restart)
+    check_result(ds, case)
     return attach_metadata(annotate(ds), case)
+
+
+class StallGuard:
+    """``progress(t)`` for the 0D integrator, forwarding to ``inner``: a FloatingPointError
+    once ``STALLED_CALLS`` reports in a row (500 right-hand sides each) move t by less than
+    ``1e-12 t_end`` in all: the time step has collapsed (a stiff or exploding system)."""
+
+    STALLED_CALLS = 400
+
+    def __init__(self, inner, t_end: float):
+        self.inner, self.t_end = inner, float(t_end)
+        self.t_mark, self.count = -np.inf, 0
+
+    def __call__(self, t: float) -> None:
+        if not np.isfinite(t):
+            raise FloatingPointError(f"non-finite time {t} in the 0D integration")
+        if t - self.t_mark > 1e-12 * self.t_end:
+            self.t_mark, self.count = t, 0
+        else:
+            self.count += 1
+            if self.count >= self.STALLED_CALLS:
+                raise FloatingPointError(f"the time step collapsed at t = {t:.6g} s (the "
+                                         f"0D system is too stiff or blows up)")
+        if self.inner is not None:
+            self.inner(t)
+
+
+SPEED_FACTOR = 10.0
+
+
+def speed_bound(case: Case) -> float:
+    """A speed no flow of the case can reach: 10 (sqrt(g H) + sqrt(2 g dB) + g t_end +
+    the fastest initial speed), H the thickest layer, dB the relief of the bed."""
+    P, g = case.params, float(case.params.g)
+    if case.dimension == 0:
+        init = case.init
+        H, relief = init["h_m"] + init["h_f"], 0.0
+        fastest = max(abs(init[k]) for k in ("v", "u", "u_f"))
+    else:
+        H = max(float(np.max(case.fields[k])) for k in ("h_m", "h_f"))
+        relief = float(np.ptp(case.b))
+        fastest = max((float(np.max(np.abs(v))) for k, v in case.fields.items()
+                       if k not in ("phi", "h_m", "h_f")), default=0.0)
+    del P
+    return SPEED_FACTOR * (np.sqrt(g * H) + np.sqrt(2 * g * relief)
+                           + g * case.numerics.t_end + fastest)
+
+
+def fastest_speed(ds: xr.Dataset) -> float:
+    worst = 0.0
+    for base in ("v", "u", "u_f"):
+        if base in ds:
+            worst = max(worst, float(np.nanmax(np.abs(ds[base].values))))
+        elif f"{base}_x" in ds and f"{base}_y" in ds:
+            worst = max(worst, float(np.nanmax(np.hypot(ds[f"{base}_x"].values,
+                                                        ds[f"{base}_y"].values))))
+    return worst
+
+
+ENERGY_GROWTH = 1e-6      # relative: beyond round-off and the integrator's tolerance
+
+
+def check_result(ds: xr.Dataset, case: Case) -> None:
+    """Refuse nonsense a solver returned without noticing (FloatingPointError): a non-finite
+    energy, speeds beyond :func:`speed_bound`, and, in 0D where every variant dissipates
+    (energy(t) + energy_dissipated(t) = energy(0)), an energy that grows."""
+    if "energy" in ds and not np.all(np.isfinite(ds["energy"].values)):
+        bad = int(np.argmin(np.isfinite(ds["energy"].values)))
+        raise FloatingPointError(f"non-finite energy at t = {float(ds['time'][bad]):.6g} s")
+    fastest, bound = fastest_speed(ds), speed_bound(case)
+    if not fastest <= bound:
+        raise FloatingPointError(f"speeds up to {fastest:.3g} m/s, beyond any physical flow "
+                                 f"of this case (bound {bound:.3g} m/s)")
+    if case.dimension == 0 and "energy" in ds:
+        e = ds["energy"].values
+        scale = max(abs(float(e[0])), 1e-30,
+                    *(float(np.max(np.abs(ds[k].values))) for k in
+                      ("energy_dissipated", "work_driving") if k in ds))
+        growth = float(np.max(e - e[0]))
+        if growth > ENERGY_GROWTH * scale:
+            at = float(ds["time"][int(np.argmax(e - e[0]))])
+            raise FloatingPointError(f"the energy grows from {float(e[0]):.4g} to "
+                                     f"{float(e[0]) + growth:.4g} (t = {at:.6g} s) in a "
+                                     "dissipative 0D run")
 
 
 def progress_reporter(progress, case: Case):
@@ -62,9 +148,14 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
     num = case.numerics
     if case.dimension == 0:
         solver = importlib.import_module("dilaflow.solvers.solver0d")
-        return solver.solve(case.params, dict(case.init), t_end=num.t_end, times=num.times,
-                            surface=case.surface, rtol=num.rtol, atol=num.atol,
-                            progress=progress)
+        try:
+            return solver.solve(case.params, dict(case.init), t_end=num.t_end,
+                                times=num.times, surface=case.surface, rtol=num.rtol,
+                                atol=num.atol, progress=StallGuard(progress, num.t_end))
+        except (ValueError, ZeroDivisionError, OverflowError, np.linalg.LinAlgError) as exc:
+            text = str(exc).strip().splitlines()
+            raise FloatingPointError("0D integration failed: "
+                                     f"{text[0] if text else type(exc).__name__}") from exc
     if case.dimension == 1:
         solver = importlib.import_module("dilaflow.solvers.solver1d")
         return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,

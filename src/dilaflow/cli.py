@@ -243,8 +243,15 @@ def install_signal_handlers() -> dict:
     return {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
 
 
+def one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {str(message).splitlines()[0] if str(message) else category.__name__}",
+          file=sys.stderr if file is None else file)
+
+
 def main(argv=None) -> int:
+    import warnings
     previous = install_signal_handlers()
+    shown, warnings.showwarning = warnings.showwarning, one_line_warning
     try:
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -265,5 +272,6 @@ def main(argv=None) -> int:
               "kept as it was", file=sys.stderr)
         return 128 + signum
     finally:
+        warnings.showwarning = shown
         for sig, handler in previous.items():
             signal.signal(sig, handler)

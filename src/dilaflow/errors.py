@@ -38,6 +38,10 @@ class CaseError(DilaflowError):
         return f"{self.source}: {body}" if self.source else body
 
 
+class CaseWarning(UserWarning):
+    """A valid case that is probably not what was meant (nothing to move, no CRS, ...)."""
+
+
 class OutputError(DilaflowError):
     """An output file cannot be written or read back."""
 

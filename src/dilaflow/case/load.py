@@ -8,7 +8,9 @@ The schema itself is data in :mod:`dilaflow.case.schema`; docs/case-format.md do
 """
 from __future__ import annotations
 
+import os
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
@@ -19,7 +21,7 @@ from dilaflow.case.domain2d import default_theta, validate_grid_2d
 from dilaflow.case.fields2d import build_grid_2d
 from dilaflow.case.fields1d import bed_profile, cell_centres, check_field_values, check_phi, \
     initial_fields
-from dilaflow.errors import CaseError, DilaflowError, show
+from dilaflow.errors import CaseError, CaseWarning, DilaflowError, show
 from dilaflow.model.params import Params, make_params
 
 FORCED_NO_CLOSURE = ("two_layer", "fernandez_nieto")
@@ -142,7 +144,59 @@ def validate(raw: dict, base_dir=None) -> dict:
     out["output"] = S.take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
     if "path" in out["output"]:
         check_output_path(out["output"]["path"])
+    S.check_limits(out)
+    if case["dimension"] == 0 and out["initial"]["h_m"] <= out["numerics"]["h_dry"]:
+        raise CaseError("initial.h_m", "must be > numerics.h_dry = "
+                        f"{show(out['numerics']['h_dry'])} (else the layer is dry)",
+                        out["initial"]["h_m"])
+    check_cost(out)
     return {k: v for k, v in out.items() if v != {}}
+
+
+# What a run holds in memory, per cell: the solver's state and work arrays (~970 B/cell
+# measured in 2D, docs/performance.md), and the values saved per cell and output time
+# (fields and diagnostics; kept twice while the dataset is assembled).
+BYTES_PER_CELL = {0: 0, 1: 800, 2: 1000}
+SAVED_PER_CELL = {0: 24, 1: 12, 2: 16}
+
+
+def machine_memory() -> int:
+    """Physical memory of this machine in bytes (0 where unknown: no check)."""
+    try:
+        return os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        return 0
+
+
+def human_bytes(n: float) -> str:
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB"):
+        if n < 1024 or unit == "PiB":
+            return f"{n:.0f} {unit}" if unit == "B" else f"{n:.3g} {unit}"
+        n /= 1024
+    return f"{n:.3g} EiB"
+
+
+def check_cost(out: dict) -> None:
+    """Refuse a case whose grid or requested outputs cannot fit in this machine's memory."""
+    dim = out["case"]["dimension"]
+    dom = out.get("domain", {})
+    cells = 1 if dim == 0 else dom["nx"] * (dom["ny"] if dim == 2 else 1)
+    num = out["numerics"]
+    n_times = len(num["output_times"]) if "output_times" in num else num["n_output"]
+    grid = cells * BYTES_PER_CELL[dim]
+    outputs = 2 * 8 * n_times * cells * SAVED_PER_CELL[dim]
+    total = machine_memory()
+    if not total:
+        return
+    have = f"this machine has {human_bytes(total)}"
+    if grid > total:
+        key = "domain.nx" if dim == 1 else "domain.nx * domain.ny"
+        raise CaseError(key, f"needs ~{human_bytes(grid)} for the grid ({have}); lower "
+                        f"{'domain.nx' if dim == 1 else 'domain.nx or domain.ny'}", cells)
+    if grid + outputs > total:
+        key = "numerics.output_times" if "output_times" in num else "numerics.n_output"
+        raise CaseError(key, f"needs ~{human_bytes(outputs)} for the outputs ({have}); "
+                        f"lower {key}", num.get("n_output", num.get("output_times")))
 
 
 def check_output_path(text: str) -> None:
@@ -299,6 +353,8 @@ def validate_region(i: int, region, dom: dict, ctx: dict) -> dict:
         if not dom["x_min"] <= reg[end] <= dom["x_max"]:
             raise CaseError(f"{prefix}.{end}", f"must lie in the domain [{show(dom['x_min'])}, "
                             f"{show(dom['x_max'])}]", reg[end])
+    if not any(name in reg for name in S.FIELDS):
+        raise CaseError(prefix, "sets no field; give at least one of " + ", ".join(S.FIELDS))
     check_field_values(prefix, reg, ctx)
     return reg
 
@@ -349,13 +405,35 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
         return Case(init=init, surface=resolved["initial"]["surface"], **common)
     if case["dimension"] == 2:
         g = build_grid_2d(resolved, simplified)
+        check_built(resolved, g.b, g.fields)
         return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=g.bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
     x = cell_centres(dom)
     b = bed_profile(resolved["bed"], x)
     fields = initial_fields(resolved["initial"], x, b, simplified)
+    check_built(resolved, b, fields)
     return Case(x=x, b=b, fields=fields, bc=(dom["bc_left"], dom["bc_right"]), **common)
+
+
+BED_LIMIT = 1e5      # m: |b| beyond this loses the thickness (1e-8 m) in round-off
+
+
+def check_built(resolved: dict, b, fields: dict) -> None:
+    """The built grid: a bed within +-BED_LIMIT, and some material to move."""
+    bed = resolved.get("bed", {})
+    worst = float(np.max(np.abs(b))) if np.all(np.isfinite(b)) else np.inf
+    if worst > BED_LIMIT:
+        key = "bed.offset" if bed.get("kind") == "raster" else "bed"
+        raise CaseError(key, f"gives bed elevations up to {worst:.3g} m; the bed must lie "
+                        f"within +-{BED_LIMIT:g} m (shift it with bed.offset)",
+                        bed.get("offset", bed.get("kind")))
+    h_dry = resolved["numerics"]["h_dry"]
+    thickest = max(float(np.max(fields[name])) for name in ("h_m", "h_f") if name in fields)
+    if thickest <= h_dry:
+        warnings.warn(f"initial: every cell is dry (h_m and h_f <= numerics.h_dry = "
+                      f"{h_dry:g} m): nothing will move; set a thickness, e.g. in an "
+                      "[[initial.region]]", CaseWarning, stacklevel=3)
 
 
 # ---------------------------------------------------------------------- TOML writing

@@ -358,3 +358,88 @@ RASTER_FIELD = {
 SECTIONS_0D = ("case", "physics", "numerics", "initial", "output")
 SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "output")
 SECTIONS_2D = SECTIONS_1D
+
+
+# ------------------------------------------------- ranges that keep the arithmetic finite
+# Upper (and a few lower) bounds on top of the tables above, checked on the resolved case
+# by :func:`check_limits`: beyond them a run overflows, stalls (a stiff system that takes
+# steps of 1e-300 s) or produces nonsense (speeds of 1e7 m/s). Each is wide enough for any
+# physical flow on Earth or another planet. Dotted key -> (lowest, highest, unit, why).
+LIMITS = {
+    "physics.g": (1e-3, 1e3, "m s-2", "gravity of a planet"),
+    "physics.rho_s": (1.0, 1e5, "kg m-3", "density of a solid"),
+    "physics.rho_f": (0.0, 1e5, "kg m-3", "density of a fluid"),
+    "physics.eta_f": (1e-7, 1e3, "Pa s", "viscosity of a fluid, gases to lava"),
+    "physics.K": (0.0, 1e3, "", "dilatancy constant"),
+    "physics.K_p": (0.0, 1e3, "", "dilatancy constant"),
+    "physics.K_2": (0.0, 1e3, "", "dilatancy constant"),
+    "physics.delta_c": (1e-12, 1.0, "m", "length scale"),
+    "physics.bottom_viscous": (0.0, 1e6, "", "friction coefficient"),
+    "physics.p_eq.p_ref": (1e-6, 1e9, "Pa", "reference pressure"),
+    "physics.p_eq.lambda": (1e-6, 1e3, "", "compressibility"),
+    "physics.p_eq.exponent": (1e-6, 1e3, "", "exponent"),
+    "physics.drag.d": (1e-9, 1.0, "m", "grain diameter"),
+    "physics.drag.kc": (1e-6, 1e6, "", "Kozeny-Carman constant"),
+    "physics.drag.beta": (1e-6, 1e15, "Pa s m-2", "drag coefficient"),
+    "numerics.t_end": (0.0, 1e8, "s", "duration"),
+    "numerics.n_output": (2, 10**9, "", "number of output times"),
+    "numerics.h_dry": (1e-14, 1e-2, "m", "dry threshold"),
+    "domain.nx": (4, 100_000_000, "", "number of cells"),
+    "domain.ny": (4, 100_000_000, "", "number of cells"),
+    "domain.x_min": (-1e8, 1e8, "m", "coordinate"),
+    "domain.x_max": (-1e8, 1e8, "m", "coordinate"),
+    "domain.y_min": (-1e8, 1e8, "m", "coordinate"),
+    "domain.y_max": (-1e8, 1e8, "m", "coordinate"),
+    "bed.amplitude": (-1e5, 1e5, "m", "bed elevation"),
+    "bed.width": (0.0, 1e8, "m", "length"),
+    "bed.offset": (-1e5, 1e5, "m", "bed elevation"),
+    "bed.scale": (-1e5, 1e5, "", "scale factor"),
+}
+FIELD_LIMITS = {        # initial values, wherever they are given (tables, regions, rasters)
+    "h_m": (0.0, 1e4, "m", "thickness"), "h_f": (0.0, 1e4, "m", "thickness"),
+    "eta": (-1e5, 1e5, "m", "surface elevation"), "v": (-1e3, 1e3, "m s-1", "speed"),
+    "u": (-1e3, 1e3, "m s-1", "speed"), "u_f": (-1e3, 1e3, "m s-1", "speed"),
+    "offset": (-1e5, 1e5, "", "offset"), "scale": (-1e5, 1e5, "", "scale factor"),
+    "fill": (-1e5, 1e5, "", "fill value"),
+}
+for _c in ("x", "y"):
+    for _base in ("v", "u", "u_f"):
+        FIELD_LIMITS[f"{_base}_{_c}"] = FIELD_LIMITS[_base]
+LOWEST_H_M_0D = 1e-6      # a 0D layer thinner than 1 micrometre (smaller than a grain)
+
+
+def limit_text(lo, hi, unit: str, why: str) -> str:
+    u = f" {unit}" if unit else ""
+    return f"must lie in [{lo:g}, {hi:g}]{u} ({why})"
+
+
+def check_range(key: str, value, bounds) -> None:
+    lo, hi, unit, why = bounds
+    values = value if isinstance(value, list) else [value]
+    if any(not (lo <= v <= hi) for v in values if isinstance(v, (int, float))):
+        raise CaseError(key, limit_text(lo, hi, unit, why), value)
+
+
+def _walk(prefix: str, table: dict):
+    for name, value in table.items():
+        key = dotted(prefix, name)
+        if isinstance(value, dict):
+            yield from _walk(key, value)
+        elif isinstance(value, list) and value and isinstance(value[0], dict):
+            for i, item in enumerate(value):
+                yield from _walk(f"{key}[{i}]", item)
+        else:
+            yield key, name, value
+
+
+def check_limits(resolved: dict) -> None:
+    """Every value of the resolved case within :data:`LIMITS` and :data:`FIELD_LIMITS`."""
+    for key, name, value in _walk("", resolved):
+        if key in LIMITS:
+            check_range(key, value, LIMITS[key])
+        elif key.startswith("initial") and name in FIELD_LIMITS:
+            check_range(key, value, FIELD_LIMITS[name])
+    init = resolved.get("initial", {})
+    if resolved["case"]["dimension"] == 0 and init.get("h_m", 1.0) < LOWEST_H_M_0D:
+        raise CaseError("initial.h_m", f"must be >= {LOWEST_H_M_0D:g} m (a layer thinner "
+                        "than a grain)", init["h_m"])
