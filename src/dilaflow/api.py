@@ -185,7 +185,8 @@ def georeference(ds: xr.Dataset, case: Case) -> xr.Dataset:
 def attach_metadata(ds: xr.Dataset, case: Case) -> xr.Dataset:
     """Global CF attributes; the resolved case as a TOML string in ``case``."""
     stamp = datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%SZ")
-    history = f"{stamp} dilaflow {__version__} run {case.source}"
+    sets = "".join(f" --set {text}" for text in case.overrides)
+    history = f"{stamp} dilaflow {__version__} run {case.source}{sets}"
     previous = ds.attrs.get("history")
     ds.attrs.update(
         title=case.description or case.name, Conventions="CF-1.8",

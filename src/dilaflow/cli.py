@@ -8,6 +8,7 @@ anything the user can fix: :func:`main` prints it as one line ``error: ...`` and
 from __future__ import annotations
 
 import argparse
+import math
 import os
 import signal
 import sys
@@ -164,17 +165,33 @@ def add_plot(sub) -> None:
 
 
 def parse_times(text: str) -> list[float]:
+    """``--times 0,0.5,1``: at least one finite number; else an argparse error."""
     try:
-        return [float(t) for t in text.split(",") if t.strip()]
+        times = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected numbers separated by commas")
+        times = None
+    if not times or not all(map(math.isfinite, times)):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected finite numbers separated by "
+                                         "commas, e.g. 0,0.5,1")
+    return times
+
+
+def check_figure_suffix(path: Path) -> None:
+    """A figure format matplotlib can write, named by the suffix (png, pdf, svg, ...)."""
+    from matplotlib.figure import Figure
+    formats = Figure().canvas.get_supported_filetypes()
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt and fmt not in formats:
+        raise DilaflowError(f"-o {path}: unknown figure format {path.suffix!r}; allowed: "
+                            + ", ".join("." + f for f in sorted(formats)))
 
 
 def cmd_plot(args) -> int:
     from dilaflow.io.output import read_dataset, spatial_dimension
     from dilaflow.plot.figures import default_figure_path, figure_for, save_figure
-    ds = read_dataset(args.output)
     target = Path(args.figure or default_figure_path(args.output))
+    check_figure_suffix(target)
+    ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:
         from dilaflow.plot.hillshade import save_maps
         paths = save_maps(ds, target, args.times)
@@ -209,9 +226,39 @@ def cmd_animate(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------ export
+def add_export(sub) -> None:
+    """io/export.py declares the arguments; the handler here checks --time first."""
+    from dilaflow.io.export import add_parser
+    add_parser(sub)
+    sub.choices["export"].set_defaults(handler=cmd_export)
+
+
+def cmd_export(args) -> int:
+    from dilaflow.io.export import export_geotiff
+    from dilaflow.io.output import read_dataset
+    ds = read_dataset(args.output)
+    if args.time is not None:
+        check_time("--time", args.time, ds)
+    path = export_geotiff(ds, args.var, args.tif, time=args.time, source=args.output)
+    print(f"wrote {path}")
+    return 0
+
+
+def check_time(flag: str, t: float, ds) -> None:
+    """A finite time within the saved ones (as ``plot --times``)."""
+    if not math.isfinite(t):
+        raise DilaflowError(f"{flag} {t}: must be a finite number of seconds")
+    if "time" not in ds.dims:
+        return
+    saved = ds["time"].values
+    if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
+        raise DilaflowError(f"{flag} {t:g}: outside the saved times [{saved[0]:g}, "
+                            f"{saved[-1]:g}] s")
+
+
 # -------------------------------------------------------------------------- main
 from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
-from dilaflow.io.export import add_parser as add_export  # noqa: E402  (io/export.py)
 SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export]
 
 

@@ -33,7 +33,8 @@ class CaseError(DilaflowError):
         return CaseError(self.key, self.message, self.value, source)
 
     def __str__(self) -> str:
-        head = self.key if self.value is _NO_VALUE else f"{self.key} = {show(self.value, 6)}"
+        key = shorten(self.key)
+        head = key if self.value is _NO_VALUE else f"{key} = {shorten(show(self.value, 6))}"
         body = f"{head}: {self.message}" if head else self.message
         return f"{self.source}: {body}" if self.source else body
 
@@ -65,6 +66,13 @@ class Interrupted(KeyboardInterrupt):
 
 class NotAvailableError(DilaflowError):
     """A feature the case asks for is not implemented yet."""
+
+
+def shorten(text: str, limit: int = 80) -> str:
+    """``text`` cut to about ``limit`` characters for a message (a 100k-character key)."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 20]}... ({len(text)} characters)"
 
 
 def show(value, limit: int | None = None) -> str:

@@ -11,7 +11,7 @@ from __future__ import annotations
 import os
 import tomllib
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 import numpy as np
@@ -58,6 +58,7 @@ class Case:
     crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)
     output_path: str | None = None
     description: str = field(default="")
+    overrides: tuple = ()              # the --set overrides applied (recorded in history)
 
 
 # ------------------------------------------------------------------------- reading
@@ -68,6 +69,7 @@ def read_toml(path) -> dict:
         raise DilaflowError(f"{path}: no such case file") from None
     except (OSError, UnicodeDecodeError) as exc:
         raise DilaflowError(f"{path}: cannot read case file ({exc})") from None
+    text = text.removeprefix("\ufeff")       # a UTF-8 byte order mark (Windows editors)
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
@@ -87,10 +89,17 @@ def parse_override(text: str) -> tuple[list[str], object]:
     return [p.strip() for p in path], value
 
 
+# Tables whose keys exist only under a choice of a sibling key (law, kind): a --set of that
+# choice drops the file's keys of the old choice (``--set physics.p_eq.law=power`` removes
+# ``lambda``), unless they are themselves set.
+SWITCHED = {"physics.p_eq": S.P_EQ, "physics.drag": S.DRAG, "bed": S.BED_2D | S.BED}
+
+
 def apply_overrides(raw: dict, overrides) -> dict:
     """Set each ``section.key=value`` in ``raw`` (in place), creating tables as needed."""
-    for text in overrides:
-        path, value = parse_override(text)
+    parsed = [parse_override(text) for text in overrides]
+    given = {".".join(path) for path, _ in parsed}
+    for path, value in parsed:
         table = raw
         for depth, name in enumerate(path[:-1]):
             table = table.setdefault(name, {})
@@ -98,7 +107,16 @@ def apply_overrides(raw: dict, overrides) -> dict:
                 raise CaseError(".".join(path[:depth + 1]), "is not a table: cannot --set "
                                 "inside it", None if isinstance(table, list) else table)
         table[path[-1]] = value
+        drop_switched_keys(table, ".".join(path[:-1]), ".".join(path), value, given)
     return raw
+
+
+def drop_switched_keys(table: dict, prefix: str, key: str, value, given) -> None:
+    spec = SWITCHED.get(prefix, {})
+    for name in list(table):
+        only = getattr(spec.get(name), "only", ())
+        if only and only[0] == key and value not in only[1] and f"{prefix}.{name}" not in given:
+            del table[name]
 
 
 def load_case(path, overrides=()) -> Case:
@@ -107,7 +125,8 @@ def load_case(path, overrides=()) -> Case:
     try:
         raw = apply_overrides(read_toml(path), overrides)
         resolved = validate(raw, Path(path).resolve().parent)
-        return build_case(resolved, source)
+        case = build_case(resolved, source)
+        return replace(case, overrides=tuple(overrides))
     except CaseError as exc:
         raise exc.with_source(source) from None
 
@@ -406,6 +425,10 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
     if case["dimension"] == 2:
         g = build_grid_2d(resolved, simplified)
         check_built(resolved, g.b, g.fields)
+        if resolved["bed"]["kind"] == "raster" and not g.crs_wkt:
+            warnings.warn(f"bed.file = {show(resolved['bed']['file'])}: the raster has no "
+                          "CRS; x and y are read as metres of a local frame and the output "
+                          "is not georeferenced", CaseWarning, stacklevel=3)
         return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=g.bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
