@@ -24,7 +24,7 @@ def write_case(tmp_path, case, name="case.toml"):
 
 def run_cli(*args):
     return subprocess.run([sys.executable, "-m", "dilaflow", *map(str, args)],
-                          capture_output=True, text=True, timeout=120)
+                          capture_output=True, text=True, timeout=1800)  # generous: a cold compile
 
 
 def test_version_via_python_m():

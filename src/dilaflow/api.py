@@ -44,11 +44,31 @@ def run(case: Case, progress: bool | Callable[[float], None] = False, *,
     saved state (bit-identical to the uninterrupted run; a ValueError if the checkpoint
     was written with other settings).
     """
+    from dilaflow.progress import CompileNotice, kernels_compiled, mark_compiled
     bar = progress_reporter(progress, case)
-    with bar:
-        ds = solve(case, bar if progress else None, checkpoint, restart)
+    notice = CompileNotice(case.dimension, progress is True
+                           and not kernels_compiled(case.dimension))
+    report = bar if progress else None
+    if notice.needed:
+        report = first_report_stops(notice, report)
+    notice.start()
+    try:
+        with bar:
+            ds = solve(case, report, checkpoint, restart)
+    finally:
+        notice.stop()
+    mark_compiled(case.dimension)
     check_result(ds, case)
     return attach_metadata(annotate(ds), case)
+
+
+def first_report_stops(notice, inner):
+    """``progress(t)`` that ends the compile notice at the solver's first report."""
+    def report(t):
+        notice.stop()
+        if inner is not None:
+            inner(t)
+    return report
 
 
 class StallGuard:

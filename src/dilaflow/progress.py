@@ -36,6 +36,67 @@ class NullProgress:
         return None
 
 
+class CompileNotice:
+    """The first run of a dimension on a machine compiles its kernels (minutes, silently):
+    say so in one line before, with a spinner on a terminal until the solver first reports.
+    ``needed`` comes from :func:`kernels_compiled`; :meth:`done` marks them compiled."""
+
+    def __init__(self, dimension: int, needed: bool, *, console: Console | None = None,
+                 enabled: bool | None = None):
+        self.dimension, self.needed = dimension, needed
+        self.console = console or Console(stderr=True)
+        self.enabled = terminal_attached() if enabled is None else enabled
+        self.status = None
+
+    @property
+    def line(self) -> str:
+        return ("compiling the solver kernels for this machine, once: about "
+                f"{COMPILE_SECONDS[self.dimension]} s (more on a busy machine)")
+
+    def start(self) -> None:
+        if not self.needed:
+            return
+        if self.enabled:
+            self.status = self.console.status(self.line, spinner="dots")
+            self.status.start()
+        else:
+            print(self.line, file=sys.stderr, flush=True)
+
+    def stop(self) -> None:
+        if self.status is not None:
+            self.status.stop()
+            self.console.print(self.line + ": done")
+            self.status = None
+
+
+COMPILE_SECONDS = {0: 30, 1: 120, 2: 180}   # cold compile on a quiet 2-core machine
+
+
+def compiled_marker(dimension: int):
+    """A file that says the kernels of ``dimension`` are in numba's cache for the current
+    sources (dilaflow.jit's stamp); None where no cache folder is known."""
+    import os
+    from pathlib import Path
+    from dilaflow import jit
+    base = os.environ.get("NUMBA_CACHE_DIR")
+    folder = Path(base) if base else jit.PACKAGE / "__pycache__"
+    return folder / f"dilaflow-kernels-{dimension}d-{jit.StampedLocator.STAMP[:16]}"
+
+
+def kernels_compiled(dimension: int) -> bool:
+    marker = compiled_marker(dimension)
+    return marker is None or marker.exists()
+
+
+def mark_compiled(dimension: int) -> None:
+    marker = compiled_marker(dimension)
+    try:
+        marker.parent.mkdir(parents=True, exist_ok=True)
+        marker.touch()
+    except OSError:
+        pass
+
+
 class ProgressBar:
     """``progress(t)`` for a run to ``t_end``; a bar on stderr after ``delay`` seconds."""
 
