@@ -172,7 +172,7 @@ def test_checkpoint_replaced_atomically(tmp_path, monkeypatch, failure):
     with pytest.raises(expected) as info:
         solver2d.solve(P, *collapse(), checkpoint=(str(ck), INTERVAL), **KW)
     if expected is OutputError:
-        assert str(info.value) == (f"{ck}: cannot write checkpoint (No space left on "
+        assert str(info.value) == (f"{ck}: cannot write checkpoint (no space left on "
                                    "device)")
     assert ck.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == [ck.name]

@@ -9,7 +9,6 @@ from case_data import PLANE_ASC, valid
 from dilaflow import api
 from dilaflow.case.load import load_case
 from dilaflow.cli import main
-from dilaflow.errors import CaseWarning
 from dilaflow.io.output import write_netcdf
 
 
@@ -96,8 +95,14 @@ def test_history_records_the_set_overrides(tmp_path, monkeypatch):
                                             "physics.closure=B")
 
 
-def test_a_dem_without_crs_is_warned(tmp_path):
+def test_a_dem_without_crs_is_warned_by_check_and_run(tmp_path, capsys, monkeypatch):
     case = valid(2)                              # plane2d.asc has no CRS
     assert case["bed"]["file"] == PLANE_ASC
-    with pytest.warns(CaseWarning, match="the raster has no CRS"):
-        load_case(write(tmp_path, case))
+    path = write(tmp_path, case)
+    line = (f'warning: bed.file = "{PLANE_ASC}": the raster has no CRS; x and y are read as '
+            "metres of a local frame and the output is not georeferenced\n")
+    assert main(["check", str(path)]) == 0
+    assert capsys.readouterr().err == line
+    monkeypatch.setattr(api, "solve", lambda *a: pytest.fail("stop"))
+    assert main(["run", str(path), "-o", str(tmp_path / "o.nc"), "--restart", "x"]) == 2
+    assert capsys.readouterr().err.startswith(line + "error: --restart x: ")

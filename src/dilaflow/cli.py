@@ -50,6 +50,8 @@ def cmd_run(args) -> int:
     from dilaflow.io.output import OutputLock, check_replaceable, check_writable, \
         remove_stale_temporaries
     case = api.load_case(args.case, args.set)
+    if not args.quiet:
+        print_notes(case)
     out = check_writable(output_path(args.output, case))
     check_restart(args.restart, case.dimension)
     check_replaceable(out, args.force)
@@ -114,6 +116,12 @@ def write_result(ds, out: Path, case, checkpoint) -> None:
     raise OutputError(f"{failure}; the result was saved to {rescue} instead{note}")
 
 
+def print_notes(case) -> None:
+    from dilaflow.case.load import case_notes
+    for note in case_notes(case):
+        print(f"warning: {note}", file=sys.stderr)
+
+
 def check_restart(restart, dimension: int) -> None:
     if restart is None:
         return
@@ -147,6 +155,7 @@ def add_check(sub) -> None:
 def cmd_check(args) -> int:
     from dilaflow.case.load import dump_toml, load_case
     case = load_case(args.case, args.set)
+    print_notes(case)
     print(f"# {args.case}: valid; resolved by dilaflow {__version__} (defaults filled)")
     print(dump_toml(case.resolved), end="")
     return 0
@@ -262,10 +271,27 @@ from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (v
 SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export]
 
 
+EXAMPLES = """examples (case files in examples/ of the source tree):
+  uniform_layer_loose.toml  0D  loose layer on a 25 degree plane (Pailha 2008)
+  uniform_layer_dense.toml  0D  dense layer: creeps, then accelerates
+  collapse_loose.toml       1D  loose granular column collapsing in a fluid (Rondon 2011)
+  collapse_dense.toml       1D  dense column: slow, short runout
+  dam_break_fluid.toml      1D  dam break of a pure fluid
+  dam_break_dry_slope.toml  1D  dry granular dam break on a slope
+  dam_break_2d.toml         2D  dam break of a pure fluid in a channel
+  dem_collapse.toml         2D  collapse on a real-topography DEM
+
+  dilaflow check examples/collapse_loose.toml
+  dilaflow run examples/collapse_loose.toml -o out/
+  dilaflow plot out/collapse_loose.nc
+"""
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dilaflow", description="Two-phase two-layer thin-layer flows with dilatancy "
-        "(Bouchut, Fernandez-Nieto, Mangeney & Narbona-Reina, JFM 2016).")
+        "(Bouchut, Fernandez-Nieto, Mangeney & Narbona-Reina, JFM 2016).", epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"dilaflow {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in SUBCOMMANDS:

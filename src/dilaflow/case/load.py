@@ -425,10 +425,7 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
     if case["dimension"] == 2:
         g = build_grid_2d(resolved, simplified)
         check_built(resolved, g.b, g.fields)
-        if resolved["bed"]["kind"] == "raster" and not g.crs_wkt:
-            warnings.warn(f"bed.file = {show(resolved['bed']['file'])}: the raster has no "
-                          "CRS; x and y are read as metres of a local frame and the output "
-                          "is not georeferenced", CaseWarning, stacklevel=3)
+
         return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=g.bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
@@ -440,6 +437,16 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
 
 
 BED_LIMIT = 1e5      # m: |b| beyond this loses the thickness (1e-8 m) in round-off
+
+
+def case_notes(case: Case) -> list[str]:
+    """Things a valid case does that may not be meant (the command line prints them)."""
+    notes = []
+    if case.dimension == 2 and case.resolved["bed"]["kind"] == "raster" and not case.crs_wkt:
+        notes.append(f"bed.file = {show(case.resolved['bed']['file'])}: the raster has no "
+                     "CRS; x and y are read as metres of a local frame and the output is "
+                     "not georeferenced")
+    return notes
 
 
 def check_built(resolved: dict, b, fields: dict) -> None:
