@@ -124,15 +124,16 @@ def test_round_off_energy_wiggles_pass(tmp_path, capsys, monkeypatch):
     assert rc == 0 and err == ""
 
 
-def test_speeds_beyond_the_physical_bound_stop_the_run(tmp_path, capsys, monkeypatch):
+def test_speeds_beyond_the_physical_bound_are_one_warning_line(tmp_path, capsys, monkeypatch):
     v = np.linspace(0, 1.3e7, 11)
     rc, err = run_line(tmp_path, capsys, monkeypatch,
                        lambda c: series_0d(c, np.full(11, 14.0), v))
     bound = api.speed_bound(api.load_case(tmp_path / "case.toml"))
     assert 10 * 9.81 * 2.0 < bound < 1e4
-    assert rc == 1 and err == (f"error: run failed: speeds up to 1.3e+07 m/s, beyond any "
-                               f"physical flow of this case (bound {bound:.3g} m/s) (no output "
-                               "written)\n")
+    assert rc == 0 and err == (f"warning: speeds up to 1.3e+07 m/s, beyond any physical "
+                               f"flow of this case (bound {bound:.3g} m/s): check the result "
+                               "(thin films?)\n")
+    assert (tmp_path / "out.nc").is_file()
 
 
 def test_non_finite_energy_stops_the_run(tmp_path, capsys, monkeypatch):

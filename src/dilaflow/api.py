@@ -10,6 +10,7 @@ Solvers are imported inside :func:`run`, so loading and checking cases never com
 from __future__ import annotations
 
 import importlib
+import warnings
 from datetime import datetime, timezone
 from typing import Callable, NamedTuple
 
@@ -131,17 +132,25 @@ def fastest_speed(ds: xr.Dataset) -> float:
 ENERGY_GROWTH = 1e-6      # relative: beyond round-off and the integrator's tolerance
 
 
+class PhysicsWarning(UserWarning):
+    """A finished run with a result outside what the case can physically do."""
+
+
 def check_result(ds: xr.Dataset, case: Case) -> None:
     """Refuse nonsense a solver returned without noticing (FloatingPointError): a non-finite
-    energy, speeds beyond :func:`speed_bound`, and, in 0D where every variant dissipates
-    (energy(t) + energy_dissipated(t) = energy(0)), an energy that grows."""
+    energy or speed, and, in 0D where every variant dissipates (energy(t) +
+    energy_dissipated(t) = energy(0)), an energy that grows; warn (PhysicsWarning) of
+    speeds beyond :func:`speed_bound` (the output is still written)."""
     if "energy" in ds and not np.all(np.isfinite(ds["energy"].values)):
         bad = int(np.argmin(np.isfinite(ds["energy"].values)))
         raise FloatingPointError(f"non-finite energy at t = {float(ds['time'][bad]):.6g} s")
     fastest, bound = fastest_speed(ds), speed_bound(case)
-    if not fastest <= bound:
-        raise FloatingPointError(f"speeds up to {fastest:.3g} m/s, beyond any physical flow "
-                                 f"of this case (bound {bound:.3g} m/s)")
+    if not np.isfinite(fastest):
+        raise FloatingPointError("non-finite speeds in the saved fields")
+    if fastest > bound:
+        warnings.warn(f"speeds up to {fastest:.3g} m/s, beyond any physical flow of this "
+                      f"case (bound {bound:.3g} m/s): check the result (thin films?)",
+                      PhysicsWarning, stacklevel=3)
     if case.dimension == 0 and "energy" in ds:
         e = ds["energy"].values
         scale = max(abs(float(e[0])), 1e-30,
