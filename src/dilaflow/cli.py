@@ -8,12 +8,15 @@ anything the user can fix: :func:`main` prints it as one line ``error: ...`` and
 from __future__ import annotations
 
 import argparse
+import math
 import os
+import signal
 import sys
+import tempfile
 from pathlib import Path
 
 from dilaflow import __version__
-from dilaflow.errors import DilaflowError, SolverError
+from dilaflow.errors import DilaflowError, Interrupted, OutputError, SolverError
 
 EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
@@ -23,8 +26,12 @@ EXIT_USAGE = 2
 def add_run(sub) -> None:
     p = sub.add_parser("run", help="run a case file and write a NetCDF output")
     p.add_argument("case", help="case file (TOML), see docs/case-format.md")
-    p.add_argument("-o", "--output", help="output NetCDF file (default: [output] path of "
-                   "the case, else <case.name>.nc in the current directory)")
+    p.add_argument("-o", "--output", help="output NetCDF file, anywhere (default: [output] "
+                   "path of the case, else <case.name>.nc in the current directory); an "
+                   "existing folder (or a name ending in /, which must exist) gets "
+                   "<case.name>.nc inside")
+    p.add_argument("--force", action="store_true", help="replace an existing file that is "
+                   "not a dilaflow output (a dilaflow output is replaced without it)")
     add_set_option(p)
     p.add_argument("--restart", metavar="CHECKPOINT", help="continue a 1D or 2D run from a "
                    "checkpoint file")
@@ -40,21 +47,79 @@ def add_set_option(p) -> None:
 
 def cmd_run(args) -> int:
     from dilaflow import api
-    from dilaflow.io.output import check_writable
+    from dilaflow.io.output import OutputLock, check_replaceable, check_writable, \
+        remove_stale_temporaries
     case = api.load_case(args.case, args.set)
-    out = check_writable(args.output or case.output_path or f"{case.name}.nc")
+    if not args.quiet:
+        print_notes(case)
+    out = check_writable(output_path(args.output, case))
     check_restart(args.restart, case.dimension)
+    check_replaceable(out, args.force)
     checkpoint = None
     if case.numerics.checkpoint_interval > 0:
         checkpoint = api.Checkpoint(str(out.with_suffix(".checkpoint.npz")),
                                     case.numerics.checkpoint_interval)
-    ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
-                                  checkpoint=checkpoint, restart=args.restart)
-    api.write(ds, out)
+    with OutputLock(out):
+        remove_stale_temporaries(out)
+        if checkpoint is not None:
+            remove_stale_temporaries(checkpoint.path)
+        ds = solve_reporting_failures(api.run, case, progress=not args.quiet,
+                                      checkpoint=checkpoint, restart=args.restart)
+        write_result(ds, out, case, checkpoint)
     if not args.quiet:
         print(f"wrote {out} ({ds.sizes.get('time', 0)} output times, "
               f"{len(ds.data_vars)} variables)")
     return 0
+
+
+def output_path(option: str | None, case) -> Path:
+    """The output file: ``-o`` as given (a folder gets <case.name>.nc inside), else the
+    case's [output] path, which must stay inside the working directory, else
+    <case.name>.nc."""
+    default_name = f"{case.name}.nc"
+    if option is not None:
+        path = Path(option)
+        if option.endswith(("/", os.sep)) and not path.is_dir():
+            raise OutputError(f"-o {option}: no such folder (create it first, or name a "
+                              "file)")
+        return path / default_name if path.is_dir() else path
+    if case.output_path is None:
+        return Path(default_name)
+    path = Path(case.output_path)
+    cwd = Path.cwd().resolve()
+    if not (cwd / path).resolve().is_relative_to(cwd):
+        raise OutputError(f"[output] path = {case.output_path!r}: leads outside the working "
+                          f"directory {cwd} (through a link); use -o to write there")
+    return path / default_name if path.is_dir() else path
+
+
+def write_result(ds, out: Path, case, checkpoint) -> None:
+    """Write the run's dataset; if that fails (a full disk, ...), save it in the temporary
+    folder instead and say where, so that the computed result is not lost."""
+    from dilaflow.io.output import write_netcdf
+    try:
+        write_netcdf(ds, out, isolate=True)
+        return
+    except OutputError as exc:
+        failure = str(exc)
+    note = ""
+    if checkpoint is not None and Path(checkpoint.path).is_file():
+        note = f"; the last checkpoint is kept at {checkpoint.path} (--restart)"
+    rescue = Path(tempfile.gettempdir()) / f"{case.name}-{os.getpid()}.nc"
+    if rescue.parent.resolve() == out.parent.resolve():
+        raise OutputError(f"{failure}; the result could not be saved elsewhere{note}")
+    try:
+        write_netcdf(ds, rescue, isolate=True)
+    except OutputError:
+        raise OutputError(f"{failure}; the result could not be saved elsewhere either "
+                          f"({rescue.parent}){note}") from None
+    raise OutputError(f"{failure}; the result was saved to {rescue} instead{note}")
+
+
+def print_notes(case) -> None:
+    from dilaflow.case.load import case_notes
+    for note in case_notes(case):
+        print(f"warning: {note}", file=sys.stderr)
 
 
 def check_restart(restart, dimension: int) -> None:
@@ -90,6 +155,7 @@ def add_check(sub) -> None:
 def cmd_check(args) -> int:
     from dilaflow.case.load import dump_toml, load_case
     case = load_case(args.case, args.set)
+    print_notes(case)
     print(f"# {args.case}: valid; resolved by dilaflow {__version__} (defaults filled)")
     print(dump_toml(case.resolved), end="")
     return 0
@@ -108,17 +174,33 @@ def add_plot(sub) -> None:
 
 
 def parse_times(text: str) -> list[float]:
+    """``--times 0,0.5,1``: at least one finite number; else an argparse error."""
     try:
-        return [float(t) for t in text.split(",") if t.strip()]
+        times = [float(t) for t in text.split(",") if t.strip()]
     except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected numbers separated by commas")
+        times = None
+    if not times or not all(map(math.isfinite, times)):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected finite numbers separated by "
+                                         "commas, e.g. 0,0.5,1")
+    return times
+
+
+def check_figure_suffix(path: Path) -> None:
+    """A figure format matplotlib can write, named by the suffix (png, pdf, svg, ...)."""
+    from matplotlib.figure import Figure
+    formats = Figure().canvas.get_supported_filetypes()
+    fmt = path.suffix.lstrip(".").lower()
+    if fmt and fmt not in formats:
+        raise DilaflowError(f"-o {path}: unknown figure format {path.suffix!r}; allowed: "
+                            + ", ".join("." + f for f in sorted(formats)))
 
 
 def cmd_plot(args) -> int:
     from dilaflow.io.output import read_dataset, spatial_dimension
     from dilaflow.plot.figures import default_figure_path, figure_for, save_figure
-    ds = read_dataset(args.output)
     target = Path(args.figure or default_figure_path(args.output))
+    check_figure_suffix(target)
+    ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:
         from dilaflow.plot.hillshade import save_maps
         paths = save_maps(ds, target, args.times)
@@ -153,18 +235,65 @@ def cmd_animate(args) -> int:
     return 0
 
 
+# ------------------------------------------------------------------------ export
+def add_export(sub) -> None:
+    """io/export.py declares the arguments; the handler here checks --time first."""
+    from dilaflow.io.export import add_parser
+    add_parser(sub)
+    sub.choices["export"].set_defaults(handler=cmd_export)
+
+
+def cmd_export(args) -> int:
+    from dilaflow.io.export import export_geotiff
+    from dilaflow.io.output import read_dataset
+    ds = read_dataset(args.output)
+    if args.time is not None:
+        check_time("--time", args.time, ds)
+    path = export_geotiff(ds, args.var, args.tif, time=args.time, source=args.output)
+    print(f"wrote {path}")
+    return 0
+
+
+def check_time(flag: str, t: float, ds) -> None:
+    """A finite time within the saved ones (as ``plot --times``)."""
+    if not math.isfinite(t):
+        raise DilaflowError(f"{flag} {t}: must be a finite number of seconds")
+    if "time" not in ds.dims:
+        return
+    saved = ds["time"].values
+    if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
+        raise DilaflowError(f"{flag} {t:g}: outside the saved times [{saved[0]:g}, "
+                            f"{saved[-1]:g}] s")
+
+
 # -------------------------------------------------------------------------- main
 from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
-from dilaflow.io.export import add_parser as add_export  # noqa: E402  (io/export.py)
 from dilaflow.ensemble.cli import add_ensemble, add_report  # noqa: E402  (ensemble/)
-SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export, add_ensemble,
-               add_report]
+SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export,
+               add_ensemble, add_report]
+
+
+EXAMPLES = """examples (case files in examples/ of the source tree):
+  uniform_layer_loose.toml  0D  loose layer on a 25 degree plane (Pailha 2008)
+  uniform_layer_dense.toml  0D  dense layer: creeps, then accelerates
+  collapse_loose.toml       1D  loose granular column collapsing in a fluid (Rondon 2011)
+  collapse_dense.toml       1D  dense column: slow, short runout
+  dam_break_fluid.toml      1D  dam break of a pure fluid
+  dam_break_dry_slope.toml  1D  dry granular dam break on a slope
+  dam_break_2d.toml         2D  dam break of a pure fluid in a channel
+  dem_collapse.toml         2D  collapse on a real-topography DEM
+
+  dilaflow check examples/collapse_loose.toml
+  dilaflow run examples/collapse_loose.toml -o out/
+  dilaflow plot out/collapse_loose.nc
+"""
 
 
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="dilaflow", description="Two-phase two-layer thin-layer flows with dilatancy "
-        "(Bouchut, Fernandez-Nieto, Mangeney & Narbona-Reina, JFM 2016).")
+        "(Bouchut, Fernandez-Nieto, Mangeney & Narbona-Reina, JFM 2016).", epilog=EXAMPLES,
+        formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--version", action="version", version=f"dilaflow {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for add in SUBCOMMANDS:
@@ -172,13 +301,38 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
+
+
+def on_signal(signum, frame) -> None:
+    from dilaflow.io.output import deliver_signal
+    deliver_signal(Interrupted(signum))
+
+
+def install_signal_handlers() -> dict:
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (held back during cleanups);
+    returns the previous handlers (none outside the main thread)."""
+    import threading
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
+
+
+def one_line_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    print(f"warning: {str(message).splitlines()[0] if str(message) else category.__name__}",
+          file=sys.stderr if file is None else file)
+
+
 def main(argv=None) -> int:
-    parser = build_parser()
-    args = parser.parse_args(argv)
-    if args.command is None:
-        parser.print_help(sys.stderr)
-        return EXIT_USAGE
+    import warnings
+    previous = install_signal_handlers()
+    shown, warnings.showwarning = warnings.showwarning, one_line_warning
     try:
+        parser = build_parser()
+        args = parser.parse_args(argv)
+        if args.command is None:
+            parser.print_help(sys.stderr)
+            return EXIT_USAGE
         return args.handler(args)
     except SolverError as exc:
         print(f"error: {exc}", file=sys.stderr)
@@ -186,6 +340,13 @@ def main(argv=None) -> int:
     except DilaflowError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return EXIT_USAGE
-    except KeyboardInterrupt:
-        print("error: interrupted (no output written)", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:
+        signum = exc.signum if isinstance(exc, Interrupted) else signal.SIGINT
+        name = signal.Signals(signum).name
+        print(f"error: interrupted ({name}); no output written, an earlier output file is "
+              "kept as it was", file=sys.stderr)
+        return 128 + signum
+    finally:
+        warnings.showwarning = shown
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)

@@ -33,9 +33,14 @@ class CaseError(DilaflowError):
         return CaseError(self.key, self.message, self.value, source)
 
     def __str__(self) -> str:
-        head = self.key if self.value is _NO_VALUE else f"{self.key} = {show(self.value, 6)}"
+        key = shorten(self.key)
+        head = key if self.value is _NO_VALUE else f"{key} = {shorten(show(self.value, 6))}"
         body = f"{head}: {self.message}" if head else self.message
         return f"{self.source}: {body}" if self.source else body
+
+
+class CaseWarning(UserWarning):
+    """A valid case that is probably not what was meant (nothing to move, no CRS, ...)."""
 
 
 class OutputError(DilaflowError):
@@ -46,8 +51,28 @@ class SolverError(DilaflowError, RuntimeError):
     """A valid run that cannot go on (integration failure, exhausted layer): exit status 1."""
 
 
+class Interrupted(KeyboardInterrupt):
+    """The run was stopped by a signal (SIGINT, SIGTERM or SIGHUP); ``signum`` says which."""
+
+    def __init__(self, signum: int):
+        self.signum = signum
+        super().__init__(signum)
+
+    @property
+    def name(self) -> str:
+        import signal
+        return signal.Signals(self.signum).name
+
+
 class NotAvailableError(DilaflowError):
     """A feature the case asks for is not implemented yet."""
+
+
+def shorten(text: str, limit: int = 80) -> str:
+    """``text`` cut to about ``limit`` characters for a message (a 100k-character key)."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit - 20]}... ({len(text)} characters)"
 
 
 def show(value, limit: int | None = None) -> str:
