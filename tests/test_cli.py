@@ -3,6 +3,7 @@ import io
 import subprocess
 import sys
 import tomllib
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -272,3 +273,12 @@ def test_2d_progress_reports_the_simulated_time(tmp_path):
     ds = api.run(case, progress=seen.append)
     assert seen and seen[-1] == pytest.approx(0.03) and seen == sorted(seen)
     assert ds.sizes["time"] == 2 and ds.attrs["n_steps"] >= 1
+
+
+def test_help_lists_every_example_case_file():
+    """`dilaflow --help` names each case file of examples/ (README's examples table too)."""
+    from dilaflow.cli import EXAMPLES
+    root = Path(__file__).resolve().parents[1]
+    names = sorted(p.name for p in (root / "examples").glob("*.toml"))
+    readme = (root / "README.md").read_text()
+    assert names and all(n in EXAMPLES and f"examples/{n}" in readme for n in names), names
