@@ -10,9 +10,13 @@ from dilaflow.solvers import solver1d
 from dilaflow.model.params import make_params
 
 
+# the constants the quoted timings were measured with
+BENCH_CONSTANTS = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
+
 def dam_break(nx):
     P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                    delta_deg=25.0, K=2.0, h_dry=1e-8)
+                    delta_deg=25.0, K=2.0, h_dry=1e-8, **BENCH_CONSTANTS)
     x = (np.arange(nx) + 0.5) * 10.0 / nx
     hm = np.where(x < 3.0, 0.1, 0.0)
     z = np.zeros(nx)

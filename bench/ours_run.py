@@ -29,9 +29,11 @@ PHI_FULL, H_F_FULL = 0.58, 0.05
 
 def params(model: str):
     from dilaflow.model.params import make_params
+    # the constants the quoted timings were measured with
+    fixed = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
     if model == "swe":
-        return make_params(theta_deg=0.0, pressure_model="II", closure="C")
-    return make_params(theta_deg=0.0, delta_deg=25.0, pressure_model="II", closure="C")
+        return make_params(theta_deg=0.0, pressure_model="II", closure="C", **fixed)
+    return make_params(theta_deg=0.0, delta_deg=25.0, pressure_model="II", closure="C", **fixed)
 
 
 def fields(n: int, model: str, wet: bool) -> dict:

@@ -77,11 +77,16 @@ def cases():
     }
 
 
+# constants the stored reference runs were made with (where they differ from the defaults;
+# a case's own keywords win)
+REF_CONSTANTS = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
+
 def run(name):
     from dilaflow.solvers import solver2d
     from dilaflow.model.params import make_params
     kw, (x, y, b, f), rk = cases()[name]
-    return solver2d.run_steps(make_params(**kw), x, y, b, f, **rk)
+    return solver2d.run_steps(make_params(**{**REF_CONSTANTS, **kw}), x, y, b, f, **rk)
 
 
 if __name__ == "__main__":

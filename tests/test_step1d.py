@@ -28,19 +28,24 @@ NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "energy",
          "energy_dissipated", "speed_max", "arrival_time")
 
 
+# constants the stored reference runs were made with (where they differ from the defaults)
+REF_CONSTANTS = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
+
 def case(name):
     nx = 100
     x = (np.arange(nx) + 0.5) / nx
     z = np.zeros(nx)
     if name == "dam_break":
         P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                        delta_deg=25.0, K=2.0, h_dry=1e-8)
+                        delta_deg=25.0, K=2.0, h_dry=1e-8, **REF_CONSTANTS)
         hm = np.where(x < 0.3, 0.1, 0.0)
         f = dict(phi=0.58 + z, h_m=hm, h_f=0.15 - hm, v=z, u=z, u_f=z)
         return P, x, z, f, dict(t_end=0.3, times=[0.0, 0.1, 0.3])
     P = make_params(rho_s=2500.0, rho_f=1010.0, theta_deg=5.0, closure="A52",
                     pressure_model="I", delta_deg=22.0, K=1.9, K_2=48.0, phi_stat=0.575,
-                    eta_f=0.0121, d=2.25e-4, k_visc=90.0, h_dry=1e-6)
+                    eta_f=0.0121, d=2.25e-4, k_visc=90.0, h_dry=1e-6,
+                    delta_c=REF_CONSTANTS["delta_c"], p_ref=REF_CONSTANTS["p_ref"])
     b = 0.01 * np.sin(6 * x)
     hm = np.where(x < 0.2, 0.05, 0.0)
     f = dict(phi=0.55 + z, h_m=hm, h_f=np.maximum(0.2 - b - hm, 0.0), v=z, u=z, u_f=z)

@@ -20,9 +20,9 @@ from dilaflow.case.fields2d import build_grid_2d
 from dilaflow.case.fields1d import bed_profile, cell_centres, check_field_values, check_phi, \
     initial_fields
 from dilaflow.errors import CaseError, DilaflowError, show
-from dilaflow.model.params import Params, make_params
+from dilaflow.model.params import LIMITS, VELOCITY_MODELS, VELOCITY_SIMPLIFIED, Params, \
+    make_params
 
-FORCED_NO_CLOSURE = ("two_layer", "fernandez_nieto")
 DEFAULT_CFL = {1: 0.45, 2: 0.25}      # 2D: cfl <= 0.25 keeps the 1D positivity bound
 
 
@@ -288,21 +288,21 @@ def validate_region(i: int, region, dom: dict, ctx: dict) -> dict:
 
 # -------------------------------------------------------------------------- building
 def params_of(phys: dict, numerics: dict) -> Params:
-    """Map the resolved [physics] table (with its limit) onto the flat Params record."""
-    limit, p_eq, drag = phys["limit"], phys["p_eq"], phys["drag"]
-    return make_params(
+    """Map the resolved [physics] table onto the flat Params record; the limit sets what
+    its entry of ``model.params.LIMITS`` names (closure, K, rigid drag)."""
+    p_eq, drag = phys["p_eq"], phys["drag"]
+    values = dict(
         rho_s=phys["rho_s"], rho_f=phys["rho_f"], g=phys["g"], theta_deg=phys["theta_deg"],
-        delta_deg=phys["delta_deg"], K=0.0 if limit == "fernandez_nieto" else phys["K"],
-        K_p=phys["K_p"], K_2=phys["K_2"], phi_stat=phys["phi_stat"],
-        eta_f=phys.get("eta_f", 0.0), delta_c=phys["delta_c"],
-        closure="none" if limit in FORCED_NO_CLOSURE else phys["closure"],
-        pressure_model=phys["pressure_model"],
-        simplified=phys["velocity_model"] == "simplified",
-        rigid_drag=limit == "fernandez_nieto", peq_law=p_eq["law"], p_ref=p_eq["p_ref"],
-        phi_ref=p_eq["phi_ref"], lam=p_eq.get("lambda", p_eq.get("exponent")),
-        drag_law=drag["law"], d=drag.get("d", S.DRAG["d"].default),
-        kc=drag.get("kc", S.DRAG["kc"].default), beta_const=drag.get("beta", 0.0),
-        k_visc=phys["bottom_viscous"], h_dry=numerics["h_dry"])
+        delta_deg=phys["delta_deg"], K=phys["K"], K_p=phys["K_p"], K_2=phys["K_2"],
+        phi_stat=phys["phi_stat"], eta_f=phys.get("eta_f", 0.0), delta_c=phys["delta_c"],
+        closure=phys["closure"], pressure_model=phys["pressure_model"],
+        simplified=VELOCITY_MODELS[phys["velocity_model"]], peq_law=p_eq["law"],
+        p_ref=p_eq["p_ref"], phi_ref=p_eq["phi_ref"],
+        lam=p_eq.get("lambda", p_eq.get("exponent")), drag_law=drag["law"],
+        d=drag.get("d", S.DRAG["d"].default), kc=drag.get("kc", S.DRAG["kc"].default),
+        beta_const=drag.get("beta", 0.0), k_visc=phys["bottom_viscous"],
+        h_dry=numerics["h_dry"])
+    return make_params(**{**values, **LIMITS[phys["limit"]]})
 
 
 def numerics_of(num: dict, output: dict) -> Numerics:
@@ -324,7 +324,7 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
                   numerics=numerics_of(resolved["numerics"], output), resolved=resolved,
                   source=source, output_path=output.get("path"),
                   description=case.get("description", ""))
-    simplified = phys["velocity_model"] == "simplified"
+    simplified = VELOCITY_MODELS[phys["velocity_model"]] == VELOCITY_SIMPLIFIED
     if case["dimension"] == 0:
         init = {k: float(v) for k, v in resolved["initial"].items() if k != "surface"}
         if simplified:

@@ -15,6 +15,9 @@ from dataclasses import dataclass
 from typing import Callable
 
 from dilaflow.errors import CaseError, show
+from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
+    DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
+    PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
 
 REQUIRED = object()   # no default: the key must be given (when its ``only`` condition holds)
 OPTIONAL = object()   # no default: absent stays absent (cross-key rules decide)
@@ -158,13 +161,17 @@ def take_table(prefix: str, table: dict, spec: dict, context: dict, children=())
     return out
 
 
+def names_of(family: dict, *codes) -> tuple:
+    """The names of a variant family (model/params.py) whose code is one of ``codes``."""
+    return tuple(name for name, code in family.items() if code in codes)
+
+
 # ---------------------------------------------------------------- the tables of a case file
-CLOSURE_NAMES = ("A52", "A53", "B", "C")
-LIMITS = ("none", "shallow_water", "two_layer", "fernandez_nieto", "dry")
+# variant choices and physical defaults come from the one table in dilaflow.model.params
 BCS = ("wall", "outflow", "periodic")
 FIELDS = ("phi", "h_m", "h_f", "eta", "v", "u", "u_f")
 GRIDDED = ("case.dimension", (1, 2))
-FULL_VELOCITIES = ("physics.velocity_model", ("full",))
+FULL_VELOCITIES = ("physics.velocity_model", names_of(VELOCITY_MODELS, VELOCITY_FULL))
 
 CASE = {
     "name": Key(STRING, REQUIRED, NAME),
@@ -173,37 +180,40 @@ CASE = {
 }
 
 PHYSICS = {
-    "limit": choice(*LIMITS, default="none"),
+    "limit": choice(*LIMITS, default=D["limit"]),
     "rho_s": Key(NUMBER, REQUIRED, gt(0)),
     "rho_f": Key(NUMBER, OPTIONAL, ge(0)),     # required, < rho_s, 0 under "dry": case/load.py
-    "g": Key(NUMBER, 9.81, gt(0)),
+    "g": Key(NUMBER, D["g"], gt(0)),
     "theta_deg": Key(NUMBER, REQUIRED, open_interval(-90, 90)),
     "delta_deg": Key(NUMBER, REQUIRED, half_open(0, 90)),
-    "closure": choice(*CLOSURE_NAMES),
-    "pressure_model": choice("I", "II", default="II"),
-    "velocity_model": choice("full", "simplified", default="full"),
-    "K": Key(NUMBER, 1.0, ge(0)),
-    "K_p": Key(NUMBER, 1e-3, ge(0)),
-    "K_2": Key(NUMBER, 0.5, ge(0)),
-    "phi_stat": Key(NUMBER, 0.58, open_interval(0, 1)),
+    "closure": choice(*CASE_CLOSURES),
+    "pressure_model": choice(*PRESSURE_MODELS, default=D["pressure_model"]),
+    "velocity_model": choice(*VELOCITY_MODELS, default=D["velocity_model"]),
+    "K": Key(NUMBER, D["K"], ge(0)),
+    "K_p": Key(NUMBER, D["K_p"], ge(0)),
+    "K_2": Key(NUMBER, D["K_2"], ge(0)),
+    "phi_stat": Key(NUMBER, D["phi_stat"], open_interval(0, 1)),
     "eta_f": Key(NUMBER, OPTIONAL, gt(0)),     # required unless rho_f = 0: see case/load.py
-    "delta_c": Key(NUMBER, 1.6e-4, gt(0)),
-    "bottom_viscous": Key(NUMBER, 0.0, ge(0)),
+    "delta_c": Key(NUMBER, D["delta_c"], gt(0)),
+    "bottom_viscous": Key(NUMBER, D["k_visc"], ge(0)),
 }
 
+PEQ_LAW = "physics.p_eq.law"
 P_EQ = {
-    "law": choice("critical_state", "power", default="critical_state"),
-    "p_ref": Key(NUMBER, 100.0, gt(0)),
-    "phi_ref": Key(NUMBER, 0.58, open_interval(0, 1)),
-    "lambda": Key(NUMBER, 0.02, gt(0), only=("physics.p_eq.law", ("critical_state",))),
-    "exponent": Key(NUMBER, 20.0, gt(0), only=("physics.p_eq.law", ("power",))),
+    "law": choice(*PEQ_LAWS, default=D["peq_law"]),
+    "p_ref": Key(NUMBER, D["p_ref"], gt(0)),
+    "phi_ref": Key(NUMBER, D["phi_ref"], open_interval(0, 1)),
+    "lambda": Key(NUMBER, D["lam"], gt(0), only=(PEQ_LAW, names_of(PEQ_LAWS, PEQ_CRITICAL_STATE))),
+    "exponent": Key(NUMBER, D["exponent"], gt(0), only=(PEQ_LAW, names_of(PEQ_LAWS, PEQ_POWER))),
 }
 
+KOZENY_CARMAN = ("physics.drag.law", names_of(DRAG_LAWS, DRAG_KOZENY_CARMAN))
 DRAG = {
-    "law": choice("kozeny_carman", "constant", default="kozeny_carman"),
-    "d": Key(NUMBER, 1.6e-4, gt(0), only=("physics.drag.law", ("kozeny_carman",))),
-    "kc": Key(NUMBER, 150.0, gt(0), only=("physics.drag.law", ("kozeny_carman",))),
-    "beta": Key(NUMBER, REQUIRED, gt(0), only=("physics.drag.law", ("constant",))),
+    "law": choice(*DRAG_LAWS, default=D["drag_law"]),
+    "d": Key(NUMBER, D["d"], gt(0), only=KOZENY_CARMAN),
+    "kc": Key(NUMBER, D["kc"], gt(0), only=KOZENY_CARMAN),
+    "beta": Key(NUMBER, REQUIRED, gt(0),
+                only=("physics.drag.law", names_of(DRAG_LAWS, DRAG_CONSTANT))),
 }
 
 NUMERICS = {
@@ -212,7 +222,7 @@ NUMERICS = {
     "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
     "cfl": Key(NUMBER, 0.45, open_interval(0, 1), only=GRIDDED),
     "order": Key(INTEGER, 2, None, (1, 2), only=GRIDDED),
-    "h_dry": Key(NUMBER, 1e-8, gt(0)),
+    "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
     "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
     "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),
 }

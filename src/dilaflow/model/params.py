@@ -1,25 +1,33 @@
-"""Physical parameters as one flat, numba-friendly record.
+"""Physical parameters as one flat, numba-friendly record, and the one table of the model's
+variants and physical defaults.
 
 The case file (``dilaflow.case.load``) validates user input and builds a :class:`Params`.
 Every pointwise physics function and every compiled kernel takes this record; the
-integer codes below select closures and laws *inside* the physics functions, so the
-numerical scheme never names a model variant.
+integer codes below select closures and laws *inside* the physics functions of
+``dilaflow.model``, so the numerical scheme never names a model variant.
+
+The tables here are the only place where a variant name or a physical default is written:
+the case schema (``dilaflow.case.schema``) takes its choices and defaults from them, and
+:func:`make_params` its defaults, so a case file and a direct ``make_params()`` run the
+same physics.
 """
 from __future__ import annotations
 
 import math
 from typing import NamedTuple
 
-# closure codes (MODEL.md §3)
+# ------------------------------------------------------------- variant families: name -> code
+# closure codes (docs/model.md §3)
 CLOSURE_A52 = 0   # (A) with (4.52), Pailha & Pouliquen 2009
 CLOSURE_A53 = 1   # (A) with (4.53), Iverson & George 2014
 CLOSURE_B = 2     # (B), (4.54)
 CLOSURE_C = 3     # (C), (4.55)-(4.56)
-CLOSURE_NONE = 4  # Phi = 0 (limit systems 2 and 3)
+CLOSURE_NONE = 4  # Phi = 0 (limit systems 2 and 3): set by LIMITS, not named in a case file
 CLOSURES = {"A52": CLOSURE_A52, "A53": CLOSURE_A53, "B": CLOSURE_B, "C": CLOSURE_C,
             "none": CLOSURE_NONE}
+CASE_CLOSURES = tuple(name for name, code in CLOSURES.items() if code != CLOSURE_NONE)
 
-# excess pore pressure models (MODEL.md §4)
+# excess pore pressure models (docs/model.md §4)
 MODEL_I = 1       # (4.15)
 MODEL_II = 2      # (4.16)
 PRESSURE_MODELS = {"I": MODEL_I, "II": MODEL_II}
@@ -33,6 +41,32 @@ PEQ_LAWS = {"critical_state": PEQ_CRITICAL_STATE, "power": PEQ_POWER}
 DRAG_KOZENY_CARMAN = 0   # kc * eta_f phi^2 / (d^2 (1 - phi))
 DRAG_CONSTANT = 1        # beta = beta_const
 DRAG_LAWS = {"kozeny_carman": DRAG_KOZENY_CARMAN, "constant": DRAG_CONSTANT}
+
+# velocity model: Params.simplified (1: the simplified two-velocity model (4.33)-(4.34))
+VELOCITY_FULL = 0
+VELOCITY_SIMPLIFIED = 1
+VELOCITY_MODELS = {"full": VELOCITY_FULL, "simplified": VELOCITY_SIMPLIFIED}
+
+# limit systems (physics.limit): what each one sets in make_params (docs/model.md §6);
+# the conditions on the initial phi of each limit are in case/fields1d.py
+LIMITS = {
+    "none": {},
+    "shallow_water": {},                                   # phi = 0: pure fluid
+    "two_layer": {"closure": "none"},                      # no dilatancy
+    "fernandez_nieto": {"closure": "none", "K": 0.0, "rigid_drag": True},   # u = v (limit 3)
+    "dry": {},                                             # rho_f = 0 (case/load.py)
+}
+
+# ------------------------------------------------------------------ physical defaults (SI)
+# The case file requires rho_s, rho_f, eta_f, theta_deg, delta_deg, closure and, with
+# the constant drag, beta (the schema marks them REQUIRED); make_params takes the values
+# below for them so that tests can name only what they vary.
+DEFAULTS = dict(
+    rho_s=2500.0, rho_f=1000.0, g=9.81, theta_deg=0.0, delta_deg=25.0,
+    K=1.0, K_p=1e-3, K_2=0.5, phi_stat=0.58, eta_f=1e-3, delta_c=1.6e-4,
+    closure="C", pressure_model="II", velocity_model="full", limit="none",
+    peq_law="critical_state", p_ref=100.0, phi_ref=0.58, lam=0.02, exponent=20.0,
+    drag_law="kozeny_carman", d=1.6e-4, kc=150.0, beta_const=0.0, k_visc=0.0, h_dry=1e-8)
 
 
 class Params(NamedTuple):
@@ -66,25 +100,43 @@ class Params(NamedTuple):
     h_dry: float          # wet/dry threshold on thicknesses (m)
 
 
-def make_params(*, rho_s=2500.0, rho_f=1000.0, g=9.81, theta_deg=0.0, delta_deg=25.0,
-                K=1.0, K_p=1e-3, K_2=0.5, phi_stat=0.6, eta_f=1e-3, delta_c=1e-4,
-                closure="C", pressure_model="II", simplified=False, rigid_drag=False,
-                peq_law="critical_state", p_ref=1000.0, phi_ref=0.58, lam=0.02,
-                drag_law="kozeny_carman", d=2e-4, kc=150.0, beta_const=0.0,
-                k_visc=0.0, h_dry=1e-8) -> Params:
-    """Build a :class:`Params` from named SI values (angles in degrees)."""
-    th = math.radians(theta_deg)
+# keywords of make_params: the Params fields it takes by name, the angles in degrees, and
+# the two switches that the velocity model and the limit set
+MAKE_PARAMS_KEYS = (
+    "rho_s", "rho_f", "g", "theta_deg", "delta_deg", "K", "K_p", "K_2", "phi_stat", "eta_f",
+    "delta_c", "closure", "pressure_model", "simplified", "rigid_drag", "peq_law", "p_ref",
+    "phi_ref", "lam", "drag_law", "d", "kc", "beta_const", "k_visc", "h_dry")
+
+
+def _code(table: dict, value) -> int:
+    return table[value] if isinstance(value, str) else int(value)
+
+
+def make_params(**given) -> Params:
+    """Build a :class:`Params` from named SI values (angles in degrees); every value not
+    given is taken from :data:`DEFAULTS`, as the case schema does. Without ``lam``, the
+    power law takes the default exponent and the critical-state line the default lambda."""
+    for name in given:
+        if name not in MAKE_PARAMS_KEYS:
+            raise TypeError(f"make_params: unknown keyword {name!r}; allowed: "
+                            + ", ".join(MAKE_PARAMS_KEYS))
+    v = {**DEFAULTS, "simplified": bool(VELOCITY_MODELS[DEFAULTS["velocity_model"]]),
+         "rigid_drag": False, **given}
+    peq_law = _code(PEQ_LAWS, v["peq_law"])
+    if "lam" not in given and peq_law == PEQ_POWER:
+        v["lam"] = DEFAULTS["exponent"]
+    th = math.radians(v["theta_deg"])
+    g = float(v["g"])
     return Params(
-        rho_s=float(rho_s), rho_f=float(rho_f), g=float(g), theta=th,
-        g_n=float(g) * math.cos(th), g_t=float(g) * math.sin(th),
-        tan_delta=math.tan(math.radians(delta_deg)), K=float(K), K_p=float(K_p),
-        K_2=float(K_2), phi_stat=float(phi_stat), eta_f=float(eta_f), delta_c=float(delta_c),
-        closure=CLOSURES[closure] if isinstance(closure, str) else int(closure),
-        pressure_model=(PRESSURE_MODELS[pressure_model] if isinstance(pressure_model, str)
-                        else int(pressure_model)),
-        simplified=int(bool(simplified)), rigid_drag=int(bool(rigid_drag)),
-        peq_law=PEQ_LAWS[peq_law] if isinstance(peq_law, str) else int(peq_law),
-        p_ref=float(p_ref), phi_ref=float(phi_ref), lam=float(lam),
-        drag_law=DRAG_LAWS[drag_law] if isinstance(drag_law, str) else int(drag_law),
-        d=float(d), kc=float(kc), beta_const=float(beta_const), k_visc=float(k_visc),
-        h_dry=float(h_dry))
+        rho_s=float(v["rho_s"]), rho_f=float(v["rho_f"]), g=g, theta=th,
+        g_n=g * math.cos(th), g_t=g * math.sin(th),
+        tan_delta=math.tan(math.radians(v["delta_deg"])), K=float(v["K"]),
+        K_p=float(v["K_p"]), K_2=float(v["K_2"]), phi_stat=float(v["phi_stat"]),
+        eta_f=float(v["eta_f"]), delta_c=float(v["delta_c"]),
+        closure=_code(CLOSURES, v["closure"]),
+        pressure_model=_code(PRESSURE_MODELS, v["pressure_model"]),
+        simplified=int(bool(v["simplified"])), rigid_drag=int(bool(v["rigid_drag"])),
+        peq_law=peq_law, p_ref=float(v["p_ref"]), phi_ref=float(v["phi_ref"]),
+        lam=float(v["lam"]), drag_law=_code(DRAG_LAWS, v["drag_law"]), d=float(v["d"]),
+        kc=float(v["kc"]), beta_const=float(v["beta_const"]), k_visc=float(v["k_visc"]),
+        h_dry=float(v["h_dry"]))
