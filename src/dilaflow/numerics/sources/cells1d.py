@@ -7,6 +7,7 @@ there); its rows are named below.
 import numpy as np
 
 from dilaflow.jit import kernel
+from dilaflow.model.phases import one_fluid_velocity
 
 # scratch rows (one column per cell, ghosts included)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
@@ -48,7 +49,7 @@ def primitives(U, j, P):
         v = 0.0
         u = 0.0
     uf = U[5, j] / hf if hf > P.h_dry else u
-    if P.simplified == 1:
+    if one_fluid_velocity(P):
         tot = n + hf
         if tot > 0.0 and hf > P.h_dry:
             u = (U[4, j] + U[5, j]) / tot

@@ -8,6 +8,7 @@ from numba import prange
 
 from dilaflow.jit import kernel
 from dilaflow.model import drag_beta
+from dilaflow.model.phases import drag_is_rigid, fluid_at_pore_velocity, one_fluid_velocity
 from dilaflow.numerics.sources.coupling import reduced_mass
 from dilaflow.numerics.uindex import ONE
 
@@ -46,7 +47,7 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
     else:
         v, u = 0.0, 0.0
     uf = qf / hf if hf > P.h_dry else u
-    if P.simplified == 1:
+    if one_fluid_velocity(P):
         tot = n + hf
         if tot > 0.0 and hf > P.h_dry:
             u = (qn + qf) / tot
@@ -71,13 +72,13 @@ def cell_primitives(U, Q, j, i, dt, P):
         Q[Q_U + a, j, i] = u
         Q[Q_UF + a, j, i] = uf
         Q[Q_G + a, j, i] = n * (u - v)                     # G = n (u - v) = h_m q
-    Q[Q_NF, j, i] = n + (hf if P.simplified == 1 else 0.0)
+    Q[Q_NF, j, i] = fluid_at_pore_velocity(n, hf, P)
     sm = EPS_PHASE * h
     act = h > P.h_dry and m > sm and n > sm
     Q[Q_ACT, j, i] = 1.0 if act else 0.0
     Q[Q_STK, j, i] = 0.0
     f = 1.0
-    if P.rigid_drag == 1:
+    if drag_is_rigid(P):
         f = 0.0
     elif dt > 0.0:
         mu = reduced_mass(m, Q[Q_NF, j, i], P) if act else 0.0

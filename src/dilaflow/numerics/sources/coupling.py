@@ -44,6 +44,7 @@ from numba import int64
 
 from dilaflow.jit import kernel
 from dilaflow.model import excess_pressure_coeffs
+from dilaflow.model.phases import drag_is_rigid, fluid_share_of_grain_impulse
 from dilaflow.numerics.sources.cells1d import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0,
     S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, S_V2, S_U2, EPS_PHASE)
 from dilaflow.numerics.uindex import ONE, ix
@@ -244,7 +245,7 @@ def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, 
     if defer, a non-cyclic system is only assembled, and its size is returned: the
     caller eliminates it (thomas_lockstep, with other lines: lines2d._group), then
     calls relative_update_n."""
-    if P.rigid_drag == 1:
+    if drag_is_rigid(P):
         rigid_update_n(U, S, N, ng, P, two)
         return 0
     cl, cu, cyc = relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR,
@@ -382,11 +383,7 @@ def coulomb_stage(U, S, dt, ng, P, rest):
         rest[i] = 0
         if h <= P.h_dry or m <= EPS_PHASE * h:      # no grains: never "at rest" (dry
             continue                                 # faces are blocked anyway)
-        if P.rigid_drag == 1:
-            c = 1.0
-        else:
-            bh = dt * S[S_BETA, i] * h
-            c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+        c = fluid_share_of_grain_impulse(dt, S[S_BETA, i], h, nf, P)
         Me = rs * m + c * rf * nf
         vA = S[S_V, i]
         p = Me * vA

@@ -22,6 +22,7 @@ from numba import int64, prange
 
 from dilaflow.jit import kernel
 from dilaflow.model import excess_pressure_coeffs
+from dilaflow.model.phases import drag_is_rigid
 from dilaflow.numerics.sources.cells1d import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, S_XP, S_XB,
                              S_XP2, S_XB2, ghost_map)
@@ -470,7 +471,7 @@ def held_q(Q, dt, ng, GM, P, box):
                 continue
             mu = rf * Q[Q_NF, j, i] if Q[Q_ACT, j, i] > 0.0 else 0.0
             f = 0.0
-            if P.rigid_drag == 0 and mu > 0.0:
+            if not drag_is_rigid(P) and mu > 0.0:
                 f = mu / (mu + dt * Q[Q_BETA, j, i] * Q[Q_H, j, i])
             for a in range(2):
                 Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
@@ -523,7 +524,7 @@ def coupled_cells(U, Q, ng, P, box):
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
-            if P.rigid_drag == 1 or Q[Q_STK, j, i] > 0.0:
+            if drag_is_rigid(P) or Q[Q_STK, j, i] > 0.0:
                 cnt[j] += 1
             elif Q[Q_ACT, j, i] > 0.0:
                 if reduced_mass(U[0, j, i], Q[Q_NF, j, i], P) > 0.0:

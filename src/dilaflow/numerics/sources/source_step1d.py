@@ -36,6 +36,7 @@ import numpy as np
 from dilaflow.jit import kernel
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.energy import dissipation
+from dilaflow.model.phases import drag_is_rigid, fluid_at_pore_velocity, one_fluid_velocity
 from dilaflow.numerics.sources.cells1d import (NS, S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA,
     S_ACT, S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ,
     S_STK, S_V0, S_U0, S_PIP0, S_PBP0, EPS_PHASE, content_capped, primitives, ghost_map)
@@ -55,7 +56,7 @@ def _relaxed_q(U, j, S, dt, P):
     The transport hands over w* with the grains' unshared gravity impulse; with stiff drag
     the relaxed value is the Darcy one, so the excess pressures (4.16) do not see the
     transient. A function of the cell alone: ghosts get the same value as their source."""
-    if P.rigid_drag == 1:
+    if drag_is_rigid(P):
         return 0.0
     w = S[S_U, j] - S[S_V, j]
     mu = reduced_mass(U[0, j], S[S_NF, j], P) if S[S_ACT, j] > 0.0 else 0.0
@@ -72,7 +73,7 @@ def _prepare(U, b, dx, dt, ng, P, S, srcL, srcR):
         h, phi, v, u, uf = primitives(U, j, P)
         S[S_H, j], S[S_PHI, j], S[S_V, j], S[S_U, j], S[S_UF, j] = h, phi, v, u, uf
         S[S_BETA, j] = drag_beta(phi, P)
-        S[S_NF, j] = U[1, j] + (U[2, j] if P.simplified == 1 else 0.0)
+        S[S_NF, j] = fluid_at_pore_velocity(U[1, j], U[2, j], P)
         sm = EPS_PHASE * h
         S[S_ACT, j] = 1.0 if (h > P.h_dry and U[0, j] > sm and U[1, j] > sm) else 0.0
         S[S_STK, j] = 0.0
@@ -151,7 +152,7 @@ def _dilatancy_stage(U, S, dt, ng, P):
             U[1, i], U[2, i] = n1, hf1
             U[4, i] += dn * uI
             U[5, i] -= dn * uI
-            if P.simplified == 0:                      # (simplified: N u is unchanged)
+            if not one_fluid_velocity(P):              # (simplified: N u is unchanged)
                 S[S_U, i] = U[4, i] / n1
                 if hf1 > P.h_dry:
                     S[S_UF, i] = U[5, i] / hf1
@@ -159,7 +160,7 @@ def _dilatancy_stage(U, S, dt, ng, P):
             phi = m / h
             S[S_H, i], S[S_PHI, i] = h, phi
             S[S_BETA, i] = drag_beta(phi, P)
-            S[S_NF, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
+            S[S_NF, i] = fluid_at_pore_velocity(n1, hf1, P)
             r = closure_state(phi, h, S[S_V, i], S[S_AQ, i], S[S_DIVQ, i], P)
             S[S_T, i] = coulomb_threshold(r[1], r[5], P)
             if lim == 0:                # stage A's Phi-parts at the dilated state's rate
@@ -231,7 +232,7 @@ def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
         up_ = nu / n                                           # u_f := u, momentum kept
         nu += hfuf - hf2 * up_
         hfuf = hf2 * up_
-    if P.simplified == 1:                                      # one fluid velocity
+    if one_fluid_velocity(P):                                  # u_f = u (4.33)-(4.34)
         uc = (nu + hfuf) / (n + hf2)
         nu, hfuf = n * uc, hf2 * uc
     return nu, hfuf
@@ -337,7 +338,7 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
     _map_phi_parts(S, ng, srcL, srcR)
     relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x)  # A
     coulomb_stage(U, S, dt, ng, P, rest)                                            # B
-    if P.simplified == 1:
+    if one_fluid_velocity(P):
         for i in range(ng, N - ng):
             S[S_UF, i] = S[S_U, i]
     _map_ghosts(S, ng, srcL, sgnL, srcR, sgnR)

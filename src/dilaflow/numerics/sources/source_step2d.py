@@ -25,6 +25,8 @@ from numba import prange
 from dilaflow.jit import kernel
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.energy import dissipation
+from dilaflow.model.phases import (drag_is_rigid, fluid_at_pore_velocity,
+    fluid_share_of_grain_impulse, one_fluid_velocity)
 from dilaflow.numerics.sources.coupling import stress_coeffs
 from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.uindex import ONE, ix
@@ -154,7 +156,7 @@ def _dilate(U, Q, dt, j, i, P):
         uI = Q[Q_UF + a, j, i] if dn > 0.0 else Q[Q_U + a, j, i]
         U[o + 1, j, i] += dn * uI
         U[o + 2, j, i] -= dn * uI
-        if P.simplified == 0:                          # (simplified: N u is unchanged)
+        if not one_fluid_velocity(P):                  # (simplified: N u is unchanged)
             Q[Q_U + a, j, i] = U[o + 1, j, i] / n1
             if hf1 > P.h_dry:
                 Q[Q_UF + a, j, i] = U[o + 2, j, i] / hf1
@@ -162,7 +164,7 @@ def _dilate(U, Q, dt, j, i, P):
     phi = m / h
     Q[Q_H, j, i], Q[Q_PHI, j, i] = h, phi
     Q[Q_BETA, j, i] = drag_beta(phi, P)
-    Q[Q_NF, j, i] = n1 + (hf1 if P.simplified == 1 else 0.0)
+    Q[Q_NF, j, i] = fluid_at_pore_velocity(n1, hf1, P)
     r = closure_state(phi, h, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
     Q[Q_T, j, i] = coulomb_threshold(r[1], r[5], P)
     if lim == 0:                        # stage A's Phi-parts at the dilated state's rate
@@ -235,11 +237,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     rest[j, i] = 0
     if h <= P.h_dry or m <= EPS_PHASE * h:          # no grains: never "at rest"
         return
-    if P.rigid_drag == 1:
-        c = 1.0
-    else:
-        bh = dt * Q[Q_BETA, j, i] * h
-        c = bh / (rf * nf + bh) if bh > 0.0 else 0.0
+    c = fluid_share_of_grain_impulse(dt, Q[Q_BETA, j, i], h, nf, P)
     Me = rs * m + c * rf * nf
     vAx, vAy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
     px, py = Me * vAx, Me * vAy
@@ -265,7 +263,7 @@ def coulomb(U, Q, dt, ng, P, rest, box):
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
             _coulomb_cell(U, Q, dt, j, i, P, rest)
-            if P.simplified == 1:
+            if one_fluid_velocity(P):
                 Q[Q_UF, j, i] = Q[Q_U, j, i]
                 Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
 
@@ -274,9 +272,9 @@ def coulomb(U, Q, dt, ng, P, rest, box):
 def _dissipation_y(h, beta, vy, uy, ufy, V, P):
     """The y-velocity terms of physics.energy.dissipation (drag, exchange, viscous)."""
     R = 0.0
-    if P.rigid_drag == 0:
+    if not drag_is_rigid(P):
         R -= beta * h * (uy - vy) ** 2
-    if P.simplified == 0:
+    if not one_fluid_velocity(P):
         R -= 0.5 * P.rho_f * abs(V) * (uy - ufy) ** 2
     return R - P.k_visc * vy * vy
 

@@ -1,0 +1,43 @@
+"""How the velocities of the phases are tied: the velocity model and the drag limit.
+
+The two switches of :class:`dilaflow.model.params.Params` that change how the phases move
+together are read here and in the other pointwise physics of ``dilaflow.model``, never in
+the numerical scheme (``dilaflow.numerics``): the kernels ask these functions.
+
+- simplified two-velocity model (4.33)-(4.34) (docs/model.md §5): the pore fluid and the
+  upper fluid layer share one velocity, u_f = u;
+- rigid drag, beta -> infinity (limit 3, docs/model.md §6): u = v exactly, q = 0.
+"""
+from dilaflow.jit import kernel
+
+
+@kernel
+def one_fluid_velocity(P):
+    """True in the simplified model (4.33)-(4.34): one fluid velocity, u_f = u, so the
+    momentum N u of all the fluid is the unknown and no exchange acts between the layers."""
+    return P.simplified == 1
+
+
+@kernel
+def drag_is_rigid(P):
+    """True with rigid drag (beta -> infinity, limit 3): u = v, q = (1 - phi)(u - v) = 0,
+    so the drag has no relative velocity to act on and dissipates nothing."""
+    return P.rigid_drag == 1
+
+
+@kernel
+def fluid_at_pore_velocity(n, h_f, P):
+    """N_f, the fluid thickness that moves with the pore-fluid velocity u: the pore fluid
+    n = (1 - phi) h_m, plus the upper layer h_f in the simplified model (4.33)-(4.34)."""
+    return n + (h_f if P.simplified == 1 else 0.0)
+
+
+@kernel
+def fluid_share_of_grain_impulse(dt, beta, h_m, n_f, P):
+    """c in [0, 1]: the part of a change of the grain velocity over dt that the pore fluid
+    follows through the implicit drag (stage B, docs/sources.md): with bh = dt beta h_m,
+    c = bh / (rho_f N_f + bh); c = 1 with rigid drag (u = v, limit 3)."""
+    if P.rigid_drag == 1:
+        return 1.0
+    bh = dt * beta * h_m
+    return bh / (P.rho_f * n_f + bh) if bh > 0.0 else 0.0
