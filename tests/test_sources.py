@@ -8,9 +8,9 @@ from hypothesis import given, settings, strategies as st, HealthCheck
 from dilaflow.model.params import make_params
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta
 from dilaflow.model.energy import dissipation, energy_density
-from dilaflow.numerics.sources.source_step1d import (source_step, uniform_source_run, fill_periodic,
-                                      to_conserved, from_conserved, DIAG_PHI, DIAG_PE_BASE,
+from dilaflow.numerics.sources.source_step1d import (source_step, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
+from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
 
 NG = 2
 

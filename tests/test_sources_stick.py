@@ -7,8 +7,8 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.ghosts1d import fill_state, BC_WALL
-from dilaflow.numerics.sources.source_step1d import (source_step, to_conserved, from_conserved,
-    DIAG_PE_BASE)
+from dilaflow.numerics.sources.source_step1d import source_step, DIAG_PE_BASE
+from sources1d_helpers import to_conserved, from_conserved
 
 NG = 2
 

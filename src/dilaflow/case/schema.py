@@ -198,22 +198,23 @@ PHYSICS = {
     "bottom_viscous": Key(NUMBER, D["k_visc"], ge(0)),
 }
 
-PEQ_LAW = "physics.p_eq.law"
+CRITICAL_STATE = ("physics.p_eq.law", names_of(PEQ_LAWS, PEQ_CRITICAL_STATE))
+POWER_LAW = ("physics.p_eq.law", names_of(PEQ_LAWS, PEQ_POWER))
 P_EQ = {
     "law": choice(*PEQ_LAWS, default=D["peq_law"]),
     "p_ref": Key(NUMBER, D["p_ref"], gt(0)),
     "phi_ref": Key(NUMBER, D["phi_ref"], open_interval(0, 1)),
-    "lambda": Key(NUMBER, D["lam"], gt(0), only=(PEQ_LAW, names_of(PEQ_LAWS, PEQ_CRITICAL_STATE))),
-    "exponent": Key(NUMBER, D["exponent"], gt(0), only=(PEQ_LAW, names_of(PEQ_LAWS, PEQ_POWER))),
+    "lambda": Key(NUMBER, D["lam"], gt(0), only=CRITICAL_STATE),
+    "exponent": Key(NUMBER, D["exponent"], gt(0), only=POWER_LAW),
 }
 
 KOZENY_CARMAN = ("physics.drag.law", names_of(DRAG_LAWS, DRAG_KOZENY_CARMAN))
+CONSTANT_DRAG = ("physics.drag.law", names_of(DRAG_LAWS, DRAG_CONSTANT))
 DRAG = {
     "law": choice(*DRAG_LAWS, default=D["drag_law"]),
     "d": Key(NUMBER, D["d"], gt(0), only=KOZENY_CARMAN),
     "kc": Key(NUMBER, D["kc"], gt(0), only=KOZENY_CARMAN),
-    "beta": Key(NUMBER, REQUIRED, gt(0),
-                only=("physics.drag.law", names_of(DRAG_LAWS, DRAG_CONSTANT))),
+    "beta": Key(NUMBER, REQUIRED, gt(0), only=CONSTANT_DRAG),
 }
 
 NUMERICS = {
@@ -367,4 +368,3 @@ RASTER_FIELD = {
 # top-level tables per dimension, in validation order
 SECTIONS_0D = ("case", "physics", "numerics", "initial", "output")
 SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "output")
-SECTIONS_2D = SECTIONS_1D

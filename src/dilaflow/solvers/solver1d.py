@@ -65,7 +65,7 @@ class _Stepper:
         N = grid.N
         self.W, self.Rm, self.Rp = new_work(N)
         self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
-        self.U1, self.U2, self.Ub = np.zeros((6, N)), np.zeros((6, N)), np.zeros((6, N))
+        self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
         self.fused = self.source is timeloop1d.source_step
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,

@@ -4,7 +4,6 @@ State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f.
 The scratch array S (NS, N) is allocated once per call of ``source_step`` (documented
 there); its rows are named below.
 """
-import numpy as np
 
 from dilaflow.jit import kernel
 from dilaflow.model.phases import one_fluid_velocity
@@ -118,11 +117,6 @@ def ghost_map(U, ng):
             sgnR = -1.0 if pat == 1 else 1.0
             break
     return srcL, sgnL, srcR, sgnR
-
-
-def new_scratch(N):
-    """Scratch for ``source_step`` (optional: the kernel allocates its own when None)."""
-    return np.empty((NS, N))
 
 
 CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step

@@ -55,7 +55,7 @@ def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
 
 
 @kernel
-def dilatancy_update(m, n, hf, v, A, divq, dt, P):
+def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi'.
 
     Phi is re-evaluated at phi' (v, A, divq frozen), so with an attracting closure (Phi
@@ -65,19 +65,10 @@ def dilatancy_update(m, n, hf, v, A, divq, dt, P):
     n' - n <= h_f (the mixture cannot dilate without fluid; 'limited' = 1 then, h_f' = 0).
     If the closure is not monotone on the bracket, the explicit exponential (clipped) is
     taken. Returns (n', h_f', limited); n' + h_f' = n + h_f to round-off.
+
+    F0 is Phi at the input state (closure_state(m/h, h, v, A, divq, P)[0], h = m + n), from
+    the closure the caller has already evaluated.
     """
-    h = m + n
-    if m <= 0.0 or h <= P.h_dry or n <= 0.0:
-        return n, hf, 0
-    F0 = closure_state(m / h, h, v, A, divq, P)[0]
-    return dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P)
-
-
-@kernel
-def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
-    """:func:`dilatancy_update` with Phi at the input state given (F0 = closure_state(m/h,
-    h, v, A, divq, P)[0], h = m + n), e.g. from the closure the caller has already
-    evaluated; identical results."""
     h = m + n
     if m <= 0.0 or h <= P.h_dry or n <= 0.0:
         return n, hf, 0

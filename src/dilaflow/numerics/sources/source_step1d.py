@@ -12,7 +12,7 @@ downslope gravity) happens here, in this order:
      pressures; T = coulomb_threshold.
   2. stick/slip decision before any coupling (stick1d.stick_set: active set on the
      stage-A solve with the stuck grains held at v = 0, static threshold at the end-state
-     q'); cells that slide get the implicit phi update (dilatancy.dilatancy_update)
+     q'); cells that slide get the implicit phi update (dilatancy.dilatancy_update_f0)
      at the input shear rate, limited by the available upper fluid; n += h_m Phi dt,
      h_f -= h_m Phi dt with the exchange momentum (upwind); T re-evaluated at the dilated state.
   3. stage A: implicit drag + Model (II) excess-pressure stresses for w = u - v, mixture
@@ -346,62 +346,3 @@ def source_step(U, b, dx, dt, ng, P, diag, rest):
     _write_back(U, S, dx, dt, ng, P)
     _diagnostics(U, b, dx, ng, P, diag, srcL, sgnL, srcR, sgnR)
     return nlim
-
-
-@kernel
-def fill_periodic(U, ng):
-    """Ghosts = copies of the opposite interior cells (periodic)."""
-    N = U.shape[1]
-    for k in range(ng):
-        for r in range(6):
-            U[r, k] = U[r, N - 2 * ng + k]
-            U[r, N - ng + k] = U[r, ng + k]
-
-
-@kernel
-def uniform_source_run(col, dt, nsteps, P, accel, ncell=3, ng=2):
-    """Repeated (gravity step, source_step) on a uniform periodic column.
-
-    col: conserved state (6,) of the cell; accel: downslope acceleration added to every
-    layer before each source step (g sin(theta) for the infinite slope "parallel" case).
-    Returns (nsteps + 1, 6) conserved states and (nsteps + 1,) rest flags.
-    """
-    N = ncell + 2 * ng
-    U = np.empty((6, N))
-    for j in range(N):
-        U[:, j] = col
-    b = np.zeros(N)
-    diag = np.zeros((NDIAG, N))
-    rest = np.zeros(N, dtype=np.int8)
-    out = np.empty((nsteps + 1, 6))
-    flags = np.zeros(nsteps + 1, dtype=np.int8)
-    out[0] = U[:, ng]
-    for k in range(nsteps):
-        for j in range(N):
-            U[3, j] += accel * dt * U[0, j]
-            U[4, j] += accel * dt * U[1, j]
-            U[5, j] += accel * dt * U[2, j]
-        source_step(U, b, 1.0, dt, ng, P, diag, rest)
-        fill_periodic(U, ng)
-        out[k + 1] = U[:, ng]
-        flags[k + 1] = rest[ng]
-    return out, flags
-
-
-def to_conserved(phi, h_m, h_f, v, u, u_f):
-    """Conserved column(s) (6, ...) from primitive values (numpy broadcasting)."""
-    m = np.asarray(phi) * h_m
-    n = (1.0 - np.asarray(phi)) * h_m
-    return np.array([m, n, h_f * np.ones_like(m), m * v, n * u, h_f * u_f], dtype=float)
-
-
-def from_conserved(U, h_dry=0.0):
-    """(phi, h_m, h_f, v, u, u_f) from conserved rows (numpy, for tests and diagnostics)."""
-    m, n, hf = U[0], U[1], U[2]
-    h = m + n
-    with np.errstate(divide="ignore", invalid="ignore"):
-        phi = np.where(h > 0, m / h, 0.0)
-        v = np.where(m > 0, U[3] / m, 0.0)
-        u = np.where(n > 0, U[4] / n, v)
-        uf = np.where(hf > h_dry, U[5] / hf, u)
-    return phi, h, hf, v, u, uf
