@@ -9,6 +9,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from dilaflow.model.params import PRESSURE_MODELS, VELOCITY_MODELS
 from dilaflow.validation.report import write_text
 
 PATH = Path(__file__).with_name("calibrated.toml")
@@ -18,8 +19,8 @@ CALIBRATED = ("delta_deg", "K", "K_2", "phi_stat", "b_visc")
 #: fixed, stated choices (in [constants] too, not optimised)
 FIXED = ("kc",)
 #: model variant choices ([model])
-CHOICES = dict(closure=("A52", "A53"), pressure_model=("I", "II"),
-               velocity_model=("full", "simplified"))
+CHOICES = dict(closure=("A52", "A53"), pressure_model=tuple(PRESSURE_MODELS),
+               velocity_model=tuple(VELOCITY_MODELS))
 
 _BOUNDS = dict(delta_deg=(0.0, 45.0), K=(0.0, 100.0), K_2=(0.0, 1e5), phi_stat=(0.4, 0.7),
                b_visc=(0.0, 1e6), kc=(1.0, 1e4))

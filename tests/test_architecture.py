@@ -1,0 +1,161 @@
+"""The recipe of docs/architecture.md ("How to add a closure / a pressure model") holds for
+the existing variants, and the variant names and defaults are written once.
+
+- Every place in src/ that names closure (B) (its code CLOSURE_B or its name "B") or
+  pressure model (I) (MODEL_I, "I") lies in a file and function that the recipe names,
+  and every place the recipe names exists.
+- The case schema's choices are the keys of the table in model/params.py, its defaults
+  are the table's, and a case file with only the required keys gives the Params of
+  make_params with those keys.
+- No name of a closure, pressure model, p_eq law or drag law is written as a string in
+  src/ outside model/params.py, except in validation/, which picks variants by name as a
+  case file does (its names are checked against the table).
+"""
+import ast
+import re
+import shutil
+from pathlib import Path
+
+import pytest
+
+from dilaflow.case import load, schema as S
+from dilaflow.model import params as MP
+
+ROOT = Path(__file__).resolve().parents[1]
+SRC = ROOT / "src" / "dilaflow"
+DOC = ROOT / "docs" / "architecture.md"
+TABLE = "model/params.py"
+CASE_USERS = ("validation/",)      # pick variants by name, as a case file does
+
+
+def recipe_places(title: str) -> set:
+    """(file, function) pairs named in the recipe section ``### <title>``; (file, None)
+    for a file named alone (its module-level tables)."""
+    text = DOC.read_text()
+    m = re.search(rf"^### {re.escape(title)}\n(.*?)(?=^### |\Z)", text, re.S | re.M)
+    assert m, f"docs/architecture.md has no section '### {title}'"
+    places = set()
+    for ref in re.findall(r"`([\w/]+\.py)(?:::(\w+))?`", m.group(1)):
+        places.add((ref[0], ref[1] or None))
+    return places
+
+
+def mentions(root: Path, code: str, name: str):
+    """(file, top-level function or None, line) of every use of the code constant (a name
+    or an attribute, imports aside) or of the name as a string in the .py files of root."""
+    out = []
+    for path in sorted(root.rglob("*.py")):
+        rel = path.relative_to(root).as_posix()
+        tree = ast.parse(path.read_text())
+        for top in tree.body:
+            where = top.name if isinstance(top, (ast.FunctionDef, ast.ClassDef)) else None
+            for node in ast.walk(top):
+                hit = (isinstance(node, ast.Name) and node.id == code
+                       or isinstance(node, ast.Attribute) and node.attr == code
+                       or isinstance(node, ast.Constant) and node.value == name)
+                if hit:
+                    out.append((rel, where, node.lineno))
+    return out
+
+
+def strays(root: Path, title: str, code: str, name: str):
+    allowed = recipe_places(title)
+    return [(f, fn, line) for f, fn, line in mentions(root, code, name)
+            if (f, fn) not in allowed and not f.startswith(CASE_USERS)]
+
+
+VARIANTS = [("A closure", "CLOSURE_B", "B"), ("A pressure model", "MODEL_I", "I")]
+
+
+@pytest.mark.parametrize("title,code,name", VARIANTS, ids=["closure B", "pressure model I"])
+def test_variant_named_only_where_the_recipe_says(title, code, name):
+    assert strays(SRC, title, code, name) == []
+    found = {(f, fn) for f, fn, _ in mentions(SRC, code, name)}
+    assert (TABLE, None) in found                     # the table defines it
+
+
+@pytest.mark.parametrize("title", ["A closure", "A pressure model", "An unknown"])
+def test_recipe_places_exist(title):
+    places = recipe_places(title)
+    assert places
+    for f, fn in places:
+        path = SRC / f
+        assert path.is_file(), f
+        if fn is not None:
+            names = {n.name for n in ast.parse(path.read_text()).body
+                     if isinstance(n, (ast.FunctionDef, ast.ClassDef))}
+            assert fn in names, f"{f}::{fn}"
+
+
+def test_a_stray_mention_is_caught(tmp_path):
+    """The check fails on a copy of src/ where a kernel of numerics/ names closure (B)."""
+    root = tmp_path / "dilaflow"
+    shutil.copytree(SRC, root, ignore=shutil.ignore_patterns("__pycache__"))
+    kernel = root / "numerics" / "sources" / "coupling.py"
+    kernel.write_text(kernel.read_text() + "\n\ndef _stray(P):\n    return P.closure == CLOSURE_B\n")
+    assert strays(root, "A closure", "CLOSURE_B", "B") == \
+        [("numerics/sources/coupling.py", "_stray", len(kernel.read_text().splitlines()))]
+
+
+def test_schema_choices_are_the_table():
+    assert S.PHYSICS["closure"].choices == MP.CASE_CLOSURES
+    assert set(MP.CASE_CLOSURES) == set(MP.CLOSURES) - {"none"}
+    assert S.PHYSICS["pressure_model"].choices == tuple(MP.PRESSURE_MODELS)
+    assert S.PHYSICS["velocity_model"].choices == tuple(MP.VELOCITY_MODELS)
+    assert S.PHYSICS["limit"].choices == tuple(MP.LIMITS)
+    assert S.P_EQ["law"].choices == tuple(MP.PEQ_LAWS)
+    assert S.DRAG["law"].choices == tuple(MP.DRAG_LAWS)
+
+
+SCHEMA_DEFAULTS = [  # (schema table, key, DEFAULTS key)
+    (S.PHYSICS, "limit", "limit"), (S.PHYSICS, "g", "g"), (S.PHYSICS, "K", "K"),
+    (S.PHYSICS, "K_p", "K_p"), (S.PHYSICS, "K_2", "K_2"), (S.PHYSICS, "phi_stat", "phi_stat"),
+    (S.PHYSICS, "delta_c", "delta_c"), (S.PHYSICS, "bottom_viscous", "k_visc"),
+    (S.PHYSICS, "pressure_model", "pressure_model"),
+    (S.PHYSICS, "velocity_model", "velocity_model"), (S.P_EQ, "law", "peq_law"),
+    (S.P_EQ, "p_ref", "p_ref"), (S.P_EQ, "phi_ref", "phi_ref"), (S.P_EQ, "lambda", "lam"),
+    (S.P_EQ, "exponent", "exponent"), (S.DRAG, "law", "drag_law"), (S.DRAG, "d", "d"),
+    (S.DRAG, "kc", "kc"), (S.NUMERICS, "h_dry", "h_dry")]
+
+
+@pytest.mark.parametrize("table,key,dkey", SCHEMA_DEFAULTS, ids=[k for _, k, _ in SCHEMA_DEFAULTS])
+def test_schema_defaults_are_the_table(table, key, dkey):
+    assert table[key].default == MP.DEFAULTS[dkey]
+
+
+@pytest.mark.parametrize("closure", MP.CASE_CLOSURES)
+def test_case_file_and_make_params_run_the_same_physics(closure):
+    """A case file that gives only the required keys builds the Params of make_params
+    given those keys (every field, compared exactly)."""
+    required = dict(rho_s=2600.0, rho_f=1050.0, eta_f=2e-3, theta_deg=12.0, delta_deg=27.0,
+                    closure=closure)
+    ctx = {"case.dimension": 1}
+    phys = load.validate_physics(dict(required), ctx)
+    num = load.validate_numerics({"t_end": 1.0}, ctx)
+    assert load.params_of(phys, num) == MP.make_params(**required)
+
+
+FAMILIES = (MP.CLOSURES, MP.PRESSURE_MODELS, MP.PEQ_LAWS, MP.DRAG_LAWS)
+NAMES = sorted({n for fam in FAMILIES for n in fam} - {"none"})   # "none": also a word
+
+
+def test_variant_names_written_once():
+    seen = []
+    for path in sorted(SRC.rglob("*.py")):
+        rel = path.relative_to(SRC).as_posix()
+        if rel == TABLE or rel.startswith(CASE_USERS):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Constant) and node.value in NAMES:
+                seen.append((rel, node.lineno, node.value))
+    assert seen == []
+
+
+def test_validation_names_are_in_the_table():
+    from dilaflow.validation import calibrate, constants
+    table = dict(closure=MP.CLOSURES, pressure_model=MP.PRESSURE_MODELS,
+                 velocity_model=MP.VELOCITY_MODELS)
+    for key, names in constants.CHOICES.items():
+        assert set(names) <= set(table[key]), key
+    for key, name in calibrate.MODEL.items():
+        assert name in table[key], key
