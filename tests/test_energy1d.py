@@ -10,6 +10,9 @@ import pytest
 from dilaflow.solvers import solver1d
 from dilaflow.model.params import make_params
 
+# constants these tests were sized with (where they differ from model.params.DEFAULTS)
+SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
 TOL = 1e-10          # per output interval, relative to the initial energy (datum z = 0)
 
 
@@ -27,7 +30,7 @@ def dam_break():
     """Mixture column (phi = 0.58, 0.1 m) under water (free surface 0.15 m), walls,
     0.5 s, an output every 1 ms (every step: the CFL step is ~3.7 ms)."""
     P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                    delta_deg=25.0, K=2.0, h_dry=1e-8)
+                    delta_deg=25.0, K=2.0, h_dry=1e-8, **SIZED)
     x = grid(100, 1.0)
     hm = np.where(x < 0.3, 0.1, 0.0)
     f = fields(100, phi=0.58, h_m=hm, h_f=0.15 - hm)
@@ -38,7 +41,8 @@ def collapse(model="II", delta=22.27, phi=0.55, T=1.0, nout=201, closure="C", ra
     """examples/collapse_loose.toml, coarse (dx = 5 mm), shallower water (0.1 m), closure C.
     ramp > 0: the column's edge is a slope of that length (a mound instead of a step)."""
     P = make_params(rho_s=2500.0, rho_f=1010.0, closure=closure, pressure_model=model,
-                    delta_deg=delta, K=1.92, eta_f=0.0121, d=2.25e-4, h_dry=1e-6)
+                    delta_deg=delta, K=1.92, eta_f=0.0121, d=2.25e-4, h_dry=1e-6,
+                    p_ref=SIZED["p_ref"], phi_stat=SIZED["phi_stat"], delta_c=SIZED["delta_c"])
     x = grid(60, 0.3)
     hm = np.where(x < 0.06, 0.048, 0.0)
     if ramp > 0.0:

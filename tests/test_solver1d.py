@@ -166,8 +166,9 @@ def test_dry_mass_at_rest_on_bumpy_slope():
 
 def test_submerged_mass_at_rest_real_sources():
     """Fluid at rest over a submerged mass at rest (closure C, Model II): 1e-12 over 1 s."""
+    # p_ref, d: the constants this test was sized with (model.params.DEFAULTS differ)
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=8.0, delta_deg=35.0, closure="C",
-                    h_dry=1e-10)
+                    h_dry=1e-10, p_ref=1000.0, d=2e-4)
     assert_at_rest(*mass_at_rest(P, submerged=True))
 
 

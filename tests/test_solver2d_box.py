@@ -9,6 +9,9 @@ from dilaflow.solvers import solver2d
 from dilaflow.numerics.sources import lines2d, stick2d
 from dilaflow.model.params import make_params
 
+# constants these tests were sized with (where they differ from model.params.DEFAULTS)
+SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
 pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")
 
 NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
@@ -29,7 +32,7 @@ def column(nx=48, ny=40):
 
 
 def solve():
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     return solver2d.solve(P, *column(), bc=("wall",) * 4, t_end=0.25,
                           times=[0.125, 0.25], order=2)
 
@@ -80,7 +83,7 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     release redoes, gives the outputs (fields, diag rows, time series, maxima maps) of
     the passes over the whole array with the full diag every attempt, bit for bit."""
     from dilaflow.numerics.sources import source_step2d
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     boxes, flags, skipped = [], [], []
     occ = source_step2d.occupied_box
 
@@ -118,7 +121,7 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     lands on an output time (all diag rows) then gives, outside the box, the empty
     state's diag exactly as the whole-array passes do (no stale rows of the mass)."""
     from dilaflow.numerics.sources import source_step2d
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     x, y, b, f = centred_column(72, 48)
     X = np.meshgrid(x, y)[0]
     second = (X > 2.0) & (X < 2.5) & (np.meshgrid(x, y)[1] > 0.9) & \
@@ -157,7 +160,7 @@ def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, o
     """A release redo runs the transport only around the released cells and takes the
     kept attempt's output elsewhere (solver2d.Stepper2D.redo_box): the outputs equal those
     of redos that transport the whole grid, bit for bit."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     boxes = []
     changed = solver2d.changed_box
 
@@ -181,7 +184,7 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
     """In a release redo, source_step2d.dilatancy_stage replays the kept attempt's result in
     the cells whose inputs the redo's transport left bit for bit as they were: the
     outputs equal those of redos that recompute every cell, bit for bit."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     seen = []
     step = solver2d.source_step2d
 
@@ -276,7 +279,7 @@ def test_transport_primitives_and_clean_up_on_the_occupied_box_equal_whole_array
     there, and the clean-up after the source step runs on its box: 28 steps equal those
     with primitives and clean-ups on the whole array, bit for bit, also when a mass is
     removed from the grid between two steps (its stale primitives must be overwritten)."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     x, y, b, f, removed = two_masses()
     ng = solver2d.NG
 
@@ -315,7 +318,7 @@ def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatc
     attempt can change (ubox), and the restarts before release redos and the restores
     before halved steps copy it back there: the outputs equal those of saves and
     restarts of the whole array, bit for bit."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     calls = {"restart": 0, "restore": 0}           # with a partial ubox
     restore, restart = solver2d.Stepper2D.restore, solver2d.Stepper2D.restart
 
@@ -354,7 +357,7 @@ def test_transport_on_the_occupied_box_equals_whole_interior(order):
     first 2 steps and from step 24 on (whose primitives must then overwrite the
     removed mass's stale rows: Stepper2D.pbox), equal the steps with every stage,
     primitive and clean-up on the whole interior, bit for bit."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     x, y, b, f = centred_column(96, 120, 3.6)
     X, Y = np.meshgrid(x, y)
     second = (np.abs(X - 1.3) < 0.1) & (Y > 2.7) & (Y < 2.85)
@@ -399,7 +402,7 @@ def test_transport_box_path_with_mass_leaving_through_an_outflow_side(monkeypatc
     box while the mass keeps off the ghosts, on the whole interior once it reaches them,
     and the outputs equal those of a transport on the whole interior at every step, bit
     for bit (also in the ghosts' outflow copies, which the box path never reads)."""
-    P = make_params(closure="C", pressure_model="II", theta_deg=25.0, delta_deg=22.0)
+    P = make_params(closure="C", pressure_model="II", theta_deg=25.0, delta_deg=22.0, **SIZED)
     x, y, b, f = centred_column(96, 64)
     for k in ("v_x", "u_x"):
         f[k] = np.where(f["h_m"] > 0.0, 2.0, 0.0)

@@ -12,6 +12,9 @@ from dilaflow.numerics.sources.source_step1d import (source_step, DIAG_PHI, DIAG
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
 
+# constants these tests were sized with (where they differ from model.params.DEFAULTS)
+SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
 NG = 2
 
 
@@ -193,7 +196,8 @@ def test_drag_relaxation_vs_exponential():
 def test_coulomb_below_threshold_stays_exactly_at_rest():
     """Grains at rest on a slope gentler than the friction angle, with the slope gravity on
     every layer and the pore fluid dragging: v == 0.0 exactly for 500 steps."""
-    P = make_params(theta_deg=12, delta_deg=30, closure="C", d=5e-4)
+    P = make_params(theta_deg=12, delta_deg=30, closure="C", d=5e-4, p_ref=SIZED["p_ref"],
+                    phi_stat=SIZED["phi_stat"], delta_c=SIZED["delta_c"])
     col = to_conserved(0.58, 0.1, 0.03, 0.0, 0.0, 0.0)
     for dt in (1e-4, 1e-2):
         out, rest = uniform_source_run(col, dt, 500, P, P.g_t)

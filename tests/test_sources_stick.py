@@ -10,6 +10,9 @@ from dilaflow.numerics.ghosts1d import fill_state, BC_WALL
 from dilaflow.numerics.sources.source_step1d import source_step, DIAG_PE_BASE
 from sources1d_helpers import to_conserved, from_conserved
 
+# constants these tests were sized with (where they differ from model.params.DEFAULTS)
+SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+
 NG = 2
 
 
@@ -29,7 +32,8 @@ def test_held_column_gives_no_pore_flow(closure, model):
     |u| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa, phi unchanged, n + h_f per cell to 1e-15."""
     delta = 30.0 if closure == "C" else math.degrees(math.atan(2.0))
     P = make_params(rho_s=2500.0, rho_f=1010.0, closure=closure, pressure_model=model,
-                    delta_deg=delta, K=1.92, eta_f=0.0121, d=2.25e-4, h_dry=1e-6)
+                    delta_deg=delta, K=1.92, eta_f=0.0121, d=2.25e-4, h_dry=1e-6,
+                    p_ref=SIZED["p_ref"], phi_stat=SIZED["phi_stat"], delta_c=SIZED["delta_c"])
     nx, dx, dt = 24, 0.005, 2.27e-3
     hm = np.where(np.arange(nx) < 12, 0.048, 0.0)
     v = np.zeros(nx)
