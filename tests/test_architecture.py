@@ -32,7 +32,7 @@ def recipe_places(title: str) -> set:
     """(file, function) pairs named in the recipe section ``### <title>``; (file, None)
     for a file named alone (its module-level tables)."""
     text = DOC.read_text()
-    m = re.search(rf"^### {re.escape(title)}\n(.*?)(?=^### |\Z)", text, re.S | re.M)
+    m = re.search(rf"^### {re.escape(title)}\n(.*?)(?=^##|\Z)", text, re.S | re.M)
     assert m, f"docs/architecture.md has no section '### {title}'"
     places = set()
     for ref in re.findall(r"`([\w/]+\.py)(?:::(\w+))?`", m.group(1)):

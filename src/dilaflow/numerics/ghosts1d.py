@@ -4,6 +4,7 @@ Codes: BC_PERIODIC, BC_WALL (mirror, momenta negated), BC_OUTFLOW (copy of the n
 interior cell). These are the patterns the source step reads back (cells1d.ghost_map).
 """
 from dilaflow.jit import kernel
+from dilaflow.numerics.state import AXIS_1D, NV_1D
 
 BC_PERIODIC = 0
 BC_WALL = 1
@@ -25,16 +26,14 @@ def ghost_source(N, ng, g, left, code):
 
 @kernel
 def fill_state(U, ng, bcL, bcR):
-    """Fill the ghosts of the state U (6, N) in place."""
+    """Fill the ghosts of the state U (NV_1D, N) in place, momenta times the sign."""
     N = U.shape[1]
     for k in range(ng):
         for left in (True, False):
             g = ng - 1 - k if left else N - ng + k
             src, sgn = ghost_source(N, ng, g, left, bcL if left else bcR)
-            for row in range(3):
-                U[row, g] = U[row, src]
-            for row in range(3, 6):
-                U[row, g] = sgn * U[row, src]
+            for row in range(NV_1D):                # sign rule: numerics/state.py
+                U[row, g] = U[row, src] if AXIS_1D[row] < 0 else sgn * U[row, src]
 
 
 @kernel

@@ -6,6 +6,7 @@ there); its rows are named below.
 """
 
 from dilaflow.jit import kernel
+from dilaflow.numerics.state import AXIS_1D, NV_1D
 from dilaflow.model.phases import one_fluid_velocity
 
 # scratch rows (one column per cell, ghosts included)
@@ -59,11 +60,8 @@ def primitives(U, j, P):
 @kernel
 def _same(U, a, b, sgn):
     """Column a equals column b, momenta multiplied by sgn (exact comparison)."""
-    for r in range(3):
-        if U[r, a] != U[r, b]:
-            return False
-    for r in range(3, 6):
-        if U[r, a] != sgn * U[r, b]:
+    for r in range(NV_1D):
+        if U[r, a] != (U[r, b] if AXIS_1D[r] < 0 else sgn * U[r, b]):
             return False
     return True
 

@@ -11,6 +11,7 @@ from dilaflow.numerics.sources.source_step1d import fluid_momenta
 from dilaflow.numerics.sources.cells1d import content_capped
 from dilaflow.numerics.sources.cells2d import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
     pos, within)
+from dilaflow.numerics.state import AXIS_2D, NV_2D
 from dilaflow.numerics.uindex import ONE, ix
 
 
@@ -52,8 +53,8 @@ def map_state_ghosts(U, ng, GM):
                     continue
                 jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
                 js, is_ = pos(axis, line, src)
-                for r in range(9):
-                    normal = r >= 3 + 3 * axis and r < 6 + 3 * axis
+                for r in range(NV_2D):
+                    normal = AXIS_2D[r] == axis
                     U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
 
 

@@ -1,0 +1,51 @@
+"""The state layout table (numerics/state.py) against the physics it encodes: at a wall the
+ghost cell is the mirror image of the interior cell, volumes equal and the velocity
+component normal to the wall reversed (free slip); the tangential one is kept."""
+import numpy as np
+
+from dilaflow.numerics.ghosts1d import BC_WALL, BC_PERIODIC, fill_state
+from dilaflow.numerics.ghosts2d import fill_state2d
+from dilaflow.numerics.state import NV_1D, NV_2D, ROWS_1D, ROWS_2D, STATE_1D, STATE_2D
+from dilaflow.solvers.record1d import FIELD_NAMES
+
+NG = 2
+
+
+def velocities(U, rows, suffix=""):
+    """v, u, u_f of every cell, from the rows named in the table."""
+    return [U[rows[mom + suffix]] / U[rows[vol]]
+            for mom, vol in (("m_v", "m"), ("n_u", "n"), ("h_f_u_f", "h_f"))]
+
+
+def test_table_gives_the_output_fields():
+    assert NV_1D == 6 and NV_2D == 9
+    assert {row[3] for row in STATE_1D} <= set(FIELD_NAMES)
+    assert [row[0] for row in STATE_2D[3:6]] == [row[0] + "_x" for row in STATE_1D[3:]]
+
+
+def test_wall_ghost_mirrors_the_velocity_1d():
+    rng = np.random.default_rng(3)
+    U = rng.uniform(0.1, 1.0, (NV_1D, 10))
+    U[3:] -= 0.5
+    fill_state(U, NG, BC_WALL, BC_PERIODIC)
+    for r in ("m", "n", "h_f"):                           # volumes mirrored unchanged
+        assert np.array_equal(U[ROWS_1D[r], [1, 0]], U[ROWS_1D[r], [2, 3]])
+    for w in velocities(U, ROWS_1D):                      # velocities reversed
+        assert np.array_equal(w[[1, 0]], -w[[2, 3]])
+        assert np.array_equal(w[-2:], w[2:4])             # periodic side: copied
+
+
+def test_wall_ghost_reverses_only_the_normal_velocity_2d():
+    rng = np.random.default_rng(4)
+    U = rng.uniform(0.1, 1.0, (NV_2D, 8, 9))
+    U[3:] -= 0.5
+    fill_state2d(U, NG, BC_WALL, BC_WALL, BC_WALL, BC_WALL)
+    j = 4                                                   # an interior row: x-wall ghosts
+    for wx, wy in zip(velocities(U, ROWS_2D, "_x"), velocities(U, ROWS_2D, "_y")):
+        assert np.array_equal(wx[j, [1, 0]], -wx[j, [2, 3]])
+        assert np.array_equal(wy[j, [1, 0]], wy[j, [2, 3]])
+        i = 4                                               # an interior column: y-walls
+        assert np.array_equal(wy[[1, 0], i], -wy[[2, 3], i])
+        assert np.array_equal(wx[[1, 0], i], wx[[2, 3], i])
+    for r in ("m", "n", "h_f"):
+        assert np.array_equal(U[ROWS_2D[r], j, [1, 0]], U[ROWS_2D[r], j, [2, 3]])
