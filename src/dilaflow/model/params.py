@@ -58,9 +58,10 @@ LIMITS = {
 }
 
 # ------------------------------------------------------------------ physical defaults (SI)
-# The case file requires rho_s, rho_f, eta_f, theta_deg, delta_deg, closure and, with
-# the constant drag, beta (the schema marks them REQUIRED); make_params takes the values
-# below for them so that tests can name only what they vary.
+# A case file must give rho_s, theta_deg, delta_deg and closure, rho_f and eta_f unless
+# physics.limit is "dry", and beta with the constant drag (the schema's REQUIRED keys and
+# the cross-key rules of case/load.py); make_params takes the values below for them too,
+# so that tests name only what they vary.
 DEFAULTS = dict(
     rho_s=2500.0, rho_f=1000.0, g=9.81, theta_deg=0.0, delta_deg=25.0,
     K=1.0, K_p=1e-3, K_2=0.5, phi_stat=0.58, eta_f=1e-3, delta_c=1.6e-4,
