@@ -4,9 +4,10 @@ State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f.
 The scratch array S (NS, N) is allocated once per call of ``source_step`` (documented
 there); its rows are named below.
 """
-import numpy as np
 
 from dilaflow.jit import kernel
+from dilaflow.numerics.state import AXIS_1D, NV_1D
+from dilaflow.model.phases import one_fluid_velocity
 
 # scratch rows (one column per cell, ghosts included)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
@@ -48,7 +49,7 @@ def primitives(U, j, P):
         v = 0.0
         u = 0.0
     uf = U[5, j] / hf if hf > P.h_dry else u
-    if P.simplified == 1:
+    if one_fluid_velocity(P):
         tot = n + hf
         if tot > 0.0 and hf > P.h_dry:
             u = (U[4, j] + U[5, j]) / tot
@@ -59,11 +60,8 @@ def primitives(U, j, P):
 @kernel
 def _same(U, a, b, sgn):
     """Column a equals column b, momenta multiplied by sgn (exact comparison)."""
-    for r in range(3):
-        if U[r, a] != U[r, b]:
-            return False
-    for r in range(3, 6):
-        if U[r, a] != sgn * U[r, b]:
+    for r in range(NV_1D):
+        if U[r, a] != (U[r, b] if AXIS_1D[r] < 0 else sgn * U[r, b]):
             return False
     return True
 
@@ -117,11 +115,6 @@ def ghost_map(U, ng):
             sgnR = -1.0 if pat == 1 else 1.0
             break
     return srcL, sgnL, srcR, sgnR
-
-
-def new_scratch(N):
-    """Scratch for ``source_step`` (optional: the kernel allocates its own when None)."""
-    return np.empty((NS, N))
 
 
 CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step
