@@ -1,5 +1,5 @@
 """Small 2D cases whose end states are stored in tests/data/solver2d_ref.npz, for
-tests/test_solver2d_fused.py: the phi = 0 dam break on a dry bed (swe_dry), two full-model
+tests/solver2d/test_solver2d_fused.py: the phi = 0 dam break on a dry bed (swe_dry), two full-model
 cases (full_mixed, full_walls) and a Model (I) case at order 1 (model1_order1). The stored
 states are those of the present scheme; the history of each regeneration is in git.
 

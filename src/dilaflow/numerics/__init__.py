@@ -15,7 +15,7 @@ Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"
   ``_nrt=False`` (numba's flag for code without reference counting; it applies to their
   callees too, so nothing they call may allocate: ``coupling.cyclic_solve`` works
   in place for that reason). Results are bit-identical either way (the stored references
-  of tests/test_solver2d_fused.py and tests/test_step1d.py).
+  of tests/solver2d/test_solver2d_fused.py and tests/solver1d/test_step1d.py).
 - A signed index that LLVM cannot prove >= 0 (a loop from a run-time bound) costs a
   wrap-around select per access and blocks vectorisation: the inner loops of the 2D
   kernels index with uint64 (``uindex``).

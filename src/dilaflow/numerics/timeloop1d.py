@@ -1,7 +1,7 @@
 """The 1D time loop compiled: one split step (ghosts, SSP-RK2 transport, clean-up, source
 step, release redo, dt halving) and the loop of steps up to the next stop (output time,
 checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
-same order, as the step-by-step Python loop of solver1d (tests/test_step1d.py)."""
+same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_step1d.py)."""
 
 from dilaflow.jit import kernel
 from dilaflow.numerics.ghosts1d import fill_scalar, fill_state

@@ -15,7 +15,7 @@ the face below a row are kept from the previous row (one extra face row per bloc
 tangential momenta are upwinded with the mass flux of their phase (m v_t with F_m, n u_t
 with F_n, h_f u_f_t with F_hf) at the reconstructed tangential velocities (the normal
 velocities' rule). Same operations in the same order as the 1D kernels on a gathered line
-(tests/test_solver2d_fused.py: the stored line-gather reference, and y-invariant == 1D).
+(tests/solver2d/test_solver2d_fused.py: the stored line-gather reference, and y-invariant == 1D).
 """
 import math
 

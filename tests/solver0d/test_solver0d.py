@@ -8,7 +8,7 @@ import pytest
 from dilaflow.solvers import solver0d
 from dilaflow.model.params import make_params
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 G = 9.81
 # Pailha et al. (2008) setup with the example constants (examples/uniform_layer_*.toml)
 PAILHA = dict(rho_s=2500.0, rho_f=1041.0, theta_deg=25.0, delta_deg=20.9, K=8.0, K_2=70.0,

@@ -21,7 +21,7 @@ import pytest
 from dilaflow.case import load, schema as S
 from dilaflow.model import params as MP
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 SRC = ROOT / "src" / "dilaflow"
 DOC = ROOT / "docs" / "architecture.md"
 TABLE = "model/params.py"

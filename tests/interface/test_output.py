@@ -11,7 +11,7 @@ from dilaflow.io import output
 from dilaflow.errors import OutputError
 from dilaflow.io.output import VARIABLES, annotate, metadata, read_dataset, write_netcdf
 
-ARCHITECTURE = Path(__file__).resolve().parents[1] / "docs" / "architecture.md"
+ARCHITECTURE = Path(__file__).resolve().parents[2] / "docs" / "architecture.md"
 
 
 def dataset_0d(n: int = 5) -> xr.Dataset:

@@ -23,7 +23,7 @@ from dilaflow.ensemble.spec import load_ensemble
 
 from test_ensemble import FIELDS, K_PHI, ens_file, same_bits
 
-SRC = Path(__file__).resolve().parents[1] / "src"
+SRC = Path(__file__).resolve().parents[2] / "src"
 COMPARED = FIELDS + ("runout", "p_e_base_peak", "phi_final", "solid_volume", "param_K")
 
 

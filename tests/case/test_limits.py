@@ -163,8 +163,8 @@ def test_0d_runs_at_the_limits_end_cleanly_or_in_one_line(tmp_path, setting):
     """The real 0D solver at the edge of what check accepts."""
     import subprocess
     import sys
-    example = Path(__file__).parent.parent / "examples" / "uniform_layer_loose.toml"
-    env = dict(os.environ, PYTHONPATH=str(Path(__file__).parent.parent / "src"))
+    example = Path(__file__).resolve().parents[2] / "examples" / "uniform_layer_loose.toml"
+    env = dict(os.environ, PYTHONPATH=str(Path(__file__).resolve().parents[2] / "src"))
     proc = subprocess.run([sys.executable, "-m", "dilaflow", "run", str(example), "-o",
                            str(tmp_path / "o.nc"), "-q", "--set", setting], env=env,
                           capture_output=True, text=True, timeout=1800)

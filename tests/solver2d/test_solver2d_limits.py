@@ -1,10 +1,10 @@
-"""solver2d in the limit systems of docs/model.md §6 other than phi = 0 (tests/test_solver2d.py has
+"""solver2d in the limit systems of docs/model.md §6 other than phi = 0 (tests/solver2d/test_solver2d.py has
 Thacker and the lake at rest): 2. phi == 1 (two-layer shallow water, grains under fluid,
 Phi == 0), 3. rigid drag (beta -> infinity: u = v, p^e = 0, no exchange; Fernandez-Nieto et
 al. 2008), 4. rho_f = 0 (dry dilatant grains; Models (I) and (II) coincide).
 
 A radially symmetric mound (under fluid with a flat surface for 2 and 3, dry for 4) collapses
-over a radial bump between walls on a square grid (the 2D version of tests/test_solver1d.py
+over a radial bump between walls on a square grid (the 2D version of tests/solver1d/test_solver1d.py
 limit_run): the 8 symmetries of the square, solid and total volume, convergence under
 refinement against a finer run, the identities of each limit at the final time, and
 y-invariant runs against solver1d."""
@@ -125,7 +125,7 @@ def test_limit_mound_symmetries_conservation(name):
     invariant under the 8 symmetries of the square, at n = 24, 48, 96 (the operation order
     is not mirrored, so round-off differs): h_m, h_f, m to 1e-12 of their max (measured
     worst 4e-14, h_f of the dry run; <= 6e-15 under fluid), the momenta m v, n u, h_f u_f
-    to 1e-11 of their max, as tests/test_solver2d.py (measured worst 1.4e-13, h_f u_f at
+    to 1e-11 of their max, as tests/solver2d/test_solver2d.py (measured worst 1.4e-13, h_f u_f at
     n = 96, growing with n: 9e-15, 2e-14, 1.4e-13 at phi = 1 - 1e-9; m v, n u <= 9e-15);
     solid and total (h_m + h_f) volume conserved to 1e-12 relative (measured <= 1e-14)."""
     for n in NS:
@@ -239,7 +239,7 @@ def test_dry_models_coincide():
 # ------------------------------------------------------------ y-invariant == 1D
 @pytest.mark.parametrize("name", ["two_layer", "dry"])
 def test_y_invariant_limit_equals_1d(name):
-    """The dam break of tests/test_solver2d.py::test_y_invariant_equals_1d (wavy bed, 10 deg
+    """The dam break of tests/solver2d/test_solver2d.py::test_y_invariant_equals_1d (wavy bed, 10 deg
     slope, wall / outflow) in limits 2 (phi = 1) and 4 (dry, h_f = 0 initially): a
     y-invariant 2D run equals solver1d to 1e-12 relative in every field and series,
     y-velocities exactly 0 (rigid drag, limit 3, is a variant of that test). Measured:

@@ -1,7 +1,7 @@
 """Symbolic check of the 2D energy identity  d_t E + d_x F_x + d_y F_y = R  (docs/model.md,
 section "2D energy identity"; docs/model.md §8 generalised to vectors).
 
-As tests/test_energy_identity.py, in two space dimensions: the fields are *jet variables*, a
+As tests/model/test_energy_identity.py, in two space dimensions: the fields are *jet variables*, a
 symbol for the value of each field and one for each mixed derivative d_x^i d_y^j (phi,
 phi_x, phi_y, phi_xx, phi_xy, ...). The total derivatives D_x, D_y act by the chain rule on
 the jets; d_t E is dE/dw * w_t with the time derivatives w_t taken from the 2D model
@@ -296,7 +296,7 @@ def test_wrong_exchange_branch_detected_2d():
 
 def test_reduces_to_1d():
     """y-independent fields with v_y = u_y = u_f,y = 0: E, F_x and R are those of
-    tests/test_energy_identity.py (1D), and F_y = 0."""
+    tests/model/test_energy_identity.py (1D), and F_y = 0."""
     import test_energy_identity as e1d      # the 1D module (tests/ is on sys.path)
     vs = sp.Symbol("v")
     for variant in [(2, False, 1), (1, False, -1), (2, True, 1)]:

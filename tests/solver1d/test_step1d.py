@@ -2,7 +2,7 @@
 Python loop of the present scheme (the two equal bit for bit): the final fields of two small
 runs (dam_break, collapse_slope) must agree to 1e-14 (relative to each field's max
 |value|). Regenerate (only after a deliberate change of the scheme):
-    .venv/bin/python tests/test_step1d.py"""
+    .venv/bin/python tests/solver1d/test_step1d.py"""
 from pathlib import Path
 
 import numpy as np
@@ -11,7 +11,7 @@ import pytest
 from dilaflow.solvers import solver1d
 from dilaflow.model.params import make_params
 
-REF = Path(__file__).parent / "data" / "solver1d_ref.npz"
+REF = Path(__file__).resolve().parents[1] / "data" / "solver1d_ref.npz"
 NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "energy",
          "energy_dissipated", "speed_max", "arrival_time")
 

@@ -204,7 +204,7 @@ def test_exact_messages_for_rasters(tmp_path):
 
 
 # ---------------------------------------------------------------------- examples
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_shipped_dem_is_what_make_dem_writes_and_the_case_reads_it(tmp_path):

@@ -278,7 +278,7 @@ def test_2d_progress_reports_the_simulated_time(tmp_path):
 def test_help_lists_every_example_case_file():
     """`dilaflow --help` names each case file of examples/ (README's examples table too)."""
     from dilaflow.cli import EXAMPLES
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[2]
     names = sorted(p.name for p in (root / "examples").glob("*.toml"))
     readme = (root / "README.md").read_text()
     assert names and all(n in EXAMPLES and f"examples/{n}" in readme for n in names), names

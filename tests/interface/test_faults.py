@@ -21,7 +21,7 @@ from dilaflow.cli import main
 from dilaflow.io import output
 from dilaflow.io.output import OutputLock, is_dilaflow_output, remove_stale_temporaries
 
-TESTS = Path(__file__).parent
+TESTS = Path(__file__).resolve().parents[1]
 SRC = TESTS.parent / "src"
 WAIT = 120.0           # generous bound on "ends within seconds": catches hangs, not speed
 

@@ -16,7 +16,7 @@ from dilaflow.ensemble.sensitivity import rank_correlations, saltelli_rows, sobo
 from dilaflow.ensemble.spec import load_ensemble
 from dilaflow.errors import DilaflowError
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 BASE = ROOT / "examples" / "collapse_loose.toml"
 FIXED = '["domain.nx=50", "numerics.t_end=0.4", "numerics.n_output=9"]'
 FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time", "front")
