@@ -188,8 +188,19 @@ def test_other_design_in_folder_is_refused(grid_run, tmp_path):
         run_ensemble(other, out, serial=True, progress=False)
 
 
-def test_failing_member_is_recorded_and_others_complete(tmp_path, capsys):
-    params = K_GRID.replace("values = [1.5, 2.5]", "values = [1.5, 1e307, 2.5]") \
+def test_failing_member_is_recorded_and_others_complete(tmp_path, capsys, monkeypatch):
+    """A member whose run fails (here the solver of the member with K = 2 stops with the
+    error a non-finite state gives: every case that `check` accepts is meant to run, so
+    the failure is injected) is recorded with its one-line error; the others complete."""
+    from dilaflow import api
+    real_run = api.run
+
+    def failing_run(case, **kw):
+        if case.params.K == 2.0:
+            raise FloatingPointError("non-finite state at t = 0.01 s, x = 0.1 m")
+        return real_run(case, **kw)
+    monkeypatch.setattr(api, "run", failing_run)
+    params = K_GRID.replace("values = [1.5, 2.5]", "values = [1.5, 2.0, 2.5]") \
         .replace("values = [0.54, 0.56]", "values = [0.55]")
     path = ens_file(tmp_path, params, 'sampling = "grid"')
     out = tmp_path / "out"
