@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install clean
+.PHONY: demo test test-slow install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -30,8 +30,13 @@ demo: $(STAMP)
 	$(BIN)/dilaflow plot out/uniform_layer_loose.nc -o out/uniform_layer_loose.png
 	@echo "demo: wrote out/uniform_layer_loose.nc and out/uniform_layer_loose.png"
 
+# test: the default suite (a few minutes); test-slow: the tests marked slow (real Dask
+# clusters, signal loops, the case-file fuzz). CI runs both.
 test: $(STAMP)
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -m "not slow"
+
+test-slow: $(STAMP)
+	$(BIN)/python -m pytest -m slow
 
 clean:
 	rm -rf out .pytest_cache .hypothesis
