@@ -265,3 +265,22 @@ def test_polygon_mask_triangle():
 def test_polygon_matches_rectangle():
     poly = dem.polygon_mask(XS, YS, [(2.2, 3.1), (6.7, 3.1), (6.7, 8.9), (2.2, 8.9)])
     np.testing.assert_array_equal(poly, dem.rectangle_mask(XS, YS, (2.2, 6.7), (3.1, 8.9)))
+
+
+def test_infinite_pixel_is_nodata_without_numpy_warnings(tmp_path):
+    """An inf pixel inside the domain is refused like nodata, in one error and with no
+    numpy RuntimeWarning on the way (bilinear weights of 0 times inf)."""
+    import warnings
+    X, Y = pixel_centres()
+    data = plane(X, Y)
+    data[12, 20] = np.inf
+    path = tmp_path / "inf.tif"
+    with rasterio.open(path, "w", driver="GTiff", width=NX_R, height=NY_R, count=1,
+                       dtype="float64", crs=UTM, transform=from_origin(X0, Y_TOP, RES, RES)
+                       ) as dst:
+        dst.write(data, 1)
+    # cells of 10 m centred on pixel centres: bilinear weights of exactly 0 and 1
+    grid = run_grid(x0=500100.0, x1=500300.0, nx=20, y0=4000000.0, y1=4000200.0, ny=20)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        one_line_error(dem.read_bed, path, *grid, match="nodata inside the run")

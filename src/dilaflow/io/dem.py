@@ -193,7 +193,8 @@ def _read_window(src, path, band, window, fill):
         raise DemError(f"{path}: cannot read band {band}: {str(exc).splitlines()[0]}") \
             from None
     values = data.filled(np.nan)
-    if fill is not None:
+    values[np.isinf(values)] = np.nan       # an infinite pixel is nodata (and inf * 0 of a
+    if fill is not None:                    # bilinear weight would warn)
         values[~np.isfinite(values)] = fill
     return values
 
