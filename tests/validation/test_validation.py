@@ -281,7 +281,7 @@ def test_pailha_delay_does_not_depend_on_the_output_interval(phi0):
     """The model delay (first crossing of half the maximum surface velocity, interpolated
     between outputs) agrees within 1 % at output intervals of 1 s and 0.05 s: the loose
     layer (0.562) reaches it within its first millisecond, which the geometric early
-    output times resolve (with uniform outputs only, its ratio read 0.93 at 1 s)."""
+    output times resolve (from uniform 1 s outputs alone its ratio would read 0.93)."""
     from dilaflow.validation import pailha
     consts = C.load()
     d = [pailha.compare(phi0, pailha.run(phi0, consts, dt=dt))["delay_model"]
