@@ -1,10 +1,24 @@
-"""Figures from saved datasets only (no solver imports): 0D time series, 1D profiles, x-t diagram.
+"""Figures from saved datasets only (no solver imports): 0D time series, 1D profiles, x-t diagram,
+1D movies.
 
 Figures are built on the Agg canvas directly (no pyplot, no global backend state). Every line
 carries a label naming its variable (and time, for profiles), which the tests read back.
+
+What a figure shows is what happened in the run:
+
+- a panel is drawn only for a quantity the run has: the grains' fields (phi, v, u,
+  p_e_base) only where there are grains (h_m above the dry threshold somewhere, some time),
+  the upper fluid layer's (u_f, the free surface) only where there is such a layer;
+- a field is masked (NaN) on the cells where its layer is dry (h_m, or h_f for u_f), so a
+  dry bed is a gap, not a line at 0;
+- the layers panel is scaled to the mixture; a free surface far above it gets a panel of its
+  own (``free surface``) above the layers;
+- titles are wrapped to the figure's width, and a movie's time stamp is written inside the
+  top panel, so no text leaves the frame.
 """
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import numpy as np
@@ -19,6 +33,10 @@ from dilaflow.io.output import atomic_write, check_writable
 VELOCITIES = (("v", "-"), ("u", "--"), ("u_f", ":"))
 PRESSURES = (("p_e_base", "-"), ("p_s_base", "--"))
 N_DEFAULT_PROFILES = 5
+DRY_DEFAULT = 1e-6      # m: thinner layers are dry, not drawn (dataset attr "dry_threshold" wins)
+SURFACE_APART = 2.0     # free surface higher than this many mixture heights above it: own panel
+TITLE_SIZE = 12.0       # points, suptitle
+CHAR_WIDTH = 0.62       # mean glyph width of the default font, in font sizes (wrapping)
 
 
 def new_figure(width: float, height: float) -> Figure:
@@ -28,13 +46,74 @@ def new_figure(width: float, height: float) -> Figure:
 
 
 def axis_label(ds: xr.Dataset, name: str) -> str:
-    attrs = ds[name].attrs
+    attrs = ds[name].attrs if name in ds.variables else {}
     units = attrs.get("units", "")
     return f"{name} [{units}]" if units else name
 
 
 def title_of(ds: xr.Dataset) -> str:
     return str(ds.attrs.get("title", ds.attrs.get("case_name", "dilaflow")))
+
+
+def wrapped(text: str, width_in: float, fontsize: float = TITLE_SIZE) -> str:
+    """``text`` broken into lines that fit ``width_in`` inches at ``fontsize`` points."""
+    chars = max(int(width_in * 72.0 / (CHAR_WIDTH * fontsize)), 10)
+    return "\n".join(textwrap.wrap(text, chars)) or text
+
+
+def set_title(fig: Figure, text: str) -> None:
+    """The figure's title, wrapped to its width (a long case description stays inside)."""
+    fig.suptitle(wrapped(text, fig.get_figwidth() - 0.3), fontsize=TITLE_SIZE)
+
+
+# ------------------------------------------------------------- what the run has
+def dry_threshold(ds: xr.Dataset) -> float:
+    return float(ds.attrs.get("dry_threshold", DRY_DEFAULT))
+
+
+def layer_of_field(name: str) -> str:
+    """The thickness that says where ``name`` exists: h_f for the upper fluid layer's
+    fields (h_f, u_f, u_f_x, u_f_y), h_m for the mixture's (phi, v, u, pressures, ...)."""
+    return "h_f" if name == "h_f" or name.startswith("u_f") else "h_m"
+
+
+def has_layer(ds: xr.Dataset, layer: str) -> bool:
+    """Whether ``layer`` (h_m: the grains, h_f: the upper fluid) is wet somewhere, some time."""
+    return layer in ds and bool((ds[layer].values > dry_threshold(ds)).any())
+
+
+def wet_values(ds: xr.Dataset, name: str, index=slice(None)) -> np.ndarray:
+    """``ds[name]`` (at time ``index``) as floats, NaN where its layer is dry."""
+    values = np.asarray(ds[name].values[index], float)
+    layer = layer_of_field(name)
+    if layer not in ds:
+        return values
+    return np.where(ds[layer].values[index] > dry_threshold(ds), values, np.nan)
+
+
+def finite_values(values) -> np.ndarray:
+    v = np.ma.filled(np.ma.masked_invalid(np.ma.asarray(values, float)), np.nan)
+    return v[np.isfinite(v)]
+
+
+def informative(values) -> bool:
+    """Some finite value, and not all of them 0 (a field a run does not have is NaN or 0)."""
+    finite = finite_values(values)
+    return finite.size > 0 and bool(np.any(finite != 0.0))
+
+
+def constant(values) -> float | None:
+    """The one value of ``values`` (NaN ignored) if they are all equal (to 1e-9 relative:
+    rounding), else None."""
+    finite = finite_values(values)
+    if finite.size and np.ptp(finite) <= 1e-9 * np.abs(finite).max():
+        return float(np.median(finite))
+    return None
+
+
+def main_layer(ds: xr.Dataset) -> str:
+    """The layer a run is about: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
+    return "h_f" if not has_layer(ds, "h_m") and "h_f" in ds else "h_m"
 
 
 def figure_for(ds: xr.Dataset, times=None) -> Figure:
@@ -46,7 +125,7 @@ def figure_for(ds: xr.Dataset, times=None) -> Figure:
         from dilaflow.plot.maps2d import thickness_maps          # 2D (max maps: maps2d.max_maps)
         if times is not None:
             select_times(ds, times)
-        return thickness_maps(ds, times)
+        return thickness_maps(ds, times, var=main_layer(ds))
     if "x" in ds.dims:
         return plot_1d(ds, times)
     if times is not None:
@@ -57,26 +136,50 @@ def figure_for(ds: xr.Dataset, times=None) -> Figure:
 
 # ---------------------------------------------------------------------------- 0D
 def plot_0d(ds: xr.Dataset) -> Figure:
-    fig = new_figure(10, 7)
-    axes = fig.subplots(2, 2, sharex=True)
+    """One panel per group of series the file has (velocities, basal pressures, phi, energy);
+    a series that is NaN throughout is left out, a panel without series is not drawn."""
     t = ds["time"].values
-    series_panel(axes[0, 0], ds, t, VELOCITIES, "velocities", "velocity [m s-1]")
-    series_panel(axes[0, 1], ds, t, PRESSURES, "basal pressures", "pressure [Pa]")
-    series_panel(axes[1, 0], ds, t, (("phi", "-"),), "solid volume fraction",
-                 axis_label(ds, "phi") if "phi" in ds else "phi")
-    energy_panel(axes[1, 1], ds, t)
-    for ax in axes[1]:
-        ax.set_xlabel("time [s]")
-    for ax in axes.ravel():
+    has = [n for n in ds.data_vars if ds[n].dims == ("time",)
+           and np.isfinite(ds[n].values).any()]
+    panels = [(title, names, ylabel) for title, names, ylabel in (
+        ("velocities", VELOCITIES, "velocity [m s-1]"),
+        ("basal pressures", PRESSURES, "pressure [Pa]"),
+        ("solid volume fraction", (("phi", "-"),), axis_label(ds, "phi")),
+    ) if any(n in has for n, _ in names)]
+    energy = [n for n in ("energy", "dissipation") if n in has]
+    count = len(panels) + bool(energy)
+    if count == 0:
+        raise OutputError("0D output without any time series to plot")
+    fig = new_figure(10, 3.6 * -(-count // 2) + 0.6)
+    axes = grid_axes(fig, count, sharex=True)
+    for ax, (title, names, ylabel) in zip(axes, panels):
+        series_panel(ax, ds, t, [(n, s) for n, s in names if n in has], title, ylabel)
+    if energy:
+        energy_panel(axes[len(panels)], ds, t)
+    cols = min(count, 2)
+    for k, ax in enumerate(axes):
+        if k + cols >= count:                      # nothing below it: the time axis
+            ax.xaxis.set_tick_params(labelbottom=True)
+            ax.set_xlabel("time [s]")
         ax.ticklabel_format(axis="y", useOffset=False)
-    fig.suptitle(title_of(ds))
+    set_title(fig, title_of(ds))
     return fig
+
+
+def grid_axes(fig, n: int, sharex: bool = False) -> list:
+    cols = min(n, 2)
+    rows = -(-n // cols)
+    axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharex=sharex).ravel()))
+    for ax in axes[n:]:
+        fig.delaxes(ax)
+    return axes[:n]
 
 
 def series_panel(ax, ds, t, names, title: str, ylabel: str) -> None:
     for name, style in names:
-        if name in ds:
-            ax.plot(t, ds[name].values, style, label=name)
+        ax.plot(t, ds[name].values, style, label=name)
+    if any(n == "p_e_base" for n, _ in names):
+        ax.axhline(0.0, color="0.5", lw=0.6, zorder=0)
     ax.set_title(title)
     ax.set_ylabel(ylabel)
     if ax.lines:
@@ -117,22 +220,6 @@ def time_colors(n: int):
     return [cm.viridis(v) for v in np.linspace(0.0, 0.9, max(n, 1))]
 
 
-def plot_1d(ds: xr.Dataset, times=None) -> Figure:
-    fig = new_figure(11, 11)
-    axes = fig.subplots(5, 1, sharex=True)
-    idx = select_times(ds, times)
-    layers_panel(axes[0], ds, idx)
-    profile_panel(axes[1], ds, idx, (("phi", "-"),), "solid volume fraction", "phi [1]")
-    profile_panel(axes[2], ds, idx, VELOCITIES, "velocities (v -, u --, u_f :)",
-                  "velocity [m s-1]")
-    profile_panel(axes[3], ds, idx, (("p_e_base", "-"),), "excess pore pressure at the bed",
-                  "p_e_base [Pa]")
-    xt_panel(fig, axes[4], ds, "h_m")
-    axes[4].set_xlabel(axis_label(ds, "x"))
-    fig.suptitle(title_of(ds))
-    return fig
-
-
 def bed_of(ds: xr.Dataset) -> np.ndarray:
     if "b" not in ds:
         return np.zeros(ds.sizes["x"])
@@ -140,40 +227,148 @@ def bed_of(ds: xr.Dataset) -> np.ndarray:
     return (b.isel(time=0) if "time" in b.dims else b).values
 
 
-def layers_panel(ax, ds: xr.Dataset, idx) -> None:
-    """Bed, mixture top b + h_m (solid) and free surface b + h_m + h_f (dashed)."""
+class Layout1D:
+    """Which 1D panels a run has: grains, an upper fluid layer, a free surface far above the
+    mixture (its own panel), the velocities that exist, the excess pore pressure."""
+
+    def __init__(self, ds: xr.Dataset):
+        self.grains, self.fluid = has_layer(ds, "h_m"), has_layer(ds, "h_f")
+        b = bed_of(ds)
+        self.separate_surface = False
+        if self.grains and self.fluid:
+            top = b + ds["h_m"].values
+            eta = top + ds["h_f"].values
+            height = float(np.nanmax(top) - np.nanmin(b))
+            gap = float(np.nanmax(eta) - np.nanmax(top))
+            self.separate_surface = gap > SURFACE_APART * max(height, 1e-12)
+        self.notes = []                 # "name = value throughout": a constant, no panel
+        self.velocities = [(n, s) for n, s in VELOCITIES if self.varies(ds, n)]
+        self.phi = self.varies(ds, "phi")
+        self.pressure = self.varies(ds, "p_e_base")
+
+    def varies(self, ds: xr.Dataset, name: str) -> bool:
+        """Whether ``name`` gets a line: its layer exists and it takes more than one value
+        there (a constant is noted in the layers panel instead)."""
+        if name not in ds or not has_layer(ds, layer_of_field(name)):
+            return False
+        values = wet_values(ds, name)
+        value = constant(values)
+        if value is not None:
+            self.notes.append(f"{name} = {value:.4g} throughout")
+        return value is None and finite_values(values).size > 0
+
+
+def plot_1d(ds: xr.Dataset, times=None) -> Figure:
+    """Panels (top to bottom): [free surface], layers, [phi], [velocities], [p_e_base],
+    x-t diagram of the run's layer; each [panel] only when the run has that quantity."""
+    idx = select_times(ds, times)
+    lay = Layout1D(ds)
+    kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
+             + ["velocities"] * bool(lay.velocities) + ["pressure"] * lay.pressure + ["xt"])
+    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
+    fig = new_figure(11, 1.0 + 2.1 * sum(ratios))
+    axes = dict(zip(kinds, fig.subplots(len(kinds), 1, sharex=True,
+                                        gridspec_kw={"height_ratios": ratios})))
+    if lay.separate_surface:
+        surface_panel(axes["surface"], ds, idx)
+    layers_panel(axes["layers"], ds, idx, surface=lay.fluid and not lay.separate_surface)
+    note_constants(axes["layers"], lay.notes)
+    if lay.phi:
+        profile_panel(axes["phi"], ds, idx, (("phi", "-"),), "solid volume fraction "
+                      "(dry bed blank)", axis_label(ds, "phi"))
+    if lay.velocities:
+        styles = ", ".join(f"{n} {s}" for n, s in lay.velocities)
+        profile_panel(axes["velocities"], ds, idx, lay.velocities,
+                      f"velocities ({styles})", "velocity [m s-1]")
+    if lay.pressure:
+        profile_panel(axes["pressure"], ds, idx, (("p_e_base", "-"),),
+                      "excess pore pressure at the bed", axis_label(ds, "p_e_base"))
+        axes["pressure"].axhline(0.0, color="0.5", lw=0.6, zorder=0)
+    xt_panel(fig, axes["xt"], ds, main_layer(ds))
+    axes["xt"].set_xlabel(axis_label(ds, "x"))
+    set_title(fig, title_of(ds))
+    return fig
+
+
+def mixture_limits(ds: xr.Dataset, idx=slice(None)) -> tuple[float, float]:
+    """y-limits of the layers panel: the bed and the mixture top (with a margin)."""
+    b = bed_of(ds)
+    top = b + ds["h_m"].values[idx]
+    return span(np.concatenate([b, np.ravel(top)]))
+
+
+def layers_panel(ax, ds: xr.Dataset, idx, surface: bool = True) -> None:
+    """Bed, mixture top b + h_m (solid) and, with ``surface``, the free surface
+    b + h_m + h_f (dashed); y-limits from the mixture when there are grains."""
     x, b = ds["x"].values, bed_of(ds)
-    ax.fill_between(x, b.min() - 0.05 * (np.ptp(b) + 1e-12), b, color="0.75", label="bed")
+    grains = has_layer(ds, "h_m")
+    floor = b.min() - 0.05 * (np.ptp(b) + 1e-12)
+    ax.fill_between(x, floor, b, color="0.75", label="bed")
     ax.plot(x, b, "k-", lw=1, label="b")
+    tops = []
     for color, i in zip(time_colors(len(idx)), idx):
         t = float(ds["time"].values[i])
-        top = b + ds["h_m"].values[i]
-        ax.plot(x, top, "-", color=color, label=f"b+h_m t={t:g}")
-        if "h_f" in ds:
-            ax.plot(x, top + ds["h_f"].values[i], "--", color=color, label=f"eta t={t:g}")
-    last = idx[-1]
-    ax.fill_between(x, b, b + ds["h_m"].values[last], color="tab:brown", alpha=0.3)
-    ax.set_title("layers: mixture top (-) and free surface (--)")
+        top = b + (ds["h_m"].values[i] if "h_m" in ds else 0.0)
+        if grains:
+            ax.plot(x, top, "-", color=color, label=f"b+h_m t={t:g}")
+            tops.append(top)
+        if surface and "h_f" in ds:
+            eta = top + ds["h_f"].values[i]
+            ax.plot(x, np.where(ds["h_f"].values[i] > dry_threshold(ds), eta, np.nan), "--",
+                    color=color, label=f"eta t={t:g}")
+            tops.append(eta)
+    if grains:
+        last = idx[-1]
+        ax.fill_between(x, b, b + ds["h_m"].values[last], color="tab:brown", alpha=0.3)
+    parts = (["mixture top (-)"] * grains + ["free surface (--)"] * (surface and "h_f" in ds))
+    ax.set_title("layers: " + " and ".join(parts) if parts else "bed")
+    ax.set_ylim(*span(np.concatenate([b, floor + 0 * b] + tops)))
     ax.set_ylabel("elevation [m]")
     ax.legend(loc="upper right", fontsize="x-small", ncol=2)
 
 
+def note_constants(ax, notes) -> None:
+    """Fields that keep one value over the whole run (no panel of their own), inside ``ax``."""
+    if notes:
+        ax.text(0.01, 0.96, "; ".join(notes), transform=ax.transAxes, ha="left", va="top",
+                fontsize="small", gid="constants",
+                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
+                      "alpha": 0.9})
+
+
+def surface_panel(ax, ds: xr.Dataset, idx) -> None:
+    """The free surface b + h_m + h_f alone, on its own scale (far above the mixture)."""
+    x, b = ds["x"].values, bed_of(ds)
+    for color, i in zip(time_colors(len(idx)), idx):
+        t = float(ds["time"].values[i])
+        eta = b + ds["h_m"].values[i] + ds["h_f"].values[i]
+        ax.plot(x, np.where(ds["h_f"].values[i] > dry_threshold(ds), eta, np.nan), "--",
+                color=color, label=f"eta t={t:g}")
+    ax.set_title("free surface eta = b + h_m + h_f (far above the mixture: own scale)")
+    ax.set_ylabel("eta [m]")
+    ax.ticklabel_format(axis="y", useOffset=False)
+    ax.legend(loc="upper right", fontsize="x-small", ncol=3)
+
+
 def profile_panel(ax, ds, idx, names, title: str, ylabel: str) -> None:
+    """Profiles at the times ``idx``, NaN (a gap) where the field's layer is dry."""
     x = ds["x"].values
     for color, i in zip(time_colors(len(idx)), idx):
         t = float(ds["time"].values[i])
         for name, style in names:
             if name in ds:
-                ax.plot(x, ds[name].values[i], style, color=color, label=f"{name} t={t:g}")
+                ax.plot(x, wet_values(ds, name, i), style, color=color,
+                        label=f"{name} t={t:g}")
     ax.set_title(title)
     ax.set_ylabel(ylabel)
 
 
 def xt_panel(fig, ax, ds, name: str) -> None:
-    mesh = ax.pcolormesh(ds["x"].values, ds["time"].values, ds[name].values,
+    values = np.ma.masked_invalid(wet_values(ds, name))
+    mesh = ax.pcolormesh(ds["x"].values, ds["time"].values, values,
                          shading="nearest", cmap="viridis")
     fig.colorbar(mesh, ax=ax, label=axis_label(ds, name))
-    ax.set_title(f"x-t diagram of {name}")
+    ax.set_title(f"x-t diagram of {name} (dry: blank)")
     ax.set_ylabel("time [s]")
 
 
@@ -201,50 +396,95 @@ def movie_writer(path: Path, fps: int):
     raise DilaflowError(f"{path}: unknown movie format {suffix!r}; must be .gif or .mp4")
 
 
+def time_stamp(ax):
+    """The frame's time, written inside ``ax`` (top left, on a white box): never clipped."""
+    return ax.text(0.01, 0.96, "", transform=ax.transAxes, ha="left", va="top",
+                   fontsize="medium", gid="time",
+                   bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
+                         "alpha": 0.9})
+
+
 def animation_frames(ds: xr.Dataset):
-    """A figure with layers, phi and velocity profiles, and ``draw(i)`` for frame i."""
-    fig = new_figure(9, 7)
-    axes = fig.subplots(3, 1, sharex=True)
+    """A figure with the panels the run has ([free surface], layers, [phi], [velocities])
+    and ``draw(i)`` for frame i; the title is fixed, the time stamp inside the top panel."""
+    lay = Layout1D(ds)
+    kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
+             + ["velocities"] * bool(lay.velocities))
+    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
+    fig = new_figure(9, 1.2 + 2.2 * sum(ratios))
+    axes = dict(zip(kinds, np.atleast_1d(fig.subplots(
+        len(kinds), 1, sharex=True, squeeze=False, gridspec_kw={"height_ratios": ratios})
+        .ravel())))
     x, b = ds["x"].values, bed_of(ds)
-    axes[0].fill_between(x, b.min() - 0.05 * (np.ptp(b) + 1e-12), b, color="0.75")
-    lines = {"b+h_m": axes[0].plot(x, b, "-", color="tab:brown", label="b+h_m")[0]}
-    if "h_f" in ds:
-        lines["eta"] = axes[0].plot(x, b, "--", color="tab:blue", label="eta")[0]
-    lines["phi"] = axes[1].plot(x, ds["phi"].values[0], "-", label="phi")[0]
-    for name, style in VELOCITIES:
-        if name in ds:
-            lines[name] = axes[2].plot(x, ds[name].values[0], style, label=name)[0]
-    set_movie_limits(ds, axes, b)
-    for ax, label in zip(axes, ("elevation [m]", "phi [1]", "velocity [m s-1]")):
-        ax.set_ylabel(label)
-        ax.legend(loc="upper right", fontsize="small")
-    axes[2].set_xlabel(axis_label(ds, "x"))
+    nan = np.full_like(x, np.nan, dtype=float)
+    ax = axes["layers"]
+    ax.fill_between(x, b.min() - 0.05 * (np.ptp(b) + 1e-12), b, color="0.75")
+    lines = {}
+    if lay.grains:
+        lines["b+h_m"] = ax.plot(x, nan, "-", color="tab:brown", label="b+h_m")[0]
+    if lay.fluid:
+        where = axes["surface"] if lay.separate_surface else ax
+        lines["eta"] = where.plot(x, nan, "--", color="tab:blue", label="eta")[0]
+    if lay.phi:
+        lines["phi"] = axes["phi"].plot(x, nan, "-", label="phi")[0]
+    for name, style in lay.velocities:
+        lines[name] = axes["velocities"].plot(x, nan, style, label=name)[0]
+    set_movie_limits(ds, axes, b, lay)
+    labels = {"surface": "eta [m]", "layers": "elevation [m]", "phi": axis_label(ds, "phi"),
+              "velocities": "velocity [m s-1]"}
+    for kind, a in axes.items():
+        a.set_ylabel(labels[kind])
+        if a.lines:
+            a.legend(loc="upper right", fontsize="small")
+    axes[kinds[-1]].set_xlabel(axis_label(ds, "x"))
+    stamp = time_stamp(axes[kinds[0]])
+    set_title(fig, title_of(ds))
+    thr = dry_threshold(ds)
 
     def draw(i: int):
-        top = b + ds["h_m"].values[i]
-        lines["b+h_m"].set_ydata(top)
+        h_m = ds["h_m"].values[i] if "h_m" in ds else 0.0 * b
+        top = b + h_m
+        if "b+h_m" in lines:
+            lines["b+h_m"].set_ydata(np.where(h_m > thr, top, np.nan))
         if "eta" in lines:
-            lines["eta"].set_ydata(top + ds["h_f"].values[i])
-        for name in ("phi",) + tuple(n for n, _ in VELOCITIES if n in lines):
-            lines[name].set_ydata(ds[name].values[i])
-        fig.suptitle(f"{title_of(ds)}   t = {float(ds['time'].values[i]):.4g} s")
-        return list(lines.values())
+            h_f = ds["h_f"].values[i]
+            lines["eta"].set_ydata(np.where(h_f > thr, top + h_f, np.nan))
+        for name in [n for n in ("phi", "v", "u", "u_f") if n in lines]:
+            lines[name].set_ydata(wet_values(ds, name, i))
+        stamp.set_text(f"t = {float(ds['time'].values[i]):.4g} s")
+        return list(lines.values()) + [stamp]
+    draw(0)
     return fig, draw
 
 
 def span(values: np.ndarray) -> tuple[float, float]:
-    lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    if values.size == 0:
+        return -1.0, 1.0
+    lo, hi = float(values.min()), float(values.max())
     pad = 0.05 * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1e-3)
     return lo - pad, hi + pad
 
 
-def set_movie_limits(ds, axes, b) -> None:
-    eta = b + ds["h_m"].values + (ds["h_f"].values if "h_f" in ds else 0.0)
-    axes[0].set_ylim(*span(np.concatenate([b, eta.ravel()])))
-    axes[1].set_ylim(*span(ds["phi"].values))
-    speeds = [ds[n].values for n, _ in VELOCITIES if n in ds]
-    if speeds:
-        axes[2].set_ylim(*span(np.concatenate([s.ravel() for s in speeds])))
+def set_movie_limits(ds, axes, b, lay: Layout1D) -> None:
+    thr = dry_threshold(ds)
+    top = b + (ds["h_m"].values if "h_m" in ds else 0.0)
+    levels = [b]
+    if lay.grains:
+        levels.append(np.ravel(top))
+    if lay.fluid:
+        eta = np.where(ds["h_f"].values > thr, top + ds["h_f"].values, np.nan).ravel()
+        if lay.separate_surface:
+            axes["surface"].set_ylim(*span(eta))
+        else:
+            levels.append(eta)
+    axes["layers"].set_ylim(*span(np.concatenate(levels)))
+    if lay.phi:
+        axes["phi"].set_ylim(*span(wet_values(ds, "phi")))
+    if lay.velocities:
+        axes["velocities"].set_ylim(*span(np.concatenate(
+            [wet_values(ds, n).ravel() for n, _ in lay.velocities])))
 
 
 def animate(ds: xr.Dataset, path, fps: int = 10) -> Path:

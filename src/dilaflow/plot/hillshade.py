@@ -1,9 +1,10 @@
 """2D outputs on the command line: ``dilaflow plot`` (two PNG files of maps over a hillshade,
-drawn by :mod:`dilaflow.plot.maps2d`) and ``dilaflow animate`` (one thickness map per saved time).
+drawn by :mod:`dilaflow.plot.maps2d`) and ``dilaflow animate`` (one thickness map per saved time,
+the time stamp inside the map).
 
 ``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
-(h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time) to ``FIG_max.png``, each
-atomically. A pure-fluid run (no grains: the phi = 0 limit) is mapped by h_f instead.
+the run has (maps2d.max_maps) to ``FIG_max.png``, each atomically. A pure-fluid run (no
+grains: the phi = 0 limit) is mapped by h_f instead.
 """
 from __future__ import annotations
 
@@ -16,8 +17,8 @@ from matplotlib.colors import Normalize
 from dilaflow.plot import maps2d
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import check_writable
-from dilaflow.plot.figures import (axis_label, movie_writer, new_figure, save_movie,
-    select_times, title_of)
+from dilaflow.plot.figures import (axis_label, main_layer, movie_writer, new_figure,
+    save_movie, select_times, set_title, time_stamp, title_of)
 
 
 def max_path(path: Path) -> Path:
@@ -38,36 +39,47 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
 
 def layer_of(ds: xr.Dataset) -> str:
     """The layer to map: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
-    has_grains = "h_m" in ds and bool((ds["h_m"] > maps2d.dry_threshold(ds)).any())
-    return "h_f" if not has_grains and "h_f" in ds else "h_m"
+    return main_layer(ds)
 
 
 def wet(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
-    return np.ma.masked_where(~(field > maps2d.dry_threshold(ds)), field)
+    return maps2d.masked_dry(ds, field)
 
 
-def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
-    """One frame per saved time: ``var`` (default :func:`layer_of`) over the hillshade
-    (.gif via Pillow, .mp4 via ffmpeg)."""
-    from matplotlib.animation import FuncAnimation
+def map_frames(ds: xr.Dataset, var: str | None = None):
+    """A figure with ``var`` (default :func:`layer_of`) over the bed and ``draw(i)`` for
+    frame i: the title is fixed (wrapped to the frame), the time stamp inside the map."""
     maps2d.check_2d(ds)
     var = var or layer_of(ds)
     if var not in ds or ds[var].dims != ("time", "y", "x"):
         raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
-    path = check_writable(path)
-    writer = movie_writer(path, fps)
     values = ds[var].values
-    fig = new_figure(7, 6)
+    fig = new_figure(*maps2d.map_size(ds, 1, width=7.0))
     ax = fig.subplots()
-    norm = Normalize(0.0, float(np.nanmax(values)) or 1.0)
+    wet_all = wet(ds, values)
+    norm = Normalize(0.0, float(np.ma.max(wet_all)) if wet_all.count() else 1.0)
     image = maps2d.draw_map(ax, ds, wet(ds, values[0]), label=var, norm=norm)
     fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
+    ax.set_title(f"{var} over the bed")
+    stamp = time_stamp(ax)
+    stamp.set_position((0.01, 0.985))
+    set_title(fig, title_of(ds))
     times = ds["time"].values
 
     def draw(i: int):
         image.set_data(wet(ds, values[i]))
-        ax.set_title(f"{title_of(ds)}   {var}, t = {float(times[i]):.4g} s")
-        return [image]
+        stamp.set_text(f"t = {float(times[i]):.4g} s")
+        return [image, stamp]
     draw(0)
-    movie = FuncAnimation(fig, draw, frames=len(times), blit=False, repeat=False)
+    return fig, draw
+
+
+def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
+    """One frame per saved time: ``var`` (default :func:`layer_of`) over the bed
+    (.gif via Pillow, .mp4 via ffmpeg)."""
+    from matplotlib.animation import FuncAnimation
+    fig, draw = map_frames(ds, var)
+    path = check_writable(path)
+    writer = movie_writer(path, fps)
+    movie = FuncAnimation(fig, draw, frames=ds.sizes["time"], blit=False, repeat=False)
     return save_movie(movie, path, writer)

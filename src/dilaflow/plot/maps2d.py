@@ -1,32 +1,61 @@
-"""Maps of a saved 2D output (dims time, y, x) over a hillshade of the bed.
+"""Maps of a saved 2D output (dims time, y, x) over the bed.
 
 Two figures, both from the dataset only (no solver imports):
 
-- :func:`thickness_maps`: h_m (or another field) at chosen times, dry cells transparent;
-- :func:`max_maps`: the per-cell maxima/minima written by the 2D solver (h_m_max,
-  speed_max, p_e_base_max, p_e_base_min, arrival_time); h_m_max is computed from h_m when
-  the file lacks it.
+- :func:`thickness_maps`: h_m (or h_f, or another field) at chosen times, dry cells
+  transparent;
+- :func:`max_maps`: the per-cell maxima/minima of the run, one panel per map the run has
+  (grains: h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time; a pure-fluid run:
+  h_f_max, the fluid's largest speed and its arrival time over the saved times). A map is
+  masked where its layer never came (h_m_max or h_f_max at most the dry threshold); a map
+  with nothing left (NaN or 0 everywhere, e.g. the solid speed of a pure-fluid run) is not
+  drawn. Maps of the excess pore pressure use a diverging colour map centred on 0
+  (vmin = -vmax).
+
+Every map is drawn over the bed: a hillshade, and contours of b labelled with their
+elevation (the contour interval written in the panel; a flat bed is named as such). The axes
+are distances from the domain's lower-left corner (x0, y0), in m, or km for a domain wider
+than 5 km, labelled with that corner (no raw UTM offsets on the ticks).
 
 Images are drawn with ``origin="lower"`` on the extent of the cells (x right, y up). Each
 image carries a label (``"h_m t=1.5"``, ``"speed_max"``, ``"hillshade"``) that tests and
-callers can find it by; its array is the dataset's values, dry cells masked.
+callers can find it by; its array is the dataset's values, dry cells masked. The bed
+contours carry the gid ``"bed contours"``.
 """
 from __future__ import annotations
 
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import xarray as xr
 from matplotlib.colors import LightSource, Normalize
+from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
-from dilaflow.plot.figures import axis_label, new_figure, title_of
+from dilaflow.plot.figures import (DRY_DEFAULT, axis_label, dry_threshold, informative,
+    new_figure, set_title, title_of)
 
-DRY_DEFAULT = 1e-6      # m: thinner layers are not drawn (dataset attr "dry_threshold" wins)
+__all__ = ["DRY_DEFAULT", "dry_threshold", "thickness_maps", "max_maps", "draw_map",
+           "panel_grid", "save_png"]
+
 MAX_NAMES = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
+FLUID_MAX_NAMES = ("h_f_max", "fluid_speed_max", "fluid_arrival_time")
 N_DEFAULT_TIMES = 4
-CMAPS = {"p_e_base_max": "RdBu_r", "p_e_base_min": "RdBu_r", "arrival_time": "viridis_r"}
+KM_ABOVE = 5000.0       # m: a domain wider than this is drawn in km
+DIVERGING = ("p_e_base_max", "p_e_base_min", "p_e_base")
+CMAPS = {"p_e_base_max": "RdBu_r", "p_e_base_min": "RdBu_r", "p_e_base": "RdBu_r",
+         "arrival_time": "viridis_r", "fluid_arrival_time": "viridis_r"}
+TITLES = {"h_m_max": "maximum mixture thickness", "h_f_max": "maximum fluid thickness",
+          "speed_max": "maximum solid speed |v|",
+          "p_e_base_max": "maximum basal excess pore pressure",
+          "p_e_base_min": "minimum basal excess pore pressure",
+          "arrival_time": "arrival time of the grains",
+          "fluid_speed_max": "maximum fluid speed |u_f| (saved times)",
+          "fluid_arrival_time": "arrival time of the fluid (saved times)"}
+COMPUTED_LABELS = {"fluid_speed_max": "max |u_f| [m s-1]",
+                   "fluid_arrival_time": "first saved time h_f > dry [s]"}
 
 
 # --------------------------------------------------------------------- helpers
@@ -36,11 +65,47 @@ def check_2d(ds: xr.Dataset) -> None:
                             f"{tuple(ds.dims)}")
 
 
-def extent(ds: xr.Dataset) -> tuple:
-    """(left, right, bottom, top) of the cells (centres +- half a cell)."""
+class Frame(NamedTuple):
+    """Map axes: distances (x - x0) / scale, (y - y0) / scale in ``unit``."""
+    x0: float
+    y0: float
+    scale: float
+    unit: str
+
+
+def raw_extent(ds: xr.Dataset) -> tuple:
+    """(left, right, bottom, top) of the cells (centres +- half a cell), in x, y."""
     x, y = np.asarray(ds.x, float), np.asarray(ds.y, float)
     hx, hy = 0.5 * (x[1] - x[0]), 0.5 * (y[1] - y[0])
     return (x[0] - hx, x[-1] + hx, y[0] - hy, y[-1] + hy)
+
+
+def frame_of(ds: xr.Dataset) -> Frame:
+    left, right, bottom, top = raw_extent(ds)
+    km = max(right - left, top - bottom) > KM_ABOVE
+    return Frame(left, bottom, 1000.0 if km else 1.0, "km" if km else "m")
+
+
+def extent(ds: xr.Dataset) -> tuple:
+    """(left, right, bottom, top) of the cells as drawn: distances from the lower-left
+    corner of the domain (in the unit of :func:`frame_of`)."""
+    f = frame_of(ds)
+    left, right, bottom, top = raw_extent(ds)
+    return ((left - f.x0) / f.scale, (right - f.x0) / f.scale,
+            (bottom - f.y0) / f.scale, (top - f.y0) / f.scale)
+
+
+def centres(ds: xr.Dataset) -> tuple[np.ndarray, np.ndarray]:
+    f = frame_of(ds)
+    return ((np.asarray(ds.x, float) - f.x0) / f.scale,
+            (np.asarray(ds.y, float) - f.y0) / f.scale)
+
+
+def distance_labels(ds: xr.Dataset) -> tuple[str, str]:
+    f = frame_of(ds)
+    return tuple(f"{name} [{f.unit}]" if origin == 0 else
+                 f"distance from {name} = {origin:.10g} m [{f.unit}]"
+                 for name, origin in (("x", f.x0), ("y", f.y0)))
 
 
 def bed_of(ds: xr.Dataset) -> np.ndarray:
@@ -57,26 +122,68 @@ def hillshade(b: np.ndarray, dx: float, dy: float, azdeg=315.0, altdeg=45.0) -> 
     return north_up[::-1]
 
 
-def draw_hillshade(ax, ds: xr.Dataset) -> None:
+def contour_levels(b: np.ndarray) -> np.ndarray:
+    """Round elevations inside the bed's range (none for a flat bed)."""
+    lo, hi = float(np.nanmin(b)), float(np.nanmax(b))
+    if not hi - lo > 1e-9 * max(1.0, abs(hi)):
+        return np.array([])
+    levels = MaxNLocator(nbins=8, steps=[1, 2, 2.5, 5, 10]).tick_values(lo, hi)
+    return levels[(levels > lo) & (levels < hi)]
+
+
+def draw_bed(ax, ds: xr.Dataset):
+    """Hillshade of b, contours of b labelled with their elevation, and a note (contour
+    interval, or the elevation of a flat bed) inside the panel; returns the contours or None."""
     x, y = np.asarray(ds.x), np.asarray(ds.y)
-    shade = hillshade(bed_of(ds), x[1] - x[0], y[1] - y[0])
-    ax.imshow(shade, cmap="gray", vmin=0, vmax=1, origin="lower", extent=extent(ds),
-              interpolation="nearest", label="hillshade")
-
-
-def dry_threshold(ds: xr.Dataset) -> float:
-    return float(ds.attrs.get("dry_threshold", DRY_DEFAULT))
+    b = bed_of(ds)
+    ax.imshow(hillshade(b, x[1] - x[0], y[1] - y[0]), cmap="gray", vmin=0, vmax=1,
+              origin="lower", extent=extent(ds), interpolation="nearest", label="hillshade")
+    levels = contour_levels(b)
+    note = dict(transform=ax.transAxes, ha="left", va="bottom", fontsize="x-small",
+                gid="bed scale", bbox={"boxstyle": "round,pad=0.2", "fc": "white",
+                                       "ec": "none", "alpha": 0.8}, zorder=5)
+    if levels.size == 0:
+        ax.text(0.01, 0.01, f"flat bed, b = {float(np.nanmean(b)):.4g} m", **note)
+        return None
+    xs, ys = centres(ds)
+    contours = ax.contour(xs, ys, b, levels=levels, colors="0.15", linewidths=0.6,
+                          alpha=0.8, zorder=3)
+    contours.set_gid("bed contours")
+    ax.clabel(contours, fmt="%g", fontsize=7.5, inline=True)
+    step = float(np.min(np.diff(levels))) if levels.size > 1 else None
+    text = (f"bed contours every {step:g} m" if step else f"bed contour at {levels[0]:g} m")
+    ax.text(0.01, 0.01, text, **note)
+    return contours
 
 
 def draw_map(ax, ds, values, *, label, cmap="viridis", norm=None):
-    """One field over the hillshade, with axis labels; returns the image."""
-    draw_hillshade(ax, ds)
+    """One field over the bed (hillshade and contours), on distance axes; returns the image."""
+    draw_bed(ax, ds)
     image = ax.imshow(values, cmap=cmap, norm=norm, origin="lower", extent=extent(ds),
-                      interpolation="nearest", alpha=0.85, label=label)
-    ax.set_xlabel(axis_label(ds, "x") if "x" in ds.variables else "x [m]")
-    ax.set_ylabel(axis_label(ds, "y") if "y" in ds.variables else "y [m]")
+                      interpolation="nearest", alpha=0.85, label=label, zorder=2)
+    xlabel, ylabel = distance_labels(ds)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.ticklabel_format(useOffset=False, style="plain")
     ax.set_aspect("equal")
     return image
+
+
+def centred_norm(values) -> Normalize:
+    """Diverging colour limits symmetric about 0: vmin = -vmax = -max |values|."""
+    top = float(np.nanmax(np.abs(np.ma.filled(np.ma.masked_invalid(values), np.nan))))
+    top = top if np.isfinite(top) and top > 0 else 1.0
+    return Normalize(-top, top)
+
+
+def map_size(ds: xr.Dataset, n: int, width: float = 11.0) -> tuple[float, float]:
+    """Figure (width, height) in inches for ``n`` map panels in two columns (one for n = 1),
+    each as tall as the domain's aspect asks, plus room for titles and labels."""
+    left, right, bottom, top = raw_extent(ds)
+    cols, rows = min(n, 2), -(-n // 2)
+    panel = (width - 1.4 * cols) / cols                   # colour bars and y labels
+    aspect = min(max((top - bottom) / (right - left), 0.2), 3.0)
+    return width, rows * (panel * aspect + 1.1) + 0.6
 
 
 def panel_grid(fig, n: int):
@@ -96,6 +203,10 @@ def nearest_times(ds: xr.Dataset, times) -> list[float]:
     return [float(t[np.abs(t - s).argmin()]) for s in times]
 
 
+def masked_dry(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
+    return np.ma.masked_where(~(field > dry_threshold(ds)), field)
+
+
 # ---------------------------------------------------------------------- figures
 def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
     """``var`` at the saved times nearest ``times`` (default: 4 spread over the run)."""
@@ -104,45 +215,72 @@ def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
         raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
     chosen = nearest_times(ds, times)
     fields = [ds[var].sel(time=t).values for t in chosen]
-    norm = Normalize(0.0, max(float(np.nanmax(f)) for f in fields) or 1.0)
-    fig = new_figure(11, 4.2 * -(-len(chosen) // 2))
-    for ax, t, field in zip(panel_grid(fig, len(chosen)), chosen, fields):
-        wet = np.ma.masked_where(~(field > dry_threshold(ds)), field)
-        image = draw_map(ax, ds, wet, label=f"{var} t={t:g}", norm=norm)
+    wet = [masked_dry(ds, f) for f in fields]
+    norm = Normalize(0.0, max(float(np.ma.max(w)) if w.count() else 0.0 for w in wet) or 1.0)
+    fig = new_figure(*map_size(ds, len(chosen)))
+    for ax, t, field in zip(panel_grid(fig, len(chosen)), chosen, wet):
+        image = draw_map(ax, ds, field, label=f"{var} t={t:g}", norm=norm)
         ax.set_title(f"{var}, t = {t:g} s")
     fig.colorbar(image, ax=fig.axes, label=axis_label(ds, var), shrink=0.8)
-    fig.suptitle(title_of(ds))
+    set_title(fig, title_of(ds))
     return fig
 
 
+def fluid_maps(ds: xr.Dataset) -> dict[str, np.ndarray]:
+    """Largest fluid speed |u_f| and first time h_f > dry over the saved times."""
+    out = {}
+    if {"u_f_x", "u_f_y"} <= set(ds.variables):
+        wet = ds["h_f"].values > dry_threshold(ds)
+        speed = np.hypot(ds["u_f_x"].values, ds["u_f_y"].values)
+        out["fluid_speed_max"] = np.where(wet, speed, -np.inf).max(axis=0)
+        out["fluid_speed_max"][~wet.any(axis=0)] = np.nan
+    wet = ds["h_f"].values > dry_threshold(ds)
+    first = np.argmax(wet, axis=0)
+    out["fluid_arrival_time"] = np.where(wet.any(axis=0), ds["time"].values[first], np.nan)
+    return out
+
+
 def max_fields(ds: xr.Dataset, var: str = "h_m") -> dict[str, np.ndarray]:
-    """The max/min maps in the file (``var``_max, default h_m_max, computed from ``var`` if
-    absent; var = "h_f" for a pure-fluid run)."""
+    """The max/min maps of the run (``var``_max, default h_m_max, computed from ``var`` if
+    absent; var = "h_f" for a pure-fluid run: with the fluid maps over the saved times),
+    masked where ``var`` never exceeded the dry threshold; maps with nothing left dropped."""
     top = f"{var}_max"
-    names = (top,) + MAX_NAMES[1:]
+    names = (top,) + (MAX_NAMES[1:] if var == "h_m" else ())
     maps = {n: ds[n].values for n in names if n in ds and ds[n].dims == ("y", "x")}
     if top not in maps and var in ds:
         maps = {top: ds[var].max("time").values, **maps}
+    if var == "h_f" and "h_f" in ds:
+        maps.update(fluid_maps(ds))
     if not maps:
         raise DilaflowError(f"no max maps ({', '.join(names)}) nor {var} in this output")
-    return maps
-
-
-def max_maps(ds: xr.Dataset, var: str = "h_m"):
-    """One panel per max/min map; cells never wet (``var``_max <= dry threshold) masked."""
-    check_2d(ds)
-    maps = max_fields(ds, var)
-    reached = maps.get(f"{var}_max", ds[var].max("time").values if var in ds else None)
-    fig = new_figure(11, 4.2 * -(-len(maps) // 2))
-    for ax, (name, values) in zip(panel_grid(fig, len(maps)), maps.items()):
+    reached = maps[top] if top in maps else None
+    out = {}
+    for name, values in maps.items():
         never = ~np.isfinite(values)
         if reached is not None:
             never |= ~(reached > dry_threshold(ds))
-        image = draw_map(ax, ds, np.ma.masked_where(never, values), label=name,
-                         cmap=CMAPS.get(name, "viridis"))
-        fig.colorbar(image, ax=ax, label=axis_label(ds, name) if name in ds else name)
-        ax.set_title(name)
-    fig.suptitle(title_of(ds))
+        masked = np.ma.masked_where(never, values)
+        if informative(masked):
+            out[name] = masked
+    return out
+
+
+def max_maps(ds: xr.Dataset, var: str = "h_m"):
+    """One panel per max/min map the run has (:func:`max_fields`)."""
+    check_2d(ds)
+    maps = max_fields(ds, var)
+    if not maps:
+        raise DilaflowError(f"no max map of {var} has a value above the dry threshold "
+                            f"({dry_threshold(ds):g} m): nothing to draw")
+    fig = new_figure(*map_size(ds, len(maps)))
+    for ax, (name, values) in zip(panel_grid(fig, len(maps)), maps.items()):
+        norm = centred_norm(values) if name in DIVERGING else None
+        image = draw_map(ax, ds, values, label=name, cmap=CMAPS.get(name, "viridis"),
+                         norm=norm)
+        label = axis_label(ds, name) if name in ds else COMPUTED_LABELS.get(name, name)
+        fig.colorbar(image, ax=ax, label=label, shrink=0.9)
+        ax.set_title(TITLES.get(name, name))
+    set_title(fig, title_of(ds))
     return fig
 
 
