@@ -151,6 +151,13 @@ def test_a_flat_bed_has_no_contours_but_says_its_elevation():
         "flat bed, b = 3 m"]
 
 
+def test_a_dataset_without_a_bed_gets_no_bed_claims():
+    fig = maps2d.thickness_maps(dataset_2d().drop_vars("b"), times=[0.0])
+    (ax,) = map_axes(fig)
+    assert not [c for c in ax.collections if c.get_gid() == "bed contours"]
+    assert not [t for t in ax.texts if t.get_gid() == "bed scale"]
+
+
 def test_hillshade_orientation():
     """Light from the north-west (y is north): a slope facing north-west (bed rising to the
     east and to the south) is lit more than the opposite slope."""

@@ -133,11 +133,14 @@ def contour_levels(b: np.ndarray) -> np.ndarray:
 
 def draw_bed(ax, ds: xr.Dataset):
     """Hillshade of b, contours of b labelled with their elevation, and a note (contour
-    interval, or the elevation of a flat bed) inside the panel; returns the contours or None."""
+    interval, or the elevation of a flat bed) inside the panel; returns the contours or None.
+    A dataset without ``b`` gets a flat grey background only."""
     x, y = np.asarray(ds.x), np.asarray(ds.y)
     b = bed_of(ds)
     ax.imshow(hillshade(b, x[1] - x[0], y[1] - y[0]), cmap="gray", vmin=0, vmax=1,
               origin="lower", extent=extent(ds), interpolation="nearest", label="hillshade")
+    if "b" not in ds:                                    # nothing known about the bed
+        return None
     levels = contour_levels(b)
     note = dict(transform=ax.transAxes, ha="left", va="bottom", fontsize="x-small",
                 gid="bed scale", bbox={"boxstyle": "round,pad=0.2", "fc": "white",
