@@ -1,10 +1,10 @@
-"""Test helpers around the 1D source step (numerics.sources.source_step1d): conversions
+"""Test helpers around the 1D source step (numerics.sources.step): conversions
 between primitive and conserved columns, periodic ghosts, and repeated source steps on a
 uniform periodic column. Plain numpy: no compiled code lives outside src/ (a kernel here
 would be cached without the stamp of the sources it calls, see dilaflow.jit)."""
 import numpy as np
 
-from dilaflow.numerics.sources.source_step1d import NDIAG, source_step
+from dilaflow.numerics.sources.step import NDIAG, source_step
 
 
 def fill_periodic(U, ng):

@@ -24,10 +24,12 @@ the stamp. A change to any of those files recompiles every kernel once (~2 minut
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
 import hashlib
+import types
 from pathlib import Path
 
 from numba import njit
 from numba.core import caching
+from numba.core.registry import CPUDispatcher
 
 OPTIONS = dict(cache=True, error_model="numpy")
 _IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl     # older numba: _CacheImpl
@@ -96,3 +98,60 @@ def kernel(fn=None, **options):
     if fn is None:
         return njit(**OPTIONS, **options)
     return njit(**OPTIONS, **options)(fn)
+
+
+_TWINS = {}
+_ALLOCATING = frozenset(("zeros", "empty", "full", "ones", "copy", "zeros_like", "empty_like",
+                         "full_like", "array", "arange", "concatenate", "reshape"))
+
+
+def _allocates(f, seen=None):
+    """Whether f or a kernel it calls may allocate (an array constructor or .copy by name):
+    the others can run without numba's reference counting (numerics/__init__.py)."""
+    seen = set() if seen is None else seen
+    if f in seen:
+        return False
+    seen.add(f)
+    for name in f.__code__.co_names:
+        if name in _ALLOCATING:
+            return True
+        callee = f.__globals__.get(name)
+        if isinstance(callee, CPUDispatcher) and _allocates(callee.py_func, seen):
+            return True
+    return False
+
+
+def serial(dispatcher):
+    """The serial twin of a kernel: the same source compiled without ``parallel`` (a
+    ``prange`` is then a ``range``), its callees replaced by their serial twins; the kernel
+    itself where nothing in its call tree is parallel. The 1D solver runs the source step
+    of both dimensions on one row of cells inside its compiled time loop, where each
+    parallel loop would cost a thread launch (~5 us) for a few hundred cells. A twin is a
+    module-level function of its own name (``NAME_serial``), so numba caches it on disk
+    beside the parallel one. The twin sees the globals of the kernel's module as they are
+    when it is made: make it after the last kernel of that module."""
+    if dispatcher in _TWINS:
+        return _TWINS[dispatcher]
+    f = dispatcher.py_func
+    glob = dict(f.__globals__)
+    changed = False
+    for name in f.__code__.co_names:
+        callee = glob.get(name)
+        if isinstance(callee, CPUDispatcher):
+            twin = serial(callee)
+            if twin is not callee:
+                glob[name], changed = twin, True
+    opts = dict(dispatcher.targetoptions)
+    if not opts.pop("parallel", False) and not changed:
+        _TWINS[dispatcher] = dispatcher
+        return dispatcher
+    opts.pop("nopython", None)
+    if not _allocates(f):
+        opts["_nrt"] = False          # no refcounts: ~5 ns per array argument of a helper
+    twin_f = types.FunctionType(f.__code__, glob, f.__name__ + "_serial", f.__defaults__,
+                                f.__closure__)
+    twin_f.__qualname__ = f.__qualname__ + "_serial"
+    twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
+    twin = njit(cache=True, **opts)(twin_f)
+    _TWINS[dispatcher] = twin
+    return twin

@@ -7,7 +7,7 @@ side, and in one step it can move up to ~100 times the film's own pore fluid thr
 film's faces; the explicit upwind update of the film's pore momentum is then not a convex
 combination: the film's pore velocity flips sign and grows ~6x per step, and the state goes
 non-finite (2D) or the time step collapses (1D). A face therefore carries at most a quarter
-of the thinner side's pore fluid per step (cells1d.content_capped, docs/sources.md): both
+of the thinner side's pore fluid per step (line_layout.content_capped, docs/sources.md): both
 runs finish, with speeds of ~1 m/s and the total volume kept to round-off."""
 import numpy as np
 import pytest

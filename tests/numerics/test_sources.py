@@ -8,7 +8,7 @@ from hypothesis import given, settings, strategies as st, HealthCheck
 from dilaflow.model.params import make_params
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta
 from dilaflow.model.energy import dissipation, energy_density
-from dilaflow.numerics.sources.source_step1d import (source_step, DIAG_PHI, DIAG_PE_BASE,
+from dilaflow.numerics.sources.step import (source_step, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
 
@@ -452,7 +452,7 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
     (u - v = 0.5 m/s, weak drag, no friction): the face means of G = n (u - v) are set by
     the thick sides and, uncapped, move ~5e5 times the film's pore fluid in one step, so
     its pore velocity came out at 1e6 m/s. Capped at a quarter of the thinner side's pore
-    fluid per face (cells1d.content_capped), the film's new u is a convex
+    fluid per face (line_layout.content_capped), the film's new u is a convex
     combination of the velocities involved; mass and momentum stay conserved."""
     P = make_params(closure="none", pressure_model=model, drag_law="constant",
                     beta_const=1.0, h_dry=1e-10)._replace(tan_delta=-1e12)
@@ -479,7 +479,7 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
        st.integers(0, 2**32 - 1))
 def test_tridiagonal_systems_eliminated_together_equal_one_at_a_time(sizes, two, seed):
     """coupling.thomas_lockstep (the line passes' G systems stepped together,
-    lines2d._group) gives every system bit for bit what thomas gives it alone, for
+    lines._group) gives every system bit for bit what thomas gives it alone, for
     systems of different sizes (0: none, left untouched), and x solves the system (SPD,
     diagonally dominant like stage A's: residual <= 1e-12 of |r|)."""
     from dilaflow.numerics.sources.coupling import thomas, thomas_lockstep

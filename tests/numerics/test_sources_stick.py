@@ -1,4 +1,4 @@
-"""Stick/slip decision of the source step before the coupling (numerics/sources/stick1d.py,
+"""Stick/slip decision of the source step before the coupling (numerics/sources/stick.py,
 docs/sources.md step 2): a mass held by friction leaves its pore fluid at rest."""
 import math
 
@@ -7,7 +7,7 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.ghosts1d import fill_state, BC_WALL
-from dilaflow.numerics.sources.source_step1d import source_step, DIAG_PE_BASE
+from dilaflow.numerics.sources.step import source_step, DIAG_PE_BASE
 from sources1d_helpers import to_conserved, from_conserved
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)

@@ -1,4 +1,4 @@
-"""Integration tests of solver1d with the real source step (numerics/sources/source_step1d.py): exact
+"""Integration tests of solver1d with the real source step (numerics/sources/step.py): exact
 dam breaks, smooth-order, well-balance, conservation, limits, random states, the
 hyperbolicity warning, checkpoint/restart."""
 import warnings
@@ -192,7 +192,7 @@ def test_submerged_mass_at_rest_real_sources():
     assert_at_rest(*mass_at_rest(P, submerged=True))
 
 
-def coulomb_standin(U, b, dx, dt, ng, P, diag, rest):
+def coulomb_standin(U, b, dx, dt, ng, P, diag, rest, sc=None):
     """Test stand-in for the source step: Coulomb projection of the grains only
     (T = tan delta (rho_s - rho_f) g' m), no drag, no dilatancy."""
     Ui = U[:, ng:-ng]

@@ -1,4 +1,4 @@
-"""Stage A on the box of the cells it can change (lines2d.active_box) equals stage A on
+"""Stage A on the box of the cells it can change (lines.active_box) equals stage A on
 the whole array bit for bit: a granular column (Model II + closure C, fluid layer, held
 cells in the stick test) collapsing in the middle of a larger grid over a bumpy bed, next
 to a grain-free layer that flows outside the box."""
@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dilaflow.solvers import solver2d
-from dilaflow.numerics.sources import lines2d, stick2d
+from dilaflow.numerics.sources import lines
 from dilaflow.model.params import make_params
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)
@@ -37,23 +37,25 @@ def solve():
                           times=[0.125, 0.25], order=2)
 
 
+def switched_scratch(monkeypatch, switches=0):
+    """The line scratch of every solve that follows gets these switches of the
+    active-region machinery (lines.LineScratch.st); returns the list of scratches made."""
+    made = []
+
+    class Switched(lines.LineScratch):
+        def __init__(self, NY, NX):
+            super().__init__(NY, NX)
+            self.st[lines.ST_SWITCHES] = switches
+            made.append(self)
+    monkeypatch.setattr(solver2d, "LineScratch", Switched)
+    return made
+
+
 def test_box_equals_whole_array(monkeypatch):
-    seen = []
-    box = lines2d.active_box
-
-    def spy(Q, ng, sbox):
-        seen.append((box(Q, ng, sbox), Q.shape))
-        return seen[-1][0]
-    monkeypatch.setattr(lines2d, "active_box", spy)
-    monkeypatch.setattr(stick2d, "active_box", spy)
+    made = switched_scratch(monkeypatch)
     a = solve()
-    partial = [b for b, shape in seen if b != (0, shape[1], 0, shape[2])]
-    assert len(partial) >= 10                          # the box path did run
-
-    def whole(Q, ng, sbox):
-        return 0, Q.shape[1], 0, Q.shape[2]
-    monkeypatch.setattr(lines2d, "active_box", whole)
-    monkeypatch.setattr(stick2d, "active_box", whole)
+    assert made[-1].st[lines.ST_STAGE_A_BOXES] >= 10   # the box path did run
+    switched_scratch(monkeypatch, lines.WHOLE_STAGE_A_BOX)
     c = solve()
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     assert float(np.nanmax(np.abs(a["u_x"].values[:, -5:, -5:]))) > 0.05   # so does the water
@@ -78,36 +80,26 @@ def centred_column(nx=56, ny=48, ly=2.4):
 
 
 def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
-    """source_step2d.source_step2d on the occupied box, with the diag rows other than p_e_base
+    """step.source_step2d on the occupied box, with the diag rows other than p_e_base
     only on the steps that land on an output time and no diag in an attempt that a
     release redoes, gives the outputs (fields, diag rows, time series, maxima maps) of
     the passes over the whole array with the full diag every attempt, bit for bit."""
-    from dilaflow.numerics.sources import source_step2d
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
-    boxes, flags, skipped = [], [], []
-    occ = source_step2d.occupied_box
-
-    def spy(U, ng, w):
-        boxes.append((occ(U, ng, w), U.shape))
-        return boxes[-1][0]
+    flags, skipped = [], []
     step = solver2d.source_step2d
 
     def spy_step(*a):
         flags.append(a[11] if len(a) > 11 else True)
         skipped.append(step(*a))
         return skipped[-1]
-    monkeypatch.setattr(source_step2d, "occupied_box", spy)
+    made = switched_scratch(monkeypatch)
     monkeypatch.setattr(solver2d, "source_step2d", spy_step)
     run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.1, 0.2, 0.3], order=2)
     a = solver2d.solve(P, *centred_column(), **run)
-    partial = [b for b, s in boxes if b != (0, s[1], 0, s[2])]
-    assert len(partial) > 40                           # the box path did run
+    assert made[-1].st[lines.ST_SOURCE_BOXES] > 40     # the box path did run
     assert flags.count(False) > 10 and flags.count(True) >= 3
     assert skipped.count(True) >= 5                    # attempts redone without a diag
-
-    def whole(U, ng, w):
-        return 0, U.shape[1], 0, U.shape[2]
-    monkeypatch.setattr(source_step2d, "occupied_box", whole)
+    switched_scratch(monkeypatch, lines.WHOLE_SOURCE_BOX)
     monkeypatch.setattr(solver2d, "source_step2d",
                         lambda *a: step(*(a[:11] if len(a) > 11 else a), True))
     c = solver2d.solve(P, *centred_column(), **run)
@@ -120,7 +112,6 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     """A mass removed from the grid leaves the box two source steps later; a step that
     lands on an output time (all diag rows) then gives, outside the box, the empty
     state's diag exactly as the whole-array passes do (no stale rows of the mass)."""
-    from dilaflow.numerics.sources import source_step2d
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     x, y, b, f = centred_column(72, 48)
     X = np.meshgrid(x, y)[0]
@@ -132,11 +123,10 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     f["u_x"] = np.where(second, 0.2, 0.0)
 
     def run(whole):
-        if whole:
-            monkeypatch.setattr(source_step2d, "occupied_box",
-                                lambda U, ng, w: (0, U.shape[1], 0, U.shape[2]))
         grid, st, U, rest, diag = solver2d._setup(P, x, y, b, f, ("wall",) * 4, 2, 0.25,
                                                   "minmod")
+        if whole:
+            st.ls.st[lines.ST_SWITCHES] = lines.WHOLE_SOURCE_BOX
         boxes = []
         for k, full in enumerate((False, False, False, False, True)):
             if k == 1:                                 # remove the second mass
@@ -181,7 +171,7 @@ def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, o
 
 
 def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
-    """In a release redo, source_step2d.dilatancy_stage replays the kept attempt's result in
+    """In a release redo, step.dilatancy_stage replays the kept attempt's result in
     the cells whose inputs the redo's transport left bit for bit as they were: the
     outputs equal those of redos that recompute every cell, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
@@ -209,27 +199,18 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
 
 def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
     """A line solve reuses the window of the line's first solve in its source step
-    (lines2d._line_window): the set of cells it can change only shrinks within a step,
+    (lines._line_window): the set of cells it can change only shrinks within a step,
     and a wider window gives the same solve. Finding every window again (a new stamp for
     each sweep) gives the same run bit for bit, and the reuse did happen."""
-    orig = lines2d.lines
-    calls = {"all": 0, "reused": 0}
-    W = 15                         # lines(U, Q, b2, axis, .., vrow, WIN, stamp, prow, ..)
-
-    def counted(*a):
-        calls["all"] += 1
-        WIN, stamp = a[W], a[W + 1]
-        calls["reused"] += int(np.any(WIN[a[3], :, 2] == stamp))
-        return orig(*a)
-    monkeypatch.setattr(lines2d, "lines", counted)
+    made = switched_scratch(monkeypatch)
     a = solve()
-    assert calls["reused"] >= calls["all"] // 2        # windows of earlier sweeps reused
-    fresh = iter(range(-10, -10**9, -1))               # stamps no window carries
-
-    def always_fresh(*a):
-        return orig(*a[:W + 1], next(fresh), *a[W + 2:])
-    monkeypatch.setattr(lines2d, "lines", always_fresh)
+    ls = made[-1]
+    last = ls.st[0]                                    # windows carry their step's stamp
+    assert np.count_nonzero(ls.win[..., 2] == last) >= 10
+    made = switched_scratch(monkeypatch, lines.FRESH_WINDOWS)
     c = solve()
+    assert made[-1].st[lines.ST_FRESH] < -100          # fresh stamps were taken
+    assert np.all(made[-1].win[..., 2] < 0)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
@@ -237,7 +218,7 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
 
 @pytest.mark.parametrize("case", ["column", "periodic"])
 def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
-    """The line passes take GY adjacent lines together (lines2d.lines, _group):
+    """The line passes take GY adjacent lines together (lines.lines, _group):
     gathered together (_build) and their tridiagonal systems eliminated together
     (coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
     lines give the run of one line at a time bit for bit, on the collapsing column
@@ -246,7 +227,7 @@ def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
     import solver2d_ref_cases as rc
 
     def run(gy):
-        monkeypatch.setattr(lines2d, "GY", gy)
+        monkeypatch.setattr(lines, "GY", gy)
         if case == "column":
             ds = solve()
             return {k: ds[k].values for k in ds.variables}

@@ -1,7 +1,7 @@
 """Ghost cells of the 1D grid (docs/numerics.md §6).
 
 Codes: BC_PERIODIC, BC_WALL (mirror, momenta negated), BC_OUTFLOW (copy of the nearest
-interior cell). These are the patterns the source step reads back (cells1d.ghost_map).
+interior cell). These are the patterns the source step reads back (line_layout.ghost_map).
 """
 from dilaflow.jit import kernel
 from dilaflow.numerics.state import AXIS_1D, NV_1D

@@ -9,7 +9,7 @@ from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.reductions1d import two_layer_hyperbolic
 from dilaflow.numerics.transport.muscl import cell_velocities
-from dilaflow.numerics.sources.cells2d import within
+from dilaflow.numerics.sources.cells import within
 from dilaflow.numerics.uindex import ix
 
 
@@ -98,7 +98,7 @@ def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
 def update_maxima2d(U, diag, t, ng, h_thr, P, mx, box):
     """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time,
     on the interior cells of box (ja, jb, ia, ib): outside the box of the last source
-    step (source_step2d.source_step2d) the cells are empty with the diag of the empty state,
+    step (step.source_step2d) the cells are empty with the diag of the empty state,
     and the update there, done at the cell's last pass, would change nothing."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)

@@ -7,7 +7,7 @@ from dilaflow.jit import kernel
 from dilaflow.numerics.ghosts1d import fill_scalar, fill_state
 from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
                             total_dissipation, update_maxima, wave_speed_bound)
-from dilaflow.numerics.sources.source_step1d import source_step
+from dilaflow.numerics.sources.step import source_step1
 from dilaflow.numerics.transport.stage1d import euler_stage
 
 NG = 2
@@ -20,7 +20,7 @@ DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4
 @kernel
 def transport(U, dt, rest, wk, order, lim, P):
     """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
-    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx) = wk
+    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx, _) = wk
     fill_state(U, NG, bcL, bcR)
     fill_scalar(rest, NG, bcL, bcR)
     fill_state(U, NG, bcL, bcR)
@@ -39,7 +39,7 @@ def transport(U, dt, rest, wk, order, lim, P):
 def sources(U, dt, diag, rest, b, wk, P):
     fill_state(U, NG, wk[7], wk[8])
     fill_scalar(rest, NG, wk[7], wk[8])
-    source_step(U, b, wk[9], dt, NG, P, diag, rest)
+    source_step1(U, b, wk[9], dt, NG, P, diag, rest, wk[10])
 
 
 @kernel

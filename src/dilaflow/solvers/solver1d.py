@@ -1,5 +1,5 @@
 """1D finite-volume solver: transport (numerics/transport/stage1d) + implicit source step
-(numerics/sources/source_step1d), split per time step (docs/numerics.md).
+(numerics/sources/step, on one row of cells), split per time step (docs/numerics.md).
 
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
@@ -15,6 +15,7 @@ import numpy as np
 
 from dilaflow.numerics import reductions1d as dg
 from dilaflow.numerics import timeloop1d
+from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from dilaflow.numerics.transport.stage1d import euler_stage
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
@@ -51,9 +52,10 @@ class HyperbolicityWarning(UserWarning):
 
 
 def load_source_step():
-    """The implicit source step (owned by numerics/sources/source_step1d.py)."""
-    from dilaflow.numerics.sources.source_step1d import source_step
-    return source_step
+    """The implicit source step of the 1D state (numerics/sources/step.py: one
+    code for both dimensions, on one row of cells)."""
+    from dilaflow.numerics.sources.step import source_step1
+    return source_step1
 
 
 class _Stepper:
@@ -67,9 +69,9 @@ class _Stepper:
         self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
         self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
-        self.fused = self.source is timeloop1d.source_step
+        self.fused = self.source is timeloop1d.source_step1
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
-                   grid.bcR, grid.dx)
+                   grid.bcR, grid.dx, new_row_scratch(N))
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
         self.sc = (self.Ub, self.rest0, self.used)
@@ -92,7 +94,7 @@ class _Stepper:
 
     def sources(self, U, dt, diag, rest):
         self.g.fill(U, rest)
-        self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest)
+        self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest, self.wk[10])
 
     def save(self, U):
         """Ub = U: the start state of a step (step_with_release)."""

@@ -6,7 +6,7 @@
 fields: dict of (ny, nx) arrays phi, h_m, h_f, v_x, v_y, u_x, u_y, u_f_x, u_f_y; bc: dict
 (left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic". Each step:
 unsplit transport (numerics/transport/stage2d, SSP-RK2 + MUSCL, the 1D interface flux per
-direction), then the implicit source step (numerics/sources/source_step2d), dt halved from the same
+direction), then the implicit source step (numerics/sources/step), dt halved from the same
 state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
 bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
 checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
@@ -23,9 +23,9 @@ from dilaflow.numerics import reductions2d as dg
 from dilaflow.numerics.ghosts1d import BC_CODES
 from dilaflow.numerics.ghosts2d import fill_scalar2d, fill_state2d
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
-from dilaflow.numerics.sources.lines2d import LineScratch
-from dilaflow.numerics.sources.source_step2d import join_boxes, new_memo, source_step2d
-from dilaflow.numerics.sources.cells2d import BOX_MARGIN, new_scratch, occupied_box, within
+from dilaflow.numerics.sources.lines import LineScratch
+from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
+from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
 from dilaflow.numerics.transport.stage2d import (StageWork, changed_box, copy_box, copy_outside,
                                   keep_changed, primitives2d, stage, stage_region, STENCIL,
                                   wave_speeds)
@@ -228,7 +228,7 @@ class Stepper2D:
     def keep_transport(self, U, dt, rest):
         """Keep the transport's output (after the clean-up) and its flags for redo_box;
         after a redo's transport, flag the cells where it differs from the kept one
-        (self.changed, for the source step's replay: source_step2d.dilatancy_stage). Nothing
+        (self.changed, for the source step's replay: step.dilatancy_stage). Nothing
         where no cell is flagged at rest (no release, no redo: the phi = 0 limit)."""
         if not self.flagged:
             return

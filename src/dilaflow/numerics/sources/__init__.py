@@ -1,5 +1,6 @@
-"""The implicit source step: its driver in 1D (``source_step1d``) and 2D
-(``source_step2d``), per-cell primitives and scratch layouts (``cells1d``, ``cells2d``),
-stick/slip decision (``stick1d``, ``stick2d``), dilatancy root (``dilatancy``), interphase
-coupling (``coupling``: stage A line solve, stage B Coulomb), the 2D line passes of stage A
-(``lines2d``) and the 2D pore flux and write-back (``pore_flux2d``)."""
+"""The implicit source step, one code for 1D and 2D: its driver (``step``: a 1D run is one
+row of cells, through the serial twins of the kernels), the scratch layout and per-cell
+primitives (``cells``), the stick/slip decision (``stick``), the dilatancy root
+(``dilatancy``), the interphase coupling (``coupling``: the tridiagonal line solve of stage A
+in the layout of one line, ``line_layout``), the line passes of stage A (``lines``) and the
+pore flux and write-back (``pore_flux``)."""

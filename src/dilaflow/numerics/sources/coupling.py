@@ -25,10 +25,10 @@ Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a 
 mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
 its input q (lagged, Dirichlet-like: adds to the diagonal).
 
-Cells that stick (S_STK, decided by stick1d.stick_set on this very solve) enter
+Cells that stick (S_STK, decided by stick.stick_set on this very solve) enter
 stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n_f).
 
-Stage B (Coulomb + viscous bottom friction, exact per cell). Backward Euler of
+Stage B (Coulomb + viscous bottom friction, exact per cell: step._coulomb_cell). Backward Euler of
   rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
 s in Sign(v), reduces after eliminating u to a scalar projection with the effective mass
 M_e = rho_s m + kappa, kappa = c rho_f n, c = dt beta h / (rho_f n + dt beta h):
@@ -39,14 +39,13 @@ drag: a projection on the mixture momentum; kappa -> 0 without drag), and a mass
 threshold stays exactly at rest (v == 0.0). Above threshold the total momentum drops by
 exactly T dt.
 """
-import numpy as np
 from numba import int64
 
 from dilaflow.jit import kernel
 from dilaflow.model import excess_pressure_coeffs
-from dilaflow.model.phases import drag_is_rigid, fluid_share_of_grain_impulse
-from dilaflow.numerics.sources.cells1d import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_PHI0,
-    S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W, S_NF, S_STK, S_V2, S_U2, EPS_PHASE)
+from dilaflow.model.phases import drag_is_rigid
+from dilaflow.numerics.sources.line_layout import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
+    S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_STK, S_V2, S_U2)
 from dilaflow.numerics.uindex import ONE, ix
 
 
@@ -223,27 +222,15 @@ def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin, r2, two)
 
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
-def relative_solve(U, S, b, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x):
-    """Stage A: new v, u (rows S_V, S_U) of the interior; mixture momentum kept per cell.
-
-    lo, di, up, r, x: scratch of size nx. Rigid drag (limit 3): u = v = centre-of-mass.
-    Periodic ghosts (src = far end) give a cyclic system, so a uniform periodic state
-    stays exactly uniform.
-    """
-    relative_solve_n(U, S, b, U.shape[1], dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di,
-                     up, r, x, r, x, False)
-
-
-@kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x,
                      r2, x2, two, defer=False):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
-    places of whole line buffers (lines2d._prepare_line), whose C layout lets the
+    places of whole line buffers (lines._prepare_line), whose C layout lets the
     compiler use their strides as constants (a slice of them has run-time strides). If
     two, the second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same
     matrix: each bit for bit as solved alone (the matrix depends on neither). Returns 0;
     if defer, a non-cyclic system is only assembled, and its size is returned: the
-    caller eliminates it (thomas_lockstep, with other lines: lines2d._group), then
+    caller eliminates it (thomas_lockstep, with other lines: lines._group), then
     calls relative_update_n."""
     if drag_is_rigid(P):
         rigid_update_n(U, S, N, ng, P, two)
@@ -371,28 +358,3 @@ def relative_update_n(U, S, N, ng, P, x, x2, two):
             v = (Mx - rf * nf * x2[k]) / (rs * m + rf * nf)
             S[S_V2, i] = v
             S[S_U2, i] = v + x2[k]
-
-
-@kernel
-def coulomb_stage(U, S, dt, ng, P, rest):
-    """Stage B: friction T (row S_T) and k_visc jointly with the implicit drag; rest flag."""
-    N = U.shape[1]
-    rs, rf = P.rho_s, P.rho_f
-    for i in range(ng, N - ng):
-        m, h, nf = U[0, i], S[S_H, i], S[S_NF, i]
-        rest[i] = 0
-        if h <= P.h_dry or m <= EPS_PHASE * h:      # no grains: never "at rest" (dry
-            continue                                 # faces are blocked anyway)
-        c = fluid_share_of_grain_impulse(dt, S[S_BETA, i], h, nf, P)
-        Me = rs * m + c * rf * nf
-        vA = S[S_V, i]
-        p = Me * vA
-        thr = S[S_T, i] * dt
-        if abs(p) <= thr:
-            v = 0.0
-        else:
-            v = (p - thr * np.sign(p)) / (Me + P.k_visc * dt)
-        if v == 0.0:
-            rest[i] = 1
-        S[S_U, i] += c * (v - vA)
-        S[S_V, i] = v

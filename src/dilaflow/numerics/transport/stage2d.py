@@ -24,7 +24,7 @@ from numba import int64, prange
 
 from dilaflow.jit import kernel
 from dilaflow.numerics.transport.muscl import _surf, cell_velocities, minmod
-from dilaflow.numerics.sources.cells2d import widened_box, within
+from dilaflow.numerics.sources.cells import widened_box, within
 from dilaflow.numerics.transport.stage1d import cell_source, face_blocking, interface_flux
 from dilaflow.numerics.uindex import ONE, ix
 
@@ -342,7 +342,7 @@ def wave_speeds(U, ng, P, box):
 def changed_box(a, b, ng, w):
     """Interior box (j0, j1, i0, i1) of the cells where the flags a and b differ, widened
     by w; the whole interior where none differs or where the widened box would reach a
-    ghost cell (cells2d.widened_box)."""
+    ghost cell (cells.widened_box)."""
     NY, NX = a.shape[0], a.shape[1]
     lo = np.full(NY, NX, dtype=np.int64)
     hi = np.full(NY, -1, dtype=np.int64)

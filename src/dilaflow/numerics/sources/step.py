@@ -1,28 +1,30 @@
-"""The implicit source step of the 2D solver (docs/numerics2d.md §5): the 1D source step
-(numerics/sources/source_step1d.py, same order, same pointwise physics) with vector velocities.
+"""The implicit source step, one code for 1D and 2D (docs/sources.md, "Source step";
+docs/numerics2d.md §5). The state is U (3 + 3 nd, NY, NX) with nd velocity components; a
+1D run is one row (NY = 1, nd = 1; cells), in its compiled time loop through the
+serial twin (jit.serial).
 
-    source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls)
+    source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, ...)   2D, parallel loops
+    source_step(U, b, dx, dt, ng, P, diag, rest)                       1D state U (6, N)
 
   1. closure at the input state with the drag-relaxed q (vector), A = q.grad b,
      divq = div q (centred), gamma_dot = |v|/h_m; T; Psi coefficients (input state).
-  2. stick/slip decision before any coupling (numerics/sources/stick2d: active set on the
+  2. stick/slip decision before any coupling (numerics/sources/stick: active set on the
      stage-A solve with stuck grains held at v = 0, |tau| <= T_static at the end-state
      q'), then the implicit phi update (4.6) of the sliding cells with its exchange
      momentum; T at the dilated state.
-  3. stage A: drag + Model (II) stresses, line-implicit (numerics/sources/lines2d).
+  3. stage A: drag + Model (II) stresses, line-implicit (numerics/sources/lines).
   4. stage B: Coulomb friction |tau| <= T jointly with the implicit drag: M_e v_A shrunk
-     by T dt along its direction (zero inside the disc): coupling.coulomb_stage.
+     by T dt along its direction (zero inside the disc): _coulomb_cell.
   5. pore flux G = n (u - v) at x- and y-faces, donor-limited (h_f >= 0), its momentum G u
-     (upwind) and the exchange rho_f (div G) u_I (upwind); write-back (pore_flux2d).
+     (upwind) and the exchange rho_f (div G) u_I (upwind); write-back (pore_flux).
   6. diag at the output state.
-First ghosts of every line follow the 1D ghost map (cells1d.ghost_map of the line).
+First ghosts of every line follow the ghost map of the line (line_layout.ghost_map).
 """
-import math
 
 import numpy as np
 from numba import prange
 
-from dilaflow.jit import kernel
+from dilaflow.jit import kernel, serial
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.energy import dissipation
 from dilaflow.model.phases import (drag_is_rigid, fluid_at_pore_velocity,
@@ -30,16 +32,20 @@ from dilaflow.model.phases import (drag_is_rigid, fluid_at_pore_velocity,
 from dilaflow.numerics.sources.coupling import stress_coeffs
 from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.uindex import ONE, ix
-from dilaflow.numerics.sources.cells2d import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q,
+from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q,
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
-    Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN, cell_primitives, occupied_box, pos, within)
+    Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
+    occupied_box, pos, within, ydim)
 from dilaflow.numerics.reductions2d import released
-from dilaflow.numerics.sources.lines2d import ghost_maps, relative_stage
-from dilaflow.numerics.sources.stick2d import map_phi_parts, stick_set2d
-from dilaflow.numerics.sources.pore_flux2d import (face_fluxes, limit_faces, map_ghosts,
+from dilaflow.numerics.sources.lines import (ST_SOURCE_BOXES, ST_SWITCHES, WHOLE_SOURCE_BOX,
+    active_region)
+from dilaflow.numerics.sources.lines import LineScratch, ghost_maps, relative_stage
+from dilaflow.numerics.sources.stick import map_phi_parts, stick_set
+from dilaflow.numerics.sources.pore_flux import (face_fluxes, limit_faces, map_ghosts,
     map_state_ghosts, write_back)
 
 DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
+NDIAG = 6
 
 
 @kernel(inline="always")
@@ -50,14 +56,31 @@ def empty(U, j, i):
 
 @kernel(inline="always")
 def empty_cross(U, j, i):
-    """The cell and its four neighbours are empty: every centred difference is 0."""
+    """The cell and its (four) neighbours are empty: every centred difference is 0."""
     return (empty(U, j, i) and empty(U, j, i - ONE) and empty(U, j, i + ONE)
-            and empty(U, j - 1, i) and empty(U, j + 1, i))
+            and (not ydim(U) or (empty(U, j - 1, i) and empty(U, j + 1, i))))
+
+
+@kernel(inline="always")
+def quiet_cross(Q, j, i):
+    """No mixture in cell (j, i) (so v = u = q = G = 0 there) and q, G = 0 in its (four)
+    neighbours: every input of the diagnostics is that of the empty state (u_f enters
+    them only times V = 0), after cells.cell_primitives."""
+    if Q[Q_H, j, i] != 0.0:
+        return False
+    for a in range(2):
+        if a == 1 and not ydim(Q):
+            break
+        dj, di = (0, ONE) if a == 0 else (1, ix(0))
+        for r in (Q_Q + a, Q_G + a):
+            if Q[r, j - dj, i - di] != 0.0 or Q[r, j + dj, i + di] != 0.0:
+                return False
+    return True
 
 
 @kernel(inline="always")
 def empty_primitives(Q, j, i, beta0):
-    """What cells2d.cell_primitives writes for an empty cell (beta0 =
+    """What cells.cell_primitives writes for an empty cell (beta0 =
     drag_beta(0)), without evaluating it."""
     for r in (Q_H, Q_PHI, Q_NF, Q_ACT, Q_STK):
         Q[r, j, i] = 0.0
@@ -83,8 +106,9 @@ def prepare(U, Q, dt, P, box):
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
-    dG = ((Q[Q_G, j, i + ONE] - Q[Q_G, j, i - ONE]) / (2.0 * dx)
-          + (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy))
+    dG = (Q[Q_G, j, i + ONE] - Q[Q_G, j, i - ONE]) / (2.0 * dx)
+    if ydim(Q):
+        dG += (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy)
     return A, divq, dG
 
 
@@ -109,13 +133,13 @@ def closures(Q, b2, dx, dy, ng, P, box):
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            A, divq, _ = _grad_terms(Q, b2, dx, dy, j, i)
-            Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
-            if Q[Q_H, j, i] <= P.h_dry:            # closure: Phi = 0; T never read (dry)
-                Q[Q_PHI0, j, i], Q[Q_T, j, i] = 0.0, 0.0
+            if Q[Q_H, j, i] <= P.h_dry:            # closure: Phi = 0; T, A, div q never
+                Q[Q_PHI0, j, i], Q[Q_T, j, i] = 0.0, 0.0   # read (dry)
                 cell_coeffs(Q, j, i, P)
                 continue
-            sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+            A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
+            Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
+            sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
             r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq, P)
             Q[Q_PHI0, j, i], Q[Q_T, j, i] = r[0], coulomb_threshold(r[1], r[5], P)
             cell_coeffs(Q, j, i, P)
@@ -124,12 +148,12 @@ def closures(Q, b2, dx, dy, ng, P, box):
 @kernel
 def ghost_coeffs(Q, ng, GM, P):
     """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
-    cell), then their Psi coefficients (as source_step1d._prepare)."""
+    cell), then their Psi coefficients."""
     NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
+    for axis in range(2 if ydim(Q) else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
+        for k in range(nl):
+            line = l0 + k
             for side in range(2):
                 src = int(GM[axis, line, 2 * side])
                 g = ng - 1 if side == 0 else N - ng
@@ -142,16 +166,20 @@ def ghost_coeffs(Q, ng, GM, P):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P):
-    """(4.6) implicit with the exchange momentum (source_step1d._dilatancy_stage per cell)."""
+    """(4.6) implicit per cell at the input shear rate, n += h_m Phi dt, h_f -= h_m Phi dt,
+    and the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the
+    state rows of Q (h_m, phi, beta, coupled fluid, velocities) and the friction threshold
+    T at the dilated state, and the Phi-parts of stage A scaled to the dilated state's Phi
+    (not where the upper fluid limited the dilation). Returns 1 where it did."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
-    sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+    sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     n1, hf1, lim = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
                                        Q[Q_PHI0, j, i], P)      # Phi0: the same closure
     dn = n1 - n
     if dn == 0.0:
-        return
+        return lim
     U[1, j, i], U[2, j, i] = n1, hf1
-    for a in range(2):
+    for a in range(ncomp(U)):
         o = 3 + 3 * a
         uI = Q[Q_UF + a, j, i] if dn > 0.0 else Q[Q_U + a, j, i]
         U[o + 1, j, i] += dn * uI
@@ -171,6 +199,7 @@ def _dilate(U, Q, dt, j, i, P):
         f = r[0] / Q[Q_PHI0, j, i]                      # (as 1D: docs/sources.md step 4)
         Q[Q_CPI, j, i] *= f
         Q[Q_CPB, j, i] *= f
+    return lim
 
 
 MEMO_U = (1, 2, 4, 5, 7, 8)             # what _dilate writes: state rows, Q rows
@@ -210,8 +239,10 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
     changed (solver2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
     those of the record in a cell whose four neighbours (their q enter A and div q) and
     itself are not flagged and whose stick flag is the recorded one: there the record is
-    replayed instead."""
+    replayed instead (2D only). Returns the number of cells whose dilation the upper
+    fluid limited."""
     NY, NX = U.shape[1], U.shape[2]
+    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
@@ -222,11 +253,12 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
                         and changed[j, i - ONE] == 0 and changed[j, i + ONE] == 0):
                     _replay(U, Q, M, j, i, False)
                 else:
-                    _dilate(U, Q, dt, j, i, P)
+                    cnt[j] += _dilate(U, Q, dt, j, i, P)
                     if mode > 0:
                         _replay(U, Q, M, j, i, True)
             if mode > 0:
                 stk[j, i] = st
+    return cnt.sum()
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -241,7 +273,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     Me = rs * m + c * rf * nf
     vAx, vAy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
     px, py = Me * vAx, Me * vAy
-    pn = math.hypot(px, py)
+    pn = norm2(px, py)
     thr = Q[Q_T, j, i] * dt
     if pn <= thr:
         vx, vy = 0.0, 0.0
@@ -282,7 +314,7 @@ def _dissipation_y(h, beta, vy, uy, ufy, V, P):
 @kernel
 def _diag_values(h, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
     """(Phi, p_e_base, p_s_base, tan_delta_eff, R, V) of one cell."""
-    sp = math.hypot(vx, vy)
+    sp = norm2(vx, vy)
     Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, sp, A, divq, P)
     T = coulomb_threshold(tpsi, psb, P)
     V = h * Phi + dG
@@ -310,7 +342,7 @@ def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
 def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
     """Only p_e_base of _diag_cell (the same closure_state call)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
-    sp = math.hypot(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+    sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     diag[DIAG_PE_BASE, j, i] = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq,
                                              P)[2]
 
@@ -335,8 +367,8 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            if empty_cross(U, j, i):      # all rows even if not full: the cell may leave
-                _put_diag(diag, j, i, d0)   # the source box (source_step2d) after this
+            if empty_cross(U, j, i) or quiet_cross(Q, j, i):   # all rows even if not full:
+                _put_diag(diag, j, i, d0)   # the cell may leave the source box after this
             elif full:
                 _diag_cell(Q, b2, dx, dy, j, i, P, diag)
             else:
@@ -346,60 +378,116 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
 @kernel(parallel=True)
 def rest_flags(U, ng, rest):
     """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
-    for j in prange(ng, U.shape[1] - ng):
-        for i in range(ng, U.shape[2] - ng):
-            rest[j, i] = 1 if (U[3, j, i] == 0.0 and U[6, j, i] == 0.0) else 0
+    j0, j1, i0, i1 = within((0, U.shape[1], 0, U.shape[2]), ng, ng, U.shape[1], U.shape[2])
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            rest[j, i] = 1 if (U[3, j, i] == 0.0 and (ncomp(U) == 1 or U[6, j, i] == 0.0)) else 0
+
+
+@kernel
+def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag, used,
+                     use_used, memo):
+    """One implicit source step of length dt on the interior of U (in place), module doc.
+    diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
+    unless full_diag); Q, lt (lines.line_tuple), gy: scratch. use_used: used holds the
+    rest flags of the step's transport, and the caller redoes a step that releases one of
+    them (solver1d.step_with_release): then diag is not written when one is released
+    (returns -1), the redo writes it. memo: (M, stk, mode, changed) of dilatancy_stage
+    (NO_MEMO: no record). Returns the number of cells whose dilation the upper fluid
+    limited (0 for dt <= 0: diag and rest of the state only, U untouched).
+
+    The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
+    BOX_MARGIN, joined with the same box of the previous call (the whole array on the
+    first call of a solve). Outside it every cell is empty, at least BOX_MARGIN
+    cells from an occupied one, and was so at its last pass, which wrote the values of
+    the empty state into Q, diag and rest: the step there is the identity, and the
+    result equals that of the passes over the whole array. The boxes live in lt's
+    state row (lines.LineScratch: box, done)."""
+    LU, GM, ST = lt[0], lt[4], lt[7]
+    NY, NX = U.shape[1], U.shape[2]
+    ghost_maps(U, ng, LU, GM, 0)
+    if ydim(U):
+        ghost_maps(U, ng, LU, GM, 1)
+    ST[0] += 1                       # a new source step: line windows to be found again
+    whole = (0, NY, 0, NX)
+    if dt <= 0.0:
+        map_state_ghosts(U, ng, GM)
+        diagnostics(U, Q, b2, dx, dy, ng, P, diag, whole, True)
+        rest_flags(U, ng, rest)
+        _set_boxes(ST, whole, whole)
+        return 0
+    new = whole if ST[ST_SWITCHES] & WHOLE_SOURCE_BOX else occupied_box(U, ng, BOX_MARGIN)
+    box = join_boxes(new, (ST[1], ST[2], ST[3], ST[4]))
+    if box != whole:
+        ST[ST_SOURCE_BOXES] += 1
+    _set_boxes(ST, new, box)
+    prepare(U, Q, dt, P, box)
+    closures(Q, b2, dx, dy, ng, P, box)
+    ghost_coeffs(Q, ng, GM, P)
+    stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box)
+    nlim = dilatancy_stage(U, Q, dt, ng, P, box, memo[0], memo[1], memo[2], memo[3])
+    map_phi_parts(Q, ng, GM)
+    relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, active_region(Q, ng, box, ST),
+                   False)
+    coulomb(U, Q, dt, ng, P, rest, box)
+    map_ghosts(Q, ng, GM)
+    face_fluxes(U, Q, ng, GM, box, dt, dx, dy)
+    limit_faces(U, Q, dx, dy, dt, ng, GM, box)
+    write_back(U, Q, dx, dy, dt, ng, P, box)
+    if use_used and released(used, rest, ng, box, False) > 0:
+        _set_boxes(ST, box, box)   # the redo's box covers every cell this call left unwritten
+        return -1
+    map_state_ghosts(U, ng, GM)
+    diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
+    return nlim
+
+
+@kernel(inline="always")
+def _set_boxes(ST, box, done):
+    """lt's state row: the occupied box of this call (box), the box it ran on (done)."""
+    ST[1], ST[2], ST[3], ST[4] = box
+    ST[5], ST[6], ST[7], ST[8] = done
+
+
+NO_USED = np.zeros((1, 1), np.int8)
 
 
 def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
                   used=None, memo=None):
-    """One implicit source step of length dt on the interior of U (in place), module doc.
-    diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
-    unless full_diag); Q, ls: scratch. used: the rest flags of the step's transport, if
-    the caller redoes a step that releases one of them (solver1d.step_with_release);
-    then diag is not written when one is released (returns True), the redo writes it.
-    memo: (M, stk, mode, changed) of dilatancy_stage (M, stk: new_memo), or None
-    (NO_MEMO: no record).
-
-    The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
-    BOX_MARGIN, joined with the same box of the previous call (ls.box; the whole array
-    on the first call of a solve). Outside it every cell is empty, at least BOX_MARGIN
-    cells from an occupied one, and was so at its last pass, which wrote the values of
-    the empty state into Q, diag and rest: the step there is the identity, and the
-    result equals that of the passes over the whole array."""
-    ghost_maps(U, ng, ls.U, ls.gmap, 0)
-    ghost_maps(U, ng, ls.U, ls.gmap, 1)
-    ls.stamp += 1                    # a new source step: line windows to be found again
-    whole = (0, U.shape[1], 0, U.shape[2])
-    if dt <= 0.0:
-        map_state_ghosts(U, ng, ls.gmap)
-        diagnostics(U, Q, b2, dx, dy, ng, P, diag, whole, True)
-        rest_flags(U, ng, rest)
-        ls.box = ls.done = whole
-        return
-    new = occupied_box(U, ng, BOX_MARGIN)
-    box = join_boxes(new, ls.box)
-    ls.box, ls.done = new, box
-    prepare(U, Q, dt, P, box)
-    closures(Q, b2, dx, dy, ng, P, box)
-    ghost_coeffs(Q, ng, ls.gmap, P)
-    stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-    dilatancy_stage(U, Q, dt, ng, P, box, *(NO_MEMO if memo is None else memo))
-    map_phi_parts(Q, ng, ls.gmap)
-    relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-    coulomb(U, Q, dt, ng, P, rest, box)
-    map_ghosts(Q, ng, ls.gmap)
-    face_fluxes(U, Q, ng, ls.gmap, box, dt, dx, dy)
-    limit_faces(U, Q, dx, dy, dt, ng, ls.gmap, box)
-    write_back(U, Q, dx, dy, dt, ng, P, box)
-    if used is not None and released(used, rest, ng, box, False) > 0:
-        ls.box = box            # the redo's box covers every cell this call left unwritten
-        return True
-    map_state_ghosts(U, ng, ls.gmap)
-    diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
-    return False
+    """source_step_core on a 2D state (parallel loops); ls: lines.LineScratch. Returns
+    True where a cell of used was released (diag then not written)."""
+    r = source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls.tuple, ls.gy,
+                         full_diag, NO_USED if used is None else used, used is not None,
+                         NO_MEMO if memo is None else memo)
+    return r < 0
 
 
+def new_row_scratch(N):
+    """Scratch of source_step1 for a 1D state of N cells (ghosts included)."""
+    return (np.zeros((NQ, 1, N)), LineScratch(1, N).tuple, np.zeros((1, 1), np.int8),
+            new_memo(1, 1) + (0, np.zeros((1, 1), np.int8)))
+
+
+@kernel
+def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
+    """The source step of a 1D state U (6, N) with b (N), diag (6, N), rest (N) int8 (the
+    ghosts filled): source_step_core on the row (serial twin); sc: new_row_scratch."""
+    N = U.shape[1]
+    Q, lt, used, memo = sc
+    return source_step_rows(U.reshape((6, 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
+                            diag.reshape((NDIAG, 1, N)), rest.reshape((1, N)), Q, lt, 1,
+                            True, used, False, memo)
+
+
+def source_step(U, b, dx, dt, ng, P, diag, rest):
+    """source_step1 with its scratch allocated (tests, one-off calls)."""
+    return source_step1(U, b, dx, dt, ng, P, diag, rest, new_row_scratch(U.shape[1]))
+
+
+@kernel(inline="always")
 def join_boxes(a, b):
     """Bounding box of two boxes."""
     return min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])
+
+
+source_step_rows = serial(source_step_core)       # one row of cells: no thread launches

@@ -23,17 +23,17 @@ from numba import int64, prange
 from dilaflow.jit import kernel
 from dilaflow.model import excess_pressure_coeffs
 from dilaflow.model.phases import drag_is_rigid
-from dilaflow.numerics.sources.cells1d import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
+from dilaflow.numerics.sources.line_layout import (NS, S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
                              S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_V2, S_U2, S_XP, S_XB,
                              S_XP2, S_XB2, ghost_map)
 from dilaflow.numerics.sources.coupling import (reduced_mass, relative_solve_n, relative_update_n,
                                thomas_lockstep)
 from dilaflow.numerics.uindex import ONE, ix
-from dilaflow.numerics.sources.cells1d import S_STK
-from dilaflow.numerics.sources.cells2d import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
+from dilaflow.numerics.sources.line_layout import S_STK
+from dilaflow.numerics.sources.cells import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
-                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, pos, widened_box,
-                               within)
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, line_range, pos,
+                               widened_box, within, ydim)
 
 
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
@@ -49,17 +49,44 @@ class LineScratch:
     def __init__(self, NY, NX):
         n = max(NY, NX)
         nb = max(min(n, NBLK), GY)           # >= GY: a group of lines (lines)
+        if NY == 1:                          # one row (a 1D run): one line, one set
+            nb = 1
         self.U = np.zeros((nb, 6, n))
         self.S = np.zeros((nb, NS, n))
         self.b = np.zeros((nb, 1, n))
         self.tri = np.zeros((nb, 7, n))     # lo, di, up, r, x, r2, x2 (relative_solve_n)
         self.gmap = np.zeros((2, n, 4))      # srcL, sgnL, srcR, sgnR per axis and line
         self.win = np.full((2, n, 3), -1, dtype=np.int64)   # off, Nw, stamp (_line_window)
-        self.stamp = 0                       # source steps so far (source_step2d.source_step2d)
-        self.gy = GY                         # lines per gather (lines)
+        self.gy = GY if NY > 1 else 1        # lines per gather (lines)
         self.nsol = np.zeros(nb, dtype=np.int64)   # sizes of their systems (_group)
-        self.box = (0, NY, 0, NX)            # occupied box of the last source step and
-        self.done = (0, NY, 0, NX)           # the box it ran on (source_step2d.source_step2d)
+        # state (step.source_step_core): source steps so far (the stamp of the windows),
+        # the occupied box of the last source step and the box it ran on; then the
+        # switches of the active-region machinery (off = the whole array, for the tests
+        # that compare the two), the numbers of source and stage-A passes that ran on a
+        # box smaller than the array, and the last stamp of a fresh window
+        self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10], dtype=np.int64)
+        self.tuple = line_tuple(self)
+
+    @property
+    def box(self):
+        return tuple(int(v) for v in self.st[1:5])
+
+    @box.setter
+    def box(self, b):
+        self.st[1:5] = b
+
+    @property
+    def done(self):
+        return tuple(int(v) for v in self.st[5:9])
+
+
+WHOLE_SOURCE_BOX, WHOLE_STAGE_A_BOX, FRESH_WINDOWS = 1, 2, 4   # bits of LineScratch.st[9]
+ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH = 9, 10, 11, 12
+
+
+def line_tuple(ls):
+    """The arrays of a LineScratch, as the compiled source step takes them."""
+    return (ls.U, ls.S, ls.b, ls.tri, ls.gmap, ls.win, ls.nsol, ls.st)
 
 
 @kernel(inline="always")
@@ -97,15 +124,15 @@ def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
 
 @kernel(parallel=True)
 def ghost_maps(U, ng, LU, GM, axis):
-    """cells1d.ghost_map of every interior line of direction axis (into GM). It
+    """line_layout.ghost_map of every interior line of direction axis (into GM). It
     reads only the 2 ng cells at each end, so those are gathered (4 ng cells: ends
     side by side, the far interior cell hi at 3 ng - 1) where the line is long enough."""
     NY, NX = U.shape[1], U.shape[2]
-    nl = (NY if axis == 0 else NX) - 2 * ng
+    l0, nl, _ = line_range(axis, NY, NX, ng)
     nb = LU.shape[0]
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
-            _ghost_map_line(U, ng, LU[blk], GM, axis, ng + k)
+            _ghost_map_line(U, ng, LU[blk], GM, axis, l0 + k)
 
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
@@ -427,10 +454,9 @@ def new_q(Q, axis, ng, GM, box, vrow):
                                                   - Q[vrow + axis, j, i])
     if not full:
         return
-    N = NX if axis == 0 else NY
-    nl = (NY if axis == 0 else NX) - 2 * ng
+    l0, nl, N = line_range(axis, NY, NX, ng)
     for k in prange(nl):
-        line = ng + k
+        line = l0 + k
         for side in range(2):
             src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
             g = ng - 1 if side == 0 else N - ng
@@ -477,10 +503,10 @@ def held_q(Q, dt, ng, GM, P, box):
                 Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
     if not full:
         return
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
+    for axis in range(2 if ydim(Q) else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
+        for k in range(nl):
+            line = l0 + k
             for side in range(2):
                 src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
                 if src >= 0:
@@ -489,26 +515,48 @@ def held_q(Q, dt, ng, GM, P, box):
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
-def _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box):
+@kernel
+def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     """The x-y sweep on the v, u of rows Q_V, Q_U and the y-x sweep on those of rows Q_VA,
     Q_UA (module doc): x-lines (x-y, cross force from the input q_y), y-lines of both
     sweeps in one pass (x-y: from the updated q_x; y-x: from the input q_x; the same
     matrices), x-lines (y-x: from its updated q_y). Each line family of a sweep sees the
     same inputs as when the two sweeps ran one after the other."""
-    d = (dx, dy)
-    args = (ls.U, ls.S, ls.b, ls.tri, ls.gmap)
-    one = (Q_V, Q_PIC, False)                # no second set
-    cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, *one, ls.gy,
-          ls.nsol)
-    new_q(Q, 0, ng, ls.gmap, box, Q_V)
+    LU, LS, LB, LT, GM, WIN, NN, ST = lt
+    cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC, -1, -1)
+    lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN, window_stamp(ST),
+          Q_PIC, Q_V, Q_PIC, False, gy, NN)
+    new_q(Q, 0, ng, GM, box, Q_V)
     cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC, Q_QH, Q_PIC2)
-    lines(U, Q, b2, 1, dy, dt, ng, P, *args, box, Q_V, ls.win, ls.stamp, Q_PIC, Q_VA,
-          Q_PIC2, True, ls.gy, ls.nsol)
-    new_q(Q, 1, ng, ls.gmap, box, Q_VA)
-    cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC)
-    lines(U, Q, b2, 0, dx, dt, ng, P, *args, box, Q_VA, ls.win, ls.stamp, Q_PIC, *one,
-          ls.gy, ls.nsol)
+    lines(U, Q, b2, 1, dy, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN, window_stamp(ST),
+          Q_PIC, Q_VA, Q_PIC2, True, gy, NN)
+    new_q(Q, 1, ng, GM, box, Q_VA)
+    cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC, -1, -1)
+    lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_VA, WIN, window_stamp(ST),
+          Q_PIC, Q_V, Q_PIC, False, gy, NN)
+
+
+@kernel(inline="always")
+def window_stamp(ST):
+    """The stamp of a line pass's windows (_line_window): that of the source step, or a
+    stamp no window carries where the windows are to be found afresh (FRESH_WINDOWS)."""
+    if ST[ST_SWITCHES] & FRESH_WINDOWS:
+        ST[ST_FRESH] -= 1
+        return ST[ST_FRESH]
+    return ST[0]
+
+
+@kernel
+def active_region(Q, ng, sbox, ST):
+    """active_box within the source box sbox, or the whole array where the stage-A box is
+    switched off (WHOLE_STAGE_A_BOX); counts the passes on a smaller box."""
+    whole = (0, Q.shape[1], 0, Q.shape[2])
+    if ST[ST_SWITCHES] & WHOLE_STAGE_A_BOX:
+        return whole
+    box = active_box(Q, ng, sbox)
+    if box != whole:
+        ST[ST_STAGE_A_BOXES] += 1
+    return box
 
 
 @kernel(parallel=True)
@@ -537,24 +585,32 @@ def coupled_cells(U, Q, ng, P, box):
     return n
 
 
-def relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box=None, with_q=False):
-    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; skipped
-    where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...: coupled_cells). The
-    whole-array passes run on active_box (computed here within the source box sbox
-    unless given). with_q: also q' of both directions from the output v, u into rows
-    Q_QN (new_q on the box), in the averaging pass where the box is not the whole array."""
-    if box is None:
-        box = active_box(Q, ng, sbox)
+@kernel
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
+    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; on one
+    row (a 1D run) the x-line solve alone, whose cross terms (rows Q_PIC) stay 0.
+    Skipped where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...:
+    coupled_cells). The whole-array passes run on box (active_box within the source box
+    sbox). with_q: also q' of both directions from the output v, u into rows Q_QN (new_q
+    on the box), in the averaging pass where the box is not the whole array."""
     fused = False                        # q' computed in the averaging pass
+    GM = lt[4]
+    two_d = ydim(U)
     if coupled_cells(U, Q, ng, P, box) > 0:
-        held_q(Q, dt, ng, ls.gmap, P, box)
-        copy_rows(Q, Q_VA, Q_V, 4, box)                # v, u -> rows of the y-x order
-        _sweeps(U, Q, b2, dx, dy, dt, ng, P, ls, box)
-        fused = with_q and box != (0, Q.shape[1], 0, Q.shape[2])   # whole: ghosts of q'
-        average(Q, ng, box, fused)
+        if two_d:
+            held_q(Q, dt, ng, GM, P, box)
+            copy_rows(Q, Q_VA, Q_V, 4, box)                # v, u -> rows of the y-x order
+            _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box)
+            fused = with_q and box != (0, Q.shape[1], 0, Q.shape[2])   # whole: ghosts of q'
+            average(Q, ng, box, fused)
+        else:
+            LU, LS, LB, LT, _, WIN, NN, ST = lt
+            lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN,
+                  window_stamp(ST), Q_PIC, Q_V, Q_PIC, False, gy, NN)
     if with_q and not fused:
-        new_q(Q, 0, ng, ls.gmap, box, Q_V)
-        new_q(Q, 1, ng, ls.gmap, box, Q_V)
+        new_q(Q, 0, ng, GM, box, Q_V)
+        if two_d:
+            new_q(Q, 1, ng, GM, box, Q_V)
 
 
 @kernel(parallel=True)

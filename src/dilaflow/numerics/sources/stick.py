@@ -1,29 +1,39 @@
-"""Stick/slip decision of the 2D source step, before the coupling: numerics/sources/stick1d
-(docs/sources.md step 2, "vector version") with vector velocities.
+"""Stick/slip decision of the source step, taken before the coupling (docs/sources.md,
+step 2).
 
-Every cell with grains starts stuck; stage A (lines2d.relative_stage, the x-/y-line
+Backward Euler of drag + Model (II) stresses + Coulomb, for a cell whose grains end at rest
+(v' = 0): the shear rate vanishes, so Phi = 0 and the friction threshold is the static one,
+evaluated at the *end* state (q' = (1 - phi) u'); the grains' equation only fixes the
+friction reaction tau. The end pore velocity u' comes from the stage-A solve
+(lines.relative_stage) with the stuck grains held at v = 0: their pore fluid has the mass
+rho_f n_f and sees only the fluid forces (drag against fixed grains, Psi coupling), never
+the grain impulse that friction holds back.
+
+Active set, removal only: every cell with grains starts stuck; stage A (lines.relative_stage, the x-/y-line
 solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
 cell is tested with the static threshold at the end state,
 
     tau dt = rho_s m v* + rho_f n_f (u* - u')   (vectors),   |tau| <= T(phi, h_m, 0, A', div q'),
     q' = (1 - phi)(u' - v'),  A' = q'.grad b,  div q'  (centred; first ghosts mapped),
 
-the cells that fail are dropped, and the solve is repeated until none drops. On return the
+the cells that fail are dropped, and the solve is repeated until none drops (each pass
+confirms the set or shrinks it, so it ends, typically in 1-2 passes; a fluid and a granular
+mass at rest below threshold give u' = 0, q' = 0, p^e = 0 exactly). On return the
 velocities are the input ones again, the Phi-parts those of the final set (zero where
 stuck, first ghosts mapped), T = T_static in the stuck cells.
 """
-import math
-
 import numpy as np
 from numba import prange
 
 from dilaflow.jit import kernel
 from dilaflow.model import closure_state, coulomb_threshold
-from dilaflow.numerics.sources.lines2d import active_box, copy_rows, relative_stage
-from dilaflow.numerics.sources.cells2d import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
-    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, pos, within)
-from dilaflow.numerics.sources.stick1d import MAX_PASSES
+from dilaflow.numerics.sources.lines import active_region, copy_rows, relative_stage
+from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
+    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, line_range,
+    norm2, pos, within, ydim)
 from dilaflow.numerics.uindex import ix
+
+MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
 
 
 @kernel(parallel=True)
@@ -61,10 +71,10 @@ def _restore(Q, ng, box):
 def map_phi_parts(Q, ng, GM):
     """First ghosts take the Phi-parts of the cell they copy (after the stick decision)."""
     NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
+    for axis in range(2 if ydim(Q) else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
+        for k in range(nl):
+            line = l0 + k
             for side in range(2):
                 src = int(GM[axis, line, 2 * side])
                 jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
@@ -76,7 +86,7 @@ def map_phi_parts(Q, ng, GM):
 
 @kernel(inline="always")
 def _end_terms(Q, b2, dx, dy, j, i):
-    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as source_step2d._grad_terms."""
+    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as step._grad_terms."""
     return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
 
 
@@ -99,7 +109,7 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
             m, nf = U[0, j, i], Q[Q_NF, j, i]
             tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
             ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
-            if math.hypot(tx, ty) <= T0 * dt:
+            if norm2(tx, ty) <= T0 * dt:
                 Q[Q_T, j, i] = T0
             else:
                 Q[Q_STK, j, i] = 0.0
@@ -107,22 +117,25 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     return cnt.sum()
 
 
-def stick_set2d(U, Q, b2, dx, dy, dt, ng, P, ls, sbox):
+@kernel
+def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
     """Final stuck set in row Q_STK (module doc) on the source box sbox
-    (source_step2d.source_step2d). Returns the number of stuck cells."""
+    (step.source_step_core); lt, gy: line scratch. Returns the number of stuck
+    cells."""
+    GM = lt[4]
     nstk = _start_stuck(U, Q, ng, P, sbox)
     if nstk == 0:
         return 0
     copy_rows(Q, Q_VI, Q_V, 4, sbox)                   # v, u -> v_I, u_I (adjacent rows)
-    box = active_box(Q, ng, sbox)    # the held set and ACT only shrink over the passes
+    box = active_region(Q, ng, sbox, lt[7])    # the held set and ACT only shrink over the passes
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
-        map_phi_parts(Q, ng, ls.gmap)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, ls, sbox, box, True)   # and q'
+        map_phi_parts(Q, ng, GM)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, True)   # and q'
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
             break                         # held) would change nothing that _restore keeps
     _restore(Q, ng, sbox)
-    map_phi_parts(Q, ng, ls.gmap)
+    map_phi_parts(Q, ng, GM)
     return nstk

@@ -1,18 +1,45 @@
-"""Pore flux, exchange and write-back of the 2D source step (steps 5-6 of
-numerics/sources/source_step2d; the 1D source_step1d._map_ghosts/_pore_flux/_write_back per face direction).
+"""Pore flux, exchange and write-back of the source step (steps 5-6 of
+numerics/sources/step).
 
-Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i).
+Interface pore fluxes G_{face} = (G_L + G_R)/2, G = n (u - v) with the updated velocities,
+zero next to a cell without both phases, capped by the thinner side's pore fluid
+(line_layout.content_capped), limited by the donor's upper fluid (the cell whose upper layer
+refills the pore space the flux leaves) so that h_f >= 0; then the pore momentum G u
+(upwind) and the exchange rho_f (div G) u_I (upwind on the sign of div G) between pore and
+upper fluid, dry cells, u_f of a vanishing upper layer, one fluid velocity in the
+simplified model.
+
+Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i)
+(none on one row: cells.ydim).
 """
 import numpy as np
 from numba import prange
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.sources.source_step1d import fluid_momenta
-from dilaflow.numerics.sources.cells1d import content_capped
-from dilaflow.numerics.sources.cells2d import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
-    pos, within)
-from dilaflow.numerics.state import AXIS_2D, NV_2D
+from dilaflow.model.phases import one_fluid_velocity
+from dilaflow.numerics.sources.line_layout import content_capped
+from dilaflow.numerics.sources.cells import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
+    line_range, ncomp, pos, within, ydim)
+from dilaflow.numerics.state import AXIS_2D
 from dilaflow.numerics.uindex import ONE, ix
+
+
+@kernel
+def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
+    """Pore and upper-fluid momenta (n u, h_f u_f) after the pore flux: nu0 = n u minus the
+    flux difference of G u; exchange rho_f (d_x G) u_I upwind on the sign of d_x G; u_f := u
+    in a vanishing upper layer (momentum kept); one fluid velocity in the simplified model."""
+    uI = uf if dG > 0.0 else u
+    nu = nu0 + dG * uI
+    hfuf = hf * uf - dG * uI
+    if hf2 <= P.h_dry:                                         # vanishing upper layer
+        up_ = nu / n                                           # u_f := u, momentum kept
+        nu += hfuf - hf2 * up_
+        hfuf = hf2 * up_
+    if one_fluid_velocity(P):                                  # u_f = u (4.33)-(4.34)
+        uc = (nu + hfuf) / (n + hf2)
+        nu, hfuf = n * uc, hf2 * uc
+    return nu, hfuf
 
 
 @kernel
@@ -20,18 +47,17 @@ def map_ghosts(Q, ng, GM):
     """First ghosts of every line take the updated velocities of the cell they copy
     (normal component times the ghost-map sign, tangential one unchanged)."""
     NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        nl = (NY if axis == 0 else NX) - 2 * ng
+    for axis in range(2 if ydim(Q) else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
         for k in range(nl):
-            line = ng + k
+            line = l0 + k
             for side in range(2):
                 src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
                 if src < 0:
                     continue
                 jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
                 js, is_ = pos(axis, line, src)
-                for a in range(2):
+                for a in range(2):                   # (y rows of one row: 0)
                     s = sgn if a == axis else 1.0
                     Q[Q_V + a, jg, ig] = s * Q[Q_V + a, js, is_]
                     Q[Q_U + a, jg, ig] = s * Q[Q_U + a, js, is_]
@@ -41,19 +67,19 @@ def map_ghosts(Q, ng, GM):
 @kernel
 def map_state_ghosts(U, ng, GM):
     """First ghosts of every line := the cell they copy (normal momenta times the sign),
-    as source_step1d._diagnostics does before its centred differences."""
+    as step._diagnostics does before its centred differences."""
     NY, NX = U.shape[1], U.shape[2]
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
+    for axis in range(2 if ydim(U) else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
+        for k in range(nl):
+            line = l0 + k
             for side in range(2):
                 src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
                 if src < 0:
                     continue
                 jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
                 js, is_ = pos(axis, line, src)
-                for r in range(NV_2D):
+                for r in range(U.shape[0]):
                     normal = AXIS_2D[r] == axis
                     U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
 
@@ -64,7 +90,7 @@ def _n_source(U, GM, jj, ii, ng):
     NY, NX = U.shape[1], U.shape[2]
     j, i = np.int64(jj), np.int64(ii)          # (a prange index is unsigned)
     gx = i == ng - 1 or i == NX - ng
-    gy = j == ng - 1 or j == NY - ng
+    gy = ydim(U) and (j == ng - 1 or j == NY - ng)
     if gx == gy:
         return U[1, j, i]
     axis, line, side = 0, j, 0
@@ -73,7 +99,8 @@ def _n_source(U, GM, jj, ii, ng):
     else:
         axis, line, side = 1, i, (0 if j < ng else 1)
     src = int(GM[axis, line, 2 * side])
-    if src < 0 or line < ng or line >= (NY if axis == 0 else NX) - ng:
+    l0, nl, _ = line_range(axis, NY, NX, ng)
+    if src < 0 or line < l0 or line >= l0 + nl:
         return U[1, j, i]
     js, is_ = pos(axis, line, src)
     return U[1, js, is_]
@@ -82,14 +109,16 @@ def _n_source(U, GM, jj, ii, ng):
 @kernel(parallel=True)
 def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
     """G = n (u - v) per cell (0 where inactive); face means between active cells, capped
-    by the thinner side's pore fluid (cells1d.content_capped, as in 1D), on the
+    by the thinner side's pore fluid (line_layout.content_capped, as in 1D), on the
     box."""
     NY, NX = U.shape[1], U.shape[2]
+    two_d, nd = ydim(U), ncomp(U)
+    jlo = ng if two_d else 0                         # the first row of x-faces
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
             n = _n_source(U, GM, j, i, ng)
-            for a in range(2):
+            for a in range(nd):                      # (the y rows of one row stay 0)
                 Q[Q_G + a, j, i] = (n * (Q[Q_U + a, j, i] - Q[Q_V + a, j, i])
                                     if Q[Q_ACT, j, i] > 0.0 else 0.0)
                 Q[Q_W + a, j, i] = 0.0
@@ -99,11 +128,11 @@ def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
     for j in prange(j0, j1):
         for i in range(i0, i1):
             act = Q[Q_ACT, j, i] > 0.0
-            if j >= ng and act and Q[Q_ACT, j, i + 1] > 0.0:
+            if j >= jlo and act and Q[Q_ACT, j, i + 1] > 0.0:
                 Q[Q_W, j, i] = content_capped(0.5 * (Q[Q_G, j, i] + Q[Q_G, j, i + 1]),
                                               _n_source(U, GM, j, i, ng),
                                               _n_source(U, GM, j, i + 1, ng), lx)
-            if i >= ng and act and Q[Q_ACT, j + 1, i] > 0.0:
+            if two_d and i >= ng and act and Q[Q_ACT, j + 1, i] > 0.0:
                 Q[Q_W + 1, j, i] = content_capped(
                     0.5 * (Q[Q_G + 1, j, i] + Q[Q_G + 1, j + 1, i]),
                     _n_source(U, GM, j, i, ng), _n_source(U, GM, j + 1, i, ng), ly)
@@ -124,22 +153,24 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
     """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
     then face fluxes times the donor's alpha (on the box)."""
     NY, NX = U.shape[1], U.shape[2]
+    two_d = ydim(U)
     j0, j1, i0, i1 = within(box, ng - 1, ng - 1, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):
             gx = i < ng or i >= NX - ng
-            gy = j < ng or j >= NY - ng
+            gy = two_d and (j < ng or j >= NY - ng)
             if gx and gy:
                 continue
             out = 0.0 if gy else _outflow(Q, j, i, 0) * (dt / dx)
-            out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
+            if two_d:
+                out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
             avail = U[2, j, i]
             if out > avail:
                 Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
-    for axis in range(2):
-        N = NX if axis == 0 else NY
-        for k in range((NY if axis == 0 else NX) - 2 * ng):
-            line = ng + k
+    for axis in range(2 if two_d else 1):
+        l0, nl, N = line_range(axis, NY, NX, ng)
+        for k in range(nl):
+            line = l0 + k
             for side in range(2):
                 src = int(GM[axis, line, 2 * side])
                 if src >= 0:
@@ -151,14 +182,16 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
         for i in range(i0, i1):
             G = Q[Q_W, j, i]
             Q[Q_W, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j, i + 1])
+            if not two_d:
+                continue
             G = Q[Q_W + 1, j, i]
             Q[Q_W + 1, j, i] = G * (Q[Q_ALPHA, j, i] if G > 0.0 else Q[Q_ALPHA, j + 1, i])
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dry_cell(U, j, i, P):
-    """Dry mixture: no grains move, their momentum is kept by the fluid (1D rule)."""
-    for a in range(2):
+    """Dry mixture: no grains move, their momentum is kept by the fluid."""
+    for a in range(ncomp(U)):
         o = 3 + 3 * a
         M = P.rho_s * U[o, j, i] + P.rho_f * U[o + 1, j, i]
         U[o, j, i] = 0.0
@@ -176,6 +209,8 @@ def _pore_momentum(Q, j, i, a, lx, ly):
     Gp, Gm = Q[Q_W, j, i], Q[Q_W, j, i - ONE]
     fx = Gp * (u if Gp > 0.0 else Q[Q_U + a, j, i + ONE]) - Gm * (Q[Q_U + a, j, i - ONE]
                                                               if Gm > 0.0 else u)
+    if not ydim(Q):
+        return lx * fx, 0.0
     Gp, Gm = Q[Q_W + 1, j, i], Q[Q_W + 1, j - 1, i]
     fy = Gp * (u if Gp > 0.0 else Q[Q_U + a, j + 1, i]) - Gm * (Q[Q_U + a, j - 1, i]
                                                               if Gm > 0.0 else u)
@@ -184,9 +219,11 @@ def _pore_momentum(Q, j, i, a, lx, ly):
 
 @kernel(parallel=True)
 def write_back(U, Q, dx, dy, dt, ng, P, box):
-    """New state of the interior of the box (source_step1d._write_back with vectors)."""
+    """New state of the interior of the box: pore flux with its momentum, exchange, dry
+    cells (module doc)."""
     NY, NX = U.shape[1], U.shape[2]
     lx, ly = dt / dx, dt / dy
+    two_d, nd = ydim(U), ncomp(U)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
@@ -194,10 +231,11 @@ def write_back(U, Q, dx, dy, dt, ng, P, box):
                 _dry_cell(U, j, i, P)
                 continue
             n, hf = U[1, j, i], U[2, j, i]
-            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE]) + ly * (Q[Q_W + 1, j, i]
-                                                                - Q[Q_W + 1, j - 1, i])
+            dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE])
+            if two_d:
+                dG += ly * (Q[Q_W + 1, j, i] - Q[Q_W + 1, j - 1, i])
             hf2 = max(hf - dG, 0.0)                            # (div G) dt
-            for a in range(2):
+            for a in range(nd):
                 o = 3 + 3 * a
                 u, uf = Q[Q_U + a, j, i], Q[Q_UF + a, j, i]
                 fx, fy = _pore_momentum(Q, j, i, a, lx, ly)

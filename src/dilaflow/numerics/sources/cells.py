@@ -1,8 +1,15 @@
-"""Scratch layout and per-cell primitives of the 2D source step (docs/numerics2d.md §5).
+"""Scratch layout and per-cell primitives of the source step (docs/numerics2d.md §5).
+
+One source step serves both dimensions: the state is U (3 + 3 nd, NY, NX), nd = 1 or 2
+velocity components (rows 3 + 3 a .. 5 + 3 a: m v_a, n u_a, h_f u_f,a). A 1D run is one
+row of cells (NY = 1, nd = 1, no y ghosts): every y-stencil is skipped there (ydim), the
+y rows of the scratch stay 0, and the x arithmetic is that of a y-invariant 2D run.
 
 The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take two
 consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
 """
+import math
+
 import numpy as np
 from numba import prange
 
@@ -18,17 +25,17 @@ Q_PIC2, Q_PC2, Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30
 Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 32, 33, 34, 35, 36, 37   # stick flag, Psi coeffs
 Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 38, 40, 42, 43    # input v, u, Phi-parts (stick iteration)
 Q_QH = 44                                      # input q of stage A, grains held where stuck
-# v and u rows are adjacent (lines2d, stick2d copy both in one pass of 4 rows;
-# lines2d's line solves find u at the v row + 2)
+# v and u rows are adjacent (lines, stick copy both in one pass of 4 rows;
+# lines's line solves find u at the v row + 2)
 assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
 assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
 NQ = 46
-EPS_PHASE = 1e-14      # as cells1d.EPS_PHASE
+EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
 
 
 @kernel
 def phase_velocities(m, n, hf, qm, qn, qf, P):
-    """(v, u, u_f) of one component: cells1d.primitives on scalars (same rules:
+    """(v, u, u_f) of one component: line_layout.primitives on scalars (same rules:
     degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f)."""
     h = m + n
     rs, rf = P.rho_s, P.rho_f
@@ -55,17 +62,38 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
     return v, u, uf
 
 
+@kernel(inline="always")
+def norm2(x, y):
+    """|(x, y)|: math.hypot, or |x| where y is 0 (the same number without the libm call:
+    every cell of a 1D run)."""
+    return abs(x) if y == 0.0 else math.hypot(x, y)
+
+
+@kernel(inline="always")
+def ncomp(U):
+    """Velocity components nd of a state U (3 + 3 nd rows)."""
+    return (U.shape[0] - 3) // 3
+
+
+@kernel(inline="always")
+def ydim(A):
+    """The array (rows, NY, NX) has a y direction (NY > 1); else it is one row of a 1D
+    run, without y ghosts."""
+    return A.shape[1] > 1
+
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
     """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
-    drag-relaxed one for dt > 0 (source_step1d._relaxed_q per component), else (1 - phi)(u - v)."""
+    drag-relaxed one for dt > 0 (step._relaxed_q per component), else (1 - phi)(u - v)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     h = m + n
     phi = m / h if h > 0.0 else 0.0
     Q[Q_H, j, i] = h
     Q[Q_PHI, j, i] = phi
     Q[Q_BETA, j, i] = drag_beta(phi, P)
-    for a in range(2):
+    nd = ncomp(U)
+    for a in range(nd):
         o = 3 + 3 * a
         v, u, uf = phase_velocities(m, n, hf, U[o, j, i], U[o + 1, j, i], U[o + 2, j, i], P)
         Q[Q_V + a, j, i] = v
@@ -84,11 +112,22 @@ def cell_primitives(U, Q, j, i, dt, P):
         mu = reduced_mass(m, Q[Q_NF, j, i], P) if act else 0.0
         if mu > 0.0:
             f = mu / (mu + dt * Q[Q_BETA, j, i] * h)
-    for a in range(2):
+    for a in range(nd):
         w = Q[Q_U + a, j, i] - Q[Q_V + a, j, i]
         if f != 1.0:
             w *= f
         Q[Q_Q + a, j, i] = (1.0 - phi) * w
+
+
+@kernel(inline="always")
+def line_range(axis, NY, NX, ng):
+    """(l0, nl, N): the interior lines of direction axis (0: rows, 1: columns) are
+    l0 .. l0 + nl - 1, each of N cells (ghosts included); one row without y ghosts where
+    NY = 1."""
+    if axis == 0:
+        g = ng if NY > 1 else 0
+        return g, NY - 2 * g, NX
+    return ng, NX - 2 * ng, NY
 
 
 @kernel
@@ -110,8 +149,10 @@ BOX_MARGIN = 4      # cells between the occupied cells and the edge of the sourc
 def within(box, lo, hi, NY, NX):
     """(j0, j1, i0, i1): the rows j0 .. j1 - 1 and columns i0 .. i1 - 1 of the box
     (ja, jb, ia, ib) that lie in lo .. N - hi - 1; the whole box (0, NY, 0, NX) gives
-    exactly lo .. N - hi - 1."""
+    exactly lo .. N - hi - 1. NY = 1 (a 1D run: no y ghosts): the row of the box."""
     ja, jb, ia, ib = box
+    if NY == 1:
+        return max(ja, 0), min(jb, 1), max(ia, lo), min(ib, NX - hi)
     return max(ja, lo), min(jb, NY - hi), max(ia, lo), min(ib, NX - hi)
 
 
@@ -119,8 +160,10 @@ def within(box, lo, hi, NY, NX):
 def occupied_box(U, ng, w):
     """The box (ja, jb, ia, ib) of the interior cells that are not empty (some of m, n,
     h_f non-zero), widened by w cells; the whole array (0, NY, 0, NX) where it would come
-    within w cells of a ghost, or where every cell is empty."""
+    within w cells of a ghost, or where every cell is empty (or the state is one row)."""
     NY, NX = U.shape[1], U.shape[2]
+    if NY == 1:
+        return 0, NY, 0, NX
     lo = np.full(NY, NX, dtype=np.int64)
     hi = np.full(NY, -1, dtype=np.int64)
     for j in prange(ng, NY - ng):
@@ -150,8 +193,9 @@ def widened_box(lo, hi, ng, w, NY, NX):
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def centred_A_divq(Q, row, b2, dx, dy, j, i):
     """A = q . grad b and div q of cell (j, i), centred, q = (Q[row], Q[row + 1])."""
-    A = (Q[row, j, i] * (b2[j, i + ONE] - b2[j, i - ONE]) / (2.0 * dx)
-         + Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy))
-    divq = ((Q[row, j, i + ONE] - Q[row, j, i - ONE]) / (2.0 * dx)
-            + (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy))
+    A = Q[row, j, i] * (b2[j, i + ONE] - b2[j, i - ONE]) / (2.0 * dx)
+    divq = (Q[row, j, i + ONE] - Q[row, j, i - ONE]) / (2.0 * dx)
+    if ydim(Q):
+        A += Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy)
+        divq += (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy)
     return A, divq

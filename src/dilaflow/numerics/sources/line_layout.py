@@ -1,60 +1,24 @@
-"""Shared pieces of the source step: scratch layout, primitive variables, ghost map.
+"""The layout of one grid line, in which stage A solves its tridiagonal systems
+(lines.py gathers each line into it, coupling.relative_solve_n solves it), and the ghost
+map of a line.
 
-State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f.
-The scratch array S (NS, N) is allocated once per call of ``source_step`` (documented
-there); its rows are named below.
+State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f, 3 m v,
+4 n u, 5 h_f u_f. The scratch S (NS, N) of a line: its rows are named below.
 """
 
 from dilaflow.jit import kernel
 from dilaflow.numerics.state import AXIS_1D, NV_1D
-from dilaflow.model.phases import one_fluid_velocity
 
 # scratch rows (one column per cell, ghosts included)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
 S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
 S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
 S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick iteration)
-S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (lines2d._prepare_line)
-S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (lines2d)
+S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (lines._prepare_line)
+S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (lines)
 NS = 32
 
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
-
-
-@kernel
-def primitives(U, j, P):
-    """(h_m, phi, v, u, u_f) of cell j; degenerate phases take the centre-of-mass velocity.
-
-    Simplified model (4.33)-(4.34): pore and upper fluid share u (momentum-weighted merge).
-    No division by a zero (or round-off) thickness anywhere.
-    """
-    m, n, hf = U[0, j], U[1, j], U[2, j]
-    h = m + n
-    rs, rf = P.rho_s, P.rho_f
-    phi = m / h if h > 0.0 else 0.0
-    small = EPS_PHASE * h
-    if m > small and n > small:
-        v = U[3, j] / m
-        u = U[4, j] / n
-    elif m > small:
-        v = U[3, j] / m
-        u = v
-    elif n > small:
-        u = U[4, j] / n
-        v = u
-    elif h > 0.0 and rs * m + rf * n > 0.0:
-        v = (rs * U[3, j] + rf * U[4, j]) / (rs * m + rf * n)
-        u = v
-    else:
-        v = 0.0
-        u = 0.0
-    uf = U[5, j] / hf if hf > P.h_dry else u
-    if one_fluid_velocity(P):
-        tot = n + hf
-        if tot > 0.0 and hf > P.h_dry:
-            u = (U[4, j] + U[5, j]) / tot
-        uf = u
-    return h, phi, v, u, uf
 
 
 @kernel
@@ -125,7 +89,7 @@ def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
     CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
     step moves through a cell's faces is at most its own pore fluid, so the upwind update of
-    its pore momentum (source_step1d.fluid_momenta) is a convex combination of the velocities
+    its pore momentum (step.fluid_momenta) is a convex combination of the velocities
     involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
     1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
     side and without the cap the film's pore velocity flipped sign and grew ~6x per step
