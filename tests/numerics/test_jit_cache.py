@@ -66,3 +66,75 @@ def test_package_kernels_are_stamped_with_the_package_hash():
     assert loc is not None and loc.get_source_stamp()[1] == sources_hash(StampedLocator.ROOT)
     assert StampedLocator.from_function(sd._root.py_func, subprocess.__file__) is None
     assert "numerics" in STAMPED and "model" in STAMPED
+
+
+SERIAL = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    sys.path.insert(0, sys.argv[1])
+    import c
+    a = np.zeros((3, 5))
+    c.outer(a, 2)
+    c.outer_s(a, 3)
+    print(json.dumps(dict(
+        total=float(a.sum()),
+        par=[bool(d.targetoptions.get("parallel")) for d in (c.fill, c.outer)],
+        twin=[bool(d.targetoptions.get("parallel")) for d in (c.serial(c.fill), c.outer_s)],
+        nrt=[c.serial(c.fill).targetoptions.get("_nrt", True),
+             c.serial(c.alloc).targetoptions.get("_nrt", True)],
+        same=c.serial(c.plain) is c.plain, memo=c.serial(c.outer) is c.outer_s,
+        hits=sum(c.outer_s.stats.cache_hits.values()))))
+""")
+
+
+def test_serial_twin_of_a_parallel_call_tree(tmp_path):
+    """jit.serial: the twin of a kernel that calls a parallel kernel runs the same code
+    with every parallel callee replaced by its serial twin (same results), compiled
+    without numba's reference counting where nothing in its tree allocates, cached on
+    disk under its own name; a kernel with nothing parallel below is its own twin."""
+    (tmp_path / "c.py").write_text(textwrap.dedent("""
+        import numpy as np
+        from numba import prange
+        from dilaflow.jit import kernel, serial
+
+
+        @kernel(parallel=True)
+        def fill(a):
+            for j in prange(a.shape[0]):
+                for i in range(a.shape[1]):
+                    a[j, i] += 1.0
+
+
+        @kernel(parallel=True)
+        def alloc(a):
+            c = np.zeros(a.shape[0])
+            for j in prange(a.shape[0]):
+                c[j] = a[j, 0]
+            return c.sum()
+
+
+        @kernel
+        def plain(x):
+            return x + 1.0
+
+
+        @kernel
+        def outer(a, n):
+            for _ in range(n):
+                fill(a)
+            return alloc(a)
+
+
+        outer_s = serial(outer)
+    """))
+    first = json.loads(subprocess.run([sys.executable, "-c", SERIAL, str(tmp_path)],
+                                      capture_output=True, text=True, check=True
+                                      ).stdout.strip().splitlines()[-1])
+    assert first["total"] == 5 * 15.0
+    assert first["par"] == [True, False] and first["twin"] == [False, False]
+    assert first["nrt"] == [False, True]          # alloc allocates: it keeps refcounts
+    assert first["same"] and first["memo"] and first["hits"] == 0
+    second = json.loads(subprocess.run([sys.executable, "-c", SERIAL, str(tmp_path)],
+                                       capture_output=True, text=True, check=True
+                                       ).stdout.strip().splitlines()[-1])
+    assert second["hits"] == 1                      # the twin loads from the disk cache
