@@ -1,19 +1,32 @@
 """Throughput of a 1D ensemble: the embedded LocalCluster against the same members one after
-another in one process (docs/ensembles.md, "Throughput").
+another in one process (docs/ensembles.md, "Throughput"; docs/performance.md).
 
     PYTHONPATH=src python bench/bench_ensemble.py [--members 64] [--nx 100] [--workers 2]
+                                                  [--order serial,cluster] [--json FILE]
 
 Both runs use examples/ensemble_collapse_loose.toml with ``ensemble.members`` and
 ``domain.nx`` overridden, into fresh folders; the kernels are compiled (or loaded) in this
-process first. Printed: the wall time of each, the speed-up, and the overhead per member:
-(workers x wall - sum of the members' solve times) / members, for the cluster, and
-(wall - sum of solve times) / members for the serial run (case building, reduction,
-NetCDF writing, manifest; in the cluster also the cluster's start, task scheduling,
-transfers and each worker's first load of the kernels), as a fraction of the mean solve
-time; and the part of it spent inside the task around the solve.
+process first. Every figure printed is a ratio of two timings of this one invocation, so
+that a loaded machine slows both sides alike (the load average before and after each run is
+printed beside it):
+
+- the speed-up: serial wall time / cluster wall time;
+- the overhead per member, (workers x wall - sum of the members' solve times) / members,
+  as a fraction of the mean solve time of the same run, and where it goes, from the
+  ``phases``, ``start`` and ``end`` of each member in the manifest: the time before a
+  worker's first member (cluster start, the worker's imports and kernel loads), the gaps
+  between a worker's members (scheduling, transfer of results, the client's manifest),
+  the time after a worker's last member (waiting for the other workers, closing the
+  cluster), and inside the task around the solve (case building, reduction, NetCDF write);
+- the slowdown of a solve when ``workers`` members run at once: mean solve time in the
+  workers / mean solve time serially (members after the first of each process), and the
+  speed-up it allows at zero overhead, workers / slowdown.
 """
 import argparse
+import json
+import os
 import shutil
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -22,16 +35,62 @@ from dilaflow.ensemble.runner import run_ensemble, warm_kernels
 from dilaflow.ensemble.spec import load_ensemble
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ensemble_collapse_loose.toml"
+PHASES = ("case", "reduce", "write")
 
 
-def timed(ens, out, **kw):
-    t0 = time.perf_counter()
+def timed(ens, out, **kw) -> dict:
+    load0 = os.getloadavg()[0]
+    t0 = time.time()
     man = run_ensemble(ens, out, progress=False, log=lambda *a: None, **kw)
-    wall = time.perf_counter() - t0
+    t1 = time.time()
     assert all(e["status"] == "done" for e in man["members"]), "a member failed"
-    solve = sum(e["solve_s"] for e in man["members"])
-    task = sum(e["wall_s"] - e["solve_s"] for e in man["members"])
-    return wall, solve, task
+    return {"manifest": man, "t0": t0, "t1": t1, "wall": t1 - t0,
+            "load": (load0, os.getloadavg()[0])}
+
+
+def breakdown(run: dict, workers: int) -> dict:
+    """Where ``workers`` x wall went, in seconds summed over the worker slots."""
+    members = run["manifest"]["members"]
+    n = len(members)
+    by_pid = {}
+    for e in members:
+        by_pid.setdefault(e["pid"], []).append(e)
+    slots = max(workers, len(by_pid))
+    before = gaps = after = 0.0
+    for es in by_pid.values():
+        es.sort(key=lambda e: e["start"])
+        before += es[0]["start"] - run["t0"]
+        after += run["t1"] - es[-1]["end"]
+        gaps += sum(b["start"] - a["end"] for a, b in zip(es, es[1:]))
+    idle = (slots - len(by_pid)) * run["wall"]          # slots that ran no member
+    solve = sum(e["solve_s"] for e in members)
+    later = [e["solve_s"] for e in members if e["nth"]]
+    first = [e["solve_s"] for e in members if not e["nth"]]
+    inside = {p: sum(e["phases"].get(p, 0.0) for e in members) for p in PHASES}
+    inside["rest"] = sum(e["wall_s"] for e in members) - solve - sum(inside.values())
+    return {"n": n, "slots": slots, "wall": run["wall"], "solve": solve,
+            "overhead": slots * run["wall"] - solve, "before_first": before + idle,
+            "gaps": gaps, "after_last": after, "inside": inside,
+            "first_solve_extra": sum(first) - len(first) * statistics.mean(later or first),
+            "mean_solve_later": statistics.mean(later or first), "load": run["load"]}
+
+
+def report(name: str, b: dict) -> None:
+    n, s = b["n"], b["solve"] / b["n"]
+    load = f"load average {b['load'][0]:.1f} -> {b['load'][1]:.1f}"
+    print(f"{name}: wall {b['wall']:.2f} s, {b['slots']} slot(s), mean solve {s:.3f} s, "
+          f"{load}")
+    print(f"  overhead per member {b['overhead'] / n:.3f} s = "
+          f"{100 * b['overhead'] / b['solve']:.1f} % of a solve, of which per member:")
+    parts = {"before a worker's first member (start, imports, kernel loads)":
+             b["before_first"],
+             "between a worker's members (scheduling, results, manifest)": b["gaps"],
+             "after a worker's last member (waiting, closing)": b["after_last"],
+             **{f"in the task: {k}": v for k, v in b["inside"].items()}}
+    for label, v in parts.items():
+        print(f"    {label:64s} {v / n:7.4f} s  {100 * v / b['solve']:5.1f} %")
+    print(f"  first solve of each process beyond a later one (kernel loads; inside the "
+          f"solve times): {b['first_solve_extra']:.2f} s in all")
 
 
 def main():
@@ -39,27 +98,44 @@ def main():
     ap.add_argument("--members", type=int, default=64)
     ap.add_argument("--nx", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--order", default="serial,cluster",
+                    help="which runs, in which order (serial, cluster)")
+    ap.add_argument("--json", help="also write the breakdowns and manifests to this file")
     args = ap.parse_args()
+    order = args.order.split(",")
+    if not order or set(order) - {"serial", "cluster"}:
+        ap.error(f"--order {args.order}: a comma-separated list of serial, cluster")
     ens = load_ensemble(EXAMPLE, [f"ensemble.members={args.members}",
                                   f'ensemble.set=["domain.nx={args.nx}"]'])
     warm_kernels(ens, ens.members[0])
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
+    runs = {}
     try:
-        w_s, s_s, k_s = timed(ens, tmp / "serial", serial=True)
-        w_c, s_c, k_c = timed(ens, tmp / "cluster", n_workers=args.workers)
+        for i, kind in enumerate(order):
+            kw = {"serial": True} if kind == "serial" else {"n_workers": args.workers}
+            runs[f"{kind}{i}"] = (kind, timed(ens, tmp / f"{kind}{i}", **kw))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
-    n = args.members
-    print(f"{n} members, nx = {args.nx}, mean solve time {s_s / n:.3f} s (serial), "
-          f"{s_c / n:.3f} s (in the workers)")
-    print(f"serial (one process):        {w_s:8.2f} s   overhead per member "
-          f"{(w_s - s_s) / n:.3f} s = {100 * (w_s - s_s) / s_s:.1f} % of a solve")
-    print(f"LocalCluster ({args.workers} workers):     {w_c:8.2f} s   overhead per member "
-          f"{(args.workers * w_c - s_c) / n:.3f} s = "
-          f"{100 * (args.workers * w_c - s_c) / s_c:.1f} % of a solve")
-    print(f"in the task, around the solve (case, reduction, NetCDF): {k_s / n:.3f} s serial, "
-          f"{k_c / n:.3f} s in the workers, per member")
-    print(f"speed-up serial / cluster: {w_s / w_c:.2f}")
+    print(f"{args.members} members, nx = {args.nx}, {args.workers} workers, "
+          f"{os.cpu_count()} CPUs")
+    out = {}
+    for key, (kind, run) in runs.items():
+        b = breakdown(run, 1 if kind == "serial" else args.workers)
+        out[key] = {"breakdown": b, "manifest": run["manifest"]}
+        report("serial (one process)" if kind == "serial"
+               else f"LocalCluster ({args.workers} workers)", b)
+    serial = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "serial"]
+    cluster = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "cluster"]
+    if serial and cluster:
+        ws = min(b["wall"] for b in serial)
+        wc = min(b["wall"] for b in cluster)
+        slow = (min(b["mean_solve_later"] for b in cluster)
+                / min(b["mean_solve_later"] for b in serial))
+        print(f"solve time, {args.workers} members at once / one alone: {slow:.3f}; "
+              f"speed-up it allows at zero overhead: {args.workers / slow:.2f}")
+        print(f"speed-up serial / cluster: {ws / wc:.2f}")
+    if args.json:
+        Path(args.json).write_text(json.dumps(out, indent=1))
 
 
 if __name__ == "__main__":

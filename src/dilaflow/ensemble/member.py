@@ -8,6 +8,7 @@ under its name (at most a hidden temporary file, which the runner sweeps).
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import socket
@@ -26,28 +27,62 @@ def case_of(raw: dict, base_dir, source: str):
 
 
 def run_member(job: dict) -> dict:
-    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result."""
+    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result.
+
+    The result carries ``phases``: the seconds spent in each step of the member (``case``
+    building, ``solve``, ``reduce``, ``write``), ``start`` and ``end`` (``time.time()`` at
+    the task's start and end: the runner derives the gaps between a worker's tasks from
+    them), and ``nth``, how many members this process had run before (0: its first one,
+    which pays the process's first imports and kernel loads).
+    """
+    start = time.time()
     started = time.perf_counter()
     result = {"index": job["index"], "status": "failed", "error": None,
-              "host": socket.gethostname(), "pid": os.getpid(), "measures": {}}
+              "host": socket.gethostname(), "pid": os.getpid(), "measures": {},
+              "nth": _IN_PROCESS["members"]}
+    _IN_PROCESS["members"] += 1
+    phases = result["phases"] = {}
+    clock = Phases(phases)
     try:
         from dilaflow import api
-        case = case_of(job["raw"], job["base_dir"], job["source"])
-        t0 = time.perf_counter()
-        ds = api.run(case)
-        result["solve_s"] = time.perf_counter() - t0
-        out = reduce_member(ds, job["keep"], case.dimension)
-        out.attrs.update(member=job["index"], member_digest=job["member_digest"],
-                         ensemble_digest=job["ensemble_digest"])
-        for name, value in job["values"].items():
-            out.attrs[f"param_{name}"] = value
-        api.write(out, job["path"])
+        with clock("case"):
+            case = case_of(job["raw"], job["base_dir"], job["source"])
+        with clock("solve"):
+            ds = api.run(case)
+        result["solve_s"] = phases["solve"]
+        with clock("reduce"):
+            out = reduce_member(ds, job["keep"], case.dimension)
+            out.attrs.update(member=job["index"], member_digest=job["member_digest"],
+                             ensemble_digest=job["ensemble_digest"])
+            for name, value in job["values"].items():
+                out.attrs[f"param_{name}"] = value
+        with clock("write"):
+            api.write(out, job["path"])
         result["measures"] = {k: float(out[k]) for k in out.data_vars if out[k].ndim == 0}
         result["status"] = "done"
     except Exception as exc:            # noqa: BLE001  (a member's failure is data)
         result["error"] = one_line(exc)
     result["wall_s"] = time.perf_counter() - started
+    result["start"], result["end"] = start, time.time()
     return result
+
+
+_IN_PROCESS = {"members": 0}            # members run by this process so far
+
+
+class Phases:
+    """``with clock("name"):`` adds the block's duration (s) to ``phases["name"]``."""
+
+    def __init__(self, phases: dict):
+        self.phases = phases
+
+    @contextlib.contextmanager
+    def __call__(self, name: str):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.phases[name] = self.phases.get(name, 0.0) + time.perf_counter() - t0
 
 
 def one_line(exc: BaseException) -> str:

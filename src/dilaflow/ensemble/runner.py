@@ -148,7 +148,9 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
     except OSError as exc:
         raise DilaflowError(f"{out}: cannot create the ensemble folder ({exc.strerror})") \
             from None
+    timing = {"started": time.time()}
     manifest = reconcile(ens, out, retry_failed)
+    manifest["timing"] = timing
     sweep_temporaries(out / MEMBERS)
     write_manifest(out, manifest)
     todo = [ens.members[e["index"]] for e in manifest["members"] if e["status"] == "pending"]
@@ -165,7 +167,10 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
             entry.update(status=res["status"], wall_s=res.get("wall_s"),
                          solve_s=res.get("solve_s"),
                          error=res.get("error"), host=res.get("host"),
-                         attempts=entry["attempts"] + 1, measures=res.get("measures", {}))
+                         attempts=entry["attempts"] + 1, measures=res.get("measures", {}),
+                         pid=res.get("pid"), nth=res.get("nth"),
+                         phases=res.get("phases", {}), start=res.get("start"),
+                         end=res.get("end"), received=time.time())
             write_manifest(out, manifest)
             bar.update()
             if res["status"] == "failed":
@@ -177,9 +182,11 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
             else:
                 if client is None:
                     warm_kernels(ens, todo[0])
+                timing["warmed"] = time.time()
                 run_dask(jobs, record, bar, scheduler=scheduler, client=client,
-                         n_workers=n_workers, log=log)
+                         n_workers=n_workers, log=log, timing=timing)
         sweep_temporaries(out / MEMBERS)
+        timing["ended"] = time.time()
         write_manifest(out, manifest)
     return manifest
 
@@ -200,7 +207,8 @@ def run_serial(jobs, record, bar) -> None:
             numba.set_num_threads(threads)
 
 
-def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log) -> None:
+def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=None) -> None:
+    timing = {} if timing is None else timing
     from distributed import Client, LocalCluster, as_completed
     own_cluster = own_client = None
     try:
@@ -220,6 +228,7 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log) -> None:
         link = getattr(client, "dashboard_link", None)
         if link and has_dashboard():
             log(f"Dask dashboard: {link}")
+        timing["workers_ready"] = time.time()
         futures = {}
         for job in jobs:
             key = f"dilaflow-member-{job['ensemble_digest'][:12]}-{job['index']:05d}"

@@ -281,7 +281,14 @@ def check_writable(path) -> Path:
 
 
 def _to_netcdf(ds: xr.Dataset, path: str) -> None:
-    ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
+    """Write ``ds`` with a lock of this process. Inside a Dask worker xarray would take a
+    ``distributed.Lock`` (a round trip to the scheduler at every acquisition, ~0.5 s for one
+    ensemble member's file against 0.05 s outside); the file is this process's alone (a
+    temporary name of :func:`atomic_write`), so the process-local lock of the synchronous
+    scheduler is enough, and a dataset with dask chunks is computed here, in this thread."""
+    import dask
+    with dask.config.set(scheduler="synchronous"):
+        ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
 
 
 def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
