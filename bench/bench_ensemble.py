@@ -98,7 +98,7 @@ def main():
     ap.add_argument("--members", type=int, default=64)
     ap.add_argument("--nx", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--order", default="serial,cluster",
+    ap.add_argument("--order", default="cluster,serial",
                     help="which runs, in which order (serial, cluster)")
     ap.add_argument("--json", help="also write the breakdowns and manifests to this file")
     args = ap.parse_args()

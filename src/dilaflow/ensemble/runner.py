@@ -22,6 +22,7 @@ the numba kernels are compiled into the on-disk cache once; the workers load the
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -220,10 +221,15 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=Non
                     raise DilaflowError(f"--scheduler {scheduler}: cannot connect "
                                         f"({str(exc).splitlines()[0]})") from None
             else:
-                own_cluster = LocalCluster(
-                    n_workers=n_workers or default_workers(), threads_per_worker=1,
-                    processes=True, env=dict(WORKER_ENV),
-                    dashboard_address=":0" if has_dashboard() else None)
+                import dask
+                method = worker_start_method()
+                timing["start_method"] = method
+                with dask.config.set({"distributed.worker.multiprocessing-method": method}), \
+                        forking_workers(method == "fork"):
+                    own_cluster = LocalCluster(
+                        n_workers=n_workers or default_workers(), threads_per_worker=1,
+                        processes=True, env=dict(WORKER_ENV),
+                        dashboard_address=":0" if has_dashboard() else None)
                 own_client = client = Client(own_cluster)
         link = getattr(client, "dashboard_link", None)
         if link and has_dashboard():
@@ -250,6 +256,59 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=Non
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def worker_start_method() -> str:
+    """How the embedded cluster starts its worker processes: ``fork`` where this process
+    can be copied safely, so that the workers inherit its imports and the kernels it has
+    loaded (``warm_kernels``) instead of paying both again (1.9-2.7 s per worker on a quiet
+    machine, 8-12 s on a loaded one); else dask's ``spawn``. Unsafe: no ``fork`` on the
+    platform, or numba's thread pool already started here (a 2D ensemble's parallel
+    kernels: an OpenMP or workqueue pool does not survive a fork). A worker that a nanny
+    restarts later is spawned (the setting holds only while the cluster starts)."""
+    import multiprocessing
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return "spawn"
+    try:
+        import numba
+        numba.threading_layer()          # ValueError: no thread pool started in this process
+    except ValueError:
+        return "fork"
+    except ImportError:
+        pass
+    return "spawn"
+
+
+_FORK = {"workers": False}
+
+
+@contextlib.contextmanager
+def forking_workers(on: bool):
+    """While the embedded cluster forks its workers: each child drops the command line's
+    signal handlers (SIGINT back to KeyboardInterrupt, SIGTERM and SIGHUP to the default
+    action, as in a spawned worker, so that its nanny can stop it) and counts its members
+    from zero."""
+    _FORK["workers"] = on
+    try:
+        yield
+    finally:
+        _FORK["workers"] = False
+
+
+def _after_fork_in_child() -> None:
+    if not _FORK["workers"]:
+        return
+    _FORK["workers"] = False
+    import signal
+    from dilaflow.ensemble import member
+    member._IN_PROCESS["members"] = 0
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def default_workers() -> int:
