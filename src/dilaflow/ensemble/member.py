@@ -98,7 +98,7 @@ def one_line(exc: BaseException) -> str:
 def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     """The kept fields, the front position over time, and the scalar measures."""
     names = [f for f in keep["fields"] if f in ds.data_vars]
-    out = xr.Dataset({k: ds[k] for k in names})
+    out = {k: ds[k] for k in names}        # one Dataset is built at the end (one merge)
     for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
         if k in ds and k not in out:
             out[k] = ds[k]
@@ -118,7 +118,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
         cols = wet
     idx = cols.shape[-1] - 1 - np.argmax(cols[..., ::-1], axis=-1)   # last wet column
     last = np.where(cols.any(axis=-1), x[idx], np.nan)
-    out["front"] = xr.DataArray(last, dims=("time",), attrs={
+    out["front"] = xr.DataArray(last, dims=("time",), coords={"time": ds["time"]}, attrs={
         "long_name": f"largest x where h_m > {thr:g} m (front position)", "units": "m"})
     reach = ds["h_m_max"].values > thr
     reach_cols = reach.any(axis=0) if dimension == 2 else reach
@@ -145,6 +145,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
         long = MEASURES_DOC.get(k, f"first time h_m exceeds the dry threshold at point "
                                    f"{k[8:]}" if k.startswith("arrival_") else k)
         out[k] = xr.DataArray(v, attrs={"long_name": long, "units": units})
+    out = xr.Dataset(out)
     out.attrs.update({k: v for k, v in ds.attrs.items() if k not in ("case",)})
     out.attrs["case"] = ds.attrs.get("case", "")
     return out

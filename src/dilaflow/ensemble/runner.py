@@ -120,10 +120,14 @@ def job_of(ens: Ensemble, member, out: Path) -> dict:
 
 
 def warm_kernels(ens: Ensemble, member) -> None:
-    """Compile (or load) the kernels a member needs, in this process, into the disk cache."""
+    """Compile (or load) the kernels a member needs, in this process, into the disk cache;
+    then reduce the warm-up run and write it to a temporary folder, so that the first
+    member of this process (or of a worker forked from it) does not pay the first imports
+    of the reduction and of the NetCDF writer (0.2-0.7 s, 1.9 s on a loaded machine)."""
     import copy
+    import tempfile
     from dilaflow import api
-    from dilaflow.ensemble.member import case_of
+    from dilaflow.ensemble.member import case_of, reduce_member
     raw = copy.deepcopy(member.raw)
     num = raw.setdefault("numerics", {})
     num.pop("output_times", None)
@@ -131,7 +135,10 @@ def warm_kernels(ens: Ensemble, member) -> None:
     num["n_output"] = 2
     raw.pop("output", None)
     try:
-        api.run(case_of(raw, ens.base_dir, "warm-up"))
+        case = case_of(raw, ens.base_dir, "warm-up")
+        out = reduce_member(api.run(case), ens.keep, case.dimension)
+        with tempfile.TemporaryDirectory(prefix="dilaflow-warm-") as tmp:
+            api.write(out, Path(tmp) / "warm.nc")
     except Exception:                    # noqa: BLE001  (the member itself will report it)
         pass
 
