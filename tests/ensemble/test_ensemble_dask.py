@@ -1,5 +1,7 @@
-"""Ensembles on real Dask processes: a LocalCluster of 2 worker processes gives the serial
-run's members bit for bit; a worker killed mid-member is replaced and the member rerun; a
+"""Ensembles on real Dask processes: a LocalCluster of 2 worker processes (forked from a
+fresh client) gives the serial run's members bit for bit; forked workers drop the command
+line's signal handlers; a member's NetCDF write in a worker takes no distributed lock; a
+worker killed mid-member is replaced and the member rerun; a
 client killed mid-ensemble resumes; a scheduler and a worker started as separate processes
 (on 127.0.0.1, free ports) are used through --scheduler."""
 import json
@@ -52,14 +54,75 @@ def reference(tmp_path_factory):
 
 
 def test_local_cluster_equals_serial_bit_for_bit(reference, tmp_path):
+    """In a fresh client process (numba's thread pool not started) the embedded cluster
+    forks its workers: they give the serial members bit for bit, and each process's
+    first member is counted from zero."""
     path, serial, ref = reference
     out = tmp_path / "cluster"
-    assert main(["ensemble", str(path), "-o", str(out), "--workers", "2", "-q"]) == 0
+    subprocess.run([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o", str(out),
+                    "--workers", "2", "-q"], env=env_with_src(), check=True, timeout=600)
     assert members_equal(serial, out, 6)
     manifest = json.loads((out / "manifest.json").read_text())
-    assert len({e["host"] for e in manifest["members"]}) >= 1
+    assert manifest["timing"]["start_method"] == "fork"
+    pids = {e["pid"] for e in manifest["members"]}
+    assert os.getpid() not in pids
+    assert sorted(e["nth"] for e in manifest["members"] if e["nth"] == 0) == [0] * len(pids)
+    assert all(set(e["phases"]) == {"case", "solve", "reduce", "write"}
+               and e["start"] < e["end"] for e in manifest["members"])
     with xr.open_dataset(out / "ensemble.nc") as ds:
         assert same_bits(ref, ds, COMPARED)
+
+
+def test_forked_worker_gets_default_signal_handlers_and_counts_from_zero():
+    """A child forked while the cluster starts drops the command line's handlers and
+    the parent's member count; another fork keeps both."""
+    from dilaflow.cli import install_signal_handlers
+    from dilaflow.ensemble import member
+    from dilaflow.ensemble.runner import forking_workers
+
+    def child_state() -> int:
+        pid = os.fork()
+        if pid == 0:
+            ok = (signal.getsignal(signal.SIGTERM) is signal.SIG_DFL
+                  and signal.getsignal(signal.SIGHUP) is signal.SIG_DFL
+                  and signal.getsignal(signal.SIGINT) is signal.default_int_handler
+                  and member._IN_PROCESS["members"] == 0)
+            os._exit(0 if ok else 3)
+        return os.WEXITSTATUS(os.waitpid(pid, 0)[1])
+
+    previous = install_signal_handlers()
+    count = member._IN_PROCESS["members"]
+    member._IN_PROCESS["members"] = 5
+    try:
+        with forking_workers(True):
+            as_worker = child_state()
+        other = child_state()
+    finally:
+        member._IN_PROCESS["members"] = count
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    assert (as_worker, other) == (0, 3)
+
+
+def test_member_write_in_a_worker_takes_no_distributed_lock(tmp_path, monkeypatch):
+    """Inside a Dask task xarray would lock each NetCDF write through the scheduler
+    (distributed.Lock, a round trip per acquisition); the writer uses a local lock."""
+    import distributed
+    from distributed import Client, LocalCluster
+    from dilaflow.io.output import write_netcdf
+    taken = []
+    acquire = distributed.Lock.acquire
+    monkeypatch.setattr(distributed.Lock, "acquire",
+                        lambda self, *a, **k: taken.append(self.name) or acquire(self, *a, **k))
+    ds = xr.Dataset({"h_m": ("x", np.arange(4.0))}, coords={"x": np.arange(4.0)})
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        client.submit(write_netcdf, ds, tmp_path / "a.nc", pure=False).result()
+        client.submit(lambda p: ds.to_netcdf(p, engine="netcdf4"), tmp_path / "b.nc",
+                      pure=False).result()
+    assert [Path(n).name for n in taken] == ["b.nc"] * len(taken) and taken
+    with xr.open_dataset(tmp_path / "a.nc") as back:
+        assert back["h_m"].values.tolist() == [0.0, 1.0, 2.0, 3.0]
 
 
 def free_port() -> int:
