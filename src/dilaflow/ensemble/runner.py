@@ -18,7 +18,13 @@ one thread each, ``NUMBA_NUM_THREADS=1``) is started and closed again. A worker 
 mid-member is replaced by its nanny and the scheduler reruns the member elsewhere (up to
 ``distributed.scheduler.allowed-failures`` times, then the member is recorded as failed).
 Before the workers start, the client runs the first member's case for a few steps so that
-the numba kernels are compiled into the on-disk cache once; the workers load them.
+the numba kernels are compiled into the on-disk cache once (and reduces and writes that
+run, to load the writer too). The embedded cluster forks its workers from the client where
+that is safe (:func:`worker_start_method`), so they start with all of it loaded; spawned
+workers load the kernels from the cache on their first member.
+
+The manifest records where each member's time went (``phases``, ``start``, ``end``,
+``nth``; docs/ensembles.md) and the run's ``timing``; bench/bench_ensemble.py reads them.
 """
 from __future__ import annotations
 
