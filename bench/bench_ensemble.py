@@ -4,9 +4,13 @@ another in one process (docs/ensembles.md, "Throughput"; docs/performance.md).
     PYTHONPATH=src python bench/bench_ensemble.py [--members 64] [--nx 100] [--workers 2]
                                                   [--order serial,cluster] [--json FILE]
 
-Both runs use examples/ensemble_collapse_loose.toml with ``ensemble.members`` and
-``domain.nx`` overridden, into fresh folders; the kernels are compiled (or loaded) in this
-process first. Every figure printed is a ratio of two timings of this one invocation, so
+Every run uses examples/ensemble_collapse_loose.toml with ``ensemble.members`` and
+``domain.nx`` overridden, into a fresh folder, in a fresh process (as ``dilaflow
+ensemble`` would: a process that ran members serially has started numba's thread pool,
+after which the cluster's workers are spawned, not forked); the kernels are compiled (or
+loaded) in that process first, and the timed part is ``run_ensemble``. ``--order`` runs
+several, e.g. ``serial,cluster,serial,cluster`` (the fastest of each kind is compared).
+Every figure printed is a ratio of two timings of this one invocation, so
 that a loaded machine slows both sides alike (the load average before and after each run is
 printed beside it):
 
@@ -27,6 +31,8 @@ import json
 import os
 import shutil
 import statistics
+import subprocess
+import sys
 import tempfile
 import time
 from pathlib import Path
@@ -93,37 +99,53 @@ def report(name: str, b: dict) -> None:
           f"solve times): {b['first_solve_extra']:.2f} s in all")
 
 
+def one_run(args) -> None:
+    """--run KIND: one timed run in this (fresh) process, its record written to --json."""
+    ens = load_ensemble(EXAMPLE, [f"ensemble.members={args.members}",
+                                  f'ensemble.set=["domain.nx={args.nx}"]'])
+    warm_kernels(ens, ens.members[0])
+    kw = {"serial": True} if args.run == "serial" else {"n_workers": args.workers}
+    run = timed(ens, Path(args.out), **kw)
+    Path(args.json).write_text(json.dumps(run))
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--members", type=int, default=64)
     ap.add_argument("--nx", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--order", default="cluster,serial",
-                    help="which runs, in which order (serial, cluster)")
+    ap.add_argument("--order", default="serial,cluster",
+                    help="which runs, in which order (serial, cluster), each in a fresh process")
     ap.add_argument("--json", help="also write the breakdowns and manifests to this file")
+    ap.add_argument("--run", choices=("serial", "cluster"), help=argparse.SUPPRESS)
+    ap.add_argument("--out", help=argparse.SUPPRESS)
     args = ap.parse_args()
+    if args.run:
+        return one_run(args)
     order = args.order.split(",")
-    if not order or set(order) - {"serial", "cluster"}:
+    if set(order) - {"serial", "cluster"}:
         ap.error(f"--order {args.order}: a comma-separated list of serial, cluster")
-    ens = load_ensemble(EXAMPLE, [f"ensemble.members={args.members}",
-                                  f'ensemble.set=["domain.nx={args.nx}"]'])
-    warm_kernels(ens, ens.members[0])
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
     runs = {}
     try:
         for i, kind in enumerate(order):
-            kw = {"serial": True} if kind == "serial" else {"n_workers": args.workers}
-            runs[f"{kind}{i}"] = (kind, timed(ens, tmp / f"{kind}{i}", **kw))
+            rec = tmp / f"{kind}{i}.json"
+            subprocess.run([sys.executable, __file__, "--run", kind, "--members",
+                            str(args.members), "--nx", str(args.nx), "--workers",
+                            str(args.workers), "--out", str(tmp / f"{kind}{i}"),
+                            "--json", str(rec)], check=True)
+            runs[f"{kind}{i}"] = (kind, json.loads(rec.read_text()))
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     print(f"{args.members} members, nx = {args.nx}, {args.workers} workers, "
-          f"{os.cpu_count()} CPUs")
+          f"{os.cpu_count()} CPUs; runs in the order {args.order}")
     out = {}
     for key, (kind, run) in runs.items():
         b = breakdown(run, 1 if kind == "serial" else args.workers)
         out[key] = {"breakdown": b, "manifest": run["manifest"]}
+        method = run["manifest"].get("timing", {}).get("start_method")
         report("serial (one process)" if kind == "serial"
-               else f"LocalCluster ({args.workers} workers)", b)
+               else f"LocalCluster ({args.workers} workers, {method})", b)
     serial = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "serial"]
     cluster = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "cluster"]
     if serial and cluster:
@@ -133,7 +155,7 @@ def main():
                 / min(b["mean_solve_later"] for b in serial))
         print(f"solve time, {args.workers} members at once / one alone: {slow:.3f}; "
               f"speed-up it allows at zero overhead: {args.workers / slow:.2f}")
-        print(f"speed-up serial / cluster: {ws / wc:.2f}")
+        print(f"speed-up serial / cluster (fastest of each): {ws / wc:.2f}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
 

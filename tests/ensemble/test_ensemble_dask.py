@@ -163,6 +163,39 @@ def test_worker_killed_mid_member_is_replaced(reference, tmp_path):
 
 
 @pytest.mark.slow
+def test_forked_worker_killed_is_replaced(reference, tmp_path):
+    """A worker of the embedded cluster (forked from the client) killed once it has
+    finished a member: the ensemble still completes, bit for bit."""
+    path, serial, ref = reference
+    out = tmp_path / "forked"
+    proc = subprocess.Popen([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o",
+                             str(out), "--workers", "2", "-q", "--no-report"],
+                            env=env_with_src(), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    victim = None
+    try:
+        while proc.poll() is None and victim is None:
+            try:
+                man = json.loads((out / "manifest.json").read_text())
+                done = [e for e in man["members"] if e["status"] == "done"]
+                victim = done[0]["pid"] if done else None
+            except (OSError, ValueError):
+                pass
+            time.sleep(0.01)
+        assert victim is not None and man["timing"]["start_method"] == "fork"
+        os.kill(victim, signal.SIGKILL)
+        assert proc.wait(timeout=600) == 0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert [e["status"] for e in manifest["members"]] == ["done"] * 6
+    assert not list((out / "members").glob(".*"))
+    assert members_equal(serial, out, 6)
+
+
+@pytest.mark.slow
 def test_killed_client_resumes(reference, tmp_path):
     path, serial, ref = reference
     out = tmp_path / "resume"
