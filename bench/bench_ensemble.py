@@ -46,11 +46,13 @@ PHASES = ("case", "reduce", "write")
 
 def timed(ens, out, **kw) -> dict:
     load0 = os.getloadavg()[0]
+    c0 = time.process_time()
     t0 = time.time()
     man = run_ensemble(ens, out, progress=False, log=lambda *a: None, **kw)
     t1 = time.time()
+    cpu = time.process_time() - c0
     assert all(e["status"] == "done" for e in man["members"]), "a member failed"
-    return {"manifest": man, "t0": t0, "t1": t1, "wall": t1 - t0,
+    return {"manifest": man, "t0": t0, "t1": t1, "wall": t1 - t0, "cpu": cpu,
             "load": (load0, os.getloadavg()[0])}
 
 
@@ -78,7 +80,8 @@ def breakdown(run: dict, workers: int) -> dict:
             "overhead": slots * run["wall"] - solve, "before_first": before + idle,
             "gaps": gaps, "after_last": after, "inside": inside,
             "first_solve_extra": sum(first) - len(first) * statistics.mean(later or first),
-            "mean_solve_later": statistics.mean(later or first), "load": run["load"]}
+            "mean_solve_later": statistics.mean(later or first), "load": run["load"],
+            "cpu": run["cpu"]}
 
 
 def report(name: str, b: dict) -> None:
@@ -95,6 +98,9 @@ def report(name: str, b: dict) -> None:
              **{f"in the task: {k}": v for k, v in b["inside"].items()}}
     for label, v in parts.items():
         print(f"    {label:64s} {v / n:7.4f} s  {100 * v / b['solve']:5.1f} %")
+    if b["slots"] > 1:
+        print(f"  CPU of the client process (client, scheduler, manifest) during the run: "
+              f"{b['cpu']:.2f} s = {100 * b['cpu'] / b['wall']:.1f} % of one core")
     print(f"  first solve of each process beyond a later one (kernel loads; inside the "
           f"solve times): {b['first_solve_extra']:.2f} s in all")
 

@@ -62,7 +62,12 @@ def read_manifest(out) -> dict | None:
 
 
 def write_manifest(out: Path, manifest: dict) -> None:
-    text = json.dumps(manifest, indent=1, sort_keys=False, allow_nan=True)
+    """One line per member (json's C encoder, which ``indent`` would turn off: the
+    manifest is rewritten after every member, ~1 ms instead of ~6 ms for 64 members)."""
+    head = {k: v for k, v in manifest.items() if k != "members"}
+    lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
+    text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")
+            + '"members": [\n' + ",\n".join(lines) + "\n]}\n")
     atomic_write(manifest_path(out), lambda tmp: Path(tmp).write_text(text),
                  what="the ensemble manifest")
 
