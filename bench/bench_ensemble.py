@@ -10,6 +10,7 @@ ensemble`` would: a process that ran members serially has started numba's thread
 after which the cluster's workers are spawned, not forked); the kernels are compiled (or
 loaded) in that process first, and the timed part is ``run_ensemble``. ``--order`` runs
 several, e.g. ``serial,cluster,serial,cluster`` (the fastest of each kind is compared).
+``--start-method spawn`` makes the cluster spawn its workers instead of forking them.
 Every figure printed is a ratio of two timings of this one invocation, so
 that a loaded machine slows both sides alike (the load average before and after each run is
 printed beside it):
@@ -37,6 +38,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from dilaflow.ensemble import runner
 from dilaflow.ensemble.runner import run_ensemble, warm_kernels
 from dilaflow.ensemble.spec import load_ensemble
 
@@ -110,6 +112,8 @@ def one_run(args) -> None:
     ens = load_ensemble(EXAMPLE, [f"ensemble.members={args.members}",
                                   f'ensemble.set=["domain.nx={args.nx}"]'])
     warm_kernels(ens, ens.members[0])
+    if args.start_method == "spawn":
+        runner.worker_start_method = lambda: "spawn"
     kw = {"serial": True} if args.run == "serial" else {"n_workers": args.workers}
     run = timed(ens, Path(args.out), **kw)
     Path(args.json).write_text(json.dumps(run))
@@ -123,6 +127,9 @@ def main():
     ap.add_argument("--order", default="serial,cluster",
                     help="which runs, in which order (serial, cluster), each in a fresh process")
     ap.add_argument("--json", help="also write the breakdowns and manifests to this file")
+    ap.add_argument("--start-method", choices=("auto", "spawn"), default="auto",
+                    help="how the cluster starts its workers: the runner's choice (fork "
+                         "where safe) or always spawn, for comparison")
     ap.add_argument("--run", choices=("serial", "cluster"), help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
     args = ap.parse_args()
@@ -139,6 +146,7 @@ def main():
             subprocess.run([sys.executable, __file__, "--run", kind, "--members",
                             str(args.members), "--nx", str(args.nx), "--workers",
                             str(args.workers), "--out", str(tmp / f"{kind}{i}"),
+                            "--start-method", args.start_method,
                             "--json", str(rec)], check=True)
             runs[f"{kind}{i}"] = (kind, json.loads(rec.read_text()))
     finally:
