@@ -62,8 +62,9 @@ def read_manifest(out) -> dict | None:
 
 
 def write_manifest(out: Path, manifest: dict) -> None:
-    """One line per member (json's C encoder, which ``indent`` would turn off: the
-    manifest is rewritten after every member, ~1 ms instead of ~6 ms for 64 members)."""
+    """One line per member, with json's C encoder (``indent`` would turn it off): the
+    manifest is rewritten after every member, 2.6 ms a rewrite at 64 members, fsyncs
+    included, against 6 ms indented."""
     head = {k: v for k, v in manifest.items() if k != "members"}
     lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
     text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")
