@@ -342,3 +342,27 @@ def test_progress_bar_counts_done_failed_running():
         bar.update()
     text = buf.getvalue()
     assert "done 3  failed 1  running 1" in text and "4/4" in text
+
+
+def test_progress_bar_paused_while_workers_fork():
+    """The bar's live display (and with it its refresh thread) is stopped while the
+    cluster forks its workers, and runs again afterwards."""
+    import io
+    import threading
+    from rich.console import Console
+    from dilaflow.ensemble.runner import MemberProgress
+    manifest = {"members": [{"status": "pending"}]}
+    bar = MemberProgress(1, manifest, console=Console(file=io.StringIO(), width=150))
+
+    def refreshing() -> int:
+        threads = [t for t in threading.enumerate() if type(t).__name__ == "_RefreshThread"]
+        for t in threads:
+            t.join(timeout=0.5)                # a stopped one ends within one refresh
+        return sum(t.is_alive() for t in threads)
+
+    with bar:
+        before = (bar.bar.live.is_started, refreshing())
+        with bar.paused():
+            paused = (bar.bar.live.is_started, refreshing())
+        after = bar.bar.live.is_started
+    assert before == (True, 1) and paused == (False, 0) and after

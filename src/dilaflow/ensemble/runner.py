@@ -243,8 +243,8 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=Non
                 import dask
                 method = worker_start_method()
                 timing["start_method"] = method
-                with dask.config.set({"distributed.worker.multiprocessing-method": method}), \
-                        forking_workers(method == "fork"):
+                with bar.paused(), forking_workers(method == "fork"), \
+                        dask.config.set({"distributed.worker.multiprocessing-method": method}):
                     own_cluster = LocalCluster(
                         n_workers=n_workers or default_workers(), threads_per_worker=1,
                         processes=True, env=dict(WORKER_ENV),
@@ -397,6 +397,25 @@ class MemberProgress:
         if self.bar is not None:
             self.update()
             self.bar.stop()
+
+    @contextlib.contextmanager
+    def paused(self):
+        """The bar stopped (no refresh thread, stdout and stderr not redirected) while the
+        cluster forks its workers: a fork copies the locks such a thread may hold in the
+        middle of a write, and a worker would hang at its first line on stderr."""
+        if self.bar is None:
+            yield
+            return
+        live = self.bar.live
+        transient, live.transient = live.transient, True     # erased, drawn again after
+        try:
+            self.bar.stop()
+        finally:
+            live.transient = transient
+        try:
+            yield
+        finally:
+            self.bar.start()
 
 
 def summary(manifest: dict) -> str:
