@@ -11,9 +11,9 @@ after which the cluster's workers are spawned, not forked); the kernels are comp
 loaded) in that process first, and the timed part is ``run_ensemble``. ``--order`` runs
 several, e.g. ``serial,cluster,serial,cluster`` (the fastest of each kind is compared).
 ``--start-method spawn`` makes the cluster spawn its workers instead of forking them.
-Every figure printed is a ratio of two timings of this one invocation, so
-that a loaded machine slows both sides alike (the load average before and after each run is
-printed beside it):
+Every figure printed is a ratio of timings made by this one invocation; the load may
+still change from one run to the next (the load average before and after each run is
+printed beside it; alternating the runs with ``--order`` shows how much):
 
 - the speed-up: serial wall time / cluster wall time;
 - the overhead per member, (workers x wall - sum of the members' solve times) / members,
