@@ -8,6 +8,7 @@ under its name (at most a hidden temporary file, which the runner sweeps).
 """
 from __future__ import annotations
 
+import contextlib
 import copy
 import os
 import socket
@@ -26,28 +27,62 @@ def case_of(raw: dict, base_dir, source: str):
 
 
 def run_member(job: dict) -> dict:
-    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result."""
+    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result.
+
+    The result carries ``phases``: the seconds spent in each step of the member (``case``
+    building, ``solve``, ``reduce``, ``write``), ``start`` and ``end`` (``time.time()`` at
+    the task's start and end: the runner derives the gaps between a worker's tasks from
+    them), and ``nth``, how many members this process had run before (0: its first one,
+    which pays the process's first imports and kernel loads).
+    """
+    start = time.time()
     started = time.perf_counter()
     result = {"index": job["index"], "status": "failed", "error": None,
-              "host": socket.gethostname(), "pid": os.getpid(), "measures": {}}
+              "host": socket.gethostname(), "pid": os.getpid(), "measures": {},
+              "nth": _IN_PROCESS["members"]}
+    _IN_PROCESS["members"] += 1
+    phases = result["phases"] = {}
+    clock = Phases(phases)
     try:
         from dilaflow import api
-        case = case_of(job["raw"], job["base_dir"], job["source"])
-        t0 = time.perf_counter()
-        ds = api.run(case)
-        result["solve_s"] = time.perf_counter() - t0
-        out = reduce_member(ds, job["keep"], case.dimension)
-        out.attrs.update(member=job["index"], member_digest=job["member_digest"],
-                         ensemble_digest=job["ensemble_digest"])
-        for name, value in job["values"].items():
-            out.attrs[f"param_{name}"] = value
-        api.write(out, job["path"])
+        with clock("case"):
+            case = case_of(job["raw"], job["base_dir"], job["source"])
+        with clock("solve"):
+            ds = api.run(case)
+        result["solve_s"] = phases["solve"]
+        with clock("reduce"):
+            out = reduce_member(ds, job["keep"], case.dimension)
+            out.attrs.update(member=job["index"], member_digest=job["member_digest"],
+                             ensemble_digest=job["ensemble_digest"])
+            for name, value in job["values"].items():
+                out.attrs[f"param_{name}"] = value
+        with clock("write"):
+            api.write(out, job["path"])
         result["measures"] = {k: float(out[k]) for k in out.data_vars if out[k].ndim == 0}
         result["status"] = "done"
     except Exception as exc:            # noqa: BLE001  (a member's failure is data)
         result["error"] = one_line(exc)
     result["wall_s"] = time.perf_counter() - started
+    result["start"], result["end"] = start, time.time()
     return result
+
+
+_IN_PROCESS = {"members": 0}            # members run by this process so far
+
+
+class Phases:
+    """``with clock("name"):`` adds the block's duration (s) to ``phases["name"]``."""
+
+    def __init__(self, phases: dict):
+        self.phases = phases
+
+    @contextlib.contextmanager
+    def __call__(self, name: str):
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            self.phases[name] = self.phases.get(name, 0.0) + time.perf_counter() - t0
 
 
 def one_line(exc: BaseException) -> str:
@@ -63,7 +98,7 @@ def one_line(exc: BaseException) -> str:
 def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     """The kept fields, the front position over time, and the scalar measures."""
     names = [f for f in keep["fields"] if f in ds.data_vars]
-    out = xr.Dataset({k: ds[k] for k in names})
+    out = {k: ds[k] for k in names}        # one Dataset is built at the end (one merge)
     for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
         if k in ds and k not in out:
             out[k] = ds[k]
@@ -83,7 +118,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
         cols = wet
     idx = cols.shape[-1] - 1 - np.argmax(cols[..., ::-1], axis=-1)   # last wet column
     last = np.where(cols.any(axis=-1), x[idx], np.nan)
-    out["front"] = xr.DataArray(last, dims=("time",), attrs={
+    out["front"] = xr.DataArray(last, dims=("time",), coords={"time": ds["time"]}, attrs={
         "long_name": f"largest x where h_m > {thr:g} m (front position)", "units": "m"})
     reach = ds["h_m_max"].values > thr
     reach_cols = reach.any(axis=0) if dimension == 2 else reach
@@ -110,6 +145,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
         long = MEASURES_DOC.get(k, f"first time h_m exceeds the dry threshold at point "
                                    f"{k[8:]}" if k.startswith("arrival_") else k)
         out[k] = xr.DataArray(v, attrs={"long_name": long, "units": units})
+    out = xr.Dataset(out)
     out.attrs.update({k: v for k, v in ds.attrs.items() if k not in ("case",)})
     out.attrs["case"] = ds.attrs.get("case", "")
     return out

@@ -18,10 +18,17 @@ one thread each, ``NUMBA_NUM_THREADS=1``) is started and closed again. A worker 
 mid-member is replaced by its nanny and the scheduler reruns the member elsewhere (up to
 ``distributed.scheduler.allowed-failures`` times, then the member is recorded as failed).
 Before the workers start, the client runs the first member's case for a few steps so that
-the numba kernels are compiled into the on-disk cache once; the workers load them.
+the numba kernels are compiled into the on-disk cache once (and reduces and writes that
+run, to load the writer too). The embedded cluster forks its workers from the client where
+that is safe (:func:`worker_start_method`), so they start with all of it loaded; spawned
+workers load the kernels from the cache on their first member.
+
+The manifest records where each member's time went (``phases``, ``start``, ``end``,
+``nth``; docs/ensembles.md) and the run's ``timing``; bench/bench_ensemble.py reads them.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import sys
@@ -55,7 +62,13 @@ def read_manifest(out) -> dict | None:
 
 
 def write_manifest(out: Path, manifest: dict) -> None:
-    text = json.dumps(manifest, indent=1, sort_keys=False, allow_nan=True)
+    """One line per member, with json's C encoder (``indent`` would turn it off): the
+    manifest is rewritten after every member, 2.6 ms a rewrite at 64 members, fsyncs
+    included, against 6 ms indented."""
+    head = {k: v for k, v in manifest.items() if k != "members"}
+    lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
+    text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")
+            + '"members": [\n' + ",\n".join(lines) + "\n]}\n")
     atomic_write(manifest_path(out), lambda tmp: Path(tmp).write_text(text),
                  what="the ensemble manifest")
 
@@ -119,10 +132,14 @@ def job_of(ens: Ensemble, member, out: Path) -> dict:
 
 
 def warm_kernels(ens: Ensemble, member) -> None:
-    """Compile (or load) the kernels a member needs, in this process, into the disk cache."""
+    """Compile (or load) the kernels a member needs, in this process, into the disk cache;
+    then reduce the warm-up run and write it to a temporary folder, so that the first
+    member of this process (or of a worker forked from it) does not pay the first imports
+    of the reduction and of the NetCDF writer (0.2-0.7 s, 1.9 s on a loaded machine)."""
     import copy
+    import tempfile
     from dilaflow import api
-    from dilaflow.ensemble.member import case_of
+    from dilaflow.ensemble.member import case_of, reduce_member
     raw = copy.deepcopy(member.raw)
     num = raw.setdefault("numerics", {})
     num.pop("output_times", None)
@@ -130,7 +147,10 @@ def warm_kernels(ens: Ensemble, member) -> None:
     num["n_output"] = 2
     raw.pop("output", None)
     try:
-        api.run(case_of(raw, ens.base_dir, "warm-up"))
+        case = case_of(raw, ens.base_dir, "warm-up")
+        out = reduce_member(api.run(case), ens.keep, case.dimension)
+        with tempfile.TemporaryDirectory(prefix="dilaflow-warm-") as tmp:
+            api.write(out, Path(tmp) / "warm.nc")
     except Exception:                    # noqa: BLE001  (the member itself will report it)
         pass
 
@@ -148,7 +168,9 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
     except OSError as exc:
         raise DilaflowError(f"{out}: cannot create the ensemble folder ({exc.strerror})") \
             from None
+    timing = {"started": time.time()}
     manifest = reconcile(ens, out, retry_failed)
+    manifest["timing"] = timing
     sweep_temporaries(out / MEMBERS)
     write_manifest(out, manifest)
     todo = [ens.members[e["index"]] for e in manifest["members"] if e["status"] == "pending"]
@@ -165,7 +187,10 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
             entry.update(status=res["status"], wall_s=res.get("wall_s"),
                          solve_s=res.get("solve_s"),
                          error=res.get("error"), host=res.get("host"),
-                         attempts=entry["attempts"] + 1, measures=res.get("measures", {}))
+                         attempts=entry["attempts"] + 1, measures=res.get("measures", {}),
+                         pid=res.get("pid"), nth=res.get("nth"),
+                         phases=res.get("phases", {}), start=res.get("start"),
+                         end=res.get("end"), received=time.time())
             write_manifest(out, manifest)
             bar.update()
             if res["status"] == "failed":
@@ -177,9 +202,11 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
             else:
                 if client is None:
                     warm_kernels(ens, todo[0])
+                timing["warmed"] = time.time()
                 run_dask(jobs, record, bar, scheduler=scheduler, client=client,
-                         n_workers=n_workers, log=log)
+                         n_workers=n_workers, log=log, timing=timing)
         sweep_temporaries(out / MEMBERS)
+        timing["ended"] = time.time()
         write_manifest(out, manifest)
     return manifest
 
@@ -200,7 +227,8 @@ def run_serial(jobs, record, bar) -> None:
             numba.set_num_threads(threads)
 
 
-def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log) -> None:
+def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=None) -> None:
+    timing = {} if timing is None else timing
     from distributed import Client, LocalCluster, as_completed
     own_cluster = own_client = None
     try:
@@ -212,14 +240,20 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log) -> None:
                     raise DilaflowError(f"--scheduler {scheduler}: cannot connect "
                                         f"({str(exc).splitlines()[0]})") from None
             else:
-                own_cluster = LocalCluster(
-                    n_workers=n_workers or default_workers(), threads_per_worker=1,
-                    processes=True, env=dict(WORKER_ENV),
-                    dashboard_address=":0" if has_dashboard() else None)
+                import dask
+                method = worker_start_method()
+                timing["start_method"] = method
+                with bar.paused(), forking_workers(method == "fork"), \
+                        dask.config.set({"distributed.worker.multiprocessing-method": method}):
+                    own_cluster = LocalCluster(
+                        n_workers=n_workers or default_workers(), threads_per_worker=1,
+                        processes=True, env=dict(WORKER_ENV),
+                        dashboard_address=":0" if has_dashboard() else None)
                 own_client = client = Client(own_cluster)
         link = getattr(client, "dashboard_link", None)
         if link and has_dashboard():
             log(f"Dask dashboard: {link}")
+        timing["workers_ready"] = time.time()
         futures = {}
         for job in jobs:
             key = f"dilaflow-member-{job['ensemble_digest'][:12]}-{job['index']:05d}"
@@ -241,6 +275,59 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log) -> None:
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def worker_start_method() -> str:
+    """How the embedded cluster starts its worker processes: ``fork`` where this process
+    can be copied safely, so that the workers inherit its imports and the kernels it has
+    loaded (``warm_kernels``) instead of paying both again (1.9-2.7 s per worker on a quiet
+    machine, 8-12 s on a loaded one); else dask's ``spawn``. Unsafe: no ``fork`` on the
+    platform, or numba's thread pool already started here (a 2D ensemble's parallel
+    kernels: an OpenMP or workqueue pool does not survive a fork). A worker that a nanny
+    restarts later is spawned (the setting holds only while the cluster starts)."""
+    import multiprocessing
+    if "fork" not in multiprocessing.get_all_start_methods():
+        return "spawn"
+    try:
+        import numba
+        numba.threading_layer()          # ValueError: no thread pool started in this process
+    except ValueError:
+        return "fork"
+    except ImportError:
+        pass
+    return "spawn"
+
+
+_FORK = {"workers": False}
+
+
+@contextlib.contextmanager
+def forking_workers(on: bool):
+    """While the embedded cluster forks its workers: each child drops the command line's
+    signal handlers (SIGINT back to KeyboardInterrupt, SIGTERM and SIGHUP to the default
+    action, as in a spawned worker, so that its nanny can stop it) and counts its members
+    from zero."""
+    _FORK["workers"] = on
+    try:
+        yield
+    finally:
+        _FORK["workers"] = False
+
+
+def _after_fork_in_child() -> None:
+    if not _FORK["workers"]:
+        return
+    _FORK["workers"] = False
+    import signal
+    from dilaflow.ensemble import member
+    member._IN_PROCESS["members"] = 0
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, signal.SIG_DFL)
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def default_workers() -> int:
@@ -310,6 +397,25 @@ class MemberProgress:
         if self.bar is not None:
             self.update()
             self.bar.stop()
+
+    @contextlib.contextmanager
+    def paused(self):
+        """The bar stopped (no refresh thread, stdout and stderr not redirected) while the
+        cluster forks its workers: a fork copies the locks such a thread may hold in the
+        middle of a write, and a worker would hang at its first line on stderr."""
+        if self.bar is None:
+            yield
+            return
+        live = self.bar.live
+        transient, live.transient = live.transient, True     # erased, drawn again after
+        try:
+            self.bar.stop()
+        finally:
+            live.transient = transient
+        try:
+            yield
+        finally:
+            self.bar.start()
 
 
 def summary(manifest: dict) -> str:
