@@ -5,7 +5,9 @@
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
-variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)).
+variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)),
+shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
+coupled passes towards the shear rate of its output state, docs/convergence.md).
 """
 from __future__ import annotations
 
@@ -15,6 +17,7 @@ import numpy as np
 
 from dilaflow.numerics import reductions1d as dg
 from dilaflow.numerics import timeloop1d
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from dilaflow.numerics.transport.stage1d import euler_stage
@@ -61,7 +64,7 @@ def load_source_step():
 class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
-    def __init__(self, P, grid, order, limiter, splitting):
+    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         N = grid.N
@@ -72,6 +75,7 @@ class _Stepper:
         self.fused = self.source is timeloop1d.source_step1
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
                    grid.bcR, grid.dx, new_row_scratch(N))
+        self.wk[10][1][7][ST_SHEAR_PASSES] = shear_passes
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
         self.sc = (self.Ub, self.rest0, self.used)
@@ -276,13 +280,14 @@ class _Run:
 
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
-          progress=None, checkpoint=None, restart=None, limiter="minmod", splitting="lie"):
+          progress=None, checkpoint=None, restart=None, limiter="minmod", splitting="lie",
+          shear_passes=1):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang')")
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
@@ -316,11 +321,11 @@ def _attrs(rec, run, order, cfl, limiter, splitting):
 
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=0.45, order=2,
-              limiter="minmod", splitting="lie"):
+              limiter="minmod", splitting="lie", shear_passes=1):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
     U = initial_state(grid, fields)
     grid.fill(U)
     rest, diag = _initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))

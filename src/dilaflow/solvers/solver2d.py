@@ -23,7 +23,7 @@ from dilaflow.numerics import reductions2d as dg
 from dilaflow.numerics.ghosts1d import BC_CODES
 from dilaflow.numerics.ghosts2d import fill_scalar2d, fill_state2d
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
-from dilaflow.numerics.sources.lines import LineScratch
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
 from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
 from dilaflow.numerics.transport.stage2d import (StageWork, changed_box, copy_box, copy_outside,
@@ -103,7 +103,7 @@ def _widen(box, w):
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
-    def __init__(self, P, grid, order, limiter):
+    def __init__(self, P, grid, order, limiter, shear_passes=1):
         self.P, self.g, self.order = P, grid, order
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         shape = (9, grid.NY, grid.NX)
@@ -112,6 +112,7 @@ class Stepper2D:
         self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
         self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
+        self.ls.st[ST_SHEAR_PASSES] = shear_passes
         self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
         self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
         self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
@@ -377,11 +378,11 @@ class _Run:
             self.progress(rec["t"])
 
 
-def _setup(P, x, y, b, fields, bc, order, cfl, limiter):
+def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
     if order not in (1, 2) or not 0.0 < cfl < 1.0:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1)")
     grid = Grid2D(P, x, y, b, bc)
-    st = Stepper2D(P, grid, order, limiter)
+    st = Stepper2D(P, grid, order, limiter, shear_passes)
     U = initial_state(grid, fields)
     grid.fill(U)
     h = U[0] + U[1]
@@ -393,9 +394,10 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter):
 
 
 def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None,
-          limiter="minmod", checkpoint=None, restart=None):
-    """Run the 2D model (module doc, docs/numerics2d.md)."""
-    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter)
+          limiter="minmod", checkpoint=None, restart=None, shear_passes=1):
+    """Run the 2D model (module doc, docs/numerics2d.md); shear_passes: as solver1d."""
+    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
+                                     shear_passes)
     times = np.asarray(times, float)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter)
     ck = None
@@ -419,10 +421,12 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=N
     return build_dataset(rec, grid, times, attrs)
 
 
-def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=0.25, order=2, limiter="minmod"):
+def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=0.25, order=2, limiter="minmod",
+              shear_passes=1):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
     For tests and benchmarks."""
-    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter)
+    grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
+                                     shear_passes)
     tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
     t = 0.0
     for _ in range(nsteps):

@@ -29,7 +29,14 @@ Q_QH = 44                                      # input q of stage A, grains held
 # lines's line solves find u at the v row + 2)
 assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
 assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
-NQ = 46
+Q_SG = 46                 # the speed |v| whose |v| / h_m is the shear rate of the dilatancy
+Q_SLO, Q_SHI = 47, 48     # the bracket of the speed at the fixed point (step.shear_update)
+Q_SAVE_U = 49             # the state rows the coupled passes change, kept for a next pass
+SAVE_U = (1, 2, 4, 5, 7, 8)                  # n, h_f, and per component n u, h_f u_f
+Q_SAVE_Q = Q_SAVE_U + len(SAVE_U)
+SAVE_Q = (Q_V, Q_V + 1, Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI,
+          Q_CPB, Q_ACT)
+NQ = Q_SAVE_Q + len(SAVE_Q)
 EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
 
 

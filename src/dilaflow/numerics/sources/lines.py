@@ -63,8 +63,10 @@ class LineScratch:
         # the occupied box of the last source step and the box it ran on; then the
         # switches of the active-region machinery (off = the whole array, for the tests
         # that compare the two), the numbers of source and stage-A passes that ran on a
-        # box smaller than the array, and the last stamp of a fresh window
-        self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10], dtype=np.int64)
+        # box smaller than the array, the last stamp of a fresh window, and the number of
+        # coupled passes of the source steps, and the most passes a step may take
+        # (step.source_step_core; 1: one pass at the input shear rate)
+        self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10, 0, 1], dtype=np.int64)
         self.tuple = line_tuple(self)
 
     @property
@@ -81,7 +83,8 @@ class LineScratch:
 
 
 WHOLE_SOURCE_BOX, WHOLE_STAGE_A_BOX, FRESH_WINDOWS = 1, 2, 4   # bits of LineScratch.st[9]
-ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH = 9, 10, 11, 12
+ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH, ST_PASSES = 9, 10, 11, 12, 13
+ST_SHEAR_PASSES = 14
 
 
 def line_tuple(ls):

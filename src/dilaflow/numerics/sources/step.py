@@ -34,11 +34,12 @@ from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.uindex import ONE, ix
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q,
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
-    Q_PIP0, Q_PBP0, EPS_PHASE, BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
+    Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
+    BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
     occupied_box, pos, within, ydim)
 from dilaflow.numerics.reductions2d import released
-from dilaflow.numerics.sources.lines import (ST_SOURCE_BOXES, ST_SWITCHES, WHOLE_SOURCE_BOX,
-    active_region)
+from dilaflow.numerics.sources.lines import (ST_PASSES, ST_SHEAR_PASSES, ST_SOURCE_BOXES,
+    ST_SWITCHES, WHOLE_SOURCE_BOX, active_region)
 from dilaflow.numerics.sources.lines import LineScratch, ghost_maps, relative_stage
 from dilaflow.numerics.sources.stick import map_phi_parts, stick_set
 from dilaflow.numerics.sources.pore_flux import (face_fluxes, limit_faces, map_ghosts,
@@ -165,16 +166,20 @@ def ghost_coeffs(Q, ng, GM, P):
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
-def _dilate(U, Q, dt, j, i, P):
+def _dilate(U, Q, dt, j, i, P, again):
     """(4.6) implicit per cell at the input shear rate, n += h_m Phi dt, h_f -= h_m Phi dt,
     and the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the
     state rows of Q (h_m, phi, beta, coupled fluid, velocities) and the friction threshold
     T at the dilated state, and the Phi-parts of stage A scaled to the dilated state's Phi
     (not where the upper fluid limited the dilation). Returns 1 where it did."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
-    sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+    sp = Q[Q_SG, j, i]
+    F0 = Q[Q_PHI0, j, i]                                        # Phi0: the same closure
+    phi0, h0, beta0 = Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i]
+    if again:                            # a later pass: the shear rate of the last one
+        F0 = closure_state(phi0, h0, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)[0]
     n1, hf1, lim = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
-                                       Q[Q_PHI0, j, i], P)      # Phi0: the same closure
+                                       F0, P)
     dn = n1 - n
     if dn == 0.0:
         return lim
@@ -196,9 +201,13 @@ def _dilate(U, Q, dt, j, i, P):
     r = closure_state(phi, h, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
     Q[Q_T, j, i] = coulomb_threshold(r[1], r[5], P)
     if lim == 0:                        # stage A's Phi-parts at the dilated state's rate
-        f = r[0] / Q[Q_PHI0, j, i]                      # (as 1D: docs/sources.md step 4)
-        Q[Q_CPI, j, i] *= f
-        Q[Q_CPB, j, i] *= f
+        if again:                                       # (docs/sources.md step 4)
+            c = stress_coeffs(phi0, h0, beta0, r[0], P)
+            Q[Q_CPI, j, i], Q[Q_CPB, j, i] = c[3], c[4]
+        else:
+            f = r[0] / Q[Q_PHI0, j, i]
+            Q[Q_CPI, j, i] *= f
+            Q[Q_CPB, j, i] *= f
     return lim
 
 
@@ -232,7 +241,7 @@ NO_MEMO = (np.zeros((NMEMO, 1, 1)), np.zeros((1, 1)), 0, np.zeros((1, 1), np.int
 
 
 @kernel(parallel=True)
-def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
+def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     """_dilate in every sliding cell of the box; mode 0: that only, 1: recorded in (M,
     stk), 2: as 1, but this call redoes the recorded one (same start state and dt), and
     the state it starts from differs from the record's only in the cells flagged in
@@ -253,7 +262,7 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed):
                         and changed[j, i - ONE] == 0 and changed[j, i + ONE] == 0):
                     _replay(U, Q, M, j, i, False)
                 else:
-                    cnt[j] += _dilate(U, Q, dt, j, i, P)
+                    cnt[j] += _dilate(U, Q, dt, j, i, P, again)
                     if mode > 0:
                         _replay(U, Q, M, j, i, True)
             if mode > 0:
@@ -384,6 +393,75 @@ def rest_flags(U, ng, rest):
             rest[j, i] = 1 if (U[3, j, i] == 0.0 and (ncomp(U) == 1 or U[6, j, i] == 0.0)) else 0
 
 
+SHEAR_RTOL = 1e-2        # ... until the shear rate moves by less than this (relative)
+
+
+@kernel(parallel=True)
+def keep_pass(U, Q, box, save):
+    """save: the rows the coupled passes change (SAVE_U of U, SAVE_Q of Q) into the rows
+    Q_SAVE_U, Q_SAVE_Q, the shear speed Q_SG := |v| (the input one) and its bracket
+    [0, inf); else those rows back (the start of a next pass). On the cells of the box."""
+    NY, NX = U.shape[1], U.shape[2]
+    nu = U.shape[0] - 3                               # SAVE_U rows that U has: 2 + 2 nd
+    j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
+    for j in prange(j0, j1):
+        for k in range(len(SAVE_U)):
+            if k < nu:
+                r, q = SAVE_U[k], Q_SAVE_U + k
+                for i in range(ix(i0), ix(i1)):
+                    if save:
+                        Q[q, j, i] = U[r, j, i]
+                    else:
+                        U[r, j, i] = Q[q, j, i]
+        for k in range(len(SAVE_Q)):
+            r, q = SAVE_Q[k], Q_SAVE_Q + k
+            for i in range(ix(i0), ix(i1)):
+                if save:
+                    Q[q, j, i] = Q[r, j, i]
+                else:
+                    Q[r, j, i] = Q[q, j, i]
+        if save:
+            for i in range(ix(i0), ix(i1)):
+                Q[Q_SG, j, i] = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+                Q[Q_SLO, j, i] = 0.0
+                Q[Q_SHI, j, i] = np.inf
+
+
+@kernel(parallel=True)
+def shear_update(Q, ng, box, h_dry):
+    """After a coupled pass: per cell, the speed s it ended with against the speed s_G its
+    dilatancy took. The end speed decreases with s_G (more dilation, more suction, more
+    friction), so the fixed point s = s_G is bracketed: s > s_G raises the lower end of
+    the bracket, s < s_G lowers the upper end. The next s_G is s where it lies inside
+    the bracket (a fixed-point step), else its middle. Returns the largest distance to
+    the fixed point, min(|s - s_G|, the bracket's width), relative to the largest speed,
+    over the cells of the box's interior that dilate (dilatancy_stage; 0 where nothing
+    moves): at a jump of the end speed (a
+    cell that sticks below the root and slides above it) the bracket closes, |s - s_G|
+    does not."""
+    NY, NX = Q.shape[1], Q.shape[2]
+    dmax = np.zeros(NY)
+    smax = np.zeros(NY)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            if Q[Q_H, j, i] <= h_dry or Q[Q_STK, j, i] > 0.0:   # no dilatancy there
+                continue
+            s0 = Q[Q_SG, j, i]
+            s1 = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+            lo, hi = Q[Q_SLO, j, i], Q[Q_SHI, j, i]
+            if s1 > s0:
+                lo = max(lo, s0)
+            elif s1 < s0:
+                hi = min(hi, s0)
+            Q[Q_SLO, j, i], Q[Q_SHI, j, i] = lo, hi
+            dmax[j] = max(dmax[j], min(abs(s1 - s0), hi - lo))
+            smax[j] = max(smax[j], s0, s1)
+            Q[Q_SG, j, i] = s1 if lo < s1 < hi else 0.5 * (lo + hi)
+    d, sm = dmax.max(), smax.max()
+    return d / sm if sm > 0.0 else 0.0
+
+
 @kernel
 def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag, used,
                      use_used, memo):
@@ -425,11 +503,22 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     closures(Q, b2, dx, dy, ng, P, box)
     ghost_coeffs(Q, ng, GM, P)
     stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box)
-    nlim = dilatancy_stage(U, Q, dt, ng, P, box, memo[0], memo[1], memo[2], memo[3])
-    map_phi_parts(Q, ng, GM)
-    relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, active_region(Q, ng, box, ST),
-                   False)
-    coulomb(U, Q, dt, ng, P, rest, box)
+    abox = active_region(Q, ng, box, ST)
+    npass = ST[ST_SHEAR_PASSES]          # coupled passes at the most (1: the input shear)
+    if npass > 1:
+        keep_pass(U, Q, box, True)                 # the start of the coupled passes
+    nlim = 0
+    for k in range(npass):
+        if k > 0:
+            keep_pass(U, Q, box, False)
+        nlim = dilatancy_stage(U, Q, dt, ng, P, box, memo[0], memo[1],
+                               memo[2] if k == 0 else 0, memo[3], k > 0)
+        map_phi_parts(Q, ng, GM)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, False)
+        coulomb(U, Q, dt, ng, P, rest, box)
+        ST[ST_PASSES] += 1
+        if k + 1 < npass and shear_update(Q, ng, box, P.h_dry) <= SHEAR_RTOL:
+            break
     map_ghosts(Q, ng, GM)
     face_fluxes(U, Q, ng, GM, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, GM, box)
