@@ -173,7 +173,7 @@ def _dilate(U, Q, dt, j, i, P, again):
     T at the dilated state, and the Phi-parts of stage A scaled to the dilated state's Phi
     (not where the upper fluid limited the dilation). Returns 1 where it did."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
-    sp = Q[Q_SG, j, i]
+    sp = Q[Q_SG, j, i] if again else norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     F0 = Q[Q_PHI0, j, i]                                        # Phi0: the same closure
     phi0, h0, beta0 = Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i]
     if again:                            # a later pass: the shear rate of the last one
