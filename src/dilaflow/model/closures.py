@@ -15,7 +15,8 @@ import math
 from dilaflow.jit import kernel
 from dilaflow.model.params import CLOSURE_A52, CLOSURE_A53, CLOSURE_B, CLOSURE_C, CLOSURE_NONE
 from dilaflow.model.laws import p_eq_c, phi_eq_c_of_p, drag_beta
-from dilaflow.model.pressure import shear_rate, excess_pressure_coeffs, p_s_hydro
+from dilaflow.model.pressure import (shear_rate, excess_pressure_coeffs, p_s_hydro,
+                                     p_s_hydro_col, p_s_hydro_base)
 
 
 @kernel
@@ -110,19 +111,34 @@ def _tan_psi_a53(phi, gd, pb0, Cb, P):
 
 @kernel
 def closure_state(phi, h_m, v, A, divq, P):
-    """Dilatancy rate and pressures of one state.
+    """Dilatancy rate and pressures of one saturated state (h_f >= 0): closure_state_s with
+    s = h_m. Returns (Phi, tan_psi, p_e_b, p_e_mean, p_s, p_s_b)."""
+    return closure_state_s(phi, h_m, h_m, v, A, divq, P)
 
-    phi, h_m, v: local solid fraction, mixture thickness, solid velocity;
+
+@kernel
+def closure_state_s(phi, h_m, s, v, A, divq, P):
+    """Dilatancy rate and pressures of one state whose pore fluid fills the lower s <= h_m.
+
+    phi, h_m, v: local solid fraction, grain-column thickness, solid velocity; s: saturated
+    thickness (:func:`dilaflow.model.pressure.saturated_thickness`; s = h_m when h_f >= 0);
     A = q . grad b and divq = div q, q = (1 - phi)(u - v) (zero in a uniform layer).
-    Returns (Phi, tan_psi, p_e_b, p_e_mean, p_s, p_s_b).
+    The Darcy balance acts over s (docs/model.md §11.3):
+
+        p_s|b = p_s^h|b - p^e|b,   p_s = P_s / h_m = P_s^h / h_m - (s / h_m) pbar^e
+
+    with pbar^e the mean over s. Returns (Phi, tan_psi, p_e_b, p_e_mean, p_s, p_s_b).
     """
     gd = shear_rate(v, h_m, P)
     beta = drag_beta(phi, P)
-    eb0, eb1, em0, em1 = excess_pressure_coeffs(phi, h_m, beta, A, divq, P)
-    p0 = (P.rho_s - P.rho_f) * phi * P.g_n * h_m
-    phyd = p_s_hydro(phi, h_m, P)
+    eb0, eb1, em0, em1 = excess_pressure_coeffs(phi, s, beta, A, divq, P)
+    p0 = p_s_hydro_base(phi, h_m, s, P)
+    phyd = p_s_hydro_col(phi, h_m, s, P)
+    w = 1.0                                     # s / h_m: pbar^e (over s) onto the column
+    if s < h_m:
+        w = s / h_m if h_m > 0.0 else 0.0
     pb0, Cb = p0 - eb0, -eb1
-    ps0, Cm = phyd - em0, -em1
+    ps0, Cm = phyd - w * em0, -w * em1
     cl = P.closure
     if h_m <= P.h_dry or cl == CLOSURE_NONE:
         tan_psi = 0.0
@@ -138,4 +154,4 @@ def closure_state(phi, h_m, v, A, divq, P):
     Phi = gd * tan_psi                                                    # (4.51)
     p_e_b = eb0 + eb1 * Phi
     p_e_mean = em0 + em1 * Phi
-    return Phi, tan_psi, p_e_b, p_e_mean, phyd - p_e_mean, p0 - p_e_b
+    return Phi, tan_psi, p_e_b, p_e_mean, phyd - w * p_e_mean, p0 - p_e_b
