@@ -69,9 +69,10 @@ def _R_terms(pm, phi, h, s, beta, Phi, Pi, Psh, bD, A, S, Aq, divq, du2, coul, v
 
 
 @functools.lru_cache(maxsize=None)
-def build1(pm, drag_mom="s", drag_R="s"):
+def build1(pm, drag_mom="s", drag_R="s", buoy="s"):
     """1D: E, F, R terms, d_t E + d_x F of Model (II) (pm = 2) or (I) (pm = 1).
-    drag_mom / drag_R: thickness of the drag in the momentum equations / in R ("s", "h")."""
+    drag_mom / drag_R: thickness of the drag in the momentum equations / in R ("s", "h");
+    buoy: thickness of the buoyancy -rho_f g' phi (.) d_x eta on the grains (controls)."""
     J = Jet(("phi", "h", "s", "v", "u"))
     Dx = J.Dx
     phi, h, s, v, u, Phi, beta, b = (J[n] for n in ("phi", "h", "s", "v", "u", "Phi", "beta",
@@ -85,8 +86,8 @@ def build1(pm, drag_mom="s", drag_R="s"):
     Psh, psb, Pi, peb, bD = _pressures(pm, phi, h, s, beta, A, S)
     tang = (1 - phi) * (Dx(Pi) + peb * bx)
     dm = s if drag_mom == "s" else h
-    Fs = (rho_s * m * g_s - rho_f * g_n * phi * s * Dx(eta) - Dx(Psh) - psb * bx + tang
-          - Tsg + beta * dm * (u - v) - k * v)
+    Fs = (rho_s * m * g_s - rho_f * g_n * phi * (s if buoy == "s" else h) * Dx(eta) - Dx(Psh)
+          - psb * bx + tang - Tsg + beta * dm * (u - v) - k * v)
     Ff = rho_f * na * g_s - rho_f * g_n * na * Dx(eta) - tang - beta * dm * (u - v)
     t = {"phi": -v * J.d("phi") - phi * Phi, "h": -Dx(h * v) + h * Phi,
          "v": Fs / (rho_s * m) - v * J.d("v"), "u": Ff / (rho_f * na) - u * J.d("u")}
@@ -159,3 +160,140 @@ def test_identity_exact_1d(pm):
 def test_identity_exact_2d(pm):
     """2D: d_t E + d_x F_x + d_y F_y - R is exactly 0."""
     assert numerator_of(_residual(build2(pm))) == 0
+
+
+# ------------------------------------------------------------------------------------------
+# negative controls: the check is sensitive to each term
+
+@pytest.mark.parametrize("pm,drop", [(2, "Dn"), (2, "drag"), (1, "XI"), (2, "dil"),
+                                     (1, "Dn"), (2, "coulomb")])
+def test_negative_controls_drop_1d(pm, drop):
+    """Dropping one term of R leaves a nonzero residual, equal to the dropped term."""
+    M = build1(pm)
+    res, term = _residual(M, (drop,)), sp.sympify(M["terms"][drop])
+    pt = e1d._rational_point(res.free_symbols | term.free_symbols, 11)
+    val = e1d._at(res, pt)
+    assert val != 0 and val == e1d._at(term, pt)
+
+
+@pytest.mark.parametrize("pm,drop", [(2, "Dn"), (2, "drag"), (1, "XI"), (2, "dil")])
+def test_negative_controls_drop_2d(pm, drop):
+    M = build2(pm)
+    res, term = _residual(M, (drop,)), sp.sympify(M["terms"][drop])
+    pt = e2d._rational_point(res.free_symbols | term.free_symbols, 12)
+    val = e2d._at(res, pt)
+    assert val != 0 and val == e2d._at(term, pt)
+
+
+def test_drag_thickness_must_match():
+    """beta h_m (u - v) in the momentum equations with beta s |u - v|^2 in R leaves a nonzero
+    residual; beta h_m in both closes as well (the energy does not fix the drag thickness,
+    §11.5), and buoyancy over h_m instead of s breaks the identity."""
+    for variant in [dict(drag_mom="h", drag_R="s"), dict(drag_mom="s", drag_R="h"),
+                    dict(buoy="h")]:
+        res = _residual(build1(2, **variant))
+        assert e1d._at(res, e1d._rational_point(res.free_symbols, 13)) != 0, variant
+    assert numerator_of(_residual(build1(2, drag_mom="h", drag_R="h"))) == 0
+
+
+# ------------------------------------------------------------------------------------------
+# Model (II) + closure (C): the dilatancy power of the h_f < 0 form of (4.56)
+
+def test_closure_c_dilatancy_power_symbolic():
+    """With Phi from the h_f < 0 form of (4.56) (§11.3), (p_s - p_eq_c) h_m Phi equals
+    -h_m Phi^2 / (K_p gamma_dot) identically (Models (II) and (I)); each other term of R is a
+    nonpositive product (D_n a sum of squares), so R <= 0."""
+    phi, h, s, beta, Kp, gd = sp.symbols("phi h s beta K_p gd", positive=True)
+    A, divq = sp.symbols("A divq", real=True)           # A = q.grad b, divq = div q
+    bD = beta / (1 - phi) ** 2
+    Psh = phi * g_n * (rho_s * h ** 2 - rho_f * s ** 2) / 2
+    for pm in (2, 1):
+        Ab, dq = (A, divq) if pm == 2 else (0, 0)
+        # (4.56), h_f < 0, as printed in §11.3 ((u - v).grad b = A / (1 - phi))
+        rhs = Kp * gd * (peq - Psh / h - beta / (1 - phi) * (
+            s ** 3 * dq / (3 * h * (1 - phi)) - s ** 2 * (Ab / (1 - phi)) / (2 * h)))
+        Phi = rhs / (1 + beta * Kp * gd * s ** 3 / (3 * h * (1 - phi) ** 2))
+        S = Phi + dq
+        Pi = bD * (s ** 2 * Ab / 2 - S * s ** 3 / 3)
+        p_s = (Psh - Pi) / h
+        assert numerator_of((p_s - peq) * h * Phi + h * Phi ** 2 / (Kp * gd)) == 0
+        # ... and it is (4.55) with the column mean p_s: Phi = K_p gd (p_eq_c - p_s)
+        assert numerator_of(Phi - Kp * gd * (peq - p_s)) == 0
+    # D_n of Model (II) is beta_D s times a sum of squares
+    a, S_ = sp.symbols("a S", real=True)
+    Dn = bD * s * ((a - S_ * s / 2) ** 2 + (S_ * s) ** 2 / 12)
+    assert sp.expand(Dn - bD * s * (a ** 2 - a * S_ * s + S_ ** 2 * s ** 2 / 3)) == 0
+
+
+# ------------------------------------------------------------------------------------------
+# continuity at h_f = 0 and the dry limit s = 0
+
+def _jet_sub(J, frm, to):
+    """Replace every jet of field frm by the same jet of field to (or by 0 if to is None)."""
+    if isinstance(J, Jet):
+        return {a: (sp.Integer(0) if to is None else bb) for a, bb in
+                zip(J.J[frm], J.J[to] if to else J.J[frm])}
+    return {sym: (sp.Integer(0) if to is None else J.J[to][ij]) for ij, sym in J.J[frm].items()}
+
+
+def _eq(a, b):
+    return numerator_of(sp.sympify(a) - sp.sympify(b)) == 0
+
+
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_continuity_at_hf0_1d(pm):
+    """At s = h_m, E, F and R of §11.5 are §8's with h_f = 0, u_f = u (either u_I branch);
+    E(h_f) is C^1 there: dE/dh_f = rho_f (u^2/2 + g' eta - g_s x) on both sides."""
+    M, J = build1(pm), build1(pm)["J"]
+    sub = _jet_sub(J, "s", "h")
+    hf, uf = sp.Symbol("hf"), sp.Symbol("uf")
+    u, phi, h, b = J["u"], J["phi"], J["h"], J["b"]
+    for branch in (1, -1):
+        S = e1d.build(pm, False, branch)
+        sat = {hf: sp.Integer(0), uf: u}
+        assert _eq(M["E"].xreplace(sub), S["E"].xreplace(sat))
+        assert _eq(M["F"].xreplace(sub), S["F"].xreplace(sat))
+        assert _eq(sum(M["terms"].values()).xreplace(sub),
+                   sum(S["terms"].values()).xreplace(sat))
+    # C^1 in h_f: s = h + h_f/(1 - phi) below, the §8 E above
+    Eu = M["E"].xreplace({J["s"]: h + hf / (1 - phi)})
+    dEu = sp.diff(Eu, hf).xreplace({hf: 0})
+    dEs = sp.diff(e1d.build(pm, False, 1)["E"], hf).xreplace({hf: 0, uf: u})
+    slope = rho_f * (u ** 2 / 2 + g_n * (b + h) - g_s * x)
+    assert _eq(dEu, slope) and _eq(dEs, slope)
+    # the kink of eta: d eta/d h_f is 1/(1 - phi) below, 1 above
+    assert _eq(sp.diff(b + h + hf / (1 - phi), hf), 1 / (1 - phi))
+
+
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_continuity_at_hf0_2d(pm):
+    """2D: at s = h_m, E, F_x, F_y, R are those of the 2D §8 model with h_f = 0, u_f = u."""
+    M = build2(pm)
+    J = M["J"]
+    sub = _jet_sub(J, "s", "h")
+    for branch in (1, -1):
+        S = e2d.build(pm, False, branch)
+        JS = S["J"]
+        sat = {JS["hf"]: sp.Integer(0), JS["ufx"]: JS["ux"], JS["ufy"]: JS["uy"]}
+        assert _eq(M["E"].xreplace(sub), S["E"].xreplace(sat))
+        for a in range(2):
+            assert _eq(M["F"][a].xreplace(sub), S["F"][a].xreplace(sat))
+        assert _eq(sum(M["terms"].values()).xreplace(sub),
+                   sum(S["terms"].values()).xreplace(sat))
+
+
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_dry_limit_s0(pm):
+    """At s = 0 (no pore fluid), E, F, R of §11.5 (any beta) are §8's with rho_f = 0 and
+    beta = 0 (limit 4: the dry dilatant layer of density rho_s), in 1D and 2D."""
+    for M, S in [(build1(pm), e1d.build(pm, False, 1)), (build2(pm), e2d.build(pm, False, 1))]:
+        sub = _jet_sub(M["J"], "s", None)
+        dry = {rho_f: sp.Integer(0)}
+        dry.update(_jet_sub(S["J"], "beta", None))
+        F0 = M["F"] if isinstance(M["F"], tuple) else (M["F"],)
+        F1 = S["F"] if isinstance(S["F"], tuple) else (S["F"],)
+        assert _eq(M["E"].xreplace(sub), S["E"].xreplace(dry))
+        for fa, fb in zip(F0, F1):
+            assert _eq(fa.xreplace(sub), fb.xreplace(dry))
+        assert _eq(sum(M["terms"].values()).xreplace(sub),
+                   sum(S["terms"].values()).xreplace(dry))
