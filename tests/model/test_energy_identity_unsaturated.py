@@ -35,15 +35,16 @@ import test_energy_identity2d as e2d
 from test_energy_identity import Jet, numerator_of, rho_s, rho_f, g_n, g_s, k, x, Tsg, peq, e
 from test_energy_identity2d import Jet2, dot
 
-from dilaflow.model.params import make_params, CLOSURE_B, CLOSURE_C
-from dilaflow.model import drag_beta, p_eq_c, phi_eq_c_of_p, skeleton_energy, energy
+from dilaflow.model.params import make_params, CLOSURE_A52, CLOSURE_B, CLOSURE_C
+from dilaflow.model import (coulomb_threshold, drag_beta, energy, p_eq_c, phi_eq_c_of_p,
+                            skeleton_energy)
 from dilaflow.model.closures import closure_state, closure_state_s
 from dilaflow.model.pressure import saturated_thickness
 
 T = e2d.T                                   # 2D Coulomb magnitude
 
 
-def _pressures(pm, phi, h, s, beta, A, S):
+def _pressures(phi, h, s, beta, A, S):
     """Hydrostatic and Darcy parts over the column (§11.3): P_s^h, p_s^h|b, Pi, p^e|b."""
     bD = beta / (1 - phi) ** 2
     Psh = phi * g_n * (rho_s * h ** 2 - rho_f * s ** 2) / 2
@@ -83,7 +84,7 @@ def build1(pm, drag_mom="s", drag_R="s", buoy="s"):
     qx = Dx(q)
     Aq = q * bx
     A, S = (Aq, Phi + qx) if pm == 2 else (sp.Integer(0), Phi)
-    Psh, psb, Pi, peb, bD = _pressures(pm, phi, h, s, beta, A, S)
+    Psh, psb, Pi, peb, bD = _pressures(phi, h, s, beta, A, S)
     tang = (1 - phi) * (Dx(Pi) + peb * bx)
     dm = s if drag_mom == "s" else h
     Fs = (rho_s * m * g_s - rho_f * g_n * phi * (s if buoy == "s" else h) * Dx(eta) - Dx(Psh)
@@ -118,7 +119,7 @@ def build2(pm):
     gb = grad(b)
     Aq, divq = dot(q, gb), div(q)
     A, S = (Aq, Phi + divq) if pm == 2 else (sp.Integer(0), Phi)
-    Psh, psb, Pi, peb, bD = _pressures(pm, phi, h, s, beta, A, S)
+    Psh, psb, Pi, peb, bD = _pressures(phi, h, s, beta, A, S)
     speed = sp.sqrt(dot(v, v))
     ge, gP, gPi = grad(eta), grad(Psh), grad(Pi)
     G = (g_s, sp.Integer(0))
@@ -297,3 +298,235 @@ def test_dry_limit_s0(pm):
             assert _eq(fa.xreplace(sub), fb.xreplace(dry))
         assert _eq(sum(M["terms"].values()).xreplace(sub),
                    sum(S["terms"].values()).xreplace(dry))
+
+
+# ------------------------------------------------------------------------------------------
+# numeric: the package's pointwise functions against §11.3 and §11.5
+
+PARAMS = dict(rho_s=2500.0, rho_f=1000.0, theta_deg=20.0, delta_deg=25.0, K=1.0, K_p=1e-3,
+              K_2=0.5, phi_stat=0.6, eta_f=0.01, delta_c=2e-4, d=2e-4, k_visc=0.3)
+CLOSURES = ["A52", "A53", "B", "C"]
+
+
+def _params(closure, pm, **kw):
+    return make_params(closure=closure, pressure_model="II" if pm == 2 else "I",
+                       **{**PARAMS, **kw})
+
+
+def _state(rng, frac=None):
+    """A random admissible unsaturated state: h_f = -frac (1 - phi) h_m, frac in (0, 1]."""
+    phi, h = rng.uniform(0.3, 0.7), rng.uniform(0.05, 1.0)
+    frac = rng.uniform(0.0, 1.0) if frac is None else frac
+    v = rng.uniform(-2, 2)
+    return dict(phi=phi, h=h, hf=-max(frac, 1e-3) * (1 - phi) * h, v=v,
+                u=v + rng.normal(0, 1e-2), uf=rng.uniform(-2, 2), A=rng.normal(0, 2e-3),
+                divq=rng.normal(0, 1e-2), b=rng.uniform(-1, 1), x=rng.uniform(-3, 3),
+                T=rng.uniform(0, 1e4), beta=10 ** rng.uniform(3, 7), V=rng.normal(0, 0.1))
+
+
+def ref_pressures(P, pm, phi, h, s, A, divq, Phi):
+    """§11.3: p^e|b, pbar^e (mean over s), p_s = P_s / h_m, p_s|b, P_s^h, as printed."""
+    bD = drag_beta(phi, P) / (1 - phi) ** 2
+    A_, S = (A, Phi + divq) if pm == 2 else (0.0, Phi)
+    peb = bD * (s * A_ - S * s * s / 2)
+    pem = bD * (s * A_ / 2 - S * s * s / 3)
+    d, dr = h - s, P.rho_s - P.rho_f
+    Psh = P.rho_s * phi * P.g_n * (d * d / 2 + d * s) + dr * phi * P.g_n * s * s / 2
+    return dict(p_e_b=peb, p_e_mean=pem, p_s=(Psh - s * pem) / h,
+                p_s_b=P.rho_s * phi * P.g_n * d + dr * phi * P.g_n * s - peb, Psh=Psh)
+
+
+def ref_tan_psi(P, pm, phi, h, s, v, A, divq, ps_b):
+    """The closure at the unsaturated pressures: (C) and (B) explicit, (A) the equation that
+    its root satisfies at the package's p_s|b."""
+    gd = abs(v) / h
+    if P.closure == CLOSURE_C:                       # (4.56), h_f < 0 form (§11.3)
+        beta = drag_beta(phi, P)
+        Psh = ref_pressures(P, pm, phi, h, s, A, divq, 0.0)["Psh"]
+        dq, ab = (divq, A / (1 - phi)) if pm == 2 else (0.0, 0.0)   # ab = (u - v).grad b
+        rhs = P.K_p * gd * (p_eq_c(phi, P) - Psh / h - beta / (1 - phi) * (
+            s ** 3 * dq / (3 * h * (1 - phi)) - s * s * ab / (2 * h)))
+        return rhs / (1 + beta * P.K_p * gd * s ** 3 / (3 * h * (1 - phi) ** 2)) / gd
+    if P.closure == CLOSURE_B:
+        Psh = ref_pressures(P, pm, phi, h, s, A, divq, 0.0)["Psh"]
+        return P.K * (phi - phi_eq_c_of_p(Psh / h, P))
+    if P.closure == CLOSURE_A52:                     # (4.52), phi_eq clipped at 0
+        if ps_b <= 0.0:
+            return P.K * phi
+        return P.K * (phi - max(P.phi_stat - P.K_2 * P.eta_f * gd / ps_b, 0.0))
+    N = P.eta_f * gd / (P.rho_s * gd * gd * P.delta_c ** 2 + max(ps_b, 0.0))   # (4.53)
+    phi_eq = P.phi_stat / (1 + math.sqrt(N))
+    return P.K * (phi - phi_eq)
+
+
+def ref_E(P, st, s):
+    """§11.5 E with h_f < 0 (h_f^+ = 0)."""
+    phi, h, v, u, b, x_ = st["phi"], st["h"], st["v"], st["u"], st["b"], st["x"]
+    m, na = phi * h, (1 - phi) * s
+    ee = skeleton_energy(phi, P) if P.closure in (CLOSURE_B, CLOSURE_C) else 0.0
+    terms = [P.rho_s * m * v * v / 2, P.rho_f * na * u * u / 2,
+             P.rho_s * P.g_n * m * (b + h / 2), P.rho_f * P.g_n * na * (b + s / 2),
+             -(P.rho_s * m + P.rho_f * na) * P.g_t * x_, m * ee]
+    return sum(terms), sum(abs(t) for t in terms)
+
+
+def ref_R(P, pm, st, s, Phi, p_s):
+    """§11.5 R term by term (no exchange term); returns (R, sum |terms|, dilatancy power)."""
+    phi, h, v, u, A, divq, beta = (st[n] for n in ("phi", "h", "v", "u", "A", "divq", "beta"))
+    peq_ = p_eq_c(phi, P) if P.closure in (CLOSURE_B, CLOSURE_C) else 0.0
+    bD = beta / (1 - phi) ** 2
+    dil = (p_s - peq_) * h * Phi
+    terms = [dil, -st["T"] * abs(v), -beta * s * (u - v) ** 2, -P.k_visc * v * v]
+    if pm == 2:
+        S = Phi + divq
+        terms.append(-bD * s * ((A - S * s / 2) ** 2 + (S * s) ** 2 / 12))
+    else:
+        terms += [-bD * s ** 3 * Phi ** 2 / 3, bD * s * s * Phi * (A / 2 - s * divq / 3)]
+    return sum(terms), sum(abs(t) for t in terms), dil
+
+
+def _close(a, b, scale, tol=1e-12):
+    return abs(a - b) <= tol * scale
+
+
+@pytest.mark.parametrize("closure", CLOSURES)
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_package_unsaturated_matches_formulas(closure, pm):
+    """closure_state_s's pressures and Phi, energy_density and dissipation_s vs §11.3 and
+    §11.5 at 40 random admissible states (h_f in [-(1 - phi) h_m, 0), the fully dry column
+    included), relative 1e-12; tan psi of (B), (C) vs the explicit laws (the h_f < 0 (4.56)),
+    of (A) vs its implicit law at the returned p_s|b."""
+    P = _params(closure, pm)
+    rng = np.random.default_rng(zlib.crc32(f"unsat{closure}{pm}".encode()))
+    for i in range(40):
+        st = _state(rng, frac=1.0 if i == 0 else None)
+        phi, h, hf = st["phi"], st["h"], st["hf"]
+        s = saturated_thickness(phi, h, hf)
+        assert _close(s, max(h + hf / (1 - phi), 0.0), h, 1e-14) and 0.0 <= s < h
+        out = closure_state_s(phi, h, s, st["v"], st["A"], st["divq"], P)
+        Phi, tan_psi = out[0], out[1]
+        ref = ref_pressures(P, pm, phi, h, s, st["A"], st["divq"], Phi)
+        pscale = P.rho_s * phi * P.g_n * h + abs(ref["p_e_b"]) + abs(ref["p_e_mean"])
+        for j, key in enumerate(("p_e_b", "p_e_mean", "p_s", "p_s_b"), start=2):
+            assert _close(out[j], ref[key], pscale), (key, out[j], ref[key])
+        gd = abs(st["v"]) / h
+        assert _close(Phi, gd * tan_psi, gd * (abs(tan_psi) + 1e-300), 1e-14)
+        # (B), (C): explicit; (A): the root's equation at the package's p_s|b, whose
+        # round-off (1e-12 of the pressure scale, p_s|b = p^h|b - p^e|b may cancel) is
+        # carried through the law
+        dp = 0.0 if closure in ("B", "C") else 1e-12 * pscale
+        tps = [ref_tan_psi(P, pm, phi, h, s, st["v"], st["A"], st["divq"], out[5] + c * dp)
+               for c in (-1, 0, 1)]
+        lo, hi = min(tps), max(tps)
+        tol = 1e-12 * (abs(tps[1]) + 1e-3 * P.K * phi)
+        assert lo - tol <= tan_psi <= hi + tol, (tan_psi, tps)
+        E_pkg = energy.energy_density(phi, h, hf, st["v"], st["u"], st["uf"], st["b"], st["x"],
+                                      P)
+        E_ref, Escale = ref_E(P, st, s)
+        assert _close(E_pkg, E_ref, Escale), (E_pkg, E_ref)
+        R_pkg = energy.dissipation_s(phi, h, s, st["v"], st["u"], st["u"], st["V"], Phi,
+                                     out[4], st["T"], st["beta"], st["A"], st["divq"], P)
+        R_ref, Rscale, _ = ref_R(P, pm, st, s, Phi, out[4])
+        assert _close(R_pkg, R_ref, Rscale), (R_pkg, R_ref)
+
+
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_package_closure_c_dissipative(pm):
+    """Model (II) + (C): at 400 random admissible unsaturated states (the package's closure,
+    drag and friction), the dilatancy power is -h_m Phi^2/(K_p gamma_dot) and R <= 0. In
+    Model (I) the dilatancy power is the same, while R keeps the unsigned X_I."""
+    P = _params("C", pm)
+    rng = np.random.default_rng(zlib.crc32(f"unsatC{pm}".encode()))
+    n_pos = 0
+    for _ in range(400):
+        st = _state(rng)
+        st["A"], st["divq"] = rng.normal(0, 2e-2), rng.normal(0, 0.1)
+        phi, h = st["phi"], st["h"]
+        s = saturated_thickness(phi, h, st["hf"])
+        Phi, tan_psi, peb, pem, p_s, p_s_b = closure_state_s(phi, h, s, st["v"], st["A"],
+                                                             st["divq"], P)
+        st["T"], st["beta"] = coulomb_threshold(tan_psi, p_s_b, P), drag_beta(phi, P)
+        gd = abs(st["v"]) / h
+        R, scale, dil = ref_R(P, pm, st, s, Phi, p_s)
+        # p_s = P_s^h/h_m - (s/h_m) pbar^e and p_s - p_eq_c may cancel: round-off relative
+        # to the pressure scale times h_m |Phi|
+        psc = P.rho_s * phi * P.g_n * h + abs(peb) + abs(pem) + p_eq_c(phi, P)
+        dscale = psc * h * abs(Phi) + 1e-300
+        assert _close(energy.dilatancy_power(phi, h, Phi, p_s, P), dil, dscale, 1e-14)
+        assert _close(dil, -h * Phi ** 2 / (P.K_p * gd), dscale)
+        R_pkg = energy.dissipation_s(phi, h, s, st["v"], st["u"], st["u"], st["V"], Phi, p_s,
+                                     st["T"], st["beta"], st["A"], st["divq"], P)
+        if pm == 2:
+            assert R_pkg <= 0.0, st
+        n_pos += R_pkg > 0
+    if pm == 1:
+        assert n_pos > 0, "Model (I) + (C) should show R > 0 at some states (X_I)"
+
+
+@pytest.mark.parametrize("closure", CLOSURES)
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_package_saturated_and_dry_ends(closure, pm):
+    """closure_state_s(s = h_m) and dissipation_s(s = h_m) are closure_state and dissipation
+    bit for bit; at s = 0 (fully dry column) closure_state_s, energy_density and
+    dissipation_s (any beta) equal the saturated functions of the dry model (rho_f = 0)."""
+    P, Pdry = _params(closure, pm), _params(closure, pm, rho_f=0.0)
+    rng = np.random.default_rng(zlib.crc32(f"ends{closure}{pm}".encode()))
+    for _ in range(20):
+        st = _state(rng)
+        phi, h, v, A, dq = st["phi"], st["h"], st["v"], st["A"], st["divq"]
+        sat = closure_state(phi, h, v, A, dq, P)
+        assert closure_state_s(phi, h, h, v, A, dq, P) == sat
+        assert closure_state_s(phi, h, saturated_thickness(phi, h, 0.0), v, A, dq, P) == sat
+        args = (v, st["u"], st["uf"], st["V"], sat[0], sat[4], st["T"], st["beta"], A, dq, P)
+        assert energy.dissipation_s(phi, h, h, *args) == energy.dissipation(phi, h, *args)
+        # fully dry column
+        dry = closure_state_s(phi, h, 0.0, v, A, dq, P)
+        ref = closure_state(phi, h, v, A, dq, Pdry)
+        for a, b in zip(dry, ref):
+            assert _close(a, b, abs(b) + 1e-300, 1e-14), (dry, ref)
+        hf = -(1 - phi) * h
+        E0 = energy.energy_density(phi, h, hf, v, st["u"], st["uf"], st["b"], st["x"], P)
+        E1 = energy.energy_density(phi, h, 0.0, v, st["u"], st["uf"], st["b"], st["x"], Pdry)
+        assert _close(E0, E1, ref_E(Pdry, st, 0.0)[1], 1e-13)
+        R0 = energy.dissipation_s(phi, h, 0.0, v, st["u"], st["u"], st["V"], dry[0], dry[4],
+                                  st["T"], st["beta"], A, dq, P)
+        R1 = energy.dissipation(phi, h, v, st["u"], st["u"], 0.0, ref[0], ref[4], st["T"], 0.0,
+                                A, dq, Pdry)
+        assert _close(R0, R1, abs(R1) + st["T"] * abs(v), 1e-13)
+
+
+@pytest.mark.parametrize("closure", CLOSURES)
+@pytest.mark.parametrize("pm", [2, 1], ids=["II", "I"])
+def test_package_continuous_as_hf_to_0(closure, pm):
+    """As h_f -> 0-, closure_state_s, energy_density and dissipation_s tend to their h_f = 0
+    values with a difference O(eps) (h_f = -eps h_m, eps = 1e-6 and 1e-9), and energy_density
+    is C^1: both one-sided slopes are rho_f (u^2/2 + g' eta - g_t x)."""
+    P = _params(closure, pm)
+    rng = np.random.default_rng(zlib.crc32(f"cont{closure}{pm}".encode()))
+    for _ in range(20):
+        st = _state(rng)
+        phi, h, v, u, A, dq = st["phi"], st["h"], st["v"], st["u"], st["A"], st["divq"]
+        gd = abs(v) / h
+        o0 = closure_state(phi, h, v, A, dq, P)
+        E0 = energy.energy_density(phi, h, 0.0, v, u, u, st["b"], st["x"], P)
+        R0 = energy.dissipation(phi, h, v, u, u, st["V"], o0[0], o0[4], st["T"], st["beta"],
+                                A, dq, P)
+        psc = P.rho_s * phi * P.g_n * h + abs(o0[2]) + abs(o0[3])
+        scales = [gd * (1 + abs(o0[1])), 1 + abs(o0[1]), psc, psc, psc, psc]
+        Rsc = ref_R(P, pm, st, h, o0[0], o0[4])[1]
+        for eps in (1e-6, 1e-9):
+            hf = -eps * h
+            s = saturated_thickness(phi, h, hf)
+            o1 = closure_state_s(phi, h, s, v, A, dq, P)
+            for a, b, sc in zip(o1, o0, scales):
+                assert abs(a - b) <= 1e3 * eps * sc, (eps, o1, o0)
+            R1 = energy.dissipation_s(phi, h, s, v, u, u, st["V"], o1[0], o1[4], st["T"],
+                                      st["beta"], A, dq, P)
+            assert abs(R1 - R0) <= 1e3 * eps * Rsc
+        eps = 1e-6 * h
+        slope = P.rho_f * (u * u / 2 + P.g_n * (st["b"] + h) - P.g_t * st["x"])
+        Em = energy.energy_density(phi, h, -eps, v, u, u, st["b"], st["x"], P)
+        Ep = energy.energy_density(phi, h, eps, v, u, u, st["b"], st["x"], P)
+        sl_scale = P.rho_f * (u * u / 2 + P.g_n * abs(st["b"] + h) + P.g_t * abs(st["x"]))
+        assert abs((E0 - Em) / eps - slope) <= 1e-4 * sl_scale
+        assert abs((Ep - E0) / eps - slope) <= 1e-4 * sl_scale
