@@ -303,6 +303,18 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
                         "with case.dimension = 0 (a uniform layer of pure fluid or pure "
                         "grains has no dilatancy: use dimension 1)", ctx["physics.limit"])
     check_phi("initial.phi", init["phi"], ctx["physics.limit"])
+    if "h_f" in init and "water_table" in init:
+        raise CaseError("initial.water_table", "give either initial.h_f or "
+                        "initial.water_table, not both", init["water_table"])
+    if "water_table" in init:        # height of the fluid surface above the bed
+        wt, h_m = init.pop("water_table"), init["h_m"]
+        init["h_f"] = wt - h_m if wt >= h_m else -(1.0 - init["phi"]) * (h_m - wt)
+    init.setdefault("h_f", 0.0)
+    lowest = -(1.0 - init["phi"]) * init["h_m"]
+    if init["h_f"] < lowest:
+        raise CaseError("initial.h_f", f"must be >= -(1 - initial.phi) initial.h_m = "
+                        f"{show(lowest)} (a negative h_f is the fluid missing from the "
+                        f"pores; at that bound the column is dry)", init["h_f"])
     if ctx["physics.rho_f"] == 0 and init["h_f"] != 0:
         raise CaseError("initial.h_f", "must be 0 when physics.rho_f = 0 (dry: no fluid "
                         "layer)", init["h_f"])

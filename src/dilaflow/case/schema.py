@@ -232,7 +232,8 @@ NUMERICS = {
 INITIAL_0D = {
     "phi": Key(NUMBER, REQUIRED),
     "h_m": Key(NUMBER, REQUIRED, gt(0)),
-    "h_f": Key(NUMBER, 0.0, ge(0)),
+    "h_f": Key(NUMBER, OPTIONAL),             # < 0: unsaturated column (docs/model.md §11)
+    "water_table": Key(NUMBER, OPTIONAL, ge(0)),   # or the fluid surface above the bed
     "v": Key(NUMBER, 0.0),
     "u": Key(NUMBER, 0.0),
     "u_f": Key(NUMBER, 0.0, only=FULL_VELOCITIES),
@@ -408,8 +409,10 @@ FIELD_LIMITS = {        # initial values, wherever they are given (tables, regio
     "eta": (-1e5, 1e5, "m", "surface elevation"), "v": (-1e3, 1e3, "m s-1", "speed"),
     "u": (-1e3, 1e3, "m s-1", "speed"), "u_f": (-1e3, 1e3, "m s-1", "speed"),
     "offset": (-1e5, 1e5, "", "offset"), "scale": (-1e5, 1e5, "", "scale factor"),
-    "fill": (-1e5, 1e5, "", "fill value"),
+    "fill": (-1e5, 1e5, "", "fill value"), "water_table": (0.0, 1e4, "m", "height"),
 }
+# 0D: h_f < 0 is an unsaturated column (its lower bound -(1 - phi) h_m is checked in load.py)
+H_F_0D = (-1e4, 1e4, "m", "thickness; < 0: fluid missing from the pores")
 for _c in ("x", "y"):
     for _base in ("v", "u", "u_f"):
         FIELD_LIMITS[f"{_base}_{_c}"] = FIELD_LIMITS[_base]
@@ -445,6 +448,8 @@ def check_limits(resolved: dict) -> None:
     for key, name, value in _walk("", resolved):
         if key in LIMITS:
             check_range(key, value, LIMITS[key])
+        elif key == "initial.h_f" and resolved["case"]["dimension"] == 0:
+            check_range(key, value, H_F_0D)
         elif key.startswith("initial") and name in FIELD_LIMITS:
             check_range(key, value, FIELD_LIMITS[name])
     init = resolved.get("initial", {})

@@ -43,7 +43,11 @@ VARIABLES: dict[str, Var] = {
     "y": Var("cross-slope coordinate x2 (slope-attached frame)", "m"),
     # fields
     "h_m": Var("mixture layer thickness h_m", "m"),
-    "h_f": Var("upper fluid layer thickness h_f", "m"),
+    "h_f": Var("upper fluid layer thickness h_f (negative: fluid missing from the pores of "
+               "an unsaturated grain column)", "m"),
+    "s": Var("saturated thickness of the grain column s (below the water table)", "m"),
+    "water_table": Var("height of the fluid surface above the bed (b + h_m + h_f, or the "
+                       "water table b + s inside the grains), minus b", "m"),
     "phi": Var("solid volume fraction of the mixture (phi bar)", "1"),
     "v": Var("solid velocity in the mixture v", "m s-1"),
     "u": Var("fluid velocity in the mixture u", "m s-1"),

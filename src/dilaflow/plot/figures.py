@@ -136,7 +136,8 @@ def figure_for(ds: xr.Dataset, times=None) -> Figure:
 
 # ---------------------------------------------------------------------------- 0D
 def plot_0d(ds: xr.Dataset) -> Figure:
-    """One panel per group of series the file has (velocities, basal pressures, phi, energy);
+    """One panel per group of series the file has (velocities, basal pressures, phi, the
+    grain column's top h_m with the fluid surface or water table when that moves, energy);
     a series that is NaN throughout is left out, a panel without series is not drawn."""
     t = ds["time"].values
     has = [n for n in ds.data_vars if ds[n].dims == ("time",)
@@ -146,6 +147,10 @@ def plot_0d(ds: xr.Dataset) -> Figure:
         ("basal pressures", PRESSURES, "pressure [Pa]"),
         ("solid volume fraction", (("phi", "-"),), axis_label(ds, "phi")),
     ) if any(n in has for n, _ in names)]
+    if "water_table" in has and "h_m" in has and (
+            constant(ds["water_table"].values) is None or np.any(ds["h_f"].values < 0.0)):
+        panels.append(("grain column and water table",
+                       (("h_m", "-"), ("water_table", "--")), "height above the bed [m]"))
     energy = [n for n in ("energy", "dissipation") if n in has]
     count = len(panels) + bool(energy)
     if count == 0:
