@@ -276,6 +276,8 @@ SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_expo
 EXAMPLES = """examples (case files in examples/ of the source tree):
   uniform_layer_loose.toml  0D  loose layer on a 25 degree plane (Pailha 2008)
   uniform_layer_dense.toml  0D  dense layer: creeps, then accelerates
+  subaerial_dense.toml      0D  saturated sand, no water above: dilates, water table drops
+  subaerial_loose.toml      0D  the loose layer: contracts, expels water, runs away
   collapse_loose.toml       1D  loose granular column collapsing in a fluid (Rondon 2011)
   collapse_dense.toml       1D  dense column: slow, short runout
   dam_break_fluid.toml      1D  dam break of a pure fluid
