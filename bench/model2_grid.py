@@ -1,0 +1,48 @@
+"""Model (II) + closure (C) excess pore pressure of the dense Rondon collapse (1D) under grid
+refinement (docs/convergence.md, "Model (II) under dx/2"). Not a test: it prints a table.
+
+    PYTHONPATH=src .venv/bin/python bench/model2_grid.py T_END NXS [PASSES]
+    e.g. bench/model2_grid.py 2 100,200,400 1
+
+For each nx: max |p_e_base| over space and the 41 outputs in [0, T_END], where and when,
+the lithostatic scale (rho_s - rho_f) g' max(phi h_m), the probe (x = 3 cm) extremes, and
+the solid velocity on both sides of the peak cell (a stick/slip boundary shows v = 0 on
+one side)."""
+import sys
+import time
+import warnings
+
+import numpy as np
+
+from dilaflow.model.params import CLOSURE_C, MODEL_II
+from dilaflow.solvers import solver1d
+from dilaflow.validation import constants, rondon
+
+warnings.simplefilter("ignore")
+
+
+def main(t_end, nxs, passes):
+    P = rondon.params("dense", constants.load())._replace(closure=CLOSURE_C,
+                                                          pressure_model=MODEL_II)
+    times = np.linspace(0.0, t_end, 41)
+    print(f"dense Rondon collapse, closure C, Model II, cfl 0.45, passes <= {passes}")
+    for nx in nxs:
+        x, b, f = rondon.initial_fields("dense", nx)
+        t0 = time.perf_counter()
+        ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end, times=times,
+                            cfl=0.45, shear_passes=passes)
+        wall = time.perf_counter() - t0
+        pe, v = ds.p_e_base.values, ds.v.values
+        lith = (P.rho_s - P.rho_f) * P.g_n * np.nanmax(ds.phi.values * ds.h_m.values)
+        k, i = np.unravel_index(np.nanargmax(np.abs(pe)), pe.shape)
+        probe = pe[:, np.argmin(np.abs(x - 0.03))]
+        print(f"nx {nx:5d}: max|p_e_base| {np.nanmax(np.abs(pe)):8.1f} Pa "
+              f"({np.nanmax(np.abs(pe)) / lith:5.2f} lith) at t = {times[k]:.3g} s, "
+              f"x = {x[i]:.4f} m, v there {v[k, i - 1]:.2e} | {v[k, i]:.2e} | "
+              f"{v[k, i + 1]:.2e} m/s; probe {probe.min():7.1f} .. {probe.max():6.1f} Pa; "
+              f"{wall:.1f} s", flush=True)
+
+
+if __name__ == "__main__":
+    a = sys.argv[1:]
+    main(float(a[0]), [int(n) for n in a[1].split(",")], int(a[2]) if len(a) > 2 else 1)
