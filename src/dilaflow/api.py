@@ -130,6 +130,22 @@ def fastest_speed(ds: xr.Dataset) -> float:
 
 
 ENERGY_GROWTH = 1e-6      # relative: beyond round-off and the integrator's tolerance
+ENERGY_GROWTH_GRID = 1e-6  # relative to |E(0)|: far beyond the schemes' round-off (~1e-12)
+
+
+def dissipative(P) -> bool:
+    """Variants whose R <= 0 at every admissible state (docs/model.md §8): Model (II) with
+    closure (C), no dilatancy (limits 2, 3, shallow water), and the dry limit (rho_f = 0)."""
+    from dilaflow.model.params import CLOSURE_C, CLOSURE_NONE, MODEL_II
+    return (P.closure == CLOSURE_NONE or P.rho_f == 0.0
+            or (P.closure == CLOSURE_C and P.pressure_model == MODEL_II))
+
+
+def energy_rise(e) -> tuple[float, int]:
+    """Largest rise of the series e above its running minimum, and where it peaks."""
+    rise = np.asarray(e, float) - np.minimum.accumulate(np.asarray(e, float))
+    k = int(np.argmax(rise))
+    return float(rise[k]), k
 
 
 class PhysicsWarning(UserWarning):
@@ -140,7 +156,9 @@ def check_result(ds: xr.Dataset, case: Case) -> None:
     """Refuse nonsense a solver returned without noticing (FloatingPointError): a non-finite
     energy or speed, and, in 0D where every variant dissipates (energy(t) +
     energy_dissipated(t) = energy(0)), an energy that grows; warn (PhysicsWarning) of
-    speeds beyond :func:`speed_bound` (the output is still written)."""
+    speeds beyond :func:`speed_bound`, and of an energy that rises in a 1D or 2D run of a
+    dissipative variant in a closed domain (walls, periodic), where the scheme dissipates
+    too (the output is still written)."""
     if "energy" in ds and not np.all(np.isfinite(ds["energy"].values)):
         bad = int(np.argmin(np.isfinite(ds["energy"].values)))
         raise FloatingPointError(f"non-finite energy at t = {float(ds['time'][bad]):.6g} s")
@@ -162,6 +180,16 @@ def check_result(ds: xr.Dataset, case: Case) -> None:
             raise FloatingPointError(f"the energy grows from {float(e[0]):.4g} to "
                                      f"{float(e[0]) + growth:.4g} (t = {at:.6g} s) in a "
                                      "dissipative 0D run")
+    closed = all(side in ("wall", "periodic") for side in case.bc)
+    if case.dimension in (1, 2) and "energy" in ds and closed and dissipative(case.params):
+        e = ds["energy"].values
+        rise, k = energy_rise(e)
+        if rise > ENERGY_GROWTH_GRID * max(abs(float(e[0])), 1e-30):
+            unit = "J m-1" if case.dimension == 1 else "J"
+            warnings.warn(f"the energy rises by {rise:.3g} {unit} (to t = "
+                          f"{float(ds['time'][k]):.6g} s) in a closed domain, where "
+                          "this variant and the scheme dissipate: the result is not to be "
+                          "trusted (lower numerics.cfl)", PhysicsWarning, stacklevel=3)
 
 
 def progress_reporter(progress, case: Case):
