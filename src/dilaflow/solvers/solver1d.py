@@ -229,7 +229,9 @@ class _Run:
                 self.progress(float(rec["t"]))
 
     def advance_fused(self, target):
-        """The same loop compiled (numerics/timeloop1d.advance): Python only at stops."""
+        """The same loop compiled (numerics/timeloop1d.advance): Python only at stops, and
+        every 50 steps also without a progress report, so that a signal (Ctrl-C, SIGTERM)
+        is seen within 50 steps, not at the next output."""
         rec, st, g = self.rec, self.st, self.g
         state = np.array([float(rec["t"]), float(rec["nstep"]), float(rec["dissipated"]),
                           float(rec["next_ckpt"]) if self.ckpt else np.inf])
@@ -238,8 +240,8 @@ class _Run:
             code = timeloop1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
                                   st.sc, rec["maxima"], rec["hyp"], state, info,
                                   float(target), self.cfl, self.tol, self.h_thr, st.order,
-                                  st.lim, st.splitting == "strang",
-                                  self.progress is not None, self.dt_min, self.P)
+                                  st.lim, st.splitting == "strang", True, self.dt_min,
+                                  self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])
             if code == timeloop1d.POSITIVITY:
