@@ -11,7 +11,8 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from case_data import valid
 from dilaflow.case import schema as S
-from dilaflow.case.load import apply_overrides, dump_toml, load_case, validate
+from dilaflow.case.load import DEFAULT_SOURCE_PASSES, apply_overrides, dump_toml, load_case, \
+    validate
 from dilaflow.errors import CaseError, DilaflowError
 from dilaflow.model.params import CLOSURE_A52, CLOSURE_NONE, DRAG_CONSTANT, PEQ_POWER
 
@@ -49,7 +50,8 @@ STRING_KEYS = {0: ["case.name", "physics.closure", "initial.surface", "physics.p
                1: ["physics.pressure_model", "domain.bc_right", "bed.kind", "physics.drag.law"],
                2: ["bed.file", "initial.region[0].shape", "initial.raster[0].field",
                    "domain.bc_top", "initial.raster[0].file"]}
-INTEGER_KEYS = {0: ["case.dimension", "numerics.n_output"], 1: ["domain.nx", "numerics.order"],
+INTEGER_KEYS = {0: ["case.dimension", "numerics.n_output"],
+                1: ["domain.nx", "numerics.order", "numerics.source_passes"],
                 2: ["domain.ny", "bed.band", "initial.raster[0].band"]}
 LIST_KEYS = {0: [], 1: ["numerics.output_times", "initial.table.x", "initial.table.v"],
              2: ["initial.region[2].x", "initial.region[2].y"]}
@@ -65,7 +67,7 @@ OUT_OF_RANGE = {
         "bed.width": [0.0], "initial.region[0].x_min": [-5.0], "initial.region[0].x_max":
         [2.0, 0.0], "initial.region[0].phi": [1.0, 0.0], "initial.phi": [1.2],
         "output.checkpoint_interval": [-1.0], "physics.drag.beta": [0.0],
-        "numerics.output_times": [[0.0, 2.0], [0.5, 0.2], [-1.0, 0.5]],
+        "numerics.source_passes": [0, -2, 1001], "numerics.output_times": [[0.0, 2.0], [0.5, 0.2], [-1.0, 0.5]],
         "initial.table.x": [[0.2, 1.0], [0.0, 0.0, 1.0]], "initial.table.v": [[0.0, 1.0, 2.0]]},
     2: {"domain.ny": [3], "domain.y_max": [0.1, -1.0],
         "initial.region[0].y_max": [5.0, 0.05], "initial.region[0].x_min": [0.0],
@@ -353,6 +355,57 @@ def test_shallow_water_requires_phi_zero_and_two_layer_allows_one(tmp_path):
     assert np.all(c.fields["phi"] == 1)
     with pytest.raises(CaseError, match="initial.phi = 0.55: must be 0 with physics.limit"):
         load_case(write_case(tmp_path, valid(1)), ["physics.limit=shallow_water"])
+
+
+@pytest.mark.parametrize("limit,passes", [("none", 12), ("dry", 12), ("two_layer", 1),
+                                          ("fernandez_nieto", 1), ("shallow_water", 1)])
+def test_source_passes_default_to_the_coupled_passes_where_the_grains_dilate(tmp_path,
+                                                                             limit, passes):
+    case = valid(1)
+    phi = {"shallow_water": 0.0, "two_layer": 1.0}.get(limit)
+    if phi is not None:
+        case["initial"]["phi"] = case["initial"]["region"][0]["phi"] = phi
+    if limit == "dry":
+        del case["physics"]["rho_f"], case["physics"]["eta_f"]
+        case["initial"] = {"phi": 0.55, "h_m": 0.0,
+                           "region": [{"x_min": 0.0, "x_max": 0.3, "h_m": 0.05}]}
+    case["physics"]["limit"] = limit
+    c = load_case(write_case(tmp_path, case))
+    assert c.numerics.source_passes == c.resolved["numerics"]["source_passes"] == passes
+    assert passes == (DEFAULT_SOURCE_PASSES if limit in ("none", "dry") else 1)
+    c = load_case(write_case(tmp_path, case), ["numerics.source_passes=3"])
+    assert c.numerics.source_passes == 3
+
+
+def test_source_passes_given_set_and_resolved_round_trip(tmp_path):
+    case = valid(1)
+    case["numerics"]["source_passes"] = 5
+    c = load_case(write_case(tmp_path, case))
+    assert c.numerics.source_passes == 5
+    again = tmp_path / "again.toml"
+    again.write_text(dump_toml(c.resolved))
+    assert load_case(again).resolved["numerics"]["source_passes"] == 5
+    assert load_case(again, ["numerics.source_passes=1"]).numerics.source_passes == 1
+
+
+@pytest.mark.parametrize("value,allowed", [
+    (0, "must be >= 1"), (-3, "must be >= 1"), (2.5, "must be an integer"),
+    (True, "must be an integer"), ("4", "must be an integer"),
+    (1001, "must lie in [1, 1000] (coupled passes of the source step per step)")])
+def test_source_passes_bad_values_are_one_line_errors(tmp_path, value, allowed):
+    case = valid(1)
+    case["numerics"]["source_passes"] = value
+    path = write_case(tmp_path, case)
+    with pytest.raises(CaseError) as info:
+        load_case(path)
+    assert str(info.value) == (f"{path}: numerics.source_passes = {S.show(value)}: "
+                               f"{allowed}")
+
+
+def test_source_passes_are_refused_in_0d(tmp_path):
+    with pytest.raises(CaseError, match="numerics.source_passes = 2: only used with "
+                                        "case.dimension = 1 or 2"):
+        load_case(write_case(tmp_path, valid(0)), ["numerics.source_passes=2"])
 
 
 def test_0d_refuses_the_pure_fluid_and_pure_grain_limits(tmp_path):

@@ -26,6 +26,10 @@ from dilaflow.model.params import LIMITS, VELOCITY_MODELS, VELOCITY_SIMPLIFIED, 
     make_params
 
 DEFAULT_CFL = {1: 0.45, 2: 0.25}      # 2D: cfl <= 0.25 keeps the 1D positivity bound
+# numerics.source_passes by default: up to this many coupled passes of the source step
+# where the grains dilate (the dt-converged runout at the default cfl, docs/convergence.md),
+# one pass where nothing dilates (the passes would only repeat it)
+DEFAULT_SOURCE_PASSES = 12
 
 
 @dataclass(frozen=True)
@@ -34,6 +38,7 @@ class Numerics:
     times: np.ndarray          # output times (s), increasing, within [0, t_end]
     cfl: float = 0.45
     order: int = 2
+    source_passes: int = 1     # coupled passes of the source step (solvers: shear_passes)
     rtol: float = 1e-8
     atol: float = 1e-12
     checkpoint_interval: float = 0.0
@@ -278,6 +283,8 @@ def validate_numerics(table: dict, ctx: dict) -> dict:
     num = S.take_table("numerics", table, S.NUMERICS, ctx)
     if "cfl" in num and "cfl" not in table:
         num["cfl"] = DEFAULT_CFL[ctx["case.dimension"]]
+    if "source_passes" in num and "source_passes" not in table:
+        num["source_passes"] = DEFAULT_SOURCE_PASSES if dilates(ctx) else 1
     if "output_times" in num:
         if "n_output" in num:
             raise CaseError("numerics.output_times", "give either numerics.n_output or "
@@ -289,6 +296,13 @@ def validate_numerics(table: dict, ctx: dict) -> dict:
     else:
         num.setdefault("n_output", 101)
     return num
+
+
+def dilates(ctx: dict) -> bool:
+    """Whether the grains dilate under the resolved physics: not where physics.limit sets
+    the closure "none" (model/params.py LIMITS) nor in the pure fluid (shallow_water)."""
+    limit = ctx["physics.limit"]
+    return limit != "shallow_water" and LIMITS[limit].get("closure") != "none"
 
 
 def check_increasing(key: str, values) -> None:
@@ -403,7 +417,8 @@ def numerics_of(num: dict, output: dict) -> Numerics:
     else:
         times = np.linspace(0.0, num["t_end"], num["n_output"])
     return Numerics(t_end=num["t_end"], times=times, cfl=num.get("cfl", 0.45),
-                    order=num.get("order", 2), rtol=num.get("rtol", 1e-8),
+                    order=num.get("order", 2), source_passes=num.get("source_passes", 1),
+                    rtol=num.get("rtol", 1e-8),
                     atol=num.get("atol", 1e-12),
                     checkpoint_interval=output.get("checkpoint_interval", 0.0))
 

@@ -223,6 +223,9 @@ NUMERICS = {
     "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
     "cfl": Key(NUMBER, 0.45, open_interval(0, 1), only=GRIDDED),
     "order": Key(INTEGER, 2, None, (1, 2), only=GRIDDED),
+    # coupled passes of the source step per time step at the most (docs/convergence.md);
+    # default by variant: case/load.py (DEFAULT_SOURCE_PASSES)
+    "source_passes": Key(INTEGER, 1, ge(1), only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
     "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
     "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),
@@ -392,6 +395,7 @@ LIMITS = {
     "numerics.t_end": (0.0, 1e8, "s", "duration"),
     "numerics.n_output": (2, 10**9, "", "number of output times"),
     "numerics.h_dry": (1e-14, 1e-2, "m", "dry threshold"),
+    "numerics.source_passes": (1, 1000, "", "coupled passes of the source step per step"),
     "domain.nx": (4, 100_000_000, "", "number of cells"),
     "domain.ny": (4, 100_000_000, "", "number of cells"),
     "domain.x_min": (-1e8, 1e8, "m", "coordinate"),

@@ -25,6 +25,8 @@ MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
+# settings that checkpoints of earlier versions did not store, and the value they ran with
+FP_ABSENT = {"source_passes": np.asarray(1)}
 DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
@@ -130,11 +132,13 @@ class CheckpointError(DilaflowError, ValueError):
     """A restart file that cannot be used: unreadable, or written with other settings."""
 
 
-def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting):
-    """Settings a restart must share with the run that wrote the checkpoint."""
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_passes=1):
+    """Settings a restart must share with the run that wrote the checkpoint (the number of
+    coupled passes of the source step too: another number continues another scheme)."""
     return settings_fingerprint(P, grid=[grid.nx], extent=[grid.x[0], grid.dx], bc=grid.bc,
                                 bed=grid.b[NG:-NG], t_end=t_end, times=times, cfl=cfl,
-                                order=order, limiter=limiter, splitting=splitting)
+                                order=order, limiter=limiter, splitting=splitting,
+                                source_passes=source_passes)
 
 
 def settings_fingerprint(P, **settings) -> dict:
@@ -177,8 +181,8 @@ def load_checkpoint(path, fp):
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as exc:
         reason = getattr(exc, "strerror", None) or str(exc).splitlines()[0]
         raise CheckpointError(f"{path}: not a readable checkpoint file ({reason})") from None
-    differ = [_difference(k, stored.get(FP_PREFIX + k), v) for k, v in fp.items()
-              if not _same(stored.get(FP_PREFIX + k), v)]
+    old = {k: stored.get(FP_PREFIX + k, FP_ABSENT.get(k)) for k in fp}
+    differ = [_difference(k, old[k], v) for k, v in fp.items() if not _same(old[k], v)]
     if differ:
         shown = differ[:4] + ([f"... ({len(differ)} settings)"] if len(differ) > 4 else [])
         raise CheckpointError(f"{path}: checkpoint written with different settings: "

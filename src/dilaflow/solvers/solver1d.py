@@ -7,7 +7,8 @@
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
 variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)),
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
-coupled passes towards the shear rate of its output state, docs/convergence.md).
+coupled passes towards the shear rate of its output state, docs/convergence.md; a case
+file's numerics.source_passes).
 """
 from __future__ import annotations
 
@@ -286,9 +287,10 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang')")
+    check_passes(shear_passes)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:
@@ -307,13 +309,22 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order
     if restart is None:
         run.update_maxima()
     run.run()
-    return build_dataset(rec, grid, times, _attrs(rec, run, order, cfl, limiter, splitting))
+    return build_dataset(rec, grid, times, _attrs(rec, run, order, cfl, limiter, splitting,
+                                                  shear_passes))
 
 
-def _attrs(rec, run, order, cfl, limiter, splitting):
+def check_passes(shear_passes):
+    """shear_passes: an integer >= 1 (ValueError naming it otherwise)."""
+    if (isinstance(shear_passes, bool) or not isinstance(shear_passes, (int, np.integer))
+            or shear_passes < 1):
+        raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")
+
+
+def _attrs(rec, run, order, cfl, limiter, splitting, shear_passes):
     hyp = rec["hyp"]
     return {"solver": "dilaflow.solvers.solver1d", "order": int(order), "cfl": float(cfl),
-            "limiter": limiter, "splitting": splitting, "n_steps": int(rec["nstep"]),
+            "limiter": limiter, "splitting": splitting, "source_passes": int(shear_passes),
+            "n_steps": int(rec["nstep"]),
             "arrival_threshold": run.h_thr, "hyperbolicity_lost_steps": int(hyp[0]),
             "hyperbolicity_first_time": float(hyp[1]),
             "hyperbolicity_first_x": float(hyp[2]),

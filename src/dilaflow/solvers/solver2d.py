@@ -29,7 +29,8 @@ from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_bo
 from dilaflow.numerics.transport.stage2d import (StageWork, changed_box, copy_box, copy_outside,
                                   keep_changed, primitives2d, stage, stage_region, STENCIL,
                                   wave_speeds)
-from dilaflow.solvers.solver1d import HyperbolicityWarning, NDIAG, step_with_release
+from dilaflow.solvers.solver1d import HyperbolicityWarning, NDIAG, check_passes, \
+    step_with_release
 from dilaflow.solvers.record1d import Grid, checkpoint_if_due, collapsed_error, load_checkpoint
 from dilaflow.solvers.record2d import (NG, build_dataset, fingerprint, initial_state, new_record,
                           record_output)
@@ -381,6 +382,7 @@ class _Run:
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
     if order not in (1, 2) or not 0.0 < cfl < 1.0:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1)")
+    check_passes(shear_passes)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes)
     U = initial_state(grid, fields)
@@ -399,7 +401,7 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=N
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
                                      shear_passes)
     times = np.asarray(times, float)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes)
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
         ck = (checkpoint[0], float(checkpoint[1]), fp)
@@ -412,7 +414,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=N
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     hyp = rec["hyp"]
     attrs = {"solver": "dilaflow.solvers.solver2d", "order": int(order), "cfl": float(cfl),
-             "limiter": limiter, "splitting": "lie", "n_steps": int(rec["nstep"]),
+             "limiter": limiter, "splitting": "lie", "source_passes": int(shear_passes),
+             "n_steps": int(rec["nstep"]),
              "arrival_threshold": float(rec["h_thr"]),
              "hyperbolicity_lost_steps": int(hyp[0]),
              "hyperbolicity_first_time": float(hyp[1]),
