@@ -5,7 +5,13 @@ step's output state. One pass is the default scheme, bit for bit; more passes ke
 volumes to round-off and do iterate."""
 import numpy as np
 import pytest
+import tomli_w
+import xarray as xr
 
+from case_data import valid
+from dilaflow import api
+from dilaflow.case.load import DEFAULT_SOURCE_PASSES
+from dilaflow.cli import main
 from dilaflow.solvers import solver1d
 from dilaflow.numerics.sources import step
 from dilaflow.validation import constants, rondon
@@ -43,3 +49,88 @@ def test_coupled_passes_conserve_and_iterate(monkeypatch):
         assert abs(sv[-1] - sv[0]) <= 1e-12 * sv[0]
         assert abs(sv[-1] + fv[-1] - sv[0] - fv[0]) <= 1e-12 * (sv[0] + fv[0])
     assert float(np.max(np.abs(many.h_m.values[-1] - one.h_m.values[-1]))) > 1e-6  # it acts
+
+
+# ------------------------------------------- the case-file key numerics.source_passes
+def case_file(tmp_path, **numerics):
+    case = valid(1)
+    case["numerics"].update(numerics)
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    return path
+
+
+def keyword_run(case, n):
+    num = case.numerics
+    return solver1d.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
+                          t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+                          shear_passes=n)
+
+
+def assert_same_data(a, b):
+    assert set(a.data_vars) == set(b.data_vars)
+    for name in a.data_vars:
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True), name
+
+
+def test_the_key_reaches_the_solver_and_the_default_passes_act(tmp_path):
+    """source_passes = 1 is the keyword run with one pass, bit for bit; the default (the
+    coupled passes: closure A52 dilates) is the keyword run with as many, and differs."""
+    path = case_file(tmp_path)
+    one = api.load_case(path, ["numerics.source_passes=1"])
+    default = api.load_case(path)
+    assert default.numerics.source_passes == DEFAULT_SOURCE_PASSES
+    a, b = api.run(one), api.run(default)
+    assert (a.attrs["source_passes"], b.attrs["source_passes"]) == (1, DEFAULT_SOURCE_PASSES)
+    assert_same_data(a, keyword_run(one, 1))
+    assert_same_data(b, keyword_run(default, DEFAULT_SOURCE_PASSES))
+    assert float(np.max(np.abs(a.phi.values[-1] - b.phi.values[-1]))) > 1e-6
+
+
+def test_cli_set_passes_reach_the_output_file(tmp_path):
+    path, out = case_file(tmp_path), tmp_path / "o.nc"
+    assert main(["run", str(path), "-o", str(out), "-q",
+                 "--set", "numerics.source_passes=3"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["source_passes"] == 3
+        assert "source_passes = 3" in ds.attrs["case"]        # the resolved case
+    assert main(["run", str(path), "-o", str(out), "-q"]) == 0
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["source_passes"] == DEFAULT_SOURCE_PASSES
+
+
+@pytest.mark.parametrize("bad", [0, -1, 2.0, True])
+def test_the_solver_keyword_refuses_what_is_not_a_count(bad):
+    P = rondon.params("dense", constants.load())
+    x, b, f = rondon.initial_fields("dense", 20)
+    with pytest.raises(ValueError) as info:
+        solver1d.solve(P, x, b, f, t_end=0.1, times=[0.0, 0.1], shear_passes=bad)
+    assert str(info.value) == f"shear_passes={bad!r}: must be an integer >= 1"
+
+
+def test_restart_continues_only_the_same_number_of_passes(tmp_path):
+    """A checkpoint of a run with n passes restarts bit for bit with n passes; another
+    number continues another scheme and is refused naming source_passes. A checkpoint
+    without the entry (written before the setting existed) ran one pass."""
+    P = rondon.params("dense", constants.load())
+    x, b, f = rondon.initial_fields("dense", 60)
+    kw = dict(bc=("wall", "wall"), t_end=0.3, times=np.linspace(0.0, 0.3, 4))
+    ck = tmp_path / "run.checkpoint.npz"
+    full = solver1d.solve(P, x, b, f, checkpoint=(ck, 0.1), shear_passes=4, **kw)
+    with np.load(ck) as z:
+        assert 0.2 <= float(z["t"]) < 0.3 and int(z["fp_source_passes"]) == 4
+        stored = {k: z[k] for k in z.files}
+    again = solver1d.solve(P, x, b, f, restart=ck, shear_passes=4, **kw)
+    assert_same_data(full, again)
+    assert (again.attrs["n_steps"], again.attrs["source_passes"]) == \
+        (full.attrs["n_steps"], 4)
+    with pytest.raises(ValueError) as info:
+        solver1d.solve(P, x, b, f, restart=ck, shear_passes=1, **kw)
+    assert str(info.value) == (f"{ck}: checkpoint written with different settings: "
+                               "source_passes (4 in the checkpoint, 1 now)")
+    old = tmp_path / "old.checkpoint.npz"
+    np.savez(old, **{k: v for k, v in stored.items() if k != "fp_source_passes"})
+    with pytest.raises(ValueError, match=r"source_passes \(1 in the checkpoint, 4 now\)"):
+        solver1d.solve(P, x, b, f, restart=old, shear_passes=4, **kw)
+    assert solver1d.solve(P, x, b, f, restart=old, shear_passes=1, **kw).attrs[
+        "source_passes"] == 1
