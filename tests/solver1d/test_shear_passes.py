@@ -12,6 +12,7 @@ from case_data import valid
 from dilaflow import api
 from dilaflow.case.load import DEFAULT_SOURCE_PASSES
 from dilaflow.cli import main
+from dilaflow.model.params import CLOSURE_NONE
 from dilaflow.solvers import solver1d
 from dilaflow.numerics.sources import step
 from dilaflow.validation import constants, rondon
@@ -134,3 +135,15 @@ def test_restart_continues_only_the_same_number_of_passes(tmp_path):
         solver1d.solve(P, x, b, f, restart=old, shear_passes=4, **kw)
     assert solver1d.solve(P, x, b, f, restart=old, shear_passes=1, **kw).attrs[
         "source_passes"] == 1
+
+
+def test_without_dilatancy_the_passes_change_nothing():
+    """Closure none (the two_layer limit): the passes find the first pass's state again,
+    bit for bit (the case file's default there is one pass: they would only cost)."""
+    P = rondon.params("dense", constants.load())._replace(closure=CLOSURE_NONE)
+    x, b, f = rondon.initial_fields("dense", 60)
+    kw = dict(bc=("wall", "wall"), t_end=0.5, times=[0.0, 0.25, 0.5])
+    one = solver1d.solve(P, x, b, f, shear_passes=1, **kw)
+    many = solver1d.solve(P, x, b, f, shear_passes=12, **kw)
+    assert float(np.nanmax(one.speed_max.values)) > 1e-2              # the mass slides
+    assert_same_data(one, many)
