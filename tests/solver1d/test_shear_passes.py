@@ -1,8 +1,10 @@
 """The coupled passes of the source step (shear_passes > 1, docs/convergence.md): the
 dilatancy, stage A and stage B redone from the same input with the shear rate of the last
 pass's output, towards the fixed point where the dilatancy's shear rate is that of the
-step's output state. One pass is the default scheme, bit for bit; more passes keep the
-volumes to round-off and do iterate."""
+step's output state. One pass is the solvers' default scheme, bit for bit; more passes
+keep the volumes to round-off and do iterate, and change nothing without dilatancy. The
+case-file key numerics.source_passes reaches the solver, the output file and the restart
+fingerprint."""
 import numpy as np
 import pytest
 import tomli_w
