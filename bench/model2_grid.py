@@ -1,8 +1,10 @@
-"""Model (II) + closure (C) excess pore pressure of the dense Rondon collapse (1D) under grid
-refinement (docs/convergence.md, "Model (II) under dx/2"). Not a test: it prints a table.
+"""Excess pore pressure of the dense Rondon collapse (1D) under grid refinement, Model (II)
++ closure (C) or the validation's Model (I) + (A) (4.52) (docs/convergence.md, "Model (II)
+under dx/2"). Not a test: it prints a table.
 
-    PYTHONPATH=src .venv/bin/python bench/model2_grid.py T_END NXS [PASSES]
-    e.g. bench/model2_grid.py 2 100,200,400 1
+    PYTHONPATH=src .venv/bin/python bench/model2_grid.py T_END NXS [PASSES [MODEL]]
+    e.g. bench/model2_grid.py 2 100,200,400 1          (MODEL = II, closure C)
+         bench/model2_grid.py 0.5 100,200,400,800 12 I  (the validation's A52, Model I)
 
 For each nx: max |p_e_base| over space and the 41 outputs in [0, T_END], where and when,
 the lithostatic scale (rho_s - rho_f) g' max(phi h_m), the probe (x = 3 cm) extremes, and
@@ -21,11 +23,13 @@ from dilaflow.validation import constants, rondon
 warnings.simplefilter("ignore")
 
 
-def main(t_end, nxs, passes):
-    P = rondon.params("dense", constants.load())._replace(closure=CLOSURE_C,
-                                                          pressure_model=MODEL_II)
+def main(t_end, nxs, passes, model):
+    P = rondon.params("dense", constants.load())
+    if model == "II":
+        P = P._replace(closure=CLOSURE_C, pressure_model=MODEL_II)
     times = np.linspace(0.0, t_end, 41)
-    print(f"dense Rondon collapse, closure C, Model II, cfl 0.45, passes <= {passes}")
+    print(f"dense Rondon collapse, {'closure C, Model II' if model == 'II' else 'A52, Model I'}"
+          f", cfl 0.45, passes <= {passes}")
     for nx in nxs:
         x, b, f = rondon.initial_fields("dense", nx)
         t0 = time.perf_counter()
@@ -45,4 +49,5 @@ def main(t_end, nxs, passes):
 
 if __name__ == "__main__":
     a = sys.argv[1:]
-    main(float(a[0]), [int(n) for n in a[1].split(",")], int(a[2]) if len(a) > 2 else 1)
+    main(float(a[0]), [int(n) for n in a[1].split(",")], int(a[2]) if len(a) > 2 else 1,
+         a[3] if len(a) > 3 else "II")
