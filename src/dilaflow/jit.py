@@ -121,7 +121,7 @@ def _allocates(f, seen=None):
     return False
 
 
-def serial(dispatcher):
+def serial(dispatcher, one_row=False):
     """The serial twin of a kernel: the same source compiled without ``parallel`` (a
     ``prange`` is then a ``range``), its callees replaced by their serial twins; the kernel
     itself where nothing in its call tree is parallel. The 1D solver runs the source step
@@ -129,29 +129,38 @@ def serial(dispatcher):
     parallel loop would cost a thread launch (~5 us) for a few hundred cells. A twin is a
     module-level function of its own name (``NAME_serial``), so numba caches it on disk
     beside the parallel one. The twin sees the globals of the kernel's module as they are
-    when it is made: make it after the last kernel of that module."""
-    if dispatcher in _TWINS:
-        return _TWINS[dispatcher]
+    when it is made: make it after the last kernel of that module.
+
+    one_row: the twin only ever runs on one row of cells (a 1D state as (rows, 1, N)); in
+    its tree the global ``ONE_ROW`` is True (``NAME_row``), so that the y passes of a
+    kernel, written ``if not ONE_ROW and ydim(U):``, are pruned by numba before typing
+    and their kernels are not compiled (``ONE_ROW`` is False in the kernels themselves)."""
+    key = (dispatcher, one_row)
+    if key in _TWINS:
+        return _TWINS[key]
     f = dispatcher.py_func
     glob = dict(f.__globals__)
     changed = False
     for name in f.__code__.co_names:
         callee = glob.get(name)
         if isinstance(callee, CPUDispatcher):
-            twin = serial(callee)
+            twin = serial(callee, one_row)
             if twin is not callee:
                 glob[name], changed = twin, True
+    if one_row and "ONE_ROW" in f.__code__.co_names:
+        glob["ONE_ROW"], changed = True, True
     opts = dict(dispatcher.targetoptions)
     if not opts.pop("parallel", False) and not changed:
-        _TWINS[dispatcher] = dispatcher
+        _TWINS[key] = dispatcher
         return dispatcher
     opts.pop("nopython", None)
     if not _allocates(f):
         opts["_nrt"] = False          # no refcounts: ~5 ns per array argument of a helper
-    twin_f = types.FunctionType(f.__code__, glob, f.__name__ + "_serial", f.__defaults__,
+    suffix = "_row" if one_row else "_serial"
+    twin_f = types.FunctionType(f.__code__, glob, f.__name__ + suffix, f.__defaults__,
                                 f.__closure__)
-    twin_f.__qualname__ = f.__qualname__ + "_serial"
+    twin_f.__qualname__ = f.__qualname__ + suffix
     twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
     twin = njit(cache=True, **opts)(twin_f)
-    _TWINS[dispatcher] = twin
+    _TWINS[key] = twin
     return twin

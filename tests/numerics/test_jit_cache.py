@@ -138,3 +138,82 @@ def test_serial_twin_of_a_parallel_call_tree(tmp_path):
                                        capture_output=True, text=True, check=True
                                        ).stdout.strip().splitlines()[-1])
     assert second["hits"] == 1                      # the twin loads from the disk cache
+
+
+ONE_ROW_RUN = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    sys.path.insert(0, sys.argv[1])
+    import r
+    a = np.ones((2, 1, 4))
+    b = np.ones((2, 3, 4))
+    row = r.outer_row(a)
+    y_sigs = len(r.y_pass.signatures)             # the twin alone has run
+    print(json.dumps(dict(row=row, y_sigs=y_sigs, whole=r.outer(b), plain=r.outer(a),
+                          y_sigs_after=len(r.y_pass.signatures),
+                          row_twin=r.outer_row is not r.outer,
+                          name=r.outer_row.py_func.__name__)))
+""")
+
+
+def test_one_row_twin_prunes_the_y_passes(tmp_path):
+    """jit.serial(..., one_row=True): in the twin ONE_ROW is True before typing, so the
+    branch "if not ONE_ROW and ydim(U)" and the kernel it calls are never compiled (1D
+    runs compile no y pass); the kernel itself keeps the branch."""
+    (tmp_path / "r.py").write_text(textwrap.dedent("""
+        from numba import prange
+        from dilaflow.jit import kernel, serial
+        from dilaflow.numerics.sources.cells import ONE_ROW, ydim
+
+
+        @kernel(parallel=True)
+        def x_pass(U):
+            s = 0.0
+            for j in prange(U.shape[1]):
+                s += U[0, j, :].sum()
+            return s
+
+
+        @kernel
+        def y_pass(U):
+            return 100.0 * U[1].sum()
+
+
+        @kernel
+        def outer(U):
+            s = x_pass(U)
+            if not ONE_ROW and ydim(U):
+                s += y_pass(U)
+            return s
+
+
+        outer_row = serial(outer, one_row=True)
+    """))
+    out = json.loads(subprocess.run([sys.executable, "-c", ONE_ROW_RUN, str(tmp_path)],
+                                    capture_output=True, text=True, check=True
+                                    ).stdout.strip().splitlines()[-1])
+    assert out["row"] == 4.0 and out["plain"] == 4.0      # one row: no y pass either way
+    assert out["whole"] == 12.0 + 1200.0                   # the kernel keeps its y pass
+    assert out["y_sigs"] == 0 and out["y_sigs_after"] == 1   # only the kernel compiled it
+    assert out["row_twin"] and out["name"] == "outer_row"
+
+
+def test_flags_and_boxes_compile_one_signature():
+    """cells.ON / OFF and cells.whole_box are typed bool and UniTuple(int64, 4), not
+    literals: a kernel called with either flag value, or with the whole box and another
+    box, compiles once (docs/performance.md, "First run")."""
+    import numpy as np
+    from numba import njit, types
+    from dilaflow.numerics.sources.cells import OFF, ON, whole_box
+
+    @njit
+    def callee(box, flag):
+        return box[1] + (1 if flag else 0)
+
+    @njit
+    def caller(A):
+        b = whole_box(A)
+        return callee(b, ON) + callee((b[0], b[1] - 1, b[2], b[3]), OFF)
+
+    assert caller(np.zeros((1, 3, 4))) == 3 + 1 + 2
+    assert callee.signatures == [(types.UniTuple(types.int64, 4), types.boolean)]

@@ -23,4 +23,20 @@ Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"
   compare and a branch per division, and no vectorisation. ``dilaflow.jit.kernel``
   compiles with ``error_model="numpy"`` (inf or nan, as numpy; the finiteness checks
   report them), bit-identical wherever no divisor is zero.
+
+Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.py):
+
+- numba compiles a kernel once per type signature of its arguments, and a constant
+  argument in compiled code (a module-level int, ``True``) is typed as a literal, a
+  signature of its own: that kernel and its call tree compile again. Flags that need not
+  be compile-time constants are passed as ``cells.ON`` / ``cells.OFF`` (typed bool), the
+  whole-array box as ``cells.whole_box`` (four int64), the 1D ghost width as an int64
+  (``timeloop1d.NG``), the type the Python callers pass.
+- The compiled module of a kernel holds its whole call tree, optimised and turned into
+  machine code again: a thin wrapper called from compiled code is ``inline="always"``
+  (it then has no module of its own). Conversely a helper inlined at several call sites of
+  one kernel is compiled at each: a copy over several rows is one call in a loop over the
+  rows (``lines._build``, ``lines._scatter``).
+- The 1D source step is the one-row twin of the 2D one (``jit.serial(..., one_row=True)``):
+  there the y passes, written ``if not ONE_ROW and ydim(U):``, are pruned before typing.
 """

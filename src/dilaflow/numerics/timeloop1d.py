@@ -3,6 +3,8 @@ step, release redo, dt halving) and the loop of steps up to the next stop (outpu
 checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
 same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_step1d.py)."""
 
+import numpy as np
+
 from dilaflow.jit import kernel
 from dilaflow.numerics.ghosts1d import fill_scalar, fill_state
 from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
@@ -10,14 +12,16 @@ from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_fi
 from dilaflow.numerics.sources.step import source_step1
 from dilaflow.numerics.transport.stage1d import euler_stage
 
-NG = 2
+NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), and every
+                     # kernel it reaches would compile a second time beside its int64 one
+                     # (solver1d calls source_step1 and the reductions with ng an int64)
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
 DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
 
 
-@kernel
+@kernel(inline="always")   # compiled once, into advance
 def transport(U, dt, rest, wk, order, lim, P):
     """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
     (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx, _) = wk
@@ -35,14 +39,14 @@ def transport(U, dt, rest, wk, order, lim, P):
             U[r, i] = U1[r, i]
 
 
-@kernel
+@kernel(inline="always")   # compiled once, into advance
 def sources(U, dt, diag, rest, b, wk, P):
     fill_state(U, NG, wk[7], wk[8])
     fill_scalar(rest, NG, wk[7], wk[8])
     source_step1(U, b, wk[9], dt, NG, P, diag, rest, wk[10])
 
 
-@kernel
+@kernel(inline="always")   # compiled once, into advance
 def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
     """Transport then sources (Lie) or S(dt/2) T(dt) S(dt/2); False if positivity was lost."""
     slave = P.rho_f <= 0.0
@@ -55,7 +59,7 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
     return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
 
 
-@kernel
+@kernel(inline="always")   # compiled once, into advance
 def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
     """One split step with the release redo and dt halving (solver1d._Stepper.step);
     returns the dt used, or -1.0 if positivity was lost after all halvings."""

@@ -82,6 +82,21 @@ def ncomp(U):
     return (U.shape[0] - 3) // 3
 
 
+ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): there the
+                   # branches "if not ONE_ROW and ydim(U):" are pruned before typing
+# Flags passed as ON / OFF rather than True / False: numba types a constant argument as a
+# literal (Literal[bool](True)) and compiles the callee, with its call tree linked in, once
+# per value; these are typed bool, one compile for both.
+ON, OFF = np.True_, np.False_
+
+
+@kernel(inline="always")
+def whole_box(A):
+    """The box of the whole array A (rows, NY, NX): (0, NY, 0, NX), four int64 (a literal
+    0 would type it apart from the other boxes, a second compile of its callees)."""
+    return np.int64(0), A.shape[1], np.int64(0), A.shape[2]
+
+
 @kernel(inline="always")
 def ydim(A):
     """The array (rows, NY, NX) has a y direction (NY > 1); else it is one row of a 1D

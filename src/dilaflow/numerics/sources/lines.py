@@ -33,7 +33,7 @@ from dilaflow.numerics.sources.line_layout import S_STK
 from dilaflow.numerics.sources.cells import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, line_range, pos,
-                               widened_box, within, ydim)
+                               widened_box, within, ydim, ONE_ROW)
 
 
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
@@ -209,6 +209,22 @@ _ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_
          (Q_CPB, S_PBPHI))
 
 
+_LINE_ROWS = (S_V, S_U, S_XP, S_XB, S_V2, S_U2, S_XP2, S_XB2)   # _build's rows of the lines' v, u
+_OUT_ROWS = (S_V, S_U, S_ACT, S_V2, S_U2)                      # _scatter's rows
+
+
+@kernel(inline="always")
+def _line_source(k, axis, vrow, prow, vrow2, prow2):
+    """Row of Q that _build copies into _LINE_ROWS[k]: v, u of the lines' component (rows
+    vrow + axis, vrow + 2 + axis), the lagged cross terms (prow, prow + 1); k >= 4: the
+    same of vrow2, prow2."""
+    if k < 4:
+        v, p, a = vrow, prow, k
+    else:
+        v, p, a = vrow2, prow2, k - 4
+    return v + axis + 2 * a if a < 2 else p + a - 2
+
+
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, LU, LS,
            LB, s):
@@ -217,36 +233,33 @@ def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, L
     and coupling.relative_solve read (of U only m; the other rows of the U
     buffer are left as they are); v and u of the line's component from rows vrow + axis
     and vrow + 2 + axis, the lagged cross terms from rows prow, prow + 1 (if two, also
-    those of vrow2, prow2 into S_V2, S_U2, S_XP2, S_XB2). One copy per source row. q
+    those of vrow2, prow2 into S_V2, S_U2, S_XP2, S_XB2). One copy per source row, all
+    of Q in one loop (_copy_in is inlined once: each inlined copy is compiled anew). q
     (row S_Q) is gathered by _prepare_line (only its two first ghosts are read)."""
     row = axis == 0
     _copy_in(U, 0, line, G, Wa, row, p0, p1, LU, s, 0)
     _copy_in(b3, 0, line, G, Wa, row, p0, p1, LB, s, 0)
-    _copy_in(Q, vrow + axis, line, G, Wa, row, p0, p1, LS, s, S_V)
-    _copy_in(Q, vrow + 2 + axis, line, G, Wa, row, p0, p1, LS, s, S_U)
-    _copy_in(Q, prow, line, G, Wa, row, p0, p1, LS, s, S_XP)
-    _copy_in(Q, prow + 1, line, G, Wa, row, p0, p1, LS, s, S_XB)
-    if two:
-        _copy_in(Q, vrow2 + axis, line, G, Wa, row, p0, p1, LS, s, S_V2)
-        _copy_in(Q, vrow2 + 2 + axis, line, G, Wa, row, p0, p1, LS, s, S_U2)
-        _copy_in(Q, prow2, line, G, Wa, row, p0, p1, LS, s, S_XP2)
-        _copy_in(Q, prow2 + 1, line, G, Wa, row, p0, p1, LS, s, S_XB2)
-    for k in range(len(_ROWS)):
-        src, dst = _ROWS[k]
+    nv = 8 if two else 4
+    for k in range(nv + len(_ROWS)):
+        if k < nv:
+            src, dst = _line_source(k, axis, vrow, prow, vrow2, prow2), _LINE_ROWS[k]
+        else:
+            src, dst = _ROWS[k - nv]
         _copy_in(Q, src, line, G, Wa, row, p0, p1, LS, s, dst)
 
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _scatter(Q, axis, line, G, Wa, ng, p0, p1, vrow, vrow2, two, LS, s):
     """New v, u of the lines' component (rows vrow + axis, vrow + 2 + axis; if two, also
-    vrow2) and ACT of the interior of each window back into Q (_build's layout)."""
+    vrow2) and ACT of the interior of each window back into Q (_build's layout), in one
+    loop over the rows (_OUT_ROWS)."""
     row = axis == 0
-    _copy_out(Q, vrow + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_V)
-    _copy_out(Q, vrow + 2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_U)
-    _copy_out(Q, Q_ACT, line, G, Wa, ng, row, p0, p1, LS, s, S_ACT)
-    if two:
-        _copy_out(Q, vrow2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_V2)
-        _copy_out(Q, vrow2 + 2 + axis, line, G, Wa, ng, row, p0, p1, LS, s, S_U2)
+    for k in range(5 if two else 3):
+        if k == 2:
+            r = Q_ACT
+        else:
+            r = (vrow if k < 2 else vrow2) + axis + (2 if k == 1 or k == 4 else 0)
+        _copy_out(Q, r, line, G, Wa, ng, row, p0, p1, LS, s, _OUT_ROWS[k])
 
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
@@ -333,7 +346,8 @@ def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1,
     recurrences overlap), v, u updated, one scatter. NN: the systems' sizes."""
     N = U.shape[2] if axis == 0 else U.shape[1]
     Wa = WIN[axis]
-    q0, q1 = N, 0                                      # the union of the windows
+    q0, q1 = N, np.int64(0)           # the union of the windows (q1 int64 from the start:
+    # a literal 0 compiles _build and _scatter once more, for numba's first typing pass)
     for g in range(G):
         off, Nw, _, _, _, _ = _line_window(Q, axis, line + g, N, ng, GM[axis, line + g],
                                            p0, p1, Wa[line + g], stamp)
@@ -600,7 +614,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
     GM = lt[4]
     two_d = ydim(U)
     if coupled_cells(U, Q, ng, P, box) > 0:
-        if two_d:
+        if not ONE_ROW and two_d:
             held_q(Q, dt, ng, GM, P, box)
             copy_rows(Q, Q_VA, Q_V, 4, box)                # v, u -> rows of the y-x order
             _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box)
@@ -612,7 +626,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
                   window_stamp(ST), Q_PIC, Q_V, Q_PIC, False, gy, NN)
     if with_q and not fused:
         new_q(Q, 0, ng, GM, box, Q_V)
-        if two_d:
+        if not ONE_ROW and two_d:
             new_q(Q, 1, ng, GM, box, Q_V)
 
 

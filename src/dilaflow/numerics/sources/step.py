@@ -36,7 +36,7 @@ from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
     Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
     BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
-    occupied_box, pos, within, ydim)
+    OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
 from dilaflow.numerics.reductions2d import released
 from dilaflow.numerics.sources.lines import (ST_PASSES, ST_SHEAR_PASSES, ST_SOURCE_BOXES,
     ST_SWITCHES, WHOLE_SOURCE_BOX, active_region)
@@ -462,7 +462,7 @@ def shear_update(Q, ng, box, h_dry):
     return d / sm if sm > 0.0 else 0.0
 
 
-@kernel
+@kernel(inline="always")   # from Python (2D) a kernel; its serial twin goes into source_step1
 def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag, used,
                      use_used, memo):
     """One implicit source step of length dt on the interior of U (in place), module doc.
@@ -484,13 +484,13 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     LU, GM, ST = lt[0], lt[4], lt[7]
     NY, NX = U.shape[1], U.shape[2]
     ghost_maps(U, ng, LU, GM, 0)
-    if ydim(U):
+    if not ONE_ROW and ydim(U):
         ghost_maps(U, ng, LU, GM, 1)
     ST[0] += 1                       # a new source step: line windows to be found again
-    whole = (0, NY, 0, NX)
+    whole = whole_box(U)
     if dt <= 0.0:
         map_state_ghosts(U, ng, GM)
-        diagnostics(U, Q, b2, dx, dy, ng, P, diag, whole, True)
+        diagnostics(U, Q, b2, dx, dy, ng, P, diag, whole, ON)
         rest_flags(U, ng, rest)
         _set_boxes(ST, whole, whole)
         return 0
@@ -506,15 +506,15 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     abox = active_region(Q, ng, box, ST)
     npass = ST[ST_SHEAR_PASSES]          # coupled passes at the most (1: the input shear)
     if npass > 1:
-        keep_pass(U, Q, box, True)                 # the start of the coupled passes
+        keep_pass(U, Q, box, ON)                   # the start of the coupled passes
     nlim = 0
     for k in range(npass):
         if k > 0:
-            keep_pass(U, Q, box, False)
+            keep_pass(U, Q, box, OFF)
         nlim = dilatancy_stage(U, Q, dt, ng, P, box, memo[0], memo[1],
                                memo[2] if k == 0 else 0, memo[3], k > 0)
         map_phi_parts(Q, ng, GM)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, False)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
         coulomb(U, Q, dt, ng, P, rest, box)
         ST[ST_PASSES] += 1
         if k + 1 < npass and shear_update(Q, ng, box, P.h_dry) <= SHEAR_RTOL:
@@ -579,4 +579,4 @@ def join_boxes(a, b):
     return min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])
 
 
-source_step_rows = serial(source_step_core)       # one row of cells: no thread launches
+source_step_rows = serial(source_step_core, one_row=True)   # no thread launches, no y passes

@@ -30,7 +30,7 @@ from dilaflow.model import closure_state, coulomb_threshold
 from dilaflow.numerics.sources.lines import active_region, copy_rows, relative_stage
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
     Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, line_range,
-    norm2, pos, within, ydim)
+    ON, norm2, pos, within, ydim)
 from dilaflow.numerics.uindex import ix
 
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
@@ -131,7 +131,7 @@ def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, GM)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, True)   # and q'
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, ON)   # and q'
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell
