@@ -565,7 +565,7 @@ def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
     Q, lt, used, memo = sc
     return source_step_rows(U.reshape((6, 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
                             diag.reshape((NDIAG, 1, N)), rest.reshape((1, N)), Q, lt, 1,
-                            True, used, False, memo)
+                            ON, used, False, memo)
 
 
 def source_step(U, b, dx, dt, ng, P, diag, rest):
