@@ -532,7 +532,7 @@ def held_q(Q, dt, ng, GM, P, box):
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
-@kernel
+@kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     """The x-y sweep on the v, u of rows Q_V, Q_U and the y-x sweep on those of rows Q_VA,
     Q_UA (module doc): x-lines (x-y, cross force from the input q_y), y-lines of both
@@ -602,7 +602,7 @@ def coupled_cells(U, Q, ng, P, box):
     return n
 
 
-@kernel
+@kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
     """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; on one
     row (a 1D run) the x-line solve alone, whose cross terms (rows Q_PIC) stay 0.

@@ -117,7 +117,7 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     return cnt.sum()
 
 
-@kernel
+@kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
     """Final stuck set in row Q_STK (module doc) on the source box sbox
     (step.source_step_core); lt, gy: line scratch. Returns the number of stuck
