@@ -20,7 +20,8 @@ hash of all the sources compiled code can come from (``STAMPED``: numerics/, mod
 this file, model/params.py, solvers/solver0d.py): :class:`StampedLocator`, put first in numba's list of
 cache locators, applies to the files under the package and keeps the place numba would
 choose (__pycache__, or NUMBA_CACHE_DIR, or the user-wide cache), adding that hash to
-the stamp. A change to any of those files recompiles every kernel once (~2 minutes).
+the stamp. A change to any of those files recompiles every kernel once (about 1 min of
+CPU for the 1D kernels, 3 for the 2D ones: docs/performance.md, "First run").
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
 import hashlib
