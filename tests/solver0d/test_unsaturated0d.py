@@ -146,3 +146,31 @@ def test_inadmissible_state_is_refused():
     P = make_params(**SUB)
     with pytest.raises(ValueError, match="h_f >= -"):
         solver0d.solve(P, layer(0.6, h_f=-0.41 * H_M), t_end=1.0, times=[0.0, 1.0])
+
+
+# ------------------------------------------------------------------ random states
+from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(phi=st.floats(0.45, 0.66), sat=st.floats(0.0, 1.0), cover=st.floats(0.0, 0.01),
+       v=st.floats(-0.5, 0.5), du=st.floats(-0.05, 0.05),
+       closure=st.sampled_from(["A52", "A53", "B", "C"]), model=st.sampled_from(["I", "II"]),
+       surface=st.sampled_from(["parallel", "horizontal"]))
+def test_random_states_of_both_signs_stay_admissible(phi, sat, cover, v, du, closure, model,
+                                                     surface):
+    """Random layers, unsaturated (a fraction sat of the pores filled) or under a cover of
+    fluid: finite, admissible (0 < phi < 1, 0 <= s <= h_m, n_a constant), and the energy
+    budget closes, for every closure and both models."""
+    h_f = cover if cover > 0.005 else -(1.0 - sat) * (1.0 - phi) * H_M
+    kw = dict(closure=closure, pressure_model=model, K=2.0, K_2=0.5)
+    ds = run(kw, dict(phi=phi, h_m=H_M, h_f=h_f, v=v, u=v + du, u_f=0.0), 0.3, n=13,
+             surface=surface, rtol=1e-9, atol=1e-14)
+    for k in ("h_m", "h_f", "s", "phi", "v", "u", "p_e_base", "energy"):
+        assert np.all(np.isfinite(ds[k].values)), k
+    phi_t, s, h_m = ds.phi.values, ds.s.values, ds.h_m.values
+    assert np.all((phi_t > 0.0) & (phi_t < 1.0))
+    assert np.all((s >= 0.0) & (s <= h_m))
+    np.testing.assert_allclose(ds.fluid_volume.values, ds.fluid_volume.values[0],
+                               rtol=1e-12, atol=1e-15 * H_M)
+    assert budget(ds) < 1e-6

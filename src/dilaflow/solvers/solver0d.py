@@ -47,13 +47,18 @@ _MAX_PHASES = 100_000
 @kernel
 def _layer(y, c, P):
     """(phi, h_f, s, n_a, fs) of the state: solid fraction, signed h_f, saturated thickness,
-    pore fluid present, driving force on the grains (its buoyancy acts over s)."""
+    pore fluid present, driving force on the grains (its buoyancy acts over s). A column
+    whose pore fluid is round-off of n + h_f (<= 1e-12 h_m) is dry: s = n_a = 0 exactly,
+    so the drag has no fluid to act on (else the Jacobian of a 1e-18 m pore fluid stalls
+    the integrator)."""
     m, H = c[0], c[1]
     h_m = y[IH]
     phi = m / h_m
     h_f = H - h_m
     s = saturated_thickness(phi, h_m, h_f)
     n_a = h_m - m + min(h_f, 0.0)
+    if n_a <= 1e-12 * h_m:          # no pore fluid but round-off: a dry column (s = 0)
+        s, n_a = 0.0, 0.0
     return phi, h_f, s, n_a, c[2] + c[4] * phi * (h_m - s)
 
 
