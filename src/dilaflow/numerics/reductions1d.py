@@ -24,27 +24,55 @@ def wave_speed_bound(U, ng, P):
     return smax
 
 
+@kernel(inline="always")
+def _snap(x, tol):
+    """(x, worst): a round-off negative x in [-tol, 0) -> 0; worst = x if x < -tol else 0."""
+    if x < 0.0:
+        if x >= -tol:
+            return 0.0, 0.0
+        return x, x
+    return x, 0.0
+
+
+@kernel(inline="always")
+def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
+    """Clean-up of one cell of U (3 + 3 nd, NY, NX), the one rule of 1D (NY = 1, nd = 1)
+    and 2D: round-off negatives in [-tol, 0) of m, n and of the pore fluid
+    n_a = n + min(h_f, 0) -> 0 (h_f may be negative down to -n: an unsaturated column,
+    docs/model.md §11; h_f = -n is a dry one); momenta of a mixture thinner than h_dry -> 0,
+    of an upper fluid in (0, h_dry] -> 0 (h_f <= 0: that row is the missing fluid's share of
+    the pore momentum and is kept); slave_pore (rho_f = 0, limit 4: the pore volume has no
+    momentum): n u = n v per component. Returns the most negative of m, n, n_a left."""
+    m, wm = _snap(U[0, j, i], tol)
+    n, wn = _snap(U[1, j, i], tol)
+    U[0, j, i], U[1, j, i] = m, n
+    hf = U[2, j, i]
+    wa = 0.0
+    if hf < 0.0:
+        na, wa = _snap(n + hf, tol)
+        U[2, j, i] = na - n if na == 0.0 else hf
+    if m + n <= h_dry:
+        for a in range(nd):
+            U[3 + 3 * a, j, i] = 0.0
+            U[4 + 3 * a, j, i] = 0.0
+    if 0.0 <= U[2, j, i] <= h_dry:
+        for a in range(nd):
+            U[5 + 3 * a, j, i] = 0.0
+    if slave_pore and m > 0.0:
+        for a in range(nd):
+            U[4 + 3 * a, j, i] = n * U[3 + 3 * a, j, i] / m
+    return min(wm, wn, wa)
+
+
 @kernel
 def clean_up(U, ng, h_dry, tol, slave_pore):
-    """Round-off negatives in [-tol, 0) -> 0; momenta of layers thinner than h_dry -> 0;
-    slave_pore (rho_f = 0, limit 4: the pore volume has no momentum): n u = n v.
-    Returns the most negative thickness left (< -tol means positivity was lost)."""
+    """clean_cell on every interior cell of a 1D state U (6, N); returns the most negative
+    thickness left (< -tol means positivity was lost)."""
     N = U.shape[1]
+    U3 = U.reshape(6, 1, N)
     worst = 0.0
     for i in range(ng, N - ng):
-        for row in range(3):
-            if U[row, i] < 0.0:
-                if U[row, i] >= -tol:
-                    U[row, i] = 0.0
-                else:
-                    worst = min(worst, U[row, i])
-        if U[0, i] + U[1, i] <= h_dry:
-            U[3, i] = 0.0
-            U[4, i] = 0.0
-        if U[2, i] <= h_dry:
-            U[5, i] = 0.0
-        if slave_pore and U[0, i] > 0.0:
-            U[4, i] = U[1, i] * U[3, i] / U[0, i]
+        worst = min(worst, clean_cell(U3, 0, i, 1, h_dry, tol, slave_pore))
     return worst
 
 

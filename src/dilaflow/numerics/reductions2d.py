@@ -7,7 +7,7 @@ from numba import prange
 
 from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
-from dilaflow.numerics.reductions1d import two_layer_hyperbolic
+from dilaflow.numerics.reductions1d import clean_cell, two_layer_hyperbolic
 from dilaflow.numerics.transport.muscl import cell_velocities
 from dilaflow.numerics.sources.cells import within
 from dilaflow.numerics.uindex import ix
@@ -15,8 +15,8 @@ from dilaflow.numerics.uindex import ix
 
 @kernel(parallel=True)
 def clean_up2d(U, h_dry, tol, slave_pore, box):
-    """reductions1d.clean_up per cell (slave_pore, rho_f = 0: n u = n v per component) on
-    the interior box = (j0, j1, i0, i1); returns the most negative thickness left. The
+    """reductions1d.clean_cell on the interior box = (j0, j1, i0, i1); returns the most
+    negative thickness left. The
     clean-up of a cleaned cell changes nothing (a thickness it leaves negative is below
     -tol, and the caller rejects the state)."""
     NY = U.shape[1]
@@ -24,21 +24,7 @@ def clean_up2d(U, h_dry, tol, slave_pore, box):
     worst = np.zeros(NY)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            for row in range(3):
-                if U[row, j, i] < 0.0:
-                    if U[row, j, i] >= -tol:
-                        U[row, j, i] = 0.0
-                    else:
-                        worst[j] = min(worst[j], U[row, j, i])
-            if U[0, j, i] + U[1, j, i] <= h_dry:
-                for row in (3, 4, 6, 7):
-                    U[row, j, i] = 0.0
-            if U[2, j, i] <= h_dry:
-                U[5, j, i] = 0.0
-                U[8, j, i] = 0.0
-            if slave_pore and U[0, j, i] > 0.0:
-                U[4, j, i] = U[1, j, i] * U[3, j, i] / U[0, j, i]
-                U[7, j, i] = U[1, j, i] * U[6, j, i] / U[0, j, i]
+            worst[j] = min(worst[j], clean_cell(U, j, i, 2, h_dry, tol, slave_pore))
     return worst.min()
 
 
