@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.ghosts1d import fill_state, BC_WALL
+from dilaflow.numerics.ghosts import fill_state, BC_WALL
 from dilaflow.numerics.sources.step import source_step, DIAG_PE_BASE
 from sources1d_helpers import to_conserved, from_conserved
 

@@ -3,8 +3,8 @@ ghost cell is the mirror image of the interior cell, volumes equal and the veloc
 component normal to the wall reversed (free slip); the tangential one is kept."""
 import numpy as np
 
-from dilaflow.numerics.ghosts1d import BC_WALL, BC_PERIODIC, fill_state
-from dilaflow.numerics.ghosts2d import fill_state2d
+from dilaflow.numerics.ghosts import BC_WALL, BC_PERIODIC, fill_state
+from dilaflow.numerics.ghosts import fill_state2d
 from dilaflow.numerics.state import NV_1D, NV_2D, ROWS_1D, ROWS_2D, STATE_1D, STATE_2D
 from dilaflow.solvers.record1d import FIELD_NAMES
 

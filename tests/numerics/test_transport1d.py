@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.ghosts1d import BC_CODES, fill_scalar
+from dilaflow.numerics.ghosts import BC_CODES, fill_scalar
 from dilaflow.numerics.reductions1d import two_layer_hyperbolic
 from dilaflow.numerics.transport.muscl import new_work
 from dilaflow.numerics.transport.stage1d import euler_stage, hll_coefficients

@@ -2,7 +2,7 @@
 is ``numba.njit`` with cache=True and error_model="numpy").
 
 1D transport: ``muscl`` (primitives, reconstruction), ``stage1d`` (fluxes, RK stage),
-``ghosts1d`` (ghost cells), ``reductions1d`` (CFL bound, integrals, maxima, hyperbolicity).
+``ghosts`` (ghost cells, 1D and 2D), ``reductions1d`` (CFL bound, integrals, maxima, hyperbolicity).
 Source step: ``sources`` and its helpers (see that module).
 
 Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):

@@ -6,7 +6,7 @@ same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_ste
 import numpy as np
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.ghosts1d import fill_scalar, fill_state
+from dilaflow.numerics.ghosts import fill_scalar, fill_state
 from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
                             total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1

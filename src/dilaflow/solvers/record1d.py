@@ -13,7 +13,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.numerics.ghosts1d import BC_CODES, fill_scalar, fill_state
+from dilaflow.numerics.ghosts import BC_CODES, fill_scalar, fill_state
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import annotate, atomic_write
 

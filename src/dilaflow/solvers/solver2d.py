@@ -20,8 +20,8 @@ import numba
 import numpy as np
 
 from dilaflow.numerics import reductions2d as dg
-from dilaflow.numerics.ghosts1d import BC_CODES
-from dilaflow.numerics.ghosts2d import fill_scalar2d, fill_state2d
+from dilaflow.numerics.ghosts import BC_CODES
+from dilaflow.numerics.ghosts import fill_scalar2d, fill_state2d
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
