@@ -57,7 +57,7 @@ def raster_path(key: str, name: str, base_dir: Path) -> str:
 def validate_initial_2d(table: dict, dom: dict, ctx: dict, base_dir: Path) -> dict:
     init = S.take_table("initial", table, S.INITIAL_2D, ctx, children=("region", "raster"))
     check_field_values("initial", init, ctx)
-    if "h_f" not in init and "eta" not in init:
+    if not any(name in init for name in ("h_f", "eta", "water_table")):
         init["h_f"] = 0.0
     rasters = array_of_tables("initial.raster", table.get("raster", []))
     init["raster"] = [validate_raster(i, r, ctx, base_dir) for i, r in enumerate(rasters)]
@@ -81,7 +81,7 @@ def validate_raster(i: int, raw, ctx: dict, base_dir: Path) -> dict:
     if ras["field"].startswith("u_f") and ctx["physics.velocity_model"] == "simplified":
         raise CaseError(f"{prefix}.field", 'only used with physics.velocity_model = "full" '
                         "(simplified: u_f = u)", ras["field"])
-    if ras["field"] in ("h_f", "eta") and ctx["physics.rho_f"] == 0:
+    if ras["field"] in ("h_f", "eta", "water_table") and ctx["physics.rho_f"] == 0:
         raise CaseError(f"{prefix}.field", "not allowed when physics.rho_f = 0 (dry: no "
                         "fluid layer)", ras["field"])
     ras["file"] = raster_path(f"{prefix}.file", ras["file"], base_dir)

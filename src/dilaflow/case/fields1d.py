@@ -2,8 +2,11 @@
 
 Initial fields are built in this order: the background values of ``[initial]``, then the
 columns of ``[initial.table]`` (linear interpolation), then each ``[[initial.region]]`` in
-order (cells with ``x_min <= x < x_max``). A free-surface level ``eta`` given anywhere turns
-into ``h_f = max(eta - b - h_m, 0)`` after all sources are applied.
+order (cells with ``x_min <= x < x_max``). A level given anywhere turns into h_f after all
+sources are applied (:class:`FluidSurface`): a free-surface level ``eta`` into
+``h_f = max(eta - b - h_m, 0)``, a ``water_table`` level into the same h_f above the grains
+and, below their top, the water table inside them (h_f < 0, docs/model.md §11). Every h_f
+is then checked against the pore volume, h_f >= -(1 - phi) h_m.
 """
 from __future__ import annotations
 
@@ -55,42 +58,116 @@ def region_mask(region: dict, x: np.ndarray, index: int) -> np.ndarray:
 def initial_fields(initial: dict, x: np.ndarray, b: np.ndarray, simplified: bool) -> dict:
     """The six solver fields as float arrays at the cell centres."""
     values = {name: np.zeros_like(x) for name in SOLVER_FIELDS}
-    eta = np.full_like(x, np.nan)          # NaN: h_f given directly in that cell
+    surface = FluidSurface(x.shape)
     everywhere = np.ones(x.shape, dtype=bool)
-    assign(values, eta, initial, everywhere, lambda v: v)
+    assign(values, surface, initial, everywhere, lambda v: v, prefix="initial")
     if "table" in initial:
         table = initial["table"]
-        assign(values, eta, table, everywhere, lambda col: np.interp(x, table["x"], col))
+        assign(values, surface, table, everywhere, lambda col: np.interp(x, table["x"], col),
+               prefix="initial.table")
     for i, region in enumerate(initial.get("region", [])):
-        assign(values, eta, region, region_mask(region, x, i), lambda v: v)
-    from_eta = ~np.isnan(eta)
-    values["h_f"][from_eta] = np.maximum(eta - b - values["h_m"], 0.0)[from_eta]
+        assign(values, surface, region, region_mask(region, x, i), lambda v: v,
+               prefix=f"initial.region[{i}]")
+    surface.apply(values, b, lambda i: f"x = {x[i]:.6g} m")
     if simplified:
         values["u_f"] = values["u"].copy()
     return values
 
 
-def assign(values: dict, eta: np.ndarray, source: dict, mask: np.ndarray, convert,
-           names=SOLVER_FIELDS) -> None:
-    """Write each field of ``names`` that ``source`` gives into the cells of ``mask``."""
+LEVELS = ("eta", "water_table")        # the keys that give h_f as a level
+
+
+def h_f_of_eta(eta, b, h_m):
+    """A free-surface level: h_f = max(eta - b - h_m, 0) (grains below it saturated)."""
+    return np.maximum(eta - b - h_m, 0.0)
+
+
+def h_f_of_water_table(level, b, h_m, phi):
+    """A water-table level (docs/model.md §11.1, η = b + h_m + h_f above the grains, b + s
+    inside them): h_f = level - b - h_m where the level is above the grains, else the fluid
+    missing above the water table, -(1 - phi) (b + h_m - level), at most the whole pore
+    volume -(1 - phi) h_m (a level below the bed: a dry column); 0 on a bare bed above it."""
+    above = level - (b + h_m)
+    inside = -(1.0 - phi) * np.minimum(-above, h_m) + 0.0       # + 0.0: no -0.0 on bare beds
+    return np.where(above >= 0.0, above, inside)
+
+
+class FluidSurface:
+    """Where each cell's h_f comes from: given directly (which key), or from a level
+    (``eta`` or ``water_table``, applied once every source is in)."""
+
+    def __init__(self, shape):
+        self.levels = {name: np.full(shape, np.nan) for name in LEVELS}
+        self.origin = np.zeros(shape, dtype=int)      # index into self.keys
+        self.keys = ["initial.h_f"]                   # the default h_f = 0
+
+    def given(self, mask: np.ndarray, key: str) -> None:
+        """h_f set directly on ``mask`` by ``key`` (a level set there before is dropped)."""
+        for level in self.levels.values():
+            level[mask] = np.nan
+        self.keys.append(key)
+        self.origin[mask] = len(self.keys) - 1
+
+    def level(self, name: str, mask: np.ndarray, values, key: str) -> None:
+        self.given(mask, key)
+        self.levels[name][mask] = np.broadcast_to(values, mask.shape)[mask]
+
+    def apply(self, values: dict, b: np.ndarray, where) -> None:
+        """h_f from the levels, then the pore-volume bound checked in every cell
+        (``where(index)`` words the place of a bad cell: ``x = 1.5 m``)."""
+        h_m, phi = values["h_m"], values["phi"]
+        eta, table = self.levels["eta"], self.levels["water_table"]
+        for mask, h_f in ((~np.isnan(eta), lambda: h_f_of_eta(eta, b, h_m)),
+                          (~np.isnan(table), lambda: h_f_of_water_table(table, b, h_m, phi))):
+            if mask.any():
+                values["h_f"][mask] = h_f()[mask]
+        check_pore_volume(values, self, where)
+
+
+def check_pore_volume(values: dict, surface: FluidSurface, where) -> None:
+    """h_f >= -(1 - phi) h_m in every cell (the fluid missing from a column's pores is at
+    most their volume; none where there are no grains). Within 1e-12 h_m of the bound
+    (round-off of a hand-computed dry column) h_f is set to the bound."""
+    h_m, phi, h_f = values["h_m"], values["phi"], values["h_f"]
+    lowest = -(1.0 - phi) * h_m
+    bad = h_f < lowest - 1e-12 * h_m
+    if bad.any():
+        i = np.unravel_index(int(np.argmax(bad)), bad.shape)
+        flat = int(np.ravel_multi_index(i, bad.shape))
+        key = surface.keys[int(surface.origin[i])]
+        there = ("no grains there" if h_m[i] <= 0.0 else
+                 f"h_m = {h_m[i]:.6g} m, phi = {phi[i]:.6g}: -h_f, the fluid missing from "
+                 "the pores, is at most their volume")
+        raise CaseError(key, f"gives h_f = {h_f[i]:.6g} m at {where(flat)}, where h_f must "
+                        f"be >= -(1 - phi) h_m = {lowest[i] + 0.0:.6g} m ({there})",
+                        float(h_f[i]))
+    np.copyto(h_f, np.maximum(h_f, lowest), where=h_f < lowest)
+
+
+def assign(values: dict, surface: FluidSurface, source: dict, mask: np.ndarray, convert,
+           names=SOLVER_FIELDS, prefix: str = "initial", key: str | None = None) -> None:
+    """Write each field of ``names`` that ``source`` gives into the cells of ``mask``;
+    ``prefix`` (or ``key`` for every field) names where h_f and the levels came from."""
     for name in names:
         if name in source:
             values[name][mask] = np.broadcast_to(convert(source[name]), mask.shape)[mask]
             if name == "h_f":
-                eta[mask] = np.nan
-    if "eta" in source:
-        eta[mask] = np.broadcast_to(convert(source["eta"]), mask.shape)[mask]
+                surface.given(mask, key or f"{prefix}.h_f")
+    for name in LEVELS:
+        if name in source:
+            surface.level(name, mask, convert(source[name]), key or f"{prefix}.{name}")
 
 
 def check_field_values(prefix: str, values: dict, ctx: dict) -> None:
     """Rules on initial fields that depend on other tables (phi by limit, h_f vs eta, dry)."""
     if "phi" in values:
         check_phi(f"{prefix}.phi", values["phi"], ctx["physics.limit"])
-    if "h_f" in values and "eta" in values:
-        raise CaseError(f"{prefix}.eta", f"give either {prefix}.h_f or {prefix}.eta, not both",
-                        values["eta"])
+    given = [name for name in ("h_f",) + LEVELS if name in values]
+    if len(given) > 1:
+        raise CaseError(f"{prefix}.{given[1]}", f"give one of {prefix}.h_f, {prefix}.eta, "
+                        f"{prefix}.water_table, not both {' and '.join(given)}", values[given[1]])
     if ctx["physics.rho_f"] == 0:
-        for name in ("h_f", "eta"):
-            if name in values and (name == "eta" or np.any(np.asarray(values[name]) != 0)):
+        for name in ("h_f",) + LEVELS:
+            if name in values and (name != "h_f" or np.any(np.asarray(values[name]) != 0)):
                 raise CaseError(f"{prefix}.{name}", "must be 0 (or left out) when "
                                 "physics.rho_f = 0 (dry: no fluid layer)", values[name])

@@ -5,8 +5,9 @@ Rasters are read with :mod:`dilaflow.io.dem` (cropped, bilinear or nearest onto 
 centres); their problems (extent, nodata, CRS in degrees, ...) become one-line
 :class:`~dilaflow.errors.CaseError` naming the ``file`` key. Initial fields are built in
 order: the background of ``[initial]``, each ``[[initial.raster]]``, then each
-``[[initial.region]]`` (cells whose centre is inside the shape). A level ``eta`` becomes
-``h_f = max(eta - b - h_m, 0)`` once all sources are applied (as in 1D).
+``[[initial.region]]`` (cells whose centre is inside the shape). A level ``eta`` or
+``water_table`` becomes h_f once all sources are applied, and every h_f is checked against
+the pore volume (as in 1D: case/fields1d.py FluidSurface).
 """
 from __future__ import annotations
 
@@ -15,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dilaflow.io import dem
-from dilaflow.case.fields1d import assign, check_phi
+from dilaflow.case.fields1d import FluidSurface, assign, check_phi
 from dilaflow.errors import CaseError, DilaflowError, show
 
 SOLVER_FIELDS_2D = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
@@ -78,7 +79,7 @@ def raster_field(i: int, ras: dict, x, y) -> np.ndarray:
 
 def check_raster_values(i: int, ras: dict, values: np.ndarray, limit: str) -> None:
     key, name = f"initial.raster[{i}].file", ras["field"]
-    if name in ("h_m", "h_f") and values.min() < 0:
+    if name == "h_m" and values.min() < 0:
         raise CaseError(key, f"{name} from this raster (times scale, plus offset) must be "
                         f">= 0; its minimum on the grid is {values.min():g}", ras["file"])
     if name == "phi":
@@ -115,20 +116,22 @@ def initial_fields_2d(initial: dict, x, y, b, simplified: bool, limit: str) -> d
     """The nine solver fields as (ny, nx) float arrays."""
     shape = (y.size, x.size)
     values = {name: np.zeros(shape) for name in SOLVER_FIELDS_2D}
-    eta = np.full(shape, np.nan)           # NaN: h_f given directly in that cell
+    surface = FluidSurface(shape)
     everywhere = np.ones(shape, dtype=bool)
-    assign(values, eta, initial, everywhere, lambda v: v, SOLVER_FIELDS_2D)
+    assign(values, surface, initial, everywhere, lambda v: v, SOLVER_FIELDS_2D)
     for i, ras in enumerate(initial.get("raster", [])):
         data = raster_field(i, ras, x, y)
         check_raster_values(i, ras, data, limit)
-        assign(values, eta, {ras["field"]: data}, everywhere, lambda v: v, SOLVER_FIELDS_2D)
+        assign(values, surface, {ras["field"]: data}, everywhere, lambda v: v,
+               SOLVER_FIELDS_2D, key=f"initial.raster[{i}].file")
     for i, reg in enumerate(initial.get("region", [])):
-        assign(values, eta, reg, region_mask_2d(i, reg, x, y), lambda v: v, SOLVER_FIELDS_2D)
-    from_eta = ~np.isnan(eta)
-    values["h_f"][from_eta] = np.maximum(eta - b - values["h_m"], 0.0)[from_eta]
+        assign(values, surface, reg, region_mask_2d(i, reg, x, y), lambda v: v,
+               SOLVER_FIELDS_2D, prefix=f"initial.region[{i}]")
+    check_wet_phi(values, limit)
+    surface.apply(values, b, lambda k: f"(x, y) = ({x[k % x.size]:.6g}, "
+                                       f"{y[k // x.size]:.6g}) m")
     if simplified:
         values["u_f_x"], values["u_f_y"] = values["u_x"].copy(), values["u_y"].copy()
-    check_wet_phi(values, limit)
     return values
 
 

@@ -370,7 +370,7 @@ def check_table(prefix: str, table: dict, columns, dom: dict) -> None:
 def validate_initial_1d(table: dict, dom: dict, ctx: dict) -> dict:
     init = S.take_table("initial", table, S.INITIAL_1D, ctx, children=("region", "table"))
     check_field_values("initial", init, ctx)
-    if "h_f" not in init and "eta" not in init:
+    if not any(name in init for name in ("h_f", "eta", "water_table")):
         init["h_f"] = 0.0
     if "table" in table:
         tab = S.take_table("initial.table", S.as_table("initial.table", table["table"]),

@@ -169,7 +169,9 @@ def names_of(family: dict, *codes) -> tuple:
 # ---------------------------------------------------------------- the tables of a case file
 # variant choices and physical defaults come from the one table in dilaflow.model.params
 BCS = ("wall", "outflow", "periodic")
-FIELDS = ("phi", "h_m", "h_f", "eta", "v", "u", "u_f")
+FIELDS = ("phi", "h_m", "h_f", "eta", "water_table", "v", "u", "u_f")
+# h_f < 0: an unsaturated grain column (docs/model.md §11); its lower bound -(1 - phi) h_m
+# is checked on the built fields (case/fields1d.py FluidSurface)
 GRIDDED = ("case.dimension", (1, 2))
 FULL_VELOCITIES = ("physics.velocity_model", names_of(VELOCITY_MODELS, VELOCITY_FULL))
 
@@ -246,8 +248,9 @@ INITIAL_0D = {
 INITIAL_1D = {
     "phi": Key(NUMBER, REQUIRED),
     "h_m": Key(NUMBER, 0.0, ge(0)),
-    "h_f": Key(NUMBER, OPTIONAL, ge(0)),      # h_f or eta (default h_f = 0)
+    "h_f": Key(NUMBER, OPTIONAL),             # h_f, eta or water_table (default h_f = 0)
     "eta": Key(NUMBER, OPTIONAL),
+    "water_table": Key(NUMBER, OPTIONAL),     # the level continued inside the grains
     "v": Key(NUMBER, 0.0),
     "u": Key(NUMBER, 0.0),
     "u_f": Key(NUMBER, 0.0, only=FULL_VELOCITIES),
@@ -258,8 +261,9 @@ REGION = {
     "x_max": Key(NUMBER, REQUIRED),
     "phi": Key(NUMBER, OPTIONAL),
     "h_m": Key(NUMBER, OPTIONAL, ge(0)),
-    "h_f": Key(NUMBER, OPTIONAL, ge(0)),
+    "h_f": Key(NUMBER, OPTIONAL),
     "eta": Key(NUMBER, OPTIONAL),
+    "water_table": Key(NUMBER, OPTIONAL),
     "v": Key(NUMBER, OPTIONAL),
     "u": Key(NUMBER, OPTIONAL),
     "u_f": Key(NUMBER, OPTIONAL, only=FULL_VELOCITIES),
@@ -269,8 +273,9 @@ FIELD_TABLE = {
     "x": Key(NUMBERS, REQUIRED),
     "phi": Key(NUMBERS, OPTIONAL),
     "h_m": Key(NUMBERS, OPTIONAL, ge(0)),
-    "h_f": Key(NUMBERS, OPTIONAL, ge(0)),
+    "h_f": Key(NUMBERS, OPTIONAL),
     "eta": Key(NUMBERS, OPTIONAL),
+    "water_table": Key(NUMBERS, OPTIONAL),
     "v": Key(NUMBERS, OPTIONAL),
     "u": Key(NUMBERS, OPTIONAL),
     "u_f": Key(NUMBERS, OPTIONAL, only=FULL_VELOCITIES),
@@ -300,14 +305,16 @@ OUTPUT = {
 
 # ------------------------------------------------------------------------------ 2D
 VECTOR_FIELDS_2D = ("v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
-FIELDS_2D = ("phi", "h_m", "h_f", "eta") + VECTOR_FIELDS_2D
+FIELDS_2D = ("phi", "h_m", "h_f", "eta", "water_table") + VECTOR_FIELDS_2D
 SHAPES = ("rectangle", "disc", "ellipse", "polygon")
 
 
 def field_keys_2d(default_h_m=OPTIONAL, velocity_default=OPTIONAL) -> dict:
-    """phi, h_m, h_f, eta and the six velocity components (u_f_* only with full velocities)."""
+    """phi, h_m, h_f, eta, water_table and the six velocity components (u_f_* only with
+    full velocities)."""
     keys = {"phi": Key(NUMBER, OPTIONAL), "h_m": Key(NUMBER, default_h_m, ge(0)),
-            "h_f": Key(NUMBER, OPTIONAL, ge(0)), "eta": Key(NUMBER, OPTIONAL)}
+            "h_f": Key(NUMBER, OPTIONAL), "eta": Key(NUMBER, OPTIONAL),
+            "water_table": Key(NUMBER, OPTIONAL)}
     for name in VECTOR_FIELDS_2D:
         only = FULL_VELOCITIES if name.startswith("u_f") else ()
         keys[name] = Key(NUMBER, velocity_default, None, (), only)
@@ -409,14 +416,14 @@ LIMITS = {
     "bed.scale": (-1e5, 1e5, "", "scale factor"),
 }
 FIELD_LIMITS = {        # initial values, wherever they are given (tables, regions, rasters)
-    "h_m": (0.0, 1e4, "m", "thickness"), "h_f": (0.0, 1e4, "m", "thickness"),
+    "h_m": (0.0, 1e4, "m", "thickness"),
+    "h_f": (-1e4, 1e4, "m", "thickness; < 0: fluid missing from the pores"),
     "eta": (-1e5, 1e5, "m", "surface elevation"), "v": (-1e3, 1e3, "m s-1", "speed"),
     "u": (-1e3, 1e3, "m s-1", "speed"), "u_f": (-1e3, 1e3, "m s-1", "speed"),
     "offset": (-1e5, 1e5, "", "offset"), "scale": (-1e5, 1e5, "", "scale factor"),
-    "fill": (-1e5, 1e5, "", "fill value"), "water_table": (0.0, 1e4, "m", "height"),
+    "fill": (-1e5, 1e5, "", "fill value"),
+    "water_table": (-1e5, 1e5, "m", "surface elevation"),
 }
-# 0D: h_f < 0 is an unsaturated column (its lower bound -(1 - phi) h_m is checked in load.py)
-H_F_0D = (-1e4, 1e4, "m", "thickness; < 0: fluid missing from the pores")
 for _c in ("x", "y"):
     for _base in ("v", "u", "u_f"):
         FIELD_LIMITS[f"{_base}_{_c}"] = FIELD_LIMITS[_base]
@@ -452,8 +459,6 @@ def check_limits(resolved: dict) -> None:
     for key, name, value in _walk("", resolved):
         if key in LIMITS:
             check_range(key, value, LIMITS[key])
-        elif key == "initial.h_f" and resolved["case"]["dimension"] == 0:
-            check_range(key, value, H_F_0D)
         elif key.startswith("initial") and name in FIELD_LIMITS:
             check_range(key, value, FIELD_LIMITS[name])
     init = resolved.get("initial", {})

@@ -45,9 +45,11 @@ VARIABLES: dict[str, Var] = {
     "h_m": Var("mixture layer thickness h_m", "m"),
     "h_f": Var("upper fluid layer thickness h_f (negative: fluid missing from the pores of "
                "an unsaturated grain column)", "m"),
-    "s": Var("saturated thickness of the grain column s (below the water table)", "m"),
-    "water_table": Var("height of the fluid surface above the bed (b + h_m + h_f, or the "
-                       "water table b + s inside the grains), minus b", "m"),
+    "s": Var("saturated thickness of the grain column s = h_m + min(h_f, 0)/(1 - phi) "
+             "(below the water table)", "m"),
+    "water_table": Var("elevation of the fluid surface eta in the frame of b: b + h_m + h_f "
+                       "where h_f >= 0, the water table b + s inside an unsaturated grain "
+                       "column (0D: above the bed)", "m"),
     "phi": Var("solid volume fraction of the mixture (phi bar)", "1"),
     "v": Var("solid velocity in the mixture v", "m s-1"),
     "u": Var("fluid velocity in the mixture u", "m s-1"),

@@ -206,10 +206,31 @@ def _difference(name, old, new) -> str:
     return f"{name} ({old[()]} in the checkpoint, {new[()]} now)"
 
 
+def saturation_fields(h_m, h_f, phi, b):
+    """(s, water_table) of arrays of h_m, h_f (signed), phi and the bed b (broadcast), the
+    rule of model.pressure.saturated_thickness vectorised (docs/model.md §11.1):
+
+        s   = h_m + min(h_f, 0)/(1 - phi), within [0, h_m]        (h_m where h_f >= 0)
+        eta = b + h_m + h_f  (h_f >= 0),   b + s  (h_f < 0)        water_table
+
+    in the frame of b (the fluid surface over the grains, else the water table inside them;
+    b alone on a bare bed). Shared by the 1D and 2D outputs; NaN stays NaN."""
+    h_m, h_f, phi, b = (np.asarray(a, float) for a in (h_m, h_f, phi, b))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = np.minimum(np.maximum(h_m + h_f / (1.0 - phi), 0.0), h_m)
+    inside = np.where(phi >= 1.0, 0.0, inside)
+    unsaturated = h_f < 0.0
+    s = np.where(unsaturated, inside, h_m)
+    return s, np.where(unsaturated, b + s, b + h_m + h_f)
+
+
 def build_dataset(rec, grid, times, attrs):
-    """xarray.Dataset with the names of docs/architecture.md (metadata from io/output.py)."""
+    """xarray.Dataset with the names of docs/architecture.md (metadata from io/output.py);
+    s and water_table from the saved h_m, h_f, phi (:func:`saturation_fields`: not part of
+    the run record, so checkpoints do not hold them)."""
     coords = {"time": np.asarray(times, float), "x": grid.x}
     data = {name: (("time", "x"), rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
+    data.update(saturation_data(rec["fields"], FIELD_NAMES, grid.b[NG:-NG], ("time", "x")))
     data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
     mx = rec["maxima"].copy()
     mx[3:5][~np.isfinite(mx[3:5])] = np.nan
@@ -217,3 +238,10 @@ def build_dataset(rec, grid, times, attrs):
     data["b"] = ("x", grid.b[NG:-NG].copy())
     ds = xr.Dataset(data, coords=coords, attrs=attrs)
     return annotate(ds)
+
+
+def saturation_data(fields, names, b, dims) -> dict:
+    """{"s": (dims, ...), "water_table": (dims, ...)} from saved fields (time, field, ...)."""
+    h_m, h_f, phi = (fields[:, names.index(k)] for k in ("h_m", "h_f", "phi"))
+    s, eta = saturation_fields(h_m, h_f, phi, b)
+    return {"s": (dims, s), "water_table": (dims, eta)}

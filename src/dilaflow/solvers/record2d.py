@@ -7,7 +7,8 @@ import xarray as xr
 
 from dilaflow.numerics import reductions2d as dg
 from dilaflow.io.output import annotate
-from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, settings_fingerprint
+from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, saturation_data, \
+    settings_fingerprint
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
@@ -73,9 +74,11 @@ def record_output(rec, grid, P, prim):
 
 
 def build_dataset(rec, grid, times, attrs):
+    """The 2D dataset (s and water_table as in record1d.build_dataset)."""
     coords = {"time": np.asarray(times, float), "y": grid.y, "x": grid.x}
     dims = ("time", "y", "x")
     data = {name: (dims, rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
+    data.update(saturation_data(rec["fields"], FIELD_NAMES, grid.b[NG:-NG, NG:-NG], dims))
     data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
     mx = rec["maxima"].copy()
     mx[3:5][~np.isfinite(mx[3:5])] = np.nan
