@@ -13,6 +13,9 @@ What a figure shows is what happened in the run:
   dry bed is a gap, not a line at 0;
 - the layers panel is scaled to the mixture; a free surface far above it gets a panel of its
   own (``free surface``) above the layers;
+- where the run has unsaturated grain columns (h_f < 0, docs/model.md §11) the layers panel
+  draws the water table inside the grains (dotted) and shades their dry part apart from
+  the saturated part;
 - titles are wrapped to the figure's width, and a movie's time stamp is written inside the
   top panel, so no text leaves the frame.
 """
@@ -109,6 +112,33 @@ def constant(values) -> float | None:
     if finite.size and np.ptp(finite) <= 1e-9 * np.abs(finite).max():
         return float(np.median(finite))
     return None
+
+
+def is_unsaturated(ds: xr.Dataset) -> bool:
+    """Whether some grain column of the run is unsaturated (h_f < 0 somewhere, some time)."""
+    return "h_f" in ds and has_layer(ds, "h_m") and bool((ds["h_f"].values < 0.0).any())
+
+
+def saturated_thickness(ds: xr.Dataset, index=slice(None)) -> np.ndarray:
+    """The saved ``s`` (at time ``index``), or the rule of docs/model.md §11.1 from h_m,
+    h_f, phi for a file without it: s = h_m + min(h_f, 0)/(1 - phi) within [0, h_m]."""
+    if "s" in ds:
+        return np.asarray(ds["s"].values[index], float)
+    h_m, h_f, phi = (np.asarray(ds[k].values[index], float) for k in ("h_m", "h_f", "phi"))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inside = np.clip(h_m + np.minimum(h_f, 0.0) / (1.0 - phi), 0.0, h_m)
+    return np.where(h_f < 0.0, np.where(phi >= 1.0, 0.0, inside), h_m)
+
+
+def water_table_inside(ds: xr.Dataset, index) -> np.ndarray:
+    """The water table b + s where the column at time ``index`` is unsaturated (h_f < 0),
+    NaN elsewhere: the saved ``water_table`` there, else b + s."""
+    h_f = np.asarray(ds["h_f"].values[index], float)
+    if "water_table" in ds:
+        eta = np.asarray(ds["water_table"].values[index], float)
+    else:
+        eta = bed_of(ds) + saturated_thickness(ds, index)
+    return np.where(h_f < 0.0, eta, np.nan)
 
 
 def main_layer(ds: xr.Dataset) -> str:
@@ -246,6 +276,7 @@ class Layout1D:
             height = float(np.nanmax(top) - np.nanmin(b))
             gap = float(np.nanmax(eta) - np.nanmax(top))
             self.separate_surface = gap > SURFACE_APART * max(height, 1e-12)
+        self.unsaturated = is_unsaturated(ds)
         self.notes = []                 # "name = value throughout": a constant, no panel
         self.velocities = [(n, s) for n, s in VELOCITIES if self.varies(ds, n)]
         self.phi = self.varies(ds, "phi")
@@ -304,9 +335,12 @@ def mixture_limits(ds: xr.Dataset, idx=slice(None)) -> tuple[float, float]:
 
 def layers_panel(ax, ds: xr.Dataset, idx, surface: bool = True) -> None:
     """Bed, mixture top b + h_m (solid) and, with ``surface``, the free surface
-    b + h_m + h_f (dashed); y-limits from the mixture when there are grains."""
+    b + h_m + h_f (dashed); in a run with unsaturated columns the water table inside the
+    grains (dotted, where h_f < 0) and, at the last time, the dry part of the grains shaded
+    apart from the saturated part; y-limits from the mixture when there are grains."""
     x, b = ds["x"].values, bed_of(ds)
     grains = has_layer(ds, "h_m")
+    unsaturated = is_unsaturated(ds)
     floor = b.min() - 0.05 * (np.ptp(b) + 1e-12)
     ax.fill_between(x, floor, b, color="0.75", label="bed")
     ax.plot(x, b, "k-", lw=1, label="b")
@@ -322,14 +356,38 @@ def layers_panel(ax, ds: xr.Dataset, idx, surface: bool = True) -> None:
             ax.plot(x, np.where(ds["h_f"].values[i] > dry_threshold(ds), eta, np.nan), "--",
                     color=color, label=f"eta t={t:g}")
             tops.append(eta)
+        if unsaturated:
+            ax.plot(x, water_table_inside(ds, i), ":", color=color, lw=1.6,
+                    label=f"water table t={t:g}")
     if grains:
-        last = idx[-1]
-        ax.fill_between(x, b, b + ds["h_m"].values[last], color="tab:brown", alpha=0.3)
-    parts = (["mixture top (-)"] * grains + ["free surface (--)"] * (surface and "h_f" in ds))
+        shade_grains(ax, ds, idx[-1], unsaturated)
+    parts = (["mixture top (-)"] * grains + ["free surface (--)"] * (surface and "h_f" in ds)
+             + ["water table in the grains (:)"] * unsaturated)
     ax.set_title("layers: " + " and ".join(parts) if parts else "bed")
     ax.set_ylim(*span(np.concatenate([b, floor + 0 * b] + tops)))
     ax.set_ylabel("elevation [m]")
     ax.legend(loc="upper right", fontsize="x-small", ncol=2)
+
+
+SATURATED_SHADE = {"color": "tab:brown", "alpha": 0.3}
+DRY_SHADE = {"facecolor": "khaki", "edgecolor": "darkgoldenrod", "hatch": "..",
+             "alpha": 0.6, "lw": 0.0}
+
+
+def shade_grains(ax, ds: xr.Dataset, i: int, unsaturated: bool) -> list:
+    """The grains at time ``i`` shaded: all of b .. b + h_m, or (unsaturated run) the
+    saturated part b .. b + s and the dry part b + s .. b + h_m apart (gids ``saturated
+    grains``, ``dry grains``). Returns the collections."""
+    x, b = ds["x"].values, bed_of(ds)
+    top = b + ds["h_m"].values[i]
+    if not unsaturated:
+        return [ax.fill_between(x, b, top, gid="grains", **SATURATED_SHADE)]
+    table = b + saturated_thickness(ds, i)
+    dry = top > table
+    return [ax.fill_between(x, b, table, gid="saturated grains", label="saturated grains",
+                            **SATURATED_SHADE),
+            ax.fill_between(x, table, top, where=dry, gid="dry grains",
+                            label="dry grains", **DRY_SHADE)]
 
 
 def note_constants(ax, notes) -> None:
@@ -411,7 +469,9 @@ def time_stamp(ax):
 
 def animation_frames(ds: xr.Dataset):
     """A figure with the panels the run has ([free surface], layers, [phi], [velocities])
-    and ``draw(i)`` for frame i; the title is fixed, the time stamp inside the top panel."""
+    and ``draw(i)`` for frame i; the title is fixed, the time stamp inside the top panel.
+    A run with unsaturated columns also gets the water table inside the grains and, per
+    frame, their dry part shaded apart from the saturated part."""
     lay = Layout1D(ds)
     kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
              + ["velocities"] * bool(lay.velocities))
@@ -430,6 +490,10 @@ def animation_frames(ds: xr.Dataset):
     if lay.fluid:
         where = axes["surface"] if lay.separate_surface else ax
         lines["eta"] = where.plot(x, nan, "--", color="tab:blue", label="eta")[0]
+    if lay.unsaturated:
+        lines["water table"] = ax.plot(x, nan, ":", color="tab:blue", lw=1.6,
+                                       label="water table")[0]
+    shades = []
     if lay.phi:
         lines["phi"] = axes["phi"].plot(x, nan, "-", label="phi")[0]
     for name, style in lay.velocities:
@@ -454,10 +518,16 @@ def animation_frames(ds: xr.Dataset):
         if "eta" in lines:
             h_f = ds["h_f"].values[i]
             lines["eta"].set_ydata(np.where(h_f > thr, top + h_f, np.nan))
+        if "water table" in lines:
+            lines["water table"].set_ydata(water_table_inside(ds, i))
         for name in [n for n in ("phi", "v", "u", "u_f") if n in lines]:
             lines[name].set_ydata(wet_values(ds, name, i))
+        if lay.unsaturated:                      # the frame's saturated and dry grains
+            for shade in shades:
+                shade.remove()
+            shades[:] = shade_grains(ax, ds, i, True)
         stamp.set_text(f"t = {float(ds['time'].values[i]):.4g} s")
-        return list(lines.values()) + [stamp]
+        return list(lines.values()) + shades + [stamp]
     draw(0)
     return fig, draw
 

@@ -3,8 +3,10 @@ drawn by :mod:`dilaflow.plot.maps2d`) and ``dilaflow animate`` (one thickness ma
 the time stamp inside the map).
 
 ``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
-the run has (maps2d.max_maps) to ``FIG_max.png``, each atomically. A pure-fluid run (no
-grains: the phi = 0 limit) is mapped by h_f instead.
+the run has (maps2d.max_maps) to ``FIG_max.png``, each atomically, and, for a run with
+unsaturated grain columns (h_f < 0 somewhere), the water-table depth maps
+(maps2d.water_table_maps) to ``FIG_water_table.png``. A pure-fluid run (no grains: the
+phi = 0 limit) is mapped by h_f instead.
 """
 from __future__ import annotations
 
@@ -17,12 +19,12 @@ from matplotlib.colors import Normalize
 from dilaflow.plot import maps2d
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import check_writable
-from dilaflow.plot.figures import (axis_label, main_layer, movie_writer, new_figure,
-    save_movie, select_times, set_title, time_stamp, title_of)
+from dilaflow.plot.figures import (axis_label, is_unsaturated, main_layer, movie_writer,
+    new_figure, save_movie, select_times, set_title, time_stamp, title_of)
 
 
-def max_path(path: Path) -> Path:
-    return path.with_name(f"{path.stem}_max{path.suffix or '.png'}")
+def max_path(path: Path, kind: str = "max") -> Path:
+    return path.with_name(f"{path.stem}_{kind}{path.suffix or '.png'}")
 
 
 def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
@@ -30,11 +32,18 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     path = Path(path)
     if times is not None:
         select_times(ds, times)                # saved-range check, one-line error
+    water = is_unsaturated(ds)
     check_writable(path), check_writable(max_path(path))
+    if water:
+        check_writable(max_path(path, "water_table"))
     var = layer_of(ds)
     thickness = maps2d.thickness_maps(ds, times, var=var)
     maxima = maps2d.max_maps(ds, var=var)
-    return [maps2d.save_png(thickness, path), maps2d.save_png(maxima, max_path(path))]
+    paths = [maps2d.save_png(thickness, path), maps2d.save_png(maxima, max_path(path))]
+    if water:
+        paths.append(maps2d.save_png(maps2d.water_table_maps(ds, times),
+                                     max_path(path, "water_table")))
+    return paths
 
 
 def layer_of(ds: xr.Dataset) -> str:

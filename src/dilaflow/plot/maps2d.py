@@ -1,9 +1,12 @@
 """Maps of a saved 2D output (dims time, y, x) over the bed.
 
-Two figures, both from the dataset only (no solver imports):
+Figures from the dataset only (no solver imports):
 
 - :func:`thickness_maps`: h_m (or h_f, or another field) at chosen times, dry cells
   transparent;
+- :func:`water_table_maps` (a run with unsaturated grain columns, h_f < 0 somewhere): the
+  depth of the water table below the grains' top, h_m - s (the dry thickness; 0 where a
+  column is saturated), at chosen times, cells without grains transparent;
 - :func:`max_maps`: the per-cell maxima/minima of the run, one panel per map the run has
   (grains: h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time; a pure-fluid run:
   h_f_max, the fluid's largest speed and its arrival time over the saved times). A map is
@@ -35,10 +38,10 @@ from matplotlib.ticker import MaxNLocator
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
 from dilaflow.plot.figures import (DRY_DEFAULT, axis_label, dry_threshold, informative,
-    new_figure, set_title, title_of)
+    is_unsaturated, new_figure, saturated_thickness, set_title, title_of)
 
-__all__ = ["DRY_DEFAULT", "dry_threshold", "thickness_maps", "max_maps", "draw_map",
-           "panel_grid", "save_png"]
+__all__ = ["DRY_DEFAULT", "dry_threshold", "thickness_maps", "water_table_maps",
+           "max_maps", "draw_map", "panel_grid", "save_png"]
 
 MAX_NAMES = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
 FLUID_MAX_NAMES = ("h_f_max", "fluid_speed_max", "fluid_arrival_time")
@@ -225,6 +228,37 @@ def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
         image = draw_map(ax, ds, field, label=f"{var} t={t:g}", norm=norm)
         ax.set_title(f"{var}, t = {t:g} s")
     fig.colorbar(image, ax=fig.axes, label=axis_label(ds, var), shrink=0.8)
+    set_title(fig, title_of(ds))
+    return fig
+
+
+def water_table_depth(ds: xr.Dataset, index) -> np.ma.MaskedArray:
+    """h_m - s at time ``index`` (the saved s, docs/model.md §11.1), masked where there are
+    no grains (h_m at most the dry threshold)."""
+    h_m = np.asarray(ds["h_m"].values[index], float)
+    depth = h_m - saturated_thickness(ds, index)
+    return np.ma.masked_where(~(h_m > dry_threshold(ds)), depth)
+
+
+def water_table_maps(ds: xr.Dataset, times=None):
+    """The water-table depth below the grains' top, h_m - s, at the saved times nearest
+    ``times`` (default: 4 spread over the run), one colour scale from 0 (saturated)."""
+    check_2d(ds)
+    if not is_unsaturated(ds):
+        raise DilaflowError("no unsaturated grain column (h_f < 0) in this output: no "
+                            "water-table maps")
+    chosen = nearest_times(ds, times)
+    t_all = np.asarray(ds.time, float)
+    depths = [water_table_depth(ds, int(np.abs(t_all - t).argmin())) for t in chosen]
+    top = max(float(np.ma.max(d)) if d.count() else 0.0 for d in depths)
+    norm = Normalize(0.0, top if top > 0 else 1.0)
+    fig = new_figure(*map_size(ds, len(chosen)))
+    for ax, t, depth in zip(panel_grid(fig, len(chosen)), chosen, depths):
+        image = draw_map(ax, ds, depth, label=f"water_table_depth t={t:g}", cmap="YlOrBr",
+                         norm=norm)
+        ax.set_title(f"water-table depth h_m - s, t = {t:g} s")
+    fig.colorbar(image, ax=fig.axes, label="depth of the water table below the grains' "
+                 "top, h_m - s [m] (0: saturated)", shrink=0.8)
     set_title(fig, title_of(ds))
     return fig
 
