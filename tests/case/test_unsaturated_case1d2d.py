@@ -72,14 +72,15 @@ def test_water_table_level_1d(level):
 
 def test_h_f_profile_table_and_region():
     c = case_1d(h_f=0.0)
-    c["initial"]["table"] = {"x": [0.0, 1.0], "h_f": [-0.02, 0.0]}
+    c["initial"]["table"] = {"x": [0.0, 0.6, 1.0], "h_f": [-0.02, 0.0, 0.0]}
     c["initial"]["region"].append({"x_min": 0.2, "x_max": 0.4, "h_f": -0.015})
     case = built(c)
     x, h_f = case.x, case.fields["h_f"]
     inside = (x >= 0.2) & (x < 0.4)
     np.testing.assert_array_equal(h_f[inside], -0.015)
     table = ~inside & (x < 0.6)
-    np.testing.assert_allclose(h_f[table], np.interp(x[table], [0, 1], [-0.02, 0]))
+    np.testing.assert_allclose(h_f[table], np.interp(x[table], [0, 0.6], [-0.02, 0]))
+    assert (h_f[table] < 0).all()
 
 
 def test_a_region_water_table_beside_a_lake():
@@ -203,7 +204,7 @@ def test_water_table_level_2d():
 
 def test_negative_h_f_from_a_raster_and_a_region_2d():
     c = case_2d()
-    c["initial"]["raster"][0]["offset"] = -0.0015      # h_f = 0.01 b - 0.0015: both signs
+    c["initial"]["raster"][0]["offset"] = -0.02        # h_f = 0.01 raster - 0.02 < 0
     c["initial"]["region"][0]["h_f"] = -0.01            # 0.05 m of grains at phi = 0.6
     text = one_line_error(c)                            # negative on bare cells: refused
     assert text.startswith("initial.raster[0].file = ") and "at (x, y) = (" in text, text

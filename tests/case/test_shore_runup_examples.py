@@ -1,0 +1,73 @@
+"""examples/shore_runup.toml (1D) and shore_runup2d.toml (2D, the valley DEM with a lake):
+they validate (``dilaflow check``) and their initial state is the one described: a lake at
+its level over part of the bed, a submerged mass, dry ground above the level (h_f = 0 there,
+h_f >= 0 everywhere at t = 0), the water table at the lake level. Running them to the end
+needs the 1D/2D numerics of unsaturated columns (h_f < 0)."""
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from dilaflow.case.load import load_case
+from dilaflow.solvers.record1d import saturation_fields
+
+EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
+
+
+@pytest.mark.parametrize("name", ["shore_runup", "shore_runup2d"])
+def test_examples_check(name):
+    run = subprocess.run([sys.executable, "-m", "dilaflow", "check",
+                          str(EXAMPLES / f"{name}.toml")], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert "water_table = " in run.stdout
+
+
+def lake_state(case, level):
+    f, b = case.fields, case.b
+    s, eta = saturation_fields(f["h_m"], f["h_f"], f["phi"], b)
+    lake = level > b
+    grains = f["h_m"] > 0
+    assert (f["h_f"] >= 0).all() and not np.signbit(f["h_f"]).any()
+    np.testing.assert_array_equal(f["h_f"][~lake], 0.0)           # dry ground, no fluid
+    np.testing.assert_allclose(eta[lake], level, rtol=1e-14)       # the lake at its level
+    np.testing.assert_array_equal(eta[~lake], b[~lake])
+    np.testing.assert_array_equal(s, f["h_m"])                     # saturated grains
+    assert grains.any() and (b + f["h_m"] < level)[grains].all()   # the mass submerged
+    return f, b, lake, grains
+
+
+def test_shore_runup_1d_initial_state():
+    case = load_case(EXAMPLES / "shore_runup.toml")
+    f, b, lake, grains = lake_state(case, 0.4)
+    dx = case.x[1] - case.x[0]
+    solid = float(np.sum(f["phi"] * f["h_m"]) * dx)
+    fluid = float(np.sum((1 - f["phi"]) * f["h_m"] + f["h_f"]) * dx)
+    assert solid == pytest.approx(0.59 * 0.3 * 3.0, rel=1e-12)    # 3 m x 0.3 m at 0.59
+    # the lake up to the shoreline x = 12 m (floor at 0 to x = 10, then 1 in 5), less the
+    # grains' own volume
+    assert fluid == pytest.approx(0.4 * 10.0 + 0.5 * 2.0 * 0.4 - solid, rel=1e-12)
+    assert case.x[lake].max() < 12.0 < case.x[~lake].min()
+    assert (f["v"][grains] == 4.0).all() and (f["v"][~grains] == 0.0).all()
+    assert case.x[grains].min() > 7.0 and case.x[grains].max() < 10.0
+
+
+def test_shore_runup_2d_initial_state():
+    case = load_case(EXAMPLES / "shore_runup2d.toml")
+    f, b, lake, grains = lake_state(case, 101.3)
+    cell = (case.x[1] - case.x[0]) * (case.y[1] - case.y[0])
+    assert 0.05 < lake.mean() < 0.5                                # a lake in part of it
+    X, Y = np.meshgrid(case.x, case.y)
+    disc = np.hypot(X - 500056.5, Y - 5100030.0) <= 3.0
+    np.testing.assert_array_equal(grains, disc)
+    assert float(np.sum(f["phi"] * f["h_m"]) * cell) == pytest.approx(
+        0.59 * 0.5 * disc.sum() * cell, rel=1e-12)
+    fluid = float(np.sum((1 - f["phi"]) * f["h_m"] + f["h_f"]) * cell)
+    assert fluid == pytest.approx(float(np.sum(np.maximum(101.3 - b, 0)) * cell
+                                        - np.sum(f["phi"] * f["h_m"]) * cell), rel=1e-12)
+    island = np.hypot(X - 500046.0, Y - 5100030.0) <= 2.0          # the knoll's top: dry
+    assert (~lake[island]).all() and (f["h_f"][island] == 0).all()
+    west = X < 500030.0                                            # the hillslope: dry
+    assert (~lake[west]).all()
+    assert (f["v_x"][grains] == -4.0).all() and (f["u_x"][grains] == -4.0).all()
