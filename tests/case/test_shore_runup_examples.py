@@ -55,19 +55,22 @@ def test_shore_runup_1d_initial_state():
 
 def test_shore_runup_2d_initial_state():
     case = load_case(EXAMPLES / "shore_runup2d.toml")
-    f, b, lake, grains = lake_state(case, 101.3)
+    f, b, lake, grains = lake_state(case, 101.0)
     cell = (case.x[1] - case.x[0]) * (case.y[1] - case.y[0])
     assert 0.05 < lake.mean() < 0.5                                # a lake in part of it
     X, Y = np.meshgrid(case.x, case.y)
-    disc = np.hypot(X - 500056.5, Y - 5100030.0) <= 3.0
+    disc = np.hypot(X - 500056.0, Y - 5100035.0) <= 3.0
     np.testing.assert_array_equal(grains, disc)
     assert float(np.sum(f["phi"] * f["h_m"]) * cell) == pytest.approx(
-        0.59 * 0.5 * disc.sum() * cell, rel=1e-12)
+        0.59 * 0.4 * disc.sum() * cell, rel=1e-12)
     fluid = float(np.sum((1 - f["phi"]) * f["h_m"] + f["h_f"]) * cell)
-    assert fluid == pytest.approx(float(np.sum(np.maximum(101.3 - b, 0)) * cell
+    assert fluid == pytest.approx(float(np.sum(np.maximum(101.0 - b, 0)) * cell
                                         - np.sum(f["phi"] * f["h_m"]) * cell), rel=1e-12)
-    island = np.hypot(X - 500046.0, Y - 5100030.0) <= 2.0          # the knoll's top: dry
-    assert (~lake[island]).all() and (f["h_f"][island] == 0).all()
-    west = X < 500030.0                                            # the hillslope: dry
-    assert (~lake[west]).all()
-    assert (f["v_x"][grains] == -4.0).all() and (f["u_x"][grains] == -4.0).all()
+    column = np.abs(X[0] - 500056.5) < 0.1                          # x = 500056.5 m
+    wet_y = case.y[lake[:, column][:, 0]]
+    assert 5100041.0 < wet_y.max() < 5100042.0                      # the northern shore
+    assert (f["h_f"][:, column][case.y > 5100042.0] == 0).all()     # dry ground north of it
+    assert (~lake[X < 500030.0]).all()                              # the hillslope: dry
+    assert (~lake[np.hypot(X - 500046.0, Y - 5100030.0) <= 2.0]).all()   # the knoll: dry
+    assert (f["v_y"][grains] == 5.0).all() and (f["u_y"][grains] == 5.0).all()
+    assert (f["v_x"] == 0.0).all()
