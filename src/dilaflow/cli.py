@@ -284,6 +284,8 @@ EXAMPLES = """examples (case files in examples/ of the source tree):
   dam_break_dry_slope.toml  1D  dry granular dam break on a slope
   dam_break_2d.toml         2D  dam break of a pure fluid in a channel
   dem_collapse.toml         2D  collapse on a real-topography DEM
+  shore_runup.toml          1D  submarine mass runs up out of a lake onto its shore (h_f < 0)
+  shore_runup2d.toml        2D  the same over the DEM with a lake in its valley floor
   ensemble_collapse_loose.toml   ensemble of 32 1D collapses (dilaflow ensemble FILE -o DIR)
   ensemble_dem_collapse.toml     ensemble over the DEM: probability of reach
 
