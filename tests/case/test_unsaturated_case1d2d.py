@@ -2,7 +2,6 @@
 negative initial h_f (number, table column, region, raster) or a water_table level, checked
 against the pore volume h_f >= -(1 - phi) h_m in every cell before any work; a subaerial
 case needs no fluid above the grains."""
-import copy
 import subprocess
 import sys
 import warnings
@@ -190,7 +189,6 @@ def case_2d(**initial):
 
 def test_water_table_level_2d():
     c = case_2d()
-    c["initial"]["raster"] = []
     del c["initial"]["raster"]
     c["initial"].pop("h_f")
     c["initial"]["water_table"] = 0.02

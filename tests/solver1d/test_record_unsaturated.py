@@ -6,7 +6,6 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.model.pressure import saturated_thickness
-from dilaflow.numerics import reductions1d
 from dilaflow.solvers import record1d, record2d, solver1d, solver2d
 
 P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=10.0)
