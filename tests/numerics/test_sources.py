@@ -130,8 +130,9 @@ def test_conservation_nonuniform(bc):
 @given(seed=st.integers(0, 2**31 - 1), ldt=st.floats(-6, -1), lbeta=st.floats(0, 10),
        flags=st.integers(0, 3))
 def test_positivity_random(seed, ldt, lbeta, flags):
-    """h_f >= 0, 0 < phi < 1, finite values, for random fields, dt in [1e-6, 1e-1],
-    constant beta up to 1e10, every closure and model, simplified/rigid variants."""
+    """n_a = n + min(h_f, 0) >= 0, 0 < phi < 1, finite values, for random fields, dt in
+    [1e-6, 1e-1], constant beta up to 1e10, every closure and model, simplified/rigid
+    variants (h_f may turn negative: docs/sources.md "Unsaturated columns")."""
     rng = np.random.default_rng(seed)
     P = variant(rng, drag_law="constant", beta_const=10 ** lbeta,
                 simplified=bool(flags & 1), rigid_drag=bool(flags & 2))
@@ -143,7 +144,7 @@ def test_positivity_random(seed, ldt, lbeta, flags):
         diag, rest, _ = run_step(U, P, 10 ** ldt, b=b)
         I = slice(NG, N - NG)
         assert np.all(np.isfinite(U)) and np.all(np.isfinite(diag[:, I]))
-        assert np.all(U[2, I] >= 0.0)
+        assert np.all(U[1, I] + np.minimum(U[2, I], 0.0) >= 0.0)
         assert np.all(U[1, I] > 0.0) and np.all(U[0, I] == m0[I])   # 0 < phi < 1
 
 
@@ -396,19 +397,6 @@ def test_solver1d_uniform_periodic_matches_0d():
 
 
 # ------------------------------------------------------------------ dilatancy details
-def test_dilation_limited_by_upper_fluid():
-    """A dense, fast, strongly dilating layer with almost no fluid above: dilation takes
-    at most the whole upper layer (h_f = 0 exactly, n + h_f kept, counted)."""
-    P = make_params(closure="C", K_p=1e-2, delta_deg=0.0)
-    col = to_conserved(0.62, 0.1, 1e-6, 5.0, 5.0, 5.0)
-    U = np.repeat(col[:, None], 5, axis=1)
-    diag, rest, nlim = run_step(U, P, 1e-2)
-    print("fluid-limited cells: %d, h_f after = %g" % (nlim, U[2, NG]))
-    assert nlim == 1 and U[2, NG] == 0.0
-    assert abs(U[1, NG] + U[2, NG] - col[1] - col[2]) < 1e-16
-    assert U[0, NG] / (U[0, NG] + U[1, NG]) < 0.62
-
-
 @pytest.mark.parametrize("closure", ["A52", "A53", "B", "C"])
 def test_implicit_phi_never_crosses_equilibrium(closure):
     """Huge dt: phi' lies between phi and the equilibrium (Phi(phi') has the sign of Phi(phi)

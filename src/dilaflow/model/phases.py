@@ -36,7 +36,8 @@ def fluid_at_pore_velocity(n, h_f, P):
 def fluid_share_of_grain_impulse(dt, beta, h_m, n_f, P):
     """c in [0, 1]: the part of a change of the grain velocity over dt that the pore fluid
     follows through the implicit drag (stage B, docs/sources.md): with bh = dt beta h_m,
-    c = bh / (rho_f N_f + bh); c = 1 with rigid drag (u = v, limit 3)."""
+    c = bh / (rho_f N_f + bh); c = 1 with rigid drag (u = v, limit 3). h_m is the drag
+    thickness: the saturated thickness s of an unsaturated column (docs/model.md §11.3)."""
     if P.rigid_drag == 1:
         return 1.0
     bh = dt * beta * h_m

@@ -15,6 +15,7 @@ from numba import prange
 
 from dilaflow.jit import kernel
 from dilaflow.model import drag_beta
+from dilaflow.model.pressure import saturated_thickness
 from dilaflow.model.phases import drag_is_rigid, fluid_at_pore_velocity, one_fluid_velocity
 from dilaflow.numerics.sources.coupling import reduced_mass
 from dilaflow.numerics.uindex import ONE
@@ -31,20 +32,36 @@ assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
 assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
 Q_SG = 46                 # the speed |v| whose |v| / h_m is the shear rate of the dilatancy
 Q_SLO, Q_SHI = 47, 48     # the bracket of the speed at the fixed point (step.shear_update)
-Q_SAVE_U = 49             # the state rows the coupled passes change, kept for a next pass
+Q_S = 49                  # saturated thickness s (= h_m where h_f >= 0): drag and Darcy column
+Q_SAVE_U = 50             # the state rows the coupled passes change, kept for a next pass
 SAVE_U = (1, 2, 4, 5, 7, 8)                  # n, h_f, and per component n u, h_f u_f
 Q_SAVE_Q = Q_SAVE_U + len(SAVE_U)
 SAVE_Q = (Q_V, Q_V + 1, Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI,
-          Q_CPB, Q_ACT)
+          Q_CPB, Q_ACT, Q_S)
 NQ = Q_SAVE_Q + len(SAVE_Q)
 EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
+
+
+@kernel(inline="always")
+def pore_fluid(n, hf, qn, qf):
+    """(n_a, n_a u): the pore fluid present and its momentum, from the rows n, h_f, n u,
+    h_f u_f of one component (docs/model.md §11, docs/sources.md "Unsaturated columns").
+    Where h_f < 0 the missing fluid -h_f moves with the pore fluid (u_f := u): the rows
+    hold n u and h_f u, so n_a = n + h_f and n_a u = (n u) + (h_f u_f). Elsewhere n and
+    n u. The one reading of the pore fluid of a state; its writers (step._dilate,
+    pore_flux.fluid_momenta) write n u and h_f u where h_f < 0."""
+    if hf < 0.0:
+        return n + hf, qn + qf
+    return n, qn
 
 
 @kernel
 def phase_velocities(m, n, hf, qm, qn, qf, P):
     """(v, u, u_f) of one component: line_layout.primitives on scalars (same rules:
-    degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f)."""
+    degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f).
+    The pore fluid is pore_fluid's (n_a, n_a u); u_f = u where h_f <= h_dry."""
     h = m + n
+    n, qn = pore_fluid(n, hf, qn, qf)
     rs, rf = P.rho_s, P.rho_f
     small = EPS_PHASE * h
     if m > small and n > small:
@@ -106,12 +123,17 @@ def ydim(A):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
-    """Rows H, PHI, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
-    drag-relaxed one for dt > 0 (step._relaxed_q per component), else (1 - phi)(u - v)."""
+    """Rows H, PHI, S, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
+    drag-relaxed one for dt > 0 (step._relaxed_q per component), else (1 - phi)(u - v).
+    The pore fluid is n_a = n + min(h_f, 0) over the saturated thickness s (docs/model.md
+    §11): G = n_a (u - v) = s q, the drag beta s (u - v) relaxes q."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     h = m + n
     phi = m / h if h > 0.0 else 0.0
+    na = n + hf if hf < 0.0 else n                         # n_a (pore_fluid)
+    s = saturated_thickness(phi, h, hf)
     Q[Q_H, j, i] = h
+    Q[Q_S, j, i] = s
     Q[Q_PHI, j, i] = phi
     Q[Q_BETA, j, i] = drag_beta(phi, P)
     nd = ncomp(U)
@@ -121,10 +143,10 @@ def cell_primitives(U, Q, j, i, dt, P):
         Q[Q_V + a, j, i] = v
         Q[Q_U + a, j, i] = u
         Q[Q_UF + a, j, i] = uf
-        Q[Q_G + a, j, i] = n * (u - v)                     # G = n (u - v) = h_m q
-    Q[Q_NF, j, i] = fluid_at_pore_velocity(n, hf, P)
+        Q[Q_G + a, j, i] = na * (u - v)                    # G = n_a (u - v) = s q
+    Q[Q_NF, j, i] = fluid_at_pore_velocity(na, max(hf, 0.0), P)
     sm = EPS_PHASE * h
-    act = h > P.h_dry and m > sm and n > sm
+    act = h > P.h_dry and m > sm and na > sm
     Q[Q_ACT, j, i] = 1.0 if act else 0.0
     Q[Q_STK, j, i] = 0.0
     f = 1.0
@@ -133,7 +155,7 @@ def cell_primitives(U, Q, j, i, dt, P):
     elif dt > 0.0:
         mu = reduced_mass(m, Q[Q_NF, j, i], P) if act else 0.0
         if mu > 0.0:
-            f = mu / (mu + dt * Q[Q_BETA, j, i] * h)
+            f = mu / (mu + dt * Q[Q_BETA, j, i] * s)
     for a in range(nd):
         w = Q[Q_U + a, j, i] - Q[Q_V + a, j, i]
         if f != 1.0:

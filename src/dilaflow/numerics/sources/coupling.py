@@ -3,6 +3,8 @@ friction jointly with the drag (stage B).
 
 Stage A (implicit, linear). Per cell the grains get +F + beta h (u - v), the pore fluid
 -F - beta h (u - v) (docs/model.md §5, (4.10b)), with the tangential excess-pressure force
+(h: the saturated thickness s of the cell, = h_m where h_f >= 0, docs/model.md §11.3-§11.4;
+the line layout's S_H row holds it)
 
     F = (1 - phi) (d_x Pi + p^e|b d_x b),  Pi = h pbar^e                    (4.15)/(4.16)
 

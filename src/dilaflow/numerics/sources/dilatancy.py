@@ -1,7 +1,8 @@
-"""Dilatancy (phi update) and the relative pore flux G = n (u - v) with its momentum.
+"""Dilatancy (phi update) and the relative pore flux G = n_a (u - v) with its momentum.
 
-Mass (docs/model.md §2, contract of docs/sources.md): in the source step
+Mass (docs/model.md §2 and §11.2, contract of docs/sources.md): in the source step
     d_t n   = h_m Phi,     d_t h_f = -h_m Phi - d_x G,     d_t m = 0
+(h_f of either sign: where h_f < 0 the column is unsaturated, n_a = n + h_f).
 and the fluid momenta (docs/model.md §5, volumetric):
     d_t (n u)     = -d_x (G u) + V u_I,   d_t (h_f u_f) = -V u_I,   V = h_m Phi + d_x G,
     u_I = u_f if V > 0 else u  (upwind, [C]).
@@ -10,20 +11,24 @@ import math
 
 
 from dilaflow.jit import kernel
-from dilaflow.model import closure_state
+from dilaflow.model.closures import closure_state_s
+from dilaflow.model.pressure import saturated_thickness
 
 PHI_MAX_LOG = -1e-12        # ln(phi) <= this: phi <= 1 - 1e-12, so n > 0 always
 
 
 @kernel
-def _g(s, s0, m, v, A, divq, dt, P):
-    """Residual of backward Euler for (4.6) in s = ln phi: s - s0 + dt Phi(e^s), h_m = m e^-s."""
+def _g(s, s0, m, tot, v, A, divq, dt, P):
+    """Residual of backward Euler for (4.6) in s = ln phi: s - s0 + dt Phi(e^s), h_m = m e^-s,
+    the fluid n + h_f = tot kept (h_f = tot - n, its saturated thickness: §11.1)."""
     phi = math.exp(s)
-    return s - s0 + dt * closure_state(phi, m / phi, v, A, divq, P)[0]
+    h = m / phi
+    sat = saturated_thickness(phi, h, tot - (h - m))
+    return s - s0 + dt * closure_state_s(phi, h, sat, v, A, divq, P)[0]
 
 
 @kernel
-def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
+def _root(sa, ga, sb, gb, s0, m, tot, v, A, divq, dt, P):
     """Illinois (regula falsi) root of _g on [sa, sb], ga < 0 < gb (or reversed); stops
     where the bracket has shrunk to round-off or the new iterate repeats the last one to
     within half an ulp (the secant has converged: a further evaluation of _g moves s by
@@ -38,7 +43,7 @@ def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
         if abs(s - sp) <= 1e-16 * abs(s):
             break
         sp = s
-        gs = _g(s, s0, m, v, A, divq, dt, P)
+        gs = _g(s, s0, m, tot, v, A, divq, dt, P)
         if gs == 0.0:
             break
         if (gs > 0.0) == (gb > 0.0):
@@ -58,44 +63,41 @@ def _root(sa, ga, sb, gb, s0, m, v, A, divq, dt, P):
 def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi'.
 
-    Phi is re-evaluated at phi' (v, A, divq frozen), so with an attracting closure (Phi
-    increasing in phi) phi' lies between phi and the explicit exponential update
-    phi e^{-Phi dt} and never crosses the equilibrium (Phi(phi') has the sign of Phi(phi)).
-    Bounds: phi' <= 1 - 1e-12 (n' > 0), and dilation draws at most the whole upper layer:
-    n' - n <= h_f (the mixture cannot dilate without fluid; 'limited' = 1 then, h_f' = 0).
-    If the closure is not monotone on the bracket, the explicit exponential (clipped) is
-    taken. Returns (n', h_f', limited); n' + h_f' = n + h_f to round-off.
+    Phi is re-evaluated at phi' (v, A, divq frozen; the saturated thickness of the
+    dilated state, n + h_f kept), so with an attracting closure (Phi increasing in phi)
+    phi' lies between phi and the explicit exponential update phi e^{-Phi dt} and never
+    crosses the equilibrium (Phi(phi') has the sign of Phi(phi)). Bounds: phi' <= 1 -
+    1e-12 (n' > 0). Only n_a >= 0 limits the volume the dilatancy moves between n and h_f,
+    and it holds for every phi' (docs/sources.md "Unsaturated columns"): dilation draws
+    the upper fluid and then lowers the water table (h_f' < 0, n_a unchanged), compaction
+    raises it (n_a' >= min(n_a, n')). If the closure is not monotone on the bracket, the
+    explicit exponential (clipped) is taken. Returns (n', h_f'); n' + h_f' = n + h_f to
+    round-off.
 
-    F0 is Phi at the input state (closure_state(m/h, h, v, A, divq, P)[0], h = m + n), from
-    the closure the caller has already evaluated.
+    F0 is Phi at the input state (closure_state_s(m/h, h, s, v, A, divq, P)[0], h = m + n),
+    from the closure the caller has already evaluated.
     """
     h = m + n
     if m <= 0.0 or h <= P.h_dry or n <= 0.0:
-        return n, hf, 0
+        return n, hf
     s0 = math.log(m / h)
     if F0 == 0.0 or not math.isfinite(F0):
-        return n, hf, 0
-    s_min = math.log(m / (h + hf))
+        return n, hf
+    tot = n + hf
     s_e = s0 - dt * F0
-    limited = 0
     if F0 > 0.0:                                       # dilation: phi decreases
-        sa = max(s_e, s_min)
-        ga = _g(sa, s0, m, v, A, divq, dt, P)
+        sa = s_e
+        ga = _g(sa, s0, m, tot, v, A, divq, dt, P)
         if ga >= 0.0:
             s = sa
-            limited = 1 if sa == s_min else 0
         else:
-            s = _root(sa, ga, s0, dt * F0, s0, m, v, A, divq, dt, P)
+            s = _root(sa, ga, s0, dt * F0, s0, m, tot, v, A, divq, dt, P)
     else:                                              # compaction: phi increases
         sb = min(s_e, PHI_MAX_LOG)
-        gb = _g(sb, s0, m, v, A, divq, dt, P)
+        gb = _g(sb, s0, m, tot, v, A, divq, dt, P)
         if gb <= 0.0:
             s = sb
         else:
-            s = _root(s0, dt * F0, sb, gb, s0, m, v, A, divq, dt, P)
-    tot = n + hf
-    n1 = m * math.expm1(-s) if limited == 0 else tot
-    if n1 >= tot:
-        n1 = tot
-        limited = 1 if F0 > 0.0 and hf > 0.0 else limited
-    return n1, tot - n1, limited
+            s = _root(s0, dt * F0, sb, gb, s0, m, tot, v, A, divq, dt, P)
+    n1 = m * math.expm1(-s)
+    return n1, tot - n1

@@ -9,7 +9,8 @@ State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f,
 from dilaflow.jit import kernel
 from dilaflow.numerics.state import AXIS_1D, NV_1D
 
-# scratch rows (one column per cell, ghosts included)
+# scratch rows (one column per cell, ghosts included); S_H holds the drag thickness, the
+# saturated thickness s of the cell (h_m where h_f >= 0: docs/model.md §11)
 S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
 S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
 S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21

@@ -30,9 +30,9 @@ from dilaflow.numerics.sources.coupling import (reduced_mass, relative_solve_n, 
                                thomas_lockstep)
 from dilaflow.numerics.uindex import ONE, ix
 from dilaflow.numerics.sources.line_layout import S_STK
-from dilaflow.numerics.sources.cells import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
+from dilaflow.numerics.sources.cells import (Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
-                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, line_range, pos,
+                               Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, Q_S, line_range, pos,
                                widened_box, within, ydim, ONE_ROW)
 
 
@@ -204,7 +204,8 @@ def _copy_out(A, r, line, G, Wa, ng, row, p0, p1, D, s, dd):
                 A[r, p, c] = D[s + g, dd, p - uo]
 
 
-_ROWS = ((Q_H, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
+# S_H takes the drag thickness: the saturated thickness s (docs/model.md §11)
+_ROWS = ((Q_S, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
          (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B), (Q_CC, S_C), (Q_CPI, S_PIPHI),
          (Q_CPB, S_PBPHI))
 
@@ -441,7 +442,7 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow, qrow2=-1, prow2=-1):
             if Q[Q_ACT, j, i] <= 0.0:
                 continue
             db = b2[j + dj, i + di] - b2[j - dj, i - di]
-            h, phi, beta = Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i]
+            h, phi, beta = Q[Q_S, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i]   # Darcy over s
             for k in range(2 if two else 1):
                 qr, pr = (qrow, prow) if k == 0 else (qrow2, prow2)
                 q = Q[qr + other, j, i]
@@ -498,8 +499,8 @@ def held_q(Q, dt, ng, GM, P, box):
     """Input q of stage A (rows Q_QH) for the lagged cross force of the first line family,
     on the box: the drag-relaxed q (Q_Q), but in a stuck cell, whose grains are held at
     v = 0, the relaxed q of its pore fluid alone, (1 - phi) u rho_f n_f / (rho_f n_f + dt
-    beta h) (0 with the rigid drag); where the box is the whole array, first ghosts of
-    every line through its ghost map."""
+    beta s) (0 with the rigid drag; s the saturated thickness); where the box is the
+    whole array, first ghosts of every line through its ghost map."""
     NY, NX = Q.shape[1], Q.shape[2]
     ja, jb, ia, ib = box
     j0, j1, i0, i1, full = _inner(ng, NY, NX, box)
@@ -515,7 +516,7 @@ def held_q(Q, dt, ng, GM, P, box):
             mu = rf * Q[Q_NF, j, i] if Q[Q_ACT, j, i] > 0.0 else 0.0
             f = 0.0
             if not drag_is_rigid(P) and mu > 0.0:
-                f = mu / (mu + dt * Q[Q_BETA, j, i] * Q[Q_H, j, i])
+                f = mu / (mu + dt * Q[Q_BETA, j, i] * Q[Q_S, j, i])
             for a in range(2):
                 Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
     if not full:

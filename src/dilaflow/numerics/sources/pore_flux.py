@@ -1,13 +1,15 @@
 """Pore flux, exchange and write-back of the source step (steps 5-6 of
 numerics/sources/step).
 
-Interface pore fluxes G_{face} = (G_L + G_R)/2, G = n (u - v) with the updated velocities,
-zero next to a cell without both phases, capped by the thinner side's pore fluid
-(line_layout.content_capped), limited by the donor's upper fluid (the cell whose upper layer
-refills the pore space the flux leaves) so that h_f >= 0; then the pore momentum G u
-(upwind) and the exchange rho_f (div G) u_I (upwind on the sign of div G) between pore and
-upper fluid, dry cells, u_f of a vanishing upper layer, one fluid velocity in the
-simplified model.
+Interface pore fluxes G_{face} = (G_L + G_R)/2, G = n_a (u - v) with the updated velocities
+(n_a = n + min(h_f, 0), the pore fluid present: cells.pore_fluid), zero next to a cell
+without both phases, capped by the thinner side's pore fluid (line_layout.content_capped),
+limited by the donor's fluid n + h_f = n_a + max(h_f, 0) (the upper layer refills the pore
+space the flux leaves, then the water table drops) so that n_a >= 0; d_t h_f = -div G on
+either sign of h_f. Then the pore momentum G u (upwind) and the exchange rho_f (div G) u_I
+(upwind on the sign of div G) between pore and upper fluid, dry cells, u_f of a vanishing
+upper layer, one pore velocity where h_f ends < 0 (rows n u, h_f u), one fluid velocity
+in the simplified model.
 
 Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i)
 (none on one row: cells.ydim).
@@ -28,10 +30,16 @@ from dilaflow.numerics.uindex import ONE, ix
 def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
     """Pore and upper-fluid momenta (n u, h_f u_f) after the pore flux: nu0 = n u minus the
     flux difference of G u; exchange rho_f (d_x G) u_I upwind on the sign of d_x G; u_f := u
-    in a vanishing upper layer (momentum kept); one fluid velocity in the simplified model."""
+    in a vanishing upper layer (momentum kept); where h_f2 < 0 one pore velocity, the rows
+    n u, h_f u of the fluid's momentum (cells.pore_fluid; u_f = u where h_f <= 0 on entry);
+    one fluid velocity in the simplified model."""
     uI = uf if dG > 0.0 else u
     nu = nu0 + dG * uI
     hfuf = hf * uf - dG * uI
+    if hf2 < 0.0:                                              # unsaturated: u_f := u
+        na = n + hf2
+        ua = (nu + hfuf) / na if na > 0.0 else u
+        return n * ua, hf2 * ua
     if hf2 <= P.h_dry:                                         # vanishing upper layer
         up_ = nu / n                                           # u_f := u, momentum kept
         nu += hfuf - hf2 * up_
@@ -85,14 +93,21 @@ def map_state_ghosts(U, ng, GM):
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
+def _n_a(U, j, i):
+    """The pore fluid present n_a = n + min(h_f, 0) of cell (j, i) (cells.pore_fluid)."""
+    hf = U[2, j, i]
+    return U[1, j, i] + hf if hf < 0.0 else U[1, j, i]
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _n_source(U, GM, jj, ii, ng):
-    """n of cell (j, i), or of the cell a mapped first ghost copies."""
+    """n_a of cell (j, i), or of the cell a mapped first ghost copies."""
     NY, NX = U.shape[1], U.shape[2]
     j, i = np.int64(jj), np.int64(ii)          # (a prange index is unsigned)
     gx = i == ng - 1 or i == NX - ng
     gy = ydim(U) and (j == ng - 1 or j == NY - ng)
     if gx == gy:
-        return U[1, j, i]
+        return _n_a(U, j, i)
     axis, line, side = 0, j, 0
     if gx:
         side = 0 if i < ng else 1
@@ -101,14 +116,14 @@ def _n_source(U, GM, jj, ii, ng):
     src = int(GM[axis, line, 2 * side])
     l0, nl, _ = line_range(axis, NY, NX, ng)
     if src < 0 or line < l0 or line >= l0 + nl:
-        return U[1, j, i]
+        return _n_a(U, j, i)
     js, is_ = pos(axis, line, src)
-    return U[1, js, is_]
+    return _n_a(U, js, is_)
 
 
 @kernel(parallel=True)
 def face_fluxes(U, Q, ng, GM, box, dt, dx, dy):
-    """G = n (u - v) per cell (0 where inactive); face means between active cells, capped
+    """G = n_a (u - v) per cell (0 where inactive); face means between active cells, capped
     by the thinner side's pore fluid (line_layout.content_capped, as in 1D), on the
     box."""
     NY, NX = U.shape[1], U.shape[2]
@@ -150,8 +165,9 @@ def _outflow(Q, j, i, a):
 
 @kernel(parallel=True)
 def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
-    """Donor limiter (h_f >= 0 after dilatancy), first ghosts from the cell they copy,
-    then face fluxes times the donor's alpha (on the box)."""
+    """Donor limiter (the outflow at most the fluid n + h_f after dilatancy: n_a >= 0),
+    first ghosts from the cell they copy, then face fluxes times the donor's alpha (on
+    the box)."""
     NY, NX = U.shape[1], U.shape[2]
     two_d = ydim(U)
     j0, j1, i0, i1 = within(box, ng - 1, ng - 1, NY, NX)
@@ -164,7 +180,7 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
             out = 0.0 if gy else _outflow(Q, j, i, 0) * (dt / dx)
             if two_d:
                 out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
-            avail = U[2, j, i]
+            avail = U[1, j, i] + U[2, j, i]        # n + h_f: upper layer, then pores
             if out > avail:
                 Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
     for axis in range(2 if two_d else 1):
@@ -234,10 +250,11 @@ def write_back(U, Q, dx, dy, dt, ng, P, box):
             dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE])
             if two_d:
                 dG += ly * (Q[Q_W + 1, j, i] - Q[Q_W + 1, j - 1, i])
-            hf2 = max(hf - dG, 0.0)                            # (div G) dt
+            hf2 = max(hf - dG, -n)                             # (div G) dt; n_a >= 0
             for a in range(nd):
                 o = 3 + 3 * a
-                u, uf = Q[Q_U + a, j, i], Q[Q_UF + a, j, i]
+                u = Q[Q_U + a, j, i]
+                uf = Q[Q_UF + a, j, i] if hf >= 0.0 else u     # h_f < 0: u_f := u
                 fx, fy = _pore_momentum(Q, j, i, a, lx, ly)
                 nu, hfuf = fluid_momenta(n, u, uf, hf, hf2, n * u - fx - fy, dG, P)
                 U[o, j, i] = U[0, j, i] * Q[Q_V + a, j, i]

@@ -8,6 +8,9 @@ serial twin (jit.serial).
 
   1. closure at the input state with the drag-relaxed q (vector), A = q.grad b,
      divq = div q (centred), gamma_dot = |v|/h_m; T; Psi coefficients (input state).
+     The drag and the Darcy balance act over the saturated thickness s (cells.Q_S; s =
+     h_m where h_f >= 0), the pore fluid is n_a = n + min(h_f, 0) (cells.pore_fluid):
+     unsaturated columns, docs/model.md §11, docs/sources.md "Unsaturated columns".
   2. stick/slip decision before any coupling (numerics/sources/stick: active set on the
      stage-A solve with stuck grains held at v = 0, |tau| <= T_static at the end-state
      q'), then the implicit phi update (4.6) of the sliding cells with its exchange
@@ -15,8 +18,9 @@ serial twin (jit.serial).
   3. stage A: drag + Model (II) stresses, line-implicit (numerics/sources/lines).
   4. stage B: Coulomb friction |tau| <= T jointly with the implicit drag: M_e v_A shrunk
      by T dt along its direction (zero inside the disc): _coulomb_cell.
-  5. pore flux G = n (u - v) at x- and y-faces, donor-limited (h_f >= 0), its momentum G u
-     (upwind) and the exchange rho_f (div G) u_I (upwind); write-back (pore_flux).
+  5. pore flux G = n_a (u - v) at x- and y-faces, donor-limited (n_a >= 0; h_f of either
+     sign), its momentum G u (upwind) and the exchange rho_f (div G) u_I (upwind);
+     write-back (pore_flux).
   6. diag at the output state.
 First ghosts of every line follow the ghost map of the line (line_layout.ghost_map).
 """
@@ -25,8 +29,10 @@ import numpy as np
 from numba import prange
 
 from dilaflow.jit import kernel, serial
-from dilaflow.model import closure_state, coulomb_threshold, drag_beta, tan_delta_eff
-from dilaflow.model.energy import dissipation
+from dilaflow.model import coulomb_threshold, drag_beta, tan_delta_eff
+from dilaflow.model.closures import closure_state_s
+from dilaflow.model.energy import dissipation_s
+from dilaflow.model.pressure import saturated_thickness
 from dilaflow.model.phases import (drag_is_rigid, fluid_at_pore_velocity,
     fluid_share_of_grain_impulse, one_fluid_velocity)
 from dilaflow.numerics.sources.coupling import stress_coeffs
@@ -34,7 +40,7 @@ from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.uindex import ONE, ix
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q,
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
-    Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
+    Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
     BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
     OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
 from dilaflow.numerics.reductions2d import released
@@ -83,7 +89,7 @@ def quiet_cross(Q, j, i):
 def empty_primitives(Q, j, i, beta0):
     """What cells.cell_primitives writes for an empty cell (beta0 =
     drag_beta(0)), without evaluating it."""
-    for r in (Q_H, Q_PHI, Q_NF, Q_ACT, Q_STK):
+    for r in (Q_H, Q_S, Q_PHI, Q_NF, Q_ACT, Q_STK):
         Q[r, j, i] = 0.0
     for a in range(2):
         for r in (Q_V, Q_U, Q_UF, Q_G, Q_Q):
@@ -119,8 +125,8 @@ def cell_coeffs(Q, j, i, P):
     if Q[Q_ACT, j, i] <= 0.0:
         a, bb, c, piP, pbP = 0.0, 0.0, 0.0, 0.0, 0.0
     else:
-        a, bb, c, piP, pbP = stress_coeffs(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i],
-                                           Q[Q_PHI0, j, i], P)
+        a, bb, c, piP, pbP = stress_coeffs(Q[Q_PHI, j, i], Q[Q_S, j, i], Q[Q_BETA, j, i],
+                                           Q[Q_PHI0, j, i], P)   # Darcy column: s
     Q[Q_CA, j, i], Q[Q_CB, j, i], Q[Q_CC, j, i] = a, bb, c
     Q[Q_CPI, j, i], Q[Q_CPB, j, i] = piP, pbP
     Q[Q_PIP0, j, i], Q[Q_PBP0, j, i] = piP, pbP
@@ -141,7 +147,7 @@ def closures(Q, b2, dx, dy, ng, P, box):
             A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
             Q[Q_AQ, j, i], Q[Q_DIVQ, j, i] = A, divq
             sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
-            r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq, P)
+            r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], sp, A, divq, P)
             Q[Q_PHI0, j, i], Q[Q_T, j, i] = r[0], coulomb_threshold(r[1], r[5], P)
             cell_coeffs(Q, j, i, P)
 
@@ -168,51 +174,60 @@ def ghost_coeffs(Q, ng, GM, P):
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P, again):
     """(4.6) implicit per cell at the input shear rate, n += h_m Phi dt, h_f -= h_m Phi dt,
-    and the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi); then the
-    state rows of Q (h_m, phi, beta, coupled fluid, velocities) and the friction threshold
-    T at the dilated state, and the Phi-parts of stage A scaled to the dilated state's Phi
-    (not where the upper fluid limited the dilation). Returns 1 where it did."""
+    and the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi; u_I = u
+    where h_f <= 0, whose u_f is u); then the state rows of Q (h_m, s, phi, beta, coupled
+    fluid, velocities) and the friction threshold T at the dilated state, and the
+    Phi-parts of stage A scaled to the dilated state's Phi. Nothing but n_a >= 0 limits
+    the dilation (docs/sources.md "Unsaturated columns"): a dilating column draws its
+    upper fluid and then lowers its water table (h_f < 0), a contracting one raises it.
+    Where h_f ends < 0 the fluid rows are written n u, h_f u (cells.pore_fluid). Returns
+    1 where the cell turned unsaturated (h_f >= 0 before, < 0 after)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
     sp = Q[Q_SG, j, i] if again else norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     F0 = Q[Q_PHI0, j, i]                                        # Phi0: the same closure
-    phi0, h0, beta0 = Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i]
+    phi0, h0, beta0, s0 = Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_BETA, j, i], Q[Q_S, j, i]
     if again:                            # a later pass: the shear rate of the last one
-        F0 = closure_state(phi0, h0, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)[0]
-    n1, hf1, lim = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt,
-                                       F0, P)
+        F0 = closure_state_s(phi0, h0, s0, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)[0]
+    n1, hf1 = dilatancy_update_f0(m, n, hf, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], dt, F0, P)
     dn = n1 - n
     if dn == 0.0:
-        return lim
+        return 0
     U[1, j, i], U[2, j, i] = n1, hf1
+    na1 = n1 + hf1 if hf1 < 0.0 else n1
     for a in range(ncomp(U)):
         o = 3 + 3 * a
         uI = Q[Q_UF + a, j, i] if dn > 0.0 else Q[Q_U + a, j, i]
         U[o + 1, j, i] += dn * uI
         U[o + 2, j, i] -= dn * uI
-        if not one_fluid_velocity(P):                  # (simplified: N u is unchanged)
+        if hf1 < 0.0:                        # one pore velocity: rows n u, h_f u
+            u1 = (U[o + 1, j, i] + U[o + 2, j, i]) / na1 if na1 > EPS_PHASE * (m + n1) \
+                else Q[Q_V + a, j, i]
+            U[o + 1, j, i], U[o + 2, j, i] = n1 * u1, hf1 * u1
+            Q[Q_U + a, j, i], Q[Q_UF + a, j, i] = u1, u1
+        elif not one_fluid_velocity(P):                # (simplified: N u is unchanged)
             Q[Q_U + a, j, i] = U[o + 1, j, i] / n1
             if hf1 > P.h_dry:
                 Q[Q_UF + a, j, i] = U[o + 2, j, i] / hf1
     h = m + n1
     phi = m / h
-    Q[Q_H, j, i], Q[Q_PHI, j, i] = h, phi
+    s = saturated_thickness(phi, h, hf1)
+    Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_S, j, i] = h, phi, s
     Q[Q_BETA, j, i] = drag_beta(phi, P)
-    Q[Q_NF, j, i] = fluid_at_pore_velocity(n1, hf1, P)
-    r = closure_state(phi, h, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
+    Q[Q_NF, j, i] = fluid_at_pore_velocity(na1, max(hf1, 0.0), P)
+    r = closure_state_s(phi, h, s, sp, Q[Q_AQ, j, i], Q[Q_DIVQ, j, i], P)
     Q[Q_T, j, i] = coulomb_threshold(r[1], r[5], P)
-    if lim == 0:                        # stage A's Phi-parts at the dilated state's rate
-        if again:                                       # (docs/sources.md step 4)
-            c = stress_coeffs(phi0, h0, beta0, r[0], P)
-            Q[Q_CPI, j, i], Q[Q_CPB, j, i] = c[3], c[4]
-        else:
-            f = r[0] / Q[Q_PHI0, j, i]
-            Q[Q_CPI, j, i] *= f
-            Q[Q_CPB, j, i] *= f
-    return lim
+    if again:                       # stage A's Phi-parts at the dilated state's rate
+        c = stress_coeffs(phi0, s0, beta0, r[0], P)             # (docs/sources.md step 4)
+        Q[Q_CPI, j, i], Q[Q_CPB, j, i] = c[3], c[4]
+    else:
+        f = r[0] / Q[Q_PHI0, j, i]
+        Q[Q_CPI, j, i] *= f
+        Q[Q_CPB, j, i] *= f
+    return 1 if hf >= 0.0 and hf1 < 0.0 else 0
 
 
 MEMO_U = (1, 2, 4, 5, 7, 8)             # what _dilate writes: state rows, Q rows
-MEMO_Q = (Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI, Q_CPB)
+MEMO_Q = (Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI, Q_CPB, Q_S)
 NMEMO = len(MEMO_U) + len(MEMO_Q)
 
 
@@ -248,8 +263,8 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     changed (solver2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
     those of the record in a cell whose four neighbours (their q enter A and div q) and
     itself are not flagged and whose stick flag is the recorded one: there the record is
-    replayed instead (2D only). Returns the number of cells whose dilation the upper
-    fluid limited."""
+    replayed instead (2D only). Returns the number of cells that turned unsaturated
+    (_dilate)."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
@@ -278,7 +293,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     rest[j, i] = 0
     if h <= P.h_dry or m <= EPS_PHASE * h:          # no grains: never "at rest"
         return
-    c = fluid_share_of_grain_impulse(dt, Q[Q_BETA, j, i], h, nf, P)
+    c = fluid_share_of_grain_impulse(dt, Q[Q_BETA, j, i], Q[Q_S, j, i], nf, P)   # drag: s
     Me = rs * m + c * rf * nf
     vAx, vAy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
     px, py = Me * vAx, Me * vAy
@@ -310,25 +325,27 @@ def coulomb(U, Q, dt, ng, P, rest, box):
 
 
 @kernel
-def _dissipation_y(h, beta, vy, uy, ufy, V, P):
-    """The y-velocity terms of model.energy.dissipation (drag, exchange, viscous)."""
+def _dissipation_y(s, beta, vy, uy, ufy, V, P):
+    """The y-velocity terms of model.energy.dissipation_s (drag over the saturated
+    thickness s, exchange, viscous)."""
     R = 0.0
     if not drag_is_rigid(P):
-        R -= beta * h * (uy - vy) ** 2
+        R -= beta * s * (uy - vy) ** 2
     if not one_fluid_velocity(P):
         R -= 0.5 * P.rho_f * abs(V) * (uy - ufy) ** 2
     return R - P.k_visc * vy * vy
 
 
 @kernel
-def _diag_values(h, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
-    """(Phi, p_e_base, p_s_base, tan_delta_eff, R, V) of one cell."""
+def _diag_values(h, s, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
+    """(Phi, p_e_base, p_s_base, tan_delta_eff, R, V) of one cell (s: its saturated
+    thickness)."""
     sp = norm2(vx, vy)
-    Phi, tpsi, peb, pem, ps, psb = closure_state(phi, h, sp, A, divq, P)
+    Phi, tpsi, peb, pem, ps, psb = closure_state_s(phi, h, s, sp, A, divq, P)
     T = coulomb_threshold(tpsi, psb, P)
     V = h * Phi + dG
-    R = dissipation(phi, h, vx, ux, ufx, V, Phi, ps, T, beta, A, divq, P)
-    R += _dissipation_y(h, beta, vy, uy, ufy, V, P)
+    R = dissipation_s(phi, h, s, vx, ux, ufx, V, Phi, ps, T, beta, A, divq, P)
+    R += _dissipation_y(s, beta, vy, uy, ufy, V, P)
     R -= T * (sp - abs(vx))                         # Coulomb power T |v|, not T |v_x|
     return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
 
@@ -343,17 +360,18 @@ def _put_diag(diag, j, i, d):
 def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
     A, divq, dG = _grad_terms(Q, b2, dx, dy, j, i)
     _put_diag(diag, j, i, _diag_values(
-        Q[Q_H, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i], Q[Q_V, j, i], Q[Q_V + 1, j, i],
+        Q[Q_H, j, i], Q[Q_S, j, i], Q[Q_PHI, j, i], Q[Q_BETA, j, i], Q[Q_V, j, i],
+        Q[Q_V + 1, j, i],
         Q[Q_U, j, i], Q[Q_U + 1, j, i], Q[Q_UF, j, i], Q[Q_UF + 1, j, i], A, divq, dG, P))
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
-    """Only p_e_base of _diag_cell (the same closure_state call)."""
+    """Only p_e_base of _diag_cell (the same closure_state_s call)."""
     A, divq = centred_A_divq(Q, Q_Q, b2, dx, dy, j, i)
     sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
-    diag[DIAG_PE_BASE, j, i] = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], sp, A, divq,
-                                             P)[2]
+    diag[DIAG_PE_BASE, j, i] = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i],
+                                               sp, A, divq, P)[2]
 
 
 @kernel(parallel=True)
@@ -365,7 +383,7 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
     evaluated once."""
     NY, NX = U.shape[1], U.shape[2]
     beta0 = drag_beta(0.0, P)
-    d0 = _diag_values(0.0, 0.0, beta0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)
+    d0 = _diag_values(0.0, 0.0, 0.0, beta0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, P)
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
@@ -471,8 +489,8 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     rest flags of the step's transport, and the caller redoes a step that releases one of
     them (solver1d.step_with_release): then diag is not written when one is released
     (returns -1), the redo writes it. memo: (M, stk, mode, changed) of dilatancy_stage
-    (NO_MEMO: no record). Returns the number of cells whose dilation the upper fluid
-    limited (0 for dt <= 0: diag and rest of the state only, U untouched).
+    (NO_MEMO: no record). Returns the number of cells whose dilation turned them
+    unsaturated (_dilate; 0 for dt <= 0: diag and rest of the state only, U untouched).
 
     The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
     BOX_MARGIN, joined with the same box of the previous call (the whole array on the

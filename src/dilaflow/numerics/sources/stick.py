@@ -26,10 +26,11 @@ import numpy as np
 from numba import prange
 
 from dilaflow.jit import kernel
-from dilaflow.model import closure_state, coulomb_threshold
+from dilaflow.model import coulomb_threshold
+from dilaflow.model.closures import closure_state_s
 from dilaflow.numerics.sources.lines import active_region, copy_rows, relative_stage
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
-    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, line_range,
+    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, Q_S, EPS_PHASE, line_range,
     ON, norm2, pos, within, ydim)
 from dilaflow.numerics.uindex import ix
 
@@ -104,7 +105,7 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
             if Q[Q_STK, j, i] <= 0.0:
                 continue
             A, divq = _end_terms(Q, b2, dx, dy, j, i)
-            r = closure_state(Q[Q_PHI, j, i], Q[Q_H, j, i], 0.0, A, divq, P)
+            r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], 0.0, A, divq, P)
             T0 = coulomb_threshold(r[1], r[5], P)
             m, nf = U[0, j, i], Q[Q_NF, j, i]
             tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
