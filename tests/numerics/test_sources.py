@@ -7,7 +7,9 @@ from hypothesis import given, settings, strategies as st, HealthCheck
 
 from dilaflow.model.params import make_params
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta
-from dilaflow.model.energy import dissipation, energy_density
+from dilaflow.model.closures import closure_state_s
+from dilaflow.model.energy import dissipation_s, energy_density
+from dilaflow.model.pressure import saturated_thickness
 from dilaflow.numerics.sources.step import (source_step, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
@@ -297,7 +299,8 @@ def test_energy_never_increases_model2_C_uniform():
 
 # ------------------------------------------------------------------ diagnostics
 def test_diag_matches_physics():
-    """diag rows equal model.closures.closure_state / energy.dissipation at the output state
+    """diag rows equal model.closures.closure_state_s / energy.dissipation_s (with the
+    saturated thickness s, G = n_a (u - v)) at the output state
     (centred differences with the ghosts refilled), and at the input state for dt = 0."""
     rng = np.random.default_rng(5)
     N, dx = 20, 0.03
@@ -310,15 +313,17 @@ def test_diag_matches_physics():
             fill_periodic(U, NG)
             phi, h, hf, v, u, uf = from_conserved(U)
             q = (1 - phi) * (u - v)
-            G = U[1] * (u - v)
+            G = (U[1] + np.minimum(hf, 0.0)) * (u - v)             # n_a (u - v)
             for i in range(NG, N - NG):
                 A = q[i] * (b[i + 1] - b[i - 1]) / (2 * dx)
                 dq = (q[i + 1] - q[i - 1]) / (2 * dx)
-                Phi, tpsi, peb, pem, ps, psb = closure_state(phi[i], h[i], v[i], A, dq, P)
+                s = saturated_thickness(phi[i], h[i], hf[i])
+                Phi, tpsi, peb, pem, ps, psb = closure_state_s(phi[i], h[i], s, v[i], A, dq,
+                                                               P)
                 T = coulomb_threshold(tpsi, psb, P)
                 V = h[i] * Phi + (G[i + 1] - G[i - 1]) / (2 * dx)
-                R = dissipation(phi[i], h[i], v[i], u[i], uf[i], V, Phi, ps, T,
-                                drag_beta(phi[i], P), A, dq, P)
+                R = dissipation_s(phi[i], h[i], s, v[i], u[i], uf[i], V, Phi, ps, T,
+                                  drag_beta(phi[i], P), A, dq, P)
                 np.testing.assert_allclose(diag[:, i], [Phi, peb, psb, P.tan_delta + tpsi, R, V],
                                            rtol=1e-10, atol=1e-12)
 
@@ -414,8 +419,9 @@ def test_implicit_phi_never_crosses_equilibrium(closure):
 
 
 def test_dry_and_thin_cells():
-    """Cells with h_m <= h_dry or h_f = 0 next to wet ones: finite, h_f >= 0, no dilatancy
-    in dry cells, momentum kept (dry mixture momentum goes to the fluid above it)."""
+    """Cells with h_m <= h_dry or h_f = 0 next to wet ones: finite, n_a = n + min(h_f, 0)
+    >= 0, no dilatancy in dry cells, momentum kept (dry mixture momentum goes to the fluid
+    above it)."""
     P = make_params(closure="C", h_dry=1e-8)._replace(tan_delta=-1e12)
     N = 12
     U = to_conserved(np.full(N, 0.55), np.r_[np.full(6, 0.1), np.full(6, 1e-9)],
@@ -426,7 +432,7 @@ def test_dry_and_thin_cells():
     M0 = momentum(U, P)[I].sum()
     U0 = U.copy()
     run_step(U, P, 1e-3)
-    assert np.all(np.isfinite(U)) and np.all(U[2] >= 0)
+    assert np.all(np.isfinite(U)) and np.all(U[1] + np.minimum(U[2], 0.0) >= 0)
     dry = (U0[0] + U0[1] <= P.h_dry)
     dry[:NG] = dry[-NG:] = False
     assert np.all(U[1, dry] == U0[1, dry]) and np.all(U[3, dry] == 0.0)

@@ -299,7 +299,8 @@ CLOSURES = ("A52", "A53", "B", "C")
        order=st.sampled_from((1, 2)))
 def test_random_admissible_states(seed, closure, model, theta, bc, order):
     """50 steps from a random admissible state (dry patches of either layer, bumpy bed,
-    velocities up to 1 m/s) with the real source step: finite, h_m, h_f >= 0, phi in (0,1)."""
+    velocities up to 1 m/s) with the real source step: finite, m, n >= 0 and the pore fluid
+    n + min(h_f, 0) >= 0 (h_f < 0 where a column dilates below its surface), phi in (0,1)."""
     rng = np.random.default_rng(seed)
     nx = 16
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=theta, closure=closure,
@@ -313,7 +314,8 @@ def test_random_admissible_states(seed, closure, model, theta, bc, order):
         warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
         U, _ = solver1d.run_steps(P, x, rng.uniform(0, 0.02, nx), f, bc=bc, nsteps=50,
                                   order=order)
-    assert np.all(np.isfinite(U)) and U[:3].min() >= 0.0
+    assert np.all(np.isfinite(U)) and U[:2].min() >= 0.0
+    assert (U[1] + np.minimum(U[2], 0.0)).min() >= 0.0
     h = U[0] + U[1]
     wet = h > P.h_dry
     assert np.all(U[0][wet] > 0) and np.all(U[1][wet] > 0)     # 0 < phi < 1
@@ -323,7 +325,8 @@ def test_random_film_states_stay_finite_and_admissible():
     """200 random states of thin films beside thick cells: thicknesses of either layer
     log-uniform in 1e-8 .. 1e-1 m (h_dry = 1e-8), a quarter of the cells grain-free (phi =
     0), velocities up to 1 m/s, all closures and both models, 50 steps: finite, h >= 0,
-    0 < phi < 1 where wet, and no velocity above 5 m/s in a layer thicker than 1e-5 m
+    0 < phi < 1 where wet (h_f >= -n: n_a >= 0), and no velocity above 5 m/s in a layer
+    thicker than 1e-5 m
     (measured: 2.5 m/s). What keeps them so: the blocked-interface contact bound and the
     pore-flux cap (docs/numerics.md §5, docs/sources.md step 6), and stage A's Phi-parts at
     the dilated state's rate (docs/sources.md step 4). Films thinner than 1e-7 m reach up
@@ -347,7 +350,8 @@ def test_random_film_states_stay_finite_and_admissible():
             warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
             U, _ = solver1d.run_steps(P, x, rng.uniform(0, 0.02, nx), f, bc=bc, nsteps=50,
                                       order=1 + seed % 2)
-        assert np.all(np.isfinite(U)) and U[:3].min() >= 0.0, seed
+        assert np.all(np.isfinite(U)) and U[:2].min() >= 0.0, seed
+        assert (U[1] + np.minimum(U[2], 0.0)).min() >= 0.0, seed       # n_a >= 0
         h = U[0] + U[1]
         wet = h > P.h_dry
         assert np.all(U[0][wet] >= 0) and np.all(U[1][wet] > 0), seed   # 0 <= phi < 1

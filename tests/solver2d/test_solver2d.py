@@ -302,7 +302,8 @@ def test_conservation_closed_domain():
        st.sampled_from(["I", "II"]))
 def test_random_states_stay_admissible(seed, closure, model):
     """20 steps from random admissible states (8 x 8, random bed, dry spots): no NaN,
-    thicknesses >= 0, phi in (0, 1) where the mixture is wet."""
+    m, n >= 0 and the pore fluid n + min(h_f, 0) >= 0, phi in (0, 1) where the mixture is
+    wet."""
     rng = np.random.default_rng(seed)
     P = make_params(closure=closure, pressure_model=model,
                     theta_deg=float(rng.uniform(0, 30)), delta_deg=float(rng.uniform(15, 35)))
@@ -317,7 +318,7 @@ def test_random_states_stay_admissible(seed, closure, model):
     U, t = solver2d.run_steps(P, x, x, b, f, bc=("wall", "outflow", "periodic", "periodic"),
                               nsteps=20)
     assert np.all(np.isfinite(U)) and t > 0
-    assert np.all(U[:3] >= 0.0)
+    assert np.all(U[:2] >= 0.0) and np.all(U[1] + np.minimum(U[2], 0.0) >= 0.0)
     h = U[0] + U[1]
     wet = h > 1e-6
     phi = U[0][wet] / h[wet]

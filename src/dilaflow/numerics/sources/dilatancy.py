@@ -15,6 +15,10 @@ from dilaflow.model.closures import closure_state_s
 from dilaflow.model.pressure import saturated_thickness
 
 PHI_MAX_LOG = -1e-12        # ln(phi) <= this: phi <= 1 - 1e-12, so n > 0 always
+PHI_MIN_LOG = math.log(1e-3)    # where the explicit end of a dilation step is not a state
+# the closure can be evaluated at (phi = e^(s - dt Phi) underflows, h_m = m / phi
+# overflows), the step's bracket starts at phi = 1e-3 instead (below it the skeleton law
+# is frozen: model.laws._PHI_LO)
 
 
 @kernel
@@ -67,7 +71,8 @@ def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     dilated state, n + h_f kept), so with an attracting closure (Phi increasing in phi)
     phi' lies between phi and the explicit exponential update phi e^{-Phi dt} and never
     crosses the equilibrium (Phi(phi') has the sign of Phi(phi)). Bounds: phi' <= 1 -
-    1e-12 (n' > 0). Only n_a >= 0 limits the volume the dilatancy moves between n and h_f,
+    1e-12 (n' > 0); phi' >= 1e-3 where the explicit end e^(-dt Phi) phi is not a state
+    the closure can be evaluated at (PHI_MIN_LOG). Only n_a >= 0 limits the volume the dilatancy moves between n and h_f,
     and it holds for every phi' (docs/sources.md "Unsaturated columns"): dilation draws
     the upper fluid and then lowers the water table (h_f' < 0, n_a unchanged), compaction
     raises it (n_a' >= min(n_a, n')). If the closure is not monotone on the bracket, the
@@ -88,6 +93,9 @@ def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     if F0 > 0.0:                                       # dilation: phi decreases
         sa = s_e
         ga = _g(sa, s0, m, tot, v, A, divq, dt, P)
+        if not math.isfinite(ga):
+            sa = max(s_e, min(PHI_MIN_LOG, s0))
+            ga = _g(sa, s0, m, tot, v, A, divq, dt, P)
         if ga >= 0.0:
             s = sa
         else:
