@@ -6,21 +6,24 @@ import numpy as np
 
 from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
-from dilaflow.numerics.transport.muscl import cell_velocities
+from dilaflow.numerics.transport.muscl import layer_velocities
+from dilaflow.numerics.transport.stage1d import external_depth
 
 GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
 @kernel
 def wave_speed_bound(U, ng, P):
-    """max over interior cells of max(|v|, |u_f|) + sqrt(g' (h_m + h_f)) (wet layers)."""
+    """max over interior cells of max(|v|, |u_f|) + sqrt(g' (h_m + h_f^+)) (wet layers;
+    docs/numerics.md §4, §13)."""
     N = U.shape[1]
     smax = 0.0
     for i in range(ng, N - ng):
         m, n, hf = U[0, i], U[1, i], U[2, i]
-        v, _ = cell_velocities(m, n, U[3, i], U[4, i], P.h_dry)
-        uf = U[5, i] / hf if hf > P.h_dry else 0.0
-        smax = max(smax, max(abs(v), abs(uf)) + math.sqrt(P.g_n * max(m + n + hf, 0.0)))
+        v, _, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], P.h_dry)
+        if hf < 0.0:
+            uf = 0.0                            # no upper fluid
+        smax = max(smax, max(abs(v), abs(uf)) + math.sqrt(P.g_n * external_depth(m, n, hf)))
     return smax
 
 
@@ -101,14 +104,14 @@ def is_finite(U, ng):
 
 @kernel
 def integrals(U, b, x, diag, ng, dx, P):
-    """(energy, dissipation, solid volume, fluid volume) integrated over the interior."""
+    """(energy, dissipation, solid volume, fluid volume) integrated over the interior
+    (fluid volume n + h_f = n_a + h_f^+, docs/model.md §11.1)."""
     N = U.shape[1]
     E, R, sv, fv = 0.0, 0.0, 0.0, 0.0
     for i in range(ng, N - ng):
         m, n, hf = U[0, i], U[1, i], U[2, i]
         h = m + n
-        v, u = cell_velocities(m, n, U[3, i], U[4, i], P.h_dry)
-        uf = U[5, i] / hf if hf > P.h_dry else 0.0
+        v, u, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], P.h_dry)
         phi = m / h if h > 0.0 else 0.0
         E += energy_density(phi, h, hf, v, u, uf, b[i], x[i], P)
         R += diag[4, i]
@@ -135,7 +138,7 @@ def update_maxima(U, diag, t, ng, h_thr, P, hm_max, hf_max, sp_max, pe_max, pe_m
     for i in range(ng, N - ng):
         j = i - ng
         m, n = U[0, i], U[1, i]
-        v, _ = cell_velocities(m, n, U[3, i], U[4, i], P.h_dry)
+        v, _, _ = layer_velocities(m, n, U[2, i], U[3, i], U[4, i], U[5, i], P.h_dry)
         hm_max[j] = max(hm_max[j], m + n)
         hf_max[j] = max(hf_max[j], U[2, i])
         sp_max[j] = max(sp_max[j], abs(v))
@@ -201,8 +204,7 @@ def hyperbolicity_check(U, ng, P):
         h = m + n
         if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
             continue
-        v, _ = cell_velocities(m, n, U[3, i], U[4, i], P.h_dry)
-        uf = U[5, i] / hf
+        v, _, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], P.h_dry)
         r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
         if not two_layer_hyperbolic(hf, uf, h, v, r, P.g_n):
             count += 1
@@ -214,16 +216,17 @@ def hyperbolicity_check(U, ng, P):
 
 @kernel
 def primitive_rows(U, ng, h_dry, out):
-    """out (6, nx) = h_m, h_f, phi, v, u, u_f of the interior (dry layers: phi = 0, velocity 0)."""
+    """out (6, nx) = h_m, h_f, phi, v, u, u_f of the interior (dry layers: phi = 0, velocity 0;
+    u_f = u where h_f < 0)."""
     N = U.shape[1]
     for i in range(ng, N - ng):
         j = i - ng
         m, n, hf = U[0, i], U[1, i], U[2, i]
         h = m + n
-        v, u = cell_velocities(m, n, U[3, i], U[4, i], h_dry)
+        v, u, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], h_dry)
         out[0, j] = h
         out[1, j] = hf
         out[2, j] = m / h if h > h_dry else 0.0
         out[3, j] = v
         out[4, j] = u
-        out[5, j] = U[5, i] / hf if hf > h_dry else 0.0
+        out[5, j] = uf

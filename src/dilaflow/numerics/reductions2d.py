@@ -8,7 +8,7 @@ from numba import prange
 from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.reductions1d import clean_cell, two_layer_hyperbolic
-from dilaflow.numerics.transport.muscl import cell_velocities
+from dilaflow.numerics.transport.muscl import layer_velocities
 from dilaflow.numerics.sources.cells import within
 from dilaflow.numerics.uindex import ix
 
@@ -50,18 +50,18 @@ def is_finite2d(U, ng):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def velocities(U, j, i, h_dry):
-    """(v_x, v_y, u_x, u_y, u_f_x, u_f_y) of a cell, as reductions1d (dry layers: 0)."""
+    """(v_x, v_y, u_x, u_y, u_f_x, u_f_y) of a cell, as reductions1d (dry layers: 0;
+    muscl.layer_velocities: u_f = u where h_f < 0)."""
     m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
-    vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
-    vy, uy = cell_velocities(m, n, U[6, j, i], U[7, j, i], h_dry)
-    ufx = U[5, j, i] / hf if hf > h_dry else 0.0
-    ufy = U[8, j, i] / hf if hf > h_dry else 0.0
+    vx, ux, ufx = layer_velocities(m, n, hf, U[3, j, i], U[4, j, i], U[5, j, i], h_dry)
+    vy, uy, ufy = layer_velocities(m, n, hf, U[6, j, i], U[7, j, i], U[8, j, i], h_dry)
     return vx, vy, ux, uy, ufx, ufy
 
 
 @kernel
 def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
-    """(energy, dissipation, solid volume, fluid volume) over the interior."""
+    """(energy, dissipation, solid volume, fluid volume) over the interior (fluid volume
+    n + h_f = n_a + h_f^+, docs/model.md §11.1)."""
     NY, NX = U.shape[1], U.shape[2]
     E, R, sv, fv = 0.0, 0.0, 0.0, 0.0
     for j in range(ng, NY - ng):
@@ -72,7 +72,7 @@ def integrals2d(U, b2, xg, diag, ng, dx, dy, P):
             phi = m / h if h > 0.0 else 0.0
             E += energy_density(phi, h, hf, vx, ux, ufx, b2[j, i], xg[i], P)
             E += 0.5 * (P.rho_s * m * vy * vy + P.rho_f * n * uy * uy
-                        + P.rho_f * hf * ufy * ufy)
+                        + P.rho_f * hf * ufy * ufy)    # h_f < 0: n + h_f = n_a, u_f = u
             R += diag[4, j, i]
             sv += m
             fv += n + hf

@@ -6,10 +6,14 @@ Reconstructed interface values Rm (value at x_{i-1/2} seen from cell i) and Rp (
 shape (NR, N), rows R_*: the surface-type variables bt, zeta = bt + h_m, eta = zeta + h_f are
 reconstructed (so a horizontal free surface stays exactly horizontal), thicknesses are their
 differences; a cell whose reconstructed thicknesses would be negative falls back to order 1.
+An unsaturated cell (h_f < 0, docs/model.md §11) has eta = bt + s, its water table
+(s = saturated thickness), below zeta: W_HF is eta - zeta (= h_f where h_f >= 0, s - h_m
+< 0 where h_f < 0), and its interface values keep bt <= eta <= zeta (docs/numerics.md §13).
 """
 import numpy as np
 
 from dilaflow.jit import kernel
+from dilaflow.model.pressure import saturated_thickness
 
 W_HM, W_HF, W_PHI, W_V, W_U, W_UF, W_BT, W_ZETA, W_ETA = 0, 1, 2, 3, 4, 5, 6, 7, 8
 NW = 9
@@ -35,22 +39,61 @@ def cell_velocities(m, n, q_m, q_n, h_dry):
     return q_n / n, q_n / n
 
 
+@kernel(inline="always")
+def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
+    """(v, u, u_f) of a cell from its masses m, n, h_f and momenta q_m = m v, q_n = n u,
+    q_f = h_f u_f: the one reading of the state (docs/numerics.md §13).
+    h_f >= 0: cell_velocities, u_f = q_f / h_f (0 for an upper fluid thinner than h_dry).
+    h_f < 0 (docs/model.md §11.2): the pore fluid n_a = n + h_f has the one velocity
+    u = (q_n + q_f) / n_a (its momentum is the sum of both rows) and u_f := u; an absent
+    phase (m or n_a <= EPS_PHASE h_m) moves with the other one; a dry mixture has 0."""
+    if hf >= 0.0:
+        v, u = cell_velocities(m, n, q_m, q_n, h_dry)
+        return v, u, (q_f / hf if hf > h_dry else 0.0)
+    h = m + n
+    if h <= h_dry:
+        return 0.0, 0.0, 0.0
+    na = n + hf
+    small = EPS_PHASE * h
+    if m > small:
+        v = q_m / m
+        u = (q_n + q_f) / na if na > small else v
+    else:
+        u = (q_n + q_f) / na if na > small else 0.0
+        v = u
+    return v, u, u
+
+
+@kernel(inline="always")
+def water_rise(m, n, hf):
+    """eta - zeta of a cell (zeta = bt + h_m the grain top, eta the fluid surface): h_f
+    where h_f >= 0; s - h_m = h_f / (1 - phi) in [-h_m, 0) where h_f < 0 (eta = bt + s the
+    water table, s = pressure.saturated_thickness, docs/model.md §11.1)."""
+    if hf >= 0.0:
+        return hf
+    h = m + n
+    if h <= 0.0:
+        return 0.0
+    return saturated_thickness(m / h, h, hf) - h
+
+
 @kernel
 def primitives(U, bt, W, h_dry):
     """Fill W from U for every cell (ghosts included)."""
     for i in range(U.shape[1]):
         m, n, hf = U[0, i], U[1, i], U[2, i]
         h = m + n
-        v, u = cell_velocities(m, n, U[3, i], U[4, i], h_dry)
+        v, u, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], h_dry)
+        w = water_rise(m, n, hf)
         W[W_HM, i] = h
-        W[W_HF, i] = hf
+        W[W_HF, i] = w
         W[W_PHI, i] = m / h if h > 0.0 else 0.0
         W[W_V, i] = v
         W[W_U, i] = u
-        W[W_UF, i] = U[5, i] / hf if hf > h_dry else 0.0
+        W[W_UF, i] = uf
         W[W_BT, i] = bt[i]
         W[W_ZETA, i] = bt[i] + h
-        W[W_ETA, i] = bt[i] + h + hf
+        W[W_ETA, i] = bt[i] + h + w
 
 
 @kernel(inline="always")
@@ -80,7 +123,12 @@ def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     sz = 0.5 * _slope(zl, zc, zr, lim)
     se = 0.5 * _slope(el, ec, er, lim)
     bm, bp, zm, zp, em, ep = bc - sb, bc + sb, zc - sz, zc + sz, ec - se, ec + se
-    if zm < bm or zp < bp or em < zm or ep < zp:
+    if zm < bm or zp < bp:
+        return bc, bc, zc, zc, ec, ec
+    if ec >= zc:                          # saturated: an upper fluid >= 0 at both faces
+        if em < zm or ep < zp:
+            return bc, bc, zc, zc, ec, ec
+    elif em < bm or ep < bp or em > zm or ep > zp:   # unsaturated: bt <= eta <= zeta
         return bc, bc, zc, zc, ec, ec
     return bm, bp, zm, zp, em, ep
 

@@ -14,6 +14,12 @@ for all six components; mass fluxes at hydrostatically reconstructed states (Aud
 2004) of each layer on its own bed (mixture on b~, upper fluid on zeta~, Bouchut & Morales de
 Luna 2008); the fluid-pressure force on the mixture is the centred total -g' H d_x eta~ minus
 the upper fluid's share, so total momentum is conserved on a flat bed.
+
+Unsaturated columns (h_f < 0, docs/model.md §11, docs/numerics.md §13): the reconstructed
+fluid surface eta~ is the water table b~ + s (face_column reads h_m, the upper fluid h_f^+
+= 0 and s from the three surfaces), the grain pressure is g' phi (h_m^2 - r s^2)/2
+(grain_pressure_jump), the fluid force on the mixture acts over s, and the missing fluid
+h_f^- = -(1 - phi)(h_m - s) moves with the grains (missing_flux).
 """
 import math
 
@@ -40,7 +46,9 @@ def side_speeds(hm, hf, v, uf, g, h_dry):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
     celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
     its face thickness is > 0: the flux carries h u there even below h_dry (a face of a wet
-    cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u."""
+    cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u.
+    hf is the upper fluid h_f^+ (0 at a face of an unsaturated column, where the grains'
+    celerity with a dry top is sqrt(g' h_m): docs/numerics.md §13)."""
     c = math.sqrt(g * max(hm + hf, 0.0))
     wm, wf = hm > 0.0, hf > 0.0
     if wm and wf:
@@ -50,6 +58,16 @@ def side_speeds(hm, hf, v, uf, g, h_dry):
     if wf:
         return uf - c, uf + c
     return -c, c
+
+
+@kernel(inline="always")
+def external_depth(m, n, hf):
+    """h_m + h_f^+ of a cell: the depth of the external celerity sqrt(g' (h_m + h_f^+))
+    of the cell-based time-step bound (docs/numerics.md §4, §13: an unsaturated column's
+    grains move with v +- sqrt(g' h_m))."""
+    if hf >= 0.0:
+        return max(m + n + hf, 0.0)
+    return max(m + n, 0.0)
 
 
 @kernel(inline="always")
@@ -73,6 +91,56 @@ def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
 
 
 @kernel(inline="always")
+def face_column(bt, z, e):
+    """(h_m, h_f^+, s) of one reconstructed value from its bed bt, grain top z and fluid
+    surface e (docs/model.md §11.1): saturated (e >= z): (z - bt, e - z, h_m); unsaturated
+    (e < z, e the water table): (z - bt, 0, e - bt)."""
+    hm = z - bt
+    if e >= z:
+        return hm, e - z, hm
+    return hm, 0.0, max(e - bt, 0.0)
+
+
+@kernel(inline="always")
+def hr_saturated(e, z, bs, hs, sat):
+    """Saturated thickness of the hydrostatic reconstruction of a column on the face bed
+    bs: its grain column is hs = max(0, z - bs), its water table e stays (Audusse et al.
+    2004, each surface on its own): min(max(0, e - bs), hs); hs where saturated."""
+    if sat:
+        return hs
+    return min(max(0.0, e - bs), hs)
+
+
+@kernel(inline="always")
+def grain_pressure_jump(phi, h, s, hs, ss, sat, dl, g, r):
+    """P(h, s) - P(hs, ss) of the grain pressure P = g' phi (h_m^2 - r s^2)/2 per unit
+    rho_s (docs/model.md §11.3, P_s^h / rho_s; = Dl g' phi h_m^2/2 where saturated): the
+    hydrostatic-reconstruction correction of one side, i.e. the bed term
+    -(g' phi h_m - r g' phi s) d_x b~ of §11.4 (Audusse et al. 2004, eq. 2.12)."""
+    if sat:
+        return 0.5 * dl * g * phi * (h * h - hs * hs)
+    return 0.5 * g * phi * ((h * h - r * s * s) - (hs * hs - r * ss * ss))
+
+
+@kernel(inline="always")
+def grain_pressure(phi, hs, ss, sat, dl, g, r):
+    """P(hs, ss) = g' phi (h_m^2 - r s^2)/2 of a reconstructed side (grain_pressure_jump)."""
+    if sat:
+        return 0.5 * dl * g * phi * hs * hs
+    return 0.5 * g * phi * (hs * hs - r * ss * ss)
+
+
+@kernel(inline="always")
+def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
+    """HLL fluxes (h_f, h_f u_f) of the missing fluid h_f^- = -(1 - phi)(h_m - s) <= 0 of
+    the hydrostatically reconstructed sides qL, qR (0 on a saturated side): it moves with
+    the grains, so that n_a = n + h_f^- is carried as (1 - phi) s with the speed v
+    (docs/numerics.md §13), and its momentum row h_f u_f with h_f^- v u (u_f := u)."""
+    return (aL * qL * vL + aR * qR * vR + d * (qR - qL),
+            aL * qL * vL * uL + aR * qR * vR * uR + d * (qR * uR - qL * uL))
+
+
+@kernel(inline="always")
 def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
     total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the upper fluid's hydrostatic-reconstruction
@@ -83,7 +151,8 @@ def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     2004): where both columns reach above bs it is eta, and a column that ends below the
     other side's bed (an emerged shore, a dry side) pushes nothing across the face, so a
     lake at rest in the mixture layer stays at rest against an emerged bed as one in the
-    upper layer does."""
+    upper layer does. For an unsaturated column eta~ is its water table, H = s and the
+    bound reads the saturated thicknesses s in place of h_m (hmL, hmR)."""
     de = max(eR, bs) - max(eL, bs)
     total = -0.5 * g * (HL + HR) * de
     fluid = -0.5 * g * (hfp * hfp - hfm * hfm)
@@ -135,60 +204,80 @@ def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
                    blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
-    left and right F_mv, left and right F_nu, left and right F_q), and the largest |speed|.
+    left and right F_mv, left and right F_nu, left and right F_q), the largest |speed|,
+    and the missing fluid's part of F_hf (missing_flux; 0 between saturated sides).
     Left/right differ by the hydrostatic-reconstruction corrections and the fluid-pressure
     force on the mixture (a force received by a cell is written as minus/plus a flux).
     dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
     side receives no grain-pressure force (it has no mixture to carry it: given to a film
     that the cell's other faces wet within the same stage, it would be an impulse without
-    mass, docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact)."""
+    mass, docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact).
+    An unsaturated side (eta~ < zeta~: its water table) has no upper fluid, its grain
+    pressure and fluid force read s (docs/numerics.md §13)."""
     g, h_dry = P.g_n, P.h_dry
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
-    hmL, hfL, hmR, hfR = zL - btL, eL - zL, zR - btR, eR - zR
+    hmL, hfL, sL = face_column(btL, zL, eL)
+    hmR, hfR, sR = face_column(btR, zR, eR)
+    satL, satR = eL >= zL, eR >= zR
     bs = max(btL, btR)                       # hydrostatic reconstruction, mixture on b~
     hmm, hmp = max(0.0, zL - bs), max(0.0, zR - bs)
+    smm, smp = hr_saturated(eL, zL, bs, hmm, satL), hr_saturated(eR, zR, bs, hmp, satR)
     zs = max(zL, zR)                         # upper fluid on zeta~
     hfm, hfp = max(0.0, eL - zs), max(0.0, eR - zs)
     loL, hiL = side_speeds(hmL, hfL, vL, ufL, g, h_dry)
     loR, hiR = side_speeds(hmR, hfR, vR, ufR, g, h_dry)
     aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
-    pm = 0.5 * dl * g * phiL * hmm * hmm
-    pp = 0.5 * dl * g * phiR * hmp * hmp
+    pm = grain_pressure(phiL, hmm, smm, satL, dl, g, r)
+    pp = grain_pressure(phiR, hmp, smp, satR, dl, g, r)
     Fm, Fn, Fmv, Fnu = mixture_flux(aL, aR, d, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
                                     (1.0 - phiR) * hmp, vL, uL, vR, uR, pm, pp, blocked)
     Fh, Fq = fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g)
-    mvL = Fmv + 0.5 * dl * g * phiL * (hmL * hmL - hmm * hmm)
-    mvR = Fmv + 0.5 * dl * g * phiR * (hmR * hmR - hmp * hmp)
+    mvL = Fmv + grain_pressure_jump(phiL, hmL, sL, hmm, smm, satL, dl, g, r)
+    mvR = Fmv + grain_pressure_jump(phiR, hmR, sR, hmp, smp, satR, dl, g, r)
     qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
     qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
+    Fx = 0.0
+    if not (satL and satR or blocked):
+        qmL = 0.0 if satL else -(1.0 - phiL) * (hmm - smm)
+        qmR = 0.0 if satR else -(1.0 - phiR) * (hmp - smp)
+        Fx, Fqx = missing_flux(aL, aR, d, qmL, qmR, vL, uL, vR, uR)
+        Fh += Fx
+        qL += Fqx
+        qR += Fqx
     if blocked:
         mvL, mvR = blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL,
                                    dryR, dl * g)
     nuL, nuR = Fnu, Fnu
-    if hmL + hmR > 0.0:
-        nc = mixture_share(eL, eR, bs, hmL + hfL, hmR + hfR, hmL, hmR, hfm, hfp, g)
-        fl = nc * hmL / (hmL + hmR)
+    if sL + sR > 0.0:
+        nc = mixture_share(eL, eR, bs, sL + hfL, sR + hfR, sL, sR, hfm, hfp, g)
+        fl = nc * sL / (sL + sR)
         fr = nc - fl
         mvL -= r * phiL * fl
         nuL -= (1.0 - phiL) * fl
         mvR += r * phiR * fr
         nuR += (1.0 - phiR) * fr
     smax = max(-min(loL, loR), max(hiL, hiR))
-    return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax
+    return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax, Fx
 
 
 @kernel(inline="always")
 def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
     """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for one cell from its
     reconstructed values at x_{i-1/2} (m) and x_{i+1/2} (p): (S_mv, S_nu, S_q); zero at
-    order 1; same splitting as at the interfaces."""
+    order 1; same splitting as at the interfaces. Unsaturated (docs/model.md §11.4): the
+    grains' bed term -(g' phi h_m - r g' phi s) d_x b~, the fluid force -g' s d_x eta~ over
+    the saturated thickness, no upper fluid."""
     g = P.g_n
     r = P.rho_f / P.rho_s
-    hmm, hfm, hmp, hfp = zm - btm, em - zm, zp - btp, ep - zp
+    hmm, hfm, sm = face_column(btm, zm, em)
+    hmp, hfp, sp = face_column(btp, zp, ep)
     s_q = -0.5 * g * (hfm + hfp) * (zp - zm)
-    s_mv = -0.5 * (1.0 - r) * g * (phim * hmm + phip * hmp) * (btp - btm)
-    f = -0.5 * g * (hmm + hmp) * (ep - em)
+    if em >= zm and ep >= zp:
+        s_mv = -0.5 * (1.0 - r) * g * (phim * hmm + phip * hmp) * (btp - btm)
+    else:
+        s_mv = -0.5 * g * (phim * (hmm - r * sm) + phip * (hmp - r * sp)) * (btp - btm)
+    f = -0.5 * g * (sm + sp) * (ep - em)
     return s_mv + r * phi * f, (1.0 - phi) * f, s_q
 
 

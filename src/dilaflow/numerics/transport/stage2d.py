@@ -14,7 +14,8 @@ dt/dy Dy) in the same loop. The x-fluxes of a row live in a row buffer; the y-fl
 the face below a row are kept from the previous row (one extra face row per block). The
 tangential momenta are upwinded with the mass flux of their phase (m v_t with F_m, n u_t
 with F_n, h_f u_f_t with F_hf) at the reconstructed tangential velocities (the normal
-velocities' rule). Same operations in the same order as the 1D kernels on a gathered line
+velocities' rule); the missing fluid's part of F_hf (unsaturated columns, docs/numerics.md
+§13) carries u_t upwinded as n u_t. Same operations in the same order as the 1D kernels on a gathered line
 (tests/solver2d/test_solver2d_fused.py: the stored line-gather reference, and y-invariant == 1D).
 """
 import math
@@ -23,15 +24,16 @@ import numpy as np
 from numba import int64, prange
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.transport.muscl import _surf, cell_velocities, minmod
+from dilaflow.numerics.transport.muscl import _surf, layer_velocities, minmod, water_rise
 from dilaflow.numerics.sources.cells import widened_box, within
-from dilaflow.numerics.transport.stage1d import cell_source, face_blocking, interface_flux
+from dilaflow.numerics.transport.stage1d import (cell_source, external_depth, face_blocking,
+    interface_flux)
 from dilaflow.numerics.uindex import ONE, ix
 
 NV = 9
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
 NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangential x3
-# W (NY, NX, NV) (primitives2d), W[j, i, :]: 0 h_m, 1 h_f, 2 phi, 3-5 (v_x, u_x, u_f_x),
+# W (NY, NX, NV) (primitives2d), W[j, i, :]: 0 h_m, 1 eta - zeta (muscl.water_rise), 2 phi, 3-5 (v_x, u_x, u_f_x),
 # 6-8 (v_y, u_y, u_f_y). The work arrays keep a cell's (a face's) values together, the
 # cell (face) index before the value index: W[j, i, r], R[k, side, q], F[k, r]
 # (about 25 % faster stages than planes of values, W[r, j, i])
@@ -54,15 +56,17 @@ def primitives2d(U, W, h_dry, ext, region):
         for i in range(ix(i0), ix(i1)):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
             h = m + n
-            vx, ux = cell_velocities(m, n, U[3, j, i], U[4, j, i], h_dry)
-            vy, uy = cell_velocities(m, n, U[6, j, i], U[7, j, i], h_dry)
+            vx, ux, ufx = layer_velocities(m, n, hf, U[3, j, i], U[4, j, i], U[5, j, i],
+                                           h_dry)
+            vy, uy, ufy = layer_velocities(m, n, hf, U[6, j, i], U[7, j, i], U[8, j, i],
+                                           h_dry)
             W[j, i, 0] = h
-            W[j, i, 1] = hf
+            W[j, i, 1] = water_rise(m, n, hf)
             W[j, i, 2] = m / h if h > 0.0 else 0.0
             W[j, i, 3], W[j, i, 4] = vx, ux
-            W[j, i, 5] = U[5, j, i] / hf if hf > h_dry else 0.0
+            W[j, i, 5] = ufx
             W[j, i, 6], W[j, i, 7] = vy, uy
-            W[j, i, 8] = U[8, j, i] / hf if hf > h_dry else 0.0
+            W[j, i, 8] = ufy
             if h != 0.0 or hf != 0.0:
                 lo = min(lo, int64(i))
                 hi = int64(i)
@@ -147,6 +151,11 @@ def face_flux(W, rest, jA, iA, jB, iB, RA, kA, RB, kB, F, kf, h_dry, P):
     for r in range(3):
         fm = f[r]
         F[kf, 9 + r] = fm * (RA[kA, 1, 7 + r] if fm > 0.0 else RB[kB, 0, 7 + r])
+    fx = f[10]
+    if fx != 0.0:        # the missing fluid's share of F_hf carries u_t with the pore fluid
+        fu = f[2] - fx
+        F[kf, 11] = (fu * (RA[kA, 1, 9] if fu > 0.0 else RB[kB, 0, 9])
+                     + fx * (RA[kA, 1, 8] if f[1] > 0.0 else RB[kB, 0, 8]))
 
 
 @kernel(inline="always")
@@ -318,7 +327,7 @@ class StageWork:
 @kernel(parallel=True)
 def wave_speeds(U, ng, P, box):
     """(s_x, s_y): max over the interior cells of box of max(|v_d|, |u_f_d|) + sqrt(g'
-    (h_m + h_f)), d = x, y (reductions1d.wave_speed_bound per direction). An empty cell
+    (h_m + h_f^+)), d = x, y (reductions1d.wave_speed_bound per direction). An empty cell
     has the speed 0: a box that holds every cell that is not empty gives the max over
     the interior."""
     NY, NX = U.shape[1], U.shape[2]
@@ -328,11 +337,13 @@ def wave_speeds(U, ng, P, box):
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
             m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
-            c = math.sqrt(P.g_n * max(m + n + hf, 0.0))
-            vx, _ = cell_velocities(m, n, U[3, j, i], U[4, j, i], P.h_dry)
-            vy, _ = cell_velocities(m, n, U[6, j, i], U[7, j, i], P.h_dry)
-            ufx = U[5, j, i] / hf if hf > P.h_dry else 0.0
-            ufy = U[8, j, i] / hf if hf > P.h_dry else 0.0
+            c = math.sqrt(P.g_n * external_depth(m, n, hf))
+            vx, _, ufx = layer_velocities(m, n, hf, U[3, j, i], U[4, j, i], U[5, j, i],
+                                          P.h_dry)
+            vy, _, ufy = layer_velocities(m, n, hf, U[6, j, i], U[7, j, i], U[8, j, i],
+                                          P.h_dry)
+            if hf < 0.0:
+                ufx, ufy = 0.0, 0.0                 # no upper fluid
             sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
             sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
     return sx.max(), sy.max()
