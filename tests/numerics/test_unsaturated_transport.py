@@ -80,7 +80,7 @@ def test_layer_velocities_reads_the_pore_momentum_as_the_sum_of_both_rows():
     na = 0.5 * EPS_PHASE
     assert layer_velocities(m, n, na - n, m * v, 0.3, -0.3, 1e-10) == (v, v, v)
     vv, uu = cell_velocities(m, n, m * v, qn, 1e-10)
-    assert layer_velocities(m, n, 0.2, m * v, qn, 0.2 * 3.0, 1e-10) == (vv, uu, 3.0)
+    assert layer_velocities(m, n, 0.2, m * v, qn, 0.6, 1e-10) == (vv, uu, 0.6 / 0.2)
     assert layer_velocities(1e-11, 1e-11, -1e-11, 1.0, 1.0, 1.0, 1e-10) == (0.0, 0.0, 0.0)
 
 
@@ -101,13 +101,14 @@ def held_stages(stage_fn, U, nstage, grain_rows):
     return U, U0, force
 
 
-def deposit_1d(P, nx=120, L=10.0, level=0.55):
-    """A grain column on a bumpy bed with a flat water table at `level` (in b~) inside it:
-    dry crests (bed above the table: s = 0), saturated bases, the column top everywhere
-    above the table."""
+def deposit_1d(P, nx=120, L=10.0):
+    """A grain column on a bumpy bed with a flat water table (in b~) inside it: dry crests
+    (the quarter of the cells whose bed is above the table: s = 0), saturated bases, the
+    column top everywhere above the table."""
     x = (np.arange(nx) + 0.5) * L / nx
     grid = Grid(P, x, bumpy(x), ("wall", "wall"))
     bt = grid.bt[I]
+    level = np.quantile(bt, 0.75)
     top = np.maximum(level + 0.3 + 0.1 * np.cos(x), bt + 0.05)
     hm = top - bt
     s = np.clip(level - bt, 0.0, hm)
@@ -123,7 +124,7 @@ def test_water_table_inside_a_resting_column_1d(theta, order, lim):
     stages the masses do not move and the pore momenta stay at round-off; the grains
     receive the physical force (held here as the Coulomb projection holds them)."""
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=theta, h_dry=1e-10)
-    grid, x, f, s = deposit_1d(P, level=0.55 - 5.0 * np.tan(np.radians(theta)))
+    grid, x, f, s = deposit_1d(P)
     assert np.sum(s == 0.0) > 5 and np.sum((s > 0) & (s < f["h_m"])) > 20
     U = initial_state(grid, f)
     rest = np.ones(grid.N, np.int8)

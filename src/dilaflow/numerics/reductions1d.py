@@ -15,14 +15,12 @@ GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 @kernel
 def wave_speed_bound(U, ng, P):
     """max over interior cells of max(|v|, |u_f|) + sqrt(g' (h_m + h_f^+)) (wet layers;
-    docs/numerics.md §4, §13)."""
+    u_f = u where h_f < 0: docs/numerics.md §4, §13)."""
     N = U.shape[1]
     smax = 0.0
     for i in range(ng, N - ng):
         m, n, hf = U[0, i], U[1, i], U[2, i]
         v, _, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], P.h_dry)
-        if hf < 0.0:
-            uf = 0.0                            # no upper fluid
         smax = max(smax, max(abs(v), abs(uf)) + math.sqrt(P.g_n * external_depth(m, n, hf)))
     return smax
 

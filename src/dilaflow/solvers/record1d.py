@@ -76,14 +76,22 @@ class Grid:
 
 
 def checked_fields(fields, names, shape) -> dict:
-    """The named fields as float arrays of ``shape``; ValueError unless h_m, h_f >= 0 and
-    phi in [0, 1] where h_m > 0 (shared by the 1D and 2D solvers)."""
+    """The named fields as float arrays of ``shape``; ValueError unless h_m >= 0, phi in
+    [0, 1] where h_m > 0 and h_f >= -(1 - phi) h_m (h_f < 0: an unsaturated column, whose
+    pore fluid n_a = (1 - phi) h_m + h_f is >= 0, docs/model.md §11; shared by the 1D and
+    2D solvers)."""
     f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), shape) for k in names}
-    if np.any(f["h_m"] < 0) or np.any(f["h_f"] < 0):
-        raise ValueError("fields: h_m and h_f must be >= 0")
+    if np.any(f["h_m"] < 0):
+        raise ValueError(f"fields: h_m = {f['h_m'].min():g} m; allowed: h_m >= 0")
     wet = f["h_m"] > 0
     if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
         raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
+    phi = np.where(wet, f["phi"], 0.0)
+    na = (1.0 - phi) * f["h_m"] + np.minimum(f["h_f"], 0.0)
+    if np.any(na < 0):
+        k = np.unravel_index(int(np.argmin(na)), na.shape)
+        raise ValueError(f"fields: h_f = {f['h_f'][k]:g} m where h_m = {f['h_m'][k]:g} m, "
+                         f"phi = {phi[k]:g}; allowed: h_f >= -(1 - phi) h_m")
     return f
 
 

@@ -42,15 +42,17 @@ def hll_coefficients(sL, sR):
 
 
 @kernel(inline="always")
-def side_speeds(hm, hf, v, uf, g, h_dry):
+def side_speeds(hm, hf, v, uf, wf, g):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
     celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
     its face thickness is > 0: the flux carries h u there even below h_dry (a face of a wet
     cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u.
     hf is the upper fluid h_f^+ (0 at a face of an unsaturated column, where the grains'
-    celerity with a dry top is sqrt(g' h_m): docs/numerics.md §13)."""
+    celerity with a dry top is sqrt(g' h_m)); wf: the fluid velocity uf counts (h_f^+ > 0;
+    on an unsaturated side s > 0 with uf the pore velocity, u_f := u, so that the speeds
+    are continuous at h_f = 0: docs/numerics.md §13)."""
     c = math.sqrt(g * max(hm + hf, 0.0))
-    wm, wf = hm > 0.0, hf > 0.0
+    wm = hm > 0.0
     if wm and wf:
         return min(v, uf) - c, max(v, uf) + c
     if wm:
@@ -214,7 +216,7 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     mass, docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact).
     An unsaturated side (eta~ < zeta~: its water table) has no upper fluid, its grain
     pressure and fluid force read s (docs/numerics.md §13)."""
-    g, h_dry = P.g_n, P.h_dry
+    g = P.g_n
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
     hmL, hfL, sL = face_column(btL, zL, eL)
@@ -225,8 +227,10 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     smm, smp = hr_saturated(eL, zL, bs, hmm, satL), hr_saturated(eR, zR, bs, hmp, satR)
     zs = max(zL, zR)                         # upper fluid on zeta~
     hfm, hfp = max(0.0, eL - zs), max(0.0, eR - zs)
-    loL, hiL = side_speeds(hmL, hfL, vL, ufL, g, h_dry)
-    loR, hiR = side_speeds(hmR, hfR, vR, ufR, g, h_dry)
+    loL, hiL = side_speeds(hmL, hfL, vL, ufL if satL else uL, hfL > 0.0 if satL else sL > 0.0,
+                           g)
+    loR, hiR = side_speeds(hmR, hfR, vR, ufR if satR else uR, hfR > 0.0 if satR else sR > 0.0,
+                           g)
     aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
     pm = grain_pressure(phiL, hmm, smm, satL, dl, g, r)
     pp = grain_pressure(phiR, hmp, smp, satR, dl, g, r)

@@ -342,8 +342,6 @@ def wave_speeds(U, ng, P, box):
                                           P.h_dry)
             vy, _, ufy = layer_velocities(m, n, hf, U[6, j, i], U[7, j, i], U[8, j, i],
                                           P.h_dry)
-            if hf < 0.0:
-                ufx, ufy = 0.0, 0.0                 # no upper fluid
             sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
             sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
     return sx.max(), sy.max()
