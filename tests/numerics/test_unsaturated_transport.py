@@ -236,6 +236,33 @@ def test_lake_beside_a_deposit_at_its_water_table_2d(along):
     assert force > 1e-4
 
 
+@pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
+def test_a_dry_column_moves_as_the_grains_of_the_rho_f_zero_model(order, lim):
+    """Fully dry columns (h_f = -(1 - phi) h_m, s = 0) on a bumpy bed, rho_f = 1000: the
+    grain pressure is g' phi h_m^2/2 and no fluid force acts, so one stage gives the m, n,
+    m v of the rho_f = 0 model (h_f = 0) to round-off, and the columns stay dry to
+    round-off (n + h_f = 0: the missing fluid moves with the grains)."""
+    rng = np.random.default_rng(17)
+    nx = 60
+    x = (np.arange(nx) + 0.5) * 0.1
+    b = bumpy(x * 1.6)
+    hm = rng.uniform(0.0, 0.5, nx) * (rng.random(nx) > 0.2)
+    phi = rng.uniform(0.4, 0.7, nx)
+    v = rng.normal(0.0, 1.0, nx)
+    out = {}
+    for rho_f in (1000.0, 0.0):
+        P = make_params(rho_s=2500.0, rho_f=rho_f, h_dry=1e-10)
+        grid = Grid(P, x, b, ("wall", "wall"))
+        hf = -(hm - phi * hm) if rho_f > 0.0 else np.zeros(nx)     # -n
+        U = initial_state(grid, dict(phi=phi, h_m=hm, h_f=hf, v=v, u=v, u_f=v))
+        out[rho_f], _ = stage1(P, grid, U, 2e-3, np.zeros(grid.N, np.int8), order, lim)
+    a, c = out[1000.0], out[0.0]
+    for r in (0, 1, 3):
+        assert np.max(np.abs(a[r, I] - c[r, I])) <= 1e-13 * np.max(np.abs(c[r, I])), r
+    assert np.max(np.abs(a[1, I] + a[2, I])) <= 1e-16
+    assert np.max(np.abs(a[3, I])) > 1e-3
+
+
 # --- positivity ------------------------------------------------------------------------
 
 def random_signed_fields(rng, nx, dry=0.3):

@@ -87,8 +87,8 @@ def checked_fields(fields, names, shape) -> dict:
     if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
         raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
     phi = np.where(wet, f["phi"], 0.0)
-    na = (1.0 - phi) * f["h_m"] + np.minimum(f["h_f"], 0.0)
-    if np.any(na < 0):
+    na = (f["h_m"] - phi * f["h_m"]) + np.minimum(f["h_f"], 0.0)     # n as initial_state
+    if np.any(na < -1e-14 * f["h_m"]):                 # round-off: initial_state snaps it
         k = np.unravel_index(int(np.argmin(na)), na.shape)
         raise ValueError(f"fields: h_f = {f['h_f'][k]:g} m where h_m = {f['h_m'][k]:g} m, "
                          f"phi = {phi[k]:g}; allowed: h_f >= -(1 - phi) h_m")
@@ -100,8 +100,9 @@ def initial_state(grid, fields):
     f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
+    hf = np.where(f["h_f"] < -n, -n, f["h_f"])   # n_a >= 0 exactly (checked_fields: round-off)
     U = np.zeros((6, grid.N))
-    U[:, NG:-NG] = [m, n, f["h_f"], m * f["v"], n * f["u"], f["h_f"] * f["u_f"]]
+    U[:, NG:-NG] = [m, n, hf, m * f["v"], n * f["u"], hf * f["u_f"]]
     return U
 
 

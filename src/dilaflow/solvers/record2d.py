@@ -27,7 +27,7 @@ def initial_state(grid, fields):
     f = checked_fields(fields, INPUT_NAMES, (grid.ny, grid.nx))
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
-    hf = f["h_f"]
+    hf = np.where(f["h_f"] < -n, -n, f["h_f"])   # n_a >= 0 exactly (record1d.checked_fields)
     U = np.zeros((9, grid.NY, grid.NX))
     rows = [m, n, hf, m * f["v_x"], n * f["u_x"], hf * f["u_f_x"], m * f["v_y"],
             n * f["u_y"], hf * f["u_f_y"]]

@@ -74,7 +74,19 @@ def water_rise(m, n, hf):
     h = m + n
     if h <= 0.0:
         return 0.0
+    if n + hf <= 0.0:                  # no pore fluid: s = 0 exactly
+        return -h
     return saturated_thickness(m / h, h, hf) - h
+
+
+@kernel(inline="always")
+def fluid_surface(bt, h, w):
+    """eta = bt + h_m + w of a cell (w = water_rise); an unsaturated column's as bt + (h_m + w),
+    bt + s, so that a dry column (s = 0, w = -h_m) has eta = bt exactly: its water table on
+    its bed (the reconstruction of a dry column then has no round-off slope of s)."""
+    if w >= 0.0:
+        return bt + h + w
+    return bt + (h + w)
 
 
 @kernel
@@ -93,7 +105,7 @@ def primitives(U, bt, W, h_dry):
         W[W_UF, i] = uf
         W[W_BT, i] = bt[i]
         W[W_ZETA, i] = bt[i] + h
-        W[W_ETA, i] = bt[i] + h + w
+        W[W_ETA, i] = fluid_surface(bt[i], h, w)
 
 
 @kernel(inline="always")

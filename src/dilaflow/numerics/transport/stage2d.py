@@ -24,7 +24,8 @@ import numpy as np
 from numba import int64, prange
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.transport.muscl import _surf, layer_velocities, minmod, water_rise
+from dilaflow.numerics.transport.muscl import (_surf, fluid_surface, layer_velocities, minmod,
+                                               water_rise)
 from dilaflow.numerics.sources.cells import widened_box, within
 from dilaflow.numerics.transport.stage1d import (cell_source, external_depth, face_blocking,
     interface_flux)
@@ -110,7 +111,7 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
         zc = bc + W[j, i, 0]
         R[k, 0, 0] = R[k, 1, 0] = bc
         R[k, 0, 1] = R[k, 1, 1] = zc
-        R[k, 0, 2] = R[k, 1, 2] = zc + W[j, i, 1]
+        R[k, 0, 2] = R[k, 1, 2] = fluid_surface(bc, W[j, i, 0], W[j, i, 1])
         R[k, 0, 3] = R[k, 1, 3] = W[j, i, 2]
         for q in range(3):
             R[k, 0, 4 + q] = R[k, 1, 4 + q] = W[j, i, on + q]
@@ -120,7 +121,8 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     hl, hc, hr = W[jl, il, 0], W[j, i, 0], W[jr, ir, 0]
     fl, fc, fr = W[jl, il, 1], W[j, i, 1], W[jr, ir, 1]
     bm, bp, zm, zp, em, ep = _surf(bl, bc, br, bl + hl, bc + hc, br + hr,
-                                   bl + hl + fl, bc + hc + fc, br + hr + fr, lim)
+                                   fluid_surface(bl, hl, fl), fluid_surface(bc, hc, fc),
+                                   fluid_surface(br, hr, fr), lim)
     R[k, 0, 0], R[k, 1, 0] = bm, bp
     R[k, 0, 1], R[k, 1, 1] = zm, zp
     R[k, 0, 2], R[k, 1, 2] = em, ep
