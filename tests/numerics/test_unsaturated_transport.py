@@ -14,7 +14,6 @@ from dilaflow.numerics.transport.muscl import (EPS_PHASE, cell_velocities, layer
                                                new_work)
 from dilaflow.numerics.transport.stage1d import euler_stage
 from dilaflow.numerics.transport.stage2d import StageWork, primitives2d, stage as stage2d
-from dilaflow.numerics.ghosts1d import fill_scalar
 from dilaflow.solvers.record1d import NG, Grid, initial_state
 from dilaflow.solvers.record2d import initial_state as initial_state2d
 from dilaflow.solvers.solver2d import Grid2D, n_blocks
@@ -409,7 +408,6 @@ def test_y_invariant_2d_stage_equals_1d_with_signed_h_f(order, lim):
     U = initial_state(grid, f)
     rest = np.zeros(grid.N, np.int8)
     rest[I] = (rng.random(nx) > 0.6) & (f["h_m"] > 0)
-    fill_scalar(rest, NG, grid.bcL, grid.bcR)
     U1, _ = stage1(P0, grid, U, 2e-3, rest, order, lim)
     y = (np.arange(ny) + 0.5) * 0.1
     z = np.zeros((ny, nx))
