@@ -7,7 +7,9 @@ from hypothesis import given, settings, strategies as st, HealthCheck
 
 from dilaflow.model.params import make_params
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta
-from dilaflow.model.energy import dissipation, energy_density
+from dilaflow.model.closures import closure_state_s
+from dilaflow.model.energy import dissipation_s, energy_density
+from dilaflow.model.pressure import saturated_thickness
 from dilaflow.numerics.sources.step import (source_step, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
@@ -130,8 +132,9 @@ def test_conservation_nonuniform(bc):
 @given(seed=st.integers(0, 2**31 - 1), ldt=st.floats(-6, -1), lbeta=st.floats(0, 10),
        flags=st.integers(0, 3))
 def test_positivity_random(seed, ldt, lbeta, flags):
-    """h_f >= 0, 0 < phi < 1, finite values, for random fields, dt in [1e-6, 1e-1],
-    constant beta up to 1e10, every closure and model, simplified/rigid variants."""
+    """n_a = n + min(h_f, 0) >= 0, 0 < phi < 1, finite values, for random fields, dt in
+    [1e-6, 1e-1], constant beta up to 1e10, every closure and model, simplified/rigid
+    variants (h_f may turn negative: docs/sources.md "Unsaturated columns")."""
     rng = np.random.default_rng(seed)
     P = variant(rng, drag_law="constant", beta_const=10 ** lbeta,
                 simplified=bool(flags & 1), rigid_drag=bool(flags & 2))
@@ -143,7 +146,7 @@ def test_positivity_random(seed, ldt, lbeta, flags):
         diag, rest, _ = run_step(U, P, 10 ** ldt, b=b)
         I = slice(NG, N - NG)
         assert np.all(np.isfinite(U)) and np.all(np.isfinite(diag[:, I]))
-        assert np.all(U[2, I] >= 0.0)
+        assert np.all(U[1, I] + np.minimum(U[2, I], 0.0) >= 0.0)
         assert np.all(U[1, I] > 0.0) and np.all(U[0, I] == m0[I])   # 0 < phi < 1
 
 
@@ -296,7 +299,8 @@ def test_energy_never_increases_model2_C_uniform():
 
 # ------------------------------------------------------------------ diagnostics
 def test_diag_matches_physics():
-    """diag rows equal model.closures.closure_state / energy.dissipation at the output state
+    """diag rows equal model.closures.closure_state_s / energy.dissipation_s (with the
+    saturated thickness s, G = n_a (u - v)) at the output state
     (centred differences with the ghosts refilled), and at the input state for dt = 0."""
     rng = np.random.default_rng(5)
     N, dx = 20, 0.03
@@ -309,15 +313,17 @@ def test_diag_matches_physics():
             fill_periodic(U, NG)
             phi, h, hf, v, u, uf = from_conserved(U)
             q = (1 - phi) * (u - v)
-            G = U[1] * (u - v)
+            G = (U[1] + np.minimum(hf, 0.0)) * (u - v)             # n_a (u - v)
             for i in range(NG, N - NG):
                 A = q[i] * (b[i + 1] - b[i - 1]) / (2 * dx)
                 dq = (q[i + 1] - q[i - 1]) / (2 * dx)
-                Phi, tpsi, peb, pem, ps, psb = closure_state(phi[i], h[i], v[i], A, dq, P)
+                s = saturated_thickness(phi[i], h[i], hf[i])
+                Phi, tpsi, peb, pem, ps, psb = closure_state_s(phi[i], h[i], s, v[i], A, dq,
+                                                               P)
                 T = coulomb_threshold(tpsi, psb, P)
                 V = h[i] * Phi + (G[i + 1] - G[i - 1]) / (2 * dx)
-                R = dissipation(phi[i], h[i], v[i], u[i], uf[i], V, Phi, ps, T,
-                                drag_beta(phi[i], P), A, dq, P)
+                R = dissipation_s(phi[i], h[i], s, v[i], u[i], uf[i], V, Phi, ps, T,
+                                  drag_beta(phi[i], P), A, dq, P)
                 np.testing.assert_allclose(diag[:, i], [Phi, peb, psb, P.tan_delta + tpsi, R, V],
                                            rtol=1e-10, atol=1e-12)
 
@@ -396,19 +402,6 @@ def test_solver1d_uniform_periodic_matches_0d():
 
 
 # ------------------------------------------------------------------ dilatancy details
-def test_dilation_limited_by_upper_fluid():
-    """A dense, fast, strongly dilating layer with almost no fluid above: dilation takes
-    at most the whole upper layer (h_f = 0 exactly, n + h_f kept, counted)."""
-    P = make_params(closure="C", K_p=1e-2, delta_deg=0.0)
-    col = to_conserved(0.62, 0.1, 1e-6, 5.0, 5.0, 5.0)
-    U = np.repeat(col[:, None], 5, axis=1)
-    diag, rest, nlim = run_step(U, P, 1e-2)
-    print("fluid-limited cells: %d, h_f after = %g" % (nlim, U[2, NG]))
-    assert nlim == 1 and U[2, NG] == 0.0
-    assert abs(U[1, NG] + U[2, NG] - col[1] - col[2]) < 1e-16
-    assert U[0, NG] / (U[0, NG] + U[1, NG]) < 0.62
-
-
 @pytest.mark.parametrize("closure", ["A52", "A53", "B", "C"])
 def test_implicit_phi_never_crosses_equilibrium(closure):
     """Huge dt: phi' lies between phi and the equilibrium (Phi(phi') has the sign of Phi(phi)
@@ -426,8 +419,9 @@ def test_implicit_phi_never_crosses_equilibrium(closure):
 
 
 def test_dry_and_thin_cells():
-    """Cells with h_m <= h_dry or h_f = 0 next to wet ones: finite, h_f >= 0, no dilatancy
-    in dry cells, momentum kept (dry mixture momentum goes to the fluid above it)."""
+    """Cells with h_m <= h_dry or h_f = 0 next to wet ones: finite, n_a = n + min(h_f, 0)
+    >= 0, no dilatancy in dry cells, momentum kept (dry mixture momentum goes to the fluid
+    above it)."""
     P = make_params(closure="C", h_dry=1e-8)._replace(tan_delta=-1e12)
     N = 12
     U = to_conserved(np.full(N, 0.55), np.r_[np.full(6, 0.1), np.full(6, 1e-9)],
@@ -438,7 +432,7 @@ def test_dry_and_thin_cells():
     M0 = momentum(U, P)[I].sum()
     U0 = U.copy()
     run_step(U, P, 1e-3)
-    assert np.all(np.isfinite(U)) and np.all(U[2] >= 0)
+    assert np.all(np.isfinite(U)) and np.all(U[1] + np.minimum(U[2], 0.0) >= 0)
     dry = (U0[0] + U0[1] <= P.h_dry)
     dry[:NG] = dry[-NG:] = False
     assert np.all(U[1, dry] == U0[1, dry]) and np.all(U[3, dry] == 0.0)
