@@ -7,12 +7,7 @@ import numpy as np
 import pytest
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.sources import cells
 from dilaflow.solvers import solver1d, solver2d
-
-# the source step of unsaturated columns (its one reading of the pore fluid, cells.pore_fluid)
-pytestmark = pytest.mark.skipif(not hasattr(cells, "pore_fluid"),
-                                reason="needs the source step of unsaturated columns")
 
 SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
 TOL = 1e-10                  # energy rise per output interval, relative to E(0)

@@ -14,6 +14,7 @@ import numpy as np
 
 from dilaflow.jit import kernel
 from dilaflow.model.pressure import saturated_thickness
+from dilaflow.numerics.sources.cells import pore_fluid
 
 W_HM, W_HF, W_PHI, W_V, W_U, W_UF, W_BT, W_ZETA, W_ETA = 0, 1, 2, 3, 4, 5, 6, 7, 8
 NW = 9
@@ -42,7 +43,8 @@ def cell_velocities(m, n, q_m, q_n, h_dry):
 @kernel(inline="always")
 def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
     """(v, u, u_f) of a cell from its masses m, n, h_f and momenta q_m = m v, q_n = n u,
-    q_f = h_f u_f: the one reading of the state (docs/numerics.md §13).
+    q_f = h_f u_f: the one reading of the state in the transport and the reductions
+    (docs/numerics.md §13), its pore fluid that of the source step (cells.pore_fluid).
     h_f >= 0: cell_velocities, u_f = q_f / h_f (0 for an upper fluid thinner than h_dry).
     h_f < 0 (docs/model.md §11.2): the pore fluid n_a = n + h_f has the one velocity
     u = (q_n + q_f) / n_a (its momentum is the sum of both rows) and u_f := u; an absent
@@ -53,13 +55,13 @@ def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
     h = m + n
     if h <= h_dry:
         return 0.0, 0.0, 0.0
-    na = n + hf
+    na, qa = pore_fluid(n, hf, q_n, q_f)      # the source step's reading of the pore fluid
     small = EPS_PHASE * h
     if m > small:
         v = q_m / m
-        u = (q_n + q_f) / na if na > small else v
+        u = qa / na if na > small else v
     else:
-        u = (q_n + q_f) / na if na > small else 0.0
+        u = qa / na if na > small else 0.0
         v = u
     return v, u, u
 
