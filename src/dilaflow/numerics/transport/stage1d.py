@@ -137,7 +137,14 @@ def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
     """HLL fluxes (h_f, h_f u_f) of the missing fluid h_f^- = -(1 - phi)(h_m - s) <= 0 of
     the hydrostatically reconstructed sides qL, qR (0 on a saturated side): it moves with
     the grains, so that n_a = n + h_f^- is carried as (1 - phi) s with the speed v
-    (docs/numerics.md §13), and its momentum row h_f u_f with h_f^- v u (u_f := u)."""
+    (docs/numerics.md §13), and its momentum row h_f u_f with h_f^- v u (u_f := u).
+
+    Positivity: the flux of n + h_f^- is then the HLL flux of n_a = (1 - phi) s >= 0, that
+    of -h_f^- the HLL flux of (1 - phi)(h_m - s) >= 0, both with speeds sL <= v <= sR, so
+    under the CFL condition each stays >= 0 after a stage, as m and n do (h_m = m + n >= 0);
+    the upper fluid h_f^+ >= 0 keeps its own HLL argument (an unsaturated side gives it no
+    face value). With h_f' = h_f^+' + h_f^-': n_a' = n' >= 0 where h_f' >= 0, and
+    n_a' = n' + h_f^+' + h_f^-' >= n' + h_f^-' >= 0 where h_f' < 0: 0 <= n_a' <= n'."""
     return (aL * qL * vL + aR * qR * vR + d * (qR - qL),
             aL * qL * vL * uL + aR * qR * vR * uR + d * (qR * uR - qL * uL))
 
