@@ -196,9 +196,6 @@ def test_source_step_from_plus_and_minus_eps_differs_by_order_eps(phi0):
     assert diffs[1] <= 0.05 * diffs[0] + 1e-12
 
 
-@pytest.mark.xfail(reason="the transport of an unsaturated column (h_f < 0) on main treats "
-                          "h_f = +eps and -eps apart (loose layer: speeds 4.5e-4 apart "
-                          "whatever eps); issue 21, transport part", strict=False)
 @pytest.mark.parametrize("phi0", [0.62, 0.55])
 def test_solver1d_from_plus_and_minus_eps_differs_by_order_eps(phi0):
     """The same through solver1d (periodic, 4 cells): the runs differ by O(eps)."""
