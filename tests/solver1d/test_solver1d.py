@@ -355,9 +355,11 @@ def test_random_film_states_stay_finite_and_admissible():
         h = U[0] + U[1]
         wet = h > P.h_dry
         assert np.all(U[0][wet] >= 0) and np.all(U[1][wet] > 0), seed   # 0 <= phi < 1
-        for k, d in ((3, U[0]), (4, U[1]), (5, U[2])):
+        unsat = U[2] < 0.0          # the pore fluid n_a, its momentum n u + h_f u_f there
+        na, qa = np.where(unsat, U[1] + U[2], U[1]), np.where(unsat, U[4] + U[5], U[4])
+        for q, d in ((U[3], U[0]), (qa, na), (U[5], np.maximum(U[2], 0.0))):
             thick = d > 1e-5
-            worst = max(worst, float(np.abs(U[k][thick] / d[thick]).max(initial=0.0)))
+            worst = max(worst, float(np.abs(q[thick] / d[thick]).max(initial=0.0)))
     assert 0.0 < worst <= 5.0
 
 

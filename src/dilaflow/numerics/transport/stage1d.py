@@ -150,6 +150,28 @@ def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
 
 
 @kernel(inline="always")
+def missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR):
+    """(qL, qR, dnL, dnR): the momentum flux Fqx of the missing fluid added to the h_f u_f
+    rows of both sides, except on a saturated side, where the missing fluid is upper fluid
+    that fills the arriving empty pores: that side's h_f u_f row carries it at its own
+    velocity, Fx uf, and its n u row the rest, Fqx - Fx uf (dnL, dnR), so that the upper
+    fluid keeps its velocity and the sum n u + h_f u_f (the conserved momentum of the fluid)
+    is the same on both sides."""
+    dnL, dnR = 0.0, 0.0
+    if satL:
+        qL += Fx * ufL
+        dnL = Fqx - Fx * ufL
+    else:
+        qL += Fqx
+    if satR:
+        qR += Fx * ufR
+        dnR = Fqx - Fx * ufR
+    else:
+        qR += Fqx
+    return qL, qR, dnL, dnR
+
+
+@kernel(inline="always")
 def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
     total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the upper fluid's hydrostatic-reconstruction
@@ -248,18 +270,20 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     mvR = Fmv + grain_pressure_jump(phiR, hmR, sR, hmp, smp, satR, dl, g, r)
     qL = Fq + 0.5 * g * (hfL * hfL - hfm * hfm)
     qR = Fq + 0.5 * g * (hfR * hfR - hfp * hfp)
-    Fx = 0.0
+    Fx, dnL, dnR = 0.0, 0.0, 0.0
     if not (satL and satR or blocked):
         qmL = 0.0 if satL else -(1.0 - phiL) * (hmm - smm)
         qmR = 0.0 if satR else -(1.0 - phiR) * (hmp - smp)
         Fx, Fqx = missing_flux(aL, aR, d, qmL, qmR, vL, uL, vR, uR)
         Fh += Fx
-        qL += Fqx
-        qR += Fqx
+        qL, qR, dnL, dnR = missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR)
     if blocked:
         mvL, mvR = blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL,
                                    dryR, dl * g)
     nuL, nuR = Fnu, Fnu
+    if not (satL and satR or blocked):
+        nuL += dnL
+        nuR += dnR
     if sL + sR > 0.0:
         nc = mixture_share(eL, eR, bs, sL + hfL, sR + hfR, sL, sR, hfm, hfp, g)
         fl = nc * sL / (sL + sR)
