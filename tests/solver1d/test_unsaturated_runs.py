@@ -158,8 +158,8 @@ def test_volumes_and_energy_closed_2d():
     P = params(1000.0)
     ds = solver2d.solve(P, x, y, 0.01 * np.cos(8 * X) * np.cos(5 * Y),
                         fields2d(X.shape, phi=phi, h_m=hm, h_f=hf),
-                        bc=("wall", "wall", "wall", "wall"), t_end=0.6,
-                        times=np.linspace(0.0, 0.6, 31))
+                        bc=("wall", "wall", "wall", "wall"), t_end=1.5,
+                        times=np.linspace(0.0, 1.5, 76))
     for k in ("solid_volume", "fluid_volume"):
         v = ds[k].values
         assert np.max(np.abs(v - v[0])) <= 1e-12 * v[0], k
