@@ -125,7 +125,7 @@ def closed():
 
 def test_volumes_through_changes_of_sign_closed_1d(closed):
     """Walls, Model II + C: solid and fluid volumes (fluid n_a + h_f^+) to 1e-12 relative
-    at every output (measured 1.3e-15, 1.5e-15), h_f changes sign in some cells (11),
+    at every output (measured 9e-16, 1.3e-15), h_f changes sign in some cells (11),
     n_a >= 0 everywhere."""
     ds = closed
     for k in ("solid_volume", "fluid_volume"):
