@@ -77,20 +77,21 @@ class Grid:
 
 def checked_fields(fields, names, shape) -> dict:
     """The named fields as float arrays of ``shape``; ValueError unless h_m >= 0, phi in
-    [0, 1] where h_m > 0 and h_f >= -(1 - phi) h_m (the pore fluid n + min(h_f, 0) >= 0:
-    an unsaturated column, docs/model.md §11) (shared by the 1D and 2D solvers)."""
+    [0, 1] where h_m > 0 and h_f >= -(1 - phi) h_m (h_f < 0: an unsaturated column, whose
+    pore fluid n_a = (1 - phi) h_m + h_f is >= 0, docs/model.md §11; shared by the 1D and
+    2D solvers)."""
     f = {k: np.broadcast_to(np.asarray(fields[k], dtype=float), shape) for k in names}
     if np.any(f["h_m"] < 0):
-        raise ValueError(f"fields: h_m = {f['h_m'].min()!r} < 0; allowed: h_m >= 0")
+        raise ValueError(f"fields: h_m = {f['h_m'].min():g} m; allowed: h_m >= 0")
     wet = f["h_m"] > 0
     if np.any((f["phi"][wet] < 0) | (f["phi"][wet] > 1)):
         raise ValueError("fields: phi must lie in [0, 1] where h_m > 0")
-    low = f["h_f"] < -(1.0 - np.where(wet, f["phi"], 0.0)) * f["h_m"]
-    if np.any(low):
-        k = np.flatnonzero(low.ravel())[0]
-        raise ValueError(f"fields: h_f = {f['h_f'].ravel()[k]!r} below -(1 - phi) h_m = "
-                         f"{-(1.0 - f['phi'].ravel()[k]) * f['h_m'].ravel()[k]!r}; allowed: "
-                         "h_f >= -(1 - phi) h_m (the pore fluid n + min(h_f, 0) >= 0)")
+    phi = np.where(wet, f["phi"], 0.0)
+    na = (f["h_m"] - phi * f["h_m"]) + np.minimum(f["h_f"], 0.0)     # n as initial_state
+    if np.any(na < -1e-14 * f["h_m"]):                 # round-off: initial_state snaps it
+        k = np.unravel_index(int(np.argmin(na)), na.shape)
+        raise ValueError(f"fields: h_f = {f['h_f'][k]:g} m where h_m = {f['h_m'][k]:g} m, "
+                         f"phi = {phi[k]:g}; allowed: h_f >= -(1 - phi) h_m")
     return f
 
 
@@ -99,8 +100,9 @@ def initial_state(grid, fields):
     f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
+    hf = np.where(f["h_f"] < -n, -n, f["h_f"])   # n_a >= 0 exactly (checked_fields: round-off)
     U = np.zeros((6, grid.N))
-    U[:, NG:-NG] = [m, n, f["h_f"], m * f["v"], n * f["u"], f["h_f"] * f["u_f"]]
+    U[:, NG:-NG] = [m, n, hf, m * f["v"], n * f["u"], hf * f["u_f"]]
     return U
 
 
