@@ -55,6 +55,18 @@ def pore_fluid(n, hf, qn, qf):
     return n, qn
 
 
+@kernel(inline="always")
+def refilled(n, hf, qn, qf):
+    """(n u, h_f u_f) of one component of a column that an update took from unsaturated
+    (h_f < 0 in its input) to saturated (hf > 0): the rows hold n u, the missing fluid's
+    h_f u and what the update added, so u_f = q_f/h_f of the new upper fluid has no meaning
+    (a 0.2 mm layer read 81 m/s from it). The fluid that refilled the pores and the new
+    upper fluid leave with one velocity, u = u_f = (q_n + q_f)/(n + h_f): the fluid's
+    momentum is kept, as where an upper layer vanishes (pore_flux.fluid_momenta)."""
+    uc = (qn + qf) / (n + hf)
+    return n * uc, hf * uc
+
+
 @kernel
 def phase_velocities(m, n, hf, qm, qn, qf, P):
     """(v, u, u_f) of one component: line_layout.primitives on scalars (same rules:

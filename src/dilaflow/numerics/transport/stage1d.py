@@ -25,6 +25,7 @@ import math
 
 
 from dilaflow.jit import kernel
+from dilaflow.numerics.sources.cells import refilled
 from dilaflow.numerics.transport.muscl import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM,
     W_PHI, primitives, reconstruct)
 
@@ -356,6 +357,7 @@ def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, or
             s_mv, s_nu, s_q = cell_source(Rm[R_BT, i], Rm[R_ZETA, i], Rm[R_ETA, i],
                                           Rm[R_PHI, i], Rp[R_BT, i], Rp[R_ZETA, i],
                                           Rp[R_ETA, i], Rp[R_PHI, i], W[W_PHI, i], P)
+        unsat = U[2, i] < 0.0 or (c0 != 0.0 and U0[2, i] < 0.0)   # before Uout (may be U)
         for row in range(6):
             du = -(FL[row, i + 1] - FR[row, i])
             if row == 3:
@@ -365,4 +367,6 @@ def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, or
             elif row == 5:
                 du += s_q
             Uout[row, i] = c0 * U0[row, i] + c1 * (U[row, i] + lam * du)
+        if unsat and Uout[2, i] > 0.0:                 # refilled: cells.refilled
+            Uout[4, i], Uout[5, i] = refilled(Uout[1, i], Uout[2, i], Uout[4, i], Uout[5, i])
     return smax
