@@ -38,7 +38,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from dilaflow.ensemble import runner
+from dilaflow.ensemble import cluster as ensemble_cluster
 from dilaflow.ensemble.runner import run_ensemble, warm_kernels
 from dilaflow.ensemble.spec import load_ensemble
 
@@ -113,7 +113,7 @@ def one_run(args) -> None:
                                   f'ensemble.set=["domain.nx={args.nx}"]'])
     warm_kernels(ens, ens.members[0])
     if args.start_method == "spawn":
-        runner.worker_start_method = lambda: "spawn"
+        ensemble_cluster.worker_start_method = lambda: "spawn"
     kw = {"serial": True} if args.run == "serial" else {"n_workers": args.workers}
     run = timed(ens, Path(args.out), **kw)
     Path(args.json).write_text(json.dumps(run))

@@ -332,7 +332,7 @@ def test_2d_probability_of_reach_geotiff_in_dem_crs(tmp_path):
 def test_progress_bar_counts_done_failed_running():
     import io
     from rich.console import Console
-    from dilaflow.ensemble.runner import MemberProgress
+    from dilaflow.ensemble.progress import MemberProgress
     manifest = {"members": [{"status": s} for s in ("done", "done", "failed", "pending")]}
     buf = io.StringIO()
     bar = MemberProgress(4, manifest, console=Console(file=buf, width=150))
@@ -350,7 +350,7 @@ def test_progress_bar_paused_while_workers_fork():
     import io
     import threading
     from rich.console import Console
-    from dilaflow.ensemble.runner import MemberProgress
+    from dilaflow.ensemble.progress import MemberProgress
     manifest = {"members": [{"status": "pending"}]}
     bar = MemberProgress(1, manifest, console=Console(file=io.StringIO(), width=150))
 

@@ -20,7 +20,8 @@ import xarray as xr
 
 from dilaflow.cli import main
 from dilaflow.ensemble.report import gather
-from dilaflow.ensemble.runner import WORKER_ENV, run_ensemble
+from dilaflow.ensemble.cluster import WORKER_ENV
+from dilaflow.ensemble.runner import run_ensemble
 from dilaflow.ensemble.spec import load_ensemble
 
 from test_ensemble import FIELDS, K_PHI, ens_file, same_bits
@@ -78,7 +79,7 @@ def test_forked_worker_gets_default_signal_handlers_and_counts_from_zero():
     the parent's member count; another fork keeps both."""
     from dilaflow.cli import install_signal_handlers
     from dilaflow.ensemble import member
-    from dilaflow.ensemble.runner import forking_workers
+    from dilaflow.ensemble.cluster import forking_workers
 
     def child_state() -> int:
         pid = os.fork()

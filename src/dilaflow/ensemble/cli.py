@@ -52,7 +52,8 @@ def add_report(sub) -> None:
 
 def cmd_ensemble(args) -> int:
     from dilaflow.ensemble.report import save_settings, write_report
-    from dilaflow.ensemble.runner import run_ensemble, summary
+    from dilaflow.ensemble.manifest import summary
+    from dilaflow.ensemble.runner import run_ensemble
     from dilaflow.ensemble.spec import load_ensemble
     if args.workers is not None and args.workers < 1:
         raise DilaflowError(f"--workers {args.workers}: must be >= 1")

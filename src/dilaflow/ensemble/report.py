@@ -26,7 +26,7 @@ import numpy as np
 import xarray as xr
 
 from dilaflow.ensemble.member import read_member
-from dilaflow.ensemble.runner import read_manifest
+from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write, write_netcdf

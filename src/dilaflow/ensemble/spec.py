@@ -8,23 +8,24 @@ machine: the draws depend on the seed and the file only) and builds and validate
 member's case; the first problem is one :class:`DilaflowError` line naming the member and
 the key.
 
-Case keys are the dotted keys of ``--set``, with ``[i]`` to index an array of tables:
-``physics.K``, ``initial.phi``, ``initial.region[0].h_m``.
+Case keys (:mod:`dilaflow.ensemble.keys`) are the dotted keys of ``--set``, with ``[i]`` to
+index an array of tables: ``physics.K``, ``initial.phi``, ``initial.region[0].h_m``; the
+designs are drawn by :mod:`dilaflow.ensemble.sampling`.
 """
 from __future__ import annotations
 
 import copy
 import hashlib
-import itertools
 import json
 import re
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from dilaflow.case.load import build_case, read_toml, validate
+from dilaflow.ensemble.keys import get_key, parse_assignment, set_key, split_key
+from dilaflow.ensemble.sampling import design
 from dilaflow.errors import CaseError, DilaflowError, show
 
 SAMPLINGS = ("monte_carlo", "latin_hypercube", "sobol", "grid", "saltelli")
@@ -46,7 +47,6 @@ PARAMETER_KEYS = ("keys", "distribution", "op", "low", "high", "mean", "std", "m
                   "sigma", "values", "value", "levels")
 KEEP_KEYS = ("fields", "time_series", "h_threshold", "points")
 REPORT_KEYS = ("thresholds", "percentiles")
-KEY_PART = re.compile(r"([A-Za-z0-9_-]+)(?:\[(\d+)\])?")
 
 
 @dataclass(frozen=True)
@@ -87,70 +87,6 @@ class Ensemble:
     report: dict
     dimension: int
     digest: str            # sha256 of the design: decides whether a folder can be resumed
-
-
-# ------------------------------------------------------------------ case keys
-def split_key(key: str) -> list:
-    """``initial.region[0].h_m`` -> ["initial", "region", 0, "h_m"]."""
-    parts: list = []
-    for text in key.split("."):
-        m = KEY_PART.fullmatch(text.strip())
-        if m is None:
-            raise ValueError(key)
-        parts.append(m.group(1))
-        if m.group(2) is not None:
-            parts.append(int(m.group(2)))
-    return parts
-
-
-def get_key(raw: dict, key: str):
-    node = raw
-    for part in split_key(key):
-        try:
-            node = node[part]
-        except (KeyError, IndexError, TypeError):
-            return None
-    return node
-
-
-def set_key(raw: dict, key: str, value) -> None:
-    """Set ``key`` in ``raw`` (tables created as needed; arrays of tables must exist)."""
-    parts = split_key(key)
-    node = raw
-    for depth, part in enumerate(parts[:-1]):
-        where = key_prefix(parts[:depth + 1])
-        if isinstance(part, int):
-            if not isinstance(node, list) or part >= len(node):
-                raise CaseError(where, "no such entry in the base case")
-            node = node[part]
-        else:
-            if not isinstance(node, dict):
-                raise CaseError(where, "is not a table")
-            node = node.setdefault(part, {})
-    last = parts[-1]
-    if isinstance(last, int):
-        raise CaseError(key, "must name a key, not an array entry")
-    if not isinstance(node, dict):
-        raise CaseError(key, "its parent is not a table")
-    node[last] = value
-
-
-def key_prefix(parts) -> str:
-    out = ""
-    for p in parts:
-        out += f"[{p}]" if isinstance(p, int) else (f".{p}" if out else p)
-    return out
-
-
-def parse_assignment(text: str) -> tuple[str, object]:
-    key, sep, raw = str(text).partition("=")
-    if not sep or not key.strip():
-        raise DilaflowError(f"ensemble.set: {show(text)}: expected section.key=value")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return key.strip(), value
 
 
 # --------------------------------------------------------------- file checks
@@ -239,76 +175,6 @@ def parse_parameter(source: str, name: str, table) -> Parameter:
             raise fail(source, f"{key}.levels", "must be an integer >= 1", lv)
         args["levels"] = lv
     return Parameter(name=name, keys=tuple(keys), distribution=dist, op=op, args=args)
-
-
-# ------------------------------------------------------------------ sampling
-def quantile(p: Parameter, u: np.ndarray) -> np.ndarray:
-    """The inverse CDF of ``p``'s distribution at ``u`` in [0, 1)."""
-    from scipy import stats
-    a = p.args
-    u = np.asarray(u, float)
-    if p.distribution == "uniform":
-        return a["low"] + (a["high"] - a["low"]) * u
-    if p.distribution == "fixed":
-        return np.full_like(u, a["value"])
-    if p.distribution == "values":
-        vals = np.asarray(a["values"])
-        return vals[np.minimum((u * len(vals)).astype(int), len(vals) - 1)]
-    if p.distribution == "normal":
-        dist, lo, hi = stats.norm(a["mean"], a["std"]), a["low"], a["high"]
-    else:
-        dist, lo, hi = stats.lognorm(a["sigma"], scale=a["median"]), max(a["low"], 0.0), \
-            a["high"]
-    c_lo, c_hi = dist.cdf(lo), dist.cdf(hi)
-    if c_hi - c_lo <= 0:
-        raise DilaflowError(f"parameters.{p.name}: the truncation [{lo:g}, {hi:g}] has "
-                            "zero probability")
-    return np.clip(dist.ppf(c_lo + (c_hi - c_lo) * u), lo, hi)
-
-
-def grid_levels(p: Parameter) -> np.ndarray:
-    a = p.args
-    if p.distribution == "values":
-        return np.asarray(a["values"])
-    if p.distribution == "fixed":
-        return np.asarray([a["value"]])
-    n = a.get("levels")
-    if n is None:
-        raise DilaflowError(f"parameters.{p.name}.levels: required with ensemble.sampling "
-                            f"= \"grid\" for a {p.distribution} distribution")
-    if p.distribution == "uniform":
-        return np.linspace(a["low"], a["high"], n) if n > 1 else \
-            np.asarray([(a["low"] + a["high"]) / 2])
-    return quantile(p, (np.arange(n) + 0.5) / n)
-
-
-def unit_samples(sampling: str, n: int, d: int, seed: int) -> np.ndarray:
-    """(n, d) points in [0, 1)^d for the random and quasi-random designs."""
-    from scipy.stats import qmc
-    if d == 0:
-        return np.zeros((n, 0))
-    if sampling == "monte_carlo":
-        return np.random.default_rng(seed).random((n, d))
-    if sampling == "latin_hypercube":
-        return qmc.LatinHypercube(d=d, seed=np.random.default_rng(seed)).random(n)
-    # sobol, saltelli: scrambled Sobol' points (a power of 2 keeps their balance)
-    return qmc.Sobol(d=d, scramble=True, seed=np.random.default_rng(seed)).random(n)
-
-
-def design(sampling: str, params, n: int, seed: int) -> np.ndarray:
-    """The (members, parameters) matrix of sampled values."""
-    d = len(params)
-    if sampling == "grid":
-        levels = [grid_levels(p) for p in params]
-        return np.array(list(itertools.product(*levels)), float).reshape(-1, d)
-    if sampling == "saltelli":
-        from dilaflow.ensemble.sensitivity import saltelli_rows
-        ab = unit_samples("sobol", n, 2 * d, seed)
-        u = saltelli_rows(ab[:, :d], ab[:, d:])
-    else:
-        u = unit_samples(sampling, n, d, seed)
-    cols = [quantile(p, u[:, j]) for j, p in enumerate(params)]
-    return np.column_stack(cols) if cols else np.zeros((len(u), 0))
 
 
 # ------------------------------------------------------------------- loading
