@@ -223,20 +223,41 @@ CLI_MUTATIONS = [(0, "physics.closure", "D"), (0, "initial.h_m", -1.0),
                  (2, "initial.region[0].shape", "hexagon"), (2, "bed.file", "missing.tif")]
 
 
-@pytest.mark.parametrize("dim,key,value", CLI_MUTATIONS)
-def test_cli_rejects_mutation_with_exit_2_and_no_traceback(dim, key, value, tmp_path):
+def mutated_case_file(tmp_path, dim, key, value):
     case = valid(dim)
     set_key(case, key, value)
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(case))
-    out = tmp_path / "out.nc"
-    proc = subprocess.run([sys.executable, "-m", "dilaflow", "run", str(path), "-o", str(out)],
-                          capture_output=True, text=True, timeout=60)
-    assert proc.returncode == 2
-    assert "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
+    return path
+
+
+def assert_one_line_rejection(tmp_path, path, key, stderr):
+    assert "Traceback" not in stderr
+    lines = stderr.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {path}: {key} = ")
-    assert not out.exists() and sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml"]     # no out.nc
+
+
+@pytest.mark.parametrize("dim,key,value", CLI_MUTATIONS)
+def test_cli_rejects_mutation_with_exit_2_and_no_traceback(dim, key, value, tmp_path,
+                                                           capsys):
+    """`dilaflow run` (cli.main, in this process) on each mutated case: exit 2, one line."""
+    from dilaflow.cli import main
+    path = mutated_case_file(tmp_path, dim, key, value)
+    assert main(["run", str(path), "-o", str(tmp_path / "out.nc")]) == 2
+    assert_one_line_rejection(tmp_path, path, key, capsys.readouterr().err)
+
+
+def test_python_m_dilaflow_rejects_a_mutation_with_exit_2_and_no_traceback(tmp_path):
+    """The same through a fresh interpreter (`python -m dilaflow`: its exit status and
+    stderr), for one mutation."""
+    dim, key, value = CLI_MUTATIONS[0]
+    path = mutated_case_file(tmp_path, dim, key, value)
+    proc = subprocess.run([sys.executable, "-m", "dilaflow", "run", str(path), "-o",
+                           str(tmp_path / "out.nc")], capture_output=True, text=True,
+                          timeout=600)
+    assert proc.returncode == 2
+    assert_one_line_rejection(tmp_path, path, key, proc.stderr)
 
 
 # -------------------------------------------------------------- exact messages

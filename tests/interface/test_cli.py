@@ -54,13 +54,14 @@ def test_check_prints_the_resolved_case_as_loadable_toml(tmp_path, capsys):
     ("[case]\nname = \n", "TOML syntax error"),
     (None, "no such case file"),
 ])
-def test_unreadable_case_files_exit_2_with_one_line(tmp_path, text, expected):
+def test_unreadable_case_files_exit_2_with_one_line(tmp_path, capsys, text, expected):
     path = tmp_path / "case.toml"
     if text is not None:
         path.write_text(text)
-    proc = run_cli("check", path)
-    assert proc.returncode == 2 and "Traceback" not in proc.stderr
-    lines = proc.stderr.strip().splitlines()
+    assert main(["check", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert "Traceback" not in err
+    lines = err.strip().splitlines()
     assert len(lines) == 1 and lines[0].startswith(f"error: {path}: ") and expected in lines[0]
 
 
@@ -212,7 +213,7 @@ def test_1d_run_end_to_end_with_the_real_solver(tmp_path):
         assert ds.sizes["x"] == 20 and ds.sizes["time"] == 3
         assert ds["h_m"].attrs["units"] == "m"
     movie = tmp_path / "dam.gif"
-    assert run_cli("animate", out, "-o", movie).returncode == 0 and movie.stat().st_size > 0
+    assert main(["animate", str(out), "-o", str(movie)]) == 0 and movie.stat().st_size > 0
 
 
 # ------------------------------------------------------------------- 2D end to end
@@ -247,18 +248,16 @@ def test_2d_run_plot_animate_export_end_to_end(tmp_path):
         assert float(ds["h_m"][0].max()) == pytest.approx(0.05)       # the rectangle
         h_m_max = ds["h_m_max"].values
         assert tomllib.loads(ds.attrs["case"])["case"]["dimension"] == 2
-    proc = run_cli("plot", out, "--times", "0,0.02")
-    assert proc.returncode == 0, proc.stderr
+    assert main(["plot", str(out), "--times", "0,0.02"]) == 0     # in this process
     for name in ("dem.png", "dem_max.png"):
         assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     movie = tmp_path / "dem.gif"
-    assert run_cli("animate", out, "-o", movie, "--fps", "4").returncode == 0
+    assert main(["animate", str(out), "-o", str(movie), "--fps", "4"]) == 0
     from PIL import Image
     with Image.open(movie) as gif:
         assert gif.n_frames == 3
     tif = tmp_path / "hmax.tif"
-    proc = run_cli("export", out, "h_m_max", "-o", tif)
-    assert proc.returncode == 0, proc.stderr
+    assert main(["export", str(out), "h_m_max", "-o", str(tif)]) == 0
     with rasterio.open(tif) as src:
         assert src.crs.to_epsg() == 32633
         assert src.transform.to_gdal() == pytest.approx((0.2, 0.2, 0.0, 1.3, 0.0, -0.2))

@@ -297,12 +297,27 @@ def test_conservation_closed_domain():
 
 
 # ------------------------------------------------------------ random states
-@settings(max_examples=50, deadline=None, suppress_health_check=list(HealthCheck))
-@given(st.integers(0, 2 ** 31 - 1), st.sampled_from(["A52", "B", "C"]),
-       st.sampled_from(["I", "II"]))
+RANDOM_STATE = (st.integers(0, 2 ** 31 - 1), st.sampled_from(["A52", "B", "C"]),
+                st.sampled_from(["I", "II"]))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=list(HealthCheck))
+@given(*RANDOM_STATE)
 def test_random_states_stay_admissible(seed, closure, model):
     """20 steps from random admissible states (8 x 8, random bed, dry spots): no NaN,
-    thicknesses >= 0, phi in (0, 1) where the mixture is wet."""
+    thicknesses >= 0, phi in (0, 1) where the mixture is wet (12 states; the slow twin
+    below: 100)."""
+    random_state_run(seed, closure, model)
+
+
+@pytest.mark.slow
+@settings(max_examples=100, deadline=None, suppress_health_check=list(HealthCheck))
+@given(*RANDOM_STATE)
+def test_random_states_stay_admissible_many(seed, closure, model):
+    random_state_run(seed, closure, model)
+
+
+def random_state_run(seed, closure, model):
     rng = np.random.default_rng(seed)
     P = make_params(closure=closure, pressure_model=model,
                     theta_deg=float(rng.uniform(0, 30)), delta_deg=float(rng.uniform(15, 35)))

@@ -2,6 +2,8 @@
 the whole array bit for bit: a granular column (Model II + closure C, fluid layer, held
 cells in the stick test) collapsing in the middle of a larger grid over a bumpy bed, next
 to a grain-free layer that flows outside the box."""
+import functools
+
 import numpy as np
 import pytest
 
@@ -51,10 +53,20 @@ def switched_scratch(monkeypatch, switches=0):
     return made
 
 
-def test_box_equals_whole_array(monkeypatch):
-    made = switched_scratch(monkeypatch)
-    a = solve()
-    assert made[-1].st[lines.ST_STAGE_A_BOXES] >= 10   # the box path did run
+@pytest.fixture(scope="module")
+def column_run():
+    """solve() with the default machinery (boxes, reused windows, groups of lines.GY
+    lines), run once for the tests below that compare it with a switched one: the dataset
+    and the line scratch of the run (nothing mutates either)."""
+    with pytest.MonkeyPatch.context() as mp:
+        made = switched_scratch(mp)
+        ds = solve()
+    return ds, made[-1]
+
+
+def test_box_equals_whole_array(monkeypatch, column_run):
+    a, scratch = column_run
+    assert scratch.st[lines.ST_STAGE_A_BOXES] >= 10    # the box path did run
     switched_scratch(monkeypatch, lines.WHOLE_STAGE_A_BOX)
     c = solve()
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
@@ -145,26 +157,47 @@ def test_source_box_shrinking_leaves_the_empty_state_behind(monkeypatch):
     assert np.array_equal(db, dw)
 
 
+REDO_RUN = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3])
+
+
+@functools.lru_cache(maxsize=None)
+def redo_run(order):
+    """solver2d.solve on centred_column with release redos as they are, run once per order
+    for the redo tests below (nothing mutates the result): the dataset, the boxes that
+    solver2d.changed_box returned (with the shape of U) and, for each source step of a
+    redo that may replay the dilatancy, (cells replayed, cells with grains)."""
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
+    boxes, seen = [], []
+    changed, step = solver2d.changed_box, solver2d.source_step2d
+
+    def spy_box(a, b, ng, w):
+        boxes.append((changed(a, b, ng, w), a.shape))
+        return boxes[-1][0]
+
+    def spy_step(*a):
+        U, memo = a[0], a[13]
+        if memo is not None and memo[2] == 2:          # a redo: replay allowed
+            seen.append((int(memo[3].sum()), int(np.count_nonzero(U[0]))))
+        return step(*a)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(solver2d, "changed_box", spy_box)
+        mp.setattr(solver2d, "source_step2d", spy_step)
+        ds = solver2d.solve(P, *centred_column(), order=order, **REDO_RUN)
+    return ds, boxes, seen
+
+
 @pytest.mark.parametrize("order", [1, 2])
 def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, order):
     """A release redo runs the transport only around the released cells and takes the
     kept attempt's output elsewhere (solver2d.Stepper2D.redo_box): the outputs equal those
     of redos that transport the whole grid, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
-    boxes = []
-    changed = solver2d.changed_box
-
-    def spy(a, b, ng, w):
-        boxes.append((changed(a, b, ng, w), a.shape))
-        return boxes[-1][0]
-    monkeypatch.setattr(solver2d, "changed_box", spy)
-    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=order)
-    a = solver2d.solve(P, *centred_column(), **run)
+    a, boxes, _ = redo_run(order)
     ng = solver2d.NG
     partial = [b for b, s in boxes if b != (ng, s[0] - ng, ng, s[1] - ng)]
     assert len(partial) >= 10                          # local redos did run
     monkeypatch.setattr(solver2d.Stepper2D, "redo_box", lambda self, dt, rest: self.whole)
-    c = solver2d.solve(P, *centred_column(), **run)
+    c = solver2d.solve(P, *centred_column(), order=order, **REDO_RUN)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
@@ -175,36 +208,26 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
     the cells whose inputs the redo's transport left bit for bit as they were: the
     outputs equal those of redos that recompute every cell, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
-    seen = []
-    step = solver2d.source_step2d
-
-    def spy(*a):
-        U, memo = a[0], a[13]
-        if memo is not None and memo[2] == 2:          # a redo: replay allowed
-            seen.append((int(memo[3].sum()), int(np.count_nonzero(U[0]))))
-        return step(*a)
-    monkeypatch.setattr(solver2d, "source_step2d", spy)
-    run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], order=2)
-    a = solver2d.solve(P, *centred_column(), **run)
+    a, _, seen = redo_run(2)
     assert len(seen) >= 10
     assert sum(g - 5 * c > 0 for c, g in seen) >= 10   # most grain cells unchanged
+    step = solver2d.source_step2d
 
     def recompute(*a):
         return step(*a[:13], a[13] if a[13] is None else (*a[13][:2], 1, a[13][3]))
     monkeypatch.setattr(solver2d, "source_step2d", recompute)
-    c = solver2d.solve(P, *centred_column(), **run)
+    c = solver2d.solve(P, *centred_column(), order=2, **REDO_RUN)
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
 
 
-def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
+def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch,
+                                                                 column_run):
     """A line solve reuses the window of the line's first solve in its source step
     (lines._line_window): the set of cells it can change only shrinks within a step,
     and a wider window gives the same solve. Finding every window again (a new stamp for
     each sweep) gives the same run bit for bit, and the reuse did happen."""
-    made = switched_scratch(monkeypatch)
-    a = solve()
-    ls = made[-1]
+    a, ls = column_run
     last = ls.st[0]                                    # windows carry their step's stamp
     assert np.count_nonzero(ls.win[..., 2] == last) >= 10
     made = switched_scratch(monkeypatch, lines.FRESH_WINDOWS)
@@ -217,7 +240,7 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch):
 
 
 @pytest.mark.parametrize("case", ["column", "periodic"])
-def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
+def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case, column_run):
     """The line passes take GY adjacent lines together (lines.lines, _group):
     gathered together (_build) and their tridiagonal systems eliminated together
     (coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
@@ -229,9 +252,10 @@ def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case):
     def run(gy):
         monkeypatch.setattr(lines, "GY", gy)
         if case == "column":
-            ds = solve()
+            ds = column_run[0] if gy == 8 else solve()     # 8: the default, lines.GY
             return {k: ds[k].values for k in ds.variables}
         return {"U": rc.run("full_mixed")[0]}
+    assert lines.GY == 8
     one = run(1)
     for gy in (3, 8):
         other = run(gy)
@@ -388,8 +412,8 @@ def test_transport_box_path_with_mass_leaving_through_an_outflow_side(monkeypatc
     for k in ("v_x", "u_x"):
         f[k] = np.where(f["h_m"] > 0.0, 2.0, 0.0)
     f["u_f_x"] = np.where(f["h_f"] > 0.0, 2.0, 0.0)
-    run = dict(bc=("outflow", "outflow", "wall", "wall"), t_end=1.0, times=[0.5, 1.0],
-               order=2)
+    run = dict(bc=("outflow", "outflow", "wall", "wall"), t_end=0.45, times=[0.225, 0.45],
+               order=2)                 # the box path to t ~ 0.05, mass leaves from t ~ 0.33
     paths = []
     boxes = solver2d.Stepper2D.stage_boxes
 
@@ -403,6 +427,6 @@ def test_transport_box_path_with_mass_leaving_through_an_outflow_side(monkeypatc
     assert sum(p is not None for p in paths) >= 20           # the box path ran,
     assert sum(p is None for p in paths) >= 20               # and the whole one
     m = a["h_m"].values
-    assert np.nansum(m[-1]) < 0.8 * np.nansum(m[0])          # mass has left the grid
+    assert np.nansum(m[-1]) < 0.98 * np.nansum(m[0])         # mass has left the grid
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
