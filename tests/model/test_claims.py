@@ -151,6 +151,8 @@ def test_energy_table_rows(row):
     """docs/energy.md §3: R > 0, tan delta_eff > 0, and Phi, p_s, p_s|b, R and the main terms equal
     the table to its printed precision (0.6 units of the last printed digit)."""
     pm, cl, phi, h, v, u, uf, dq, hx, bx, Phi_s, ps_s, psb_s, R_s, main = row
+    # floats, as the solvers pass them (an int would compile a signature for this test only)
+    phi, h, v, u, uf, dq, hx, bx = map(float, (phi, h, v, u, uf, dq, hx, bx))
     P = make_params(closure=cl, pressure_model=pm, **TABLE_PARAMS)
     r = evaluate(P, phi, h, v, u, uf, dq, h_x=hx, b_x=bx)
     assert r["R"] > 0.0
