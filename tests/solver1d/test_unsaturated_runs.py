@@ -75,7 +75,10 @@ def test_dry_column_1d_is_the_rho_f_zero_run():
     assert float(np.abs(c.v).max()) > 0.1
 
 
-def dry_column_2d(rho_f):
+def dry_column_2d(rho_f, nsteps=None):
+    """A round dry column on a 35 deg bumpy slope (rho_f > 0: h_f = -n, no fluid at all;
+    rho_f = 0: the same grains in the rho_f = 0 model); to t = 0.2 s, or nsteps steps
+    (then (U, t))."""
     nx, ny = 24, 12
     x, y = grid(nx, 1.2), grid(ny, 0.6)
     X, Y = np.meshgrid(x, y)
@@ -83,17 +86,32 @@ def dry_column_2d(rho_f):
     phi = 0.58
     hf = -(hm - phi * hm) if rho_f > 0.0 else 0.0 * hm
     P = dry_params(rho_f)
-    return solver2d.solve(P, x, y, 0.02 * np.sin(5 * X + 3 * Y),
-                          fields2d(X.shape, phi=phi, h_m=hm, h_f=hf),
-                          bc=("wall", "outflow", "wall", "wall"), t_end=0.2,
-                          times=np.linspace(0.0, 0.2, 5))
+    args = (P, x, y, 0.02 * np.sin(5 * X + 3 * Y), fields2d(X.shape, phi=phi, h_m=hm, h_f=hf))
+    bc = ("wall", "outflow", "wall", "wall")
+    if nsteps is not None:
+        return solver2d.run_steps(*args, bc=bc, nsteps=nsteps)
+    return solver2d.solve(*args, bc=bc, t_end=0.2, times=np.linspace(0.0, 0.2, 5))
+
+
+def test_dry_column_2d_steps_are_the_rho_f_zero_steps_to_round_off():
+    """The 2D dry column and the rho_f = 0 run, 12 steps (t = 0.124 s): the same time
+    steps, m, n and the momenta equal to 1e-14 of their largest value (measured 1e-16).
+    At step 14 one cell's momentum (h_m = 2.7 cm) differs by 3e-6 relative: a discrete
+    decision of the step flips on the round-off difference, and the runs then part at
+    that level (the slow whole-run test below)."""
+    (Ua, ta), (Uc, tc) = dry_column_2d(1000.0, 12), dry_column_2d(0.0, 12)
+    assert ta == tc
+    for r in (0, 1, 3, 6):
+        assert float(np.abs(Ua[r] - Uc[r]).max()) <= 1e-14 * float(np.abs(Uc[r]).max()), r
+    assert float(np.abs(Uc[3]).max()) > 1e-3                    # it moves
 
 
 @pytest.mark.slow
 def test_dry_column_2d_is_the_rho_f_zero_run():
     """The dry-column test in 2D (a round column on a 35 deg bumpy slope): phi to
     round-off, h_m, v_x, v_y to 1e-4 of their largest value (measured 2.2e-6, 4.4e-6,
-    4.0e-5: in 2D the two runs do not agree to round-off as in 1D; the cause is open)."""
+    4.0e-5: equal to round-off for 13 steps, then a discrete decision flips on a round-off
+    difference, see the test above)."""
     a, c = dry_column_2d(1000.0), dry_column_2d(0.0)
     for k, tol in (("h_m", 1e-4), ("phi", 1e-12), ("v_x", 1e-4), ("v_y", 1e-4)):
         scale = float(np.abs(c[k]).max())
