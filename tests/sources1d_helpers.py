@@ -4,6 +4,7 @@ uniform periodic column. Plain numpy: no compiled code lives outside src/ (a ker
 would be cached without the stamp of the sources it calls, see dilaflow.jit)."""
 import numpy as np
 
+from dilaflow.model.params import make_params
 from dilaflow.numerics.sources.step import NDIAG, source_step
 
 
@@ -56,3 +57,12 @@ def from_conserved(U, h_dry=0.0):
         u = np.where(n > 0, U[4] / n, v)
         uf = np.where(hf > h_dry, U[5] / hf, u)
     return phi, h, hf, v, u, uf
+
+
+def variant(rng, **kw):
+    """Params of a random variant (closure, pressure model, K, K_p, eta_f, d, slope)."""
+    cl = ["A52", "A53", "B", "C", "none"][rng.integers(5)]
+    return make_params(theta_deg=rng.uniform(0, 35), delta_deg=rng.uniform(10, 35),
+                       closure=cl, pressure_model=["I", "II"][rng.integers(2)],
+                       K=rng.uniform(0.1, 5), K_p=10 ** rng.uniform(-5, -2),
+                       eta_f=10 ** rng.uniform(-3, 0), d=10 ** rng.uniform(-4, -2), **kw)

@@ -1,8 +1,8 @@
 """examples/shore_runup.toml (1D) and shore_runup2d.toml (2D, the valley DEM with a lake):
 they validate (``dilaflow check``) and their initial state is the one described: a lake at
 its level over part of the bed, a submerged mass, dry ground above the level (h_f = 0 there,
-h_f >= 0 everywhere at t = 0), the water table at the lake level. Running them to the end
-needs the 1D/2D numerics of unsaturated columns (h_f < 0)."""
+h_f >= 0 everywhere at t = 0), the water table at the lake level; the 1D one run to its end
+(slow)."""
 import subprocess
 import sys
 from pathlib import Path
@@ -74,3 +74,20 @@ def test_shore_runup_2d_initial_state():
     assert (~lake[np.hypot(X - 500046.0, Y - 5100030.0) <= 2.0]).all()   # the knoll: dry
     assert (f["v_y"][grains] == 5.0).all() and (f["u_y"][grains] == 5.0).all()
     assert (f["v_x"] == 0.0).all()
+
+
+@pytest.mark.slow
+def test_shore_runup_1d_runs_out_of_the_lake_and_its_water_table_enters_the_grains():
+    """The 1D example to its end (4 s): the front passes the shoreline (x = 12 m; measured
+    15.35 m), some columns become unsaturated on the way (measured: up to 12 cells, h_f
+    down to -0.95 mm) with n_a >= 0 everywhere, and the volumes of grains and of fluid are
+    kept to 1e-12 relative."""
+    from dilaflow import api
+    ds = api.run(load_case(EXAMPLES / "shore_runup.toml"))
+    hm, hf, phi = ds.h_m.values, ds.h_f.values, ds.phi.values
+    assert float(ds.x[hm[-1] > 1e-4].max()) > 13.0
+    assert (hf < 0).sum(axis=1).max() >= 3 and hf.min() < -1e-4
+    assert ((1 - phi) * hm + np.minimum(hf, 0)).min() >= -1e-12
+    for k in ("solid_volume", "fluid_volume"):
+        v = ds[k].values
+        assert np.max(np.abs(v - v[0])) <= 1e-12 * v[0], k

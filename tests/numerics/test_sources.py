@@ -12,7 +12,7 @@ from dilaflow.model.energy import dissipation_s, energy_density
 from dilaflow.model.pressure import saturated_thickness
 from dilaflow.numerics.sources.step import (source_step, DIAG_PHI, DIAG_PE_BASE,
                                       DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
-from sources1d_helpers import uniform_source_run, fill_periodic, to_conserved, from_conserved
+from sources1d_helpers import variant, uniform_source_run, fill_periodic, to_conserved, from_conserved
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)
 SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
@@ -54,14 +54,6 @@ def random_field(rng, N, hf_zero_frac=0.2):
     u = v + rng.uniform(-1, 1, N) * 10 ** rng.uniform(-3, 0)
     uf = rng.uniform(-3, 3, N)
     return to_conserved(phi, h, hf, v, u, uf)
-
-
-def variant(rng, **kw):
-    cl = ["A52", "A53", "B", "C", "none"][rng.integers(5)]
-    return make_params(theta_deg=rng.uniform(0, 35), delta_deg=rng.uniform(10, 35),
-                       closure=cl, pressure_model=["I", "II"][rng.integers(2)],
-                       K=rng.uniform(0.1, 5), K_p=10 ** rng.uniform(-5, -2),
-                       eta_f=10 ** rng.uniform(-3, 0), d=10 ** rng.uniform(-4, -2), **kw)
 
 
 # ------------------------------------------------------------------ conservation

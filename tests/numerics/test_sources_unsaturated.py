@@ -5,7 +5,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.sources.step import source_step
-from sources1d_helpers import fill_periodic, to_conserved
+from sources1d_helpers import variant, fill_periodic, to_conserved
 
 NG = 2
 
@@ -26,14 +26,6 @@ def mixed_field(rng, N):
     u = v + rng.uniform(-1, 1, N) * 10 ** rng.uniform(-3, 0)
     uf = np.where(hf > 0, rng.uniform(-2, 2, N), u)                    # u_f := u, h_f <= 0
     return to_conserved(phi, h, hf, v, u, uf)
-
-
-def variant(rng, **kw):
-    cl = ["A52", "A53", "B", "C", "none"][rng.integers(5)]
-    return make_params(theta_deg=rng.uniform(0, 35), delta_deg=rng.uniform(10, 35),
-                       closure=cl, pressure_model=["I", "II"][rng.integers(2)],
-                       K=rng.uniform(0.1, 5), K_p=10 ** rng.uniform(-5, -2),
-                       eta_f=10 ** rng.uniform(-3, 0), d=10 ** rng.uniform(-4, -2), **kw)
 
 
 def momentum(U, P):

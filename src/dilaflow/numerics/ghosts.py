@@ -35,27 +35,20 @@ def ghost_source(N, ng, g, low, code):
 
 
 @kernel(inline="always")
-def _x_ghosts(A, j, ng, bcL, bcR, axes):
-    """The x-ghosts of row j of A (nv, NY, NX); rows whose axis is 0 (x-momenta) flip."""
-    NX = A.shape[2]
+def _line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a):
+    """The ghosts of one line of A (nv, NY, NX) along axis a (0: row j = line, x-ghosts;
+    1: column i = line, y-ghosts); rows whose sign-rule axis is a (the normal momenta) flip."""
+    N = A.shape[2 - a]
     for k in range(ng):
         for low in (True, False):
-            g = ng - 1 - k if low else NX - ng + k
-            src, sgn = ghost_source(NX, ng, g, low, bcL if low else bcR)
+            g = ng - 1 - k if low else N - ng + k
+            src, sgn = ghost_source(N, ng, g, low, bc_lo if low else bc_hi)
             for r in range(A.shape[0]):
-                A[r, j, g] = (sgn if axes[r] == 0 else 1.0) * A[r, j, src]
-
-
-@kernel(inline="always")
-def _y_ghosts(A, i, ng, bcB, bcT, axes):
-    """The y-ghosts of column i of A (nv, NY, NX); rows whose axis is 1 (y-momenta) flip."""
-    NY = A.shape[1]
-    for k in range(ng):
-        for low in (True, False):
-            g = ng - 1 - k if low else NY - ng + k
-            src, sgn = ghost_source(NY, ng, g, low, bcB if low else bcT)
-            for r in range(A.shape[0]):
-                A[r, g, i] = (sgn if axes[r] == 1 else 1.0) * A[r, src, i]
+                s = sgn if axes[r] == a else 1.0
+                if a == 0:
+                    A[r, line, g] = s * A[r, line, src]
+                else:
+                    A[r, g, line] = s * A[r, src, line]
 
 
 @kernel(parallel=True)
@@ -63,9 +56,9 @@ def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
     """Fill the ghosts of U (NV_2D, NY, NX) in place."""
     NY, NX = U.shape[1], U.shape[2]
     for i in prange(ng, NX - ng):
-        _y_ghosts(U, i, ng, bcB, bcT, AXIS_2D)
+        _line_ghosts(U, i, ng, bcB, bcT, AXIS_2D, 1)
     for j in prange(NY):
-        _x_ghosts(U, j, ng, bcL, bcR, AXIS_2D)
+        _line_ghosts(U, j, ng, bcL, bcR, AXIS_2D, 0)
 
 
 @kernel
@@ -74,18 +67,18 @@ def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _y_ghosts(A, i, ng, bcB, bcT, AXIS_CELL)
+        _line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1)
     for j in range(NY):
-        _x_ghosts(A, j, ng, bcL, bcR, AXIS_CELL)
+        _line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0)
 
 
 @kernel
 def fill_state(U, ng, bcL, bcR):
     """Fill the ghosts of a 1D state U (NV_1D, N) in place (one row of cells)."""
-    _x_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D)
+    _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0)
 
 
 @kernel
 def fill_scalar(a, ng, bcL, bcR):
     """Fill the ghosts of a 1D cell array (bed, rest flags) in place."""
-    _x_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL)
+    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL, 0)
