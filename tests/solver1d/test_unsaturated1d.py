@@ -99,8 +99,9 @@ def test_water_table_drop_is_the_volume_budget():
 CASES_0D = {"dense": (0.62, 0.0, 0.0), "loose": (0.55, 0.0, 0.0),
             "dense, drained cover": (0.62, 2e-5, 0.0)}
 TRANSPORT_XFAIL = pytest.mark.xfail(
-    reason="the transport on main lets round-off non-uniformity grow where h_f crosses 0 "
-           "(h_f 1.6e-8 m apart after 0.5 s); issue 21, transport part", strict=False)
+    reason="round-off differences between the cells of the uniform layer grow where h_f "
+           "crosses 0: v 3.3e-7 relative apart at 0.5 s (cell() allows 1e-7); cause open",
+    strict=False)
 
 
 @pytest.mark.slow
