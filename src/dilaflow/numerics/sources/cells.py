@@ -56,14 +56,16 @@ def pore_fluid(n, hf, qn, qf):
 
 
 @kernel(inline="always")
-def refilled(n, hf, qn, qf):
-    """(n u, h_f u_f) of one component of a column that an update took from unsaturated
-    (h_f < 0 in its input) to saturated (hf > 0): the rows hold n u, the missing fluid's
-    h_f u and what the update added, so u_f = q_f/h_f of the new upper fluid has no meaning
-    (a 0.2 mm layer read 81 m/s from it). The fluid that refilled the pores and the new
-    upper fluid leave with one velocity, u = u_f = (q_n + q_f)/(n + h_f): the fluid's
-    momentum is kept, as where an upper layer vanishes (pore_flux.fluid_momenta)."""
-    uc = (qn + qf) / (n + hf)
+def one_velocity(n, hf, qn, qf, u0):
+    """(n u, h_f u_f) of one component with the pore fluid and the rest of the fluid moving
+    at one velocity u = u_f = (q_n + q_f)/(n + h_f), the fluid's momentum kept (u0 where
+    n + h_f <= 0). The rows' rule where h_f < 0 (u_f := u, pore_fluid), the simplified
+    model's, and that of a column an update took from h_f < 0 to h_f > 0: there u_f =
+    q_f/h_f has no meaning (the row held the missing fluid's h_f u; a 0.2 mm layer read
+    81 m/s from it), so the fluid that refilled the pores and the new upper fluid leave
+    together."""
+    tot = n + hf
+    uc = (qn + qf) / tot if tot > 0.0 else u0
     return n * uc, hf * uc
 
 

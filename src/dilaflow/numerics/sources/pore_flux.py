@@ -21,7 +21,7 @@ from dilaflow.jit import kernel
 from dilaflow.model.phases import one_fluid_velocity
 from dilaflow.numerics.sources.line_layout import content_capped
 from dilaflow.numerics.sources.cells import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
-    line_range, ncomp, pos, within, ydim)
+    line_range, ncomp, one_velocity, pos, within, ydim)
 from dilaflow.numerics.state import AXIS_2D
 from dilaflow.numerics.uindex import ONE, ix
 
@@ -37,16 +37,13 @@ def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
     nu = nu0 + dG * uI
     hfuf = hf * uf - dG * uI
     if hf2 < 0.0:                                              # unsaturated: u_f := u
-        na = n + hf2
-        ua = (nu + hfuf) / na if na > 0.0 else u
-        return n * ua, hf2 * ua
+        return one_velocity(n, hf2, nu, hfuf, u)
     if hf2 <= P.h_dry:                                         # vanishing upper layer
         up_ = nu / n                                           # u_f := u, momentum kept
         nu += hfuf - hf2 * up_
         hfuf = hf2 * up_
     if one_fluid_velocity(P):                                  # u_f = u (4.33)-(4.34)
-        uc = (nu + hfuf) / (n + hf2)
-        nu, hfuf = n * uc, hf2 * uc
+        return one_velocity(n, hf2, nu, hfuf, u)
     return nu, hfuf
 
 

@@ -25,7 +25,7 @@ import math
 
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.sources.cells import refilled
+from dilaflow.numerics.sources.cells import one_velocity
 from dilaflow.numerics.transport.muscl import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM,
     W_PHI, primitives, reconstruct)
 
@@ -367,6 +367,7 @@ def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, or
             elif row == 5:
                 du += s_q
             Uout[row, i] = c0 * U0[row, i] + c1 * (U[row, i] + lam * du)
-        if unsat and Uout[2, i] > 0.0:                 # refilled: cells.refilled
-            Uout[4, i], Uout[5, i] = refilled(Uout[1, i], Uout[2, i], Uout[4, i], Uout[5, i])
+        if unsat and Uout[2, i] > 0.0:                 # refilled: cells.one_velocity
+            Uout[4, i], Uout[5, i] = one_velocity(Uout[1, i], Uout[2, i], Uout[4, i], Uout[5, i],
+                                                  0.0)
     return smax

@@ -26,7 +26,7 @@ from numba import int64, prange
 from dilaflow.jit import kernel
 from dilaflow.numerics.transport.muscl import (_surf, fluid_surface, layer_velocities, minmod,
                                                water_rise)
-from dilaflow.numerics.sources.cells import refilled, widened_box, within
+from dilaflow.numerics.sources.cells import one_velocity, widened_box, within
 from dilaflow.numerics.transport.stage1d import (cell_source, external_depth, face_blocking,
     interface_flux)
 from dilaflow.numerics.uindex import ONE, ix
@@ -267,10 +267,10 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
             dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
             dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
-        if unsat and Uout[2, j, i] > 0.0:                 # refilled: cells.refilled
+        if unsat and Uout[2, j, i] > 0.0:                 # refilled: cells.one_velocity
             for o in (3, 6):
-                Uout[o + 1, j, i], Uout[o + 2, j, i] = refilled(
-                    Uout[1, j, i], Uout[2, j, i], Uout[o + 1, j, i], Uout[o + 2, j, i])
+                Uout[o + 1, j, i], Uout[o + 2, j, i] = one_velocity(
+                    Uout[1, j, i], Uout[2, j, i], Uout[o + 1, j, i], Uout[o + 2, j, i], 0.0)
 
 
 @kernel(inline="always")
