@@ -18,9 +18,11 @@ import numpy as np
 import xarray as xr
 
 from dilaflow import __version__
-from dilaflow.case.load import Case, dump_toml, load_case
+from dilaflow.case.build import Case
+from dilaflow.case.load import dump_toml, load_case
 from dilaflow.errors import NotAvailableError
-from dilaflow.io.output import annotate, write_netcdf
+from dilaflow.io.output import write_netcdf
+from dilaflow.io.variables import annotate
 from dilaflow.progress import ProgressBar, NullProgress
 
 __all__ = ["load_case", "run", "write", "Checkpoint", "ensemble"]

@@ -47,8 +47,8 @@ def add_set_option(p) -> None:
 
 def cmd_run(args) -> int:
     from dilaflow import api
-    from dilaflow.io.output import OutputLock, check_replaceable, check_writable, \
-        remove_stale_temporaries
+    from dilaflow.io.faults import OutputLock, check_replaceable, remove_stale_temporaries
+    from dilaflow.io.output import check_writable
     case = api.load_case(args.case, args.set)
     if not args.quiet:
         print_notes(case)
@@ -117,7 +117,7 @@ def write_result(ds, out: Path, case, checkpoint) -> None:
 
 
 def print_notes(case) -> None:
-    from dilaflow.case.load import case_notes
+    from dilaflow.case.build import case_notes
     for note in case_notes(case):
         print(f"warning: {note}", file=sys.stderr)
 
@@ -196,7 +196,8 @@ def check_figure_suffix(path: Path) -> None:
 
 
 def cmd_plot(args) -> int:
-    from dilaflow.io.output import read_dataset, spatial_dimension
+    from dilaflow.io.output import read_dataset
+    from dilaflow.io.variables import spatial_dimension
     from dilaflow.plot.figures import default_figure_path, figure_for, save_figure
     target = Path(args.figure or default_figure_path(args.output))
     check_figure_suffix(target)
@@ -223,8 +224,9 @@ def add_animate(sub) -> None:
 
 
 def cmd_animate(args) -> int:
-    from dilaflow.io.output import read_dataset, spatial_dimension
-    from dilaflow.plot.figures import animate
+    from dilaflow.io.output import read_dataset
+    from dilaflow.io.variables import spatial_dimension
+    from dilaflow.plot.movie1d import animate
     if args.fps <= 0:
         raise DilaflowError(f"--fps {args.fps}: must be a positive integer")
     ds = read_dataset(args.output)
@@ -311,7 +313,7 @@ STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
 def on_signal(signum, frame) -> None:
-    from dilaflow.io.output import deliver_signal
+    from dilaflow.io.faults import deliver_signal
     deliver_signal(Interrupted(signum))
 
 

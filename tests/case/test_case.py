@@ -11,9 +11,9 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from case_data import valid
 from dilaflow.case import schema as S
-from dilaflow.case.load import DEFAULT_SOURCE_PASSES, apply_overrides, dump_toml, load_case, \
-    validate
-from dilaflow.errors import CaseError, DilaflowError
+from dilaflow.case.load import apply_overrides, dump_toml, load_case
+from dilaflow.case.validate import DEFAULT_SOURCE_PASSES, validate
+from dilaflow.errors import CaseError, DilaflowError, show
 from dilaflow.model.params import CLOSURE_A52, CLOSURE_NONE, DRAG_CONSTANT, PEQ_POWER
 
 # --------------------------------------------------------------------- helpers
@@ -419,7 +419,7 @@ def test_source_passes_bad_values_are_one_line_errors(tmp_path, value, allowed):
     path = write_case(tmp_path, case)
     with pytest.raises(CaseError) as info:
         load_case(path)
-    assert str(info.value) == (f"{path}: numerics.source_passes = {S.show(value)}: "
+    assert str(info.value) == (f"{path}: numerics.source_passes = {show(value)}: "
                                f"{allowed}")
 
 

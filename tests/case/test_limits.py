@@ -14,7 +14,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from case_data import valid
 from dilaflow import api
-from dilaflow.case import load
+from dilaflow.case import load, memory
 from dilaflow.cli import main
 from dilaflow.errors import CaseWarning
 
@@ -32,7 +32,7 @@ def check_line(tmp_path, capsys, case, *sets):
 
 @pytest.fixture
 def memory_24g(monkeypatch):
-    monkeypatch.setattr(load, "machine_memory", lambda: 24 * 2**30)
+    monkeypatch.setattr(memory, "machine_memory", lambda: 24 * 2**30)
 
 
 @pytest.mark.parametrize("dim,setting,expected", [

@@ -11,7 +11,9 @@ import pytest
 import tomli_w
 
 from case_data import valid
-from dilaflow.case.load import build_case, load_case, validate
+from dilaflow.case.build import build_case
+from dilaflow.case.load import load_case
+from dilaflow.case.validate import validate
 from dilaflow.errors import CaseError
 
 PLANE = {"x": [0.0, 1.0], "b": [0.0, 0.1]}          # 1D bed: b = 0.1 x

@@ -18,8 +18,8 @@ import xarray as xr
 from case_data import valid
 from dilaflow import api
 from dilaflow.cli import main
-from dilaflow.io import output
-from dilaflow.io.output import OutputLock, is_dilaflow_output, remove_stale_temporaries
+from dilaflow.io import faults, output
+from dilaflow.io.faults import OutputLock, is_dilaflow_output, remove_stale_temporaries
 
 TESTS = Path(__file__).resolve().parents[1]
 SRC = TESTS.parent / "src"
@@ -210,7 +210,7 @@ def test_an_hdf_error_on_a_full_folder_is_reported_as_no_space(tmp_path, monkeyp
     def hdf_error(ds, path):
         raise RuntimeError("NetCDF: HDF error")
     monkeypatch.setattr(output, "_to_netcdf", hdf_error)
-    monkeypatch.setattr(output, "free_bytes", lambda d: 4096)
+    monkeypatch.setattr(faults, "free_bytes", lambda d: 4096)
     ds = xr.Dataset({"h_m": ("time", [1.0])}, coords={"time": [0.0]})
     with pytest.raises(output.OutputError, match=r"out.nc: cannot write \(no space left on "
                        r"device \(4096 bytes free in "):

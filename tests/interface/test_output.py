@@ -9,7 +9,8 @@ import xarray as xr
 
 from dilaflow.io import output
 from dilaflow.errors import OutputError
-from dilaflow.io.output import VARIABLES, annotate, metadata, read_dataset, write_netcdf
+from dilaflow.io.output import read_dataset, write_netcdf
+from dilaflow.io.variables import VARIABLES, annotate, metadata
 
 ARCHITECTURE = Path(__file__).resolve().parents[2] / "docs" / "architecture.md"
 

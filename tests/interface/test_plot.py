@@ -7,9 +7,11 @@ from PIL import Image
 
 from dilaflow.cli import main
 from dilaflow.errors import DilaflowError
-from dilaflow.io.output import annotate, write_netcdf
-from dilaflow.plot.figures import (DRY_DEFAULT, animate, animation_frames, figure_for,
-    save_figure, select_times)
+from dilaflow.io.output import write_netcdf
+from dilaflow.io.variables import annotate
+from dilaflow.plot.dataset import DRY_DEFAULT, select_times
+from dilaflow.plot.figures import figure_for, save_figure
+from dilaflow.plot.movie1d import animate, animation_frames
 from plot_helpers import LONG_TITLE, assert_texts_inside
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"

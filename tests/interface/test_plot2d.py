@@ -10,6 +10,7 @@ from plot_helpers import LONG_TITLE, assert_texts_inside
 
 from dilaflow.errors import DilaflowError
 from dilaflow.plot import maps2d
+from dilaflow.plot.dataset import DRY_DEFAULT
 from dilaflow.plot.figures import figure_for
 from dilaflow.plot.hillshade import animate_maps, map_frames, save_maps
 
@@ -81,7 +82,7 @@ def test_thickness_maps_show_the_dataset():
     for (im,), t in zip(maps, (0.5, 2.0)):
         data = im.get_array()
         expected = ds.h_m.sel(time=t).values
-        np.testing.assert_array_equal(data.mask, expected <= maps2d.DRY_DEFAULT)
+        np.testing.assert_array_equal(data.mask, expected <= DRY_DEFAULT)
         np.testing.assert_array_equal(data.compressed(), expected[expected > 1e-6])
         assert im.get_extent() == pytest.approx([0, 48, 0, 32])
         assert im.origin == "lower"
@@ -204,7 +205,7 @@ def test_pure_fluid_max_maps_show_the_fluid_not_empty_grain_maps():
         assert values.count() > 0 and np.ptp(values.compressed()) > 0, name
         lo, hi = im.get_clim()
         assert hi - lo > 0.2, name                       # no dummy +-0.1 colour bar
-    wet = ds["h_f"].values > maps2d.DRY_DEFAULT
+    wet = ds["h_f"].values > DRY_DEFAULT
     first = np.where(wet.any(axis=0), TIMES[np.argmax(wet, axis=0)], np.nan)
     arrival = maps["fluid_arrival_time"].get_array()
     np.testing.assert_array_equal(arrival.mask, ~wet.any(axis=0))
@@ -250,7 +251,7 @@ def test_map_movie_frame_has_its_time_stamp_inside_the_map():
     assert ax.bbox.contains(*box.p0) and ax.bbox.contains(*box.p1)
     (image,) = images(fig, "h_m")
     np.testing.assert_array_equal(image.get_array().mask,
-                                  ds["h_m"].values[3] <= maps2d.DRY_DEFAULT)
+                                  ds["h_m"].values[3] <= DRY_DEFAULT)
 
 
 def test_animate_maps_writes_one_frame_per_saved_time(tmp_path):

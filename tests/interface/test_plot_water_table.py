@@ -6,9 +6,11 @@ import numpy as np
 import pytest
 import xarray as xr
 
-from dilaflow.io.output import annotate
+from dilaflow.io.variables import annotate
 from dilaflow.plot import figures, maps2d
-from dilaflow.plot.figures import animation_frames, figure_for
+from dilaflow.plot.dataset import bed_of, dry_threshold
+from dilaflow.plot.figures import figure_for
+from dilaflow.plot.movie1d import animation_frames
 from dilaflow.plot.hillshade import save_maps
 from dilaflow.solvers.record1d import saturation_fields
 from plot_helpers import assert_texts_inside
@@ -104,7 +106,7 @@ def test_1d_file_without_s_gets_the_same_water_table():
 def test_a_water_table_drawn_wrong_is_caught(monkeypatch):
     """The check above fails when the line is the free surface b + h_m + h_f instead."""
     monkeypatch.setattr(figures, "water_table_inside", lambda ds, i: np.where(
-        ds.h_f.values[i] < 0, figures.bed_of(ds) + ds.h_m.values[i] + ds.h_f.values[i],
+        ds.h_f.values[i] < 0, bed_of(ds) + ds.h_m.values[i] + ds.h_f.values[i],
         np.nan))
     with pytest.raises(AssertionError):
         test_1d_layers_draw_the_water_table_of_the_dataset()
@@ -153,7 +155,7 @@ def test_2d_water_table_depth_maps_show_the_dataset():
     for t in maps2d.nearest_times(ds, None):
         i = int(np.argmin(np.abs(T - t)))
         data = images[f"water_table_depth t={t:g}"].get_array()
-        grains = ds.h_m.values[i] > maps2d.dry_threshold(ds)
+        grains = ds.h_m.values[i] > dry_threshold(ds)
         np.testing.assert_array_equal(data.mask, ~grains)
         np.testing.assert_allclose(data.data[grains],
                                    (ds.h_m.values[i] - ds.s.values[i])[grains], rtol=0)

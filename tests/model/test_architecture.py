@@ -18,7 +18,7 @@ from pathlib import Path
 
 import pytest
 
-from dilaflow.case import load, schema as S
+from dilaflow.case import build, schema as S, validate
 from dilaflow.model import params as MP
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -130,9 +130,9 @@ def test_case_file_and_make_params_run_the_same_physics(closure):
     required = dict(rho_s=2600.0, rho_f=1050.0, eta_f=2e-3, theta_deg=12.0, delta_deg=27.0,
                     closure=closure)
     ctx = {"case.dimension": 1}
-    phys = load.validate_physics(dict(required), ctx)
-    num = load.validate_numerics({"t_end": 1.0}, ctx)
-    assert load.params_of(phys, num) == MP.make_params(**required)
+    phys = validate.validate_physics(dict(required), ctx)
+    num = validate.validate_numerics({"t_end": 1.0}, ctx)
+    assert build.params_of(phys, num) == MP.make_params(**required)
 
 
 FAMILIES = (MP.CLOSURES, MP.PRESSURE_MODELS, MP.PEQ_LAWS, MP.DRAG_LAWS)

@@ -16,7 +16,8 @@ from dilaflow.numerics.transport.stage1d import euler_stage
 from dilaflow.numerics.transport.stage2d import StageWork, primitives2d, stage as stage2d
 from dilaflow.solvers.record1d import NG, Grid, initial_state
 from dilaflow.solvers.record2d import initial_state as initial_state2d
-from dilaflow.solvers.solver2d import Grid2D, n_blocks
+from dilaflow.solvers.grid2d import Grid2D
+from dilaflow.solvers.stepper2d import n_blocks
 
 P0 = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10)
 I = slice(NG, -NG)

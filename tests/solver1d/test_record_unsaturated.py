@@ -6,7 +6,7 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.model.pressure import saturated_thickness
-from dilaflow.solvers import record1d, record2d, solver1d, solver2d
+from dilaflow.solvers import grid2d, record1d, record2d, solver1d
 
 P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=10.0)
 PHI = np.array([0.6, 0.55, 0.5, 0.6, 0.58, 0.0, 0.0, 0.62])
@@ -83,7 +83,7 @@ def test_2d_output_has_s_and_the_water_table():
     b = 0.1 * X - 0.03 * Y
     phi, h_m = np.tile(PHI, (ny, 1)), np.tile(H_M, (ny, 1))
     h_f = np.tile(H_F, (ny, 1)) * np.linspace(1.0, 0.5, ny)[:, None]   # still admissible
-    grid = solver2d.Grid2D(P, x, y, b, ("wall", "outflow", "wall", "wall"))
+    grid = grid2d.Grid2D(P, x, y, b, ("wall", "outflow", "wall", "wall"))
     fields = {"phi": phi, "h_m": h_m, "h_f": np.abs(h_f), "v_x": 0.2, "v_y": 0.1,
               "u_x": 0.2, "u_y": 0.1, "u_f_x": 0.0, "u_f_y": 0.0}
     U = record2d.initial_state(grid, fields)             # h_f >= 0 there: set the sign here

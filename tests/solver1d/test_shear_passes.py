@@ -12,7 +12,7 @@ import xarray as xr
 
 from case_data import valid
 from dilaflow import api
-from dilaflow.case.load import DEFAULT_SOURCE_PASSES
+from dilaflow.case.validate import DEFAULT_SOURCE_PASSES
 from dilaflow.cli import main
 from dilaflow.model.params import CLOSURE_NONE
 from dilaflow.solvers import solver1d

@@ -9,7 +9,7 @@ import tomli_w
 import xarray as xr
 
 from case_data import valid
-from dilaflow.solvers import record1d, solver2d
+from dilaflow.solvers import record1d, solver2d, stepper2d
 from dilaflow.cli import main
 from dilaflow.errors import OutputError
 from dilaflow.model.params import make_params
@@ -69,8 +69,8 @@ def test_restart_is_bit_identical_and_only_does_the_remaining_steps(uninterrupte
     assert t_ck == saved[1] and 0 < n_ck < full.attrs["n_steps"]
     assert np.nanmax(np.hypot(full["v_x"], full["v_y"])) > 0.1      # the mass moves
     steps = []
-    step = solver2d.Stepper2D.step
-    monkeypatch.setattr(solver2d.Stepper2D, "step",
+    step = stepper2d.Stepper2D.step
+    monkeypatch.setattr(stepper2d.Stepper2D, "step",
                         lambda self, *a: steps.append(1) or step(self, *a))
     again = solver2d.solve(P, *collapse(), restart=ck, **KW)
     assert len(steps) == full.attrs["n_steps"] - n_ck

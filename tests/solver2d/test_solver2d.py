@@ -198,8 +198,8 @@ def test_dry_mass_at_rest_bumpy_slope():
 def test_submerged_mass_at_rest_bumpy_slope():
     """Closure C, Model II, fluid at rest over the mound (as solver1d): the grains stay held
     (v == 0 exactly), |u|, |u_f| <= 1e-12 m/s, |p_e_base| <= 1e-9 Pa, h_m, h_f still to
-    1e-12. (Was an xfail: the lagged cross force of stage A used the drag-relaxed q of the
-    *input* grain velocity in held cells, and the pore fluid crept at 1e-6 m/s.)"""
+    1e-12 (a lagged cross force of stage A built from the drag-relaxed q of the input grain
+    velocity in held cells makes the pore fluid creep at 1e-6 m/s and fails it)."""
     P = make_params(theta_deg=8.0, delta_deg=35.0, closure="C", h_dry=1e-10)
     d, hm, hf = _mound(P, True)
     _still(d, hm, hf, 1e-12)

@@ -7,7 +7,7 @@ import functools
 import numpy as np
 import pytest
 
-from dilaflow.solvers import solver2d
+from dilaflow.solvers import solver2d, stepper2d
 from dilaflow.numerics.sources import lines
 from dilaflow.model.params import make_params
 
@@ -49,7 +49,7 @@ def switched_scratch(monkeypatch, switches=0):
             super().__init__(NY, NX)
             self.st[lines.ST_SWITCHES] = switches
             made.append(self)
-    monkeypatch.setattr(solver2d, "LineScratch", Switched)
+    monkeypatch.setattr(stepper2d, "LineScratch", Switched)
     return made
 
 
@@ -98,21 +98,21 @@ def test_source_box_and_output_diag_equal_whole_array_every_step(monkeypatch):
     the passes over the whole array with the full diag every attempt, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     flags, skipped = [], []
-    step = solver2d.source_step2d
+    step = stepper2d.source_step2d
 
     def spy_step(*a):
         flags.append(a[11] if len(a) > 11 else True)
         skipped.append(step(*a))
         return skipped[-1]
     made = switched_scratch(monkeypatch)
-    monkeypatch.setattr(solver2d, "source_step2d", spy_step)
+    monkeypatch.setattr(stepper2d, "source_step2d", spy_step)
     run = dict(bc=("wall",) * 4, t_end=0.3, times=[0.1, 0.2, 0.3], order=2)
     a = solver2d.solve(P, *centred_column(), **run)
     assert made[-1].st[lines.ST_SOURCE_BOXES] > 40     # the box path did run
     assert flags.count(False) > 10 and flags.count(True) >= 3
     assert skipped.count(True) >= 5                    # attempts redone without a diag
     switched_scratch(monkeypatch, lines.WHOLE_SOURCE_BOX)
-    monkeypatch.setattr(solver2d, "source_step2d",
+    monkeypatch.setattr(stepper2d, "source_step2d",
                         lambda *a: step(*(a[:11] if len(a) > 11 else a), True))
     c = solver2d.solve(P, *centred_column(), **run)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
@@ -164,11 +164,11 @@ REDO_RUN = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3])
 def redo_run(order):
     """solver2d.solve on centred_column with release redos as they are, run once per order
     for the redo tests below (nothing mutates the result): the dataset, the boxes that
-    solver2d.changed_box returned (with the shape of U) and, for each source step of a
+    stepper2d.changed_box returned (with the shape of U) and, for each source step of a
     redo that may replay the dilatancy, (cells replayed, cells with grains)."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     boxes, seen = [], []
-    changed, step = solver2d.changed_box, solver2d.source_step2d
+    changed, step = stepper2d.changed_box, stepper2d.source_step2d
 
     def spy_box(a, b, ng, w):
         boxes.append((changed(a, b, ng, w), a.shape))
@@ -180,8 +180,8 @@ def redo_run(order):
             seen.append((int(memo[3].sum()), int(np.count_nonzero(U[0]))))
         return step(*a)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(solver2d, "changed_box", spy_box)
-        mp.setattr(solver2d, "source_step2d", spy_step)
+        mp.setattr(stepper2d, "changed_box", spy_box)
+        mp.setattr(stepper2d, "source_step2d", spy_step)
         ds = solver2d.solve(P, *centred_column(), order=order, **REDO_RUN)
     return ds, boxes, seen
 
@@ -189,14 +189,14 @@ def redo_run(order):
 @pytest.mark.parametrize("order", [1, 2])
 def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, order):
     """A release redo runs the transport only around the released cells and takes the
-    kept attempt's output elsewhere (solver2d.Stepper2D.redo_box): the outputs equal those
+    kept attempt's output elsewhere (stepper2d.Stepper2D.redo_box): the outputs equal those
     of redos that transport the whole grid, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     a, boxes, _ = redo_run(order)
     ng = solver2d.NG
     partial = [b for b, s in boxes if b != (ng, s[0] - ng, ng, s[1] - ng)]
     assert len(partial) >= 10                          # local redos did run
-    monkeypatch.setattr(solver2d.Stepper2D, "redo_box", lambda self, dt, rest: self.whole)
+    monkeypatch.setattr(stepper2d.Stepper2D, "redo_box", lambda self, dt, rest: self.whole)
     c = solver2d.solve(P, *centred_column(), order=order, **REDO_RUN)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
@@ -211,11 +211,11 @@ def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
     a, _, seen = redo_run(2)
     assert len(seen) >= 10
     assert sum(g - 5 * c > 0 for c, g in seen) >= 10   # most grain cells unchanged
-    step = solver2d.source_step2d
+    step = stepper2d.source_step2d
 
     def recompute(*a):
         return step(*a[:13], a[13] if a[13] is None else (*a[13][:2], 1, a[13][3]))
-    monkeypatch.setattr(solver2d, "source_step2d", recompute)
+    monkeypatch.setattr(stepper2d, "source_step2d", recompute)
     c = solver2d.solve(P, *centred_column(), order=2, **REDO_RUN)
     for name in a.variables:
         assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
@@ -328,7 +328,7 @@ def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatc
     restarts of the whole array, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
     calls = {"restart": 0, "restore": 0}           # with a partial ubox
-    restore, restart = solver2d.Stepper2D.restore, solver2d.Stepper2D.restart
+    restore, restart = stepper2d.Stepper2D.restore, stepper2d.Stepper2D.restart
 
     def partial(st):
         return st.ubox != (0, st.Ub.shape[1], 0, st.Ub.shape[2])
@@ -338,8 +338,8 @@ def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatc
             calls[name] += partial(self)
             f(self, U)
         return spy
-    monkeypatch.setattr(solver2d.Stepper2D, "restore", counted("restore", restore))
-    monkeypatch.setattr(solver2d.Stepper2D, "restart", counted("restart", restart))
+    monkeypatch.setattr(stepper2d.Stepper2D, "restore", counted("restore", restore))
+    monkeypatch.setattr(stepper2d.Stepper2D, "restart", counted("restart", restart))
     run = dict(bc=("wall",) * 4, t_end=0.2, times=[0.1, 0.2], order=2, cfl=0.9)
     a = solver2d.solve(P, *centred_column(80, 64), **run)
     # a restart restores; the other restores come before halved steps
@@ -348,7 +348,7 @@ def test_saved_state_on_the_box_an_attempt_changes_equals_whole_array(monkeypatc
     def whole(self, U):
         self.ubox = (0, U.shape[1], 0, U.shape[2])
         np.copyto(self.Ub, U)
-    monkeypatch.setattr(solver2d.Stepper2D, "save", whole)
+    monkeypatch.setattr(stepper2d.Stepper2D, "save", whole)
     c = solver2d.solve(P, *centred_column(80, 64), **run)
     assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05    # the column moves
     for name in a.variables:
@@ -418,14 +418,14 @@ def test_transport_box_path_with_mass_leaving_through_an_outflow_side(monkeypatc
     run = dict(bc=("outflow", "outflow", "wall", "wall"), t_end=0.45, times=[0.225, 0.45],
                order=2)                 # the box path to t ~ 0.05, mass leaves from t ~ 0.33
     paths = []
-    boxes = solver2d.Stepper2D.stage_boxes
+    boxes = stepper2d.Stepper2D.stage_boxes
 
     def spy(self, sbox):
         paths.append(boxes(self, sbox))
         return paths[-1]
-    monkeypatch.setattr(solver2d.Stepper2D, "stage_boxes", spy)
+    monkeypatch.setattr(stepper2d.Stepper2D, "stage_boxes", spy)
     a = solver2d.solve(P, x, y, b, f, **run)
-    monkeypatch.setattr(solver2d.Stepper2D, "stage_boxes", lambda self, sbox: None)
+    monkeypatch.setattr(stepper2d.Stepper2D, "stage_boxes", lambda self, sbox: None)
     c = solver2d.solve(P, x, y, b, f, **run)
     assert sum(p is not None for p in paths) >= 20           # the box path ran,
     assert sum(p is None for p in paths) >= 20               # and the whole one

@@ -7,7 +7,7 @@ import tomli_w
 
 from case_data import valid
 from dilaflow import api
-from dilaflow.case.load import DEFAULT_SOURCE_PASSES
+from dilaflow.case.validate import DEFAULT_SOURCE_PASSES
 from dilaflow.solvers import solver2d
 
 pytestmark = pytest.mark.filterwarnings("ignore::dilaflow.solvers.solver1d.HyperbolicityWarning")

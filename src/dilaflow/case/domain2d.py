@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dilaflow.case import schema as S
+from dilaflow.case.keys import as_table, take_key, take_table
 from dilaflow.case.fields1d import check_field_values
 from dilaflow.errors import CaseError, show
 
@@ -19,7 +20,7 @@ def default_theta(raw: dict) -> dict:
     """A raster bed is a DEM: the reference plane is horizontal (theta = 0) unless the
     case sets physics.theta_deg (docs/dem.md). Returns ``raw`` with that default filled."""
     bed, phys = raw.get("bed", {}), raw.get("physics")
-    kind = S.take_key("bed.kind", S.as_table("bed", bed), "kind", S.BED_2D["kind"], {})
+    kind = take_key("bed.kind", as_table("bed", bed), "kind", S.BED_2D["kind"], {})
     if kind == "raster" and isinstance(phys, dict) and "theta_deg" not in phys:
         raw = {**raw, "physics": {**phys, "theta_deg": 0.0}}
     return raw
@@ -27,7 +28,7 @@ def default_theta(raw: dict) -> dict:
 
 def validate_grid_2d(tables: dict, out: dict, ctx: dict, base_dir: Path) -> None:
     """Fill out["domain"], out["bed"], out["initial"] from the raw tables."""
-    dom = out["domain"] = S.take_table("domain", tables["domain"], S.DOMAIN_2D, ctx)
+    dom = out["domain"] = take_table("domain", tables["domain"], S.DOMAIN_2D, ctx)
     for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
         if dom[hi] <= dom[lo]:
             raise CaseError(f"domain.{hi}", f"must be > domain.{lo} = {show(dom[lo])}", dom[hi])
@@ -36,7 +37,7 @@ def validate_grid_2d(tables: dict, out: dict, ctx: dict, base_dir: Path) -> None
             other = b if dom[a] == "periodic" else a
             raise CaseError(f"domain.{other}", f'"periodic" must be set on both domain.{a} '
                             f"and domain.{b}", dom[other])
-    bed = out["bed"] = S.take_table("bed", tables["bed"], S.BED_2D, ctx)
+    bed = out["bed"] = take_table("bed", tables["bed"], S.BED_2D, ctx)
     if bed["kind"] == "raster":
         bed["file"] = raster_path("bed.file", bed["file"], base_dir)
     out["initial"] = validate_initial_2d(tables["initial"], dom, ctx, base_dir)
@@ -55,7 +56,7 @@ def raster_path(key: str, name: str, base_dir: Path) -> str:
 
 
 def validate_initial_2d(table: dict, dom: dict, ctx: dict, base_dir: Path) -> dict:
-    init = S.take_table("initial", table, S.INITIAL_2D, ctx, children=("region", "raster"))
+    init = take_table("initial", table, S.INITIAL_2D, ctx, children=("region", "raster"))
     check_field_values("initial", init, ctx)
     if not any(name in init for name in ("h_f", "eta", "water_table")):
         init["h_f"] = 0.0
@@ -77,7 +78,7 @@ def array_of_tables(key: str, value) -> list:
 
 def validate_raster(i: int, raw, ctx: dict, base_dir: Path) -> dict:
     prefix = f"initial.raster[{i}]"
-    ras = S.take_table(prefix, S.as_table(prefix, raw), S.RASTER_FIELD, ctx)
+    ras = take_table(prefix, as_table(prefix, raw), S.RASTER_FIELD, ctx)
     if ras["field"].startswith("u_f") and ctx["physics.velocity_model"] == "simplified":
         raise CaseError(f"{prefix}.field", 'only used with physics.velocity_model = "full" '
                         "(simplified: u_f = u)", ras["field"])
@@ -90,10 +91,10 @@ def validate_raster(i: int, raw, ctx: dict, base_dir: Path) -> dict:
 
 def validate_region(i: int, raw, dom: dict, ctx: dict) -> dict:
     prefix = f"initial.region[{i}]"
-    table = S.as_table(prefix, raw)
-    ctx[S.REGION_KEY] = S.take_key(f"{prefix}.shape", table, "shape", S.REGION_2D["shape"],
+    table = as_table(prefix, raw)
+    ctx[S.REGION_KEY] = take_key(f"{prefix}.shape", table, "shape", S.REGION_2D["shape"],
                                    ctx)
-    reg = S.take_table(prefix, table, S.REGION_2D, ctx)
+    reg = take_table(prefix, table, S.REGION_2D, ctx)
     check_region_geometry(prefix, reg, dom)
     check_field_values(prefix, reg, ctx)
     if not any(name in reg for name in S.FIELDS_2D):

@@ -1,5 +1,6 @@
-"""Figures from saved datasets only (no solver imports): 0D time series, 1D profiles, x-t diagram,
-1D movies.
+"""The standard figure of a saved dataset (no solver imports): 0D time series, 1D profiles
+and the x-t diagram; 2D maps are drawn by :mod:`dilaflow.plot.maps2d`, the 1D movie by
+:mod:`dilaflow.plot.movie1d`.
 
 Figures are built on the Agg canvas directly (no pyplot, no global backend state). Every line
 carries a label naming its variable (and time, for profiles), which the tests read back.
@@ -21,129 +22,23 @@ What a figure shows is what happened in the run:
 """
 from __future__ import annotations
 
-import textwrap
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
-from matplotlib import cm
-from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from dilaflow.errors import DilaflowError, OutputError
-from dilaflow.io.output import atomic_write, check_writable
+from dilaflow.io.output import atomic_write
+from dilaflow.plot.canvas import axis_label, new_figure, set_title, span, time_colors, title_of
+from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, has_layer, \
+    is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
+    water_table_inside, wet_values
+from dilaflow.plot.maps2d import thickness_maps
 
 VELOCITIES = (("v", "-"), ("u", "--"), ("u_f", ":"))
 PRESSURES = (("p_e_base", "-"), ("p_s_base", "--"))
-N_DEFAULT_PROFILES = 5
-DRY_DEFAULT = 1e-6      # m: thinner layers are dry, not drawn (dataset attr "dry_threshold" wins)
 SURFACE_APART = 2.0     # free surface higher than this many mixture heights above it: own panel
-TITLE_SIZE = 12.0       # points, suptitle
-CHAR_WIDTH = 0.62       # mean glyph width of the default font, in font sizes (wrapping)
-
-
-def new_figure(width: float, height: float) -> Figure:
-    fig = Figure(figsize=(width, height), layout="constrained")
-    FigureCanvasAgg(fig)
-    return fig
-
-
-def axis_label(ds: xr.Dataset, name: str) -> str:
-    attrs = ds[name].attrs if name in ds.variables else {}
-    units = attrs.get("units", "")
-    return f"{name} [{units}]" if units else name
-
-
-def title_of(ds: xr.Dataset) -> str:
-    return str(ds.attrs.get("title", ds.attrs.get("case_name", "dilaflow")))
-
-
-def wrapped(text: str, width_in: float, fontsize: float = TITLE_SIZE) -> str:
-    """``text`` broken into lines that fit ``width_in`` inches at ``fontsize`` points."""
-    chars = max(int(width_in * 72.0 / (CHAR_WIDTH * fontsize)), 10)
-    return "\n".join(textwrap.wrap(text, chars)) or text
-
-
-def set_title(fig: Figure, text: str) -> None:
-    """The figure's title, wrapped to its width (a long case description stays inside)."""
-    fig.suptitle(wrapped(text, fig.get_figwidth() - 0.3), fontsize=TITLE_SIZE)
-
-
-# ------------------------------------------------------------- what the run has
-def dry_threshold(ds: xr.Dataset) -> float:
-    return float(ds.attrs.get("dry_threshold", DRY_DEFAULT))
-
-
-def layer_of_field(name: str) -> str:
-    """The thickness that says where ``name`` exists: h_f for the upper fluid layer's
-    fields (h_f, u_f, u_f_x, u_f_y), h_m for the mixture's (phi, v, u, pressures, ...)."""
-    return "h_f" if name == "h_f" or name.startswith("u_f") else "h_m"
-
-
-def has_layer(ds: xr.Dataset, layer: str) -> bool:
-    """Whether ``layer`` (h_m: the grains, h_f: the upper fluid) is wet somewhere, some time."""
-    return layer in ds and bool((ds[layer].values > dry_threshold(ds)).any())
-
-
-def wet_values(ds: xr.Dataset, name: str, index=slice(None)) -> np.ndarray:
-    """``ds[name]`` (at time ``index``) as floats, NaN where its layer is dry."""
-    values = np.asarray(ds[name].values[index], float)
-    layer = layer_of_field(name)
-    if layer not in ds:
-        return values
-    return np.where(ds[layer].values[index] > dry_threshold(ds), values, np.nan)
-
-
-def finite_values(values) -> np.ndarray:
-    v = np.ma.filled(np.ma.masked_invalid(np.ma.asarray(values, float)), np.nan)
-    return v[np.isfinite(v)]
-
-
-def informative(values) -> bool:
-    """Some finite value, and not all of them 0 (a field a run does not have is NaN or 0)."""
-    finite = finite_values(values)
-    return finite.size > 0 and bool(np.any(finite != 0.0))
-
-
-def constant(values) -> float | None:
-    """The one value of ``values`` (NaN ignored) if they are all equal (to 1e-9 relative:
-    rounding), else None."""
-    finite = finite_values(values)
-    if finite.size and np.ptp(finite) <= 1e-9 * np.abs(finite).max():
-        return float(np.median(finite))
-    return None
-
-
-def is_unsaturated(ds: xr.Dataset) -> bool:
-    """Whether some grain column of the run is unsaturated (h_f < 0 somewhere, some time)."""
-    return "h_f" in ds and has_layer(ds, "h_m") and bool((ds["h_f"].values < 0.0).any())
-
-
-def saturated_thickness(ds: xr.Dataset, index=slice(None)) -> np.ndarray:
-    """The saved ``s`` (at time ``index``), or the rule of docs/model.md §11.1 from h_m,
-    h_f, phi for a file without it: s = h_m + min(h_f, 0)/(1 - phi) within [0, h_m]."""
-    if "s" in ds:
-        return np.asarray(ds["s"].values[index], float)
-    h_m, h_f, phi = (np.asarray(ds[k].values[index], float) for k in ("h_m", "h_f", "phi"))
-    with np.errstate(divide="ignore", invalid="ignore"):
-        inside = np.clip(h_m + np.minimum(h_f, 0.0) / (1.0 - phi), 0.0, h_m)
-    return np.where(h_f < 0.0, np.where(phi >= 1.0, 0.0, inside), h_m)
-
-
-def water_table_inside(ds: xr.Dataset, index) -> np.ndarray:
-    """The water table b + s where the column at time ``index`` is unsaturated (h_f < 0),
-    NaN elsewhere: the saved ``water_table`` there, else b + s."""
-    h_f = np.asarray(ds["h_f"].values[index], float)
-    if "water_table" in ds:
-        eta = np.asarray(ds["water_table"].values[index], float)
-    else:
-        eta = bed_of(ds) + saturated_thickness(ds, index)
-    return np.where(h_f < 0.0, eta, np.nan)
-
-
-def main_layer(ds: xr.Dataset) -> str:
-    """The layer a run is about: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
-    return "h_f" if not has_layer(ds, "h_m") and "h_f" in ds else "h_m"
 
 
 def figure_for(ds: xr.Dataset, times=None) -> Figure:
@@ -152,7 +47,6 @@ def figure_for(ds: xr.Dataset, times=None) -> Figure:
     if "time" not in ds.dims:
         raise OutputError("dataset has no time dimension: not a dilaflow output")
     if "y" in ds.dims:
-        from dilaflow.plot.maps2d import thickness_maps          # 2D (max maps: maps2d.max_maps)
         if times is not None:
             select_times(ds, times)
         return thickness_maps(ds, times, var=main_layer(ds))
@@ -235,33 +129,6 @@ def energy_panel(ax, ds, t) -> None:
                   loc="best")
 
 
-# ---------------------------------------------------------------------------- 1D
-def select_times(ds: xr.Dataset, times=None) -> np.ndarray:
-    """Indices of the saved times nearest to ``times`` (default: 5 spread over the run)."""
-    saved = ds["time"].values
-    if times is None:
-        count = min(N_DEFAULT_PROFILES, saved.size)
-        return np.unique(np.linspace(0, saved.size - 1, count).round().astype(int))
-    out = []
-    for t in times:
-        if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
-            raise DilaflowError(f"--times {t:g}: outside the saved times "
-                                f"[{saved[0]:g}, {saved[-1]:g}] s")
-        out.append(int(np.abs(saved - t).argmin()))
-    return np.array(out)
-
-
-def time_colors(n: int):
-    return [cm.viridis(v) for v in np.linspace(0.0, 0.9, max(n, 1))]
-
-
-def bed_of(ds: xr.Dataset) -> np.ndarray:
-    if "b" not in ds:
-        return np.zeros(ds.sizes["x"])
-    b = ds["b"]
-    return (b.isel(time=0) if "time" in b.dims else b).values
-
-
 class Layout1D:
     """Which 1D panels a run has: grains, an upper fluid layer, a free surface far above the
     mixture (its own panel), the velocities that exist, the excess pore pressure."""
@@ -324,13 +191,6 @@ def plot_1d(ds: xr.Dataset, times=None) -> Figure:
     axes["xt"].set_xlabel(axis_label(ds, "x"))
     set_title(fig, title_of(ds))
     return fig
-
-
-def mixture_limits(ds: xr.Dataset, idx=slice(None)) -> tuple[float, float]:
-    """y-limits of the layers panel: the bed and the mixture top (with a margin)."""
-    b = bed_of(ds)
-    top = b + ds["h_m"].values[idx]
-    return span(np.concatenate([b, np.ravel(top)]))
 
 
 def layers_panel(ax, ds: xr.Dataset, idx, surface: bool = True) -> None:
@@ -445,137 +305,3 @@ def save_figure(fig: Figure, path) -> Path:
 def default_figure_path(nc_path) -> Path:
     return Path(nc_path).with_suffix(".png")
 
-
-# ---------------------------------------------------------------------- animation
-def movie_writer(path: Path, fps: int):
-    from matplotlib import animation
-    suffix = path.suffix.lower()
-    if suffix == ".gif":
-        return animation.PillowWriter(fps=fps)
-    if suffix == ".mp4":
-        if not animation.FFMpegWriter.isAvailable():
-            raise DilaflowError(f"{path}: writing .mp4 needs ffmpeg on PATH; use a .gif name")
-        return animation.FFMpegWriter(fps=fps)
-    raise DilaflowError(f"{path}: unknown movie format {suffix!r}; must be .gif or .mp4")
-
-
-def time_stamp(ax):
-    """The frame's time, written inside ``ax`` (top left, on a white box): never clipped."""
-    return ax.text(0.01, 0.96, "", transform=ax.transAxes, ha="left", va="top",
-                   fontsize="medium", gid="time",
-                   bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
-                         "alpha": 0.9})
-
-
-def animation_frames(ds: xr.Dataset):
-    """A figure with the panels the run has ([free surface], layers, [phi], [velocities])
-    and ``draw(i)`` for frame i; the title is fixed, the time stamp inside the top panel.
-    A run with unsaturated columns also gets the water table inside the grains and, per
-    frame, their dry part shaded apart from the saturated part."""
-    lay = Layout1D(ds)
-    kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
-             + ["velocities"] * bool(lay.velocities))
-    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
-    fig = new_figure(9, 1.2 + 2.2 * sum(ratios))
-    axes = dict(zip(kinds, np.atleast_1d(fig.subplots(
-        len(kinds), 1, sharex=True, squeeze=False, gridspec_kw={"height_ratios": ratios})
-        .ravel())))
-    x, b = ds["x"].values, bed_of(ds)
-    nan = np.full_like(x, np.nan, dtype=float)
-    ax = axes["layers"]
-    ax.fill_between(x, b.min() - 0.05 * (np.ptp(b) + 1e-12), b, color="0.75")
-    lines = {}
-    if lay.grains:
-        lines["b+h_m"] = ax.plot(x, nan, "-", color="tab:brown", label="b+h_m")[0]
-    if lay.fluid:
-        where = axes["surface"] if lay.separate_surface else ax
-        lines["eta"] = where.plot(x, nan, "--", color="tab:blue", label="eta")[0]
-    if lay.unsaturated:
-        lines["water table"] = ax.plot(x, nan, ":", color="tab:blue", lw=1.6,
-                                       label="water table")[0]
-    shades = []
-    if lay.phi:
-        lines["phi"] = axes["phi"].plot(x, nan, "-", label="phi")[0]
-    for name, style in lay.velocities:
-        lines[name] = axes["velocities"].plot(x, nan, style, label=name)[0]
-    set_movie_limits(ds, axes, b, lay)
-    labels = {"surface": "eta [m]", "layers": "elevation [m]", "phi": axis_label(ds, "phi"),
-              "velocities": "velocity [m s-1]"}
-    for kind, a in axes.items():
-        a.set_ylabel(labels[kind])
-        if a.lines:
-            a.legend(loc="upper right", fontsize="small")
-    axes[kinds[-1]].set_xlabel(axis_label(ds, "x"))
-    stamp = time_stamp(axes[kinds[0]])
-    set_title(fig, title_of(ds))
-    thr = dry_threshold(ds)
-
-    def draw(i: int):
-        h_m = ds["h_m"].values[i] if "h_m" in ds else 0.0 * b
-        top = b + h_m
-        if "b+h_m" in lines:
-            lines["b+h_m"].set_ydata(np.where(h_m > thr, top, np.nan))
-        if "eta" in lines:
-            h_f = ds["h_f"].values[i]
-            lines["eta"].set_ydata(np.where(h_f > thr, top + h_f, np.nan))
-        if "water table" in lines:
-            lines["water table"].set_ydata(water_table_inside(ds, i))
-        for name in [n for n in ("phi", "v", "u", "u_f") if n in lines]:
-            lines[name].set_ydata(wet_values(ds, name, i))
-        if lay.unsaturated:                      # the frame's saturated and dry grains
-            for shade in shades:
-                shade.remove()
-            shades[:] = shade_grains(ax, ds, i, True)
-        stamp.set_text(f"t = {float(ds['time'].values[i]):.4g} s")
-        return list(lines.values()) + shades + [stamp]
-    draw(0)
-    return fig, draw
-
-
-def span(values: np.ndarray) -> tuple[float, float]:
-    values = np.asarray(values, float)
-    values = values[np.isfinite(values)]
-    if values.size == 0:
-        return -1.0, 1.0
-    lo, hi = float(values.min()), float(values.max())
-    pad = 0.05 * (hi - lo) if hi > lo else 0.05 * max(abs(hi), 1e-3)
-    return lo - pad, hi + pad
-
-
-def set_movie_limits(ds, axes, b, lay: Layout1D) -> None:
-    thr = dry_threshold(ds)
-    top = b + (ds["h_m"].values if "h_m" in ds else 0.0)
-    levels = [b]
-    if lay.grains:
-        levels.append(np.ravel(top))
-    if lay.fluid:
-        eta = np.where(ds["h_f"].values > thr, top + ds["h_f"].values, np.nan).ravel()
-        if lay.separate_surface:
-            axes["surface"].set_ylim(*span(eta))
-        else:
-            levels.append(eta)
-    axes["layers"].set_ylim(*span(np.concatenate(levels)))
-    if lay.phi:
-        axes["phi"].set_ylim(*span(wet_values(ds, "phi")))
-    if lay.velocities:
-        axes["velocities"].set_ylim(*span(np.concatenate(
-            [wet_values(ds, n).ravel() for n, _ in lay.velocities])))
-
-
-def animate(ds: xr.Dataset, path, fps: int = 10) -> Path:
-    """Animated 1D profiles, one frame per saved time (.gif via Pillow, .mp4 via ffmpeg)."""
-    from matplotlib.animation import FuncAnimation
-    if "x" not in ds.dims:
-        raise DilaflowError("animate needs a 1D output (an x dimension); this one is 0D: "
-                            "use dilaflow plot")
-    path = check_writable(path)
-    writer = movie_writer(path, fps)
-    fig, draw = animation_frames(ds)
-    movie = FuncAnimation(fig, draw, frames=ds.sizes["time"], blit=False, repeat=False)
-    return save_movie(movie, path, writer)
-
-
-def save_movie(movie, path, writer) -> Path:
-    """Save an animation atomically (the temporary file keeps the movie's extension)."""
-    return atomic_write(path, lambda tmp: movie.save(tmp, writer=writer), "animation",
-                        suffix=f".tmp{Path(path).suffix}")

@@ -19,8 +19,9 @@ from matplotlib.colors import Normalize
 from dilaflow.plot import maps2d
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import check_writable
-from dilaflow.plot.figures import (axis_label, is_unsaturated, main_layer, movie_writer,
-    new_figure, save_movie, select_times, set_title, time_stamp, title_of)
+from dilaflow.plot.canvas import axis_label, new_figure, set_title, time_stamp, title_of, \
+    write_movie
+from dilaflow.plot.dataset import is_unsaturated, main_layer, select_times
 
 
 def max_path(path: Path, kind: str = "max") -> Path:
@@ -36,7 +37,7 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     check_writable(path), check_writable(max_path(path))
     if water:
         check_writable(max_path(path, "water_table"))
-    var = layer_of(ds)
+    var = main_layer(ds)
     thickness = maps2d.thickness_maps(ds, times, var=var)
     maxima = maps2d.max_maps(ds, var=var)
     paths = [maps2d.save_png(thickness, path), maps2d.save_png(maxima, max_path(path))]
@@ -46,28 +47,20 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     return paths
 
 
-def layer_of(ds: xr.Dataset) -> str:
-    """The layer to map: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
-    return main_layer(ds)
-
-
-def wet(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
-    return maps2d.masked_dry(ds, field)
-
-
 def map_frames(ds: xr.Dataset, var: str | None = None):
-    """A figure with ``var`` (default :func:`layer_of`) over the bed and ``draw(i)`` for
-    frame i: the title is fixed (wrapped to the frame), the time stamp inside the map."""
+    """A figure with ``var`` (default: the run's main layer, dataset.main_layer) over the
+    bed and ``draw(i)`` for frame i: the title is fixed (wrapped to the frame), the time
+    stamp inside the map."""
     maps2d.check_2d(ds)
-    var = var or layer_of(ds)
+    var = var or main_layer(ds)
     if var not in ds or ds[var].dims != ("time", "y", "x"):
         raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
     values = ds[var].values
     fig = new_figure(*maps2d.map_size(ds, 1, width=7.0))
     ax = fig.subplots()
-    wet_all = wet(ds, values)
+    wet_all = maps2d.masked_dry(ds, values)
     norm = Normalize(0.0, float(np.ma.max(wet_all)) if wet_all.count() else 1.0)
-    image = maps2d.draw_map(ax, ds, wet(ds, values[0]), label=var, norm=norm)
+    image = maps2d.draw_map(ax, ds, maps2d.masked_dry(ds, values[0]), label=var, norm=norm)
     fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
     ax.set_title(f"{var} over the bed")
     stamp = time_stamp(ax)
@@ -76,7 +69,7 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
     times = ds["time"].values
 
     def draw(i: int):
-        image.set_data(wet(ds, values[i]))
+        image.set_data(maps2d.masked_dry(ds, values[i]))
         stamp.set_text(f"t = {float(times[i]):.4g} s")
         return [image, stamp]
     draw(0)
@@ -84,11 +77,6 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
 
 
 def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
-    """One frame per saved time: ``var`` (default :func:`layer_of`) over the bed
+    """One frame per saved time: ``var`` (default: the run's main layer) over the bed
     (.gif via Pillow, .mp4 via ffmpeg)."""
-    from matplotlib.animation import FuncAnimation
-    fig, draw = map_frames(ds, var)
-    path = check_writable(path)
-    writer = movie_writer(path, fps)
-    movie = FuncAnimation(fig, draw, frames=ds.sizes["time"], blit=False, repeat=False)
-    return save_movie(movie, path, writer)
+    return write_movie(path, fps, lambda: map_frames(ds, var), ds.sizes["time"])

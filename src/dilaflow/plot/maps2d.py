@@ -37,14 +37,11 @@ from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
-from dilaflow.plot.figures import (DRY_DEFAULT, axis_label, dry_threshold, informative,
-    is_unsaturated, new_figure, saturated_thickness, set_title, title_of)
-
-__all__ = ["DRY_DEFAULT", "dry_threshold", "thickness_maps", "water_table_maps",
-           "max_maps", "draw_map", "panel_grid", "save_png"]
+from dilaflow.plot.canvas import axis_label, new_figure, set_title, title_of
+from dilaflow.plot.dataset import dry_threshold, informative, is_unsaturated, \
+    saturated_thickness
 
 MAX_NAMES = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
-FLUID_MAX_NAMES = ("h_f_max", "fluid_speed_max", "fluid_arrival_time")
 N_DEFAULT_TIMES = 4
 KM_ABOVE = 5000.0       # m: a domain wider than this is drawn in km
 DIVERGING = ("p_e_base_max", "p_e_base_min", "p_e_base")

@@ -15,7 +15,8 @@ import xarray as xr
 
 from dilaflow.numerics.ghosts import BC_CODES, fill_scalar, fill_state
 from dilaflow.errors import DilaflowError
-from dilaflow.io.output import annotate, atomic_write
+from dilaflow.io.output import atomic_write
+from dilaflow.io.variables import annotate
 
 NG = 2
 FIELD_NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "Phi",
@@ -234,7 +235,7 @@ def saturation_fields(h_m, h_f, phi, b):
 
 
 def build_dataset(rec, grid, times, attrs):
-    """xarray.Dataset with the names of docs/architecture.md (metadata from io/output.py);
+    """xarray.Dataset with the names of docs/architecture.md (metadata from io/variables.py);
     s and water_table from the saved h_m, h_f, phi (:func:`saturation_fields`: not part of
     the run record, so checkpoints do not hold them)."""
     coords = {"time": np.asarray(times, float), "x": grid.x}

@@ -1,12 +1,12 @@
 """Initial state, run record, checkpoint fingerprint and the output dataset of the 2D
-solver (names of docs/architecture.md on (time, y, x); metadata from io/output.py)."""
+solver (names of docs/architecture.md on (time, y, x); metadata from io/variables.py)."""
 from __future__ import annotations
 
 import numpy as np
 import xarray as xr
 
 from dilaflow.numerics import reductions2d as dg
-from dilaflow.io.output import annotate
+from dilaflow.io.variables import annotate
 from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, saturation_data, \
     settings_fingerprint
 

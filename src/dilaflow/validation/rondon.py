@@ -65,7 +65,7 @@ def output_times(kind: str, t_end: float) -> np.ndarray:
 def run(kind: str, consts: dict, *, quick: bool = False, progress=None):
     """The 1D solution of one Rondon case (solver1d contract, docs/architecture.md), at the
     case-file defaults: cfl 0.45, order 2, the source step's coupled passes."""
-    from dilaflow.case.load import DEFAULT_SOURCE_PASSES
+    from dilaflow.case.validate import DEFAULT_SOURCE_PASSES
     from dilaflow.solvers import solver1d
     nx = NX_QUICK if quick else NX
     t_end = (T_END_QUICK if quick else T_END)[kind]

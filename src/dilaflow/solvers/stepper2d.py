@@ -1,0 +1,247 @@
+"""One split time step of the 2D solver on work arrays allocated once (solver1d._Stepper in
+2D): the transport (numerics/transport/stage2d) on the occupied box or the whole interior,
+the source step (numerics/sources/step), the clean-ups, and the release redo that reruns
+only what a released cell can change (docs/numerics2d.md §5)."""
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from dilaflow.numerics import reductions2d as dg
+from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
+from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
+from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
+from dilaflow.numerics.transport.stage2d import STENCIL, StageWork, changed_box, copy_box, \
+    copy_outside, keep_changed, primitives2d, stage, stage_region, wave_speeds
+from dilaflow.solvers.record2d import NG
+from dilaflow.solvers.solver1d import step_with_release
+
+
+def n_blocks(ny):
+    """Row blocks of the transport stage: 4 per thread (load balance), >= 4 rows each."""
+    return max(1, min(4 * numba.get_num_threads(), ny // 4))
+
+
+def _contains(outer, box):
+    """box lies within outer."""
+    return (outer[0] <= box[0] and box[1] <= outer[1] and outer[2] <= box[2]
+            and box[3] <= outer[3])
+
+
+def _widen(box, w):
+    """box widened by w cells on every side (not clipped)."""
+    return box[0] - w, box[1] + w, box[2] - w, box[3] + w
+
+
+class Stepper2D:
+    """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
+
+    def __init__(self, P, grid, order, limiter, shear_passes=1):
+        self.P, self.g, self.order = P, grid, order
+        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        shape = (9, grid.NY, grid.NX)
+        self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
+        self.rest0 = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        self.work = StageWork(grid.NY, grid.NX, n_blocks(grid.ny))
+        self.Q, self.ls = new_scratch(grid.NY, grid.NX), LineScratch(grid.NY, grid.NX)
+        self.ls.st[ST_SHEAR_PASSES] = shear_passes
+        self.full_diag = True        # all diag rows (else p_e_base only): _Run.advance
+        self.whole = (NG, grid.NY - NG, NG, grid.NX - NG)
+        self.saved, self.sbox, self.box = None, self.whole, self.whole   # redo_box
+        self.pbox = (0, grid.NY, 0, grid.NX)   # sbox of the last whole transport: wbox
+        self.wbox = self.pbox
+        self.flagged = False         # a cell flagged at rest: a redo is possible
+        self.Ut = None               # keep_transport's arrays, allocated on first use
+        self.u1box = self.pbox       # where the last stage 1 wrote U1 (redo_box)
+
+    def _stage(self, U, U0, Uout, c0, c1, dt, rest, box, region):
+        """One stage on box, the primitives of U computed on region (stage_region of box,
+        or of wbox for the whole interior)."""
+        g, P, w = self.g, self.P, self.work
+        g.fill(U)
+        primitives2d(U, w.W, P.h_dry, w.EXT, region)
+        stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
+              NG, self.order, self.lim, P, box)
+
+    def transport(self, U, dt, rest):
+        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U): on
+        the occupied box (stage_boxes) or on the whole interior; in a release redo only
+        near the released cells (redo_box)."""
+        g = self.g
+        g.fill(U, rest)
+        self.flagged = bool(rest.any())
+        box = self.redo_box(dt, rest)
+        if box == self.whole:                          # keep_transport's box, wbox
+            self.sbox = occupied_box(U, NG, self.REDO_MARGIN + 1)
+            boxes = self.stage_boxes(self.sbox)
+            if boxes is None:
+                self.wbox, self.pbox = join_boxes(self.sbox, self.pbox), self.sbox
+                region = stage_region(self.wbox, g.NY, g.NX)
+                boxes = ((box, region), (box, region))
+                self.u1box = (0, g.NY, 0, g.NX)        # where stage 1 wrote U1
+            else:
+                self.wbox, self.pbox = self.sbox, join_boxes(self.sbox, self.pbox)
+                self.u1box = boxes[0][0] if self.order == 2 else None
+        else:
+            inner = box if self.order == 1 else (box[0] + 2, box[1] - 2, box[2] + 2,
+                                                 box[3] - 2)
+            boxes = self._regions(inner, box)
+        if self.order == 2:
+            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest, *boxes[0])
+            self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, *boxes[1])
+        else:
+            self._stage(U, U, U, 0.0, 1.0, dt, rest, *boxes[1])
+        if box != self.whole:
+            copy_outside(U, self.Ut, self.sbox, box)
+        self.box = box
+
+    def stage_boxes(self, sbox):
+        """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
+        of a transport on the occupied box, or None (the whole interior) where a stage
+        would read a ghost cell. The transport changes no cell outside sbox and leaves a cell's value as a
+        stage of the whole interior computes it (stage2d.stage), so the last stage runs
+        on sbox; it reads the stage-1 output U1 only on stage_region(sbox), so stage 1
+        runs on sbox widened by STENCIL (there U1 = U outside sbox: empty cells without
+        fluxes). No ghost is read: the ghosts of U1 need not be filled."""
+        stages = (sbox,) if self.order == 1 else (_widen(sbox, STENCIL), sbox)
+        boxes = self._regions(*stages)
+        if not self._inside(boxes[0][1]):    # the widest region
+            return None
+        return boxes if self.order == 2 else (None, boxes[0])
+
+    def _regions(self, *boxes):
+        """(box, stage_region(box)) of each box: a stage's box, its primitives' region."""
+        return tuple((b, stage_region(b, self.g.NY, self.g.NX)) for b in boxes)
+
+    def _inside(self, region):
+        """region (stage_region, clipped to the array) keeps off the ghost cells."""
+        return region == self.interior(region)
+
+    REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
+
+    # The transport of the whole interior computes the primitives (W, EXT) only on
+    # stage_region(wbox), wbox = sbox joined with the sbox of the previous whole transport
+    # (pbox; the whole array on the first one), and cleans up only wbox (within the
+    # interior). Outside sbox the transport changes no cell, and every cell outside
+    # stage_region(sbox) is empty in U and in U1 (sbox holds the occupied cells widened
+    # by REDO_MARGIN + 1), so its primitives are those of the empty state, and so is EXT
+    # of a row without a cell of stage_region(sbox). A cell or row outside
+    # stage_region(wbox) is outside stage_region(pbox): it got those values at the last
+    # whole transport, and a redo writes W and EXT only within its box, inside sbox. So W
+    # and EXT equal those of the whole array wherever stage reads them. The clean-up
+    # leaves a cleaned cell as it is (reductions2d.clean_up2d), the cells outside sbox
+    # are as the last step's clean-ups left them, and the first step cleans the whole
+    # interior. The source step changes no cell outside ls.done: the clean-up after it
+    # runs there (docs/numerics2d.md §5).
+
+    def interior(self, box):
+        """The interior cells of box."""
+        return within(box, NG, NG, self.g.NY, self.g.NX)
+
+    def redo_box(self, dt, rest):
+        """Interior box the transport runs on. A redo (same start state and dt as the
+        attempt kept by keep_transport) differs from that attempt only in the flags of
+        the released cells, and a flag reaches the cells of its faces in a stage: the
+        order-2 output can differ only within 3 cells of them, the stage-1 output within
+        1. So the transport runs on the released cells' box widened by REDO_MARGIN
+        (stage 1: by REDO_MARGIN - 2; U1 keeps the kept attempt's stage 1 elsewhere, which
+        covers that box widened by STENCIL unless the attempt ran on the occupied box
+        and a released cell lies near its edge: a cell emptied at rest), and every other
+        cell takes the kept attempt's output: bit for bit a transport of
+        the whole grid. The whole interior otherwise, or where that box would reach a
+        ghost cell (ghosts copy interior cells). Outside sbox (the start state's occupied
+        cells widened by REDO_MARGIN + 1) the transport leaves every cell as it was."""
+        if self.saved != dt:
+            return self.whole
+        box = changed_box(self.flags, rest, NG, self.REDO_MARGIN)
+        if self.order == 2 and not _contains(self.u1box, _widen(box, STENCIL)):
+            return self.whole           # its last stage would read U1 where the kept
+        return box                      # attempt's stage 1 did not write it (stage_boxes)
+
+    def keep_transport(self, U, dt, rest):
+        """Keep the transport's output (after the clean-up) and its flags for redo_box;
+        after a redo's transport, flag the cells where it differs from the kept one
+        (self.changed, for the source step's replay: step.dilatancy_stage). Nothing
+        where no cell is flagged at rest (no release, no redo: the phi = 0 limit)."""
+        if not self.flagged:
+            return
+        if self.Ut is None:
+            NY, NX = self.g.NY, self.g.NX
+            self.Ut, self.flags = np.zeros((9, NY, NX)), np.zeros((NY, NX), dtype=np.int8)
+            self.memo = new_memo(NY, NX)
+            self.changed = np.zeros((NY, NX), dtype=np.int8)
+        if self.box == self.whole:
+            copy_box(self.Ut, U, self.sbox)
+        else:
+            keep_changed(self.Ut, U, self.sbox, self.box, self.changed)
+        np.copyto(self.flags, rest)
+        self.saved = dt
+
+    SAVE_MARGIN = max(REDO_MARGIN + 1, BOX_MARGIN + 2)   # save: sbox, and ls.done's
+
+    def save(self, U):
+        """Ub = U (the start state of a step, step_with_release) on ubox, the box of the
+        cells that an attempt of the step can change: its transport changes no cell
+        outside sbox (the occupied cells widened by REDO_MARGIN + 1, redo_box) and
+        empties none; a stage wets only neighbours of occupied cells, so after the
+        transport the occupied cells lie within 2 cells of those before. Its source step
+        changes no cell farther than BOX_MARGIN from those, and none outside the box it
+        runs on, which joins ls.box (at the start of the step, the previous step's
+        occupied box or a redo's box, within ubox) with that occupied box. The ghosts are
+        not saved: each attempt's transport refills them from the interior. Both boxes
+        are the whole array or keep off the ghosts (occupied_box), and so is their join."""
+        self.ubox = join_boxes(occupied_box(U, NG, self.SAVE_MARGIN), self.ls.box)
+        copy_box(self.Ub, U, self.ubox)
+
+    def restore(self, U):
+        """U = the saved start state (save) before the step is tried again."""
+        copy_box(U, self.Ub, self.ubox)
+
+    def restart(self, U):
+        """U = the saved start state before a release redo (step_with_release)."""
+        self.restore(U)
+
+    def sources(self, U, dt, diag, rest, used=None):
+        g = self.g
+        g.fill(U, rest)
+        memo = None                                  # no redo possible: no record
+        if self.flagged:
+            mode = 1 if self.box == self.whole else 2   # 2: a redo (transport): replay
+            memo = (*self.memo, mode, self.changed)
+        source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
+                      self.full_diag, used, memo)
+
+    def _split(self, U, dt, diag, rest, tol, last=True):
+        """Transport then sources; False if positivity was lost. Unless last (the attempt
+        is kept whatever it releases), an attempt that releases a flagged cell writes no
+        diag (source_step2d): step_with_release redoes it."""
+        h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
+        self.transport(U, dt, rest)
+        cbox = self.interior(self.wbox) if self.box == self.whole else self.box
+        if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
+            return False                                  # cells of a step or an attempt
+        self.keep_transport(U, dt, rest)
+        self.sources(U, dt, diag, rest, None if last else self.used)
+        return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
+
+    def step(self, U, dt, diag, rest, tol):
+        """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
+        step releases is unflagged and the step redone from the same state; dt halved
+        (from the same state) if positivity was lost. Returns the dt used."""
+        self.saved = None                       # a new start state: redo_box
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
+
+    def next_dt(self, U, cfl):
+        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed). The speeds are
+        taken on the box of the last source step (the whole array before the first): after
+        a step, every cell outside it is empty (that box holds the occupied cells after
+        the step's transport, and the source step changes no cell outside it)."""
+        sx, sy = wave_speeds(U, NG, self.P, self.ls.done)
+        cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
+        cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
+        return min(cx, cy)
+
