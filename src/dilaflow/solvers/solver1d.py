@@ -55,6 +55,25 @@ class HyperbolicityWarning(UserWarning):
     """The fluid-over-mixture two-layer system has complex eigenvalues somewhere."""
 
 
+def warn_hyperbolicity(t, where: str, count: int, val, stacklevel: int) -> None:
+    """The HyperbolicityWarning of a step where ``count`` cells lost the two-layer
+    hyperbolicity, the first at ``where``; ``stacklevel`` as for warnings.warn, counted
+    from the caller."""
+    warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, {where} ({count} cells; "
+                  f"|v - u_f|/sqrt(g' (h_m + h_f)) = {val:.3g}); no damping is added",
+                  HyperbolicityWarning, stacklevel=stacklevel + 1)
+
+
+def record_hyperbolicity(hyp, t, x, where: str, count: int, val, stacklevel: int) -> None:
+    """Count a step of lost hyperbolicity in ``hyp`` (steps, first time, first x, worst
+    ratio), warning at the first one (warn_hyperbolicity)."""
+    if hyp[0] == 0:
+        hyp[1], hyp[2] = t, x
+        warn_hyperbolicity(t, where, count, val, stacklevel + 1)
+    hyp[0] += 1
+    hyp[3] = max(hyp[3], val)
+
+
 def load_source_step():
     """The implicit source step of the 1D state (numerics/sources/step.py: one
     code for both dimensions, on one row of cells)."""
@@ -178,17 +197,10 @@ class _Run:
 
     def check_hyperbolicity(self):
         count, worst, val = dg.hyperbolicity_check(self.rec["U"], NG, self.P)
-        if count == 0:
-            return
-        hyp, t = self.rec["hyp"], float(self.rec["t"])
-        if hyp[0] == 0:
-            hyp[1], hyp[2] = t, self.g.xg[worst]
-            warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, x = "
-                          f"{self.g.xg[worst]:.6g} m ({count} cells; |v - u_f|/sqrt(g' "
-                          f"(h_m + h_f)) = {val:.3g}); no damping is added",
-                          HyperbolicityWarning, stacklevel=4)
-        hyp[0] += 1
-        hyp[3] = max(hyp[3], val)
+        if count > 0:
+            x = self.g.xg[worst]
+            record_hyperbolicity(self.rec["hyp"], float(self.rec["t"]), x, f"x = {x:.6g} m",
+                                 count, val, stacklevel=4)
 
     def next_dt(self, target):
         s = dg.wave_speed_bound(self.rec["U"], NG, self.P)
@@ -254,7 +266,8 @@ class _Run:
             if code == timeloop1d.COLLAPSED:
                 self.collapsed(info[0])
             if code == timeloop1d.HYP_LOST:
-                self.warn_hyperbolicity(state[0], int(info[0]), info[1], info[2])
+                warn_hyperbolicity(state[0], f"x = {info[1]:.6g} m", int(info[0]), info[2],
+                                   stacklevel=4)
             self.maybe_checkpoint()
             if self.ckpt is not None:
                 state[3] = float(rec["next_ckpt"])
@@ -262,11 +275,6 @@ class _Run:
                 self.progress(float(rec["t"]))
             if state[0] >= target:
                 return
-
-    def warn_hyperbolicity(self, t, count, x, val):
-        warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, x = {x:.6g} m "
-                      f"({count} cells; |v - u_f|/sqrt(g' (h_m + h_f)) = {val:.3g}); no "
-                      "damping is added", HyperbolicityWarning, stacklevel=5)
 
     def maybe_checkpoint(self):
         checkpoint_if_due(self.ckpt, self.rec)

@@ -14,7 +14,6 @@ checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
 from __future__ import annotations
 
 import math
-import warnings
 
 import numpy as np
 
@@ -24,7 +23,7 @@ from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import checkpoint_if_due, collapsed_error, load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import HyperbolicityWarning, NDIAG, check_passes
+from dilaflow.solvers.solver1d import NDIAG, check_passes, record_hyperbolicity
 from dilaflow.solvers.stepper2d import Stepper2D
 
 
@@ -74,17 +73,10 @@ class _Run:
 
     def check_hyperbolicity(self):
         count, j, i, val = dg.hyperbolicity_check2d(self.rec["U"], NG, self.P)
-        if count == 0:
-            return
-        hyp, t = self.rec["hyp"], self.rec["t"]
-        if hyp[0] == 0:
-            hyp[1:3] = t, self.g.xg[i]
-            warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, (x, y) = "
-                          f"({self.g.xg[i]:.6g}, {self.g.gy.xg[j]:.6g}) m ({count} cells; "
-                          f"|u_f - v|/sqrt(g' (h_m + h_f)) = {val:.3g}); no damping is added",
-                          HyperbolicityWarning, stacklevel=4)
-        hyp[0] += 1
-        hyp[3] = max(hyp[3], val)
+        if count > 0:
+            x, y = self.g.xg[i], self.g.gy.xg[j]
+            record_hyperbolicity(self.rec["hyp"], self.rec["t"], x,
+                                 f"(x, y) = ({x:.6g}, {y:.6g}) m", count, val, stacklevel=4)
 
     def run(self):
         rec = self.rec
