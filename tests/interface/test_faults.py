@@ -182,6 +182,16 @@ def test_two_concurrent_runs_on_one_output_one_is_refused(tmp_path):
 
 
 # ----------------------------------------------------------------------- write errors
+def rescue_folder(tmp_path, monkeypatch) -> Path:
+    """The folder (TMPDIR) that the command line saves a result to when its output
+    cannot be written."""
+    rescue_dir = tmp_path / "rescue"
+    rescue_dir.mkdir()
+    monkeypatch.setenv("TMPDIR", str(rescue_dir))
+    monkeypatch.setattr("tempfile.tempdir", None)
+    return rescue_dir
+
+
 def test_enospc_is_named_and_the_result_is_saved_elsewhere(tmp_path, monkeypatch, capsys):
     monkeypatch.setattr(api, "solve", lambda case, *a: fake_dataset(case, 10))
     real = output._to_netcdf
@@ -191,10 +201,7 @@ def test_enospc_is_named_and_the_result_is_saved_elsewhere(tmp_path, monkeypatch
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         real(ds, path)
     monkeypatch.setattr(output, "_to_netcdf", full_disk)
-    rescue_dir = tmp_path / "rescue"
-    rescue_dir.mkdir()
-    monkeypatch.setenv("TMPDIR", str(rescue_dir))
-    monkeypatch.setattr("tempfile.tempdir", None)
+    rescue_dir = rescue_folder(tmp_path, monkeypatch)
     out = tmp_path / "out.nc"
     assert main(["run", str(write_case(tmp_path)), "-o", str(out), "-q"]) == 2
     err = capsys.readouterr().err
@@ -246,10 +253,7 @@ def test_a_full_disk_is_one_line_and_the_result_is_kept(small_tmpfs, tmp_path, m
                                                          capsys):
     """A real full disk: a 256 KiB tmpfs and a ~700 KB result."""
     monkeypatch.setattr(api, "solve", lambda case, *a: fake_dataset(case, 8000))
-    rescue_dir = tmp_path / "rescue"
-    rescue_dir.mkdir()
-    monkeypatch.setenv("TMPDIR", str(rescue_dir))
-    monkeypatch.setattr("tempfile.tempdir", None)
+    rescue_dir = rescue_folder(tmp_path, monkeypatch)
     out = small_tmpfs / "out.nc"
     assert main(["run", str(write_case(tmp_path)), "-o", str(out), "-q"]) == 2
     err = capsys.readouterr().err

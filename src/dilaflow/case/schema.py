@@ -110,30 +110,17 @@ INITIAL_1D = {
     "u_f": Key(NUMBER, 0.0, only=FULL_VELOCITIES),
 }
 
-REGION = {
-    "x_min": Key(NUMBER, REQUIRED),
-    "x_max": Key(NUMBER, REQUIRED),
-    "phi": Key(NUMBER, OPTIONAL),
-    "h_m": Key(NUMBER, OPTIONAL, ge(0)),
-    "h_f": Key(NUMBER, OPTIONAL),
-    "eta": Key(NUMBER, OPTIONAL),
-    "water_table": Key(NUMBER, OPTIONAL),
-    "v": Key(NUMBER, OPTIONAL),
-    "u": Key(NUMBER, OPTIONAL),
-    "u_f": Key(NUMBER, OPTIONAL, only=FULL_VELOCITIES),
-}
 
-FIELD_TABLE = {
-    "x": Key(NUMBERS, REQUIRED),
-    "phi": Key(NUMBERS, OPTIONAL),
-    "h_m": Key(NUMBERS, OPTIONAL, ge(0)),
-    "h_f": Key(NUMBERS, OPTIONAL),
-    "eta": Key(NUMBERS, OPTIONAL),
-    "water_table": Key(NUMBERS, OPTIONAL),
-    "v": Key(NUMBERS, OPTIONAL),
-    "u": Key(NUMBERS, OPTIONAL),
-    "u_f": Key(NUMBERS, OPTIONAL, only=FULL_VELOCITIES),
-}
+def field_keys_1d(kind: str) -> dict:
+    """The 1D fields, each optional: numbers ([[initial.region]]) or lists of numbers
+    ([initial.table]); h_m >= 0, u_f only with full velocities."""
+    return {name: Key(kind, OPTIONAL, ge(0) if name == "h_m" else None, (),
+                      FULL_VELOCITIES if name == "u_f" else ()) for name in FIELDS}
+
+
+REGION = {"x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
+          **field_keys_1d(NUMBER)}
+FIELD_TABLE = {"x": Key(NUMBERS, REQUIRED), **field_keys_1d(NUMBERS)}
 
 DOMAIN = {
     "x_min": Key(NUMBER, REQUIRED),
