@@ -81,7 +81,8 @@ def drop_switched_keys(table: dict, prefix: str, key: str, value, given) -> None
 
 
 def load_case(path, overrides=()) -> Case:
-    """Read, override, validate and build a case. Raises DilaflowError (one line) on any problem."""
+    """Read, override, validate and build a case; a DilaflowError (one line) on any
+    problem."""
     source = str(path)
     try:
         raw = apply_overrides(read_toml(path), overrides)

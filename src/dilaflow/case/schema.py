@@ -13,6 +13,7 @@ from dilaflow.case.keys import INTEGER, NAME, NUMBER, NUMBERS, OPTIONAL, REQUIRE
 from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
     PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
+from dilaflow.solvers.defaults import DEFAULT_ORDER
 
 
 def names_of(family: dict, *codes) -> tuple:
@@ -76,10 +77,10 @@ NUMERICS = {
     "t_end": Key(NUMBER, REQUIRED, gt(0)),
     "n_output": Key(INTEGER, OPTIONAL, ge(2)),         # default 101 unless output_times
     "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
-    # cfl and source_passes: defaults by dimension and variant, case/validate.py
-    # (DEFAULT_CFL, DEFAULT_SOURCE_PASSES)
+    # cfl and source_passes: defaults by dimension (solvers/defaults.py) and variant,
+    # filled in case/validate.py
     "cfl": Key(NUMBER, OPTIONAL, open_interval(0, 1), only=GRIDDED),
-    "order": Key(INTEGER, 2, None, (1, 2), only=GRIDDED),
+    "order": Key(INTEGER, DEFAULT_ORDER, None, (1, 2), only=GRIDDED),
     # coupled passes of the source step per time step at the most (docs/convergence.md)
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),

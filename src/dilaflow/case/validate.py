@@ -18,8 +18,8 @@ from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
 from dilaflow.model.params import LIMITS
+from dilaflow.solvers.defaults import DEFAULT_CFL
 
-DEFAULT_CFL = {1: 0.45, 2: 0.25}      # 2D: cfl <= 0.25 keeps the 1D positivity bound
 # numerics.source_passes by default: up to this many coupled passes of the source step
 # where the grains dilate (the dt-converged runout at the default cfl, docs/convergence.md),
 # one pass where nothing dilates (the passes would only repeat it)

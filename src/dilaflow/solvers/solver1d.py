@@ -22,6 +22,7 @@ from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
 from dilaflow.numerics.transport.stage1d import euler_stage
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           checkpoint_if_due, collapsed_error, dt_floor, fingerprint,
                           initial_state, load_checkpoint, new_record)
@@ -290,9 +291,9 @@ class _Run:
             self.progress(float(rec["t"]))
 
 
-def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
-          progress=None, checkpoint=None, restart=None, limiter="minmod", splitting="lie",
-          shear_passes=1):
+def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
+          order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
+          splitting="lie", shear_passes=1):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
@@ -341,8 +342,8 @@ def _attrs(rec, run, order, cfl, limiter, splitting, shear_passes):
             "hyperbolicity_worst_ratio": float(hyp[3])}
 
 
-def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=0.45, order=2,
-              limiter="minmod", splitting="lie", shear_passes=1):
+def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
+              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
     grid = Grid(P, x, b, bc)

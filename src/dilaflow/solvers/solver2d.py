@@ -19,6 +19,7 @@ import numpy as np
 
 from dilaflow.numerics import reductions2d as dg
 from dilaflow.numerics.transport.muscl import EPS_PHASE
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import checkpoint_if_due, collapsed_error, load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
@@ -104,8 +105,8 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
     return grid, st, U, rest, diag
 
 
-def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=None,
-          limiter="minmod", checkpoint=None, restart=None, shear_passes=1):
+def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
+          progress=None, limiter="minmod", checkpoint=None, restart=None, shear_passes=1):
     """Run the 2D model (module doc, docs/numerics2d.md); shear_passes: as solver1d."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
                                      shear_passes)
@@ -133,8 +134,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=0.25, order=2, progress=N
     return build_dataset(rec, grid, times, attrs)
 
 
-def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=0.25, order=2, limiter="minmod",
-              shear_passes=1):
+def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
+              limiter="minmod", shear_passes=1):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
     For tests and benchmarks."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,

@@ -102,11 +102,12 @@ class Stepper2D:
     def stage_boxes(self, sbox):
         """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
         of a transport on the occupied box, or None (the whole interior) where a stage
-        would read a ghost cell. The transport changes no cell outside sbox and leaves a cell's value as a
-        stage of the whole interior computes it (stage2d.stage), so the last stage runs
-        on sbox; it reads the stage-1 output U1 only on stage_region(sbox), so stage 1
-        runs on sbox widened by STENCIL (there U1 = U outside sbox: empty cells without
-        fluxes). No ghost is read: the ghosts of U1 need not be filled."""
+        would read a ghost cell. The transport changes no cell outside sbox and leaves a
+        cell's value as a stage of the whole interior computes it (stage2d.stage), so the
+        last stage runs on sbox; it reads the stage-1 output U1 only on
+        stage_region(sbox), so stage 1 runs on sbox widened by STENCIL (there U1 = U outside
+        sbox: empty cells without fluxes). No ghost is read: the ghosts of U1 need not be
+        filled."""
         stages = (sbox,) if self.order == 1 else (_widen(sbox, STENCIL), sbox)
         boxes = self._regions(*stages)
         if not self._inside(boxes[0][1]):    # the widest region

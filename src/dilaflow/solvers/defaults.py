@@ -1,0 +1,6 @@
+"""The numerical defaults of the 1D and 2D solvers, read by their keywords and by the case
+file (case/validate.py, case/schema.py), so that a call and a case file run alike."""
+
+# cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
+DEFAULT_CFL = {1: 0.45, 2: 0.25}
+DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forward Euler)
