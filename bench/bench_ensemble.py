@@ -28,6 +28,7 @@ printed beside it; alternating the runs with ``--order`` shows how much):
   speed-up it allows at zero overhead, workers / slowdown.
 """
 import argparse
+import contextlib
 import json
 import os
 import shutil
@@ -35,6 +36,7 @@ import statistics
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from pathlib import Path
 
@@ -46,16 +48,105 @@ EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ensemble_collapse_
 PHASES = ("case", "reduce", "write")
 
 
+# ------------------------------------------------------------------ CPU accounting
+class ThreadCpu:
+    """CPU seconds (user + system) of every thread of this process, sampled every
+    ``every`` s by a daemon thread (the last sample of a thread that has ended is kept);
+    in a worker forked from the bench (``_start_in_child``) each sample is also written to
+    ``DIR/PID.json``, which the bench reads after the run. Names are the Python threads'
+    (``native``: a thread that Python did not start)."""
+
+    def __init__(self, every: float = 0.5, dump: Path | None = None,
+                 children: bool = False):
+        self.every, self.dump, self.seen, self.kids = every, dump, {}, {}
+        self.children = children
+        self.base = {}
+        self.sample()
+        self.base = {tid: cpu for tid, (_, cpu) in self.seen.items()}
+        self.stop = threading.Event()
+        self.thread = threading.Thread(target=self._loop, name="bench-cpu-sampler",
+                                       daemon=True)
+        self.thread.start()
+
+    def sample(self) -> dict:
+        import psutil
+        names = {t.native_id: t.name for t in threading.enumerate()}
+        me = psutil.Process()
+        for t in me.threads():
+            name = names.get(t.id, self.seen.get(t.id, ("native",))[0])
+            self.seen[t.id] = (name, t.user_time + t.system_time)
+        if self.children:                # process totals of the workers (also spawned ones)
+            for kid in me.children(recursive=True):
+                with contextlib.suppress(psutil.Error):
+                    c = kid.cpu_times()
+                    self.kids[str(kid.pid)] = c.user + c.system
+        out = {}
+        for tid, (name, cpu) in self.seen.items():
+            key = thread_kind(name)
+            out[key] = out.get(key, 0.0) + cpu - self.base.get(tid, 0.0)
+        if self.dump is not None:
+            tmp = self.dump.with_suffix(".tmp")
+            tmp.write_text(json.dumps(out))
+            os.replace(tmp, self.dump)
+        return out
+
+    def _loop(self) -> None:
+        while not self.stop.wait(self.every):
+            try:
+                self.sample()
+            except Exception:            # noqa: BLE001  (the process is going away)
+                return
+
+    def close(self) -> dict:
+        self.stop.set()
+        self.thread.join()
+        return self.sample()
+
+
+def thread_kind(name: str) -> str:
+    """Threads of one kind under one name (pool threads carry a running number)."""
+    import re
+    return re.sub(r"[-_ ]?\d+$", "", re.sub(r"\(.*\)", "", name)).strip() or name
+
+
+_CHILD_CPU = {"dir": None}
+
+
+def _start_in_child() -> None:
+    if _CHILD_CPU["dir"] is not None:
+        ThreadCpu(dump=Path(_CHILD_CPU["dir"]) / f"{os.getpid()}.json")
+
+
 def timed(ens, out, **kw) -> dict:
-    load0 = os.getloadavg()[0]
+    load0 = os.getloadavg()
+    cpu_dir = Path(tempfile.mkdtemp(prefix="bench_ensemble_cpu_"))
+    _CHILD_CPU["dir"] = str(cpu_dir)
+    os.register_at_fork(after_in_child=_start_in_child)
+    sampler = ThreadCpu(children=True)
+    m0 = machine_busy()
     c0 = time.process_time()
     t0 = time.time()
     man = run_ensemble(ens, out, progress=False, log=lambda *a: None, **kw)
     t1 = time.time()
     cpu = time.process_time() - c0
+    threads = sampler.close()
+    busy = machine_busy() - m0
+    _CHILD_CPU["dir"] = None
+    workers = {}
+    for f in cpu_dir.glob("*.json"):
+        workers[f.stem] = json.loads(f.read_text())
+    shutil.rmtree(cpu_dir, ignore_errors=True)
     assert all(e["status"] == "done" for e in man["members"]), "a member failed"
     return {"manifest": man, "t0": t0, "t1": t1, "wall": t1 - t0, "cpu": cpu,
-            "load": (load0, os.getloadavg()[0])}
+            "load": (load0, os.getloadavg()), "client_threads": threads,
+            "worker_threads": workers, "worker_cpu": sampler.kids, "machine_busy": busy}
+
+
+def machine_busy() -> float:
+    """CPU seconds the whole machine has been busy (every process, nice included)."""
+    import psutil
+    c = psutil.cpu_times()
+    return sum(c) - c.idle - getattr(c, "iowait", 0.0)
 
 
 def breakdown(run: dict, workers: int) -> dict:
@@ -83,14 +174,60 @@ def breakdown(run: dict, workers: int) -> dict:
             "gaps": gaps, "after_last": after, "inside": inside,
             "first_solve_extra": sum(first) - len(first) * statistics.mean(later or first),
             "mean_solve_later": statistics.mean(later or first), "load": run["load"],
-            "cpu": run["cpu"]}
+            "cpu": run["cpu"], "client_threads": run.get("client_threads", {}),
+            "worker_threads": run.get("worker_threads", {}),
+            "worker_cpu": run.get("worker_cpu", {}),
+            "others": others_cpu(run) / run["wall"]}
+
+
+def others_cpu(run: dict) -> float:
+    """CPU seconds of the processes that are not the benchmark's during the run."""
+    own = sum(run["client_threads"].values()) + sum(run["worker_cpu"].values())
+    return max(0.0, run["machine_busy"] - own)
+
+
+def report_cpu(b: dict) -> None:
+    """CPU seconds of each process and thread kind during the run, as a percentage of the
+    run's wall time (of one core) and per member."""
+    n, wall = b["n"], b["wall"]
+
+    def line(label, sec):
+        print(f"    {label:64s} {sec:7.2f} s  {100 * sec / wall:5.1f} % of a core  "
+              f"{1000 * sec / n:6.1f} ms/member")
+
+    ct = {k: v for k, v in b["client_threads"].items() if k != "bench-cpu-sampler"}
+    if not ct:
+        return
+    print("  CPU during the run (user + system; bench's own sampler left out):")
+    line("client process (client, scheduler, nannies, manifest)", sum(ct.values()))
+    for k, v in sorted(ct.items(), key=lambda kv: -kv[1]):
+        if v >= 0.005:
+            line(f"  thread {k}", v)
+    if b["worker_threads"]:
+        kinds = {}
+        for d in b["worker_threads"].values():
+            for k, v in d.items():
+                if k != "bench-cpu-sampler":
+                    kinds[k] = kinds.get(k, 0.0) + v
+        line(f"worker processes ({len(b['worker_threads'])}), every thread",
+             sum(kinds.values()))
+        for k, v in sorted(kinds.items(), key=lambda kv: -kv[1]):
+            if v >= 0.005:
+                line(f"  thread {k}", v)
+    elif b["worker_cpu"]:
+        line(f"worker processes ({len(b['worker_cpu'])}, spawned: no thread split)",
+             sum(b["worker_cpu"].values()))
+
+
+def fmt_load(load) -> str:
+    return "/".join(f"{x:.2f}" for x in load)
 
 
 def report(name: str, b: dict) -> None:
     n, s = b["n"], b["solve"] / b["n"]
-    load = f"load average {b['load'][0]:.1f} -> {b['load'][1]:.1f}"
+    load = f"load average (1/5/15 min) {fmt_load(b['load'][0])} -> {fmt_load(b['load'][1])}"
     print(f"{name}: wall {b['wall']:.2f} s, {b['slots']} slot(s), mean solve {s:.3f} s, "
-          f"{load}")
+          f"{load}, other processes busy {b['others']:.2f} cores on average")
     print(f"  overhead per member {b['overhead'] / n:.3f} s = "
           f"{100 * b['overhead'] / b['solve']:.1f} % of a solve, of which per member:")
     parts = {"before a worker's first member (start, imports, kernel loads)":
@@ -105,6 +242,7 @@ def report(name: str, b: dict) -> None:
               f"{b['cpu']:.2f} s = {100 * b['cpu'] / b['wall']:.1f} % of one core")
     print(f"  first solve of each process beyond a later one (kernel loads; inside the "
           f"solve times): {b['first_solve_extra']:.2f} s in all")
+    report_cpu(b)
 
 
 def one_run(args) -> None:
@@ -119,12 +257,46 @@ def one_run(args) -> None:
     Path(args.json).write_text(json.dumps(run))
 
 
+def summary(runs: dict, out: dict, workers: int) -> None:
+    """The ratios: per pair of neighbouring runs (cluster and serial, in the order run),
+    then the fastest of each kind; the solve slowdown with ``workers`` members at once."""
+    keys = list(runs)
+    kinds = [runs[k][0] for k in keys]
+    pairs = []
+    i = 0
+    while i + 1 < len(keys):
+        if {kinds[i], kinds[i + 1]} == {"serial", "cluster"}:
+            pairs.append((keys[i], keys[i + 1]))
+            i += 2
+        else:
+            i += 1
+    for a, bk in pairs:
+        c, s = (a, bk) if runs[a][0] == "cluster" else (bk, a)
+        bc, bs = out[c]["breakdown"], out[s]["breakdown"]
+        slow = bc["mean_solve_later"] / bs["mean_solve_later"]
+        print(f"pair {a} + {bk}: speed-up serial / cluster {bs['wall'] / bc['wall']:.3f}; "
+              f"overhead per member {100 * bc['overhead'] / bc['solve']:.1f} % (cluster), "
+              f"{100 * bs['overhead'] / bs['solve']:.1f} % (serial) of a solve; "
+              f"solve slowdown {slow:.3f} (speed-up at zero overhead {workers / slow:.2f}); "
+              f"other processes {bc['others']:.2f} / {bs['others']:.2f} cores")
+    serial = [out[k]["breakdown"] for k in keys if runs[k][0] == "serial"]
+    cluster = [out[k]["breakdown"] for k in keys if runs[k][0] == "cluster"]
+    if serial and cluster:
+        ws = min(b["wall"] for b in serial)
+        wc = min(b["wall"] for b in cluster)
+        slow = (min(b["mean_solve_later"] for b in cluster)
+                / min(b["mean_solve_later"] for b in serial))
+        print(f"fastest of each: speed-up serial / cluster {ws / wc:.3f}; solve time, "
+              f"{workers} members at once / one alone {slow:.3f} (speed-up at zero "
+              f"overhead {workers / slow:.2f})")
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--members", type=int, default=64)
     ap.add_argument("--nx", type=int, default=100)
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--order", default="serial,cluster",
+    ap.add_argument("--order", default="cluster,serial,cluster,serial",
                     help="which runs, in which order (serial, cluster), each in a fresh process")
     ap.add_argument("--json", help="also write the breakdowns and manifests to this file")
     ap.add_argument("--start-method", choices=("auto", "spawn"), default="auto",
@@ -140,6 +312,7 @@ def main():
         ap.error(f"--order {args.order}: a comma-separated list of serial, cluster")
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
     runs = {}
+    load0 = os.getloadavg()
     try:
         for i, kind in enumerate(order):
             rec = tmp / f"{kind}{i}.json"
@@ -160,16 +333,9 @@ def main():
         method = run["manifest"].get("timing", {}).get("start_method")
         report("serial (one process)" if kind == "serial"
                else f"LocalCluster ({args.workers} workers, {method})", b)
-    serial = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "serial"]
-    cluster = [out[k]["breakdown"] for k, (kind, _) in runs.items() if kind == "cluster"]
-    if serial and cluster:
-        ws = min(b["wall"] for b in serial)
-        wc = min(b["wall"] for b in cluster)
-        slow = (min(b["mean_solve_later"] for b in cluster)
-                / min(b["mean_solve_later"] for b in serial))
-        print(f"solve time, {args.workers} members at once / one alone: {slow:.3f}; "
-              f"speed-up it allows at zero overhead: {args.workers / slow:.2f}")
-        print(f"speed-up serial / cluster (fastest of each): {ws / wc:.2f}")
+    summary(runs, out, args.workers)
+    print(f"load average (1/5/15 min) at the start {fmt_load(load0)}, at the end "
+          f"{fmt_load(os.getloadavg())}")
     if args.json:
         Path(args.json).write_text(json.dumps(out, indent=1))
 
