@@ -2,30 +2,42 @@
 another in one process (docs/ensembles.md, "Throughput"; docs/performance.md).
 
     PYTHONPATH=src python bench/bench_ensemble.py [--members 64] [--nx 100] [--workers 2]
-                                                  [--order serial,cluster] [--json FILE]
+        [--order cluster,serial,cluster,serial] [--start-method auto|spawn] [--json FILE]
 
 Every run uses examples/ensemble_collapse_loose.toml with ``ensemble.members`` and
 ``domain.nx`` overridden, into a fresh folder, in a fresh process (as ``dilaflow
 ensemble`` would: a process that ran members serially has started numba's thread pool,
 after which the cluster's workers are spawned, not forked); the kernels are compiled (or
-loaded) in that process first, and the timed part is ``run_ensemble``. ``--order`` runs
-several, e.g. ``serial,cluster,serial,cluster`` (the fastest of each kind is compared).
+loaded) in that process first, and the timed part is ``run_ensemble``. ``--order`` lists
+the runs: ``serial``, ``cluster`` (the embedded cluster as the runner starts it) and
+``cluster_default`` (the same with dask's default settings instead of the runner's
+``CLUSTER_CONFIG``, for comparison); the default alternates cluster and serial runs twice.
 ``--start-method spawn`` makes the cluster spawn its workers instead of forking them.
-Every figure printed is a ratio of timings made by this one invocation; the load may
-still change from one run to the next (the load average before and after each run is
-printed beside it; alternating the runs with ``--order`` shows how much):
 
-- the speed-up: serial wall time / cluster wall time;
+Every figure printed is a ratio of timings made by this one invocation. The machine may be
+shared: each run prints the load averages before and after it and the CPU the machine's
+other processes took meanwhile (cores, on average: the machine's busy time from
+``psutil.cpu_times`` less the benchmark's own processes), and the invocation prints the
+load averages at its start and end. Per run:
+
 - the overhead per member, (workers x wall - sum of the members' solve times) / members,
   as a fraction of the mean solve time of the same run, and where it goes, from the
-  ``phases``, ``start`` and ``end`` of each member in the manifest: the time before a
-  worker's first member (cluster start, the worker's imports and kernel loads), the gaps
-  between a worker's members (scheduling, transfer of results, the client's manifest),
-  the time after a worker's last member (waiting for the other workers, closing the
-  cluster), and inside the task around the solve (case building, reduction, NetCDF write);
-- the slowdown of a solve when ``workers`` members run at once: mean solve time in the
-  workers / mean solve time serially (members after the first of each process), and the
-  speed-up it allows at zero overhead, workers / slowdown.
+  ``phases``, ``start``, ``end`` and ``received`` of each member in the manifest: the time
+  before a worker's first member (cluster start, the worker's imports and kernel loads),
+  the gaps between a worker's members (scheduling, the next task's arrival), the time
+  after a worker's last member (waiting for the other workers, closing the cluster), and
+  inside the task around the solve (case building, reduction, NetCDF write); how long after
+  a task's end the client had recorded its result;
+- the CPU seconds of each thread of the client process (the client, the scheduler and the
+  nannies of the embedded cluster share its event loop thread, ``IO loop``; the manifest
+  is written by its main thread) and of the workers (the task thread, which runs the
+  members, and the rest: the worker's event loop with its heartbeats, monitors and
+  profiler), sampled every 0.5 s by a thread of each process (forked workers only);
+- then, for each neighbouring pair of a cluster and a serial run: the speed-up, serial
+  wall / cluster wall, both runs' overheads, the slowdown of a solve when ``workers``
+  members run at once (mean solve time in the workers / serially, members after the first
+  of each process) and the speed-up it allows at zero overhead, workers / slowdown; and
+  the same from the fastest run of each kind.
 """
 import argparse
 import contextlib
@@ -46,6 +58,7 @@ from dilaflow.ensemble.spec import load_ensemble
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "ensemble_collapse_loose.toml"
 PHASES = ("case", "reduce", "write")
+KINDS = ("serial", "cluster", "cluster_default")
 
 
 # ------------------------------------------------------------------ CPU accounting
@@ -106,7 +119,8 @@ class ThreadCpu:
 def thread_kind(name: str) -> str:
     """Threads of one kind under one name (pool threads carry a running number)."""
     import re
-    return re.sub(r"[-_ ]?\d+$", "", re.sub(r"\(.*\)", "", name)).strip() or name
+    kind = re.sub(r"^\d+-", "", re.sub(r"\(.*\)", "", name))
+    return re.sub(r"(?:[-_ ]\d+)+$", "", kind).strip() or name
 
 
 _CHILD_CPU = {"dir": None}
@@ -169,12 +183,13 @@ def breakdown(run: dict, workers: int) -> dict:
     first = [e["solve_s"] for e in members if not e["nth"]]
     inside = {p: sum(e["phases"].get(p, 0.0) for e in members) for p in PHASES}
     inside["rest"] = sum(e["wall_s"] for e in members) - solve - sum(inside.values())
+    latency = statistics.median(e["received"] - e["end"] for e in members)
     return {"n": n, "slots": slots, "wall": run["wall"], "solve": solve,
             "overhead": slots * run["wall"] - solve, "before_first": before + idle,
             "gaps": gaps, "after_last": after, "inside": inside,
             "first_solve_extra": sum(first) - len(first) * statistics.mean(later or first),
             "mean_solve_later": statistics.mean(later or first), "load": run["load"],
-            "cpu": run["cpu"], "client_threads": run.get("client_threads", {}),
+            "cpu": run["cpu"], "latency": latency, "client_threads": run.get("client_threads", {}),
             "worker_threads": run.get("worker_threads", {}),
             "worker_cpu": run.get("worker_cpu", {}),
             "others": others_cpu(run) / run["wall"]}
@@ -237,6 +252,9 @@ def report(name: str, b: dict) -> None:
              **{f"in the task: {k}": v for k, v in b["inside"].items()}}
     for label, v in parts.items():
         print(f"    {label:64s} {v / n:7.4f} s  {100 * v / b['solve']:5.1f} %")
+    print(f"  a member's result recorded by the client (manifest entry) "
+          f"{1000 * b['latency']:.1f} ms after its task ended (median; overlaps the next "
+          f"member)")
     if b["slots"] > 1:
         print(f"  CPU of the client process (client, scheduler, manifest) during the run: "
               f"{b['cpu']:.2f} s = {100 * b['cpu'] / b['wall']:.1f} % of one core")
@@ -252,43 +270,46 @@ def one_run(args) -> None:
     warm_kernels(ens, ens.members[0])
     if args.start_method == "spawn":
         ensemble_cluster.worker_start_method = lambda: "spawn"
+    if args.run == "cluster_default":    # dask's own settings, for comparison
+        ensemble_cluster.CLUSTER_CONFIG.clear()
     kw = {"serial": True} if args.run == "serial" else {"n_workers": args.workers}
     run = timed(ens, Path(args.out), **kw)
     Path(args.json).write_text(json.dumps(run))
 
 
 def summary(runs: dict, out: dict, workers: int) -> None:
-    """The ratios: per pair of neighbouring runs (cluster and serial, in the order run),
-    then the fastest of each kind; the solve slowdown with ``workers`` members at once."""
+    """The ratios: per pair of neighbouring runs (a cluster run and a serial run, in the
+    order run), then the fastest of each kind; the solve slowdown with ``workers`` members
+    at once (mean solve time in the cluster / serially, first members left out)."""
     keys = list(runs)
     kinds = [runs[k][0] for k in keys]
-    pairs = []
     i = 0
     while i + 1 < len(keys):
-        if {kinds[i], kinds[i + 1]} == {"serial", "cluster"}:
-            pairs.append((keys[i], keys[i + 1]))
-            i += 2
-        else:
+        pair = (kinds[i], kinds[i + 1])
+        if "serial" not in pair or pair == ("serial", "serial"):
             i += 1
-    for a, bk in pairs:
-        c, s = (a, bk) if runs[a][0] == "cluster" else (bk, a)
+            continue
+        c, s = (keys[i], keys[i + 1]) if pair[1] == "serial" else (keys[i + 1], keys[i])
         bc, bs = out[c]["breakdown"], out[s]["breakdown"]
         slow = bc["mean_solve_later"] / bs["mean_solve_later"]
-        print(f"pair {a} + {bk}: speed-up serial / cluster {bs['wall'] / bc['wall']:.3f}; "
-              f"overhead per member {100 * bc['overhead'] / bc['solve']:.1f} % (cluster), "
+        print(f"pair {keys[i]} + {keys[i + 1]}: speed-up serial / cluster "
+              f"{bs['wall'] / bc['wall']:.3f}; overhead per member "
+              f"{100 * bc['overhead'] / bc['solve']:.1f} % (cluster), "
               f"{100 * bs['overhead'] / bs['solve']:.1f} % (serial) of a solve; "
               f"solve slowdown {slow:.3f} (speed-up at zero overhead {workers / slow:.2f}); "
               f"other processes {bc['others']:.2f} / {bs['others']:.2f} cores")
+        i += 2
     serial = [out[k]["breakdown"] for k in keys if runs[k][0] == "serial"]
-    cluster = [out[k]["breakdown"] for k in keys if runs[k][0] == "cluster"]
-    if serial and cluster:
-        ws = min(b["wall"] for b in serial)
-        wc = min(b["wall"] for b in cluster)
-        slow = (min(b["mean_solve_later"] for b in cluster)
-                / min(b["mean_solve_later"] for b in serial))
-        print(f"fastest of each: speed-up serial / cluster {ws / wc:.3f}; solve time, "
-              f"{workers} members at once / one alone {slow:.3f} (speed-up at zero "
-              f"overhead {workers / slow:.2f})")
+    for kind in KINDS[1:]:
+        cluster = [out[k]["breakdown"] for k in keys if runs[k][0] == kind]
+        if serial and cluster:
+            ws = min(b["wall"] for b in serial)
+            wc = min(b["wall"] for b in cluster)
+            slow = (min(b["mean_solve_later"] for b in cluster)
+                    / min(b["mean_solve_later"] for b in serial))
+            print(f"fastest of each, serial and {kind}: speed-up {ws / wc:.3f}; solve time, "
+                  f"{workers} members at once / one alone {slow:.3f} (speed-up at zero "
+                  f"overhead {workers / slow:.2f})")
 
 
 def main():
@@ -302,14 +323,14 @@ def main():
     ap.add_argument("--start-method", choices=("auto", "spawn"), default="auto",
                     help="how the cluster starts its workers: the runner's choice (fork "
                          "where safe) or always spawn, for comparison")
-    ap.add_argument("--run", choices=("serial", "cluster"), help=argparse.SUPPRESS)
+    ap.add_argument("--run", choices=KINDS, help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.run:
         return one_run(args)
     order = args.order.split(",")
-    if set(order) - {"serial", "cluster"}:
-        ap.error(f"--order {args.order}: a comma-separated list of serial, cluster")
+    if set(order) - set(KINDS):
+        ap.error(f"--order {args.order}: a comma-separated list of {', '.join(KINDS)}")
     tmp = Path(tempfile.mkdtemp(prefix="bench_ensemble_"))
     runs = {}
     load0 = os.getloadavg()
@@ -331,8 +352,9 @@ def main():
         b = breakdown(run, 1 if kind == "serial" else args.workers)
         out[key] = {"breakdown": b, "manifest": run["manifest"]}
         method = run["manifest"].get("timing", {}).get("start_method")
-        report("serial (one process)" if kind == "serial"
-               else f"LocalCluster ({args.workers} workers, {method})", b)
+        settings = "dask's default settings" if kind == "cluster_default" else "its settings"
+        report(f"{key}: serial (one process)" if kind == "serial"
+               else f"{key}: LocalCluster ({args.workers} workers, {method}, {settings})", b)
     summary(runs, out, args.workers)
     print(f"load average (1/5/15 min) at the start {fmt_load(load0)}, at the end "
           f"{fmt_load(os.getloadavg())}")

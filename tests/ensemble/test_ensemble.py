@@ -218,6 +218,66 @@ def test_failing_member_is_recorded_and_others_complete(tmp_path, capsys, monkey
         assert int(ds.attrs["n_done"]) == 2
 
 
+def test_manifest_written_at_once_for_a_failure_and_at_the_end(tmp_path, monkeypatch):
+    """Finished members reach the manifest at most once a second (MANIFEST_EVERY; here
+    never before the end), a failed one at once; the manifest at the end, also of a run
+    that an interrupt stops, holds every member the client recorded."""
+    from dilaflow import api
+    from dilaflow.ensemble import runner
+    real_run = api.run
+    monkeypatch.setattr(runner, "MANIFEST_EVERY", float("inf"))
+    state = {"calls": 0}
+
+    def run(case, **kw):
+        state["calls"] += 1
+        if state["calls"] == 2:
+            raise FloatingPointError("non-finite state")
+        if state["calls"] == 4:
+            raise KeyboardInterrupt
+        return real_run(case, **kw)
+    monkeypatch.setattr(api, "run", run)
+    path = ens_file(tmp_path, K_GRID, 'sampling = "grid"')
+    out = tmp_path / "out"
+    on_disk = []
+
+    def log(*a):                         # called after a failed member is recorded
+        man = json.loads((out / "manifest.json").read_text())
+        on_disk.append([e["status"] for e in man["members"]])
+    with pytest.raises(KeyboardInterrupt):
+        run_ensemble(load_ensemble(path), out, serial=True, progress=False, log=log)
+    # the first record writes (none was written for a second), the second is the failure
+    assert on_disk == [["done", "failed", "pending", "pending"]]
+    man = json.loads((out / "manifest.json").read_text())
+    assert [e["status"] for e in man["members"]] == ["done", "failed", "done", "pending"]
+
+
+def test_member_file_is_classic_netcdf_and_reads_back_as_netcdf4(tmp_path):
+    """A member's file is NetCDF's classic 64-bit offset format and reads back as the
+    NETCDF4 file of dilaflow's writer does (values, NaN, attributes); an integer beyond
+    32 bits, which the classic format cannot hold, is written as NETCDF4."""
+    from dilaflow import api
+    from dilaflow.ensemble.member import write_member
+    x = np.linspace(0.0, 1.0, 7)
+    ds = xr.Dataset({"h_m_max": ("x", np.where(x > 0.5, np.nan, x)),
+                     "runout": ((), 0.75), "front": ("time", [0.1, 0.2])},
+                    coords={"x": x, "time": [0.0, 1.0]},
+                    attrs={"case": "[case]\nname = \"t\"", "member": 3, "cfl": 0.45,
+                           "flag": True, "param_K": 1.5})
+    write_member(ds, tmp_path / "m.nc")
+    api.write(ds, tmp_path / "n4.nc")
+    assert (tmp_path / "m.nc").read_bytes()[:4] == b"CDF\x02"
+    with xr.open_dataset(tmp_path / "m.nc", engine="netcdf4") as a, \
+            xr.open_dataset(tmp_path / "n4.nc", engine="netcdf4") as b:
+        assert a.identical(b)
+        assert a["h_m_max"].attrs["units"] == "m"
+    big = ds.assign(n_steps=((), np.int64(2 ** 40)))
+    write_member(big, tmp_path / "big.nc")
+    assert (tmp_path / "big.nc").read_bytes()[:4] == b"\x89HDF"
+    with xr.open_dataset(tmp_path / "big.nc", engine="netcdf4") as c:
+        assert int(c["n_steps"]) == 2 ** 40
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["big.nc", "m.nc", "n4.nc"]
+
+
 # ----------------------------------------------------------------- products
 def test_probabilities_and_percentiles_known_answers(grid_run):
     _, out, _ = grid_run

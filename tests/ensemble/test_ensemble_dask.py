@@ -126,6 +126,38 @@ def test_member_write_in_a_worker_takes_no_distributed_lock(tmp_path, monkeypatc
         assert back["h_m"].values.tolist() == [0.0, 1.0, 2.0, 3.0]
 
 
+def test_embedded_cluster_runs_without_what_members_do_not_need():
+    """The embedded cluster starts under CLUSTER_CONFIG: no work stealing, no active
+    memory manager, no statistical profiler in the workers, event-loop ticks once a
+    second in the scheduler, the nannies and the workers (dask's default: every 20 ms),
+    the memory monitor once a second (0.1 s)."""
+    from dilaflow.ensemble.cluster import embedded_cluster
+
+    def worker_state(dask_worker):
+        return (sorted(dask_worker.periodic_callbacks), dask_worker._tick_interval,
+                dask_worker.periodic_callbacks["memory_monitor"].callback_time)
+
+    def scheduler_state(dask_scheduler):
+        return (sorted(dask_scheduler.extensions), dask_scheduler._tick_interval,
+                dask_scheduler.extensions["amm"].running)
+    cluster, client = embedded_cluster(1, "spawn")
+    try:
+        workers = list(client.run(worker_state).values())
+        extensions, tick, amm = client.run_on_scheduler(scheduler_state)
+        nannies = [(n._tick_interval, n.periodic_callbacks["memory_monitor"].callback_time)
+                   for n in cluster.workers.values()]
+    finally:
+        client.close()
+        cluster.close()
+    assert len(workers) == 1
+    callbacks, worker_tick, memory = workers[0]
+    assert "profile" not in callbacks and "profile-cycle" not in callbacks
+    assert (worker_tick, memory) == (1.0, 1000)
+    assert "stealing" not in extensions and "amm" in extensions and not amm
+    assert tick == 1.0
+    assert nannies == [(1.0, 1000)]
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))

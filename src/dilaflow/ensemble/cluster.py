@@ -19,10 +19,26 @@ from dilaflow.errors import DilaflowError
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "OPENBLAS_NUM_THREADS": "1"}
 
+# The embedded cluster's dask settings (they hold while it starts: its scheduler, nannies
+# and workers read them then). A member is one long task with no inputs, a small result
+# and no dashboard page to feed, so the periodic work of distributed's servers that serves
+# none of that is off or slowed down: it takes CPU from the members on a machine whose
+# every core runs one (docs/ensembles.md, "Throughput", for what each cost).
+CLUSTER_CONFIG = {
+    "distributed.worker.profile.enabled": False,         # a 10 ms poll of the task's stack
+    "distributed.admin.tick.interval": "1s",             # event-loop ticks, 20 ms a server
+    "distributed.admin.system-monitor.interval": "2s",   # 0.5 s: host CPU, memory, I/O
+    "distributed.worker.memory.monitor-interval": "1s",  # 0.1 s, in each worker and nanny
+    "distributed.scheduler.work-stealing": False,        # the scheduler queues the members
+    "distributed.scheduler.active-memory-manager.start": False,   # no replicated data
+    "distributed.admin.system-monitor.gil.enabled": False,
+    "distributed.diagnostics.nvml": False,
+}
+
 
 def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=None) -> None:
     timing = {} if timing is None else timing
-    from distributed import Client, LocalCluster, as_completed
+    from distributed import Client, as_completed
     own_cluster = own_client = None
     try:
         if client is None:
@@ -33,16 +49,11 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=Non
                     raise DilaflowError(f"--scheduler {scheduler}: cannot connect "
                                         f"({str(exc).splitlines()[0]})") from None
             else:
-                import dask
                 method = worker_start_method()
                 timing["start_method"] = method
-                with bar.paused(), forking_workers(method == "fork"), \
-                        dask.config.set({"distributed.worker.multiprocessing-method": method}):
-                    own_cluster = LocalCluster(
-                        n_workers=n_workers or default_workers(), threads_per_worker=1,
-                        processes=True, env=dict(WORKER_ENV),
-                        dashboard_address=":0" if has_dashboard() else None)
-                own_client = client = Client(own_cluster)
+                with bar.paused():
+                    own_cluster, own_client = embedded_cluster(n_workers, method)
+                client = own_client
         link = getattr(client, "dashboard_link", None)
         if link and has_dashboard():
             log(f"Dask dashboard: {link}")
@@ -68,6 +79,24 @@ def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=Non
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def embedded_cluster(n_workers: int | None, method: str):
+    """Start the embedded ``LocalCluster`` (``n_workers`` worker processes, default one per
+    core, one thread each, started by ``method``: ``fork`` or ``spawn``) under
+    :data:`CLUSTER_CONFIG`, and a client of it; return both (the caller closes them)."""
+    import dask
+    from distributed import Client, LocalCluster
+    config = {**CLUSTER_CONFIG, "distributed.worker.multiprocessing-method": method}
+    with forking_workers(method == "fork"), dask.config.set(config):
+        cluster = LocalCluster(n_workers=n_workers or default_workers(), threads_per_worker=1,
+                               processes=True, env=dict(WORKER_ENV),
+                               dashboard_address=":0" if has_dashboard() else None)
+        try:
+            return cluster, Client(cluster)
+        except BaseException:
+            cluster.close()
+            raise
 
 
 def worker_start_method() -> str:

@@ -5,8 +5,9 @@ Layout of an ensemble folder ``DIR``::
     DIR/manifest.json        status, parameters, wall time, host and error of every member
     DIR/members/m00000.nc    one NetCDF per finished member (written atomically)
 
-The manifest is rewritten atomically after every member; only the client writes it. A
-rerun of the same ensemble into the same folder resumes (:func:`reconcile`): a member whose
+The manifest is rewritten atomically as members finish (at once for a failed member, at
+most once a second for finished ones, and at the end of the run, an interrupted one
+included); only the client writes it. A rerun of the same ensemble into the same folder resumes (:func:`reconcile`): a member whose
 file is there, readable and stamped with the member's digest is done (whatever the manifest
 says, so a client killed between a member's write and the manifest's is harmless); failed
 members are retried (``retry_failed=False``: kept as failed); the rest run. A folder that
@@ -40,9 +41,8 @@ def read_manifest(out) -> dict | None:
 
 
 def write_manifest(out: Path, manifest: dict) -> None:
-    """One line per member, with json's C encoder (``indent`` would turn it off): the
-    manifest is rewritten after every member, 2.6 ms a rewrite at 64 members, fsyncs
-    included, against 6 ms indented."""
+    """One line per member, with json's C encoder (``indent`` would turn it off): 2.6 ms a
+    rewrite at 64 members, fsyncs included, against 6 ms indented."""
     head = {k: v for k, v in manifest.items() if k != "members"}
     lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
     text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")

@@ -38,7 +38,7 @@ def warm_kernels(ens: Ensemble, member) -> None:
     import copy
     import tempfile
     from dilaflow import api
-    from dilaflow.ensemble.member import case_of, reduce_member
+    from dilaflow.ensemble.member import case_of, reduce_member, write_member
     raw = copy.deepcopy(member.raw)
     num = raw.setdefault("numerics", {})
     num.pop("output_times", None)
@@ -49,7 +49,7 @@ def warm_kernels(ens: Ensemble, member) -> None:
         case = case_of(raw, ens.base_dir, "warm-up")
         out = reduce_member(api.run(case), ens.keep, case.dimension)
         with tempfile.TemporaryDirectory(prefix="dilaflow-warm-") as tmp:
-            api.write(out, Path(tmp) / "warm.nc")
+            write_member(out, Path(tmp) / "warm.nc")
     except Exception:                    # noqa: BLE001  (the member itself will report it)
         pass
 
@@ -90,24 +90,34 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
                          pid=res.get("pid"), nth=res.get("nth"),
                          phases=res.get("phases", {}), start=res.get("start"),
                          end=res.get("end"), received=time.time())
-            write_manifest(out, manifest)
+            if res["status"] == "failed" or time.time() - written[0] >= MANIFEST_EVERY:
+                write_manifest(out, manifest)
+                written[0] = time.time()
             bar.update()
             if res["status"] == "failed":
                 log(f"member {res['index']} failed: {res['error']}")
 
-        with bar:
-            if serial:
-                run_serial(jobs, record, bar)
-            else:
-                if client is None:
-                    warm_kernels(ens, todo[0])
-                timing["warmed"] = time.time()
-                run_dask(jobs, record, bar, scheduler=scheduler, client=client,
-                         n_workers=n_workers, log=log, timing=timing)
-        sweep_temporaries(out / MEMBERS)
-        timing["ended"] = time.time()
-        write_manifest(out, manifest)
+        written = [0.0]
+        try:
+            with bar:
+                if serial:
+                    run_serial(jobs, record, bar)
+                else:
+                    if client is None:
+                        warm_kernels(ens, todo[0])
+                    timing["warmed"] = time.time()
+                    run_dask(jobs, record, bar, scheduler=scheduler, client=client,
+                             n_workers=n_workers, log=log, timing=timing)
+            sweep_temporaries(out / MEMBERS)
+            timing["ended"] = time.time()
+        finally:                         # also on an interrupt: what the client recorded
+            write_manifest(out, manifest)
     return manifest
+
+
+MANIFEST_EVERY = 1.0     # s: the manifest is rewritten at most this often for finished
+#                          members (at once for a failed one, and at the end); their files
+#                          are what a rerun trusts, so one left out of it is still done
 
 
 def run_serial(jobs, record, bar) -> None:
