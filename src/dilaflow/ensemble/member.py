@@ -120,56 +120,67 @@ def one_line(exc: BaseException) -> str:
 
 # ------------------------------------------------------------------ reduction
 def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
-    """The kept fields, the front position over time, and the scalar measures."""
+    """The kept fields, the front position over time, and the scalar measures.
+
+    Built from the variables and ``ds``'s coordinates in one step, with no alignment (the
+    kept variables are ``ds``'s own, on its grid): 1.3 ms against 4.3 ms for one merge of
+    DataArrays (docs/ensembles.md, "Throughput")."""
+    from dilaflow.ensemble.spec import MEASURES_DOC
     names = [f for f in keep["fields"] if f in ds.data_vars]
-    out = {k: ds[k] for k in names}        # one Dataset is built at the end (one merge)
     for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
-        if k in ds and k not in out:
-            out[k] = ds[k]
+        if k in ds and k not in names:
+            names.append(k)
     for k in ("solid_volume", "fluid_volume", "energy"):
-        if k in ds:
-            out[k] = ds[k]
+        if k in ds and k not in names:
+            names.append(k)
     if keep["time_series"]:
-        for k, v in ds.data_vars.items():
-            if "time" in v.dims and k not in out:
-                out[k] = v
+        names += [k for k, v in ds.data_vars.items() if "time" in v.dims and k not in names]
+    out = {k: ds.variables[k] for k in names}
     thr = keep["h_threshold"]
     x = ds["x"].values
-    wet = ds["h_m"].values > thr                         # (time, [y,] x)
+    wet = ds.variables["h_m"].values > thr               # (time, [y,] x)
     if dimension == 2:
         cols = wet.any(axis=1)
     else:
         cols = wet
     idx = cols.shape[-1] - 1 - np.argmax(cols[..., ::-1], axis=-1)   # last wet column
     last = np.where(cols.any(axis=-1), x[idx], np.nan)
-    out["front"] = xr.DataArray(last, dims=("time",), coords={"time": ds["time"]}, attrs={
+    out["front"] = xr.Variable(("time",), last, attrs={
         "long_name": f"largest x where h_m > {thr:g} m (front position)", "units": "m"})
-    reach = ds["h_m_max"].values > thr
+    reach = ds.variables["h_m_max"].values > thr
     reach_cols = reach.any(axis=0) if dimension == 2 else reach
     runout = float(x[np.nonzero(reach_cols)[0][-1]]) if reach_cols.any() else np.nan
     scalars = {"runout": (runout, "m"),
-               "h_m_peak": (float(np.nanmax(ds["h_m_max"].values)), "m"),
-               "speed_peak": (float(np.nanmax(ds["speed_max"].values)), "m s-1"),
-               "p_e_base_peak": (float(np.nanmax(ds["p_e_base_max"].values)), "Pa"),
-               "p_e_base_low": (float(np.nanmin(ds["p_e_base_min"].values)), "Pa")}
-    h = ds["h_m"].isel(time=-1).values
-    phi = ds["phi"].isel(time=-1).values
+               "h_m_peak": (float(np.nanmax(ds.variables["h_m_max"].values)), "m"),
+               "speed_peak": (float(np.nanmax(ds.variables["speed_max"].values)), "m s-1"),
+               "p_e_base_peak": (float(np.nanmax(ds.variables["p_e_base_max"].values)),
+                                 "Pa"),
+               "p_e_base_low": (float(np.nanmin(ds.variables["p_e_base_min"].values)),
+                                "Pa")}
+    h = ds.variables["h_m"].values[-1]
+    phi = ds.variables["phi"].values[-1]
     scalars["phi_final"] = (float(np.sum(phi * h) / np.sum(h)) if np.sum(h) > 0 else np.nan,
                             "1")
     if dimension == 2:
         y = ds["y"].values
         cell = abs(x[1] - x[0]) * abs(y[1] - y[0])
         scalars["reach_area"] = (float(reach.sum() * cell), "m2")
-    arrival = ds["arrival_time"]
+    arrival = ds.variables["arrival_time"]
     for pname, where in keep["points"].items():
+        # the cell nearest the point, as arrival.sel(x=.., [y=..,] method="nearest")
         at = {"x": where[0]} if dimension != 2 else {"x": where[0], "y": where[1]}
-        scalars[f"arrival_{pname}"] = (float(arrival.sel(at, method="nearest")), "s")
+        cell_at = tuple(int(ds.indexes[d].get_indexer([at[d]], method="nearest")[0])
+                        for d in arrival.dims)
+        scalars[f"arrival_{pname}"] = (float(arrival.values[cell_at]), "s")
     for k, (v, units) in scalars.items():
-        from dilaflow.ensemble.spec import MEASURES_DOC
         long = MEASURES_DOC.get(k, f"first time h_m exceeds the dry threshold at point "
                                    f"{k[8:]}" if k.startswith("arrival_") else k)
-        out[k] = xr.DataArray(v, attrs={"long_name": long, "units": units})
-    out = xr.Dataset(out)
+        out[k] = xr.Variable((), v, attrs={"long_name": long, "units": units})
+    coords = {}                          # in the order a merge of DataArrays gives
+    for v in out.values():
+        coords.update({k: c for k, c in ds.coords.variables.items()
+                       if k not in coords and set(c.dims) <= set(v.dims)})
+    out = xr.Dataset(out, coords=coords)
     out.attrs.update({k: v for k, v in ds.attrs.items() if k not in ("case",)})
     out.attrs["case"] = ds.attrs.get("case", "")
     return out
