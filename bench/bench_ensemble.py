@@ -277,6 +277,19 @@ def one_run(args) -> None:
     Path(args.json).write_text(json.dumps(run))
 
 
+def member_cpu_ratio(bc: dict, bs: dict) -> float:
+    """CPU seconds a member takes in a worker's task thread / in the serial process (the
+    whole member, case to write, both): what running ``workers`` members at once costs
+    each in CPU (shared caches and memory), whatever share of the cores the machine's other
+    processes took (NaN without the thread samples)."""
+    task = sum(v for d in bc["worker_threads"].values() for k, v in d.items()
+               if k == "Dask-Default-Threads")
+    serial = bs["client_threads"].get("MainThread", 0.0)
+    if not task or not serial:
+        return float("nan")
+    return (task / bc["n"]) / (serial / bs["n"])
+
+
 def summary(runs: dict, out: dict, workers: int) -> None:
     """The ratios: per pair of neighbouring runs (a cluster run and a serial run, in the
     order run), then the fastest of each kind; the solve slowdown with ``workers`` members
@@ -297,6 +310,7 @@ def summary(runs: dict, out: dict, workers: int) -> None:
               f"{100 * bc['overhead'] / bc['solve']:.1f} % (cluster), "
               f"{100 * bs['overhead'] / bs['solve']:.1f} % (serial) of a solve; "
               f"solve slowdown {slow:.3f} (speed-up at zero overhead {workers / slow:.2f}); "
+              f"CPU per member, cluster task / serial {member_cpu_ratio(bc, bs):.3f}; "
               f"other processes {bc['others']:.2f} / {bs['others']:.2f} cores")
         i += 2
     serial = [out[k]["breakdown"] for k in keys if runs[k][0] == "serial"]
