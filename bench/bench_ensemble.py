@@ -3,6 +3,7 @@ another in one process (docs/ensembles.md, "Throughput"; docs/performance.md).
 
     PYTHONPATH=src python bench/bench_ensemble.py [--members 64] [--nx 100] [--workers 2]
         [--order cluster,serial,cluster,serial] [--start-method auto|spawn] [--json FILE]
+    PYTHONPATH=src python bench/bench_ensemble.py --idle 20     # an idle cluster's CPU
 
 Every run uses examples/ensemble_collapse_loose.toml with ``ensemble.members`` and
 ``domain.nx`` overridden, into a fresh folder, in a fresh process (as ``dilaflow
@@ -263,6 +264,45 @@ def report(name: str, b: dict) -> None:
     report_cpu(b)
 
 
+def idle_cpu(seconds: float, workers: int) -> None:
+    """--idle SECONDS: the CPU the embedded cluster takes with no task, with the runner's
+    settings and with dask's defaults (each a fresh cluster of forked workers, in this
+    process), in % of one core: the client process's threads and each worker."""
+    import psutil
+    saved = dict(ensemble_cluster.CLUSTER_CONFIG)
+    for label, config in (("CLUSTER_CONFIG", saved), ("dask's defaults", {})):
+        ensemble_cluster.CLUSTER_CONFIG.clear()
+        ensemble_cluster.CLUSTER_CONFIG.update(config)
+        cl, client = ensemble_cluster.embedded_cluster(workers, "fork")
+        try:
+            time.sleep(3.0)                  # started and settled
+            me = psutil.Process()
+            kids = me.children(recursive=True)
+
+            def snap():
+                return ({t.id: t.user_time + t.system_time for t in me.threads()},
+                        {p.pid: sum(p.cpu_times()[:2]) for p in kids})
+            (t0, k0), w0 = snap(), time.time()
+            time.sleep(seconds)
+            (t1, k1), wall = snap(), time.time() - w0
+            names = {t.native_id: t.name for t in threading.enumerate()}
+            own = {}
+            for tid, cpu in t1.items():
+                kind = thread_kind(names.get(tid, "native"))
+                own[kind] = own.get(kind, 0.0) + 100 * (cpu - t0.get(tid, 0.0)) / wall
+            per_worker = [100 * (k1[p] - k0.get(p, 0.0)) / wall for p in k1]
+        finally:
+            client.close()
+            cl.close()
+        threads = ", ".join(f"{k} {v:.2f} %" for k, v in sorted(own.items()) if v >= 0.01)
+        print(f"idle cluster, {label}: client process {sum(own.values()):.2f} % of a core "
+              f"({threads}); workers " + ", ".join(f"{v:.2f} %" for v in per_worker)
+              + f"; all: {(sum(own.values()) + sum(per_worker)) / os.cpu_count():.2f} % "
+              f"of the {os.cpu_count()} cores")
+    ensemble_cluster.CLUSTER_CONFIG.clear()
+    ensemble_cluster.CLUSTER_CONFIG.update(saved)
+
+
 def one_run(args) -> None:
     """--run KIND: one timed run in this (fresh) process, its record written to --json."""
     ens = load_ensemble(EXAMPLE, [f"ensemble.members={args.members}",
@@ -339,7 +379,11 @@ def main():
                          "where safe) or always spawn, for comparison")
     ap.add_argument("--run", choices=KINDS, help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
+    ap.add_argument("--idle", type=float, metavar="SECONDS", help="measure the CPU of an "
+                    "idle embedded cluster over SECONDS (its settings, then dask's), only")
     args = ap.parse_args()
+    if args.idle:
+        return idle_cpu(args.idle, args.workers)
     if args.run:
         return one_run(args)
     order = args.order.split(",")
