@@ -420,7 +420,7 @@ def keep_pass(U, Q, box, save):
     Q_SAVE_U, Q_SAVE_Q, the shear speed Q_SG := |v| (the input one) and its bracket
     [0, inf); else those rows back (the start of a next pass). On the cells of the box."""
     NY, NX = U.shape[1], U.shape[2]
-    nu = U.shape[0] - 3                               # SAVE_U rows that U has: 2 + 2 nd
+    nu = 2 + 2 * ncomp(U)                             # SAVE_U rows that U has: 2 + 2 nd
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
         for k in range(len(SAVE_U)):
