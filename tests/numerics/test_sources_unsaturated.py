@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.sources.step import source_step
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
+from dilaflow.numerics.sources.step import new_row_scratch, source_step, source_step1
 from sources1d_helpers import variant, fill_periodic, to_conserved
 
 NG = 2
@@ -34,10 +35,14 @@ def momentum(U, P):
 
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(seed=st.integers(0, 2**31 - 1), ldt=st.floats(-6, -1), flags=st.integers(0, 3),
-       frictionless=st.booleans())
-def test_random_states_of_both_signs(seed, ldt, flags, frictionless):
+       frictionless=st.booleans(), passes=st.sampled_from([1, 6]))
+def test_random_states_of_both_signs(seed, ldt, flags, frictionless, passes):
     """One periodic source step from random states with h_f of both signs, every closure
-    and model, simplified / rigid variants, dt in [1e-6, 0.1]: finite, admissible (m, n > 0,
+    and model, simplified / rigid variants, dt in [1e-6, 0.1], one pass or up to 6 coupled
+    passes (each pass restarts from the step's input state, all of its rows: in 1D a pass
+    that kept the last pass's h_f u_f gave the fluid the exchange momentum once per pass,
+    and an unsaturated column, whose pore momentum is n u + h_f u_f, a new velocity each
+    pass): finite, admissible (m, n > 0,
     n_a = n + min(h_f, 0) >= 0), m exact per cell, the fluid n + h_f = n_a + max(h_f, 0)
     of the domain to round-off, the mixture momentum too where T = 0, and one pore velocity
     where h_f < 0 (rows n u and h_f u: U[4]/n = U[5]/h_f)."""
@@ -53,7 +58,9 @@ def test_random_states_of_both_signs(seed, ldt, flags, frictionless):
     U0 = U.copy()
     diag = np.zeros((6, N))
     rest = np.zeros(N, dtype=np.int8)
-    source_step(U, b, 0.05, 10 ** ldt, NG, P, diag, rest)
+    sc = new_row_scratch(N)
+    sc[1][7][ST_SHEAR_PASSES] = passes
+    source_step1(U, b, 0.05, 10 ** ldt, NG, P, diag, rest, sc)
     assert np.all(np.isfinite(U)) and np.all(np.isfinite(diag[:, I]))
     m, n, hf = U[0, I], U[1, I], U[2, I]
     assert np.all(m == U0[0, I]) and np.all(n > 0.0)
