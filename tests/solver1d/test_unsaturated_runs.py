@@ -210,3 +210,27 @@ def test_dense_saturated_column_collapses_and_its_water_table_drops():
     E = ds.energy.values
     assert np.max(np.diff(E)) <= TOL * abs(E[0])
     assert float(ds.x[ds.h_m[-1] > 1e-4].max()) > 0.25         # it spread
+
+
+def test_dense_column_without_fluid_mass_keeps_its_pores_with_the_grains():
+    """A dense column (phi = 0.62, the shore runup's physics: closure C, K_p = 1e-4 1/Pa,
+    phi_eq = 0.58 at 1 kPa) in the rho_f = 0 model (the pore volume has no mass, limit 4),
+    35 deg slope, 0.3 s: dilating, it draws its pore volume below its top (h_f < 0;
+    measured min h_f = -4.1 mm), and the pore volume moves with the grains, u = v to 1e-12
+    of max |v| (measured 4e-16), in every cell with pore volume: the clean-up's rule, n u
+    = n v and, where h_f < 0, h_f u_f = h_f v. With h_f u_f left alone the pore momentum
+    n u + h_f u_f drifted, and on the dry variant of examples/shore_runup.toml the pore
+    velocity grew by x(-2.8) a step until the time step collapsed at t = 0.095 s."""
+    nx = 80
+    x = grid(nx, 0.8)
+    hm = np.where(x < 0.2, 0.1, 0.0)
+    P = make_params(rho_s=2650.0, rho_f=0.0, eta_f=0.0, closure="C", pressure_model="II",
+                    theta_deg=35.0, delta_deg=20.0, K=1.0, K_p=1e-4, phi_stat=0.58,
+                    p_ref=1e3, phi_ref=0.58, h_dry=1e-8)
+    ds = solver1d.solve(P, x, 0 * x, fields1d(nx, phi=0.62, h_m=hm, h_f=0.0),
+                        t_end=0.3, times=np.linspace(0.0, 0.3, 7))
+    assert float(ds.h_f.min()) < -1e-3
+    wet = (n_a(ds) > 1e-12 * ds.h_m.max()).values
+    v, u = ds.v.values, ds.u.values
+    assert np.abs(v).max() > 1.0                                 # it slides
+    assert np.abs(u - v)[wet].max() <= 1e-12 * np.abs(v).max()

@@ -43,7 +43,9 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
     docs/model.md §11; h_f = -n is a dry one); momenta of a mixture thinner than h_dry -> 0,
     of an upper fluid in (0, h_dry] -> 0 (h_f <= 0: that row is the missing fluid's share of
     the pore momentum and is kept); slave_pore (rho_f = 0, limit 4: the pore volume has no
-    momentum): n u = n v per component. Returns the most negative of m, n, n_a left."""
+    momentum): u = v per component, n u = n v, and h_f u_f = h_f v where h_f < 0 (the pore
+    momentum is the sum of both rows there, cells.pore_fluid). Returns the most negative
+    of m, n, n_a left."""
     m, wm = _snap(U[0, j, i], tol)
     n, wn = _snap(U[1, j, i], tol)
     U[0, j, i], U[1, j, i] = m, n
@@ -60,8 +62,11 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
         for a in range(nd):
             U[5 + 3 * a, j, i] = 0.0
     if slave_pore and m > 0.0:
+        hf = U[2, j, i]
         for a in range(nd):
             U[4 + 3 * a, j, i] = n * U[3 + 3 * a, j, i] / m
+            if hf < 0.0:                   # the pore momentum is n u + h_f u_f: u = v
+                U[5 + 3 * a, j, i] = hf * U[3 + 3 * a, j, i] / m
     return min(wm, wn, wa)
 
 
