@@ -76,18 +76,59 @@ def test_shore_runup_2d_initial_state():
     assert (f["v_x"] == 0.0).all()
 
 
-@pytest.mark.slow
-def test_shore_runup_1d_runs_out_of_the_lake_and_its_water_table_enters_the_grains():
-    """The 1D example to its end (4 s): the front passes the shoreline (x = 12 m; measured
-    15.35 m), some columns become unsaturated on the way (measured: up to 12 cells, h_f
-    down to -0.95 mm) with n_a >= 0 everywhere, and the volumes of grains and of fluid are
-    kept to 1e-12 relative."""
+def shore_front(ds, thr=1e-3):
+    """The front at the last output: where h_m falls through thr (1 mm), linear between
+    cell centres (bench/shore_runup_grid.py)."""
+    x, hm = ds.x.values, ds.h_m.values[-1]
+    i = np.nonzero(hm > thr)[0][-1]
+    return float(x[i] + (x[i + 1] - x[i]) * (hm[i] - thr) / (hm[i] - hm[i + 1]))
+
+
+def shore_grains(ds):
+    """The grain volume on the shore (x > 12 m, above the lake level) at the last output."""
+    x = ds.x.values
+    m = ds.phi.values[-1] * ds.h_m.values[-1]
+    return float(m[x > 12.0].sum() * (x[1] - x[0]))
+
+
+@pytest.fixture(scope="module")
+def shore_runs():
+    """The 1D example at its cfl (0.45) and at cfl 0.225 (dt/2)."""
     from dilaflow import api
-    ds = api.run(load_case(EXAMPLES / "shore_runup.toml"))
+    path = EXAMPLES / "shore_runup.toml"
+    return {cfl: api.run(load_case(path, [f"numerics.cfl={cfl}"])) for cfl in (0.45, 0.225)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("cfl", [0.45, 0.225])
+def test_shore_runup_1d_runs_out_of_the_lake_and_its_water_table_enters_the_grains(
+        shore_runs, cfl):
+    """The 1D example to its end (4 s), at its cfl and at dt/2 (at cfl 0.3 and 0.225 the
+    run stopped at t = 1.7-2.0 s with a collapsed time step while the source step's coupled
+    passes left the h_f u_f row of a 1D state unrestored): the front passes the shoreline
+    (x = 12 m; measured 15.44 m), some columns become unsaturated on the way (measured: up
+    to 12 cells, h_f down to -0.94 mm) with n_a >= 0 everywhere, and the volumes of grains
+    and of fluid are kept to 1e-12 relative."""
+    ds = shore_runs[cfl]
+    assert float(ds.time[-1]) == 4.0
     hm, hf, phi = ds.h_m.values, ds.h_f.values, ds.phi.values
-    assert float(ds.x[hm[-1] > 1e-4].max()) > 13.0
+    assert shore_front(ds) > 13.0
     assert (hf < 0).sum(axis=1).max() >= 3 and hf.min() < -1e-4
     assert ((1 - phi) * hm + np.minimum(hf, 0)).min() >= -1e-12
     for k in ("solid_volume", "fluid_volume"):
         v = ds[k].values
         assert np.max(np.abs(v - v[0])) <= 1e-12 * v[0], k
+
+
+@pytest.mark.slow
+def test_shore_runup_1d_is_converged_in_dt(shore_runs):
+    """dt/2 (cfl 0.225 against 0.45, nx = 200) moves the runup past the shoreline and the
+    grains on the shore at 4 s by less than 2 % (measured +0.03 % and -0.3 %), and the
+    lowest h_f by less than 3 % (measured 0.6 %; docs/convergence.md, "The shore
+    runup")."""
+    a, b = shore_runs[0.45], shore_runs[0.225]
+    ra, rb = shore_front(a) - 12.0, shore_front(b) - 12.0
+    assert abs(rb - ra) <= 0.02 * ra
+    assert abs(shore_grains(b) - shore_grains(a)) <= 0.02 * shore_grains(a)
+    ha, hb = float(a.h_f.min()), float(b.h_f.min())
+    assert abs(hb - ha) <= 0.03 * abs(ha)
