@@ -35,12 +35,14 @@ def run1d(kw, init, t_end, dx=0.01, n=21, cfl=0.45, passes=12):
 
 
 def cell(ds, k):
-    """Field k of the first cell, after checking that the state stayed uniform (to 1e-7
+    """Field k of the first cell, after checking that the state stayed uniform (to 1e-10
     relative or 1e-13 absolute: the cyclic solve of stage A is not exactly
-    translation-invariant, and the transport lets that round-off grow where h_f crosses 0:
-    measured 3e-8 relative in h_m after 0.5 s, the dense layer under a drained cover)."""
+    translation-invariant; measured at 0.5 s with up to 12 coupled passes, dx = 0.01 to
+    0.0025: v 5e-12, h_f 4.5e-13, h_m 1.9e-15 relative. While the 1D passes left the
+    h_f u_f row unrestored, the cells of the dense layer under a drained cover drifted 3.3e-7
+    apart in v where h_f crosses 0)."""
     a = ds[k].values
-    assert np.ptp(a, axis=1).max() <= 1e-7 * np.abs(a).max() + 1e-13, k
+    assert np.ptp(a, axis=1).max() <= 1e-10 * np.abs(a).max() + 1e-13, k
     return a[:, 0]
 
 
@@ -98,23 +100,17 @@ def test_water_table_drop_is_the_volume_budget():
 # ------------------------------------------------------------------ against 0D
 CASES_0D = {"dense": (0.62, 0.0, 0.0), "loose": (0.55, 0.0, 0.0),
             "dense, drained cover": (0.62, 2e-5, 0.0)}
-TRANSPORT_XFAIL = pytest.mark.xfail(
-    reason="round-off differences between the cells of the uniform layer grow where h_f "
-           "crosses 0: v 3.3e-7 relative apart at 0.5 s (cell() allows 1e-7); cause open",
-    strict=False)
-
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", [n if n != "dense, drained cover"
-                                  else pytest.param(n, marks=TRANSPORT_XFAIL)
-                                  for n in CASES_0D])
+@pytest.mark.parametrize("name", CASES_0D)
 def test_uniform_periodic_run_converges_to_0d(name):
     """The periodic uniform run against solver0d (same parameters, surface "parallel")
     at t = 0.5 s, dx = 0.01, 0.005, 0.0025 (dt ~ dx at the CFL number), up to 12 coupled
     passes (the case-file default where grains dilate). The error of phi, h_m, h_f (the
     water table) shrinks with dt at each refinement or is below 1e-5 at all three;
-    measured (printed): dense 3.1e-7, 1.2e-6, 2.4e-6 (below 1e-5: the level of the
-    stick-slip steps of its creep, no order), loose 1.4e-5, 9.7e-6, 6.4e-6 (order 0.47,
+    measured (printed): dense 2.7e-6, 1.7e-6, 4.8e-7 (order 0.7, 1.8; below 1e-5, the
+    level of the stick-slip steps of its creep), dense under a drained cover 2.1e-6,
+    7.6e-7, 4.0e-7 (order 1.5, 0.9), loose 1.4e-5, 9.8e-6, 6.4e-6 (order 0.47,
     0.61: the upper layer that starts from h_f = 0 is not yet in the first-order range). The
     loose layer's speed error shrinks too (4.9e-4, 3.3e-4, 2.0e-4 relative); the dense
     layer creeps at 3e-4 m/s with stick-slip steps, whose speed is not compared."""
@@ -143,37 +139,41 @@ def test_uniform_periodic_run_converges_to_0d(name):
 
 
 # ------------------------------------------------------------------ 2D y-invariant
-def test_y_invariant_2d_equals_1d_bit_for_bit():
-    """The dense and the loose run tiled over 4 rows in a periodic 2D domain, one pass of
-    the source step: every field equals 1D's bit for bit, the y-velocities are 0. (With
-    coupled passes a 2D run is not 1D's bit for bit, saturated or not: at h_f = 0.02 m
-    and 12 passes, 101 against 102 steps, h_m 5e-9 m apart.)"""
+@pytest.mark.parametrize("phi0, hf0, passes", [(0.62, 0.0, 1), (0.55, 0.0, 1),
+                                               (0.62, 0.0, 12), (0.55, 0.0, 12),
+                                               (0.62, 0.02, 12)])
+def test_y_invariant_2d_equals_1d_bit_for_bit(phi0, hf0, passes):
+    """The dense and the loose run (and the dense one under 2 cm of water) tiled over 4
+    rows in a periodic 2D domain, with one pass of the source step and with up to 12
+    coupled passes: every field equals 1D's bit for bit, the y-velocities are 0. (While
+    the 1D passes left the h_f u_f row unrestored, the 1D run with passes was not the 2D
+    one: at h_f = 0.02 m, 101 against 102 steps, h_m 5e-9 m apart.)"""
     ny = 4
-    for phi0 in (0.62, 0.55):
-        init = layer(phi0)
-        d1 = run1d({}, init, 0.3, n=4, passes=1)
-        P = make_params(**SUB)
-        dx = 0.01
-        x = (np.arange(NX) + 0.5) * dx
-        y = (np.arange(ny) + 0.5) * 1.25 * dx
-        f = {k: np.full((ny, NX), float(init[k])) for k in ("phi", "h_m", "h_f")}
-        for k in ("v", "u", "u_f"):
-            f[k + "_x"] = np.full((ny, NX), float(init[k]))
-            f[k + "_y"] = np.zeros((ny, NX))
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            d2 = solver2d.solve(P, x, y, np.zeros((ny, NX)), f, bc=("periodic",) * 4,
-                                t_end=0.3, times=np.linspace(0.0, 0.3, 4), cfl=0.45,
-                                shear_passes=1)
-        assert d1.attrs["n_steps"] == d2.attrs["n_steps"]
+    init = layer(phi0, h_f=hf0)
+    d1 = run1d({}, init, 0.3, n=4, passes=passes)
+    P = make_params(**SUB)
+    dx = 0.01
+    x = (np.arange(NX) + 0.5) * dx
+    y = (np.arange(ny) + 0.5) * 1.25 * dx
+    f = {k: np.full((ny, NX), float(init[k])) for k in ("phi", "h_m", "h_f")}
+    for k in ("v", "u", "u_f"):
+        f[k + "_x"] = np.full((ny, NX), float(init[k]))
+        f[k + "_y"] = np.zeros((ny, NX))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        d2 = solver2d.solve(P, x, y, np.zeros((ny, NX)), f, bc=("periodic",) * 4,
+                            t_end=0.3, times=np.linspace(0.0, 0.3, 4), cfl=0.45,
+                            shear_passes=passes)
+    assert d1.attrs["n_steps"] == d2.attrs["n_steps"]
+    if hf0 == 0.0:
         assert np.any(d1.h_f.values < 0.0) if phi0 > 0.6 else np.any(d1.h_f.values > 0.0)
-        for n1, n2 in (("h_m", "h_m"), ("h_f", "h_f"), ("phi", "phi"), ("v", "v_x"),
-                       ("u", "u_x"), ("u_f", "u_f_x"), ("p_e_base", "p_e_base"),
-                       ("p_s_base", "p_s_base")):
-            want = np.broadcast_to(d1[n1].values[:, None, :], d2[n2].shape)
-            assert np.array_equal(d2[n2].values, want), n1
-        for n in ("v_y", "u_y", "u_f_y"):
-            assert np.all(d2[n].values == 0.0)
+    for n1, n2 in (("h_m", "h_m"), ("h_f", "h_f"), ("phi", "phi"), ("v", "v_x"),
+                   ("u", "u_x"), ("u_f", "u_f_x"), ("p_e_base", "p_e_base"),
+                   ("p_s_base", "p_s_base")):
+        want = np.broadcast_to(d1[n1].values[:, None, :], d2[n2].shape)
+        assert np.array_equal(d2[n2].values, want), n1
+    for n in ("v_y", "u_y", "u_f_y"):
+        assert np.all(d2[n].values == 0.0)
 
 
 # ------------------------------------------------------------------ continuity at h_f = 0
