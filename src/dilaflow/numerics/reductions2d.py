@@ -9,7 +9,7 @@ from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.reductions1d import two_layer_hyperbolic
 from dilaflow.numerics.transport.muscl import cell_velocities
-from dilaflow.numerics.sources.cells import within
+from dilaflow.numerics.sources.cells import ON, within
 from dilaflow.numerics.uindex import ix
 
 
@@ -164,6 +164,12 @@ def hyperbolicity_check2d(U, ng, P):
     return count, wj, wi, wval
 
 
+@kernel(inline="always")
+def _whole(A):
+    """The box of the whole 2D array A, four int64 (literal zeros: a compile of its own)."""
+    return np.int64(0), A.shape[0], np.int64(0), A.shape[1]
+
+
 @kernel(parallel=True)
 def released(used, rest, ng, box, unflag):
     """Interior cells of box flagged at rest in ``used`` whose grains move after the
@@ -184,4 +190,4 @@ def released(used, rest, ng, box, unflag):
 def release2d(used, rest, ng):
     """reductions1d.release per cell: cells flagged at rest in ``used`` whose grains move
     after the source step (rest == 0) are unflagged in ``used``; returns how many."""
-    return released(used, rest, ng, (0, used.shape[0], 0, used.shape[1]), True)
+    return released(used, rest, ng, _whole(used), ON)   # int64 box, bool: one compile

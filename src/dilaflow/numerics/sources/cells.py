@@ -88,6 +88,11 @@ ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): 
 # literal (Literal[bool](True)) and compiles the callee, with its call tree linked in, once
 # per value; these are typed bool, one compile for both.
 ON, OFF = np.True_, np.False_
+# The same for the rows and axes that the line passes of stage A take as arguments
+# (lines.lines, new_q, cross_terms, copy_rows, ghost_maps): one compile for every row.
+R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, NO_ROW = (
+    np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, -1))
+AX_X, AX_Y = np.int64(0), np.int64(1)
 
 
 @kernel(inline="always")
@@ -164,7 +169,7 @@ def new_scratch(NY, NX):
     return np.zeros((NQ, NY, NX))
 
 
-BOX_MARGIN = 4      # cells between the occupied cells and the edge of the source box
+BOX_MARGIN = np.int64(4)    # cells between the occupied cells and the edge of the source box
 
 
 @kernel(inline="always")

@@ -33,7 +33,8 @@ from dilaflow.numerics.sources.line_layout import S_STK
 from dilaflow.numerics.sources.cells import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, line_range, pos,
-                               widened_box, within, ydim, ONE_ROW)
+                               widened_box, within, ydim, ONE_ROW, OFF, ON, R_V, R_VA,
+                               R_PIC, R_PIC2, R_QH, R_QN, NO_ROW, AX_X, AX_Y)
 
 
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
@@ -540,17 +541,17 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     matrices), x-lines (y-x: from its updated q_y). Each line family of a sweep sees the
     same inputs as when the two sweeps ran one after the other."""
     LU, LS, LB, LT, GM, WIN, NN, ST = lt
-    cross_terms(Q, b2, 1, dy, ng, Q_QH, P, box, Q_PIC, -1, -1)
-    lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN, window_stamp(ST),
-          Q_PIC, Q_V, Q_PIC, False, gy, NN)
-    new_q(Q, 0, ng, GM, box, Q_V)
-    cross_terms(Q, b2, 0, dx, ng, Q_QN, P, box, Q_PIC, Q_QH, Q_PIC2)
-    lines(U, Q, b2, 1, dy, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN, window_stamp(ST),
-          Q_PIC, Q_VA, Q_PIC2, True, gy, NN)
-    new_q(Q, 1, ng, GM, box, Q_VA)
-    cross_terms(Q, b2, 1, dy, ng, Q_QN, P, box, Q_PIC, -1, -1)
-    lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_VA, WIN, window_stamp(ST),
-          Q_PIC, Q_V, Q_PIC, False, gy, NN)
+    cross_terms(Q, b2, AX_Y, dy, ng, R_QH, P, box, R_PIC, NO_ROW, NO_ROW)
+    lines(U, Q, b2, AX_X, dx, dt, ng, P, LU, LS, LB, LT, GM, box, R_V, WIN, window_stamp(ST),
+          R_PIC, R_V, R_PIC, OFF, gy, NN)
+    new_q(Q, AX_X, ng, GM, box, R_V)
+    cross_terms(Q, b2, AX_X, dx, ng, R_QN, P, box, R_PIC, R_QH, R_PIC2)
+    lines(U, Q, b2, AX_Y, dy, dt, ng, P, LU, LS, LB, LT, GM, box, R_V, WIN, window_stamp(ST),
+          R_PIC, R_VA, R_PIC2, ON, gy, NN)
+    new_q(Q, AX_Y, ng, GM, box, R_VA)
+    cross_terms(Q, b2, AX_Y, dy, ng, R_QN, P, box, R_PIC, NO_ROW, NO_ROW)
+    lines(U, Q, b2, AX_X, dx, dt, ng, P, LU, LS, LB, LT, GM, box, R_VA, WIN, window_stamp(ST),
+          R_PIC, R_V, R_PIC, OFF, gy, NN)
 
 
 @kernel(inline="always")
@@ -616,18 +617,18 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
     if coupled_cells(U, Q, ng, P, box) > 0:
         if not ONE_ROW and two_d:
             held_q(Q, dt, ng, GM, P, box)
-            copy_rows(Q, Q_VA, Q_V, 4, box)                # v, u -> rows of the y-x order
+            copy_rows(Q, R_VA, R_V, 4, box)                # v, u -> rows of the y-x order
             _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box)
             fused = with_q and box != (0, Q.shape[1], 0, Q.shape[2])   # whole: ghosts of q'
             average(Q, ng, box, fused)
         else:
             LU, LS, LB, LT, _, WIN, NN, ST = lt
-            lines(U, Q, b2, 0, dx, dt, ng, P, LU, LS, LB, LT, GM, box, Q_V, WIN,
-                  window_stamp(ST), Q_PIC, Q_V, Q_PIC, False, gy, NN)
+            lines(U, Q, b2, AX_X, dx, dt, ng, P, LU, LS, LB, LT, GM, box, R_V, WIN,
+                  window_stamp(ST), R_PIC, R_V, R_PIC, OFF, gy, NN)
     if with_q and not fused:
-        new_q(Q, 0, ng, GM, box, Q_V)
+        new_q(Q, AX_X, ng, GM, box, R_V)
         if not ONE_ROW and two_d:
-            new_q(Q, 1, ng, GM, box, Q_V)
+            new_q(Q, AX_Y, ng, GM, box, R_V)
 
 
 @kernel(parallel=True)

@@ -36,7 +36,7 @@ from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
     Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
     BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
-    OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
+    AX_X, AX_Y, OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
 from dilaflow.numerics.reductions2d import released
 from dilaflow.numerics.sources.lines import (ST_PASSES, ST_SHEAR_PASSES, ST_SOURCE_BOXES,
     ST_SWITCHES, WHOLE_SOURCE_BOX, active_region)
@@ -483,9 +483,9 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     state row (lines.LineScratch: box, done)."""
     LU, GM, ST = lt[0], lt[4], lt[7]
     NY, NX = U.shape[1], U.shape[2]
-    ghost_maps(U, ng, LU, GM, 0)
+    ghost_maps(U, ng, LU, GM, AX_X)
     if not ONE_ROW and ydim(U):
-        ghost_maps(U, ng, LU, GM, 1)
+        ghost_maps(U, ng, LU, GM, AX_Y)
     ST[0] += 1                       # a new source step: line windows to be found again
     whole = whole_box(U)
     if dt <= 0.0:

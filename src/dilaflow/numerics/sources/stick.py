@@ -31,6 +31,7 @@ from dilaflow.numerics.sources.lines import active_region, copy_rows, relative_s
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
     Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, EPS_PHASE, line_range,
     ON, norm2, pos, within, ydim)
+from dilaflow.numerics.sources.cells import R_V, R_VI
 from dilaflow.numerics.uindex import ix
 
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
@@ -126,7 +127,7 @@ def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
     nstk = _start_stuck(U, Q, ng, P, sbox)
     if nstk == 0:
         return 0
-    copy_rows(Q, Q_VI, Q_V, 4, sbox)                   # v, u -> v_I, u_I (adjacent rows)
+    copy_rows(Q, R_VI, R_V, 4, sbox)                   # v, u -> v_I, u_I (adjacent rows)
     box = active_region(Q, ng, sbox, lt[7])    # the held set and ACT only shrink over the passes
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
