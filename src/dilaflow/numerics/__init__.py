@@ -28,18 +28,15 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
 
 - numba compiles a kernel once per type signature of its arguments, and a constant
   argument in compiled code (a module-level int, ``True``) is typed as a literal, a
-  signature of its own: that kernel and its call tree compile again. Flags are passed as
-  ``cells.ON`` / ``cells.OFF`` (typed bool), the whole-array box as ``cells.whole_box``
-  (four int64), the 1D ghost width as an int64 (``timeloop1d.NG``), the type the Python
-  callers pass; the rows, axes and the second right-hand side of the stage-A line passes
-  (``lines.lines``, ``new_q``, ``cross_terms``, ``copy_rows``, ``ghost_maps``) as the int64
-  ``cells.R_*``, ``cells.AX_X`` / ``AX_Y`` and ``ON`` / ``OFF``: each of them compiles once.
+  signature of its own: that kernel and its call tree compile again. Flags that need not
+  be compile-time constants are passed as ``cells.ON`` / ``cells.OFF`` (typed bool), the
+  whole-array box as ``cells.whole_box`` (four int64), the 1D ghost width as an int64
+  (``timeloop1d.NG``), the type the Python callers pass.
 - The compiled module of a kernel holds its whole call tree, optimised and turned into
   machine code again: a thin wrapper called from compiled code is ``inline="always"``
-  (it then has no module of its own), and so is a kernel with one call site
-  (``lines._group``, ``_build``, ``_scatter``). Conversely a helper inlined at several call
-  sites of one kernel is compiled at each: a copy over several rows is one call in a loop
-  over the rows (``lines._build``, ``lines._scatter``).
+  (it then has no module of its own). Conversely a helper inlined at several call sites of
+  one kernel is compiled at each: a copy over several rows is one call in a loop over the
+  rows (``lines._build``, ``lines._scatter``).
 - The 1D source step is the one-row twin of the 2D one (``jit.serial(..., one_row=True)``):
   there the y passes, written ``if not ONE_ROW and ydim(U):``, are pruned before typing.
 """

@@ -37,11 +37,6 @@ from dilaflow.numerics.sources.cells import (Q_H, Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, 
                                R_PIC, R_PIC2, R_QH, R_QN, NO_ROW, AX_X, AX_Y)
 
 
-# _cross_shift's rows of the 1D layout as int64: one compile for both (numerics/__init__.py)
-R_XP, R_SV, R_SU, R_XP2, R_SV2, R_SU2 = (np.int64(r) for r in (S_XP, S_V, S_U, S_XP2, S_V2,
-                                                                   S_U2))
-
-
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
 GY = 8              # lines per group: 8 doubles = one 64-byte cache line of a column
 PB = 64             # positions per block of a column gather (_copy_in)
@@ -231,7 +226,7 @@ def _line_source(k, axis, vrow, prow, vrow2, prow2):
     return v + axis + 2 * a if a < 2 else p + a - 2
 
 
-@kernel(inline="always")   # one call site: no module of its own (numerics/__init__.py)
+@kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, LU, LS,
            LB, s):
     """Lines line .. line + G - 1 into the 1D layout of buffer sets s .. s + G - 1 (the
@@ -254,7 +249,7 @@ def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, L
         _copy_in(Q, src, line, G, Wa, row, p0, p1, LS, s, dst)
 
 
-@kernel(inline="always")   # one call site: no module of its own (numerics/__init__.py)
+@kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _scatter(Q, axis, line, G, Wa, ng, p0, p1, vrow, vrow2, two, LS, s):
     """New v, u of the lines' component (rows vrow + axis, vrow + 2 + axis; if two, also
     vrow2) and ACT of the interior of each window back into Q (_build's layout), in one
@@ -334,16 +329,16 @@ def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, w
     for p in (ng - 1, Nw - ng):      # q: only its two first ghosts are read (_boundary)
         j, i = pos(axis, line, off + p)
         Sl[S_Q, p] = Q[Q_Q + axis, j, i]
-    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, R_XP, R_SV, R_SU)
+    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP, S_V, S_U)
     if two:
-        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, R_XP2, R_SV2, R_SU2)
+        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP2, S_V2, S_U2)
     n = Nw - 2 * ng
     return relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
                             tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n],
                             tri[5, :n], tri[6, :n], two, True)
 
 
-@kernel(inline="always")   # one call site: no module of its own (numerics/__init__.py)
+@kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1, vrow,
            WIN, stamp, prow, vrow2, prow2, two, NN):
     """Lines line .. line + G - 1 of direction axis in buffer sets s .. s + G - 1: their

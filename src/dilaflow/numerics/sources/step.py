@@ -523,7 +523,7 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     face_fluxes(U, Q, ng, GM, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, GM, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
-    if use_used and released(used, rest, ng, box, OFF) > 0:
+    if use_used and released(used, rest, ng, box, False) > 0:
         _set_boxes(ST, box, box)   # the redo's box covers every cell this call left unwritten
         return -1
     map_state_ghosts(U, ng, GM)
