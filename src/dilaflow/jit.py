@@ -21,7 +21,7 @@ this file, model/params.py, solvers/solver0d.py): :class:`StampedLocator`, put f
 cache locators, applies to the files under the package and keeps the place numba would
 choose (__pycache__, or NUMBA_CACHE_DIR, or the user-wide cache), adding that hash to
 the stamp. A change to any of those files recompiles every kernel once (about 1 min of
-CPU for the 1D kernels, 3 for the 2D ones: docs/performance.md, "First run").
+CPU for the 1D kernels, 2 to 3 for the 2D ones: docs/performance.md, "First run").
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
 import hashlib
@@ -164,4 +164,31 @@ def serial(dispatcher, one_row=False):
     twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
     twin = njit(cache=True, **opts)(twin_f)
     _TWINS[key] = twin
+    return twin
+
+
+_PY_TWINS = {}
+
+
+def python_twin(dispatcher):
+    """The source of an orchestration kernel run by the Python interpreter: its
+    ``inline="always"`` callees (orchestration and small helpers of tuples and flags) by
+    their own Python twins, every other kernel through its dispatcher, which numba
+    compiles at its first call. A 2D source step runs its orchestration so
+    (step.source_step2d): one kernel call per pass over the grid, a few microseconds
+    beside the milliseconds of the pass, and only the kernels a run reaches are compiled,
+    without a module that holds their whole call tree once more (numerics/__init__.py,
+    "Rules of compile time"). The kernels get the argument types they get in compiled
+    code (int64, bool, tuples of int64) and so the same results."""
+    if dispatcher in _PY_TWINS:
+        return _PY_TWINS[dispatcher]
+    f = dispatcher.py_func
+    glob = dict(f.__globals__)
+    for name in f.__code__.co_names:
+        callee = glob.get(name)
+        if isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") == "always":
+            glob[name] = python_twin(callee)
+    twin = types.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, f.__closure__)
+    twin.__qualname__, twin.__module__, twin.__doc__ = f.__qualname__, f.__module__, f.__doc__
+    _PY_TWINS[dispatcher] = twin
     return twin

@@ -217,3 +217,95 @@ def test_flags_and_boxes_compile_one_signature():
 
     assert caller(np.zeros((1, 3, 4))) == 3 + 1 + 2
     assert callee.signatures == [(types.UniTuple(types.int64, 4), types.boolean)]
+
+
+def test_sides_and_layout_rows_compile_one_signature():
+    """line_layout.LEFT / RIGHT (the side of a line: coupling._boundary, _side_matches)
+    and the rows RS_* (lines._cross_shift) are typed bool and int64, not literals: the
+    callee of both sides, or of both row sets, compiles once."""
+    import numpy as np
+    from numba import njit, types
+    from dilaflow.numerics.sources.line_layout import (LEFT, RIGHT, RS_U, RS_U2, RS_V, RS_V2,
+                                                       RS_XP, RS_XP2, S_U2, S_V, S_V2,
+                                                       S_XP2)
+
+    @njit
+    def callee(S, left, xp, sv, su):
+        return S[xp, 0] + S[sv, 0] - S[su, 0] + (1.0 if left else 0.0)
+
+    @njit
+    def caller(S):
+        return callee(S, LEFT, RS_XP, RS_V, RS_U) + callee(S, RIGHT, RS_XP2, RS_V2, RS_U2)
+
+    S = np.arange(32.0)[:, None]
+    assert caller(S) == (28.0 + 2.0 - 3.0 + 1.0) + (S_XP2 + S_V2 - S_U2)
+    assert (RS_XP2, RS_V, RS_U2) == (S_XP2, S_V, S_U2)
+    assert callee.signatures == [(types.Array(types.float64, 2, "C"), types.boolean)
+                                 + (types.int64,) * 3]
+
+
+PY_TWIN_RUN = textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    sys.path.insert(0, sys.argv[1])
+    import p
+    from numba.core.registry import CPUDispatcher
+    a = np.arange(6.0).reshape(2, 3)
+    twin = p.orchestrate_py(a, 2, False)
+    rare_sigs = len(p.rare_pass.signatures)        # the twin alone has run
+    print(json.dumps(dict(
+        twin=twin, rare_sigs=rare_sigs, compiled=p.orchestrate(a.copy(), 2, False),
+        dispatcher=isinstance(p.orchestrate_py, CPUDispatcher),
+        pass_sigs=[str(t) for s in p.row_pass.signatures for t in s],
+        twin_again=p.orchestrate_py(a, 2, True))))
+""")
+
+
+def test_python_twin_runs_the_orchestration_and_compiles_what_it_reaches(tmp_path):
+    """jit.python_twin: the orchestration kernel run by Python (its inline helpers too),
+    each other kernel through its dispatcher: the results of the compiled kernel, the
+    kernels typed as from compiled code (int64 and bool globals, not literals), and a
+    kernel on a branch the run does not take is not compiled."""
+    (tmp_path / "p.py").write_text(textwrap.dedent("""
+        import numpy as np
+        from dilaflow.jit import kernel, python_twin
+
+        ROW = np.int64(1)
+
+
+        @kernel
+        def row_pass(a, r, k, flag):
+            return a[r].sum() * k + (1.0 if flag else 0.0)
+
+
+        @kernel
+        def rare_pass(a):
+            return -1000.0
+
+
+        @kernel(inline="always")
+        def _box(a):
+            return np.int64(0), a.shape[0]
+
+
+        @kernel(inline="always")
+        def orchestrate(a, k, rare):
+            lo, hi = _box(a)
+            s = 0.0
+            for _ in range(lo, hi):
+                s += row_pass(a, ROW, k, np.True_)
+            if rare:
+                s += rare_pass(a)
+            return s
+
+
+        orchestrate_py = python_twin(orchestrate)
+    """))
+    out = json.loads(subprocess.run([sys.executable, "-c", PY_TWIN_RUN, str(tmp_path)],
+                                    capture_output=True, text=True, check=True
+                                    ).stdout.strip().splitlines()[-1])
+    assert out["twin"] == out["compiled"] == 2 * (12.0 * 2 + 1.0)
+    assert not out["dispatcher"]                  # Python, not a compiled kernel
+    assert out["rare_sigs"] == 0                  # not reached: not compiled
+    assert out["pass_sigs"] == ["array(float64, 2d, C)", "int64", "int64", "bool"]
+    assert out["twin_again"] == 2 * (12.0 * 2 + 1.0) - 1000.0

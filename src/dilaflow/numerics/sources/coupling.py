@@ -47,7 +47,7 @@ from dilaflow.jit import kernel
 from dilaflow.model import excess_pressure_coeffs
 from dilaflow.model.phases import drag_is_rigid
 from dilaflow.numerics.sources.line_layout import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
-    S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_STK, S_V2, S_U2)
+    S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_STK, S_V2, S_U2, LEFT, RIGHT)
 from dilaflow.numerics.uindex import ONE, ix
 
 
@@ -309,10 +309,10 @@ def relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, d
         kL = int64(j) - ng
         kR = kL + 1
         if kL < 0:
-            cu = _boundary(S, b, dx, j, False, srcL, sgnL, nx, ng, di, r, kR, r2, two)
+            cu = _boundary(S, b, dx, j, RIGHT, srcL, sgnL, nx, ng, di, r, kR, r2, two)
             continue
         if kR >= nx:
-            cl = _boundary(S, b, dx, j, True, srcR, sgnR, nx, ng, di, r, kL, r2, two)
+            cl = _boundary(S, b, dx, j, LEFT, srcR, sgnR, nx, ng, di, r, kL, r2, two)
             continue
         hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
         sL, sR = 1.0 - S[S_PHI, L], 1.0 - S[S_PHI, R]    # w-units: q = (1 - phi) w

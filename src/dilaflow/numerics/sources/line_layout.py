@@ -6,6 +6,8 @@ State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f,
 4 n u, 5 h_f u_f. The scratch S (NS, N) of a line: its rows are named below.
 """
 
+import numpy as np
+
 from dilaflow.jit import kernel
 from dilaflow.numerics.state import AXIS_1D, NV_1D
 
@@ -18,6 +20,12 @@ S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick
 S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (lines._prepare_line)
 S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (lines)
 NS = 32
+# the two sides of a line, and _cross_shift's rows of the layout (lines._prepare_line), as
+# numpy bool / int64 globals: a Python constant passed in compiled code is a literal type,
+# which compiles the callee once per value (numerics/__init__.py, "Rules of compile time")
+LEFT, RIGHT = np.True_, np.False_
+RS_XP, RS_V, RS_U, RS_XP2, RS_V2, RS_U2 = (np.int64(r) for r in (S_XP, S_V, S_U, S_XP2, S_V2,
+                                                                  S_U2))
 
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
 
@@ -70,12 +78,12 @@ def ghost_map(U, ng):
     if ng == 0:
         return srcL, sgnL, srcR, sgnR
     for pat in range(4):
-        if _side_matches(U, ng, True, pat):
+        if _side_matches(U, ng, LEFT, pat):
             srcL = hi if pat == 0 else lo
             sgnL = -1.0 if pat == 1 else 1.0
             break
     for pat in range(4):
-        if _side_matches(U, ng, False, pat):
+        if _side_matches(U, ng, RIGHT, pat):
             srcR = lo if pat == 0 else hi
             sgnR = -1.0 if pat == 1 else 1.0
             break

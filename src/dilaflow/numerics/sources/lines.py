@@ -29,7 +29,8 @@ from dilaflow.numerics.sources.line_layout import (NS, S_H, S_PHI, S_V, S_U, S_Q
 from dilaflow.numerics.sources.coupling import (reduced_mass, relative_solve_n, relative_update_n,
                                thomas_lockstep)
 from dilaflow.numerics.uindex import ONE, ix
-from dilaflow.numerics.sources.line_layout import S_STK
+from dilaflow.numerics.sources.line_layout import (S_STK, RS_XP, RS_V, RS_U, RS_XP2, RS_V2,
+                                                   RS_U2)
 from dilaflow.numerics.sources.cells import (Q_PHI, Q_V, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF,
                                Q_PIC, Q_PIC2, Q_VA, Q_UA, Q_QN, Q_STK, Q_CA,
                                Q_CB, Q_CC, Q_CPI, Q_CPB, Q_QH, Q_S, line_range, pos,
@@ -330,9 +331,9 @@ def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, w
     for p in (ng - 1, Nw - ng):      # q: only its two first ghosts are read (_boundary)
         j, i = pos(axis, line, off + p)
         Sl[S_Q, p] = Q[Q_Q + axis, j, i]
-    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP, S_V, S_U)
+    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP, RS_V, RS_U)
     if two:
-        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, S_XP2, S_V2, S_U2)
+        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP2, RS_V2, RS_U2)
     n = Nw - 2 * ng
     return relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
                             tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n],

@@ -28,7 +28,7 @@ First ghosts of every line follow the ghost map of the line (line_layout.ghost_m
 import numpy as np
 from numba import prange
 
-from dilaflow.jit import kernel, serial
+from dilaflow.jit import kernel, python_twin, serial
 from dilaflow.model import coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.closures import closure_state_s
 from dilaflow.model.energy import dissipation_s
@@ -541,7 +541,7 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     face_fluxes(U, Q, ng, GM, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, GM, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
-    if use_used and released(used, rest, ng, box, False) > 0:
+    if use_used and released(used, rest, ng, box, OFF) > 0:
         _set_boxes(ST, box, box)   # the redo's box covers every cell this call left unwritten
         return -1
     map_state_ghosts(U, ng, GM)
@@ -561,9 +561,10 @@ NO_USED = np.zeros((1, 1), np.int8)
 
 def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
                   used=None, memo=None):
-    """source_step_core on a 2D state (parallel loops); ls: lines.LineScratch. Returns
-    True where a cell of used was released (diag then not written)."""
-    r = source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls.tuple, ls.gy,
+    """source_step_core on a 2D state (parallel loops), its orchestration run by Python
+    (source_step_py); ls: lines.LineScratch. Returns True where a cell of used was
+    released (diag then not written)."""
+    r = source_step_py(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls.tuple, ls.gy,
                          full_diag, NO_USED if used is None else used, used is not None,
                          NO_MEMO if memo is None else memo)
     return r < 0
@@ -598,3 +599,4 @@ def join_boxes(a, b):
 
 
 source_step_rows = serial(source_step_core, one_row=True)   # no thread launches, no y passes
+source_step_py = python_twin(source_step_core)    # 2D: kernels compiled as a run reaches them
