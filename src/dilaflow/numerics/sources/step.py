@@ -28,7 +28,7 @@ First ghosts of every line follow the ghost map of the line (line_layout.ghost_m
 import numpy as np
 from numba import prange
 
-from dilaflow.jit import kernel, serial
+from dilaflow.jit import kernel, python_twin, serial
 from dilaflow.model import coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.closures import closure_state_s
 from dilaflow.model.energy import dissipation_s
@@ -42,7 +42,7 @@ from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_
     Q_G, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB,
     Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, EPS_PHASE,
     BOX_MARGIN, NQ, cell_primitives, line_range, ncomp, norm2,
-    OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
+    AX_X, AX_Y, OFF, ON, ONE_ROW, occupied_box, pos, whole_box, within, ydim)
 from dilaflow.numerics.reductions2d import released
 from dilaflow.numerics.sources.lines import (ST_PASSES, ST_SHEAR_PASSES, ST_SOURCE_BOXES,
     ST_SWITCHES, WHOLE_SOURCE_BOX, active_region)
@@ -501,9 +501,9 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     state row (lines.LineScratch: box, done)."""
     LU, GM, ST = lt[0], lt[4], lt[7]
     NY, NX = U.shape[1], U.shape[2]
-    ghost_maps(U, ng, LU, GM, 0)
+    ghost_maps(U, ng, LU, GM, AX_X)
     if not ONE_ROW and ydim(U):
-        ghost_maps(U, ng, LU, GM, 1)
+        ghost_maps(U, ng, LU, GM, AX_Y)
     ST[0] += 1                       # a new source step: line windows to be found again
     whole = whole_box(U)
     if dt <= 0.0:
@@ -541,7 +541,7 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     face_fluxes(U, Q, ng, GM, box, dt, dx, dy)
     limit_faces(U, Q, dx, dy, dt, ng, GM, box)
     write_back(U, Q, dx, dy, dt, ng, P, box)
-    if use_used and released(used, rest, ng, box, False) > 0:
+    if use_used and released(used, rest, ng, box, OFF) > 0:
         _set_boxes(ST, box, box)   # the redo's box covers every cell this call left unwritten
         return -1
     map_state_ghosts(U, ng, GM)
@@ -561,9 +561,10 @@ NO_USED = np.zeros((1, 1), np.int8)
 
 def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
                   used=None, memo=None):
-    """source_step_core on a 2D state (parallel loops); ls: lines.LineScratch. Returns
-    True where a cell of used was released (diag then not written)."""
-    r = source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls.tuple, ls.gy,
+    """source_step_core on a 2D state (parallel loops), its orchestration run by Python
+    (source_step_py); ls: lines.LineScratch. Returns True where a cell of used was
+    released (diag then not written)."""
+    r = source_step_py(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls.tuple, ls.gy,
                          full_diag, NO_USED if used is None else used, used is not None,
                          NO_MEMO if memo is None else memo)
     return r < 0
@@ -598,3 +599,4 @@ def join_boxes(a, b):
 
 
 source_step_rows = serial(source_step_core, one_row=True)   # no thread launches, no y passes
+source_step_py = python_twin(source_step_core)    # 2D: kernels compiled as a run reaches them
