@@ -1,7 +1,8 @@
 """Physical parameters as one flat, numba-friendly record, and the one table of the model's
 variants and physical defaults.
 
-The case file (``dilaflow.case.load``) validates user input and builds a :class:`Params`.
+A case file is validated (``dilaflow.case.validate``) and builds a :class:`Params`
+(``dilaflow.case.build``).
 Every pointwise physics function and every compiled kernel takes this record; the
 integer codes below select closures and laws *inside* the physics functions of
 ``dilaflow.model``, so the numerical scheme never names a model variant.
@@ -54,13 +55,13 @@ LIMITS = {
     "shallow_water": {},                                   # phi = 0: pure fluid
     "two_layer": {"closure": "none"},                      # no dilatancy
     "fernandez_nieto": {"closure": "none", "K": 0.0, "rigid_drag": True},   # u = v (limit 3)
-    "dry": {},                                             # rho_f = 0 (case/load.py)
+    "dry": {},                                             # rho_f = 0 (case/validate.py)
 }
 
 # ------------------------------------------------------------------ physical defaults (SI)
 # A case file must give rho_s, theta_deg, delta_deg and closure, rho_f and eta_f unless
 # physics.limit is "dry", and beta with the constant drag (the schema's REQUIRED keys and
-# the cross-key rules of case/load.py); make_params takes the values below for them too,
+# the cross-key rules of case/validate.py); make_params takes the values below for them too,
 # so that tests name only what they vary.
 DEFAULTS = dict(
     rho_s=2500.0, rho_f=1000.0, g=9.81, theta_deg=0.0, delta_deg=25.0,

@@ -260,7 +260,7 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     """_dilate in every sliding cell of the box; mode 0: that only, 1: recorded in (M,
     stk), 2: as 1, but this call redoes the recorded one (same start state and dt), and
     the state it starts from differs from the record's only in the cells flagged in
-    changed (solver2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
+    changed (stepper2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
     those of the record in a cell whose four neighbours (their q enter A and div q) and
     itself are not flagged and whose stick flag is the recorded one: there the record is
     replayed instead (2D only). Returns the number of cells that turned unsaturated
