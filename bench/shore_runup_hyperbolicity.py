@@ -1,0 +1,78 @@
+"""examples/shore_runup.toml on a ladder of grids, to its first second(s): the grains that
+have crossed the shoreline (x > 12 m) and the front at every other output, and where the
+fluid-over-mixture two-layer system has complex eigenvalues (docs/numerics.md §8): the
+steps with such cells (the run's hyperbolicity record) and, at each output, their total
+length and extent (docs/convergence.md, "The shore runup (1D)").
+
+    PYTHONPATH=src .venv/bin/python bench/shore_runup_hyperbolicity.py [nx,...] [t_end] [--set KEY=VALUE ...]
+
+(default: nx 200,400,800, t_end 1 s, outputs every 0.1 s; the example's other settings,
+changed by the --set overrides of `dilaflow run`, e.g. --set physics.limit=two_layer.)
+"""
+import re
+import sys
+import tempfile
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from dilaflow import api
+from dilaflow.case.load import load_case
+from dilaflow.numerics.reductions1d import two_layer_hyperbolic
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from shore_runup_grid import EXAMPLE, SHORELINE, front  # noqa: E402
+
+
+def non_hyperbolic(ds, k, rho_s, rho_f, g, h_dry):
+    """x of the cells of output k with both layers wet (h_m, h_f > h_dry) whose two-layer
+    system (mixture density rho_s phi + rho_f (1 - phi)) has complex eigenvalues."""
+    hm, hf, phi = ds.h_m.values[k], ds.h_f.values[k], ds.phi.values[k]
+    v, uf = ds.v.values[k], ds.u_f.values[k]
+    out = []
+    for i in range(hm.size):
+        if hm[i] > h_dry and hf[i] > h_dry:
+            r = rho_f / (rho_s * phi[i] + rho_f * (1.0 - phi[i]))
+            if not two_layer_hyperbolic(hf[i], uf[i], hm[i], v[i], r, g):
+                out.append(float(ds.x.values[i]))
+    return out
+
+
+def run(nx, t_end, folder, sets=()):
+    text = re.sub(r"(?m)^nx = \d+", f"nx = {nx}", EXAMPLE.read_text())
+    text = re.sub(r"(?m)^t_end = .*", f"t_end = {t_end}", text)
+    text = re.sub(r"(?m)^n_output = .*", f"n_output = {int(round(t_end / 0.1)) + 1}", text)
+    path = Path(folder) / f"shore_{nx}.toml"
+    path.write_text(text)
+    case = load_case(path, list(sets))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ds = api.run(case)
+    P = case.params
+    x = ds.x.values
+    dx = float(x[1] - x[0])
+    m = ds.phi.values * ds.h_m.values
+    a = ds.attrs
+    print(f"nx {nx}: {a['n_steps']} steps, {a['hyperbolicity_lost_steps']} with lost "
+          f"hyperbolicity (worst |v - u_f|/sqrt(g' (h_m + h_f)) "
+          f"{a['hyperbolicity_worst_ratio']:.2f})")
+    for k, t in enumerate(ds.time.values):
+        if k == 0 or k % 2:
+            continue
+        bad = non_hyperbolic(ds, k, P.rho_s, P.rho_f, P.g_n, P.h_dry)
+        where = f" [{min(bad):.2f}, {max(bad):.2f}] m" if bad else ""
+        print(f"  t = {t:.1f} s: grains past x = {SHORELINE:g} m {m[k][x > SHORELINE].sum() * dx:.4f}"
+              f" m^2, front {front(x, ds.h_m.values[k]):.2f} m, non-hyperbolic "
+              f"{len(bad) * dx:.2f} m{where}", flush=True)
+
+
+if __name__ == "__main__":
+    args = sys.argv[1:]
+    sets = [args[k + 1] for k in range(len(args) - 1) if args[k] == "--set"]
+    args = [a for k, a in enumerate(args) if a != "--set" and (k == 0 or args[k - 1] != "--set")]
+    nxs = [int(v) for v in args[0].split(",")] if args else [200, 400, 800]
+    t_end = float(args[1]) if len(args) > 1 else 1.0
+    with tempfile.TemporaryDirectory() as folder:
+        for nx in nxs:
+            run(nx, t_end, folder, sets)
