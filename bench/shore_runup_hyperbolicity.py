@@ -2,7 +2,10 @@
 have crossed the shoreline (x > 12 m) and the front at every other output, and where the
 fluid-over-mixture two-layer system has complex eigenvalues (docs/numerics.md §8): the
 steps with such cells (the run's hyperbolicity record) and, at each output, their total
-length and extent (docs/convergence.md, "The shore runup (1D)").
+length and extent counting the cells where both layers are thicker than 1 mm; at each
+output also the thinnest mixture within 0.5 m shoreward of the lake water's bore (the
+last cell past x = 11 m with h_f > 0.2 m) and the grains in 10 < x < 11 m, 12 < x < 13 m
+and x > 13.5 m (docs/convergence.md, "The shore runup (1D)").
 
     PYTHONPATH=src .venv/bin/python bench/shore_runup_hyperbolicity.py [nx,...] [t_end] [--set KEY=VALUE ...]
 
@@ -25,8 +28,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from shore_runup_grid import EXAMPLE, SHORELINE, front  # noqa: E402
 
 
+THICK = 1e-3     # m: the layers counted (both thicker than this; not the films)
+BORE_H = 0.2     # m: h_f of the lake water's bore
+
+
 def non_hyperbolic(ds, k, rho_s, rho_f, g, h_dry):
-    """x of the cells of output k with both layers wet (h_m, h_f > h_dry) whose two-layer
+    """x of the cells of output k with both layers thicker than h_dry whose two-layer
     system (mixture density rho_s phi + rho_f (1 - phi)) has complex eigenvalues."""
     hm, hf, phi = ds.h_m.values[k], ds.h_f.values[k], ds.phi.values[k]
     v, uf = ds.v.values[k], ds.u_f.values[k]
@@ -58,13 +65,25 @@ def run(nx, t_end, folder, sets=()):
           f"hyperbolicity (worst |v - u_f|/sqrt(g' (h_m + h_f)) "
           f"{a['hyperbolicity_worst_ratio']:.2f})")
     for k, t in enumerate(ds.time.values):
-        if k == 0 or k % 2:
+        if k == 0 or (k % 2 and k != 5):
             continue
-        bad = non_hyperbolic(ds, k, P.rho_s, P.rho_f, P.g_n, P.h_dry)
+        bad = non_hyperbolic(ds, k, P.rho_s, P.rho_f, P.g_n, THICK)
         where = f" [{min(bad):.2f}, {max(bad):.2f}] m" if bad else ""
         print(f"  t = {t:.1f} s: grains past x = {SHORELINE:g} m {m[k][x > SHORELINE].sum() * dx:.4f}"
               f" m^2, front {front(x, ds.h_m.values[k]):.2f} m, non-hyperbolic "
               f"{len(bad) * dx:.2f} m{where}", flush=True)
+        hm, hf = ds.h_m.values[k], ds.h_f.values[k]
+        bore = np.nonzero((hf > BORE_H) & (x > 11.0))[0]
+        if bore.size:
+            sel = np.arange(bore[-1], min(bore[-1] + int(round(0.5 / dx)), x.size))
+            j = sel[np.argmin(hm[sel])]
+            notch = (f"bore's edge {x[bore[-1]]:.3f} m, thinnest mixture ahead "
+                     f"{100 * hm[j]:.1f} cm at {x[j]:.3f} m (v {ds.v.values[k][j]:.2f} m/s)")
+        else:
+            notch = "no bore"
+        bins = [m[k][(x > a) & (x < b)].sum() * dx for a, b in ((10, 11), (12, 13), (13.5, 1e9))]
+        print(f"      {notch}; grains in 10-11, 12-13, > 13.5 m: "
+              + ", ".join(f"{v:.4f}" for v in bins) + " m^2")
 
 
 if __name__ == "__main__":
