@@ -1,5 +1,5 @@
 """examples/shore_runup.toml on a ladder of grids, to its first second(s): the grains that
-have crossed the shoreline (x > 12 m) and the front at every other output, and where the
+have crossed the shoreline (x > 12 m) and the front at each output, and where the
 fluid-over-mixture two-layer system has complex eigenvalues (docs/numerics.md §8): the
 steps with such cells (the run's hyperbolicity record) and, at each output, their total
 length and extent counting the cells where both layers are thicker than 1 mm; at each
@@ -65,11 +65,11 @@ def run(nx, t_end, folder, sets=()):
           f"hyperbolicity (worst |v - u_f|/sqrt(g' (h_m + h_f)) "
           f"{a['hyperbolicity_worst_ratio']:.2f})")
     for k, t in enumerate(ds.time.values):
-        if k == 0 or (k % 2 and k != 5):
+        if k == 0:
             continue
         bad = non_hyperbolic(ds, k, P.rho_s, P.rho_f, P.g_n, THICK)
         where = f" [{min(bad):.2f}, {max(bad):.2f}] m" if bad else ""
-        print(f"  t = {t:.1f} s: grains past x = {SHORELINE:g} m {m[k][x > SHORELINE].sum() * dx:.4f}"
+        print(f"  t = {t:.1f} s: grains past x = {SHORELINE:g} m {m[k][x > SHORELINE].sum() * dx:.5f}"
               f" m^2, front {front(x, ds.h_m.values[k]):.2f} m, non-hyperbolic "
               f"{len(bad) * dx:.2f} m{where}", flush=True)
         hm, hf = ds.h_m.values[k], ds.h_f.values[k]
