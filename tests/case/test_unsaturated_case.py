@@ -1,8 +1,6 @@
 """Case files of unsaturated layers (h_f < 0, docs/model.md §11): initial.h_f below 0 or a
 water-table height, validated before any work; the subaerial examples."""
 import copy
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -11,6 +9,7 @@ import xarray as xr
 
 from case_data import VALID_0D
 from dilaflow.case.load import load_case
+from dilaflow.cli import main
 from dilaflow.errors import DilaflowError
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -56,14 +55,15 @@ def test_bad_unsaturated_input_is_one_line_naming_the_key(tmp_path, initial, key
 
 
 @pytest.mark.parametrize("kind,sign", [("dense", -1), ("loose", 1)])
-def test_subaerial_examples_run_and_write_the_water_table(tmp_path, kind, sign):
-    """examples/subaerial_*.toml through the CLI: the dense layer's water table drops into
-    the grains (h_f < 0, p_e < 0), the loose one expels water on top (h_f > 0, p_e > 0)."""
+def test_subaerial_examples_run_and_write_the_water_table(tmp_path, capsys, kind, sign):
+    """examples/subaerial_*.toml through the CLI (dilaflow.cli.main in this process;
+    tests/interface/test_cli.py runs `python -m dilaflow run` in a process of its own): the
+    dense layer's water table drops into the grains (h_f < 0, p_e < 0), the loose one
+    expels water on top (h_f > 0, p_e > 0)."""
     out = tmp_path / f"{kind}.nc"
-    run = subprocess.run([sys.executable, "-m", "dilaflow", "run",
-                          str(ROOT / "examples" / f"subaerial_{kind}.toml"), "-q", "-o",
-                          str(out)], capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
+    code = main(["run", str(ROOT / "examples" / f"subaerial_{kind}.toml"), "-q", "-o",
+                 str(out)])
+    assert code == 0, capsys.readouterr().err
     with xr.open_dataset(out) as ds:
         h_f, pe = ds.h_f.values[1:], ds.p_e_base.values[1:]
         assert ds.s.attrs["units"] == "m" and "water_table" in ds

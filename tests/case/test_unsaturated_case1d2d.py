@@ -2,8 +2,6 @@
 negative initial h_f (number, table column, region, raster) or a water_table level, checked
 against the pore volume h_f >= -(1 - phi) h_m in every cell before any work; a subaerial
 case needs no fluid above the grains."""
-import subprocess
-import sys
 import warnings
 
 import numpy as np
@@ -168,16 +166,17 @@ def test_subaerial_case_needs_no_fluid_above():
     assert (f["h_f"] <= 0).all() and (f["h_f"][f["h_m"] == 0] == 0).all()
 
 
-def test_check_command_accepts_a_negative_h_f(tmp_path):
+def test_check_command_accepts_a_negative_h_f(tmp_path, capsys):
+    from dilaflow.cli import main
     c = case_1d(water_table=0.03)
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(c))
-    run = subprocess.run([sys.executable, "-m", "dilaflow", "check", str(path)],
-                         capture_output=True, text=True)
-    assert run.returncode == 0, run.stderr
-    assert "water_table = 0.03" in run.stdout
+    code = main(["check", str(path)])
+    run = capsys.readouterr()
+    assert code == 0, run.err
+    assert "water_table = 0.03" in run.out
     again = tmp_path / "again.toml"                     # the resolved case loads again
-    again.write_text(run.stdout)
+    again.write_text(run.out)
     np.testing.assert_array_equal(load_case(again).fields["h_f"],
                                   load_case(path).fields["h_f"])
 

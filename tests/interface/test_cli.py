@@ -28,9 +28,12 @@ def run_cli(*args):
                           capture_output=True, text=True, timeout=1800)  # generous: a cold compile
 
 
-def test_version_via_python_m():
-    proc = run_cli("--version")
-    assert proc.returncode == 0 and proc.stdout.strip() == f"dilaflow {__version__}"
+def test_version(capsys):
+    """--version (in this process; `python -m dilaflow` runs in a process of its own in
+    test_2d_run_plot_animate_export_end_to_end)."""
+    with pytest.raises(SystemExit) as info:
+        main(["--version"])
+    assert info.value.code == 0 and capsys.readouterr().out.strip() == f"dilaflow {__version__}"
 
 
 def test_every_subcommand_is_registered():
@@ -186,14 +189,17 @@ def test_progress_bar_is_off_without_a_terminal():
 
 
 # ------------------------------------------------------------- with the solvers
-def test_0d_run_end_to_end_with_the_real_solver(tmp_path):
+# The 0D and 1D runs call main in this process; the 2D run below is `python -m dilaflow` in
+# a process of its own (its exit status, stdout and stderr).
+def test_0d_run_end_to_end_with_the_real_solver(tmp_path, capsys):
     pytest.importorskip("dilaflow.solvers.solver0d")
     case = valid(0)
     case["numerics"].update(t_end=0.5, n_output=6)
     out = tmp_path / "loose.nc"
-    proc = run_cli("run", write_case(tmp_path, case), "-o", out, "--quiet")
-    assert proc.returncode == 0, proc.stderr
-    assert proc.stdout == "" and proc.stderr == ""             # quiet and not a terminal
+    code = main(["run", str(write_case(tmp_path, case)), "-o", str(out), "--quiet"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    assert captured.out == "" and captured.err == ""           # quiet and not a terminal
     with xr.open_dataset(out) as ds:
         assert ds.sizes["time"] == 6 and float(ds["time"][-1]) == 0.5
         assert float(ds["phi"][0]) == pytest.approx(0.56)
@@ -202,13 +208,13 @@ def test_0d_run_end_to_end_with_the_real_solver(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml", "loose.nc"]
 
 
-def test_1d_run_end_to_end_with_the_real_solver(tmp_path):
+def test_1d_run_end_to_end_with_the_real_solver(tmp_path, capsys):
     pytest.importorskip("dilaflow.solvers.solver1d")
     case = valid(1)
     case["numerics"].update(t_end=0.02, output_times=[0.0, 0.01, 0.02])
     out = tmp_path / "dam.nc"
-    proc = run_cli("run", write_case(tmp_path, case), "-o", out, "--quiet")
-    assert proc.returncode == 0, proc.stderr
+    code = main(["run", str(write_case(tmp_path, case)), "-o", str(out), "--quiet"])
+    assert code == 0, capsys.readouterr().err
     with xr.open_dataset(out) as ds:
         assert ds.sizes["x"] == 20 and ds.sizes["time"] == 3
         assert ds["h_m"].attrs["units"] == "m"

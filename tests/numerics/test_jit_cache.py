@@ -8,7 +8,18 @@ import textwrap
 
 from dilaflow.jit import STAMPED, StampedLocator, sources_hash
 
-RUNNER = textwrap.dedent("""
+# The child processes import dilaflow's modules without running dilaflow/__init__.py (which
+# imports the API, xarray, scipy and matplotlib: ~3 s of CPU per process that these tests
+# of jit.py do not need): dilaflow is registered as a bare package over its own folder.
+BARE_PACKAGE = textwrap.dedent("""
+    import importlib.util, sys, types
+    _spec = importlib.util.find_spec("dilaflow")
+    _pkg = types.ModuleType("dilaflow")
+    _pkg.__path__, _pkg.__spec__ = list(_spec.submodule_search_locations), _spec
+    sys.modules["dilaflow"] = _pkg
+""")
+
+RUNNER = BARE_PACKAGE + textwrap.dedent("""
     import json, sys
     from dilaflow.jit import StampedLocator, sources_hash
     root = sys.argv[1]
@@ -68,7 +79,7 @@ def test_package_kernels_are_stamped_with_the_package_hash():
     assert "numerics" in STAMPED and "model" in STAMPED
 
 
-SERIAL = textwrap.dedent("""
+SERIAL = BARE_PACKAGE + textwrap.dedent("""
     import json, sys
     import numpy as np
     sys.path.insert(0, sys.argv[1])
@@ -140,7 +151,7 @@ def test_serial_twin_of_a_parallel_call_tree(tmp_path):
     assert second["hits"] == 1                      # the twin loads from the disk cache
 
 
-ONE_ROW_RUN = textwrap.dedent("""
+ONE_ROW_RUN = BARE_PACKAGE + textwrap.dedent("""
     import json, sys
     import numpy as np
     sys.path.insert(0, sys.argv[1])

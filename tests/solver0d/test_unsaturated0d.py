@@ -152,16 +152,33 @@ def test_inadmissible_state_is_refused():
 from hypothesis import HealthCheck, given, settings, strategies as st  # noqa: E402
 
 
-@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(phi=st.floats(0.45, 0.66), sat=st.floats(0.0, 1.0), cover=st.floats(0.0, 0.01),
-       v=st.floats(-0.5, 0.5), du=st.floats(-0.05, 0.05),
-       closure=st.sampled_from(["A52", "A53", "B", "C"]), model=st.sampled_from(["I", "II"]),
-       surface=st.sampled_from(["parallel", "horizontal"]))
+RANDOM_LAYER = dict(phi=st.floats(0.45, 0.66), sat=st.floats(0.0, 1.0),
+                    cover=st.floats(0.0, 0.01), v=st.floats(-0.5, 0.5),
+                    du=st.floats(-0.05, 0.05), closure=st.sampled_from(["A52", "A53", "B", "C"]),
+                    model=st.sampled_from(["I", "II"]),
+                    surface=st.sampled_from(["parallel", "horizontal"]))
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(**RANDOM_LAYER)
 def test_random_states_of_both_signs_stay_admissible(phi, sat, cover, v, du, closure, model,
                                                      surface):
     """Random layers, unsaturated (a fraction sat of the pores filled) or under a cover of
     fluid: finite, admissible (0 < phi < 1, 0 <= s <= h_m, n_a constant), and the energy
-    budget closes, for every closure and both models."""
+    budget closes, for every closure and both models (12 layers; the slow twin below:
+    100)."""
+    random_layer_run(phi, sat, cover, v, du, closure, model, surface)
+
+
+@pytest.mark.slow
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(**RANDOM_LAYER)
+def test_random_states_of_both_signs_stay_admissible_many(phi, sat, cover, v, du, closure,
+                                                          model, surface):
+    random_layer_run(phi, sat, cover, v, du, closure, model, surface)
+
+
+def random_layer_run(phi, sat, cover, v, du, closure, model, surface):
     h_f = cover if cover > 0.005 else -(1.0 - sat) * (1.0 - phi) * H_M
     kw = dict(closure=closure, pressure_model=model, K=2.0, K_2=0.5)
     ds = run(kw, dict(phi=phi, h_m=H_M, h_f=h_f, v=v, u=v + du, u_f=0.0), 0.3, n=13,
