@@ -86,27 +86,10 @@ class Phases:
 
 
 def write_member(ds: xr.Dataset, path) -> None:
-    """Write a member's file atomically (io/output.atomic_write: a temporary file, fsync,
-    rename), annotated as ``dilaflow run`` annotates its output, in NetCDF's classic 64-bit
-    offset format (xarray's scipy backend): the dataset reads back the same as from a
-    NETCDF4 file, and is written in 5-10 ms against 25-35 ms (HDF5 and xarray's per-variable
-    file handling, ~1.3 ms for each of the ~20 small variables of a 1D member;
-    docs/ensembles.md, "Throughput"). What the classic format cannot hold (an integer beyond
-    32 bits) is written as NETCDF4. Under dask's synchronous scheduler: inside a Dask task
-    xarray would otherwise lock the file through the scheduler (io/output._to_netcdf)."""
-    import dask
-    from dilaflow.io.output import annotate, atomic_write, netcdf_safe_attrs
-    ds = annotate(ds.copy())
-    ds.attrs = netcdf_safe_attrs(ds.attrs)
-
-    def write(tmp: str) -> None:
-        with dask.config.set(scheduler="synchronous"):
-            try:
-                ds.to_netcdf(tmp, engine="scipy", format="NETCDF3_64BIT")
-            except (ValueError, TypeError, OverflowError):   # not representable in nc3
-                ds.to_netcdf(tmp, engine="netcdf4", format="NETCDF4")
-
-    atomic_write(path, write, what="the member file")
+    """Write a member's file atomically and annotated as ``dilaflow run`` writes its output,
+    in NetCDF's classic format where it can hold the member (io/output.write_netcdf)."""
+    from dilaflow.io.output import write_netcdf
+    write_netcdf(ds, path, classic=True, what="the member file")
 
 
 def one_line(exc: BaseException) -> str:

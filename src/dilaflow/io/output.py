@@ -50,6 +50,20 @@ def _to_netcdf(ds: xr.Dataset, path: str) -> None:
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
 
 
+def _to_netcdf_classic(ds: xr.Dataset, path: str) -> None:
+    """:func:`_to_netcdf` in NetCDF's classic 64-bit offset format (xarray's scipy
+    backend), which reads back the same as NETCDF4 and writes a small dataset in 5-10 ms
+    against 25-35 ms (HDF5's per-variable handling, ~1.3 ms for each of ~20 small
+    variables; docs/ensembles.md, "Throughput"); what it cannot hold (an integer beyond 32
+    bits) is written as NETCDF4."""
+    import dask
+    try:
+        with dask.config.set(scheduler="synchronous"):
+            ds.to_netcdf(path, engine="scipy", format="NETCDF3_64BIT")
+    except (ValueError, TypeError, OverflowError):       # not representable in nc3
+        _to_netcdf(ds, path)
+
+
 def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
                  suffix: str = ".tmp", isolate: bool = False) -> Path:
     """Create ``path`` atomically: ``write(tmp)`` fills a temporary file beside it, which is
@@ -138,12 +152,19 @@ def netcdf_safe_attrs(attrs: dict) -> dict:
     return {k: int(v) if isinstance(v, bool) else v for k, v in attrs.items() if v is not None}
 
 
-def write_netcdf(ds: xr.Dataset, path, isolate: bool = False) -> Path:
+def write_netcdf(ds: xr.Dataset, path, isolate: bool = False, classic: bool = False,
+                 what: str = "") -> Path:
     """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left.
-    ``isolate``: write in a child process (see the module docstring)."""
+    ``isolate``: write in a child process (see the module docstring); ``classic``: the
+    classic format where it can hold ``ds`` (:func:`_to_netcdf_classic`); ``what`` names
+    the file in errors."""
     ds = annotate(ds.copy())
     ds.attrs = netcdf_safe_attrs(ds.attrs)
-    return atomic_write(path, lambda tmp: _to_netcdf(ds, tmp), isolate=isolate)
+
+    def write(tmp: str) -> None:                     # the writers looked up at the call
+        (_to_netcdf_classic if classic else _to_netcdf)(ds, tmp)
+
+    return atomic_write(path, write, what=what, isolate=isolate)
 
 
 def default_file_mode() -> int:
