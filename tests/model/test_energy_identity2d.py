@@ -18,8 +18,8 @@ The residual d_t E + D_x F_x + D_y F_y - R, brought to one fraction, must have t
 (any friction law), p_eq_c(phi) (through the skeleton energy e, e'(phi) = p_eq_c/phi^2) and
 the viscous coefficient k; both upwind branches of u_I.
 
-A second part checks the code's pointwise 2D R -- what numerics/sources/step._diag_cell
-computes: energy.dissipation with the x components, plus step._dissipation_y, minus
+A second part checks the code's pointwise 2D R -- what numerics/sources/diagnostics._diag_cell
+computes: energy.dissipation with the x components, plus diagnostics._dissipation_y, minus
 T (|v| - |v_x|) -- against the symbolic R at random states, and its x <-> y symmetry.
 """
 import functools
@@ -33,7 +33,7 @@ import sympy as sp
 from dilaflow.model.params import make_params, CLOSURE_B, CLOSURE_C
 from dilaflow.model import closure_state, coulomb_threshold, drag_beta, p_eq_c
 from dilaflow.model import energy
-from dilaflow.numerics.sources.step import _dissipation_y
+from dilaflow.numerics.sources.diagnostics import _dissipation_y
 
 ORDER = 3                                   # highest total derivative order of the jets
 FULL = ("phi", "h", "hf", "vx", "vy", "ux", "uy", "ufx", "ufy")
@@ -341,7 +341,7 @@ def test_symbolic_xy_symmetry(variant):
 
 
 # ------------------------------------------------------------------------------------------
-# numeric cross-check of the code's 2D R (numerics/sources/step._diag_cell) against the symbols
+# numeric cross-check of the code's 2D R (numerics/sources/diagnostics._diag_cell) against the symbols
 
 STATE = ("phi", "h", "vx", "vy", "ux", "uy", "ufx", "ufy", "phi_x", "phi_y", "h_x", "h_y",
          "vx_x", "vx_y", "vy_x", "vy_y", "ux_x", "ux_y", "uy_x", "uy_y", "b_x", "b_y")
@@ -388,7 +388,7 @@ def _random_state(rng):
 
 
 def code_R2d(st, V, Phi, p_s, T_, beta, A, divq, P, simplified):
-    """What numerics/sources/step._diag_cell stores in DIAG_R, from the same pointwise calls."""
+    """What numerics/sources/diagnostics._diag_cell stores in DIAG_R, from the same pointwise calls."""
     ufx, ufy = (st["ux"], st["uy"]) if simplified else (st["ufx"], st["ufy"])
     sp_ = math.hypot(st["vx"], st["vy"])
     R = energy.dissipation(st["phi"], st["h"], st["vx"], st["ux"], ufx, V, Phi, p_s, T_, beta,

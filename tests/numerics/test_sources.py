@@ -465,7 +465,7 @@ def test_pore_flux_beside_a_film_keeps_its_velocity_bounded(model):
        st.integers(0, 2**32 - 1))
 def test_tridiagonal_systems_eliminated_together_equal_one_at_a_time(sizes, two, seed):
     """coupling.thomas_lockstep (the line passes' G systems stepped together,
-    lines._group) gives every system bit for bit what thomas gives it alone, for
+    line_solve._group) gives every system bit for bit what thomas gives it alone, for
     systems of different sizes (0: none, left untouched), and x solves the system (SPD,
     diagonally dominant like stage A's: residual <= 1e-12 of |r|)."""
     from dilaflow.numerics.sources.coupling import thomas, thomas_lockstep

@@ -204,7 +204,7 @@ def test_redo_transport_near_the_released_cells_equals_whole_grid(monkeypatch, o
 
 
 def test_redo_replays_the_dilatancy_of_unchanged_cells(monkeypatch):
-    """In a release redo, step.dilatancy_stage replays the kept attempt's result in
+    """In a release redo, stages.dilatancy_stage replays the kept attempt's result in
     the cells whose inputs the redo's transport left bit for bit as they were: the
     outputs equal those of redos that recompute every cell, bit for bit."""
     P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0, **SIZED)
@@ -241,7 +241,7 @@ def test_line_windows_reused_within_a_source_step_equal_fresh_ones(monkeypatch,
 
 @pytest.mark.parametrize("case", ["column", "periodic"])
 def test_lines_taken_in_groups_equal_one_at_a_time(monkeypatch, case, column_run):
-    """The line passes take GY adjacent lines together (lines.lines, _group):
+    """The line passes take GY adjacent lines together (line_solve.lines, _group):
     gathered together (_build) and their tridiagonal systems eliminated together
     (coupling.thomas_lockstep, systems of different sizes). Groups of 3 and of 8
     lines give the run of one line at a time bit for bit, on the collapsing column

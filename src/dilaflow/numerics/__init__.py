@@ -33,16 +33,16 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
   whole-array box as ``cells.whole_box`` (four int64), the 1D ghost width as an int64
   (``timeloop1d.NG``), the type the Python callers pass; so are the rows and axes of the
   stage-A line passes (``cells.R_*``, ``cells.AX_X`` / ``AX_Y``), the rows of
-  ``lines._cross_shift`` (``line_layout.RS_*``) and the side of a line
+  ``line_solve._cross_shift`` (``line_layout.RS_*``) and the side of a line
   (``line_layout.LEFT`` / ``RIGHT``).
 - The compiled module of a kernel holds its whole call tree, optimised and turned into
   machine code again: a thin wrapper called from compiled code is ``inline="always"``
   (it then has no module of its own). A kernel of real work stays a kernel of its own
   even with one call site: numba's inlining types and lowers it again inside the
   caller, which costs more than its module (inlining the line solve's helpers into
-  ``lines._group`` made the 2D compile ~6 s longer). Conversely a helper inlined at
+  ``line_solve._group`` made the 2D compile ~6 s longer). Conversely a helper inlined at
   several call sites of one kernel is compiled at each: a copy over several rows is one
-  call in a loop over the rows (``lines._build``, ``lines._scatter``).
+  call in a loop over the rows (``line_gather._build``, ``line_gather._scatter``).
 - The 2D source step runs its orchestration in Python (``jit.python_twin`` of
   ``step.source_step_core``, ``step.source_step2d``): each pass is a kernel called from
   Python, compiled when a run first reaches it, and no kernel holds the whole source

@@ -38,6 +38,7 @@ from dilaflow.model import coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.closures import closure_state_s
 from dilaflow.model.energy import dissipation_s, energy_density
 from dilaflow.model.pressure import saturated_thickness
+from dilaflow.solvers.record0d import build_dataset
 
 IH, IV, IU, IUF, IW, ID = range(6)      # state layout
 _MAX_PHASES = 100_000
@@ -354,32 +355,6 @@ def _diagnostics(Y, c, P):
     return out
 
 
-_META = {   # name: (units, long_name)
-    "h_m": ("m", "mixture layer thickness"),
-    "h_f": ("m", "upper fluid layer thickness; negative: fluid missing from the pores of "
-                 "the grain column (unsaturated)"),
-    "s": ("m", "saturated thickness of the grain column (below the water table)"),
-    "water_table": ("m", "height of the fluid surface above the bed: h_m + h_f, or s where "
-                         "h_f < 0"),
-    "phi": ("1", "depth-averaged solid volume fraction"),
-    "v": ("m s-1", "depth-averaged solid velocity"),
-    "v_surface": ("m s-1", "surface velocity of the grains, 1.5 v (semi-parabolic profile)"),
-    "u": ("m s-1", "pore fluid velocity in the mixture"),
-    "u_f": ("m s-1", "upper fluid layer velocity"),
-    "p_e_base": ("Pa", "excess pore pressure at the base"),
-    "p_s_base": ("Pa", "solid pressure at the base"),
-    "Phi": ("s-1", "dilatancy rate (4.51)"),
-    "tan_delta_eff": ("1", "effective friction coefficient tan delta + tan psi (4.50)"),
-    "energy": ("J m-2", "0D energy E_0D = kinetic + normal potential + skeleton - work_driving"),
-    "dissipation": ("W m-2", "dissipation rate R (<= 0)"),
-    "energy_dissipated": ("J m-2", "energy dissipated since t = 0, -int_0^t R dt (>= 0)"),
-    "work_driving": ("J m-2", "work of the downslope driving forces since t = 0"),
-    "solid_volume": ("m", "solid volume per unit bed area, phi h_m"),
-    "fluid_volume": ("m", "fluid volume per unit bed area, (1 - phi) h_m + h_f"),
-    "stuck": ("1", "1 while the grains are at rest (stuck phase), else 0"),
-}
-
-
 def _dataset(times, Y, flag, c, P, surface):
     """Assemble the output Dataset (architecture.md output names) with units/long_name."""
     phi, h_f, s, u, u_f, Phi, peb, psb, tde, E, R = _diagnostics(Y, c, P)
@@ -391,13 +366,7 @@ def _dataset(times, Y, flag, c, P, surface):
             "energy_dissipated": -Y[ID], "work_driving": Y[IW],
             "solid_volume": np.full(times.size, c[0]),
             "fluid_volume": (1.0 - phi) * Y[IH] + h_f, "stuck": flag}
-    ds = xr.Dataset({k: ("time", np.asarray(a)) for k, a in data.items()},
-                    coords={"time": ("time", times, {"units": "s", "long_name": "time"})})
-    for k, (un, ln) in _META.items():
-        ds[k].attrs.update(units=un, long_name=ln)
-    ds.attrs.update(solver="dilaflow.solvers.solver0d", dimension=0, surface=surface,
-                    integrator="scipy Radau with stick-slip and water-table events")
-    return ds
+    return build_dataset(times, data, surface)
 
 
 def solve(P, init, *, t_end, times, surface="horizontal", rtol=1e-8, atol=1e-12,

@@ -18,6 +18,7 @@ from dilaflow.model import drag_beta
 from dilaflow.model.pressure import saturated_thickness
 from dilaflow.model.phases import drag_is_rigid, fluid_at_pore_velocity, one_fluid_velocity
 from dilaflow.numerics.sources.coupling import reduced_mass
+from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.uindex import ONE
 
 Q_H, Q_PHI, Q_V, Q_U, Q_UF, Q_Q, Q_G, Q_W = 0, 1, 2, 4, 6, 8, 10, 12
@@ -26,15 +27,15 @@ Q_PIC2, Q_PC2, Q_PIC, Q_PC, Q_VA, Q_UA, Q_QN = 22, 23, 24, 25, 26, 28, 30
 Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI, Q_CPB = 32, 33, 34, 35, 36, 37   # stick flag, Psi coeffs
 Q_VI, Q_UI, Q_PIP0, Q_PBP0 = 38, 40, 42, 43    # input v, u, Phi-parts (stick iteration)
 Q_QH = 44                                      # input q of stage A, grains held where stuck
-# v and u rows are adjacent (lines, stick copy both in one pass of 4 rows;
-# lines's line solves find u at the v row + 2)
+# v and u rows are adjacent (stage_a, stick copy both in one pass of 4 rows;
+# the line solves find u at the v row + 2)
 assert Q_U == Q_V + 2 and Q_UA == Q_VA + 2 and Q_UI == Q_VI + 2
 assert Q_PC == Q_PIC + 1 and Q_PC2 == Q_PIC2 + 1   # cross terms: (Pi^c, p^c|b) rows
 Q_SG = 46                 # the speed |v| whose |v| / h_m is the shear rate of the dilatancy
-Q_SLO, Q_SHI = 47, 48     # the bracket of the speed at the fixed point (step.shear_update)
+Q_SLO, Q_SHI = 47, 48     # the bracket of the speed at the fixed point (stages.shear_update)
 Q_S = 49                  # saturated thickness s (= h_m where h_f >= 0): drag and Darcy column
 Q_SAVE_U = 50             # the state rows the coupled passes change, kept for a next pass
-SAVE_U = (1, 2, 4, 5, 7, 8)                  # n, h_f, and per component n u, h_f u_f
+SAVE_U = (ROW_N, ROW_HF, ROW_NU, ROW_QF, ROW_NU + COMP, ROW_QF + COMP)   # n, h_f, n u, h_f u_f
 Q_SAVE_Q = Q_SAVE_U + len(SAVE_U)
 SAVE_Q = (Q_V, Q_V + 1, Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI,
           Q_CPB, Q_ACT, Q_S)
@@ -48,7 +49,7 @@ def pore_fluid(n, hf, qn, qf):
     h_f u_f of one component (docs/model.md §11, docs/sources.md "Unsaturated columns").
     Where h_f < 0 the missing fluid -h_f moves with the pore fluid (u_f := u): the rows
     hold n u and h_f u, so n_a = n + h_f and n_a u = (n u) + (h_f u_f). Elsewhere n and
-    n u. The one reading of the pore fluid of a state; its writers (step._dilate,
+    n u. The one reading of the pore fluid of a state; its writers (stages._dilate,
     pore_flux.fluid_momenta) write n u and h_f u where h_f < 0."""
     if hf < 0.0:
         return n + hf, qn + qf
@@ -120,7 +121,7 @@ ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): 
 # per value; these are typed bool, one compile for both.
 ON, OFF = np.True_, np.False_
 # The same for the rows and axes that the line passes of stage A take as arguments
-# (lines.lines, new_q, cross_terms, copy_rows, ghost_maps): one compile for every row.
+# (line_solve.lines, new_q, cross_terms, copy_rows, ghost_maps): one compile for every row.
 R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, NO_ROW = (
     np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, -1))
 AX_X, AX_Y = np.int64(0), np.int64(1)
@@ -143,10 +144,10 @@ def ydim(A):
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_primitives(U, Q, j, i, dt, P):
     """Rows H, PHI, S, V, U, UF, Q, G, NF, ACT of cell (j, i) from the state; q is the
-    drag-relaxed one for dt > 0 (step._relaxed_q per component), else (1 - phi)(u - v).
+    drag-relaxed one for dt > 0 (per component, below), else (1 - phi)(u - v).
     The pore fluid is n_a = n + min(h_f, 0) over the saturated thickness s (docs/model.md
     §11): G = n_a (u - v) = s q, the drag beta s (u - v) relaxes q."""
-    m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+    m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
     h = m + n
     phi = m / h if h > 0.0 else 0.0
     na = n + hf if hf < 0.0 else n                         # n_a (pore_fluid)
@@ -157,8 +158,8 @@ def cell_primitives(U, Q, j, i, dt, P):
     Q[Q_BETA, j, i] = drag_beta(phi, P)
     nd = ncomp(U)
     for a in range(nd):
-        o = 3 + 3 * a
-        v, u, uf = phase_velocities(m, n, hf, U[o, j, i], U[o + 1, j, i], U[o + 2, j, i], P)
+        rmv, rnu, rqf = ROW_MV + COMP * a, ROW_NU + COMP * a, ROW_QF + COMP * a
+        v, u, uf = phase_velocities(m, n, hf, U[rmv, j, i], U[rnu, j, i], U[rqf, j, i], P)
         Q[Q_V + a, j, i] = v
         Q[Q_U + a, j, i] = u
         Q[Q_UF + a, j, i] = uf
@@ -231,7 +232,7 @@ def occupied_box(U, ng, w):
     hi = np.full(NY, -1, dtype=np.int64)
     for j in prange(ng, NY - ng):
         for i in range(ng, NX - ng):
-            if U[0, j, i] != 0.0 or U[1, j, i] != 0.0 or U[2, j, i] != 0.0:
+            if U[ROW_M, j, i] != 0.0 or U[ROW_N, j, i] != 0.0 or U[ROW_HF, j, i] != 0.0:
                 lo[j] = min(lo[j], i)
                 hi[j] = max(hi[j], i)
     return widened_box(lo, hi, ng, w, NY, NX)
@@ -262,3 +263,20 @@ def centred_A_divq(Q, row, b2, dx, dy, j, i):
         A += Q[row + 1, j, i] * (b2[j + 1, i] - b2[j - 1, i]) / (2.0 * dy)
         divq += (Q[row + 1, j + 1, i] - Q[row + 1, j - 1, i]) / (2.0 * dy)
     return A, divq
+
+
+@kernel(inline="always")
+def empty(U, j, i):
+    """No grains, no pore fluid, no upper fluid (exactly)."""
+    return U[ROW_M, j, i] == 0.0 and U[ROW_N, j, i] == 0.0 and U[ROW_HF, j, i] == 0.0
+
+@kernel(inline="always")
+def empty_primitives(Q, j, i, beta0):
+    """What cells.cell_primitives writes for an empty cell (beta0 =
+    drag_beta(0)), without evaluating it."""
+    for r in (Q_H, Q_S, Q_PHI, Q_NF, Q_ACT, Q_STK):
+        Q[r, j, i] = 0.0
+    for a in range(2):
+        for r in (Q_V, Q_U, Q_UF, Q_G, Q_Q):
+            Q[r + a, j, i] = 0.0
+    Q[Q_BETA, j, i] = beta0

@@ -30,7 +30,7 @@ its input q (lagged, Dirichlet-like: adds to the diagonal).
 Cells that stick (S_STK, decided by stick.stick_set on this very solve) enter
 stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n_f).
 
-Stage B (Coulomb + viscous bottom friction, exact per cell: step._coulomb_cell). Backward Euler of
+Stage B (Coulomb + viscous bottom friction, exact per cell: stages._coulomb_cell). Backward Euler of
   rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
 s in Sign(v), reduces after eliminating u to a scalar projection with the effective mass
 M_e = rho_s m + kappa, kappa = c rho_f n, c = dt beta h / (rho_f n + dt beta h):
@@ -48,6 +48,7 @@ from dilaflow.model import excess_pressure_coeffs
 from dilaflow.model.phases import drag_is_rigid
 from dilaflow.numerics.sources.line_layout import (S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_A,
     S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_STK, S_V2, S_U2, LEFT, RIGHT)
+from dilaflow.numerics.state import ROW_M
 from dilaflow.numerics.uindex import ONE, ix
 
 
@@ -227,12 +228,12 @@ def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin, r2, two)
 def relative_solve_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, di, up, r, x,
                      r2, x2, two, defer=False):
     """relative_solve on the first N cells of the rows of U, S, b: a line in the first N
-    places of whole line buffers (lines._prepare_line), whose C layout lets the
+    places of whole line buffers (line_solve._prepare_line), whose C layout lets the
     compiler use their strides as constants (a slice of them has run-time strides). If
     two, the second (v, u) of rows S_V2, S_U2 as well (scratch r2, x2), with the same
     matrix: each bit for bit as solved alone (the matrix depends on neither). Returns 0;
     if defer, a non-cyclic system is only assembled, and its size is returned: the
-    caller eliminates it (thomas_lockstep, with other lines: lines._group), then
+    caller eliminates it (thomas_lockstep, with other lines: line_solve._group), then
     calls relative_update_n."""
     if drag_is_rigid(P):
         rigid_update_n(U, S, N, ng, P, two)
@@ -255,7 +256,7 @@ def rigid_update_n(U, S, N, ng, P, two):
     interior (stuck cells: both 0)."""
     rs, rf = P.rho_s, P.rho_f
     for i in range(ng, N - ng):
-        m, nf = U[0, i], S[S_NF, i]
+        m, nf = U[ROW_M, i], S[S_NF, i]
         for sv, su in ((S_V, S_U), (S_V2, S_U2)):
             if sv == S_V2 and not two:
                 break
@@ -287,7 +288,7 @@ def relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, d
                 S[S_V2, i] = 0.0
             mu = rf * S[S_NF, i] if S[S_ACT, i] > 0.0 else 0.0   # only the fluid moves
         else:
-            mu = reduced_mass(U[0, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
+            mu = reduced_mass(U[ROW_M, i], S[S_NF, i], P) if S[S_ACT, i] > 0.0 else 0.0
         w0 = S[S_U, i] - S[S_V, i]
         w2 = S[S_U2, i] - S[S_V2, i] if two else 0.0
         if mu > 0.0:
@@ -350,7 +351,7 @@ def relative_update_n(U, S, N, ng, P, x, x2, two):
             if two:
                 S[S_U2, i] = x2[k]
             continue
-        m, nf = U[0, i], S[S_NF, i]
+        m, nf = U[ROW_M, i], S[S_NF, i]
         Mx = rs * m * S[S_V, i] + rf * nf * S[S_U, i]
         v = (Mx - rf * nf * x[k]) / (rs * m + rf * nf)
         S[S_V, i] = v

@@ -1,5 +1,5 @@
 """The layout of one grid line, in which stage A solves its tridiagonal systems
-(lines.py gathers each line into it, coupling.relative_solve_n solves it), and the ghost
+(line_gather gathers each line into it, coupling.relative_solve_n solves it), and the ghost
 map of a line.
 
 State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f, 3 m v,
@@ -17,10 +17,10 @@ S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
 S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
 S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
 S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick iteration)
-S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (lines._prepare_line)
-S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (lines)
+S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (line_solve._prepare_line)
+S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (stage_a)
 NS = 32
-# the two sides of a line, and _cross_shift's rows of the layout (lines._prepare_line), as
+# the two sides of a line, and _cross_shift's rows of the layout (line_solve._prepare_line), as
 # numpy bool / int64 globals: a Python constant passed in compiled code is a literal type,
 # which compiles the callee once per value (numerics/__init__.py, "Rules of compile time")
 LEFT, RIGHT = np.True_, np.False_
@@ -98,7 +98,7 @@ def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
     CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
     step moves through a cell's faces is at most its own pore fluid, so the upwind update of
-    its pore momentum (step.fluid_momenta) is a convex combination of the velocities
+    its pore momentum (pore_flux.fluid_momenta) is a convex combination of the velocities
     involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
     1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
     side and without the cap the film's pore velocity flipped sign and grew ~6x per step

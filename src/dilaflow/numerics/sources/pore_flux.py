@@ -22,7 +22,7 @@ from dilaflow.model.phases import one_fluid_velocity
 from dilaflow.numerics.sources.line_layout import content_capped
 from dilaflow.numerics.sources.cells import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
     line_range, ncomp, one_velocity, pos, within, ydim)
-from dilaflow.numerics.state import AXIS_2D
+from dilaflow.numerics.state import AXIS_2D, COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.uindex import ONE, ix
 
 
@@ -72,7 +72,7 @@ def map_ghosts(Q, ng, GM):
 @kernel
 def map_state_ghosts(U, ng, GM):
     """First ghosts of every line := the cell they copy (normal momenta times the sign),
-    as step._diagnostics does before its centred differences."""
+    as diagnostics.diagnostics does before its centred differences."""
     NY, NX = U.shape[1], U.shape[2]
     for axis in range(2 if ydim(U) else 1):
         l0, nl, N = line_range(axis, NY, NX, ng)
@@ -92,8 +92,8 @@ def map_state_ghosts(U, ng, GM):
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _n_a(U, j, i):
     """The pore fluid present n_a = n + min(h_f, 0) of cell (j, i) (cells.pore_fluid)."""
-    hf = U[2, j, i]
-    return U[1, j, i] + hf if hf < 0.0 else U[1, j, i]
+    hf = U[ROW_HF, j, i]
+    return U[ROW_N, j, i] + hf if hf < 0.0 else U[ROW_N, j, i]
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -177,7 +177,7 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
             out = 0.0 if gy else _outflow(Q, j, i, 0) * (dt / dx)
             if two_d:
                 out += 0.0 if gx else _outflow(Q, j, i, 1) * (dt / dy)
-            avail = U[1, j, i] + U[2, j, i]        # n + h_f: upper layer, then pores
+            avail = U[ROW_N, j, i] + U[ROW_HF, j, i]        # n + h_f: upper layer, then pores
             if out > avail:
                 Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
     for axis in range(2 if two_d else 1):
@@ -205,14 +205,14 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
 def _dry_cell(U, j, i, P):
     """Dry mixture: no grains move, their momentum is kept by the fluid."""
     for a in range(ncomp(U)):
-        o = 3 + 3 * a
-        M = P.rho_s * U[o, j, i] + P.rho_f * U[o + 1, j, i]
-        U[o, j, i] = 0.0
-        U[o + 1, j, i] = 0.0
-        if U[2, j, i] > P.h_dry and P.rho_f > 0.0:
-            U[o + 2, j, i] += M / P.rho_f
-        elif U[2, j, i] <= P.h_dry:
-            U[o + 2, j, i] = 0.0
+        rmv, rnu, rqf = ROW_MV + COMP * a, ROW_NU + COMP * a, ROW_QF + COMP * a
+        M = P.rho_s * U[rmv, j, i] + P.rho_f * U[rnu, j, i]
+        U[rmv, j, i] = 0.0
+        U[rnu, j, i] = 0.0
+        if U[ROW_HF, j, i] > P.h_dry and P.rho_f > 0.0:
+            U[rqf, j, i] += M / P.rho_f
+        elif U[ROW_HF, j, i] <= P.h_dry:
+            U[rqf, j, i] = 0.0
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -243,18 +243,18 @@ def write_back(U, Q, dx, dy, dt, ng, P, box):
             if Q[Q_H, j, i] <= P.h_dry:
                 _dry_cell(U, j, i, P)
                 continue
-            n, hf = U[1, j, i], U[2, j, i]
+            n, hf = U[ROW_N, j, i], U[ROW_HF, j, i]
             dG = lx * (Q[Q_W, j, i] - Q[Q_W, j, i - ONE])
             if two_d:
                 dG += ly * (Q[Q_W + 1, j, i] - Q[Q_W + 1, j - 1, i])
             hf2 = max(hf - dG, -n)                             # (div G) dt; n_a >= 0
             for a in range(nd):
-                o = 3 + 3 * a
+                rmv, rnu, rqf = ROW_MV + COMP * a, ROW_NU + COMP * a, ROW_QF + COMP * a
                 u = Q[Q_U + a, j, i]
                 uf = Q[Q_UF + a, j, i] if hf >= 0.0 else u     # h_f < 0: u_f := u
                 fx, fy = _pore_momentum(Q, j, i, a, lx, ly)
                 nu, hfuf = fluid_momenta(n, u, uf, hf, hf2, n * u - fx - fy, dG, P)
-                U[o, j, i] = U[0, j, i] * Q[Q_V + a, j, i]
-                U[o + 1, j, i] = nu
-                U[o + 2, j, i] = hfuf
-            U[2, j, i] = hf2
+                U[rmv, j, i] = U[ROW_M, j, i] * Q[Q_V + a, j, i]
+                U[rnu, j, i] = nu
+                U[rqf, j, i] = hfuf
+            U[ROW_HF, j, i] = hf2

@@ -5,11 +5,11 @@ Backward Euler of drag + Model (II) stresses + Coulomb, for a cell whose grains 
 (v' = 0): the shear rate vanishes, so Phi = 0 and the friction threshold is the static one,
 evaluated at the *end* state (q' = (1 - phi) u'); the grains' equation only fixes the
 friction reaction tau. The end pore velocity u' comes from the stage-A solve
-(lines.relative_stage) with the stuck grains held at v = 0: their pore fluid has the mass
+(stage_a.relative_stage) with the stuck grains held at v = 0: their pore fluid has the mass
 rho_f n_f and sees only the fluid forces (drag against fixed grains, Psi coupling), never
 the grain impulse that friction holds back.
 
-Active set, removal only: every cell with grains starts stuck; stage A (lines.relative_stage, the x-/y-line
+Active set, removal only: every cell with grains starts stuck; stage A (stage_a.relative_stage, the x-/y-line
 solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
 cell is tested with the static threshold at the end state,
 
@@ -28,11 +28,13 @@ from numba import prange
 from dilaflow.jit import kernel
 from dilaflow.model import coulomb_threshold
 from dilaflow.model.closures import closure_state_s
-from dilaflow.numerics.sources.lines import active_region, copy_rows, relative_stage
+from dilaflow.numerics.sources.lines import active_region
+from dilaflow.numerics.sources.stage_a import copy_rows, relative_stage
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
     Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, Q_S, EPS_PHASE, line_range,
     ON, norm2, pos, within, ydim)
 from dilaflow.numerics.sources.cells import R_V, R_VI
+from dilaflow.numerics.state import ROW_M
 from dilaflow.numerics.uindex import ix
 
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
@@ -47,7 +49,7 @@ def _start_stuck(U, Q, ng, P, box):
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
             h = Q[Q_H, j, i]
-            g = h > P.h_dry and U[0, j, i] > EPS_PHASE * h
+            g = h > P.h_dry and U[ROW_M, j, i] > EPS_PHASE * h
             Q[Q_STK, j, i] = 1.0 if g else 0.0
             cnt[j] += 1 if g else 0
     return cnt.sum()
@@ -88,7 +90,7 @@ def map_phi_parts(Q, ng, GM):
 
 @kernel(inline="always")
 def _end_terms(Q, b2, dx, dy, j, i):
-    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as step._grad_terms."""
+    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as diagnostics._grad_terms."""
     return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
 
 
@@ -108,7 +110,7 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
             A, divq = _end_terms(Q, b2, dx, dy, j, i)
             r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], 0.0, A, divq, P)
             T0 = coulomb_threshold(r[1], r[5], P)
-            m, nf = U[0, j, i], Q[Q_NF, j, i]
+            m, nf = U[ROW_M, j, i], Q[Q_NF, j, i]
             tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
             ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
             if norm2(tx, ty) <= T0 * dt:
