@@ -10,8 +10,9 @@ from dilaflow.model import closure_state, coulomb_threshold, drag_beta
 from dilaflow.model.closures import closure_state_s
 from dilaflow.model.energy import dissipation_s, energy_density
 from dilaflow.model.pressure import saturated_thickness
-from dilaflow.numerics.sources.step import (source_step, DIAG_PHI, DIAG_PE_BASE,
-                                      DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
+from dilaflow.numerics.sources.diagnostics import (DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE,
+                                                   DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
+from dilaflow.numerics.sources.step import source_step
 from sources1d_helpers import variant, uniform_source_run, fill_periodic, to_conserved, from_conserved
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)

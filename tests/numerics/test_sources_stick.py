@@ -7,7 +7,8 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.ghosts import fill_state, BC_WALL
-from dilaflow.numerics.sources.step import source_step, DIAG_PE_BASE
+from dilaflow.numerics.sources.diagnostics import DIAG_PE_BASE
+from dilaflow.numerics.sources.step import source_step
 from sources1d_helpers import to_conserved, from_conserved
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)

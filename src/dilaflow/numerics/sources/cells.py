@@ -270,6 +270,7 @@ def empty(U, j, i):
     """No grains, no pore fluid, no upper fluid (exactly)."""
     return U[ROW_M, j, i] == 0.0 and U[ROW_N, j, i] == 0.0 and U[ROW_HF, j, i] == 0.0
 
+
 @kernel(inline="always")
 def empty_primitives(Q, j, i, beta0):
     """What cells.cell_primitives writes for an empty cell (beta0 =

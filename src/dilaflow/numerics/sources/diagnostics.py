@@ -18,11 +18,13 @@ DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range
 
 NDIAG = 6
 
+
 @kernel(inline="always")
 def empty_cross(U, j, i):
     """The cell and its (four) neighbours are empty: every centred difference is 0."""
     return (empty(U, j, i) and empty(U, j, i - ONE) and empty(U, j, i + ONE)
             and (not ydim(U) or (empty(U, j - 1, i) and empty(U, j + 1, i))))
+
 
 @kernel(inline="always")
 def quiet_cross(Q, j, i):
@@ -40,6 +42,7 @@ def quiet_cross(Q, j, i):
                 return False
     return True
 
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _grad_terms(Q, b2, dx, dy, j, i):
     """(A, divq, V - h Phi) of cell (j, i), centred (rows Q_Q, Q_G)."""
@@ -48,6 +51,7 @@ def _grad_terms(Q, b2, dx, dy, j, i):
     if ydim(Q):
         dG += (Q[Q_G + 1, j + 1, i] - Q[Q_G + 1, j - 1, i]) / (2.0 * dy)
     return A, divq, dG
+
 
 @kernel
 def _dissipation_y(s, beta, vy, uy, ufy, V, P):
@@ -59,6 +63,7 @@ def _dissipation_y(s, beta, vy, uy, ufy, V, P):
     if not one_fluid_velocity(P):
         R -= 0.5 * P.rho_f * abs(V) * (uy - ufy) ** 2
     return R - P.k_visc * vy * vy
+
 
 @kernel
 def _diag_values(h, s, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
@@ -73,10 +78,12 @@ def _diag_values(h, s, phi, beta, vx, vy, ux, uy, ufx, ufy, A, divq, dG, P):
     R -= T * (sp - abs(vx))                         # Coulomb power T |v|, not T |v_x|
     return Phi, peb, psb, tan_delta_eff(tpsi, P), R, V
 
+
 @kernel(inline="always")
 def _put_diag(diag, j, i, d):
     diag[DIAG_PHI, j, i], diag[DIAG_PE_BASE, j, i], diag[DIAG_PS_BASE, j, i] = d[0], d[1], d[2]
     diag[DIAG_TAN_DELTA_EFF, j, i], diag[DIAG_R, j, i], diag[DIAG_V, j, i] = d[3], d[4], d[5]
+
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
@@ -86,6 +93,7 @@ def _diag_cell(Q, b2, dx, dy, j, i, P, diag):
         Q[Q_V + 1, j, i],
         Q[Q_U, j, i], Q[Q_U + 1, j, i], Q[Q_UF, j, i], Q[Q_UF + 1, j, i], A, divq, dG, P))
 
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
     """Only p_e_base of _diag_cell (the same closure_state_s call)."""
@@ -93,6 +101,7 @@ def _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag):
     sp = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     diag[DIAG_PE_BASE, j, i] = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i],
                                                sp, A, divq, P)[2]
+
 
 @kernel(parallel=True)
 def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
@@ -120,6 +129,7 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
                 _diag_cell(Q, b2, dx, dy, j, i, P, diag)
             else:
                 _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag)
+
 
 @kernel(parallel=True)
 def rest_flags(U, ng, rest):

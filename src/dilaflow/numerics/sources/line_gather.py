@@ -5,13 +5,14 @@ from dilaflow.jit import kernel
 from dilaflow.numerics.sources.line_layout import (S_H, S_PHI, S_V, S_U, S_BETA, S_ACT, S_A,
     S_B, S_C, S_PIPHI, S_PBPHI, S_NF, S_STK, S_V2, S_U2, S_XP, S_XB, S_XP2, S_XB2, ghost_map)
 from dilaflow.numerics.sources.cells import (Q_PHI, Q_BETA, Q_ACT, Q_NF, Q_STK, Q_CA, Q_CB,
-    Q_CC, Q_CPI, Q_CPB, Q_S, line_range, pos)
+    Q_CC, Q_CPI, Q_CPB, Q_S, ONE_ROW, line_range, pos)
 from dilaflow.numerics.state import COMP, ROW_MV
 from dilaflow.numerics.uindex import ix
 from numba import prange
 
 
 PB = 64             # positions per block of a column gather (_copy_in)
+
 
 @kernel(parallel=True)
 def ghost_maps(U, ng, LU, GM, axis):
@@ -24,6 +25,7 @@ def ghost_maps(U, ng, LU, GM, axis):
     for blk in prange(nb):
         for k in range(blk * nl // nb, (blk + 1) * nl // nb):
             _ghost_map_line(U, ng, LU[blk], GM, axis, l0 + k)
+
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _ghost_map_line(U, ng, Ul, GM, axis, line):
@@ -45,6 +47,7 @@ def _ghost_map_line(U, ng, Ul, GM, axis, line):
         srcR = N - ng - 1
     GM[axis, line, 0], GM[axis, line, 1] = srcL, sgnL
     GM[axis, line, 2], GM[axis, line, 3] = srcR, sgnR
+
 
 @kernel(inline="always")
 def _copy_in(A, r, line, G, Wa, row, p0, p1, D, s, dd):
@@ -68,6 +71,7 @@ def _copy_in(A, r, line, G, Wa, row, p0, p1, D, s, dd):
             c, uo = ix(line + g), ix(o)
             for p in range(ix(lo), ix(max(lo, hi))):   # ix of a negative: 2^64 - k
                 D[s + g, dd, p - uo] = A[r, p, c]
+
 
 @kernel(inline="always")
 def _copy_out(A, r, line, G, Wa, ng, row, p0, p1, D, s, dd):
@@ -100,6 +104,7 @@ _LINE_ROWS = (S_V, S_U, S_XP, S_XB, S_V2, S_U2, S_XP2, S_XB2)   # _build's rows 
 
 _OUT_ROWS = (S_V, S_U, S_ACT, S_V2, S_U2)                      # _scatter's rows
 
+
 @kernel(inline="always")
 def _line_source(k, axis, vrow, prow, vrow2, prow2):
     """Row of Q that _build copies into _LINE_ROWS[k]: v, u of the lines' component (rows
@@ -110,6 +115,7 @@ def _line_source(k, axis, vrow, prow, vrow2, prow2):
     else:
         v, p, a = vrow2, prow2, k - 4
     return v + axis + 2 * a if a < 2 else p + a - 2
+
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, LU, LS,
@@ -126,12 +132,15 @@ def _build(U, Q, b3, axis, line, G, Wa, p0, p1, vrow, prow, vrow2, prow2, two, L
     _copy_in(U, 0, line, G, Wa, row, p0, p1, LU, s, 0)
     _copy_in(b3, 0, line, G, Wa, row, p0, p1, LB, s, 0)
     nv = 8 if two else 4
+    if ONE_ROW:                 # one row: v, u only (no cross terms: line_solve._prepare_line)
+        nv = 2
     for k in range(nv + len(_ROWS)):
         if k < nv:
             src, dst = _line_source(k, axis, vrow, prow, vrow2, prow2), _LINE_ROWS[k]
         else:
             src, dst = _ROWS[k - nv]
         _copy_in(Q, src, line, G, Wa, row, p0, p1, LS, s, dst)
+
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _scatter(Q, axis, line, G, Wa, ng, p0, p1, vrow, vrow2, two, LS, s):

@@ -13,13 +13,11 @@ from dilaflow.numerics.state import AXIS_1D, NV_1D
 
 # scratch rows (one column per cell, ghosts included); S_H holds the drag thickness, the
 # saturated thickness s of the cell (h_m where h_f >= 0: docs/model.md §11)
-S_H, S_PHI, S_V, S_U, S_UF, S_Q, S_BETA, S_ACT = 0, 1, 2, 3, 4, 5, 6, 7
-S_PHI0, S_T, S_A, S_B, S_C, S_PIPHI, S_PBPHI, S_W = 8, 9, 10, 11, 12, 13, 14, 15
-S_G, S_ALPHA, S_NF, S_DIVQ, S_AQ, S_STK = 16, 17, 18, 19, 20, 21
-S_V0, S_U0, S_PIP0, S_PBP0 = 22, 23, 24, 25    # input v, u and Phi-parts (stick iteration)
-S_V2, S_U2 = 26, 27     # a second (v, u) solved with the same matrix (line_solve._prepare_line)
-S_XP, S_XB, S_XP2, S_XB2 = 28, 29, 30, 31   # lagged cross terms Pi^c, p^c|b (stage_a)
-NS = 32
+S_H, S_PHI, S_V, S_U, S_Q, S_BETA, S_ACT, S_NF, S_STK = 0, 1, 2, 3, 4, 5, 6, 7, 8
+S_A, S_B, S_C, S_PIPHI, S_PBPHI = 9, 10, 11, 12, 13         # Psi coefficients, Phi-parts
+S_V2, S_U2 = 14, 15     # a second (v, u) solved with the same matrix (line_solve._prepare_line)
+S_XP, S_XB, S_XP2, S_XB2 = 16, 17, 18, 19   # lagged cross terms Pi^c, p^c|b (stage_a)
+NS = 20
 # the two sides of a line, and _cross_shift's rows of the layout (line_solve._prepare_line), as
 # numpy bool / int64 globals: a Python constant passed in compiled code is a literal type,
 # which compiles the callee once per value (numerics/__init__.py, "Rules of compile time")

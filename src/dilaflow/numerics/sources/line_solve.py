@@ -8,7 +8,7 @@ from numba import prange
 from dilaflow.jit import kernel
 from dilaflow.numerics.sources.coupling import (reduced_mass, relative_solve_n,
     relative_update_n, thomas_lockstep)
-from dilaflow.numerics.sources.cells import Q_Q, pos, within
+from dilaflow.numerics.sources.cells import Q_Q, ONE_ROW, pos, within
 from dilaflow.numerics.sources.line_gather import _build, _scatter
 from dilaflow.numerics.sources.line_layout import (S_PHI, S_Q, S_ACT, S_NF, S_STK, RS_XP,
     RS_V, RS_U, RS_XP2, RS_V2, RS_U2)
@@ -41,6 +41,7 @@ def _cross_shift(N, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, xp, sv, su):
         Sl[su, p] = v + (Sl[su, p] - Sl[sv, p]) + dw
         Sl[sv, p] = v
 
+
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, win, stamp,
                   two):
@@ -58,13 +59,15 @@ def _prepare_line(Q, axis, line, N, d, dt, ng, P, Ul, Sl, bl, tri, gm, p0, p1, w
     for p in (ng - 1, Nw - ng):      # q: only its two first ghosts are read (_boundary)
         j, i = pos(axis, line, off + p)
         Sl[S_Q, p] = Q[Q_Q + axis, j, i]
-    _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP, RS_V, RS_U)
-    if two:
-        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP2, RS_V2, RS_U2)
+    if not ONE_ROW:     # one row: no cross force (its rows Q_PIC stay 0: F = 0 in every cell)
+        _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP, RS_V, RS_U)
+        if two:
+            _cross_shift(Nw, ng, d, dt, Ul, Sl, bl, srcL, srcR, P, RS_XP2, RS_V2, RS_U2)
     n = Nw - 2 * ng
     return relative_solve_n(Ul, Sl, bl, Nw, d, dt, ng, P, srcL, sgnL, srcR, sgnR,
                             tri[0, :n], tri[1, :n], tri[2, :n], tri[3, :n], tri[4, :n],
                             tri[5, :n], tri[6, :n], two, True)
+
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1, vrow,
@@ -96,6 +99,7 @@ def _group(U, Q, b3, axis, line, G, d, dt, ng, P, LU, LS, LB, LT, s, GM, p0, p1,
             relative_update_n(LU[s + g], LS[s + g], Wa[line + g, 1], ng, P, LT[s + g, 4],
                               LT[s + g, 6], two)
     _scatter(Q, axis, line, G, Wa, ng, q0, q1, vrow, vrow2, two, LS, s)
+
 
 @kernel(parallel=True)
 def lines(U, Q, b2, axis, d, dt, ng, P, LU, LS, LB, LT, GM, box, vrow, WIN, stamp, prow,

@@ -15,6 +15,7 @@ NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): s
 
 GY = 8              # lines per group: 8 doubles = one 64-byte cache line of a column
 
+
 class LineScratch:
     """1D-layout buffers of the line passes (allocated once per solve): a pass runs in
     groups of lines, each with its own buffer sets, whose lines are solved one after
@@ -61,9 +62,11 @@ ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH, ST_PASSES = 9, 10, 11,
 
 ST_SHEAR_PASSES = 14
 
+
 def line_tuple(ls):
     """The arrays of a LineScratch, as the compiled source step takes them."""
     return (ls.U, ls.S, ls.b, ls.tri, ls.gmap, ls.win, ls.nsol, ls.st)
+
 
 @kernel(inline="always")
 def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
@@ -97,6 +100,7 @@ def _window(Q, axis, line, N, ng, srcL, srcR, p0, p1):
     hi = hi if hi < N else N
     return lo, hi - lo
 
+
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def _line_window(Q, axis, line, N, ng, gm, p0, p1, win, stamp):
     """(off, Nw, srcL, sgnL, srcR, sgnR) of a line: the window of its solve (_window;
@@ -120,6 +124,7 @@ def _line_window(Q, axis, line, N, ng, gm, p0, p1, win, stamp):
         srcR -= off
     return off, Nw, srcL, sgnL, srcR, sgnR
 
+
 @kernel(inline="always")
 def window_stamp(ST):
     """The stamp of a line pass's windows (_line_window): that of the source step, or a
@@ -128,6 +133,7 @@ def window_stamp(ST):
         ST[ST_FRESH] -= 1
         return ST[ST_FRESH]
     return ST[0]
+
 
 @kernel(parallel=True)
 def active_box(Q, ng, sbox):
@@ -147,6 +153,7 @@ def active_box(Q, ng, sbox):
                 lo[j] = min(lo[j], i)
                 hi[j] = max(hi[j], i)
     return widened_box(lo, hi, ng, ng + 1, NY, NX)
+
 
 @kernel
 def active_region(Q, ng, sbox, ST):

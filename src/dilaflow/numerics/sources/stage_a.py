@@ -31,6 +31,7 @@ def _inner(ng, NY, NX, box):
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     return j0, j1, i0, i1, box == (0, NY, 0, NX)
 
+
 @kernel(parallel=True)
 def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow, qrow2=-1, prow2=-1):
     """Pi^c, p^c|b (rows prow, prow + 1) of the interior part of the box from (A_o, D_o)
@@ -60,6 +61,7 @@ def cross_terms(Q, b2, other, d, ng, qrow, P, box, prow, qrow2=-1, prow2=-1):
                 eb0, _, em0, _ = excess_pressure_coeffs(phi, h, beta, Ao, Do, P)
                 Q[pr, j, i] = h * em0
                 Q[pr + 1, j, i] = eb0
+
 
 @kernel(parallel=True)
 def new_q(Q, axis, ng, GM, box, vrow):
@@ -91,6 +93,7 @@ def new_q(Q, axis, ng, GM, box, vrow):
                 js, is_ = pos(axis, line, src)
                 Q[r, jg, ig] = sgn * Q[r, js, is_]
 
+
 @kernel(parallel=True)
 def copy_rows(Q, dst, src, nrows, box):
     """Q[dst + r] = Q[src + r], r < nrows, on the box."""
@@ -99,6 +102,7 @@ def copy_rows(Q, dst, src, nrows, box):
         for r in range(nrows):
             for i in range(ix(ia), ix(ib)):
                 Q[dst + r, j, i] = Q[src + r, j, i]
+
 
 @kernel(parallel=True)
 def held_q(Q, dt, ng, GM, P, box):
@@ -138,6 +142,7 @@ def held_q(Q, dt, ng, GM, P, box):
                     js, is_ = pos(axis, line, src)
                     Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
+
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     """The x-y sweep on the v, u of rows Q_V, Q_U and the y-x sweep on those of rows Q_VA,
@@ -157,6 +162,7 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     cross_terms(Q, b2, AX_Y, dy, ng, R_QN, P, box, R_PIC, NO_ROW, NO_ROW)
     lines(U, Q, b2, AX_X, dx, dt, ng, P, LU, LS, LB, LT, GM, box, R_VA, WIN, window_stamp(ST),
           R_PIC, R_V, R_PIC, OFF, gy, NN)
+
 
 @kernel(parallel=True)
 def coupled_cells(U, Q, ng, P, box):
@@ -182,6 +188,7 @@ def coupled_cells(U, Q, ng, P, box):
             for i in range(i0, i1):
                 Q[Q_ACT, j, i] = 0.0
     return n
+
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
@@ -209,6 +216,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
         new_q(Q, AX_X, ng, GM, box, R_V)
         if not ONE_ROW and two_d:
             new_q(Q, AX_Y, ng, GM, box, R_V)
+
 
 @kernel(parallel=True)
 def average(Q, ng, box, with_q):

@@ -33,6 +33,7 @@ def prepare(U, Q, dt, P, box):
             else:
                 cell_primitives(U, Q, j, i, dt, P)
 
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def cell_coeffs(Q, j, i, P):
     """Psi coefficients of coupling.stress_coeffs (0 where inactive)."""
@@ -44,6 +45,7 @@ def cell_coeffs(Q, j, i, P):
     Q[Q_CA, j, i], Q[Q_CB, j, i], Q[Q_CC, j, i] = a, bb, c
     Q[Q_CPI, j, i], Q[Q_CPB, j, i] = piP, pbP
     Q[Q_PIP0, j, i], Q[Q_PBP0, j, i] = piP, pbP
+
 
 @kernel(parallel=True)
 def closures(Q, b2, dx, dy, ng, P, box):
@@ -64,6 +66,7 @@ def closures(Q, b2, dx, dy, ng, P, box):
             Q[Q_PHI0, j, i], Q[Q_T, j, i] = r[0], coulomb_threshold(r[1], r[5], P)
             cell_coeffs(Q, j, i, P)
 
+
 @kernel
 def ghost_coeffs(Q, ng, GM, P):
     """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
@@ -81,6 +84,7 @@ def ghost_coeffs(Q, ng, GM, P):
                 js, is_ = pos(axis, line, src if src >= 0 else near)
                 Q[Q_PHI0, jg, ig] = Q[Q_PHI0, js, is_]
                 cell_coeffs(Q, jg, ig, P)
+
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P, again):
@@ -142,6 +146,7 @@ MEMO_Q = (Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI, Q_
 
 NMEMO = len(MEMO_U) + len(MEMO_Q)
 
+
 @kernel(inline="always")
 def _replay(U, Q, M, j, i, record):
     """record: M := the cell's _dilate outputs; else the outputs := M."""
@@ -155,6 +160,7 @@ def _replay(U, Q, M, j, i, record):
             M[len(MEMO_U) + k, j, i] = Q[MEMO_Q[k], j, i]
         else:
             Q[MEMO_Q[k], j, i] = M[len(MEMO_U) + k, j, i]
+
 
 @kernel(parallel=True)
 def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
@@ -185,6 +191,7 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
                 stk[j, i] = st
     return cnt.sum()
 
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _coulomb_cell(U, Q, dt, j, i, P, rest):
     """Stage B of one cell (coupling.coulomb_stage with vectors)."""
@@ -211,6 +218,7 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     Q[Q_V, j, i] = vx
     Q[Q_V + 1, j, i] = vy
 
+
 @kernel(parallel=True)
 def coulomb(U, Q, dt, ng, P, rest, box):
     NY, NX = U.shape[1], U.shape[2]
@@ -223,6 +231,7 @@ def coulomb(U, Q, dt, ng, P, rest, box):
                 Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
 
 SHEAR_RTOL = 1e-2        # ... until the shear rate moves by less than this (relative)
+
 
 @kernel(parallel=True)
 def keep_pass(U, Q, box, save):
@@ -253,6 +262,7 @@ def keep_pass(U, Q, box, save):
                 Q[Q_SG, j, i] = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
                 Q[Q_SLO, j, i] = 0.0
                 Q[Q_SHI, j, i] = np.inf
+
 
 @kernel(parallel=True)
 def shear_update(Q, ng, box, h_dry):

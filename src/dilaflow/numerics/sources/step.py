@@ -42,6 +42,7 @@ def new_memo(NY, NX):
 
 NO_MEMO = (np.zeros((NMEMO, 1, 1)), np.zeros((1, 1)), 0, np.zeros((1, 1), np.int8))
 
+
 @kernel(inline="always")   # from Python (2D) a kernel; its serial twin goes into source_step1
 def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag, used,
                      use_used, memo):
@@ -110,11 +111,13 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
     return nlim
 
+
 @kernel(inline="always")
 def _set_boxes(ST, box, done):
     """lt's state row: the occupied box of this call (box), the box it ran on (done)."""
     ST[1], ST[2], ST[3], ST[4] = box
     ST[5], ST[6], ST[7], ST[8] = done
+
 
 @kernel(inline="always")
 def join_boxes(a, b):
@@ -122,6 +125,7 @@ def join_boxes(a, b):
     return min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])
 
 NO_USED = np.zeros((1, 1), np.int8)
+
 
 def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
                   used=None, memo=None):
@@ -133,10 +137,12 @@ def source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, full_diag=True,
                          NO_MEMO if memo is None else memo)
     return r < 0
 
+
 def new_row_scratch(N):
     """Scratch of source_step1 for a 1D state of N cells (ghosts included)."""
     return (np.zeros((NQ, 1, N)), LineScratch(1, N).tuple, np.zeros((1, 1), np.int8),
             new_memo(1, 1) + (0, np.zeros((1, 1), np.int8)))
+
 
 @kernel
 def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
@@ -147,6 +153,7 @@ def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
     return source_step_rows(U.reshape((6, 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
                             diag.reshape((NDIAG, 1, N)), rest.reshape((1, N)), Q, lt, 1,
                             ON, used, False, memo)
+
 
 def source_step(U, b, dx, dt, ng, P, diag, rest):
     """source_step1 with its scratch allocated (tests, one-off calls)."""
