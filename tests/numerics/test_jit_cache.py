@@ -237,8 +237,8 @@ def test_sides_and_layout_rows_compile_one_signature():
     import numpy as np
     from numba import njit, types
     from dilaflow.numerics.sources.line_layout import (LEFT, RIGHT, RS_U, RS_U2, RS_V, RS_V2,
-                                                       RS_XP, RS_XP2, S_U2, S_V, S_V2,
-                                                       S_XP2)
+                                                       RS_XP, RS_XP2, S_U, S_U2, S_V, S_V2,
+                                                       S_XP, S_XP2)
 
     @njit
     def callee(S, left, xp, sv, su):
@@ -249,7 +249,7 @@ def test_sides_and_layout_rows_compile_one_signature():
         return callee(S, LEFT, RS_XP, RS_V, RS_U) + callee(S, RIGHT, RS_XP2, RS_V2, RS_U2)
 
     S = np.arange(32.0)[:, None]
-    assert caller(S) == (28.0 + 2.0 - 3.0 + 1.0) + (S_XP2 + S_V2 - S_U2)
+    assert caller(S) == (S_XP + S_V - S_U + 1.0) + (S_XP2 + S_V2 - S_U2)
     assert (RS_XP2, RS_V, RS_U2) == (S_XP2, S_V, S_U2)
     assert callee.signatures == [(types.Array(types.float64, 2, "C"), types.boolean)
                                  + (types.int64,) * 3]
