@@ -23,20 +23,105 @@ import tempfile
 import time
 
 
+PHASES = ("front end: typing", "front end: parfor passes", "front end: lowering to LLVM IR",
+          "front end: other passes", "LLVM: IR parse and link", "LLVM: function passes",
+          "LLVM: module passes", "LLVM: machine code", "cache: look-up and write",
+          "dispatch and other")
+
+
+def _pass_phase(name):
+    """The phase of a numba compiler pass by its name (numba.core.typed_passes,
+    numba.core.untyped_passes, numba.parfors)."""
+    name = name.lower()
+    if "parfor" in name and "lowering" not in name:
+        return "front end: parfor passes"
+    if "type_inference" in name or "typing" in name:
+        return "front end: typing"
+    if "lowering" in name:
+        return "front end: lowering to LLVM IR"
+    return "front end: other passes"
+
+
+def split_hooks(frames, phases, passes, owners, by_kernel):
+    """Time numba's front end (its passes, from the "numba:run_pass" events), LLVM (the
+    methods of numba.core.codegen that parse and link, run the function and module
+    passes, and make machine code) and the cache (numba.core.caching.Cache), each in CPU
+    time of the process less what runs nested in it, into phases[name] (and each
+    compiler pass into passes[name]); by_kernel[kernel][phase] the same per kernel, the
+    kernel being owners[-1], the one whose compile is running (None outside)."""
+
+    def add(phase, dt):
+        phases[phase] += dt
+        k = by_kernel.setdefault(owners[-1] if owners else None, {})
+        k[phase] = k.get(phase, 0.0) + dt
+    from numba.core import caching, codegen, event
+
+    def timed(phase, fn):
+        def wrapper(*args, **kwargs):
+            frames.append([time.process_time(), 0.0])
+            try:
+                return fn(*args, **kwargs)
+            finally:
+                t0, nested = frames.pop()
+                dt = time.process_time() - t0
+                if frames:
+                    frames[-1][1] += dt
+                add(phase, dt - nested)
+        return wrapper
+
+    lib = codegen.CPUCodeLibrary
+    lib.add_ir_module = timed("LLVM: IR parse and link", lib.add_ir_module)
+    lib.finalize = timed("LLVM: IR parse and link", lib.finalize)
+    lib._optimize_functions = timed("LLVM: function passes", lib._optimize_functions)
+    lib._optimize_final_module = timed("LLVM: module passes", lib._optimize_final_module)
+    jlib = codegen.JITCodeLibrary
+    jlib._finalize_specific = timed("LLVM: machine code", jlib._finalize_specific)
+    caching.Cache.save_overload = timed("cache: look-up and write",
+                                        caching.Cache.save_overload)
+    caching.Cache.load_overload = timed("cache: look-up and write",
+                                        caching.Cache.load_overload)
+
+    class Passes(event.Listener):
+        def on_start(self, ev):
+            frames.append([time.process_time(), 0.0])
+
+        def on_end(self, ev):
+            t0, nested = frames.pop()
+            dt = time.process_time() - t0
+            if frames:
+                frames[-1][1] += dt
+            name = ev.data["name"].split(" [")[0]
+            add(_pass_phase(name), dt - nested)
+            passes[name] = passes.get(name, 0.0) + dt - nested
+
+    event.register("numba:run_pass", Passes())
+
+
 def child(case, sets, top, json_out):
     from numba.core import event
 
     stack, rows = [], []
+    frames, phases = [], dict.fromkeys(PHASES, 0.0)
+    passes, owners, by_kernel = {}, [], {}
+    split_hooks(frames, phases, passes, owners, by_kernel)
 
     class Listener(event.Listener):
         def on_start(self, ev):
             stack.append([time.process_time(), 0.0, time.perf_counter()])
+            d = ev.data["dispatcher"]
+            owners.append(f"{d.py_func.__module__}.{d.py_func.__qualname__}")
+            frames.append([time.process_time(), 0.0])
 
         def on_end(self, ev):
             t0, nested, w0 = stack.pop()
+            owners.pop()
             dt = time.process_time() - t0
             if stack:
                 stack[-1][1] += dt
+            f0, fnested = frames.pop()
+            if frames:
+                frames[-1][1] += time.process_time() - f0
+            phases["dispatch and other"] += time.process_time() - f0 - fnested
             d = ev.data["dispatcher"]
             name = f"{d.py_func.__module__}.{d.py_func.__qualname__}"
             rows.append(dict(kernel=name, sig=str(ev.data["args"]), total=dt,
@@ -63,6 +148,13 @@ def child(case, sets, top, json_out):
     print(f"load average at the end {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     print(f"run: wall {wall:.1f} s, CPU {cpu:.1f} s; compile: CPU {compile_total:.1f} s, "
           f"wall {compile_wall:.1f} s; {len(rows)} compiles of {len(per)} kernels")
+    split = sum(phases.values())
+    print(f"where it goes (CPU s, the cache's look-ups and writes included: {split:.1f} s)")
+    for name in PHASES:
+        print(f"  {phases[name]:8.2f} {100 * phases[name] / max(split, 1e-9):5.1f} %  {name}")
+    print("the front end's largest passes (CPU s):")
+    for name, t in sorted(passes.items(), key=lambda kv: -kv[1])[:8]:
+        print(f"  {t:8.2f}  {name}")
     print(f"{'self CPU s':>10} {'%':>5} {'sigs':>4}  kernel")
     for name, k in sorted(per.items(), key=lambda kv: -kv[1]["self"])[:top]:
         print(f"{k['self']:10.2f} {100 * k['self'] / max(compile_total, 1e-9):5.1f} "
@@ -77,7 +169,9 @@ def child(case, sets, top, json_out):
     if json_out:
         with open(json_out + ".tmp", "w") as f:
             json.dump(dict(case=case, sets=sets, wall=wall, cpu=cpu, compile=compile_total,
-                           compile_wall=compile_wall, compiles=rows), f, indent=1)
+                           compile_wall=compile_wall, phases=phases, passes=passes, by_kernel=by_kernel,
+                           compiles=rows), f,
+                      indent=1)
         os.replace(json_out + ".tmp", json_out)
 
 
