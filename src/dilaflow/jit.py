@@ -11,7 +11,13 @@
   docs/performance.md).
 
 Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
-(numerics/__init__.py for when to use them).
+(numerics/__init__.py for when to use them). ``cold=True`` is this module's own: the
+kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
+3 by default), for kernels whose run time is a small part of a step (set-up,
+diagnostics, output reductions); a kernel's level does not depend on which kernel
+compiles it first, since each compile sets its own (:class:`OptLevels`). A callee's code
+is optimised again inside every caller's module at the caller's level, so a cold helper
+inside a hot kernel runs at full speed there.
 
 Stale caches. numba stamps a cached kernel with the source of the file that defines it
 only, so a kernel whose callee in another file has changed (a ``git pull``, an edit)
@@ -29,7 +35,7 @@ import types
 from pathlib import Path
 
 from numba import njit
-from numba.core import caching
+from numba.core import caching, config, event
 from numba.core.registry import CPUDispatcher
 
 OPTIONS = dict(cache=True, error_model="numpy")
@@ -94,11 +100,52 @@ if StampedLocator not in _IMPL._locator_classes:
     _IMPL._locator_classes.insert(0, StampedLocator)
 
 
-def kernel(fn=None, **options):
-    """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options."""
+COLD_OPT = 1          # LLVM level of the cold kernels (docs/performance.md, "First run")
+_COLD = set()         # the dispatchers of the cold kernels and of their twins
+
+
+class OptLevels(event.Listener):
+    """Sets numba.config.OPT for the compile of each dispatcher ("numba:compile" events,
+    nested for the callees a kernel's typing compiles): COLD_OPT for a cold kernel, the
+    level numba read from NUMBA_OPT for every other, and the caller's level back at the
+    end. numba's pass builders read config.OPT when a module is optimised (the function
+    passes of a kernel's own module and the module passes over it with its callees
+    linked in); the machine code keeps the level of numba's target machine."""
+
+    def __init__(self):
+        self.base = config.OPT
+        self.saved = []
+
+    def level(self, dispatcher):
+        if dispatcher in _COLD:
+            return config._OptLevel(min(COLD_OPT, int(self.base)))
+        return self.base
+
+    def on_start(self, ev):
+        self.saved.append(config.OPT)
+        config.OPT = self.level(ev.data["dispatcher"])
+
+    def on_end(self, ev):
+        config.OPT = self.saved.pop()
+
+
+event.register("numba:compile", OptLevels())
+
+
+def kernel(fn=None, *, cold=False, **options):
+    """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
+    ``cold=True``: compiled at LLVM level COLD_OPT (module doc)."""
     if fn is None:
-        return njit(**OPTIONS, **options)
-    return njit(**OPTIONS, **options)(fn)
+        return lambda f: kernel(f, cold=cold, **options)
+    dispatcher = njit(**OPTIONS, **options)(fn)
+    if cold:
+        _COLD.add(dispatcher)
+    return dispatcher
+
+
+def is_cold(dispatcher):
+    """Whether the kernel (or twin) is compiled at COLD_OPT."""
+    return dispatcher in _COLD
 
 
 _TWINS = {}
@@ -163,6 +210,8 @@ def serial(dispatcher, one_row=False):
     twin_f.__qualname__ = f.__qualname__ + suffix
     twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
     twin = njit(cache=True, **opts)(twin_f)
+    if dispatcher in _COLD:
+        _COLD.add(twin)
     _TWINS[key] = twin
     return twin
 

@@ -2,11 +2,12 @@
 recompiled (numba alone stamps a cached kernel with its own file's source only), and an
 unchanged one still loads from the cache."""
 import json
+import os
 import subprocess
 import sys
 import textwrap
 
-from dilaflow.jit import STAMPED, StampedLocator, sources_hash
+from dilaflow.jit import COLD_OPT, STAMPED, StampedLocator, sources_hash
 
 # The child processes import dilaflow's modules without running dilaflow/__init__.py (which
 # imports the API, xarray, scipy and matplotlib: ~3 s of CPU per process that these tests
@@ -320,3 +321,80 @@ def test_python_twin_runs_the_orchestration_and_compiles_what_it_reaches(tmp_pat
     assert out["rare_sigs"] == 0                  # not reached: not compiled
     assert out["pass_sigs"] == ["array(float64, 2d, C)", "int64", "int64", "bool"]
     assert out["twin_again"] == 2 * (12.0 * 2 + 1.0) - 1000.0
+
+
+COLD_RUN = BARE_PACKAGE + textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    from numba.core import codegen, config
+    levels = {}
+    _optimize = codegen.CPUCodeLibrary._optimize_final_module
+
+    def record(self):
+        levels.setdefault(self.name.split(".")[-1].split("$")[0], []).append(int(config.OPT))
+        return _optimize(self)
+    codegen.CPUCodeLibrary._optimize_final_module = record
+    sys.path.insert(0, sys.argv[1])
+    import c
+    from dilaflow import jit
+    x = np.arange(4.0)
+    vals = [c.cold_outer(x), c.hot_outer(x), c.cold_alone(x), c.cold_alone_serial(x)]
+    print(json.dumps(dict(vals=vals, levels=levels, base=int(jit.OptLevels().base),
+                          cold=[jit.is_cold(getattr(c, n)) for n in
+                                ("cold_outer", "hot_inner", "cold_inner", "hot_outer",
+                                 "cold_alone", "cold_alone_serial")])))
+""")
+
+
+def test_cold_kernels_are_optimised_at_their_own_level(tmp_path):
+    """@kernel(cold=True): the kernel's module is optimised at jit.COLD_OPT, every other
+    kernel's at numba's level, whichever compiles first (a hot callee first compiled
+    inside a cold kernel's typing, a cold callee inside a hot one's); a serial twin
+    keeps its kernel's level; the results do not change."""
+    (tmp_path / "c.py").write_text(textwrap.dedent("""
+        from numba import prange
+        from dilaflow.jit import kernel, serial
+
+
+        @kernel
+        def hot_inner(a):
+            return a.sum() * 2.0
+
+
+        @kernel(cold=True)
+        def cold_inner(a):
+            return a.sum() + 1.0
+
+
+        @kernel(cold=True)
+        def cold_outer(a):
+            return hot_inner(a) + 3.0          # hot_inner compiles inside this one
+
+
+        @kernel
+        def hot_outer(a):
+            return cold_inner(a) * 5.0         # cold_inner compiles inside this one
+
+
+        @kernel(cold=True, parallel=True)
+        def cold_alone(a):
+            s = 0.0
+            for i in prange(a.shape[0]):
+                s += a[i]
+            return s
+
+
+        cold_alone_serial = serial(cold_alone)
+    """))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_OPT", None)
+    out = json.loads(subprocess.run([sys.executable, "-c", COLD_RUN, str(tmp_path)],
+                                    capture_output=True, text=True, check=True, env=env
+                                    ).stdout.strip().splitlines()[-1])
+    assert out["vals"] == [15.0, 35.0, 6.0, 6.0]
+    assert out["base"] == 3 and 0 <= COLD_OPT < 3
+    lv = out["levels"]
+    assert lv["cold_outer"] == [COLD_OPT] and lv["cold_inner"] == [COLD_OPT]
+    assert lv["hot_inner"] == [3] and lv["hot_outer"] == [3]
+    assert lv["cold_alone"] == lv["cold_alone_serial"] == [COLD_OPT]
+    assert out["cold"] == [True, False, True, False, True, True]
