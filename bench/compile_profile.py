@@ -17,6 +17,7 @@ for). The run's output file goes to a temporary folder.
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -136,6 +137,8 @@ def child(case, sets, top, json_out):
         ds = dilaflow.run(c)
         dilaflow.write(ds, os.path.join(out, "run.nc"))
     wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    helper_cpu = kids.ru_utime + kids.ru_stime
     compile_total = sum(r["total"] for r in rows if r["top"])
     compile_wall = sum(r["wall"] for r in rows if r["top"])
     per = {}
@@ -148,6 +151,7 @@ def child(case, sets, top, json_out):
     print(f"load average at the end {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f}")
     print(f"run: wall {wall:.1f} s, CPU {cpu:.1f} s; compile: CPU {compile_total:.1f} s, "
           f"wall {compile_wall:.1f} s; {len(rows)} compiles of {len(per)} kernels")
+    print(f"CPU of the helper process (solvers/warm2d.py, first 2D runs): {helper_cpu:.1f} s")
     split = sum(phases.values())
     print(f"where it goes (CPU s, the cache's look-ups and writes included: {split:.1f} s)")
     for name in PHASES:
@@ -169,7 +173,7 @@ def child(case, sets, top, json_out):
     if json_out:
         with open(json_out + ".tmp", "w") as f:
             json.dump(dict(case=case, sets=sets, wall=wall, cpu=cpu, compile=compile_total,
-                           compile_wall=compile_wall, phases=phases, passes=passes, by_kernel=by_kernel,
+                           compile_wall=compile_wall, helper_cpu=helper_cpu, phases=phases, passes=passes, by_kernel=by_kernel,
                            compiles=rows), f,
                       indent=1)
         os.replace(json_out + ".tmp", json_out)

@@ -56,13 +56,26 @@ def run(case: Case, progress: bool | Callable[[float], None] = False, *,
         report = first_report_stops(notice, report)
     notice.start()
     try:
-        with bar:
+        with bar, first_run_helper(case):
             ds = solve(case, report, checkpoint, restart)
     finally:
         notice.stop()
     mark_compiled(case.dimension)
     check_result(ds, case)
     return attach_metadata(annotate(ds), case)
+
+
+def first_run_helper(case: Case):
+    """On the first 2D run of a machine, the second process that compiles the kernels the
+    run reaches after its first source step (solvers/warm2d.py); otherwise inert."""
+    from dilaflow.progress import kernels_compiled
+    from dilaflow.solvers.warm2d import Helper
+    num = case.numerics
+    needed = case.dimension == 2 and not kernels_compiled(2) and Helper.useful()
+    if not needed:
+        return Helper(False, *(None,) * 10)
+    return Helper(True, case.params, case.x, case.y, case.b, case.fields, case.bc, num.order,
+                  "minmod", num.cfl, num.source_passes)
 
 
 def first_report_stops(notice, inner):

@@ -30,9 +30,16 @@ the stamp. A change to any of those files recompiles every kernel once (about 1 
 CPU for the 1D kernels, 2 to 3 for the 2D ones: docs/performance.md, "First run").
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
+import contextlib
 import hashlib
+import os
 import types
 from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:                      # not POSIX: no compile locks (jit._locked)
+    fcntl = None
 
 from numba import njit
 from numba.core import caching, config, event
@@ -132,12 +139,68 @@ class OptLevels(event.Listener):
 event.register("numba:compile", OptLevels())
 
 
+LOCK_ENV = "DILAFLOW_COMPILE_LOCKS"   # "1": compile under the kernels' file locks
+
+
+def compile_lock_path(dispatcher):
+    """The lock file of a kernel's compiles: beside its numba cache index (None where the
+    kernel has no cache file)."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    return None if index is None else index + ".lock"
+
+
+def _locked(dispatcher):
+    """dispatcher, whose compiles (numba's Dispatcher.compile: the cache look-up, the
+    compile and the cache write of one signature) run under an exclusive lock of its
+    file compile_lock_path (fcntl.flock) where LOCK_ENV is "1". Processes that compile
+    the same kernels at once (a first run and its helper, solvers/warm2d.py) then compile
+    each signature once: the second one waits and loads it from the cache, and no two
+    write a kernel's cache index at once (its entries are numbered by position: two
+    writers of different signatures would give one file two meanings). A compile nested
+    in another (a callee typed by its caller) takes its own lock; the call graph has no
+    cycles, so the locks cannot deadlock."""
+    compile_one = dispatcher.compile
+
+    def compile(sig):
+        if os.environ.get(LOCK_ENV) != "1" or fcntl is None:
+            return compile_one(sig)
+        path = compile_lock_path(dispatcher)
+        if path is None:
+            return compile_one(sig)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            try:
+                return compile_one(sig)
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+    dispatcher.compile = compile
+    return dispatcher
+
+
+@contextlib.contextmanager
+def compile_locks():
+    """Compiles in this process (and in the processes it starts) take the kernels' file
+    locks while the context lasts."""
+    old = os.environ.get(LOCK_ENV)
+    os.environ[LOCK_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(LOCK_ENV, None)
+        else:
+            os.environ[LOCK_ENV] = old
+
+
 def kernel(fn=None, *, cold=False, **options):
     """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
     ``cold=True``: compiled at LLVM level COLD_OPT (module doc)."""
     if fn is None:
         return lambda f: kernel(f, cold=cold, **options)
-    dispatcher = njit(**OPTIONS, **options)(fn)
+    dispatcher = _locked(njit(**OPTIONS, **options)(fn))
     if cold:
         _COLD.add(dispatcher)
     return dispatcher
@@ -209,7 +272,7 @@ def serial(dispatcher, one_row=False):
                                 f.__closure__)
     twin_f.__qualname__ = f.__qualname__ + suffix
     twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
-    twin = njit(cache=True, **opts)(twin_f)
+    twin = _locked(njit(cache=True, **opts)(twin_f))
     if dispatcher in _COLD:
         _COLD.add(twin)
     _TWINS[key] = twin

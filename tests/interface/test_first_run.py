@@ -1,4 +1,7 @@
-"""The first run of a dimension says, in one line, that it compiles the kernels."""
+"""The first run of a dimension says, in one line, that it compiles the kernels; the first
+2D run compiles in a second process too (solvers/warm2d.py)."""
+from pathlib import Path
+
 import numpy as np
 import pytest
 import tomli_w
@@ -34,3 +37,75 @@ def test_the_compile_notice_comes_once_per_dimension(tmp_path, monkeypatch, caps
     assert capsys.readouterr().err == ""                   # compiled: no notice
     assert main(["run", str(path), "-o", str(tmp_path / "c.nc"), "-q"]) == 0
     assert order == ["solve"] * 3
+
+
+def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkeypatch):
+    """api.run: the helper process (solvers/warm2d.py) on the first 2D run only, not in
+    1D, not once the kernels are compiled, not with DILAFLOW_COMPILE_HELPER=0; the run
+    ends it and removes its argument file."""
+    from dilaflow.case.load import load_case
+    from dilaflow.solvers import warm2d
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    monkeypatch.delenv("DILAFLOW_COMPILE_HELPER", raising=False)
+    useful = warm2d.Helper.useful
+    monkeypatch.setattr(warm2d.Helper, "useful", staticmethod(lambda: True))
+    started = []
+
+    class Proc:
+        def __init__(self, cmd, **kw):
+            started.append((cmd, kw["env"]))
+            self.ended = False
+
+        def poll(self):
+            return None
+
+        def terminate(self):
+            self.ended = True
+
+        def wait(self):
+            started.append(("ended", self.ended))
+    monkeypatch.setattr(warm2d.subprocess, "Popen", Proc)
+    monkeypatch.setattr(api, "solve", lambda case, *a: xr.Dataset(
+        {"energy": ("time", np.zeros(case.numerics.times.size))},
+        coords={"time": case.numerics.times}))
+    cases = {}
+    for dim in (1, 2):
+        path = tmp_path / f"case{dim}.toml"
+        path.write_text(tomli_w.dumps(valid(dim)))
+        cases[dim] = load_case(str(path))
+    assert api.first_run_helper(cases[1]).needed is False
+    helper = api.first_run_helper(cases[2])
+    assert helper.needed
+    with helper:
+        cmd, env = started[0]
+        assert cmd[1:3] == ["-m", "dilaflow.solvers.warm2d"] and env["NUMBA_NUM_THREADS"] == "1"
+        assert env["DILAFLOW_COMPILE_LOCKS"] == "1"            # both processes lock
+        args_file = Path(cmd[3])
+        assert args_file.exists()
+    assert started[1] == ("ended", True) and not args_file.exists()
+    monkeypatch.setenv("DILAFLOW_COMPILE_HELPER", "0")
+    assert not useful()
+    monkeypatch.delenv("DILAFLOW_COMPILE_HELPER")
+    compiled_marker(2).parent.mkdir(parents=True, exist_ok=True)
+    compiled_marker(2).touch()
+    assert api.first_run_helper(cases[2]).needed is False
+
+
+def test_the_compile_helper_runs_what_a_2d_step_needs_besides_the_sources(tmp_path):
+    """solvers/warm2d.compile_rest on a small 2D case runs without error (its errors are
+    silent in the helper process) and reaches the transport, the speeds and the output
+    reductions: each of those kernels has a compiled signature afterwards."""
+    from dilaflow.case.load import load_case
+    from dilaflow.numerics import reductions2d as dg
+    from dilaflow.numerics.transport import stage2d
+    from dilaflow.solvers import warm2d
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(valid(2)))
+    case = load_case(str(path))
+    num = case.numerics
+    warm2d.compile_rest(case.params, case.x, case.y, case.b, dict(case.fields), case.bc,
+                        num.order, "minmod", num.cfl, num.source_passes)
+    for k in (stage2d.stage, stage2d.wave_speeds, stage2d.primitives2d, dg.clean_up2d,
+              dg.is_finite2d, dg.hyperbolicity_check2d, dg.update_maxima2d,
+              dg.primitive_fields, dg.integrals2d):
+        assert k.signatures, k.py_func.__name__

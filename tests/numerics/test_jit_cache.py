@@ -7,7 +7,7 @@ import subprocess
 import sys
 import textwrap
 
-from dilaflow.jit import COLD_OPT, STAMPED, StampedLocator, sources_hash
+from dilaflow.jit import COLD_OPT, LOCK_ENV, STAMPED, StampedLocator, sources_hash
 
 # The child processes import dilaflow's modules without running dilaflow/__init__.py (which
 # imports the API, xarray, scipy and matplotlib: ~3 s of CPU per process that these tests
@@ -398,3 +398,47 @@ def test_cold_kernels_are_optimised_at_their_own_level(tmp_path):
     assert lv["hot_inner"] == [3] and lv["hot_outer"] == [3]
     assert lv["cold_alone"] == lv["cold_alone_serial"] == [COLD_OPT]
     assert out["cold"] == [True, False, True, False, True, True]
+
+
+LOCKED_RUN = BARE_PACKAGE + textwrap.dedent("""
+    import json, sys
+    sys.path.insert(0, sys.argv[1])
+    import a
+    print("ready", flush=True)
+    y = a.f(1.0)
+    print(json.dumps(dict(y=y, hits=sum(a.f.stats.cache_hits.values()),
+                          misses=sum(a.f.stats.cache_misses.values()))), flush=True)
+""")
+
+
+def test_a_compile_under_the_lock_waits_and_loads_what_the_holder_compiled(tmp_path):
+    """jit compile locks (LOCK_ENV): a process that reaches a kernel while another holds
+    its lock waits, then loads the kernel from the cache instead of compiling it again.
+    The test holds the lock, lets a process without locks compile and store the kernel,
+    then releases it."""
+    import fcntl
+    (tmp_path / "a.py").write_text("from dilaflow.jit import kernel\n\n\n"
+                                   "@kernel\ndef f(x):\n    return x * 2.0 + 1.0\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop(LOCK_ENV, None)
+    probe = BARE_PACKAGE + "import sys; sys.path.insert(0, sys.argv[1]); import a\n" \
+        "from dilaflow.jit import compile_lock_path; print(compile_lock_path(a.f))"
+    lock = subprocess.run([sys.executable, "-c", probe, str(tmp_path)], env=env, text=True,
+                          capture_output=True, check=True).stdout.strip().splitlines()[-1]
+    os.makedirs(os.path.dirname(lock), exist_ok=True)
+    with open(lock, "a") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        waiter = subprocess.Popen([sys.executable, "-c", LOCKED_RUN, str(tmp_path)],
+                                  env=dict(env, **{LOCK_ENV: "1"}), text=True,
+                                  stdout=subprocess.PIPE)
+        assert waiter.stdout.readline().strip() == "ready"
+        other = subprocess.run([sys.executable, "-c", RUNNER_PLAIN, str(tmp_path)], env=env,
+                               capture_output=True, text=True, check=True).stdout
+        assert json.loads(other.strip().splitlines()[-1]) == dict(y=3.0, hits=0, misses=1)
+        fcntl.flock(held, fcntl.LOCK_UN)
+    out, _ = waiter.communicate()
+    assert waiter.returncode == 0
+    assert json.loads(out.strip().splitlines()[-1]) == dict(y=3.0, hits=1, misses=0)
+
+
+RUNNER_PLAIN = LOCKED_RUN.replace('print("ready", flush=True)\n', "")

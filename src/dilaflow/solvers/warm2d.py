@@ -1,0 +1,119 @@
+"""The second compiling process of a first 2D run (docs/performance.md, "First run").
+
+A 2D run starts with the source step (the diagnostics of the initial state, solver2d's
+_setup) and reaches the transport, the wave speeds and the output reductions only after
+it. On the first run of a machine (no kernels in numba's cache for these sources; two
+cores or more; DILAFLOW_COMPILE_HELPER not "0") api.run starts this module in a second
+process, which compiles those kernels meanwhile by running
+them once on the run's initial state (transport stages on a copy, the CFL speeds, the
+clean-up, finiteness, hyperbolicity and maxima passes, one output record), and stops. Both
+processes compile under the kernels' file locks (dilaflow.jit.compile_locks): a kernel
+either of them reaches first is compiled once, and the other loads it from the cache. The
+helper's results are thrown away; whatever it does not reach, or any error in it, leaves
+the run as it is.
+
+    python -m dilaflow.solvers.warm2d ARGS.pkl     (ARGS.pkl: pickle of start's arguments)
+"""
+from __future__ import annotations
+
+import math
+import os
+import pickle
+import subprocess
+import sys
+import tempfile
+
+import numpy as np
+
+from dilaflow import jit
+
+
+def compile_rest(P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
+    """Run once, on the initial state, the kernels of a 2D step other than the source
+    step, and those of an output record (their results are not used)."""
+    from dilaflow.numerics import reductions2d as dg
+    from dilaflow.numerics.transport.muscl import EPS_PHASE
+    from dilaflow.solvers.grid2d import Grid2D
+    from dilaflow.solvers.record2d import NG, initial_state, new_record, record_output
+    from dilaflow.solvers.solver1d import NDIAG
+    from dilaflow.solvers.stepper2d import Stepper2D
+
+    grid = Grid2D(P, x, y, b, bc)
+    st = Stepper2D(P, grid, order, limiter, shear_passes)
+    U = initial_state(grid, fields)
+    h = U[0] + U[1]
+    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (h > P.h_dry)
+            & (U[0] > EPS_PHASE * h)).astype(np.int8)
+    diag = np.zeros((NDIAG, grid.NY, grid.NX))
+    dt = st.next_dt(U, cfl)
+    dt = dt if math.isfinite(dt) else 1e-3
+    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    V = U.copy()
+    st.transport(V, dt, rest.copy())
+    dg.clean_up2d(V, P.h_dry, tol, P.rho_f <= 0.0, st.whole)
+    dg.is_finite2d(V, NG)
+    dg.hyperbolicity_check2d(V, NG, P)
+    rec = new_record(U, rest, diag, 1, grid, P)
+    dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
+                       (0, grid.NY, 0, grid.NX))
+    record_output(rec, grid, P, np.zeros((9, grid.ny, grid.nx)))
+
+
+class Helper:
+    """Context manager: start the helper process (start's arguments), and at exit end it
+    if it still runs and remove its argument file. Inert where ``needed`` is False."""
+
+    def __init__(self, needed, P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
+        self.needed = needed
+        self.args = (P, x, y, b, fields and dict(fields), bc, order, limiter, cfl,
+                     shear_passes)
+        self.proc, self.path, self.locks = None, None, None
+
+    @staticmethod
+    def useful():
+        """Two cores or more, and DILAFLOW_COMPILE_HELPER is not "0"."""
+        try:
+            cores = len(os.sched_getaffinity(0))
+        except AttributeError:
+            cores = os.cpu_count() or 1
+        return cores >= 2 and os.environ.get("DILAFLOW_COMPILE_HELPER") != "0"
+
+    def __enter__(self):
+        if not self.needed:
+            return self
+        self.locks = jit.compile_locks()
+        self.locks.__enter__()
+        fd, self.path = tempfile.mkstemp(prefix="dilaflow-warm2d-", suffix=".pkl")
+        with os.fdopen(fd, "wb") as f:
+            pickle.dump(self.args, f)
+        env = dict(os.environ, NUMBA_NUM_THREADS="1")
+        self.proc = subprocess.Popen([sys.executable, "-m", "dilaflow.solvers.warm2d",
+                                      self.path], env=env, stdin=subprocess.DEVNULL,
+                                     stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        return self
+
+    def __exit__(self, *exc):
+        if self.proc is not None:
+            if self.proc.poll() is None:
+                self.proc.terminate()    # numba writes each cache file whole (os.replace)
+            self.proc.wait()
+        if self.path is not None:
+            try:
+                os.remove(self.path)
+            except OSError:
+                pass
+        if self.locks is not None:
+            self.locks.__exit__(None, None, None)
+        return False
+
+
+def main(argv=None):
+    argv = sys.argv[1:] if argv is None else argv
+    with open(argv[0], "rb") as f:
+        args = pickle.load(f)
+    compile_rest(*args)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
