@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test test-slow install clean
+.PHONY: warm demo test test-slow install clean
 
 $(BIN)/python:
 	$(PY) -m venv $(VENV)
@@ -16,23 +16,35 @@ $(STAMP): pyproject.toml | $(BIN)/python
 
 install: $(STAMP)
 
-# demo compiles the kernels every example needs (0D, 1D, 2D: a few minutes, once per
-# machine and version; a short run of each), then runs and plots the 0D example.
-demo: $(STAMP)
-	mkdir -p out/warm
-	@for case in uniform_layer_loose collapse_loose dam_break_fluid dam_break_2d dem_collapse; do \
-	  echo "demo: compiling the kernels of examples/$$case.toml"; \
-	  $(BIN)/dilaflow run examples/$$case.toml -q -o out/warm/$$case.nc \
-	    --set numerics.t_end=0.01 --set numerics.n_output=2 || exit 1; \
-	done
-	rm -rf out/warm
+# warm compiles the kernels every example needs (0D, 1D, 2D: once per machine and version;
+# a short run of each), the 0D and 1D ones in one process and the 2D ones in another at
+# once, under the kernels' compile locks (dilaflow/jit.py; a first 2D run adds a helper
+# process of its own: docs/performance.md, "First run").
+# Nothing to do where a run of each dimension has compiled for these sources (the
+# markers of dilaflow/progress.py).
+warm: $(STAMP)
+	@if $(BIN)/python -c "from dilaflow.progress import kernels_compiled as k; \
+	  raise SystemExit(not all(k(d) for d in (0, 1, 2)))"; then exit 0; fi; \
+	mkdir -p out/warm; \
+	export DILAFLOW_COMPILE_LOCKS=1; warm() { for case in "$$@"; do \
+	    echo "warm: compiling the kernels of examples/$$case.toml"; \
+	    $(BIN)/dilaflow run examples/$$case.toml -q -o out/warm/$$case.nc \
+	      --set numerics.t_end=0.01 --set numerics.n_output=2 || return 1; \
+	  done; }; \
+	warm dem_collapse dam_break_2d & two=$$!; \
+	warm uniform_layer_loose collapse_loose dam_break_fluid; one=$$?; \
+	wait $$two && test $$one = 0 && rm -rf out/warm
+
+# demo compiles the kernels (warm), then runs and plots the 0D example.
+demo: warm
 	$(BIN)/dilaflow run examples/uniform_layer_loose.toml -o out/uniform_layer_loose.nc
 	$(BIN)/dilaflow plot out/uniform_layer_loose.nc -o out/uniform_layer_loose.png
 	@echo "demo: wrote out/uniform_layer_loose.nc and out/uniform_layer_loose.png"
 
 # test: the default suite (a few minutes); test-slow: the tests marked slow (real Dask
 # clusters, signal loops, the case-file fuzz). CI runs both.
-test: $(STAMP)
+# (warm first: the kernels of 1D and 2D compile side by side, not one test after another)
+test: warm
 	$(BIN)/python -m pytest -m "not slow"
 
 test-slow: $(STAMP)

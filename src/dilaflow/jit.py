@@ -160,6 +160,8 @@ def _locked(dispatcher):
     writers of different signatures would give one file two meanings). A compile nested
     in another (a callee typed by its caller) takes its own lock; the call graph has no
     cycles, so the locks cannot deadlock."""
+    if not isinstance(dispatcher, CPUDispatcher):      # NUMBA_DISABLE_JIT: a function
+        return dispatcher
     compile_one = dispatcher.compile
 
     def compile(sig):

@@ -91,21 +91,20 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
     assert api.first_run_helper(cases[2]).needed is False
 
 
-def test_the_compile_helper_runs_what_a_2d_step_needs_besides_the_sources(tmp_path):
-    """solvers/warm2d.compile_rest on a small 2D case runs without error (its errors are
-    silent in the helper process) and reaches the transport, the speeds and the output
-    reductions: each of those kernels has a compiled signature afterwards."""
+def test_the_compile_helper_runs_the_source_step_of_a_first_step(tmp_path):
+    """solvers/warm2d.compile_source_step on a small 2D case runs without error (its
+    errors are silent in the helper process) and reaches the passes of a source step:
+    each has a compiled signature afterwards."""
     from dilaflow.case.load import load_case
-    from dilaflow.numerics import reductions2d as dg
-    from dilaflow.numerics.transport import stage2d
+    from dilaflow.numerics.sources import lines, pore_flux, step
     from dilaflow.solvers import warm2d
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(valid(2)))
     case = load_case(str(path))
     num = case.numerics
-    warm2d.compile_rest(case.params, case.x, case.y, case.b, dict(case.fields), case.bc,
-                        num.order, "minmod", num.cfl, num.source_passes)
-    for k in (stage2d.stage, stage2d.wave_speeds, stage2d.primitives2d, dg.clean_up2d,
-              dg.is_finite2d, dg.hyperbolicity_check2d, dg.update_maxima2d,
-              dg.primitive_fields, dg.integrals2d):
+    warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields),
+                               case.bc, num.order, "minmod", num.cfl, num.source_passes)
+    for k in (step.prepare, step.closures, step.dilatancy_stage, step.diagnostics,
+              lines.lines, pore_flux.face_fluxes, pore_flux.limit_faces,
+              pore_flux.write_back):
         assert k.signatures, k.py_func.__name__

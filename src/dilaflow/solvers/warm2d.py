@@ -1,16 +1,15 @@
 """The second compiling process of a first 2D run (docs/performance.md, "First run").
 
-A 2D run starts with the source step (the diagnostics of the initial state, solver2d's
-_setup) and reaches the transport, the wave speeds and the output reductions only after
-it. On the first run of a machine (no kernels in numba's cache for these sources; two
-cores or more; DILAFLOW_COMPILE_HELPER not "0") api.run starts this module in a second
-process, which compiles those kernels meanwhile by running
-them once on the run's initial state (transport stages on a copy, the CFL speeds, the
-clean-up, finiteness, hyperbolicity and maxima passes, one output record), and stops. Both
-processes compile under the kernels' file locks (dilaflow.jit.compile_locks): a kernel
-either of them reaches first is compiled once, and the other loads it from the cache. The
-helper's results are thrown away; whatever it does not reach, or any error in it, leaves
-the run as it is.
+A 2D run compiles its kernels in the order it first calls them: the diagnostics of the
+initial state, the CFL speeds and the transport of the first step, then the passes of its
+first source step (about half of the compile), then the output reductions. On the first
+run of a machine (no kernels in numba's cache for these sources; two cores or more;
+DILAFLOW_COMPILE_HELPER not "0") api.run starts this module in a second process, which
+runs one source step on the run's initial state meanwhile, and stops. Both processes
+compile under the kernels' file locks (dilaflow.jit.compile_locks): a kernel either of
+them reaches first is compiled once, and the other waits for it and loads it from the
+cache. The helper's results are thrown away; whatever it does not reach, or an error in
+it, leaves the run as it is.
 
     python -m dilaflow.solvers.warm2d ARGS.pkl     (ARGS.pkl: pickle of start's arguments)
 """
@@ -28,13 +27,17 @@ import numpy as np
 from dilaflow import jit
 
 
-def compile_rest(P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
-    """Run once, on the initial state, the kernels of a 2D step other than the source
-    step, and those of an output record (their results are not used)."""
-    from dilaflow.numerics import reductions2d as dg
+DT = 1e-4       # the helper's source step: any dt > 0 reaches the same kernels
+
+
+def compile_source_step(P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
+    """Run one source step of dt = DT on the initial state, as the run's first step runs
+    it after its transport (the cells flagged at rest, the transport's output kept for a
+    redo: Stepper2D.keep_transport), so that it reaches the kernels and signatures the
+    run will; the results are not used."""
     from dilaflow.numerics.transport.muscl import EPS_PHASE
     from dilaflow.solvers.grid2d import Grid2D
-    from dilaflow.solvers.record2d import NG, initial_state, new_record, record_output
+    from dilaflow.solvers.record2d import initial_state
     from dilaflow.solvers.solver1d import NDIAG
     from dilaflow.solvers.stepper2d import Stepper2D
 
@@ -45,18 +48,10 @@ def compile_rest(P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
     rest = ((U[3] == 0.0) & (U[6] == 0.0) & (h > P.h_dry)
             & (U[0] > EPS_PHASE * h)).astype(np.int8)
     diag = np.zeros((NDIAG, grid.NY, grid.NX))
-    dt = st.next_dt(U, cfl)
-    dt = dt if math.isfinite(dt) else 1e-3
-    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
-    V = U.copy()
-    st.transport(V, dt, rest.copy())
-    dg.clean_up2d(V, P.h_dry, tol, P.rho_f <= 0.0, st.whole)
-    dg.is_finite2d(V, NG)
-    dg.hyperbolicity_check2d(V, NG, P)
-    rec = new_record(U, rest, diag, 1, grid, P)
-    dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
-                       (0, grid.NY, 0, grid.NX))
-    record_output(rec, grid, P, np.zeros((9, grid.ny, grid.nx)))
+    grid.fill(U, rest)
+    st.flagged = bool(rest.any())
+    st.keep_transport(U, DT, rest)
+    st.sources(U, DT, diag, rest)
 
 
 class Helper:
@@ -111,7 +106,7 @@ def main(argv=None):
     argv = sys.argv[1:] if argv is None else argv
     with open(argv[0], "rb") as f:
         args = pickle.load(f)
-    compile_rest(*args)
+    compile_source_step(*args)
     return 0
 
 
