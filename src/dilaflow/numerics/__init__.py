@@ -26,6 +26,15 @@ Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"
 
 Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.py):
 
+- Where it goes (the cold compile of a 2D run): ~60 % in numba's front end (the inlining
+  of ``inline="always"`` helpers, typing, the parfor passes and the lowering of the
+  ``parallel=True`` kernels, lowering to LLVM IR), ~40 % in LLVM (function and module
+  passes, machine code), ~1 % in cache writes. LLVM at level 1 for every kernel instead
+  of 3 takes only ~10 % off; ``@kernel(cold=True)`` offers it per kernel (dilaflow.jit).
+- A first 2D run compiles in two processes at once: the run, and a helper that runs its
+  first source step meanwhile (solvers/warm2d.py), each kernel's compile under its file
+  lock (``jit.compile_locks``), so each compiles once.
+
 - numba compiles a kernel once per type signature of its arguments, and a constant
   argument in compiled code (a module-level int, ``True``) is typed as a literal, a
   signature of its own: that kernel and its call tree compile again. Flags that need not
