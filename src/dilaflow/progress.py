@@ -51,7 +51,7 @@ class CompileNotice:
     @property
     def line(self) -> str:
         return ("compiling the solver kernels for this machine, once: about "
-                f"{COMPILE_SECONDS[self.dimension]} s (more on a busy machine)")
+                f"{compile_seconds(self.dimension)} s (more on a busy machine)")
 
     def start(self) -> None:
         if not self.needed:
@@ -69,7 +69,18 @@ class CompileNotice:
             self.status = None
 
 
-COMPILE_SECONDS = {0: 30, 1: 120, 2: 180}   # cold compile on a quiet 2-core machine
+# cold compile on a quiet 2-core machine (docs/performance.md, "First run"); a first 2D
+# run compiles in two processes where it can (solvers/warm2d.py), else alone
+COMPILE_SECONDS = {0: 30, 1: 90, 2: 110}
+COMPILE_SECONDS_ALONE_2D = 180
+
+
+def compile_seconds(dimension: int) -> int:
+    if dimension == 2:
+        from dilaflow.solvers.warm2d import Helper
+        if not Helper.useful():
+            return COMPILE_SECONDS_ALONE_2D
+    return COMPILE_SECONDS[dimension]
 
 
 def compiled_marker(dimension: int):

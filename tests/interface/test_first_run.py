@@ -13,7 +13,7 @@ from dilaflow.cli import main
 from dilaflow.progress import compiled_marker
 
 
-@pytest.mark.parametrize("dim,seconds", [(0, 30), (1, 120)])
+@pytest.mark.parametrize("dim,seconds", [(0, 30), (1, 90)])
 def test_the_compile_notice_comes_once_per_dimension(tmp_path, monkeypatch, capsys, dim,
                                                      seconds):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
@@ -108,3 +108,15 @@ def test_the_compile_helper_runs_the_source_step_of_a_first_step(tmp_path):
               lines.lines, pore_flux.face_fluxes, pore_flux.limit_faces,
               pore_flux.write_back):
         assert k.signatures, k.py_func.__name__
+
+
+def test_the_2d_compile_notice_says_whether_a_second_process_helps(monkeypatch):
+    """The first-run line of a 2D run: the figure of two compiling processes where the
+    helper runs, of one where it cannot (one core, DILAFLOW_COMPILE_HELPER=0)."""
+    from dilaflow.progress import COMPILE_SECONDS, COMPILE_SECONDS_ALONE_2D, CompileNotice
+    from dilaflow.solvers import warm2d
+    monkeypatch.setattr(warm2d.Helper, "useful", staticmethod(lambda: True))
+    assert f"about {COMPILE_SECONDS[2]} s" in CompileNotice(2, True, enabled=False).line
+    monkeypatch.setattr(warm2d.Helper, "useful", staticmethod(lambda: False))
+    assert f"about {COMPILE_SECONDS_ALONE_2D} s" in CompileNotice(2, True, enabled=False).line
+    assert COMPILE_SECONDS[2] < COMPILE_SECONDS_ALONE_2D
