@@ -91,23 +91,37 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
     assert api.first_run_helper(cases[2]).needed is False
 
 
+HELPER_RUN = """
+import json, sys
+from dilaflow.case.load import load_case
+from dilaflow.numerics.sources import lines, pore_flux, step
+from dilaflow.numerics.transport import stage2d
+from dilaflow.solvers import warm2d
+case = load_case(sys.argv[1])
+num = case.numerics
+warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields), case.bc,
+                           num.order, "minmod", num.cfl, num.source_passes)
+ks = (step.prepare, step.closures, step.dilatancy_stage, step.diagnostics, lines.lines,
+      pore_flux.face_fluxes, pore_flux.limit_faces, pore_flux.write_back, stage2d.stage)
+print(json.dumps({k.py_func.__name__: len(k.signatures) for k in ks}))
+"""
+
+
+@pytest.mark.slow
 def test_the_compile_helper_runs_the_source_step_of_a_first_step(tmp_path):
-    """solvers/warm2d.compile_source_step on a small 2D case runs without error (its
-    errors are silent in the helper process) and reaches the passes of a source step:
-    each has a compiled signature afterwards."""
-    from dilaflow.case.load import load_case
-    from dilaflow.numerics.sources import lines, pore_flux, step
-    from dilaflow.solvers import warm2d
+    """solvers/warm2d.compile_source_step on a small 2D case, in a process of its own,
+    runs without error (its errors are silent in the helper process) and reaches the
+    passes of a source step (each has a signature afterwards), not the transport."""
+    import json
+    import subprocess
+    import sys
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(valid(2)))
-    case = load_case(str(path))
-    num = case.numerics
-    warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields),
-                               case.bc, num.order, "minmod", num.cfl, num.source_passes)
-    for k in (step.prepare, step.closures, step.dilatancy_stage, step.diagnostics,
-              lines.lines, pore_flux.face_fluxes, pore_flux.limit_faces,
-              pore_flux.write_back):
-        assert k.signatures, k.py_func.__name__
+    out = subprocess.run([sys.executable, "-c", HELPER_RUN, str(path)], capture_output=True,
+                         text=True, check=True).stdout.strip().splitlines()[-1]
+    sigs = json.loads(out)
+    assert sigs.pop("stage") == 0
+    assert all(n == 1 for n in sigs.values()), sigs
 
 
 def test_the_2d_compile_notice_says_whether_a_second_process_helps(monkeypatch):
