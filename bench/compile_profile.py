@@ -11,8 +11,13 @@ kernel's module holds a copy of its whole call tree, optimised again) and machin
     .venv/bin/python bench/compile_profile.py CASE --top 40 --json out.json --cache-dir DIR
 
 Prints the load average, the wall time of the run, the total compile time, the number of
-compiles, and the kernels by self time (with the number of signatures each was compiled
-for). The run's output file goes to a temporary folder.
+compiles, the CPU time of the helper process a first 2D run starts (solvers/warm2d.py;
+DILAFLOW_COMPILE_HELPER=0: none), where the time goes (numba's front end by its passes:
+typing, the parfor passes, lowering to LLVM IR, the others; LLVM: parse and link, function
+passes, module passes, machine code; the cache: split_hooks), the front end's largest
+passes, and the kernels by self time (with the number of signatures each was compiled
+for). The run's output file goes to a temporary folder; --json writes all of it, with the
+split per kernel.
 """
 import argparse
 import json
@@ -173,9 +178,8 @@ def child(case, sets, top, json_out):
     if json_out:
         with open(json_out + ".tmp", "w") as f:
             json.dump(dict(case=case, sets=sets, wall=wall, cpu=cpu, compile=compile_total,
-                           compile_wall=compile_wall, helper_cpu=helper_cpu, phases=phases, passes=passes, by_kernel=by_kernel,
-                           compiles=rows), f,
-                      indent=1)
+                           compile_wall=compile_wall, helper_cpu=helper_cpu, phases=phases,
+                           passes=passes, by_kernel=by_kernel, compiles=rows), f, indent=1)
         os.replace(json_out + ".tmp", json_out)
 
 

@@ -78,7 +78,8 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
     assert helper.needed
     with helper:
         cmd, env = started[0]
-        assert cmd[1:3] == ["-m", "dilaflow.solvers.warm2d"] and env["NUMBA_NUM_THREADS"] == "1"
+        assert cmd[1:3] == ["-m", "dilaflow.solvers.warm2d"]
+        assert env["NUMBA_NUM_THREADS"] == "1"
         assert env["DILAFLOW_COMPILE_LOCKS"] == "1"            # both processes lock
         args_file = Path(cmd[3])
         assert args_file.exists()

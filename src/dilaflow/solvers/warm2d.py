@@ -15,7 +15,6 @@ it, leaves the run as it is.
 """
 from __future__ import annotations
 
-import math
 import os
 import pickle
 import subprocess
