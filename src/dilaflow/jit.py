@@ -19,6 +19,11 @@ compiles it first, since each compile sets its own (:class:`OptLevels`). A calle
 is optimised again inside every caller's module at the caller's level, so a cold helper
 inside a hot kernel runs at full speed there.
 
+Compile locks. Where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
+its helper process, solvers/warm2d.py; ``make warm``), each kernel's compiles run under a
+file lock beside its cache index, so that processes compiling at once compile each
+signature once and never write one kernel's index together (``_locked``).
+
 Stale caches. numba stamps a cached kernel with the source of the file that defines it
 only, so a kernel whose callee in another file has changed (a ``git pull``, an edit)
 would load its old machine code. Every kernel of dilaflow is therefore stamped with the
