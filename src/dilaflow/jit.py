@@ -11,7 +11,18 @@
   docs/performance.md).
 
 Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
-(numerics/__init__.py for when to use them).
+(numerics/__init__.py for when to use them). ``cold=True`` is this module's own: the
+kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
+3 by default), for kernels whose run time is a small part of a step (set-up,
+diagnostics, output reductions); a kernel's level does not depend on which kernel
+compiles it first, since each compile sets its own (:class:`OptLevels`). A callee's code
+is optimised again inside every caller's module at the caller's level, so a cold helper
+inside a hot kernel runs at full speed there.
+
+Compile locks. Where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
+its helper process, solvers/warm2d.py; ``make warm``), each kernel's compiles run under a
+file lock beside its cache index, so that processes compiling at once compile each
+signature once and never write one kernel's index together (``_locked``).
 
 Stale caches. numba stamps a cached kernel with the source of the file that defines it
 only, so a kernel whose callee in another file has changed (a ``git pull``, an edit)
@@ -24,12 +35,19 @@ the stamp. A change to any of those files recompiles every kernel once (about 1 
 CPU for the 1D kernels, 2 to 3 for the 2D ones: docs/performance.md, "First run").
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
+import contextlib
 import hashlib
+import os
 import types
 from pathlib import Path
 
+try:
+    import fcntl
+except ImportError:                      # not POSIX: no compile locks (jit._locked)
+    fcntl = None
+
 from numba import njit
-from numba.core import caching
+from numba.core import caching, config, event
 from numba.core.registry import CPUDispatcher
 
 OPTIONS = dict(cache=True, error_model="numpy")
@@ -94,11 +112,110 @@ if StampedLocator not in _IMPL._locator_classes:
     _IMPL._locator_classes.insert(0, StampedLocator)
 
 
-def kernel(fn=None, **options):
-    """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options."""
+COLD_OPT = 1          # LLVM level of the cold kernels (docs/performance.md, "First run")
+_COLD = set()         # the dispatchers of the cold kernels and of their twins
+
+
+class OptLevels(event.Listener):
+    """Sets numba.config.OPT for the compile of each dispatcher ("numba:compile" events,
+    nested for the callees a kernel's typing compiles): COLD_OPT for a cold kernel, the
+    level numba read from NUMBA_OPT for every other, and the caller's level back at the
+    end. numba's pass builders read config.OPT when a module is optimised (the function
+    passes of a kernel's own module and the module passes over it with its callees
+    linked in); the machine code keeps the level of numba's target machine."""
+
+    def __init__(self):
+        self.base = config.OPT
+        self.saved = []
+
+    def level(self, dispatcher):
+        if dispatcher in _COLD:
+            return config._OptLevel(min(COLD_OPT, int(self.base)))
+        return self.base
+
+    def on_start(self, ev):
+        self.saved.append(config.OPT)
+        config.OPT = self.level(ev.data["dispatcher"])
+
+    def on_end(self, ev):
+        config.OPT = self.saved.pop()
+
+
+event.register("numba:compile", OptLevels())
+
+
+LOCK_ENV = "DILAFLOW_COMPILE_LOCKS"   # "1": compile under the kernels' file locks
+
+
+def compile_lock_path(dispatcher):
+    """The lock file of a kernel's compiles: beside its numba cache index (None where the
+    kernel has no cache file)."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    index = getattr(cache_file, "_index_path", None)
+    return None if index is None else index + ".lock"
+
+
+def _locked(dispatcher):
+    """dispatcher, whose compiles (numba's Dispatcher.compile: the cache look-up, the
+    compile and the cache write of one signature) run under an exclusive lock of its
+    file compile_lock_path (fcntl.flock) where LOCK_ENV is "1". Processes that compile
+    the same kernels at once (a first run and its helper, solvers/warm2d.py) then compile
+    each signature once: the second one waits and loads it from the cache, and no two
+    write a kernel's cache index at once (its entries are numbered by position: two
+    writers of different signatures would give one file two meanings). A compile nested
+    in another (a callee typed by its caller) takes its own lock; the call graph has no
+    cycles, so the locks cannot deadlock."""
+    if not isinstance(dispatcher, CPUDispatcher):      # NUMBA_DISABLE_JIT: a function
+        return dispatcher
+    compile_one = dispatcher.compile
+
+    def compile(sig):
+        if os.environ.get(LOCK_ENV) != "1" or fcntl is None:
+            return compile_one(sig)
+        path = compile_lock_path(dispatcher)
+        if path is None:
+            return compile_one(sig)
+        os.makedirs(os.path.dirname(path), exist_ok=True)
+        with open(path, "a") as f:
+            fcntl.flock(f, fcntl.LOCK_EX)
+            try:
+                return compile_one(sig)
+            finally:
+                fcntl.flock(f, fcntl.LOCK_UN)
+
+    dispatcher.compile = compile
+    return dispatcher
+
+
+@contextlib.contextmanager
+def compile_locks():
+    """Compiles in this process (and in the processes it starts) take the kernels' file
+    locks while the context lasts."""
+    old = os.environ.get(LOCK_ENV)
+    os.environ[LOCK_ENV] = "1"
+    try:
+        yield
+    finally:
+        if old is None:
+            os.environ.pop(LOCK_ENV, None)
+        else:
+            os.environ[LOCK_ENV] = old
+
+
+def kernel(fn=None, *, cold=False, **options):
+    """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
+    ``cold=True``: compiled at LLVM level COLD_OPT (module doc)."""
     if fn is None:
-        return njit(**OPTIONS, **options)
-    return njit(**OPTIONS, **options)(fn)
+        return lambda f: kernel(f, cold=cold, **options)
+    dispatcher = _locked(njit(**OPTIONS, **options)(fn))
+    if cold:
+        _COLD.add(dispatcher)
+    return dispatcher
+
+
+def is_cold(dispatcher):
+    """Whether the kernel (or twin) is compiled at COLD_OPT."""
+    return dispatcher in _COLD
 
 
 _TWINS = {}
@@ -162,7 +279,9 @@ def serial(dispatcher, one_row=False):
                                 f.__closure__)
     twin_f.__qualname__ = f.__qualname__ + suffix
     twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
-    twin = njit(cache=True, **opts)(twin_f)
+    twin = _locked(njit(cache=True, **opts)(twin_f))
+    if dispatcher in _COLD:
+        _COLD.add(twin)
     _TWINS[key] = twin
     return twin
 
