@@ -5,9 +5,10 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.ghosts import BC_CODES, fill_scalar
-from dilaflow.numerics.reductions1d import two_layer_hyperbolic
-from dilaflow.numerics.transport.muscl import new_work
-from dilaflow.numerics.transport.stage1d import euler_stage, hll_coefficients
+from dilaflow.numerics.reductions1d import two_layer_hyperbolic, wave_speed_bound
+from dilaflow.numerics.transport.flux import hll_coefficients
+from dilaflow.numerics.transport.stage import StageWork, stage1
+from dilaflow.solvers.defaults import DEFAULT_CFL
 from dilaflow.solvers.record1d import NG, Grid, initial_state
 
 P0 = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10)
@@ -15,14 +16,14 @@ I = slice(NG, -NG)
 
 
 def stage(P, grid, U, dt, rest, order=2, lim=0):
-    """One forward-Euler transport stage; returns the new state (ghosts as U)."""
+    """One forward-Euler transport stage (the 2D stage on one row of cells); returns the
+    new state (ghosts as U)."""
     grid.fill(U, rest)
-    W, Rm, Rp = new_work(grid.N)
-    FL, FR = np.zeros((6, grid.N)), np.zeros((6, grid.N))
+    w = StageWork(1, grid.N, 1)
     U1 = U.copy()
-    smax = euler_stage(U, U, U1, 0.0, 1.0, dt, grid.dx, grid.bt, W, Rm, Rp, FL, FR, rest,
-                       NG, order, lim, P)
-    return U1, smax
+    stage1(U, U, U1, grid.bt, rest, (w.W,) + w.args(), 0.0, 1.0, dt / grid.dx, NG, order,
+           lim, P)
+    return U1
 
 
 def random_fields(rng, nx, dry=0.2):
@@ -82,7 +83,7 @@ def test_conservation_periodic_flat(order, lim):
         rest = np.zeros(grid.N, np.int8)
         rest[I] = at_rest
         fill_scalar(rest, NG, 0, 0)
-        U1, _ = stage(P0, grid, U, 1e-3, rest, order, lim)
+        U1 = stage(P0, grid, U, 1e-3, rest, order, lim)
         vol = U[:3, I].sum()
         assert abs(U1[0, I].sum() - U[0, I].sum()) <= 1e-14 * vol
         assert abs(U1[:3, I].sum() - vol) <= 1e-14 * vol
@@ -111,7 +112,7 @@ def test_blocked_interface_bounds_the_force_on_a_film(order):
     rest = np.zeros(grid.N, np.int8)
     rest[NG:NG + 7] = 1
     fill_scalar(rest, NG, 0, 0)
-    U1, _ = stage(P, grid, U, dt, rest, order)
+    U1 = stage(P, grid, U, dt, rest, order)
     g = P.g_n
     p = lambda hm: 0.5 * g * phi * hm ** 2        # grain pressure (rho_f = 0)
     hl, hr = (hf, hf) if order == 1 else (1.5 * hf, 0.5 * hf)   # the film's face values
@@ -144,7 +145,7 @@ def test_blocked_interface_gives_a_dry_cell_no_grain_force(order):
     rest = np.zeros(grid.N, np.int8)
     rest[NG:NG + 5] = 1
     fill_scalar(rest, NG, 0, 0)
-    U1, _ = stage(P, grid, U, 0.01, rest, order)
+    U1 = stage(P, grid, U, 0.01, rest, order)
     k = NG + 5                                   # the dry cell
     assert U1[0, k] > 1e-7                       # the film reached it
     assert abs(U1[3, k] / U1[0, k]) <= 0.2 + np.sqrt(P.g_n * 1e-4)
@@ -170,7 +171,7 @@ def test_lake_at_rest_with_island(theta, order, lim):
     assert np.sum(hf == 0.0) > 5
     z = np.zeros(nx)
     U = initial_state(grid, dict(phi=z, h_m=z, h_f=hf, v=z, u=z, u_f=z))
-    U1, _ = stage(P, grid, U, 0.01, np.zeros(grid.N, np.int8), order, lim)
+    U1 = stage(P, grid, U, 0.01, np.zeros(grid.N, np.int8), order, lim)
     assert np.max(np.abs(U1[:, I] - U[:, I])) <= 1e-14
 
 
@@ -188,7 +189,7 @@ def test_fluid_at_rest_over_mass_at_rest(order):
     z = np.zeros(nx)
     U = initial_state(grid, dict(phi=np.full(nx, 0.6), h_m=hm, h_f=hf, v=z, u=z, u_f=z))
     rest = np.ones(grid.N, np.int8)
-    U1, _ = stage(P, grid, U, 0.01, rest, order)
+    U1 = stage(P, grid, U, 0.01, rest, order)
     assert np.array_equal(U1[:2, I], U[:2, I])
     assert np.max(np.abs(U1[2, I] - U[2, I])) <= 1e-14
     assert np.max(np.abs(U1[4:, I])) <= 1e-14
@@ -197,8 +198,8 @@ def test_fluid_at_rest_over_mass_at_rest(order):
 
 @pytest.mark.parametrize("order,lim", [(1, 0), (2, 0), (2, 1)])
 def test_positivity_one_stage(order, lim):
-    """Random states with dry cells, dt at the CFL limit of the scheme (1/2 for MUSCL):
-    thicknesses >= 0 and phi in (0, 1) where the mixture is wet."""
+    """Random states with dry cells, dt at the 1D solver's CFL number (DEFAULT_CFL) on the
+    cell speed bound it uses: thicknesses >= 0 and phi in (0, 1) where the mixture is wet."""
     rng = np.random.default_rng(3)
     nx = 50
     x = (np.arange(nx) + 0.5) / nx
@@ -207,9 +208,9 @@ def test_positivity_one_stage(order, lim):
         grid = Grid(P0, x, b, ("wall", "outflow"))
         U = initial_state(grid, random_fields(rng, nx, dry=0.4))
         rest = np.zeros(grid.N, np.int8)
-        _, smax = stage(P0, grid, U, 1e-9, rest, order, lim)
-        dt = (0.5 if order == 2 else 1.0) * grid.dx / smax
-        U1, _ = stage(P0, grid, U, dt, rest, order, lim)
+        grid.fill(U, rest)
+        dt = DEFAULT_CFL[1] * grid.dx / wave_speed_bound(U, NG, P0)
+        U1 = stage(P0, grid, U, dt, rest, order, lim)
         assert U1[:3, I].min() >= -1e-15
         h = U1[0, I] + U1[1, I]
         wet = h > 1e-12
@@ -223,7 +224,7 @@ def test_wall_has_zero_mass_flux():
     x = (np.arange(nx) + 0.5) / nx
     grid = Grid(P0, x, rng.uniform(0, 0.1, nx), ("wall", "wall"))
     U = initial_state(grid, random_fields(rng, nx, dry=0.0))
-    U1, _ = stage(P0, grid, U, 1e-3, np.zeros(grid.N, np.int8))
+    U1 = stage(P0, grid, U, 1e-3, np.zeros(grid.N, np.int8))
     for row in range(3):
         assert abs(U1[row, I].sum() - U[row, I].sum()) <= 1e-14 * U[row, I].sum()
 

@@ -1,5 +1,5 @@
 """The transport of unsaturated columns (h_f < 0, docs/model.md §11, docs/numerics.md §13),
-1D (stage1d.euler_stage) and 2D (stage2d.stage), without the source step: the reading of
+1D (stage.stage1: the 2D stage on one row) and 2D (stage.stage), without the source step: the reading of
 the state (layer_velocities), well-balance of a water table inside a grain column and of a
 lake beside a deposit, positivity of n_a = n + min(h_f, 0) and h_m under the CFL, volumes
 through changes of sign of h_f in a closed domain, y-invariant 2D == 1D bit for bit, and
@@ -10,10 +10,10 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.reductions1d import clean_up, wave_speed_bound
-from dilaflow.numerics.transport.muscl import (EPS_PHASE, cell_velocities, layer_velocities,
-                                               new_work)
-from dilaflow.numerics.transport.stage1d import euler_stage
-from dilaflow.numerics.transport.stage2d import StageWork, primitives2d, stage as stage2d
+from dilaflow.numerics.transport.muscl import EPS_PHASE, cell_velocities, layer_velocities
+from dilaflow.numerics.transport.stage import StageWork, primitives, stage as stage2d, \
+    stage1 as row_stage
+from dilaflow.solvers.defaults import DEFAULT_CFL
 from dilaflow.solvers.record1d import NG, Grid, initial_state
 from dilaflow.solvers.record2d import initial_state as initial_state2d
 from dilaflow.solvers.grid2d import Grid2D
@@ -26,19 +26,18 @@ I = slice(NG, -NG)
 def stage1(P, grid, U, dt, rest, order=2, lim=0, U0=None, c0=0.0, c1=1.0):
     """c0 U0 + c1 (U + dt L(U)) of one 1D transport stage (ghosts filled here)."""
     grid.fill(U, rest)
-    W, Rm, Rp = new_work(grid.N)
-    FL, FR = np.zeros((6, grid.N)), np.zeros((6, grid.N))
+    w = StageWork(1, grid.N, 1)
     out = U.copy()
-    smax = euler_stage(U, U if U0 is None else U0, out, c0, c1, dt, grid.dx, grid.bt, W, Rm,
-                       Rp, FL, FR, rest, NG, order, lim, P)
-    return out, smax
+    row_stage(U, U if U0 is None else U0, out, grid.bt, rest, (w.W,) + w.args(), c0, c1,
+              dt / grid.dx, NG, order, lim, P)
+    return out
 
 
 def stage2(P, g, U, dt, rest, order=2, lim=0, U0=None, c0=0.0, c1=1.0):
     """One 2D transport stage on the whole interior (ghosts filled here)."""
     g.fill(U, rest)
     w = StageWork(g.NY, g.NX, n_blocks(g.ny))
-    primitives2d(U, w.W, P.h_dry, w.EXT, (0, g.NY, 0, g.NX))
+    primitives(U, w.W, P.h_dry, w.EXT, (0, g.NY, 0, g.NX))
     out = U.copy()
     stage2d(U, U if U0 is None else U0, out, w.W, g.btx, g.bty, rest, *w.args(), c0, c1,
             dt / g.dx, dt / g.dy, NG, order, lim, P, (NG, g.NY - NG, NG, g.NX - NG))
@@ -47,8 +46,8 @@ def stage2(P, g, U, dt, rest, order=2, lim=0, U0=None, c0=0.0, c1=1.0):
 
 def rk2(P, grid, U, dt, rest, order=2):
     """One SSP-RK2 transport step (1D)."""
-    U1, _ = stage1(P, grid, U, dt, rest, order)
-    U2, _ = stage1(P, grid, U1, dt, rest, order, U0=U, c0=0.5, c1=0.5)
+    U1 = stage1(P, grid, U, dt, rest, order)
+    U2 = stage1(P, grid, U1, dt, rest, order, U0=U, c0=0.5, c1=0.5)
     return U2
 
 
@@ -128,7 +127,7 @@ def test_water_table_inside_a_resting_column_1d(theta, order, lim):
     assert np.sum(s == 0.0) > 5 and np.sum((s > 0) & (s < f["h_m"])) > 20
     U = initial_state(grid, f)
     rest = np.ones(grid.N, np.int8)
-    U, U0, force = held_stages(lambda V: stage1(P, grid, V, 0.01, rest, order, lim)[0],
+    U, U0, force = held_stages(lambda V: stage1(P, grid, V, 0.01, rest, order, lim),
                                U, 200, (3,))
     assert np.array_equal(U[:2, I], U0[:2, I])
     assert np.max(np.abs(U[2, I] - U0[2, I])) <= 1e-14
@@ -159,7 +158,7 @@ def test_lake_beside_a_deposit_at_its_water_table_1d(order, lim):
     assert np.any(f["h_f"] > 0.1) and np.any(f["h_f"] < -0.05)
     U = initial_state(grid, f)
     rest = np.ones(grid.N, np.int8)
-    U, U0, force = held_stages(lambda V: stage1(P0, grid, V, 0.01, rest, order, lim)[0],
+    U, U0, force = held_stages(lambda V: stage1(P0, grid, V, 0.01, rest, order, lim),
                                U, 200, (3,))
     assert np.array_equal(U[:2, I], U0[:2, I])
     assert np.max(np.abs(U[2, I] - U0[2, I])) <= 1e-13
@@ -255,7 +254,7 @@ def test_a_dry_column_moves_as_the_grains_of_the_rho_f_zero_model(order, lim):
         grid = Grid(P, x, b, ("wall", "wall"))
         hf = -(hm - phi * hm) if rho_f > 0.0 else np.zeros(nx)     # -n
         U = initial_state(grid, dict(phi=phi, h_m=hm, h_f=hf, v=v, u=v, u_f=v))
-        out[rho_f], _ = stage1(P, grid, U, 2e-3, np.zeros(grid.N, np.int8), order, lim)
+        out[rho_f] = stage1(P, grid, U, 2e-3, np.zeros(grid.N, np.int8), order, lim)
     a, c = out[1000.0], out[0.0]
     for r in (0, 1, 3):
         assert np.max(np.abs(a[r, I] - c[r, I])) <= 1e-13 * np.max(np.abs(c[r, I])), r
@@ -287,8 +286,8 @@ def random_signed_fields(rng, nx, dry=0.3):
        lim=st.sampled_from([0, 1]))
 def test_positivity_with_signed_h_f_one_stage(seed, order, lim):
     """Random states with h_f of both signs, dry cells and fully dry columns on a random
-    bed, dt at the CFL limit of the scheme (1/2 for MUSCL, 1 at order 1): m, n, h_m and
-    n_a = n + min(h_f, 0) >= 0 after the stage (docs/numerics.md §13)."""
+    bed, dt at the 1D solver's CFL number (DEFAULT_CFL) on the cell speed bound it uses:
+    m, n, h_m and n_a = n + min(h_f, 0) >= 0 after the stage (docs/numerics.md §13)."""
     rng = np.random.default_rng(seed)
     nx = 40
     x = (np.arange(nx) + 0.5) / nx
@@ -296,9 +295,9 @@ def test_positivity_with_signed_h_f_one_stage(seed, order, lim):
     f = random_signed_fields(rng, nx)
     U = initial_state(grid, f)
     rest = np.zeros(grid.N, np.int8)
-    _, smax = stage1(P0, grid, U, 1e-9, rest, order, lim)
-    dt = (0.5 if order == 2 else 1.0) * grid.dx / smax
-    U1, _ = stage1(P0, grid, U, dt, rest, order, lim)
+    grid.fill(U, rest)
+    dt = DEFAULT_CFL[1] * grid.dx / wave_speed_bound(U, NG, P0)
+    U1 = stage1(P0, grid, U, dt, rest, order, lim)
     m, n, hf = U1[0, I], U1[1, I], U1[2, I]
     assert m.min() >= -1e-15 and n.min() >= -1e-15
     assert (n + np.minimum(hf, 0.0)).min() >= -1e-15
@@ -315,7 +314,7 @@ def test_a_cell_receives_no_upper_fluid_from_an_unsaturated_neighbour():
                            u=np.where(x < 0.4, 1.0, 0.0))
     grid = Grid(P0, x, np.zeros(nx), ("wall", "wall"))
     U = initial_state(grid, f)
-    U1, _ = stage1(P0, grid, U, 0.01, np.zeros(grid.N, np.int8), order=1)
+    U1 = stage1(P0, grid, U, 0.01, np.zeros(grid.N, np.int8), order=1)
     k = NG + 4                                    # the first cell of the bed
     assert U1[1, k] > 1e-4
     assert U1[2, k] < 0.0
@@ -360,7 +359,7 @@ def test_volumes_through_changes_of_sign_closed_2d():
     """The closed-domain volume test in 2D (walls, a bed and a state varying in x and
     y), 100 Euler/RK2 steps at cfl 0.2."""
     from dilaflow.numerics.reductions2d import clean_up2d
-    from dilaflow.numerics.transport.stage2d import wave_speeds
+    from dilaflow.numerics.reductions2d import wave_speeds
     rng = np.random.default_rng(9)
     nx, ny = 24, 20
     x = (np.arange(nx) + 0.5) * 0.05
@@ -409,7 +408,7 @@ def test_y_invariant_2d_stage_equals_1d_with_signed_h_f(order, lim):
     U = initial_state(grid, f)
     rest = np.zeros(grid.N, np.int8)
     rest[I] = (rng.random(nx) > 0.6) & (f["h_m"] > 0)
-    U1, _ = stage1(P0, grid, U, 2e-3, rest, order, lim)
+    U1 = stage1(P0, grid, U, 2e-3, rest, order, lim)
     y = (np.arange(ny) + 0.5) * 0.1
     z = np.zeros((ny, nx))
     rep = lambda a: np.repeat(a[None, :], ny, axis=0)
@@ -440,7 +439,7 @@ def test_continuity_at_h_f_zero(order):
     out = {}
     for eps in (1e-6, -1e-6, 1e-8, -1e-8):
         U = initial_state(grid, dict(base, h_f=np.full(nx, eps)))
-        out[eps], _ = stage1(P0, grid, U, 5e-3, np.zeros(grid.N, np.int8), order)
+        out[eps] = stage1(P0, grid, U, 5e-3, np.zeros(grid.N, np.int8), order)
     for eps in (1e-6, 1e-8):
         d = np.max(np.abs(out[eps][:, I] - out[-eps][:, I]))
         assert d <= 50.0 * eps, (eps, d)

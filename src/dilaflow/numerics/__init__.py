@@ -1,9 +1,10 @@
 """Compiled hot loops (numba: module-level ``@kernel`` functions only, dilaflow.jit, which
 is ``numba.njit`` with cache=True and error_model="numpy").
 
-1D transport: ``muscl`` (primitives, reconstruction), ``stage1d`` (fluxes, RK stage),
-``ghosts`` (ghost cells, 1D and 2D), ``reductions1d`` (CFL bound, integrals, maxima, hyperbolicity).
-Source step: ``sources`` and its helpers (see that module).
+Transport: ``transport`` (primitives, face fluxes, one RK stage, one code for 1D and 2D);
+``ghosts`` (ghost cells, 1D and 2D), ``reductions1d``, ``reductions2d`` (CFL bound,
+clean-up, integrals, maxima, hyperbolicity). Source step: ``sources`` and its helpers
+(see that module).
 
 Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):
 
@@ -47,6 +48,7 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
   ``step.source_step_core``, ``step.source_step2d``): each pass is a kernel called from
   Python, compiled when a run first reaches it, and no kernel holds the whole source
   step once more.
-- The 1D source step is the one-row twin of the 2D one (``jit.serial(..., one_row=True)``):
-  there the y passes, written ``if not ONE_ROW and ydim(U):``, are pruned before typing.
+- The 1D source step and transport stage are the one-row twins of the 2D ones
+  (``jit.serial(..., one_row=True)``): there the y passes, written ``if not ONE_ROW and
+  ydim(U):`` (``if not ONE_ROW:`` in the transport), are pruned before typing.
 """

@@ -7,7 +7,7 @@ import numpy as np
 from dilaflow.jit import kernel
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.transport.muscl import layer_velocities
-from dilaflow.numerics.transport.stage1d import external_depth
+from dilaflow.numerics.transport.flux import external_depth
 
 GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 

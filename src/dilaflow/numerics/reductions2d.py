@@ -10,6 +10,7 @@ from dilaflow.model.energy import energy_density
 from dilaflow.numerics.reductions1d import clean_cell, two_layer_hyperbolic
 from dilaflow.numerics.transport.muscl import layer_velocities
 from dilaflow.numerics.sources.cells import ON, within
+from dilaflow.numerics.transport.flux import external_depth
 from dilaflow.numerics.uindex import ix
 
 
@@ -177,3 +178,26 @@ def release2d(used, rest, ng):
     """reductions1d.release per cell: cells flagged at rest in ``used`` whose grains move
     after the source step (rest == 0) are unflagged in ``used``; returns how many."""
     return released(used, rest, ng, _whole(used), ON)   # int64 box, bool: one compile
+
+
+@kernel(parallel=True)
+def wave_speeds(U, ng, P, box):
+    """(s_x, s_y): max over the interior cells of box of max(|v_d|, |u_f_d|) + sqrt(g'
+    (h_m + h_f^+)), d = x, y (reductions1d.wave_speed_bound per direction). An empty cell
+    has the speed 0: a box that holds every cell that is not empty gives the max over
+    the interior."""
+    NY, NX = U.shape[1], U.shape[2]
+    sx = np.zeros(NY)
+    sy = np.zeros(NY)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            m, n, hf = U[0, j, i], U[1, j, i], U[2, j, i]
+            c = math.sqrt(P.g_n * external_depth(m, n, hf))
+            vx, _, ufx = layer_velocities(m, n, hf, U[3, j, i], U[4, j, i], U[5, j, i],
+                                          P.h_dry)
+            vy, _, ufy = layer_velocities(m, n, hf, U[6, j, i], U[7, j, i], U[8, j, i],
+                                          P.h_dry)
+            sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
+            sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
+    return sx.max(), sy.max()

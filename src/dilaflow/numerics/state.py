@@ -29,3 +29,9 @@ NV_1D, NV_2D = len(STATE_1D), len(STATE_2D)
 # sign rules as arrays (global arrays are compile-time constants in the kernels)
 AXIS_1D = np.array([row[2] for row in STATE_1D], dtype=np.int64)
 AXIS_2D = np.array([row[2] for row in STATE_2D], dtype=np.int64)
+
+# Row names for the kernels (the tables' order): the volumes, and the momenta of velocity
+# component a (x: a = 0, y: a = 1) at ROW_MV + COMP * a, ROW_NU + COMP * a, ROW_QF + COMP * a
+ROW_M, ROW_N, ROW_HF = ROWS_1D["m"], ROWS_1D["n"], ROWS_1D["h_f"]
+ROW_MV, ROW_NU, ROW_QF = ROWS_1D["m_v"], ROWS_1D["n_u"], ROWS_1D["h_f_u_f"]
+COMP = ROWS_2D["m_v_y"] - ROWS_2D["m_v_x"]      # rows per velocity component

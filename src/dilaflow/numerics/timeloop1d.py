@@ -10,11 +10,13 @@ from dilaflow.numerics.ghosts import fill_scalar, fill_state
 from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
                             total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
-from dilaflow.numerics.transport.stage1d import euler_stage
+from dilaflow.numerics.transport.stage import stage1
 
 NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), and every
                      # kernel it reaches would compile a second time beside its int64 one
                      # (solver1d calls source_step1 and the reductions with ng an int64)
+# the work tuple wk of advance (solver1d._Stepper.wk)
+WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS = range(7)
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
@@ -23,27 +25,25 @@ DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4
 
 @kernel(inline="always")   # compiled once, into advance
 def transport(U, dt, rest, wk, order, lim, P):
-    """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
-    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx, _) = wk
+    """SSP-RK2 (order 2) or forward Euler on the interior of U, in place: the stages of
+    the 2D transport on U as one row of cells (stage.stage1; stage outputs U1, then U)."""
+    bt, work, U1, bcL, bcR, dx = wk[WK_BT], wk[WK_STAGE], wk[WK_U1], wk[WK_BCL], \
+        wk[WK_BCR], wk[WK_DX]
     fill_state(U, NG, bcL, bcR)
     fill_scalar(rest, NG, bcL, bcR)
-    fill_state(U, NG, bcL, bcR)
-    euler_stage(U, U, U1, 0.0, 1.0, dt, dx, bt, W, Rm, Rp, FL, FR, rest, NG, order, lim, P)
-    if order != 1:
+    if order == 1:
+        stage1(U, U, U, bt, rest, work, 0.0, 1.0, dt / dx, NG, order, lim, P)
+    else:
+        stage1(U, U, U1, bt, rest, work, 0.0, 1.0, dt / dx, NG, order, lim, P)
         fill_state(U1, NG, bcL, bcR)
-        euler_stage(U1, U, U1, 0.5, 0.5, dt, dx, bt, W, Rm, Rp, FL, FR, rest, NG, order,
-                    lim, P)
-    N = U.shape[1]
-    for r in range(6):
-        for i in range(NG, N - NG):
-            U[r, i] = U1[r, i]
+        stage1(U1, U, U, bt, rest, work, 0.5, 0.5, dt / dx, NG, order, lim, P)
 
 
 @kernel(inline="always")   # compiled once, into advance
 def sources(U, dt, diag, rest, b, wk, P):
-    fill_state(U, NG, wk[7], wk[8])
-    fill_scalar(rest, NG, wk[7], wk[8])
-    source_step1(U, b, wk[9], dt, NG, P, diag, rest, wk[10])
+    fill_state(U, NG, wk[WK_BCL], wk[WK_BCR])
+    fill_scalar(rest, NG, wk[WK_BCL], wk[WK_BCR])
+    source_step1(U, b, wk[WK_DX], dt, NG, P, diag, rest, wk[WK_ROWS])
 
 
 @kernel(inline="always")   # compiled once, into advance
@@ -86,7 +86,7 @@ def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h
     """Steps until t == target or a stop; st = [t, nstep, dissipated, next_ckpt] (updated);
     info gets (bad cell | hyperbolicity count, worst x, worst ratio | CFL dt). Returns a
     stop code (COLLAPSED: the CFL step fell below dt_min, record1d.dt_floor)."""
-    dx = wk[9]
+    dx = wk[WK_DX]
     while st[0] < target:
         t = st[0]
         s = wave_speed_bound(U, NG, P)

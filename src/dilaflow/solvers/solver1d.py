@@ -1,5 +1,6 @@
-"""1D finite-volume solver: transport (numerics/transport/stage1d) + implicit source step
-(numerics/sources/step, on one row of cells), split per time step (docs/numerics.md).
+"""1D finite-volume solver: transport (numerics/transport/stage) + implicit source step
+(numerics/sources/step), both on the state as one row of cells of the 2D code, split per
+time step (docs/numerics.md).
 
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
@@ -20,8 +21,8 @@ from dilaflow.numerics import reductions1d as dg
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
-from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD, new_work
-from dilaflow.numerics.transport.stage1d import euler_stage
+from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
+from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           checkpoint_if_due, collapsed_error, dt_floor, fingerprint,
@@ -89,37 +90,26 @@ class _Stepper:
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         N = grid.N
-        self.W, self.Rm, self.Rp = new_work(N)
-        self.FL, self.FR = np.zeros((6, N)), np.zeros((6, N))
+        work = StageWork(1, N, 1)
         self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
         self.fused = self.source is timeloop1d.source_step1
-        self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
-                   grid.bcR, grid.dx, new_row_scratch(N))
-        self.wk[10][1][7][ST_SHEAR_PASSES] = shear_passes
+        self.wk = (grid.bt, (work.W,) + work.args(), self.U1, grid.bcL, grid.bcR, grid.dx,
+                   new_row_scratch(N))           # timeloop1d.WK_*
+        self.wk[timeloop1d.WK_ROWS][1][7][ST_SHEAR_PASSES] = shear_passes
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
         self.sc = (self.Ub, self.rest0, self.used)
 
-    def _stage(self, U, U0, Uout, c0, c1, dt, rest):
-        g = self.g
-        g.fill(U)
-        return euler_stage(U, U0, Uout, c0, c1, dt, g.dx, g.bt, self.W, self.Rm, self.Rp,
-                           self.FL, self.FR, rest, NG, self.order, self.lim, self.P)
-
     def transport(self, U, dt, rest):
-        """SSP-RK2 (Heun) or forward Euler on the interior of U, in place."""
-        self.g.fill(U, rest)
-        if self.order == 1:
-            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
-        else:
-            self._stage(U, U, self.U1, 0.0, 1.0, dt, rest)
-            self._stage(self.U1, U, self.U1, 0.5, 0.5, dt, rest)
-        U[:, NG:-NG] = self.U1[:, NG:-NG]
+        """SSP-RK2 (Heun) or forward Euler on the interior of U, in place
+        (timeloop1d.transport)."""
+        timeloop1d.transport(U, dt, rest, self.wk, self.order, self.lim, self.P)
 
     def sources(self, U, dt, diag, rest):
         self.g.fill(U, rest)
-        self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest, self.wk[10])
+        self.source(U, self.g.b, self.g.dx, dt, NG, self.P, diag, rest,
+                    self.wk[timeloop1d.WK_ROWS])
 
     def save(self, U):
         """Ub = U: the start state of a step (step_with_release)."""

@@ -5,7 +5,7 @@
 
 fields: dict of (ny, nx) arrays phi, h_m, h_f, v_x, v_y, u_x, u_y, u_f_x, u_f_y; bc: dict
 (left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic". Each step:
-unsplit transport (numerics/transport/stage2d, SSP-RK2 + MUSCL, the 1D interface flux per
+unsplit transport (numerics/transport/stage, SSP-RK2 + MUSCL, the 1D interface flux per
 direction), then the implicit source step (numerics/sources/step), dt halved from the same
 state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
 bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.

@@ -1,5 +1,5 @@
 """One split time step of the 2D solver on work arrays allocated once (solver1d._Stepper in
-2D): the transport (numerics/transport/stage2d) on the occupied box or the whole interior,
+2D): the transport (numerics/transport/stage) on the occupied box or the whole interior,
 the source step (numerics/sources/step), the clean-ups, and the release redo that reruns
 only what a released cell can change (docs/numerics2d.md §5)."""
 from __future__ import annotations
@@ -14,8 +14,9 @@ from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_bo
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
 from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
-from dilaflow.numerics.transport.stage2d import STENCIL, StageWork, changed_box, copy_box, \
-    copy_outside, keep_changed, primitives2d, stage, stage_region, wave_speeds
+from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
+from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
+    stage_region
 from dilaflow.solvers.record2d import NG
 from dilaflow.solvers.solver1d import step_with_release
 
@@ -63,7 +64,7 @@ class Stepper2D:
         or of wbox for the whole interior)."""
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        primitives2d(U, w.W, P.h_dry, w.EXT, region)
+        primitives(U, w.W, P.h_dry, w.EXT, region)
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P, box)
 
@@ -103,7 +104,7 @@ class Stepper2D:
         """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
         of a transport on the occupied box, or None (the whole interior) where a stage
         would read a ghost cell. The transport changes no cell outside sbox and leaves a
-        cell's value as a stage of the whole interior computes it (stage2d.stage), so the
+        cell's value as a stage of the whole interior computes it (stage.stage), so the
         last stage runs on sbox; it reads the stage-1 output U1 only on
         stage_region(sbox), so stage 1 runs on sbox widened by STENCIL (there U1 = U outside
         sbox: empty cells without fluxes). No ghost is read: the ghosts of U1 need not be
@@ -241,7 +242,7 @@ class Stepper2D:
         taken on the box of the last source step (the whole array before the first): after
         a step, every cell outside it is empty (that box holds the occupied cells after
         the step's transport, and the source step changes no cell outside it)."""
-        sx, sy = wave_speeds(U, NG, self.P, self.ls.done)
+        sx, sy = dg.wave_speeds(U, NG, self.P, self.ls.done)
         cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
         cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
         return min(cx, cy)

@@ -1,2 +1,3 @@
-"""Transport step: primitives and MUSCL reconstruction (``muscl``), the interface fluxes
-and one SSP-RK stage in 1D (``stage1d``) and 2D (``stage2d``)."""
+"""Transport step, one code for 1D and 2D: pointwise cell primitives and MUSCL slopes
+(``muscl``), pointwise face fluxes (``flux``), one SSP-RK stage (``stage``: a 1D run is
+its one-row twin), the box kernels of the 2D release redo (``boxes``)."""

@@ -1,25 +1,19 @@
-"""Primitive variables and MUSCL reconstruction for the 1D transport (docs/numerics.md §2).
+"""Pointwise cell primitives and MUSCL slopes of the transport (docs/numerics.md §2), one
+code for 1D and 2D (transport/stage.py reconstructs each cell along each direction with
+them).
 
-State rows of U (volumetric momenta): 0 m, 1 n, 2 h_f, 3 m v, 4 n u, 5 h_f u_f (docs/model.md §1).
-Cell primitives W (NW, N): rows W_* below; bt is the inclined-frame bed b~ = b - x tan(theta).
-Reconstructed interface values Rm (value at x_{i-1/2} seen from cell i) and Rp (at x_{i+1/2}),
-shape (NR, N), rows R_*: the surface-type variables bt, zeta = bt + h_m, eta = zeta + h_f are
-reconstructed (so a horizontal free surface stays exactly horizontal), thicknesses are their
-differences; a cell whose reconstructed thicknesses would be negative falls back to order 1.
-An unsaturated cell (h_f < 0, docs/model.md §11) has eta = bt + s, its water table
-(s = saturated thickness), below zeta: W_HF is eta - zeta (= h_f where h_f >= 0, s - h_m
-< 0 where h_f < 0), and its interface values keep bt <= eta <= zeta (docs/numerics.md §13).
+The surface-type variables bt (the inclined-frame bed b~ = b - x tan(theta)), zeta = bt +
+h_m and eta = zeta + h_f are reconstructed (so a horizontal free surface stays exactly
+horizontal), thicknesses are their differences; a cell whose reconstructed thicknesses
+would be negative falls back to order 1 (_surf). An unsaturated cell (h_f < 0, docs/model.md
+§11) has eta = bt + s, its water table (s = saturated thickness), below zeta: water_rise is
+eta - zeta (= h_f where h_f >= 0, s - h_m < 0 where h_f < 0), and its face values keep
+bt <= eta <= zeta (docs/numerics.md §13).
 """
-import numpy as np
-
 from dilaflow.jit import kernel
 from dilaflow.model.pressure import saturated_thickness
 from dilaflow.numerics.sources.cells import pore_fluid
 
-W_HM, W_HF, W_PHI, W_V, W_U, W_UF, W_BT, W_ZETA, W_ETA = 0, 1, 2, 3, 4, 5, 6, 7, 8
-NW = 9
-R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF = 0, 1, 2, 3, 4, 5, 6
-NR = 7
 LIM_MINMOD = 0
 LIM_MC = 1
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
@@ -91,25 +85,6 @@ def fluid_surface(bt, h, w):
     return bt + (h + w)
 
 
-@kernel
-def primitives(U, bt, W, h_dry):
-    """Fill W from U for every cell (ghosts included)."""
-    for i in range(U.shape[1]):
-        m, n, hf = U[0, i], U[1, i], U[2, i]
-        h = m + n
-        v, u, uf = layer_velocities(m, n, hf, U[3, i], U[4, i], U[5, i], h_dry)
-        w = water_rise(m, n, hf)
-        W[W_HM, i] = h
-        W[W_HF, i] = w
-        W[W_PHI, i] = m / h if h > 0.0 else 0.0
-        W[W_V, i] = v
-        W[W_U, i] = u
-        W[W_UF, i] = uf
-        W[W_BT, i] = bt[i]
-        W[W_ZETA, i] = bt[i] + h
-        W[W_ETA, i] = fluid_surface(bt[i], h, w)
-
-
 @kernel(inline="always")
 def minmod(a, b):
     if a * b <= 0.0:
@@ -145,37 +120,3 @@ def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     elif em < bm or ep < bp or em > zm or ep > zp:   # unsaturated: bt <= eta <= zeta
         return bc, bc, zc, zc, ec, ec
     return bm, bp, zm, zp, em, ep
-
-
-@kernel
-def reconstruct(W, Rm, Rp, order, lim, h_dry):
-    """Interface values of cells 1 .. N-2 (the ghosts 0 and N-1 are never needed):
-    surface-type variables with the chosen limiter (order 1 fallback against negative
-    thicknesses); phi and velocities with minmod, zero slope next to a dry neighbour."""
-    N = W.shape[1]
-    for i in range(1, N - 1):
-        if order == 1:
-            for k in range(3):
-                Rm[R_BT + k, i] = Rp[R_BT + k, i] = W[W_BT + k, i]
-            for k in range(4):
-                Rm[R_PHI + k, i] = Rp[R_PHI + k, i] = W[W_PHI + k, i]
-            continue
-        bm, bp, zm, zp, em, ep = _surf(
-            W[W_BT, i - 1], W[W_BT, i], W[W_BT, i + 1], W[W_ZETA, i - 1], W[W_ZETA, i],
-            W[W_ZETA, i + 1], W[W_ETA, i - 1], W[W_ETA, i], W[W_ETA, i + 1], lim)
-        Rm[R_BT, i], Rp[R_BT, i] = bm, bp
-        Rm[R_ZETA, i], Rp[R_ZETA, i] = zm, zp
-        Rm[R_ETA, i], Rp[R_ETA, i] = em, ep
-        wet_m = W[W_HM, i - 1] > h_dry and W[W_HM, i] > h_dry and W[W_HM, i + 1] > h_dry
-        wet_f = W[W_HF, i - 1] > h_dry and W[W_HF, i] > h_dry and W[W_HF, i + 1] > h_dry
-        for k in range(4):                    # phi, v, u (mixture), u_f (upper fluid)
-            wet = wet_f if k == 3 else wet_m
-            c = W[W_PHI + k, i]
-            s = 0.5 * minmod(c - W[W_PHI + k, i - 1], W[W_PHI + k, i + 1] - c) if wet else 0.0
-            Rm[R_PHI + k, i] = c - s
-            Rp[R_PHI + k, i] = c + s
-
-
-def new_work(N):
-    """Work arrays (W, Rm, Rp) for N cells, allocated once per run."""
-    return np.zeros((NW, N)), np.zeros((NR, N)), np.zeros((NR, N))

@@ -1,4 +1,6 @@
-"""Explicit transport of the 1D two-layer system (docs/numerics.md §2-§5).
+"""Pointwise face fluxes of the transport, one code for 1D and 2D (docs/numerics.md §2-§5):
+the fluxes of one face from its two reconstructed sides, and the in-cell bed terms of one
+cell (transport/stage.py loops over the faces and cells).
 
 Hyperbolic part of docs/model.md §2/§5 handled here, per unit rho (volumetric momenta):
 
@@ -23,11 +25,7 @@ h_f^- = -(1 - phi)(h_m - s) moves with the grains (missing_flux).
 """
 import math
 
-
 from dilaflow.jit import kernel
-from dilaflow.numerics.sources.cells import one_velocity
-from dilaflow.numerics.transport.muscl import (R_BT, R_ZETA, R_ETA, R_PHI, R_V, R_U, R_UF, W_HM,
-    W_PHI, primitives, reconstruct)
 
 
 @kernel(inline="always")
@@ -196,7 +194,7 @@ def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
 def face_blocking(restL, restR, hmL, hmR, h_dry):
     """(blocked, dryL, dryR) of a face from the rest flags and mixture thicknesses of its
     two cells: dry means h_m <= h_dry; the face is blocked where each side is at rest or
-    dry (docs/numerics.md §5). The one rule of stage1d and stage2d."""
+    dry (docs/numerics.md §5). The one rule of every face (stage.py)."""
     dryL, dryR = hmL <= h_dry, hmR <= h_dry
     return (restL == 1 or dryL) and (restR == 1 or dryR), dryL, dryR
 
@@ -315,59 +313,3 @@ def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
         s_mv = -0.5 * g * (phim * (hmm - r * sm) + phip * (hmp - r * sp)) * (btp - btm)
     f = -0.5 * g * (sm + sp) * (ep - em)
     return s_mv + r * phi * f, (1.0 - phi) * f, s_q
-
-
-@kernel
-def compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P):
-    """Primitives, reconstruction and all interface fluxes k = ng .. N-ng (interface k
-    between cells k-1 and k); returns the largest |wave speed| used."""
-    N = U.shape[1]
-    primitives(U, bt, W, P.h_dry)
-    reconstruct(W, Rm, Rp, order, lim, P.h_dry)
-    smax = 0.0
-    for k in range(ng, N - ng + 1):
-        L = k - 1
-        blocked, dryL, dryR = face_blocking(rest[L], rest[k], W[W_HM, L], W[W_HM, k],
-                                            P.h_dry)
-        f = interface_flux(Rp[R_BT, L], Rp[R_ZETA, L], Rp[R_ETA, L], Rp[R_PHI, L],
-                           Rp[R_V, L], Rp[R_U, L], Rp[R_UF, L], Rm[R_BT, k], Rm[R_ZETA, k],
-                           Rm[R_ETA, k], Rm[R_PHI, k], Rm[R_V, k], Rm[R_U, k], Rm[R_UF, k],
-                           blocked, dryL, dryR, P)
-        FL[0, k] = FR[0, k] = f[0]
-        FL[1, k] = FR[1, k] = f[1]
-        FL[2, k] = FR[2, k] = f[2]
-        FL[3, k], FR[3, k] = f[3], f[4]
-        FL[4, k], FR[4, k] = f[5], f[6]
-        FL[5, k], FR[5, k] = f[7], f[8]
-        smax = max(smax, f[9])
-    return smax
-
-
-@kernel
-def euler_stage(U, U0, Uout, c0, c1, dt, dx, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim,
-                P):
-    """Uout = c0 U0 + c1 (U + dt L(U)) on interior cells (SSP-RK2 stage); ghosts of U
-    must be filled; Uout may be U. Returns the largest wave speed used."""
-    N = U.shape[1]
-    smax = compute_fluxes(U, bt, W, Rm, Rp, FL, FR, rest, ng, order, lim, P)
-    lam = dt / dx
-    for i in range(ng, N - ng):
-        s_mv, s_nu, s_q = 0.0, 0.0, 0.0
-        if order == 2:
-            s_mv, s_nu, s_q = cell_source(Rm[R_BT, i], Rm[R_ZETA, i], Rm[R_ETA, i],
-                                          Rm[R_PHI, i], Rp[R_BT, i], Rp[R_ZETA, i],
-                                          Rp[R_ETA, i], Rp[R_PHI, i], W[W_PHI, i], P)
-        unsat = U[2, i] < 0.0 or (c0 != 0.0 and U0[2, i] < 0.0)   # before Uout (may be U)
-        for row in range(6):
-            du = -(FL[row, i + 1] - FR[row, i])
-            if row == 3:
-                du += s_mv
-            elif row == 4:
-                du += s_nu
-            elif row == 5:
-                du += s_q
-            Uout[row, i] = c0 * U0[row, i] + c1 * (U[row, i] + lam * du)
-        if unsat and Uout[2, i] > 0.0:                 # refilled: cells.one_velocity
-            Uout[4, i], Uout[5, i] = one_velocity(Uout[1, i], Uout[2, i], Uout[4, i], Uout[5, i],
-                                                  0.0)
-    return smax

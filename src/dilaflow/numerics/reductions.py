@@ -1,0 +1,422 @@
+"""Reductions of the solvers, one code for 1D and 2D (docs/numerics.md §4, §7, §8): CFL
+wave speeds, clean-up, finiteness, integrals, running maxima, output primitives,
+hyperbolicity check, release of resting cells.
+
+The kernels work on the state U (3 + 3 nd, NY, NX) and on cell arrays (NY, NX) with ng
+ghosts per side (none in y where NY = 1, cells.within). A 1D run calls their one-row
+twins (``*_row``, jit.serial(..., one_row=True): nd = 1, the y component pruned) on
+its arrays as one row of cells, through the 1D entry points at the end of this file."""
+import math
+
+import numpy as np
+from numba import prange
+
+from dilaflow.jit import kernel, serial
+from dilaflow.model.energy import energy_density
+from dilaflow.numerics.sources.cells import ON, ONE_ROW, whole_box, within
+from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
+from dilaflow.numerics.transport.flux import external_depth
+from dilaflow.numerics.transport.muscl import layer_velocities
+from dilaflow.numerics.uindex import ix
+
+GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+DIAG_R = 4        # the row of the dissipation rate R in diag (record1d.DIAG_ROWS)
+DIAG_PE = 1       # the row of p^e|b in diag
+
+
+@kernel(inline="always")
+def _snap(x, tol):
+    """(x, worst): a round-off negative x in [-tol, 0) -> 0; worst = x if x < -tol else 0."""
+    if x < 0.0:
+        if x >= -tol:
+            return 0.0, 0.0
+        return x, x
+    return x, 0.0
+
+
+@kernel(inline="always")
+def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
+    """Clean-up of one cell of U (3 + 3 nd, NY, NX): round-off negatives in [-tol, 0) of
+    m, n and of the pore fluid n_a = n + min(h_f, 0) -> 0 (h_f may be negative down to -n:
+    an unsaturated column, docs/model.md §11; h_f = -n is a dry one); momenta of a mixture
+    thinner than h_dry -> 0, of an upper fluid in (0, h_dry] -> 0 (h_f <= 0: that row is
+    the missing fluid's share of the pore momentum and is kept); slave_pore (rho_f = 0,
+    limit 4: the pore volume has no momentum): u = v per component, n u = n v, and
+    h_f u_f = h_f v where h_f < 0 (the pore momentum is the sum of both rows there,
+    cells.pore_fluid). Returns the most negative of m, n, n_a left."""
+    m, wm = _snap(U[ROW_M, j, i], tol)
+    n, wn = _snap(U[ROW_N, j, i], tol)
+    U[ROW_M, j, i], U[ROW_N, j, i] = m, n
+    hf = U[ROW_HF, j, i]
+    wa = 0.0
+    if hf < 0.0:
+        na, wa = _snap(n + hf, tol)
+        U[ROW_HF, j, i] = na - n if na == 0.0 else hf
+    if m + n <= h_dry:
+        for a in range(nd):
+            U[ROW_MV + COMP * a, j, i] = 0.0
+            U[ROW_NU + COMP * a, j, i] = 0.0
+    if 0.0 <= U[ROW_HF, j, i] <= h_dry:
+        for a in range(nd):
+            U[ROW_QF + COMP * a, j, i] = 0.0
+    if slave_pore and m > 0.0:
+        hf = U[ROW_HF, j, i]
+        for a in range(nd):
+            U[ROW_NU + COMP * a, j, i] = n * U[ROW_MV + COMP * a, j, i] / m
+            if hf < 0.0:                   # the pore momentum is n u + h_f u_f: u = v
+                U[ROW_QF + COMP * a, j, i] = hf * U[ROW_MV + COMP * a, j, i] / m
+    return min(wm, wn, wa)
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def velocities(U, j, i, a, h_dry):
+    """(v, u, u_f) of component a of a cell (muscl.layer_velocities: dry layers 0, u_f = u
+    where h_f < 0)."""
+    o = ROW_MV + COMP * a
+    return layer_velocities(U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i], U[o, j, i],
+                            U[o + 1, j, i], U[o + 2, j, i], h_dry)
+
+
+@kernel(inline="always")
+def y_ghosts(NY, ng):
+    """Ghost rows below the interior: ng, none in one row of cells (a 1D run)."""
+    return ng if NY > 1 else ng - ng
+
+
+@kernel(parallel=True)
+def clean_up_box(U, h_dry, tol, slave_pore, box):
+    """clean_cell on the interior box = (j0, j1, i0, i1); returns the most negative
+    thickness left (< -tol: positivity was lost). The clean-up of a cleaned cell changes
+    nothing (a thickness it leaves negative is below -tol, and the caller rejects the
+    state)."""
+    NY = U.shape[1]
+    j0, j1, i0, i1 = box
+    worst = np.zeros(NY)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            worst[j] = min(worst[j], clean_cell(U, j, i, 1 if ONE_ROW else 2, h_dry, tol,
+                                                slave_pore))
+    return worst.min()
+
+
+@kernel(parallel=True)
+def nonfinite_cell(U, ng):
+    """(j, i) of the first interior cell (row-major) holding a NaN/inf, (-1, -1) if none."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    first = np.full(NY, -1, dtype=np.int64)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            bad = False
+            for row in range(U.shape[0]):
+                if not np.isfinite(U[row, j, i]):
+                    bad = True
+            if bad:
+                first[j] = i
+                break
+    for j in range(j0, j1):
+        if first[j] >= 0:
+            return j, first[j]
+    return -1, -1
+
+
+@kernel(parallel=True)
+def wave_speeds(U, ng, P, box):
+    """(s_x, s_y): max over the interior cells of box of max(|v_d|, |u_f_d|) + sqrt(g'
+    (h_m + h_f^+)), d = x, y (wet layers; u_f = u where h_f < 0: docs/numerics.md §4,
+    §13; s_y = 0 in one row). An empty cell has the speed 0: a box that holds every cell
+    that is not empty gives the max over the interior."""
+    NY, NX = U.shape[1], U.shape[2]
+    sx = np.zeros(NY)
+    sy = np.zeros(NY)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            c = math.sqrt(P.g_n * external_depth(U[ROW_M, j, i], U[ROW_N, j, i],
+                                                 U[ROW_HF, j, i]))
+            vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
+            sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
+            if not ONE_ROW:
+                vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
+                sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
+    return sx.max(), sy.max()
+
+
+@kernel
+def volume_integrals(U, b2, xg, diag, ng, dx, dy, P):
+    """(energy, dissipation, solid volume, fluid volume) over the interior, b2 (NY, NX),
+    xg (NX,) (fluid volume n + h_f = n_a + h_f^+, docs/model.md §11.1)."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    E, R, sv, fv = 0.0, 0.0, 0.0, 0.0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
+            h = m + n
+            vx, ux, ufx = velocities(U, j, i, 0, P.h_dry)
+            phi = m / h if h > 0.0 else 0.0
+            E += energy_density(phi, h, hf, vx, ux, ufx, b2[j, i], xg[i], P)
+            if not ONE_ROW:
+                vy, uy, ufy = velocities(U, j, i, 1, P.h_dry)
+                E += 0.5 * (P.rho_s * m * vy * vy + P.rho_f * n * uy * uy
+                            + P.rho_f * hf * ufy * ufy)    # h_f < 0: n + h_f = n_a, u_f = u
+            R += diag[DIAG_R, j, i]
+            sv += m
+            fv += n + hf
+    a = dx * dy
+    return E * a, R * a, sv * a, fv * a
+
+
+@kernel
+def dissipation_rate(diag, ng, dx, dy):
+    """R integrated over the interior (diag row DIAG_R), W per unit width in 1D."""
+    NY, NX = diag.shape[1], diag.shape[2]
+    j0, j1, i0, i1 = within(whole_box(diag), ng, ng, NY, NX)
+    R = 0.0
+    for j in range(j0, j1):
+        for i in range(i0, i1):
+            R += diag[DIAG_R, j, i]
+    return R * (dx * dy)
+
+
+@kernel(parallel=True)
+def update_maxima_box(U, diag, t, ng, h_thr, P, mx, box):
+    """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time
+    (first t with h_m > h_thr, NaN before), on the interior cells of box (ja, jb, ia, ib):
+    outside the box of the last source step (step.source_step2d) the cells are empty with
+    the diag of the empty state, and the update there, done at the cell's last pass,
+    would change nothing."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    gy = y_ghosts(NY, ng)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            a, c = j - gy, i - ng
+            h = U[ROW_M, j, i] + U[ROW_N, j, i]
+            vx, _, _ = velocities(U, j, i, 0, P.h_dry)
+            if ONE_ROW:
+                speed = abs(vx)
+            else:
+                speed = math.hypot(vx, velocities(U, j, i, 1, P.h_dry)[0])
+            mx[0, a, c] = max(mx[0, a, c], h)
+            mx[1, a, c] = max(mx[1, a, c], U[ROW_HF, j, i])
+            mx[2, a, c] = max(mx[2, a, c], speed)
+            mx[3, a, c] = max(mx[3, a, c], diag[DIAG_PE, j, i])
+            mx[4, a, c] = min(mx[4, a, c], diag[DIAG_PE, j, i])
+            if h > h_thr and np.isnan(mx[5, a, c]):
+                mx[5, a, c] = t
+
+
+@kernel(parallel=True)
+def primitive_fields(U, ng, h_dry, out):
+    """out (3 + 3 nd, ny, nx) = h_m, h_f, phi, then v, u, u_f by component (v_x, v_y,
+    u_x, u_y, u_f_x, u_f_y in 2D) of the interior (dry layers: phi = 0, velocity 0;
+    u_f = u where h_f < 0)."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    nd = 1 if ONE_ROW else 2
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            a, c = j - j0, i - i0
+            m, n = U[ROW_M, j, i], U[ROW_N, j, i]
+            h = m + n
+            out[0, a, c] = h
+            out[1, a, c] = U[ROW_HF, j, i]
+            out[2, a, c] = m / h if h > h_dry else 0.0
+            for d in range(nd):
+                vel = velocities(U, j, i, d, h_dry)
+                for k in range(3):
+                    out[3 + nd * k + d, a, c] = vel[k]
+
+
+@kernel(inline="always")
+def _quartic(lam, u1, c1, u2, c2):
+    a = lam - u1
+    b = lam - u2
+    return (a * a - c1 * c1) * (b * b - c2 * c2)
+
+
+@kernel(inline="always")
+def _middle_two(x0, x1, x2, x3):
+    """2nd and 3rd smallest of four finite numbers (np.sort's, without an array)."""
+    lo1, hi1 = min(x0, x1), max(x0, x1)
+    lo2, hi2 = min(x2, x3), max(x2, x3)
+    p, q = max(lo1, lo2), min(hi1, hi2)
+    return min(p, q), max(p, q)
+
+
+@kernel
+def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
+    """Are the four eigenvalues of the two-layer system real? Characteristic polynomial
+    ((l-u1)^2 - g h1)((l-u2)^2 - g h2) = r g^2 h1 h2 (layer 1 the upper fluid): the product
+    f1 f2 is positive between its 2nd and 3rd roots, and the inner pair is real iff its
+    maximum there reaches C = r g^2 h1 h2 (golden-section search, f1 f2 unimodal there)."""
+    c1, c2 = math.sqrt(g * h1), math.sqrt(g * h2)
+    C = r * g * g * h1 * h2
+    a, b = _middle_two(u1 - c1, u1 + c1, u2 - c2, u2 + c2)
+    if _quartic(0.5 * (a + b), u1, c1, u2, c2) >= C:
+        return True
+    x1 = b - GOLDEN * (b - a)
+    x2 = a + GOLDEN * (b - a)
+    f1, f2 = _quartic(x1, u1, c1, u2, c2), _quartic(x2, u1, c1, u2, c2)
+    for _ in range(60):
+        if f1 >= C or f2 >= C:
+            return True
+        if f1 < f2:
+            a, x1, f1 = x1, x2, f2
+            x2 = a + GOLDEN * (b - a)
+            f2 = _quartic(x2, u1, c1, u2, c2)
+        else:
+            b, x2, f2 = x2, x1, f1
+            x1 = b - GOLDEN * (b - a)
+            f1 = _quartic(x1, u1, c1, u2, c2)
+    return max(f1, f2) >= C * (1.0 - 1e-10)
+
+
+@kernel(parallel=True)
+def hyperbolicity_cells(U, ng, P):
+    """(count, j, i, worst |u_f - v| / sqrt(g' (h_m + h_f))) of the interior cells where
+    the fluid-over-mixture two-layer system (mixture density rho_s phi + rho_f (1 - phi),
+    the drag-equilibrium system of limit 3) has complex eigenvalues, along the relative
+    velocity u_f - v (the worst direction: the criterion depends on the velocity jump
+    only; in one row the velocities themselves). The worst is the first in row-major
+    order, as a serial scan finds it."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    cnt = np.zeros(NY, dtype=np.int64)
+    wis = np.full(NY, -1, dtype=np.int64)
+    wvals = np.zeros(NY)
+    for j in prange(j0, j1):
+        for i in range(i0, i1):
+            m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
+            h = m + n
+            if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
+                continue
+            vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
+            r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
+            if ONE_ROW:
+                du = abs(vx - ufx)
+                ok = two_layer_hyperbolic(hf, ufx, h, vx, r, P.g_n)
+            else:
+                vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
+                du = math.hypot(ufx - vx, ufy - vy)
+                ok = two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n)
+            if not ok:
+                cnt[j] += 1
+                val = du / math.sqrt(P.g_n * (h + hf))
+                if val > wvals[j]:
+                    wis[j], wvals[j] = i, val
+    count, wj, wi, wval = 0, -1, -1, 0.0
+    for j in range(j0, j1):
+        count += cnt[j]
+        if wvals[j] > wval:
+            wj, wi, wval = j, wis[j], wvals[j]
+    return count, wj, wi, wval
+
+
+@kernel(inline="always")
+def _whole(A):
+    """The box of the whole cell array A (NY, NX), four int64 (literal zeros: a compile
+    of its own)."""
+    return np.int64(0), A.shape[0], np.int64(0), A.shape[1]
+
+
+@kernel(parallel=True)
+def released(used, rest, ng, box, unflag):
+    """Interior cells of box flagged at rest in ``used`` whose grains move after the
+    source step (rest == 0): how many; unflagged in ``used`` if unflag."""
+    NY, NX = used.shape[0], used.shape[1]
+    cnt = np.zeros(NY, dtype=np.int64)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            if used[j, i] == 1 and rest[j, i] == 0:
+                if unflag:
+                    used[j, i] = 0
+                cnt[j] += 1
+    return cnt.sum()
+
+
+@kernel
+def release_all(used, rest, ng):
+    """Cells flagged at rest in ``used`` whose grains move after the source step
+    (rest == 0) are unflagged in ``used``; returns how many."""
+    return released(used, rest, ng, _whole(used), ON)   # int64 box, bool: one compile
+
+
+# The one-row twins (jit.serial: made after the last kernel of this module).
+clean_up_row = serial(clean_up_box, one_row=True)
+nonfinite_row = serial(nonfinite_cell, one_row=True)
+wave_speeds_row = serial(wave_speeds, one_row=True)
+integrals_row = serial(volume_integrals, one_row=True)
+maxima_row = serial(update_maxima_box, one_row=True)
+primitives_row = serial(primitive_fields, one_row=True)
+hyperbolicity_row = serial(hyperbolicity_cells, one_row=True)
+released_row = serial(released, one_row=True)
+
+
+# 1D entry points: a 1D array (rows, N) as one row of cells (rows, 1, N).
+@kernel(inline="always")
+def _row(A):
+    return A.reshape(A.shape[0], 1, A.shape[1])
+
+
+@kernel(inline="always")
+def wave_speed_bound(U, ng, P):
+    """max over the interior cells of a 1D state of max(|v|, |u_f|) + sqrt(g' (h_m +
+    h_f^+)) (wave_speeds)."""
+    U3 = _row(U)
+    return wave_speeds_row(U3, ng, P, whole_box(U3))[0]
+
+
+@kernel(inline="always")
+def clean_up(U, ng, h_dry, tol, slave_pore):
+    """clean_cell on every interior cell of a 1D state U (6, N); returns the most negative
+    thickness left (< -tol means positivity was lost)."""
+    return clean_up_row(_row(U), h_dry, tol, slave_pore,
+                        (np.int64(0), np.int64(1), ng, U.shape[1] - ng))
+
+
+@kernel(inline="always")
+def release(used, rest, ng):
+    """release_all on the 1D rest flags (N,)."""
+    u2 = used.reshape(1, used.shape[0])
+    return released_row(u2, rest.reshape(1, rest.shape[0]), ng, _whole(u2), ON)
+
+
+@kernel(inline="always")
+def is_finite(U, ng):
+    """Index of the first interior cell of a 1D state holding a NaN/inf, -1 if none."""
+    return nonfinite_row(_row(U), ng)[1]
+
+
+@kernel(inline="always")
+def integrals(U, b, x, diag, ng, dx, P):
+    """volume_integrals of a 1D state (per unit width)."""
+    return integrals_row(_row(U), b.reshape(1, b.shape[0]), x, _row(diag), ng, dx, 1.0, P)
+
+
+@kernel(inline="always")
+def total_dissipation(diag, ng, dx):
+    """dissipation_rate of a 1D run, W per unit width."""
+    return dissipation_rate(_row(diag), ng, dx, 1.0)
+
+
+@kernel(inline="always")
+def update_maxima(U, diag, t, ng, h_thr, P, mx):
+    """update_maxima_box on every interior cell of a 1D state, mx (6, nx)."""
+    U3 = _row(U)
+    maxima_row(U3, _row(diag), t, ng, h_thr, P, _row(mx), whole_box(U3))
+
+
+@kernel(inline="always")
+def hyperbolicity_check(U, ng, P):
+    """hyperbolicity_cells of a 1D state: (count, worst cell, worst ratio)."""
+    count, _, i, val = hyperbolicity_row(_row(U), ng, P)
+    return count, i, val
+
+
+@kernel(inline="always")
+def primitive_rows(U, ng, h_dry, out):
+    """out (6, nx) = h_m, h_f, phi, v, u, u_f of the interior of a 1D state."""
+    primitives_row(_row(U), ng, h_dry, _row(out))
