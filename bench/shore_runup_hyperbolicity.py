@@ -22,7 +22,7 @@ import numpy as np
 
 from dilaflow import api
 from dilaflow.case.load import load_case
-from dilaflow.numerics.reductions1d import two_layer_hyperbolic
+from dilaflow.numerics.hyperbolic import two_layer_hyperbolic
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from shore_runup_grid import EXAMPLE, SHORELINE, front  # noqa: E402

@@ -5,7 +5,8 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.numerics.ghosts import BC_CODES, fill_scalar
-from dilaflow.numerics.reductions1d import two_layer_hyperbolic, wave_speed_bound
+from dilaflow.numerics.hyperbolic import two_layer_hyperbolic
+from dilaflow.numerics.reductions import wave_speed_bound
 from dilaflow.numerics.transport.flux import hll_coefficients
 from dilaflow.numerics.transport.stage import StageWork, stage1
 from dilaflow.solvers.defaults import DEFAULT_CFL

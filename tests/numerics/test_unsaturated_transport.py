@@ -9,7 +9,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.reductions1d import clean_up, wave_speed_bound
+from dilaflow.numerics.reductions import clean_up, wave_speed_bound
 from dilaflow.numerics.transport.muscl import EPS_PHASE, cell_velocities, layer_velocities
 from dilaflow.numerics.transport.stage import StageWork, primitives, stage as stage2d, \
     stage1 as row_stage
@@ -358,8 +358,8 @@ def test_volumes_through_changes_of_sign_closed_1d():
 def test_volumes_through_changes_of_sign_closed_2d():
     """The closed-domain volume test in 2D (walls, a bed and a state varying in x and
     y), 100 Euler/RK2 steps at cfl 0.2."""
-    from dilaflow.numerics.reductions2d import clean_up2d
-    from dilaflow.numerics.reductions2d import wave_speeds
+    from dilaflow.numerics.reductions import clean_up_box
+    from dilaflow.numerics.reductions import wave_speeds
     rng = np.random.default_rng(9)
     nx, ny = 24, 20
     x = (np.arange(nx) + 0.5) * 0.05
@@ -384,7 +384,7 @@ def test_volumes_through_changes_of_sign_closed_2d():
         dt = 0.2 / (sx / g.dx + sy / g.dy)
         U1 = stage2(P0, g, U, dt, rest)
         U = stage2(P0, g, U1, dt, rest, U0=U, c0=0.5, c1=0.5)
-        assert clean_up2d(U, P0.h_dry, 1e-13, False, whole) >= -1e-13
+        assert clean_up_box(U, P0.h_dry, 1e-13, False, whole) >= -1e-13
         flips |= np.sign(U[2][J]) * sign0 < 0
     assert np.sum(flips) >= 5
     assert abs(U[0][J].sum() - sv0) <= 1e-12 * sv0

@@ -2,8 +2,8 @@
 is ``numba.njit`` with cache=True and error_model="numpy").
 
 Transport: ``transport`` (primitives, face fluxes, one RK stage, one code for 1D and 2D);
-``ghosts`` (ghost cells, 1D and 2D), ``reductions1d``, ``reductions2d`` (CFL bound,
-clean-up, integrals, maxima, hyperbolicity). Source step: ``sources`` and its helpers
+``ghosts`` (ghost cells, 1D and 2D), ``reductions`` (CFL bound, clean-up, integrals,
+maxima, hyperbolicity; 1D and 2D). Source step: ``sources`` and its helpers
 (see that module).
 
 Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"):

@@ -7,8 +7,8 @@ import numpy as np
 
 from dilaflow.jit import kernel
 from dilaflow.numerics.ghosts import fill_scalar, fill_state
-from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
-                            total_dissipation, update_maxima, wave_speed_bound)
+from dilaflow.numerics.reductions import (clean_up, hyperbolicity_check, is_finite, release,
+                                          total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
 from dilaflow.numerics.transport.stage import stage1
 
@@ -106,8 +106,7 @@ def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h
         if bad >= 0:
             info[0] = bad
             return NONFINITE
-        update_maxima(U, diag, st[0], NG, h_thr, P, mx[0], mx[1], mx[2], mx[3], mx[4],
-                      mx[5])
+        update_maxima(U, diag, st[0], NG, h_thr, P, mx)
         count, worst, val = hyperbolicity_check(U, NG, P)
         code = DONE
         if count > 0:

@@ -14,6 +14,7 @@ import numpy as np
 import xarray as xr
 
 from dilaflow.numerics.ghosts import BC_CODES, fill_scalar, fill_state
+from dilaflow.numerics.state import ROW_HF, ROW_M, ROW_N
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
 from dilaflow.io.variables import annotate
@@ -127,7 +128,7 @@ def dt_floor(U, P, d):
     the largest h_m + h_f of the initial state (U, ghosts included). A CFL step that short
     means wave speeds 1e5 times the initial celerity (3e5 m/s for a 1 m deep initial state):
     a blown-up state."""
-    H0 = float(np.max(U[0] + U[1] + U[2]))
+    H0 = float(np.max(U[ROW_M] + U[ROW_N] + U[ROW_HF]))
     return DT_FLOOR * d / math.sqrt(P.g_n * max(H0, P.h_dry))
 
 

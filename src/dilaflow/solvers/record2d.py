@@ -5,8 +5,9 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-from dilaflow.numerics import reductions2d as dg
+from dilaflow.numerics import reductions as dg
 from dilaflow.io.variables import annotate
+from dilaflow.numerics.state import ROW_M, ROW_N
 from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, saturation_data, \
     settings_fingerprint
 
@@ -48,7 +49,7 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
             "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
             "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
-            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))),
+            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))),
             "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
 
 
@@ -69,7 +70,7 @@ def record_output(rec, grid, P, prim):
     out[:len(PRIM_NAMES)] = prim
     for j, name in enumerate(DIAG_NAMES):
         out[len(PRIM_NAMES) + j] = diag[DIAG_NAMES[name], NG:-NG, NG:-NG]
-    rec["series"][k] = dg.integrals2d(U, grid.b, grid.xg, diag, NG, grid.dx, grid.dy, P)
+    rec["series"][k] = dg.volume_integrals(U, grid.b, grid.xg, diag, NG, grid.dx, grid.dy, P)
     rec["out_idx"] = k + 1
 
 

@@ -17,10 +17,11 @@ import warnings
 
 import numpy as np
 
-from dilaflow.numerics import reductions1d as dg
+from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
+from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
@@ -151,11 +152,15 @@ def _initial_diag(stepper, U):
     return diag
 
 
-def _initial_rest(U, h_dry):
-    """Grains at rest at t = 0 where v == 0 and the cell has grains (the source step
-    updates it every step; cells without grains are never at rest)."""
-    h = U[0] + U[1]
-    return ((U[3] == 0.0) & (h > h_dry) & (U[0] > EPS_PHASE * h)).astype(np.int8)
+def initial_rest(U, h_dry):
+    """Grains at rest at t = 0 where every component of v is 0 and the cell has grains
+    (the source step updates it every step; cells without grains are never at rest);
+    U (3 + 3 nd, ...) of either dimension."""
+    h = U[ROW_M] + U[ROW_N]
+    rest = (h > h_dry) & (U[ROW_M] > EPS_PHASE * h)
+    for row in range(ROW_MV, U.shape[0], COMP):
+        rest &= U[row] == 0.0
+    return rest.astype(np.int8)
 
 
 class _Run:
@@ -183,8 +188,7 @@ class _Run:
     def update_maxima(self):
         rec = self.rec
         mx = rec["maxima"]
-        dg.update_maxima(rec["U"], rec["diag"], float(rec["t"]), NG, self.h_thr, self.P,
-                         mx[0], mx[1], mx[2], mx[3], mx[4], mx[5])
+        dg.update_maxima(rec["U"], rec["diag"], float(rec["t"]), NG, self.h_thr, self.P, mx)
 
     def check_hyperbolicity(self):
         count, worst, val = dg.hyperbolicity_check(self.rec["U"], NG, self.P)
@@ -298,10 +302,11 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
         U = initial_state(grid, fields)
         grid.fill(U)
         ck_int = float(checkpoint[1]) if checkpoint else np.inf
-        rec = new_record(U, _initial_rest(U, P.h_dry), _initial_diag(stepper, U),
+        rec = new_record(U, initial_rest(U, P.h_dry), _initial_diag(stepper, U),
                          len(times), grid.nx, ck_int)
         rec["tol"] = np.float64(1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry))
-        rec["h_thr"] = np.float64(max(10.0 * P.h_dry, 1e-3 * float(np.max(U[0] + U[1]))))
+        rec["h_thr"] = np.float64(max(10.0 * P.h_dry,
+                                      1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))))
         rec["dt_min"] = np.float64(dt_floor(U, P, grid.dx))
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
@@ -340,7 +345,7 @@ def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
     U = initial_state(grid, fields)
     grid.fill(U)
-    rest, diag = _initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))
+    rest, diag = initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))
     tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
     t = 0.0
     for _ in range(nsteps):

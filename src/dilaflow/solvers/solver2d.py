@@ -17,14 +17,13 @@ import math
 
 import numpy as np
 
-from dilaflow.numerics import reductions2d as dg
-from dilaflow.numerics.transport.muscl import EPS_PHASE
+from dilaflow.numerics import reductions as dg
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import checkpoint_if_due, collapsed_error, load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, record_hyperbolicity
+from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, record_hyperbolicity
 from dilaflow.solvers.stepper2d import Stepper2D
 
 
@@ -50,12 +49,12 @@ class _Run:
             used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
             rec["t"] = target if used == target - t else t + used
             rec["nstep"] += 1
-            bad = dg.is_finite2d(rec["U"], NG)
+            bad = dg.nonfinite_cell(rec["U"], NG)
             if bad[0] >= 0:
                 raise FloatingPointError(f"non-finite state at t = {rec['t']:.6g} s, (x, y) = "
                                          f"({self.g.xg[bad[1]]:.6g}, "
                                          f"{self.g.gy.xg[bad[0]]:.6g}) m")
-            dg.update_maxima2d(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
+            dg.update_maxima_box(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
                                rec["maxima"], self.st.ls.done)
             self.check_hyperbolicity()
             checkpoint_if_due(self.ckpt, rec)
@@ -73,7 +72,7 @@ class _Run:
                               f"{self.g.gy.x[j]:.6g}) m")
 
     def check_hyperbolicity(self):
-        count, j, i, val = dg.hyperbolicity_check2d(self.rec["U"], NG, self.P)
+        count, j, i, val = dg.hyperbolicity_cells(self.rec["U"], NG, self.P)
         if count > 0:
             x, y = self.g.xg[i], self.g.gy.xg[j]
             record_hyperbolicity(self.rec["hyp"], self.rec["t"], x,
@@ -97,9 +96,7 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
     st = Stepper2D(P, grid, order, limiter, shear_passes)
     U = initial_state(grid, fields)
     grid.fill(U)
-    h = U[0] + U[1]
-    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (h > P.h_dry)
-            & (U[0] > EPS_PHASE * h)).astype(np.int8)
+    rest = initial_rest(U, P.h_dry)
     diag = np.zeros((NDIAG, grid.NY, grid.NX))
     st.sources(U.copy(), 0.0, diag, rest.copy())     # diag of the initial state (as 1D)
     return grid, st, U, rest, diag
@@ -119,7 +116,7 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
         rec = load_checkpoint(restart, fp)
     else:
         rec = new_record(U, rest, diag, times.size, grid, P, ck[1] if ck else np.inf)
-        dg.update_maxima2d(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
+        dg.update_maxima_box(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
                            (0, grid.NY, 0, grid.NX))
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     hyp = rec["hyp"]
@@ -145,6 +142,6 @@ def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAU
     for _ in range(nsteps):
         dt = st.next_dt(U, cfl)
         t += st.step(U, dt if math.isfinite(dt) else 1e-3, diag, rest, tol)
-        if dg.is_finite2d(U, NG)[0] >= 0:
+        if dg.nonfinite_cell(U, NG)[0] >= 0:
             raise FloatingPointError(f"non-finite state at t = {t:.6g} s")
     return U[:, NG:-NG, NG:-NG].copy(), t

@@ -9,7 +9,7 @@ import math
 import numba
 import numpy as np
 
-from dilaflow.numerics import reductions2d as dg
+from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
@@ -135,7 +135,7 @@ class Stepper2D:
     # stage_region(wbox) is outside stage_region(pbox): it got those values at the last
     # whole transport, and a redo writes W and EXT only within its box, inside sbox. So W
     # and EXT equal those of the whole array wherever stage reads them. The clean-up
-    # leaves a cleaned cell as it is (reductions2d.clean_up2d), the cells outside sbox
+    # leaves a cleaned cell as it is (reductions.clean_up_box), the cells outside sbox
     # are as the last step's clean-ups left them, and the first step cleans the whole
     # interior. The source step changes no cell outside ls.done: the clean-up after it
     # runs there (docs/numerics2d.md §5).
@@ -224,18 +224,18 @@ class Stepper2D:
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
         cbox = self.interior(self.wbox) if self.box == self.whole else self.box
-        if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
+        if dg.clean_up_box(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
             return False                                  # cells of a step or an attempt
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
-        return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
+        return dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
         (from the same state) if positivity was lost. Returns the dt used."""
         self.saved = None                       # a new start state: redo_box
-        return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release_all)
 
     def next_dt(self, U, cfl):
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed). The speeds are
