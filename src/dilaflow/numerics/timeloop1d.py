@@ -31,12 +31,12 @@ def transport(U, dt, rest, wk, order, lim, P):
         wk[WK_BCR], wk[WK_DX]
     fill_state(U, NG, bcL, bcR)
     fill_scalar(rest, NG, bcL, bcR)
-    if order == 1:
-        stage1(U, U, U, bt, rest, work, 0.0, 1.0, dt / dx, NG, order, lim, P)
-    else:
-        stage1(U, U, U1, bt, rest, work, 0.0, 1.0, dt / dx, NG, order, lim, P)
-        fill_state(U1, NG, bcL, bcR)
-        stage1(U1, U, U, bt, rest, work, 0.5, 0.5, dt / dx, NG, order, lim, P)
+    for k in range(1 if order == 1 else 2):   # one call site: stage1 is inlined
+        if k == 1:
+            fill_state(U1, NG, bcL, bcR)
+        c0 = 0.0 if k == 0 else 0.5
+        stage1(U if k == 0 else U1, U, U1 if k < order - 1 else U, bt, rest, work, c0,
+               1.0 - c0, dt / dx, NG, order, lim, P)
 
 
 @kernel(inline="always")   # compiled once, into advance

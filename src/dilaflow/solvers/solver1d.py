@@ -13,8 +13,6 @@ file's numerics.source_passes).
 """
 from __future__ import annotations
 
-import warnings
-
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
@@ -25,56 +23,14 @@ from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
+from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
+    HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
+    step_with_release, warn_hyperbolicity)
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
-                          checkpoint_if_due, collapsed_error, dt_floor, fingerprint,
+                          checkpoint_if_due, dt_floor, fingerprint,
                           initial_state, load_checkpoint, new_record)
 
 NDIAG = 6
-MAX_HALVINGS, MAX_RELEASES = timeloop1d.MAX_HALVINGS, timeloop1d.MAX_RELEASES   # one retry rule
-
-
-def step_with_release(st, U, dt, diag, rest, tol, release):
-    """The retry logic of a split step, shared by the 1D and 2D steppers: ``st._split``
-    is redone from the saved state when ``release(used, rest, NG)`` unflags released rest
-    cells (at most MAX_RELEASES times), and dt is halved when positivity is lost."""
-    st.save(U)
-    np.copyto(st.rest0, rest)
-    for _ in range(MAX_HALVINGS):
-        np.copyto(st.used, st.rest0)
-        for k in range(MAX_RELEASES):
-            np.copyto(rest, st.used)
-            if not st._split(U, dt, diag, rest, tol, k == MAX_RELEASES - 1):
-                break
-            if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
-                return dt
-            st.restart(U)                        # back to the saved state for the redo
-        st.restore(U)
-        dt *= 0.5
-    raise FloatingPointError("positivity lost even after halving the time step "
-                             f"{MAX_HALVINGS} times")
-
-
-class HyperbolicityWarning(UserWarning):
-    """The fluid-over-mixture two-layer system has complex eigenvalues somewhere."""
-
-
-def warn_hyperbolicity(t, where: str, count: int, val, stacklevel: int) -> None:
-    """The HyperbolicityWarning of a step where ``count`` cells lost the two-layer
-    hyperbolicity, the first at ``where``; ``stacklevel`` as for warnings.warn, counted
-    from the caller."""
-    warnings.warn(f"two-layer hyperbolicity lost at t = {t:.6g} s, {where} ({count} cells; "
-                  f"|v - u_f|/sqrt(g' (h_m + h_f)) = {val:.3g}); no damping is added",
-                  HyperbolicityWarning, stacklevel=stacklevel + 1)
-
-
-def record_hyperbolicity(hyp, t, x, where: str, count: int, val, stacklevel: int) -> None:
-    """Count a step of lost hyperbolicity in ``hyp`` (steps, first time, first x, worst
-    ratio), warning at the first one (warn_hyperbolicity)."""
-    if hyp[0] == 0:
-        hyp[1], hyp[2] = t, x
-        warn_hyperbolicity(t, where, count, val, stacklevel + 1)
-    hyp[0] += 1
-    hyp[3] = max(hyp[3], val)
 
 
 def load_source_step():
@@ -163,15 +119,13 @@ def initial_rest(U, h_dry):
     return rest.astype(np.int8)
 
 
-class _Run:
-    """The time loop on one run record."""
+class _Run(TimeLoop):
+    """The time loop on one run record (solvers/timeloop.TimeLoop), compiled where the
+    stepper is (numerics/timeloop1d.advance)."""
 
     def __init__(self, P, grid, stepper, rec, times, t_end, cfl, progress, checkpoint):
-        self.P, self.g, self.st, self.rec = P, grid, stepper, rec
-        self.times, self.t_end, self.cfl = np.asarray(times, float), float(t_end), cfl
-        self.progress, self.ckpt = progress, checkpoint
+        super().__init__(P, grid, stepper, rec, times, t_end, cfl, progress, checkpoint)
         self.tol, self.h_thr = float(rec["tol"]), float(rec["h_thr"])
-        self.dt_min = float(rec["dt_min"]) if "dt_min" in rec else 0.0
         self.prim = np.zeros((6, grid.nx))
 
     def record_output(self):
@@ -185,104 +139,73 @@ class _Run:
         rec["series"][k, 4] = rec["dissipated"]
         rec["out_idx"] = np.int64(k + 1)
 
+    def cfl_dt(self):
+        return cfl_step(dg.wave_speed_bound(self.rec["U"], NG, self.P), self.g.dx, self.cfl)
+
+    def step(self, dt, remaining):
+        rec = self.rec
+        return self.st.step(rec["U"], dt, rec["diag"], rec["rest"], self.tol)
+
+    def stepped(self, used):
+        rec = self.rec
+        rec["dissipated"] = np.float64(float(rec["dissipated"]) - used
+                                       * dg.total_dissipation(rec["diag"], NG, self.g.dx))
+
+    def nonfinite(self):
+        bad = dg.is_finite(self.rec["U"], NG)
+        return None if bad < 0 else f"x = {self.g.xg[bad]:.6g} m"
+
     def update_maxima(self):
         rec = self.rec
-        mx = rec["maxima"]
-        dg.update_maxima(rec["U"], rec["diag"], float(rec["t"]), NG, self.h_thr, self.P, mx)
+        dg.update_maxima(rec["U"], rec["diag"], float(rec["t"]), NG, self.h_thr, self.P,
+                         rec["maxima"])
 
-    def check_hyperbolicity(self):
+    def hyperbolicity(self):
         count, worst, val = dg.hyperbolicity_check(self.rec["U"], NG, self.P)
-        if count > 0:
-            x = self.g.xg[worst]
-            record_hyperbolicity(self.rec["hyp"], float(self.rec["t"]), x, f"x = {x:.6g} m",
-                                 count, val, stacklevel=4)
+        x = self.g.xg[worst]
+        return count, x, f"x = {x:.6g} m", val
 
-    def next_dt(self, target):
-        s = dg.wave_speed_bound(self.rec["U"], NG, self.P)
-        dt = target - float(self.rec["t"])
-        if s <= 0.0:
-            return dt
-        cfl_dt = self.cfl * self.g.dx / s
-        if cfl_dt < self.dt_min:
-            self.collapsed(cfl_dt)
-        return min(dt, cfl_dt)
-
-    def collapsed(self, dt):
-        """Raise record1d.collapsed_error at the fastest cell."""
+    def fastest(self):
         dg.primitive_rows(self.rec["U"], NG, self.P.h_dry, self.prim)
         i = int(np.argmax(np.max(np.abs(self.prim[3:6]), axis=0)))
-        raise collapsed_error(dt, float(self.rec["t"]), f", x = {self.g.x[i]:.6g} m")
+        return f"x = {self.g.x[i]:.6g} m"
 
     def advance(self, target):
         if self.st.fused:
             return self.advance_fused(target)
-        rec = self.rec
-        while float(rec["t"]) < target:
-            t = float(rec["t"])
-            dt = self.next_dt(target)
-            used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], self.tol)
-            rec["t"] = np.float64(target if used == target - t else t + used)
-            rec["dissipated"] = np.float64(float(rec["dissipated"])
-                                           - used * dg.total_dissipation(rec["diag"], NG,
-                                                                         self.g.dx))
-            rec["nstep"] += 1
-            bad = dg.is_finite(rec["U"], NG)
-            if bad >= 0:
-                raise FloatingPointError(f"non-finite state at t = {float(rec['t']):.6g} s, "
-                                         f"x = {self.g.xg[bad]:.6g} m")
-            self.update_maxima()
-            self.check_hyperbolicity()
-            self.maybe_checkpoint()
-            if self.progress is not None and rec["nstep"] % 50 == 0:
-                self.progress(float(rec["t"]))
+        return super().advance(target)
 
     def advance_fused(self, target):
         """The same loop compiled (numerics/timeloop1d.advance): Python only at stops, and
-        every 50 steps also without a progress report, so that a signal (Ctrl-C, SIGTERM)
-        is seen within 50 steps, not at the next output."""
+        every PROGRESS_EVERY steps also without a progress report, so that a signal
+        (Ctrl-C, SIGTERM) is seen within that many steps, not at the next output."""
         rec, st, g = self.rec, self.st, self.g
         state = np.array([float(rec["t"]), float(rec["nstep"]), float(rec["dissipated"]),
                           float(rec["next_ckpt"]) if self.ckpt else np.inf])
         info = np.zeros(3)
         while True:
             code = timeloop1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
-                                  st.sc, rec["maxima"], rec["hyp"], state, info,
-                                  float(target), self.cfl, self.tol, self.h_thr, st.order,
-                                  st.lim, st.splitting == "strang", True, self.dt_min,
-                                  self.P)
+                                      st.sc, rec["maxima"], rec["hyp"], state, info,
+                                      float(target), self.cfl, self.tol, self.h_thr,
+                                      st.order, st.lim, st.splitting == "strang", True,
+                                      self.dt_min, self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])
             if code == timeloop1d.POSITIVITY:
-                raise FloatingPointError("positivity lost even after halving the time "
-                                         f"step {MAX_HALVINGS} times")
+                raise positivity_error()
             if code == timeloop1d.NONFINITE:
-                raise FloatingPointError(f"non-finite state at t = {state[0]:.6g} s, "
-                                         f"x = {g.xg[int(info[0])]:.6g} m")
+                raise nonfinite_error(state[0], f"x = {g.xg[int(info[0])]:.6g} m")
             if code == timeloop1d.COLLAPSED:
                 self.collapsed(info[0])
             if code == timeloop1d.HYP_LOST:
                 warn_hyperbolicity(state[0], f"x = {info[1]:.6g} m", int(info[0]), info[2],
                                    stacklevel=4)
-            self.maybe_checkpoint()
+            checkpoint_if_due(self.ckpt, rec)
             if self.ckpt is not None:
                 state[3] = float(rec["next_ckpt"])
-            if self.progress is not None and rec["nstep"] % 50 == 0:
-                self.progress(float(rec["t"]))
+            self.report()
             if state[0] >= target:
                 return
-
-    def maybe_checkpoint(self):
-        checkpoint_if_due(self.ckpt, self.rec)
-
-    def run(self):
-        rec = self.rec
-        while int(rec["out_idx"]) < self.times.size:
-            target = self.times[int(rec["out_idx"])]
-            self.advance(target)
-            self.record_output()
-        self.advance(self.t_end)
-        if self.progress is not None:
-            self.progress(float(rec["t"]))
 
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
@@ -315,8 +238,9 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     if restart is None:
         run.update_maxima()
     run.run()
-    return build_dataset(rec, grid, times, _attrs(rec, run, order, cfl, limiter, splitting,
-                                                  shear_passes))
+    return build_dataset(rec, grid, times, run_attrs(rec, "dilaflow.solvers.solver1d", order,
+                                                     cfl, limiter, splitting, shear_passes,
+                                                     run.h_thr))
 
 
 def check_passes(shear_passes):
@@ -324,17 +248,6 @@ def check_passes(shear_passes):
     if (isinstance(shear_passes, bool) or not isinstance(shear_passes, (int, np.integer))
             or shear_passes < 1):
         raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")
-
-
-def _attrs(rec, run, order, cfl, limiter, splitting, shear_passes):
-    hyp = rec["hyp"]
-    return {"solver": "dilaflow.solvers.solver1d", "order": int(order), "cfl": float(cfl),
-            "limiter": limiter, "splitting": splitting, "source_passes": int(shear_passes),
-            "n_steps": int(rec["nstep"]),
-            "arrival_threshold": run.h_thr, "hyperbolicity_lost_steps": int(hyp[0]),
-            "hyperbolicity_first_time": float(hyp[1]),
-            "hyperbolicity_first_x": float(hyp[2]),
-            "hyperbolicity_worst_ratio": float(hyp[3])}
 
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],

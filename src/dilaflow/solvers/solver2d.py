@@ -20,72 +20,53 @@ import numpy as np
 from dilaflow.numerics import reductions as dg
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.grid2d import Grid2D
-from dilaflow.solvers.record1d import checkpoint_if_due, collapsed_error, load_checkpoint
+from dilaflow.solvers.record1d import load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, record_hyperbolicity
+from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest
 from dilaflow.solvers.stepper2d import Stepper2D
+from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 
 
-class _Run:
-    """The time loop (solver1d._Run); ckpt = (path, interval, fingerprint) or None."""
+class _Run(TimeLoop):
+    """The time loop on one run record (solvers/timeloop.TimeLoop)."""
 
     def __init__(self, P, grid, st, rec, times, t_end, cfl, progress, ckpt=None):
-        self.P, self.g, self.st, self.rec = P, grid, st, rec
-        self.times, self.t_end, self.cfl, self.progress = times, float(t_end), cfl, progress
-        self.ckpt = ckpt
-        self.dt_min = float(rec["dt_min"]) if "dt_min" in rec else 0.0
+        super().__init__(P, grid, st, rec, times, t_end, cfl, progress, ckpt)
         self.prim = np.zeros((9, grid.ny, grid.nx))
 
-    def advance(self, target):
-        rec = self.rec
-        while rec["t"] < target:
-            t = rec["t"]
-            cfl_dt = self.st.next_dt(rec["U"], self.cfl)
-            if cfl_dt < self.dt_min:
-                self.collapsed(cfl_dt)
-            dt = min(target - t, cfl_dt)
-            self.st.full_diag = dt == target - t     # a step that lands on an output time
-            used = self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
-            rec["t"] = target if used == target - t else t + used
-            rec["nstep"] += 1
-            bad = dg.nonfinite_cell(rec["U"], NG)
-            if bad[0] >= 0:
-                raise FloatingPointError(f"non-finite state at t = {rec['t']:.6g} s, (x, y) = "
-                                         f"({self.g.xg[bad[1]]:.6g}, "
-                                         f"{self.g.gy.xg[bad[0]]:.6g}) m")
-            dg.update_maxima_box(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
-                               rec["maxima"], self.st.ls.done)
-            self.check_hyperbolicity()
-            checkpoint_if_due(self.ckpt, rec)
-            if self.progress is not None and rec["nstep"] % 50 == 0:
-                self.progress(rec["t"])
+    def cfl_dt(self):
+        return self.st.next_dt(self.rec["U"], self.cfl)
 
-    def collapsed(self, dt):
-        """Raise record1d.collapsed_error at the fastest cell."""
+    def step(self, dt, remaining):
+        rec = self.rec
+        self.st.full_diag = dt == remaining       # a step that lands on an output time
+        return self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
+
+    def nonfinite(self):
+        j, i = dg.nonfinite_cell(self.rec["U"], NG)
+        return None if j < 0 else f"(x, y) = ({self.g.xg[i]:.6g}, {self.g.gy.xg[j]:.6g}) m"
+
+    def update_maxima(self):
+        rec = self.rec
+        dg.update_maxima_box(rec["U"], rec["diag"], rec["t"], NG, rec["h_thr"], self.P,
+                             rec["maxima"], self.st.ls.done)
+
+    def fastest(self):
         dg.primitive_fields(self.rec["U"], NG, self.P.h_dry, self.prim)
         p = self.prim
         speed = np.maximum(np.maximum(np.hypot(p[3], p[4]), np.hypot(p[5], p[6])),
                            np.hypot(p[7], p[8]))
         j, i = np.unravel_index(int(np.argmax(speed)), speed.shape)
-        raise collapsed_error(dt, float(self.rec["t"]), f", (x, y) = ({self.g.x[i]:.6g}, "
-                              f"{self.g.gy.x[j]:.6g}) m")
+        return f"(x, y) = ({self.g.x[i]:.6g}, {self.g.gy.x[j]:.6g}) m"
 
-    def check_hyperbolicity(self):
+    def hyperbolicity(self):
         count, j, i, val = dg.hyperbolicity_cells(self.rec["U"], NG, self.P)
-        if count > 0:
-            x, y = self.g.xg[i], self.g.gy.xg[j]
-            record_hyperbolicity(self.rec["hyp"], self.rec["t"], x,
-                                 f"(x, y) = ({x:.6g}, {y:.6g}) m", count, val, stacklevel=4)
+        x, y = self.g.xg[i], self.g.gy.xg[j]
+        return count, x, f"(x, y) = ({x:.6g}, {y:.6g}) m", val
 
-    def run(self):
-        rec = self.rec
-        while rec["out_idx"] < self.times.size:
-            self.advance(self.times[rec["out_idx"]])
-            record_output(rec, self.g, self.P, self.prim)
-        self.advance(self.t_end)
-        if self.progress is not None:
-            self.progress(rec["t"])
+    def record_output(self):
+        record_output(self.rec, self.g, self.P, self.prim)
 
 
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
@@ -119,15 +100,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
         dg.update_maxima_box(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
                            (0, grid.NY, 0, grid.NX))
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
-    hyp = rec["hyp"]
-    attrs = {"solver": "dilaflow.solvers.solver2d", "order": int(order), "cfl": float(cfl),
-             "limiter": limiter, "splitting": "lie", "source_passes": int(shear_passes),
-             "n_steps": int(rec["nstep"]),
-             "arrival_threshold": float(rec["h_thr"]),
-             "hyperbolicity_lost_steps": int(hyp[0]),
-             "hyperbolicity_first_time": float(hyp[1]),
-             "hyperbolicity_first_x": float(hyp[2]),
-             "hyperbolicity_worst_ratio": float(hyp[3])}
+    attrs = run_attrs(rec, "dilaflow.solvers.solver2d", order, cfl, limiter, "lie",
+                      shear_passes, rec["h_thr"])
     return build_dataset(rec, grid, times, attrs)
 
 

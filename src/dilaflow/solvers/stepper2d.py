@@ -4,8 +4,6 @@ the source step (numerics/sources/step), the clean-ups, and the release redo tha
 only what a released cell can change (docs/numerics2d.md §5)."""
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
@@ -18,7 +16,7 @@ from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outsid
 from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
     stage_region
 from dilaflow.solvers.record2d import NG
-from dilaflow.solvers.solver1d import step_with_release
+from dilaflow.solvers.timeloop import cfl_step, step_with_release
 
 
 def n_blocks(ny):
@@ -231,7 +229,7 @@ class Stepper2D:
         return dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
+        """One Lie step (timeloop.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
         (from the same state) if positivity was lost. Returns the dt used."""
         self.saved = None                       # a new start state: redo_box
@@ -243,7 +241,5 @@ class Stepper2D:
         a step, every cell outside it is empty (that box holds the occupied cells after
         the step's transport, and the source step changes no cell outside it)."""
         sx, sy = dg.wave_speeds(U, NG, self.P, self.ls.done)
-        cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
-        cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
-        return min(cx, cy)
+        return min(cfl_step(sx, self.g.dx, cfl), cfl_step(sy, self.g.dy, cfl))
 

@@ -22,8 +22,6 @@ their phase (m v_t with F_m, n u_t with F_n, h_f u_f_t with F_hf) at the reconst
 tangential velocities (the normal velocities' rule); the missing fluid's part of F_hf
 (unsaturated columns, docs/numerics.md §13) carries u_t upwinded as n u_t.
 """
-import math
-
 import numpy as np
 from numba import int64, prange
 
