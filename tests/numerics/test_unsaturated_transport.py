@@ -1,9 +1,9 @@
 """The transport of unsaturated columns (h_f < 0, docs/model.md §11, docs/numerics.md §13),
-1D (stage.stage1: the 2D stage on one row) and 2D (stage.stage), without the source step: the reading of
-the state (layer_velocities), well-balance of a water table inside a grain column and of a
-lake beside a deposit, positivity of n_a = n + min(h_f, 0) and h_m under the CFL, volumes
-through changes of sign of h_f in a closed domain, y-invariant 2D == 1D bit for bit, and
-continuity at h_f = 0."""
+1D (stage.stage1: the 2D stage on one row) and 2D (stage.stage), without the source step:
+the reading of the state (layer_velocities), well-balance of a water table inside a grain
+column and of a lake beside a deposit, positivity of n_a = n + min(h_f, 0) and h_m under
+the CFL, volumes through changes of sign of h_f in a closed domain, y-invariant 2D == 1D
+bit for bit, and continuity at h_f = 0."""
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings, strategies as st

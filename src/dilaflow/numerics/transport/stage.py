@@ -37,9 +37,9 @@ NV = NV_2D          # cell primitives W[j, i, :] per cell (a 1D run uses its fir
 NRC = 10            # reconstructed values: bt, zeta, eta, phi, v_n, u_n, uf_n, v_t, u_t, uf_t
 NF = 12             # face: F_m, F_n, F_hf, mvL, mvR, nuL, nuR, qL, qR, tangential x3
 # W (NY, NX, NV) (primitives), W[j, i, :]: 0 h_m, 1 eta - zeta (muscl.water_rise), 2 phi,
-# 3-5 (v_x, u_x, u_f_x), 6-8 (v_y, u_y, u_f_y). The work arrays keep a cell's (a face's) values together, the
-# cell (face) index before the value index: W[j, i, r], R[k, side, q], F[k, r]
-# (about 25 % faster stages than planes of values, W[r, j, i])
+# 3-5 (v_x, u_x, u_f_x), 6-8 (v_y, u_y, u_f_y). The work arrays keep a cell's (a face's)
+# values together, the cell (face) index before the value index: W[j, i, r], R[k, side, q],
+# F[k, r] (about 25 % faster stages than planes of values, W[r, j, i])
 
 
 @kernel(parallel=True)
