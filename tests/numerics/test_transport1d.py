@@ -63,7 +63,7 @@ def test_conservation_periodic_flat(order, lim):
     """m, h_m + h_f and total momentum rho_s m v + rho_f (n u + h_f u_f): flux form on a
     flat periodic bed -> round-off (1e-14 relative), with wet/dry cells and random rest.
     At a blocked interface the grain-pressure force is paired only where neither side is
-    pushed harder than the contact bound allows (stage1d.blocked_contact: a dry side,
+    pushed harder than the contact bound allows (flux.blocked_contact: a dry side,
     or a film beside a thicker column, receives less than the other side gives,
     test_blocked_interface_bounds_the_force_on_a_film): so no resting cell is beside a dry
     cell, and each run of resting cells is a plateau (its blocked faces have equal sides,
@@ -99,7 +99,7 @@ def test_blocked_interface_bounds_the_force_on_a_film(order):
     dry bed beyond, flat, no fluid, one stage. The column keeps the full HLL share of the
     pressure difference, aR (p_c - p_f) towards the film (the driving force the source
     step tests); the film receives only the contact force c phi h_f (h_c - h_f) of the
-    column's stress over its own height (stage1d.blocked_contact), plus its own
+    column's stress over its own height (flux.blocked_contact), plus its own
     share towards the dry side: its velocity stays ~ g h_c dt / dx (given the HLL share it
     would be ~60 m/s)."""
     P = make_params(rho_s=2500.0, rho_f=0.0, h_dry=1e-10)

@@ -130,7 +130,7 @@ def test_lake_at_rest_inclined_with_island(layer, velocity):
     """Fluid at rest (horizontal surface on a 10 deg plane) over an emerging bumpy bed,
     2 s with the real source step, held in the upper layer or in the mixture layer as a
     grain-free mixture (phi = 0, the paper's limit 1): |dh|, |velocity| <= 1e-12 at every
-    shore (the mixture's fluid-pressure force at an emerged face, stage1d.mixture_share)."""
+    shore (the mixture's fluid-pressure force at an emerged face, flux.mixture_share)."""
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=10.0, closure="C", delta_deg=30.0,
                     h_dry=1e-10)
     x = grid(200, 10.0)

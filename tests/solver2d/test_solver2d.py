@@ -167,7 +167,7 @@ def test_lake_at_rest_bumpy_bed():
 def test_lake_at_rest_in_the_mixture_layer_with_an_emerged_island():
     """The lake of test_lake_at_rest_bumpy_bed held in h_m as a grain-free mixture (phi = 0,
     the paper's limit 1) instead of h_f: its shores (x- and y-faces, the island corner)
-    push nothing across an emerged face (stage1d.mixture_share), still to 1e-12."""
+    push nothing across an emerged face (flux.mixture_share), still to 1e-12."""
     P = make_params(closure="C")
     x, X, Y, b = _bumpy(20)
     h = np.maximum(0.02 - b, 0.0)
