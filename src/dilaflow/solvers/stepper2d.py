@@ -1,23 +1,22 @@
 """One split time step of the 2D solver on work arrays allocated once (solver1d._Stepper in
-2D): the transport (numerics/transport/stage2d) on the occupied box or the whole interior,
+2D): the transport (numerics/transport/stage) on the occupied box or the whole interior,
 the source step (numerics/sources/step), the clean-ups, and the release redo that reruns
 only what a released cell can change (docs/numerics2d.md §5)."""
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
-from dilaflow.numerics import reductions2d as dg
+from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
 from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
-from dilaflow.numerics.transport.stage2d import STENCIL, StageWork, changed_box, copy_box, \
-    copy_outside, keep_changed, primitives2d, stage, stage_region, wave_speeds
+from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
+from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
+    stage_region
 from dilaflow.solvers.record2d import NG
-from dilaflow.solvers.solver1d import step_with_release
+from dilaflow.solvers.timeloop import cfl_step, step_with_release
 
 
 def n_blocks(ny):
@@ -63,7 +62,7 @@ class Stepper2D:
         or of wbox for the whole interior)."""
         g, P, w = self.g, self.P, self.work
         g.fill(U)
-        primitives2d(U, w.W, P.h_dry, w.EXT, region)
+        primitives(U, w.W, P.h_dry, w.EXT, region)
         stage(U, U0, Uout, w.W, g.btx, g.bty, rest, *w.args(), c0, c1, dt / g.dx, dt / g.dy,
               NG, self.order, self.lim, P, box)
 
@@ -103,7 +102,7 @@ class Stepper2D:
         """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
         of a transport on the occupied box, or None (the whole interior) where a stage
         would read a ghost cell. The transport changes no cell outside sbox and leaves a
-        cell's value as a stage of the whole interior computes it (stage2d.stage), so the
+        cell's value as a stage of the whole interior computes it (stage.stage), so the
         last stage runs on sbox; it reads the stage-1 output U1 only on
         stage_region(sbox), so stage 1 runs on sbox widened by STENCIL (there U1 = U outside
         sbox: empty cells without fluxes). No ghost is read: the ghosts of U1 need not be
@@ -134,7 +133,7 @@ class Stepper2D:
     # stage_region(wbox) is outside stage_region(pbox): it got those values at the last
     # whole transport, and a redo writes W and EXT only within its box, inside sbox. So W
     # and EXT equal those of the whole array wherever stage reads them. The clean-up
-    # leaves a cleaned cell as it is (reductions2d.clean_up2d), the cells outside sbox
+    # leaves a cleaned cell as it is (reductions.clean_up_box), the cells outside sbox
     # are as the last step's clean-ups left them, and the first step cleans the whole
     # interior. The source step changes no cell outside ls.done: the clean-up after it
     # runs there (docs/numerics2d.md §5).
@@ -223,26 +222,24 @@ class Stepper2D:
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         self.transport(U, dt, rest)
         cbox = self.interior(self.wbox) if self.box == self.whole else self.box
-        if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
+        if dg.clean_up_box(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
             return False                                  # cells of a step or an attempt
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
-        return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
+        return dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
+        """One Lie step (timeloop.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
         (from the same state) if positivity was lost. Returns the dt used."""
         self.saved = None                       # a new start state: redo_box
-        return step_with_release(self, U, dt, diag, rest, tol, dg.release2d)
+        return step_with_release(self, U, dt, diag, rest, tol, dg.release_all)
 
     def next_dt(self, U, cfl):
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed). The speeds are
         taken on the box of the last source step (the whole array before the first): after
         a step, every cell outside it is empty (that box holds the occupied cells after
         the step's transport, and the source step changes no cell outside it)."""
-        sx, sy = wave_speeds(U, NG, self.P, self.ls.done)
-        cx = cfl * self.g.dx / sx if sx > 0.0 else math.inf
-        cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
-        return min(cx, cy)
+        sx, sy = dg.wave_speeds(U, NG, self.P, self.ls.done)
+        return min(cfl_step(sx, self.g.dx, cfl), cfl_step(sy, self.g.dy, cfl))
 
