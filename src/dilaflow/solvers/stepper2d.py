@@ -165,7 +165,7 @@ class Stepper2D:
     def keep_transport(self, U, dt, rest):
         """Keep the transport's output (after the clean-up) and its flags for redo_box;
         after a redo's transport, flag the cells where it differs from the kept one
-        (self.changed, for the source step's replay: step.dilatancy_stage). Nothing
+        (self.changed, for the source step's replay: stages.dilatancy_stage). Nothing
         where no cell is flagged at rest (no release, no redo: the phi = 0 limit)."""
         if not self.flagged:
             return

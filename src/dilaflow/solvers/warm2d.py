@@ -34,18 +34,15 @@ def compile_source_step(P, x, y, b, fields, bc, order, limiter, cfl, shear_passe
     it after its transport (the cells flagged at rest, the transport's output kept for a
     redo: Stepper2D.keep_transport), so that it reaches the kernels and signatures the
     run will; the results are not used."""
-    from dilaflow.numerics.transport.muscl import EPS_PHASE
     from dilaflow.solvers.grid2d import Grid2D
     from dilaflow.solvers.record2d import initial_state
-    from dilaflow.solvers.solver1d import NDIAG
+    from dilaflow.solvers.solver1d import NDIAG, initial_rest
     from dilaflow.solvers.stepper2d import Stepper2D
 
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes)
     U = initial_state(grid, fields)
-    h = U[0] + U[1]
-    rest = ((U[3] == 0.0) & (U[6] == 0.0) & (h > P.h_dry)
-            & (U[0] > EPS_PHASE * h)).astype(np.int8)
+    rest = initial_rest(U, P.h_dry)
     diag = np.zeros((NDIAG, grid.NY, grid.NX))
     grid.fill(U, rest)
     st.flagged = bool(rest.any())

@@ -20,7 +20,7 @@ First ghosts of every line follow the ghost map of the line (line_layout.ghost_m
 import numpy as np
 
 from dilaflow.jit import kernel, python_twin, serial
-from dilaflow.numerics.reductions2d import released
+from dilaflow.numerics.reductions import released
 from dilaflow.numerics.sources.cells import BOX_MARGIN, NQ, AX_X, AX_Y, OFF, ON, ONE_ROW, \
     occupied_box, whole_box, ydim
 from dilaflow.numerics.sources.diagnostics import NDIAG, diagnostics, rest_flags
@@ -50,7 +50,7 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
     unless full_diag); Q, lt (lines.line_tuple), gy: scratch. use_used: used holds the
     rest flags of the step's transport, and the caller redoes a step that releases one of
-    them (solver1d.step_with_release): then diag is not written when one is released
+    them (timeloop.step_with_release): then diag is not written when one is released
     (returns -1), the redo writes it. memo: (M, stk, mode, changed) of dilatancy_stage
     (NO_MEMO: no record). Returns the number of cells whose dilation turned them
     unsaturated (_dilate; 0 for dt <= 0: diag and rest of the state only, U untouched).
