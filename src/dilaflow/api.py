@@ -219,14 +219,14 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
         solver = importlib.import_module("dilaflow.solvers.solver1d")
         return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
                             t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                            shear_passes=num.source_passes, progress=progress,
-                            checkpoint=checkpoint, restart=restart)
+                            shear_passes=num.source_passes, splitting=num.splitting,
+                            progress=progress, checkpoint=checkpoint, restart=restart)
     if case.dimension == 2:
         solver = importlib.import_module("dilaflow.solvers.solver2d")
         ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), bc=case.bc,
                           t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                          shear_passes=num.source_passes, progress=progress,
-                          checkpoint=checkpoint, restart=restart)
+                          shear_passes=num.source_passes, splitting=num.splitting,
+                          progress=progress, checkpoint=checkpoint, restart=restart)
         return georeference(ds, case)
     raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
                             "not available in this version (use 0, 1 or 2)")

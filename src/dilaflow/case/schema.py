@@ -83,6 +83,9 @@ NUMERICS = {
     "order": Key(INTEGER, DEFAULT_ORDER, None, (1, 2), only=GRIDDED),
     # coupled passes of the source step per time step at the most (docs/convergence.md)
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
+    # "strang2": T(dt/2) S2(dt) T(dt/2), second order in time where the sources are smooth
+    # (numerics/splitting.py, docs/convergence.md "Second order in time")
+    "splitting": choice("lie", "strang2", default="lie", only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
     "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
     "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),

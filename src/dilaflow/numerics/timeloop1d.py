@@ -10,6 +10,7 @@ from dilaflow.numerics.ghosts import fill_scalar, fill_state
 from dilaflow.numerics.reductions1d import (clean_up, hyperbolicity_check, is_finite, release,
                             total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
+from dilaflow.numerics.splitting import STRANG, STRANG2, bind, source_step2
 from dilaflow.numerics.transport.stage1d import euler_stage
 
 NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), and every
@@ -24,7 +25,7 @@ DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4
 @kernel(inline="always")   # compiled once, into advance
 def transport(U, dt, rest, wk, order, lim, P):
     """SSP-RK2 (order 2) or forward Euler on the interior of U, in place (ghosts filled)."""
-    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx, _) = wk
+    (bt, W, Rm, Rp, FL, FR, U1, bcL, bcR, dx) = wk[:10]
     fill_state(U, NG, bcL, bcR)
     fill_scalar(rest, NG, bcL, bcR)
     fill_state(U, NG, bcL, bcR)
@@ -46,16 +47,36 @@ def sources(U, dt, diag, rest, b, wk, P):
     source_step1(U, b, wk[9], dt, NG, P, diag, rest, wk[10])
 
 
+@kernel(inline="always")
+def sources_ctx(U, dt, diag, rest, ctx):
+    sources(U, dt, diag, rest, ctx[0], ctx[1], ctx[2])
+
+
+source_step2_1d = bind(source_step2, sources_ctx, "1d")   # S2 (numerics/splitting.py)
+
+
 @kernel(inline="always")   # compiled once, into advance
 def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
-    """Transport then sources (Lie) or S(dt/2) T(dt) S(dt/2); False if positivity was lost."""
+    """Transport then sources (Lie), S(dt/2) T(dt) S(dt/2) (STRANG) or T(dt/2) S2(dt)
+    T(dt/2) (STRANG2, numerics/splitting.py); False if positivity was lost."""
     slave = P.rho_f <= 0.0
-    if strang:
+    if strang == STRANG2:
+        for k in range(2):
+            transport(U, 0.5 * dt, rest, wk, order, lim, P)
+            if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+                return False
+            if k == 0:
+                source_step2_1d(U, dt, diag, rest, wk[11], (b, wk, P))
+                if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+                    return False
+        return True
+    half = strang == STRANG
+    if half:
         sources(U, 0.5 * dt, diag, rest, b, wk, P)
     transport(U, dt, rest, wk, order, lim, P)
     if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
         return False
-    sources(U, 0.5 * dt if strang else dt, diag, rest, b, wk, P)
+    sources(U, 0.5 * dt if half else dt, diag, rest, b, wk, P)
     return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
 
 

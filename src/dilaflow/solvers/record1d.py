@@ -27,7 +27,7 @@ MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 # settings that checkpoints of earlier versions did not store, and the value they ran with
-FP_ABSENT = {"source_passes": np.asarray(1)}
+FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie")}
 DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 

@@ -52,14 +52,15 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
 
 
-def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1):
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1,
+                splitting="lie"):
     """Settings a restart must share with the run that wrote the checkpoint (as
     record1d.fingerprint)."""
     return settings_fingerprint(P, grid=[grid.nx, grid.ny],
                                 extent=[grid.x[0], grid.dx, grid.y[0], grid.dy], bc=grid.bc,
                                 bed=grid.b[NG:-NG, NG:-NG], t_end=t_end, times=times,
                                 cfl=cfl, order=order, limiter=limiter,
-                                source_passes=source_passes)
+                                source_passes=source_passes, splitting=splitting)
 
 
 def record_output(rec, grid, P, prim):

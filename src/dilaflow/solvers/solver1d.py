@@ -5,7 +5,9 @@
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
-variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)),
+variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
+"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth:
+numerics/splitting.py, docs/convergence.md),
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
 coupled passes towards the shear rate of its output state, docs/convergence.md; a case
 file's numerics.source_passes).
@@ -17,6 +19,7 @@ import warnings
 import numpy as np
 
 from dilaflow.numerics import reductions1d as dg
+from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
@@ -97,6 +100,9 @@ class _Stepper:
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
                    grid.bcR, grid.dx, new_row_scratch(N))
         self.wk[10][1][7][ST_SHEAR_PASSES] = shear_passes
+        inner = np.zeros(N, dtype=np.int8)
+        inner[NG:-NG] = 1
+        self.wk += (sp.new_scratch(self.U1, inner, inner, self.wk[10][1][7]),)  # strang2
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
         self.sc = (self.Ub, self.rest0, self.used)
@@ -136,6 +142,9 @@ class _Stepper:
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the
         2D stepper's; every 1D attempt writes its diag.)"""
+        if self.splitting == "strang2":
+            raise NotImplementedError("splitting='strang2' runs in the compiled time loop "
+                                      "only (solve, not run_steps)")
         if self.splitting == "strang":
             self.sources(U, 0.5 * dt, diag, rest)
         self.transport(U, dt, rest)
@@ -254,7 +263,8 @@ class _Run:
             code = timeloop1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
                                   st.sc, rec["maxima"], rec["hyp"], state, info,
                                   float(target), self.cfl, self.tol, self.h_thr, st.order,
-                                  st.lim, st.splitting == "strang", True, self.dt_min,
+                                  st.lim, sp.SPLITTINGS.index(st.splitting), True,
+                                  self.dt_min,
                                   self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])
@@ -295,9 +305,9 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
           splitting="lie", shear_passes=1):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
-    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in sp.SPLITTINGS:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang')")
+                         f"{splitting!r} ('lie'|'strang'|'strang2')")
     check_passes(shear_passes)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
@@ -320,8 +330,18 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     if restart is None:
         run.update_maxima()
     run.run()
-    return build_dataset(rec, grid, times, _attrs(rec, run, order, cfl, limiter, splitting,
-                                                  shear_passes))
+    attrs = _attrs(rec, run, order, cfl, limiter, splitting, shear_passes)
+    if splitting == "strang2":
+        attrs.update(source_counts(stepper.wk[11]))
+    return build_dataset(rec, grid, times, attrs)
+
+
+def source_counts(sv):
+    """The output attributes of a strang2 run: its steps that took S2 and those that kept
+    S(dt/2) S(dt/2) (numerics/splitting.py; since the start, or the restart)."""
+    counts = sv[-1]
+    return {"source_extrapolated_steps": int(counts[sp.N_EXTRAPOLATED]),
+            "source_kept_steps": int(counts[sp.N_KEPT])}
 
 
 def check_passes(shear_passes):

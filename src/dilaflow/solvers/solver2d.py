@@ -10,6 +10,8 @@ direction), then the implicit source step (numerics/sources/step), dt halved fro
 state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
 bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
 checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
+splitting: "lie" (the step above) | "strang2" (T(dt/2) S2(dt) T(dt/2), second order where
+the sources are smooth: numerics/splitting.py, docs/convergence.md).
 """
 from __future__ import annotations
 
@@ -24,7 +26,8 @@ from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import checkpoint_if_due, collapsed_error, load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, record_hyperbolicity
+from dilaflow.solvers.solver1d import NDIAG, check_passes, record_hyperbolicity, \
+    source_counts
 from dilaflow.solvers.stepper2d import Stepper2D
 
 
@@ -89,12 +92,16 @@ class _Run:
             self.progress(rec["t"])
 
 
-def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
-    if order not in (1, 2) or not 0.0 < cfl < 1.0:
-        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1)")
+SPLITTINGS_2D = ("lie", "strang2")
+
+
+def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie"):
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_2D:
+        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
+                         f"{splitting!r} ('lie'|'strang2')")
     check_passes(shear_passes)
     grid = Grid2D(P, x, y, b, bc)
-    st = Stepper2D(P, grid, order, limiter, shear_passes)
+    st = Stepper2D(P, grid, order, limiter, shear_passes, splitting)
     U = initial_state(grid, fields)
     grid.fill(U)
     h = U[0] + U[1]
@@ -106,12 +113,13 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1):
 
 
 def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
-          progress=None, limiter="minmod", checkpoint=None, restart=None, shear_passes=1):
+          progress=None, limiter="minmod", checkpoint=None, restart=None, shear_passes=1,
+          splitting="lie"):
     """Run the 2D model (module doc, docs/numerics2d.md); shear_passes: as solver1d."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
-                                     shear_passes)
+                                     shear_passes, splitting)
     times = np.asarray(times, float)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes, splitting)
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
         ck = (checkpoint[0], float(checkpoint[1]), fp)
@@ -124,22 +132,24 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     hyp = rec["hyp"]
     attrs = {"solver": "dilaflow.solvers.solver2d", "order": int(order), "cfl": float(cfl),
-             "limiter": limiter, "splitting": "lie", "source_passes": int(shear_passes),
+             "limiter": limiter, "splitting": splitting, "source_passes": int(shear_passes),
              "n_steps": int(rec["nstep"]),
              "arrival_threshold": float(rec["h_thr"]),
              "hyperbolicity_lost_steps": int(hyp[0]),
              "hyperbolicity_first_time": float(hyp[1]),
              "hyperbolicity_first_x": float(hyp[2]),
              "hyperbolicity_worst_ratio": float(hyp[3])}
+    if st.sv is not None:
+        attrs.update(source_counts(st.sv))
     return build_dataset(rec, grid, times, attrs)
 
 
 def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
-              limiter="minmod", shear_passes=1):
+              limiter="minmod", shear_passes=1, splitting="lie"):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
     For tests and benchmarks."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
-                                     shear_passes)
+                                     shear_passes, splitting)
     tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
     t = 0.0
     for _ in range(nsteps):

@@ -10,8 +10,10 @@ import numba
 import numpy as np
 
 from dilaflow.numerics import reductions2d as dg
+from dilaflow.numerics import splitting as sp
 from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
-from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, LineScratch
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, ST_SWITCHES, \
+    WHOLE_SOURCE_BOX, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
 from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.stage2d import STENCIL, StageWork, changed_box, copy_box, \
@@ -39,7 +41,7 @@ def _widen(box, w):
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
-    def __init__(self, P, grid, order, limiter, shear_passes=1):
+    def __init__(self, P, grid, order, limiter, shear_passes=1, splitting="lie"):
         self.P, self.g, self.order = P, grid, order
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         shape = (9, grid.NY, grid.NX)
@@ -57,6 +59,12 @@ class Stepper2D:
         self.flagged = False         # a cell flagged at rest: a redo is possible
         self.Ut = None               # keep_transport's arrays, allocated on first use
         self.u1box = self.pbox       # where the last stage 1 wrote U1 (redo_box)
+        self.sv = None
+        if splitting == "strang2":   # T(dt/2) S2(dt) T(dt/2): _strang2
+            inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+            inner[NG:-NG, NG:-NG] = 1
+            self.sv = sp.new_scratch(self.U1, inner, inner, self.ls.st)
+            self.ls.st[ST_SWITCHES] |= WHOLE_SOURCE_BOX   # ls.done: the whole array
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box, region):
         """One stage on box, the primitives of U computed on region (stage_region of box,
@@ -221,6 +229,8 @@ class Stepper2D:
         is kept whatever it releases), an attempt that releases a flagged cell writes no
         diag (source_step2d): step_with_release redoes it."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
+        if self.sv is not None:
+            return self._strang2(U, dt, diag, rest, tol)
         self.transport(U, dt, rest)
         cbox = self.interior(self.wbox) if self.box == self.whole else self.box
         if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
@@ -228,6 +238,24 @@ class Stepper2D:
         self.keep_transport(U, dt, rest)
         self.sources(U, dt, diag, rest, None if last else self.used)
         return dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
+
+    def _strang2(self, U, dt, diag, rest, tol):
+        """T(dt/2) S2(dt) T(dt/2) (numerics/splitting.py); False if positivity was lost.
+        Every transport runs as a new one (no redo reuse: saved = None) and every source
+        step on the whole array (WHOLE_SOURCE_BOX), so that the boxes of one transport
+        and one source step per attempt (save, redo_box, next_dt) stay valid."""
+        h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
+        for k in range(2):
+            self.saved = None
+            self.transport(U, 0.5 * dt, rest)
+            cbox = self.interior(self.wbox) if self.box == self.whole else self.box
+            if dg.clean_up2d(U, h_dry, tol, slave, cbox) < 0.0:
+                return False
+            if k == 0:
+                source_step2_2d(U, dt, diag, rest, self.sv, self)
+                if dg.clean_up2d(U, h_dry, tol, slave, self.interior(self.ls.done)) < 0.0:
+                    return False
+        return True
 
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (solver1d.step_with_release): a cell flagged at rest that the source
@@ -246,3 +274,12 @@ class Stepper2D:
         cy = cfl * self.g.dy / sy if sy > 0.0 else math.inf
         return min(cx, cy)
 
+
+
+def _sources2d(U, dt, diag, rest, st):
+    """The 2D source step of splitting.source_step2 (SOURCE): every diag row, no record."""
+    st.g.fill(U, rest)
+    source_step2d(U, st.g.b, st.g.dx, st.g.dy, dt, NG, st.P, diag, rest, st.Q, st.ls)
+
+
+source_step2_2d = sp.bind(sp.source_step2, _sources2d, "2d")   # S2, run in Python

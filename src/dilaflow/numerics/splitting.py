@@ -1,0 +1,168 @@
+"""Second order in time where the sources are smooth: the splitting "strang2" of both
+time loops (docs/convergence.md, "Second order in time"), one code for 1D and 2D.
+
+    S2(dt) = 2 S(dt/2) S(dt/2) - S(dt)        Richardson extrapolation of the source step S
+    one step: T(dt/2) S2(dt) T(dt/2)          Strang splitting (T: the SSP-RK2 transport)
+
+S is the implicit source step (numerics/sources/step), first order in dt; on y' = z y its
+stability function is 1/(1 - z) per pass, so S2's is 2/(1 - z/2)^2 - 1/(1 - z), which
+tends to 0 as z -> -inf (L-stable: the stiff drag and pressure relaxation stay damped).
+S2 is used where it is smooth: S(dt) and both halves end with the same cells at rest
+(the stick/slip set), every cell keeps the sign of h_f (saturated or not, docs/model.md
+§11) along both paths, and the extrapolated state is admissible (m >= 0, n_a = n +
+min(h_f, 0) >= 0, n > 0 where m > 0: phi in [0, 1)). Otherwise the step keeps S(dt/2)
+S(dt/2), first order as the Lie source step. The choice is made for the whole step: each
+path conserves the grain and fluid volumes (the pore flux is a flux difference, coupling
+neighbours, and stage A couples the cells of a line), and so does their combination with
+weights 2 and -1, while a choice per cell between the two would not.
+
+The orchestration ``source_step2`` is written once and calls the source step of its
+dimension through the global ``SOURCE(U, dt, diag, rest, ctx)``, bound by ``bind``: a
+kernel (1D: numerics/timeloop1d.py, compiled into its time loop) or a Python function (2D:
+solvers/stepper2d.py, whose source step runs its orchestration in Python). The state
+kernels below read any array of cells flat (U (rows, N) or (rows, NY, NX), rest (N) or
+(NY, NX), C-contiguous), the interior given by the mask ``inner``.
+"""
+import types
+
+import numpy as np
+from numba.core.registry import CPUDispatcher
+
+from dilaflow.jit import kernel, python_twin
+from dilaflow.numerics.sources.cells import EPS_PHASE
+
+SPLITTINGS = ("lie", "strang", "strang2")          # solver1d; solver2d: lie, strang2
+LIE, STRANG, STRANG2 = range(3)                      # their codes in the 1D time loop
+# counters of the scratch (source_step2): steps that took S2, steps that kept S(dt/2)^2
+N_EXTRAPOLATED, N_KEPT = 0, 1
+
+
+def new_scratch(U, rest, inner, ST):
+    """Scratch of source_step2 for states shaped as U with rest flags shaped as rest:
+    (U0, Uf, r0, rf, inner, boxes, ST, counts); inner: 1 on the interior cells (int8,
+    shaped as rest); ST: the line scratch's state row (lines.LineScratch.st), whose boxes
+    a diagnostics-only call would reset (source_step2)."""
+    return (np.zeros_like(U), np.zeros_like(U), np.zeros_like(rest), np.zeros_like(rest),
+            np.ascontiguousarray(inner, dtype=np.int8), np.zeros(8, dtype=np.int64), ST,
+            np.zeros(2, dtype=np.int64))
+
+
+@kernel
+def copy_state(U, rest, U_src, rest_src):
+    """U := U_src, rest := rest_src (every cell)."""
+    a, b = U.reshape(U.size), U_src.reshape(U_src.size)
+    for k in range(a.size):
+        a[k] = b[k]
+    r, s = rest.reshape(rest.size), rest_src.reshape(rest_src.size)
+    for k in range(r.size):
+        r[k] = s[k]
+
+
+@kernel
+def same_flags(rest, rest_ref, inner):
+    """rest == rest_ref on every interior cell (the same stick/slip set)."""
+    r, s, m = rest.reshape(rest.size), rest_ref.reshape(rest_ref.size), inner.reshape(inner.size)
+    for k in range(r.size):
+        if m[k] != 0 and r[k] != s[k]:
+            return False
+    return True
+
+
+@kernel
+def extrapolate(U, Uf, U0, inner):
+    """U := 2 U - Uf on the interior (U = S(dt/2) S(dt/2) U0, Uf = S(dt) U0) if every
+    interior cell keeps the sign of h_f in U0, U and Uf and the result is admissible
+    (module doc); else U is left as it is. Where h_f < 0 the pore momentum rows are written
+    n u and h_f u with the u of their sum (cells.pore_fluid), as step._dilate writes them.
+    Returns whether U was extrapolated."""
+    nr = U.shape[0]
+    nc = U.size // nr
+    A, B, C, m = U.reshape((nr, nc)), Uf.reshape((nr, nc)), U0.reshape((nr, nc)), \
+        inner.reshape(inner.size)
+    for k in range(nc):
+        if m[k] == 0:
+            continue
+        hf = 2.0 * A[2, k] - B[2, k]
+        wet = C[2, k] >= 0.0                      # saturated at the start
+        if (A[2, k] >= 0.0) != wet or (B[2, k] >= 0.0) != wet or (hf >= 0.0) != wet:
+            return False
+        gm, n = 2.0 * A[0, k] - B[0, k], 2.0 * A[1, k] - B[1, k]
+        if gm < 0.0 or n + min(hf, 0.0) < 0.0 or (gm > 0.0 and n <= 0.0):
+            return False
+    for k in range(nc):
+        if m[k] == 0:
+            continue
+        for r in range(nr):
+            A[r, k] = 2.0 * A[r, k] - B[r, k]
+        hf, n, gm = A[2, k], A[1, k], A[0, k]
+        na = n + hf
+        if hf < 0.0 and na > EPS_PHASE * (gm + n):
+            for o in range(3, nr, 3):             # one pore velocity: rows n u, h_f u
+                u = (A[o + 1, k] + A[o + 2, k]) / na
+                A[o + 1, k], A[o + 2, k] = n * u, hf * u
+    return True
+
+
+@kernel
+def keep_boxes(boxes, ST, save):
+    """save: boxes := the source step's boxes in ST (rows 1-8: step._set_boxes); else
+    back. A diagnostics-only call (dt = 0) sets them to the whole array, which would make
+    every later source step run on it."""
+    for k in range(8):
+        if save:
+            boxes[k] = ST[1 + k]
+        else:
+            ST[1 + k] = boxes[k]
+
+
+@kernel(inline="always")
+def source_step2(U, dt, diag, rest, sv, ctx):
+    """S2(dt) on U in place where smooth, else S(dt/2) S(dt/2) (module doc); rest gets the
+    rest flags and diag the diagnostics of the state it ends with. Returns whether it
+    extrapolated (also counted in sv's counts)."""
+    U0, Uf, r0, rf, inner, boxes, ST, counts = sv
+    copy_state(U0, r0, U, rest)
+    SOURCE(U, dt, diag, rest, ctx)                  # S(dt)
+    copy_state(Uf, rf, U, rest)
+    copy_state(U, rest, U0, r0)
+    SOURCE(U, 0.5 * dt, diag, rest, ctx)            # S(dt/2) S(dt/2)
+    smooth = same_flags(rest, rf, inner)
+    SOURCE(U, 0.5 * dt, diag, rest, ctx)
+    if smooth and same_flags(rest, rf, inner) and extrapolate(U, Uf, U0, inner):
+        keep_boxes(boxes, ST, True)
+        SOURCE(U, 0.0, diag, r0, ctx)               # diag of the extrapolated state only
+        keep_boxes(boxes, ST, False)
+        counts[N_EXTRAPOLATED] += 1
+        return True
+    counts[N_KEPT] += 1
+    return False
+
+
+def SOURCE(U, dt, diag, rest, ctx):
+    """Placeholder of the source step of a dimension (bind)."""
+    raise NotImplementedError("splitting.source_step2 is used through splitting.bind")
+
+
+def bind(core, source, suffix):
+    """core (an orchestration kernel of this module) with its global SOURCE bound to
+    source: a compiled twin of its own name (NAME_suffix, cached on disk as jit.serial's
+    twins) where source is a kernel, else a Python function (jit.python_twin)."""
+    f = core.py_func
+    glob = dict(f.__globals__)
+    glob["SOURCE"] = source
+    if isinstance(source, CPUDispatcher):
+        twin = types.FunctionType(f.__code__, glob, f.__name__ + "_" + suffix,
+                                  f.__defaults__, f.__closure__)
+        twin.__qualname__ = f.__qualname__ + "_" + suffix
+        twin.__module__, twin.__doc__ = f.__module__, f.__doc__
+        opts = dict(core.targetoptions)
+        opts.pop("nopython", None)
+        return kernel(**{k: v for k, v in opts.items() if k not in ("cache", "error_model")}
+                      )(twin)
+    for name in f.__code__.co_names:
+        callee = glob.get(name)
+        if isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") == "always":
+            glob[name] = python_twin(callee)
+    twin = types.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, f.__closure__)
+    twin.__qualname__, twin.__module__, twin.__doc__ = f.__qualname__, f.__module__, f.__doc__
+    return twin
