@@ -4,8 +4,8 @@ splitting="strang2" is T(dt/2) S2(dt) T(dt/2) with S2(dt) = 2 S(dt/2) S(dt/2) - 
 - a uniform sliding layer (1D periodic, no stick) against solver0d at rtol 1e-10:
   observed order in dt >= 1.8 with strang2, ~1 with Lie (Model II dilating, Model I
   contracting), and no step falls back;
-- the fallback: a source step across a stick/slip change keeps S(dt/2) S(dt/2) bit for
-  bit, a smooth one is 2 S(dt/2) S(dt/2) - S(dt) bit for bit; an inadmissible or
+- the fallback: a source step whose two paths end with other cells at rest keeps
+  S(dt/2) S(dt/2) bit for bit, a smooth one is 2 S(dt/2) S(dt/2) - S(dt) bit for bit; an inadmissible or
   saturation-changing extrapolation is refused and leaves the state as it was;
 - a collapse with walls conserves the grain and fluid volumes to round-off and takes both
   paths;
@@ -74,7 +74,6 @@ def orders(errs):
     return np.log2(errs[:-1] / errs[1:])
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("name", list(SLIDING))
 def test_uniform_sliding_layer_second_order(name):
     pk, init, t_end = SLIDING[name]
@@ -84,7 +83,8 @@ def test_uniform_sliding_layer_second_order(name):
     print(name, "strang2", e2, orders(e2), "lie", e1, orders(e1))
     assert ds.attrs["splitting"] == "strang2"
     assert ds.attrs["source_kept_steps"] == 0                       # smooth: S2 every step
-    assert ds.attrs["source_extrapolated_steps"] == ds.attrs["n_steps"]
+    assert ds.attrs["source_kept_steps"] == 0             # (a released step counts twice)
+    assert ds.attrs["source_extrapolated_steps"] >= ds.attrs["n_steps"]
     assert np.all(orders(e2) >= 1.8)
     assert np.all((orders(e1) > 0.8) & (orders(e1) < 1.3))
     assert e2[-1] < 0.05 * e1[-1]
@@ -118,7 +118,7 @@ def scratch(U):
     rest = np.zeros(U.shape[1], dtype=np.int8)
     inner = rest.copy()
     inner[NG:-NG] = 1
-    return rest, sp.new_scratch(U, rest, inner, np.zeros(15, dtype=np.int64))
+    return rest, sp.new_scratch(U, inner, np.zeros(15, dtype=np.int64))
 
 
 def by_parts(U, dt, P):
@@ -150,19 +150,33 @@ def test_source_step2_extrapolates_where_smooth():
     np.testing.assert_array_equal(diag[:, i], d0[:, i])
 
 
+def _critical_speed(init, dt, P, halves):
+    """The initial speed below which the column ends the source step at rest: S(dt)
+    (halves False) or S(dt/2) S(dt/2) (bisection)."""
+    lo, hi = 0.0, 2.0
+    for _ in range(50):
+        v = 0.5 * (lo + hi)
+        _, rh, _, rf = by_parts(column_state(dict(init, v=v, u=v, u_f=v)), dt, P)
+        if (rh if halves else rf)[NG] == 1:
+            lo = v
+        else:
+            hi = v
+    return 0.5 * (lo + hi)
+
+
 def test_source_step2_keeps_first_order_across_stick_slip():
-    """A column whose grains stop within dt but not within dt/2: the two paths disagree
-    on the stick/slip set, so the step is S(dt/2) S(dt/2) exactly."""
+    """A column that S(dt) stops and S(dt/2) S(dt/2) does not (or the reverse): its speed
+    lies between the two paths' critical speeds. The stick/slip sets differ, so the step
+    is S(dt/2) S(dt/2), bit for bit."""
     pk, init, _ = STOPPING
     P = make_params(**pk)
-    init = dict(init, v=0.02, u=0.02, u_f=0.02)
-    for dt in (1e-3, 2e-3, 4e-3, 8e-3, 1.6e-2, 3.2e-2):
-        half, rh, full, rf = by_parts(column_state(init), dt, P)
-        _, rh1, _, _ = by_parts(column_state(init), 0.5 * dt, P)   # after the first half
-        if rf[NG] == 1 and (rh1[NG] == 0 or rh[NG] == 0):
-            break
-    else:
-        pytest.fail("no dt found where S(dt) stops the column and S(dt/2) does not")
+    dt = 2e-2
+    v1, v2 = _critical_speed(init, dt, P, False), _critical_speed(init, dt, P, True)
+    assert 0.0 < min(v1, v2) and abs(v1 - v2) > 1e-6 * max(v1, v2)
+    v = 0.5 * (v1 + v2)
+    init = dict(init, v=v, u=v, u_f=v)
+    half, rh, full, rf = by_parts(column_state(init), dt, P)
+    assert rh[NG] != rf[NG]
     U = column_state(init)
     rest, sv = scratch(U)
     diag = np.zeros((NDIAG, U.shape[1]))
@@ -232,18 +246,21 @@ def test_collapse_conserves_and_takes_both_paths():
     assert float(ds.h_m.values[-1].max()) > 0.0
 
 
-def test_stopping_layer_falls_back_and_stops():
-    """The uniform layer that stops (A52, I): S2 while it slides, S(dt/2)^2 at the stop,
-    and it ends at rest as the 0D solution does."""
+def test_stopping_layer_stops_exactly():
+    """The uniform layer that stops (A52, I): both paths of each source step end with the
+    layer at rest or both sliding, so every step extrapolates, and the layer stops
+    exactly: at the end the grains carry only the impulse of the last half transport,
+    g sin(theta) dt/2 (docs/convergence.md), and phi is the 0D solution's."""
     pk, init, t_end = STOPPING
     P = make_params(**pk)
-    ds0 = solver0d.solve(P, init, t_end=t_end, times=np.array([0.0, t_end]),
-                         surface="parallel", rtol=1e-10, atol=1e-14)
-    assert bool(ds0["stuck"].values[-1])
+    ref, stuck = reference(P, init, t_end)
+    assert stuck and ref[3] == 0.0
     ds = uniform_run(P, init, t_end, 0.4, "strang2")
-    assert ds.attrs["source_kept_steps"] >= 1
-    assert ds.attrs["source_extrapolated_steps"] >= 1
-    assert np.all(ds.v.values[-1] == 0.0)
+    assert ds.attrs["source_kept_steps"] == 0             # (a released step counts twice)
+    assert ds.attrs["source_extrapolated_steps"] >= ds.attrs["n_steps"]
+    v = ds.v.values[-1]                  # <= g_t dt/2 with dt within twice the mean step
+    assert np.all((v > 0.0) & (v <= P.g_t * t_end / ds.attrs["n_steps"]))
+    assert abs(float(ds.phi.values[-1, 0]) - ref[0]) < 1e-3
 
 
 # ---------------------------------------------------------------- plumbing
@@ -266,3 +283,25 @@ def test_restart_refuses_another_splitting(tmp_path):
         solver1d.solve(P, x, np.zeros(nx), f, checkpoint=(ck, 0.05), **kw)
         with pytest.raises(CheckpointError, match="splitting"):
             solver1d.solve(P, x, np.zeros(nx), f, restart=ck, splitting="strang2", **kw)
+
+
+def test_case_key_reaches_solver1d(tmp_path):
+    import tomli_w
+    from case_data import valid
+    from dilaflow import api
+    from dilaflow.errors import CaseError
+    case = valid(1)
+    case["numerics"].update(t_end=0.05, output_times=[0.0, 0.05])
+    path = tmp_path / "case.toml"
+    path.write_text(tomli_w.dumps(case))
+    assert api.load_case(path).numerics.splitting == "lie"        # the default
+    c = api.load_case(path, ['numerics.splitting="strang2"'])
+    assert c.numerics.splitting == "strang2"
+    ds = api.run(c)
+    assert ds.attrs["splitting"] == "strang2"
+    assert ds.attrs["source_extrapolated_steps"] + ds.attrs["source_kept_steps"] >= \
+        ds.attrs["n_steps"]
+    with pytest.raises(CaseError, match=r"numerics\.splitting = \"rk4\": must be one of \"lie\", \"strang2\""):
+        api.load_case(path, ['numerics.splitting="rk4"'])
+    assert "splitting" not in api.load_case(path).resolved["numerics"] or \
+        api.load_case(path).resolved["numerics"]["splitting"] == "lie"

@@ -7,14 +7,25 @@ time loops (docs/convergence.md, "Second order in time"), one code for 1D and 2D
 S is the implicit source step (numerics/sources/step), first order in dt; on y' = z y its
 stability function is 1/(1 - z) per pass, so S2's is 2/(1 - z/2)^2 - 1/(1 - z), which
 tends to 0 as z -> -inf (L-stable: the stiff drag and pressure relaxation stay damped).
-S2 is used where it is smooth: S(dt) and both halves end with the same cells at rest
-(the stick/slip set), every cell keeps the sign of h_f (saturated or not, docs/model.md
-§11) along both paths, and the extrapolated state is admissible (m >= 0, n_a = n +
-min(h_f, 0) >= 0, n > 0 where m > 0: phi in [0, 1)). Otherwise the step keeps S(dt/2)
-S(dt/2), first order as the Lie source step. The choice is made for the whole step: each
+S2 is used where it is smooth: S(dt) and S(dt/2) S(dt/2) end with the same cells at rest
+(the stick/slip set: the grains at rest in both have v = 0 in both, and so in the
+extrapolated state, exactly), every cell keeps the sign of h_f (saturated or not,
+docs/model.md §11) along both paths, and the extrapolated state is admissible (m >= 0,
+n_a = n + min(h_f, 0) >= 0, n > 0 where m > 0: phi in [0, 1)). Otherwise the step keeps
+S(dt/2) S(dt/2), first order as the Lie source step. The choice is made for the whole source step: each
 path conserves the grain and fluid volumes (the pore flux is a flux difference, coupling
 neighbours, and stage A couples the cells of a line), and so does their combination with
 weights 2 and -1, while a choice per cell between the two would not.
+
+The source step sits in the middle of the step, with the impulse of a whole step (two
+half transports) to hold or release, as in the Lie step (docs/numerics.md §7: a source
+step after a half transport only, S(dt/2) T(dt) S(dt/2), could hold a mass only against
+driving forces below half its friction threshold, and one above would creep). The first
+half transport has the rest flags of the attempt (the release redo of
+solver1d.step_with_release, docs/numerics.md §5), the second those S2 ends with. The
+price: a step ends after a half transport, so grains held at rest carry the impulse of
+half a step's forces (v = O(dt), flagged at rest: no mass flux), which the next source
+step takes back.
 
 The orchestration ``source_step2`` is written once and calls the source step of its
 dimension through the global ``SOURCE(U, dt, diag, rest, ctx)``, bound by ``bind``: a
@@ -37,14 +48,14 @@ LIE, STRANG, STRANG2 = range(3)                      # their codes in the 1D tim
 N_EXTRAPOLATED, N_KEPT = 0, 1
 
 
-def new_scratch(U, rest, inner, ST):
-    """Scratch of source_step2 for states shaped as U with rest flags shaped as rest:
-    (U0, Uf, r0, rf, inner, boxes, ST, counts); inner: 1 on the interior cells (int8,
-    shaped as rest); ST: the line scratch's state row (lines.LineScratch.st), whose boxes
-    a diagnostics-only call would reset (source_step2)."""
-    return (np.zeros_like(U), np.zeros_like(U), np.zeros_like(rest), np.zeros_like(rest),
-            np.ascontiguousarray(inner, dtype=np.int8), np.zeros(8, dtype=np.int64), ST,
-            np.zeros(2, dtype=np.int64))
+def new_scratch(U, inner, ST):
+    """Scratch of source_step2 for states shaped as U: (U0, Uf, r0, rf, inner, boxes, ST,
+    counts); inner: 1 on the interior cells (int8, shaped as the rest flags); ST: the line
+    scratch's state row (lines.LineScratch.st), whose boxes a diagnostics-only call would
+    reset (source_step2)."""
+    return (np.zeros_like(U), np.zeros_like(U), np.zeros(inner.shape, dtype=np.int8),
+            np.zeros(inner.shape, dtype=np.int8), np.array(inner, dtype=np.int8),
+            np.zeros(8, dtype=np.int64), ST, np.zeros(2, dtype=np.int64))
 
 
 @kernel
@@ -126,9 +137,8 @@ def source_step2(U, dt, diag, rest, sv, ctx):
     copy_state(Uf, rf, U, rest)
     copy_state(U, rest, U0, r0)
     SOURCE(U, 0.5 * dt, diag, rest, ctx)            # S(dt/2) S(dt/2)
-    smooth = same_flags(rest, rf, inner)
     SOURCE(U, 0.5 * dt, diag, rest, ctx)
-    if smooth and same_flags(rest, rf, inner) and extrapolate(U, Uf, U0, inner):
+    if same_flags(rest, rf, inner) and extrapolate(U, Uf, U0, inner):
         keep_boxes(boxes, ST, True)
         SOURCE(U, 0.0, diag, r0, ctx)               # diag of the extrapolated state only
         keep_boxes(boxes, ST, False)

@@ -100,11 +100,11 @@ class _Stepper:
         self.wk = (grid.bt, self.W, self.Rm, self.Rp, self.FL, self.FR, self.U1, grid.bcL,
                    grid.bcR, grid.dx, new_row_scratch(N))
         self.wk[10][1][7][ST_SHEAR_PASSES] = shear_passes
-        inner = np.zeros(N, dtype=np.int8)
-        inner[NG:-NG] = 1
-        self.wk += (sp.new_scratch(self.U1, inner, inner, self.wk[10][1][7]),)  # strang2
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
+        inner = np.zeros(N, dtype=np.int8)
+        inner[NG:-NG] = 1
+        self.wk += (sp.new_scratch(self.U1, inner, self.wk[10][1][7]),)   # strang2
         self.sc = (self.Ub, self.rest0, self.used)
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest):

@@ -63,7 +63,7 @@ class Stepper2D:
         if splitting == "strang2":   # T(dt/2) S2(dt) T(dt/2): _strang2
             inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
             inner[NG:-NG, NG:-NG] = 1
-            self.sv = sp.new_scratch(self.U1, inner, inner, self.ls.st)
+            self.sv = sp.new_scratch(self.U1, inner, self.ls.st)
             self.ls.st[ST_SWITCHES] |= WHOLE_SOURCE_BOX   # ls.done: the whole array
 
     def _stage(self, U, U0, Uout, c0, c1, dt, rest, box, region):
