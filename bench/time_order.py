@@ -5,8 +5,9 @@
     PYTHONPATH=src .venv/bin/python bench/time_order.py KIND NX T_END CFLS PASSES SPLITTINGS
     e.g. bench/time_order.py dense 200 12 0.45,0.225,0.1125,0.05625 1,12 lie,strang2
 
-The front and the runout as in bench/convergence_dt.py; S2 steps: the share of the steps
-whose source step was extrapolated (the others kept S(dt/2) S(dt/2)). Each setting runs
+The front and the runout as in bench/convergence_dt.py; S2: the share of the source steps
+that extrapolated the volumes (the others kept S(dt/2) S(dt/2)), and the cells per such
+step whose stick/slip state differed between the paths (their momenta kept S(dt/2)^2). Each setting runs
 once before the timed run, so that the wall time includes no compile or cache load."""
 import sys
 import time
@@ -44,7 +45,9 @@ def main(kind, nx, t_end, cfls, passes, splittings):
                 s2 = ""
                 if spl == "strang2":
                     e, k = ds.attrs["source_extrapolated_steps"], ds.attrs["source_kept_steps"]
-                    s2 = f", S2 in {100.0 * e / max(e + k, 1):.1f} % of source steps"
+                    c = ds.attrs["source_momenta_kept_cells"]
+                    s2 = (f", S2 in {100.0 * e / max(e + k, 1):.1f} % of source steps, "
+                          f"{c / max(e, 1):.2f} cells/step keep their momenta")
                 print(f"passes <= {n:2d} {spl:8s} cfl {cfl:7.5f}: "
                       + " ".join(f"{v:6.3f}" for v in r)
                       + f"   {steps} steps{s2}, {wall:.1f} s", flush=True)

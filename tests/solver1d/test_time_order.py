@@ -4,9 +4,10 @@ splitting="strang2" is T(dt/2) S2(dt) T(dt/2) with S2(dt) = 2 S(dt/2) S(dt/2) - 
 - a uniform sliding layer (1D periodic, no stick) against solver0d at rtol 1e-10:
   observed order in dt >= 1.8 with strang2, ~1 with Lie (Model II dilating, Model I
   contracting), and no step falls back;
-- the fallback: a source step whose two paths end with other cells at rest keeps
-  S(dt/2) S(dt/2) bit for bit, a smooth one is 2 S(dt/2) S(dt/2) - S(dt) bit for bit; an inadmissible or
-  saturation-changing extrapolation is refused and leaves the state as it was;
+- the fallback: a cell that the two paths end at rest in one and sliding in the other
+  keeps the momenta of S(dt/2) S(dt/2) bit for bit, a smooth step is 2 S(dt/2) S(dt/2) -
+  S(dt) bit for bit; an inadmissible or saturation-changing extrapolation is refused for
+  the whole step (S(dt/2) S(dt/2)) and leaves the state as it was;
 - a collapse with walls conserves the grain and fluid volumes to round-off and takes both
   paths;
 - the option through the case file, the output attributes and the restart fingerprint."""
@@ -164,10 +165,11 @@ def _critical_speed(init, dt, P, halves):
     return 0.5 * (lo + hi)
 
 
-def test_source_step2_keeps_first_order_across_stick_slip():
+def test_source_step2_keeps_momenta_across_stick_slip():
     """A column that S(dt) stops and S(dt/2) S(dt/2) does not (or the reverse): its speed
-    lies between the two paths' critical speeds. The stick/slip sets differ, so the step
-    is S(dt/2) S(dt/2), bit for bit."""
+    lies between the two paths' critical speeds. The stick/slip sets differ, so the
+    momenta are those of S(dt/2) S(dt/2), bit for bit, with its rest flags; the volumes
+    are 2 S(dt/2) S(dt/2) - S(dt) (module doc of numerics/splitting.py)."""
     pk, init, _ = STOPPING
     P = make_params(**pk)
     dt = 2e-2
@@ -180,23 +182,33 @@ def test_source_step2_keeps_first_order_across_stick_slip():
     U = column_state(init)
     rest, sv = scratch(U)
     diag = np.zeros((NDIAG, U.shape[1]))
-    assert not source_step2_py(U, dt, diag, rest, sv, (np.zeros(U.shape[1]), P))
+    assert source_step2_py(U, dt, diag, rest, sv, (np.zeros(U.shape[1]), P))
     i = slice(NG, -NG)
-    np.testing.assert_array_equal(U[:, i], half[:, i])
+    np.testing.assert_array_equal(U[3:, i], half[3:, i])
+    np.testing.assert_array_equal(U[:3, i], 2.0 * half[:3, i] - full[:3, i])
     np.testing.assert_array_equal(rest[i], rh[i])
-    assert sv[-1][sp.N_KEPT] == 1 and sv[-1][sp.N_EXTRAPOLATED] == 0
+    assert tuple(sv[-1]) == (1, 0, 3)          # extrapolated; 3 cells kept their momenta
 
 
 def test_extrapolate_refuses_inadmissible_and_saturation_changes():
     inner = np.array([0, 1, 1, 0], dtype=np.int8)
+    R = np.zeros(4, dtype=np.int8)
     col = to_conserved(0.6, 0.05, 0.02, 0.5, 0.5, 0.5)
     base = np.repeat(col[:, None], 4, axis=1)
     # fine: a small difference
     A, B = base.copy(), base.copy()
     B[3, 1] *= 1.01
     U = A.copy()
-    assert sp.extrapolate(U, B, base, inner)
+    assert sp.extrapolate(U, B, base, inner, R, R) == 0
     np.testing.assert_array_equal(U[:, 1:3], 2.0 * A[:, 1:3] - B[:, 1:3])
+    # a cell ending at rest in one path only: its momenta are kept, its volumes not
+    R1 = R.copy()
+    R1[1] = 1
+    U = A.copy()
+    assert sp.extrapolate(U, B, base, inner, R1, R) == 1
+    np.testing.assert_array_equal(U[3:, 1], A[3:, 1])
+    np.testing.assert_array_equal(U[:3, 1], 2.0 * A[:3, 1] - B[:3, 1])
+    np.testing.assert_array_equal(U[:, 2], 2.0 * A[:, 2] - B[:, 2])
     # n_a < 0 after the extrapolation (an unsaturated column drawn dry)
     dry = to_conserved(0.6, 0.05, -0.019, 0.5, 0.5, 0.5)
     A = np.repeat(dry[:, None], 4, axis=1)
@@ -204,32 +216,32 @@ def test_extrapolate_refuses_inadmissible_and_saturation_changes():
     B[2, 2] = -0.0195                             # 2 (-0.019) + 0.0195 = -0.0185 > -n
     B[1, 2] = A[1, 2] + 0.002                     # n: 2 n_A - n_B = n_A - 0.002
     U = A.copy()
-    ok = sp.extrapolate(U, B, A, inner)
+    ok = sp.extrapolate(U, B, A, inner, R, R) >= 0
     na = 2 * A[1, 2] - B[1, 2] + 2 * A[2, 2] - B[2, 2]
     assert ok == (na >= 0.0)
     B[1, 2] = A[1, 2] + 0.01                      # now n_a = 0.008 - 0.01 - 0.0185 < 0
     U = A.copy()
-    assert not sp.extrapolate(U, B, A, inner)
+    assert sp.extrapolate(U, B, A, inner, R, R) == -1
     np.testing.assert_array_equal(U, A)           # left as it was
     # the sign of h_f changes along one path
     A, B = base.copy(), base.copy()
     B[2, 1] = -1e-4
     U = A.copy()
-    assert not sp.extrapolate(U, B, base, inner)
+    assert sp.extrapolate(U, B, base, inner, R, R) == -1
     np.testing.assert_array_equal(U, A)
     # the ghosts (inner = 0) are not looked at
     B = base.copy()
     B[1, 0] = 10.0
     U = base.copy()
-    assert sp.extrapolate(U, B, base, inner)
+    assert sp.extrapolate(U, B, base, inner, R, R) == 0
     np.testing.assert_array_equal(U, base)
 
 
 # ---------------------------------------------------------------- a collapse
 def test_collapse_conserves_and_takes_both_paths():
     """The dense Rondon column (nx = 60, walls, 0.4 s): grains and fluid conserved to
-    round-off; the stick/slip changes at the margins keep S(dt/2)^2 in some steps, the
-    others extrapolate."""
+    round-off; the source steps extrapolate, and the cells whose stick/slip state differs
+    between the paths (at the margins) keep the momenta of S(dt/2)^2."""
     from dilaflow.validation import constants, rondon
     P = rondon.params("dense", constants.load())
     x, b, f = rondon.initial_fields("dense", 60)
@@ -238,8 +250,9 @@ def test_collapse_conserves_and_takes_both_paths():
         ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=0.4,
                             times=np.linspace(0.0, 0.4, 5), splitting="strang2")
     e, k = ds.attrs["source_extrapolated_steps"], ds.attrs["source_kept_steps"]
-    print("extrapolated", e, "kept", k, "steps", ds.attrs["n_steps"])
-    assert e > 0 and k > 0 and e + k >= ds.attrs["n_steps"]
+    c = ds.attrs["source_momenta_kept_cells"]
+    print("extrapolated", e, "kept", k, "cells", c, "steps", ds.attrs["n_steps"])
+    assert e > k and c > 0 and e + k >= ds.attrs["n_steps"]
     for v in ("solid_volume", "fluid_volume"):
         s = ds[v].values
         assert np.max(np.abs(s - s[0])) <= 1e-12 * abs(s[0])

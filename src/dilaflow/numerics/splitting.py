@@ -7,15 +7,18 @@ time loops (docs/convergence.md, "Second order in time"), one code for 1D and 2D
 S is the implicit source step (numerics/sources/step), first order in dt; on y' = z y its
 stability function is 1/(1 - z) per pass, so S2's is 2/(1 - z/2)^2 - 1/(1 - z), which
 tends to 0 as z -> -inf (L-stable: the stiff drag and pressure relaxation stay damped).
-S2 is used where it is smooth: S(dt) and S(dt/2) S(dt/2) end with the same cells at rest
-(the stick/slip set: the grains at rest in both have v = 0 in both, and so in the
-extrapolated state, exactly), every cell keeps the sign of h_f (saturated or not,
-docs/model.md §11) along both paths, and the extrapolated state is admissible (m >= 0,
-n_a = n + min(h_f, 0) >= 0, n > 0 where m > 0: phi in [0, 1)). Otherwise the step keeps
-S(dt/2) S(dt/2), first order as the Lie source step. The choice is made for the whole source step: each
-path conserves the grain and fluid volumes (the pore flux is a flux difference, coupling
-neighbours, and stage A couples the cells of a line), and so does their combination with
-weights 2 and -1, while a choice per cell between the two would not.
+S2 is used where it is smooth. The volumes (rows m, n, h_f) are extrapolated where every
+cell keeps the sign of h_f (saturated or not, docs/model.md §11) along both paths and the
+extrapolated state is admissible (m >= 0, n_a = n + min(h_f, 0) >= 0, n > 0 where m > 0:
+phi in [0, 1)); otherwise the whole step keeps S(dt/2) S(dt/2), first order as the Lie
+source step. That choice is made for the whole source step: each path conserves the
+grain and fluid volumes (the pore flux is a flux difference, coupling neighbours, and
+stage A couples the cells of a line), and so does their combination with weights 2 and
+-1, while a choice per cell between the two would not. The momenta, which the source
+step does not conserve (friction, bed), are chosen per cell: extrapolated where S(dt)
+and S(dt/2) S(dt/2) end with the cell in the same state, at rest or sliding (the
+stick/slip set: grains at rest in both have v = 0 in both, and so in the extrapolated
+state, exactly), else those of S(dt/2) S(dt/2) (the rest flags are its own).
 
 The source step sits in the middle of the step, with the impulse of a whole step (two
 half transports) to hold or release, as in the Lie step (docs/numerics.md §7: a source
@@ -44,8 +47,9 @@ from dilaflow.numerics.sources.cells import EPS_PHASE
 
 SPLITTINGS = ("lie", "strang", "strang2")          # solver1d; solver2d: lie, strang2
 LIE, STRANG, STRANG2 = range(3)                      # their codes in the 1D time loop
-# counters of the scratch (source_step2): steps that took S2, steps that kept S(dt/2)^2
-N_EXTRAPOLATED, N_KEPT = 0, 1
+# counters of the scratch (source_step2): source steps that took S2, those that kept
+# S(dt/2)^2, and the cells whose momenta kept S(dt/2)^2 in the former (stick/slip changes)
+N_EXTRAPOLATED, N_KEPT, N_CELLS_KEPT = 0, 1, 2
 
 
 def new_scratch(U, inner, ST):
@@ -55,7 +59,7 @@ def new_scratch(U, inner, ST):
     reset (source_step2)."""
     return (np.zeros_like(U), np.zeros_like(U), np.zeros(inner.shape, dtype=np.int8),
             np.zeros(inner.shape, dtype=np.int8), np.array(inner, dtype=np.int8),
-            np.zeros(8, dtype=np.int64), ST, np.zeros(2, dtype=np.int64))
+            np.zeros(8, dtype=np.int64), ST, np.zeros(3, dtype=np.int64))
 
 
 @kernel
@@ -70,40 +74,35 @@ def copy_state(U, rest, U_src, rest_src):
 
 
 @kernel
-def same_flags(rest, rest_ref, inner):
-    """rest == rest_ref on every interior cell (the same stick/slip set)."""
-    r, s, m = rest.reshape(rest.size), rest_ref.reshape(rest_ref.size), inner.reshape(inner.size)
-    for k in range(r.size):
-        if m[k] != 0 and r[k] != s[k]:
-            return False
-    return True
-
-
-@kernel
-def extrapolate(U, Uf, U0, inner):
-    """U := 2 U - Uf on the interior (U = S(dt/2) S(dt/2) U0, Uf = S(dt) U0) if every
-    interior cell keeps the sign of h_f in U0, U and Uf and the result is admissible
-    (module doc); else U is left as it is. Where h_f < 0 the pore momentum rows are written
-    n u and h_f u with the u of their sum (cells.pore_fluid), as step._dilate writes them.
-    Returns whether U was extrapolated."""
+def extrapolate(U, Uf, U0, inner, rest, rest_f):
+    """U := 2 U - Uf on the interior (U = S(dt/2) S(dt/2) U0 with rest flags rest, Uf =
+    S(dt) U0 with rest_f) if every interior cell keeps the sign of h_f in U0, U and Uf and
+    the result is admissible (module doc), the momentum rows only where rest == rest_f;
+    else U is left as it is. Where h_f < 0 the pore momentum rows are written n u and h_f u
+    with the u of their sum (cells.pore_fluid), as step._dilate writes them. Returns the
+    number of interior cells whose momenta were kept, or -1 where U was left as it is."""
     nr = U.shape[0]
     nc = U.size // nr
     A, B, C, m = U.reshape((nr, nc)), Uf.reshape((nr, nc)), U0.reshape((nr, nc)), \
         inner.reshape(inner.size)
+    ra, rb = rest.reshape(rest.size), rest_f.reshape(rest_f.size)
     for k in range(nc):
         if m[k] == 0:
             continue
         hf = 2.0 * A[2, k] - B[2, k]
         wet = C[2, k] >= 0.0                      # saturated at the start
         if (A[2, k] >= 0.0) != wet or (B[2, k] >= 0.0) != wet or (hf >= 0.0) != wet:
-            return False
+            return -1
         gm, n = 2.0 * A[0, k] - B[0, k], 2.0 * A[1, k] - B[1, k]
         if gm < 0.0 or n + min(hf, 0.0) < 0.0 or (gm > 0.0 and n <= 0.0):
-            return False
+            return -1
+    kept = 0
     for k in range(nc):
         if m[k] == 0:
             continue
-        for r in range(nr):
+        same = ra[k] == rb[k]
+        kept += 0 if same else 1
+        for r in range(nr if same else 3):
             A[r, k] = 2.0 * A[r, k] - B[r, k]
         hf, n, gm = A[2, k], A[1, k], A[0, k]
         na = n + hf
@@ -111,7 +110,7 @@ def extrapolate(U, Uf, U0, inner):
             for o in range(3, nr, 3):             # one pore velocity: rows n u, h_f u
                 u = (A[o + 1, k] + A[o + 2, k]) / na
                 A[o + 1, k], A[o + 2, k] = n * u, hf * u
-    return True
+    return kept
 
 
 @kernel
@@ -138,11 +137,13 @@ def source_step2(U, dt, diag, rest, sv, ctx):
     copy_state(U, rest, U0, r0)
     SOURCE(U, 0.5 * dt, diag, rest, ctx)            # S(dt/2) S(dt/2)
     SOURCE(U, 0.5 * dt, diag, rest, ctx)
-    if same_flags(rest, rf, inner) and extrapolate(U, Uf, U0, inner):
+    kept = extrapolate(U, Uf, U0, inner, rest, rf)
+    if kept >= 0:
         keep_boxes(boxes, ST, True)
         SOURCE(U, 0.0, diag, r0, ctx)               # diag of the extrapolated state only
         keep_boxes(boxes, ST, False)
         counts[N_EXTRAPOLATED] += 1
+        counts[N_CELLS_KEPT] += kept
         return True
     counts[N_KEPT] += 1
     return False

@@ -337,11 +337,14 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
 
 
 def source_counts(sv):
-    """The output attributes of a strang2 run: its steps that took S2 and those that kept
-    S(dt/2) S(dt/2) (numerics/splitting.py; since the start, or the restart)."""
+    """The output attributes of a strang2 run: its source steps that took S2, those that
+    kept S(dt/2) S(dt/2), and the cells of the former whose momenta kept S(dt/2) S(dt/2)
+    (numerics/splitting.py; counted since the start, or the restart; a redone step counts
+    again)."""
     counts = sv[-1]
     return {"source_extrapolated_steps": int(counts[sp.N_EXTRAPOLATED]),
-            "source_kept_steps": int(counts[sp.N_KEPT])}
+            "source_kept_steps": int(counts[sp.N_KEPT]),
+            "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
 
 
 def check_passes(shear_passes):
