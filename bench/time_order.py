@@ -8,7 +8,8 @@
 The front and the runout as in bench/convergence_dt.py; S2: the share of the source steps
 that extrapolated the volumes (the others kept S(dt/2) S(dt/2)), and the cells per such
 step whose stick/slip state differed between the paths (their momenta kept S(dt/2)^2). Each setting runs
-once before the timed run, so that the wall time includes no compile or cache load."""
+once before the timed run, so that the times include no compile or cache load; the CPU
+time (the 1D loop is serial) is the figure to compare on a shared host."""
 import sys
 import time
 import warnings
@@ -36,10 +37,10 @@ def main(kind, nx, t_end, cfls, passes, splittings):
     for n in passes:
         for spl in splittings:
             for cfl in cfls:
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end,
                                     times=times, cfl=cfl, shear_passes=n, splitting=spl)
-                wall = time.perf_counter() - t0
+                wall, cpu = time.perf_counter() - t0, time.process_time() - c0
                 r = [100.0 * (front(x, h) - L0) for h in ds.h_m.values[1:]]
                 steps = ds.attrs["n_steps"]
                 s2 = ""
@@ -50,7 +51,8 @@ def main(kind, nx, t_end, cfls, passes, splittings):
                           f"{c / max(e, 1):.2f} cells/step keep their momenta")
                 print(f"passes <= {n:2d} {spl:8s} cfl {cfl:7.5f}: "
                       + " ".join(f"{v:6.3f}" for v in r)
-                      + f"   {steps} steps{s2}, {wall:.1f} s", flush=True)
+                      + f"   {steps} steps{s2}, CPU {cpu:.1f} s, wall {wall:.1f} s",
+                      flush=True)
 
 
 if __name__ == "__main__":
