@@ -10,13 +10,14 @@ from dilaflow.numerics.ghosts import fill_scalar, fill_state
 from dilaflow.numerics.reductions import (clean_up, hyperbolicity_check, is_finite, release,
                                           total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
+from dilaflow.numerics.splitting import STRANG, STRANG2, bind, source_step2
 from dilaflow.numerics.transport.stage import stage1
 
 NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), and every
                      # kernel it reaches would compile a second time beside its int64 one
                      # (solver1d calls source_step1 and the reductions with ng an int64)
 # the work tuple wk of advance (solver1d._Stepper.wk)
-WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS = range(7)
+WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2 = range(8)   # WK_S2: strang2
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
@@ -46,16 +47,36 @@ def sources(U, dt, diag, rest, b, wk, P):
     source_step1(U, b, wk[WK_DX], dt, NG, P, diag, rest, wk[WK_ROWS])
 
 
+@kernel(inline="always")
+def sources_ctx(U, dt, diag, rest, ctx):
+    sources(U, dt, diag, rest, ctx[0], ctx[1], ctx[2])
+
+
+source_step2_1d = bind(source_step2, sources_ctx, "1d")   # S2 (numerics/splitting.py)
+
+
 @kernel(inline="always")   # compiled once, into advance
 def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
-    """Transport then sources (Lie) or S(dt/2) T(dt) S(dt/2); False if positivity was lost."""
+    """Transport then sources (Lie), S(dt/2) T(dt) S(dt/2) (STRANG) or T(dt/2) S2(dt)
+    T(dt/2) (STRANG2, numerics/splitting.py); False if positivity was lost."""
     slave = P.rho_f <= 0.0
-    if strang:
+    if strang == STRANG2:
+        for k in range(2):
+            transport(U, 0.5 * dt, rest, wk, order, lim, P)
+            if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+                return False
+            if k == 0:
+                source_step2_1d(U, dt, diag, rest, wk[WK_S2], (b, wk, P))
+                if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+                    return False
+        return True
+    half = strang == STRANG
+    if half:
         sources(U, 0.5 * dt, diag, rest, b, wk, P)
     transport(U, dt, rest, wk, order, lim, P)
     if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
         return False
-    sources(U, 0.5 * dt if strang else dt, diag, rest, b, wk, P)
+    sources(U, 0.5 * dt if half else dt, diag, rest, b, wk, P)
     return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
 
 

@@ -6,7 +6,9 @@ time step (docs/numerics.md).
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
-variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)),
+variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
+"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth:
+numerics/splitting.py, docs/convergence.md),
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
 coupled passes towards the shear rate of its output state, docs/convergence.md; a case
 file's numerics.source_passes).
@@ -16,6 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
+from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
@@ -56,6 +59,10 @@ class _Stepper:
         self.wk[timeloop1d.WK_ROWS][1][7][ST_SHEAR_PASSES] = shear_passes
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
+        inner = np.zeros(N, dtype=np.int8)
+        inner[NG:-NG] = 1
+        st = self.wk[timeloop1d.WK_ROWS][1][7]
+        self.wk += (sp.new_scratch(self.U1, inner, st),)     # WK_S2: strang2's scratch
         self.sc = (self.Ub, self.rest0, self.used)
 
     def transport(self, U, dt, rest):
@@ -83,6 +90,9 @@ class _Stepper:
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the
         2D stepper's; every 1D attempt writes its diag.)"""
+        if self.splitting == "strang2":
+            raise NotImplementedError("splitting='strang2' runs in the compiled time loop "
+                                      "only (solve, not run_steps)")
         if self.splitting == "strang":
             self.sources(U, 0.5 * dt, diag, rest)
         self.transport(U, dt, rest)
@@ -187,7 +197,7 @@ class _Run(TimeLoop):
             code = timeloop1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
                                       st.sc, rec["maxima"], rec["hyp"], state, info,
                                       float(target), self.cfl, self.tol, self.h_thr,
-                                      st.order, st.lim, st.splitting == "strang", True,
+                                      st.order, st.lim, sp.SPLITTINGS.index(st.splitting), True,
                                       self.dt_min, self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])
@@ -212,9 +222,9 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
           splitting="lie", shear_passes=1):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
-    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in ("lie", "strang"):
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in sp.SPLITTINGS:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang')")
+                         f"{splitting!r} ('lie'|'strang'|'strang2')")
     check_passes(shear_passes)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
@@ -238,9 +248,22 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     if restart is None:
         run.update_maxima()
     run.run()
-    return build_dataset(rec, grid, times, run_attrs(rec, "dilaflow.solvers.solver1d", order,
-                                                     cfl, limiter, splitting, shear_passes,
-                                                     run.h_thr))
+    attrs = run_attrs(rec, "dilaflow.solvers.solver1d", order, cfl, limiter, splitting,
+                      shear_passes, run.h_thr)
+    if splitting == "strang2":
+        attrs.update(source_counts(stepper.wk[timeloop1d.WK_S2]))
+    return build_dataset(rec, grid, times, attrs)
+
+
+def source_counts(sv):
+    """The output attributes of a strang2 run: its source steps that took S2, those that
+    kept S(dt/2) S(dt/2), and the cells of the former whose momenta kept S(dt/2) S(dt/2)
+    (numerics/splitting.py; counted since the start, or the restart; a redone step counts
+    again)."""
+    counts = sv[-1]
+    return {"source_extrapolated_steps": int(counts[sp.N_EXTRAPOLATED]),
+            "source_kept_steps": int(counts[sp.N_KEPT]),
+            "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
 
 
 def check_passes(shear_passes):
