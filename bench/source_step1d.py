@@ -13,7 +13,7 @@ sys.path.insert(0, "bench")
 from bench1d import dam_break
 from dilaflow.solvers import solver1d
 from dilaflow.solvers.record1d import NG, Grid
-from dilaflow.numerics import reductions1d as dg
+from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.sources import step as sstep
 from dilaflow.jit import serial
 

@@ -95,15 +95,16 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
 HELPER_RUN = """
 import json, sys
 from dilaflow.case.load import load_case
-from dilaflow.numerics.sources import lines, pore_flux, step
-from dilaflow.numerics.transport import stage2d
+from dilaflow.numerics.sources import diagnostics, line_solve, pore_flux, stages
+from dilaflow.numerics.transport import stage
 from dilaflow.solvers import warm2d
 case = load_case(sys.argv[1])
 num = case.numerics
 warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields), case.bc,
                            num.order, "minmod", num.cfl, num.source_passes)
-ks = (step.prepare, step.closures, step.dilatancy_stage, step.diagnostics, lines.lines,
-      pore_flux.face_fluxes, pore_flux.limit_faces, pore_flux.write_back, stage2d.stage)
+ks = (stages.prepare, stages.closures, stages.dilatancy_stage, diagnostics.diagnostics,
+      line_solve.lines, pore_flux.face_fluxes, pore_flux.limit_faces, pore_flux.write_back,
+      stage.stage)
 print(json.dumps({k.py_func.__name__: len(k.signatures) for k in ks}))
 """
 
