@@ -239,6 +239,25 @@ def _allocates(f, seen=None):
     return False
 
 
+def clone(f, glob, suffix=""):
+    """f's code as a module-level function of its own with globals glob, named
+    f.__name__ + suffix (the twins below and numerics/splitting.bind)."""
+    twin = types.FunctionType(f.__code__, glob, f.__name__ + suffix, f.__defaults__,
+                              f.__closure__)
+    twin.__qualname__ = f.__qualname__ + suffix
+    twin.__module__, twin.__doc__ = f.__module__, f.__doc__
+    return twin
+
+
+def python_callees(f, glob):
+    """glob with the ``inline="always"`` kernels that f calls by their Python twins."""
+    for name in f.__code__.co_names:
+        callee = glob.get(name)
+        if isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") == "always":
+            glob[name] = python_twin(callee)
+    return glob
+
+
 def serial(dispatcher, one_row=False):
     """The serial twin of a kernel: the same source compiled without ``parallel`` (a
     ``prange`` is then a ``range``), its callees replaced by their serial twins; the kernel
@@ -275,11 +294,7 @@ def serial(dispatcher, one_row=False):
     if not _allocates(f):
         opts["_nrt"] = False          # no refcounts: ~5 ns per array argument of a helper
     suffix = "_row" if one_row else "_serial"
-    twin_f = types.FunctionType(f.__code__, glob, f.__name__ + suffix, f.__defaults__,
-                                f.__closure__)
-    twin_f.__qualname__ = f.__qualname__ + suffix
-    twin_f.__module__, twin_f.__doc__ = f.__module__, f.__doc__
-    twin = _locked(njit(cache=True, **opts)(twin_f))
+    twin = _locked(njit(cache=True, **opts)(clone(f, glob, suffix)))
     if dispatcher in _COLD:
         _COLD.add(twin)
     _TWINS[key] = twin
@@ -302,12 +317,6 @@ def python_twin(dispatcher):
     if dispatcher in _PY_TWINS:
         return _PY_TWINS[dispatcher]
     f = dispatcher.py_func
-    glob = dict(f.__globals__)
-    for name in f.__code__.co_names:
-        callee = glob.get(name)
-        if isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") == "always":
-            glob[name] = python_twin(callee)
-    twin = types.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, f.__closure__)
-    twin.__qualname__, twin.__module__, twin.__doc__ = f.__qualname__, f.__module__, f.__doc__
+    twin = clone(f, python_callees(f, dict(f.__globals__)))
     _PY_TWINS[dispatcher] = twin
     return twin

@@ -37,12 +37,11 @@ solvers/stepper2d.py, whose source step runs its orchestration in Python). The s
 kernels below read any array of cells flat (U (rows, N) or (rows, NY, NX), rest (N) or
 (NY, NX), C-contiguous), the interior given by the mask ``inner``.
 """
-import types
 
 import numpy as np
 from numba.core.registry import CPUDispatcher
 
-from dilaflow.jit import kernel, python_twin
+from dilaflow.jit import clone, kernel, python_callees
 from dilaflow.numerics.sources.cells import EPS_PHASE
 
 SPLITTINGS = ("lie", "strang", "strang2")          # solver1d; solver2d: lie, strang2
@@ -162,18 +161,8 @@ def bind(core, source, suffix):
     glob = dict(f.__globals__)
     glob["SOURCE"] = source
     if isinstance(source, CPUDispatcher):
-        twin = types.FunctionType(f.__code__, glob, f.__name__ + "_" + suffix,
-                                  f.__defaults__, f.__closure__)
-        twin.__qualname__ = f.__qualname__ + "_" + suffix
-        twin.__module__, twin.__doc__ = f.__module__, f.__doc__
         opts = dict(core.targetoptions)
         opts.pop("nopython", None)
         return kernel(**{k: v for k, v in opts.items() if k not in ("cache", "error_model")}
-                      )(twin)
-    for name in f.__code__.co_names:
-        callee = glob.get(name)
-        if isinstance(callee, CPUDispatcher) and callee.targetoptions.get("inline") == "always":
-            glob[name] = python_twin(callee)
-    twin = types.FunctionType(f.__code__, glob, f.__name__, f.__defaults__, f.__closure__)
-    twin.__qualname__, twin.__module__, twin.__doc__ = f.__qualname__, f.__module__, f.__doc__
-    return twin
+                      )(clone(f, glob, "_" + suffix))
+    return clone(f, python_callees(f, glob))
