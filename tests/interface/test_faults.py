@@ -336,3 +336,40 @@ def test_o_to_a_folder(tmp_path, monkeypatch, capsys):
     for option in (str(tmp_path / "newdir") + "/", str(tmp_path / "newdir")):
         assert main(["run", str(case), "-o", option, "-q"]) == 0
         assert is_dilaflow_output(tmp_path / "newdir" / "loose_layer.nc")
+
+
+# A signal that lands while os.fork() runs the parent's at-fork callbacks (logging
+# registers one): Python would print the handler's exception there and drop it.
+FORK_SIGNAL = textwrap.dedent("""
+    import os, signal, sys
+    from dilaflow.cli import install_signal_handlers
+    from dilaflow.errors import Interrupted
+    from dilaflow.io.output import write_in_child
+    armed = [True]
+    def after_fork_in_parent():
+        if armed[0]:
+            armed[0] = False
+            os.kill(os.getpid(), signal.SIGINT)   # the handler runs inside this callback
+    os.register_at_fork(after_in_parent=after_fork_in_parent)
+    install_signal_handlers()
+    done = sys.argv[1]
+    try:
+        write_in_child(lambda tmp: open(done, "w").close(), sys.argv[2], ".")
+    except Interrupted:
+        print("interrupted")
+    else:
+        print("not interrupted")
+""")
+
+
+def test_a_signal_during_the_writers_fork_is_raised_not_dropped(tmp_path):
+    """write_in_child shields its fork: the interrupt is raised once fork returns (no
+    'Exception ignored' traceback on stderr, the run does not go on as if nothing came)."""
+    env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
+    done = tmp_path / "written"
+    proc = subprocess.run([sys.executable, "-c", FORK_SIGNAL, str(done), str(tmp_path / "t")],
+                          env=env, cwd=tmp_path, capture_output=True, text=True,
+                          timeout=WAIT)
+    assert proc.stdout.split() == ["interrupted"], (proc.stdout, proc.stderr)
+    assert "Traceback" not in proc.stderr and "Exception ignored" not in proc.stderr, \
+        proc.stderr

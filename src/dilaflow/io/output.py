@@ -107,33 +107,30 @@ def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
 def write_in_child(write, tmp: str, directory) -> str | None:
     """Run ``write(tmp)`` in a forked child; None on success, else the cause in words.
     An exception here (an interrupt) kills the child first, so the caller's cleanup never
-    races with it."""
+    races with it. The fork is shielded: a signal that lands in it, where Python runs the
+    at-fork callbacks of other modules (logging's lock) and would only print the
+    handler's exception and drop it, is raised once fork returns."""
     r, w = os.pipe()
-    pid = os.fork()
-    if pid == 0:                                  # the child: never returns
-        code = 1
-        try:
-            os.close(r)
-            for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
-                signal.signal(sig, signal.SIG_DFL)
-            null = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(null, 2)                      # HDF5 prints its error stacks on fd 2
-            try:
-                write(tmp)
-                code = 0
-            except BaseException as exc:          # noqa: BLE001  (reported to the parent)
-                os.write(w, write_error_reason(exc, directory).encode()[:4000])
-        finally:
-            os._exit(code)
-    os.close(w)
+    pid = None
     try:
+        with shielded():
+            pid = os.fork()
+            if pid == 0:
+                _child_write(write, tmp, directory, r, w)      # never returns
+        os.close(w)
+        w = None
         with os.fdopen(r, "rb") as pipe:
+            r = None
             message = pipe.read().decode(errors="replace")
         _, status = os.waitpid(pid, 0)
         pid = None
     finally:
-        if pid is not None:                      # interrupted: stop the child, then clean up
-            with shielded():
+        with shielded():
+            for fd in (r, w):
+                if fd is not None:
+                    with contextlib.suppress(OSError):
+                        os.close(fd)
+            if pid is not None:                  # interrupted: stop the child, then clean up
                 with contextlib.suppress(OSError):
                     os.kill(pid, signal.SIGKILL)
                 with contextlib.suppress(OSError):
@@ -145,6 +142,25 @@ def write_in_child(write, tmp: str, directory) -> str | None:
     if os.WIFSIGNALED(status):
         return f"the writer died of {signal.Signals(os.WTERMSIG(status)).name}"
     return f"the writer failed (exit status {os.WEXITSTATUS(status)})"
+
+
+def _child_write(write, tmp: str, directory, r: int, w: int) -> None:
+    """The forked writer: default signal actions, stderr to /dev/null (HDF5 prints its
+    error stacks on fd 2), write(tmp), the cause of a failure into the pipe, then exit."""
+    code = 1
+    try:
+        os.close(r)
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGHUP):
+            signal.signal(sig, signal.SIG_DFL)
+        null = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(null, 2)
+        try:
+            write(tmp)
+            code = 0
+        except BaseException as exc:          # noqa: BLE001  (reported to the parent)
+            os.write(w, write_error_reason(exc, directory).encode()[:4000])
+    finally:
+        os._exit(code)
 
 
 def netcdf_safe_attrs(attrs: dict) -> dict:
