@@ -1,6 +1,11 @@
 """The numerical defaults of the 1D and 2D solvers, read by their keywords and by the case
 file (case/validate.py, case/schema.py), so that a call and a case file run alike."""
+from dilaflow.numerics.splitting import LIE, SPLITTINGS, STRANG2
 
 # cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
 DEFAULT_CFL = {1: 0.45, 2: 0.25}
 DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forward Euler)
+# the splittings both dimensions run (a case file's numerics.splitting; solver1d also
+# takes "strang"), their names from numerics/splitting.py
+SPLITTINGS_BOTH = (SPLITTINGS[LIE], SPLITTINGS[STRANG2])
+DEFAULT_SPLITTING = SPLITTINGS[LIE]

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
-from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, SPLITTINGS_BOTH
 from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
@@ -71,11 +71,8 @@ class _Run(TimeLoop):
         record_output(self.rec, self.g, self.P, self.prim)
 
 
-SPLITTINGS_2D = ("lie", "strang2")
-
-
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie"):
-    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_2D:
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_BOTH:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang2')")
     check_passes(shear_passes)
