@@ -168,6 +168,39 @@ def test_a_second_run_on_a_locked_output_is_refused(tmp_path, monkeypatch, capsy
     assert not (tmp_path / ".out.nc.lock").exists()        # released and removed
 
 
+@pytest.mark.parametrize("moment", ["acquire", "release"])
+def test_a_signal_while_the_lock_is_taken_or_given_back_leaves_no_lock_file(
+        tmp_path, monkeypatch, moment):
+    """The command line's signal handler (faults.deliver_signal) firing inside the lock's
+    own system calls: the Interrupted comes out, the lock file does not stay."""
+    from dilaflow.errors import Interrupted
+    out = tmp_path / "out.nc"
+    lock = OutputLock(out)
+    if moment == "acquire":
+        real = os.ftruncate
+
+        def ftruncate(fd, n):                   # the file exists, the fd is not kept yet
+            faults.deliver_signal(Interrupted(signal.SIGINT))
+            return real(fd, n)
+        monkeypatch.setattr(os, "ftruncate", ftruncate)
+        with pytest.raises(Interrupted):
+            lock.acquire()
+    else:
+        lock.acquire()
+        real = faults.shielded
+        calls = []
+
+        def shielded():                          # lands before the shield of release is up
+            if not calls:
+                calls.append(1)
+                faults.deliver_signal(Interrupted(signal.SIGINT))
+            return real()
+        monkeypatch.setattr(faults, "shielded", shielded)
+        with pytest.raises(Interrupted):
+            lock.release()
+    assert leftovers(tmp_path) == [] and lock.fd is None
+
+
 @pytest.mark.slow
 def test_two_concurrent_runs_on_one_output_one_is_refused(tmp_path):
     out = tmp_path / "out.nc"

@@ -105,6 +105,18 @@ class OutputLock:
         self.fd = None
 
     def acquire(self) -> "OutputLock":
+        """Create and lock the file. A signal that comes meanwhile is held back until
+        ``self.fd`` is set, then raised after the file is removed again, so that no
+        moment of the acquisition leaves a stale lock file."""
+        try:
+            with shielded():
+                self._acquire()
+        except BaseException:
+            self.release()
+            raise
+        return self
+
+    def _acquire(self) -> None:
         try:
             fd = os.open(self.lock_path, os.O_RDWR | os.O_CREAT, 0o644)
         except OSError as exc:
@@ -117,19 +129,27 @@ class OutputLock:
             raise OutputError(f"{self.path}: another dilaflow run is writing this output "
                               f"(lock file {self.lock_path}); wait for it or choose another "
                               "output with -o") from None
+        self.fd = fd
         os.ftruncate(fd, 0)
         os.write(fd, f"{os.getpid()}\n".encode())
-        self.fd = fd
-        return self
 
     def release(self) -> None:
-        if self.fd is None:
-            return
+        """Remove and unlock the file (again after a signal that landed before the shield
+        was up, so that the file never outlives the run)."""
+        try:
+            self._release()
+        except BaseException:
+            self._release()
+            raise
+
+    def _release(self) -> None:
         with shielded():
+            if self.fd is None:
+                return
             with contextlib.suppress(OSError):
                 self.lock_path.unlink()
-            os.close(self.fd)
-            self.fd = None
+            fd, self.fd = self.fd, None
+            os.close(fd)
 
     def __enter__(self):
         return self.acquire()
