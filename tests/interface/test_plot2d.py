@@ -11,7 +11,7 @@ from plot_helpers import LONG_TITLE, assert_texts_inside
 from dilaflow.errors import DilaflowError
 from dilaflow.plot import maps2d
 from dilaflow.plot.dataset import DRY_DEFAULT
-from dilaflow.plot.figures import figure_for
+from dilaflow.plot.figures import figure_for, save_figure
 from dilaflow.plot.hillshade import animate_maps, map_frames, save_maps
 
 NX, NY = 24, 16
@@ -222,7 +222,7 @@ def test_save_maps_of_a_pure_fluid_run(tmp_path):
 
 
 def test_png_is_valid(tmp_path):
-    path = maps2d.save_png(maps2d.max_maps(dataset_2d()), tmp_path / "max.png")
+    path = save_figure(maps2d.max_maps(dataset_2d()), tmp_path / "max.png")
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     pixels = imread(path)
     assert pixels.shape[0] > 300 and pixels.shape[2] == 4

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from dilaflow.ensemble.spec import Ensemble, member_digest
 from dilaflow.errors import DilaflowError
-from dilaflow.io.output import atomic_write
+from dilaflow.io.output import write_text
 
 MANIFEST = "manifest.json"
 MEMBERS = "members"
@@ -47,8 +47,7 @@ def write_manifest(out: Path, manifest: dict) -> None:
     lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
     text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")
             + '"members": [\n' + ",\n".join(lines) + "\n]}\n")
-    atomic_write(manifest_path(out), lambda tmp: Path(tmp).write_text(text),
-                 what="the ensemble manifest")
+    write_text(manifest_path(out), text, "the ensemble manifest")
 
 
 def new_manifest(ens: Ensemble) -> dict:

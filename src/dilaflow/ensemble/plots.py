@@ -1,6 +1,6 @@
 """Figures of an ensemble report: probability of exceedance (profiles in 1D, maps over the
 hillshade in 2D), the fan of front positions, runout against each parameter, sensitivity
-bars. Every figure is saved atomically (plot.figures.save_figure)."""
+bars. Every figure is saved atomically (plot.canvas.save_figure)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.plot.figures import new_figure, save_figure
+from dilaflow.plot.canvas import new_figure, save_figure
 
 
 def save_figures(ds: xr.Dataset, folder: Path) -> list[Path]:

@@ -29,7 +29,7 @@ from dilaflow.ensemble.member import read_member
 from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
 from dilaflow.errors import DilaflowError
-from dilaflow.io.output import atomic_write, write_netcdf
+from dilaflow.io.output import write_netcdf, write_text
 
 MAP_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time",
               "h_f_max")
@@ -182,7 +182,7 @@ def write_report(out, report: dict | None = None, h_threshold: float | None = No
         if "y" in ds.dims:
             paths += export_maps(ds, out / "maps")
     text = report_text(ds, paths, out)
-    atomic_write(out / "report.md", lambda tmp: Path(tmp).write_text(text), "report")
+    write_text(out / "report.md", text, "report")
     return ds
 
 
@@ -198,7 +198,7 @@ def stored_settings(out: Path) -> tuple[dict, float]:
 def save_settings(out, ens) -> None:
     import json
     text = json.dumps({"report": ens.report, "h_threshold": ens.keep["h_threshold"]})
-    atomic_write(Path(out) / "settings.json", lambda tmp: Path(tmp).write_text(text))
+    write_text(Path(out) / "settings.json", text)
 
 
 def to_netcdf_ready(ds: xr.Dataset) -> xr.Dataset:

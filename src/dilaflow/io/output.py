@@ -104,6 +104,11 @@ def atomic_write(path, write, what: str = "", errors: tuple = (OSError,),
     return path
 
 
+def write_text(path, text: str, what: str = "") -> Path:
+    """Write ``text`` (UTF-8) to ``path`` with :func:`atomic_write`."""
+    return atomic_write(path, lambda tmp: Path(tmp).write_text(text, encoding="utf-8"), what)
+
+
 def write_in_child(write, tmp: str, directory) -> str | None:
     """Run ``write(tmp)`` in a forked child; None on success, else the cause in words.
     An exception here (an interrupt) kills the child first, so the caller's cleanup never

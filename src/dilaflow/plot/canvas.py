@@ -25,6 +25,12 @@ def new_figure(width: float, height: float) -> Figure:
     return fig
 
 
+def save_figure(fig: Figure, path) -> Path:
+    """Save to ``path`` atomically (format from the suffix); nothing is left behind on failure."""
+    fmt = Path(path).suffix.lstrip(".") or "png"
+    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt), "figure")
+
+
 def axis_label(ds: xr.Dataset, name: str) -> str:
     attrs = ds[name].attrs if name in ds.variables else {}
     units = attrs.get("units", "")

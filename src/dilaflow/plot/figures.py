@@ -29,8 +29,8 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from dilaflow.errors import DilaflowError, OutputError
-from dilaflow.io.output import atomic_write
-from dilaflow.plot.canvas import axis_label, new_figure, set_title, span, time_colors, title_of
+from dilaflow.plot.canvas import axis_label, new_figure, save_figure, set_title, span, \
+    time_colors, title_of
 from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, has_layer, \
     is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
     water_table_inside, wet_values
@@ -293,13 +293,6 @@ def xt_panel(fig, ax, ds, name: str) -> None:
     fig.colorbar(mesh, ax=ax, label=axis_label(ds, name))
     ax.set_title(f"x-t diagram of {name} (dry: blank)")
     ax.set_ylabel("time [s]")
-
-
-# -------------------------------------------------------------------------- files
-def save_figure(fig: Figure, path) -> Path:
-    """Save to ``path`` atomically (format from the suffix); nothing is left behind on failure."""
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt), "figure")
 
 
 def default_figure_path(nc_path) -> Path:

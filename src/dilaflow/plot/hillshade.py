@@ -19,8 +19,8 @@ from matplotlib.colors import Normalize
 from dilaflow.plot import maps2d
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import check_writable
-from dilaflow.plot.canvas import axis_label, new_figure, set_title, time_stamp, title_of, \
-    write_movie
+from dilaflow.plot.canvas import axis_label, new_figure, save_figure, set_title, time_stamp, \
+    title_of, write_movie
 from dilaflow.plot.dataset import is_unsaturated, main_layer, select_times
 
 
@@ -40,10 +40,10 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     var = main_layer(ds)
     thickness = maps2d.thickness_maps(ds, times, var=var)
     maxima = maps2d.max_maps(ds, var=var)
-    paths = [maps2d.save_png(thickness, path), maps2d.save_png(maxima, max_path(path))]
+    paths = [save_figure(thickness, path), save_figure(maxima, max_path(path))]
     if water:
-        paths.append(maps2d.save_png(maps2d.water_table_maps(ds, times),
-                                     max_path(path, "water_table")))
+        paths.append(save_figure(maps2d.water_table_maps(ds, times),
+                                 max_path(path, "water_table")))
     return paths
 
 

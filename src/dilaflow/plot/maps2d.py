@@ -27,7 +27,6 @@ contours carry the gid ``"bed contours"``.
 """
 from __future__ import annotations
 
-from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -36,7 +35,6 @@ from matplotlib.colors import LightSource, Normalize
 from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
-from dilaflow.io.output import atomic_write
 from dilaflow.plot.canvas import axis_label, new_figure, set_title, title_of
 from dilaflow.plot.dataset import dry_threshold, informative, is_unsaturated, \
     saturated_thickness
@@ -316,9 +314,3 @@ def max_maps(ds: xr.Dataset, var: str = "h_m"):
         ax.set_title(TITLES.get(name, name))
     set_title(fig, title_of(ds))
     return fig
-
-
-def save_png(fig, path) -> Path:
-    """Save atomically (temporary file beside ``path``, then ``os.replace``)."""
-    fmt = Path(path).suffix.lstrip(".") or "png"
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=110, format=fmt), "figure")
