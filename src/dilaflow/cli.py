@@ -239,10 +239,13 @@ def cmd_animate(args) -> int:
 
 # ------------------------------------------------------------------------ export
 def add_export(sub) -> None:
-    """io/export.py declares the arguments; the handler here checks --time first."""
-    from dilaflow.io.export import add_parser
-    add_parser(sub)
-    sub.choices["export"].set_defaults(handler=cmd_export)
+    p = sub.add_parser("export", help="write a 2D map of a saved output as GeoTIFF")
+    p.add_argument("output", help="NetCDF file written by dilaflow run (2D)")
+    p.add_argument("var", help="variable on (y, x), e.g. h_m_max, speed_max, arrival_time, "
+                   "or a field on (time, y, x) with --time")
+    p.add_argument("-o", "--tif", required=True, help="GeoTIFF file to write")
+    p.add_argument("--time", type=float, help="time in s (nearest saved) for a field")
+    p.set_defaults(handler=cmd_export)
 
 
 def cmd_export(args) -> int:

@@ -1,5 +1,4 @@
 """io/export.py: 2D maps of an output dataset as GeoTIFF (values, CRS, transform, atomicity)."""
-import argparse
 
 import numpy as np
 import pytest
@@ -68,11 +67,10 @@ def test_nan_is_nodata(tmp_path):
 
 def test_through_netcdf_file(tmp_path):
     """CF grid mapping survives the NetCDF writer, and the CLI handler exports from it."""
+    from dilaflow.cli import build_parser
     nc = write_netcdf(output_dataset(), tmp_path / "out.nc")
     assert read_dataset(nc).h_m_max.attrs["grid_mapping"] == "crs"
-    parser = argparse.ArgumentParser()
-    export.add_parser(parser.add_subparsers(dest="command"))
-    args = parser.parse_args(["export", str(nc), "h_m", "--time", "0.9",
+    args = build_parser().parse_args(["export", str(nc), "h_m", "--time", "0.9",
                               "-o", str(tmp_path / "h1.tif")])
     assert args.handler(args) == 0
     data, crs, _, tags = read_tif(tmp_path / "h1.tif")

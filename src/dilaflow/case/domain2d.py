@@ -11,7 +11,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from dilaflow.case import schema as S
-from dilaflow.case.keys import as_table, take_key, take_table
+from dilaflow.case.keys import array_of_tables, as_table, take_key, take_table
 from dilaflow.case.fields1d import check_field_values
 from dilaflow.errors import CaseError, show
 
@@ -68,12 +68,6 @@ def validate_initial_2d(table: dict, dom: dict, ctx: dict, base_dir: Path) -> di
         if not init[name]:
             del init[name]
     return init
-
-
-def array_of_tables(key: str, value) -> list:
-    if not isinstance(value, list):
-        raise CaseError(key, f"must be an array of tables ([[{key}]])", value)
-    return value
 
 
 def validate_raster(i: int, raw, ctx: dict, base_dir: Path) -> dict:

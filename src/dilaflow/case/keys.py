@@ -128,6 +128,12 @@ def as_table(key: str, value) -> dict:
     return value
 
 
+def array_of_tables(key: str, value) -> list:
+    if not isinstance(value, list):
+        raise CaseError(key, f"must be an array of tables ([[{key}]])", value)
+    return value
+
+
 def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
     """Resolve one key: presence rules, type, choices, range. Returns the value or OPTIONAL."""
     applies = not spec.only or context.get(spec.only[0]) in spec.only[1]

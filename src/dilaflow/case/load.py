@@ -43,11 +43,15 @@ def parse_override(text: str) -> tuple[list[str], object]:
     path = key.strip().split(".")
     if not sep or not all(p.strip() for p in path):
         raise CaseError("--set", "expected section.key=value", text)
+    return [p.strip() for p in path], toml_value(raw)
+
+
+def toml_value(text: str):
+    """``text`` read as a TOML value, else as a string (stripped)."""
     try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
+        return tomllib.loads(f"v = {text.strip()}")["v"]
     except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return [p.strip() for p in path], value
+        return text.strip()
 
 
 # Tables whose keys exist only under a choice of a sibling key (law, kind): a --set of that

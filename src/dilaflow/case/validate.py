@@ -13,7 +13,8 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 from dilaflow.case import schema as S
 from dilaflow.case.domain2d import default_theta, validate_grid_2d
 from dilaflow.case.fields1d import check_field_values, check_phi
-from dilaflow.case.keys import NUMBER, as_table, check_no_unknown, take_table
+from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_no_unknown, \
+    take_table
 from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
@@ -221,10 +222,7 @@ def validate_initial_1d(table: dict, dom: dict, ctx: dict) -> dict:
         check_table("initial.table", tab, S.FIELDS, dom)
         check_field_values("initial.table", tab, ctx)
         init["table"] = tab
-    regions = table.get("region", [])
-    if not isinstance(regions, list):
-        raise CaseError("initial.region", "must be an array of tables ([[initial.region]])",
-                        regions)
+    regions = array_of_tables("initial.region", table.get("region", []))
     init["region"] = [validate_region(i, r, dom, ctx) for i, r in enumerate(regions)]
     if not init["region"]:
         del init["region"]

@@ -5,8 +5,8 @@ them in a raw case dict, and ``section.key=value`` assignments.
 from __future__ import annotations
 
 import re
-import tomllib
 
+from dilaflow.case.load import toml_value
 from dilaflow.errors import CaseError, DilaflowError, show
 
 KEY_PART = re.compile(r"([A-Za-z0-9_-]+)(?:\[(\d+)\])?")
@@ -68,9 +68,5 @@ def parse_assignment(text: str) -> tuple[str, object]:
     key, sep, raw = str(text).partition("=")
     if not sep or not key.strip():
         raise DilaflowError(f"ensemble.set: {show(text)}: expected section.key=value")
-    try:
-        value = tomllib.loads(f"v = {raw.strip()}")["v"]
-    except tomllib.TOMLDecodeError:
-        value = raw.strip()
-    return key.strip(), value
+    return key.strip(), toml_value(raw)
 

@@ -1,22 +1,9 @@
-"""The ensemble report: one dataset with a ``member`` dimension, its products, plots.
-
-:func:`gather` reads the manifest and the member files of an ensemble folder into one
-dataset over ``member`` (every member of the design, in order; a member that failed or has
-not run has NaN values and its ``status`` and ``error``). :func:`products` adds, over the
-finished members only (``n_done`` of them):
-
-- ``P_<field>`` (``threshold_<field>``, space): exceedance probability P[field > threshold]
-  per cell, for the thresholds of ``[report.thresholds]`` (h_m_max: keep.h_threshold by
-  default, the probability of reach);
-- ``<field>_mean``, ``<field>_std``, ``<field>_percentile`` (``percentile``, space);
-- ``front_percentile`` (``percentile``, time): the envelope of the front position; with
-  ``keep.time_series``, ``h_m_percentile`` (``percentile``, time, space) too;
-- ``rank_correlation`` (``measure``, ``parameter``): Spearman's rank correlation of each
-  scalar measure with each parameter; with a Saltelli design, ``sobol_S1``, ``sobol_ST``
-  and their 95 % bootstrap half-widths (dilaflow.ensemble.sensitivity).
-
-:func:`write_report` writes DIR/ensemble.nc (atomic), DIR/report.md, DIR/figures/*.png
-and, for 2D runs, DIR/maps/*.tif (GeoTIFF with the DEM's CRS when the run had one).
+"""The ensemble report (docs/ensembles.md, "The report"): :func:`gather` reads the manifest
+and the member files of an ensemble folder into one dataset over ``member`` (a member that
+failed or has not run: NaN, with its ``status`` and ``error``); :func:`products` adds, over
+the finished members, the exceedance probabilities, statistics, front envelope and
+sensitivity; :func:`write_report` writes DIR/ensemble.nc, DIR/report.md, DIR/figures/*.png
+and, in 2D, DIR/maps/*.tif.
 """
 from __future__ import annotations
 

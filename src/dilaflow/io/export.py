@@ -5,12 +5,8 @@ one time of a (time, y, x) field. Georeferencing comes from the dataset's CF att
 coordinates ``x``, ``y`` (uniform cell centres, m) give the geotransform, and the grid
 mapping variable (``crs`` by default, or the one named by the variable's ``grid_mapping``)
 gives the CRS through its ``crs_wkt`` (or ``spatial_ref``) attribute. A dataset without a
-grid mapping gives a GeoTIFF without a CRS. NaN is written as the nodata value.
-
-Writing is atomic: a temporary file in the target directory, fsync, ``os.replace``.
-
-The command-line hook is :func:`add_parser` (declares ``export`` and its handler
-:func:`main`), used by cli.py like its own ``add_<name>`` functions.
+grid mapping gives a GeoTIFF without a CRS. NaN is written as the nodata value. The file
+is written atomically (io/output.atomic_write).
 """
 from __future__ import annotations
 
@@ -129,23 +125,3 @@ def _rasterio():
         raise DilaflowError("GeoTIFF export needs rasterio: pip install 'dilaflow[dem]'") \
             from None
     return rasterio
-
-
-# ------------------------------------------------------------------------ CLI
-def add_parser(sub) -> None:
-    """Declare ``dilaflow export OUT.nc VAR -o FILE.tif [--time T]``."""
-    p = sub.add_parser("export", help="write a 2D map of a saved output as GeoTIFF")
-    p.add_argument("output", help="NetCDF file written by dilaflow run (2D)")
-    p.add_argument("var", help="variable on (y, x), e.g. h_m_max, speed_max, arrival_time, "
-                   "or a field on (time, y, x) with --time")
-    p.add_argument("-o", "--tif", required=True, help="GeoTIFF file to write")
-    p.add_argument("--time", type=float, help="time in s (nearest saved) for a field")
-    p.set_defaults(handler=main)
-
-
-def main(args) -> int:
-    from dilaflow.io.output import read_dataset
-    ds = read_dataset(args.output)
-    path = export_geotiff(ds, args.var, args.tif, time=args.time, source=args.output)
-    print(f"wrote {path}")
-    return 0

@@ -1,24 +1,9 @@
 """The standard figure of a saved dataset (no solver imports): 0D time series, 1D profiles
 and the x-t diagram; 2D maps are drawn by :mod:`dilaflow.plot.maps2d`, the 1D movie by
-:mod:`dilaflow.plot.movie1d`.
-
-Figures are built on the Agg canvas directly (no pyplot, no global backend state). Every line
-carries a label naming its variable (and time, for profiles), which the tests read back.
-
-What a figure shows is what happened in the run:
-
-- a panel is drawn only for a quantity the run has: the grains' fields (phi, v, u,
-  p_e_base) only where there are grains (h_m above the dry threshold somewhere, some time),
-  the upper fluid layer's (u_f, the free surface) only where there is such a layer;
-- a field is masked (NaN) on the cells where its layer is dry (h_m, or h_f for u_f), so a
-  dry bed is a gap, not a line at 0;
-- the layers panel is scaled to the mixture; a free surface far above it gets a panel of its
-  own (``free surface``) above the layers;
-- where the run has unsaturated grain columns (h_f < 0, docs/model.md §11) the layers panel
-  draws the water table inside the grains (dotted) and shades their dry part apart from
-  the saturated part;
-- titles are wrapped to the figure's width, and a movie's time stamp is written inside the
-  top panel, so no text leaves the frame.
+:mod:`dilaflow.plot.movie1d`. Figures are built on the Agg canvas directly (no pyplot).
+What a figure shows (panels only for what the run has, dry cells masked, the water table
+of unsaturated columns): docs/plots.md. Every line carries a label naming its variable
+(and time, for profiles), which the tests read back.
 """
 from __future__ import annotations
 

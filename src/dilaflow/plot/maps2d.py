@@ -1,24 +1,6 @@
-"""Maps of a saved 2D output (dims time, y, x) over the bed.
-
-Figures from the dataset only (no solver imports):
-
-- :func:`thickness_maps`: h_m (or h_f, or another field) at chosen times, dry cells
-  transparent;
-- :func:`water_table_maps` (a run with unsaturated grain columns, h_f < 0 somewhere): the
-  depth of the water table below the grains' top, h_m - s (the dry thickness; 0 where a
-  column is saturated), at chosen times, cells without grains transparent;
-- :func:`max_maps`: the per-cell maxima/minima of the run, one panel per map the run has
-  (grains: h_m_max, speed_max, p_e_base_max, p_e_base_min, arrival_time; a pure-fluid run:
-  h_f_max, the fluid's largest speed and its arrival time over the saved times). A map is
-  masked where its layer never came (h_m_max or h_f_max at most the dry threshold); a map
-  with nothing left (NaN or 0 everywhere, e.g. the solid speed of a pure-fluid run) is not
-  drawn. Maps of the excess pore pressure use a diverging colour map centred on 0
-  (vmin = -vmax).
-
-Every map is drawn over the bed: a hillshade, and contours of b labelled with their
-elevation (the contour interval written in the panel; a flat bed is named as such). The axes
-are distances from the domain's lower-left corner (x0, y0), in m, or km for a domain wider
-than 5 km, labelled with that corner (no raw UTM offsets on the ticks).
+"""Maps of a saved 2D output (dims time, y, x) over the bed, from the dataset only (no solver
+imports): :func:`thickness_maps`, :func:`water_table_maps`, :func:`max_maps`, each over a
+hillshade and labelled contours of the bed (what each shows: docs/plots.md, "2D: maps").
 
 Images are drawn with ``origin="lower"`` on the extent of the cells (x right, y up). Each
 image carries a label (``"h_m t=1.5"``, ``"speed_max"``, ``"hillshade"``) that tests and
