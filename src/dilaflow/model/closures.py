@@ -71,6 +71,21 @@ def _phi_eq_a53(gd, p, P):
     return P.phi_stat / (1.0 + math.sqrt(P.eta_f * gd / den))
 
 
+@kernel(inline="always")
+def illinois_step(a, fa, b, fb, x, fx, side, to_b):
+    """One bracket update of the Illinois (modified regula falsi) iteration on [a, b] at the
+    iterate x, f(x) = fx: x replaces b where to_b (fx has the sign of fb), else a; the kept
+    end's f is halved where the same end was replaced the step before (side: 1 for b, -1
+    for a, 0 at the start). Returns (a, fa, b, fb, side)."""
+    if to_b:
+        if side == 1:
+            fa *= 0.5
+        return a, fa, x, fx, 1
+    if side == -1:
+        fb *= 0.5
+    return x, fx, b, fb, -1
+
+
 @kernel
 def _tan_psi_a53(phi, gd, pb0, Cb, P):
     """(4.51) with (4.53), implicit in p_s|b = pb0 + Cb Phi.
@@ -96,16 +111,7 @@ def _tan_psi_a53(phi, gd, pb0, Cb, P):
         fx = x - P.K * gd * (phi - _phi_eq_a53(gd, pb0 + Cb * x, P))
         if fx == 0.0 or hi - lo <= 1e-15 * (abs(lo) + abs(hi)) + 1e-300:
             break
-        if fx > 0.0:
-            hi, fhi = x, fx
-            if side == 1:
-                flo *= 0.5
-            side = 1
-        else:
-            lo, flo = x, fx
-            if side == -1:
-                fhi *= 0.5
-            side = -1
+        lo, flo, hi, fhi, side = illinois_step(lo, flo, hi, fhi, x, fx, side, fx > 0.0)
     return x / gd
 
 

@@ -202,6 +202,34 @@ def pos(axis, line, p):
     return p, line
 
 
+@kernel(inline="always")
+def ghost_ends(A, ng):
+    """The number of line ends of the ghost map of A (rows, NY, NX): two per interior line of
+    each direction (of x alone in one row), numbered by ghost_end."""
+    NY, NX = A.shape[1], A.shape[2]
+    n = 2 * line_range(0, NY, NX, ng)[1]
+    return n + 2 * line_range(1, NY, NX, ng)[1] if ydim(A) else n
+
+
+@kernel(inline="always")
+def ghost_end(A, GM, ng, t):
+    """Line end t of the ghost map GM (the x lines' ends, low then high, then the y lines'):
+    (axis, src, sgn, jg, ig, js, is_): the first ghost (jg, ig) of that end, the position
+    src on the line of the cell it copies (< 0: none; (js, is_) is then the nearest
+    interior cell) and the sign of its normal momentum."""
+    NY, NX = A.shape[1], A.shape[2]
+    axis = 0
+    l0, nl, N = line_range(0, NY, NX, ng)
+    if t >= 2 * nl:
+        axis, t = 1, t - 2 * nl
+        l0, nl, N = line_range(1, NY, NX, ng)
+    line, side = l0 + t // 2, t % 2
+    src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
+    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
+    js, is_ = pos(axis, line, src if src >= 0 else (ng if side == 0 else N - ng - 1))
+    return axis, src, sgn, jg, ig, js, is_
+
+
 def new_scratch(NY, NX):
     return np.zeros((NQ, NY, NX))
 

@@ -160,29 +160,20 @@ def _interface(S, b, dx, j):
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
 def cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two):
     """Periodic tridiagonal system (corners: A[n-1, 0] = cl, A[0, n-1] = cu), Sherman-Morrison
-    on top of :func:`thomas` (n >= 3): T' y = r and T' z = u (u = (gam, 0, .., 0, cl)) in
-    one sweep, z kept in lo (each lo[k] is read before z[k] is written), no allocation;
-    if two, r2 into x2 as well (thomas). lo, di, up, r (r2) are overwritten."""
+    on top of :func:`thomas` (n >= 3): T' y = r (and r2) by thomas, then T' z = u (u = (gam,
+    0, .., 0, cl)) with the eliminated diagonal, z kept in lo (each lo[k] is read before z[k]
+    is written), no allocation. lo, di, up, r (r2) are overwritten."""
     n = di.size
     gam = -di[0]
     di[0] -= gam
     di[n - 1] -= cl * cu / gam
+    thomas(lo, di, up, r, x, r2, x2, two)
     lo[0] = gam
     for k in range(1, n):
         f = lo[k] / di[k - 1]
-        di[k] -= f * up[k - 1]
-        r[k] -= f * r[k - 1]
-        if two:
-            r2[k] -= f * r2[k - 1]
         lo[k] = (cl if k == n - 1 else 0.0) - f * lo[k - 1]
-    x[n - 1] = r[n - 1] / di[n - 1]
-    if two:
-        x2[n - 1] = r2[n - 1] / di[n - 1]
     lo[n - 1] = lo[n - 1] / di[n - 1]
     for k in range(n - 2, -1, -1):
-        x[k] = (r[k] - up[k] * x[k + 1]) / di[k]
-        if two:
-            x2[k] = (r2[k] - up[k] * x2[k + 1]) / di[k]
         lo[k] = (lo[k] - up[k] * lo[k + 1]) / di[k]
     den = 1.0 + lo[0] + cu * lo[n - 1] / gam
     fac = (x[0] + cu * x[n - 1] / gam) / den

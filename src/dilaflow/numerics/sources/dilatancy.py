@@ -11,7 +11,7 @@ import math
 
 
 from dilaflow.jit import kernel
-from dilaflow.model.closures import closure_state_s
+from dilaflow.model.closures import closure_state_s, illinois_step
 from dilaflow.model.pressure import saturated_thickness
 
 PHI_MAX_LOG = -1e-12        # ln(phi) <= this: phi <= 1 - 1e-12, so n > 0 always
@@ -50,16 +50,8 @@ def _root(sa, ga, sb, gb, s0, m, tot, v, A, divq, dt, P):
         gs = _g(s, s0, m, tot, v, A, divq, dt, P)
         if gs == 0.0:
             break
-        if (gs > 0.0) == (gb > 0.0):
-            sb, gb = s, gs
-            if side == 1:
-                ga *= 0.5
-            side = 1
-        else:
-            sa, ga = s, gs
-            if side == -1:
-                gb *= 0.5
-            side = -1
+        sa, ga, sb, gb, side = illinois_step(sa, ga, sb, gb, s, gs, side,
+                                             (gs > 0.0) == (gb > 0.0))
     return s
 
 

@@ -21,7 +21,7 @@ from dilaflow.jit import kernel
 from dilaflow.model.phases import one_fluid_velocity
 from dilaflow.numerics.sources.line_layout import content_capped
 from dilaflow.numerics.sources.cells import (Q_H, Q_V, Q_U, Q_UF, Q_G, Q_W, Q_ACT, Q_ALPHA,
-    line_range, ncomp, one_velocity, pos, within, ydim)
+    ghost_end, ghost_ends, line_range, ncomp, one_velocity, pos, within, ydim)
 from dilaflow.numerics.state import AXIS_2D, COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.uindex import ONE, ix
 
@@ -51,42 +51,28 @@ def fluid_momenta(n, u, uf, hf, hf2, nu0, dG, P):
 def map_ghosts(Q, ng, GM):
     """First ghosts of every line take the updated velocities of the cell they copy
     (normal component times the ghost-map sign, tangential one unchanged)."""
-    NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2 if ydim(Q) else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
-                if src < 0:
-                    continue
-                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                js, is_ = pos(axis, line, src)
-                for a in range(2):                   # (y rows of one row: 0)
-                    s = sgn if a == axis else 1.0
-                    Q[Q_V + a, jg, ig] = s * Q[Q_V + a, js, is_]
-                    Q[Q_U + a, jg, ig] = s * Q[Q_U + a, js, is_]
-                Q[Q_ACT, jg, ig] = Q[Q_ACT, js, is_]
+    for t in range(ghost_ends(Q, ng)):
+        axis, src, sgn, jg, ig, js, is_ = ghost_end(Q, GM, ng, t)
+        if src < 0:
+            continue
+        for a in range(2):                           # (y rows of one row: 0)
+            s = sgn if a == axis else 1.0
+            Q[Q_V + a, jg, ig] = s * Q[Q_V + a, js, is_]
+            Q[Q_U + a, jg, ig] = s * Q[Q_U + a, js, is_]
+        Q[Q_ACT, jg, ig] = Q[Q_ACT, js, is_]
 
 
 @kernel
 def map_state_ghosts(U, ng, GM):
     """First ghosts of every line := the cell they copy (normal momenta times the sign),
     as diagnostics.diagnostics does before its centred differences."""
-    NY, NX = U.shape[1], U.shape[2]
-    for axis in range(2 if ydim(U) else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
-                if src < 0:
-                    continue
-                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                js, is_ = pos(axis, line, src)
-                for r in range(U.shape[0]):
-                    normal = AXIS_2D[r] == axis
-                    U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
+    for t in range(ghost_ends(U, ng)):
+        axis, src, sgn, jg, ig, js, is_ = ghost_end(U, GM, ng, t)
+        if src < 0:
+            continue
+        for r in range(U.shape[0]):
+            normal = AXIS_2D[r] == axis
+            U[r, jg, ig] = U[r, js, is_] * (sgn if normal else 1.0)
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -180,16 +166,10 @@ def limit_faces(U, Q, dx, dy, dt, ng, GM, box):
             avail = U[ROW_N, j, i] + U[ROW_HF, j, i]        # n + h_f: upper layer, then pores
             if out > avail:
                 Q[Q_ALPHA, j, i] = max(avail / out * (1.0 - 1e-14), 0.0)
-    for axis in range(2 if two_d else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src = int(GM[axis, line, 2 * side])
-                if src >= 0:
-                    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                    js, is_ = pos(axis, line, src)
-                    Q[Q_ALPHA, jg, ig] = Q[Q_ALPHA, js, is_]
+    for t in range(ghost_ends(U, ng)):
+        _, src, _, jg, ig, js, is_ = ghost_end(U, GM, ng, t)
+        if src >= 0:
+            Q[Q_ALPHA, jg, ig] = Q[Q_ALPHA, js, is_]
     j0, j1, i0, i1 = within(box, ng - 1, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(i0, i1):

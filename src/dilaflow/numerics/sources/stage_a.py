@@ -17,8 +17,8 @@ from dilaflow.model import excess_pressure_coeffs
 from dilaflow.model.phases import drag_is_rigid
 from dilaflow.numerics.sources.coupling import reduced_mass
 from dilaflow.numerics.sources.cells import (Q_PHI, Q_U, Q_Q, Q_BETA, Q_ACT, Q_NF, Q_VA,
-    Q_UA, Q_QN, Q_STK, Q_QH, Q_S, Q_V, line_range, pos, within, ydim, ONE_ROW, OFF, ON,
-    R_V, R_VA, R_PIC, R_PIC2, R_QH, R_QN, NO_ROW, AX_X, AX_Y)
+    Q_UA, Q_QN, Q_STK, Q_QH, Q_S, Q_V, ghost_end, ghost_ends, line_range, pos, within, ydim,
+    ONE_ROW, OFF, ON, R_V, R_VA, R_PIC, R_PIC2, R_QH, R_QN, NO_ROW, AX_X, AX_Y)
 from dilaflow.numerics.sources.line_solve import lines
 from dilaflow.numerics.sources.lines import window_stamp
 from dilaflow.numerics.state import ROW_M
@@ -131,16 +131,10 @@ def held_q(Q, dt, ng, GM, P, box):
                 Q[Q_QH + a, j, i] = (1.0 - Q[Q_PHI, j, i]) * f * Q[Q_U + a, j, i]
     if not full:
         return
-    for axis in range(2 if ydim(Q) else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src, sgn = int(GM[axis, line, 2 * side]), GM[axis, line, 2 * side + 1]
-                if src >= 0:
-                    jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                    js, is_ = pos(axis, line, src)
-                    Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
+    for t in range(ghost_ends(Q, ng)):
+        axis, src, sgn, jg, ig, js, is_ = ghost_end(Q, GM, ng, t)
+        if src >= 0:
+            Q[Q_QH + axis, jg, ig] = sgn * Q[Q_QH + axis, js, is_]
 
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)

@@ -16,8 +16,8 @@ from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF,
     Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI,
     Q_CPB, Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q,
-    EPS_PHASE, cell_primitives, empty, empty_primitives, line_range, ncomp, norm2, pos,
-    within, ydim)
+    EPS_PHASE, cell_primitives, empty, empty_primitives, ghost_end, ghost_ends, ncomp, norm2,
+    within)
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.uindex import ONE, ix
 
@@ -71,19 +71,10 @@ def closures(Q, b2, dx, dy, ng, P, box):
 def ghost_coeffs(Q, ng, GM, P):
     """First ghosts of every line: Phi of the cell they copy (else of the nearest interior
     cell), then their Psi coefficients."""
-    NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2 if ydim(Q) else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src = int(GM[axis, line, 2 * side])
-                g = ng - 1 if side == 0 else N - ng
-                near = ng if side == 0 else N - ng - 1
-                jg, ig = pos(axis, line, g)
-                js, is_ = pos(axis, line, src if src >= 0 else near)
-                Q[Q_PHI0, jg, ig] = Q[Q_PHI0, js, is_]
-                cell_coeffs(Q, jg, ig, P)
+    for t in range(ghost_ends(Q, ng)):
+        _, _, _, jg, ig, js, is_ = ghost_end(Q, GM, ng, t)
+        Q[Q_PHI0, jg, ig] = Q[Q_PHI0, js, is_]
+        cell_coeffs(Q, jg, ig, P)
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
@@ -233,6 +224,16 @@ def coulomb(U, Q, dt, ng, P, rest, box):
 SHEAR_RTOL = 1e-2        # ... until the shear rate moves by less than this (relative)
 
 
+@kernel(inline="always")
+def _keep_row(A, r, Q, q, j, i0, i1, save):
+    """save: Q[q] := A[r], else A[r] := Q[q], on row j, columns i0 .. i1 - 1."""
+    for i in range(ix(i0), ix(i1)):
+        if save:
+            Q[q, j, i] = A[r, j, i]
+        else:
+            A[r, j, i] = Q[q, j, i]
+
+
 @kernel(parallel=True)
 def keep_pass(U, Q, box, save):
     """save: the rows the coupled passes change (SAVE_U of U, SAVE_Q of Q) into the rows
@@ -242,21 +243,10 @@ def keep_pass(U, Q, box, save):
     nu = 2 + 2 * ncomp(U)                             # SAVE_U rows that U has: 2 + 2 nd
     j0, j1, i0, i1 = within(box, 0, 0, NY, NX)
     for j in prange(j0, j1):
-        for k in range(len(SAVE_U)):
-            if k < nu:
-                r, q = SAVE_U[k], Q_SAVE_U + k
-                for i in range(ix(i0), ix(i1)):
-                    if save:
-                        Q[q, j, i] = U[r, j, i]
-                    else:
-                        U[r, j, i] = Q[q, j, i]
+        for k in range(min(len(SAVE_U), nu)):
+            _keep_row(U, SAVE_U[k], Q, Q_SAVE_U + k, j, i0, i1, save)
         for k in range(len(SAVE_Q)):
-            r, q = SAVE_Q[k], Q_SAVE_Q + k
-            for i in range(ix(i0), ix(i1)):
-                if save:
-                    Q[q, j, i] = Q[r, j, i]
-                else:
-                    Q[r, j, i] = Q[q, j, i]
+            _keep_row(Q, SAVE_Q[k], Q, Q_SAVE_Q + k, j, i0, i1, save)
         if save:
             for i in range(ix(i0), ix(i1)):
                 Q[Q_SG, j, i] = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])

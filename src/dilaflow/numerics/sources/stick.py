@@ -31,8 +31,8 @@ from dilaflow.model.closures import closure_state_s
 from dilaflow.numerics.sources.lines import active_region
 from dilaflow.numerics.sources.stage_a import copy_rows, relative_stage
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
-    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, Q_S, EPS_PHASE, line_range,
-    ON, norm2, pos, within, ydim)
+    Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, Q_S, EPS_PHASE, ghost_end,
+    ghost_ends, ON, norm2, within)
 from dilaflow.numerics.sources.cells import R_V, R_VI
 from dilaflow.numerics.state import ROW_M
 from dilaflow.numerics.uindex import ix
@@ -74,18 +74,11 @@ def _restore(Q, ng, box):
 @kernel
 def map_phi_parts(Q, ng, GM):
     """First ghosts take the Phi-parts of the cell they copy (after the stick decision)."""
-    NY, NX = Q.shape[1], Q.shape[2]
-    for axis in range(2 if ydim(Q) else 1):
-        l0, nl, N = line_range(axis, NY, NX, ng)
-        for k in range(nl):
-            line = l0 + k
-            for side in range(2):
-                src = int(GM[axis, line, 2 * side])
-                jg, ig = pos(axis, line, ng - 1 if side == 0 else N - ng)
-                if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
-                    js, is_ = pos(axis, line, src)
-                    Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
-                    Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
+    for t in range(ghost_ends(Q, ng)):
+        _, src, _, jg, ig, js, is_ = ghost_end(Q, GM, ng, t)
+        if src >= 0 and Q[Q_ACT, jg, ig] > 0.0:
+            Q[Q_CPI, jg, ig] = Q[Q_CPI, js, is_]
+            Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
 
 
 @kernel(inline="always")
