@@ -261,14 +261,11 @@ def cmd_export(args) -> int:
 
 def check_time(flag: str, t: float, ds) -> None:
     """A finite time within the saved ones (as ``plot --times``)."""
+    from dilaflow.plot.dataset import check_saved_time
     if not math.isfinite(t):
         raise DilaflowError(f"{flag} {t}: must be a finite number of seconds")
-    if "time" not in ds.dims:
-        return
-    saved = ds["time"].values
-    if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
-        raise DilaflowError(f"{flag} {t:g}: outside the saved times [{saved[0]:g}, "
-                            f"{saved[-1]:g}] s")
+    if "time" in ds.dims:
+        check_saved_time(ds, flag, t)
 
 
 # -------------------------------------------------------------------------- main

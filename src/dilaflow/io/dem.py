@@ -123,7 +123,7 @@ def _read_on_grid(path, x, y, *, band, method, fill):
 
 
 def _open(path):
-    rasterio = _rasterio()
+    rasterio = rasterio_module("reading rasters")
     path = Path(path)
     if not path.is_file():
         raise DemError(f"{path}: no such raster file")
@@ -134,13 +134,14 @@ def _open(path):
                        f"{str(exc).splitlines()[0]}") from None
 
 
-def _rasterio():
+def rasterio_module(what: str):
+    """rasterio (with rasterio.errors), imported when ``what`` first needs it."""
     try:
         import rasterio
         import rasterio.errors  # noqa: F401
     except ImportError:
-        raise DilaflowError("reading rasters needs rasterio: pip install 'dilaflow[dem]'") \
-            from None
+        raise DilaflowError(f"{what} needs rasterio (a dependency of dilaflow: pip install "
+                            "rasterio)") from None
     return rasterio
 
 

@@ -108,20 +108,11 @@ def _tags(da, time) -> dict:
 
 
 def _write_atomic(path: Path, data, profile, tags) -> None:
-    rasterio = _rasterio()
+    from dilaflow.io.dem import rasterio_module
+    rasterio = rasterio_module("GeoTIFF export")
 
     def write(tmp):
         with rasterio.open(tmp, "w", **profile) as dst:
             dst.write(data, 1)
             dst.update_tags(**tags)
     atomic_write(path, write, "GeoTIFF", (OSError, rasterio.errors.RasterioError))
-
-
-def _rasterio():
-    try:
-        import rasterio
-        import rasterio.errors  # noqa: F401
-    except ImportError:
-        raise DilaflowError("GeoTIFF export needs rasterio: pip install 'dilaflow[dem]'") \
-            from None
-    return rasterio

@@ -78,12 +78,17 @@ def movie_writer(path: Path, fps: int):
     raise DilaflowError(f"{path}: unknown movie format {suffix!r}; must be .gif or .mp4")
 
 
-def time_stamp(ax):
-    """The frame's time, written inside ``ax`` (top left, on a white box): never clipped."""
-    return ax.text(0.01, 0.96, "", transform=ax.transAxes, ha="left", va="top",
-                   fontsize="medium", gid="time",
+def corner_text(ax, text: str, gid: str, fontsize: str = "medium"):
+    """``text`` inside ``ax`` (top left, on a white box): never clipped."""
+    return ax.text(0.01, 0.96, text, transform=ax.transAxes, ha="left", va="top",
+                   fontsize=fontsize, gid=gid,
                    bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
                          "alpha": 0.9})
+
+
+def time_stamp(ax):
+    """The frame's time, written inside ``ax`` (:func:`corner_text`)."""
+    return corner_text(ax, "", "time")
 
 
 def write_movie(path, fps: int, frames, count: int) -> Path:

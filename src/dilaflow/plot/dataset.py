@@ -84,6 +84,12 @@ def water_table_inside(ds: xr.Dataset, index) -> np.ndarray:
     return np.where(h_f < 0.0, eta, np.nan)
 
 
+def free_surface(ds: xr.Dataset, top, index=slice(None)) -> np.ndarray:
+    """eta = top + h_f (at time ``index``) where the upper fluid layer is wet, else NaN."""
+    h_f = ds["h_f"].values[index]
+    return np.where(h_f > dry_threshold(ds), top + h_f, np.nan)
+
+
 def main_layer(ds: xr.Dataset) -> str:
     """The layer a run is about: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
     return "h_f" if not has_layer(ds, "h_m") and "h_f" in ds else "h_m"
@@ -103,9 +109,15 @@ def select_times(ds: xr.Dataset, times=None) -> np.ndarray:
         return np.unique(np.linspace(0, saved.size - 1, count).round().astype(int))
     out = []
     for t in times:
-        if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
-            raise DilaflowError(f"--times {t:g}: outside the saved times "
-                                f"[{saved[0]:g}, {saved[-1]:g}] s")
+        check_saved_time(ds, "--times", t)
         out.append(int(np.abs(saved - t).argmin()))
     return np.array(out)
+
+
+def check_saved_time(ds: xr.Dataset, flag: str, t: float) -> None:
+    """A one-line error naming ``flag`` unless ``t`` lies within the saved times."""
+    saved = ds["time"].values
+    if not saved[0] - 1e-9 <= t <= saved[-1] + 1e-9:
+        raise DilaflowError(f"{flag} {t:g}: outside the saved times [{saved[0]:g}, "
+                            f"{saved[-1]:g}] s")
 

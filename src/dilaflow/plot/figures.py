@@ -14,10 +14,10 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from dilaflow.errors import DilaflowError, OutputError
-from dilaflow.plot.canvas import axis_label, new_figure, save_figure, set_title, span, \
-    time_colors, title_of
-from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, has_layer, \
-    is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
+from dilaflow.plot.canvas import axis_label, corner_text, new_figure, save_figure, set_title, \
+    span, time_colors, title_of
+from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, free_surface, \
+    has_layer, is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
     water_table_inside, wet_values
 from dilaflow.plot.maps2d import thickness_maps
 
@@ -238,10 +238,7 @@ def shade_grains(ax, ds: xr.Dataset, i: int, unsaturated: bool) -> list:
 def note_constants(ax, notes) -> None:
     """Fields that keep one value over the whole run (no panel of their own), inside ``ax``."""
     if notes:
-        ax.text(0.01, 0.96, "; ".join(notes), transform=ax.transAxes, ha="left", va="top",
-                fontsize="small", gid="constants",
-                bbox={"boxstyle": "round,pad=0.25", "fc": "white", "ec": "0.6",
-                      "alpha": 0.9})
+        corner_text(ax, "; ".join(notes), "constants", "small")
 
 
 def surface_panel(ax, ds: xr.Dataset, idx) -> None:
@@ -249,9 +246,8 @@ def surface_panel(ax, ds: xr.Dataset, idx) -> None:
     x, b = ds["x"].values, bed_of(ds)
     for color, i in zip(time_colors(len(idx)), idx):
         t = float(ds["time"].values[i])
-        eta = b + ds["h_m"].values[i] + ds["h_f"].values[i]
-        ax.plot(x, np.where(ds["h_f"].values[i] > dry_threshold(ds), eta, np.nan), "--",
-                color=color, label=f"eta t={t:g}")
+        ax.plot(x, free_surface(ds, b + ds["h_m"].values[i], i), "--", color=color,
+                label=f"eta t={t:g}")
     ax.set_title("free surface eta = b + h_m + h_f (far above the mixture: own scale)")
     ax.set_ylabel("eta [m]")
     ax.ticklabel_format(axis="y", useOffset=False)

@@ -11,7 +11,8 @@ import xarray as xr
 from dilaflow.errors import DilaflowError
 from dilaflow.plot.canvas import axis_label, new_figure, set_title, span, time_stamp, \
     title_of, write_movie
-from dilaflow.plot.dataset import bed_of, dry_threshold, wet_values, water_table_inside
+from dilaflow.plot.dataset import bed_of, dry_threshold, free_surface, wet_values, \
+    water_table_inside
 from dilaflow.plot.figures import Layout1D, shade_grains
 
 
@@ -64,8 +65,7 @@ def animation_frames(ds: xr.Dataset):
         if "b+h_m" in lines:
             lines["b+h_m"].set_ydata(np.where(h_m > thr, top, np.nan))
         if "eta" in lines:
-            h_f = ds["h_f"].values[i]
-            lines["eta"].set_ydata(np.where(h_f > thr, top + h_f, np.nan))
+            lines["eta"].set_ydata(free_surface(ds, top, i))
         if "water table" in lines:
             lines["water table"].set_ydata(water_table_inside(ds, i))
         for name in [n for n in ("phi", "v", "u", "u_f") if n in lines]:
@@ -81,13 +81,12 @@ def animation_frames(ds: xr.Dataset):
 
 
 def set_movie_limits(ds, axes, b, lay: Layout1D) -> None:
-    thr = dry_threshold(ds)
     top = b + (ds["h_m"].values if "h_m" in ds else 0.0)
     levels = [b]
     if lay.grains:
         levels.append(np.ravel(top))
     if lay.fluid:
-        eta = np.where(ds["h_f"].values > thr, top + ds["h_f"].values, np.nan).ravel()
+        eta = free_surface(ds, top).ravel()
         if lay.separate_surface:
             axes["surface"].set_ylim(*span(eta))
         else:
