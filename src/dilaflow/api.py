@@ -118,7 +118,7 @@ SPEED_FACTOR = 10.0
 def speed_bound(case: Case) -> float:
     """A speed no flow of the case can reach: 10 (sqrt(g H) + sqrt(2 g dB) + g t_end +
     the fastest initial speed), H the thickest layer, dB the relief of the bed."""
-    P, g = case.params, float(case.params.g)
+    g = float(case.params.g)
     if case.dimension == 0:
         init = case.init
         H, relief = init["h_m"] + init["h_f"], 0.0
@@ -128,7 +128,6 @@ def speed_bound(case: Case) -> float:
         relief = float(np.ptp(case.b))
         fastest = max((float(np.max(np.abs(v))) for k, v in case.fields.items()
                        if k not in ("phi", "h_m", "h_f")), default=0.0)
-    del P
     return SPEED_FACTOR * (np.sqrt(g * H) + np.sqrt(2 * g * relief)
                            + g * case.numerics.t_end + fastest)
 
@@ -228,18 +227,15 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
             text = str(exc).strip().splitlines()
             raise FloatingPointError("0D integration failed: "
                                      f"{text[0] if text else type(exc).__name__}") from exc
+    grid = dict(bc=case.bc, t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+                shear_passes=num.source_passes, splitting=num.splitting, progress=progress,
+                checkpoint=checkpoint, restart=restart)
     if case.dimension == 1:
         solver = importlib.import_module("dilaflow.solvers.solver1d")
-        return solver.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
-                            t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                            shear_passes=num.source_passes, splitting=num.splitting,
-                            progress=progress, checkpoint=checkpoint, restart=restart)
+        return solver.solve(case.params, case.x, case.b, dict(case.fields), **grid)
     if case.dimension == 2:
         solver = importlib.import_module("dilaflow.solvers.solver2d")
-        ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), bc=case.bc,
-                          t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                          shear_passes=num.source_passes, splitting=num.splitting,
-                          progress=progress, checkpoint=checkpoint, restart=restart)
+        ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), **grid)
         return georeference(ds, case)
     raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
                             "not available in this version (use 0, 1 or 2)")

@@ -221,7 +221,8 @@ def test_constants_are_validated(tmp_path):
 def test_validate_cli_refuses_a_file_as_output(tmp_path, capsys):
     f = tmp_path / "file"
     f.write_text("x")
-    assert VCLI.main(["-o", str(f), "--pailha-only", "-q"]) == 2
+    from dilaflow.cli import main
+    assert main(["validate", "-o", str(f), "--pailha-only", "-q"]) == 2
     assert "must be a folder" in capsys.readouterr().err
 
 

@@ -64,7 +64,7 @@ def choice(*names, default=REQUIRED, only=()):
     return Key(STRING, default, None, tuple(names), only)
 
 
-def _is_number(v) -> bool:
+def is_number(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
@@ -74,9 +74,9 @@ def check_kind(key: str, value, kind: str):
         return value
     if kind == INTEGER and isinstance(value, int) and not isinstance(value, bool):
         return value
-    if kind == NUMBER and _is_number(value):
+    if kind == NUMBER and is_number(value):
         return check_finite(key, value)
-    if kind == NUMBERS and isinstance(value, list) and value and all(map(_is_number, value)):
+    if kind == NUMBERS and isinstance(value, list) and value and all(map(is_number, value)):
         return [check_finite(key, v, value) for v in value]
     raise CaseError(key, f"must be {kind}", value)
 

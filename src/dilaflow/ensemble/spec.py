@@ -17,13 +17,14 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
-from dilaflow.case.load import build_case, read_toml, validate
+from dilaflow.case.keys import NAME_PATTERN, is_number
+from dilaflow.case.load import read_toml
+from dilaflow.ensemble.member import case_of
 from dilaflow.ensemble.keys import get_key, parse_assignment, set_key, split_key
 from dilaflow.ensemble.sampling import design
 from dilaflow.errors import CaseError, DilaflowError, show
@@ -105,7 +106,7 @@ def number(source, key, table, name, default=None, positive=False):
             raise fail(source, f"{key}.{name}", "required key missing (a number)")
         return default
     v = table[name]
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not np.isfinite(v):
+    if not is_number(v) or not np.isfinite(v):
         raise fail(source, f"{key}.{name}", "must be a finite number", v)
     if positive and v <= 0:
         raise fail(source, f"{key}.{name}", "must be > 0", v)
@@ -163,8 +164,7 @@ def parse_parameter(source: str, name: str, table) -> Parameter:
             raise fail(source, f"{key}.high", "must be > 0 for a lognormal", args["high"])
     elif dist == "values":
         vals = table.get("values")
-        if (not isinstance(vals, list) or not vals or
-                not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in vals)):
+        if not isinstance(vals, list) or not vals or not all(map(is_number, vals)):
             raise fail(source, f"{key}.values", "must be a non-empty list of numbers", vals)
         args["values"] = [float(v) for v in vals]
     else:
@@ -191,7 +191,7 @@ def load_ensemble(path, overrides=()) -> Ensemble:
         raise fail(source, "ensemble", "required table [ensemble] missing")
     unknown(source, "ensemble", ens, ENSEMBLE_KEYS)
     name = ens.get("name", Path(path).stem)
-    if not isinstance(name, str) or not re.fullmatch(r"[A-Za-z0-9_.-]+", name):
+    if not isinstance(name, str) or not NAME_PATTERN.fullmatch(name):
         raise fail(source, "ensemble.name", "must be letters, digits, _ . -", name)
     if not isinstance(ens.get("base"), str):
         raise fail(source, "ensemble.base", "required: the base case file (path relative to "
@@ -222,8 +222,6 @@ def load_ensemble(path, overrides=()) -> Ensemble:
     if not isinstance(ptable, dict) or not ptable:
         raise fail(source, "parameters", "at least one [parameters.NAME] table is required")
     params = tuple(parse_parameter(source, k, v) for k, v in ptable.items())
-    if sampling == "saltelli" and len(params) < 1:
-        raise fail(source, "parameters", "saltelli needs at least one parameter")
     base_raw = read_toml(base)
     dimension = base_raw.get("case", {}).get("dimension") if isinstance(
         base_raw.get("case"), dict) else None
@@ -261,8 +259,7 @@ def parse_keep(source: str, table, dimension) -> dict:
     for k, v in points.items():
         want = 2 if dimension == 2 else 1
         vv = v if isinstance(v, list) else [v]
-        if len(vv) != want or not all(isinstance(c, (int, float)) and not isinstance(c, bool)
-                                      for c in vv):
+        if len(vv) != want or not all(map(is_number, vv)):
             raise fail(source, f"keep.points.{k}", "must be x (1D) or [x, y] (2D)", v)
         pts[k] = [float(c) for c in vv]
     return {"fields": fields, "time_series": ts, "h_threshold": thr, "points": pts}
@@ -278,8 +275,7 @@ def parse_report(source: str, table) -> dict:
     out = {}
     for k, v in thr.items():
         vv = v if isinstance(v, list) else [v]
-        if not vv or not all(isinstance(c, (int, float)) and not isinstance(c, bool)
-                             for c in vv):
+        if not vv or not all(map(is_number, vv)):
             raise fail(source, f"report.thresholds.{k}", "must be a list of numbers", v)
         out[k] = [float(c) for c in vv]
     pct = table.get("percentiles", [5.0, 50.0, 95.0])
@@ -297,7 +293,7 @@ def member_raw(base_raw: dict, fixed, params, row) -> dict:
         for key in p.keys:
             if p.op == "scale":
                 old = get_key(raw, key)
-                if isinstance(old, bool) or not isinstance(old, (int, float)):
+                if not is_number(old):
                     raise CaseError(key, 'op = "scale" needs a number in the base case', old)
                 set_key(raw, key, float(old) * float(v))
             else:
@@ -310,9 +306,7 @@ def build_member(source: str, i: int, row, params, base_raw, fixed, base_dir) ->
     member = Member(index=i, values=values, raw={})
     try:
         raw = member_raw(base_raw, fixed, params, row)
-        build_case(validate(copy.deepcopy(raw), base_dir), f"{source}[{member.name}]")
-    except CaseError as exc:
-        raise EnsembleError(f"{source}: member {i} ({member.describe()}): {exc}") from None
+        case_of(raw, base_dir, f"{source}[{member.name}]")
     except DilaflowError as exc:
         raise EnsembleError(f"{source}: member {i} ({member.describe()}): {exc}") from None
     return Member(index=i, values=values, raw=raw)

@@ -1,7 +1,5 @@
-"""``dilaflow validate [--quick] [-o DIR]``: registration helpers for the main CLI.
-
-cli.py registers it with one call, ``add_parser(subparsers)``; the handler is :func:`run`.
-"""
+"""``dilaflow validate [--quick] [-o DIR]``: cli.py registers it with ``add_parser(subparsers)``;
+the handler is :func:`run`."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -36,22 +34,3 @@ def run(args) -> int:
         print(f"wrote {out / 'report.md'} ({len(res['pailha'])} Pailha, "
               f"{len(res['rondon'])} Rondon cases)")
     return 0
-
-
-def main(argv=None) -> int:
-    """Standalone entry: ``python -m dilaflow.validation.cli``."""
-    import argparse
-    import sys
-    ap = argparse.ArgumentParser(prog="dilaflow")
-    sub = ap.add_subparsers(dest="command", required=True)
-    add_parser(sub)
-    args = ap.parse_args(["validate", *(argv if argv is not None else sys.argv[1:])])
-    try:
-        return args.handler(args)
-    except DilaflowError as exc:
-        print(f"error: {exc}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -9,7 +9,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-from dilaflow.model.params import PRESSURE_MODELS, VELOCITY_MODELS
+from dilaflow.model.params import PRESSURE_MODELS, VELOCITY_MODELS, make_params
 from dilaflow.validation.report import write_text
 
 PATH = Path(__file__).with_name("calibrated.toml")
@@ -46,6 +46,19 @@ def load(path=None) -> dict:
     """The calibrated constants as {'calibration': ..., 'model': ..., 'constants': ...}."""
     with open(path or PATH, "rb") as fh:
         return check(tomllib.load(fh))
+
+
+def lab_params(consts: dict, setup: dict, h_ref: float, **extra):
+    """Params of a laboratory setup (data.PAILHA_SETUP, data.RONDON_SETUP) with the
+    constants ``consts`` (:func:`load`); bottom friction k = b_visc eta_f / h_ref."""
+    c, m = consts["constants"], consts["model"]
+    return make_params(rho_s=setup["rho_s"], rho_f=setup["rho_f"], g=9.81,
+                       theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
+                       K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
+                       closure=m["closure"], pressure_model=m["pressure_model"],
+                       simplified=m["velocity_model"] == "simplified",
+                       d=setup["d"], kc=c["kc"], k_visc=c["b_visc"] * setup["eta_f"] / h_ref,
+                       delta_c=setup["d"], **extra)
 
 
 def _toml_value(v) -> str:

@@ -20,7 +20,7 @@ import math
 import numpy as np
 
 from dilaflow.solvers import solver0d
-from dilaflow.model.params import make_params
+from dilaflow.validation.constants import lab_params
 from dilaflow.validation import data as D
 from dilaflow.validation import metrics as M
 
@@ -30,15 +30,8 @@ H_F0 = 0.05             # fluid depth above the layer (m); irrelevant with a hor
 
 
 def params(consts: dict, *, setup=D.PAILHA_SETUP):
-    """Params of the Pailha layer with the calibrated constants ``consts`` (load()['...'])."""
-    c, m = consts["constants"], consts["model"]
-    k_visc = c["b_visc"] * setup["eta_f"] / setup["h_m"]
-    return make_params(rho_s=setup["rho_s"], rho_f=setup["rho_f"], g=9.81,
-                       theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
-                       K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
-                       closure=m["closure"], pressure_model=m["pressure_model"],
-                       simplified=m["velocity_model"] == "simplified",
-                       d=setup["d"], kc=c["kc"], k_visc=k_visc, delta_c=setup["d"])
+    """Params of the Pailha layer with the calibrated constants ``consts``."""
+    return lab_params(consts, setup, setup["h_m"])
 
 
 def window(phi0: float) -> float:
@@ -117,20 +110,16 @@ def objective(phi0: float, ds) -> float:
 
 def figure(phi0: float, ds, path, role: str):
     """Data points over model curves: surface velocity and basal excess pressure."""
-    from dilaflow.validation.report import new_figure, save_figure
+    from dilaflow.validation.report import new_figure, pressure_panel, save_figure
     vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
     fig, ax = new_figure(1, 2)
     t = ds.time.values
     ax[0, 0].plot(vd.x, vd.y * 1e3, "o", ms=4, label="Pailha et al. 2008")
     ax[0, 0].plot(t, ds.v_surface.values * 1e3, "-", label="dilaflow 0D (1.5 v)")
     ax[0, 0].set(xlabel="t (s)", ylabel="surface velocity (mm/s)")
-    ax[0, 1].plot(pd.x, pd.y, "o", ms=4, label="data")
-    ax[0, 1].plot(t, ds.p_e_base.values, "-", label="model")
-    ax[0, 1].axhline(0.0, color="k", lw=0.5)
-    ax[0, 1].set(xlabel="t (s)", ylabel="basal excess pore pressure (Pa)")
     ax[0, 0].legend(fontsize=8)
+    pressure_panel(ax[0, 1], pd, t, ds.p_e_base.values, "model")
     fig.suptitle(f"Pailha 2008, phi0 = {phi0:.3f} ({role})")
-    fig.tight_layout()
     return save_figure(fig, path)
 
 
@@ -143,5 +132,4 @@ def delay_figure(rows: list[dict], path):
     ax[0, 0].semilogy(phi, [r["delay_model"] for r in rows], "s-", mfc="none", label="model")
     ax[0, 0].set(xlabel="phi0", ylabel=f"delay to {DELAY_FRAC:g} max v_surface (s)")
     ax[0, 0].legend()
-    fig.tight_layout()
     return save_figure(fig, path)

@@ -4,12 +4,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-
-from dilaflow.io.output import atomic_write, write_netcdf  # noqa: E402
+from dilaflow.io import output
+from dilaflow.plot import canvas
 
 
 def _mkdir_for(path) -> Path:
@@ -19,25 +15,18 @@ def _mkdir_for(path) -> Path:
 
 
 def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (temp file in the same folder, then os.replace)."""
-    def write(tmp):
-        with open(tmp, "w", encoding="utf-8") as fh:
-            fh.write(text)
-    return atomic_write(_mkdir_for(path), write)
+    """Write ``text`` to ``path`` atomically, its folder created."""
+    return output.write_text(_mkdir_for(path), text)
 
 
-def save_figure(fig, path, dpi: int = 110) -> Path:
-    """Save a matplotlib figure as PNG atomically and close it."""
-    try:
-        return atomic_write(_mkdir_for(path),
-                            lambda tmp: fig.savefig(tmp, dpi=dpi, format="png"), "figure")
-    finally:
-        plt.close(fig)
+def save_figure(fig, path) -> Path:
+    """Save a figure atomically (format from the suffix), its folder created."""
+    return canvas.save_figure(fig, _mkdir_for(path))
 
 
 def save_dataset(ds, path) -> Path:
-    """Write an xarray Dataset as NetCDF atomically (io/output.py's writer)."""
-    return write_netcdf(ds, _mkdir_for(path))
+    """Write an xarray Dataset as NetCDF atomically, its folder created."""
+    return output.write_netcdf(ds, _mkdir_for(path))
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -65,5 +54,14 @@ def md_table(headers, rows, digits: int = 3) -> str:
 
 def new_figure(nrows: int = 1, ncols: int = 2, width: float = 10.0, height: float = 3.8):
     """A figure with a grid of axes (always a 2-D array of axes)."""
-    fig, axes = plt.subplots(nrows, ncols, figsize=(width, height * nrows), squeeze=False)
-    return fig, axes
+    fig = canvas.new_figure(width, height * nrows)
+    return fig, fig.subplots(nrows, ncols, squeeze=False)
+
+
+def pressure_panel(ax, data, t, p, label: str) -> None:
+    """Measured (points) and model (line) basal excess pore pressure against time."""
+    ax.plot(data.x, data.y, "o", ms=4, label="data")
+    ax.plot(t, p, "-", label=label)
+    ax.axhline(0.0, color="k", lw=0.5)
+    ax.set(xlabel="t (s)", ylabel="basal excess pore pressure (Pa)")
+    ax.legend(fontsize=8)

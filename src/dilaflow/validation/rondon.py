@@ -14,7 +14,7 @@ import math
 
 import numpy as np
 
-from dilaflow.model.params import make_params
+from dilaflow.validation.constants import lab_params
 from dilaflow.validation import data as D
 from dilaflow.validation import metrics as M
 
@@ -31,15 +31,7 @@ NX_QUICK = 200       # --quick: dx = 2 mm
 
 def params(kind: str, consts: dict, *, setup=D.RONDON_SETUP):
     """Params of the Rondon case ``kind`` with the calibrated constants held fixed."""
-    c, m = consts["constants"], consts["model"]
-    H0 = D.RONDON_CASES[kind]["H0"]
-    return make_params(rho_s=setup["rho_s"], rho_f=setup["rho_f"], g=9.81,
-                       theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
-                       K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
-                       closure=m["closure"], pressure_model=m["pressure_model"],
-                       simplified=m["velocity_model"] == "simplified",
-                       d=setup["d"], kc=c["kc"], k_visc=c["b_visc"] * setup["eta_f"] / H0,
-                       delta_c=setup["d"], h_dry=1e-6)
+    return lab_params(consts, setup, D.RONDON_CASES[kind]["H0"], h_dry=1e-6)
 
 
 def initial_fields(kind: str, nx: int):
@@ -139,7 +131,7 @@ def compare(kind: str, ds) -> dict:
 
 def figure(kind: str, ds, path):
     """Front, free-surface profiles and basal excess pressure: data points over model lines."""
-    from dilaflow.validation.report import new_figure, save_figure
+    from dilaflow.validation.report import new_figure, pressure_panel, save_figure
     fig, ax = new_figure(1, 3, width=14.0, height=4.0)
     fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
     tm, xf = model_front(ds)
@@ -159,11 +151,6 @@ def figure(kind: str, ds, path):
     ax[0, 1].set(xlabel="x (cm)", ylabel="h_m (cm)", xlim=(0, 30))
     ax[0, 1].legend(fontsize=7)
     tp, pm = model_probe(ds)
-    ax[0, 2].plot(pd.x, pd.y, "o", ms=4, label="data")
-    ax[0, 2].plot(tp, pm, "-", label=f"model, x = {X_PROBE * 100:g} cm")
-    ax[0, 2].axhline(0.0, color="k", lw=0.5)
-    ax[0, 2].set(xlabel="t (s)", ylabel="basal excess pore pressure (Pa)")
-    ax[0, 2].legend(fontsize=8)
+    pressure_panel(ax[0, 2], pd, tp, pm, f"model, x = {X_PROBE * 100:g} cm")
     fig.suptitle(f"Rondon 2011 {kind} column (prediction)")
-    fig.tight_layout()
     return save_figure(fig, path)
