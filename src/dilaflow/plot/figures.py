@@ -145,18 +145,28 @@ class Layout1D:
             self.notes.append(f"{name} = {value:.4g} throughout")
         return value is None and finite_values(values).size > 0
 
+    def panels(self, *more) -> list:
+        """The panels, top to bottom: [free surface], layers, [phi], [velocities], ``more``."""
+        return (["surface"] * self.separate_surface + ["layers"] + ["phi"] * self.phi
+                + ["velocities"] * bool(self.velocities) + list(more))
+
+
+def stacked_axes(kinds, width: float, base: float, per: float):
+    """(figure, {kind: axes}): one panel per kind, stacked, x shared, each ``per`` inches
+    high (a free-surface panel 0.6 of it) plus ``base``."""
+    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
+    fig = new_figure(width, base + per * sum(ratios))
+    axes = fig.subplots(len(kinds), 1, sharex=True, squeeze=False,
+                        gridspec_kw={"height_ratios": ratios})
+    return fig, dict(zip(kinds, axes[:, 0]))
+
 
 def plot_1d(ds: xr.Dataset, times=None) -> Figure:
     """Panels (top to bottom): [free surface], layers, [phi], [velocities], [p_e_base],
     x-t diagram of the run's layer; each [panel] only when the run has that quantity."""
     idx = select_times(ds, times)
     lay = Layout1D(ds)
-    kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
-             + ["velocities"] * bool(lay.velocities) + ["pressure"] * lay.pressure + ["xt"])
-    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
-    fig = new_figure(11, 1.0 + 2.1 * sum(ratios))
-    axes = dict(zip(kinds, fig.subplots(len(kinds), 1, sharex=True,
-                                        gridspec_kw={"height_ratios": ratios})))
+    fig, axes = stacked_axes(lay.panels(*["pressure"] * lay.pressure, "xt"), 11, 1.0, 2.1)
     if lay.separate_surface:
         surface_panel(axes["surface"], ds, idx)
     layers_panel(axes["layers"], ds, idx, surface=lay.fluid and not lay.separate_surface)

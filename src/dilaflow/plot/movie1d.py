@@ -9,11 +9,10 @@ import numpy as np
 import xarray as xr
 
 from dilaflow.errors import DilaflowError
-from dilaflow.plot.canvas import axis_label, new_figure, set_title, span, time_stamp, \
-    title_of, write_movie
+from dilaflow.plot.canvas import axis_label, set_title, span, time_stamp, title_of, write_movie
 from dilaflow.plot.dataset import bed_of, dry_threshold, free_surface, wet_values, \
     water_table_inside
-from dilaflow.plot.figures import Layout1D, shade_grains
+from dilaflow.plot.figures import Layout1D, shade_grains, stacked_axes
 
 
 def animation_frames(ds: xr.Dataset):
@@ -22,13 +21,8 @@ def animation_frames(ds: xr.Dataset):
     A run with unsaturated columns also gets the water table inside the grains and, per
     frame, their dry part shaded apart from the saturated part."""
     lay = Layout1D(ds)
-    kinds = (["surface"] * lay.separate_surface + ["layers"] + ["phi"] * lay.phi
-             + ["velocities"] * bool(lay.velocities))
-    ratios = [0.6 if k == "surface" else 1.0 for k in kinds]
-    fig = new_figure(9, 1.2 + 2.2 * sum(ratios))
-    axes = dict(zip(kinds, np.atleast_1d(fig.subplots(
-        len(kinds), 1, sharex=True, squeeze=False, gridspec_kw={"height_ratios": ratios})
-        .ravel())))
+    kinds = lay.panels()
+    fig, axes = stacked_axes(kinds, 9, 1.2, 2.2)
     x, b = ds["x"].values, bed_of(ds)
     nan = np.full_like(x, np.nan, dtype=float)
     ax = axes["layers"]
