@@ -18,6 +18,7 @@ from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import write_netcdf, write_text
 
+DEFAULT_REPORT = {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}   # as spec.parse_report
 MAP_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time",
               "h_f_max")
 
@@ -93,7 +94,7 @@ def products(ds: xr.Dataset, report: dict | None = None, h_threshold: float = 1e
 
 
 def _products(ds: xr.Dataset, report: dict | None, h_threshold: float) -> xr.Dataset:
-    report = report or {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}
+    report = report or DEFAULT_REPORT
     done = ds["status"] == "done"
     sub = ds.isel(member=np.nonzero(done.values)[0])
     pct = np.asarray(report["percentiles"], float)
@@ -113,20 +114,23 @@ def _products(ds: xr.Dataset, report: dict | None, h_threshold: float) -> xr.Dat
                                      "threshold", "units": "1"}
         ds[f"{name}_mean"] = field.mean("member")
         ds[f"{name}_std"] = field.std("member")
-        ds[f"{name}_percentile"] = field.quantile(pct / 100.0, dim="member", skipna=True) \
-            .rename(quantile="percentile").assign_coords(percentile=pct)
+        ds[f"{name}_percentile"] = percentiles(field, pct)
         for suffix in ("_mean", "_std", "_percentile"):
             ds[name + suffix].attrs = {"long_name": f"{suffix[1:]} of {name} over the "
                                        "members", "units": ds[name].attrs.get("units", "")}
     if "front" in ds:
-        ds["front_percentile"] = sub["front"].quantile(pct / 100.0, dim="member") \
-            .rename(quantile="percentile").assign_coords(percentile=pct)
+        ds["front_percentile"] = percentiles(sub["front"], pct)
         ds["front_percentile"].attrs = {"long_name": "percentiles of the front position",
                                         "units": "m"}
     if "h_m" in ds and "time" in ds["h_m"].dims:
-        ds["h_m_percentile"] = sub["h_m"].quantile(pct / 100.0, dim="member") \
-            .rename(quantile="percentile").assign_coords(percentile=pct)
+        ds["h_m_percentile"] = percentiles(sub["h_m"], pct)
     return sensitivity(ds)
+
+
+def percentiles(da: xr.DataArray, pct: np.ndarray) -> xr.DataArray:
+    """The percentiles ``pct`` of ``da`` over the members (NaN skipped), along ``percentile``."""
+    return da.quantile(pct / 100.0, dim="member", skipna=True) \
+        .rename(quantile="percentile").assign_coords(percentile=pct)
 
 
 def sensitivity(ds: xr.Dataset) -> xr.Dataset:
@@ -179,7 +183,7 @@ def stored_settings(out: Path) -> tuple[dict, float]:
     if p.is_file():
         s = json.loads(p.read_text())
         return s["report"], s["h_threshold"]
-    return {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}, 1e-4
+    return DEFAULT_REPORT, 1e-4
 
 
 def save_settings(out, ens) -> None:
