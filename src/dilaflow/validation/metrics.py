@@ -17,7 +17,8 @@ import math
 import numpy as np
 
 
-def _as_curve(x, y, name="curve"):
+def _as_curve(x, y, name="curve", x_max: float | None = None):
+    """(x, y) as sorted float arrays, checked; only x <= x_max where that is given."""
     x = np.asarray(x, dtype=float)
     y = np.asarray(y, dtype=float)
     if x.ndim != 1 or x.shape != y.shape or x.size < 2:
@@ -27,6 +28,11 @@ def _as_curve(x, y, name="curve"):
     if np.any(np.diff(x) < 0):
         order = np.argsort(x, kind="stable")
         x, y = x[order], y[order]
+    if x_max is not None:
+        keep = x <= x_max
+        if not np.any(keep):
+            raise ValueError(f"{name}: empty window")
+        x, y = x[keep], y[keep]
     return x, y
 
 
@@ -55,12 +61,7 @@ def rel_error(model: float, data: float) -> float:
 
 def signed_peak(t, y, t_max: float | None = None):
     """(time, value) of the extremum of largest magnitude on [t0, t_max]."""
-    t, y = _as_curve(t, y)
-    if t_max is not None:
-        keep = t <= t_max
-        if not np.any(keep):
-            raise ValueError("empty window")
-        t, y = t[keep], y[keep]
+    t, y = _as_curve(t, y, x_max=t_max)
     i = int(np.argmax(np.abs(y)))
     return float(t[i]), float(y[i])
 
@@ -82,10 +83,7 @@ def delay_time(t, v, frac: float = 0.5, t_max: float | None = None) -> float:
     """First time v reaches ``frac`` * max(v) over [t0, t_max] (the acceleration delay)."""
     if not 0.0 < frac < 1.0:
         raise ValueError("frac must be in (0, 1)")
-    t, v = _as_curve(t, v)
-    if t_max is not None:
-        keep = t <= t_max
-        t, v = t[keep], v[keep]
+    t, v = _as_curve(t, v, x_max=t_max)
     vmax = float(np.max(v))
     if vmax <= 0.0:
         return math.nan
