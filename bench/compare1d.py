@@ -1,0 +1,94 @@
+"""The 1D bench (bench/bench1d.py's dam break: Model II, closure C, walls) run by two
+source trees in alternated processes: CPU time of the timed solve (time.process_time;
+the 1D time loop is serial), fastest of `--solves` solves per process, `--rounds` rounds
+of (A, B), each size in its own processes.
+
+    .venv/bin/python bench/compare1d.py TREE_A TREE_B [--rounds 4] [--solves 5]
+        [--sizes 400,20000] [--steps 400]
+
+TREE_A, TREE_B: roots of two checkouts of this repository (e.g. a `git worktree` of an
+older commit and this one); each process imports `dilaflow` from TREE/src (PYTHONPATH)
+and runs the case written here, so both trees run the same case whatever their own
+bench/bench1d.py says. Each tree compiles its own kernels (its own __pycache__): run a
+first time to compile. Prints one line per process and, per size, the fastest and median
+CPU time of each tree and their ratio B / A. nx = 20000 runs max(steps // 20, 10) CFL
+steps, as bench/bench1d.py."""
+import argparse
+import json
+import os
+import statistics
+import subprocess
+import sys
+from pathlib import Path
+
+# The child: the case of bench/bench1d.py, written out so that both trees run it.
+CHILD = r"""
+import json, sys, time
+import numpy as np
+from dilaflow.solvers import solver1d
+from dilaflow.model.params import make_params
+nx, nsteps, solves = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
+P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
+                delta_deg=25.0, K=2.0, h_dry=1e-8, phi_stat=0.6, delta_c=1e-4,
+                p_ref=1000.0, d=2e-4)
+x = (np.arange(nx) + 0.5) * 10.0 / nx
+hm = np.where(x < 3.0, 0.1, 0.0)
+z = np.zeros(nx)
+f = dict(phi=0.58 + z, h_m=hm, h_f=0.15 - hm, v=z, u=z, u_f=z)
+t_end = nsteps * 0.45 * (10.0 / nx) / np.sqrt(P.g_n * 0.15)
+solver1d.solve(P, x, z, f, t_end=t_end / nsteps, times=[t_end / nsteps])   # compile/load
+cpu, wall = [], []
+for _ in range(solves):
+    c0, w0 = time.process_time(), time.perf_counter()
+    ds = solver1d.solve(P, x, z, f, t_end=t_end, times=[0.0, t_end])
+    cpu.append(time.process_time() - c0)
+    wall.append(time.perf_counter() - w0)
+print(json.dumps(dict(nx=nx, steps=int(ds.attrs["n_steps"]), cpu=cpu, wall=wall,
+                      h_m=float(np.asarray(ds["h_m"])[-1].sum()))))
+"""
+
+
+def one(tree, nx, nsteps, solves):
+    env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve() / "src"))
+    out = subprocess.run([sys.executable, "-c", CHILD, str(nx), str(nsteps), str(solves)],
+                         env=env, capture_output=True, text=True, check=True).stdout
+    rec = json.loads(out.strip().splitlines()[-1])
+    with open("/proc/loadavg") as fh:
+        rec["load"] = float(fh.read().split()[0])
+    return rec
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("tree_a")
+    ap.add_argument("tree_b")
+    ap.add_argument("--rounds", type=int, default=4)
+    ap.add_argument("--solves", type=int, default=5)
+    ap.add_argument("--sizes", default="400,20000")
+    ap.add_argument("--steps", type=int, default=400)
+    a = ap.parse_args()
+    trees = {"A": a.tree_a, "B": a.tree_b}
+    for nx in (int(s) for s in a.sizes.split(",")):
+        ns = a.steps if nx <= 400 else max(a.steps // 20, 10)
+        best = {"A": [], "B": []}
+        steps, mass = {}, {}
+        for r in range(a.rounds):
+            for key in ("A", "B"):
+                rec = one(trees[key], nx, ns, a.solves)
+                best[key].append(min(rec["cpu"]))
+                steps[key], mass[key] = rec["steps"], rec["h_m"]
+                print(f"nx = {nx:6d} round {r + 1} {key}: {rec['steps']} steps, CPU "
+                      + " ".join(f"{c:.4f}" for c in rec["cpu"])
+                      + f" s (fastest {min(rec['cpu']):.4f}), load {rec['load']:.2f}",
+                      flush=True)
+        if steps["A"] != steps["B"] or mass["A"] != mass["B"]:
+            print(f"nx = {nx}: the trees differ (steps {steps}, sum of h_m {mass})")
+        fa, fb = min(best["A"]), min(best["B"])
+        ma, mb = statistics.median(best["A"]), statistics.median(best["B"])
+        print(f"nx = {nx:6d}, {steps['B']} steps: A fastest {fa:.4f} median {ma:.4f} s; "
+              f"B fastest {fb:.4f} median {mb:.4f} s; B / A {fb / fa:.3f} (fastest), "
+              f"{mb / ma:.3f} (median)", flush=True)
+
+
+if __name__ == "__main__":
+    main()
