@@ -69,8 +69,7 @@ def one_stage(P, nx=16):
 
 def compile_all():
     from dilaflow.model.params import make_params
-    P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                    h_dry=1e-10)
+    P = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10)    # the kernels' types only
     python_loop(P)
     one_stage(P)
 
