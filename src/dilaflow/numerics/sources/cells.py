@@ -39,7 +39,9 @@ SAVE_U = (ROW_N, ROW_HF, ROW_NU, ROW_QF, ROW_NU + COMP, ROW_QF + COMP)   # n, h_
 Q_SAVE_Q = Q_SAVE_U + len(SAVE_U)
 SAVE_Q = (Q_V, Q_V + 1, Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, Q_T, Q_CPI,
           Q_CPB, Q_ACT, Q_S)
-NQ = Q_SAVE_Q + len(SAVE_Q)
+Q_VS = Q_SAVE_Q + len(SAVE_Q)   # v, u that stage A starts from (the A-B fixed point)
+Q_J = Q_VS + 4                  # the friction impulse on the grains of stage B (2 rows)
+NQ = Q_J + 2
 EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
 
 
@@ -122,8 +124,8 @@ ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): 
 ON, OFF = np.True_, np.False_
 # The same for the rows and axes that the line passes of stage A take as arguments
 # (line_solve.lines, new_q, cross_terms, copy_rows, ghost_maps): one compile for every row.
-R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, NO_ROW = (
-    np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, -1))
+R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, R_VS, NO_ROW = (
+    np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, Q_VS, -1))
 AX_X, AX_Y = np.int64(0), np.int64(1)
 
 

@@ -39,9 +39,11 @@ class LineScratch:
         # switches of the active-region machinery (off = the whole array, for the tests
         # that compare the two), the numbers of source and stage-A passes that ran on a
         # box smaller than the array, the last stamp of a fresh window, and the number of
-        # coupled passes of the source steps, and the most passes a step may take
-        # (step.source_step_core; 1: one pass at the input shear rate)
-        self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10, 0, 1], dtype=np.int64)
+        # coupled passes of the source steps, the most passes a step may take
+        # (step.source_step_core; 1: one pass at the input shear rate), and the number of
+        # stage-A re-solves of the A-B fixed points (step.friction_stages)
+        self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10, 0, 1, 0],
+                           dtype=np.int64)
         self.tuple = line_tuple(self)
 
     @property
@@ -61,6 +63,8 @@ WHOLE_SOURCE_BOX, WHOLE_STAGE_A_BOX, FRESH_WINDOWS = 1, 2, 4   # bits of LineScr
 ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH, ST_PASSES = 9, 10, 11, 12, 13
 
 ST_SHEAR_PASSES = 14
+
+ST_FIXED_POINT = 15   # the stage-A re-solves of the A-B fixed points (step.friction_stages)
 
 
 def line_tuple(ls):

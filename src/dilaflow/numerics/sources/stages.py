@@ -15,7 +15,7 @@ from dilaflow.numerics.sources.coupling import stress_coeffs
 from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF,
     Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI,
-    Q_CPB, Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q,
+    Q_CPB, Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, Q_VS, Q_J,
     EPS_PHASE, cell_primitives, empty, empty_primitives, line_range, ncomp, norm2, pos,
     within, ydim)
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_N, ROW_NU, ROW_QF
@@ -193,17 +193,27 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
-def _coulomb_cell(U, Q, dt, j, i, P, rest):
-    """Stage B of one cell (coupling.coulomb_stage with vectors)."""
+def _coulomb_cell(U, Q, dt, j, i, P, rest, again):
+    """Stage B of one cell (coupling.coulomb_stage with vectors) on the v_A, u_A of stage
+    A; J (rows Q_J) := the grain impulse of the friction it applied, M_e (v - v_A).
+    again: stage A ran with the impulse J of the last pass on the grains (impulse_input):
+    the projection is then taken on v_A - J / M_e (the cell's velocity without that
+    impulse, as the local response M_e of stage B sees it) and J is corrected by what
+    it changes, J += M_e (v - v_A). Returns |v - v_A| (the max norm)."""
     rs, rf = P.rho_s, P.rho_f
     m, h, nf = U[ROW_M, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
     rest[j, i] = 0
     if h <= P.h_dry or m <= EPS_PHASE * h:          # no grains: never "at rest"
-        return
+        Q[Q_J, j, i], Q[Q_J + 1, j, i] = 0.0, 0.0
+        return 0.0
     c = fluid_share_of_grain_impulse(dt, Q[Q_BETA, j, i], Q[Q_S, j, i], nf, P)   # drag: s
     Me = rs * m + c * rf * nf
     vAx, vAy = Q[Q_V, j, i], Q[Q_V + 1, j, i]
     px, py = Me * vAx, Me * vAy
+    Jx, Jy = 0.0, 0.0
+    if again:
+        Jx, Jy = Q[Q_J, j, i], Q[Q_J + 1, j, i]
+        px, py = px - Jx, py - Jy
     pn = norm2(px, py)
     thr = Q[Q_T, j, i] * dt
     if pn <= thr:
@@ -217,18 +227,75 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest):
     Q[Q_U + 1, j, i] += c * (vy - vAy)
     Q[Q_V, j, i] = vx
     Q[Q_V + 1, j, i] = vy
+    Q[Q_J, j, i] = Jx + Me * (vx - vAx)
+    Q[Q_J + 1, j, i] = Jy + Me * (vy - vAy)
+    return max(abs(vx - vAx), abs(vy - vAy))
 
 
 @kernel(parallel=True)
-def coulomb(U, Q, dt, ng, P, rest, box):
+def coulomb(U, Q, dt, ng, P, rest, box, again):
+    """Stage B (_coulomb_cell) on the interior of the box. Returns the largest change
+    |v - v_A| relative to the largest speed |v_A|, |v| (0 where nothing moves): the
+    distance of stages A and B to their fixed point (step.friction_stages)."""
     NY, NX = U.shape[1], U.shape[2]
+    dmax = np.zeros(NY)
+    smax = np.zeros(NY)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         for i in range(ix(i0), ix(i1)):
-            _coulomb_cell(U, Q, dt, j, i, P, rest)
+            sA = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+            dmax[j] = max(dmax[j], _coulomb_cell(U, Q, dt, j, i, P, rest, again))
+            smax[j] = max(smax[j], sA, norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i]))
             if one_fluid_velocity(P):
                 Q[Q_UF, j, i] = Q[Q_U, j, i]
                 Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
+    d, sm = dmax.max(), smax.max()
+    return d / sm if sm > 0.0 else 0.0
+
+
+@kernel(parallel=True)
+def stick_slip_coupled(U, Q, rest, ng, P, box):
+    """Whether stage B's per-cell projection can break the balance stage A solved: the
+    interior of the box holds grains at rest (rest) and grains that slide, and stage A's
+    stresses couple its cells (a Psi coefficient c > 0, coupling.stress_coeffs). Where
+    the stresses are local (c = 0 everywhere: only the drag and the Phi-parts), stage B
+    after stage A is the joint backward Euler step of each cell already."""
+    NY, NX = U.shape[1], U.shape[2]
+    nrest = np.zeros(NY, dtype=np.int64)
+    nslide = np.zeros(NY, dtype=np.int64)
+    ncoup = np.zeros(NY, dtype=np.int64)
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for i in range(ix(i0), ix(i1)):
+            h = Q[Q_H, j, i]
+            if h <= P.h_dry or U[ROW_M, j, i] <= EPS_PHASE * h:
+                continue
+            if rest[j, i] == 1:
+                nrest[j] += 1
+            else:
+                nslide[j] += 1
+            if Q[Q_ACT, j, i] > 0.0 and Q[Q_CC, j, i] > 0.0:
+                ncoup[j] += 1
+    return nrest.sum() > 0 and nslide.sum() > 0 and ncoup.sum() > 0
+
+
+@kernel(parallel=True)
+def impulse_input(U, Q, ng, P, box):
+    """The input of a further stage-A solve: v, u := those stage A started from (rows
+    Q_VS), and the friction impulse J of stage B (rows Q_J) on the grains, v += J /
+    (rho_s m); stage A (linear) then solves the backward Euler step of the drag and
+    the stresses with the friction as a known force. The cells held by the stick set
+    have J = 0 (stage A holds v = 0 there)."""
+    NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    for j in prange(j0, j1):
+        for a in range(2):
+            for i in range(ix(i0), ix(i1)):
+                Q[Q_V + a, j, i] = Q[Q_VS + a, j, i]
+                Q[Q_U + a, j, i] = Q[Q_VS + 2 + a, j, i]
+                J = Q[Q_J + a, j, i]
+                if J != 0.0:
+                    Q[Q_V + a, j, i] += J / (P.rho_s * U[ROW_M, j, i])
 
 SHEAR_RTOL = 1e-2        # ... until the shear rate moves by less than this (relative)
 

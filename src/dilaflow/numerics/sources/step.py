@@ -22,16 +22,17 @@ import numpy as np
 from dilaflow.jit import kernel, python_twin, serial
 from dilaflow.numerics.reductions import released
 from dilaflow.numerics.sources.cells import BOX_MARGIN, NQ, AX_X, AX_Y, OFF, ON, ONE_ROW, \
-    occupied_box, whole_box, ydim
+    R_V, R_VS, occupied_box, whole_box, ydim
 from dilaflow.numerics.sources.diagnostics import NDIAG, diagnostics, rest_flags
 from dilaflow.numerics.sources.line_gather import ghost_maps
-from dilaflow.numerics.sources.lines import (ST_PASSES, ST_SHEAR_PASSES, ST_SOURCE_BOXES,
-    ST_SWITCHES, WHOLE_SOURCE_BOX, LineScratch, active_region)
+from dilaflow.numerics.sources.lines import (ST_FIXED_POINT, ST_PASSES, ST_SHEAR_PASSES,
+    ST_SOURCE_BOXES, ST_SWITCHES, WHOLE_SOURCE_BOX, LineScratch, active_region)
 from dilaflow.numerics.sources.pore_flux import (face_fluxes, limit_faces, map_ghosts,
     map_state_ghosts, write_back)
-from dilaflow.numerics.sources.stage_a import relative_stage
+from dilaflow.numerics.sources.stage_a import copy_rows, relative_stage
 from dilaflow.numerics.sources.stages import (NMEMO, SHEAR_RTOL, closures, coulomb,
-    dilatancy_stage, ghost_coeffs, keep_pass, prepare, shear_update)
+    dilatancy_stage, ghost_coeffs, impulse_input, keep_pass, prepare, shear_update,
+    stick_slip_coupled)
 from dilaflow.numerics.sources.stick import map_phi_parts, stick_set
 
 
@@ -95,8 +96,7 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
         nlim = dilatancy_stage(U, Q, dt, ng, P, box, memo[0], memo[1],
                                memo[2] if k == 0 else 0, memo[3], k > 0)
         map_phi_parts(Q, ng, GM)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
-        coulomb(U, Q, dt, ng, P, rest, box)
+        friction_stages(U, Q, b2, dx, dy, dt, ng, P, rest, lt, gy, box, abox)
         ST[ST_PASSES] += 1
         if k + 1 < npass and shear_update(Q, ng, box, P.h_dry) <= SHEAR_RTOL:
             break
@@ -110,6 +110,41 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     map_state_ghosts(U, ng, GM)
     diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full_diag)
     return nlim
+
+
+FIXED_POINT_RTOL = 1e-6  # stages A and B: until B moves v by less than this (relative)
+FIXED_POINT_MAX = 30     # stage-A re-solves at the most (each contracts the distance)
+
+
+@kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
+def friction_stages(U, Q, b2, dx, dy, dt, ng, P, rest, lt, gy, box, abox):
+    """Stage A (drag + stresses, implicit on the lines, stage_a.relative_stage) and stage
+    B (Coulomb jointly with the local drag, per cell, stages.coulomb) of one pass
+    (docs/sources.md, steps 4-5). Where grains rest beside sliding grains and the
+    stresses couple cells (stages.stick_slip_coupled), the two are iterated to their
+    fixed point: stage A again from its own input with B's friction impulse J on the
+    grains as a known force (stages.impulse_input), then B on its result, correcting J
+    by what it moves (the step of a projected gradient iteration whose metric, B's
+    local mass M_e, bounds stage A's response: it contracts). At the fixed point v, u
+    solve the backward Euler step of drag, stresses and friction together: B no longer
+    changes u - v, and the pore flux keeps the Darcy balance of A across the boundary of
+    the resting grains. Elsewhere one A and one B, as a pass always was. Returns the
+    number of further stage-A solves (also added to lt's state row ST_FIXED_POINT)."""
+    ST = lt[7]
+    copy_rows(Q, R_VS, R_V, 4, box)                 # v, u stage A starts from
+    relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
+    coulomb(U, Q, dt, ng, P, rest, box, OFF)
+    if not stick_slip_coupled(U, Q, rest, ng, P, box):
+        return 0
+    it = 0
+    while it < FIXED_POINT_MAX:
+        it += 1
+        impulse_input(U, Q, ng, P, box)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
+        if coulomb(U, Q, dt, ng, P, rest, box, ON) <= FIXED_POINT_RTOL:
+            break
+    ST[ST_FIXED_POINT] += it
+    return it
 
 
 @kernel(inline="always")
