@@ -9,7 +9,8 @@ under dx/2"). Not a test: it prints a table.
 For each nx: max |p_e_base| over space and the 41 outputs in [0, T_END], where and when,
 the lithostatic scale (rho_s - rho_f) g' max(phi h_m), the probe (x = 3 cm) extremes, and
 the solid velocity on both sides of the peak cell (a stick/slip boundary shows v = 0 on
-one side)."""
+one side), and the stage-A re-solves of the A-B fixed points per time step
+(step.friction_stages)."""
 import sys
 import time
 import warnings
@@ -17,13 +18,26 @@ import warnings
 import numpy as np
 
 from dilaflow.model.params import CLOSURE_C, MODEL_II
+from dilaflow.numerics.sources.lines import ST_FIXED_POINT
 from dilaflow.solvers import solver1d
 from dilaflow.validation import constants, rondon
 
 warnings.simplefilter("ignore")
 
 
+def spy_scratch():
+    """Wrap solver1d.new_row_scratch to keep the scratches it makes (their state row)."""
+    made, orig = [], solver1d.new_row_scratch
+
+    def spy(*a):
+        made.append(orig(*a))
+        return made[-1]
+    solver1d.new_row_scratch = spy
+    return made
+
+
 def main(t_end, nxs, passes, model):
+    made = spy_scratch()
     P = rondon.params("dense", constants.load())
     if model == "II":
         P = P._replace(closure=CLOSURE_C, pressure_model=MODEL_II)
@@ -36,6 +50,8 @@ def main(t_end, nxs, passes, model):
         ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end, times=times,
                             cfl=0.45, shear_passes=passes)
         wall = time.perf_counter() - t0
+        fixed = sum(int(sc[1][7][ST_FIXED_POINT]) for sc in made)
+        made.clear()
         pe, v = ds.p_e_base.values, ds.v.values
         lith = (P.rho_s - P.rho_f) * P.g_n * np.nanmax(ds.phi.values * ds.h_m.values)
         k, i = np.unravel_index(np.nanargmax(np.abs(pe)), pe.shape)

@@ -255,14 +255,17 @@ def coulomb(U, Q, dt, ng, P, rest, box, again):
 
 @kernel(parallel=True)
 def stick_slip_coupled(U, Q, rest, ng, P, box):
-    """Whether stage B's per-cell projection can break the balance stage A solved: the
-    interior of the box holds grains at rest (rest) and grains that slide, and stage A's
-    stresses couple its cells (a Psi coefficient c > 0, coupling.stress_coeffs). Where
-    the stresses are local (c = 0 everywhere: only the drag and the Phi-parts), stage B
-    after stage A is the joint backward Euler step of each cell already."""
+    """Whether stage B's per-cell projection can break the balance stage A solved: in the
+    interior of the box grains are at rest (rest), the friction of stage B moved the
+    grains of a cell that the stick set does not hold (J != 0), and stage A's stresses
+    couple cells (a Psi coefficient c > 0, coupling.stress_coeffs). Where the stresses
+    are local (c = 0 everywhere: only the drag and the Phi-parts), stage B after stage A
+    is the joint backward Euler step of each cell already; where no grains rest, stage
+    B's friction impulse varies smoothly and the two stages stay split (a pass as
+    always)."""
     NY, NX = U.shape[1], U.shape[2]
     nrest = np.zeros(NY, dtype=np.int64)
-    nslide = np.zeros(NY, dtype=np.int64)
+    nfric = np.zeros(NY, dtype=np.int64)
     ncoup = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
@@ -272,11 +275,11 @@ def stick_slip_coupled(U, Q, rest, ng, P, box):
                 continue
             if rest[j, i] == 1:
                 nrest[j] += 1
-            else:
-                nslide[j] += 1
+            if Q[Q_STK, j, i] <= 0.0 and (Q[Q_J, j, i] != 0.0 or Q[Q_J + 1, j, i] != 0.0):
+                nfric[j] += 1
             if Q[Q_ACT, j, i] > 0.0 and Q[Q_CC, j, i] > 0.0:
                 ncoup[j] += 1
-    return nrest.sum() > 0 and nslide.sum() > 0 and ncoup.sum() > 0
+    return nrest.sum() > 0 and nfric.sum() > 0 and ncoup.sum() > 0
 
 
 @kernel(parallel=True)
