@@ -60,7 +60,8 @@ def main(t_end, nxs, passes, model):
               f"({np.nanmax(np.abs(pe)) / lith:5.2f} lith) at t = {times[k]:.3g} s, "
               f"x = {x[i]:.4f} m, v there {v[k, i - 1]:.2e} | {v[k, i]:.2e} | "
               f"{v[k, i + 1]:.2e} m/s; probe {probe.min():7.1f} .. {probe.max():6.1f} Pa; "
-              f"{wall:.1f} s", flush=True)
+              f"A-B re-solves {fixed / ds.attrs['n_steps']:.2f} per step; {wall:.1f} s",
+              flush=True)
 
 
 if __name__ == "__main__":
