@@ -235,8 +235,10 @@ def _coulomb_cell(U, Q, dt, j, i, P, rest, again):
 @kernel(parallel=True)
 def coulomb(U, Q, dt, ng, P, rest, box, again):
     """Stage B (_coulomb_cell) on the interior of the box. Returns the largest change
-    |v - v_A| relative to the largest speed |v_A|, |v| (0 where nothing moves): the
-    distance of stages A and B to their fixed point (step.friction_stages)."""
+    |v - v_A| relative to the largest speed |v_A|, |v| or |v| that stage A started
+    from (rows Q_VS; 0 where nothing moves): the distance of stages A and B to their
+    fixed point (step.friction_stages). The speed stage A starts from sets the scale
+    where the friction stops every cell (v_A is then round-off)."""
     NY, NX = U.shape[1], U.shape[2]
     dmax = np.zeros(NY)
     smax = np.zeros(NY)
@@ -245,7 +247,8 @@ def coulomb(U, Q, dt, ng, P, rest, box, again):
         for i in range(ix(i0), ix(i1)):
             sA = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
             dmax[j] = max(dmax[j], _coulomb_cell(U, Q, dt, j, i, P, rest, again))
-            smax[j] = max(smax[j], sA, norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i]))
+            smax[j] = max(smax[j], sA, norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i]),
+                          norm2(Q[Q_VS, j, i], Q[Q_VS + 1, j, i]))
             if one_fluid_velocity(P):
                 Q[Q_UF, j, i] = Q[Q_U, j, i]
                 Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
