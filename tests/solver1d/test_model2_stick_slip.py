@@ -4,7 +4,7 @@ Rondon collapse with closure (C), Model (II), to t = 0.3 s at nx = 100, 200, 400
 stage A and stage B split (one A, then B's per-cell Coulomb projection) the peak
 |p_e_base| doubled with each halving of dx (321, 537, 1004 Pa: 0.87, 1.46, 2.73 x the
 lithostatic pressure); with the two iterated to their fixed point (step.friction_stages)
-it stays below 1.5 x lithostatic and its increments shrink."""
+it stays below 1.5 x lithostatic (0.87, 1.15, 1.09) and its increments shrink."""
 import warnings
 
 import numpy as np
