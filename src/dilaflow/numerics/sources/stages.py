@@ -1,7 +1,9 @@
 """The cell passes of the source step (docs/sources.md, "Source step"): the primitives
 and closures of the input state (step 1), the dilatancy of the sliding cells (step 2,
 _dilate, with its record for a release redo), stage B (Coulomb jointly with the drag,
-_coulomb_cell), and the control of the coupled passes (keep_pass, shear_update)."""
+_coulomb_cell) and the pieces of its fixed point with stage A (stick_slip_coupled,
+impulse_input; step.friction_stages), and the control of the coupled passes (keep_pass,
+shear_update)."""
 import numpy as np
 from numba import prange
 

@@ -12,7 +12,9 @@ nd = 1), run in its compiled time loop through the one-row twin (jit.serial).
   2. stick/slip decision before any coupling (stick), then the implicit phi update (4.6)
      of the sliding cells with its exchange momentum (stages.dilatancy_stage).
   3. stage A: drag + Model (II) stresses, line-implicit (stage_a).
-  4. stage B: Coulomb friction jointly with the implicit drag (stages.coulomb).
+  4. stage B: Coulomb friction jointly with the implicit drag (stages.coulomb); stages A
+     and B iterated to their fixed point where grains rest and the stresses couple cells
+     (friction_stages).
   5. pore flux, its momentum and the exchange; write-back (pore_flux).
   6. diag at the output state (diagnostics).
 First ghosts of every line follow the ghost map of the line (line_layout.ghost_map).
