@@ -122,15 +122,16 @@ FIXED_POINT_MAX = 30     # stage-A re-solves at the most (each contracts the dis
 def friction_stages(U, Q, b2, dx, dy, dt, ng, P, rest, lt, gy, box, abox):
     """Stage A (drag + stresses, implicit on the lines, stage_a.relative_stage) and stage
     B (Coulomb jointly with the local drag, per cell, stages.coulomb) of one pass
-    (docs/sources.md, steps 4-5). Where grains rest beside sliding grains and the
-    stresses couple cells (stages.stick_slip_coupled), the two are iterated to their
+    (docs/sources.md, steps 4-5). Where grains rest, the friction moves the grains of a
+    cell the stick set does not hold, and the stresses couple cells
+    (stages.stick_slip_coupled), the two are iterated to their
     fixed point: stage A again from its own input with B's friction impulse J on the
     grains as a known force (stages.impulse_input), then B on its result, correcting J
     by what it moves (the step of a projected gradient iteration whose metric, B's
     local mass M_e, bounds stage A's response: it contracts). At the fixed point v, u
     solve the backward Euler step of drag, stresses and friction together: B no longer
     changes u - v, and the pore flux keeps the Darcy balance of A across the boundary of
-    the resting grains. Elsewhere one A and one B, as a pass always was. Returns the
+    the resting grains. Elsewhere one A and one B. Returns the
     number of further stage-A solves (also added to lt's state row ST_FIXED_POINT)."""
     ST = lt[7]
     copy_rows(Q, R_VS, R_V, 4, box)                 # v, u stage A starts from
