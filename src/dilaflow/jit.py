@@ -48,6 +48,7 @@ except ImportError:                      # not POSIX: no compile locks (jit._loc
 
 from numba import njit
 from numba.core import caching, config, event
+from numba.core.cpu_options import ParallelOptions
 from numba.core.registry import CPUDispatcher
 
 OPTIONS = dict(cache=True, error_model="numpy")
@@ -202,11 +203,27 @@ def compile_locks():
             os.environ[LOCK_ENV] = old
 
 
+# ``parallel=True`` of a kernel: numba's parfor conversions reduced to the ``prange`` loops
+# the kernels are written with. numba's ``parallel=True`` also turns array expressions,
+# numpy calls (np.zeros, .sum(), .max()), slice assignments, in-place array operators,
+# comprehensions, functools.reduce and stencils into parallel loops and fuses adjacent
+# parallel loops ("fusion"); our kernels parallelise explicit loops over rows only, and
+# those passes cost compile time (the fusion pass alone ~17 s of a 2D compile:
+# docs/performance.md, "First run"). A reduction in a ``prange`` loop (``s += x``) is
+# part of the ``prange`` conversion and stays; "reduction" is functools.reduce only.
+PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
+                                inplace_binop=False, setitem=False, numpy=False,
+                                reduction=False, stencil=False))
+
+
 def kernel(fn=None, *, cold=False, **options):
     """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
-    ``cold=True``: compiled at LLVM level COLD_OPT (module doc)."""
+    ``parallel=True`` is PARALLEL; ``cold=True``: compiled at LLVM level COLD_OPT (module
+    doc)."""
     if fn is None:
         return lambda f: kernel(f, cold=cold, **options)
+    if options.get("parallel") is True:
+        options["parallel"] = PARALLEL
     dispatcher = _locked(njit(**OPTIONS, **options)(fn))
     if cold:
         _COLD.add(dispatcher)
