@@ -15,9 +15,10 @@ compiles, the CPU time of the helper process a first 2D run starts (solvers/warm
 DILAFLOW_COMPILE_HELPER=0: none), where the time goes (numba's front end by its passes:
 typing, the parfor passes, lowering to LLVM IR, the others; LLVM: parse and link, function
 passes, module passes, machine code; the cache: split_hooks), the front end's largest
-passes, and the kernels by self time (with the number of signatures each was compiled
-for). The run's output file goes to a temporary folder; --json writes all of it, with the
-split per kernel.
+passes, the inlinings of ``inline="always"`` kernels by callee (inline_hooks), the kernels
+by self time (with the number of signatures each was compiled for), and the kernels
+compiled for several signatures, with their signatures. The run's output file goes to a
+temporary folder; --json writes all of it, with the split per kernel.
 """
 import argparse
 import json
@@ -103,13 +104,39 @@ def split_hooks(frames, phases, passes, owners, by_kernel):
     event.register("numba:run_pass", Passes())
 
 
+def inline_hooks(inlined):
+    """Time each inlining of an ``inline="always"`` kernel (numba's
+    InlineWorker.inline_function: the callee's front end from its bytecode, run again at
+    every call site, and the copy of its IR into the caller) by the callee's name:
+    inlined[name] = [sites, CPU s less the inlinings nested in it]."""
+    from numba.core import inline_closurecall as icc
+    stack = []
+    inline_function = icc.InlineWorker.inline_function
+
+    def wrapper(self, caller_ir, block, i, function, *args, **kwargs):
+        stack.append([time.process_time(), 0.0])
+        try:
+            return inline_function(self, caller_ir, block, i, function, *args, **kwargs)
+        finally:
+            t0, nested = stack.pop()
+            dt = time.process_time() - t0
+            if stack:
+                stack[-1][1] += dt
+            k = inlined.setdefault(f"{function.__module__}.{function.__qualname__}", [0, 0.0])
+            k[0] += 1
+            k[1] += dt - nested
+
+    icc.InlineWorker.inline_function = wrapper
+
+
 def child(case, sets, top, json_out):
     from numba.core import event
 
     stack, rows = [], []
     frames, phases = [], dict.fromkeys(PHASES, 0.0)
-    passes, owners, by_kernel = {}, [], {}
+    passes, owners, by_kernel, inlined = {}, [], {}, {}
     split_hooks(frames, phases, passes, owners, by_kernel)
+    inline_hooks(inlined)
 
     class Listener(event.Listener):
         def on_start(self, ev):
@@ -164,6 +191,11 @@ def child(case, sets, top, json_out):
     print("the front end's largest passes (CPU s):")
     for name, t in sorted(passes.items(), key=lambda kv: -kv[1])[:8]:
         print(f"  {t:8.2f}  {name}")
+    print(f"inlinings of inline=\"always\" kernels: {sum(v[0] for v in inlined.values())} "
+          f"sites, {sum(v[1] for v in inlined.values()):.1f} CPU s; the largest "
+          "(sites, CPU s less nested inlinings):")
+    for name, (n, t) in sorted(inlined.items(), key=lambda kv: -kv[1][1])[:top // 2]:
+        print(f"  {n:5d} {t:8.2f}  {name}")
     print(f"{'self CPU s':>10} {'%':>5} {'sigs':>4}  kernel")
     for name, k in sorted(per.items(), key=lambda kv: -kv[1]["self"])[:top]:
         print(f"{k['self']:10.2f} {100 * k['self'] / max(compile_total, 1e-9):5.1f} "
@@ -179,7 +211,8 @@ def child(case, sets, top, json_out):
         with open(json_out + ".tmp", "w") as f:
             json.dump(dict(case=case, sets=sets, wall=wall, cpu=cpu, compile=compile_total,
                            compile_wall=compile_wall, helper_cpu=helper_cpu, phases=phases,
-                           passes=passes, by_kernel=by_kernel, compiles=rows), f, indent=1)
+                           passes=passes, by_kernel=by_kernel, inlined=inlined,
+                           compiles=rows), f, indent=1)
         os.replace(json_out + ".tmp", json_out)
 
 
