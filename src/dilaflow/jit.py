@@ -51,7 +51,7 @@ from numba.core import caching, config, event
 from numba.core.cpu_options import ParallelOptions
 from numba.core.registry import CPUDispatcher
 
-OPTIONS = dict(cache=True, error_model="numpy")
+OPTIONS = dict(cache=True, error_model="numpy", forceinline=False)
 _IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl     # older numba: _CacheImpl
 PACKAGE = Path(__file__).resolve().parent
 STAMPED = ("numerics", "model", "jit.py", "solvers/solver0d.py")
@@ -224,7 +224,7 @@ def kernel(fn=None, *, cold=False, **options):
         return lambda f: kernel(f, cold=cold, **options)
     if options.get("parallel") is True:
         options["parallel"] = PARALLEL
-    dispatcher = _locked(njit(**OPTIONS, **options)(fn))
+    dispatcher = _locked(njit(**{**OPTIONS, **options})(fn))
     if cold:
         _COLD.add(dispatcher)
     return dispatcher

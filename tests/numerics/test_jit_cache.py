@@ -442,3 +442,83 @@ def test_a_compile_under_the_lock_waits_and_loads_what_the_holder_compiled(tmp_p
 
 
 RUNNER_PLAIN = LOCKED_RUN.replace('print("ready", flush=True)\n', "")
+
+
+PARALLEL_MODULE = textwrap.dedent("""
+    import numpy as np
+    from numba import prange
+    from dilaflow.jit import kernel
+
+    @kernel(parallel=True)
+    def two_loops(a):
+        out = np.zeros(a.shape[0])
+        for j in prange(a.shape[0]):
+            out[j] = 2.0 * a[j]
+        for j in prange(a.shape[0]):
+            out[j] += 1.0
+        return out.sum()
+
+    @kernel
+    def plain(x):
+        return x + 1.0
+
+    @kernel(forceinline=True)
+    def scalar_helper(x):
+        return 2.0 * plain(x)
+
+    @kernel
+    def caller(x):
+        return scalar_helper(x) + 1.0
+""")
+
+
+def _import_from(tmp_path, name, source):
+    import importlib
+    (tmp_path / f"{name}.py").write_text(source)
+    sys.path.insert(0, str(tmp_path))
+    try:
+        return importlib.import_module(name)
+    finally:
+        sys.path.remove(str(tmp_path))
+
+
+def test_parallel_kernels_convert_their_prange_loops_only(tmp_path):
+    """@kernel(parallel=True) is jit.PARALLEL: numba's prange conversion without its other
+    parfor passes (np.zeros and .sum() stay serial calls) and without fusing adjacent
+    prange loops; every parallel kernel of dilaflow takes it (docs/performance.md, "First
+    run")."""
+    import numpy as np
+    from numba.core.registry import CPUDispatcher
+    import dilaflow.numerics.reductions, dilaflow.numerics.ghosts            # noqa: E401
+    import dilaflow.numerics.sources.step, dilaflow.numerics.transport.boxes  # noqa: E401
+    from dilaflow import jit
+
+    m = _import_from(tmp_path, "par_mod", PARALLEL_MODULE)
+    a = np.arange(5.0)
+    assert m.two_loops(a) == 2.0 * a.sum() + 5.0
+    diag = m.two_loops.overloads[m.two_loops.signatures[0]].metadata["parfor_diagnostics"]
+    assert len(diag.initial_parfors) == 2            # the two prange loops, no np.zeros, .sum()
+    assert not diag.fusion_enabled and not any(diag.fusion_info.values())   # nothing fused
+    opts = jit.PARALLEL
+    assert opts.prange and not (opts.fusion or opts.numpy or opts.setitem or opts.stencil
+                                or opts.reduction or opts.inplace_binop or opts.comprehension)
+    kernels = [v for mod in list(sys.modules.values())
+               if getattr(mod, "__name__", "").startswith("dilaflow.numerics")
+               for v in vars(mod).values() if isinstance(v, CPUDispatcher)]
+    parallel = [k for k in kernels if k.targetoptions.get("parallel")]
+    assert len(parallel) > 20
+    assert all(k.targetoptions["parallel"] is jit.PARALLEL for k in parallel)
+
+
+def test_forceinline_is_not_inherited_by_the_callees(tmp_path):
+    """A kernel compiled inside the compile of a forceinline kernel (@kernel(forceinline=True),
+    LLVM's alwaysinline) stays a plain one: numba would let it inherit the flag where the
+    kernel does not set it, so jit.OPTIONS sets forceinline=False."""
+    m = _import_from(tmp_path, "inl_mod", PARALLEL_MODULE)
+    assert m.caller(1.0) == 5.0
+
+    def inline_flag(d):
+        return d.overloads[d.signatures[0]].fndesc.inline
+
+    assert inline_flag(m.scalar_helper) and not inline_flag(m.plain)
+    assert not inline_flag(m.caller)

@@ -21,7 +21,7 @@ BC_CODES = {"periodic": BC_PERIODIC, "wall": BC_WALL, "outflow": BC_OUTFLOW}
 AXIS_CELL = np.array([SCALAR], dtype=np.int64)   # a cell array: a volume, never flipped
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def ghost_source(N, ng, g, low, code):
     """(source cell, momentum sign) of ghost g of a line of N cells (low: the ghost lies
     below the interior)."""

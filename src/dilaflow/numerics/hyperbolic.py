@@ -7,14 +7,14 @@ from dilaflow.jit import kernel
 GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _quartic(lam, u1, c1, u2, c2):
     a = lam - u1
     b = lam - u2
     return (a * a - c1 * c1) * (b * b - c2 * c2)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _middle_two(x0, x1, x2, x3):
     """2nd and 3rd smallest of four finite numbers (np.sort's, without an array)."""
     lo1, hi1 = min(x0, x1), max(x0, x1)

@@ -24,7 +24,7 @@ DIAG_R = 4        # the row of the dissipation rate R in diag (record1d.DIAG_ROW
 DIAG_PE = 1       # the row of p^e|b in diag
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _snap(x, tol):
     """(x, worst): a round-off negative x in [-tol, 0) -> 0; worst = x if x < -tol else 0."""
     if x < 0.0:

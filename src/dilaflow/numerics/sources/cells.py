@@ -43,7 +43,7 @@ NQ = Q_SAVE_Q + len(SAVE_Q)
 EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def pore_fluid(n, hf, qn, qf):
     """(n_a, n_a u): the pore fluid present and its momentum, from the rows n, h_f, n u,
     h_f u_f of one component (docs/model.md §11, docs/sources.md "Unsaturated columns").
@@ -56,7 +56,7 @@ def pore_fluid(n, hf, qn, qf):
     return n, qn
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def one_velocity(n, hf, qn, qf, u0):
     """(n u, h_f u_f) of one component with the pore fluid and the rest of the fluid moving
     at one velocity u = u_f = (q_n + q_f)/(n + h_f), the fluid's momentum kept (u0 where
@@ -101,7 +101,7 @@ def phase_velocities(m, n, hf, qm, qn, qf, P):
     return v, u, uf
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def norm2(x, y):
     """|(x, y)|: math.hypot, or |x| where y is 0 (the same number without the libm call:
     every cell of a 1D run)."""
@@ -183,7 +183,7 @@ def cell_primitives(U, Q, j, i, dt, P):
         Q[Q_Q + a, j, i] = (1.0 - phi) * w
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def line_range(axis, NY, NX, ng):
     """(l0, nl, N): the interior lines of direction axis (0: rows, 1: columns) are
     l0 .. l0 + nl - 1, each of N cells (ghosts included); one row without y ghosts where

@@ -105,7 +105,7 @@ _LINE_ROWS = (S_V, S_U, S_XP, S_XB, S_V2, S_U2, S_XP2, S_XB2)   # _build's rows 
 _OUT_ROWS = (S_V, S_U, S_ACT, S_V2, S_U2)                      # _scatter's rows
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _line_source(k, axis, vrow, prow, vrow2, prow2):
     """Row of Q that _build copies into _LINE_ROWS[k]: v, u of the lines' component (rows
     vrow + axis, vrow + 2 + axis), the lagged cross terms (prow, prow + 1); k >= 4: the

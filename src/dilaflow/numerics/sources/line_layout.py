@@ -91,7 +91,7 @@ def ghost_map(U, ng):
 CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may carry per step
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
     CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a

@@ -28,7 +28,7 @@ import math
 from dilaflow.jit import kernel
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def hll_coefficients(sL, sR):
     """(aL, aR, d): F = aL F(L) + aR F(R) + d (U_R - U_L); speeds clamped so sL <= 0 <= sR
     (this is exactly the upwind flux when both speeds have one sign)."""
@@ -40,7 +40,7 @@ def hll_coefficients(sL, sR):
     return sR / w, -sL / w, sL * sR / w
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def side_speeds(hm, hf, v, uf, wf, g):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
     celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
@@ -61,7 +61,7 @@ def side_speeds(hm, hf, v, uf, wf, g):
     return -c, c
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def external_depth(m, n, hf):
     """h_m + h_f^+ of a cell: the depth of the external celerity sqrt(g' (h_m + h_f^+))
     of the cell-based time-step bound (docs/numerics.md §4, §13: an unsaturated column's
@@ -71,7 +71,7 @@ def external_depth(m, n, hf):
     return max(m + n, 0.0)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
     """HLL fluxes (m, n, m v, n u). At a blocked interface (both sides at rest after the
     Coulomb projection, or dry) only the grain pressure acts (docs/numerics.md §5)."""
@@ -83,7 +83,7 @@ def mixture_flux(aL, aR, d, mm, nm, mp, np_, vL, uL, vR, uR, pm, pp, blocked):
             aL * nm * vL * uL + aR * np_ * vR * uR + d * (np_ * uR - nm * uL))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
     """HLL fluxes (h_f, h_f u_f) at the hydrostatically reconstructed states."""
     return (aL * hfm * ufL + aR * hfp * ufR + d * (hfp - hfm),
@@ -91,7 +91,7 @@ def fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g):
             + aR * (hfp * ufR * ufR + 0.5 * g * hfp * hfp) + d * (hfp * ufR - hfm * ufL))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def face_column(bt, z, e):
     """(h_m, h_f^+, s) of one reconstructed value from its bed bt, grain top z and fluid
     surface e (docs/model.md §11.1): saturated (e >= z): (z - bt, e - z, h_m); unsaturated
@@ -102,7 +102,7 @@ def face_column(bt, z, e):
     return hm, 0.0, max(e - bt, 0.0)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def hr_saturated(e, z, bs, hs, sat):
     """Saturated thickness of the hydrostatic reconstruction of a column on the face bed
     bs: its grain column is hs = max(0, z - bs), its water table e stays (Audusse et al.
@@ -112,7 +112,7 @@ def hr_saturated(e, z, bs, hs, sat):
     return min(max(0.0, e - bs), hs)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def grain_pressure_jump(phi, h, s, hs, ss, sat, dl, g, r):
     """P(h, s) - P(hs, ss) of the grain pressure P = g' phi (h_m^2 - r s^2)/2 per unit
     rho_s (docs/model.md §11.3, P_s^h / rho_s; = Dl g' phi h_m^2/2 where saturated): the
@@ -123,7 +123,7 @@ def grain_pressure_jump(phi, h, s, hs, ss, sat, dl, g, r):
     return 0.5 * g * phi * ((h * h - r * s * s) - (hs * hs - r * ss * ss))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def grain_pressure(phi, hs, ss, sat, dl, g, r):
     """P(hs, ss) = g' phi (h_m^2 - r s^2)/2 of a reconstructed side (grain_pressure_jump)."""
     if sat:
@@ -131,7 +131,7 @@ def grain_pressure(phi, hs, ss, sat, dl, g, r):
     return 0.5 * g * phi * (hs * hs - r * ss * ss)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
     """HLL fluxes (h_f, h_f u_f) of the missing fluid h_f^- = -(1 - phi)(h_m - s) <= 0 of
     the hydrostatically reconstructed sides qL, qR (0 on a saturated side): it moves with
@@ -148,7 +148,7 @@ def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
             aL * qL * vL * uL + aR * qR * vR * uR + d * (qR * uR - qL * uL))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR):
     """(qL, qR, dnL, dnR): the momentum flux Fqx of the missing fluid added to the h_f u_f
     rows of both sides, except on a saturated side, where the missing fluid is upper fluid
@@ -170,7 +170,7 @@ def missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR):
     return qL, qR, dnL, dnR
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
     total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the upper fluid's hydrostatic-reconstruction
@@ -190,7 +190,7 @@ def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
     return min(max(total - fluid, -bound), bound)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def face_blocking(restL, restR, hmL, hmR, h_dry):
     """(blocked, dryL, dryR) of a face from the rest flags and mixture thicknesses of its
     two cells: dry means h_m <= h_dry; the face is blocked where each side is at rest or
@@ -199,7 +199,7 @@ def face_blocking(restL, restR, hmL, hmR, h_dry):
     return (restL == 1 or dryL) and (restR == 1 or dryR), dryL, dryR
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, c):
     """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5).
 
@@ -217,7 +217,7 @@ def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, 
             _pushed_side(mvR, dryR, pm > pp, aL * (pm - pp), c * phiL * hmp, hmm - hmp))
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
     """One side of blocked_contact: 0 if dry; if pushed, its HLL share reduced to the
     contact force c_h max(excess_h, 0) where the share is larger."""
@@ -230,7 +230,7 @@ def _pushed_side(mv, dry, pushed, share, c_h, excess_h):
     return mv
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, ufR,
                    blocked, dryL, dryR, P):
     """Fluxes of one interface from its left/right reconstructed values: (F_m, F_n, F_hf,
@@ -295,7 +295,7 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     return Fm, Fn, Fh, mvL, mvR, nuL, nuR, qL, qR, smax, Fx
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def cell_source(btm, zm, em, phim, btp, zp, ep, phip, phi, P):
     """Second-order in-cell bed/pressure terms of Audusse et al. (2004) for one cell from its
     reconstructed values at x_{i-1/2} (m) and x_{i+1/2} (p): (S_mv, S_nu, S_q); zero at

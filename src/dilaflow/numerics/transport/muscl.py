@@ -19,7 +19,7 @@ LIM_MC = 1
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def cell_velocities(m, n, q_m, q_n, h_dry):
     """(v, u) of a mixture cell; a dry mixture has v = u = 0, an absent phase moves with
     the other one (phi -> 0: the mixture mass moves with u; phi -> 1: u = v)."""
@@ -34,7 +34,7 @@ def cell_velocities(m, n, q_m, q_n, h_dry):
     return q_n / n, q_n / n
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
     """(v, u, u_f) of a cell from its masses m, n, h_f and momenta q_m = m v, q_n = n u,
     q_f = h_f u_f: the one reading of the state in the transport and the reductions
@@ -60,7 +60,7 @@ def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
     return v, u, u
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def water_rise(m, n, hf):
     """eta - zeta of a cell (zeta = bt + h_m the grain top, eta the fluid surface): h_f
     where h_f >= 0; s - h_m = h_f / (1 - phi) in [-h_m, 0) where h_f < 0 (eta = bt + s the
@@ -75,7 +75,7 @@ def water_rise(m, n, hf):
     return saturated_thickness(m / h, h, hf) - h
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def fluid_surface(bt, h, w):
     """eta = bt + h_m + w of a cell (w = water_rise); an unsaturated column's as bt + (h_m + w),
     bt + s, so that a dry column (s = 0, w = -h_m) has eta = bt exactly: its water table on
@@ -85,14 +85,14 @@ def fluid_surface(bt, h, w):
     return bt + (h + w)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def minmod(a, b):
     if a * b <= 0.0:
         return 0.0
     return a if abs(a) < abs(b) else b
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def limited_slope(a, b, lim):
     """Limited slope (per cell) from the left and right differences a, b."""
     if lim == LIM_MINMOD or a * b <= 0.0:
@@ -101,12 +101,12 @@ def limited_slope(a, b, lim):
     return s if a > 0.0 else -s
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _slope(wl, wc, wr, lim):
     return limited_slope(wc - wl, wr - wc, lim)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     sb = 0.5 * _slope(bl, bc, br, lim)
     sz = 0.5 * _slope(zl, zc, zr, lim)

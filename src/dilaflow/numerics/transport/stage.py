@@ -280,7 +280,7 @@ def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
                     Uout[o + 2, j, i], 0.0)
 
 
-@kernel(inline="always")
+@kernel(forceinline=True)
 def _clip(ab, ia, ib):
     """_span (a, b) clipped to the columns ia .. ib - 1 (a no-op on the whole interior:
     every loop of the row kernels already starts at ng and ends at NX - ng)."""
