@@ -8,10 +8,13 @@
   every divisor and raises ZeroDivisionError. The test is a compare and a branch per
   division, and it keeps LLVM from vectorising a loop; no result changes where no divisor
   is zero (docs/numerics2d.md §5; the 2D full-model step is ~9 % faster with it,
-  docs/performance.md).
+  docs/performance.md);
+- ``forceinline=False``: a kernel compiled inside the compile of a ``forceinline=True``
+  one would otherwise inherit that flag (numba's default for an unset flag).
 
-Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
-(numerics/__init__.py for when to use them). ``cold=True`` is this module's own: the
+Further options (``inline``, ``forceinline``, ``_nrt``) pass through unchanged
+(numerics/__init__.py for when to use them); ``parallel=True`` is :data:`PARALLEL`
+(numba's ``prange`` conversion only). ``cold=True`` is this module's own: the
 kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
 3 by default), for kernels whose run time is a small part of a step (set-up,
 diagnostics, output reductions); a kernel's level does not depend on which kernel

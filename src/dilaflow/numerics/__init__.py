@@ -27,11 +27,28 @@ Rules of speed, measured with numba 0.68 (docs/performance.md, "What costs time"
 
 Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.py):
 
-- Where it goes (the cold compile of a 2D run): ~60 % in numba's front end (the inlining
-  of ``inline="always"`` helpers, typing, the parfor passes and the lowering of the
-  ``parallel=True`` kernels, lowering to LLVM IR), ~40 % in LLVM (function and module
-  passes, machine code), ~1 % in cache writes. LLVM at level 1 for every kernel instead
-  of 3 takes only ~10 % off; ``@kernel(cold=True)`` offers it per kernel (dilaflow.jit).
+- Where it goes (the cold compile of a 2D run): about half in numba's front end (typing,
+  the parfor passes and lowering of the ``parallel=True`` kernels, lowering to LLVM IR),
+  half in LLVM (function and module passes, machine code), ~1 % in cache writes. LLVM at
+  level 1 for every kernel instead of 3 takes only ~10 % off; ``@kernel(cold=True)``
+  offers it per kernel (dilaflow.jit).
+- ``parallel=True`` is ``jit.PARALLEL``: numba's conversion of the ``prange`` loops only.
+  numba's other parfor passes (array expressions, numpy calls such as ``np.zeros`` or
+  ``.sum()``, slice assignments, the fusion of adjacent parallel loops) would find
+  nothing the kernels need in parallel and cost compile time; a parallel kernel
+  parallelises an explicit ``prange`` over rows, and an array it allocates or reduces
+  (``np.zeros(NY)``, ``cnt.sum()``) is a serial call.
+- numba's own inlining (``inline="always"``) runs the helper's front end again at every
+  call site and types and lowers its copy inside the caller. A helper of scalars (and
+  tuples, ``Params``) is ``@kernel(forceinline=True)`` instead: one kernel of its own,
+  compiled once per signature, that LLVM inlines into each caller (``alwaysinline``), so
+  it costs nothing per call (the transport's face fluxes and slopes, ``muscl``,
+  ``hyperbolic``, the cell helpers of ``sources.cells``, ``ghosts.ghost_source``).
+  ``inline="always"`` stays for the helpers that take arrays (an array argument of a
+  call that is not inlined by numba costs its reference counting, Rules of speed), for
+  the orchestration (``jit.python_twin`` runs those in Python in 2D) and for the box
+  helper ``cells.within``, which its callers give literal ints (a signature each
+  otherwise).
 - A first 2D run compiles in two processes at once: the run, and a helper that runs its
   first source step meanwhile (solvers/warm2d.py), each kernel's compile under its file
   lock (``jit.compile_locks``), so each compiles once.
@@ -44,7 +61,9 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
   (``timeloop1d.NG``), the type the Python callers pass; so are the rows and axes of the
   stage-A line passes (``cells.R_*``, ``cells.AX_X`` / ``AX_Y``), the rows of
   ``line_solve._cross_shift`` (``line_layout.RS_*``) and the side of a line
-  (``line_layout.LEFT`` / ``RIGHT``).
+  (``line_layout.LEFT`` / ``RIGHT``). In a 2D run the kernels of dilaflow compile once
+  each, except ``ghosts.fill_scalar2d`` (float64 and int8 arrays) and ``cells.pos``
+  (int64 and uint64 positions).
 - The compiled module of a kernel holds its whole call tree, optimised and turned into
   machine code again: a thin wrapper called from compiled code is ``inline="always"``
   (it then has no module of its own). A kernel of real work stays a kernel of its own
