@@ -211,8 +211,8 @@ def compile_locks():
 # numpy calls (np.zeros, .sum(), .max()), slice assignments, in-place array operators,
 # comprehensions, functools.reduce and stencils into parallel loops and fuses adjacent
 # parallel loops ("fusion"); our kernels parallelise explicit loops over rows only, and
-# those passes cost compile time (the fusion pass alone ~17 s of a 2D compile:
-# docs/performance.md, "First run"). A reduction in a ``prange`` loop (``s += x``) is
+# those passes cost compile time (the parfor passes of a 2D compile: 17-18 s with them, 9 s
+# without: docs/performance.md, "First run"). A reduction in a ``prange`` loop (``s += x``) is
 # part of the ``prange`` conversion and stays; "reduction" is functools.reduce only.
 PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
                                 inplace_binop=False, setitem=False, numpy=False,
