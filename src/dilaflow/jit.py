@@ -8,10 +8,13 @@
   every divisor and raises ZeroDivisionError. The test is a compare and a branch per
   division, and it keeps LLVM from vectorising a loop; no result changes where no divisor
   is zero (docs/numerics2d.md §5; the 2D full-model step is ~9 % faster with it,
-  docs/performance.md).
+  docs/performance.md);
+- ``forceinline=False``: a kernel compiled inside the compile of a ``forceinline=True``
+  one would otherwise inherit that flag (numba's default for an unset flag).
 
-Further options (``parallel``, ``inline``, ``_nrt``) pass through unchanged
-(numerics/__init__.py for when to use them). ``cold=True`` is this module's own: the
+Further options (``inline``, ``forceinline``, ``_nrt``) pass through unchanged
+(numerics/__init__.py for when to use them); ``parallel=True`` is :data:`PARALLEL`
+(numba's ``prange`` conversion only). ``cold=True`` is this module's own: the
 kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
 3 by default), for kernels whose run time is a small part of a step (set-up,
 diagnostics, output reductions); a kernel's level does not depend on which kernel
@@ -48,9 +51,10 @@ except ImportError:                      # not POSIX: no compile locks (jit._loc
 
 from numba import njit
 from numba.core import caching, config, event
+from numba.core.cpu_options import ParallelOptions
 from numba.core.registry import CPUDispatcher
 
-OPTIONS = dict(cache=True, error_model="numpy")
+OPTIONS = dict(cache=True, error_model="numpy", forceinline=False)
 _IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl     # older numba: _CacheImpl
 PACKAGE = Path(__file__).resolve().parent
 STAMPED = ("numerics", "model", "jit.py", "solvers/solver0d.py")
@@ -202,12 +206,28 @@ def compile_locks():
             os.environ[LOCK_ENV] = old
 
 
+# ``parallel=True`` of a kernel: numba's parfor conversions reduced to the ``prange`` loops
+# the kernels are written with. numba's ``parallel=True`` also turns array expressions,
+# numpy calls (np.zeros, .sum(), .max()), slice assignments, in-place array operators,
+# comprehensions, functools.reduce and stencils into parallel loops and fuses adjacent
+# parallel loops ("fusion"); our kernels parallelise explicit loops over rows only, and
+# those passes cost compile time (the parfor passes of a 2D compile: 17-18 s with them, 9 s
+# without: docs/performance.md, "First run"). A reduction in a ``prange`` loop (``s += x``) is
+# part of the ``prange`` conversion and stays; "reduction" is functools.reduce only.
+PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
+                                inplace_binop=False, setitem=False, numpy=False,
+                                reduction=False, stencil=False))
+
+
 def kernel(fn=None, *, cold=False, **options):
     """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
-    ``cold=True``: compiled at LLVM level COLD_OPT (module doc)."""
+    ``parallel=True`` is PARALLEL; ``cold=True``: compiled at LLVM level COLD_OPT (module
+    doc)."""
     if fn is None:
         return lambda f: kernel(f, cold=cold, **options)
-    dispatcher = _locked(njit(**OPTIONS, **options)(fn))
+    if options.get("parallel") is True:
+        options["parallel"] = PARALLEL
+    dispatcher = _locked(njit(**{**OPTIONS, **options})(fn))
     if cold:
         _COLD.add(dispatcher)
     return dispatcher
