@@ -10,10 +10,10 @@ import xarray as xr
 from case_data import valid
 from dilaflow import api
 from dilaflow.cli import main
-from dilaflow.progress import compiled_marker
+from dilaflow.progress import COMPILE_SECONDS, compiled_marker
 
 
-@pytest.mark.parametrize("dim,seconds", [(0, 30), (1, 90)])
+@pytest.mark.parametrize("dim,seconds", [(0, COMPILE_SECONDS[0]), (1, COMPILE_SECONDS[1])])
 def test_the_compile_notice_comes_once_per_dimension(tmp_path, monkeypatch, capsys, dim,
                                                      seconds):
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
