@@ -17,7 +17,7 @@ import numpy as np
 
 import dilaflow
 from dilaflow.numerics.sources.lines import ST_PASSES
-from dilaflow.solvers import solver1d, solver2d
+from dilaflow.solvers import solver1d, stepper2d
 
 warnings.simplefilter("ignore")
 H_FRONT = 1e-3   # m
@@ -73,7 +73,7 @@ def passes_of(made, dim):
 
 
 def main(path, cfls, passes, sets):
-    made = {1: counting(solver1d, "new_row_scratch"), 2: counting(solver2d, "LineScratch")}
+    made = {1: counting(solver1d, "new_row_scratch"), 2: counting(stepper2d, "LineScratch")}
     x0 = None
     for n in passes:
         for cfl in cfls:
