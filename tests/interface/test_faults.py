@@ -130,7 +130,9 @@ def test_ctrl_c_during_a_real_netcdf_write_never_hangs(tmp_path):
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate(timeout=WAIT)
         assert "Traceback" not in err and len(err.splitlines()) <= 1, err
-        assert proc.returncode in (0, 130), err
+        # -SIGINT: the signal came after main had returned 0, while the interpreter shut
+        # down (Python puts SIGINT back to its default action there): the run was done
+        assert proc.returncode in (0, 130, -signal.SIGINT), err
         assert leftovers(tmp_path) == []
         if proc.returncode == 130:
             assert out.read_bytes() == before
