@@ -2,9 +2,10 @@
 + closure (C) or the validation's Model (I) + (A) (4.52) (docs/convergence.md, "Model (II)
 under dx/2"). Not a test: it prints a table.
 
-    PYTHONPATH=src .venv/bin/python bench/model2_grid.py T_END NXS [PASSES [MODEL]]
-    e.g. bench/model2_grid.py 2 100,200,400 1          (MODEL = II, closure C)
+    PYTHONPATH=src .venv/bin/python bench/model2_grid.py T_END NXS [PASSES [MODEL [CFL]]]
+    e.g. bench/model2_grid.py 2 100,200,400 1          (MODEL = II, closure C; CFL 0.45)
          bench/model2_grid.py 0.5 100,200,400,800 12 I  (the validation's A52, Model I)
+         bench/model2_grid.py 2 100,200,400 1 II 0.225  (the same at cfl/2)
 
 For each nx: max |p_e_base| over space and the 41 outputs in [0, T_END], where and when,
 the lithostatic scale (rho_s - rho_f) g' max(phi h_m), the probe (x = 3 cm) extremes, and
@@ -36,19 +37,19 @@ def spy_scratch():
     return made
 
 
-def main(t_end, nxs, passes, model):
+def main(t_end, nxs, passes, model, cfl=0.45):
     made = spy_scratch()
     P = rondon.params("dense", constants.load())
     if model == "II":
         P = P._replace(closure=CLOSURE_C, pressure_model=MODEL_II)
     times = np.linspace(0.0, t_end, 41)
     print(f"dense Rondon collapse, {'closure C, Model II' if model == 'II' else 'A52, Model I'}"
-          f", cfl 0.45, passes <= {passes}")
+          f", cfl {cfl:g}, passes <= {passes}")
     for nx in nxs:
         x, b, f = rondon.initial_fields("dense", nx)
         t0 = time.perf_counter()
         ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end, times=times,
-                            cfl=0.45, shear_passes=passes)
+                            cfl=cfl, shear_passes=passes)
         wall = time.perf_counter() - t0
         fixed = sum(int(sc[1][7][ST_FIXED_POINT]) for sc in made)
         made.clear()
@@ -67,4 +68,4 @@ def main(t_end, nxs, passes, model):
 if __name__ == "__main__":
     a = sys.argv[1:]
     main(float(a[0]), [int(n) for n in a[1].split(",")], int(a[2]) if len(a) > 2 else 1,
-         a[3] if len(a) > 3 else "II")
+         a[3] if len(a) > 3 else "II", float(a[4]) if len(a) > 4 else 0.45)
