@@ -13,7 +13,9 @@ The front is where h_m crosses rondon.FRONT_H, interpolated between cells; the r
 the front minus the column's length, printed at t = 2, 5, 10 s and T_END (those within
 T_END); p_e peak: the signed extremum of p_e_base at rondon.X_PROBE over the outputs
 (every 0.05 s); passes/step: the source step's passes (lines.LineScratch.st[ST_PASSES])
-over the time steps, the redone steps counted."""
+over the time steps, the redone steps counted; source steps/step: the source steps
+(LineScratch.st[0]: the release redos of a step and, with strang2, its three source steps
+counted) over the time steps."""
 import sys
 import time
 import warnings
@@ -80,8 +82,9 @@ def run(kind, nx, t_end, cfl, passes, P, splitting="lie", order=2):
     r = [100.0 * (front(x, ds.h_m.values[int(np.argmin(abs(tt - t)))]) - L0) for t in at]
     tp, pp = signed_peak(*rondon.model_probe(ds))
     steps = ds.attrs["n_steps"]
-    pps = float(made[-1][1][7][ST_PASSES]) / steps
-    return at, r, (tp, pp), steps, pps, wall
+    st = made[-1][1][7]
+    pps, sps = float(st[ST_PASSES]) / steps, float(st[0]) / steps
+    return at, r, (tp, pp), steps, pps, sps, wall
 
 
 def main(kind, nx, t_end, cfls, passes, opts):
@@ -94,7 +97,7 @@ def main(kind, nx, t_end, cfls, passes, opts):
     head = True
     for n in passes:
         for cfl in cfls:
-            at, r, (tp, pp), steps, pps, wall = run(kind, nx, t_end, cfl, n, P, splitting,
+            at, r, (tp, pp), steps, pps, sps, wall = run(kind, nx, t_end, cfl, n, P, splitting,
                                                    order)
             if head:
                 print(f"{kind}, nx = {nx}, closure code {P.closure}, model code "
@@ -103,7 +106,7 @@ def main(kind, nx, t_end, cfls, passes, opts):
                 head = False
             print(f"passes <= {n:3d}  cfl {cfl:7.5f}: " + " ".join(f"{v:6.3f}" for v in r)
                   + f"   p_e {pp:8.2f} at {tp:5.2f}   {steps} steps, {pps:.2f} passes/step,"
-                  f" {wall:.1f} s", flush=True)
+                  f" {sps:.2f} source steps/step, {wall:.1f} s", flush=True)
 
 
 if __name__ == "__main__":
