@@ -5,8 +5,13 @@ after the step), the changes of its rest flag per step, the source steps per tim
 (the release redos counted) and the front (m above L0, cm) where h_m crosses 1, 2, 5
 and 10 mm; cells with h_m > 1 mm, counted from the back wall (0 = the first cell).
 
-    PYTHONPATH=src .venv/bin/python bench/stick_margin.py NX T_END CFL PASSES
+    PYTHONPATH=src .venv/bin/python bench/stick_margin.py NX T_END CFL PASSES [OPTION ...]
     e.g. bench/stick_margin.py 100 2 0.45 12
+
+Options, each a diagnosis, not the scheme: unblocked: the transport is given no rest
+flags (every face carries its mass flux, the faces between resting cells too:
+docs/numerics.md §5 blocks those); sources=K: each step's source step is K source steps
+of dt/K; transport=K: each step's transport is K transports of dt/K.
 
 It steps in Python (solver1d._Stepper: the compiled time loop's transport, source step and
 release redo, called one step at a time), so the rest flags of every step can be read."""
@@ -26,11 +31,22 @@ REPORT_T = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 FRONTS_H = (1e-3, 2e-3, 5e-3, 1e-2)
 
 
-def main(nx, t_end, cfl, passes):
+def main(nx, t_end, cfl, passes, unblocked=False, ksrc=1, ktr=1):
     P = rondon.params("dense", constants.load())
     x, b, f = rondon.initial_fields("dense", nx)
     grid = S.Grid(P, x, b, ("wall", "wall"))
     st = S._Stepper(P, grid, 2, "minmod", "lie", passes)
+    if unblocked:
+        free, transport = np.zeros(grid.N, dtype=np.int8), st.transport
+        st.transport = lambda U, dt, rest: transport(U, dt, free)
+    if ksrc > 1:
+        sources = st.sources
+        st.sources = lambda U, dt, diag, rest: [sources(U, dt / ksrc, diag, rest)
+                                                for _ in range(ksrc)]
+    if ktr > 1:
+        transport1 = st.transport
+        st.transport = lambda U, dt, rest: [transport1(U, dt / ktr, rest)
+                                            for _ in range(ktr)]
     U = S.initial_state(grid, f)
     grid.fill(U)
     rest, diag = S.initial_rest(U, P.h_dry), np.zeros((S.NDIAG, grid.N))
@@ -40,7 +56,10 @@ def main(nx, t_end, cfl, passes):
     moving, flips, prev = np.zeros(grid.N), np.zeros(grid.N), rest.copy()
     t, n, n0, s0 = 0.0, 0, 0, int(counts[0])
     report = [r for r in REPORT_T if r <= t_end]
-    print(f"dense, nx = {nx}, cfl {cfl}, passes <= {passes}")
+    print(f"dense, nx = {nx}, cfl {cfl}, passes <= {passes}"
+          + (", transport without rest flags" if unblocked else "")
+          + (f", {ksrc} source steps of dt/{ksrc}" if ksrc > 1 else "")
+          + (f", {ktr} transports of dt/{ktr}" if ktr > 1 else ""))
     while report:
         s = dg.wave_speed_bound(U, ng, P)
         t += st.step(U, cfl * grid.dx / s, diag, rest, tol)
@@ -64,4 +83,6 @@ def main(nx, t_end, cfl, passes):
 
 if __name__ == "__main__":
     a = sys.argv[1:]
-    main(int(a[0]), float(a[1]), float(a[2]), int(a[3]))
+    kw = dict(o.split("=") for o in a[4:] if "=" in o)
+    main(int(a[0]), float(a[1]), float(a[2]), int(a[3]), "unblocked" in a[4:],
+         int(kw.get("sources", 1)), int(kw.get("transport", 1)))
