@@ -1,7 +1,7 @@
 """Runout, fronts and probe excess pressure of a Rondon collapse (1D) against cfl and the
 source step's coupled passes (docs/convergence.md). Not a test: it prints a table.
 
-    PYTHONPATH=src .venv/bin/python bench/convergence_dt.py KIND NX T_END CFLS PASSES [KEY=VALUE ...]
+    PYTHONPATH=src .venv/bin/python bench/convergence_dt.py KIND NX T_END CFLS PASSES [KEY=VAL ...]
     e.g. bench/convergence_dt.py dense 200 12 0.45,0.225,0.05625 1,12
          bench/convergence_dt.py dense 200 12 0.45,0.05625 12 closure=C model=II
 
@@ -64,10 +64,9 @@ def case_params(kind, closure=None, model=None):
     return P
 
 
-def run(kind, nx, t_end, cfl, passes, P, splitting="lie", order=2):
-    """One run: (runouts at the report times and t_end (cm), (t, p_e) of the probe's
-    peak, steps, passes/step, wall s)."""
-    made = counting()
+def run(kind, nx, t_end, cfl, passes, P, made, splitting="lie", order=2):
+    """One run: (report times, runouts there (cm), (t, p_e) of the probe's peak, steps,
+    passes/step, source steps/step, wall s); made: counting()'s list."""
     x, b, f = rondon.initial_fields(kind, nx)
     times = np.unique(np.round(np.concatenate(
         [np.arange(0.0, t_end + 1e-9, 0.05), [t for t in REPORT_T if t <= t_end],
@@ -94,11 +93,11 @@ def main(kind, nx, t_end, cfls, passes, opts):
     if opts:
         raise SystemExit(f"unknown option(s) {', '.join(opts)}: allowed closure, model, "
                          "splitting, order")
-    head = True
+    head, made = True, counting()
     for n in passes:
         for cfl in cfls:
-            at, r, (tp, pp), steps, pps, sps, wall = run(kind, nx, t_end, cfl, n, P, splitting,
-                                                   order)
+            at, r, (tp, pp), steps, pps, sps, wall = run(kind, nx, t_end, cfl, n, P, made,
+                                                         splitting, order)
             if head:
                 print(f"{kind}, nx = {nx}, closure code {P.closure}, model code "
                       f"{P.pressure_model}, {splitting}, order {order}: runout (cm) at t = "
@@ -111,6 +110,9 @@ def main(kind, nx, t_end, cfls, passes, opts):
 
 if __name__ == "__main__":
     a = sys.argv[1:]
+    bad = [s for s in a[5:] if "=" not in s]
+    if bad:
+        raise SystemExit(f"option {bad[0]!r}: must be KEY=VALUE")
     kw = dict(s.split("=", 1) for s in a[5:])
     main(a[0], int(a[1]), float(a[2]), [float(c) for c in a[3].split(",")],
          [int(p) for p in a[4].split(",")], kw)
