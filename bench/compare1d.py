@@ -1,17 +1,17 @@
-"""The 1D bench (bench/bench1d.py's dam break: Model II, closure C, walls) run by two
-source trees in alternated processes: CPU time of the timed solve (time.process_time;
-the 1D time loop is serial), fastest of `--solves` solves per process, `--rounds` rounds
-of (A, B), each size in its own processes.
+"""The 1D bench (bench/bench1d.py's dam break: Model II, closure C, walls) run by two or
+more source trees in alternated processes: CPU time of the timed solve
+(time.process_time; the 1D time loop is serial), fastest of `--solves` solves per
+process, `--rounds` rounds of (A, B, ...), each size in its own processes.
 
-    .venv/bin/python bench/compare1d.py TREE_A TREE_B [--rounds 4] [--solves 5]
-        [--sizes 400,20000] [--steps 400]
+    .venv/bin/python bench/compare1d.py TREE_A TREE_B [TREE_C ...] [--rounds 4]
+        [--solves 5] [--sizes 400,20000] [--steps 400]
 
-TREE_A, TREE_B: roots of two checkouts of this repository (e.g. a `git worktree` of an
+TREE_A, TREE_B, ...: roots of checkouts of this repository (e.g. a `git worktree` of an
 older commit and this one); each process imports `dilaflow` from TREE/src (PYTHONPATH)
-and runs the case written here, so both trees run the same case whatever their own
+and runs the case written here, so every tree runs the same case whatever its own
 bench/bench1d.py says. Each tree compiles its own kernels (its own __pycache__): run a
 first time to compile. Prints one line per process and, per size, the fastest and median
-CPU time of each tree and their ratio B / A. nx = 20000 runs max(steps // 20, 10) CFL
+CPU time of each tree and their ratios to A. nx = 20000 runs max(steps // 20, 10) CFL
 steps, as bench/bench1d.py."""
 import argparse
 import json
@@ -60,20 +60,21 @@ def one(tree, nx, nsteps, solves):
 
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("tree_a")
-    ap.add_argument("tree_b")
+    ap.add_argument("trees", nargs="+", metavar="TREE")
     ap.add_argument("--rounds", type=int, default=4)
     ap.add_argument("--solves", type=int, default=5)
     ap.add_argument("--sizes", default="400,20000")
     ap.add_argument("--steps", type=int, default=400)
     a = ap.parse_args()
-    trees = {"A": a.tree_a, "B": a.tree_b}
+    if len(a.trees) < 2:
+        ap.error(f"trees: {len(a.trees)} given, at least 2 needed")
+    trees = {chr(ord("A") + k): t for k, t in enumerate(a.trees)}
     for nx in (int(s) for s in a.sizes.split(",")):
         ns = a.steps if nx <= 400 else max(a.steps // 20, 10)
-        best = {"A": [], "B": []}
+        best = {key: [] for key in trees}
         steps, mass = {}, {}
         for r in range(a.rounds):
-            for key in ("A", "B"):
+            for key in trees:
                 rec = one(trees[key], nx, ns, a.solves)
                 best[key].append(min(rec["cpu"]))
                 steps[key], mass[key] = rec["steps"], rec["h_m"]
@@ -81,13 +82,14 @@ def main():
                       + " ".join(f"{c:.4f}" for c in rec["cpu"])
                       + f" s (fastest {min(rec['cpu']):.4f}), load {rec['load']:.2f}",
                       flush=True)
-        if steps["A"] != steps["B"] or mass["A"] != mass["B"]:
+        if len(set(steps.values())) > 1 or len(set(mass.values())) > 1:
             print(f"nx = {nx}: the trees differ (steps {steps}, sum of h_m {mass})")
-        fa, fb = min(best["A"]), min(best["B"])
-        ma, mb = statistics.median(best["A"]), statistics.median(best["B"])
-        print(f"nx = {nx:6d}, {steps['B']} steps: A fastest {fa:.4f} median {ma:.4f} s; "
-              f"B fastest {fb:.4f} median {mb:.4f} s; B / A {fb / fa:.3f} (fastest), "
-              f"{mb / ma:.3f} (median)", flush=True)
+        fa, ma = min(best["A"]), statistics.median(best["A"])
+        for key in trees:
+            fb, mb = min(best[key]), statistics.median(best[key])
+            print(f"nx = {nx:6d}, {steps[key]} steps: {key} fastest {fb:.4f} median "
+                  f"{mb:.4f} s; {key} / A {fb / fa:.3f} (fastest), {mb / ma:.3f} (median)"
+                  f"  [{trees[key]}]", flush=True)
 
 
 if __name__ == "__main__":

@@ -15,6 +15,7 @@ from dilaflow.solvers import solver1d
 from dilaflow.solvers.record1d import NG, Grid
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.sources import step as sstep
+from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.jit import serial
 
 nx = int(sys.argv[1]) if len(sys.argv) > 1 else 400
@@ -22,7 +23,7 @@ P, x, b, f = dam_break(nx)
 grid = Grid(P, x, b, ("wall", "wall"))
 st = solver1d._Stepper(P, grid, 2, "minmod", "lie", 1)
 U = solver1d.initial_state(grid, f); grid.fill(U)
-rest, diag = solver1d._initial_rest(U, P.h_dry), np.zeros((6, grid.N))
+rest, diag = solver1d.initial_rest(U, P.h_dry), np.zeros((6, grid.N))
 tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
 snap = {}
 orig = st.source
@@ -53,7 +54,7 @@ def loop_copy(K, U, U0, rest, rest0):
         rest[:] = rest0
 sstep_source = sstep.source_step1
 g = loop_total.py_func.__globals__; g["sstep_source"] = sstep.source_step1
-sc = sstep.new_row_scratch(grid.N); sc[1][7][14] = 1
+sc = sstep.new_row_scratch(grid.N); sc[1][7][ST_SHEAR_PASSES] = 1
 Uw, rw = U0.copy(), snap["rest"].copy()
 K = 2000
 best = []

@@ -93,10 +93,18 @@ def clean_up_box(U, h_dry, tol, slave_pore, box):
     j0, j1, i0, i1 = box
     worst = np.zeros(NY)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            worst[j] = min(worst[j], clean_cell(U, j, i, 1 if ONE_ROW else 2, h_dry, tol,
-                                                slave_pore))
+        worst[j] = _clean_row(U, j, i0, i1, h_dry, tol, slave_pore)
     return worst.min()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of clean_up_box
+def _clean_row(U, j, i0, i1, h_dry, tol, slave_pore):
+    """clean_cell on row j, columns i0 .. i1 - 1; the most negative thickness left (0 if
+    none)."""
+    worst = 0.0
+    for i in range(ix(i0), ix(i1)):
+        worst = min(worst, clean_cell(U, j, i, 1 if ONE_ROW else 2, h_dry, tol, slave_pore))
+    return worst
 
 
 @kernel(parallel=True)
@@ -131,15 +139,23 @@ def wave_speeds(U, ng, P, box):
     sy = np.zeros(NY)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            c = math.sqrt(P.g_n * external_depth(U[ROW_M, j, i], U[ROW_N, j, i],
-                                                 U[ROW_HF, j, i]))
-            vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
-            sx[j] = max(sx[j], max(abs(vx), abs(ufx)) + c)
-            if not ONE_ROW:
-                vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
-                sy[j] = max(sy[j], max(abs(vy), abs(ufy)) + c)
+        sx[j], sy[j] = _speeds_row(U, j, i0, i1, P)
     return sx.max(), sy.max()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of wave_speeds
+def _speeds_row(U, j, i0, i1, P):
+    """(s_x, s_y) of wave_speeds over row j, columns i0 .. i1 - 1 (0 where none)."""
+    sx, sy = 0.0, 0.0
+    for i in range(ix(i0), ix(i1)):
+        c = math.sqrt(P.g_n * external_depth(U[ROW_M, j, i], U[ROW_N, j, i],
+                                             U[ROW_HF, j, i]))
+        vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
+        sx = max(sx, max(abs(vx), abs(ufx)) + c)
+        if not ONE_ROW:
+            vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
+            sy = max(sy, max(abs(vy), abs(ufy)) + c)
+    return sx, sy
 
 
 @kernel
@@ -243,31 +259,40 @@ def hyperbolicity_cells(U, ng, P):
     wis = np.full(NY, -1, dtype=np.int64)
     wvals = np.zeros(NY)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
-            m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
-            h = m + n
-            if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
-                continue
-            vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
-            r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
-            if ONE_ROW:
-                du = abs(vx - ufx)
-                ok = two_layer_hyperbolic(hf, ufx, h, vx, r, P.g_n)
-            else:
-                vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
-                du = math.hypot(ufx - vx, ufy - vy)
-                ok = two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n)
-            if not ok:
-                cnt[j] += 1
-                val = du / math.sqrt(P.g_n * (h + hf))
-                if val > wvals[j]:
-                    wis[j], wvals[j] = i, val
+        cnt[j], wis[j], wvals[j] = _hyperbolicity_row(U, j, i0, i1, P)
     count, wj, wi, wval = 0, -1, -1, 0.0
     for j in range(j0, j1):
         count += cnt[j]
         if wvals[j] > wval:
             wj, wi, wval = j, wis[j], wvals[j]
     return count, wj, wi, wval
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of
+def _hyperbolicity_row(U, j, i0, i1, P):   # hyperbolicity_cells
+    """(count, first worst column (-1: none), worst ratio) of hyperbolicity_cells over row
+    j, columns i0 .. i1 - 1."""
+    cnt, wi, wval = 0, -1, 0.0
+    for i in range(i0, i1):
+        m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
+        h = m + n
+        if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
+            continue
+        vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
+        r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
+        if ONE_ROW:
+            du = abs(vx - ufx)
+            ok = two_layer_hyperbolic(hf, ufx, h, vx, r, P.g_n)
+        else:
+            vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
+            du = math.hypot(ufx - vx, ufy - vy)
+            ok = two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n)
+        if not ok:
+            cnt += 1
+            val = du / math.sqrt(P.g_n * (h + hf))
+            if val > wval:
+                wi, wval = i, val
+    return cnt, wi, wval
 
 
 @kernel(inline="always")

@@ -237,16 +237,24 @@ def coulomb(U, Q, dt, ng, P, rest, box, again):
     smax = np.zeros(NY)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            sA = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
-            dmax[j] = max(dmax[j], _coulomb_cell(U, Q, dt, j, i, P, rest, again))
-            smax[j] = max(smax[j], sA, norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i]),
-                          norm2(Q[Q_VS, j, i], Q[Q_VS + 1, j, i]))
-            if one_fluid_velocity(P):
-                Q[Q_UF, j, i] = Q[Q_U, j, i]
-                Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
+        dmax[j], smax[j] = _coulomb_row(U, Q, dt, j, i0, i1, P, rest, again)
     d, sm = dmax.max(), smax.max()
     return d / sm if sm > 0.0 else 0.0
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of coulomb
+def _coulomb_row(U, Q, dt, j, i0, i1, P, rest, again):
+    """_coulomb_cell on row j, columns i0 .. i1 - 1: (largest |v - v_A|, largest speed)."""
+    dm, sm = 0.0, 0.0
+    for i in range(ix(i0), ix(i1)):
+        sA = norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
+        dm = max(dm, _coulomb_cell(U, Q, dt, j, i, P, rest, again))
+        sm = max(sm, sA, norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i]),
+                 norm2(Q[Q_VS, j, i], Q[Q_VS + 1, j, i]))
+        if one_fluid_velocity(P):
+            Q[Q_UF, j, i] = Q[Q_U, j, i]
+            Q[Q_UF + 1, j, i] = Q[Q_U + 1, j, i]
+    return dm, sm
 
 
 @kernel(parallel=True)

@@ -217,20 +217,21 @@ def _faces_y(W, rest, j, NX, ng, RA, RB, F, h_dry, P, a, b):
             face_flux(W, rest, j, i, j + 1, i, RA, i, RB, i, F, i, h_dry, P)
 
 
-@kernel(_nrt=False)   # no refcounts: numerics/__init__.py
-def _row_x(W, btx, rest, j, NX, ng, R, F, order, lim, h_dry, P, a, b):
-    """Reconstruction along x of row j (cells 1 .. NX-2) and its faces ng .. NX-ng, in
-    columns a - 1 .. b + 1 (_span; empty cells with empty x-neighbours and faces between
-    empty cells skipped)."""
-    for i in range(ix(max(1, a - 1)), ix(max(1, a - 1, min(NX - 1, b + 2)))):
-        if empty(W, j, i) and empty(W, j, i - ONE) and empty(W, j, i + ONE):
-            continue
+@kernel(inline="always")
+def _recon_x(W, btx, j, i, R, order, lim, h_dry):
+    """Reconstruction along x of cell (j, i) into R[i] (skipped where the cell and both
+    x-neighbours are empty: no computed face and no cell source reads it)."""
+    if not (empty(W, j, i) and empty(W, j, i - ONE) and empty(W, j, i + ONE)):
         recon_cell(W, btx, j, i, 0, ONE, 0, R, i, order, lim, h_dry)
-    for k in range(ix(max(ng, a)), ix(max(ng, a, min(NX - ng + 1, b + 2)))):
-        if empty(W, j, k - ONE) and empty(W, j, k):
-            zero_face(F, k)
-        else:
-            face_flux(W, rest, j, k - ONE, j, k, R, k - ONE, R, k, F, k, h_dry, P)
+
+
+@kernel(inline="always")
+def _face_x(W, rest, j, k, R, F, h_dry, P):
+    """Face (j, k - 1/2) into F[k] (0 between empty cells, not evaluated)."""
+    if empty(W, j, k - ONE) and empty(W, j, k):
+        zero_face(F, k)
+    else:
+        face_flux(W, rest, j, k - ONE, j, k, R, k - ONE, R, k, F, k, h_dry, P)
 
 
 @kernel(inline="always")
@@ -240,44 +241,69 @@ def _no_flux(U, U0, Uout, j, i, c0, c1):
         Uout[s, j, i] = c0 * U0[s, j, i] + c1 * U[s, j, i]
 
 
+@kernel(inline="always")
+def _update_cell(U, U0, Uout, W, j, i, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy, order,
+                 P):
+    """U_out of cell (j, i) from its faces (FX[i], FX[i + 1]; FYlo[i], FYhi[i]) and its
+    cell sources (reconstructions RX[i], RY[i])."""
+    e = empty(W, j, i)
+    ex = e and empty(W, j, i - ONE) and empty(W, j, i + ONE)     # x-reconstruction skipped
+    ey = ONE_ROW or (e and empty(W, j - 1, i) and empty(W, j + 1, i))   # y-recon. skipped
+    if ex and ey:
+        _no_flux(U, U0, Uout, j, i, c0, c1)
+        return
+    phi = W[j, i, 2]
+    sx = (0.0, 0.0, 0.0) if ex else cell_src(RX, i, phi, order, P)
+    unsat = U[ROW_HF, j, i] < 0.0 or (c0 != 0.0 and U0[ROW_HF, j, i] < 0.0)   # Uout may be U
+    if ONE_ROW:
+        for s in range(NV_1D):
+            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (
+                U[s, j, i] + lamx * cell_du(FX, i, FX, i + ONE, s, sx))
+    else:
+        sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
+        for s in range(NV):
+            ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
+            dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
+            dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
+            Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
+    if unsat and Uout[ROW_HF, j, i] > 0.0:            # refilled: cells.one_velocity
+        for a in range(1 if ONE_ROW else 2):
+            o = ROW_MV + COMP * a
+            Uout[o + 1, j, i], Uout[o + 2, j, i] = one_velocity(
+                Uout[ROW_N, j, i], Uout[ROW_HF, j, i], Uout[o + 1, j, i],
+                Uout[o + 2, j, i], 0.0)
+
+
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
-def _update_row(U, U0, Uout, W, j, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lamy,
-                order, P, a, b):
-    """U_out of row j in columns ia .. ib - 1 (a .. b: _span clipped to them); outside
-    a .. b every cell is empty with empty neighbours: U_out = c0 U0 + c1 U there."""
-    lo = min(max(ia, a), ib)
+def _row_x(U, U0, Uout, W, btx, rest, j, NX, ng, ia, ib, RX, FX, RY, FYlo, FYhi, c0, c1,
+           lamx, lamy, order, lim, h_dry, P, a, b):
+    """The x pass of row j and its update, in one sweep: the reconstructions along x of
+    cells 1 .. NX-2 and the faces ng .. NX-ng in columns a - 1 .. b + 1 (_span), and U_out
+    of columns ia .. ib - 1, of which those outside a .. b (every cell there empty with
+    empty neighbours) get U_out = c0 U0 + c1 U. At column k the sweep reconstructs cell
+    k, computes face k - 1/2 and updates cell k - 1: each value is computed once from W
+    and rest only (Uout may be U or U0: a cell reads only its own values of U, U0), so
+    the result is that of the three loops one after the other, with the row's work
+    arrays read while they are in cache."""
+    r0 = max(1, a - 1)                               # reconstructions r0 .. r1 - 1
+    r1 = max(r0, min(NX - 1, b + 2))
+    f0 = max(ng, a)                                  # faces f0 .. f1 - 1
+    f1 = max(f0, min(NX - ng + 1, b + 2))
+    lo = min(max(ia, a), ib)                         # updates with fluxes: lo .. hi - 1
     hi = max(min(ib, b + 1), lo)
     for i in range(ix(ia), ix(lo)):
         _no_flux(U, U0, Uout, j, i, c0, c1)
     for i in range(ix(hi), ix(ib)):
         _no_flux(U, U0, Uout, j, i, c0, c1)
-    for i in range(ix(lo), ix(hi)):
-        e = empty(W, j, i)
-        ex = e and empty(W, j, i - ONE) and empty(W, j, i + ONE)     # x-reconstruction skipped
-        ey = ONE_ROW or (e and empty(W, j - 1, i) and empty(W, j + 1, i))   # y-recon. skipped
-        if ex and ey:
-            _no_flux(U, U0, Uout, j, i, c0, c1)
-            continue
-        phi = W[j, i, 2]
-        sx = (0.0, 0.0, 0.0) if ex else cell_src(RX, i, phi, order, P)
-        unsat = U[ROW_HF, j, i] < 0.0 or (c0 != 0.0 and U0[ROW_HF, j, i] < 0.0)   # Uout may be U
-        if ONE_ROW:
-            for s in range(NV_1D):
-                Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (
-                    U[s, j, i] + lamx * cell_du(FX, i, FX, i + ONE, s, sx))
-        else:
-            sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
-            for s in range(NV):
-                ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
-                dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
-                dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
-                Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
-        if unsat and Uout[ROW_HF, j, i] > 0.0:            # refilled: cells.one_velocity
-            for a in range(1 if ONE_ROW else 2):
-                o = ROW_MV + COMP * a
-                Uout[o + 1, j, i], Uout[o + 2, j, i] = one_velocity(
-                    Uout[ROW_N, j, i], Uout[ROW_HF, j, i], Uout[o + 1, j, i],
-                    Uout[o + 2, j, i], 0.0)
+    for k in range(min(r0, f0, lo + 1), max(r1, f1, hi + 1)):
+        ku = ix(k)                                   # k >= 1: indices unsigned (uindex)
+        if r0 <= k < r1:
+            _recon_x(W, btx, j, ku, RX, order, lim, h_dry)
+        if f0 <= k < f1:
+            _face_x(W, rest, j, ku, RX, FX, h_dry, P)
+        if lo < k <= hi:
+            _update_cell(U, U0, Uout, W, j, ku - ONE, RX, FX, RY, FYlo, FYhi, c0, c1, lamx,
+                         lamy, order, P)
 
 
 @kernel(forceinline=True)
@@ -321,9 +347,8 @@ def stage(U, U0, Uout, W, btx, bty, rest, RX, FX, RY, FY, EXT, c0, c1, lamx, lam
                 _row_y(W, bty, j + 1, NX, ng, ry[nx_], order, lim, h_dry, a, b)
                 _faces_y(W, rest, j, NX, ng, ry[c], ry[nx_], fy[hi], h_dry, P, a, b)
             a, b = _clip(_span(EXT, j - 1, NY), i0, i1)     # rows j - 3 .. j + 2
-            _row_x(W, btx, rest, j, NX, ng, rx, fx, order, lim, h_dry, P, a, b)
-            _update_row(U, U0, Uout, W, j, i0, i1, rx, fx, ry[c], fy[lo], fy[hi], c0, c1,
-                        lamx, lamy, order, P, a, b)
+            _row_x(U, U0, Uout, W, btx, rest, j, NX, ng, i0, i1, rx, fx, ry[c], fy[lo],
+                   fy[hi], c0, c1, lamx, lamy, order, lim, h_dry, P, a, b)
 
 
 class StageWork:
