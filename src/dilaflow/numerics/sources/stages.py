@@ -169,20 +169,28 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            st = Q[Q_STK, j, i]
-            if Q[Q_H, j, i] > P.h_dry and st <= 0.0:   # stuck: phi kept
-                if (mode == 2 and stk[j, i] == st and changed[j, i] == 0
-                        and changed[j - 1, i] == 0 and changed[j + 1, i] == 0
-                        and changed[j, i - ONE] == 0 and changed[j, i + ONE] == 0):
-                    _replay(U, Q, M, j, i, False)
-                else:
-                    cnt[j] += _dilate(U, Q, dt, j, i, P, again)
-                    if mode > 0:
-                        _replay(U, Q, M, j, i, True)
-            if mode > 0:
-                stk[j, i] = st
+        cnt[j] = _dilatancy_row(U, Q, dt, j, i0, i1, P, M, stk, mode, changed, again)
     return cnt.sum()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of dilatancy_stage
+def _dilatancy_row(U, Q, dt, j, i0, i1, P, M, stk, mode, changed, again):
+    """dilatancy_stage on row j, columns i0 .. i1 - 1: the cells that turned unsaturated."""
+    cnt = 0
+    for i in range(ix(i0), ix(i1)):
+        st = Q[Q_STK, j, i]
+        if Q[Q_H, j, i] > P.h_dry and st <= 0.0:   # stuck: phi kept
+            if (mode == 2 and stk[j, i] == st and changed[j, i] == 0
+                    and changed[j - 1, i] == 0 and changed[j + 1, i] == 0
+                    and changed[j, i - ONE] == 0 and changed[j, i + ONE] == 0):
+                _replay(U, Q, M, j, i, False)
+            else:
+                cnt += _dilate(U, Q, dt, j, i, P, again)
+                if mode > 0:
+                    _replay(U, Q, M, j, i, True)
+        if mode > 0:
+            stk[j, i] = st
+    return cnt
 
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns

@@ -94,24 +94,32 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     number dropped."""
     NY, NX = U.shape[1], U.shape[2]
     cnt = np.zeros(NY, dtype=np.int64)
-    rs, rf = P.rho_s, P.rho_f
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            if Q[Q_STK, j, i] <= 0.0:
-                continue
-            A, divq = _end_terms(Q, b2, dx, dy, j, i)
-            r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], 0.0, A, divq, P)
-            T0 = coulomb_threshold(r[1], r[5], P)
-            m, nf = U[ROW_M, j, i], Q[Q_NF, j, i]
-            tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
-            ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
-            if norm2(tx, ty) <= T0 * dt:
-                Q[Q_T, j, i] = T0
-            else:
-                Q[Q_STK, j, i] = 0.0
-                cnt[j] += 1
+        cnt[j] = _test_row(U, Q, b2, dx, dy, dt, j, i0, i1, P)
     return cnt.sum()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of _test_pass
+def _test_row(U, Q, b2, dx, dy, dt, j, i0, i1, P):
+    """_test_pass on row j, columns i0 .. i1 - 1: the number dropped."""
+    cnt = 0
+    rs, rf = P.rho_s, P.rho_f
+    for i in range(ix(i0), ix(i1)):
+        if Q[Q_STK, j, i] <= 0.0:
+            continue
+        A, divq = _end_terms(Q, b2, dx, dy, j, i)
+        r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], 0.0, A, divq, P)
+        T0 = coulomb_threshold(r[1], r[5], P)
+        m, nf = U[ROW_M, j, i], Q[Q_NF, j, i]
+        tx = rs * m * Q[Q_VI, j, i] + rf * nf * (Q[Q_UI, j, i] - Q[Q_U, j, i])
+        ty = rs * m * Q[Q_VI + 1, j, i] + rf * nf * (Q[Q_UI + 1, j, i] - Q[Q_U + 1, j, i])
+        if norm2(tx, ty) <= T0 * dt:
+            Q[Q_T, j, i] = T0
+        else:
+            Q[Q_STK, j, i] = 0.0
+            cnt += 1
+    return cnt
 
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
