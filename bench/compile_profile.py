@@ -30,6 +30,46 @@ import tempfile
 import time
 
 
+TIMELINE_HOOK = """
+import os, time, json, atexit
+_log = os.environ.get("DILAFLOW_PROFILE_TIMELINE")
+if _log:
+    _ev, _st = [], []
+    def _install():
+        import fcntl
+        from numba.core import event
+        flock = fcntl.flock
+        def timed_flock(f, op):
+            if op & fcntl.LOCK_EX:
+                t0 = time.time()
+                flock(f, op)
+                dt = time.time() - t0
+                if dt > 0.05:
+                    _ev.append(["wait", os.path.basename(f.name), t0, dt, 0.0])
+                return None
+            return flock(f, op)
+        fcntl.flock = timed_flock
+        class L(event.Listener):
+            def on_start(self, ev):
+                _st.append((time.time(), time.process_time()))
+            def on_end(self, ev):
+                t0, c0 = _st.pop()
+                if not _st:
+                    d = ev.data["dispatcher"]
+                    _ev.append(["compile", d.py_func.__module__ + "." + d.py_func.__qualname__,
+                                t0, time.time() - t0, time.process_time() - c0])
+        event.register("numba:compile", L())
+    _install()
+    def _dump():
+        with open(_log + "." + str(os.getpid()) + ".json", "w") as f:
+            json.dump(dict(pid=os.getpid(), start=_T0, events=_ev), f)
+    _T0 = time.time()
+    atexit.register(_dump)
+    import signal, sys
+    signal.signal(signal.SIGTERM, lambda *a: sys.exit(0))
+"""
+
+
 PHASES = ("front end: typing", "front end: parfor passes", "front end: lowering to LLVM IR",
           "front end: other passes", "LLVM: IR parse and link", "LLVM: function passes",
           "LLVM: module passes", "LLVM: machine code", "cache: look-up and write",
@@ -224,6 +264,9 @@ def main():
     ap.add_argument("--json", default=None)
     ap.add_argument("--cache-dir", default=None,
                     help="an empty or new folder for the numba cache, kept after the run")
+    ap.add_argument("--timeline", action="store_true",
+                    help="print when the run and its helper compile each kernel and wait "
+                         "on a compile lock")
     ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.child:
@@ -235,12 +278,51 @@ def main():
             sys.exit(f"--cache-dir: {a.cache_dir} is not empty; an empty or new folder is "
                      "needed (the profile is of a cold compile)")
     with tempfile.TemporaryDirectory() as tmp:
-        cache = a.cache_dir or tmp
+        cache = a.cache_dir or os.path.join(tmp, "cache")
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        if a.timeline:
+            hook = os.path.join(tmp, "hook")
+            os.makedirs(hook)
+            with open(os.path.join(hook, "sitecustomize.py"), "w") as f:
+                f.write(TIMELINE_HOOK)
+            env["PYTHONPATH"] = os.pathsep.join([hook] + [p for p in [env.get("PYTHONPATH")]
+                                                         if p])
+            env["DILAFLOW_PROFILE_TIMELINE"] = os.path.join(tmp, "timeline")
         cmd = [sys.executable, __file__, a.case, "--child", "--top", str(a.top)]
         cmd += [x for s in a.sets for x in ("--set", s)]
         cmd += ["--json", os.path.abspath(a.json)] if a.json else []
-        sys.exit(subprocess.call(cmd, env=env))
+        proc = subprocess.Popen(cmd, env=env)
+        rc = proc.wait()
+        if a.timeline:
+            print_timeline(tmp, proc.pid)
+        sys.exit(rc)
+
+
+def print_timeline(tmp, run_pid):
+    """The compiles (wall start from the run's start, wall s, CPU s) and the waits on the
+    kernels' compile locks of the run and of its helper process, one line each."""
+    logs = []
+    for name in os.listdir(tmp):
+        if name.startswith("timeline."):
+            with open(os.path.join(tmp, name)) as f:
+                logs.append(json.load(f))
+    logs.sort(key=lambda d: d["pid"] != run_pid)
+    if not logs:
+        return
+    t0 = logs[0]["start"]
+    for d in logs:
+        who = "run" if d["pid"] == run_pid else "helper"
+        ev = d["events"]
+        comp = [e for e in ev if e[0] == "compile"]
+        waits = [e for e in ev if e[0] == "wait"]
+        end = max((e[2] + e[3] for e in ev), default=d["start"])
+        print(f"timeline of the {who}: start {d['start'] - t0:.1f} s, last compile ends "
+              f"{end - t0:.1f} s; {len(comp)} top-level compiles, CPU "
+              f"{sum(e[4] for e in comp):.1f} s; waits on locks {sum(e[3] for e in waits):.1f}"
+              f" s ({len(waits)})")
+        for kind, name, ts, dt, cpu in sorted(ev, key=lambda e: e[2]):
+            if dt >= 0.3:
+                print(f"  {who:6s} {ts - t0:7.1f} {dt:6.1f} {cpu:6.1f}  {kind:7s} {name}")
 
 
 if __name__ == "__main__":

@@ -191,6 +191,16 @@ def _locked(dispatcher):
     return dispatcher
 
 
+def compile_for(dispatcher, *args):
+    """Compile the kernel for the numba types of args, as a call with them would (the
+    same signature, under its compile lock), without running it: a first 2D run and its
+    helper compile some kernels so before they reach them (solvers/warm2d.py). A
+    signature depends on the types only, so small arrays of the right dtype and number
+    of dimensions stand for the run's."""
+    if isinstance(dispatcher, CPUDispatcher):
+        dispatcher.compile(tuple(dispatcher.typeof_pyval(a) for a in args))
+
+
 @contextlib.contextmanager
 def compile_locks():
     """Compiles in this process (and in the processes it starts) take the kernels' file

@@ -2,14 +2,18 @@
 
 A 2D run compiles its kernels in the order it first calls them: the diagnostics of the
 initial state, the CFL speeds and the transport of the first step, then the passes of its
-first source step (about half of the compile), then the output reductions. On the first
-run of a machine (no kernels in numba's cache for these sources; two cores or more;
-DILAFLOW_COMPILE_HELPER not "0") api.run starts this module in a second process, which
-runs one source step on the run's initial state meanwhile, and stops. Both processes
-compile under the kernels' file locks (dilaflow.jit.compile_locks): a kernel either of
-them reaches first is compiled once, and the other waits for it and loads it from the
-cache. The helper's results are thrown away; whatever it does not reach, or an error in
-it, leaves the run as it is.
+first source step (about half of the compile), then the kernels of the release redo and
+the checks after a step. On the first run of a machine (no kernels in numba's cache for
+these sources; two cores or more; DILAFLOW_COMPILE_HELPER not "0") api.run starts this
+module in a second process, which runs one source step on the run's initial state and
+then compiles the kernels the run reaches after it (step_tail, the last first), and
+stops. Both processes compile under the kernels' file locks
+(dilaflow.jit.compile_locks): a kernel either of them reaches first is compiled once, and
+the other waits for it and loads it from the cache. So that the two do not reach the
+same kernels one after the other (the second waiting on each), the run first compiles
+the passes its source step runs last (source_tail, the last first: jit.compile_for), and
+the helper the kernels after the source step from the other end. The helper's results
+are thrown away; whatever it does not reach, or an error in it, leaves the run as it is.
 
     python -m dilaflow.solvers.warm2d ARGS.pkl     (ARGS.pkl: pickle of start's arguments)
 """
@@ -27,13 +31,59 @@ from dilaflow import jit
 
 
 DT = 1e-4       # the helper's source step: any dt > 0 reaches the same kernels
+N = 6           # cells of the small arrays of compile_for (the types are the run's)
+
+
+def source_tail(P):
+    """(kernel, arguments) of the passes the first source step of a 2D run reaches last
+    (step.source_step_core: the pore flux and write-back, stages.shear_update), the last
+    first, with arguments of the types the source step gives them."""
+    from dilaflow.numerics.sources import pore_flux as pf
+    from dilaflow.numerics.sources.cells import new_scratch
+    from dilaflow.numerics.sources.lines import LineScratch
+    from dilaflow.numerics.sources.stages import shear_update
+    from dilaflow.solvers.record2d import NG
+
+    U, Q, GM = np.zeros((9, N, N)), new_scratch(N, N), LineScratch(N, N).tuple[4]
+    box, d = (0, N, 0, N), 1.0
+    return ((pf.write_back, (U, Q, d, d, d, NG, P, box)),
+            (pf.limit_faces, (U, Q, d, d, d, NG, GM, box)),
+            (pf.face_fluxes, (U, Q, NG, GM, box, d, d, d)),
+            (pf.map_ghosts, (Q, NG, GM)),
+            (shear_update, (Q, NG, box, P.h_dry)))
+
+
+def step_tail(P):
+    """(kernel, arguments) of the kernels a 2D run reaches after its first source step
+    (the release redo: reductions.release_all, the transport's boxes; the checks of a
+    step), the last first, with arguments of the types the run gives them."""
+    from dilaflow.numerics import reductions as dg
+    from dilaflow.numerics.transport import boxes as bx
+    from dilaflow.solvers.record2d import NG
+    from dilaflow.solvers.stepper2d import Stepper2D
+
+    U, flags = np.zeros((9, N, N)), np.zeros((N, N), dtype=np.int8)
+    box = (0, N, 0, N)
+    return ((dg.hyperbolicity_cells, (U, NG, P)),
+            (dg.nonfinite_cell, (U, NG)),
+            (bx.keep_changed, (U, U, box, box, flags)),
+            (bx.copy_outside, (U, U, box, box)),
+            (bx.changed_box, (flags, flags, NG, Stepper2D.REDO_MARGIN)),
+            (dg.release_all, (flags, flags, NG)))
+
+
+def compile_all(pairs):
+    """jit.compile_for of each (kernel, arguments)."""
+    for k, args in pairs:
+        jit.compile_for(k, *args)
 
 
 def compile_source_step(P, x, y, b, fields, bc, order, limiter, cfl, shear_passes):
     """Run one source step of dt = DT on the initial state, as the run's first step runs
     it after its transport (the cells flagged at rest, the transport's output kept for a
-    redo: Stepper2D.keep_transport), so that it reaches the kernels and signatures the
-    run will; the results are not used."""
+    redo: Stepper2D.keep_transport; the rest flags of the transport passed, as in an
+    attempt that may be redone), so that it reaches the kernels and signatures the run
+    will, then compile step_tail; the results are not used."""
     from dilaflow.solvers.grid2d import Grid2D
     from dilaflow.solvers.record2d import initial_state
     from dilaflow.solvers.solver1d import NDIAG, initial_rest
@@ -47,7 +97,8 @@ def compile_source_step(P, x, y, b, fields, bc, order, limiter, cfl, shear_passe
     grid.fill(U, rest)
     st.flagged = bool(rest.any())
     st.keep_transport(U, DT, rest)
-    st.sources(U, DT, diag, rest)
+    st.sources(U, DT, diag, rest, st.used)
+    compile_all(step_tail(P))
 
 
 class Helper:
@@ -81,6 +132,11 @@ class Helper:
         self.proc = subprocess.Popen([sys.executable, "-m", "dilaflow.solvers.warm2d",
                                       self.path], env=env, stdin=subprocess.DEVNULL,
                                      stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        try:
+            compile_all(source_tail(self.args[0]))  # in the run, while the helper starts
+        except BaseException:
+            self.__exit__()
+            raise
         return self
 
     def __exit__(self, *exc):
