@@ -97,7 +97,7 @@ import json, sys
 from dilaflow.case.load import load_case
 from dilaflow.numerics.sources import diagnostics, line_solve, pore_flux, stages
 from dilaflow.numerics.transport import stage
-from dilaflow.solvers import warm2d
+from dilaflow.solvers import solver2d, warm2d
 case = load_case(sys.argv[1])
 num = case.numerics
 warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields), case.bc,
@@ -105,7 +105,14 @@ warm2d.compile_source_step(case.params, case.x, case.y, case.b, dict(case.fields
 ks = (stages.prepare, stages.closures, stages.dilatancy_stage, diagnostics.diagnostics,
       line_solve.lines, pore_flux.face_fluxes, pore_flux.limit_faces, pore_flux.write_back,
       stage.stage)
-print(json.dumps({k.py_func.__name__: len(k.signatures) for k in ks}))
+sigs = {k.py_func.__name__: len(k.signatures) for k in ks}
+P = case.params
+warm2d.compile_all(warm2d.source_tail(P))           # what the run compiles first
+tails = warm2d.source_tail(P) + warm2d.step_tail(P)
+solver2d.run_steps(P, case.x, case.y, case.b, dict(case.fields), bc=case.bc, nsteps=2,
+                   order=num.order, cfl=num.cfl, shear_passes=num.source_passes)
+print(json.dumps(dict(sigs=sigs, tails={k.py_func.__name__: len(k.signatures)
+                                         for k, _ in tails})))
 """
 
 
@@ -113,7 +120,10 @@ print(json.dumps({k.py_func.__name__: len(k.signatures) for k in ks}))
 def test_the_compile_helper_runs_the_source_step_of_a_first_step(tmp_path):
     """solvers/warm2d.compile_source_step on a small 2D case, in a process of its own,
     runs without error (its errors are silent in the helper process) and reaches the
-    passes of a source step (each has a signature afterwards), not the transport."""
+    passes of a source step (each has a signature afterwards), not the transport; the
+    kernels that the run (source_tail) and the helper (step_tail) compile before they
+    reach them get the signature of the calls of the solver: two steps of it after
+    them compile none of them again."""
     import json
     import subprocess
     import sys
@@ -121,9 +131,11 @@ def test_the_compile_helper_runs_the_source_step_of_a_first_step(tmp_path):
     path.write_text(tomli_w.dumps(valid(2)))
     out = subprocess.run([sys.executable, "-c", HELPER_RUN, str(path)], capture_output=True,
                          text=True, check=True).stdout.strip().splitlines()[-1]
-    sigs = json.loads(out)
+    res = json.loads(out)
+    sigs, tails = res["sigs"], res["tails"]
     assert sigs.pop("stage") == 0
     assert all(n == 1 for n in sigs.values()), sigs
+    assert len(tails) == 14 and all(n == 1 for n in tails.values()), tails
 
 
 def test_the_2d_compile_notice_says_whether_a_second_process_helps(monkeypatch):

@@ -36,21 +36,27 @@ N = 6           # cells of the small arrays of compile_for (the types are the ru
 
 def source_tail(P):
     """(kernel, arguments) of the passes the first source step of a 2D run reaches last
-    (step.source_step_core: the pore flux and write-back, stages.shear_update), the last
-    first, with arguments of the types the source step gives them."""
+    (step.source_step_core: the pore flux and write-back, and from the coupled passes
+    stages.shear_update, stage B and the dilatancy stage), the last first, with arguments
+    of the types the source step gives them."""
     from dilaflow.numerics.sources import pore_flux as pf
-    from dilaflow.numerics.sources.cells import new_scratch
+    from dilaflow.numerics.sources import stages as sg
+    from dilaflow.numerics.sources.cells import OFF, new_scratch
     from dilaflow.numerics.sources.lines import LineScratch
-    from dilaflow.numerics.sources.stages import shear_update
+    from dilaflow.numerics.sources.step import new_memo
     from dilaflow.solvers.record2d import NG
 
     U, Q, GM = np.zeros((9, N, N)), new_scratch(N, N), LineScratch(N, N).tuple[4]
-    box, d = (0, N, 0, N), 1.0
+    rest, box, d = np.zeros((N, N), dtype=np.int8), (0, N, 0, N), 1.0
+    memo, stk = new_memo(N, N)
     return ((pf.write_back, (U, Q, d, d, d, NG, P, box)),
             (pf.limit_faces, (U, Q, d, d, d, NG, GM, box)),
             (pf.face_fluxes, (U, Q, NG, GM, box, d, d, d)),
             (pf.map_ghosts, (Q, NG, GM)),
-            (shear_update, (Q, NG, box, P.h_dry)))
+            (sg.shear_update, (Q, NG, box, P.h_dry)),
+            (sg.stick_slip_coupled, (U, Q, rest, NG, P, box)),
+            (sg.coulomb, (U, Q, d, NG, P, rest, box, OFF)),
+            (sg.dilatancy_stage, (U, Q, d, NG, P, box, memo, stk, 1, rest, False)))
 
 
 def step_tail(P):
