@@ -522,3 +522,29 @@ def test_forceinline_is_not_inherited_by_the_callees(tmp_path):
 
     assert inline_flag(m.scalar_helper) and not inline_flag(m.plain)
     assert not inline_flag(m.caller)
+
+
+def test_compile_for_compiles_the_call_signature_without_running(tmp_path):
+    """jit.compile_for: the kernel gets the signature a call with those arguments gives
+    (small arrays stand for large ones of the same type), and it does not run: a later
+    call with the run's arrays adds no signature (solvers/warm2d.py)."""
+    import numpy as np
+    from numba import types
+    from dilaflow.jit import compile_for
+    m = _import_from(tmp_path, "compile_for_mod", textwrap.dedent("""
+        from dilaflow.jit import kernel
+
+        @kernel
+        def mark(a, box, x, flag):
+            a[box[0], box[1]] += x if flag else -x
+            return a.sum()
+    """))
+    small = np.zeros((2, 2))
+    compile_for(m.mark, small, (0, 1), 1.0, False)
+    assert not small.any()                                    # not run
+    assert m.mark.signatures == [(types.Array(types.float64, 2, "C"),
+                                  types.UniTuple(types.int64, 2), types.float64,
+                                  types.boolean)]
+    big = np.zeros((50, 40))
+    assert m.mark(big, (np.int64(3), 4), np.float64(2.0), True) == 2.0
+    assert len(m.mark.signatures) == 1
