@@ -51,7 +51,14 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
   otherwise).
 - A first 2D run compiles in two processes at once: the run, and a helper that runs its
   first source step meanwhile (solvers/warm2d.py), each kernel's compile under its file
-  lock (``jit.compile_locks``), so each compiles once.
+  lock (``jit.compile_locks``), so each compiles once. Two processes that meet the
+  kernels in one order wait on each other at each, so they take the work from opposite
+  ends: the run first compiles the passes its source step reaches last
+  (``warm2d.source_tail``), the helper after its source step the kernels the run
+  reaches after it, the last first (``warm2d.step_tail``; both by ``jit.compile_for``,
+  without running them). A pass added to the end of the source step, or a kernel to the
+  release redo, belongs in those lists (bench/compile_profile.py --timeline shows the
+  waits).
 
 - numba compiles a kernel once per type signature of its arguments, and a constant
   argument in compiled code (a module-level int, ``True``) is typed as a literal, a
