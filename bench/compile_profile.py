@@ -9,6 +9,7 @@ kernel's module holds a copy of its whole call tree, optimised again) and machin
     .venv/bin/python bench/compile_profile.py examples/collapse_loose.toml
     .venv/bin/python bench/compile_profile.py examples/dem_collapse.toml --set numerics.t_end=0.01
     .venv/bin/python bench/compile_profile.py CASE --top 40 --json out.json --cache-dir DIR
+    .venv/bin/python bench/compile_profile.py examples/dem_collapse.toml --set numerics.t_end=0.01 --timeline
 
 Prints the load average, the wall time of the run, the total compile time, the number of
 compiles, the CPU time of the helper process a first 2D run starts (solvers/warm2d.py;
@@ -18,7 +19,11 @@ passes, module passes, machine code; the cache: split_hooks), the front end's la
 passes, the inlinings of ``inline="always"`` kernels by callee (inline_hooks), the kernels
 by self time (with the number of signatures each was compiled for), and the kernels
 compiled for several signatures, with their signatures. The run's output file goes to a
-temporary folder; --json writes all of it, with the split per kernel.
+temporary folder; --json writes all of it, with the split per kernel. --timeline: for
+the run and the helper process of a first 2D run, each top-level compile (its start in
+wall time from the run's start, its wall and CPU time) and each wait on a kernel's
+compile lock (dilaflow.jit.compile_locks), from a sitecustomize hook (TIMELINE_HOOK) put
+on the PYTHONPATH of both processes.
 """
 import argparse
 import json
