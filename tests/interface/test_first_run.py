@@ -42,7 +42,8 @@ def test_the_compile_notice_comes_once_per_dimension(tmp_path, monkeypatch, caps
 def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkeypatch):
     """api.run: the helper process (solvers/warm2d.py) on the first 2D run only, not in
     1D, not once the kernels are compiled, not with DILAFLOW_COMPILE_HELPER=0; the run
-    ends it and removes its argument file."""
+    compiles the last passes of its source step first, the last first, and at the end
+    ends the helper and removes its argument file."""
     from dilaflow.case.load import load_case
     from dilaflow.solvers import warm2d
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
@@ -65,6 +66,9 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
         def wait(self):
             started.append(("ended", self.ended))
     monkeypatch.setattr(warm2d.subprocess, "Popen", Proc)
+    compiled = []                  # what the run compiles first (warm2d.source_tail)
+    monkeypatch.setattr(warm2d, "compile_all", lambda pairs: compiled.append(
+        [k.py_func.__name__ for k, _ in pairs]))
     monkeypatch.setattr(api, "solve", lambda case, *a: xr.Dataset(
         {"energy": ("time", np.zeros(case.numerics.times.size))},
         coords={"time": case.numerics.times}))
@@ -83,6 +87,9 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
         assert env["DILAFLOW_COMPILE_LOCKS"] == "1"            # both processes lock
         args_file = Path(cmd[3])
         assert args_file.exists()
+        assert compiled == [["write_back", "limit_faces", "face_fluxes", "map_ghosts",
+                             "shear_update", "stick_slip_coupled", "coulomb",
+                             "dilatancy_stage"]]
     assert started[1] == ("ended", True) and not args_file.exists()
     monkeypatch.setenv("DILAFLOW_COMPILE_HELPER", "0")
     assert not useful()
