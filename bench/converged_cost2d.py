@@ -8,11 +8,13 @@ table.
     e.g. bench/converged_cost2d.py 128 0.25,0.125,0.0625,0.03125 1,12
 
 The answer at the final time: the runout, the radius of the area where h_m > 1 mm
-(sqrt(area / pi)) less the disc's radius R0; the spread, the growth of the grains' radius of
+(sqrt(area / pi), a cell thinner than 1 mm counted in proportion h_m / 1 mm, so that the
+figure does not jump by a ring of cells) less the disc's radius R0; the spread, the growth of the grains' radius of
 gyration about the disc's centre (sqrt(sum phi h_m r^2 / sum phi h_m)) since t = 0; and the
 largest |p_e_base|. The reference is the run with the most passes at the
-smallest cfl. CPU time of the solve (process time, both threads counted) and its wall time;
-a scheme's converged answer is its cheapest run (by CPU) whose three figures are within
+smallest cfl. CPU time of the solve (process time, both threads counted: on a busy host
+numba's threads spin and inflate it) and its wall time; a scheme's converged answer is
+its cheapest run (by wall time, on a quiet host) whose three figures are within
 2 % (runout, spread) and 10 % (p_e) of the reference."""
 import sys
 import time
@@ -40,7 +42,7 @@ def measure(n, cfl, passes):
     cpu, wall = time.process_time() - c0, time.perf_counter() - w0
     X, Y = np.meshgrid(x - problem.L / 2, y - problem.L / 2)
     h = ds.h_m.values[-1]
-    runout = np.sqrt((h > H_FRONT).sum() * dx * dx / np.pi) - problem.R0
+    runout = np.sqrt(np.clip(h / H_FRONT, 0.0, 1.0).sum() * dx * dx / np.pi) - problem.R0
     gyr = [np.sqrt(np.nansum(g * (X * X + Y * Y)) / np.nansum(g))
            for g in ds.phi.values * ds.h_m.values]
     pe = np.nanmax(np.abs(ds.p_e_base.values[-1]))
@@ -63,11 +65,11 @@ def main(n=128, cfls=(0.25, 0.125, 0.0625, 0.03125), passes=(1, 12)):
               f"({100 * err[2]:.1f} %), {steps} steps, cpu {cpu:7.1f} s, wall {wall:7.1f} s",
               flush=True)
         if (p, c) != key and err[0] <= 0.02 and err[1] <= 0.02 and err[2] <= 0.10:
-            if cpu < best.get(p, (np.inf,))[0]:
-                best[p] = (cpu, c)
+            if wall < best.get(p, (np.inf,))[0]:
+                best[p] = (wall, c)
     for p in passes:
         v = best.get(p)
-        print(f"converged, passes <= {p}: " + (f"{v[0]:.1f} s CPU (cfl {v[1]})" if v
+        print(f"converged, passes <= {p}: " + (f"{v[0]:.1f} s wall (cfl {v[1]})" if v
                                                 else "not reached on this ladder"))
 
 
