@@ -13,13 +13,9 @@ import copy
 import os
 import socket
 import time
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
-
-MEMBER_ATTRS = ("member", "member_digest", "ensemble_digest")
-
 
 def case_of(raw: dict, base_dir, source: str):
     from dilaflow.case.load import build_case, validate
@@ -171,11 +167,9 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
 
 def read_member(path) -> xr.Dataset | None:
     """A member file, or None when it is missing or unreadable."""
-    p = Path(path)
-    if not p.is_file():
-        return None
+    from dilaflow.errors import OutputError
+    from dilaflow.io.output import read_dataset
     try:
-        with xr.open_dataset(p, engine="netcdf4") as ds:
-            return ds.load()
-    except (OSError, ValueError):
+        return read_dataset(path)
+    except OutputError:
         return None

@@ -33,7 +33,6 @@ SAMPLINGS = ("monte_carlo", "latin_hypercube", "sobol", "grid", "saltelli")
 DISTRIBUTIONS = ("uniform", "normal", "lognormal", "values", "fixed")
 OPS = ("set", "scale")
 DEFAULT_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
-SERIES = ("front", "solid_volume", "fluid_volume", "energy")
 MEASURES_DOC = {
     "runout": "largest x reached by the mixture (h_m_max > keep.h_threshold), m",
     "reach_area": "2D: area where h_m_max > keep.h_threshold, m2",

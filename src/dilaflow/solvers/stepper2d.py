@@ -75,9 +75,9 @@ class Stepper2D:
               NG, self.order, self.lim, P, box)
 
     def transport(self, U, dt, rest):
-        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U): on
-        the occupied box (stage_boxes) or on the whole interior; in a release redo only
-        near the released cells (redo_box)."""
+        """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U), on the
+        occupied box (stage_boxes), the whole interior, or in a redo near the released
+        cells (redo_box)."""
         g = self.g
         g.fill(U, rest)
         self.flagged = bool(rest.any())
@@ -108,13 +108,10 @@ class Stepper2D:
 
     def stage_boxes(self, sbox):
         """((box, region) of stage 1 (None at order 1), (box, region) of the last stage)
-        of a transport on the occupied box, or None (the whole interior) where a stage
-        would read a ghost cell. The transport changes no cell outside sbox and leaves a
-        cell's value as a stage of the whole interior computes it (stage.stage), so the
-        last stage runs on sbox; it reads the stage-1 output U1 only on
-        stage_region(sbox), so stage 1 runs on sbox widened by STENCIL (there U1 = U outside
-        sbox: empty cells without fluxes). No ghost is read: the ghosts of U1 need not be
-        filled."""
+        of a transport on the occupied box sbox (the last stage on sbox, stage 1 on sbox
+        widened by STENCIL), or None (the whole interior) where a stage would read a
+        ghost cell (docs/numerics2d.md §5, "The transport of the whole grid on the
+        occupied box")."""
         stages = (sbox,) if self.order == 1 else (_widen(sbox, STENCIL), sbox)
         boxes = self._regions(*stages)
         if not self._inside(boxes[0][1]):    # the widest region
@@ -131,44 +128,27 @@ class Stepper2D:
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
 
-    # The transport of the whole interior computes the primitives (W, EXT) only on
-    # stage_region(wbox), wbox = sbox joined with the sbox of the previous whole transport
-    # (pbox; the whole array on the first one), and cleans up only wbox (within the
-    # interior). Outside sbox the transport changes no cell, and every cell outside
-    # stage_region(sbox) is empty in U and in U1 (sbox holds the occupied cells widened
-    # by REDO_MARGIN + 1), so its primitives are those of the empty state, and so is EXT
-    # of a row without a cell of stage_region(sbox). A cell or row outside
-    # stage_region(wbox) is outside stage_region(pbox): it got those values at the last
-    # whole transport, and a redo writes W and EXT only within its box, inside sbox. So W
-    # and EXT equal those of the whole array wherever stage reads them. The clean-up
-    # leaves a cleaned cell as it is (reductions.clean_up_box), the cells outside sbox
-    # are as the last step's clean-ups left them, and the first step cleans the whole
-    # interior. The source step changes no cell outside ls.done: the clean-up after it
-    # runs there (docs/numerics2d.md §5).
+    # A whole transport computes the primitives (W, EXT) on stage_region(wbox), wbox = sbox
+    # joined with the previous whole transport's (pbox), and cleans up wbox; the clean-up
+    # after the source step runs on ls.done (docs/numerics2d.md §5, "The step's whole-grid
+    # passes on the occupied box").
 
     def interior(self, box):
         """The interior cells of box."""
         return within(box, NG, NG, self.g.NY, self.g.NX)
 
     def redo_box(self, dt, rest):
-        """Interior box the transport runs on. A redo (same start state and dt as the
-        attempt kept by keep_transport) differs from that attempt only in the flags of
-        the released cells, and a flag reaches the cells of its faces in a stage: the
-        order-2 output can differ only within 3 cells of them, the stage-1 output within
-        1. So the transport runs on the released cells' box widened by REDO_MARGIN
-        (stage 1: by REDO_MARGIN - 2; U1 keeps the kept attempt's stage 1 elsewhere, which
-        covers that box widened by STENCIL unless the attempt ran on the occupied box
-        and a released cell lies near its edge: a cell emptied at rest), and every other
-        cell takes the kept attempt's output: bit for bit a transport of
-        the whole grid. The whole interior otherwise, or where that box would reach a
-        ghost cell (ghosts copy interior cells). Outside sbox (the start state's occupied
-        cells widened by REDO_MARGIN + 1) the transport leaves every cell as it was."""
+        """Interior box the transport runs on: in a redo (same start state and dt as the
+        attempt kept by keep_transport), the released cells' box widened by REDO_MARGIN,
+        every other cell taking the kept attempt's output; else, or where that box would
+        reach a ghost or read U1 where the kept stage 1 did not write it, the whole
+        interior (docs/numerics2d.md §5, "A release redo recomputes what it changes")."""
         if self.saved != dt:
             return self.whole
         box = changed_box(self.flags, rest, NG, self.REDO_MARGIN)
         if self.order == 2 and not _contains(self.u1box, _widen(box, STENCIL)):
-            return self.whole           # its last stage would read U1 where the kept
-        return box                      # attempt's stage 1 did not write it (stage_boxes)
+            return self.whole
+        return box
 
     def keep_transport(self, U, dt, rest):
         """Keep the transport's output (after the clean-up) and its flags for redo_box;
@@ -193,15 +173,9 @@ class Stepper2D:
 
     def save(self, U):
         """Ub = U (the start state of a step, step_with_release) on ubox, the box of the
-        cells that an attempt of the step can change: its transport changes no cell
-        outside sbox (the occupied cells widened by REDO_MARGIN + 1, redo_box) and
-        empties none; a stage wets only neighbours of occupied cells, so after the
-        transport the occupied cells lie within 2 cells of those before. Its source step
-        changes no cell farther than BOX_MARGIN from those, and none outside the box it
-        runs on, which joins ls.box (at the start of the step, the previous step's
-        occupied box or a redo's box, within ubox) with that occupied box. The ghosts are
-        not saved: each attempt's transport refills them from the interior. Both boxes
-        are the whole array or keep off the ghosts (occupied_box), and so is their join."""
+        cells an attempt of the step can change: the occupied cells widened by
+        SAVE_MARGIN joined with ls.box (docs/numerics2d.md §5, "Saved state"); the ghosts
+        are not saved (each transport refills them)."""
         self.ubox = join_boxes(occupied_box(U, NG, self.SAVE_MARGIN), self.ls.box)
         copy_box(self.Ub, U, self.ubox)
 
@@ -240,9 +214,9 @@ class Stepper2D:
 
     def _strang2(self, U, dt, diag, rest, tol):
         """T(dt/2) S2(dt) T(dt/2) (numerics/splitting.py); False if positivity was lost.
-        Every transport runs as a new one (no redo reuse: saved = None) and every source
-        step on the whole array (WHOLE_SOURCE_BOX), so that the boxes of one transport
-        and one source step per attempt (save, redo_box, next_dt) stay valid."""
+        Every transport runs as a new one (saved = None) and every source step on the
+        whole array (WHOLE_SOURCE_BOX), so that the boxes of save, redo_box and next_dt
+        stay valid."""
         h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         for k in range(2):
             self.saved = None
@@ -264,13 +238,10 @@ class Stepper2D:
         return step_with_release(self, U, dt, diag, rest, tol, dg.release_all)
 
     def next_dt(self, U, cfl):
-        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed). The speeds are
-        taken on the box of the last source step (the whole array before the first): after
-        a step, every cell outside it is empty (that box holds the occupied cells after
-        the step's transport, and the source step changes no cell outside it)."""
+        """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed), the speeds taken
+        on the box of the last source step (every cell outside it is empty)."""
         sx, sy = dg.wave_speeds(U, NG, self.P, self.ls.done)
         return min(cfl_step(sx, self.g.dx, cfl), cfl_step(sy, self.g.dy, cfl))
-
 
 
 def _sources2d(U, dt, diag, rest, st):
