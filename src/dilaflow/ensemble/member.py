@@ -99,11 +99,9 @@ def one_line(exc: BaseException) -> str:
 
 # ------------------------------------------------------------------ reduction
 def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
-    """The kept fields, the front position over time, and the scalar measures.
-
-    Built from the variables and ``ds``'s coordinates in one step, with no alignment (the
-    kept variables are ``ds``'s own, on its grid): 1.3 ms against 4.3 ms for one merge of
-    DataArrays (docs/ensembles.md, "Throughput")."""
+    """The kept fields, the front position over time, and the scalar measures, built from
+    ``ds``'s variables and coordinates in one step, with no alignment (docs/ensembles.md,
+    "Throughput")."""
     from dilaflow.ensemble.spec import MEASURES_DOC
     names = [f for f in keep["fields"] if f in ds.data_vars]
     for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping

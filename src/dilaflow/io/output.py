@@ -40,11 +40,9 @@ def check_writable(path) -> Path:
 
 
 def _to_netcdf(ds: xr.Dataset, path: str) -> None:
-    """Write ``ds`` with a lock of this process. Inside a Dask worker xarray would take a
-    ``distributed.Lock`` (a round trip to the scheduler at every acquisition, ~0.5 s for one
-    ensemble member's file against 0.05 s outside); the file is this process's alone (a
-    temporary name of :func:`atomic_write`), so the process-local lock of the synchronous
-    scheduler is enough, and a dataset with dask chunks is computed here, in this thread."""
+    """Write ``ds`` under the synchronous scheduler's process-local lock (the file is this
+    process's alone): inside a Dask worker xarray would take a ``distributed.Lock``, a
+    round trip to the scheduler per acquisition (docs/ensembles.md, "Throughput")."""
     import dask
     with dask.config.set(scheduler="synchronous"):
         ds.to_netcdf(path, engine="netcdf4", format="NETCDF4")
@@ -52,10 +50,8 @@ def _to_netcdf(ds: xr.Dataset, path: str) -> None:
 
 def _to_netcdf_classic(ds: xr.Dataset, path: str) -> None:
     """:func:`_to_netcdf` in NetCDF's classic 64-bit offset format (xarray's scipy
-    backend), which reads back the same as NETCDF4 and writes a small dataset in 5-10 ms
-    against 25-35 ms (HDF5's per-variable handling, ~1.3 ms for each of ~20 small
-    variables; docs/ensembles.md, "Throughput"); what it cannot hold (an integer beyond 32
-    bits) is written as NETCDF4."""
+    backend: reads back the same, writes a small dataset faster, docs/ensembles.md,
+    "Throughput"); what it cannot hold (an integer beyond 32 bits) as NETCDF4."""
     import dask
     try:
         with dask.config.set(scheduler="synchronous"):

@@ -94,11 +94,13 @@ def main_layer(ds: xr.Dataset) -> str:
     """The layer a run is about: h_m, or h_f for a pure-fluid run (no grains anywhere, ever)."""
     return "h_f" if not has_layer(ds, "h_m") and "h_f" in ds else "h_m"
 
+
 def bed_of(ds: xr.Dataset) -> np.ndarray:
+    """The bed b on (x,) or (y, x) (its first time if saved over time); 0 without one."""
     if "b" not in ds:
-        return np.zeros(ds.sizes["x"])
+        return np.zeros(tuple(ds.sizes[d] for d in ("y", "x") if d in ds.dims))
     b = ds["b"]
-    return (b.isel(time=0) if "time" in b.dims else b).values
+    return np.asarray(b.isel(time=0) if "time" in b.dims else b, float)
 
 
 def select_times(ds: xr.Dataset, times=None) -> np.ndarray:

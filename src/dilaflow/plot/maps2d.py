@@ -18,7 +18,7 @@ from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
 from dilaflow.plot.canvas import axis_label, new_figure, set_title, title_of
-from dilaflow.plot.dataset import dry_threshold, informative, is_unsaturated, \
+from dilaflow.plot.dataset import bed_of, dry_threshold, informative, is_unsaturated, \
     saturated_thickness
 
 MAX_NAMES = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
@@ -86,13 +86,6 @@ def distance_labels(ds: xr.Dataset) -> tuple[str, str]:
     return tuple(f"{name} [{f.unit}]" if origin == 0 else
                  f"distance from {name} = {origin:.10g} m [{f.unit}]"
                  for name, origin in (("x", f.x0), ("y", f.y0)))
-
-
-def bed_of(ds: xr.Dataset) -> np.ndarray:
-    if "b" not in ds:
-        return np.zeros((ds.sizes["y"], ds.sizes["x"]))
-    b = ds["b"]
-    return np.asarray(b.isel(time=0) if "time" in b.dims else b, float)
 
 
 def hillshade(b: np.ndarray, dx: float, dy: float, azdeg=315.0, altdeg=45.0) -> np.ndarray:
