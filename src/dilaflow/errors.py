@@ -58,11 +58,6 @@ class Interrupted(KeyboardInterrupt):
         self.signum = signum
         super().__init__(signum)
 
-    @property
-    def name(self) -> str:
-        import signal
-        return signal.Signals(self.signum).name
-
 
 class NotAvailableError(DilaflowError):
     """A feature the case asks for is not implemented yet."""

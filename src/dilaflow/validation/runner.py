@@ -1,7 +1,6 @@
 """Run every validation case and write DIR/report.md, DIR/figures/*.png, DIR/netcdf/*.nc."""
 from __future__ import annotations
 
-
 import platform
 import time
 from pathlib import Path
@@ -42,12 +41,8 @@ def run_pailha(out: Path, consts: dict, log=print) -> list[dict]:
 
 
 def run_rondon(out: Path, consts: dict, quick: bool, log=print) -> tuple[list[dict], str]:
-    """Rondon cases; returns (rows, note). Note is non-empty if the 1D solver is missing."""
+    """Rondon cases; returns (rows, note): the note names the cases whose run failed."""
     from dilaflow.validation import rondon
-    try:
-        from dilaflow.solvers import solver1d  # noqa: F401
-    except ImportError as exc:
-        return [], f"not run: the 1D solver is not available ({exc})"
     rows, notes = [], []
     for kind in ("loose", "dense"):
         t0 = time.time()
