@@ -13,13 +13,9 @@ import copy
 import os
 import socket
 import time
-from pathlib import Path
 
 import numpy as np
 import xarray as xr
-
-MEMBER_ATTRS = ("member", "member_digest", "ensemble_digest")
-
 
 def case_of(raw: dict, base_dir, source: str):
     from dilaflow.case.load import build_case, validate
@@ -103,11 +99,9 @@ def one_line(exc: BaseException) -> str:
 
 # ------------------------------------------------------------------ reduction
 def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
-    """The kept fields, the front position over time, and the scalar measures.
-
-    Built from the variables and ``ds``'s coordinates in one step, with no alignment (the
-    kept variables are ``ds``'s own, on its grid): 1.3 ms against 4.3 ms for one merge of
-    DataArrays (docs/ensembles.md, "Throughput")."""
+    """The kept fields, the front position over time, and the scalar measures, built from
+    ``ds``'s variables and coordinates in one step, with no alignment (docs/ensembles.md,
+    "Throughput")."""
     from dilaflow.ensemble.spec import MEASURES_DOC
     names = [f for f in keep["fields"] if f in ds.data_vars]
     for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
@@ -171,11 +165,9 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
 
 def read_member(path) -> xr.Dataset | None:
     """A member file, or None when it is missing or unreadable."""
-    p = Path(path)
-    if not p.is_file():
-        return None
+    from dilaflow.errors import OutputError
+    from dilaflow.io.output import read_dataset
     try:
-        with xr.open_dataset(p, engine="netcdf4") as ds:
-            return ds.load()
-    except (OSError, ValueError):
+        return read_dataset(path)
+    except OutputError:
         return None
