@@ -137,10 +137,34 @@ def thomas_lockstep(T, s, G, nn, two):
                     T[c, 6, k] = (T[c, 5, k] - T[c, 2, k] * T[c, 6, kp]) / T[c, 1, k]
 
 
+DRAG_SHARE_RATIO = 4.0   # a face's Phi-force on a side whose drag beta s is below 1/4 of the
+# other side's is scaled by that side's share (phi_force_share)
+
+
+@kernel(forceinline=True)
+def phi_force_share(drag_k, drag_o):
+    """The share of a face's Phi-force (its explicit Phi-parts of Pi and p^e|b, the
+    interface means of the two cells) that acts on side k, from the drag coefficients
+    beta s of side k (drag_k) and of the other side (drag_o): 1, unless drag_k <
+    drag_o / DRAG_SHARE_RATIO; then DRAG_SHARE_RATIO drag_k / drag_o. In Darcy balance
+    (beta s w = -(1 - phi) f, docs/model.md §5, §11.4) the force then moves side k's pore
+    fluid at most DRAG_SHARE_RATIO times as fast as the other side's. Where the two cells
+    are comparable (every resolved flow: neighbouring thicknesses within a factor 4) it
+    is 1 and the stage is unchanged; it acts on a film beside a thick cell, whose face
+    mean is set by the thick side: in Model (I), with no Psi coupling to hold the film's
+    q, the thick side's basal Phi-part p_Phi|b d_x b / 2 alone gave a 1.9e-6 m film beside
+    a 2.8 cm cell a relative velocity -F/(beta s) of 1.3e3 m/s in one step, and through
+    the mixture momentum its grains 296 m/s (docs/sources.md, step 4, 'Phi-forces beside
+    a film')."""
+    if DRAG_SHARE_RATIO * drag_k >= drag_o:
+        return 1.0
+    return DRAG_SHARE_RATIO * drag_k / drag_o
+
+
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _interface(S, b, dx, j):
     """Hessian entries (hLL, hRR, hLR) of Psi_{j+1/2}/dx in q, and the Phi-forces on L, R
-    (j unsigned: numerics/uindex)."""
+    (each side's share of them: phi_force_share; j unsigned: numerics/uindex)."""
     L, R = j, j + ONE
     ab = 0.5 * (S[S_A, L] + S[S_A, R])
     bb = 0.5 * (S[S_B, L] + S[S_B, R])
@@ -154,6 +178,11 @@ def _interface(S, b, dx, j):
     pbP = 0.5 * (S[S_PBPHI, L] + S[S_PBPHI, R])
     fL = piP / dx + 0.5 * pbP * db          # (d_x Pi + p^e|b d_x b) on L, Phi-part
     fR = -piP / dx + 0.5 * pbP * db
+    dL, dR = S[S_BETA, L] * S[S_H, L], S[S_BETA, R] * S[S_H, R]   # drag beta s of each side
+    if DRAG_SHARE_RATIO * dL < dR:
+        fL *= phi_force_share(dL, dR)
+    elif DRAG_SHARE_RATIO * dR < dL:
+        fR *= phi_force_share(dR, dL)
     return hLL, hRR, hLR, fL, fR
 
 
