@@ -39,8 +39,11 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
     """Clean-up of one cell of U (3 + 3 nd, NY, NX): round-off negatives in [-tol, 0) of
     m, n and of the pore fluid n_a = n + min(h_f, 0) -> 0 (h_f may be negative down to -n:
     an unsaturated column, docs/model.md §11; h_f = -n is a dry one); momenta of a mixture
-    thinner than h_dry -> 0, of an upper fluid in (0, h_dry] -> 0 (h_f <= 0: that row is
-    the missing fluid's share of the pore momentum and is kept); slave_pore (rho_f = 0,
+    thinner than h_dry -> 0 (where h_f < 0 the row h_f u_f too: it is the missing fluid's
+    share of the pore momentum n_a u = n u + h_f u_f, cells.pore_fluid; kept alone, it gave
+    a 8e-9 m cell of n_a = 8e-13 m the pore velocity 6.7e4 m/s), of an upper fluid in
+    (0, h_dry] -> 0 (h_f < 0 in a thicker mixture: that row is the missing fluid's share of
+    the pore momentum and is kept); slave_pore (rho_f = 0,
     limit 4: the pore volume has no momentum): u = v per component, n u = n v, and
     h_f u_f = h_f v where h_f < 0 (the pore momentum is the sum of both rows there,
     cells.pore_fluid). Returns the most negative of m, n, n_a left."""
@@ -56,6 +59,8 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
         for a in range(nd):
             U[ROW_MV + COMP * a, j, i] = 0.0
             U[ROW_NU + COMP * a, j, i] = 0.0
+            if U[ROW_HF, j, i] < 0.0:      # the missing fluid's share of the pore momentum
+                U[ROW_QF + COMP * a, j, i] = 0.0
     if 0.0 <= U[ROW_HF, j, i] <= h_dry:
         for a in range(nd):
             U[ROW_QF + COMP * a, j, i] = 0.0
