@@ -7,9 +7,9 @@ saturated to its surface, a dry DEM sloping at 0.8 m/m along x): a 2.8 cm cell s
 Stage A's explicit Phi-parts at a face are the means of the two cells, so the thick
 cell's basal Phi-pressure p_Phi|b (a dilating cell: suction) acts on the film's pore fluid
 through the bed slope, and in Model (I) nothing but the film's own drag beta s holds it
-(Model (II)'s Psi coupling ties the film's q to its neighbour's): the film's pore fluid
-left the step at -978 m/s and, the mixture momentum kept, its grains at 296 m/s, for
-every dt from 6e-4 to 4e-2 s. Such films are thinner the smaller dt (the transport wets
+(Model (II)'s Psi coupling ties the film's q to its neighbour's): in the run (dt = 0.01 s)
+the film's pore fluid left the step at -978 m/s and, the mixture momentum kept, its grains
+at 296 m/s; from the same state its grains left at 81-249 m/s at dt from 6e-4 to 4e-2 s. Such films are thinner the smaller dt (the transport wets
 a cell by a flux times dt), which is why the 2D example blew up at cfl 0.0625 and not at
 0.25 (docs/sources.md, step 4, "Phi-forces beside a film"; docs/convergence.md, "2D").
 A face passes its Phi-force to a side whose drag is under a quarter of the other side's
