@@ -148,10 +148,10 @@ def phi_force_share(drag_k, drag_o):
     beta s of side k (drag_k) and of the other side (drag_o): 1, unless drag_k <
     drag_o / DRAG_SHARE_RATIO; then DRAG_SHARE_RATIO drag_k / drag_o. In Darcy balance
     (beta s w = -(1 - phi) f, docs/model.md §5, §11.4) the force then moves side k's pore
-    fluid at most DRAG_SHARE_RATIO times as fast as the other side's. Where the two cells
-    are comparable (every resolved flow: neighbouring thicknesses within a factor 4) it
-    is 1 and the stage is unchanged; it acts on a film beside a thick cell, whose face
-    mean is set by the thick side: in Model (I), with no Psi coupling to hold the film's
+    fluid at most DRAG_SHARE_RATIO times as fast as the other side's. Where the two cells'
+    drags are within a factor DRAG_SHARE_RATIO it is 1 and the stage is unchanged; it
+    acts at fronts, on a film beside a thick cell, whose face mean is set by the thick
+    side: in Model (I), with no Psi coupling to hold the film's
     q, the thick side's basal Phi-part p_Phi|b d_x b / 2 alone gave a 1.9e-6 m film beside
     a 2.8 cm cell a relative velocity -F/(beta s) of 1.3e3 m/s in one step, and through
     the mixture momentum its grains 296 m/s (docs/sources.md, step 4, 'Phi-forces beside
