@@ -47,19 +47,8 @@ demo: warm
 # test: the default suite (a few minutes); test-slow: the tests marked slow (real Dask
 # clusters, signal loops, the case-file fuzz). CI runs both.
 # (warm first: the kernels of 1D and 2D compile side by side, not one test after another)
-# The default suite runs in two pytest processes at once, one per core of a 2-core machine:
-# the folders of TESTS_B in one (its report kept in out/ meanwhile, printed after the
-# other's), every other test folder in the other; kernels a test compiles are compiled
-# under the compile locks (dilaflow/jit.py), so that the two never write one kernel's
-# cache together. make test fails if either does.
-TESTS_B := tests/solver2d tests/interface
 test: warm
-	@export DILAFLOW_COMPILE_LOCKS=1; mkdir -p out; log=$$(mktemp out/.pytest-b.XXXXXX); \
-	$(BIN)/python -m pytest -m "not slow" $(TESTS_B) > $$log 2>&1 & b=$$!; \
-	trap 'kill $$b 2>/dev/null; rm -f $$log; exit 130' INT TERM; \
-	$(BIN)/python -m pytest -m "not slow" $(TESTS_B:%=--ignore=%); a=$$?; \
-	wait $$b; s=$$?; echo "--- $(TESTS_B):"; cat $$log; rm -f $$log; \
-	test $$a = 0 && test $$s = 0
+	$(BIN)/python -m pytest -m "not slow"
 
 test-slow: $(STAMP)
 	$(BIN)/python -m pytest -m slow
