@@ -8,7 +8,7 @@ process, `--rounds` rounds of (A, B, ...), each size in its own processes.
 
 TREE_A, TREE_B, ...: roots of checkouts of this repository (e.g. a `git worktree` of an
 older commit and this one); each process imports `dilaflow` from TREE/src (PYTHONPATH)
-and runs the case written here, so every tree runs the same case whatever its own
+and runs the case of this tree's bench/bench1d.py (dam_break), so every tree runs the same case whatever its own
 bench/bench1d.py says. Each tree compiles its own kernels (its own __pycache__): run a
 first time to compile. Prints one line per process and, per size, the fastest and median
 CPU time of each tree and their ratios to A. nx = 20000 runs max(steps // 20, 10) CFL
@@ -21,20 +21,15 @@ import subprocess
 import sys
 from pathlib import Path
 
-# The child: the case of bench/bench1d.py, written out so that both trees run it.
+# The child: the case of this tree's bench/bench1d.py (dam_break), so that every tree runs it.
 CHILD = r"""
 import json, sys, time
 import numpy as np
 from dilaflow.solvers import solver1d
-from dilaflow.model.params import make_params
 nx, nsteps, solves = int(sys.argv[1]), int(sys.argv[2]), int(sys.argv[3])
-P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                delta_deg=25.0, K=2.0, h_dry=1e-8, phi_stat=0.6, delta_c=1e-4,
-                p_ref=1000.0, d=2e-4)
-x = (np.arange(nx) + 0.5) * 10.0 / nx
-hm = np.where(x < 3.0, 0.1, 0.0)
-z = np.zeros(nx)
-f = dict(phi=0.58 + z, h_m=hm, h_f=0.15 - hm, v=z, u=z, u_f=z)
+sys.path.insert(0, sys.argv[4])
+from bench1d import dam_break
+P, x, z, f = dam_break(nx)
 t_end = nsteps * 0.45 * (10.0 / nx) / np.sqrt(P.g_n * 0.15)
 solver1d.solve(P, x, z, f, t_end=t_end / nsteps, times=[t_end / nsteps])   # compile/load
 cpu, wall = [], []
@@ -50,7 +45,8 @@ print(json.dumps(dict(nx=nx, steps=int(ds.attrs["n_steps"]), cpu=cpu, wall=wall,
 
 def one(tree, nx, nsteps, solves):
     env = dict(os.environ, PYTHONPATH=str(Path(tree).resolve() / "src"))
-    out = subprocess.run([sys.executable, "-c", CHILD, str(nx), str(nsteps), str(solves)],
+    out = subprocess.run([sys.executable, "-c", CHILD, str(nx), str(nsteps), str(solves),
+                          str(Path(__file__).resolve().parent)],
                          env=env, capture_output=True, text=True, check=True).stdout
     rec = json.loads(out.strip().splitlines()[-1])
     with open("/proc/loadavg") as fh:

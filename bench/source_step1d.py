@@ -11,6 +11,7 @@ from numba import njit
 from numba.core.registry import CPUDispatcher
 sys.path.insert(0, "bench")
 from bench1d import dam_break
+import calltime
 from dilaflow.solvers import solver1d
 from dilaflow.solvers.record1d import NG, Grid
 from dilaflow.numerics import reductions as dg
@@ -66,30 +67,10 @@ best = best[1:]                                          # the first call compil
 print(f"nx = {nx}: source step (one row) {min(best):.1f} us CPU (fastest), median {np.median(best):.1f} us")
 
 # ---- per pass: the row twin's orchestration in Python, each direct callee timed in a compiled loop
-@njit
-def rep(K, f, args):
-    for _ in range(K):
-        f(*args)
-def cp(a):
-    if isinstance(a, np.ndarray):
-        return a.copy()
-    if isinstance(a, tuple) and not hasattr(a, "_fields"):
-        return tuple(cp(v) for v in a)
-    return a
 times = {}
 REPS = int(sys.argv[2]) if len(sys.argv) > 2 else 20
 def timed(name, fn):
-    def w(*args):
-        if name != "ONE":
-            a2 = cp(args)
-            rep(1, fn, a2)
-            ts = []
-            for _ in range(REPS):
-                a2 = cp(args)
-                t0 = time.perf_counter(); rep(50, fn, a2); ts.append((time.perf_counter() - t0) / 50 * 1e6)
-            times.setdefault(name, []).append(min(ts))
-        return fn(*args)
-    return w
+    return calltime.timed(name, fn, times, REPS)
 core = sstep.source_step_core
 glob = dict(core.py_func.__globals__)
 for name in core.py_func.__code__.co_names:

@@ -13,10 +13,13 @@ docs/performance.md, "The shared source step".
 
     PYTHONPATH=TREE/src .venv/bin/python bench/step_parts1d.py [nx] [K] [REPS] [--old-passes]"""
 import sys, time
+from pathlib import Path
 import numpy as np
 from numba import njit
 from dilaflow.solvers import solver1d
-from dilaflow.model.params import make_params
+sys.path.insert(0, str(Path(__file__).parent))
+from bench1d import dam_break  # noqa: E402
+import calltime  # noqa: E402
 from dilaflow.numerics import timeloop1d as tl
 OLD_PASSES = "--old-passes" in sys.argv
 if OLD_PASSES:
@@ -24,13 +27,7 @@ if OLD_PASSES:
 nx = int(sys.argv[1]) if len(sys.argv) > 1 else 400
 K = int(sys.argv[2]) if len(sys.argv) > 2 else 150
 REPS = int(sys.argv[3]) if len(sys.argv) > 3 else 7
-P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", pressure_model="II",
-                delta_deg=25.0, K=2.0, h_dry=1e-8, phi_stat=0.6, delta_c=1e-4,
-                p_ref=1000.0, d=2e-4)
-x = (np.arange(nx) + 0.5) * 10.0 / nx
-hm = np.where(x < 3.0, 0.1, 0.0)
-z = np.zeros(nx)
-f = dict(phi=0.58 + z, h_m=hm, h_f=0.15 - hm, v=z, u=z, u_f=z)
+P, x, z, f = dam_break(nx)
 grid = solver1d.Grid(P, x, z, ("wall", "wall"))
 st = solver1d._Stepper(P, grid, 2, "minmod", "lie")
 U = solver1d.initial_state(grid, f); grid.fill(U)
@@ -61,24 +58,9 @@ def old_passes():
         s = tl.wave_speed_bound(U, tl.NG, P)
         st.step(U, 0.45 * grid.dx / s, diag, rest, tol)
     U0, dt = snap["U"], snap["dt"]
-    @njit
-    def rep(K, f, args):
-        for _ in range(K):
-            f(*args)
-    def cp(a):
-        if isinstance(a, np.ndarray): return a.copy()
-        if isinstance(a, tuple) and not hasattr(a, "_fields"): return tuple(cp(v) for v in a)
-        return a
     times = {}
     def timed(name, fn):
-        def w(*args):
-            a2 = cp(args); rep(1, fn, a2); ts = []
-            for _ in range(REPS):
-                a2 = cp(args)
-                t0 = time.perf_counter(); rep(50, fn, a2); ts.append((time.perf_counter() - t0) / 50 * 1e6)
-            times.setdefault(name, []).append(min(ts))
-            return fn(*args)
-        return w
+        return calltime.timed(name, fn, times, REPS)
     core = ss.source_step
     glob = dict(core.py_func.__globals__)
     for name in core.py_func.__code__.co_names:
