@@ -71,8 +71,8 @@ class CompileNotice:
 
 # cold compile on a quiet 2-core machine (docs/performance.md, "First run"); a first 2D
 # run compiles in two processes where it can (solvers/warm2d.py), else alone
-COMPILE_SECONDS = {0: 30, 1: 110, 2: 75}
-COMPILE_SECONDS_ALONE_2D = 130
+COMPILE_SECONDS = {0: 30, 1: 135, 2: 75}
+COMPILE_SECONDS_ALONE_2D = 145
 
 
 def compile_seconds(dimension: int) -> int:
