@@ -36,3 +36,17 @@ def timed(name, fn, times, reps, calls=50):
         times.setdefault(name, []).append(min(ts))
         return fn(*args)
     return w
+
+
+def instrumented(core, times, reps, wrap=lambda c: c, **extra_globals):
+    """A Python copy of the compiled kernel `core` in which every compiled callee (wrap(c):
+    e.g. its one-row twin) is timed alone on each call (timed), into times."""
+    import types
+    from numba.core.registry import CPUDispatcher
+    glob = dict(core.py_func.__globals__)
+    for name in core.py_func.__code__.co_names:
+        c = glob.get(name)
+        if isinstance(c, CPUDispatcher):
+            glob[name] = timed(name, wrap(c), times, reps)
+    glob.update(extra_globals)
+    return types.FunctionType(core.py_func.__code__, glob, "instrumented")

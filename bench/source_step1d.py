@@ -5,10 +5,9 @@ twins) timed alone in a compiled loop (the fastest of REPS x 50 calls; the sum e
 step by the calls' own overhead). Docs: docs/performance.md, "The shared source step".
 
     PYTHONPATH=src .venv/bin/python bench/source_step1d.py [nx] [REPS]"""
-import sys, time, types
+import sys, time
 import numpy as np
 from numba import njit
-from numba.core.registry import CPUDispatcher
 sys.path.insert(0, "bench")
 from bench1d import dam_break
 import calltime
@@ -69,16 +68,8 @@ print(f"nx = {nx}: source step (one row) {min(best):.1f} us CPU (fastest), media
 # ---- per pass: the row twin's orchestration in Python, each direct callee timed in a compiled loop
 times = {}
 REPS = int(sys.argv[2]) if len(sys.argv) > 2 else 20
-def timed(name, fn):
-    return calltime.timed(name, fn, times, REPS)
-core = sstep.source_step_core
-glob = dict(core.py_func.__globals__)
-for name in core.py_func.__code__.co_names:
-    c = glob.get(name)
-    if isinstance(c, CPUDispatcher):
-        glob[name] = timed(name, serial(c, one_row=True))
-glob["ONE_ROW"] = True
-pycore = types.FunctionType(core.py_func.__code__, glob, "pycore")
+pycore = calltime.instrumented(sstep.source_step_core, times, REPS,
+                               lambda c: serial(c, one_row=True), ONE_ROW=True)
 N = grid.N
 Q, lt, used, memo = sc
 Uw[:, :] = U0; rw[:] = snap["rest"]

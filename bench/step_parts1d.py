@@ -41,8 +41,6 @@ wsb = tl.wave_speed_bound
 def old_passes():
     """Each pass of the separate 1D code's source step (its module
     sources/source_step1d.py) timed alone at step 150 (fastest of REPS x 50 calls)."""
-    from numba.core.registry import CPUDispatcher
-    import types
     from dilaflow.numerics.sources import source_step1d as ss
     U = solver1d.initial_state(grid, f); grid.fill(U)
     rest = solver1d._initial_rest(U, P.h_dry); diag = np.zeros((6, grid.N))
@@ -59,15 +57,7 @@ def old_passes():
         st.step(U, 0.45 * grid.dx / s, diag, rest, tol)
     U0, dt = snap["U"], snap["dt"]
     times = {}
-    def timed(name, fn):
-        return calltime.timed(name, fn, times, REPS)
-    core = ss.source_step
-    glob = dict(core.py_func.__globals__)
-    for name in core.py_func.__code__.co_names:
-        c = glob.get(name)
-        if isinstance(c, CPUDispatcher):
-            glob[name] = timed(name, c)
-    py = types.FunctionType(core.py_func.__code__, glob, "py")
+    py = calltime.instrumented(ss.source_step, times, REPS)
     Uw = U0.copy(); rw = snap["rest"].copy()
     py(Uw, grid.b, grid.dx, dt, tl.NG, P, diag, rw)
     tot = 0
