@@ -40,8 +40,8 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
     m, n and of the pore fluid n_a = n + min(h_f, 0) -> 0 (h_f may be negative down to -n:
     an unsaturated column, docs/model.md §11; h_f = -n is a dry one); momenta of a mixture
     thinner than h_dry -> 0 (where h_f < 0 the row h_f u_f too: it is the missing fluid's
-    share of the pore momentum n_a u = n u + h_f u_f, cells.pore_fluid; kept alone, it gave
-    a 8e-9 m cell of n_a = 8e-13 m the pore velocity 6.7e4 m/s), of an upper fluid in
+    share of the pore momentum n_a u = n u + h_f u_f, cells.pore_fluid; docs/sources.md,
+    "Unsaturated columns"), of an upper fluid in
     (0, h_dry] -> 0 (h_f < 0 in a thicker mixture: that row is the missing fluid's share of
     the pore momentum and is kept); slave_pore (rho_f = 0,
     limit 4: the pore volume has no momentum): u = v per component, n u = n v, and

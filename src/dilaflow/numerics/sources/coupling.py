@@ -151,10 +151,7 @@ def phi_force_share(drag_k, drag_o):
     fluid at most DRAG_SHARE_RATIO times as fast as the other side's. Where the two cells'
     drags are within a factor DRAG_SHARE_RATIO it is 1 and the stage is unchanged; it
     acts at fronts, on a film beside a thick cell, whose face mean is set by the thick
-    side: in Model (I), with no Psi coupling to hold the film's
-    q, the thick side's basal Phi-part p_Phi|b d_x b / 2 alone gave a 1.9e-6 m film beside
-    a 2.8 cm cell a relative velocity -F/(beta s) of 1.3e3 m/s in one step, and through
-    the mixture momentum its grains 296 m/s (docs/sources.md, step 4, 'Phi-forces beside
+    side and which only its own drag holds (docs/sources.md, step 4, 'Phi-forces beside
     a film')."""
     if DRAG_SHARE_RATIO * drag_k >= drag_o:
         return 1.0
