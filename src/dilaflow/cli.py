@@ -317,12 +317,31 @@ def on_signal(signum, frame) -> None:
     deliver_signal(Interrupted(signum))
 
 
+def signal_again(unraisable) -> None:
+    """sys.unraisablehook while the handlers are installed. A signal that lands while C code
+    runs is handled in the first Python code that runs next; during a compile that is often
+    a callback from LLVM (numba's object cache), which cannot raise: Python would print
+    "Exception ignored ..." with a traceback and go on as if nothing came. Here the
+    :class:`Interrupted` is dropped silently and the signal sent again from a thread, after
+    the callback has returned, to be raised at the next point that can raise it (a signal
+    sent from the main thread would be handled at once, inside the hook); every other
+    unraisable goes to Python's own hook."""
+    import threading
+    exc = unraisable.exc_value
+    if isinstance(exc, Interrupted):
+        threading.Timer(0.01, os.kill, (os.getpid(), exc.signum)).start()
+        return
+    sys.__unraisablehook__(unraisable)
+
+
 def install_signal_handlers() -> dict:
-    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (held back during cleanups);
-    returns the previous handlers (none outside the main thread)."""
+    """SIGINT, SIGTERM and SIGHUP raise :class:`Interrupted` (held back during cleanups;
+    sent again where they land in a callback: :func:`signal_again`); returns the previous
+    handlers (none outside the main thread)."""
     import threading
     if threading.current_thread() is not threading.main_thread():
         return {}
+    sys.unraisablehook = signal_again
     return {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
 
 
@@ -358,3 +377,5 @@ def main(argv=None) -> int:
         warnings.showwarning = shown
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+        if previous:
+            sys.unraisablehook = sys.__unraisablehook__

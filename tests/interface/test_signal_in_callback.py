@@ -1,0 +1,73 @@
+"""A signal that lands in a callback from C (as during a compile: LLVM calls back into numba's
+object cache) still ends the run with one line: Python cannot raise out of a ctypes callback,
+so the command line's hook sends the signal again (cli.signal_again)."""
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+from pathlib import Path
+
+import tomli_w
+
+from case_data import valid
+
+TESTS = Path(__file__).resolve().parents[1]
+SRC = TESTS.parent / "src"
+WAIT = 120.0           # generous bound on "ends within seconds": catches hangs, not speed
+
+# The solve spends its time in libc's qsort, whose comparisons are Python callbacks: a signal
+# that arrives meanwhile is handled inside a callback. Left alone, the run would finish and
+# write its output (the interrupt printed as "Exception ignored" and lost).
+HELPER = textwrap.dedent("""
+    import ctypes, sys
+    from pathlib import Path
+    import numpy as np, xarray as xr
+    from dilaflow import api, cli
+    marker = Path(sys.argv[1])
+    libc = ctypes.CDLL(None)
+    CMP = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(ctypes.c_double),
+                           ctypes.POINTER(ctypes.c_double))
+
+    def compare(a, b):
+        return (a[0] > b[0]) - (a[0] < b[0])
+    compare_c = CMP(compare)
+
+    def solve(case, progress, checkpoint, restart):
+        values = (ctypes.c_double * 5000)()
+        marker.write_text("sorting")
+        for k in range(400):
+            for i in range(len(values)):
+                values[i] = (i * 7919 + k) % 20011
+            libc.qsort(values, len(values), ctypes.sizeof(ctypes.c_double), compare_c)
+        times = case.numerics.times
+        return xr.Dataset({"h_m": (("time", "x"), np.zeros((times.size, 3)))},
+                          coords={"time": times, "x": np.arange(3.0)})
+
+    api.solve = solve
+    sys.exit(cli.main(sys.argv[2:]))
+""")
+
+
+def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
+    sig = signal.SIGINT              # any of the stop signals: the same handler
+    case = tmp_path / "case.toml"
+    case.write_text(tomli_w.dumps(valid(0)))
+    marker, out = tmp_path / "marker", tmp_path / "out.nc"
+    env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
+    proc = subprocess.Popen([sys.executable, "-c", HELPER, str(marker), "run", str(case),
+                             "-o", str(out), "-q"], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + WAIT
+    while not marker.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the helper never started"
+        time.sleep(0.02)
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=WAIT)
+    assert proc.returncode == 128 + sig, err
+    assert err == (f"error: interrupted ({signal.Signals(sig).name}); no output written, "
+                   "an earlier output file is kept as it was\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml", "marker"]
