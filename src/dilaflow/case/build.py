@@ -12,8 +12,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from dilaflow.case.boundary import side_entries
 from dilaflow.case.fields1d import bed_profile, cell_centres, initial_fields
 from dilaflow.case.fields2d import build_grid_2d
+from dilaflow.case.schema import SIDES
 from dilaflow.errors import CaseError, CaseWarning, show
 from dilaflow.model.params import LIMITS, VELOCITY_MODELS, VELOCITY_SIMPLIFIED, Params, \
     make_params
@@ -48,7 +50,8 @@ class Case:
     b: np.ndarray | None = None        # bed at cell centres: (nx,) in 1D, (ny, nx) in 2D
     fields: dict | None = None         # 1D: phi, h_m, h_f, v, u, u_f (nx,); 2D: the nine
                                        # solver2d fields phi, h_m, h_f, v_x, ..., u_f_y (ny, nx)
-    bc: tuple = ("wall", "wall")       # 1D: (left, right); 2D: (left, right, bottom, top)
+    bc: tuple = ("wall", "wall")       # 1D: (left, right); 2D: (left, right, bottom, top);
+                                       # a side with values: a dict (case/boundary.py)
     y: np.ndarray | None = None        # dimension 2: cell centres in y
     crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)
     output_path: str | None = None
@@ -105,14 +108,16 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
         g = build_grid_2d(resolved, simplified)
         check_built(resolved, g.b, g.fields)
 
-        return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=g.bc, crs_wkt=g.crs_wkt,
+        bc = side_entries(resolved["domain"], resolved.get("boundary", {}), SIDES[2])
+        return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
     x = cell_centres(dom)
     b = bed_profile(resolved["bed"], x)
     fields = initial_fields(resolved["initial"], x, b, simplified)
     check_built(resolved, b, fields)
-    return Case(x=x, b=b, fields=fields, bc=(dom["bc_left"], dom["bc_right"]), **common)
+    return Case(x=x, b=b, fields=fields, bc=side_entries(dom, resolved.get("boundary", {}),
+                                                          SIDES[1]), **common)
 
 
 BED_LIMIT = 1e5      # m: |b| beyond this loses the thickness (1e-8 m) in round-off

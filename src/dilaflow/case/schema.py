@@ -22,7 +22,7 @@ def names_of(family: dict, *codes) -> tuple:
 
 
 # ---------------------------------------------------------------- the tables of a case file
-BCS = ("wall", "outflow", "periodic")
+BCS = ("wall", "outflow", "periodic", "inflow")
 FIELDS = ("phi", "h_m", "h_f", "eta", "water_table", "v", "u", "u_f")
 # h_f < 0: an unsaturated grain column (docs/model.md §11); its lower bound -(1 - phi) h_m
 # is checked on the built fields (case/fields1d.py FluidSurface)
@@ -143,6 +143,21 @@ BED = {
     "width": Key(NUMBER, REQUIRED, gt(0), only=("bed.kind", ("gaussian",))),
 }
 
+# [boundary.<side>]: the values of an inflow side, or of an outflow side with a prescribed
+# depth (case/boundary.py; docs/case-format.md "Boundary values"); phi's range by
+# physics.limit as the initial phi
+BOUNDARY_SIDE = {
+    "q_m": Key(NUMBER, OPTIONAL, ge(0)),      # mixture discharge into the domain, m^2/s
+    "phi": Key(NUMBER, OPTIONAL),             # the inflowing (or prescribed) mixture's phi
+    "q_f": Key(NUMBER, OPTIONAL, ge(0)),      # fluid discharge into the domain, m^2/s
+    "h_m": Key(NUMBER, OPTIONAL, ge(0)),      # prescribed depths, m
+    "h_f": Key(NUMBER, OPTIONAL, ge(0)),
+}
+SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}
+HYDROGRAPH = {"t": Key(NUMBERS, REQUIRED),
+              **{name: Key(NUMBERS, OPTIONAL, key.check)
+                 for name, key in BOUNDARY_SIDE.items()}}
+
 OUTPUT = {
     "path": Key(STRING, OPTIONAL),
     "checkpoint_interval": Key(NUMBER, 0.0, ge(0), only=("case.dimension", (1, 2))),
@@ -223,4 +238,5 @@ RASTER_FIELD = {
 
 # top-level tables per dimension, in validation order
 SECTIONS_0D = ("case", "physics", "numerics", "initial", "output")
-SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "output")
+SECTIONS_1D = ("case", "physics", "numerics", "domain", "bed", "initial", "boundary",
+               "output")

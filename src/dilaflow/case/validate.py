@@ -11,6 +11,7 @@ from __future__ import annotations
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from dilaflow.case import schema as S
+from dilaflow.case.boundary import validate_boundary
 from dilaflow.case.domain2d import default_theta, validate_grid_2d
 from dilaflow.case.fields1d import check_field_values, check_phi
 from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_no_unknown, \
@@ -55,6 +56,9 @@ def validate(raw: dict, base_dir=None) -> dict:
         tables = {name: table_at(raw, name, name != "bed") for name in ("domain", "bed",
                                                                         "initial")}
         validate_grid_2d(tables, out, ctx, Path(base_dir or ".").resolve())
+    if case["dimension"] in (1, 2):
+        out["boundary"] = validate_boundary(raw.get("boundary"), out["domain"],
+                                            S.SIDES[case["dimension"]], ctx)
     out["output"] = take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
     if "path" in out["output"]:
         check_output_path(out["output"]["path"])

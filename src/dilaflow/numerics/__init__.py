@@ -69,8 +69,7 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
   stage-A line passes (``cells.R_*``, ``cells.AX_X`` / ``AX_Y``), the rows of
   ``line_solve._cross_shift`` (``line_layout.RS_*``) and the side of a line
   (``line_layout.LEFT`` / ``RIGHT``). In a 2D run the kernels of dilaflow compile once
-  each, except ``ghosts.fill_scalar2d`` (float64 and int8 arrays) and ``cells.pos``
-  (int64 and uint64 positions).
+  each, except ``cells.pos`` (int64 and uint64 positions).
 - The compiled module of a kernel holds its whole call tree, optimised and turned into
   machine code again: a thin wrapper called from compiled code is ``inline="always"``
   (it then has no module of its own). A kernel of real work stays a kernel of its own

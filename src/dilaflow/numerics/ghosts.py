@@ -1,24 +1,42 @@
 """Ghost cells, one code for 1D and 2D (docs/numerics.md §6, docs/numerics2d.md §4).
 
 Codes: BC_PERIODIC (wrap), BC_WALL (mirror, the momenta normal to the wall negated: free
-slip), BC_OUTFLOW (copy of the nearest interior cell), per side. The fills work on arrays
-(nv, NY, NX); a 1D state (NV_1D, N) and a cell array are views of that shape with NY = 1
-(no y-ghosts) and nv = 1 for a cell array (no sign change). In 2D the y-ghosts are filled
-first on the interior columns, then the x-ghosts on every row, so the corners are defined
-too. Sign rules: the axis table of numerics/state.py. These are the patterns the source
-step reads back (sources/line_layout.ghost_map).
+slip), BC_OUTFLOW (copy of the nearest interior cell), BC_INFLOW (the ghost state of each
+layer from the side's values: a prescribed discharge, a prescribed depth, else the copy;
+an inflow side, or an outflow side with a prescribed depth), per side. The fills work on
+arrays (nv, NY, NX); a 1D state (NV_1D, N) and a cell array are views of that shape with
+NY = 1 (no y-ghosts) and nv = 1 for a cell array (no sign change). In 2D the y-ghosts are
+filled first on the interior columns, then the x-ghosts on every row, so the corners are
+defined too. Sign rules: the axis table of numerics/state.py. These are the patterns the
+source step reads back (sources/line_layout.ghost_map; a BC_INFLOW ghost matches none of
+them unless it equals a copy, and then keeps its own values there).
+
+The side values BV (nsides, NBV) (sides left, right[, bottom, top]) hold, per side, the
+entries BV_*; a negative discharge or depth is "not given". side_values sets BV at a time
+from the side tables (times TT (nsides, K), values TV (nsides, NBV, K), linear in time,
+the end values held outside the table).
 """
 import numpy as np
 from numba import prange
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.state import AXIS_1D, AXIS_2D, SCALAR
+from dilaflow.numerics.state import AXIS_1D, AXIS_2D, COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, \
+    ROW_NU, ROW_QF, SCALAR
 
 BC_PERIODIC = 0
 BC_WALL = 1
 BC_OUTFLOW = 2
-BC_CODES = {"periodic": BC_PERIODIC, "wall": BC_WALL, "outflow": BC_OUTFLOW}
+BC_INFLOW = 3
+BC_CODES = {"periodic": BC_PERIODIC, "wall": BC_WALL, "outflow": BC_OUTFLOW,
+            "inflow": BC_INFLOW}
 AXIS_CELL = np.array([SCALAR], dtype=np.int64)   # a cell array: a volume, never flipped
+REST = -2                                        # sign rule of the rest flags
+AXIS_REST = np.array([REST], dtype=np.int64)     # 0 in a BC_INFLOW ghost, else as a volume
+# the entries of a side's values (docs/numerics.md §6): discharges per unit width into the
+# domain (m^2/s), the inflowing mixture's phi, prescribed depths (m), g' and h_dry
+BV_QM, BV_PHI, BV_QF, BV_HM, BV_HF, BV_GN, BV_HDRY = range(7)
+NBV = 7
+NO_VALUES = np.full((4, NBV), -1.0)              # the fills without side values
 
 
 @kernel(forceinline=True)
@@ -34,51 +52,198 @@ def ghost_source(N, ng, g, low, code):
     return (lo, 1.0) if low else (hi, 1.0)
 
 
+@kernel(forceinline=True)
+def inflow_depth(h_in, q, h_given, g_n):
+    """Depth of a layer's inflow ghost (docs/numerics.md §6, (6.1)): the prescribed depth
+    (supercritical inflow), else the depth of the nearest interior cell (zero-order
+    extrapolation: the outgoing characteristic of a subcritical inflow), at least the
+    critical depth h_c = (q^2 / g')^(1/3) of the discharge q."""
+    if h_given >= 0.0:
+        return h_given
+    return max(h_in, (q * q / g_n) ** (1.0 / 3.0))
+
+
+@kernel(forceinline=True)
+def depth_scale(h_in, h_given, h_dry):
+    """Factor of a layer's copied rows in a ghost with the prescribed depth h_given and the
+    interior's velocities and phi (docs/numerics.md §6, (6.2)); -1.0 where the interior
+    layer is thinner than h_dry (the ghost layer is then at rest)."""
+    return h_given / h_in if h_in > h_dry else -1.0
+
+
 @kernel(inline="always")
-def _line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a):
+def _at(A, r, line, c, a):
+    return A[r, line, c] if a == 0 else A[r, c, line]
+
+
+@kernel(inline="always")
+def _put(A, r, line, c, a, v):
+    if a == 0:
+        A[r, line, c] = v
+    else:
+        A[r, c, line] = v
+
+
+@kernel(inline="always")
+def _given_ghost(A, line, g, src, a, low, bv):
+    """Ghost g of a BC_INFLOW side of a state line from the interior cell src and the side
+    values bv, layer by layer (docs/numerics.md §6): a given discharge q (BV_QM with
+    BV_PHI, BV_QF) sets the depth inflow_depth and the normal velocity q / h into the
+    domain, the tangential one 0; else a given depth scales the interior's layer
+    (depth_scale); else the layer is copied."""
+    nd = (A.shape[0] - 3) // COMP                # velocity components: 1 (1D), 2 (2D)
+    into = 1.0 if low else -1.0
+    for layer in range(2):
+        fluid = layer == 1
+        vols = (ROW_HF, ROW_HF) if fluid else (ROW_M, ROW_N)
+        moms = (ROW_QF, ROW_QF) if fluid else (ROW_MV, ROW_NU)
+        q = bv[BV_QF] if fluid else bv[BV_QM]
+        h_given = bv[BV_HF] if fluid else bv[BV_HM]
+        h_in = _at(A, ROW_HF, line, src, a) if fluid else \
+            _at(A, ROW_M, line, src, a) + _at(A, ROW_N, line, src, a)
+        nv = 1 if fluid else 2
+        if q >= 0.0:
+            h = inflow_depth(h_in, q, h_given, bv[BV_GN])
+            vel = q / h if h > 0.0 else 0.0
+            for k in range(nv):
+                share = 1.0 if fluid else (bv[BV_PHI] if k == 0 else 1.0 - bv[BV_PHI])
+                _put(A, vols[k], line, g, a, share * h)
+                for c in range(nd):
+                    _put(A, moms[k] + COMP * c, line, g, a,
+                         into * share * h * vel if c == a else 0.0)
+        elif h_given >= 0.0:
+            f = depth_scale(h_in, h_given, bv[BV_HDRY])
+            for k in range(nv):
+                if f >= 0.0:
+                    _put(A, vols[k], line, g, a, f * _at(A, vols[k], line, src, a))
+                    for c in range(nd):
+                        r = moms[k] + COMP * c
+                        _put(A, r, line, g, a, f * _at(A, r, line, src, a))
+                else:                            # at rest, phi of the side values
+                    share = 1.0 if fluid else (bv[BV_PHI] if k == 0 else 1.0 - bv[BV_PHI])
+                    _put(A, vols[k], line, g, a, share * h_given)
+                    for c in range(nd):
+                        _put(A, moms[k] + COMP * c, line, g, a, 0.0)
+        else:
+            for k in range(nv):
+                _put(A, vols[k], line, g, a, _at(A, vols[k], line, src, a))
+                for c in range(nd):
+                    r = moms[k] + COMP * c
+                    _put(A, r, line, g, a, _at(A, r, line, src, a))
+
+
+@kernel(inline="always")
+def _line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a, BV, s_lo, s_hi):
     """The ghosts of one line of A (nv, NY, NX) along axis a (0: row j = line, x-ghosts;
-    1: column i = line, y-ghosts); rows whose sign-rule axis is a (the normal momenta) flip."""
+    1: column i = line, y-ghosts); rows whose sign-rule axis is a (the normal momenta) flip;
+    BC_INFLOW: the state from the side values BV[s_lo], BV[s_hi] (_given_ghost), a cell
+    array copied, the rest flags 0."""
     N = A.shape[2 - a]
     for k in range(ng):
         for low in (True, False):
             g = ng - 1 - k if low else N - ng + k
-            src, sgn = ghost_source(N, ng, g, low, bc_lo if low else bc_hi)
+            code = bc_lo if low else bc_hi
+            src, sgn = ghost_source(N, ng, g, low, code)
+            if code == BC_INFLOW and A.shape[0] > 1:
+                _given_ghost(A, line, g, src, a, low, BV[s_lo if low else s_hi])
+                continue
             for r in range(A.shape[0]):
                 s = sgn if axes[r] == a else 1.0
+                if code == BC_INFLOW and axes[r] == REST:
+                    s = 0.0
                 if a == 0:
                     A[r, line, g] = s * A[r, line, src]
                 else:
                     A[r, g, line] = s * A[r, src, line]
 
 
+@kernel(inline="always")
+def _fill2d(A, ng, bcL, bcR, bcB, bcT, axes, BV):
+    NY, NX = A.shape[1], A.shape[2]
+    for i in prange(ng, NX - ng):
+        _line_ghosts(A, i, ng, bcB, bcT, axes, 1, BV, 2, 3)
+    for j in prange(NY):
+        _line_ghosts(A, j, ng, bcL, bcR, axes, 0, BV, 0, 1)
+
+
+@kernel(parallel=True)
+def fill_sides2d(U, ng, bcL, bcR, bcB, bcT, BV):
+    """Fill the ghosts of U (NV_2D, NY, NX) in place, BC_INFLOW sides from the side values
+    BV (4, NBV)."""
+    _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, BV)
+
+
 @kernel(parallel=True)
 def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
-    """Fill the ghosts of U (NV_2D, NY, NX) in place."""
-    NY, NX = U.shape[1], U.shape[2]
-    for i in prange(ng, NX - ng):
-        _line_ghosts(U, i, ng, bcB, bcT, AXIS_2D, 1)
-    for j in prange(NY):
-        _line_ghosts(U, j, ng, bcL, bcR, AXIS_2D, 0)
+    """Fill the ghosts of U (NV_2D, NY, NX) in place (sides without values)."""
+    _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, NO_VALUES)
 
 
 @kernel
 def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
-    """Fill the ghosts of a cell array (NY, NX) (bed, rest flags) in place."""
+    """Fill the ghosts of a cell array (NY, NX) (the bed) in place."""
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1)
+        _line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1, NO_VALUES, 2, 3)
     for j in range(NY):
-        _line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0)
+        _line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0, NO_VALUES, 0, 1)
+
+
+@kernel
+def fill_rest2d(a, ng, bcL, bcR, bcB, bcT):
+    """Fill the ghosts of the rest flags (NY, NX) in place (0 in a BC_INFLOW ghost)."""
+    NY, NX = a.shape
+    A = a.reshape(1, NY, NX)
+    for i in range(ng, NX - ng):
+        _line_ghosts(A, i, ng, bcB, bcT, AXIS_REST, 1, NO_VALUES, 2, 3)
+    for j in range(NY):
+        _line_ghosts(A, j, ng, bcL, bcR, AXIS_REST, 0, NO_VALUES, 0, 1)
+
+
+@kernel
+def fill_sides(U, ng, bcL, bcR, BV):
+    """Fill the ghosts of a 1D state U (NV_1D, N) in place (one row of cells), BC_INFLOW
+    sides from the side values BV (2, NBV)."""
+    _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0, BV, 0,
+                 1)
 
 
 @kernel
 def fill_state(U, ng, bcL, bcR):
-    """Fill the ghosts of a 1D state U (NV_1D, N) in place (one row of cells)."""
-    _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0)
+    """Fill the ghosts of a 1D state U (NV_1D, N) in place (sides without values)."""
+    _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0,
+                 NO_VALUES, 0, 1)
 
 
 @kernel
 def fill_scalar(a, ng, bcL, bcR):
-    """Fill the ghosts of a 1D cell array (bed, rest flags) in place."""
-    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL, 0)
+    """Fill the ghosts of a 1D cell array (the bed) in place."""
+    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL, 0, NO_VALUES, 0,
+                 1)
+
+
+@kernel
+def fill_rest(a, ng, bcL, bcR):
+    """Fill the ghosts of the 1D rest flags in place (0 in a BC_INFLOW ghost)."""
+    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_REST, 0, NO_VALUES, 0,
+                 1)
+
+
+@kernel
+def side_values(TT, TV, t, BV):
+    """BV[s, k] = the side table (TT[s], TV[s, k]) at time t: linear between the table
+    times, the first (last) value before (after) them (docs/numerics.md §6)."""
+    K = TT.shape[1]
+    for s in range(TV.shape[0]):
+        for e in range(TV.shape[1]):
+            if K == 1 or t <= TT[s, 0]:
+                BV[s, e] = TV[s, e, 0]
+            elif t >= TT[s, K - 1]:
+                BV[s, e] = TV[s, e, K - 1]
+            else:
+                k = 0
+                while TT[s, k + 1] < t:
+                    k += 1
+                w = (t - TT[s, k]) / (TT[s, k + 1] - TT[s, k])
+                BV[s, e] = (1.0 - w) * TV[s, e, k] + w * TV[s, e, k + 1]

@@ -6,7 +6,7 @@ same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_ste
 import numpy as np
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.ghosts import fill_scalar, fill_state
+from dilaflow.numerics.ghosts import fill_rest, fill_sides, side_values
 from dilaflow.numerics.reductions import (clean_up, hyperbolicity_check, is_finite, release,
                                           total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
@@ -17,7 +17,8 @@ NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), an
                      # kernel it reaches would compile a second time beside its int64 one
                      # (solver1d calls source_step1 and the reductions with ng an int64)
 # the work tuple wk of advance (solver1d._Stepper.wk)
-WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2 = range(8)   # WK_S2: strang2
+WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2, WK_SIDES = range(9)  # WK_S2:
+# strang2's scratch; WK_SIDES: the side tables and values (TT, TV, BV), ghosts.side_values
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
@@ -30,11 +31,11 @@ def transport(U, dt, rest, wk, order, lim, P):
     the 2D transport on U as one row of cells (stage.stage1; stage outputs U1, then U)."""
     bt, work, U1, bcL, bcR, dx = wk[WK_BT], wk[WK_STAGE], wk[WK_U1], wk[WK_BCL], \
         wk[WK_BCR], wk[WK_DX]
-    fill_state(U, NG, bcL, bcR)
-    fill_scalar(rest, NG, bcL, bcR)
+    fill_sides(U, NG, bcL, bcR, wk[WK_SIDES][2])
+    fill_rest(rest, NG, bcL, bcR)
     for k in range(1 if order == 1 else 2):   # one call site: stage1 is inlined
         if k == 1:
-            fill_state(U1, NG, bcL, bcR)
+            fill_sides(U1, NG, bcL, bcR, wk[WK_SIDES][2])
         c0 = 0.0 if k == 0 else 0.5
         stage1(U if k == 0 else U1, U, U1 if k < order - 1 else U, bt, rest, work, c0,
                1.0 - c0, dt / dx, NG, order, lim, P)
@@ -42,8 +43,8 @@ def transport(U, dt, rest, wk, order, lim, P):
 
 @kernel(inline="always")   # compiled once, into advance
 def sources(U, dt, diag, rest, b, wk, P):
-    fill_state(U, NG, wk[WK_BCL], wk[WK_BCR])
-    fill_scalar(rest, NG, wk[WK_BCL], wk[WK_BCR])
+    fill_sides(U, NG, wk[WK_BCL], wk[WK_BCR], wk[WK_SIDES][2])
+    fill_rest(rest, NG, wk[WK_BCL], wk[WK_BCR])
     source_step1(U, b, wk[WK_DX], dt, NG, P, diag, rest, wk[WK_ROWS])
 
 
@@ -117,6 +118,7 @@ def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h
                 info[0] = cfl * dx / s
                 return COLLAPSED
             dt = min(dt, cfl * dx / s)
+        side_values(wk[WK_SIDES][0], wk[WK_SIDES][1], t + 0.5 * dt, wk[WK_SIDES][2])
         used = step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P)
         if used < 0.0:
             return POSITIVITY

@@ -6,8 +6,8 @@ import math
 
 import numpy as np
 
-from dilaflow.numerics.ghosts import BC_CODES, fill_scalar2d, fill_state2d
-from dilaflow.solvers.record1d import Grid
+from dilaflow.numerics.ghosts import fill_rest2d, fill_scalar2d, fill_sides2d, side_values
+from dilaflow.solvers.record1d import Grid, side_arrays, side_table
 from dilaflow.solvers.record2d import NG
 
 SIDES = ("left", "right", "bottom", "top")
@@ -19,16 +19,17 @@ class Grid2D:
     (NY, NX)."""
 
     def __init__(self, P, x, y, b, bc):
-        self.bc = _bc_tuple(bc)
-        codes = [BC_CODES.get(s) for s in self.bc]
-        if None in codes or any((self.bc[k] == "periodic") != (self.bc[k + 1] == "periodic")
-                                for k in (0, 2)):
-            raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic' (periodic on "
-                             "both sides of a direction)")
-        self.codes = tuple(codes)
+        raw = _bc_tuple(bc)
+        sides = [side_table(s, P, k) for k, s in enumerate(raw)]
+        self.bc = tuple(s[0] for s in sides)
+        if any((self.bc[k] == "periodic") != (self.bc[k + 1] == "periodic") for k in (0, 2)):
+            raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic'|'inflow' "
+                             "(periodic on both sides of a direction)")
+        self.codes = tuple(s[1] for s in sides)
+        self.TT, self.TV, self.BV, self.bc_values = side_arrays(sides)
         b = np.asarray(b, dtype=float)
-        self.gx = Grid(P, x, b[0], self.bc[:2])
-        self.gy = Grid(P, y, b[:, 0], self.bc[2:])
+        self.gx = Grid(P, x, b[0], raw[:2])
+        self.gy = Grid(P, y, b[:, 0], raw[2:])
         self.nx, self.ny, self.dx, self.dy = self.gx.nx, self.gy.nx, self.gx.dx, self.gy.dx
         if b.shape != (self.ny, self.nx):
             raise ValueError(f"b: shape {b.shape}, expected (ny, nx) = {(self.ny, self.nx)}")
@@ -39,13 +40,17 @@ class Grid2D:
         fill_scalar2d(self.b, NG, *self.codes)
         self.btx = np.zeros((self.NY, self.NX))
         for j in range(self.ny):
-            self.btx[NG + j] = Grid(P, x, b[j], self.bc[:2]).bt
+            self.btx[NG + j] = Grid(P, x, b[j], raw[:2]).bt
         self.bty = self.b - (self.xg * math.tan(P.theta))[None, :]
 
     def fill(self, U, rest=None):
-        fill_state2d(U, NG, *self.codes)
+        fill_sides2d(U, NG, *self.codes, self.BV)
         if rest is not None:
-            fill_scalar2d(rest, NG, *self.codes)
+            fill_rest2d(rest, NG, *self.codes)
+
+    def set_time(self, t):
+        """The side values at time t (the hydrographs, docs/numerics.md §6)."""
+        side_values(self.TT, self.TV, float(t), self.BV)
 
 
 

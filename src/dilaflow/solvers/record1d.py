@@ -13,7 +13,8 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.numerics.ghosts import BC_CODES, fill_scalar, fill_state
+from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BV_GN, BV_HDRY, NBV, \
+    fill_rest, fill_scalar, fill_sides, side_values
 from dilaflow.numerics.state import ROW_HF, ROW_M, ROW_N
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
@@ -28,7 +29,8 @@ MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
 DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 # settings that checkpoints of earlier versions did not store, and the value they ran with
-FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie")}
+FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie"),
+             "bc_values": np.zeros(0)}
 DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
@@ -45,12 +47,13 @@ class Grid:
             raise ValueError("x: cell centres must be uniform and increasing")
         self.nx, self.dx, self.x = x.size, float(dx[0]), x
         self.N = self.nx + 2 * NG
-        self.bc = tuple(bc)
-        codes = [BC_CODES.get(s) for s in self.bc]
-        if None in codes or (("periodic" in self.bc) and self.bc[0] != self.bc[1]):
-            raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic' "
-                             "(periodic on both sides)")
-        self.bcL, self.bcR = codes
+        sides = [side_table(s, P, k) for k, s in enumerate(bc)]
+        self.bc = tuple(s[0] for s in sides)
+        if len(self.bc) != 2 or (("periodic" in self.bc) and self.bc[0] != self.bc[1]):
+            raise ValueError(f"bc={bc!r}: two sides, each 'wall'|'outflow'|'periodic'|"
+                             "'inflow' (periodic on both sides)")
+        self.bcL, self.bcR = (s[1] for s in sides)
+        self.TT, self.TV, self.BV, self.bc_values = side_arrays(sides)
         self.xg = x[0] + self.dx * (np.arange(self.N) - NG)
         self.b = self._ghosted(np.asarray(b, dtype=float))
         self.bt = self._bed_tilde(P)
@@ -72,9 +75,101 @@ class Grid:
         return bt
 
     def fill(self, U, rest=None):
-        fill_state(U, NG, self.bcL, self.bcR)
+        fill_sides(U, NG, self.bcL, self.bcR, self.BV)
         if rest is not None:
-            fill_scalar(rest, NG, self.bcL, self.bcR)
+            fill_rest(rest, NG, self.bcL, self.bcR)
+
+    def set_time(self, t):
+        """The side values at time t (the hydrographs, docs/numerics.md §6)."""
+        side_values(self.TT, self.TV, float(t), self.BV)
+
+
+# the values of a side with values (bc entry a dict), in the order of ghosts.BV_QM ..
+# BV_HF; discharges per unit width into the domain, depths, each a number or a list (a
+# hydrograph: one value per entry of its "t")
+SIDE_VALUES = ("q_m", "phi", "q_f", "h_m", "h_f")
+SIDE_NAMES = ("left", "right", "bottom", "top")
+
+
+def side_table(side, P, k):
+    """(name, code, times (K,), values (NBV, K) or None) of one bc entry: a name, or a
+    dict {"type": "inflow" | "outflow", "t": [...], SIDE_VALUES ...} (docs/numerics.md §6);
+    ValueError naming the side, the field and what is allowed."""
+    if isinstance(side, str):
+        if side == "inflow":
+            raise ValueError(f"bc {SIDE_NAMES[k]}: 'inflow' needs its values: "
+                             "dict(type='inflow', q_f=..., or q_m=... with phi=...)")
+        if side not in BC_CODES:
+            raise ValueError(f"bc {SIDE_NAMES[k]} = {side!r}: allowed 'wall', 'outflow', "
+                             "'periodic', or a dict(type='inflow' | 'outflow', ...)")
+        return side, BC_CODES[side], None, None
+    where = f"bc {SIDE_NAMES[k]}"
+    spec = dict(side)
+    kind = spec.pop("type", None)
+    if kind not in ("inflow", "outflow"):
+        raise ValueError(f"{where}: type = {kind!r}; allowed 'inflow', 'outflow' (a side "
+                         "with values)")
+    times = spec.pop("t", None)
+    unknown = sorted(set(spec) - set(SIDE_VALUES))
+    if unknown:
+        raise ValueError(f"{where}: unknown field {unknown[0]!r}; allowed t, "
+                         + ", ".join(SIDE_VALUES))
+    lists = [n for n in SIDE_VALUES if np.ndim(spec.get(n, 0.0)) > 0]
+    if times is None and lists:
+        raise ValueError(f"{where}: {lists[0]} is a list (a hydrograph) but t is missing; "
+                         "give t, the times of its values")
+    t = np.asarray([0.0] if times is None else times, dtype=float)
+    if t.ndim != 1 or t.size < 1 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError(f"{where}: t = {times!r}; allowed: a list of strictly increasing "
+                         "finite times (s)")
+    vals = np.full((NBV, t.size), -1.0)
+    for e, name in enumerate(SIDE_VALUES):
+        if name not in spec:
+            continue
+        v = np.asarray(spec[name], dtype=float)
+        if v.ndim > 1 or (v.ndim == 1 and v.size != t.size):
+            raise ValueError(f"{where}: {name} has {v.size} values, t has {t.size}; "
+                             "allowed: a number or one value per time")
+        lo, hi = (0.0, 1.0) if name == "phi" else (0.0, np.inf)
+        if not np.all(np.isfinite(v)) or np.any(v < lo) or np.any(v > hi):
+            what = "in [0, 1]" if name == "phi" else (
+                ">= 0 (into the domain)" if name.startswith("q") else ">= 0")
+            raise ValueError(f"{where}: {name} = {spec[name]!r}; allowed: {what}")
+        vals[e] = v
+    given = [n for n in SIDE_VALUES if n in spec]
+    q_given = [n for n in ("q_m", "q_f") if n in spec]
+    if kind == "inflow" and not q_given:
+        raise ValueError(f"{where}: an inflow side needs q_f or q_m (m^2/s); given: "
+                         + (", ".join(given) or "none"))
+    if kind == "outflow" and (q_given or not {"h_m", "h_f"} & set(spec)):
+        raise ValueError(f"{where}: an outflow side with values takes h_m and/or h_f (a "
+                         "prescribed depth) only; given: " + (", ".join(given) or "none"))
+    if ("q_m" in spec or "h_m" in spec) and "phi" not in spec:
+        raise ValueError(f"{where}: {'q_m' if 'q_m' in spec else 'h_m'} needs phi, the "
+                         "solid fraction of the mixture at the side")
+    for layer, q in (("h_m", "q_m"), ("h_f", "q_f")):
+        if kind == "inflow" and layer in spec and q not in spec:
+            raise ValueError(f"{where}: {layer} (a prescribed inflow depth) needs {q}")
+    vals[BV_GN] = P.g_n
+    vals[BV_HDRY] = P.h_dry
+    return kind, BC_INFLOW, t, vals
+
+
+def side_arrays(sides):
+    """(TT (ns, K), TV (ns, NBV, K), BV (ns, NBV), fingerprint values) of the side tables
+    (side_table), K the longest table; a shorter table repeats its last entry (held)."""
+    K = max([1] + [s[2].size for s in sides if s[2] is not None])
+    TT, TV = np.zeros((len(sides), K)), np.full((len(sides), NBV, K), -1.0)
+    fp = []
+    for k, (_, _, t, vals) in enumerate(sides):
+        if t is None:
+            continue
+        TT[k, :t.size], TT[k, t.size:] = t, t[-1]
+        TV[k, :, :t.size], TV[k, :, t.size:] = vals, vals[:, -1:]
+        fp += [float(k), float(t.size), *t, *vals[:BV_GN].ravel()]
+    BV = np.zeros((len(sides), NBV))
+    side_values(TT, TV, 0.0, BV)
+    return TT, TV, BV, np.asarray(fp)
 
 
 def checked_fields(fields, names, shape) -> dict:
@@ -147,6 +242,7 @@ def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_pa
     """Settings a restart must share with the run that wrote the checkpoint (the number of
     coupled passes of the source step too: another number continues another scheme)."""
     return settings_fingerprint(P, grid=[grid.nx], extent=[grid.x[0], grid.dx], bc=grid.bc,
+                                bc_values=grid.bc_values,
                                 bed=grid.b[NG:-NG], t_end=t_end, times=times, cfl=cfl,
                                 order=order, limiter=limiter, splitting=splitting,
                                 source_passes=source_passes)

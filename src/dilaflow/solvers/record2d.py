@@ -59,6 +59,7 @@ def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1,
     record1d.fingerprint)."""
     return settings_fingerprint(P, grid=[grid.nx, grid.ny],
                                 extent=[grid.x[0], grid.dx, grid.y[0], grid.dy], bc=grid.bc,
+                                bc_values=grid.bc_values,
                                 bed=grid.b[NG:-NG, NG:-NG], t_end=t_end, times=times,
                                 cfl=cfl, order=order, limiter=limiter,
                                 source_passes=source_passes, splitting=splitting)

@@ -63,6 +63,7 @@ class _Stepper:
         inner[NG:-NG] = 1
         st = self.wk[timeloop1d.WK_ROWS][1][7]
         self.wk += (sp.new_scratch(self.U1, inner, st),)     # WK_S2: strang2's scratch
+        self.wk += ((grid.TT, grid.TV, grid.BV),)            # WK_SIDES: the side values
         self.sc = (self.Ub, self.rest0, self.used)
 
     def transport(self, U, dt, rest):
@@ -154,6 +155,7 @@ class _Run(TimeLoop):
 
     def step(self, dt, remaining):
         rec = self.rec
+        self.g.set_time(float(rec["t"]) + 0.5 * dt)       # as timeloop1d.advance
         return self.st.step(rec["U"], dt, rec["diag"], rec["rest"], self.tol)
 
     def stepped(self, used):
@@ -287,6 +289,7 @@ def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1
     for _ in range(nsteps):
         s = dg.wave_speed_bound(U, NG, P)
         dt = cfl * grid.dx / s if s > 0.0 else 1e-3
+        grid.set_time(t + 0.5 * dt)
         t += stepper.step(U, dt, diag, rest, tol)
         if dg.is_finite(U, NG) >= 0:
             raise FloatingPointError(f"non-finite state at t = {t:.6g} s")

@@ -43,6 +43,7 @@ class _Run(TimeLoop):
     def step(self, dt, remaining):
         rec = self.rec
         self.st.full_diag = dt == remaining       # a step that lands on an output time
+        self.g.set_time(float(rec["t"]) + 0.5 * dt)   # the side values (hydrographs)
         return self.st.step(rec["U"], dt, rec["diag"], rec["rest"], rec["tol"])
 
     def nonfinite(self):
@@ -121,7 +122,9 @@ def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAU
     t = 0.0
     for _ in range(nsteps):
         dt = st.next_dt(U, cfl)
-        t += st.step(U, dt if math.isfinite(dt) else 1e-3, diag, rest, tol)
+        dt = dt if math.isfinite(dt) else 1e-3
+        grid.set_time(t + 0.5 * dt)
+        t += st.step(U, dt, diag, rest, tol)
         if dg.nonfinite_cell(U, NG)[0] >= 0:
             raise FloatingPointError(f"non-finite state at t = {t:.6g} s")
     return U[:, NG:-NG, NG:-NG].copy(), t
