@@ -71,6 +71,14 @@ def depth_scale(h_in, h_given, h_dry):
     return h_given / h_in if h_in > h_dry else -1.0
 
 
+@kernel(forceinline=True)
+def outflow_subcritical(h_in, q_in, g_n, h_dry):
+    """A prescribed outflow depth applies (docs/numerics.md §6, (6.2)): the interior layer
+    (depth h_in, normal discharge q_in) is subcritical, q_in^2 < g' h_in^3, or thinner than
+    h_dry; a supercritical outflow takes no condition (the ghost is then a copy)."""
+    return h_in <= h_dry or q_in * q_in < g_n * h_in * h_in * h_in
+
+
 @kernel(inline="always")
 def _at(A, r, line, c, a):
     return A[r, line, c] if a == 0 else A[r, c, line]
@@ -90,7 +98,8 @@ def _given_ghost(A, line, g, src, a, low, bv):
     values bv, layer by layer (docs/numerics.md §6): a given discharge q (BV_QM with
     BV_PHI, BV_QF) sets the depth inflow_depth and the normal velocity q / h into the
     domain, the tangential one 0; else a given depth scales the interior's layer
-    (depth_scale); else the layer is copied."""
+    (depth_scale) where it is subcritical (outflow_subcritical); else the layer is
+    copied."""
     nd = (A.shape[0] - 3) // COMP                # velocity components: 1 (1D), 2 (2D)
     into = 1.0 if low else -1.0
     for layer in range(2):
@@ -102,6 +111,8 @@ def _given_ghost(A, line, g, src, a, low, bv):
         h_in = _at(A, ROW_HF, line, src, a) if fluid else \
             _at(A, ROW_M, line, src, a) + _at(A, ROW_N, line, src, a)
         nv = 1 if fluid else 2
+        q_in = _at(A, ROW_QF + COMP * a, line, src, a) if fluid else \
+            _at(A, ROW_MV + COMP * a, line, src, a) + _at(A, ROW_NU + COMP * a, line, src, a)
         if q >= 0.0:
             h = inflow_depth(h_in, q, h_given, bv[BV_GN])
             vel = q / h if h > 0.0 else 0.0
@@ -111,7 +122,7 @@ def _given_ghost(A, line, g, src, a, low, bv):
                 for c in range(nd):
                     _put(A, moms[k] + COMP * c, line, g, a,
                          into * share * h * vel if c == a else 0.0)
-        elif h_given >= 0.0:
+        elif h_given >= 0.0 and outflow_subcritical(h_in, q_in, bv[BV_GN], bv[BV_HDRY]):
             f = depth_scale(h_in, h_given, bv[BV_HDRY])
             for k in range(nv):
                 if f >= 0.0:
@@ -247,3 +258,56 @@ def side_values(TT, TV, t, BV):
                     k += 1
                 w = (t - TT[s, k]) / (TT[s, k + 1] - TT[s, k])
                 BV[s, e] = (1.0 - w) * TV[s, e, k] + w * TV[s, e, k + 1]
+
+
+@kernel(forceinline=True)
+def ghost_cell_speed(h_m, q_m, h_f, q_f, g_n, h_dry):
+    """max(|v_n|, |u_f,n|) + sqrt(g' (h_m + h_f^+)) of a ghost cell (the CFL speed of
+    numerics.md §4, for the state an inflow side lets in)."""
+    hf = max(h_f, 0.0)
+    v = abs(q_m) / h_m if h_m > h_dry else 0.0
+    u = abs(q_f) / hf if hf > h_dry else 0.0
+    return max(v, u) + (g_n * (h_m + hf)) ** 0.5
+
+
+@kernel(inline="always")
+def _side_speed(A, line, ng, bc_lo, bc_hi, a, BV, s_lo, s_hi):
+    N = A.shape[2 - a]
+    s = 0.0
+    for k in range(ng):
+        for low in (True, False):
+            if (bc_lo if low else bc_hi) != BC_INFLOW:
+                continue
+            g = ng - 1 - k if low else N - ng + k
+            bv = BV[s_lo if low else s_hi]
+            s = max(s, ghost_cell_speed(
+                _at(A, ROW_M, line, g, a) + _at(A, ROW_N, line, g, a),
+                _at(A, ROW_MV + COMP * a, line, g, a) + _at(A, ROW_NU + COMP * a, line, g, a),
+                _at(A, ROW_HF, line, g, a), _at(A, ROW_QF + COMP * a, line, g, a),
+                bv[BV_GN], bv[BV_HDRY]))
+    return s
+
+
+@kernel
+def side_speeds2d(U, ng, bcL, bcR, bcB, bcT, BV):
+    """(s_x, s_y): the largest CFL speed of the ghosts of the BC_INFLOW sides of x and of y
+    (0 without one): the time step also bounds the state an inflow lets into an empty
+    interior, whose own speeds are 0 (docs/numerics.md §6)."""
+    NY, NX = U.shape[1], U.shape[2]
+    sx, sy = 0.0, 0.0
+    if bcL == BC_INFLOW or bcR == BC_INFLOW:
+        for j in range(ng if NY > 1 else 0, NY - ng if NY > 1 else NY):
+            sx = max(sx, _side_speed(U, j, ng, bcL, bcR, 0, BV, 0, 1))
+    if bcB == BC_INFLOW or bcT == BC_INFLOW:
+        for i in range(ng, NX - ng):
+            sy = max(sy, _side_speed(U, i, ng, bcB, bcT, 1, BV, 2, 3))
+    return sx, sy
+
+
+@kernel
+def side_speed(U, ng, bcL, bcR, BV):
+    """side_speeds2d's s_x of a 1D state U (NV_1D, N) (one row of cells)."""
+    s = 0.0
+    if bcL == BC_INFLOW or bcR == BC_INFLOW:
+        s = _side_speed(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, 0, BV, 0, 1)
+    return s

@@ -6,7 +6,7 @@ same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_ste
 import numpy as np
 
 from dilaflow.jit import kernel
-from dilaflow.numerics.ghosts import fill_rest, fill_sides, side_values
+from dilaflow.numerics.ghosts import fill_rest, fill_sides, side_speed, side_values
 from dilaflow.numerics.reductions import (clean_up, hyperbolicity_check, is_finite, release,
                                           total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
@@ -112,6 +112,7 @@ def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h
     while st[0] < target:
         t = st[0]
         s = wave_speed_bound(U, NG, P)
+        s = max(s, side_speed(U, NG, wk[WK_BCL], wk[WK_BCR], wk[WK_SIDES][2]))   # inflow
         dt = target - t
         if s > 0.0:
             if cfl * dx / s < dt_min:

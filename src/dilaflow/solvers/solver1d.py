@@ -20,6 +20,7 @@ import numpy as np
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
+from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
@@ -151,7 +152,9 @@ class _Run(TimeLoop):
         rec["out_idx"] = np.int64(k + 1)
 
     def cfl_dt(self):
-        return cfl_step(dg.wave_speed_bound(self.rec["U"], NG, self.P), self.g.dx, self.cfl)
+        U, g = self.rec["U"], self.g
+        s = max(dg.wave_speed_bound(U, NG, self.P), side_speed(U, NG, g.bcL, g.bcR, g.BV))
+        return cfl_step(s, g.dx, self.cfl)      # as timeloop1d.advance
 
     def step(self, dt, remaining):
         rec = self.rec
@@ -287,7 +290,7 @@ def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1
     tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
     t = 0.0
     for _ in range(nsteps):
-        s = dg.wave_speed_bound(U, NG, P)
+        s = max(dg.wave_speed_bound(U, NG, P), side_speed(U, NG, grid.bcL, grid.bcR, grid.BV))
         dt = cfl * grid.dx / s if s > 0.0 else 1e-3
         grid.set_time(t + 0.5 * dt)
         t += stepper.step(U, dt, diag, rest, tol)

@@ -9,6 +9,7 @@ import numpy as np
 
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import splitting as sp
+from dilaflow.numerics.ghosts import side_speeds2d
 from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_box, within
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, ST_SWITCHES, \
     WHOLE_SOURCE_BOX, LineScratch
@@ -241,6 +242,8 @@ class Stepper2D:
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed), the speeds taken
         on the box of the last source step (every cell outside it is empty)."""
         sx, sy = dg.wave_speeds(U, NG, self.P, self.ls.done)
+        gx, gy = side_speeds2d(U, NG, *self.g.codes, self.g.BV)      # inflow sides
+        sx, sy = max(sx, gx), max(sy, gy)
         return min(cfl_step(sx, self.g.dx, cfl), cfl_step(sy, self.g.dy, cfl))
 
 
