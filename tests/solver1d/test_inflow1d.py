@@ -25,9 +25,9 @@ SW = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10, **LIMITS["shallow_wate
 
 
 def side(P, spec, k=0):
-    """The side values BV of one bc entry at t = 0 (a Grid of 4 cells on that side)."""
+    """The side values (1, NBV) of one bc entry at t = 0 (a Grid of 4 cells, side k)."""
     bc = [spec, "wall"] if k == 0 else ["wall", spec]
-    return Grid(P, np.arange(4.0) + 0.5, np.zeros(4), bc).BV
+    return Grid(P, np.arange(4.0) + 0.5, np.zeros(4), bc).BV[k:k + 1]
 
 
 # ---------------------------------------------------------------- the ghost state (6.1), (6.2)
@@ -131,13 +131,13 @@ def case_with(boundary, bc_left="inflow", bc_right="outflow", limit="shallow_wat
     ({"left": {"hydrograph": {"q_f": [1.0, 2.0]}}}, "inflow",
      "boundary.left.hydrograph.t: required key missing"),
     ({"left": {"hydrograph": {"t": [0.0, 1.0], "q_f": [1.0]}}}, "inflow",
-     "boundary.left.hydrograph.q_f = [1]: has 1 values, boundary.left.hydrograph.t has 2"),
+     "boundary.left.hydrograph.q_f = [1.0]: has 1 values, boundary.left.hydrograph.t has 2"),
     ({"left": {"q_f": 1.0, "hydrograph": {"t": [0.0, 1.0], "q_f": [1.0, 2.0]}}}, "inflow",
      "given twice"),
     ({"left": {"q_f": 1.0}}, "wall", 'boundary.left: only used with domain.bc_left = '
      '"inflow" or "outflow"'),
     ({"left": {"q_f": 1.0}, "right": {"q_f": 1.0}}, "inflow",
-     'boundary.right.q_f = 1: only used on an "inflow" side'),
+     'boundary.right.q_f = 1.0: only used on an "inflow" side'),
     ({"left": {"q_f": 1.0}, "top": {"h_f": 1.0}}, "inflow", "boundary.top: unknown key"),
 ])
 def test_bad_boundary_tables_fail_with_one_line(boundary, left, words):
@@ -156,8 +156,8 @@ def test_a_boundary_table_reaches_the_solver_bc():
 
 # ----------------------------------------------------------------- SWASHES: flows over a bump
 L = 25.0
-# (q_in m^2/s, outflow depth m or None (free outflow), initial free surface m)
-BUMP = {1: (4.42, 2.0, 2.0), 2: (1.53, None, 0.66), 3: (0.18, 0.33, 0.33)}
+# (q_in m^2/s, outflow depth m (held while the outflow is subcritical), initial surface m)
+BUMP = {1: (4.42, 2.0, 2.0), 2: (1.53, 0.66, 0.66), 3: (0.18, 0.33, 0.33)}
 NAMES = {1: "subcritical", 2: "transcritical", 3: "shock"}
 
 
@@ -185,8 +185,220 @@ def bump_run(choice, nx, t_end, layer="h_f", order=2):
     else:
         left = dict(type="inflow", q_m=q, phi=0.0)
         right = dict(type="outflow", h_m=h_out, phi=0.0)
-    ds = solver1d.solve(SW, x, b, f, bc=(left, "outflow" if h_out is None else right),
+    ds = solver1d.solve(SW, x, b, f, bc=(left, right),
                         t_end=t_end, times=[0.0, t_end], order=order)
     h = ds.h_m.values[-1] + ds.h_f.values[-1]
     vel = ds.u_f.values[-1] if layer == "h_f" else ds.v.values[-1]
     return x, h, h * vel
+
+
+STEADY = {1: 200.0, 2: 200.0, 3: 300.0}      # s: every case steady to < 1e-3 of its error
+RUNS = {}
+
+
+def steady(choice, nx, layer="h_f", order=2):
+    """bump_run at its steady time, cached over the tests of this module."""
+    key = (choice, nx, layer, order)
+    if key not in RUNS:
+        RUNS[key] = bump_run(choice, nx, STEADY[choice], layer, order)
+    return RUNS[key]
+
+
+def l1(a, b):
+    return float(np.mean(np.abs(a - b)))
+
+
+# (relative L1 error of h and of q at nx = 100 at most, observed order 100 -> 200 at least)
+TOLERANCES = {1: (3e-4, 3e-4, 1.8, 1.8), 2: (2e-3, 2e-3, 1.0, 1.0), 3: (6e-3, 8e-3, 0.8, 1.5)}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("choice", [1, 2, 3], ids=NAMES.get)
+def test_steady_flows_over_a_bump_match_swashes(choice):
+    """L1 errors of h and q against SWASHES at nx = 100 and 200 (relative to the mean of
+    the exact h, q): within TOLERANCES at nx = 100, and the observed order log2(e100/e200)
+    at least the stated one (about 2 for the smooth subcritical flow; the shock flow is
+    first order in h at the jump)."""
+    tol_h, tol_q, p_h, p_q = TOLERANCES[choice]
+    errs = {}
+    for nx in (100, 200):
+        x, h, q = steady(choice, nx)
+        xs, hs, qs = swashes(choice, nx)
+        assert np.allclose(xs, x)
+        errs[nx] = (l1(h, hs) / np.mean(hs), l1(q, qs) / np.mean(qs))
+    assert errs[100][0] < tol_h and errs[100][1] < tol_q, errs
+    assert np.log2(errs[100][0] / errs[200][0]) > p_h, errs
+    assert np.log2(errs[100][1] / errs[200][1]) > p_q, errs
+
+
+def jump_cell(h):
+    """The cell of the steepest rise of h (the hydraulic jump: its face k -> k + 1)."""
+    return int(np.argmax(np.diff(h)))
+
+
+@pytest.mark.slow
+def test_the_steady_jump_sits_where_swashes_has_it():
+    """The shock flow's jump lies within one cell of SWASHES' (x ~ 11.66 m, from its
+    solution on 2000 cells) at nx = 100 and 200."""
+    xs, hs, _ = swashes(3, 2000)
+    x_exact = 0.5 * (xs[jump_cell(hs)] + xs[jump_cell(hs) + 1])
+    assert 11.5 < x_exact < 11.8
+    for nx in (100, 200):
+        x, h, _ = steady(3, nx)
+        k = jump_cell(h)
+        assert abs(0.5 * (x[k] + x[k + 1]) - x_exact) <= x[1] - x[0], (nx, x[k], x_exact)
+
+
+def undershoot(x, h):
+    """(h - h_exact) / h_exact in the last supercritical cell before the jump, h_exact from
+    SWASHES on 2000 cells at that cell's centre (linear between its cells)."""
+    xs, hs, _ = swashes(3, 2000)
+    k = jump_cell(h) - 1
+    return (h[k] - np.interp(x[k], xs, hs)) / np.interp(x[k], xs, hs)
+
+
+@pytest.mark.slow
+def test_the_undershoot_before_the_jump_comes_from_the_surface_reconstruction():
+    """The one-cell undershoot before the steady jump (issue 20): about -21 % of the exact
+    depth there at order 2 (nx = 100, 200), none at order 1, and none before a steady jump
+    on a flat bed (so: the reconstruction of the surface over the sloping bed, not the
+    bed term, the inflow or an unsteady state). The same figure as a textbook scheme of
+    the same kind (Audusse et al. 2004: hydrostatic reconstruction, HLL, minmod on the
+    free surface and the velocity, SSP-RK2), written here in numpy: docs/numerics.md §6."""
+    for nx in (100, 200):
+        x, h, _ = steady(3, nx)
+        assert -0.25 < undershoot(x, h) < -0.15, (nx, undershoot(x, h))
+    x, h, _ = steady(3, 100, order=1)
+    assert undershoot(x, h) > 0.0
+    h_flat, h1 = flat_jump(100)
+    k = jump_cell(h_flat)
+    assert 20 < k < 80 and np.all(np.abs(h_flat[:k] - h1) < 1e-6 * h1), h_flat[k - 3:k + 2]
+    xt, ht = textbook_shock(100)
+    assert abs(undershoot(xt, ht) - undershoot(*steady(3, 100)[:2])) < 1e-3
+
+
+def flat_jump(nx, t_end=100.0):
+    """(h, h1) of a steady jump on a flat bed: the supercritical inflow h1 = 0.084 m, q =
+    0.18 m^2/s (depth and discharge given), the outflow at the conjugate depth
+    h1 (sqrt(1 + 8 Fr1^2) - 1) / 2, the jump started at x = 11.5 m."""
+    q, h1 = BUMP[3][0], 0.084
+    h2 = 0.5 * h1 * (np.sqrt(1.0 + 8.0 * q * q / (G * h1 ** 3)) - 1.0)
+    x = (np.arange(nx) + 0.5) * L / nx
+    z = np.zeros(nx)
+    h0 = np.where(x < 11.5, h1, h2)
+    ds = solver1d.solve(SW, x, z, dict(phi=z, h_m=z, h_f=h0, v=z, u=z, u_f=q / h0),
+                        bc=(dict(type="inflow", q_f=q, h_f=h1), dict(type="outflow", h_f=h2)),
+                        t_end=t_end, times=[0.0, t_end])
+    return ds.h_f.values[-1], h1
+
+
+def textbook_shock(nx, t_end=STEADY[3]):
+    """(x, h) of the shock flow with the textbook scheme of the test above (the same
+    ghosts: inflow q with the interior depth, outflow depth 0.33 m)."""
+    q_in, h_out = BUMP[3][0], BUMP[3][1]
+    dx, ng = L / nx, 2
+    x = (np.arange(nx + 2 * ng) - ng + 0.5) * dx
+    z = np.maximum(0.0, 0.2 - 0.05 * (x - 10.0) ** 2)
+    z[:ng], z[-ng:] = z[ng], z[-ng - 1]
+    h, q = np.maximum(BUMP[3][2] - z, 0.0), np.zeros(nx + 2 * ng)
+    c = slice(1, -1)
+
+    def minmod(a, b):
+        return np.where(a * b > 0, np.sign(a) * np.minimum(np.abs(a), np.abs(b)), 0.0)
+
+    def ghosts(h, q):
+        h[:ng], q[:ng] = max(h[ng], (q_in ** 2 / G) ** (1 / 3)), q_in
+        h[-ng:], q[-ng:] = h_out, h_out * q[-ng - 1] / h[-ng - 1]
+
+    def rate(h, q):
+        u, eta = q / h, h + z
+        sz = minmod(z[1:-1] - z[:-2], z[2:] - z[1:-1])
+        se = minmod(eta[1:-1] - eta[:-2], eta[2:] - eta[1:-1])
+        su = minmod(u[1:-1] - u[:-2], u[2:] - u[1:-1])
+        zm, zp = z[c] - 0.5 * sz, z[c] + 0.5 * sz
+        hm, hp = eta[c] - 0.5 * se - zm, eta[c] + 0.5 * se - zp
+        um, up = u[c] - 0.5 * su, u[c] + 0.5 * su
+        hL, uL, zL, hR, uR, zR = hp[:-1], up[:-1], zp[:-1], hm[1:], um[1:], zm[1:]
+        zs = np.maximum(zL, zR)
+        hLs, hRs = np.maximum(0, hL + zL - zs), np.maximum(0, hR + zR - zs)
+        sL = np.minimum(np.minimum(uL - np.sqrt(G * hLs), uR - np.sqrt(G * hRs)), 0.0)
+        sR = np.maximum(np.maximum(uL + np.sqrt(G * hLs), uR + np.sqrt(G * hRs)), 0.0)
+        UL, UR = np.array([hLs, hLs * uL]), np.array([hRs, hRs * uR])
+        FL = np.array([hLs * uL, hLs * uL ** 2 + 0.5 * G * hLs ** 2])
+        FR = np.array([hRs * uR, hRs * uR ** 2 + 0.5 * G * hRs ** 2])
+        F = (sR * FL - sL * FR + sL * sR * (UR - UL)) / (sR - sL)
+        Fl, Fr = F.copy(), F.copy()                 # as seen by the left and right cell
+        Fl[1] += 0.5 * G * (hL ** 2 - hLs ** 2)
+        Fr[1] += 0.5 * G * (hR ** 2 - hRs ** 2)
+        r = np.arange(ng - 1, nx + ng - 1)         # interior cells in the sliced arrays
+        dh, dq = np.zeros_like(h), np.zeros_like(q)
+        dh[ng:-ng] = -(Fl[0][r] - Fr[0][r - 1]) / dx
+        dq[ng:-ng] = -(Fl[1][r] - Fr[1][r - 1]
+                       + G * 0.5 * (hm[r] + hp[r]) * (zp[r] - zm[r])) / dx
+        return dh, dq
+
+    t = 0.0
+    while t < t_end:
+        ghosts(h, q)
+        dt = min(0.45 * dx / np.max((np.abs(q / h) + np.sqrt(G * h))[ng:-ng]), t_end - t)
+        dh, dq = rate(h, q)
+        h1, q1 = h + dt * dh, q + dt * dq
+        ghosts(h1, q1)
+        dh1, dq1 = rate(h1, q1)
+        h, q = 0.5 * (h + h1 + dt * dh1), 0.5 * (q + q1 + dt * dq1)
+        t += dt
+    return x[ng:-ng], h[ng:-ng]
+
+
+@pytest.mark.slow
+def test_the_flow_in_the_mixture_layer_equals_the_flow_in_the_fluid_layer():
+    """The shock flow held in the mixture layer with phi = 0 (q_m, h_m; shallow-water
+    limit) gives the fluid layer's steady state (h, q within 1e-9 relative)."""
+    x, h, q = steady(3, 100)
+    _, hm, qm = bump_run(3, 100, STEADY[3], layer="h_m")
+    assert np.allclose(hm, h, rtol=1e-9, atol=0.0) and np.allclose(qm, q, rtol=1e-9), \
+        (np.max(np.abs(hm - h)), np.max(np.abs(qm - q)))
+
+
+def test_the_volume_changes_by_the_flux_through_the_sides_to_round_off():
+    """The transport on a hydrograph inflow (q_m with phi = 0.3 and q_f, two_layer limit,
+    growing then held) and an outflow depth: over every step (both SSP-RK2 stages, the
+    ghosts refilled at the step's midpoint values) the volumes m, n, h_f in the domain
+    change by dt times the mean of the stages' fluxes through the two boundary faces
+    (stage.stage1's face fluxes) to round-off, and the inflow face lets in what the side
+    values prescribe once the flow is steady there (checked in the steady tests)."""
+    from dilaflow.numerics.reductions import wave_speed_bound
+    from dilaflow.numerics.ghosts import side_speed
+    from dilaflow.numerics.transport.stage import StageWork, stage1
+    from dilaflow.solvers.record1d import initial_state
+    P = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10, **LIMITS["two_layer"])
+    nx = 40
+    x = (np.arange(nx) + 0.5) * 0.1
+    b = 0.02 * np.exp(-((x - 2.0) / 0.4) ** 2)
+    z = np.zeros(nx)
+    bc = (dict(type="inflow", t=[0.0, 0.2], q_m=[0.0, 0.05], phi=0.3, q_f=0.02),
+          dict(type="outflow", h_f=0.1))
+    grid = Grid(P, x, b, bc)
+    U = initial_state(grid, dict(phi=0.3 + z, h_m=0.05 + z, h_f=0.1 - b, v=z, u=z, u_f=z))
+    rest = np.zeros(grid.N, dtype=np.int8)
+    w = StageWork(1, grid.N, 1)
+    work, U1, N = (w.W,) + w.args(), np.zeros_like(U), grid.N
+    t, inflow = 0.0, np.zeros(3)
+    for _ in range(120):
+        grid.fill(U, rest)
+        s = max(wave_speed_bound(U, NG, P), side_speed(U, NG, grid.bcL, grid.bcR, grid.BV))
+        dt = 0.4 * grid.dx / s
+        grid.set_time(t + 0.5 * dt)
+        grid.fill(U, rest)
+        V0 = U[:3, NG:-NG].sum(axis=1)
+        stage1(U, U, U1, grid.bt, rest, work, 0.0, 1.0, dt / grid.dx, NG, 2, 0, P)
+        F1, in1 = w.FX[0, NG, :3] - w.FX[0, N - NG, :3], w.FX[0, NG, :3].copy()
+        grid.fill(U1)
+        stage1(U1, U, U, grid.bt, rest, work, 0.5, 0.5, dt / grid.dx, NG, 2, 0, P)
+        F2 = w.FX[0, NG, :3] - w.FX[0, N - NG, :3]
+        change = (U[:3, NG:-NG].sum(axis=1) - V0) * grid.dx
+        assert np.allclose(change, 0.5 * dt * (F1 + F2), rtol=0.0,
+                           atol=1e-13 * V0.sum() * grid.dx), (change, 0.5 * dt * (F1 + F2))
+        inflow += 0.5 * dt * (in1 + w.FX[0, NG, :3])
+        t += dt
+    assert inflow[0] > 0.0 and inflow[2] > 0.0          # grains and fluid came in
