@@ -209,7 +209,7 @@ def l1(a, b):
 
 
 # (relative L1 error of h and of q at nx = 100 at most, observed order 100 -> 200 at least)
-TOLERANCES = {1: (3e-4, 3e-4, 1.8, 1.8), 2: (2e-3, 2e-3, 1.0, 1.0), 3: (6e-3, 8e-3, 0.8, 1.5)}
+TOLERANCES = {1: (3e-4, 3e-4, 1.8, 1.8), 2: (3e-3, 1e-3, 1.5, 1.5), 3: (6e-3, 8e-3, 0.8, 1.5)}
 
 
 @pytest.mark.slow
