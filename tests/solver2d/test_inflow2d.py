@@ -32,9 +32,10 @@ def test_a_2d_inflow_side_has_its_discharge_normal_to_it():
 
 def test_y_invariant_2d_inflow_equals_1d():
     """The shock flow over a bump of test_inflow1d (q_f = 0.18 m^2/s in, depth 0.33 m out),
-    short of steady state, coarse, tiled over 4 rows with walls on the sides: every field
-    of the 2D run equals the 1D run's to round-off, v_y exactly 0; a 2D fill that put the
-    discharge on the y momentum, or its sign wrong, fails it."""
+    short of steady state, coarse, with a hydrograph of the inflow depth, tiled over 4
+    rows with walls on the sides: every field of the 2D run equals the 1D run's bit for
+    bit, u_f_y exactly 0; a 2D fill that put the discharge on the y momentum, or a 2D loop
+    that did not refresh the side values, fails it."""
     nx, ny, t_end = 40, 4, 2.0
     x = (np.arange(nx) + 0.5) * 25.0 / nx
     b = np.maximum(0.0, 0.2 - 0.05 * (x - 10.0) ** 2)
@@ -54,5 +55,5 @@ def test_y_invariant_2d_inflow_equals_1d():
     for name, name2 in (("h_f", "h_f"), ("u_f", "u_f_x")):
         a1, a2 = d1[name].values, d2[name2].values
         for j in range(ny):
-            assert np.allclose(a2[:, j], a1, rtol=1e-12, atol=1e-14), name
+            assert np.array_equal(a2[:, j], a1), name
     assert np.all(d2["u_f_y"].values == 0.0)
