@@ -75,6 +75,24 @@ def test_inflow_depth_is_at_least_critical_and_a_given_depth_wins():
     assert np.array_equal(U, V)
 
 
+def test_a_layer_without_discharge_on_an_inflow_side_is_closed():
+    """Inflow of fluid only (q_f = 0.5) over a mixture moving away from the side (v = 0.1
+    m/s): the mixture's ghosts mirror the interior with its momenta negated (no mixture
+    crosses the side, as at a wall); a hydrograph at q_f = 0 closes the fluid layer too."""
+    N = 8
+    U = np.zeros((6, N))
+    U[ROW_M, NG:-NG], U[ROW_N, NG:-NG] = np.linspace(0.05, 0.08, N - 2 * NG), 0.1
+    U[ROW_MV], U[ROW_NU] = 0.1 * U[ROW_M], 0.1 * U[ROW_N]
+    U[ROW_HF, NG:-NG], U[ROW_QF, NG:-NG] = 0.3, 0.3 * 0.2
+    fill_sides(U, NG, BC_INFLOW, BC_WALL, side(SW, dict(type="inflow", q_f=0.5)).repeat(2, 0))
+    for g, mirror in ((1, 2), (0, 3)):
+        assert U[ROW_M, g] == U[ROW_M, mirror] and U[ROW_MV, g] == -U[ROW_MV, mirror]
+        assert U[ROW_NU, g] == -U[ROW_NU, mirror] and U[ROW_QF, g] == 0.5
+    fill_sides(U, NG, BC_INFLOW, BC_WALL,
+               side(SW, dict(type="inflow", t=[0.0, 1.0], q_f=[0.0, 1.0])).repeat(2, 0))
+    assert U[ROW_HF, 1] == 0.3 and U[ROW_QF, 1] == -0.3 * 0.2
+
+
 def test_rest_flags_are_zero_in_an_inflow_ghost():
     """A resting deposit at the inflow face must not block it (flux.face_blocking)."""
     rest = np.ones(8, dtype=np.int8)

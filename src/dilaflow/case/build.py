@@ -134,7 +134,8 @@ def case_notes(case: Case) -> list[str]:
 
 
 def check_built(resolved: dict, b, fields: dict) -> None:
-    """The built grid: a bed within +-BED_LIMIT, and some material to move."""
+    """The built grid: a bed within +-BED_LIMIT, and some material to move (or a side with
+    values: an inflow)."""
     bed = resolved.get("bed", {})
     worst = float(np.max(np.abs(b))) if np.all(np.isfinite(b)) else np.inf
     if worst > BED_LIMIT:
@@ -144,7 +145,7 @@ def check_built(resolved: dict, b, fields: dict) -> None:
                         bed.get("offset", bed.get("kind")))
     h_dry = resolved["numerics"]["h_dry"]
     thickest = max(float(np.max(fields[name])) for name in ("h_m", "h_f") if name in fields)
-    if thickest <= h_dry:
+    if thickest <= h_dry and not resolved.get("boundary"):      # no side lets any in
         warnings.warn(f"initial: every cell is dry (h_m and h_f <= numerics.h_dry = "
                       f"{h_dry:g} m): nothing will move; set a thickness, e.g. in an "
                       "[[initial.region]]", CaseWarning, stacklevel=3)

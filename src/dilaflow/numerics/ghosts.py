@@ -2,8 +2,8 @@
 
 Codes: BC_PERIODIC (wrap), BC_WALL (mirror, the momenta normal to the wall negated: free
 slip), BC_OUTFLOW (copy of the nearest interior cell), BC_INFLOW (the ghost state of each
-layer from the side's values: a prescribed discharge, a prescribed depth, else the copy;
-an inflow side, or an outflow side with a prescribed depth), per side. The fills work on
+layer from the side's values: a prescribed discharge, else on an inflow side the mirror,
+on an outflow side a prescribed depth or the copy), per side. The fills work on
 arrays (nv, NY, NX); a 1D state (NV_1D, N) and a cell array are views of that shape with
 NY = 1 (no y-ghosts) and nv = 1 for a cell array (no sign change). In 2D the y-ghosts are
 filled first on the interior columns, then the x-ghosts on every row, so the corners are
@@ -93,15 +93,17 @@ def _put(A, r, line, c, a, v):
 
 
 @kernel(inline="always")
-def _given_ghost(A, line, g, src, a, low, bv):
-    """Ghost g of a BC_INFLOW side of a state line from the interior cell src and the side
-    values bv, layer by layer (docs/numerics.md §6): a given discharge q (BV_QM with
-    BV_PHI, BV_QF) sets the depth inflow_depth and the normal velocity q / h into the
-    domain, the tangential one 0; else a given depth scales the interior's layer
-    (depth_scale) where it is subcritical (outflow_subcritical); else the layer is
-    copied."""
+def _given_ghost(A, line, g, src, wsrc, a, low, bv):
+    """Ghost g of a BC_INFLOW side of a state line from the nearest interior cell src (its
+    mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6): a
+    discharge q > 0 (BV_QM with BV_PHI, BV_QF) sets the depth inflow_depth and the normal
+    velocity q / h into the domain, the tangential one 0; on an inflow side (a discharge
+    given) a layer without one, or with q = 0, is mirrored as at a wall (no flux of it);
+    on an outflow side a given depth scales the interior's layer (depth_scale) where it
+    is subcritical (outflow_subcritical), else the layer is copied."""
     nd = (A.shape[0] - 3) // COMP                # velocity components: 1 (1D), 2 (2D)
     into = 1.0 if low else -1.0
+    inflow_side = bv[BV_QM] >= 0.0 or bv[BV_QF] >= 0.0
     for layer in range(2):
         fluid = layer == 1
         vols = (ROW_HF, ROW_HF) if fluid else (ROW_M, ROW_N)
@@ -113,7 +115,7 @@ def _given_ghost(A, line, g, src, a, low, bv):
         nv = 1 if fluid else 2
         q_in = _at(A, ROW_QF + COMP * a, line, src, a) if fluid else \
             _at(A, ROW_MV + COMP * a, line, src, a) + _at(A, ROW_NU + COMP * a, line, src, a)
-        if q >= 0.0:
+        if q > 0.0:
             h = inflow_depth(h_in, q, h_given, bv[BV_GN])
             vel = q / h if h > 0.0 else 0.0
             for k in range(nv):
@@ -122,7 +124,8 @@ def _given_ghost(A, line, g, src, a, low, bv):
                 for c in range(nd):
                     _put(A, moms[k] + COMP * c, line, g, a,
                          into * share * h * vel if c == a else 0.0)
-        elif h_given >= 0.0 and outflow_subcritical(h_in, q_in, bv[BV_GN], bv[BV_HDRY]):
+        elif not inflow_side and h_given >= 0.0 and \
+                outflow_subcritical(h_in, q_in, bv[BV_GN], bv[BV_HDRY]):
             f = depth_scale(h_in, h_given, bv[BV_HDRY])
             for k in range(nv):
                 if f >= 0.0:
@@ -135,12 +138,14 @@ def _given_ghost(A, line, g, src, a, low, bv):
                     _put(A, vols[k], line, g, a, share * h_given)
                     for c in range(nd):
                         _put(A, moms[k] + COMP * c, line, g, a, 0.0)
-        else:
+        else:                                    # mirrored (inflow side) or copied
+            c0 = wsrc if inflow_side else src
             for k in range(nv):
-                _put(A, vols[k], line, g, a, _at(A, vols[k], line, src, a))
+                _put(A, vols[k], line, g, a, _at(A, vols[k], line, c0, a))
                 for c in range(nd):
                     r = moms[k] + COMP * c
-                    _put(A, r, line, g, a, _at(A, r, line, src, a))
+                    sg = -1.0 if inflow_side and c == a else 1.0
+                    _put(A, r, line, g, a, sg * _at(A, r, line, c0, a))
 
 
 @kernel(inline="always")
@@ -156,7 +161,8 @@ def _line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a, BV, s_lo, s_hi):
             code = bc_lo if low else bc_hi
             src, sgn = ghost_source(N, ng, g, low, code)
             if code == BC_INFLOW and A.shape[0] > 1:
-                _given_ghost(A, line, g, src, a, low, BV[s_lo if low else s_hi])
+                wsrc = ghost_source(N, ng, g, low, BC_WALL)[0]
+                _given_ghost(A, line, g, src, wsrc, a, low, BV[s_lo if low else s_hi])
                 continue
             for r in range(A.shape[0]):
                 s = sgn if axes[r] == a else 1.0
