@@ -249,4 +249,4 @@ def test_two_layer_criterion_matches_quartic_roots():
 
 
 def test_bc_codes():
-    assert set(BC_CODES) == {"periodic", "wall", "outflow"}
+    assert set(BC_CODES) == {"periodic", "wall", "outflow", "inflow"}
