@@ -284,6 +284,8 @@ EXAMPLES = """examples (case files in examples/ of the source tree):
   collapse_dense.toml       1D  dense column: slow, short runout
   dam_break_fluid.toml      1D  dam break of a pure fluid
   dam_break_dry_slope.toml  1D  dry granular dam break on a slope
+  inflow_bump.toml          1D  prescribed discharge over a bump: a steady hydraulic jump
+  inflow_hydrograph.toml    1D  debris-flow hydrograph of saturated sand into a dry channel
   dam_break_2d.toml         2D  dam break of a pure fluid in a channel
   dem_collapse.toml         2D  collapse on a real-topography DEM
   shore_runup.toml          1D  submarine mass runs up out of a lake onto its shore (h_f < 0)
