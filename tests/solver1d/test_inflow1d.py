@@ -456,3 +456,29 @@ def test_restart_with_inflow_continues_bit_for_bit_and_only_with_the_same_values
     np.savez(plain, **stored)
     assert solver1d.solve(SW, x, z, f, bc=("wall", "outflow"), restart=plain, **kw).sizes[
         "time"] == 4
+
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parents[2] / "examples"
+
+
+def test_the_inflow_examples_give_their_sides():
+    from dilaflow.case.load import load_case
+    bump = load_case(str(EXAMPLES / "inflow_bump.toml"))
+    assert bump.bc == ({"type": "inflow", "q_f": 0.18}, {"type": "outflow", "h_f": 0.33})
+    x = bump.x
+    assert np.allclose(bump.b, np.maximum(0.0, 0.2 - 0.05 * (x - 10.0) ** 2), rtol=0.0, atol=1e-15)
+    hyd = load_case(str(EXAMPLES / "inflow_hydrograph.toml"))
+    assert hyd.bc == ({"type": "inflow", "phi": 0.55, "t": [0.0, 5.0, 20.0],
+                       "q_m": [0.0, 0.05, 0.0]}, "outflow")
+
+
+@pytest.mark.slow
+def test_the_bump_example_runs_to_the_swashes_shock_flow():
+    """examples/inflow_bump.toml through api.run: at t_end its steady state matches SWASHES
+    as the shock test's (relative L1 error of h within its tolerance)."""
+    from dilaflow import api
+    from dilaflow.case.load import load_case
+    ds = api.run(load_case(str(EXAMPLES / "inflow_bump.toml")))
+    xs, hs, _ = swashes(3, 100)
+    h = ds.h_f.values[-1]
+    assert l1(h, hs) / np.mean(hs) < TOLERANCES[3][0]
