@@ -310,9 +310,11 @@ def flat_jump(nx, t_end=100.0):
     return ds.h_f.values[-1], h1
 
 
-def textbook_shock(nx, t_end=STEADY[3]):
+def textbook_shock(nx, t_end=STEADY[3], recon="eta_u"):
     """(x, h, q) of the shock flow with the textbook scheme of the test above (the same
-    ghosts: inflow q with the interior depth, outflow depth 0.33 m)."""
+    ghosts: inflow q with the interior depth, outflow depth 0.33 m); recon: the limited
+    variables, "eta_u" (free surface and velocity), "eta_q" (free surface and discharge)
+    or "h_q" (depth and discharge: not well-balanced)."""
     q_in, h_out = BUMP[3][0], BUMP[3][1]
     dx, ng = L / nx, 2
     x = (np.arange(nx + 2 * ng) - ng + 0.5) * dx
@@ -331,11 +333,19 @@ def textbook_shock(nx, t_end=STEADY[3]):
     def rate(h, q):
         u, eta = q / h, h + z
         sz = minmod(z[1:-1] - z[:-2], z[2:] - z[1:-1])
-        se = minmod(eta[1:-1] - eta[:-2], eta[2:] - eta[1:-1])
-        su = minmod(u[1:-1] - u[:-2], u[2:] - u[1:-1])
         zm, zp = z[c] - 0.5 * sz, z[c] + 0.5 * sz
-        hm, hp = eta[c] - 0.5 * se - zm, eta[c] + 0.5 * se - zp
-        um, up = u[c] - 0.5 * su, u[c] + 0.5 * su
+        if recon == "h_q":
+            sh = minmod(h[1:-1] - h[:-2], h[2:] - h[1:-1])
+            hm, hp = h[c] - 0.5 * sh, h[c] + 0.5 * sh
+        else:
+            se = minmod(eta[1:-1] - eta[:-2], eta[2:] - eta[1:-1])
+            hm, hp = eta[c] - 0.5 * se - zm, eta[c] + 0.5 * se - zp
+        if recon == "eta_u":
+            su = minmod(u[1:-1] - u[:-2], u[2:] - u[1:-1])
+            um, up = u[c] - 0.5 * su, u[c] + 0.5 * su
+        else:
+            sq = minmod(q[1:-1] - q[:-2], q[2:] - q[1:-1])
+            um, up = (q[c] - 0.5 * sq) / hm, (q[c] + 0.5 * sq) / hp
         hL, uL, zL, hR, uR, zR = hp[:-1], up[:-1], zp[:-1], hm[1:], um[1:], zm[1:]
         zs = np.maximum(zL, zR)
         hLs, hRs = np.maximum(0, hL + zL - zs), np.maximum(0, hR + zR - zs)
@@ -366,6 +376,16 @@ def textbook_shock(nx, t_end=STEADY[3]):
         h, q = 0.5 * (h + h1 + dt * dh1), 0.5 * (q + q1 + dt * dq1)
         t += dt
     return x[ng:-ng], h[ng:-ng], q[ng:-ng]
+
+
+@pytest.mark.slow
+def test_limiting_the_depth_instead_of_the_surface_shrinks_the_undershoot():
+    """The textbook scheme with the discharge limited instead of the velocity keeps the
+    undershoot (-20.6 %); with the depth limited instead of the free surface (not
+    well-balanced) it shrinks to -3.4 %: the surface reconstruction makes it
+    (docs/numerics.md §6)."""
+    assert abs(undershoot(*textbook_shock(100, recon="eta_q")) + 0.206) < 0.005
+    assert -0.05 < undershoot(*textbook_shock(100, recon="h_q")) < -0.02
 
 
 @pytest.mark.slow
