@@ -268,6 +268,51 @@ def occupied_box(U, ng, w):
     return widened_box(lo, hi, ng, w, NY, NX)
 
 
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def plain_fluid(U, j, i, h_dry):
+    """Cell (j, i) holds no mixture and nothing the source step changes: m = n = 0, the
+    grain and pore momenta 0, and an upper fluid thicker than h_dry or without momentum
+    (an empty cell is one). Its step is the identity (pore_flux._dry_cell moves no
+    momentum), with the primitives of the empty state where the model gives a fluid
+    without grains no pore velocity (not one_fluid_velocity): v = u = q = G = 0, ACT =
+    STK = 0, rest 0, and the diagnostics of the empty state where its neighbours are
+    plain too (diagnostics.quiet_cross)."""
+    if U[ROW_M, j, i] != 0.0 or U[ROW_N, j, i] != 0.0 or U[ROW_HF, j, i] < 0.0:
+        return False
+    dry = U[ROW_HF, j, i] <= h_dry
+    for a in range(ncomp(U)):
+        if U[ROW_MV + COMP * a, j, i] != 0.0 or U[ROW_NU + COMP * a, j, i] != 0.0:
+            return False
+        if dry and U[ROW_QF + COMP * a, j, i] != 0.0:
+            return False
+    return True
+
+
+@kernel
+def mixture_box(U, ng, w, P):
+    """One row (a 1D run, NY = 1): the box (0, 1, ia, ib) of the interior cells that are
+    not a plain fluid (plain_fluid), widened by w cells; a side that would come within w
+    cells of a ghost takes the ghosts of that side (ia = 0, ib = NX), as the whole row
+    does. The whole row where no cell is flagged, or where a plain fluid has a velocity
+    in the source step's primitives (one_fluid_velocity: q = u there). Outside the box
+    every cell is a plain fluid at least w cells from a flagged one (the step there is
+    the identity, step.source_step_core)."""
+    NX = U.shape[2]
+    z = np.int64(0)
+    if one_fluid_velocity(P):
+        return z, np.int64(1), z, NX
+    lo, hi = NX, np.int64(-1)
+    for i in range(ng, NX - ng):
+        if not plain_fluid(U, 0, i, P.h_dry):
+            lo = min(lo, i)
+            hi = i
+    if hi < 0:
+        return z, np.int64(1), z, NX
+    ia = lo - w if lo - w >= ng else z
+    ib = hi + w + 1 if hi + w < NX - ng else NX
+    return z, np.int64(1), ia, ib
+
+
 @kernel(inline="always")
 def widened_box(lo, hi, ng, w, NY, NX):
     """The box (ja, jb, ia, ib) of the interior cells flagged in rows ng .. NY - ng - 1

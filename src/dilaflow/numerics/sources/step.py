@@ -24,7 +24,7 @@ import numpy as np
 from dilaflow.jit import kernel, python_twin, serial
 from dilaflow.numerics.reductions import released
 from dilaflow.numerics.sources.cells import BOX_MARGIN, NQ, AX_X, AX_Y, OFF, ON, ONE_ROW, \
-    R_V, R_VS, occupied_box, whole_box, ydim
+    R_V, R_VS, mixture_box, occupied_box, whole_box, ydim
 from dilaflow.numerics.sources.diagnostics import NDIAG, diagnostics, rest_flags
 from dilaflow.numerics.sources.line_gather import ghost_maps
 from dilaflow.numerics.sources.lines import (ST_FIXED_POINT, ST_PASSES, ST_SHEAR_PASSES,
@@ -59,12 +59,14 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
     unsaturated (_dilate; 0 for dt <= 0: diag and rest of the state only, U untouched).
 
     The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
-    BOX_MARGIN, joined with the same box of the previous call (the whole array on the
-    first call of a solve). Outside it every cell is empty, at least BOX_MARGIN
-    cells from an occupied one, and was so at its last pass, which wrote the values of
-    the empty state into Q, diag and rest: the step there is the identity, and the
-    result equals that of the passes over the whole array. The boxes live in lt's
-    state row (lines.LineScratch: box, done)."""
+    BOX_MARGIN (one row: the cells that are not a plain fluid, cells.mixture_box),
+    joined with the same box of the previous call (the whole array on the first call of
+    a solve). Outside it every cell is empty (one row: a plain fluid), at least
+    BOX_MARGIN cells from an occupied (a mixture) one, and was so at its last pass,
+    which wrote the values of the empty state into Q (one row: those of its fluid),
+    diag and rest: the step there is the identity, and the result equals that of the
+    passes over the whole array. The boxes live in lt's state row (lines.LineScratch:
+    box, done)."""
     LU, GM, ST = lt[0], lt[4], lt[7]
     NY, NX = U.shape[1], U.shape[2]
     ghost_maps(U, ng, LU, GM, AX_X)
@@ -78,7 +80,12 @@ def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag,
         rest_flags(U, ng, rest)
         _set_boxes(ST, whole, whole)
         return 0
-    new = whole if ST[ST_SWITCHES] & WHOLE_SOURCE_BOX else occupied_box(U, ng, BOX_MARGIN)
+    if ST[ST_SWITCHES] & WHOLE_SOURCE_BOX:
+        new = whole
+    elif ONE_ROW:                    # one row: the mixture cells (a plain fluid: identity)
+        new = mixture_box(U, ng, BOX_MARGIN, P)
+    else:
+        new = occupied_box(U, ng, BOX_MARGIN)
     box = join_boxes(new, (ST[1], ST[2], ST[3], ST[4]))
     if box != whole:
         ST[ST_SOURCE_BOXES] += 1
