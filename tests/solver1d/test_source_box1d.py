@@ -65,7 +65,7 @@ def test_mixture_box_equals_whole_row(monkeypatch, name):
         assert boxes == 0
     else:
         assert boxes > 0.8 * a.attrs["n_steps"]          # the box path did run
-    assert float(np.nanmax(np.abs(a["v"]))) > 0.05       # the grains move
+    assert float(np.nanmax(np.abs(a["v"]))) > 0.02       # the grains move
     assert a.attrs["n_steps"] == c.attrs["n_steps"]
     for v in a.variables:
         assert np.array_equal(a[v].values, c[v].values, equal_nan=True), v

@@ -96,6 +96,8 @@ def clean_up_box(U, h_dry, tol, slave_pore, box):
     state)."""
     NY = U.shape[1]
     j0, j1, i0, i1 = box
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _clean_row(U, j0, i0, i1, h_dry, tol, slave_pore)
     worst = np.zeros(NY)
     for j in prange(j0, j1):
         worst[j] = _clean_row(U, j, i0, i1, h_dry, tol, slave_pore)
@@ -117,20 +119,29 @@ def nonfinite_cell(U, ng):
     """(j, i) of the first interior cell (row-major) holding a NaN/inf, (-1, -1) if none."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        i = _nonfinite_row(U, j0, i0, i1)
+        return (j0, i) if i >= 0 else (-1, -1)
     first = np.full(NY, -1, dtype=np.int64)
     for j in prange(j0, j1):
-        for i in range(i0, i1):
-            bad = False
-            for row in range(U.shape[0]):
-                if not np.isfinite(U[row, j, i]):
-                    bad = True
-            if bad:
-                first[j] = i
-                break
+        first[j] = _nonfinite_row(U, j, i0, i1)
     for j in range(j0, j1):
         if first[j] >= 0:
             return j, first[j]
     return -1, -1
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of nonfinite_cell
+def _nonfinite_row(U, j, i0, i1):
+    """The first column in i0 .. i1 - 1 of row j holding a NaN/inf, -1 if none."""
+    for i in range(i0, i1):
+        bad = False
+        for row in range(U.shape[0]):
+            if not np.isfinite(U[row, j, i]):
+                bad = True
+        if bad:
+            return i
+    return -1
 
 
 @kernel(parallel=True)
@@ -140,9 +151,11 @@ def wave_speeds(U, ng, P, box):
     §13; s_y = 0 in one row). An empty cell has the speed 0: a box that holds every cell
     that is not empty gives the max over the interior."""
     NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _speeds_row(U, j0, i0, i1, P)
     sx = np.zeros(NY)
     sy = np.zeros(NY)
-    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         sx[j], sy[j] = _speeds_row(U, j, i0, i1, P)
     return sx.max(), sy.max()
@@ -260,6 +273,9 @@ def hyperbolicity_cells(U, ng, P):
     order, as a serial scan finds it."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        count, wi, wval = _hyperbolicity_row(U, j0, i0, i1, P)   # wi = -1 where wval = 0
+        return count, (j0 if wval > 0.0 else -1), wi, wval
     cnt = np.zeros(NY, dtype=np.int64)
     wis = np.full(NY, -1, dtype=np.int64)
     wvals = np.zeros(NY)
@@ -312,15 +328,25 @@ def released(used, rest, ng, box, unflag):
     """Interior cells of box flagged at rest in ``used`` whose grains move after the
     source step (rest == 0): how many; unflagged in ``used`` if unflag."""
     NY, NX = used.shape[0], used.shape[1]
-    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _released_row(used, rest, j0, i0, i1, unflag)
+    cnt = np.zeros(NY, dtype=np.int64)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            if used[j, i] == 1 and rest[j, i] == 0:
-                if unflag:
-                    used[j, i] = 0
-                cnt[j] += 1
+        cnt[j] = _released_row(used, rest, j, i0, i1, unflag)
     return cnt.sum()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of released
+def _released_row(used, rest, j, i0, i1, unflag):
+    """released on row j, columns i0 .. i1 - 1."""
+    cnt = 0
+    for i in range(ix(i0), ix(i1)):
+        if used[j, i] == 1 and rest[j, i] == 0:
+            if unflag:
+                used[j, i] = 0
+            cnt += 1
+    return cnt
 
 
 @kernel

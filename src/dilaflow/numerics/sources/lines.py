@@ -8,7 +8,7 @@ from numba import int64, prange
 from dilaflow.jit import kernel
 from dilaflow.numerics.sources.line_layout import NS
 from dilaflow.numerics.uindex import ix
-from dilaflow.numerics.sources.cells import Q_ACT, Q_STK, pos, widened_box, within
+from dilaflow.numerics.sources.cells import ONE_ROW, Q_ACT, Q_STK, pos, widened_box, within
 
 
 NBLK = 64           # buffer sets of a sweep (1D layout, reused line by line): see lines
@@ -148,6 +148,8 @@ def active_box(Q, ng, sbox):
     change), the whole array (0, NY, 0, NX): then the ghost maps are applied as well.
     sbox: a box that holds every such cell (the source box)."""
     NY, NX = Q.shape[1], Q.shape[2]
+    if ONE_ROW:                      # one row: widened_box gives the whole array there
+        return np.int64(0), NY, np.int64(0), NX
     lo = np.full(NY, NX, dtype=np.int64)
     hi = np.full(NY, -1, dtype=np.int64)
     j0, j1, i0, i1 = within(sbox, ng, ng, NY, NX)

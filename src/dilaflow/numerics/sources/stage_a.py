@@ -167,21 +167,32 @@ def coupled_cells(U, Q, ng, P, box):
     Outside the box no cell is stuck or active, so the count is > 0 exactly when it is
     over the whole interior."""
     NY, NX = U.shape[1], U.shape[2]
-    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
-    for j in prange(j0, j1):
-        for i in range(i0, i1):
-            if drag_is_rigid(P) or Q[Q_STK, j, i] > 0.0:
-                cnt[j] += 1
-            elif Q[Q_ACT, j, i] > 0.0:
-                if reduced_mass(U[ROW_M, j, i], Q[Q_NF, j, i], P) > 0.0:
-                    cnt[j] += 1
-    n = cnt.sum()
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        n = _coupled_count(U, Q, j0, i0, i1, P)
+    else:
+        cnt = np.zeros(NY, dtype=np.int64)
+        for j in prange(j0, j1):
+            cnt[j] = _coupled_count(U, Q, j, i0, i1, P)
+        n = cnt.sum()
     if n == 0:
         for j in prange(j0, j1):
             for i in range(i0, i1):
                 Q[Q_ACT, j, i] = 0.0
     return n
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of coupled_cells
+def _coupled_count(U, Q, j, i0, i1, P):
+    """coupled_cells' count on row j, columns i0 .. i1 - 1."""
+    cnt = 0
+    for i in range(i0, i1):
+        if drag_is_rigid(P) or Q[Q_STK, j, i] > 0.0:
+            cnt += 1
+        elif Q[Q_ACT, j, i] > 0.0:
+            if reduced_mass(U[ROW_M, j, i], Q[Q_NF, j, i], P) > 0.0:
+                cnt += 1
+    return cnt
 
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)

@@ -18,8 +18,8 @@ from dilaflow.numerics.sources.dilatancy import dilatancy_update_f0
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_UF,
     Q_Q, Q_BETA, Q_ACT, Q_PHI0, Q_T, Q_NF, Q_DIVQ, Q_AQ, Q_STK, Q_CA, Q_CB, Q_CC, Q_CPI,
     Q_CPB, Q_PIP0, Q_PBP0, Q_SG, Q_SLO, Q_SHI, Q_S, Q_SAVE_U, Q_SAVE_Q, SAVE_U, SAVE_Q, Q_VS, Q_J,
-    EPS_PHASE, cell_primitives, empty, empty_primitives, ghost_end, ghost_ends, ncomp, norm2,
-    within)
+    EPS_PHASE, ONE_ROW, cell_primitives, empty, empty_primitives, ghost_end, ghost_ends, ncomp,
+    norm2, within)
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.uindex import ONE, ix
 
@@ -166,8 +166,10 @@ def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     replayed instead (2D only). Returns the number of cells that turned unsaturated
     (_dilate)."""
     NY, NX = U.shape[1], U.shape[2]
-    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _dilatancy_row(U, Q, dt, j0, i0, i1, P, M, stk, mode, changed, again)
+    cnt = np.zeros(NY, dtype=np.int64)
     for j in prange(j0, j1):
         cnt[j] = _dilatancy_row(U, Q, dt, j, i0, i1, P, M, stk, mode, changed, again)
     return cnt.sum()
@@ -241,9 +243,12 @@ def coulomb(U, Q, dt, ng, P, rest, box, again):
     fixed point (step.friction_stages). The speed stage A starts from sets the scale
     where the friction stops every cell (v_A is then round-off)."""
     NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        d, sm = _coulomb_row(U, Q, dt, j0, i0, i1, P, rest, again)
+        return d / sm if sm > 0.0 else 0.0
     dmax = np.zeros(NY)
     smax = np.zeros(NY)
-    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
         dmax[j], smax[j] = _coulomb_row(U, Q, dt, j, i0, i1, P, rest, again)
     d, sm = dmax.max(), smax.max()
@@ -276,22 +281,35 @@ def stick_slip_coupled(U, Q, rest, ng, P, box):
     B's friction impulse varies smoothly and the two stages stay split (a pass as
     always)."""
     NY, NX = U.shape[1], U.shape[2]
+    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        a, b, c = _coupled_row(U, Q, rest, j0, i0, i1, P)
+        return a > 0 and b > 0 and c > 0
     nrest = np.zeros(NY, dtype=np.int64)
     nfric = np.zeros(NY, dtype=np.int64)
     ncoup = np.zeros(NY, dtype=np.int64)
-    j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            h = Q[Q_H, j, i]
-            if h <= P.h_dry or U[ROW_M, j, i] <= EPS_PHASE * h:
-                continue
-            if rest[j, i] == 1:
-                nrest[j] += 1
-            if Q[Q_STK, j, i] <= 0.0 and (Q[Q_J, j, i] != 0.0 or Q[Q_J + 1, j, i] != 0.0):
-                nfric[j] += 1
-            if Q[Q_ACT, j, i] > 0.0 and Q[Q_CC, j, i] > 0.0:
-                ncoup[j] += 1
+        nrest[j], nfric[j], ncoup[j] = _coupled_row(U, Q, rest, j, i0, i1, P)
     return nrest.sum() > 0 and nfric.sum() > 0 and ncoup.sum() > 0
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of stick_slip_coupled
+def _coupled_row(U, Q, rest, j, i0, i1, P):
+    """stick_slip_coupled's counts on row j, columns i0 .. i1 - 1: the cells with grains
+    at rest, those whose grains stage B moved that the stick set does not hold, those
+    with a Psi coefficient c > 0."""
+    nrest, nfric, ncoup = 0, 0, 0
+    for i in range(ix(i0), ix(i1)):
+        h = Q[Q_H, j, i]
+        if h <= P.h_dry or U[ROW_M, j, i] <= EPS_PHASE * h:
+            continue
+        if rest[j, i] == 1:
+            nrest += 1
+        if Q[Q_STK, j, i] <= 0.0 and (Q[Q_J, j, i] != 0.0 or Q[Q_J + 1, j, i] != 0.0):
+            nfric += 1
+        if Q[Q_ACT, j, i] > 0.0 and Q[Q_CC, j, i] > 0.0:
+            ncoup += 1
+    return nrest, nfric, ncoup
 
 
 @kernel(parallel=True)

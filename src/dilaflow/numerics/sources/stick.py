@@ -32,7 +32,7 @@ from dilaflow.numerics.sources.lines import active_region
 from dilaflow.numerics.sources.stage_a import copy_rows, relative_stage
 from dilaflow.numerics.sources.cells import (centred_A_divq, Q_H, Q_PHI, Q_V, Q_U, Q_NF,
     Q_STK, Q_T, Q_ACT, Q_CPI, Q_CPB, Q_QN, Q_VI, Q_UI, Q_PIP0, Q_PBP0, Q_S, EPS_PHASE, ghost_end,
-    ghost_ends, ON, norm2, within)
+    ghost_ends, ON, ONE_ROW, norm2, within)
 from dilaflow.numerics.sources.cells import R_V, R_VI
 from dilaflow.numerics.state import ROW_M
 from dilaflow.numerics.uindex import ix
@@ -44,15 +44,25 @@ MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest st
 def _start_stuck(U, Q, ng, P, box):
     """S_STK := 1 in every interior cell (of the box) with grains; returns their number."""
     NY, NX = U.shape[1], U.shape[2]
-    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _start_row(U, Q, j0, i0, i1, P)
+    cnt = np.zeros(NY, dtype=np.int64)
     for j in prange(j0, j1):
-        for i in range(ix(i0), ix(i1)):
-            h = Q[Q_H, j, i]
-            g = h > P.h_dry and U[ROW_M, j, i] > EPS_PHASE * h
-            Q[Q_STK, j, i] = 1.0 if g else 0.0
-            cnt[j] += 1 if g else 0
+        cnt[j] = _start_row(U, Q, j, i0, i1, P)
     return cnt.sum()
+
+
+@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of _start_stuck
+def _start_row(U, Q, j, i0, i1, P):
+    """_start_stuck on row j, columns i0 .. i1 - 1: the number flagged."""
+    cnt = 0
+    for i in range(ix(i0), ix(i1)):
+        h = Q[Q_H, j, i]
+        g = h > P.h_dry and U[ROW_M, j, i] > EPS_PHASE * h
+        Q[Q_STK, j, i] = 1.0 if g else 0.0
+        cnt += 1 if g else 0
+    return cnt
 
 
 @kernel(parallel=True)
@@ -93,8 +103,10 @@ def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     reaction exceeds the static threshold, T = T_static for the others. Returns the
     number dropped."""
     NY, NX = U.shape[1], U.shape[2]
-    cnt = np.zeros(NY, dtype=np.int64)
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
+    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
+        return _test_row(U, Q, b2, dx, dy, dt, j0, i0, i1, P)
+    cnt = np.zeros(NY, dtype=np.int64)
     for j in prange(j0, j1):
         cnt[j] = _test_row(U, Q, b2, dx, dy, dt, j, i0, i1, P)
     return cnt.sum()
