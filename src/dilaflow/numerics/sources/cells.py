@@ -301,13 +301,13 @@ def mixture_box(U, ng, w, P):
     z = np.int64(0)
     if one_fluid_velocity(P):
         return z, np.int64(1), z, NX
-    lo, hi = NX, np.int64(-1)
-    for i in range(ng, NX - ng):
-        if not plain_fluid(U, 0, i, P.h_dry):
-            lo = min(lo, i)
-            hi = i
-    if hi < 0:
+    lo, hi = ng, NX - ng - 1          # the first and the last flagged cell, from each end
+    while lo <= hi and plain_fluid(U, 0, lo, P.h_dry):
+        lo += 1
+    if lo > hi:
         return z, np.int64(1), z, NX
+    while plain_fluid(U, 0, hi, P.h_dry):
+        hi -= 1
     ia = lo - w if lo - w >= ng else z
     ib = hi + w + 1 if hi + w < NX - ng else NX
     return z, np.int64(1), ia, ib
