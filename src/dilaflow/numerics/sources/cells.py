@@ -290,10 +290,10 @@ def plain_fluid(U, j, i, h_dry):
 
 @kernel
 def mixture_box(U, ng, w, P):
-    """One row (a 1D run, NY = 1): the box (0, 1, ia, ib) of the interior cells that are
-    not a plain fluid (plain_fluid), widened by w cells; a side that would come within w
-    cells of a ghost takes the ghosts of that side (ia = 0, ib = NX), as the whole row
-    does. The whole row where no cell is flagged, or where a plain fluid has a velocity
+    """One row (a 1D run, NY = 1): the box (0, 1, ia, ib) of the cells that are not a
+    plain fluid (plain_fluid), widened by w cells; a side that would come within w cells
+    of a ghost, or whose ghosts are flagged, takes the ghosts of that side (ia = 0,
+    ib = NX), as the whole row does. The whole row where no cell is flagged, or where a plain fluid has a velocity
     in the source step's primitives (one_fluid_velocity: q = u there). Outside the box
     every cell is a plain fluid at least w cells from a flagged one (the step there is
     the identity, step.source_step_core)."""
@@ -301,7 +301,8 @@ def mixture_box(U, ng, w, P):
     z = np.int64(0)
     if one_fluid_velocity(P):
         return z, np.int64(1), z, NX
-    lo, hi = ng, NX - ng - 1          # the first and the last flagged cell, from each end
+    lo, hi = z, NX - 1    # the first and the last flagged cell, from each end; a flagged
+    #                       ghost (inflow data beside a plain fluid) takes its side's ghosts
     while lo <= hi and plain_fluid(U, 0, lo, P.h_dry):
         lo += 1
     if lo > hi:
