@@ -238,7 +238,7 @@ def kernel(fn=None, *, cold=False, **options):
     if options.get("parallel") is True:
         options["parallel"] = PARALLEL
     dispatcher = _locked(njit(**{**OPTIONS, **options})(fn))
-    if cold:
+    if cold or options.get("forceinline") or options.get("_nrt") is False:   # IN_CALLERS
         _COLD.add(dispatcher)
     return dispatcher
 
@@ -325,7 +325,7 @@ def serial(dispatcher, one_row=False):
         opts["_nrt"] = False          # no refcounts: ~5 ns per array argument of a helper
     suffix = "_row" if one_row else "_serial"
     twin = _locked(njit(cache=True, **opts)(clone(f, glob, suffix)))
-    if dispatcher in _COLD:
+    if dispatcher in _COLD or one_row:   # a one-row twin: optimised in its callers
         _COLD.add(twin)
     _TWINS[key] = twin
     return twin

@@ -112,7 +112,7 @@ def _clean_row(U, j, i0, i1, h_dry, tol, slave_pore):
     return worst
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def nonfinite_cell(U, ng):
     """(j, i) of the first interior cell (row-major) holding a NaN/inf, (-1, -1) if none."""
     NY, NX = U.shape[1], U.shape[2]
@@ -307,7 +307,7 @@ def _whole(A):
     return np.int64(0), A.shape[0], np.int64(0), A.shape[1]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def released(used, rest, ng, box, unflag):
     """Interior cells of box flagged at rest in ``used`` whose grains move after the
     source step (rest == 0): how many; unflagged in ``used`` if unflag."""

@@ -250,7 +250,7 @@ def within(box, lo, hi, NY, NX):
     return max(ja, lo), min(jb, NY - hi), max(ia, lo), min(ib, NX - hi)
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def occupied_box(U, ng, w):
     """The box (ja, jb, ia, ib) of the interior cells that are not empty (some of m, n,
     h_f non-zero), widened by w cells; the whole array (0, NY, 0, NX) where it would come

@@ -131,7 +131,7 @@ def diagnostics(U, Q, b2, dx, dy, ng, P, diag, box, full):
                 _p_e_base_cell(Q, b2, dx, dy, j, i, P, diag)
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def rest_flags(U, ng, rest):
     """rest = 1 where both solid momenta are exactly 0 (dt <= 0: diagnostics only)."""
     j0, j1, i0, i1 = within((0, U.shape[1], 0, U.shape[2]), ng, ng, U.shape[1], U.shape[2])

@@ -139,7 +139,7 @@ def window_stamp(ST):
     return ST[0]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def active_box(Q, ng, sbox):
     """(ja, jb, ia, ib): the rows ja .. jb - 1 and columns ia .. ib - 1 that stage A
     reads or changes, i.e. the box of the cells it can change (ACT > 0 or STK > 0)

@@ -94,7 +94,7 @@ def new_q(Q, axis, ng, GM, box, vrow):
                 Q[r, jg, ig] = sgn * Q[r, js, is_]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def copy_rows(Q, dst, src, nrows, box):
     """Q[dst + r] = Q[src + r], r < nrows, on the box."""
     ja, jb, ia, ib = box
@@ -158,7 +158,7 @@ def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
           R_PIC, R_V, R_PIC, OFF, gy, NN)
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def coupled_cells(U, Q, ng, P, box):
     """Interior cells (of the active box) the line solves would change: stuck (v := 0) or
     active with a reduced mass mu > 0 (drag and stresses act); all of them with the rigid
@@ -212,7 +212,7 @@ def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
             new_q(Q, AX_Y, ng, GM, box, R_V)
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def average(Q, ng, box, with_q):
     """v, u := the mean of the x-y order (rows Q_V, Q_U) and the y-x order (Q_VA, Q_UA);
     with_q: q' = (1 - phi)(u - v) of the mean into rows Q_QN as well (new_q's interior

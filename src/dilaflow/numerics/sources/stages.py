@@ -265,7 +265,7 @@ def _coulomb_row(U, Q, dt, j, i0, i1, P, rest, again):
     return dm, sm
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def stick_slip_coupled(U, Q, rest, ng, P, box):
     """Whether stage B's per-cell projection can break the balance stage A solved: in the
     interior of the box grains are at rest (rest), the friction of stage B moved the
@@ -294,7 +294,7 @@ def stick_slip_coupled(U, Q, rest, ng, P, box):
     return nrest.sum() > 0 and nfric.sum() > 0 and ncoup.sum() > 0
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def impulse_input(U, Q, ng, P, box):
     """The input of a further stage-A solve: v, u := those stage A started from (rows
     Q_VS), and the friction impulse J of stage B (rows Q_J) on the grains, v += J /
@@ -325,7 +325,7 @@ def _keep_row(A, r, Q, q, j, i0, i1, save):
             A[r, j, i] = Q[q, j, i]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def keep_pass(U, Q, box, save):
     """save: the rows the coupled passes change (SAVE_U of U, SAVE_Q of Q) into the rows
     Q_SAVE_U, Q_SAVE_Q, the shear speed Q_SG := |v| (the input one) and its bracket
@@ -345,7 +345,7 @@ def keep_pass(U, Q, box, save):
                 Q[Q_SHI, j, i] = np.inf
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def shear_update(Q, ng, box, h_dry):
     """After a coupled pass: per cell, the speed s it ended with against the speed s_G its
     dilatancy took. The end speed decreases with s_G (more dilation, more suction, more

@@ -40,7 +40,7 @@ from dilaflow.numerics.uindex import ix
 MAX_PASSES = 64     # removal passes (each drops >= 1 cell or ends); the rest stays held
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def _start_stuck(U, Q, ng, P, box):
     """S_STK := 1 in every interior cell (of the box) with grains; returns their number."""
     NY, NX = U.shape[1], U.shape[2]
@@ -55,7 +55,7 @@ def _start_stuck(U, Q, ng, P, box):
     return cnt.sum()
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def _restore(Q, ng, box):
     """Input velocities and Phi-parts of the interior (of the box); Phi-parts 0 where
     held."""

@@ -9,7 +9,7 @@ from dilaflow.numerics.sources.cells import widened_box
 from dilaflow.numerics.uindex import ix
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def changed_box(a, b, ng, w):
     """Interior box (j0, j1, i0, i1) of the cells where the flags a and b differ, widened
     by w; the whole interior where none differs or where the widened box would reach a
@@ -28,7 +28,7 @@ def changed_box(a, b, ng, w):
     return box
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def copy_box(dst, src, box):
     """dst = src on the box (all rows of the state)."""
     j0, j1, i0, i1 = box
@@ -38,7 +38,7 @@ def copy_box(dst, src, box):
                 dst[r, j, i] = src[r, j, i]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def copy_outside(dst, src, box, inner):
     """dst = src on the cells of box that are not in inner."""
     j0, j1, i0, i1 = box
@@ -51,7 +51,7 @@ def copy_outside(dst, src, box, inner):
                     dst[r, j, i] = src[r, j, i]
 
 
-@kernel(parallel=True)
+@kernel   # serial: little work per call (docs/performance.md, "First run")
 def keep_changed(kept, U, box, inner, changed):
     """changed := 1 in the cells of inner where some row of U differs from kept, 0 in the
     rest of box; then kept = U on inner."""
