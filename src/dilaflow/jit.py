@@ -16,11 +16,15 @@ Further options (``inline``, ``forceinline``, ``_nrt``) pass through unchanged
 (numerics/__init__.py for when to use them); ``parallel=True`` is :data:`PARALLEL`
 (numba's ``prange`` conversion only). ``cold=True`` is this module's own: the
 kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
-3 by default), for kernels whose run time is a small part of a step (set-up,
-diagnostics, output reductions); a kernel's level does not depend on which kernel
-compiles it first, since each compile sets its own (:class:`OptLevels`). A callee's code
-is optimised again inside every caller's module at the caller's level, so a cold helper
-inside a hot kernel runs at full speed there.
+3 by default); a kernel's level does not depend on which kernel compiles it first,
+since each compile sets its own (:class:`OptLevels`). A callee's code is linked into
+every caller's module and optimised again there at the caller's level, so a cold callee
+inside a hot kernel runs at full speed there: only the code of a kernel called from
+Python runs at its own level. Hence the kernels called from compiled code only are cold
+without the flag: the ``forceinline=True`` helpers, the row and line kernels without
+reference counts (``_nrt=False``) and the one-row twins (``serial(..., one_row=True)``,
+inside the 1D time loop and the 1D entry points). Each compiles its own module at
+COLD_OPT, with less CPU in LLVM's passes (docs/performance.md, "First run").
 
 Compile locks. Where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
 its helper process, solvers/warm2d.py; ``make warm``), each kernel's compiles run under a
@@ -34,8 +38,8 @@ hash of all the sources compiled code can come from (``STAMPED``: numerics/, mod
 this file, model/params.py, solvers/solver0d.py): :class:`StampedLocator`, put first in numba's list of
 cache locators, applies to the files under the package and keeps the place numba would
 choose (__pycache__, or NUMBA_CACHE_DIR, or the user-wide cache), adding that hash to
-the stamp. A change to any of those files recompiles every kernel once (about 1 min of
-CPU for the 1D kernels, 2 to 3 for the 2D ones: docs/performance.md, "First run").
+the stamp. A change to any of those files recompiles every kernel once (docs/performance.md,
+"First run").
 Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
 """
 import contextlib
@@ -231,14 +235,15 @@ PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
 
 def kernel(fn=None, *, cold=False, **options):
     """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
-    ``parallel=True`` is PARALLEL; ``cold=True``: compiled at LLVM level COLD_OPT (module
-    doc)."""
+    ``parallel=True`` is PARALLEL; ``cold=True``, and every ``forceinline=True`` or
+    ``_nrt=False`` kernel (called from compiled code only): compiled at LLVM level
+    COLD_OPT (module doc)."""
     if fn is None:
         return lambda f: kernel(f, cold=cold, **options)
     if options.get("parallel") is True:
         options["parallel"] = PARALLEL
     dispatcher = _locked(njit(**{**OPTIONS, **options})(fn))
-    if cold or options.get("forceinline") or options.get("_nrt") is False:   # IN_CALLERS
+    if cold or options.get("forceinline") or options.get("_nrt") is False:
         _COLD.add(dispatcher)
     return dispatcher
 
@@ -301,7 +306,9 @@ def serial(dispatcher, one_row=False):
     one_row: the twin only ever runs on one row of cells (a 1D state as (rows, 1, N)); in
     its tree the global ``ONE_ROW`` is True (``NAME_row``), so that the y passes of a
     kernel, written ``if not ONE_ROW and ydim(U):``, are pruned by numba before typing
-    and their kernels are not compiled (``ONE_ROW`` is False in the kernels themselves)."""
+    and their kernels are not compiled (``ONE_ROW`` is False in the kernels themselves).
+    A one-row twin is called from compiled code only (the 1D time loop, the 1D entry
+    points), which optimises its code again: it is compiled at COLD_OPT (module doc)."""
     key = (dispatcher, one_row)
     if key in _TWINS:
         return _TWINS[key]
@@ -325,7 +332,7 @@ def serial(dispatcher, one_row=False):
         opts["_nrt"] = False          # no refcounts: ~5 ns per array argument of a helper
     suffix = "_row" if one_row else "_serial"
     twin = _locked(njit(cache=True, **opts)(clone(f, glob, suffix)))
-    if dispatcher in _COLD or one_row:   # a one-row twin: optimised in its callers
+    if dispatcher in _COLD or one_row:
         _COLD.add(twin)
     _TWINS[key] = twin
     return twin

@@ -400,6 +400,86 @@ def test_cold_kernels_are_optimised_at_their_own_level(tmp_path):
     assert out["cold"] == [True, False, True, False, True, True]
 
 
+COLD_CALLEES_RUN = BARE_PACKAGE + textwrap.dedent("""
+    import json, sys
+    import numpy as np
+    from numba.core import codegen, config
+    levels = {}
+    _optimize = codegen.CPUCodeLibrary._optimize_final_module
+
+    def record(self):
+        levels.setdefault(self.name.split(".")[-1].split("$")[0], []).append(int(config.OPT))
+        return _optimize(self)
+    codegen.CPUCodeLibrary._optimize_final_module = record
+    sys.path.insert(0, sys.argv[1])
+    import c
+    from dilaflow import jit
+    x = np.arange(4.0)
+    vals = [c.hot_outer(x), c.outer_row(x)]
+    print(json.dumps(dict(vals=vals, levels=levels,
+                          cold=[jit.is_cold(getattr(c, n)) for n in
+                                ("helper", "row", "hot_outer", "outer_row", "plain")])))
+""")
+
+
+def test_helpers_row_kernels_and_one_row_twins_are_compiled_cold(tmp_path):
+    """The kernels whose own machine code never runs, since each caller's module holds
+    their code and optimises it again at the caller's level, compile at jit.COLD_OPT:
+    the forceinline helpers, the row kernels without refcounts (_nrt=False) and the
+    one-row twins (jit.serial(..., one_row=True)); a plain kernel and the caller stay at
+    numba's level, and the results do not change."""
+    (tmp_path / "c.py").write_text(textwrap.dedent("""
+        from numba import prange
+        from dilaflow.jit import kernel, serial
+
+
+        @kernel(forceinline=True)
+        def helper(x):
+            return 2.0 * x + 1.0
+
+
+        @kernel(_nrt=False)
+        def row(a, j):
+            s = 0.0
+            for i in range(a.shape[0]):
+                s += helper(a[i]) * j
+            return s
+
+
+        @kernel
+        def plain(a):
+            return a[0] + 1.0
+
+
+        @kernel(parallel=True)
+        def outer(a):
+            s = 0.0
+            for j in prange(3):
+                s += row(a, j)
+            return s + plain(a)
+
+
+        @kernel
+        def hot_outer(a):
+            return outer(a)
+
+
+        outer_row = serial(outer, one_row=True)
+    """))
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+    env.pop("NUMBA_OPT", None)
+    out = json.loads(subprocess.run([sys.executable, "-c", COLD_CALLEES_RUN, str(tmp_path)],
+                                    capture_output=True, text=True, check=True, env=env
+                                    ).stdout.strip().splitlines()[-1])
+    # sum over j of j * sum(2 a_i + 1), a = 0, 1, 2, 3: 3 * 16, and plain: 1
+    assert out["vals"] == [49.0, 49.0]
+    lv = out["levels"]
+    assert lv["helper"] == [COLD_OPT] and lv["row"] == [COLD_OPT]
+    assert lv["outer_row"] == [COLD_OPT]
+    assert lv["hot_outer"] == [3] and lv["plain"] == [3] and 3 in lv["outer"]
+    assert out["cold"] == [True, True, False, True, False]
+
+
 LOCKED_RUN = BARE_PACKAGE + textwrap.dedent("""
     import json, sys
     sys.path.insert(0, sys.argv[1])

@@ -29,9 +29,18 @@ Rules of compile time (docs/performance.md, "First run"; bench/compile_profile.p
 
 - Where it goes (the cold compile of a 2D run): about half in numba's front end (typing,
   the parfor passes and lowering of the ``parallel=True`` kernels, lowering to LLVM IR),
-  half in LLVM (function and module passes, machine code), ~1 % in cache writes. LLVM at
-  level 1 for every kernel instead of 3 takes only ~10 % off; ``@kernel(cold=True)``
-  offers it per kernel (dilaflow.jit).
+  half in LLVM (function and module passes, machine code), ~2 % in cache writes.
+- Every kernel's module holds the code of its whole call tree, optimised again at that
+  kernel's level: the code of a kernel that only compiled code calls never runs from
+  its own module. Those kernels compile at LLVM level 1 (``jit.COLD_OPT``): the
+  ``forceinline`` helpers, the row and line kernels without refcounts (``_nrt=False``)
+  and the one-row twins of the 1D path (dilaflow.jit); a kernel that Python calls keeps
+  numba's level 3 (or ``@kernel(cold=True)`` where its speed does not matter).
+- A parallel kernel compiles each ``prange`` body as a function of its own and two
+  wrappers around it, each module with the body's code again: a pass with little work
+  per call (the boxes of the release redo, the bookkeeping of the stick set and of
+  stage A, the control of the coupled passes, the finiteness check) is serial, its
+  ``prange`` a ``range``; 0.4-0.7 s of CPU less each.
 - ``parallel=True`` is ``jit.PARALLEL``: numba's conversion of the ``prange`` loops only.
   numba's other parfor passes (array expressions, numpy calls such as ``np.zeros`` or
   ``.sum()``, slice assignments, the fusion of adjacent parallel loops) would find

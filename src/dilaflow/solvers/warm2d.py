@@ -37,8 +37,8 @@ N = 6           # cells of the small arrays of compile_for (the types are the ru
 def source_tail(P):
     """(kernel, arguments) of the passes the first source step of a 2D run reaches last
     (step.source_step_core: the pore flux and write-back, and from the coupled passes
-    stages.shear_update, stage B and the dilatancy stage), the last first, with arguments
-    of the types the source step gives them."""
+    stage B and the dilatancy stage), the last first, with arguments of the types the
+    source step gives them."""
     from dilaflow.numerics.sources import pore_flux as pf
     from dilaflow.numerics.sources import stages as sg
     from dilaflow.numerics.sources.cells import OFF, new_scratch
@@ -53,8 +53,6 @@ def source_tail(P):
             (pf.limit_faces, (U, Q, d, d, d, NG, GM, box)),
             (pf.face_fluxes, (U, Q, NG, GM, box, d, d, d)),
             (pf.map_ghosts, (Q, NG, GM)),
-            (sg.shear_update, (Q, NG, box, P.h_dry)),
-            (sg.stick_slip_coupled, (U, Q, rest, NG, P, box)),
             (sg.coulomb, (U, Q, d, NG, P, rest, box, OFF)),
             (sg.dilatancy_stage, (U, Q, d, NG, P, box, memo, stk, 1, rest, False)))
 
@@ -62,8 +60,13 @@ def source_tail(P):
 def step_tail(P):
     """(kernel, arguments) of the kernels a 2D run reaches after its first source step
     (the release redo: reductions.release_all, the transport's boxes; the checks of a
-    step), the last first, with arguments of the types the run gives them."""
+    step), the last first, then two that the run reaches in its first step and the
+    helper's source step does not (the clean-up after the transport, the impulse input
+    of the fixed point of stages A and B), with arguments of the types the run gives
+    them."""
     from dilaflow.numerics import reductions as dg
+    from dilaflow.numerics.sources import stages as sg
+    from dilaflow.numerics.sources.cells import new_scratch
     from dilaflow.numerics.transport import boxes as bx
     from dilaflow.solvers.record2d import NG
     from dilaflow.solvers.stepper2d import Stepper2D
@@ -75,7 +78,9 @@ def step_tail(P):
             (bx.keep_changed, (U, U, box, box, flags)),
             (bx.copy_outside, (U, U, box, box)),
             (bx.changed_box, (flags, flags, NG, Stepper2D.REDO_MARGIN)),
-            (dg.release_all, (flags, flags, NG)))
+            (dg.release_all, (flags, flags, NG)),
+            (sg.impulse_input, (U, new_scratch(N, N), NG, P, box)),
+            (dg.clean_up_box, (U, P.h_dry, 1e-12, P.rho_f <= 0.0, box)))
 
 
 def compile_all(pairs):
