@@ -69,10 +69,11 @@ class CompileNotice:
             self.status = None
 
 
-# cold compile on a quiet 2-core machine (docs/performance.md, "First run"); a first 2D
-# run compiles in two processes where it can (solvers/warm2d.py), else alone
-COMPILE_SECONDS = {0: 30, 1: 135, 2: 75}
-COMPILE_SECONDS_ALONE_2D = 145
+# cold compile on a quiet 2-core machine, estimated from same-kernel ratios measured on
+# the loaded shared host (docs/performance.md, "First run"); a first 2D run compiles in
+# two processes where it can (solvers/warm2d.py), else alone
+COMPILE_SECONDS = {0: 30, 1: 130, 2: 60}
+COMPILE_SECONDS_ALONE_2D = 120
 
 
 def compile_seconds(dimension: int) -> int:
