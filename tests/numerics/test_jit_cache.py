@@ -474,8 +474,8 @@ def test_helpers_row_kernels_and_one_row_twins_are_compiled_cold(tmp_path):
     # sum over j of j * sum(2 a_i + 1), a = 0, 1, 2, 3: 3 * 16, and plain: 1
     assert out["vals"] == [49.0, 49.0]
     lv = out["levels"]
-    assert lv["helper"] == [COLD_OPT] and lv["row"] == [COLD_OPT]
-    assert lv["outer_row"] == [COLD_OPT]
+    # row compiles for the prange index of outer and the range index of its twin
+    assert set(lv["helper"]) == set(lv["row"]) == set(lv["outer_row"]) == {COLD_OPT}
     assert lv["hot_outer"] == [3] and lv["plain"] == [3] and 3 in lv["outer"]
     assert out["cold"] == [True, True, False, True, False]
 
