@@ -88,8 +88,7 @@ def test_the_first_2d_run_starts_the_compile_helper_and_ends_it(tmp_path, monkey
         args_file = Path(cmd[3])
         assert args_file.exists()
         assert compiled == [["write_back", "limit_faces", "face_fluxes", "map_ghosts",
-                             "shear_update", "stick_slip_coupled", "coulomb",
-                             "dilatancy_stage"]]
+                             "coulomb", "dilatancy_stage"]]
     assert started[1] == ("ended", True) and not args_file.exists()
     monkeypatch.setenv("DILAFLOW_COMPILE_HELPER", "0")
     assert not useful()
