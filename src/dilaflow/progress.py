@@ -69,11 +69,12 @@ class CompileNotice:
             self.status = None
 
 
-# cold compile on a quiet 2-core machine, estimated from same-kernel ratios measured on
-# the loaded shared host (docs/performance.md, "First run"); a first 2D run compiles in
-# two processes where it can (solvers/warm2d.py), else alone
-COMPILE_SECONDS = {0: 30, 1: 130, 2: 60}
-COMPILE_SECONDS_ALONE_2D = 120
+# cold compile on a quiet 2-core machine (docs/performance.md, "First run": 2D with its
+# helper measured, 1D and 2D alone estimated from same-sitting ratios to the kernels of
+# the last measurement); a first 2D run compiles in two processes where it can
+# (solvers/warm2d.py), else alone
+COMPILE_SECONDS = {0: 30, 1: 130, 2: 50}
+COMPILE_SECONDS_ALONE_2D = 125
 
 
 def compile_seconds(dimension: int) -> int:
