@@ -64,10 +64,12 @@ class NotAvailableError(DilaflowError):
 
 
 def shorten(text: str, limit: int = 80) -> str:
-    """``text`` cut to about ``limit`` characters for a message (a 100k-character key)."""
+    """``text`` cut to about ``limit`` characters for a message (a 100k-character key): its
+    head and its tail, which keeps the name at the end of a long path."""
     if len(text) <= limit:
         return text
-    return f"{text[:limit - 20]}... ({len(text)} characters)"
+    k = limit // 2 - 12
+    return f"{text[:k]}...{text[-k:]} ({len(text)} characters)"
 
 
 def show(value, limit: int | None = None) -> str:

@@ -9,7 +9,7 @@ import tomli_w
 
 from case_data import valid
 from dilaflow.case.load import load_case
-from dilaflow.errors import CaseError
+from dilaflow.errors import CaseError, shorten, show
 
 rasterio = pytest.importorskip("rasterio")
 from rasterio.crs import CRS  # noqa: E402
@@ -181,8 +181,9 @@ def test_exact_messages_for_shapes(tmp_path):
 
 def test_exact_messages_for_rasters(tmp_path):
     case = case_2d(tmp_path, x_max=X0 + 25.0)
+    dem = shorten(show(str((tmp_path / "dem.tif").resolve())))   # long under pytest-xdist
     assert message(tmp_path, case) == (
-        f'bed.file = "{(tmp_path / "dem.tif").resolve()}": run extent x [500001, 500025], '
+        f'bed.file = {dem}: run extent x [500001, 500025], '
         "y [5.1e+06, 5.10001e+06] is not inside the raster extent x [500000, 500020], "
         "y [5.1e+06, 5.10002e+06]")
     case = case_2d(tmp_path)
@@ -240,3 +241,11 @@ def test_dam_break_example_is_a_pure_fluid_on_a_partly_dry_bed():
     assert np.all(c.fields["phi"] == 0) and np.all(c.fields["h_m"] == 0)
     assert h_f.max() == 1.0 and 0.2 < (h_f == 0).mean() < 0.9     # wet and dry cells
     assert c.b.max() == pytest.approx(0.4, rel=0.05)
+
+
+def test_a_long_value_keeps_its_head_and_its_tail():
+    path = show("/a/very/long/folder/" * 8 + "valley_dem.tif")
+    text = shorten(path)
+    assert len(text) <= 80 and text.startswith('"/a/very/long/')
+    assert text.endswith('valley_dem.tif" (176 characters)'), text
+    assert shorten("short") == "short"
