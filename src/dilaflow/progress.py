@@ -73,7 +73,7 @@ class CompileNotice:
 # helper measured, 1D and 2D alone estimated from same-sitting ratios to the kernels of
 # the last measurement); a first 2D run compiles in two processes where it can
 # (solvers/warm2d.py), else alone
-COMPILE_SECONDS = {0: 30, 1: 130, 2: 50}
+COMPILE_SECONDS = {0: 30, 1: 110, 2: 60}
 COMPILE_SECONDS_ALONE_2D = 125
 
 

@@ -92,8 +92,8 @@ def _put(A, r, line, c, a, v):
         A[r, c, line] = v
 
 
-@kernel(inline="always")
-def _given_ghost(A, line, g, src, wsrc, a, low, bv):
+@kernel(forceinline=True)   # a kernel of its own: inlined by numba, its copies in every fill
+def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # took ~40 s of a first 2D compile
     """Ghost g of a BC_INFLOW side of a state line from the nearest interior cell src (its
     mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6): a
     discharge q > 0 (BV_QM with BV_PHI, BV_QF) sets the depth inflow_depth and the normal
@@ -183,14 +183,14 @@ def _fill2d(A, ng, bcL, bcR, bcB, bcT, axes, BV):
         _line_ghosts(A, j, ng, bcL, bcR, axes, 0, BV, 0, 1)
 
 
-@kernel(parallel=True)
+@kernel   # serial: a few cells per row (parallel loops of the inflow code cost ~10 s to compile)
 def fill_sides2d(U, ng, bcL, bcR, bcB, bcT, BV):
     """Fill the ghosts of U (NV_2D, NY, NX) in place, BC_INFLOW sides from the side values
     BV (4, NBV)."""
     _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, BV)
 
 
-@kernel(parallel=True)
+@kernel   # serial, as fill_sides2d
 def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
     """Fill the ghosts of U (NV_2D, NY, NX) in place (sides without values)."""
     _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, NO_VALUES)
