@@ -149,29 +149,49 @@ def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # took ~40 s of a first 2D
 
 
 @kernel(inline="always")
+def _copy_ghost(A, line, g, src, sgn, code, axes, a):
+    """Ghost g of a line of A from cell src: rows whose sign-rule axis is a (the normal
+    momenta) times sgn, the rest flags 0 in a BC_INFLOW ghost, the other rows copied."""
+    for r in range(A.shape[0]):
+        s = sgn if axes[r] == a else 1.0
+        if code == BC_INFLOW and axes[r] == REST:
+            s = 0.0
+        if a == 0:
+            A[r, line, g] = s * A[r, line, src]
+        else:
+            A[r, g, line] = s * A[r, src, line]
+
+
+@kernel(inline="always")
 def _line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a, BV, s_lo, s_hi):
-    """The ghosts of one line of A (nv, NY, NX) along axis a (0: row j = line, x-ghosts;
-    1: column i = line, y-ghosts); rows whose sign-rule axis is a (the normal momenta) flip;
-    BC_INFLOW: the state from the side values BV[s_lo], BV[s_hi] (_given_ghost), a cell
-    array copied, the rest flags 0."""
+    """The ghosts of one line of a state A (nv, NY, NX) along axis a (0: row j = line,
+    x-ghosts; 1: column i = line, y-ghosts): _copy_ghost, and on a BC_INFLOW side the
+    state from the side values BV[s_lo], BV[s_hi] (_given_ghost)."""
     N = A.shape[2 - a]
     for k in range(ng):
         for low in (True, False):
             g = ng - 1 - k if low else N - ng + k
             code = bc_lo if low else bc_hi
             src, sgn = ghost_source(N, ng, g, low, code)
-            if code == BC_INFLOW and A.shape[0] > 1:
+            if code == BC_INFLOW:
                 wsrc = ghost_source(N, ng, g, low, BC_WALL)[0]
                 _given_ghost(A, line, g, src, wsrc, a, low, BV[s_lo if low else s_hi])
-                continue
-            for r in range(A.shape[0]):
-                s = sgn if axes[r] == a else 1.0
-                if code == BC_INFLOW and axes[r] == REST:
-                    s = 0.0
-                if a == 0:
-                    A[r, line, g] = s * A[r, line, src]
-                else:
-                    A[r, g, line] = s * A[r, src, line]
+            else:
+                _copy_ghost(A, line, g, src, sgn, code, axes, a)
+
+
+@kernel(inline="always")
+def _cell_line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a):
+    """_line_ghosts of a cell array A (1, NY, NX) (the bed, the rest flags): every side
+    by _copy_ghost (a BC_INFLOW side: the copy, rest flags 0), so that the cell arrays'
+    fills do not compile the inflow code."""
+    N = A.shape[2 - a]
+    for k in range(ng):
+        for low in (True, False):
+            g = ng - 1 - k if low else N - ng + k
+            code = bc_lo if low else bc_hi
+            src, sgn = ghost_source(N, ng, g, low, code)
+            _copy_ghost(A, line, g, src, sgn, code, axes, a)
 
 
 @kernel(inline="always")
@@ -202,9 +222,9 @@ def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1, NO_VALUES, 2, 3)
+        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1)
     for j in range(NY):
-        _line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0, NO_VALUES, 0, 1)
+        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0)
 
 
 @kernel
@@ -213,9 +233,9 @@ def fill_rest2d(a, ng, bcL, bcR, bcB, bcT):
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _line_ghosts(A, i, ng, bcB, bcT, AXIS_REST, 1, NO_VALUES, 2, 3)
+        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_REST, 1)
     for j in range(NY):
-        _line_ghosts(A, j, ng, bcL, bcR, AXIS_REST, 0, NO_VALUES, 0, 1)
+        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_REST, 0)
 
 
 @kernel
@@ -236,15 +256,13 @@ def fill_state(U, ng, bcL, bcR):
 @kernel
 def fill_scalar(a, ng, bcL, bcR):
     """Fill the ghosts of a 1D cell array (the bed) in place."""
-    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL, 0, NO_VALUES, 0,
-                 1)
+    _cell_line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_CELL, 0)
 
 
 @kernel
 def fill_rest(a, ng, bcL, bcR):
     """Fill the ghosts of the 1D rest flags in place (0 in a BC_INFLOW ghost)."""
-    _line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_REST, 0, NO_VALUES, 0,
-                 1)
+    _cell_line_ghosts(a.reshape(1, 1, a.shape[0]), 0, ng, bcL, bcR, AXIS_REST, 0)
 
 
 @kernel
