@@ -71,3 +71,44 @@ def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
     assert err == (f"error: interrupted ({signal.Signals(sig).name}); no output written, "
                    "an earlier output file is kept as it was\n")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml", "marker"]
+
+
+# The command line's start: dilaflow.api (numpy, xarray, the solvers: ~3 s) is imported
+# after the handlers are installed. The finder below makes that import slow and marks it.
+SLOW_IMPORT = textwrap.dedent("""
+    import importlib.abc, sys, time
+    from pathlib import Path
+    marker = Path(sys.argv[1])
+
+    class Slow(importlib.abc.MetaPathFinder):
+        def find_spec(self, name, path, target=None):
+            if name == "dilaflow.api":
+                marker.write_text("importing")
+                time.sleep(30)
+            return None
+
+    sys.meta_path.insert(0, Slow())
+    from dilaflow import cli
+    sys.exit(cli.main(sys.argv[2:]))
+""")
+
+
+def test_a_signal_while_the_command_line_imports_the_solver_is_one_line(tmp_path):
+    case = tmp_path / "case.toml"
+    case.write_text(tomli_w.dumps(valid(0)))
+    marker = tmp_path / "marker"
+    env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
+    proc = subprocess.Popen([sys.executable, "-c", SLOW_IMPORT, str(marker), "run", str(case),
+                             "-o", str(tmp_path / "out.nc"), "-q"], env=env, cwd=tmp_path,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.monotonic() + WAIT
+    while not marker.exists():
+        assert proc.poll() is None, proc.communicate()
+        assert time.monotonic() < deadline, "the helper never started"
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=WAIT)
+    assert proc.returncode == 128 + signal.SIGINT, err
+    assert err == ("error: interrupted (SIGINT); no output written, an earlier output file "
+                   "is kept as it was\n")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["case.toml", "marker"]
