@@ -50,13 +50,10 @@ HELPER = textwrap.dedent("""
 """)
 
 
-def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
-    sig = signal.SIGINT              # any of the stop signals: the same handler
-    case = tmp_path / "case.toml"
-    case.write_text(tomli_w.dumps(valid(0)))
-    marker, out = tmp_path / "marker", tmp_path / "out.nc"
+def start(tmp_path, script, marker, case, out):
+    """`script marker run case -o out -q` in a child process, once it has written marker."""
     env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
-    proc = subprocess.Popen([sys.executable, "-c", HELPER, str(marker), "run", str(case),
+    proc = subprocess.Popen([sys.executable, "-c", script, str(marker), "run", str(case),
                              "-o", str(out), "-q"], env=env, cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + WAIT
@@ -64,6 +61,15 @@ def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
         assert proc.poll() is None, proc.communicate()
         assert time.monotonic() < deadline, "the helper never started"
         time.sleep(0.02)
+    return proc
+
+
+def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
+    sig = signal.SIGINT              # any of the stop signals: the same handler
+    case = tmp_path / "case.toml"
+    case.write_text(tomli_w.dumps(valid(0)))
+    marker, out = tmp_path / "marker", tmp_path / "out.nc"
+    proc = start(tmp_path, HELPER, marker, case, out)
     time.sleep(0.3)
     proc.send_signal(sig)
     _, err = proc.communicate(timeout=WAIT)
@@ -97,15 +103,7 @@ def test_a_signal_while_the_command_line_imports_the_solver_is_one_line(tmp_path
     case = tmp_path / "case.toml"
     case.write_text(tomli_w.dumps(valid(0)))
     marker = tmp_path / "marker"
-    env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
-    proc = subprocess.Popen([sys.executable, "-c", SLOW_IMPORT, str(marker), "run", str(case),
-                             "-o", str(tmp_path / "out.nc"), "-q"], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + WAIT
-    while not marker.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "the helper never started"
-        time.sleep(0.02)
+    proc = start(tmp_path, SLOW_IMPORT, marker, case, tmp_path / "out.nc")
     proc.send_signal(signal.SIGINT)
     _, err = proc.communicate(timeout=WAIT)
     assert proc.returncode == 128 + signal.SIGINT, err
