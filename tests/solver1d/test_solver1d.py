@@ -325,13 +325,11 @@ def test_random_film_states_stay_finite_and_admissible():
     """200 random states of thin films beside thick cells: thicknesses of either layer
     log-uniform in 1e-8 .. 1e-1 m (h_dry = 1e-8), a quarter of the cells grain-free (phi =
     0), velocities up to 1 m/s, all closures and both models, 50 steps: finite, h >= 0,
-    0 < phi < 1 where wet (h_f >= -n: n_a >= 0), and no velocity above 5 m/s in a layer
-    thicker than 1e-5 m
-    (measured: 2.5 m/s). What keeps them so: the blocked-interface contact bound and the
-    pore-flux cap (docs/numerics.md §5, docs/sources.md step 6), and stage A's Phi-parts at
-    the dilated state's rate (docs/sources.md step 4). Films thinner than 1e-7 m reach up
-    to 7e3 m/s (docs/sources.md "Known limits"), so they are not
-    bounded here."""
+    0 < phi < 1 where wet (h_f >= -n: n_a >= 0), and no velocity above 5 m/s in any layer
+    thicker than h_dry (measured: 2.3 m/s; bench/film_speeds.py). What keeps them so: the
+    blocked-interface contact bound and the pore-flux cap (docs/numerics.md §5,
+    docs/sources.md step 6), stage A's Phi-parts at the dilated state's rate and the share
+    of a face's Phi-force beside a film (docs/sources.md step 4)."""
     worst = 0.0
     for seed in range(200):
         rng = np.random.default_rng(seed)
@@ -358,7 +356,7 @@ def test_random_film_states_stay_finite_and_admissible():
         unsat = U[2] < 0.0          # the pore fluid n_a, its momentum n u + h_f u_f there
         na, qa = np.where(unsat, U[1] + U[2], U[1]), np.where(unsat, U[4] + U[5], U[4])
         for q, d in ((U[3], U[0]), (qa, na), (U[5], np.maximum(U[2], 0.0))):
-            thick = d > 1e-5
+            thick = d > P.h_dry
             worst = max(worst, float(np.abs(q[thick] / d[thick]).max(initial=0.0)))
     assert 0.0 < worst <= 5.0
 
