@@ -216,26 +216,27 @@ def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
     _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, NO_VALUES)
 
 
-@kernel
-def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
-    """Fill the ghosts of a cell array (NY, NX) (the bed) in place."""
+@kernel(inline="always")
+def _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, axes):
+    """Fill the ghosts of a cell array a (NY, NX) in place (_cell_line_ghosts)."""
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1)
+        _cell_line_ghosts(A, i, ng, bcB, bcT, axes, 1)
     for j in range(NY):
-        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0)
+        _cell_line_ghosts(A, j, ng, bcL, bcR, axes, 0)
+
+
+@kernel
+def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
+    """Fill the ghosts of a cell array (NY, NX) (the bed) in place."""
+    _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, AXIS_CELL)
 
 
 @kernel
 def fill_rest2d(a, ng, bcL, bcR, bcB, bcT):
     """Fill the ghosts of the rest flags (NY, NX) in place (0 in a BC_INFLOW ghost)."""
-    NY, NX = a.shape
-    A = a.reshape(1, NY, NX)
-    for i in range(ng, NX - ng):
-        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_REST, 1)
-    for j in range(NY):
-        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_REST, 0)
+    _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, AXIS_REST)
 
 
 @kernel

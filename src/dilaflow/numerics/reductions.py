@@ -1,6 +1,6 @@
-"""Reductions of the solvers, one code for 1D and 2D (docs/numerics.md §4, §7, §8): CFL
-wave speeds, clean-up, finiteness, integrals, running maxima, output primitives,
-hyperbolicity check, release of resting cells.
+"""Reductions of the solvers, one code for 1D and 2D (docs/numerics.md §4, §7): CFL wave
+speeds, clean-up, finiteness, integrals, running maxima, output primitives, release of
+resting cells; the hyperbolicity check (numerics/hyperbolic.py) is imported here too.
 
 The kernels work on the state U (3 + 3 nd, NY, NX) and on cell arrays (NY, NX) with ng
 ghosts per side (none in y where NY = 1, cells.within). A 1D run calls their one-row
@@ -15,9 +15,9 @@ from dilaflow.jit import kernel, serial
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.sources.cells import ON, ONE_ROW, whole_box, within
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
-from dilaflow.numerics.hyperbolic import two_layer_hyperbolic
+from dilaflow.numerics.hyperbolic import hyperbolicity_cells, hyperbolicity_check  # noqa: F401
 from dilaflow.numerics.transport.flux import external_depth
-from dilaflow.numerics.transport.muscl import layer_velocities
+from dilaflow.numerics.transport.muscl import velocities
 from dilaflow.numerics.uindex import ix
 
 DIAG_R = 4        # the row of the dissipation rate R in diag (record1d.DIAG_ROWS)
@@ -37,16 +37,12 @@ def _snap(x, tol):
 @kernel(inline="always")
 def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
     """Clean-up of one cell of U (3 + 3 nd, NY, NX): round-off negatives in [-tol, 0) of
-    m, n and of the pore fluid n_a = n + min(h_f, 0) -> 0 (h_f may be negative down to -n:
-    an unsaturated column, docs/model.md §11; h_f = -n is a dry one); momenta of a mixture
-    thinner than h_dry -> 0 (where h_f < 0 the row h_f u_f too: it is the missing fluid's
-    share of the pore momentum n_a u = n u + h_f u_f, cells.pore_fluid; docs/sources.md,
-    "Unsaturated columns"), of an upper fluid in
-    (0, h_dry] -> 0 (h_f < 0 in a thicker mixture: that row is the missing fluid's share of
-    the pore momentum and is kept); slave_pore (rho_f = 0,
-    limit 4: the pore volume has no momentum): u = v per component, n u = n v, and
-    h_f u_f = h_f v where h_f < 0 (the pore momentum is the sum of both rows there,
-    cells.pore_fluid). Returns the most negative of m, n, n_a left."""
+    m, n and of the pore fluid n_a = n + min(h_f, 0) -> 0 (h_f >= -n: an unsaturated
+    column, docs/model.md §11); the momenta of a mixture thinner than h_dry -> 0, with the
+    row h_f u_f where h_f < 0 (the missing fluid's share of the pore momentum n_a u = n u
+    + h_f u_f, cells.pore_fluid), and those of an upper fluid in (0, h_dry]; slave_pore
+    (rho_f = 0, limit 4): u = v per component in both rows of the pore momentum. Returns
+    the most negative of m, n, n_a left."""
     m, wm = _snap(U[ROW_M, j, i], tol)
     n, wn = _snap(U[ROW_N, j, i], tol)
     U[ROW_M, j, i], U[ROW_N, j, i] = m, n
@@ -73,27 +69,10 @@ def clean_cell(U, j, i, nd, h_dry, tol, slave_pore):
     return min(wm, wn, wa)
 
 
-@kernel(inline="always")   # array arguments: a call costs ~25 ns
-def velocities(U, j, i, a, h_dry):
-    """(v, u, u_f) of component a of a cell (muscl.layer_velocities: dry layers 0, u_f = u
-    where h_f < 0)."""
-    o = ROW_MV + COMP * a
-    return layer_velocities(U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i], U[o, j, i],
-                            U[o + 1, j, i], U[o + 2, j, i], h_dry)
-
-
-@kernel(inline="always")
-def y_ghosts(NY, ng):
-    """Ghost rows below the interior: ng, none in one row of cells (a 1D run)."""
-    return ng if NY > 1 else ng - ng
-
-
 @kernel(parallel=True)
 def clean_up_box(U, h_dry, tol, slave_pore, box):
     """clean_cell on the interior box = (j0, j1, i0, i1); returns the most negative
-    thickness left (< -tol: positivity was lost). The clean-up of a cleaned cell changes
-    nothing (a thickness it leaves negative is below -tol, and the caller rejects the
-    state)."""
+    thickness left (< -tol: positivity was lost; a second clean-up changes nothing)."""
     NY = U.shape[1]
     j0, j1, i0, i1 = box
     if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
@@ -135,21 +114,17 @@ def nonfinite_cell(U, ng):
 def _nonfinite_row(U, j, i0, i1):
     """The first column in i0 .. i1 - 1 of row j holding a NaN/inf, -1 if none."""
     for i in range(i0, i1):
-        bad = False
         for row in range(U.shape[0]):
             if not np.isfinite(U[row, j, i]):
-                bad = True
-        if bad:
-            return i
+                return i
     return -1
 
 
 @kernel(parallel=True)
 def wave_speeds(U, ng, P, box):
     """(s_x, s_y): max over the interior cells of box of max(|v_d|, |u_f_d|) + sqrt(g'
-    (h_m + h_f^+)), d = x, y (wet layers; u_f = u where h_f < 0: docs/numerics.md §4,
-    §13; s_y = 0 in one row). An empty cell has the speed 0: a box that holds every cell
-    that is not empty gives the max over the interior."""
+    (h_m + h_f^+)), d = x, y (docs/numerics.md §4, §13; s_y = 0 in one row); an empty
+    cell's speed is 0, so a box of all the cells that are not empty suffices."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
@@ -216,13 +191,12 @@ def dissipation_rate(diag, ng, dx, dy):
 @kernel(parallel=True)
 def update_maxima_box(U, diag, t, ng, h_thr, P, mx, box):
     """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time
-    (first t with h_m > h_thr, NaN before), on the interior cells of box (ja, jb, ia, ib):
-    outside the box of the last source step (step.source_step2d) the cells are empty with
-    the diag of the empty state, and the update there, done at the cell's last pass,
-    would change nothing."""
+    (first t with h_m > h_thr, NaN before), on the interior cells of box (ja, jb, ia, ib)
+    (outside the box of the last source step the cells are empty and would change
+    nothing)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
-    gy = y_ghosts(NY, ng)
+    gy = ng if NY > 1 else ng - ng   # ghost rows below the interior: none in one row
     for j in prange(j0, j1):
         for i in range(i0, i1):
             a, c = j - gy, i - ng
@@ -263,63 +237,9 @@ def primitive_fields(U, ng, h_dry, out):
                     out[3 + nd * k + d, a, c] = vel[k]
 
 
-@kernel(parallel=True)
-def hyperbolicity_cells(U, ng, P):
-    """(count, j, i, worst |u_f - v| / sqrt(g' (h_m + h_f))) of the interior cells where
-    the fluid-over-mixture two-layer system (mixture density rho_s phi + rho_f (1 - phi),
-    the drag-equilibrium system of limit 3) has complex eigenvalues, along the relative
-    velocity u_f - v (the worst direction: the criterion depends on the velocity jump
-    only; in one row the velocities themselves). The worst is the first in row-major
-    order, as a serial scan finds it."""
-    NY, NX = U.shape[1], U.shape[2]
-    j0, j1, i0, i1 = within(whole_box(U), ng, ng, NY, NX)
-    if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
-        count, wi, wval = _hyperbolicity_row(U, j0, i0, i1, P)   # wi = -1 where wval = 0
-        return count, (j0 if wval > 0.0 else -1), wi, wval
-    cnt = np.zeros(NY, dtype=np.int64)
-    wis = np.full(NY, -1, dtype=np.int64)
-    wvals = np.zeros(NY)
-    for j in prange(j0, j1):
-        cnt[j], wis[j], wvals[j] = _hyperbolicity_row(U, j, i0, i1, P)
-    count, wj, wi, wval = 0, -1, -1, 0.0
-    for j in range(j0, j1):
-        count += cnt[j]
-        if wvals[j] > wval:
-            wj, wi, wval = j, wis[j], wvals[j]
-    return count, wj, wi, wval
-
-
-@kernel(_nrt=False)   # no refcounts (numerics/__init__.py): the cell loop of
-def _hyperbolicity_row(U, j, i0, i1, P):   # hyperbolicity_cells
-    """(count, first worst column (-1: none), worst ratio) of hyperbolicity_cells over row
-    j, columns i0 .. i1 - 1."""
-    cnt, wi, wval = 0, -1, 0.0
-    for i in range(i0, i1):
-        m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
-        h = m + n
-        if h <= P.h_dry or hf <= P.h_dry or P.rho_f <= 0.0:
-            continue
-        vx, _, ufx = velocities(U, j, i, 0, P.h_dry)
-        r = P.rho_f / (P.rho_s * m / h + P.rho_f * n / h)
-        if ONE_ROW:
-            du = abs(vx - ufx)
-            ok = two_layer_hyperbolic(hf, ufx, h, vx, r, P.g_n)
-        else:
-            vy, _, ufy = velocities(U, j, i, 1, P.h_dry)
-            du = math.hypot(ufx - vx, ufy - vy)
-            ok = two_layer_hyperbolic(hf, du, h, 0.0, r, P.g_n)
-        if not ok:
-            cnt += 1
-            val = du / math.sqrt(P.g_n * (h + hf))
-            if val > wval:
-                wi, wval = i, val
-    return cnt, wi, wval
-
-
 @kernel(inline="always")
 def _whole(A):
-    """The box of the whole cell array A (NY, NX), four int64 (literal zeros: a compile
-    of its own)."""
+    """The box of the whole cell array A (NY, NX), four int64 (cells.whole_box)."""
     return np.int64(0), A.shape[0], np.int64(0), A.shape[1]
 
 
@@ -363,7 +283,6 @@ wave_speeds_row = serial(wave_speeds, one_row=True)
 integrals_row = serial(volume_integrals, one_row=True)
 maxima_row = serial(update_maxima_box, one_row=True)
 primitives_row = serial(primitive_fields, one_row=True)
-hyperbolicity_row = serial(hyperbolicity_cells, one_row=True)
 released_row = serial(released, one_row=True)
 
 
@@ -419,13 +338,6 @@ def update_maxima(U, diag, t, ng, h_thr, P, mx):
     """update_maxima_box on every interior cell of a 1D state, mx (6, nx)."""
     U3 = _row(U)
     maxima_row(U3, _row(diag), t, ng, h_thr, P, _row(mx), whole_box(U3))
-
-
-@kernel(inline="always")
-def hyperbolicity_check(U, ng, P):
-    """hyperbolicity_cells of a 1D state: (count, worst cell, worst ratio)."""
-    count, _, i, val = hyperbolicity_row(_row(U), ng, P)
-    return count, i, val
 
 
 @kernel(inline="always")

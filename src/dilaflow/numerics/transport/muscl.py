@@ -13,6 +13,7 @@ bt <= eta <= zeta (docs/numerics.md §13).
 from dilaflow.jit import kernel
 from dilaflow.model.pressure import saturated_thickness
 from dilaflow.numerics.sources.cells import pore_fluid
+from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N
 
 LIM_MINMOD = 0
 LIM_MC = 1
@@ -58,6 +59,15 @@ def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
         u = qa / na if na > small else 0.0
         v = u
     return v, u, u
+
+
+@kernel(inline="always")   # array arguments: a call costs ~25 ns
+def velocities(U, j, i, a, h_dry):
+    """(v, u, u_f) of component a of cell (j, i) of a state U (layer_velocities: dry
+    layers 0, u_f = u where h_f < 0)."""
+    o = ROW_MV + COMP * a
+    return layer_velocities(U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i], U[o, j, i],
+                            U[o + 1, j, i], U[o + 2, j, i], h_dry)
 
 
 @kernel(forceinline=True)
