@@ -169,7 +169,8 @@ def test_identity_exact(variant):
 
 
 def _rational_point(symbols, seed):
-    """A random rational point (phi in (0, 1), the others nonzero rationals)."""
+    """A random rational point (phi in (0, 1), the others nonzero rationals); seed may be a
+    numpy Generator (np.random.default_rng returns it unchanged), drawn on from here."""
     rng = np.random.default_rng(seed)
     subs = {}
     for s in sorted(symbols, key=str):
@@ -184,6 +185,15 @@ def _at(ex, subs):
     return sp.nsimplify(sp.sympify(ex).xreplace(subs))
 
 
+def assert_dropped_term(res, term, seed, point=_rational_point):
+    """res, the residual with one term of R left out, is nonzero at a rational point and
+    equal to that term there."""
+    pt = point(res.free_symbols | term.free_symbols, seed)
+    val = _at(res, pt)
+    assert val != 0
+    assert val == _at(term, pt)      # ... and it is exactly the dropped term there
+
+
 @pytest.mark.parametrize("variant,drop", [((2, False, 1), "Dn"), ((2, False, 1), "exch"),
                                           ((2, False, -1), "exch"), ((1, False, 1), "XI"),
                                           ((1, False, -1), "Dn"), ((2, True, 1), "Dn"),
@@ -192,11 +202,7 @@ def test_negative_controls(variant, drop):
     """Dropping one term from R leaves a nonzero residual: the check is sensitive to it."""
     M = build(*variant)
     res = M["lhs"] - sum(v for key, v in M["terms"].items() if key != drop)
-    term = sp.sympify(M["terms"][drop])
-    pt = _rational_point(res.free_symbols | term.free_symbols, 1)
-    val = _at(res, pt)
-    assert val != 0
-    assert val == _at(term, pt)      # ... and it is exactly the dropped term there
+    assert_dropped_term(res, sp.sympify(M["terms"][drop]), 1)
 
 
 def test_wrong_exchange_branch_detected():

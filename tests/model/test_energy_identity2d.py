@@ -35,6 +35,9 @@ from dilaflow.model import closure_state, coulomb_threshold, drag_beta, p_eq_c
 from dilaflow.model import energy
 from dilaflow.numerics.sources.diagnostics import _dissipation_y
 
+import test_energy_identity as e1d          # tests/model is on sys.path (rootdir insertion)
+from test_energy_identity import IDS, VARIANTS, _at, assert_dropped_term, numerator_of
+
 ORDER = 3                                   # highest total derivative order of the jets
 FULL = ("phi", "h", "hf", "vx", "vy", "ux", "uy", "ufx", "ufy")
 SIMP = ("phi", "h", "N", "vx", "vy", "ux", "uy")   # simplified model: N = (1 - phi) h + h_f
@@ -181,16 +184,6 @@ def build(pm, simplified, branch):
                 peb=peb, speed=speed, q=q, gb=gb, t=t, Dx=Dx, Dy=Dy)
 
 
-def numerator_of(ex):
-    num, _den = sp.fraction(sp.together(ex))
-    return sp.expand(num)
-
-
-VARIANTS = [(2, False, 1), (2, False, -1), (1, False, 1), (1, False, -1), (2, True, 1),
-            (1, True, 1)]
-IDS = ["II-uI=uf", "II-uI=u", "I-uI=uf", "I-uI=u", "II-simplified", "I-simplified"]
-
-
 @pytest.mark.parametrize("variant", VARIANTS, ids=IDS)
 def test_identity_exact_2d(variant):
     """d_t E + d_x F_x + d_y F_y - R is exactly 0 (rational function, zero numerator)."""
@@ -200,21 +193,12 @@ def test_identity_exact_2d(variant):
 
 
 def _rational_point(symbols, seed):
-    """A random rational point: phi in (0, 1), |v| rational (v = (3c, 4c)), others nonzero."""
+    """The 1D random rational point, with |v| rational (v = (3c, -4c))."""
     rng = np.random.default_rng(seed)
-    subs = {}
-    for s in sorted(symbols, key=str):
-        if s.name == "phi":
-            subs[s] = sp.Rational(int(rng.integers(10, 90)), 100)
-        else:
-            subs[s] = sp.Rational(int(rng.integers(-99, 99)) or 7, int(rng.integers(1, 20)))
+    subs = e1d._rational_point(symbols, rng)
     c = sp.Rational(int(rng.integers(1, 30)), int(rng.integers(1, 20)))
     subs[sp.Symbol("vx")], subs[sp.Symbol("vy")] = 3 * c, -4 * c
     return subs
-
-
-def _at(ex, subs):
-    return sp.nsimplify(sp.sympify(ex).xreplace(subs))
 
 
 def _residual(M, terms=None, lhs=None):
@@ -229,11 +213,7 @@ def test_negative_controls_drop(variant, drop):
     """Dropping one term from R leaves a nonzero residual, equal to the dropped term."""
     M = build(*variant)
     res = _residual(M, {key: v for key, v in M["terms"].items() if key != drop})
-    term = sp.sympify(M["terms"][drop])
-    pt = _rational_point(res.free_symbols | term.free_symbols, 1)
-    val = _at(res, pt)
-    assert val != 0
-    assert val == _at(term, pt)
+    assert_dropped_term(res, sp.sympify(M["terms"][drop]), 1, _rational_point)
 
 
 def _wrong_2d(M, which):

@@ -171,19 +171,14 @@ def test_identity_exact_2d(pm):
 def test_negative_controls_drop_1d(pm, drop):
     """Dropping one term of R leaves a nonzero residual, equal to the dropped term."""
     M = build1(pm)
-    res, term = _residual(M, (drop,)), sp.sympify(M["terms"][drop])
-    pt = e1d._rational_point(res.free_symbols | term.free_symbols, 11)
-    val = e1d._at(res, pt)
-    assert val != 0 and val == e1d._at(term, pt)
+    e1d.assert_dropped_term(_residual(M, (drop,)), sp.sympify(M["terms"][drop]), 11)
 
 
 @pytest.mark.parametrize("pm,drop", [(2, "Dn"), (2, "drag"), (1, "XI"), (2, "dil")])
 def test_negative_controls_drop_2d(pm, drop):
     M = build2(pm)
-    res, term = _residual(M, (drop,)), sp.sympify(M["terms"][drop])
-    pt = e2d._rational_point(res.free_symbols | term.free_symbols, 12)
-    val = e2d._at(res, pt)
-    assert val != 0 and val == e2d._at(term, pt)
+    e1d.assert_dropped_term(_residual(M, (drop,)), sp.sympify(M["terms"][drop]), 12,
+                            e2d._rational_point)
 
 
 def test_drag_thickness_must_match():
