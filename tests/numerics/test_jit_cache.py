@@ -323,7 +323,8 @@ def test_python_twin_runs_the_orchestration_and_compiles_what_it_reaches(tmp_pat
     assert out["twin_again"] == 2 * (12.0 * 2 + 1.0) - 1000.0
 
 
-COLD_RUN = BARE_PACKAGE + textwrap.dedent("""
+# the child of the cold-level tests: records the LLVM level of each module it optimises
+LEVELS_RUN = BARE_PACKAGE + textwrap.dedent("""
     import json, sys
     import numpy as np
     from numba.core import codegen, config
@@ -338,6 +339,8 @@ COLD_RUN = BARE_PACKAGE + textwrap.dedent("""
     import c
     from dilaflow import jit
     x = np.arange(4.0)
+""")
+COLD_RUN = LEVELS_RUN + textwrap.dedent("""
     vals = [c.cold_outer(x), c.hot_outer(x), c.cold_alone(x), c.cold_alone_serial(x)]
     print(json.dumps(dict(vals=vals, levels=levels, base=int(jit.OptLevels().base),
                           cold=[jit.is_cold(getattr(c, n)) for n in
@@ -400,21 +403,7 @@ def test_cold_kernels_are_optimised_at_their_own_level(tmp_path):
     assert out["cold"] == [True, False, True, False, True, True]
 
 
-COLD_CALLEES_RUN = BARE_PACKAGE + textwrap.dedent("""
-    import json, sys
-    import numpy as np
-    from numba.core import codegen, config
-    levels = {}
-    _optimize = codegen.CPUCodeLibrary._optimize_final_module
-
-    def record(self):
-        levels.setdefault(self.name.split(".")[-1].split("$")[0], []).append(int(config.OPT))
-        return _optimize(self)
-    codegen.CPUCodeLibrary._optimize_final_module = record
-    sys.path.insert(0, sys.argv[1])
-    import c
-    from dilaflow import jit
-    x = np.arange(4.0)
+COLD_CALLEES_RUN = LEVELS_RUN + textwrap.dedent("""
     vals = [c.hot_outer(x), c.outer_row(x)]
     print(json.dumps(dict(vals=vals, levels=levels,
                           cold=[jit.is_cold(getattr(c, n)) for n in
