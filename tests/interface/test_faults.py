@@ -78,9 +78,15 @@ def start_helper(tmp_path, mode, out, n=100):
     case = write_case(tmp_path)
     marker = tmp_path / "marker"
     marker.unlink(missing_ok=True)
+    return start_child(tmp_path, [HELPER, mode, marker, n, "run", case, "-o", out, "-q"],
+                       marker)
+
+
+def start_child(tmp_path, argv, marker):
+    """`python -c argv...` in tmp_path (dilaflow and tests/ importable), once it has
+    written marker."""
     env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
-    proc = subprocess.Popen([sys.executable, "-c", HELPER, mode, str(marker), str(n), "run",
-                             str(case), "-o", str(out), "-q"], env=env, cwd=tmp_path,
+    proc = subprocess.Popen([sys.executable, "-c", *map(str, argv)], env=env, cwd=tmp_path,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.monotonic() + WAIT
     while not marker.exists():

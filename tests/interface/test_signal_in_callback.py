@@ -1,9 +1,7 @@
 """A signal that lands in a callback from C (as during a compile: LLVM calls back into numba's
 object cache) still ends the run with one line: Python cannot raise out of a ctypes callback,
 so the command line's hook sends the signal again (cli.signal_again)."""
-import os
 import signal
-import subprocess
 import sys
 import textwrap
 import time
@@ -12,10 +10,7 @@ from pathlib import Path
 import tomli_w
 
 from case_data import valid
-
-TESTS = Path(__file__).resolve().parents[1]
-SRC = TESTS.parent / "src"
-WAIT = 120.0           # generous bound on "ends within seconds": catches hangs, not speed
+from test_faults import WAIT, start_child    # tests/interface is on sys.path (rootdir insertion)
 
 # The solve spends its time in libc's qsort, whose comparisons are Python callbacks: a signal
 # that arrives meanwhile is handled inside a callback. Left alone, the run would finish and
@@ -52,16 +47,7 @@ HELPER = textwrap.dedent("""
 
 def start(tmp_path, script, marker, case, out):
     """`script marker run case -o out -q` in a child process, once it has written marker."""
-    env = dict(os.environ, PYTHONPATH=f"{SRC}{os.pathsep}{TESTS}")
-    proc = subprocess.Popen([sys.executable, "-c", script, str(marker), "run", str(case),
-                             "-o", str(out), "-q"], env=env, cwd=tmp_path,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.monotonic() + WAIT
-    while not marker.exists():
-        assert proc.poll() is None, proc.communicate()
-        assert time.monotonic() < deadline, "the helper never started"
-        time.sleep(0.02)
-    return proc
+    return start_child(tmp_path, [script, marker, "run", case, "-o", out, "-q"], marker)
 
 
 def test_a_signal_inside_a_c_callback_ends_the_run_with_one_line(tmp_path):
