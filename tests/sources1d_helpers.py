@@ -7,6 +7,13 @@ import numpy as np
 from dilaflow.model.params import make_params
 from dilaflow.numerics.sources.step import NDIAG, source_step
 
+# uniform layers (make_params keywords, 0D initial state, t_end) of the uniform-run tests
+# (tests/numerics/test_sources.py, tests/solver1d/test_time_order.py)
+DILATING = (dict(theta_deg=25.0, delta_deg=20.0, closure="C", pressure_model="II", d=1e-3),
+            dict(phi=0.6, h_m=0.05, h_f=0.02, v=0.5, u=0.5, u_f=0.5), 0.5)   # slides on
+STOPPING = (dict(theta_deg=10.0, delta_deg=30.0, closure="A52", pressure_model="I", d=1e-3),
+            dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0, u_f=1.0), 1.5)  # stops in the run
+
 
 def fill_periodic(U, ng):
     """Ghosts = copies of the opposite interior cells (periodic), rows 0..5."""

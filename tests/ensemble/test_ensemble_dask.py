@@ -36,6 +36,14 @@ def env_with_src() -> dict:
     return env
 
 
+def start_ensemble(path: Path, out: Path) -> subprocess.Popen:
+    """`dilaflow ensemble path -o out` on 2 workers of its own cluster, in a new session."""
+    return subprocess.Popen([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o",
+                             str(out), "--workers", "2", "-q", "--no-report"],
+                            env=env_with_src(), start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
 def members_equal(a: Path, b: Path, n: int) -> bool:
     for i in range(n):
         with xr.open_dataset(a / f"members/m{i:05d}.nc") as x, \
@@ -201,10 +209,7 @@ def test_forked_worker_killed_is_replaced(reference, tmp_path):
     finished a member: the ensemble still completes, bit for bit."""
     path, serial, ref = reference
     out = tmp_path / "forked"
-    proc = subprocess.Popen([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o",
-                             str(out), "--workers", "2", "-q", "--no-report"],
-                            env=env_with_src(), start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = start_ensemble(path, out)
     victim = None
     try:
         while proc.poll() is None and victim is None:
@@ -232,10 +237,7 @@ def test_forked_worker_killed_is_replaced(reference, tmp_path):
 def test_killed_client_resumes(reference, tmp_path):
     path, serial, ref = reference
     out = tmp_path / "resume"
-    proc = subprocess.Popen([sys.executable, "-m", "dilaflow", "ensemble", str(path), "-o",
-                             str(out), "--workers", "2", "-q", "--no-report"],
-                            env=env_with_src(), start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    proc = start_ensemble(path, out)
     try:
         done = []
         while proc.poll() is None and not done:

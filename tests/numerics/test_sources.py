@@ -14,6 +14,7 @@ from dilaflow.numerics.sources.diagnostics import (DIAG_PHI, DIAG_PE_BASE, DIAG_
                                                    DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V)
 from dilaflow.numerics.sources.step import source_step
 from sources1d_helpers import variant, uniform_source_run, fill_periodic, to_conserved, from_conserved
+from sources1d_helpers import DILATING, STOPPING
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)
 SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
@@ -323,13 +324,8 @@ def test_diag_matches_physics():
 
 # ------------------------------------------------------------------ uniform run vs 0D
 UNIFORM_CASES = {
-    "sliding, dilating (C, II)": (dict(theta_deg=25.0, delta_deg=20.0, closure="C",
-                                       pressure_model="II", d=1e-3),
-                                  dict(phi=0.6, h_m=0.05, h_f=0.02, v=0.5, u=0.5, u_f=0.5), 0.5),
-    "decelerating to rest (A52, I)": (dict(theta_deg=10.0, delta_deg=30.0, closure="A52",
-                                           pressure_model="I", d=1e-3),
-                                      dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0,
-                                           u_f=1.0), 1.5),
+    "sliding, dilating (C, II)": DILATING,
+    "decelerating to rest (A52, I)": STOPPING,
     "stopping, compacting (C, II)": (dict(theta_deg=10.0, delta_deg=30.0, closure="C",
                                           pressure_model="II", d=1e-3),
                                      dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0,

@@ -100,6 +100,18 @@ def held_stages(stage_fn, U, nstage, grain_rows):
     return U, U0, force
 
 
+def assert_held_1d(P, grid, f, order, lim, tol_hf):
+    """200 stages of the 1D state of f flagged at rest (held_stages): m, n unchanged, h_f
+    within tol_hf, the pore momenta at round-off (1e-13), a grain force > 1e-4."""
+    rest = np.ones(grid.N, np.int8)
+    U, U0, force = held_stages(lambda V: stage1(P, grid, V, 0.01, rest, order, lim),
+                               initial_state(grid, f), 200, (3,))
+    assert np.array_equal(U[:2, I], U0[:2, I])
+    assert np.max(np.abs(U[2, I] - U0[2, I])) <= tol_hf
+    assert np.max(np.abs(U[4:, I])) <= 1e-13
+    assert force > 1e-4                           # the grain force is there
+
+
 def deposit_1d(P, nx=120, L=10.0):
     """A grain column on a bumpy bed with a flat water table (in b~) inside it: dry crests
     (the quarter of the cells whose bed is above the table: s = 0), saturated bases, the
@@ -125,14 +137,7 @@ def test_water_table_inside_a_resting_column_1d(theta, order, lim):
     P = make_params(rho_s=2500.0, rho_f=1000.0, theta_deg=theta, h_dry=1e-10)
     grid, x, f, s = deposit_1d(P)
     assert np.sum(s == 0.0) > 5 and np.sum((s > 0) & (s < f["h_m"])) > 20
-    U = initial_state(grid, f)
-    rest = np.ones(grid.N, np.int8)
-    U, U0, force = held_stages(lambda V: stage1(P, grid, V, 0.01, rest, order, lim),
-                               U, 200, (3,))
-    assert np.array_equal(U[:2, I], U0[:2, I])
-    assert np.max(np.abs(U[2, I] - U0[2, I])) <= 1e-14
-    assert np.max(np.abs(U[4:, I])) <= 1e-13
-    assert force > 1e-4                           # the grain force is there
+    assert_held_1d(P, grid, f, order, lim, 1e-14)
 
 
 def lake_beside_deposit_1d(P, nx=120, L=10.0, level=0.6):
@@ -156,14 +161,7 @@ def test_lake_beside_a_deposit_at_its_water_table_1d(order, lim):
     water table is at the lake level: 200 stages, masses and fluid momenta at round-off."""
     grid, x, f = lake_beside_deposit_1d(P0)
     assert np.any(f["h_f"] > 0.1) and np.any(f["h_f"] < -0.05)
-    U = initial_state(grid, f)
-    rest = np.ones(grid.N, np.int8)
-    U, U0, force = held_stages(lambda V: stage1(P0, grid, V, 0.01, rest, order, lim),
-                               U, 200, (3,))
-    assert np.array_equal(U[:2, I], U0[:2, I])
-    assert np.max(np.abs(U[2, I] - U0[2, I])) <= 1e-13
-    assert np.max(np.abs(U[4:, I])) <= 1e-13
-    assert force > 1e-4
+    assert_held_1d(P0, grid, f, order, lim, 1e-13)
 
 
 def grid2d_of(P, x, y, b, bc=("wall", "wall", "wall", "wall")):

@@ -21,23 +21,19 @@ from dilaflow.numerics import splitting as sp
 from dilaflow.numerics.sources.step import NDIAG, source_step
 from dilaflow.solvers import solver0d, solver1d
 from dilaflow.solvers.record1d import CheckpointError
-from sources1d_helpers import fill_periodic, to_conserved
+from sources1d_helpers import DILATING, STOPPING, fill_periodic, to_conserved
 
 KEYS = ["phi", "h_m", "h_f", "v", "u", "u_f"]
 CFLS = (0.4, 0.2, 0.1, 0.05)
 
 # uniform layers that slide all the way (no stick), dilating or contracting
 SLIDING = {
-    "dilating (C, II)": (dict(theta_deg=25.0, delta_deg=20.0, closure="C",
-                              pressure_model="II", d=1e-3),
-                         dict(phi=0.6, h_m=0.05, h_f=0.02, v=0.5, u=0.5, u_f=0.5), 0.5),
+    "dilating (C, II)": DILATING,
     "contracting (A52, I)": (dict(theta_deg=25.0, delta_deg=15.0, closure="A52",
                                   pressure_model="I", d=1e-3),
                              dict(phi=0.52, h_m=0.05, h_f=0.02, v=0.5, u=0.5, u_f=0.5), 0.5),
 }
-# a layer that decelerates and stops within the run (a stick/slip change)
-STOPPING = (dict(theta_deg=10.0, delta_deg=30.0, closure="A52", pressure_model="I", d=1e-3),
-            dict(phi=0.58, h_m=0.05, h_f=0.02, v=1.0, u=1.0, u_f=1.0), 1.5)
+# STOPPING (sources1d_helpers): a layer that decelerates and stops within the run
 
 
 def reference(P, init, t_end):
