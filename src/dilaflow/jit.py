@@ -1,46 +1,32 @@
 """The one numba decorator of the project: every compiled function is ``@kernel`` (or
 ``@kernel(option=...)``), a module-level ``numba.njit`` with
 
-- ``cache=True``: compiled once per machine into __pycache__ (it works only for functions
-  defined at module level, never for ones built inside a factory);
+- ``cache=True``: compiled once per machine into __pycache__ (module-level functions
+  only, never ones built inside a factory);
 - ``error_model="numpy"``: a float division by zero gives inf or nan as in numpy (which
-  the solvers' finiteness checks then report), where numba's default ("python") tests
-  every divisor and raises ZeroDivisionError. The test is a compare and a branch per
-  division, and it keeps LLVM from vectorising a loop; no result changes where no divisor
-  is zero (docs/numerics2d.md §5; the 2D full-model step is ~9 % faster with it,
-  docs/performance.md);
+  the finiteness checks report) instead of a tested divisor per division that raises
+  ZeroDivisionError and blocks vectorisation; no result changes where no divisor is zero
+  (docs/performance.md, "Rules of speed");
 - ``forceinline=False``: a kernel compiled inside the compile of a ``forceinline=True``
-  one would otherwise inherit that flag (numba's default for an unset flag).
+  one would otherwise inherit that flag.
 
-Further options (``inline``, ``forceinline``, ``_nrt``) pass through unchanged
-(numerics/__init__.py for when to use them); ``parallel=True`` is :data:`PARALLEL`
-(numba's ``prange`` conversion only). ``cold=True`` is this module's own: the
-kernel is compiled at LLVM optimisation level COLD_OPT instead of numba's (NUMBA_OPT,
-3 by default); a kernel's level does not depend on which kernel compiles it first,
-since each compile sets its own (:class:`OptLevels`). A callee's code is linked into
-every caller's module and optimised again there at the caller's level, so a cold callee
-inside a hot kernel runs at full speed there: only the code of a kernel called from
-Python runs at its own level. Hence the kernels called from compiled code only are cold
-without the flag: the ``forceinline=True`` helpers, the row and line kernels without
-reference counts (``_nrt=False``) and the one-row twins (``serial(..., one_row=True)``,
-inside the 1D time loop and the 1D entry points). Each compiles its own module at
-COLD_OPT, with less CPU in LLVM's passes (docs/performance.md, "First run").
+Further options (``inline``, ``forceinline``, ``_nrt``) pass through unchanged;
+``parallel=True`` is :data:`PARALLEL` (the ``prange`` conversion only). ``cold=True``,
+and every kernel that only compiled code calls (the ``forceinline=True`` helpers, the
+``_nrt=False`` row and line kernels, the one-row twins), compiles at LLVM level COLD_OPT:
+its own module never runs, since each caller links and optimises its code again at the
+caller's level (:class:`OptLevels`; docs/performance.md, "First run").
 
-Compile locks. Where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
-its helper process, solvers/warm2d.py; ``make warm``), each kernel's compiles run under a
-file lock beside its cache index, so that processes compiling at once compile each
-signature once and never write one kernel's index together (``_locked``).
+Compile locks: where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
+its helper process, solvers/warm2d.py; ``make warm``) each kernel's compiles run under a
+file lock beside its cache index (``_locked``).
 
-Stale caches. numba stamps a cached kernel with the source of the file that defines it
-only, so a kernel whose callee in another file has changed (a ``git pull``, an edit)
-would load its old machine code. Every kernel of dilaflow is therefore stamped with the
-hash of all the sources compiled code can come from (``STAMPED``: numerics/, model/,
-this file, model/params.py, solvers/solver0d.py): :class:`StampedLocator`, put first in numba's list of
-cache locators, applies to the files under the package and keeps the place numba would
-choose (__pycache__, or NUMBA_CACHE_DIR, or the user-wide cache), adding that hash to
-the stamp. A change to any of those files recompiles every kernel once (docs/performance.md,
-"First run").
-Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba uses that list and this guard is off.
+Stale caches: numba stamps a cached kernel with the source of its own file only, so a
+kernel whose callee in another file changed would load its old machine code. Every
+kernel of dilaflow is stamped with the hash of all the sources compiled code can come
+from (``STAMPED``) by :class:`StampedLocator`, first in numba's list of cache locators
+(it keeps the place numba would choose). Where NUMBA_CACHE_LOCATOR_CLASSES is set, numba
+uses that list and this guard is off.
 """
 import contextlib
 import hashlib
@@ -221,13 +207,9 @@ def compile_locks():
 
 
 # ``parallel=True`` of a kernel: numba's parfor conversions reduced to the ``prange`` loops
-# the kernels are written with. numba's ``parallel=True`` also turns array expressions,
-# numpy calls (np.zeros, .sum(), .max()), slice assignments, in-place array operators,
-# comprehensions, functools.reduce and stencils into parallel loops and fuses adjacent
-# parallel loops ("fusion"); our kernels parallelise explicit loops over rows only, and
-# those passes cost compile time (the parfor passes of a 2D compile: 17-18 s with them, 9 s
-# without: docs/performance.md, "First run"). A reduction in a ``prange`` loop (``s += x``) is
-# part of the ``prange`` conversion and stays; "reduction" is functools.reduce only.
+# the kernels are written with (its other passes, array expressions, numpy calls, fusion,
+# ..., cost compile time and find nothing: docs/performance.md, "First run"). A reduction
+# in a ``prange`` loop (``s += x``) stays; "reduction" is functools.reduce only.
 PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
                                 inplace_binop=False, setitem=False, numpy=False,
                                 reduction=False, stencil=False))

@@ -9,21 +9,12 @@ import pytest
 
 from dilaflow.solvers import solver1d
 from dilaflow.model.params import make_params
+from test_solver1d import fields, grid      # tests/solver1d is on sys.path (rootdir insertion)
 
 # constants these tests were sized with (where they differ from model.params.DEFAULTS)
 SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
 
 TOL = 1e-10          # per output interval, relative to the initial energy (datum z = 0)
-
-
-def grid(nx, L):
-    return (np.arange(nx) + 0.5) * L / nx
-
-
-def fields(nx, **kw):
-    f = {k: np.zeros(nx) for k in ("phi", "h_m", "h_f", "v", "u", "u_f")}
-    f.update({k: np.broadcast_to(np.asarray(v, float), (nx,)).copy() for k, v in kw.items()})
-    return f
 
 
 def dam_break():

@@ -8,6 +8,7 @@ import pytest
 
 from dilaflow.model.params import make_params
 from dilaflow.solvers import solver1d, solver2d
+from test_solver1d import fields as fields1d, grid   # tests/solver1d is on sys.path
 
 SIZED = dict(phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
 TOL = 1e-10                  # energy rise per output interval, relative to E(0)
@@ -16,16 +17,6 @@ TOL = 1e-10                  # energy rise per output interval, relative to E(0)
 def params(rho_f=1000.0, **kw):
     return make_params(rho_s=2500.0, rho_f=rho_f, closure="C", pressure_model="II",
                        delta_deg=25.0, K=2.0, h_dry=1e-8, **SIZED, **kw)
-
-
-def grid(nx, L):
-    return (np.arange(nx) + 0.5) * L / nx
-
-
-def fields1d(nx, **kw):
-    f = {k: np.zeros(nx) for k in ("phi", "h_m", "h_f", "v", "u", "u_f")}
-    f.update({k: np.broadcast_to(np.asarray(v, float), (nx,)).copy() for k, v in kw.items()})
-    return f
 
 
 def fields2d(shape, **kw):

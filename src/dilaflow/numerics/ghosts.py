@@ -92,8 +92,8 @@ def _put(A, r, line, c, a, v):
         A[r, c, line] = v
 
 
-@kernel(forceinline=True)   # a kernel of its own: inlined by numba, its copies in every fill
-def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # took ~40 s of a first 2D compile
+@kernel(forceinline=True)   # a kernel of its own: numba's inlining would copy it into every
+def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # fill (docs/performance.md, "First run")
     """Ghost g of a BC_INFLOW side of a state line from the nearest interior cell src (its
     mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6): a
     discharge q > 0 (BV_QM with BV_PHI, BV_QF) sets the depth inflow_depth and the normal

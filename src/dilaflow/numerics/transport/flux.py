@@ -17,11 +17,8 @@ for all six components; mass fluxes at hydrostatically reconstructed states (Aud
 Luna 2008); the fluid-pressure force on the mixture is the centred total -g' H d_x eta~ minus
 the upper fluid's share, so total momentum is conserved on a flat bed.
 
-Unsaturated columns (h_f < 0, docs/model.md §11, docs/numerics.md §13): the reconstructed
-fluid surface eta~ is the water table b~ + s (face_column reads h_m, the upper fluid h_f^+
-= 0 and s from the three surfaces), the grain pressure is g' phi (h_m^2 - r s^2)/2
-(grain_pressure_jump), the fluid force on the mixture acts over s, and the missing fluid
-h_f^- = -(1 - phi)(h_m - s) moves with the grains (missing_flux).
+Unsaturated columns (h_f < 0): the terms of docs/numerics.md §13 (face_column,
+grain_pressure_jump, missing_flux, missing_momentum).
 """
 import math
 
@@ -43,13 +40,10 @@ def hll_coefficients(sL, sR):
 @kernel(forceinline=True)
 def side_speeds(hm, hf, v, uf, wf, g):
     """(lowest, highest) wave speed bound of one side: wet-layer velocities -/+ the external
-    celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4). A layer's velocity counts wherever
-    its face thickness is > 0: the flux carries h u there even below h_dry (a face of a wet
-    cell can be thinner than h_dry), and HLL keeps h >= 0 only if its speeds bound u.
-    hf is the upper fluid h_f^+ (0 at a face of an unsaturated column, where the grains'
-    celerity with a dry top is sqrt(g' h_m)); wf: the fluid velocity uf counts (h_f^+ > 0;
-    on an unsaturated side s > 0 with uf the pore velocity, u_f := u, so that the speeds
-    are continuous at h_f = 0: docs/numerics.md §13)."""
+    celerity sqrt(g' (h_m + h_f)) (docs/numerics.md §4, §13). A layer's velocity counts
+    wherever its face thickness is > 0, even below h_dry (HLL keeps h >= 0 only if its
+    speeds bound u); hf is the upper fluid h_f^+, wf: the fluid velocity uf counts (h_f^+
+    > 0, or on an unsaturated side s > 0 with uf the pore velocity)."""
     c = math.sqrt(g * max(hm + hf, 0.0))
     wm = hm > 0.0
     if wm and wf:
@@ -135,15 +129,9 @@ def grain_pressure(phi, hs, ss, sat, dl, g, r):
 def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
     """HLL fluxes (h_f, h_f u_f) of the missing fluid h_f^- = -(1 - phi)(h_m - s) <= 0 of
     the hydrostatically reconstructed sides qL, qR (0 on a saturated side): it moves with
-    the grains, so that n_a = n + h_f^- is carried as (1 - phi) s with the speed v
-    (docs/numerics.md §13), and its momentum row h_f u_f with h_f^- v u (u_f := u).
-
-    Positivity: the flux of n + h_f^- is then the HLL flux of n_a = (1 - phi) s >= 0, that
-    of -h_f^- the HLL flux of (1 - phi)(h_m - s) >= 0, both with speeds sL <= v <= sR, so
-    under the CFL condition each stays >= 0 after a stage, as m and n do (h_m = m + n >= 0);
-    the upper fluid h_f^+ >= 0 keeps its own HLL argument (an unsaturated side gives it no
-    face value). With h_f' = h_f^+' + h_f^-': n_a' = n' >= 0 where h_f' >= 0, and
-    n_a' = n' + h_f^+' + h_f^-' >= n' + h_f^-' >= 0 where h_f' < 0: 0 <= n_a' <= n'."""
+    the grains, so that n_a = n + h_f^- is carried as (1 - phi) s with the speed v, and its
+    momentum row h_f u_f with h_f^- v u (u_f := u); this keeps 0 <= n_a <= n under the CFL
+    condition (docs/numerics.md §13, "Positivity")."""
     return (aL * qL * vL + aR * qR * vR + d * (qR - qL),
             aL * qL * vL * uL + aR * qR * vR * uR + d * (qR * uR - qL * uL))
 
@@ -151,11 +139,9 @@ def missing_flux(aL, aR, d, qL, qR, vL, uL, vR, uR):
 @kernel(forceinline=True)
 def missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR):
     """(qL, qR, dnL, dnR): the momentum flux Fqx of the missing fluid added to the h_f u_f
-    rows of both sides, except on a saturated side, where the missing fluid is upper fluid
-    that fills the arriving empty pores: that side's h_f u_f row carries it at its own
-    velocity, Fx uf, and its n u row the rest, Fqx - Fx uf (dnL, dnR), so that the upper
-    fluid keeps its velocity and the sum n u + h_f u_f (the conserved momentum of the fluid)
-    is the same on both sides."""
+    rows of both sides, except on a saturated side (upper fluid that fills the arriving
+    empty pores): there the h_f u_f row carries Fx uf and the n u row the rest, Fqx - Fx uf
+    (dnL, dnR), the sum n u + h_f u_f the same on both sides (docs/numerics.md §13)."""
     dnL, dnR = 0.0, 0.0
     if satL:
         qL += Fx * ufL
@@ -172,17 +158,12 @@ def missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR):
 
 @kernel(forceinline=True)
 def mixture_share(eL, eR, bs, HL, HR, hmL, hmR, hfm, hfp, g):
-    """Force (per rho_f) of the fluid pressure on the mixture at one interface: the centred
-    total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the upper fluid's hydrostatic-reconstruction
-    share -g'/2 (h_f+^2 - h_f-^2), bounded by g' |d eta*| (h_mL + h_mR) (never engaged on a
-    flat bed, see docs/numerics.md §5; it keeps a film on a bed step from taking the
-    fluid's bed reaction). eta* = max(eta, bs) is the free surface of the hydrostatic
-    reconstruction of the whole column on the face bed bs = max(b~_L, b~_R) (Audusse et al.
-    2004): where both columns reach above bs it is eta, and a column that ends below the
-    other side's bed (an emerged shore, a dry side) pushes nothing across the face, so a
-    lake at rest in the mixture layer stays at rest against an emerged bed as one in the
-    upper layer does. For an unsaturated column eta~ is its water table, H = s and the
-    bound reads the saturated thicknesses s in place of h_m (hmL, hmR)."""
+    """Force (per rho_f) of the fluid pressure on the mixture at one interface
+    (docs/numerics.md §5): the centred total -g' (H_L + H_R)/2 (eta*_R - eta*_L) minus the
+    upper fluid's hydrostatic-reconstruction share -g'/2 (h_f+^2 - h_f-^2), bounded by
+    g' |d eta*| (h_mL + h_mR); eta* = max(eta, bs) on the face bed bs = max(b~_L, b~_R)
+    (Audusse et al. 2004: a column that ends below the other side's bed pushes nothing
+    across). Unsaturated (§13): eta~ is the water table, H = s, the bound reads s."""
     de = max(eR, bs) - max(eL, bs)
     total = -0.5 * g * (HL + HR) * de
     fluid = -0.5 * g * (hfp * hfp - hfm * hfm)
@@ -201,18 +182,11 @@ def face_blocking(restL, restR, hmL, hmR, h_dry):
 
 @kernel(forceinline=True)
 def blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL, dryR, c):
-    """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5).
-
-    Each side receives its own face pressure (a wall) plus the HLL share of the pressure
-    difference: aR (pp - pm) pushes L away from the face, aL (pm - pp) pushes R. The
-    pushing (thicker) side keeps its full share: it is the driving force the source step
-    tests against the threshold. The pushed side receives at most the contact force of
-    the other side's lithostatic stress over its own height, c phi_o h (h_o - h) (c =
-    (1 - r) g', h, h_o the hydrostatically reconstructed mixture thicknesses): a film of
-    height h against a column gets a force ~ h, so its acceleration stays bounded as h
-    -> 0 (given the HLL share, ~ h_o^2, a 2.6 mm film beside a 1.4 m resting column on
-    the DEM example reached 47 m/s in one step and its pore fluid left a -286 kPa
-    p_e_base spike in the column). A dry side (h_m <= h_dry) receives nothing."""
+    """Grain-pressure forces (mvL, mvR) of a blocked interface (docs/numerics.md §5): each
+    side its own face pressure plus the HLL share of the pressure difference (aR (pp - pm)
+    pushes L away, aL (pm - pp) pushes R); the pushing side keeps its full share, the pushed
+    side receives at most the contact force c phi_o h (h_o - h) (c = (1 - r) g', h, h_o the
+    hydrostatically reconstructed mixture thicknesses), a dry side (h_m <= h_dry) nothing."""
     return (_pushed_side(mvL, dryL, pp > pm, aR * (pp - pm), c * phiR * hmm, hmp - hmm),
             _pushed_side(mvR, dryR, pm > pp, aL * (pm - pp), c * phiL * hmp, hmm - hmp))
 
@@ -238,12 +212,9 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     and the missing fluid's part of F_hf (missing_flux; 0 between saturated sides).
     Left/right differ by the hydrostatic-reconstruction corrections and the fluid-pressure
     force on the mixture (a force received by a cell is written as minus/plus a flux).
-    dryL, dryR: that cell's mixture is thinner than h_dry; at a blocked interface such a
-    side receives no grain-pressure force (it has no mixture to carry it: given to a film
-    that the cell's other faces wet within the same stage, it would be an impulse without
-    mass, docs/numerics.md §5), and a pushed side at most the contact force (blocked_contact).
-    An unsaturated side (eta~ < zeta~: its water table) has no upper fluid, its grain
-    pressure and fluid force read s (docs/numerics.md §13)."""
+    dryL, dryR: that cell's mixture is thinner than h_dry (at a blocked interface it
+    receives no grain-pressure force, blocked_contact, docs/numerics.md §5). An unsaturated
+    side (eta~ < zeta~) has no upper fluid; its terms read s (docs/numerics.md §13)."""
     g = P.g_n
     r = P.rho_f / P.rho_s
     dl = 1.0 - r
