@@ -2,25 +2,13 @@
 docs/numerics2d.md §2), fused kernels.
 
 State U (3 + 3 nd, NY, NX), volumetric momenta (docs/model.md §1), ng ghost cells per
-side: rows numerics/state.py (m, n, h_f, then m v_a, n u_a, h_f u_f,a per component a).
-A 1D run is one row of cells (nd = 1, NY = 1, no y ghosts): it runs the one-row twins of
-the kernels (stage_row, primitives_row: jit.serial(..., one_row=True)), in which the y
-passes and the tangential momenta (``if not ONE_ROW``) are pruned before typing, so that
-a 1D run compiles none of them and its arithmetic is that of the x pass of a y-invariant
-2D run (tests/solver2d/test_solver2d.py).
-
-Unsplit finite volumes, one SSP-RK2 stage per call of :func:`stage`: a parallel loop over
-blocks of rows reads the cell primitives W (:func:`primitives`) directly, reconstructs
-each cell along x and along y (:func:`recon_cell`: surfaces with the chosen limiter and
-the order-1 fallback, muscl._surf, phi and velocities with minmod and a zero slope next
-to a dry neighbour), calls the pointwise flux.interface_flux (HLL, hydrostatic
-reconstruction, grains-at-rest rule) and flux.cell_source per direction, and writes
-U_out = c0 U0 + c1 (U + dt/dx Dx + dt/dy Dy) in the same loop. The x-fluxes of a row live
-in a row buffer; the y-fluxes of the face below a row are kept from the previous row (one
-extra face row per block). The tangential momenta are upwinded with the mass flux of
-their phase (m v_t with F_m, n u_t with F_n, h_f u_f_t with F_hf) at the reconstructed
-tangential velocities (the normal velocities' rule); the missing fluid's part of F_hf
-(unsaturated columns, docs/numerics.md §13) carries u_t upwinded as n u_t.
+side, rows numerics/state.py. :func:`stage` is one SSP-RK2 stage: a parallel loop over
+blocks of rows reads the cell primitives W (:func:`primitives`), reconstructs each cell
+along x and y (:func:`recon_cell`), calls flux.interface_flux and flux.cell_source per
+direction and writes U_out = c0 U0 + c1 (U + dt/dx Dx + dt/dy Dy) in the same loop (the
+y-faces below a row kept from the previous row). A 1D run is one row of cells (nd = 1,
+NY = 1): it runs the one-row twins (stage_row, primitives_row), in which the y passes and
+the tangential momenta (``if not ONE_ROW``) are pruned before typing.
 """
 import numpy as np
 from numba import int64, prange
