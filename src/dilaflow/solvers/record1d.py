@@ -203,16 +203,23 @@ def initial_state(grid, fields):
     return U
 
 
-def new_record(U, rest, diag, ntimes, nx, next_ckpt):
-    """Everything a restart needs, as numpy arrays."""
-    maxima = np.zeros((len(MAX_NAMES), nx))
+def empty_maxima(shape):
+    """The running maxima MAX_NAMES of the cells (shape) before the first step: 0, the
+    p_e|b max -inf and min +inf, no arrival time (NaN); 1D and 2D."""
+    maxima = np.zeros((len(MAX_NAMES),) + tuple(shape))
     maxima[3] = -np.inf
     maxima[4] = np.inf
     maxima[5] = np.nan
+    return maxima
+
+
+def new_record(U, rest, diag, ntimes, nx, next_ckpt):
+    """Everything a restart needs, as numpy arrays."""
     return {"U": U, "rest": rest, "diag": diag, "t": np.float64(0.0), "nstep": np.int64(0),
             "out_idx": np.int64(0),
             "fields": np.full((ntimes, len(FIELD_NAMES), nx), np.nan),
-            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
+            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan),
+            "maxima": empty_maxima((nx,)),
             "next_ckpt": np.float64(next_ckpt), "dissipated": np.float64(0.0),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0])}   # steps, first t, first x, worst
 
@@ -332,19 +339,26 @@ def saturation_fields(h_m, h_f, phi, b):
 
 
 def build_dataset(rec, grid, times, attrs):
-    """xarray.Dataset with the names of docs/architecture.md (metadata from io/variables.py);
-    s and water_table from the saved h_m, h_f, phi (:func:`saturation_fields`: not part of
-    the run record, so checkpoints do not hold them)."""
-    coords = {"time": np.asarray(times, float), "x": grid.x}
-    data = {name: (("time", "x"), rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
-    data.update(saturation_data(rec["fields"], FIELD_NAMES, grid.b[NG:-NG], ("time", "x")))
-    data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
+    """The 1D dataset of a run record (:func:`record_dataset`)."""
+    return record_dataset(rec, FIELD_NAMES, SERIES_NAMES, grid.b[NG:-NG],
+                          {"time": np.asarray(times, float), "x": grid.x}, ("x",), attrs)
+
+
+def record_dataset(rec, field_names, series_names, b, coords, space, attrs):
+    """xarray.Dataset of a run record, 1D and 2D, with the names of docs/architecture.md
+    (metadata from io/variables.py): the fields on (time, *space), s and water_table from
+    the saved h_m, h_f, phi (:func:`saturation_fields`: not part of the run record, so
+    checkpoints do not hold them), the series on time, the maxima and the bed b on space
+    (an unset p_e|b maximum or minimum NaN)."""
+    dims = ("time",) + space
+    data = {name: (dims, rec["fields"][:, k]) for k, name in enumerate(field_names)}
+    data.update(saturation_data(rec["fields"], field_names, b, dims))
+    data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(series_names)})
     mx = rec["maxima"].copy()
     mx[3:5][~np.isfinite(mx[3:5])] = np.nan
-    data.update({name: ("x", mx[k]) for k, name in enumerate(MAX_NAMES)})
-    data["b"] = ("x", grid.b[NG:-NG].copy())
-    ds = xr.Dataset(data, coords=coords, attrs=attrs)
-    return annotate(ds)
+    data.update({name: (space, mx[k]) for k, name in enumerate(MAX_NAMES)})
+    data["b"] = (space, b.copy())
+    return annotate(xr.Dataset(data, coords=coords, attrs=attrs))
 
 
 def saturation_data(fields, names, b, dims) -> dict:

@@ -3,21 +3,17 @@ solver (names of docs/architecture.md on (time, y, x); metadata from io/variable
 from __future__ import annotations
 
 import numpy as np
-import xarray as xr
 
 from dilaflow.numerics import reductions as dg
-from dilaflow.io.variables import annotate
 from dilaflow.numerics.state import ROW_M, ROW_N
-from dilaflow.solvers.record1d import NG, checked_fields, dt_floor, saturation_data, \
-    settings_fingerprint
+from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, dt_floor, \
+    empty_maxima, record_dataset, settings_fingerprint
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
 PRIM_NAMES = ("h_m", "h_f", "phi", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
-DIAG_NAMES = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
+DIAG_NAMES = DIAG_ROWS                    # the diag rows of the output fields
 FIELD_NAMES = PRIM_NAMES + tuple(DIAG_NAMES)
-MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
-             "arrival_time")
 INPUT_NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 
 
@@ -40,13 +36,10 @@ def initial_state(grid, fields):
 
 def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
     """Everything a restart needs (saved whole by record1d.save_checkpoint)."""
-    maxima = np.zeros((len(MAX_NAMES), grid.ny, grid.nx))
-    maxima[3] = -np.inf
-    maxima[4] = np.inf
-    maxima[5] = np.nan
     return {"U": U, "rest": rest, "diag": diag, "t": 0.0, "nstep": 0, "out_idx": 0,
             "fields": np.full((ntimes, len(FIELD_NAMES), grid.ny, grid.nx), np.nan),
-            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan), "maxima": maxima,
+            "series": np.full((ntimes, len(SERIES_NAMES)), np.nan),
+            "maxima": empty_maxima((grid.ny, grid.nx)),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
             "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
             "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))),
@@ -77,14 +70,7 @@ def record_output(rec, grid, P, prim):
 
 
 def build_dataset(rec, grid, times, attrs):
-    """The 2D dataset (s and water_table as in record1d.build_dataset)."""
-    coords = {"time": np.asarray(times, float), "y": grid.y, "x": grid.x}
-    dims = ("time", "y", "x")
-    data = {name: (dims, rec["fields"][:, k]) for k, name in enumerate(FIELD_NAMES)}
-    data.update(saturation_data(rec["fields"], FIELD_NAMES, grid.b[NG:-NG, NG:-NG], dims))
-    data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(SERIES_NAMES)})
-    mx = rec["maxima"].copy()
-    mx[3:5][~np.isfinite(mx[3:5])] = np.nan
-    data.update({name: (("y", "x"), mx[k]) for k, name in enumerate(MAX_NAMES)})
-    data["b"] = (("y", "x"), grid.b[NG:-NG, NG:-NG].copy())
-    return annotate(xr.Dataset(data, coords=coords, attrs=attrs))
+    """The 2D dataset of a run record (record1d.record_dataset)."""
+    return record_dataset(rec, FIELD_NAMES, SERIES_NAMES, grid.b[NG:-NG, NG:-NG],
+                          {"time": np.asarray(times, float), "y": grid.y, "x": grid.x},
+                          ("y", "x"), attrs)
