@@ -92,8 +92,8 @@ def _put(A, r, line, c, a, v):
         A[r, c, line] = v
 
 
-@kernel(forceinline=True)   # a kernel of its own: inlined by numba, its copies in every fill
-def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # took ~40 s of a first 2D compile
+@kernel(forceinline=True)   # a kernel of its own: numba's inlining would copy it into every
+def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # fill (docs/performance.md, "First run")
     """Ghost g of a BC_INFLOW side of a state line from the nearest interior cell src (its
     mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6): a
     discharge q > 0 (BV_QM with BV_PHI, BV_QF) sets the depth inflow_depth and the normal
@@ -216,26 +216,27 @@ def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
     _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, NO_VALUES)
 
 
-@kernel
-def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
-    """Fill the ghosts of a cell array (NY, NX) (the bed) in place."""
+@kernel(inline="always")
+def _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, axes):
+    """Fill the ghosts of a cell array a (NY, NX) in place (_cell_line_ghosts)."""
     NY, NX = a.shape
     A = a.reshape(1, NY, NX)
     for i in range(ng, NX - ng):
-        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_CELL, 1)
+        _cell_line_ghosts(A, i, ng, bcB, bcT, axes, 1)
     for j in range(NY):
-        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_CELL, 0)
+        _cell_line_ghosts(A, j, ng, bcL, bcR, axes, 0)
+
+
+@kernel
+def fill_scalar2d(a, ng, bcL, bcR, bcB, bcT):
+    """Fill the ghosts of a cell array (NY, NX) (the bed) in place."""
+    _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, AXIS_CELL)
 
 
 @kernel
 def fill_rest2d(a, ng, bcL, bcR, bcB, bcT):
     """Fill the ghosts of the rest flags (NY, NX) in place (0 in a BC_INFLOW ghost)."""
-    NY, NX = a.shape
-    A = a.reshape(1, NY, NX)
-    for i in range(ng, NX - ng):
-        _cell_line_ghosts(A, i, ng, bcB, bcT, AXIS_REST, 1)
-    for j in range(NY):
-        _cell_line_ghosts(A, j, ng, bcL, bcR, AXIS_REST, 0)
+    _fill_cells2d(a, ng, bcL, bcR, bcB, bcT, AXIS_REST)
 
 
 @kernel
