@@ -4,12 +4,13 @@
 
     PYTHONPATH=src .venv/bin/python bench/model1_corner.py solver T_END NXS [CFL [PASSES]]
     PYTHONPATH=src .venv/bin/python bench/model1_corner.py reduced T_END DX[,DX...]
-    e.g. bench/model1_corner.py solver 0.05 100,200,400,800,1600,3200     (cfl 0.45, 12 passes)
-         bench/model1_corner.py solver 0.05 3200 0.225
-         bench/model1_corner.py reduced 0.05 4e-5,2e-5
+    e.g. bench/model1_corner.py solver 0.1 100,200,400,800,1600,3200      (cfl 0.45, 12 passes)
+         bench/model1_corner.py solver 0.1 3200 0.225
+         bench/model1_corner.py reduced 0.1 4e-5          (~6 min)
+         bench/model1_corner.py reduced 0.0125 2e-5       (~4 min)
 
-Outputs at t = T_END / 2^k, k = 6 .. 0. solver: solver1d on the collapse (walls, 41 ... here
-7 outputs), per output max |p_e_base| over x, where, h_m and v there, and the surface slope
+Outputs at t = T_END / 2^k, k = 6 .. 0. solver: solver1d on the collapse (walls), per
+output max |p_e_base| over x, where, h_m and v there, and the surface slope
 (h_m[i+1] - h_m[i-1]) / (2 dx) at that cell. reduced: the same collapse with the grains'
 inertia dropped, the fluid surface flat and u = v (stiff drag): the grains' momentum balance
 is then the pointwise
@@ -17,8 +18,9 @@ is then the pointwise
     (rho_s - rho_f) phi g' h_m |d_x h_m| = T(|v|) + k |v|,  T = (tan delta_eff)_+ (p_s|b)_+,
     p_s|b = (rho_s - rho_f) phi g' h_m - p^e|b,  p^e|b = -beta_D h_m^2 Phi / 2   (4.15),
 
-with tan delta_eff and Phi of (4.50)-(4.52) at the shear rate |v| / h_m (the package's
-closure_state; phi = phi0 held: the column dilates by < 1e-3 in 0.05 s), and
+with tan delta_eff and Phi of (4.50)-(4.52) at the shear rate |v| / h_m (a numpy
+transcription of closure_state and coulomb_threshold for the bisection in |v|; the printed
+p^e|b is the package's closure_state at the speed found; phi = phi0 held: the solver's corner cell loses 1.2e-3 of it by 0.05 s), and
 d_t h_m + d_x (h_m v) = 0, solved on [4.5, 8] cm by explicit finite volumes (face slopes,
 dt = 0.2 dx^2 / (a H0), a = |v| / |d_x h_m| at slope 10). Its p^e|b at the corner decays like
 t^(-1/2) (the column's edge spreads like a porous-medium equation from a step: p_e / p_s^h|b
