@@ -7,7 +7,7 @@
     e.g. bench/model1_corner.py solver 0.1 100,200,400,800,1600,3200      (cfl 0.45, 12 passes)
          bench/model1_corner.py solver 0.1 3200 0.225
          bench/model1_corner.py reduced 0.1 4e-5          (~6 min)
-         bench/model1_corner.py reduced 0.0125 2e-5       (~4 min)
+         bench/model1_corner.py reduced 0.0125 2e-5       (~2 min)
 
 Outputs at t = T_END / 2^k, k = 6 .. 0. solver: solver1d on the collapse (walls), per
 output max |p_e_base| over x, where, h_m and v there, and the surface slope
