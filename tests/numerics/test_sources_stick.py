@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.ghosts import fill_state, BC_WALL
+from dilaflow.numerics.ghosts import BC_WALL, NO_VALUES, fill_sides
 from dilaflow.numerics.sources.diagnostics import DIAG_PE_BASE
 from dilaflow.numerics.sources.step import source_step
 from sources1d_helpers import to_conserved, from_conserved
@@ -41,7 +41,7 @@ def test_held_column_gives_no_pore_flow(closure, model):
     v[11], v[10] = 2e-2, 3e-4
     U = np.zeros((6, nx + 2 * NG))
     U[:, NG:-NG] = to_conserved(0.6, hm, 0.1 - hm, v, 0.0, 0.0)
-    fill_state(U, NG, BC_WALL, BC_WALL)
+    fill_sides(U, NG, BC_WALL, BC_WALL, NO_VALUES[:2])   # the 1D solver's fill
     U0 = U.copy()
     diag = np.zeros((6, U.shape[1]))
     rest = np.zeros(U.shape[1], dtype=np.int8)
@@ -68,7 +68,7 @@ def test_stick_set_releases_a_pushed_edge():
     v[11] = 1.0
     U = np.zeros((6, nx + 2 * NG))
     U[:, NG:-NG] = to_conserved(0.6, hm, 0.1 - hm, v, 0.0, 0.0)
-    fill_state(U, NG, BC_WALL, BC_WALL)
+    fill_sides(U, NG, BC_WALL, BC_WALL, NO_VALUES[:2])   # the 1D solver's fill
     M0 = momentum(U, P)[NG:-NG].sum()
     diag = np.zeros((6, U.shape[1]))
     rest = np.zeros(U.shape[1], dtype=np.int8)

@@ -1,10 +1,12 @@
 """The state layout table (numerics/state.py) against the physics it encodes: at a wall the
 ghost cell is the mirror image of the interior cell, volumes equal and the velocity
-component normal to the wall reversed (free slip); the tangential one is kept."""
+component normal to the wall reversed (free slip); the tangential one is kept. The ghosts
+are filled by the solvers' fills (fill_sides, fill_sides2d: sides without values, the
+argument types of record1d.Grid.fill and grid2d.Grid2D.fill, so that the kernels `make
+warm` compiled are loaded, not compiled again)."""
 import numpy as np
 
-from dilaflow.numerics.ghosts import BC_WALL, BC_PERIODIC, fill_state
-from dilaflow.numerics.ghosts import fill_state2d
+from dilaflow.numerics.ghosts import BC_PERIODIC, BC_WALL, NO_VALUES, fill_sides, fill_sides2d
 from dilaflow.numerics.state import NV_1D, NV_2D, ROWS_1D, ROWS_2D, STATE_1D, STATE_2D
 from dilaflow.solvers.record1d import FIELD_NAMES
 
@@ -27,7 +29,7 @@ def test_wall_ghost_mirrors_the_velocity_1d():
     rng = np.random.default_rng(3)
     U = rng.uniform(0.1, 1.0, (NV_1D, 10))
     U[3:] -= 0.5
-    fill_state(U, NG, BC_WALL, BC_PERIODIC)
+    fill_sides(U, NG, BC_WALL, BC_PERIODIC, NO_VALUES[:2])
     for r in ("m", "n", "h_f"):                           # volumes mirrored unchanged
         assert np.array_equal(U[ROWS_1D[r], [1, 0]], U[ROWS_1D[r], [2, 3]])
     for w in velocities(U, ROWS_1D):                      # velocities reversed
@@ -39,7 +41,7 @@ def test_wall_ghost_reverses_only_the_normal_velocity_2d():
     rng = np.random.default_rng(4)
     U = rng.uniform(0.1, 1.0, (NV_2D, 8, 9))
     U[3:] -= 0.5
-    fill_state2d(U, NG, BC_WALL, BC_WALL, BC_WALL, BC_WALL)
+    fill_sides2d(U, NG, BC_WALL, BC_WALL, BC_WALL, BC_WALL, NO_VALUES)
     j = 4                                                   # an interior row: x-wall ghosts
     for wx, wy in zip(velocities(U, ROWS_2D, "_x"), velocities(U, ROWS_2D, "_y")):
         assert np.array_equal(wx[j, [1, 0]], -wx[j, [2, 3]])

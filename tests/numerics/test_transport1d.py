@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from dilaflow.model.params import make_params
-from dilaflow.numerics.ghosts import BC_CODES, fill_scalar
+from dilaflow.numerics.ghosts import BC_CODES, fill_rest
 from dilaflow.numerics.hyperbolic import two_layer_hyperbolic
 from dilaflow.numerics.reductions import wave_speed_bound
 from dilaflow.numerics.transport.flux import hll_coefficients
@@ -83,7 +83,7 @@ def test_conservation_periodic_flat(order, lim):
         U = initial_state(grid, f)
         rest = np.zeros(grid.N, np.int8)
         rest[I] = at_rest
-        fill_scalar(rest, NG, 0, 0)
+        fill_rest(rest, NG, 0, 0)
         U1 = stage(P0, grid, U, 1e-3, rest, order, lim)
         vol = U[:3, I].sum()
         assert abs(U1[0, I].sum() - U[0, I].sum()) <= 1e-14 * vol
@@ -112,7 +112,7 @@ def test_blocked_interface_bounds_the_force_on_a_film(order):
     U = initial_state(grid, dict(phi=np.full(nx, phi), h_m=h, h_f=z, v=z, u=z, u_f=z))
     rest = np.zeros(grid.N, np.int8)
     rest[NG:NG + 7] = 1
-    fill_scalar(rest, NG, 0, 0)
+    fill_rest(rest, NG, 0, 0)
     U1 = stage(P, grid, U, dt, rest, order)
     g = P.g_n
     p = lambda hm: 0.5 * g * phi * hm ** 2        # grain pressure (rho_f = 0)
@@ -145,7 +145,7 @@ def test_blocked_interface_gives_a_dry_cell_no_grain_force(order):
                                  u_f=0 * x))
     rest = np.zeros(grid.N, np.int8)
     rest[NG:NG + 5] = 1
-    fill_scalar(rest, NG, 0, 0)
+    fill_rest(rest, NG, 0, 0)
     U1 = stage(P, grid, U, 0.01, rest, order)
     k = NG + 5                                   # the dry cell
     assert U1[0, k] > 1e-7                       # the film reached it
