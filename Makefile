@@ -18,10 +18,11 @@ install: $(STAMP)
 
 # warm compiles the kernels every example needs (0D, 1D, 2D: once per machine and version;
 # a short run of each) and the 1D kernels Python calls one by one (dilaflow.solvers.warm1d:
-# the 1D loop in Python, one transport stage; the test suite calls them), the 0D and 1D
-# ones in one process and the 2D ones in another at once, under the kernels' compile
-# locks (dilaflow/jit.py; a first 2D run adds a helper process of its own:
-# docs/performance.md, "First run").
+# the 1D loop in Python, one transport stage; the test suite calls them) in two processes
+# at once, under the kernels' compile locks (dilaflow/jit.py): the 1D ones in one (the
+# longest compile, one kernel after another), the 2D and then the 0D ones in the other
+# (a first 2D run adds a helper process of its own; the 0D run loads the model's kernels
+# the 1D run has compiled by then: docs/performance.md, "First run").
 # Nothing to do where a run of each dimension has compiled for these sources (the
 # markers of dilaflow/progress.py).
 warm: $(STAMP)
@@ -33,8 +34,8 @@ warm: $(STAMP)
 	    $(BIN)/dilaflow run examples/$$case.toml -q -o out/warm/$$case.nc \
 	      --set numerics.t_end=0.01 --set numerics.n_output=2 || return 1; \
 	  done; }; \
-	warm dem_collapse dam_break_2d & two=$$!; \
-	warm uniform_layer_loose collapse_loose dam_break_fluid && \
+	warm dem_collapse dam_break_2d uniform_layer_loose & two=$$!; \
+	warm collapse_loose dam_break_fluid && \
 	  $(BIN)/python -m dilaflow.solvers.warm1d; one=$$?; \
 	wait $$two && test $$one = 0 && rm -rf out/warm
 
