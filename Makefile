@@ -49,8 +49,8 @@ demo: warm
 # clusters, signal loops, the case-file fuzz). CI runs both.
 # (warm first: the kernels of 1D and 2D compile side by side, not one test after another)
 # The default suite runs in two pytest-xdist workers, each taking whole test files
-# (--dist loadfile: a file's module fixtures run once); `make test TEST_PROCESSES=0`: one
-# process.
+# (--dist loadfile: a file's module fixtures run once), the longest files first
+# (tests/conftest.py); `make test TEST_PROCESSES=0`: one process.
 TEST_PROCESSES ?= 2
 test: warm
 	$(BIN)/python -m pytest -m "not slow" -n $(TEST_PROCESSES) --dist loadfile
