@@ -13,7 +13,7 @@ from dilaflow.case.keys import INTEGER, NAME, NUMBER, NUMBERS, OPTIONAL, REQUIRE
 from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
     PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
-from dilaflow.solvers.defaults import DEFAULT_ORDER, DEFAULT_SPLITTING, SPLITTINGS_BOTH
+from dilaflow.solvers.defaults import DEFAULT_ORDER, SPLITTINGS_BOTH
 
 
 def names_of(family: dict, *codes) -> tuple:
@@ -83,9 +83,10 @@ NUMERICS = {
     "order": Key(INTEGER, DEFAULT_ORDER, None, (1, 2), only=GRIDDED),
     # coupled passes of the source step per time step at the most (docs/convergence.md)
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
-    # "strang2": T(dt/2) S2(dt) T(dt/2), second order in time where the sources are smooth
-    # (numerics/splitting.py, docs/convergence.md "Second order in time")
-    "splitting": choice(*SPLITTINGS_BOTH, default=DEFAULT_SPLITTING, only=GRIDDED),
+    # "strang2": T(dt/2) S2(dt) T(dt/2), second order in time where the sources are smooth;
+    # "lagged": Lie with the transport on the state with half the last source impulse
+    # (numerics/splitting.py, docs/convergence.md); the default by variant, case/validate.py
+    "splitting": choice(*SPLITTINGS_BOTH, default=OPTIONAL, only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
     "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
     "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),

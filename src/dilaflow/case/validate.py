@@ -20,7 +20,8 @@ from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
 from dilaflow.model.params import LIMITS
-from dilaflow.solvers.defaults import DEFAULT_CFL
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
+    DEFAULT_SPLITTING_DILATING
 
 # numerics.source_passes by default: up to this many coupled passes of the source step
 # where the grains dilate (the dt-converged runout at the default cfl, docs/convergence.md),
@@ -132,6 +133,8 @@ def validate_numerics(table: dict, ctx: dict) -> dict:
     if ctx["case.dimension"] in DEFAULT_CFL:
         num.setdefault("cfl", DEFAULT_CFL[ctx["case.dimension"]])
         num.setdefault("source_passes", DEFAULT_SOURCE_PASSES if dilates(ctx) else 1)
+        num.setdefault("splitting", DEFAULT_SPLITTING_DILATING if dilates(ctx)
+                       else DEFAULT_SPLITTING)
         num = {key: num[key] for key in S.NUMERICS if key in num}     # the schema's order
     if "output_times" in num:
         if "n_output" in num:

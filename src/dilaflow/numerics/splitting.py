@@ -1,5 +1,23 @@
-"""Second order in time where the sources are smooth: the splitting "strang2" of both
-time loops (docs/convergence.md, "Second order in time"), one code for 1D and 2D.
+"""The splittings "strang2" and "lagged" of both time loops, one code for 1D and 2D.
+
+"lagged" (docs/convergence.md, "The lagged source impulse") is the Lie step T(dt) S(dt)
+with the transport run on a state that carries half of the source step's impulse: the
+momentum change of the last source step per unit time, J (per cell, the rows m v, n u,
+h_f u_f), times dt/2 is added before the transport and the same amounts taken off after
+it (lag_in, lag_out), so the state that S(dt) starts from differs from the Lie one only
+by what the transport did with them. The transport's mass fluxes then move at the
+velocity of the step's middle, v + (F + J) dt/2 with F the transport's forces, where the
+Lie step moves them at v + F dt/2: where friction holds most of F (a mass creeping near
+its threshold, or at rest beside moving grains) that is an O(dt) velocity of the size of
+the creep itself, and the front runs ahead at large dt. J is measured per step
+(lag_keep: the source step's output minus its input, over dt), kept when the step is
+accepted, zero before the first step; it is part of the run's record (a restart
+continues with it). Volumes are never touched, so the step conserves them as the Lie
+step does, and a cell at rest stays exactly at rest (the source step decides v after
+the transport, as in the Lie step).
+
+"strang2" is second order in time where the sources are smooth (docs/convergence.md,
+"Second order in time").
 
     S2(dt) = 2 S(dt/2) S(dt/2) - S(dt)        Richardson extrapolation of the source step S
     one step: T(dt/2) S2(dt) T(dt/2)          Strang splitting (T: the SSP-RK2 transport)
@@ -44,11 +62,73 @@ from numba.core.registry import CPUDispatcher
 from dilaflow.jit import clone, kernel, python_callees
 from dilaflow.numerics.sources.cells import EPS_PHASE
 
-SPLITTINGS = ("lie", "strang", "strang2")          # solver1d; solver2d: lie, strang2
-LIE, STRANG, STRANG2 = range(3)                      # their codes in the 1D time loop
+SPLITTINGS = ("lie", "strang", "strang2", "lagged")  # solver1d; solver2d: all but strang
+LIE, STRANG, STRANG2, LAGGED = range(4)                # their codes in the 1D time loop
 # counters of the scratch (source_step2): source steps that took S2, those that kept
 # S(dt/2)^2, and the cells whose momenta kept S(dt/2)^2 in the former (stick/slip changes)
 N_EXTRAPOLATED, N_KEPT, N_CELLS_KEPT = 0, 1, 2
+
+
+def new_lag(U):
+    """Arrays of the "lagged" splitting for states shaped as U: (J, the impulse rate kept;
+    J of the step's last attempt; the amounts lag_in added; the input of the source
+    step), lag_keep's and lag_in's."""
+    return (np.zeros_like(U), np.zeros_like(U), np.zeros_like(U), np.zeros_like(U))
+
+
+@kernel
+def lag_in(U, J, app, inner, w):
+    """app := w J on the momentum rows of the interior cells (0 elsewhere), U += app
+    ("lagged", module doc)."""
+    nr = U.shape[0]
+    nc = U.size // nr
+    A, L, D, m = U.reshape((nr, nc)), J.reshape((nr, nc)), app.reshape((nr, nc)), \
+        inner.reshape(inner.size)
+    for k in range(nc):
+        for r in range(3, nr):
+            a = w * L[r, k] if m[k] != 0 else 0.0
+            D[r, k] = a
+            if a != 0.0:
+                A[r, k] += a
+
+
+@kernel
+def lag_out(U, app):
+    """U -= app on the momentum rows: takes off what lag_in added."""
+    nr = U.shape[0]
+    nc = U.size // nr
+    A, D = U.reshape((nr, nc)), app.reshape((nr, nc))
+    for k in range(nc):
+        for r in range(3, nr):
+            if D[r, k] != 0.0:
+                A[r, k] -= D[r, k]
+
+
+@kernel
+def copy_rows(dst, src):
+    """dst := src (every cell, every row)."""
+    a, b = dst.reshape(dst.size), src.reshape(src.size)
+    for k in range(a.size):
+        a[k] = b[k]
+
+
+@kernel
+def lag_keep(J, U, U0, inner, dt, h_dry):
+    """J := (U - U0)/dt on the momentum rows of the interior cells (U: the output of a
+    source step, U0 its input), 0 elsewhere, in a dry mixture (m + n <= h_dry; the
+    clean-up empties it) and on the row h_f u_f of an upper layer 0 <= h_f <= h_dry
+    (there h_f u_f is moved into the pore momentum): the added momentum of a thin phase
+    would be a large velocity."""
+    nr = U.shape[0]
+    nc = U.size // nr
+    A, B, L, m = U.reshape((nr, nc)), U0.reshape((nr, nc)), J.reshape((nr, nc)), \
+        inner.reshape(inner.size)
+    for k in range(nc):
+        wet = m[k] != 0 and A[0, k] + A[1, k] > h_dry
+        thin_f = 0.0 <= A[2, k] <= h_dry
+        for r in range(3, nr):
+            keep = wet and not (thin_f and (r - 3) % 3 == 2)
+            L[r, k] = (A[r, k] - B[r, k]) / dt if keep else 0.0
 
 
 def new_scratch(U, inner, ST):

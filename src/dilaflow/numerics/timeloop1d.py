@@ -1,5 +1,5 @@
 """The 1D time loop compiled: one split step (ghosts, SSP-RK2 transport, clean-up, source
-step, release redo, dt halving) and the loop of steps up to the next stop (output time,
+step, release redo, dt halving; the splittings of numerics/splitting.py) and the loop of steps up to the next stop (output time,
 checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
 same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_step1d.py)."""
 
@@ -10,15 +10,18 @@ from dilaflow.numerics.ghosts import fill_rest, fill_sides, side_speed, side_val
 from dilaflow.numerics.reductions import (clean_up, hyperbolicity_check, is_finite, release,
                                           total_dissipation, update_maxima, wave_speed_bound)
 from dilaflow.numerics.sources.step import source_step1
-from dilaflow.numerics.splitting import STRANG, STRANG2, bind, source_step2
+from dilaflow.numerics.splitting import LAGGED, STRANG, STRANG2, bind, copy_rows, lag_in, \
+    lag_keep, lag_out, source_step2
 from dilaflow.numerics.transport.stage import stage1
 
 NG = np.int64(2)     # not a Python int: numba types that as Literal[int](2), and every
                      # kernel it reaches would compile a second time beside its int64 one
                      # (solver1d calls source_step1 and the reductions with ng an int64)
 # the work tuple wk of advance (solver1d._Stepper.wk)
-WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2, WK_SIDES = range(9)  # WK_S2:
-# strang2's scratch; WK_SIDES: the side tables and values (TT, TV, BV), ghosts.side_values
+WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2, WK_SIDES, WK_LAG = range(10)
+# WK_S2: strang2's scratch; WK_SIDES: the side tables and values (TT, TV, BV),
+# ghosts.side_values; WK_LAG: the arrays of "lagged" (splitting.new_lag) and the interior
+# mask
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
 # stop codes of advance()
@@ -58,9 +61,21 @@ source_step2_1d = bind(source_step2, sources_ctx, "1d")   # S2 (numerics/splitti
 
 @kernel(inline="always")   # compiled once, into advance
 def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
-    """Transport then sources (Lie), S(dt/2) T(dt) S(dt/2) (STRANG) or T(dt/2) S2(dt)
-    T(dt/2) (STRANG2, numerics/splitting.py); False if positivity was lost."""
+    """Transport then sources (Lie), S(dt/2) T(dt) S(dt/2) (STRANG), T(dt/2) S2(dt)
+    T(dt/2) (STRANG2) or Lie with the transport on the state that carries half of the last
+    source step's impulse (LAGGED; numerics/splitting.py); False if positivity was lost."""
     slave = P.rho_f <= 0.0
+    if strang == LAGGED:
+        J, Jn, app, U0, inner = wk[WK_LAG]
+        lag_in(U, J, app, inner, 0.5 * dt)
+        transport(U, dt, rest, wk, order, lim, P)
+        lag_out(U, app)
+        if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
+            return False
+        copy_rows(U0, U)
+        sources(U, dt, diag, rest, b, wk, P)
+        lag_keep(Jn, U, U0, inner, dt, P.h_dry)
+        return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
     if strang == STRANG2:
         for k in range(2):
             transport(U, 0.5 * dt, rest, wk, order, lim, P)
@@ -84,7 +99,8 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
 @kernel(inline="always")   # compiled once, into advance
 def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
     """One split step with the release redo and dt halving (solver1d._Stepper.step);
-    returns the dt used, or -1.0 if positivity was lost after all halvings."""
+    returns the dt used, or -1.0 if positivity was lost after all halvings. LAGGED keeps
+    the impulse of the attempt it accepts."""
     Ub, rest0, used = sc
     Ub[:, :] = U
     rest0[:] = rest
@@ -95,6 +111,8 @@ def step(U, dt, diag, rest, b, wk, sc, tol, order, lim, strang, P):
             if not split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
                 break
             if release(used, rest, NG) == 0 or k == MAX_RELEASES - 1:
+                if strang == LAGGED:
+                    copy_rows(wk[WK_LAG][0], wk[WK_LAG][1])
                 return dt
             U[:, :] = Ub
         U[:, :] = Ub

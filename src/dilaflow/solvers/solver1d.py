@@ -7,8 +7,9 @@ time step (docs/numerics.md).
 
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
 variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
-"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth:
-numerics/splitting.py, docs/convergence.md),
+"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth) | "lagged"
+(Lie, the transport on the state with half of the last source step's impulse; a case
+file's default where the grains dilate): numerics/splitting.py, docs/convergence.md,
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
 coupled passes towards the shear rate of its output state, docs/convergence.md; a case
 file's numerics.source_passes).
@@ -65,6 +66,7 @@ class _Stepper:
         st = self.wk[timeloop1d.WK_ROWS][1][7]
         self.wk += (sp.new_scratch(self.U1, inner, st),)     # WK_S2: strang2's scratch
         self.wk += ((grid.TT, grid.TV, grid.BV),)            # WK_SIDES: the side values
+        self.wk += (sp.new_lag(self.U1) + (inner,),)          # WK_LAG: "lagged"
         self.sc = (self.Ub, self.rest0, self.used)
 
     def transport(self, U, dt, rest):
@@ -95,12 +97,22 @@ class _Stepper:
         if self.splitting == "strang2":
             raise NotImplementedError("splitting='strang2' runs in the compiled time loop "
                                       "only (solve, not run_steps)")
+        lagged = self.splitting == "lagged"
         if self.splitting == "strang":
             self.sources(U, 0.5 * dt, diag, rest)
+        if lagged:                               # as timeloop1d.split
+            J, _, app, U0, inner = self.wk[timeloop1d.WK_LAG]
+            sp.lag_in(U, J, app, inner, 0.5 * dt)
         self.transport(U, dt, rest)
+        if lagged:
+            sp.lag_out(U, app)
         if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) < 0.0:
             return False
+        if lagged:
+            sp.copy_rows(U0, U)
         self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
+        if lagged:
+            sp.lag_keep(self.wk[timeloop1d.WK_LAG][1], U, U0, inner, dt, self.P.h_dry)
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
@@ -108,8 +120,12 @@ class _Stepper:
         A cell flagged at rest that the source step releases (v != 0 after it) is unflagged
         and the step redone from the same state (docs/numerics.md §5: the blocked
         interface must not apply a force without the mass flux that pays its work).
-        Returns the dt actually used."""
-        return step_with_release(self, U, dt, diag, rest, tol, dg.release)
+        Returns the dt actually used ("lagged": the impulse of the accepted attempt kept,
+        as timeloop1d.step)."""
+        used = step_with_release(self, U, dt, diag, rest, tol, dg.release)
+        if self.splitting == "lagged":
+            sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])
+        return used
 
 
 def _initial_diag(stepper, U):
@@ -229,7 +245,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in sp.SPLITTINGS:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang'|'strang2')")
+                         f"{splitting!r} ('lie'|'strang'|'strang2'|'lagged')")
     check_passes(shear_passes)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
@@ -249,6 +265,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
         ck = (checkpoint[0], float(checkpoint[1]), fp)
+    keep_lag(rec, stepper.wk[timeloop1d.WK_LAG][0], splitting)
     run = _Run(P, grid, stepper, rec, times, t_end, cfl, progress, ck)
     if restart is None:
         run.update_maxima()
@@ -258,6 +275,16 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     if splitting == "strang2":
         attrs.update(source_counts(stepper.wk[timeloop1d.WK_S2]))
     return build_dataset(rec, grid, times, attrs)
+
+
+def keep_lag(rec, J, splitting):
+    """"lagged": the run record holds the kept impulse J (numerics/splitting.py), the
+    stepper's array itself, so that a checkpoint writes it; a restart's is copied in."""
+    if splitting != "lagged":
+        return
+    if "lag" in rec:
+        np.copyto(J, rec["lag"])
+    rec["lag"] = J
 
 
 def source_counts(sv):

@@ -11,7 +11,8 @@ state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the
 bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
 checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
 splitting: "lie" (the step above) | "strang2" (T(dt/2) S2(dt) T(dt/2), second order where
-the sources are smooth: numerics/splitting.py, docs/convergence.md).
+the sources are smooth) | "lagged" (Lie, the transport on the state with half of the last
+source step's impulse): numerics/splitting.py, docs/convergence.md.
 """
 from __future__ import annotations
 
@@ -25,7 +26,8 @@ from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, source_counts
+from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, keep_lag, \
+    source_counts
 from dilaflow.solvers.stepper2d import Stepper2D
 from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 
@@ -75,7 +77,7 @@ class _Run(TimeLoop):
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie"):
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_BOTH:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang2')")
+                         f"{splitting!r} ('lie'|'strang2'|'lagged')")
     check_passes(shear_passes)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes, splitting)
@@ -104,6 +106,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
         rec = new_record(U, rest, diag, times.size, grid, P, ck[1] if ck else np.inf)
         dg.update_maxima_box(U, diag, 0.0, NG, rec["h_thr"], P, rec["maxima"],
                            (0, grid.NY, 0, grid.NX))
+    if st.lag is not None:
+        keep_lag(rec, st.lag[0], splitting)
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     attrs = run_attrs(rec, "dilaflow.solvers.solver2d", order, cfl, limiter, splitting,
                       shear_passes, rec["h_thr"])

@@ -59,7 +59,11 @@ class Stepper2D:
         self.flagged = False         # a cell flagged at rest: a redo is possible
         self.Ut = None               # keep_transport's arrays, allocated on first use
         self.u1box = self.pbox       # where the last stage 1 wrote U1 (redo_box)
-        self.sv = None
+        self.sv, self.lag = None, None
+        if splitting == "lagged":    # the impulse of the last source step: _split
+            inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+            inner[NG:-NG, NG:-NG] = 1
+            self.lag = sp.new_lag(self.U1) + (inner,)
         if splitting == "strang2":   # T(dt/2) S2(dt) T(dt/2): _strang2
             inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
             inner[NG:-NG, NG:-NG] = 1
@@ -78,8 +82,13 @@ class Stepper2D:
     def transport(self, U, dt, rest):
         """SSP-RK2 (order 2) or forward Euler, in place (stage outputs: U1, then U), on the
         occupied box (stage_boxes), the whole interior, or in a redo near the released
-        cells (redo_box)."""
+        cells (redo_box); "lagged": on the state with half the last source step's impulse
+        added (numerics/splitting.py), taken off again before the kept attempt's output
+        fills the cells outside a redo's box."""
         g = self.g
+        if self.lag is not None:
+            J, _, app, _, inner = self.lag
+            sp.lag_in(U, J, app, inner, 0.5 * dt)
         g.fill(U, rest)
         self.flagged = bool(rest.any())
         box = self.redo_box(dt, rest)
@@ -103,6 +112,8 @@ class Stepper2D:
             self._stage(self.U1, U, U, 0.5, 0.5, dt, rest, *boxes[1])
         else:
             self._stage(U, U, U, 0.0, 1.0, dt, rest, *boxes[1])
+        if self.lag is not None:
+            sp.lag_out(U, self.lag[2])
         if box != self.whole:
             copy_outside(U, self.Ut, self.sbox, box)
         self.box = box
@@ -210,7 +221,11 @@ class Stepper2D:
         if dg.clean_up_box(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
             return False                                  # cells of a step or an attempt
         self.keep_transport(U, dt, rest)
+        if self.lag is not None:
+            sp.copy_rows(self.lag[3], U)
         self.sources(U, dt, diag, rest, None if last else self.used)
+        if self.lag is not None:
+            sp.lag_keep(self.lag[1], U, self.lag[3], self.lag[4], dt, h_dry)
         return dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
 
     def _strang2(self, U, dt, diag, rest, tol):
@@ -234,9 +249,13 @@ class Stepper2D:
     def step(self, U, dt, diag, rest, tol):
         """One Lie step (timeloop.step_with_release): a cell flagged at rest that the source
         step releases is unflagged and the step redone from the same state; dt halved
-        (from the same state) if positivity was lost. Returns the dt used."""
+        (from the same state) if positivity was lost. Returns the dt used ("lagged": the
+        impulse of the accepted attempt kept)."""
         self.saved = None                       # a new start state: redo_box
-        return step_with_release(self, U, dt, diag, rest, tol, dg.release_all)
+        used = step_with_release(self, U, dt, diag, rest, tol, dg.release_all)
+        if self.lag is not None:
+            sp.copy_rows(self.lag[0], self.lag[1])
+        return used
 
     def next_dt(self, U, cfl):
         """cfl min(dx/s_x, dy/s_y) (inf where a direction has no speed), the speeds taken
