@@ -6,8 +6,8 @@ source step's coupled passes (docs/convergence.md). Not a test: it prints a tabl
          bench/convergence_dt.py dense 200 12 0.45,0.05625 12 closure=C model=II
 
 KEY=VALUE: closure=A52|A53|B|C (default: the calibrated constants' closure),
-model=I|II (pressure model, default: the constants'), splitting=lie|strang2 (default
-lie), order=1|2 (default 2).
+model=I|II (pressure model, default: the constants'), splitting=lie|strang2|lagged
+(default lie), order=1|2 (default 2).
 
 The front is where h_m crosses rondon.FRONT_H, interpolated between cells; the runout is
 the front minus the column's length, printed at t = 2, 5, 10 s and T_END (those within

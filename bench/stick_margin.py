@@ -8,8 +8,8 @@ and 10 mm; cells with h_m > 1 mm, counted from the back wall (0 = the first cell
     PYTHONPATH=src .venv/bin/python bench/stick_margin.py NX T_END CFL PASSES [OPTION ...]
     e.g. bench/stick_margin.py 100 2 0.45 12
 
-Options, each a diagnosis, not the scheme: unblocked: the transport is given no rest
-flags (every face carries its mass flux, the faces between resting cells too:
+splitting=lie|lagged (default lie) picks the splitting (numerics/splitting.py). Options,
+each a diagnosis, not the scheme: unblocked: the transport is given no rest flags (every face carries its mass flux, the faces between resting cells too:
 docs/numerics.md §5 blocks those); sources=K: each step's source step is K source steps
 of dt/K; transport=K: each step's transport is K transports of dt/K.
 
@@ -31,11 +31,11 @@ REPORT_T = (0.25, 0.5, 1.0, 1.5, 2.0, 2.5, 3.0)
 FRONTS_H = (1e-3, 2e-3, 5e-3, 1e-2)
 
 
-def main(nx, t_end, cfl, passes, unblocked=False, ksrc=1, ktr=1):
+def main(nx, t_end, cfl, passes, unblocked=False, ksrc=1, ktr=1, splitting="lie"):
     P = rondon.params("dense", constants.load())
     x, b, f = rondon.initial_fields("dense", nx)
     grid = S.Grid(P, x, b, ("wall", "wall"))
-    st = S._Stepper(P, grid, 2, "minmod", "lie", passes)
+    st = S._Stepper(P, grid, 2, "minmod", splitting, passes)
     if unblocked:
         free, transport = np.zeros(grid.N, dtype=np.int8), st.transport
         st.transport = lambda U, dt, rest: transport(U, dt, free)
@@ -56,7 +56,7 @@ def main(nx, t_end, cfl, passes, unblocked=False, ksrc=1, ktr=1):
     moving, flips, prev = np.zeros(grid.N), np.zeros(grid.N), rest.copy()
     t, n, n0, s0 = 0.0, 0, 0, int(counts[0])
     report = [r for r in REPORT_T if r <= t_end]
-    print(f"dense, nx = {nx}, cfl {cfl}, passes <= {passes}"
+    print(f"dense, nx = {nx}, cfl {cfl}, passes <= {passes}, {splitting}"
           + (", transport without rest flags" if unblocked else "")
           + (f", {ksrc} source steps of dt/{ksrc}" if ksrc > 1 else "")
           + (f", {ktr} transports of dt/{ktr}" if ktr > 1 else ""))
@@ -85,4 +85,4 @@ if __name__ == "__main__":
     a = sys.argv[1:]
     kw = dict(o.split("=") for o in a[4:] if "=" in o)
     main(int(a[0]), float(a[1]), float(a[2]), int(a[3]), "unblocked" in a[4:],
-         int(kw.get("sources", 1)), int(kw.get("transport", 1)))
+         int(kw.get("sources", 1)), int(kw.get("transport", 1)), kw.get("splitting", "lie"))

@@ -2,9 +2,10 @@
 dilate (cfl, the source step's coupled passes and the splitting "lagged") against cfl/4
 (docs/convergence.md, "Runout and front against cfl (1D)", "The lagged source impulse"):
 the front at 2 s, while the mass creeps, and the runout of the stopped mass at 6 s are
-converged in dt (issue 20: within 2 %). With the Lie step (splitting "lie") the front at
-2 s moves by 5.7 % between the two (4.359 against 4.124 cm), which the last test checks,
-so that the comparison measures something the splitting changes."""
+converged in dt (issue 20: within 2 %; measured 4.056 against 4.040 cm, +0.4 %, and
+4.448 against 4.420 cm, +0.6 %). With the Lie step (splitting "lie") the front at 2 s
+moves by 5.7 % between the two (4.359 against 4.124 cm), which the last test checks, so
+that the comparison measures something the splitting changes."""
 import functools
 
 import numpy as np
