@@ -67,7 +67,7 @@ def keyword_run(case, n):
     num = case.numerics
     return solver1d.solve(case.params, case.x, case.b, dict(case.fields), bc=case.bc,
                           t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                          shear_passes=n)
+                          shear_passes=n, splitting=num.splitting)
 
 
 def assert_same_data(a, b):

@@ -307,7 +307,7 @@ def test_case_key_reaches_solver1d(tmp_path):
     case["numerics"].update(t_end=0.05, output_times=[0.0, 0.05])
     path = tmp_path / "case.toml"
     path.write_text(tomli_w.dumps(case))
-    assert api.load_case(path).numerics.splitting == "lie"        # the default
+    assert api.load_case(path).numerics.splitting == "lagged"     # the default (it dilates)
     c = api.load_case(path, ['numerics.splitting="strang2"'])
     assert c.numerics.splitting == "strang2"
     ds = api.run(c)
@@ -316,5 +316,4 @@ def test_case_key_reaches_solver1d(tmp_path):
         ds.attrs["n_steps"]
     with pytest.raises(CaseError, match=r"numerics\.splitting = \"rk4\": must be one of \"lie\", \"strang2\""):
         api.load_case(path, ['numerics.splitting="rk4"'])
-    assert "splitting" not in api.load_case(path).resolved["numerics"] or \
-        api.load_case(path).resolved["numerics"]["splitting"] == "lie"
+    assert api.load_case(path).resolved["numerics"]["splitting"] == "lagged"

@@ -23,7 +23,8 @@ def test_the_key_reaches_solver2d_and_the_default_passes_act(tmp_path):
     a, b = api.run(one), api.run(default)
     assert (a.attrs["source_passes"], b.attrs["source_passes"]) == (1, DEFAULT_SOURCE_PASSES)
     num = one.numerics
-    kw = dict(bc=one.bc, t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order)
+    kw = dict(bc=one.bc, t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+              splitting=num.splitting)
     ref = solver2d.solve(one.params, one.x, one.y, one.b, dict(one.fields), shear_passes=1,
                          **kw)
     assert set(a.data_vars) >= set(ref.data_vars)
