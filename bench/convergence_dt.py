@@ -6,8 +6,10 @@ source step's coupled passes (docs/convergence.md). Not a test: it prints a tabl
          bench/convergence_dt.py dense 200 12 0.45,0.05625 12 closure=C model=II
 
 KEY=VALUE: closure=A52|A53|B|C (default: the calibrated constants' closure),
-model=I|II (pressure model, default: the constants'), splitting=lie|strang2|lagged
-(default lie), order=1|2 (default 2).
+model=I|II (pressure model, default: the constants'), splitting=lie|strang2|lagged or a
+comma-separated list of them, run in turn at each cfl (default lie), order=1|2 (default
+2). Each run prints its wall and CPU time (the CPU time of the serial 1D loop is what a
+shared host's load moves least); the first run of a process also loads the kernels.
 
 The front is where h_m crosses rondon.FRONT_H, interpolated between cells; the runout is
 the front minus the column's length, printed at t = 2, 5, 10 s and T_END (those within
@@ -66,15 +68,15 @@ def case_params(kind, closure=None, model=None):
 
 def run(kind, nx, t_end, cfl, passes, P, made, splitting="lie", order=2):
     """One run: (report times, runouts there (cm), (t, p_e) of the probe's peak, steps,
-    passes/step, source steps/step, wall s); made: counting()'s list."""
+    passes/step, source steps/step, (wall s, CPU s)); made: counting()'s list."""
     x, b, f = rondon.initial_fields(kind, nx)
     times = np.unique(np.round(np.concatenate(
         [np.arange(0.0, t_end + 1e-9, 0.05), [t for t in REPORT_T if t <= t_end],
          [t_end]]), 10))
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end, times=times,
                         cfl=cfl, order=order, shear_passes=passes, splitting=splitting)
-    wall = time.perf_counter() - t0
+    wall, cpu = time.perf_counter() - t0, time.process_time() - c0
     L0 = rondon.D.RONDON_SETUP["L0"]
     tt = ds.time.values
     at = [t for t in REPORT_T if t < t_end] + [t_end]
@@ -83,12 +85,12 @@ def run(kind, nx, t_end, cfl, passes, P, made, splitting="lie", order=2):
     steps = ds.attrs["n_steps"]
     st = made[-1][1][7]
     pps, sps = float(st[ST_PASSES]) / steps, float(st[0]) / steps
-    return at, r, (tp, pp), steps, pps, sps, wall
+    return at, r, (tp, pp), steps, pps, sps, (wall, cpu)
 
 
 def main(kind, nx, t_end, cfls, passes, opts):
     P = case_params(kind, opts.pop("closure", None), opts.pop("model", None))
-    splitting = opts.pop("splitting", "lie")
+    splittings = opts.pop("splitting", "lie").split(",")
     order = int(opts.pop("order", 2))
     if opts:
         raise SystemExit(f"unknown option(s) {', '.join(opts)}: allowed closure, model, "
@@ -96,16 +98,19 @@ def main(kind, nx, t_end, cfls, passes, opts):
     head, made = True, counting()
     for n in passes:
         for cfl in cfls:
-            at, r, (tp, pp), steps, pps, sps, wall = run(kind, nx, t_end, cfl, n, P, made,
-                                                         splitting, order)
-            if head:
-                print(f"{kind}, nx = {nx}, closure code {P.closure}, model code "
-                      f"{P.pressure_model}, {splitting}, order {order}: runout (cm) at t = "
-                      f"{', '.join(f'{t:g}' for t in at)} s; probe p_e peak (Pa) at t (s)")
-                head = False
-            print(f"passes <= {n:3d}  cfl {cfl:7.5f}: " + " ".join(f"{v:6.3f}" for v in r)
-                  + f"   p_e {pp:8.2f} at {tp:5.2f}   {steps} steps, {pps:.2f} passes/step,"
-                  f" {sps:.2f} source steps/step, {wall:.1f} s", flush=True)
+            for splitting in splittings:
+                at, r, (tp, pp), steps, pps, sps, (wall, cpu) = run(
+                    kind, nx, t_end, cfl, n, P, made, splitting, order)
+                if head:
+                    print(f"{kind}, nx = {nx}, closure code {P.closure}, model code "
+                          f"{P.pressure_model}, order {order}: runout (cm) at t = "
+                          f"{', '.join(f'{t:g}' for t in at)} s; probe p_e peak (Pa) at t (s)")
+                    head = False
+                print(f"{splitting:7s} passes <= {n:3d}  cfl {cfl:7.5f}: "
+                      + " ".join(f"{v:6.3f}" for v in r)
+                      + f"   p_e {pp:8.2f} at {tp:5.2f}   {steps} steps, {pps:.2f} passes/"
+                      f"step, {sps:.2f} source steps/step, {wall:.1f} s, CPU {cpu:.1f} s",
+                      flush=True)
 
 
 if __name__ == "__main__":
