@@ -9,8 +9,9 @@ source step's impulse.
 - the step-by-step Python loop (solver1d._Stepper) equals the compiled loop to round-off
   (as with the Lie step: 60 steps of the dense column, 1e-12 relative);
 - a restart continues with the kept impulse: bit-identical to the uninterrupted run;
-- a y-invariant 2D run equals the 1D run (the 2D stepper's transport boxes and release
-  redo with the impulse);
+- a y-invariant 2D run equals the 1D run, and the 2D release redo on the box of the
+  released cells equals the redo of the whole grid (the impulse with the transport
+  boxes);
 - the case file's default where the grains dilate, "lie" where nothing dilates."""
 import warnings
 
@@ -181,6 +182,41 @@ def test_y_invariant_2d_equals_1d():
     vmax = float(np.max(np.abs(d1.v.values)))
     for n in ("v_y", "u_y", "u_f_y"):
         assert float(np.max(np.abs(d2[n].values))) <= 1e-12 * vmax, n
+
+
+def test_2d_redo_near_the_released_cells_equals_whole_grid(monkeypatch):
+    """A granular column beside a grain-free puddle on a wavy slope (walls, 0.3 s, the
+    set-up of tests/solver2d/test_solver2d_box.py's redo tests) with "lagged": the release
+    redos that transport only around the released cells (the impulse taken off before
+    the kept attempt's output fills the rest) give the outputs of redos that transport
+    the whole grid, bit for bit."""
+    from dilaflow.solvers import stepper2d
+    P = make_params(closure="C", pressure_model="II", theta_deg=5.0, delta_deg=22.0,
+                    phi_stat=0.6, delta_c=1e-4, p_ref=1000.0, d=2e-4)
+    nx, ny = 56, 48
+    x, y = (np.arange(nx) + 0.5) * 2.8 / nx, (np.arange(ny) + 0.5) * 2.4 / ny
+    X, Y = np.meshgrid(x, y)
+    r, puddle = np.hypot(X - 1.3, Y - 1.2), np.hypot(X - 1.75, Y - 1.2) < 0.12
+    f = {k: np.zeros((ny, nx)) for k in ("v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")}
+    f.update(phi=np.where(puddle, 0.0, 0.58),
+             h_m=np.where(r < 0.3, 0.12, np.where(puddle, 0.04, 0.0)),
+             h_f=np.where(r < 0.33, 0.03, 0.0))
+    b = 0.02 * np.sin(5.0 * X) * np.cos(4.0 * Y) - 0.05 * X
+    kw = dict(bc=("wall",) * 4, t_end=0.3, times=[0.15, 0.3], splitting="lagged")
+    boxes, changed = [], stepper2d.changed_box
+
+    def spy(a, b_, ng, w):
+        boxes.append(changed(a, b_, ng, w))
+        return boxes[-1]
+    monkeypatch.setattr(stepper2d, "changed_box", spy)
+    a = solver2d.solve(P, x, y, b, dict(f), **kw)
+    whole = (NG, ny + NG, NG, nx + NG)
+    assert sum(bx != whole for bx in boxes) >= 10             # local redos did run
+    monkeypatch.setattr(stepper2d.Stepper2D, "redo_box", lambda self, dt, rest: self.whole)
+    c = solver2d.solve(P, x, y, b, dict(f), **kw)
+    assert float(np.nanmax(np.hypot(a["v_x"], a["v_y"]))) > 0.05
+    for name in a.variables:
+        assert np.array_equal(a[name].values, c[name].values, equal_nan=True), name
 
 
 # ---------------------------------------------------------------- the case file
