@@ -9,7 +9,11 @@ by what the transport did with them. The transport's mass fluxes then move at th
 velocity of the step's middle, v + (F + J) dt/2 with F the transport's forces, where the
 Lie step moves them at v + F dt/2: where friction holds most of F (a mass creeping near
 its threshold, or at rest beside moving grains) that is an O(dt) velocity of the size of
-the creep itself, and the front runs ahead at large dt. J is measured per step
+the creep itself, and the front runs ahead at large dt. It acts only in the cells where
+that matters: where |J| dt/2 on the grains is at least LAG_SHARE (a tenth) of their
+momentum; a cell sliding fast against what the sources change in half a step takes the
+Lie step (on the fast shore runup of examples/shore_runup.toml the lag everywhere made
+the runup move by 2.5 % under dt/2, the Lie step's by 0.03 %). J is measured per step
 (lag_keep: the source step's output minus its input, over dt), kept when the step is
 accepted, zero before the first step; it is part of the run's record (a restart
 continues with it). Volumes are never touched, so the step conserves them as the Lie
@@ -76,17 +80,32 @@ def new_lag(U):
     return (np.zeros_like(U), np.zeros_like(U), np.zeros_like(U), np.zeros_like(U))
 
 
+LAG_SHARE = 0.1   # "lagged" acts where w |J| on the grains is >= this share of |m v|
+
+
 @kernel
 def lag_in(U, J, app, inner, w):
-    """app := w J on the momentum rows of the interior cells (0 elsewhere), U += app
-    ("lagged", module doc)."""
+    """app := w J on the momentum rows of the interior cells where the grains' part of it
+    is at least LAG_SHARE of their momentum (|w J_mv| >= LAG_SHARE |m v|, the norms over
+    the components; at rest: wherever J_mv != 0), 0 elsewhere; U += app ("lagged",
+    module doc). Where the grains slide fast against what the sources change in half a
+    step, the Lie step's transport velocity is off by less than that share of theirs,
+    and the step is the Lie step there."""
     nr = U.shape[0]
     nc = U.size // nr
     A, L, D, m = U.reshape((nr, nc)), J.reshape((nr, nc)), app.reshape((nr, nc)), \
         inner.reshape(inner.size)
     for k in range(nc):
+        on = False
+        if m[k] != 0:
+            sa, su = 0.0, 0.0
+            for r in range(3, nr, 3):                   # the grains' rows m v (per axis)
+                a = w * L[r, k]
+                sa += a * a
+                su += A[r, k] * A[r, k]
+            on = sa > 0.0 and sa >= LAG_SHARE * LAG_SHARE * su
         for r in range(3, nr):
-            a = w * L[r, k] if m[k] != 0 else 0.0
+            a = w * L[r, k] if on else 0.0
             D[r, k] = a
             if a != 0.0:
                 A[r, k] += a
