@@ -3,7 +3,8 @@ impulse"): the Lie step with the transport on the state that carries half of the
 source step's impulse.
 
 - the kernels: lag_in then lag_out leave the volumes bit for bit and the momenta to
-  round-off; lag_keep keeps nothing in a dry mixture nor on a thin upper layer's row;
+  round-off; lag_in leaves a cell whose grains slide fast against the impulse; lag_keep
+  keeps nothing in a dry mixture nor on a thin upper layer's row;
 - a collapse with walls conserves the grain and fluid volumes to round-off, and a column
   that friction holds stays exactly at rest (v == 0.0 at every output);
 - the step-by-step Python loop (solver1d._Stepper) equals the compiled loop to round-off
@@ -42,7 +43,7 @@ def test_lag_in_out_touch_only_the_momenta():
     rng = np.random.default_rng(3)
     U = rng.uniform(0.01, 0.1, (6, 40))
     U[3:] = rng.normal(0.0, 0.05, (3, 40))
-    J = rng.normal(0.0, 2.0, (6, 40))
+    J = rng.choice([-1.0, 1.0], (6, 40)) * rng.uniform(50.0, 300.0, (6, 40))   # |w J| > |m v|
     inner = np.zeros(40, dtype=np.int8)
     inner[NG:-NG] = 1
     app = np.zeros_like(U)
@@ -54,7 +55,24 @@ def test_lag_in_out_touch_only_the_momenta():
                                rtol=1e-12, atol=1e-18)
     sp.lag_out(U, app)
     assert np.array_equal(U[:3], U0[:3])
-    assert np.max(np.abs(U - U0)) <= 4e-17
+    assert np.max(np.abs(U - U0)) <= 1e-16
+
+
+def test_lag_in_acts_only_where_the_impulse_matters():
+    """A cell whose grains slide fast against the half step's impulse (|w J_mv| below a
+    tenth of |m v|) is left as it is (the Lie step); a slow one and one at rest take the
+    impulse on every momentum row."""
+    U = np.zeros((6, 7))
+    U[0], U[1], U[2] = 0.03, 0.02, 0.05
+    U[3, 2:5] = 0.03 * np.array([1.0, 1e-3, 0.0])          # fast, slow, at rest
+    U[4, 2:5] = 0.02 * np.array([1.0, 1e-3, 0.0])
+    J = np.zeros_like(U)
+    J[3:, 2:5] = -0.5                                       # w J_mv = -2.5e-4
+    inner = np.array([0, 0, 1, 1, 1, 0, 0], dtype=np.int8)
+    app, U0 = np.zeros_like(U), U.copy()
+    sp.lag_in(U, J, app, inner, 5e-4)
+    assert np.all(U[:, 2] == U0[:, 2]) and np.all(app[:, 2] == 0.0)
+    assert np.all(app[3:, 3:5] == -2.5e-4) and np.all(U[3:, 3:5] == U0[3:, 3:5] - 2.5e-4)
 
 
 def test_lag_keep_skips_dry_mixtures_and_thin_upper_layers():
