@@ -56,17 +56,18 @@ def output_times(kind: str, t_end: float) -> np.ndarray:
 
 def run(kind: str, consts: dict, *, quick: bool = False, progress=None):
     """The 1D solution of one Rondon case (solver1d contract, docs/architecture.md), at the
-    case-file defaults of cfl, order and the source step's coupled passes."""
+    case-file defaults of cfl, order, splitting and the source step's coupled passes (the
+    grains dilate: the lagged splitting)."""
     from dilaflow.case.validate import DEFAULT_SOURCE_PASSES
     from dilaflow.solvers import solver1d
-    from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
+    from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, DEFAULT_SPLITTING_DILATING
     nx = NX_QUICK if quick else NX
     t_end = (T_END_QUICK if quick else T_END)[kind]
     x, b, fields = initial_fields(kind, nx)
     ds = solver1d.solve(params(kind, consts), x, b, fields, bc=("wall", "wall"),
                         t_end=t_end, times=output_times(kind, t_end), cfl=DEFAULT_CFL[1],
                         order=DEFAULT_ORDER, progress=progress,
-                        shear_passes=DEFAULT_SOURCE_PASSES)
+                        shear_passes=DEFAULT_SOURCE_PASSES, splitting=DEFAULT_SPLITTING_DILATING)
     ds.attrs.update(case=f"rondon2011_{kind}", nx=nx, eta0=ETA0, x_probe=X_PROBE)
     return ds
 
