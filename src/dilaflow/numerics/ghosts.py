@@ -194,26 +194,15 @@ def _cell_line_ghosts(A, line, ng, bc_lo, bc_hi, axes, a):
             _copy_ghost(A, line, g, src, sgn, code, axes, a)
 
 
-@kernel(inline="always")
-def _fill2d(A, ng, bcL, bcR, bcB, bcT, axes, BV):
-    NY, NX = A.shape[1], A.shape[2]
-    for i in prange(ng, NX - ng):
-        _line_ghosts(A, i, ng, bcB, bcT, axes, 1, BV, 2, 3)
-    for j in prange(NY):
-        _line_ghosts(A, j, ng, bcL, bcR, axes, 0, BV, 0, 1)
-
-
 @kernel   # serial: a few cells per row (parallel loops of the inflow code cost ~10 s to compile)
 def fill_sides2d(U, ng, bcL, bcR, bcB, bcT, BV):
     """Fill the ghosts of U (NV_2D, NY, NX) in place, BC_INFLOW sides from the side values
     BV (4, NBV)."""
-    _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, BV)
-
-
-@kernel   # serial, as fill_sides2d
-def fill_state2d(U, ng, bcL, bcR, bcB, bcT):
-    """Fill the ghosts of U (NV_2D, NY, NX) in place (sides without values)."""
-    _fill2d(U, ng, bcL, bcR, bcB, bcT, AXIS_2D, NO_VALUES)
+    NY, NX = U.shape[1], U.shape[2]
+    for i in prange(ng, NX - ng):
+        _line_ghosts(U, i, ng, bcB, bcT, AXIS_2D, 1, BV, 2, 3)
+    for j in prange(NY):
+        _line_ghosts(U, j, ng, bcL, bcR, AXIS_2D, 0, BV, 0, 1)
 
 
 @kernel(inline="always")
@@ -245,13 +234,6 @@ def fill_sides(U, ng, bcL, bcR, BV):
     sides from the side values BV (2, NBV)."""
     _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0, BV, 0,
                  1)
-
-
-@kernel
-def fill_state(U, ng, bcL, bcR):
-    """Fill the ghosts of a 1D state U (NV_1D, N) in place (sides without values)."""
-    _line_ghosts(U.reshape(U.shape[0], 1, U.shape[1]), 0, ng, bcL, bcR, AXIS_1D, 0,
-                 NO_VALUES, 0, 1)
 
 
 @kernel

@@ -176,18 +176,6 @@ def volume_integrals(U, b2, xg, diag, ng, dx, dy, P):
     return E * a, R * a, sv * a, fv * a
 
 
-@kernel
-def dissipation_rate(diag, ng, dx, dy):
-    """R integrated over the interior (diag row DIAG_R), W per unit width in 1D."""
-    NY, NX = diag.shape[1], diag.shape[2]
-    j0, j1, i0, i1 = within(whole_box(diag), ng, ng, NY, NX)
-    R = 0.0
-    for j in range(j0, j1):
-        for i in range(i0, i1):
-            R += diag[DIAG_R, j, i]
-    return R * (dx * dy)
-
-
 @kernel(parallel=True)
 def update_maxima_box(U, diag, t, ng, h_thr, P, mx, box):
     """Running maxima mx (6, ny, nx): h_m, h_f, |v|, p_e|b max, p_e|b min, arrival time
@@ -327,10 +315,13 @@ def integrals(U, b, x, diag, ng, dx, P):
     return integrals_row(_row(U), b.reshape(1, b.shape[0]), x, _row(diag), ng, dx, 1.0, P)
 
 
-@kernel(inline="always")
+@kernel
 def total_dissipation(diag, ng, dx):
-    """dissipation_rate of a 1D run, W per unit width."""
-    return dissipation_rate(_row(diag), ng, dx, 1.0)
+    """R (diag row DIAG_R) integrated over the interior of a 1D run, W per unit width."""
+    R = 0.0
+    for i in range(ng, diag.shape[1] - ng):
+        R += diag[DIAG_R, i]
+    return R * dx
 
 
 @kernel(inline="always")

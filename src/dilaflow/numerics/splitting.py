@@ -77,7 +77,7 @@ def new_lag(U):
     """Arrays of the "lagged" splitting for states shaped as U: (J, the impulse rate kept;
     J of the step's last attempt; the amounts lag_in added; the input of the source
     step), lag_keep's and lag_in's."""
-    return (np.zeros_like(U), np.zeros_like(U), np.zeros_like(U), np.zeros_like(U))
+    return tuple(np.zeros_like(U) for _ in range(4))
 
 
 LAG_SHARE = 0.1   # "lagged" acts where w |J| on the grains is >= this share of |m v|
@@ -163,12 +163,8 @@ def new_scratch(U, inner, ST):
 @kernel
 def copy_state(U, rest, U_src, rest_src):
     """U := U_src, rest := rest_src (every cell)."""
-    a, b = U.reshape(U.size), U_src.reshape(U_src.size)
-    for k in range(a.size):
-        a[k] = b[k]
-    r, s = rest.reshape(rest.size), rest_src.reshape(rest_src.size)
-    for k in range(r.size):
-        r[k] = s[k]
+    copy_rows(U, U_src)
+    copy_rows(rest, rest_src)
 
 
 @kernel

@@ -60,13 +60,11 @@ class Stepper2D:
         self.Ut = None               # keep_transport's arrays, allocated on first use
         self.u1box = self.pbox       # where the last stage 1 wrote U1 (redo_box)
         self.sv, self.lag = None, None
+        inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
+        inner[NG:-NG, NG:-NG] = 1
         if splitting == "lagged":    # the impulse of the last source step: _split
-            inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
-            inner[NG:-NG, NG:-NG] = 1
             self.lag = sp.new_lag(self.U1) + (inner,)
         if splitting == "strang2":   # T(dt/2) S2(dt) T(dt/2): _strang2
-            inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
-            inner[NG:-NG, NG:-NG] = 1
             self.sv = sp.new_scratch(self.U1, inner, self.ls.st)
             self.ls.st[ST_SWITCHES] |= WHOLE_SOURCE_BOX   # ls.done: the whole array
 
@@ -192,12 +190,8 @@ class Stepper2D:
         copy_box(self.Ub, U, self.ubox)
 
     def restore(self, U):
-        """U = the saved start state (save) before the step is tried again."""
+        """U = the saved start state (save) before the step is tried again or redone."""
         copy_box(U, self.Ub, self.ubox)
-
-    def restart(self, U):
-        """U = the saved start state before a release redo (step_with_release)."""
-        self.restore(U)
 
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g
@@ -209,40 +203,46 @@ class Stepper2D:
         source_step2d(U, g.b, g.dx, g.dy, dt, NG, self.P, diag, rest, self.Q, self.ls,
                       self.full_diag, used, memo)
 
+    def _clean(self, U, tol, after_sources):
+        """dg.clean_up_box after the transport (on the cells it changed; elsewhere: the
+        cleaned cells of a step or an attempt) or after the source step (on ls.done);
+        False if positivity was lost."""
+        if after_sources:
+            box = self.interior(self.ls.done)
+        else:
+            box = self.interior(self.wbox) if self.box == self.whole else self.box
+        return dg.clean_up_box(U, self.P.h_dry, tol, self.P.rho_f <= 0.0, box) >= 0.0
+
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources; False if positivity was lost. Unless last (the attempt
         is kept whatever it releases), an attempt that releases a flagged cell writes no
         diag (source_step2d): step_with_release redoes it."""
-        h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         if self.sv is not None:
             return self._strang2(U, dt, diag, rest, tol)
         self.transport(U, dt, rest)
-        cbox = self.interior(self.wbox) if self.box == self.whole else self.box
-        if dg.clean_up_box(U, h_dry, tol, slave, cbox) < 0.0:   # elsewhere: the cleaned
-            return False                                  # cells of a step or an attempt
+        if not self._clean(U, tol, False):
+            return False
         self.keep_transport(U, dt, rest)
         if self.lag is not None:
             sp.copy_rows(self.lag[3], U)
         self.sources(U, dt, diag, rest, None if last else self.used)
         if self.lag is not None:
-            sp.lag_keep(self.lag[1], U, self.lag[3], self.lag[4], dt, h_dry)
-        return dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) >= 0.0
+            sp.lag_keep(self.lag[1], U, self.lag[3], self.lag[4], dt, self.P.h_dry)
+        return self._clean(U, tol, True)
 
     def _strang2(self, U, dt, diag, rest, tol):
         """T(dt/2) S2(dt) T(dt/2) (numerics/splitting.py); False if positivity was lost.
         Every transport runs as a new one (saved = None) and every source step on the
         whole array (WHOLE_SOURCE_BOX), so that the boxes of save, redo_box and next_dt
         stay valid."""
-        h_dry, slave = self.P.h_dry, self.P.rho_f <= 0.0
         for k in range(2):
             self.saved = None
             self.transport(U, 0.5 * dt, rest)
-            cbox = self.interior(self.wbox) if self.box == self.whole else self.box
-            if dg.clean_up_box(U, h_dry, tol, slave, cbox) < 0.0:
+            if not self._clean(U, tol, False):
                 return False
             if k == 0:
                 source_step2_2d(U, dt, diag, rest, self.sv, self)
-                if dg.clean_up_box(U, h_dry, tol, slave, self.interior(self.ls.done)) < 0.0:
+                if not self._clean(U, tol, True):
                     return False
         return True
 

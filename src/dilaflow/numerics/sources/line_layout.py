@@ -9,6 +9,7 @@ State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f,
 import numpy as np
 
 from dilaflow.jit import kernel
+from dilaflow.numerics.ghosts import BC_WALL, ghost_source
 from dilaflow.numerics.state import AXIS_1D, NV_1D
 
 # scratch rows (one column per cell, ghosts included); S_H holds the drag thickness, the
@@ -38,24 +39,22 @@ def _same(U, a, b, sgn):
 
 
 @kernel
-def _side_matches(U, ng, left, pattern):
-    """Every ghost on one side follows `pattern`: 0 periodic, 1 wall (mirror, momenta
-    negated), 2 copy of the nearest interior cell, 3 mirror (momenta kept)."""
-    N = U.shape[1]
-    lo, hi = ng, N - ng - 1
-    for k in range(ng):
-        g = ng - 1 - k if left else hi + 1 + k
-        if pattern == 0:
-            src, sgn = (hi - k, 1.0) if left else (lo + k, 1.0)
-        elif pattern == 1:
-            src, sgn = (lo + k, -1.0) if left else (hi - k, -1.0)
-        elif pattern == 2:
-            src, sgn = (lo, 1.0) if left else (hi, 1.0)
-        else:
-            src, sgn = (lo + k, 1.0) if left else (hi - k, 1.0)
-        if not _same(U, g, src, sgn):
-            return False
-    return True
+def _side_source(U, ng, left):
+    """(source, sign) of the first ghost of one side: the first pattern every ghost of the
+    side follows, of the fills' BC_PERIODIC, BC_WALL (mirror, momenta negated), BC_OUTFLOW
+    (copy of the nearest interior cell) (ghosts.ghost_source) and pattern 3, the mirror
+    with the momenta kept; (-1, 1.0) where none matches."""
+    for pattern in range(4):
+        code = BC_WALL if pattern == 3 else pattern
+        ok = True
+        for k in range(ng):
+            g = ng - 1 - k if left else U.shape[1] - ng + k
+            src, sgn = ghost_source(U.shape[1], ng, g, left, code)
+            ok = ok and _same(U, g, src, 1.0 if pattern == 3 else sgn)
+        if ok:
+            return ghost_source(U.shape[1], ng, ng - 1 if left else U.shape[1] - ng, left,
+                                code)[0], (-1.0 if pattern == BC_WALL else 1.0)
+    return -1, 1.0
 
 
 @kernel
@@ -66,25 +65,14 @@ def ghost_map(U, ng):
     the *updated* velocities of the cell a ghost copies (mass flux of the pore fluid and
     Model (II) stresses through a boundary interface). Recognised patterns, in this order:
     periodic (ghost k = interior cell N-2ng+k), wall (mirror, momenta negated), copy
-    (every ghost equal to the nearest interior cell), mirror with momenta kept.
-    Returns (srcL, sgnL, srcR, sgnR); src = -1 where no pattern matches: that ghost then
-    keeps its own (input) values.
+    (every ghost equal to the nearest interior cell), mirror with momenta kept
+    (_side_source). Returns (srcL, sgnL, srcR, sgnR); src = -1 where no pattern matches:
+    that ghost then keeps its own (input) values.
     """
-    N = U.shape[1]
-    lo, hi = ng, N - ng - 1
-    srcL, sgnL, srcR, sgnR = -1, 1.0, -1, 1.0
     if ng == 0:
-        return srcL, sgnL, srcR, sgnR
-    for pat in range(4):
-        if _side_matches(U, ng, LEFT, pat):
-            srcL = hi if pat == 0 else lo
-            sgnL = -1.0 if pat == 1 else 1.0
-            break
-    for pat in range(4):
-        if _side_matches(U, ng, RIGHT, pat):
-            srcR = lo if pat == 0 else hi
-            sgnR = -1.0 if pat == 1 else 1.0
-            break
+        return -1, 1.0, -1, 1.0
+    srcL, sgnL = _side_source(U, ng, LEFT)
+    srcR, sgnR = _side_source(U, ng, RIGHT)
     return srcL, sgnL, srcR, sgnR
 
 

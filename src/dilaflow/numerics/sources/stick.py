@@ -91,12 +91,6 @@ def map_phi_parts(Q, ng, GM):
             Q[Q_CPB, jg, ig] = Q[Q_CPB, js, is_]
 
 
-@kernel(inline="always")
-def _end_terms(Q, b2, dx, dy, j, i):
-    """(A', div q') of cell (j, i) from q' (rows Q_QN), centred as diagnostics._grad_terms."""
-    return centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)
-
-
 @kernel(parallel=True)
 def _test_pass(U, Q, b2, dx, dy, dt, ng, P, box):
     """Stick test of every held cell at the solve in Q (q' in Q_QN); drops the cells whose
@@ -120,7 +114,7 @@ def _test_row(U, Q, b2, dx, dy, dt, j, i0, i1, P):
     for i in range(ix(i0), ix(i1)):
         if Q[Q_STK, j, i] <= 0.0:
             continue
-        A, divq = _end_terms(Q, b2, dx, dy, j, i)
+        A, divq = centred_A_divq(Q, Q_QN, b2, dx, dy, j, i)       # A', div q' from q'
         r = closure_state_s(Q[Q_PHI, j, i], Q[Q_H, j, i], Q[Q_S, j, i], 0.0, A, divq, P)
         T0 = coulomb_threshold(r[1], r[5], P)
         m, nf = U[ROW_M, j, i], Q[Q_NF, j, i]
