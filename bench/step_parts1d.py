@@ -94,7 +94,7 @@ def l_transport(n, U, U0, rest, r0, dt, wk, P):
 def l_sources(n, U, U0, rest, r0, dt, diag, b, wk, P):
     for _ in range(n):
         U[:, :] = U0; rest[:] = r0
-        sources(U, dt, diag, rest, b, wk, P)
+        sources(U, dt, diag, rest, (b, wk, P))
 @njit
 def l_step(n, U, U0, rest, r0, dt, diag, b, wk, sc, tol, strang, P):
     r = 0.0

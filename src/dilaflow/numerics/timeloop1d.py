@@ -1,7 +1,8 @@
 """The 1D time loop compiled: one split step (ghosts, SSP-RK2 transport, clean-up, source
-step, release redo, dt halving; the splittings of numerics/splitting.py) and the loop of steps up to the next stop (output time,
-checkpoint, progress report, first loss of hyperbolicity, error). Same operations, in the
-same order, as the step-by-step Python loop of solver1d (tests/solver1d/test_step1d.py)."""
+step, release redo, dt halving; the splittings of numerics/splitting.py) and the loop of
+steps up to the next stop (output time, checkpoint, progress report, first loss of
+hyperbolicity, error). Same operations, in the same order, as the step-by-step Python loop
+of solver1d (tests/solver1d/test_step1d.py)."""
 
 import numpy as np
 
@@ -24,6 +25,7 @@ WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2, WK_SIDES, WK_LAG 
 # mask
 MAX_HALVINGS = 8
 MAX_RELEASES = 16
+PROGRESS_EVERY = 50     # steps between progress reports (also of solvers/timeloop.TimeLoop)
 # stop codes of advance()
 DONE, CKPT, PROGRESS, HYP_LOST, NONFINITE, POSITIVITY, COLLAPSED = 0, 1, 2, 3, 4, 5, 6
 
@@ -45,18 +47,15 @@ def transport(U, dt, rest, wk, order, lim, P):
 
 
 @kernel(inline="always")   # compiled once, into advance
-def sources(U, dt, diag, rest, b, wk, P):
+def sources(U, dt, diag, rest, ctx):
+    """The source step of U after its ghosts; ctx = (b, wk, P) (splitting's SOURCE)."""
+    b, wk, P = ctx
     fill_sides(U, NG, wk[WK_BCL], wk[WK_BCR], wk[WK_SIDES][2])
     fill_rest(rest, NG, wk[WK_BCL], wk[WK_BCR])
     source_step1(U, b, wk[WK_DX], dt, NG, P, diag, rest, wk[WK_ROWS])
 
 
-@kernel(inline="always")
-def sources_ctx(U, dt, diag, rest, ctx):
-    sources(U, dt, diag, rest, ctx[0], ctx[1], ctx[2])
-
-
-source_step2_1d = bind(source_step2, sources_ctx, "1d")   # S2 (numerics/splitting.py)
+source_step2_1d = bind(source_step2, sources, "1d")   # S2 (numerics/splitting.py)
 
 
 @kernel(inline="always")   # compiled once, into advance
@@ -65,6 +64,7 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
     T(dt/2) (STRANG2) or Lie with the transport on the state that carries half of the last
     source step's impulse (LAGGED; numerics/splitting.py); False if positivity was lost."""
     slave = P.rho_f <= 0.0
+    ctx = (b, wk, P)
     if strang == LAGGED:
         J, Jn, app, U0, inner = wk[WK_LAG]
         lag_in(U, J, app, inner, 0.5 * dt)
@@ -73,7 +73,7 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
         if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
             return False
         copy_rows(U0, U)
-        sources(U, dt, diag, rest, b, wk, P)
+        sources(U, dt, diag, rest, ctx)
         lag_keep(Jn, U, U0, inner, dt, P.h_dry)
         return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
     if strang == STRANG2:
@@ -82,17 +82,17 @@ def split(U, dt, diag, rest, b, wk, tol, order, lim, strang, P):
             if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
                 return False
             if k == 0:
-                source_step2_1d(U, dt, diag, rest, wk[WK_S2], (b, wk, P))
+                source_step2_1d(U, dt, diag, rest, wk[WK_S2], ctx)
                 if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
                     return False
         return True
     half = strang == STRANG
     if half:
-        sources(U, 0.5 * dt, diag, rest, b, wk, P)
+        sources(U, 0.5 * dt, diag, rest, ctx)
     transport(U, dt, rest, wk, order, lim, P)
     if clean_up(U, NG, P.h_dry, tol, slave) < 0.0:
         return False
-    sources(U, 0.5 * dt if half else dt, diag, rest, b, wk, P)
+    sources(U, 0.5 * dt if half else dt, diag, rest, ctx)
     return clean_up(U, NG, P.h_dry, tol, slave) >= 0.0
 
 
@@ -162,6 +162,6 @@ def advance(U, diag, rest, b, xg, wk, sc, mx, hyp, st, info, target, cfl, tol, h
             return CKPT if code == DONE else code
         if code != DONE:
             return code
-        if progress and int(st[1]) % 50 == 0:
+        if progress and int(st[1]) % PROGRESS_EVERY == 0:
             return PROGRESS
     return DONE

@@ -1,5 +1,8 @@
 """The numerical defaults of the 1D and 2D solvers, read by their keywords and by the case
-file (case/validate.py, case/schema.py), so that a call and a case file run alike."""
+file (case/validate.py, case/schema.py), so that a call and a case file run alike; the
+check of the settings both solvers take."""
+import numpy as np
+
 from dilaflow.numerics.splitting import LAGGED, LIE, SPLITTINGS, STRANG2
 
 # cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
@@ -12,3 +15,14 @@ DEFAULT_SPLITTING = SPLITTINGS[LIE]     # the solvers' keyword; a case file wher
 # a case file's numerics.splitting where the grains dilate (case/validate.py): the creeping
 # front converged in dt at the default cfl (docs/convergence.md, "The lagged source impulse")
 DEFAULT_SPLITTING_DILATING = SPLITTINGS[LAGGED]
+
+
+def check_settings(order, cfl, splitting, splittings, shear_passes):
+    """ValueError naming the setting unless order is 1 or 2, 0 < cfl < 1, splitting one of
+    splittings (those of the solver) and shear_passes an integer >= 1."""
+    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in splittings:
+        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
+                         f"{splitting!r} ({'|'.join(map(repr, splittings))})")
+    if (isinstance(shear_passes, bool) or not isinstance(shear_passes, (int, np.integer))
+            or shear_passes < 1):
+        raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")

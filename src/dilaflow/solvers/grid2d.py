@@ -6,11 +6,9 @@ import math
 
 import numpy as np
 
-from dilaflow.numerics.ghosts import fill_rest2d, fill_scalar2d, fill_sides2d, side_values
-from dilaflow.solvers.record1d import Grid, side_arrays, side_table
+from dilaflow.numerics.ghosts import fill_rest2d, fill_scalar2d, fill_sides2d
+from dilaflow.solvers.record1d import SIDE_NAMES as SIDES, Grid, side_arrays, side_table
 from dilaflow.solvers.record2d import NG
-
-SIDES = ("left", "right", "bottom", "top")
 
 
 class Grid2D:
@@ -48,10 +46,7 @@ class Grid2D:
         if rest is not None:
             fill_rest2d(rest, NG, *self.codes)
 
-    def set_time(self, t):
-        """The side values at time t (the hydrographs, docs/numerics.md §6)."""
-        side_values(self.TT, self.TV, float(t), self.BV)
-
+    set_time = Grid.set_time      # the side values at time t (TT, TV, BV as Grid's)
 
 
 def _bc_tuple(bc):

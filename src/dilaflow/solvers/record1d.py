@@ -192,15 +192,29 @@ def checked_fields(fields, names, shape) -> dict:
     return f
 
 
-def initial_state(grid, fields):
-    """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
-    f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
+def conserved_rows(f, comps):
+    """The conserved rows m, n, h_f, then m v, n u, h_f u_f of each velocity component
+    (the field names' suffixes comps) from the primitive fields f (checked_fields); 1D
+    and 2D."""
     m = f["phi"] * f["h_m"]
     n = f["h_m"] - m
     hf = np.where(f["h_f"] < -n, -n, f["h_f"])   # n_a >= 0 exactly (checked_fields: round-off)
+    return [m, n, hf] + [w * f[k + c] for c in comps for w, k in ((m, "v"), (n, "u"),
+                                                                  (hf, "u_f"))]
+
+
+def initial_state(grid, fields):
+    """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
+    f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
     U = np.zeros((6, grid.N))
-    U[:, NG:-NG] = [m, n, hf, m * f["v"], n * f["u"], hf * f["u_f"]]
+    U[:, NG:-NG] = conserved_rows(f, ("",))
     return U
+
+
+def positivity_tol(U, P):
+    """The clean-up's tolerance of a run from its initial state U: round-off negatives
+    above -tol are set to 0 (reductions.clean_cell)."""
+    return 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
 
 
 def empty_maxima(shape):
@@ -352,17 +366,12 @@ def record_dataset(rec, field_names, series_names, b, coords, space, attrs):
     (an unset p_e|b maximum or minimum NaN)."""
     dims = ("time",) + space
     data = {name: (dims, rec["fields"][:, k]) for k, name in enumerate(field_names)}
-    data.update(saturation_data(rec["fields"], field_names, b, dims))
+    s, eta = saturation_fields(*(rec["fields"][:, field_names.index(k)]
+                                 for k in ("h_m", "h_f", "phi")), b)
+    data.update(s=(dims, s), water_table=(dims, eta))
     data.update({name: ("time", rec["series"][:, k]) for k, name in enumerate(series_names)})
     mx = rec["maxima"].copy()
     mx[3:5][~np.isfinite(mx[3:5])] = np.nan
     data.update({name: (space, mx[k]) for k, name in enumerate(MAX_NAMES)})
     data["b"] = (space, b.copy())
     return annotate(xr.Dataset(data, coords=coords, attrs=attrs))
-
-
-def saturation_data(fields, names, b, dims) -> dict:
-    """{"s": (dims, ...), "water_table": (dims, ...)} from saved fields (time, field, ...)."""
-    h_m, h_f, phi = (fields[:, names.index(k)] for k in ("h_m", "h_f", "phi"))
-    s, eta = saturation_fields(h_m, h_f, phi, b)
-    return {"s": (dims, s), "water_table": (dims, eta)}

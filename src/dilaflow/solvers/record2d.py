@@ -6,8 +6,8 @@ import numpy as np
 
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.state import ROW_M, ROW_N
-from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, dt_floor, \
-    empty_maxima, record_dataset, settings_fingerprint
+from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, conserved_rows, \
+    dt_floor, empty_maxima, positivity_tol, record_dataset, settings_fingerprint
 
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
 
@@ -23,14 +23,8 @@ def initial_state(grid, fields):
     if missing:
         raise ValueError(f"fields: missing {missing}")
     f = checked_fields(fields, INPUT_NAMES, (grid.ny, grid.nx))
-    m = f["phi"] * f["h_m"]
-    n = f["h_m"] - m
-    hf = np.where(f["h_f"] < -n, -n, f["h_f"])   # n_a >= 0 exactly (record1d.checked_fields)
     U = np.zeros((9, grid.NY, grid.NX))
-    rows = [m, n, hf, m * f["v_x"], n * f["u_x"], hf * f["u_f_x"], m * f["v_y"],
-            n * f["u_y"], hf * f["u_f_y"]]
-    for r, a in enumerate(rows):
-        U[r, NG:-NG, NG:-NG] = a
+    U[:, NG:-NG, NG:-NG] = conserved_rows(f, ("_x", "_y"))
     return U
 
 
@@ -41,7 +35,7 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan),
             "maxima": empty_maxima((grid.ny, grid.nx)),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
-            "tol": 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry),
+            "tol": positivity_tol(U, P),
             "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))),
             "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
 

@@ -27,13 +27,13 @@ from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.stage import StageWork
-from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           checkpoint_if_due, dt_floor, fingerprint,
-                          initial_state, load_checkpoint, new_record)
+                          initial_state, load_checkpoint, new_record, positivity_tol)
 
 NDIAG = 6
 
@@ -56,23 +56,17 @@ class _Stepper:
         self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
         self.source = load_source_step()
         self.fused = self.source is timeloop1d.source_step1
-        self.wk = (grid.bt, (work.W,) + work.args(), self.U1, grid.bcL, grid.bcR, grid.dx,
-                   new_row_scratch(N))           # timeloop1d.WK_*
-        self.wk[timeloop1d.WK_ROWS][1][7][ST_SHEAR_PASSES] = shear_passes
+        rows = new_row_scratch(N)
+        st = rows[1][7]                          # the line scratch's state row
+        st[ST_SHEAR_PASSES] = shear_passes
         self.rest0 = np.zeros(N, dtype=np.int8)
         self.used = np.zeros(N, dtype=np.int8)
         inner = np.zeros(N, dtype=np.int8)
         inner[NG:-NG] = 1
-        st = self.wk[timeloop1d.WK_ROWS][1][7]
-        self.wk += (sp.new_scratch(self.U1, inner, st),)     # WK_S2: strang2's scratch
-        self.wk += ((grid.TT, grid.TV, grid.BV),)            # WK_SIDES: the side values
-        self.wk += (sp.new_lag(self.U1) + (inner,),)          # WK_LAG: "lagged"
+        self.wk = (grid.bt, (work.W,) + work.args(), self.U1, grid.bcL, grid.bcR, grid.dx,
+                   rows, sp.new_scratch(self.U1, inner, st), (grid.TT, grid.TV, grid.BV),
+                   sp.new_lag(self.U1) + (inner,))          # timeloop1d.WK_*
         self.sc = (self.Ub, self.rest0, self.used)
-
-    def transport(self, U, dt, rest):
-        """SSP-RK2 (Heun) or forward Euler on the interior of U, in place
-        (timeloop1d.transport)."""
-        timeloop1d.transport(U, dt, rest, self.wk, self.order, self.lim, self.P)
 
     def sources(self, U, dt, diag, rest):
         self.g.fill(U, rest)
@@ -99,7 +93,7 @@ class _Stepper:
         if lagged:                               # as timeloop1d.split
             J, _, app, U0, inner = self.wk[timeloop1d.WK_LAG]
             sp.lag_in(U, J, app, inner, 0.5 * dt)
-        self.transport(U, dt, rest)
+        timeloop1d.transport(U, dt, rest, self.wk, self.order, self.lim, self.P)
         if lagged:
             sp.lag_out(U, app)
         if dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) < 0.0:
@@ -122,14 +116,6 @@ class _Stepper:
         if self.splitting == "lagged":
             sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])
         return used
-
-
-def _initial_diag(stepper, U):
-    """diag of the initial state: the source step with dt = 0 (diag only), on a copy."""
-    diag = np.zeros((NDIAG, stepper.g.N))
-    rest = np.zeros(stepper.g.N, dtype=np.int8)
-    stepper.sources(U.copy(), 0.0, diag, rest)
-    return diag
 
 
 def initial_rest(U, h_dry):
@@ -198,14 +184,12 @@ class _Run(TimeLoop):
         return f"x = {self.g.x[i]:.6g} m"
 
     def advance(self, target):
-        if self.st.fused:
-            return self.advance_fused(target)
-        return super().advance(target)
-
-    def advance_fused(self, target):
-        """The same loop compiled (numerics/timeloop1d.advance): Python only at stops, and
-        every PROGRESS_EVERY steps also without a progress report, so that a signal
-        (Ctrl-C, SIGTERM) is seen within that many steps, not at the next output."""
+        """TimeLoop.advance compiled (numerics/timeloop1d.advance) where the source step is
+        the compiled one: Python only at stops, and every PROGRESS_EVERY steps also without
+        a progress report, so that a signal (Ctrl-C, SIGTERM) is seen within that many
+        steps, not at the next output."""
+        if not self.st.fused:
+            return super().advance(target)
         rec, st, g = self.rec, self.st, self.g
         state = np.array([float(rec["t"]), float(rec["nstep"]), float(rec["dissipated"]),
                           float(rec["next_ckpt"]) if self.ckpt else np.inf])
@@ -239,10 +223,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
           splitting="lie", shear_passes=1):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
-    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in sp.SPLITTINGS:
-        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang'|'strang2'|'lagged')")
-    check_passes(shear_passes)
+    check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes)
@@ -252,9 +233,10 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
         U = initial_state(grid, fields)
         grid.fill(U)
         ck_int = float(checkpoint[1]) if checkpoint else np.inf
-        rec = new_record(U, initial_rest(U, P.h_dry), _initial_diag(stepper, U),
-                         len(times), grid.nx, ck_int)
-        rec["tol"] = np.float64(1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry))
+        diag = np.zeros((NDIAG, grid.N))       # of the initial state: dt = 0, on a copy
+        stepper.sources(U.copy(), 0.0, diag, np.zeros(grid.N, dtype=np.int8))
+        rec = new_record(U, initial_rest(U, P.h_dry), diag, len(times), grid.nx, ck_int)
+        rec["tol"] = np.float64(positivity_tol(U, P))
         rec["h_thr"] = np.float64(max(10.0 * P.h_dry,
                                       1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))))
         rec["dt_min"] = np.float64(dt_floor(U, P, grid.dx))
@@ -294,13 +276,6 @@ def source_counts(sv):
             "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
 
 
-def check_passes(shear_passes):
-    """shear_passes: an integer >= 1 (ValueError naming it otherwise)."""
-    if (isinstance(shear_passes, bool) or not isinstance(shear_passes, (int, np.integer))
-            or shear_passes < 1):
-        raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")
-
-
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
               order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
@@ -310,7 +285,7 @@ def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1
     U = initial_state(grid, fields)
     grid.fill(U)
     rest, diag = initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))
-    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    tol = positivity_tol(U, P)
     t = 0.0
     for _ in range(nsteps):
         s = max(dg.wave_speed_bound(U, NG, P), side_speed(U, NG, grid.bcL, grid.bcR, grid.BV))

@@ -21,13 +21,13 @@ import math
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
-from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, SPLITTINGS_BOTH
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, SPLITTINGS_BOTH, \
+    check_settings
 from dilaflow.solvers.grid2d import Grid2D
-from dilaflow.solvers.record1d import load_checkpoint
+from dilaflow.solvers.record1d import load_checkpoint, positivity_tol
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, keep_lag, \
-    source_counts
+from dilaflow.solvers.solver1d import NDIAG, initial_rest, keep_lag, source_counts
 from dilaflow.solvers.stepper2d import Stepper2D
 from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 
@@ -75,10 +75,7 @@ class _Run(TimeLoop):
 
 
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie"):
-    if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_BOTH:
-        raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
-                         f"{splitting!r} ('lie'|'strang2'|'lagged')")
-    check_passes(shear_passes)
+    check_settings(order, cfl, splitting, SPLITTINGS_BOTH, shear_passes)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes, splitting)
     U = initial_state(grid, fields)
@@ -122,7 +119,7 @@ def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAU
     For tests and benchmarks."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
                                      shear_passes, splitting)
-    tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    tol = positivity_tol(U, P)
     t = 0.0
     for _ in range(nsteps):
         dt = st.next_dt(U, cfl)

@@ -11,10 +11,8 @@ import warnings
 
 import numpy as np
 
-from dilaflow.numerics.timeloop1d import MAX_HALVINGS, MAX_RELEASES   # one retry rule
+from dilaflow.numerics.timeloop1d import MAX_HALVINGS, MAX_RELEASES, PROGRESS_EVERY  # one rule
 from dilaflow.solvers.record1d import NG, checkpoint_if_due, collapsed_error
-
-PROGRESS_EVERY = 50                    # steps between progress reports
 
 
 def step_with_release(st, U, dt, diag, rest, tol, release):
