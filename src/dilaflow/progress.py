@@ -33,7 +33,7 @@ class NullProgress:
         return self
 
     def __exit__(self, *exc) -> None:
-        return None
+        pass
 
 
 class CompileNotice:
@@ -87,7 +87,7 @@ def compile_seconds(dimension: int) -> int:
 
 def compiled_marker(dimension: int):
     """A file that says the kernels of ``dimension`` are in numba's cache for the current
-    sources (dilaflow.jit's stamp); None where no cache folder is known."""
+    sources (dilaflow.jit's stamp)."""
     import os
     from pathlib import Path
     from dilaflow import jit
@@ -97,8 +97,7 @@ def compiled_marker(dimension: int):
 
 
 def kernels_compiled(dimension: int) -> bool:
-    marker = compiled_marker(dimension)
-    return marker is None or marker.exists()
+    return compiled_marker(dimension).exists()
 
 
 def mark_compiled(dimension: int) -> None:

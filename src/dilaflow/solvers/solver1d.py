@@ -210,7 +210,7 @@ class _Run(TimeLoop):
                 self.collapsed(info[0])
             if code == timeloop1d.HYP_LOST:
                 warn_hyperbolicity(state[0], f"x = {info[1]:.6g} m", int(info[0]), info[2],
-                                   stacklevel=4)
+                                   stacklevel=3)
             checkpoint_if_due(self.ckpt, rec)
             if self.ckpt is not None:
                 state[3] = float(rec["next_ckpt"])

@@ -53,16 +53,6 @@ def warn_hyperbolicity(t, where: str, count: int, val, stacklevel: int) -> None:
                   HyperbolicityWarning, stacklevel=stacklevel + 1)
 
 
-def record_hyperbolicity(hyp, t, x, where: str, count: int, val, stacklevel: int) -> None:
-    """Count a step of lost hyperbolicity in ``hyp`` (steps, first time, first x, worst
-    ratio), warning at the first one (warn_hyperbolicity)."""
-    if hyp[0] == 0:
-        hyp[1], hyp[2] = t, x
-        warn_hyperbolicity(t, where, count, val, stacklevel + 1)
-    hyp[0] += 1
-    hyp[3] = max(hyp[3], val)
-
-
 def nonfinite_error(t, where):
     return FloatingPointError(f"non-finite state at t = {t:.6g} s, {where}")
 
@@ -95,10 +85,16 @@ class TimeLoop:
         raise collapsed_error(dt, float(self.rec["t"]), f", {self.fastest()}")
 
     def check_hyperbolicity(self):
+        """Count a step of lost hyperbolicity in rec["hyp"] (steps, first time, first x,
+        worst ratio), warning at the first one."""
         count, x, where, val = self.hyperbolicity()
+        hyp, t = self.rec["hyp"], float(self.rec["t"])
         if count > 0:
-            record_hyperbolicity(self.rec["hyp"], float(self.rec["t"]), x, where, count, val,
-                                 stacklevel=4)
+            if hyp[0] == 0:
+                hyp[1], hyp[2] = t, x
+                warn_hyperbolicity(t, where, count, val, stacklevel=4)
+            hyp[0] += 1
+            hyp[3] = max(hyp[3], val)
 
     def report(self):
         """Progress every PROGRESS_EVERY steps."""

@@ -42,7 +42,7 @@ SAVE_Q = (Q_V, Q_V + 1, Q_U, Q_U + 1, Q_UF, Q_UF + 1, Q_H, Q_PHI, Q_BETA, Q_NF, 
 Q_VS = Q_SAVE_Q + len(SAVE_Q)   # v, u that stage A starts from (the A-B fixed point)
 Q_J = Q_VS + 4                  # the friction impulse on the grains of stage B (2 rows)
 NQ = Q_J + 2
-EPS_PHASE = 1e-14      # as line_layout.EPS_PHASE
+EPS_PHASE = 1e-14      # a phase with volume <= EPS_PHASE h_m is absent: moves with the other
 
 
 @kernel(forceinline=True)
@@ -74,9 +74,9 @@ def one_velocity(n, hf, qn, qf, u0):
 
 @kernel
 def phase_velocities(m, n, hf, qm, qn, qf, P):
-    """(v, u, u_f) of one component: line_layout.primitives on scalars (same rules:
-    degenerate phases take the centre-of-mass velocity; simplified model merges u, u_f).
-    The pore fluid is pore_fluid's (n_a, n_a u); u_f = u where h_f <= h_dry."""
+    """(v, u, u_f) of one component: degenerate phases take the centre-of-mass velocity;
+    the simplified model merges u, u_f. The pore fluid is pore_fluid's (n_a, n_a u); u_f =
+    u where h_f <= h_dry."""
     h = m + n
     n, qn = pore_fluid(n, hf, qn, qf)
     rs, rf = P.rho_s, P.rho_f
@@ -293,8 +293,9 @@ def mixture_box(U, ng, w, P):
     """One row (a 1D run, NY = 1): the box (0, 1, ia, ib) of the cells that are not a
     plain fluid (plain_fluid), widened by w cells; a side that would come within w cells
     of a ghost, or whose ghosts are flagged, takes the ghosts of that side (ia = 0,
-    ib = NX), as the whole row does. The whole row where no cell is flagged, or where a plain fluid has a velocity
-    in the source step's primitives (one_fluid_velocity: q = u there). Outside the box
+    ib = NX), as the whole row does. The whole row where no cell is flagged, or where a
+    plain fluid has a velocity in the source step's primitives (one_fluid_velocity: q = u
+    there). Outside the box
     every cell is a plain fluid at least w cells from a flagged one (the step there is
     the identity, step.source_step_core)."""
     NX = U.shape[2]

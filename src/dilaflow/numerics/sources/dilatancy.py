@@ -64,8 +64,9 @@ def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     phi' lies between phi and the explicit exponential update phi e^{-Phi dt} and never
     crosses the equilibrium (Phi(phi') has the sign of Phi(phi)). Bounds: phi' <= 1 -
     1e-12 (n' > 0); phi' >= 1e-3 where the explicit end e^(-dt Phi) phi is not a state
-    the closure can be evaluated at (PHI_MIN_LOG). Only n_a >= 0 limits the volume the dilatancy moves between n and h_f,
-    and it holds for every phi' (docs/sources.md "Unsaturated columns"): dilation draws
+    the closure can be evaluated at (PHI_MIN_LOG). Only n_a >= 0 limits the volume the
+    dilatancy moves between n and h_f, and it holds for every phi' (docs/sources.md
+    "Unsaturated columns"): dilation draws
     the upper fluid and then lowers the water table (h_f' < 0, n_a unchanged), compaction
     raises it (n_a' >= min(n_a, n')). If the closure is not monotone on the bracket, the
     explicit exponential (clipped) is taken. Returns (n', h_f'); n' + h_f' = n + h_f to

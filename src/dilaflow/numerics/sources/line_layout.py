@@ -26,8 +26,6 @@ LEFT, RIGHT = np.True_, np.False_
 RS_XP, RS_V, RS_U, RS_XP2, RS_V2, RS_U2 = (np.int64(r) for r in (S_XP, S_V, S_U, S_XP2, S_V2,
                                                                   S_U2))
 
-EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m is "absent" (moves with the other)
-
 
 @kernel
 def _same(U, a, b, sgn):

@@ -9,7 +9,7 @@ friction reaction tau. The end pore velocity u' comes from the stage-A solve
 rho_f n_f and sees only the fluid forces (drag against fixed grains, Psi coupling), never
 the grain impulse that friction holds back.
 
-Active set, removal only: every cell with grains starts stuck; stage A (stage_a.relative_stage, the x-/y-line
+Active set, removal only: every cell with grains starts stuck; stage A (the x-/y-line
 solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
 cell is tested with the static threshold at the end state,
 
