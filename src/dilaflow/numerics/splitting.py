@@ -12,12 +12,11 @@ its threshold, or at rest beside moving grains) that is an O(dt) velocity of the
 the creep itself, and the front runs ahead at large dt. It acts only in the cells where
 that matters: where |J| dt/2 on the grains is at least LAG_SHARE (a tenth) of their
 momentum; a cell sliding fast against what the sources change in half a step takes the
-Lie step (on the fast shore runup of examples/shore_runup.toml the lag everywhere made
-the runup move by 2.5 % under dt/2, the Lie step's by 0.03 %). J is measured per step
-(lag_keep: the source step's output minus its input, over dt), kept when the step is
-accepted, zero before the first step; it is part of the run's record (a restart
-continues with it). Volumes are never touched, so the step conserves them as the Lie
-step does, and a cell at rest stays exactly at rest (the source step decides v after
+Lie step (a lag in every cell moves a fast runup under dt/2: docs/convergence.md). J is
+measured per step (lag_keep: the source step's output minus its input, over dt), kept
+when the step is accepted, zero before the first step; it is part of the run's record (a
+restart continues with it). Volumes are never touched, so the step conserves them as the
+Lie step does, and a cell at rest stays exactly at rest (the source step decides v after
 the transport, as in the Lie step).
 
 "strang2" is second order in time where the sources are smooth (docs/convergence.md,

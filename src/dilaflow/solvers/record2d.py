@@ -6,14 +6,13 @@ import numpy as np
 
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics.state import ROW_M, ROW_N
+from dilaflow.solvers import record1d
 from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, conserved_rows, \
     dt_floor, empty_maxima, positivity_tol, record_dataset, settings_fingerprint
 
-SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume")
-
+SERIES_NAMES = record1d.SERIES_NAMES[:4]     # no energy_dissipated
 PRIM_NAMES = ("h_m", "h_f", "phi", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
-DIAG_NAMES = DIAG_ROWS                    # the diag rows of the output fields
-FIELD_NAMES = PRIM_NAMES + tuple(DIAG_NAMES)
+FIELD_NAMES = PRIM_NAMES + tuple(DIAG_ROWS)
 INPUT_NAMES = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
 
 
@@ -57,8 +56,8 @@ def record_output(rec, grid, P, prim):
     dg.primitive_fields(U, NG, P.h_dry, prim)
     out = rec["fields"][k]
     out[:len(PRIM_NAMES)] = prim
-    for j, name in enumerate(DIAG_NAMES):
-        out[len(PRIM_NAMES) + j] = diag[DIAG_NAMES[name], NG:-NG, NG:-NG]
+    for j, row in enumerate(DIAG_ROWS.values()):
+        out[len(PRIM_NAMES) + j] = diag[row, NG:-NG, NG:-NG]
     rec["series"][k] = dg.volume_integrals(U, grid.b, grid.xg, diag, NG, grid.dx, grid.dy, P)
     rec["out_idx"] = k + 1
 

@@ -136,7 +136,6 @@ class _Run(TimeLoop):
     def __init__(self, P, grid, stepper, rec, times, t_end, cfl, progress, checkpoint):
         super().__init__(P, grid, stepper, rec, times, t_end, cfl, progress, checkpoint)
         self.tol, self.h_thr = float(rec["tol"]), float(rec["h_thr"])
-        self.prim = np.zeros((6, grid.nx))
 
     def record_output(self):
         rec, k, g = self.rec, int(self.rec["out_idx"]), self.g

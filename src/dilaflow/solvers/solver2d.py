@@ -35,10 +35,6 @@ from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 class _Run(TimeLoop):
     """The time loop on one run record (solvers/timeloop.TimeLoop)."""
 
-    def __init__(self, P, grid, st, rec, times, t_end, cfl, progress, ckpt=None):
-        super().__init__(P, grid, st, rec, times, t_end, cfl, progress, ckpt)
-        self.prim = np.zeros((9, grid.ny, grid.nx))
-
     def cfl_dt(self):
         return self.st.next_dt(self.rec["U"], self.cfl)
 

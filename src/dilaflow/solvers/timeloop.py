@@ -68,6 +68,7 @@ class TimeLoop:
         self.times, self.t_end, self.cfl = np.asarray(times, float), float(t_end), cfl
         self.progress, self.ckpt = progress, ckpt
         self.dt_min = float(rec["dt_min"]) if "dt_min" in rec else 0.0
+        self.prim = np.zeros((len(rec["U"]),) + rec["maxima"].shape[1:])   # output primitives
 
     def stepped(self, used):
         """What a step of length ``used`` adds to the record (t and nstep aside)."""
