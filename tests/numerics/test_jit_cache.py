@@ -232,7 +232,7 @@ def test_flags_and_boxes_compile_one_signature():
 
 
 def test_sides_and_layout_rows_compile_one_signature():
-    """line_layout.LEFT / RIGHT (the side of a line: coupling._boundary, _side_matches)
+    """line_layout.LEFT / RIGHT (the side of a line: coupling._boundary, _side_source)
     and the rows RS_* (line_solve._cross_shift) are typed bool and int64, not literals: the
     callee of both sides, or of both row sets, compiles once."""
     import numpy as np
