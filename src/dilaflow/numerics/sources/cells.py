@@ -295,9 +295,8 @@ def mixture_box(U, ng, w, P):
     of a ghost, or whose ghosts are flagged, takes the ghosts of that side (ia = 0,
     ib = NX), as the whole row does. The whole row where no cell is flagged, or where a
     plain fluid has a velocity in the source step's primitives (one_fluid_velocity: q = u
-    there). Outside the box
-    every cell is a plain fluid at least w cells from a flagged one (the step there is
-    the identity, step.source_step_core)."""
+    there). Outside the box every cell is a plain fluid at least w cells from a flagged
+    one (the step there is the identity, step.source_step_core)."""
     NX = U.shape[2]
     z = np.int64(0)
     if one_fluid_velocity(P):

@@ -66,11 +66,10 @@ def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
     1e-12 (n' > 0); phi' >= 1e-3 where the explicit end e^(-dt Phi) phi is not a state
     the closure can be evaluated at (PHI_MIN_LOG). Only n_a >= 0 limits the volume the
     dilatancy moves between n and h_f, and it holds for every phi' (docs/sources.md
-    "Unsaturated columns"): dilation draws
-    the upper fluid and then lowers the water table (h_f' < 0, n_a unchanged), compaction
-    raises it (n_a' >= min(n_a, n')). If the closure is not monotone on the bracket, the
-    explicit exponential (clipped) is taken. Returns (n', h_f'); n' + h_f' = n + h_f to
-    round-off.
+    "Unsaturated columns"): dilation draws the upper fluid and then lowers the water table
+    (h_f' < 0, n_a unchanged), compaction raises it (n_a' >= min(n_a, n')). If the closure
+    is not monotone on the bracket, the explicit exponential (clipped) is taken. Returns
+    (n', h_f'); n' + h_f' = n + h_f to round-off.
 
     F0 is Phi at the input state (closure_state_s(m/h, h, s, v, A, divq, P)[0], h = m + n),
     from the closure the caller has already evaluated.
