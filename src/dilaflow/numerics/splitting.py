@@ -162,8 +162,12 @@ def new_scratch(U, inner, ST):
 @kernel
 def copy_state(U, rest, U_src, rest_src):
     """U := U_src, rest := rest_src (every cell)."""
-    copy_rows(U, U_src)
-    copy_rows(rest, rest_src)
+    a, b = U.reshape(U.size), U_src.reshape(U_src.size)
+    for k in range(a.size):
+        a[k] = b[k]
+    r, s = rest.reshape(rest.size), rest_src.reshape(rest_src.size)
+    for k in range(r.size):
+        r[k] = s[k]
 
 
 @kernel
