@@ -124,17 +124,13 @@ class Stepper2D:
         occupied box")."""
         stages = (sbox,) if self.order == 1 else (_widen(sbox, STENCIL), sbox)
         boxes = self._regions(*stages)
-        if not self._inside(boxes[0][1]):    # the widest region
+        if boxes[0][1] != self.interior(boxes[0][1]):   # the widest region reads a ghost
             return None
         return boxes if self.order == 2 else (None, boxes[0])
 
     def _regions(self, *boxes):
         """(box, stage_region(box)) of each box: a stage's box, its primitives' region."""
         return tuple((b, stage_region(b, self.g.NY, self.g.NX)) for b in boxes)
-
-    def _inside(self, region):
-        """region (stage_region, clipped to the array) keeps off the ghost cells."""
-        return region == self.interior(region)
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
 
