@@ -64,6 +64,7 @@ from numba.core.registry import CPUDispatcher
 
 from dilaflow.jit import clone, kernel, python_callees
 from dilaflow.numerics.sources.cells import EPS_PHASE
+from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
 
 SPLITTINGS = ("lie", "strang", "strang2", "lagged")  # solver1d; solver2d: all but strang
 LIE, STRANG, STRANG2, LAGGED = range(4)                # their codes in the 1D time loop
@@ -98,12 +99,12 @@ def lag_in(U, J, app, inner, w):
         on = False
         if m[k] != 0:
             sa, su = 0.0, 0.0
-            for r in range(3, nr, 3):                   # the grains' rows m v (per axis)
+            for r in range(ROW_MV, nr, COMP):           # the grains' rows m v (per axis)
                 a = w * L[r, k]
                 sa += a * a
                 su += A[r, k] * A[r, k]
             on = sa > 0.0 and sa >= LAG_SHARE * LAG_SHARE * su
-        for r in range(3, nr):
+        for r in range(ROW_MV, nr):
             a = w * L[r, k] if on else 0.0
             D[r, k] = a
             if a != 0.0:
@@ -117,7 +118,7 @@ def lag_out(U, app):
     nc = U.size // nr
     A, D = U.reshape((nr, nc)), app.reshape((nr, nc))
     for k in range(nc):
-        for r in range(3, nr):
+        for r in range(ROW_MV, nr):
             if D[r, k] != 0.0:
                 A[r, k] -= D[r, k]
 
@@ -142,10 +143,10 @@ def lag_keep(J, U, U0, inner, dt, h_dry):
     A, B, L, m = U.reshape((nr, nc)), U0.reshape((nr, nc)), J.reshape((nr, nc)), \
         inner.reshape(inner.size)
     for k in range(nc):
-        wet = m[k] != 0 and A[0, k] + A[1, k] > h_dry
-        thin_f = 0.0 <= A[2, k] <= h_dry
-        for r in range(3, nr):
-            keep = wet and not (thin_f and (r - 3) % 3 == 2)
+        wet = m[k] != 0 and A[ROW_M, k] + A[ROW_N, k] > h_dry
+        thin_f = 0.0 <= A[ROW_HF, k] <= h_dry
+        for r in range(ROW_MV, nr):
+            keep = wet and not (thin_f and (r - ROW_MV) % COMP == ROW_QF - ROW_MV)
             L[r, k] = (A[r, k] - B[r, k]) / dt if keep else 0.0
 
 
@@ -186,11 +187,11 @@ def extrapolate(U, Uf, U0, inner, rest, rest_f):
     for k in range(nc):
         if m[k] == 0:
             continue
-        hf = 2.0 * A[2, k] - B[2, k]
-        wet = C[2, k] >= 0.0                      # saturated at the start
-        if (A[2, k] >= 0.0) != wet or (B[2, k] >= 0.0) != wet or (hf >= 0.0) != wet:
+        hf = 2.0 * A[ROW_HF, k] - B[ROW_HF, k]
+        wet = C[ROW_HF, k] >= 0.0                 # saturated at the start
+        if (A[ROW_HF, k] >= 0.0) != wet or (B[ROW_HF, k] >= 0.0) != wet or (hf >= 0.0) != wet:
             return -1
-        gm, n = 2.0 * A[0, k] - B[0, k], 2.0 * A[1, k] - B[1, k]
+        gm, n = 2.0 * A[ROW_M, k] - B[ROW_M, k], 2.0 * A[ROW_N, k] - B[ROW_N, k]
         if gm < 0.0 or n + min(hf, 0.0) < 0.0 or (gm > 0.0 and n <= 0.0):
             return -1
     kept = 0
@@ -199,14 +200,14 @@ def extrapolate(U, Uf, U0, inner, rest, rest_f):
             continue
         same = ra[k] == rb[k]
         kept += 0 if same else 1
-        for r in range(nr if same else 3):
+        for r in range(nr if same else ROW_MV):    # the volumes, the momenta if same
             A[r, k] = 2.0 * A[r, k] - B[r, k]
-        hf, n, gm = A[2, k], A[1, k], A[0, k]
+        hf, n, gm = A[ROW_HF, k], A[ROW_N, k], A[ROW_M, k]
         na = n + hf
         if hf < 0.0 and na > EPS_PHASE * (gm + n):
-            for o in range(3, nr, 3):             # one pore velocity: rows n u, h_f u
-                u = (A[o + 1, k] + A[o + 2, k]) / na
-                A[o + 1, k], A[o + 2, k] = n * u, hf * u
+            for o in range(0, nr - ROW_MV, COMP):  # one pore velocity: rows n u, h_f u
+                u = (A[ROW_NU + o, k] + A[ROW_QF + o, k]) / na
+                A[ROW_NU + o, k], A[ROW_QF + o, k] = n * u, hf * u
     return kept
 
 

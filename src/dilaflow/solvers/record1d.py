@@ -214,7 +214,7 @@ def initial_state(grid, fields):
 def positivity_tol(U, P):
     """The clean-up's tolerance of a run from its initial state U: round-off negatives
     above -tol are set to 0 (reductions.clean_cell)."""
-    return 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
+    return 1e-12 * max(float(np.max(U[ROW_M] + U[ROW_N] + U[ROW_HF])), P.h_dry)
 
 
 def empty_maxima(shape):
