@@ -15,7 +15,7 @@ import xarray as xr
 
 from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BV_GN, BV_HDRY, NBV, \
     fill_rest, fill_scalar, fill_sides, side_values
-from dilaflow.numerics.state import ROW_HF, ROW_M, ROW_N
+from dilaflow.numerics.state import NV_1D, ROW_HF, ROW_M, ROW_N
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
 from dilaflow.io.variables import annotate
@@ -206,7 +206,7 @@ def conserved_rows(f, comps):
 def initial_state(grid, fields):
     """Conserved state (6, N) from primitive fields phi, h_m, h_f, v, u, u_f."""
     f = checked_fields(fields, ("phi", "h_m", "h_f", "v", "u", "u_f"), (grid.nx,))
-    U = np.zeros((6, grid.N))
+    U = np.zeros((NV_1D, grid.N))
     U[:, NG:-NG] = conserved_rows(f, ("",))
     return U
 

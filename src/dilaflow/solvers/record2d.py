@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
-from dilaflow.numerics.state import ROW_M, ROW_N
+from dilaflow.numerics.state import NV_2D, ROW_M, ROW_N
 from dilaflow.solvers import record1d
 from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, conserved_rows, \
     dt_floor, empty_maxima, positivity_tol, record_dataset, settings_fingerprint
@@ -22,7 +22,7 @@ def initial_state(grid, fields):
     if missing:
         raise ValueError(f"fields: missing {missing}")
     f = checked_fields(fields, INPUT_NAMES, (grid.ny, grid.nx))
-    U = np.zeros((9, grid.NY, grid.NX))
+    U = np.zeros((NV_2D, grid.NY, grid.NX))
     U[:, NG:-NG, NG:-NG] = conserved_rows(f, ("_x", "_y"))
     return U
 

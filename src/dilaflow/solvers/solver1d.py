@@ -24,7 +24,7 @@ from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
-from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
+from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, check_settings
@@ -53,7 +53,7 @@ class _Stepper:
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
         N = grid.N
         work = StageWork(1, N, 1)
-        self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
+        self.U1, self.Ub = np.zeros((NV_1D, N)), np.zeros((NV_1D, N))
         self.source = load_source_step()
         self.fused = self.source is timeloop1d.source_step1
         rows = new_row_scratch(N)

@@ -14,6 +14,7 @@ from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_bo
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, ST_SWITCHES, \
     WHOLE_SOURCE_BOX, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
+from dilaflow.numerics.state import NV_2D
 from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
 from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
 from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
@@ -44,7 +45,7 @@ class Stepper2D:
     def __init__(self, P, grid, order, limiter, shear_passes=1, splitting="lie"):
         self.P, self.g, self.order = P, grid, order
         self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
-        shape = (9, grid.NY, grid.NX)
+        shape = (NV_2D, grid.NY, grid.NX)
         self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
         self.rest0 = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         self.used = np.zeros((grid.NY, grid.NX), dtype=np.int8)
@@ -165,7 +166,7 @@ class Stepper2D:
             return
         if self.Ut is None:
             NY, NX = self.g.NY, self.g.NX
-            self.Ut, self.flags = np.zeros((9, NY, NX)), np.zeros((NY, NX), dtype=np.int8)
+            self.Ut, self.flags = np.zeros((NV_2D, NY, NX)), np.zeros((NY, NX), dtype=np.int8)
             self.memo = new_memo(NY, NX)
             self.changed = np.zeros((NY, NX), dtype=np.int8)
         if self.box == self.whole:

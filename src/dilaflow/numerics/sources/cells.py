@@ -113,7 +113,7 @@ def norm2(x, y):
 @kernel(inline="always")
 def ncomp(U):
     """Velocity components nd of a state U (3 + 3 nd rows)."""
-    return (U.shape[0] - 3) // 3
+    return (U.shape[0] - ROW_MV) // COMP
 
 
 ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): there the

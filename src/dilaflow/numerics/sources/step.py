@@ -195,7 +195,7 @@ def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
     ghosts filled): source_step_core on the row (serial twin); sc: new_row_scratch."""
     N = U.shape[1]
     Q, lt, used, memo = sc
-    return source_step_rows(U.reshape((6, 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
+    return source_step_rows(U.reshape((U.shape[0], 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
                             diag.reshape((NDIAG, 1, N)), rest.reshape((1, N)), Q, lt, 1,
                             ON, used, False, memo)
 
