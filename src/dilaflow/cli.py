@@ -314,7 +314,16 @@ def build_parser() -> argparse.ArgumentParser:
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
 
 
+_LATE: list = []     # stop signals that landed inside signal_again itself
+
+
 def on_signal(signum, frame) -> None:
+    f = frame
+    while f is not None:          # inside the hook a raise would be lost: it sends it again
+        if f.f_code is signal_again.__code__:
+            _LATE.append(signum)
+            return
+        f = f.f_back
     from dilaflow.io.faults import deliver_signal
     deliver_signal(Interrupted(signum))
 
@@ -327,13 +336,18 @@ def signal_again(unraisable) -> None:
     :class:`Interrupted` is dropped silently and the signal sent again from a thread, after
     the callback has returned, to be raised at the next point that can raise it (a signal
     sent from the main thread would be handled at once, inside the hook); every other
-    unraisable goes to Python's own hook."""
+    unraisable goes to Python's own hook. A signal sent again that lands while the hook still
+    runs (starting the thread can take longer than its delay on a busy machine) is queued
+    by :func:`on_signal` and sent once more: the loop's backward jump is the last point
+    where a handler runs, and the test after it sees the queue."""
     import threading
     exc = unraisable.exc_value
-    if isinstance(exc, Interrupted):
-        threading.Timer(0.01, os.kill, (os.getpid(), exc.signum)).start()
+    if not isinstance(exc, Interrupted):
+        sys.__unraisablehook__(unraisable)
         return
-    sys.__unraisablehook__(unraisable)
+    _LATE.append(exc.signum)
+    while _LATE:
+        threading.Timer(0.01, os.kill, (os.getpid(), _LATE.pop())).start()
 
 
 def install_signal_handlers() -> dict:
