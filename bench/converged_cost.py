@@ -76,7 +76,7 @@ def converged(runs, scheme, ladder, ref, crit):
     """The cheapest (CPU s, cfl) of scheme's runs (the reference left out) within crit's
     tolerances whose finer runs on the ladder are within them too; None if none is."""
     _, idx, tol = crit
-    cfls = [c for c in ladder if (scheme, c) in runs and (scheme, c) != ref]
+    cfls = [c for c in sorted(ladder, reverse=True) if (scheme, c) != ref]
     ok = [bool(np.all(np.abs(runs[(scheme, c)][0][idx] / runs[ref][0][idx] - 1.0)
                       <= np.array(tol))) for c in cfls]
     good = [(runs[(scheme, c)][1], c) for i, c in enumerate(cfls) if all(ok[i:])]
