@@ -8,6 +8,7 @@ one process. Not a test: it prints a table.
 
     PYTHONPATH=src .venv/bin/python bench/converged_cost2d.py [N [CFLS [CFLS_DEFAULT]]]
     e.g. bench/converged_cost2d.py 128 0.25,0.125,0.0625,0.03125
+         NUMBA_NUM_THREADS=1 COST=cpu bench/converged_cost2d.py 128     # on a busy host
 
 CFLS: the ladder of one pass Lie; CFLS_DEFAULT: the default scheme's (CFLS if not given).
 The answer at the final time: the runout, the radius of the area where h_m > 1 mm
@@ -16,10 +17,11 @@ figure does not jump by a ring of cells) less the disc's radius R0; the spread, 
 of the grains' radius of gyration about the disc's centre (sqrt(sum phi h_m r^2 / sum phi
 h_m)) since t = 0; and the largest |p_e_base|. The reference is the default scheme at its
 finest cfl; the script prints how far it moves from the default scheme at the cfl before
-(its last halving). CPU time of the solve (process time, both threads counted: on a busy
-host numba's threads spin and inflate it) and its wall time, with the host's load before
-and after (the schemes run in turn at each cfl, so that the two see the same load); a
-scheme's converged answer is its cheapest run by wall time that is within
+(its last halving). CPU time of the solve (process time, every thread counted: on a busy
+host numba's threads spin and inflate it, so that on a busy host NUMBA_NUM_THREADS=1 gives
+the figure a load moves least) and its wall time, with the host's load before and after
+(the schemes run in turn at each cfl, so that the two see the same load); a scheme's
+converged answer is its cheapest run by wall time (COST=cpu: by CPU time) that is within
 2 % (runout, spread) and 10 % (p_e) of the reference and whose finer runs on the ladder
 are within them too. The speed-up: today's cheapest converged run over the default's."""
 import os
@@ -68,12 +70,13 @@ def name(scheme):
 
 
 def converged(runs, scheme, ladder, ref):
-    """The cheapest (wall s, cfl) of scheme's runs (the reference left out) within TOL of
+    """The cheapest (wall s, or CPU s if COST=cpu; cfl) of scheme's runs (the reference left out) within TOL of
     the reference whose finer runs on the ladder are within it too; None if none is."""
     cfls = [c for c in sorted(ladder, reverse=True) if (scheme, c) != ref]
     ok = [bool(np.all(np.abs(runs[(scheme, c)][0] / runs[ref][0] - 1.0) <= TOL))
           for c in cfls]
-    good = [(runs[(scheme, c)][2], c) for i, c in enumerate(cfls) if all(ok[i:])]
+    k = 1 if os.environ.get("COST") == "cpu" else 2
+    good = [(runs[(scheme, c)][k], c) for i, c in enumerate(cfls) if all(ok[i:])]
     return min(good) if good else None
 
 
@@ -81,7 +84,9 @@ def main(n=128, cfls=CFLS, cfls_default=None):
     cfls_default = cfls if cfls_default is None else cfls_default
     for s in (TODAY, DEFAULT):
         measure(32, 0.25, s)                                 # compile outside the timings
-    print(f"load (1, 5, 15 min) before: {os.getloadavg()}", flush=True)
+    import numba
+    print(f"{numba.get_num_threads()} thread(s); load (1, 5, 15 min) before: "
+          f"{os.getloadavg()}", flush=True)
     runs = {}
     for c in sorted(set(cfls) | set(cfls_default), reverse=True):   # the schemes alternated
         for s in [s for s, lad in ((TODAY, cfls), (DEFAULT, cfls_default)) if c in lad]:
@@ -111,7 +116,8 @@ def main(n=128, cfls=CFLS, cfls_default=None):
     print()
     a = converged(runs, TODAY, cfls, ref)
     d = converged(runs, DEFAULT, cfls_default, ref)
-    text = lambda v: f"{v[0]:.1f} s wall (cfl {v[1]:g})" if v else "not reached"
+    unit = "CPU" if os.environ.get("COST") == "cpu" else "wall"
+    text = lambda v: f"{v[0]:.1f} s {unit} (cfl {v[1]:g})" if v else "not reached"
     ratio = f"{a[0] / d[0]:.2f}x" if a and d else "-"
     print(f"converged (runout, spread 2 %, p_e 10 %): {name(TODAY)} {text(a)}, "
           f"{name(DEFAULT)} {text(d)}; speed-up {ratio}")
