@@ -70,8 +70,9 @@ def name(scheme):
 
 
 def converged(runs, scheme, ladder, ref):
-    """The cheapest (wall s, or CPU s if COST=cpu; cfl) of scheme's runs (the reference left out) within TOL of
-    the reference whose finer runs on the ladder are within it too; None if none is."""
+    """The cheapest (wall s, or CPU s if COST=cpu; cfl) of scheme's runs (the reference
+    left out) within TOL of the reference whose finer runs on the ladder are within it too;
+    None if none is."""
     cfls = [c for c in sorted(ladder, reverse=True) if (scheme, c) != ref]
     ok = [bool(np.all(np.abs(runs[(scheme, c)][0] / runs[ref][0] - 1.0) <= TOL))
           for c in cfls]
