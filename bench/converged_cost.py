@@ -17,7 +17,7 @@ and the CPU time (process time: the 1D loop is serial, so a busy host changes it
 the wall time, printed beside it). A scheme's converged answer, for a criterion, is its
 cheapest run (CPU) that is within the tolerances and whose finer runs on the ladder are
 within them too: runout within 2 %; runout and the three fronts within 2 %; those and the
-probe p_e peak within 10 % (issue 20). The speed-up: today's cheapest converged run over
+probe p_e peak within 10 % (issue 20). The speed-up: one pass Lie's cheapest converged run over
 the default's."""
 import os
 import sys

@@ -23,7 +23,7 @@ the figure a load moves least) and its wall time, with the host's load before an
 (the schemes run in turn at each cfl, so that the two see the same load); a scheme's
 converged answer is its cheapest run by wall time (COST=cpu: by CPU time) that is within
 2 % (runout, spread) and 10 % (p_e) of the reference and whose finer runs on the ladder
-are within them too. The speed-up: today's cheapest converged run over the default's."""
+are within them too. The speed-up: one pass Lie's cheapest converged run over the default's."""
 import os
 import sys
 import time
