@@ -17,7 +17,17 @@ from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N
 
 LIM_MINMOD = 0
 LIM_MC = 1
+RECON_SURFACES = 0      # added to the limiter code (limiter_code): the reconstruction
+RECON_THICKNESS = 2
+LIMITERS = {"minmod": LIM_MINMOD, "mc": LIM_MC}
+RECONSTRUCTIONS = {"surfaces": RECON_SURFACES, "thickness": RECON_THICKNESS}
 EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
+
+
+def limiter_code(limiter="minmod", reconstruction="surfaces"):
+    """The integer `lim` of the transport kernels: the limiter of the slopes plus the
+    reconstructed variables (docs/numerics.md §2)."""
+    return LIMITERS[limiter] + RECONSTRUCTIONS[reconstruction]
 
 
 @kernel(forceinline=True)
@@ -117,11 +127,10 @@ def _slope(wl, wc, wr, lim):
 
 
 @kernel(forceinline=True)
-def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
-    sb = 0.5 * _slope(bl, bc, br, lim)
-    sz = 0.5 * _slope(zl, zc, zr, lim)
-    se = 0.5 * _slope(el, ec, er, lim)
-    bm, bp, zm, zp, em, ep = bc - sb, bc + sb, zc - sz, zc + sz, ec - se, ec + se
+def _admissible(bc, zc, ec, bm, bp, zm, zp, em, ep):
+    """The face values (bm, bp, zm, zp, em, ep) of a cell, or its cell values (order 1)
+    where a face thickness would be negative: h_m < 0, a saturated cell's (eta >= zeta)
+    upper fluid < 0, or an unsaturated cell's face outside bt <= eta <= zeta."""
     if zm < bm or zp < bp:
         return bc, bc, zc, zc, ec, ec
     if ec >= zc:                          # saturated: an upper fluid >= 0 at both faces
@@ -130,3 +139,31 @@ def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
     elif em < bm or ep < bp or em > zm or ep > zp:   # unsaturated: bt <= eta <= zeta
         return bc, bc, zc, zc, ec, ec
     return bm, bp, zm, zp, em, ep
+
+
+@kernel(forceinline=True)
+def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
+    """RECON_SURFACES: bt, zeta, eta limited, the thicknesses their differences."""
+    sb = 0.5 * _slope(bl, bc, br, lim)
+    sz = 0.5 * _slope(zl, zc, zr, lim)
+    se = 0.5 * _slope(el, ec, er, lim)
+    return _admissible(bc, zc, ec, bc - sb, bc + sb, zc - sz, zc + sz, ec - se, ec + se)
+
+
+@kernel(forceinline=True)
+def _thick(bc, zc, hl, hc, hr, wl, wc, wr, el, ec, er, lim):
+    """RECON_THICKNESS: the thickness h_m, the column H = h_m + w = eta - bt (w =
+    water_rise) and the fluid surface eta limited, the lower surfaces from them, bt =
+    eta - H and zeta = eta - (H - h_m) at each face (the reconstruction of Audusse et al.
+    2004, Sec. 2.3, eta and the depth limited, the bed at the face eta - h, applied to the
+    column and to the upper fluid H - h_m). Flat at rest: eta (a lake over any bed and any
+    grains), zeta where w = 0 (H == h_m bitwise: a fluid held in h_m), bt where bt = 0
+    (eta == H bitwise: a flat bed, §5's momentum argument)."""
+    Hl, Hc, Hr = hl + wl, hc + wc, hr + wr
+    sh = 0.5 * _slope(hl, hc, hr, lim)
+    sH = 0.5 * _slope(Hl, Hc, Hr, lim)
+    se = 0.5 * _slope(el, ec, er, lim)
+    em, ep = ec - se, ec + se
+    Hm, Hp = Hc - sH, Hc + sH
+    return _admissible(bc, zc, ec, em - Hm, ep - Hp, em - (Hm - (hc - sh)),
+                       ep - (Hp - (hc + sh)), em, ep)

@@ -14,8 +14,8 @@ import numpy as np
 from numba import int64, prange
 
 from dilaflow.jit import kernel, serial
-from dilaflow.numerics.transport.muscl import (_surf, fluid_surface, layer_velocities, minmod,
-                                               water_rise)
+from dilaflow.numerics.transport.muscl import (RECON_THICKNESS, _surf, _thick, fluid_surface,
+                                               layer_velocities, minmod, water_rise)
 from dilaflow.numerics.sources.cells import ONE_ROW, one_velocity
 from dilaflow.numerics.state import COMP, NV_1D, NV_2D, ROW_HF, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.flux import cell_source, face_blocking, interface_flux
@@ -88,8 +88,9 @@ def _span(ext, j, NY):
 @kernel(inline="always")
 def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     """Values of cell (j, i) at its lower (R[k, 0, :]) and upper (R[k, 1, :]) face of
-    direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction. i, di
-    unsigned (numerics/uindex)."""
+    direction a (neighbours (j -/+ dj, i -/+ di)); bt: the b~ of that direction; lim:
+    muscl.limiter_code (the limiter, plus RECON_THICKNESS: muscl._thick instead of
+    muscl._surf). i, di unsigned (numerics/uindex)."""
     jl, il, jr, ir = j - dj, i - di, j + dj, i + di
     on, ot = 3 + 3 * a, 6 - 3 * a
     if order == 1:
@@ -107,9 +108,14 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     bl, bc, br = bt[jl, il], bt[j, i], bt[jr, ir]
     hl, hc, hr = W[jl, il, 0], W[j, i, 0], W[jr, ir, 0]
     fl, fc, fr = W[jl, il, 1], W[j, i, 1], W[jr, ir, 1]
-    bm, bp, zm, zp, em, ep = _surf(bl, bc, br, bl + hl, bc + hc, br + hr,
-                                   fluid_surface(bl, hl, fl), fluid_surface(bc, hc, fc),
-                                   fluid_surface(br, hr, fr), lim)
+    el, ec = fluid_surface(bl, hl, fl), fluid_surface(bc, hc, fc)
+    er = fluid_surface(br, hr, fr)
+    if lim >= RECON_THICKNESS:
+        bm, bp, zm, zp, em, ep = _thick(bc, bc + hc, hl, hc, hr, fl, fc, fr, el, ec, er,
+                                        lim - RECON_THICKNESS)
+    else:
+        bm, bp, zm, zp, em, ep = _surf(bl, bc, br, bl + hl, bc + hc, br + hr, el, ec, er,
+                                       lim)
     R[k, 0, 0], R[k, 1, 0] = bm, bp
     R[k, 0, 1], R[k, 1, 1] = zm, zp
     R[k, 0, 2], R[k, 1, 2] = em, ep
