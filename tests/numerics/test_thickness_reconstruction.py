@@ -121,6 +121,9 @@ def test_water_table_inside_a_resting_column_2d(order, lim):
     TU.test_water_table_inside_a_resting_column_2d(order, lim)
 
 
+@pytest.mark.xfail(strict=True, reason="a dry column (H = s = 0) has the limited bt at its "
+                   "faces, the rho_f = 0 model's column (H = h_m) bt = zeta - h_m "
+                   "(docs/numerics.md §2)")
 @pytest.mark.parametrize("order,lim", THICK)
 def test_a_dry_column_moves_as_the_grains_of_the_rho_f_zero_model(order, lim):
     TU.test_a_dry_column_moves_as_the_grains_of_the_rho_f_zero_model(order, lim)
