@@ -8,7 +8,9 @@ horizontal), thicknesses are their differences; a cell whose reconstructed thick
 would be negative falls back to order 1 (_surf). An unsaturated cell (h_f < 0, docs/model.md
 §11) has eta = bt + s, its water table (s = saturated thickness), below zeta: water_rise is
 eta - zeta (= h_f where h_f >= 0, s - h_m < 0 where h_f < 0), and its face values keep
-bt <= eta <= zeta (docs/numerics.md §13).
+bt <= eta <= zeta (docs/numerics.md §13). On request (limiter_code(..., "thickness"))
+the thickness h_m, the column H = eta - bt and eta are limited instead, bt and zeta taken
+from them (_thick, docs/numerics.md §2).
 """
 from dilaflow.jit import kernel
 from dilaflow.model.pressure import saturated_thickness
