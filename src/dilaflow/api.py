@@ -228,8 +228,9 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
             raise FloatingPointError("0D integration failed: "
                                      f"{text[0] if text else type(exc).__name__}") from exc
     grid = dict(bc=case.bc, t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
-                shear_passes=num.source_passes, splitting=num.splitting, progress=progress,
-                checkpoint=checkpoint, restart=restart)
+                reconstruction=num.reconstruction, shear_passes=num.source_passes,
+                splitting=num.splitting, progress=progress, checkpoint=checkpoint,
+                restart=restart)
     if case.dimension == 1:
         solver = importlib.import_module("dilaflow.solvers.solver1d")
         return solver.solve(case.params, case.x, case.b, dict(case.fields), **grid)

@@ -30,6 +30,7 @@ class Numerics:
     checkpoint_interval: float  # 0: no checkpoints (always 0 in 0D)
     cfl: float | None = None   # dimensions 1, 2
     order: int | None = None
+    reconstruction: str | None = None  # "surfaces" | "thickness" (muscl.limiter_code)
     source_passes: int | None = None   # coupled passes of the source step (shear_passes)
     splitting: str | None = None       # "lie" | "strang2" (the solvers' splitting)
     rtol: float | None = None  # dimension 0
@@ -85,7 +86,8 @@ def numerics_of(num: dict, output: dict) -> Numerics:
         times = np.asarray(num["output_times"], dtype=float)
     else:
         times = np.linspace(0.0, num["t_end"], num["n_output"])
-    used = {k: num[k] for k in ("cfl", "order", "source_passes", "splitting", "rtol", "atol") if k in num}
+    used = {k: num[k] for k in ("cfl", "order", "reconstruction", "source_passes", "splitting",
+                                "rtol", "atol") if k in num}
     return Numerics(t_end=num["t_end"], times=times,
                     checkpoint_interval=output.get("checkpoint_interval", 0.0), **used)
 

@@ -13,6 +13,7 @@ from dilaflow.case.keys import INTEGER, NAME, NUMBER, NUMBERS, OPTIONAL, REQUIRE
 from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
     PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
+from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
 from dilaflow.solvers.defaults import DEFAULT_ORDER, SPLITTINGS_BOTH
 
 
@@ -81,6 +82,8 @@ NUMERICS = {
     # filled in case/validate.py
     "cfl": Key(NUMBER, OPTIONAL, open_interval(0, 1), only=GRIDDED),
     "order": Key(INTEGER, DEFAULT_ORDER, None, (1, 2), only=GRIDDED),
+    # the variables the MUSCL slopes limit (numerics/transport/muscl.py, docs/numerics.md §2)
+    "reconstruction": choice(*RECONSTRUCTIONS, default="surfaces", only=GRIDDED),
     # coupled passes of the source step per time step at the most (docs/convergence.md)
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
     # "strang2": T(dt/2) S2(dt) T(dt/2), second order in time where the sources are smooth;

@@ -30,7 +30,7 @@ DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 # settings that checkpoints of earlier versions did not store, and the value they ran with
 FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie"),
-             "bc_values": np.zeros(0)}
+             "bc_values": np.zeros(0), "reconstruction": np.asarray("surfaces")}
 DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
@@ -245,14 +245,16 @@ class CheckpointError(DilaflowError, ValueError):
     """A restart file that cannot be used: unreadable, or written with other settings."""
 
 
-def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_passes=1):
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_passes=1,
+                reconstruction="surfaces"):
     """Settings a restart must share with the run that wrote the checkpoint (the number of
     coupled passes of the source step too: another number continues another scheme)."""
     return settings_fingerprint(P, grid=[grid.nx], extent=[grid.x[0], grid.dx], bc=grid.bc,
                                 bc_values=grid.bc_values,
                                 bed=grid.b[NG:-NG], t_end=t_end, times=times, cfl=cfl,
                                 order=order, limiter=limiter, splitting=splitting,
-                                source_passes=source_passes)
+                                source_passes=source_passes,
+                                reconstruction=reconstruction)
 
 
 def settings_fingerprint(P, **settings) -> dict:

@@ -47,7 +47,7 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
 
 
 def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1,
-                splitting="lie"):
+                splitting="lie", reconstruction="surfaces"):
     """Settings a restart must share with the run that wrote the checkpoint (as
     record1d.fingerprint)."""
     return settings_fingerprint(P, grid=[grid.nx, grid.ny],
@@ -55,7 +55,8 @@ def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1,
                                 bc_values=grid.bc_values,
                                 bed=grid.b[NG:-NG, NG:-NG], t_end=t_end, times=times,
                                 cfl=cfl, order=order, limiter=limiter,
-                                source_passes=source_passes, splitting=splitting)
+                                source_passes=source_passes, splitting=splitting,
+                                reconstruction=reconstruction)
 
 
 def record_output(rec, grid, P, prim):

@@ -5,8 +5,9 @@ time step (docs/numerics.md).
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
-Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
-variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
+Extra keywords (defaults are the documented method): limiter "minmod" | "mc",
+reconstruction "surfaces" (the surface-type variables limited) | "thickness" (the
+thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
 "strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth) | "lagged"
 (Lie, the transport on the state with half of the last source step's impulse; a case
 file's default where the grains dilate): numerics/splitting.py, docs/convergence.md,
@@ -25,7 +26,7 @@ from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
+from dilaflow.numerics.transport.muscl import EPS_PHASE, limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
@@ -48,9 +49,10 @@ def load_source_step():
 class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
-    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1):
+    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1,
+                 reconstruction="surfaces"):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
-        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
         work = StageWork(1, N, 1)
         self.U1, self.Ub = np.zeros((6, N)), np.zeros((6, N))
@@ -241,15 +243,16 @@ class _Run(TimeLoop):
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
-          splitting="lie", shear_passes=1):
+          splitting="lie", shear_passes=1, reconstruction="surfaces"):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in sp.SPLITTINGS:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang'|'strang2'|'lagged')")
     check_passes(shear_passes)
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
+                     reconstruction)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:
@@ -271,7 +274,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
         run.update_maxima()
     run.run()
     attrs = run_attrs(rec, "dilaflow.solvers.solver1d", order, cfl, limiter, splitting,
-                      shear_passes, run.h_thr)
+                      shear_passes, run.h_thr, reconstruction)
     if splitting == "strang2":
         attrs.update(source_counts(stepper.wk[timeloop1d.WK_S2]))
     return build_dataset(rec, grid, times, attrs)
@@ -306,11 +309,12 @@ def check_passes(shear_passes):
 
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
-              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1):
+              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1,
+              reconstruction="surfaces"):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     U = initial_state(grid, fields)
     grid.fill(U)
     rest, diag = initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))

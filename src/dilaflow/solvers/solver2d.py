@@ -74,13 +74,14 @@ class _Run(TimeLoop):
         record_output(self.rec, self.g, self.P, self.prim)
 
 
-def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie"):
+def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splitting="lie",
+           reconstruction="surfaces"):
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in SPLITTINGS_BOTH:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang2'|'lagged')")
     check_passes(shear_passes)
     grid = Grid2D(P, x, y, b, bc)
-    st = Stepper2D(P, grid, order, limiter, shear_passes, splitting)
+    st = Stepper2D(P, grid, order, limiter, shear_passes, splitting, reconstruction)
     U = initial_state(grid, fields)
     grid.fill(U)
     rest = initial_rest(U, P.h_dry)
@@ -91,12 +92,14 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splittin
 
 def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
           progress=None, limiter="minmod", checkpoint=None, restart=None, shear_passes=1,
-          splitting="lie"):
-    """Run the 2D model (module doc, docs/numerics2d.md); shear_passes: as solver1d."""
+          splitting="lie", reconstruction="surfaces"):
+    """Run the 2D model (module doc, docs/numerics2d.md); shear_passes, reconstruction: as
+    solver1d."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
-                                     shear_passes, splitting)
+                                     shear_passes, splitting, reconstruction)
     times = np.asarray(times, float)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes, splitting)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes, splitting,
+                     reconstruction)
     ck = None
     if checkpoint is not None and float(checkpoint[1]) > 0.0:
         ck = (checkpoint[0], float(checkpoint[1]), fp)
@@ -110,18 +113,18 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
         keep_lag(rec, st.lag[0], splitting)
     _Run(P, grid, st, rec, times, t_end, cfl, progress, ck).run()
     attrs = run_attrs(rec, "dilaflow.solvers.solver2d", order, cfl, limiter, splitting,
-                      shear_passes, rec["h_thr"])
+                      shear_passes, rec["h_thr"], reconstruction)
     if st.sv is not None:
         attrs.update(source_counts(st.sv))
     return build_dataset(rec, grid, times, attrs)
 
 
 def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
-              limiter="minmod", shear_passes=1, splitting="lie"):
+              limiter="minmod", shear_passes=1, splitting="lie", reconstruction="surfaces"):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
     For tests and benchmarks."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
-                                     shear_passes, splitting)
+                                     shear_passes, splitting, reconstruction)
     tol = 1e-12 * max(float(np.max(U[:3].sum(axis=0))), P.h_dry)
     t = 0.0
     for _ in range(nsteps):

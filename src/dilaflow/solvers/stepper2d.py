@@ -14,7 +14,7 @@ from dilaflow.numerics.sources.cells import BOX_MARGIN, new_scratch, occupied_bo
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES, ST_SWITCHES, \
     WHOLE_SOURCE_BOX, LineScratch
 from dilaflow.numerics.sources.step import join_boxes, new_memo, source_step2d
-from dilaflow.numerics.transport.muscl import LIM_MC, LIM_MINMOD
+from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
 from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
     stage_region
@@ -41,9 +41,10 @@ def _widen(box, w):
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
-    def __init__(self, P, grid, order, limiter, shear_passes=1, splitting="lie"):
+    def __init__(self, P, grid, order, limiter, shear_passes=1, splitting="lie",
+                 reconstruction="surfaces"):
         self.P, self.g, self.order = P, grid, order
-        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        self.lim = limiter_code(limiter, reconstruction)
         shape = (9, grid.NY, grid.NX)
         self.U1, self.Ub = np.zeros(shape), np.zeros(shape)
         self.rest0 = np.zeros((grid.NY, grid.NX), dtype=np.int8)

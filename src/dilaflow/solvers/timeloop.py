@@ -136,11 +136,13 @@ class TimeLoop:
             self.progress(float(rec["t"]))
 
 
-def run_attrs(rec, solver, order, cfl, limiter, splitting, shear_passes, h_thr):
+def run_attrs(rec, solver, order, cfl, limiter, splitting, shear_passes, h_thr,
+              reconstruction):
     """The attributes of a run's dataset: its settings, steps and hyperbolicity record."""
     hyp = rec["hyp"]
     return {"solver": solver, "order": int(order), "cfl": float(cfl), "limiter": limiter,
-            "splitting": splitting, "source_passes": int(shear_passes),
+            "reconstruction": reconstruction, "splitting": splitting,
+            "source_passes": int(shear_passes),
             "n_steps": int(rec["nstep"]), "arrival_threshold": float(h_thr),
             "hyperbolicity_lost_steps": int(hyp[0]),
             "hyperbolicity_first_time": float(hyp[1]),
