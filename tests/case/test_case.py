@@ -429,6 +429,35 @@ def test_source_passes_are_refused_in_0d(tmp_path):
         load_case(write_case(tmp_path, valid(0)), ["numerics.source_passes=2"])
 
 
+@pytest.mark.parametrize("value,allowed", [
+    ("foo", 'must be one of "surfaces", "thickness"'),
+    ("Thickness", 'must be one of "surfaces", "thickness"'), (2, "must be a string")])
+def test_reconstruction_bad_values_are_one_line_errors_naming_the_choices(tmp_path, value,
+                                                                          allowed):
+    case = valid(1)
+    case["numerics"]["reconstruction"] = value
+    path = write_case(tmp_path, case)
+    with pytest.raises(CaseError) as info:
+        load_case(path)
+    assert str(info.value) == f"{path}: numerics.reconstruction = {show(value)}: {allowed}"
+
+
+def test_reconstruction_default_set_and_resolved_round_trip(tmp_path):
+    """Left out: "surfaces" (in the resolved case too); --set and a resolved case carry
+    "thickness" to Numerics; 0D refuses the key."""
+    path = write_case(tmp_path, valid(1))
+    c = load_case(path)
+    assert c.numerics.reconstruction == c.resolved["numerics"]["reconstruction"] == "surfaces"
+    c = load_case(path, ['numerics.reconstruction="thickness"'])
+    assert c.numerics.reconstruction == "thickness"
+    again = tmp_path / "again.toml"
+    again.write_text(dump_toml(c.resolved))
+    assert load_case(again).numerics.reconstruction == "thickness"
+    with pytest.raises(CaseError, match='numerics.reconstruction = "thickness": only used '
+                                        "with case.dimension = 1 or 2"):
+        load_case(write_case(tmp_path, valid(0)), ['numerics.reconstruction="thickness"'])
+
+
 def test_0d_refuses_the_pure_fluid_and_pure_grain_limits(tmp_path):
     path = write_case(tmp_path, valid(0))
     for limit in ("shallow_water", "two_layer"):

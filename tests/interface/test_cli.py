@@ -222,6 +222,34 @@ def test_1d_run_end_to_end_with_the_real_solver(tmp_path, capsys):
     assert main(["animate", str(out), "-o", str(movie)]) == 0 and movie.stat().st_size > 0
 
 
+def test_the_reconstruction_key_reaches_the_1d_solver_and_the_output(tmp_path, capsys):
+    """numerics.reconstruction through api.run: "thickness" is the solver keyword's run bit
+    for bit and differs from the default "surfaces"; both are in the output's attributes,
+    and a --set of the key in `dilaflow run` reaches the written file."""
+    from dilaflow.solvers import solver1d
+    case = valid(1)
+    case["numerics"].update(t_end=0.1, output_times=[0.0, 0.05, 0.1])
+    path = write_case(tmp_path, case)
+    default = api.load_case(path)
+    thick = api.load_case(path, ['numerics.reconstruction="thickness"'])
+    a, b = api.run(default), api.run(thick)
+    assert (a.attrs["reconstruction"], b.attrs["reconstruction"]) == ("surfaces", "thickness")
+    num = thick.numerics
+    kw = solver1d.solve(thick.params, thick.x, thick.b, dict(thick.fields), bc=thick.bc,
+                        t_end=num.t_end, times=num.times, cfl=num.cfl, order=num.order,
+                        shear_passes=num.source_passes, splitting=num.splitting,
+                        reconstruction="thickness")
+    for name in b.data_vars:
+        assert np.array_equal(b[name].values, kw[name].values, equal_nan=True), name
+    assert float(np.max(np.abs(a.h_m.values[-1] - b.h_m.values[-1]))) > 1e-5
+    out = tmp_path / "thick.nc"
+    assert main(["run", str(path), "-o", str(out), "-q",
+                 "--set", 'numerics.reconstruction="thickness"']) == 0, capsys.readouterr().err
+    with xr.open_dataset(out) as ds:
+        assert ds.attrs["reconstruction"] == "thickness"
+        assert tomllib.loads(ds.attrs["case"])["numerics"]["reconstruction"] == "thickness"
+
+
 # ------------------------------------------------------------------- 2D end to end
 def tiny_2d_case(tmp_path):
     """valid(2) on a GeoTIFF with a CRS (EPSG:32633), 8 x 6 cells, 3 outputs in 0.02 s."""

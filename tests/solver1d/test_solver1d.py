@@ -398,3 +398,38 @@ def test_checkpoint_restart_bit_identical(tmp_path):
     assert full.attrs["n_steps"] == again.attrs["n_steps"]
     with pytest.raises(ValueError, match="different settings"):
         solver1d.solve(P, x, 0 * x, f, restart=ck, **{**kw, "t_end": 0.4})
+
+
+def test_restart_continues_only_the_same_reconstruction(tmp_path):
+    """A checkpoint of a "thickness" run restarts bit for bit with "thickness" and is
+    refused with "surfaces", naming the setting; one without the entry (written before the
+    setting existed) ran "surfaces"."""
+    P = make_params(rho_s=2500.0, rho_f=1000.0, closure="C", delta_deg=20.0, h_dry=1e-10)
+    x = grid(40, 1.0)
+    hm = np.where(x < 0.3, 0.1, 0.0)
+    f = fields(40, phi=0.58, h_m=hm, h_f=0.3 - hm)
+    kw = dict(bc=("wall", "outflow"), t_end=0.2, times=np.linspace(0, 0.2, 3))
+    ck = tmp_path / "run.ckpt.npz"
+    full = solver1d.solve(P, x, 0.1 * x, f, checkpoint=(ck, 0.1), reconstruction="thickness",
+                          **kw)
+    assert full.attrs["reconstruction"] == "thickness"
+    with np.load(ck) as z:
+        assert str(z["fp_reconstruction"]) == "thickness"
+        stored = {k: z[k] for k in z.files if k != "fp_reconstruction"}
+    again = solver1d.solve(P, x, 0.1 * x, f, restart=ck, reconstruction="thickness", **kw)
+    for name in full.variables:
+        assert np.array_equal(full[name].values, again[name].values, equal_nan=True), name
+    with pytest.raises(ValueError) as info:
+        solver1d.solve(P, x, 0.1 * x, f, restart=ck, **kw)
+    assert str(info.value) == (f"{ck}: checkpoint written with different settings: "
+                               "reconstruction (thickness in the checkpoint, surfaces now)")
+    old = tmp_path / "old.ckpt.npz"
+    np.savez(old, **stored)
+    with pytest.raises(ValueError, match=r"reconstruction \(surfaces in the checkpoint, "
+                                         r"thickness now\)"):
+        solver1d.solve(P, x, 0.1 * x, f, restart=old, reconstruction="thickness", **kw)
+    assert solver1d.solve(P, x, 0.1 * x, f, restart=old, **kw).attrs[
+        "reconstruction"] == "surfaces"
+    with pytest.raises(ValueError, match="reconstruction='foo': must be one of 'surfaces', "
+                                         "'thickness'"):
+        solver1d.solve(P, x, 0.1 * x, f, reconstruction="foo", **kw)

@@ -87,6 +87,8 @@ def test_restart_is_bit_identical_and_only_does_the_remaining_steps(uninterrupte
     ("t_end", dict(t_end=2 * T)),
     ("grid", dict(grid=(23, 20))),
     (r"source_passes \(1 in the checkpoint, 4 now\)", dict(shear_passes=4)),
+    (r"reconstruction \(surfaces in the checkpoint, thickness now\)",
+     dict(reconstruction="thickness")),
     ("params.tan_delta", dict(P=make_params(**{**FULL, "delta_deg": 21.0}))),
 ])
 def test_restart_with_other_settings_is_refused_naming_them(uninterrupted, named, change):

@@ -43,12 +43,13 @@ VARIANTS = {"II-C": {}, "I-C": dict(pressure_model="I"), "II-A52": dict(closure=
             "bottom-viscous": dict(k_visc=0.5), "rigid-drag": dict(rigid_drag=True)}
 
 
-def y_invariant_runs(P, phi=None, dry=False, tol=1e-12):
+def y_invariant_runs(P, phi=None, dry=False, tol=1e-12, nx=60, **keywords):
     """The dam break of test_y_invariant_equals_1d in solver1d and, tiled over 4 rows, in
-    solver2d (phi: a uniform phi instead of 0.58; dry: h_f = 0). Asserts the same step
-    count, every field within tol relative of 1D (exactly 0 where 1D's is 0), the
-    y-velocities exactly 0, the series per unit width within tol; returns the 1D run."""
-    nx, ny = 60, 4
+    solver2d (phi: a uniform phi instead of 0.58; dry: h_f = 0; nx cells; keywords: of
+    both solvers). Asserts the same step count and settings, every field within tol
+    relative of 1D (exactly 0 where 1D's is 0), the y-velocities exactly 0, the series per
+    unit width within tol; returns the 1D run."""
+    ny = 4
     x, b, f1 = dam_break_1d(nx)
     if phi is not None:
         f1["phi"][:] = phi
@@ -61,10 +62,11 @@ def y_invariant_runs(P, phi=None, dry=False, tol=1e-12):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
         d1 = solver1d.solve(P, x, b, f1, bc=("wall", "outflow"), t_end=0.1, times=times,
-                            cfl=0.45)
+                            cfl=0.45, **keywords)
         d2 = solver2d.solve(P, x, y, tile(b), f2, bc=("wall", "outflow", "wall", "wall"),
-                            t_end=0.1, times=times, cfl=0.45)
-    assert d1.attrs["n_steps"] == d2.attrs["n_steps"]
+                            t_end=0.1, times=times, cfl=0.45, **keywords)
+    for name in ("n_steps", "reconstruction", "limiter", "splitting", "order"):
+        assert d1.attrs[name] == d2.attrs[name], name
     for n1, n2 in (("h_m", "h_m"), ("h_f", "h_f"), ("phi", "phi"), ("v", "v_x"),
                    ("u", "u_x"), ("u_f", "u_f_x"), ("p_e_base", "p_e_base"),
                    ("p_s_base", "p_s_base"), ("Phi", "Phi")):
@@ -88,6 +90,22 @@ def test_y_invariant_equals_1d(variant):
     friction, rigid drag); dy > dx so the 2D time step is the 1D one. Tolerance 1e-12
     relative (observed: 0, bit-identical, in every variant)."""
     y_invariant_runs(make_params(**{**FULL, **VARIANTS[variant]}))
+
+
+def test_y_invariant_thickness_reconstruction_equals_1d():
+    """The same with reconstruction="thickness" (16 x 4 cells): solver2d's stepper runs
+    the reconstruction that solver1d does (tolerance 1e-12 relative), which is not the
+    surfaces one (h_m differs from the 1D surfaces run by more than 1e-4 m)."""
+    P = make_params(**FULL)
+    d1 = y_invariant_runs(P, nx=16, reconstruction="thickness")
+    assert d1.attrs["reconstruction"] == "thickness"
+    x, b, f = dam_break_1d(16)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", solver1d.HyperbolicityWarning)
+        surfaces = solver1d.solve(P, x, b, f, bc=("wall", "outflow"), t_end=0.1,
+                                  times=[0.05, 0.1], cfl=0.45)
+    assert surfaces.attrs["reconstruction"] == "surfaces"
+    assert float(np.max(np.abs(d1.h_m.values - surfaces.h_m.values))) > 1e-4
 
 
 # ------------------------------------------------------------ symmetries

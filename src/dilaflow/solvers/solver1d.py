@@ -7,10 +7,11 @@ time step (docs/numerics.md).
 
 Extra keywords (defaults are the documented method): limiter "minmod" | "mc",
 reconstruction "surfaces" (the surface-type variables limited) | "thickness" (the
-thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
-"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth) | "lagged"
-(Lie, the transport on the state with half of the last source step's impulse; a case
-file's default where the grains dilate): numerics/splitting.py, docs/convergence.md,
+thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie"
+(transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) | "strang2" (T(dt/2) S2(dt)
+T(dt/2), second order where the sources are smooth) | "lagged" (Lie, the transport on the
+state with half of the last source step's impulse; a case file's default where the grains
+dilate): numerics/splitting.py, docs/convergence.md,
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
 coupled passes towards the shear rate of its output state, docs/convergence.md; a case
 file's numerics.source_passes).
@@ -26,7 +27,7 @@ from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, limiter_code
+from dilaflow.numerics.transport.muscl import EPS_PHASE, RECONSTRUCTIONS, limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
@@ -249,6 +250,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang'|'strang2'|'lagged')")
     check_passes(shear_passes)
+    check_reconstruction(reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
@@ -308,11 +310,19 @@ def check_passes(shear_passes):
         raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")
 
 
+def check_reconstruction(reconstruction):
+    """reconstruction: a name of muscl.RECONSTRUCTIONS (ValueError naming it otherwise)."""
+    if not isinstance(reconstruction, str) or reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"reconstruction={reconstruction!r}: must be one of "
+                         + ", ".join(map(repr, RECONSTRUCTIONS)))
+
+
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
               order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1,
               reconstruction="surfaces"):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
+    check_reconstruction(reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     U = initial_state(grid, fields)

@@ -26,8 +26,8 @@ from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import load_checkpoint
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_passes, initial_rest, keep_lag, \
-    source_counts
+from dilaflow.solvers.solver1d import NDIAG, check_passes, check_reconstruction, \
+    initial_rest, keep_lag, source_counts
 from dilaflow.solvers.stepper2d import Stepper2D
 from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 
@@ -80,6 +80,7 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1, splittin
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ('lie'|'strang2'|'lagged')")
     check_passes(shear_passes)
+    check_reconstruction(reconstruction)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes, splitting, reconstruction)
     U = initial_state(grid, fields)
