@@ -5,11 +5,13 @@ time step (docs/numerics.md).
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
-Extra keywords (defaults are the documented method): limiter "minmod" | "mc" (surface-type
-variables), splitting "lie" (transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) |
-"strang2" (T(dt/2) S2(dt) T(dt/2), second order where the sources are smooth) | "lagged"
-(Lie, the transport on the state with half of the last source step's impulse; a case
-file's default where the grains dilate): numerics/splitting.py, docs/convergence.md,
+Extra keywords (defaults are the documented method): limiter "minmod" | "mc",
+reconstruction "surfaces" (the surface-type variables limited) | "thickness" (the
+thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie"
+(transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) | "strang2" (T(dt/2) S2(dt)
+T(dt/2), second order where the sources are smooth) | "lagged" (Lie, the transport on the
+state with half of the last source step's impulse; a case file's default where the grains
+dilate): numerics/splitting.py, docs/convergence.md,
 shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
 coupled passes towards the shear rate of its output state, docs/convergence.md; a case
 file's numerics.source_passes).
@@ -25,7 +27,7 @@ from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, LIM_MC, LIM_MINMOD
+from dilaflow.numerics.transport.muscl import EPS_PHASE, RECONSTRUCTIONS, limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
@@ -48,9 +50,10 @@ def load_source_step():
 class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
-    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1):
+    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1,
+                 reconstruction="surfaces"):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
-        self.lim = {"minmod": LIM_MINMOD, "mc": LIM_MC}[limiter]
+        self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
         work = StageWork(1, N, 1)
         self.U1, self.Ub = np.zeros((NV_1D, N)), np.zeros((NV_1D, N))
@@ -224,12 +227,14 @@ class _Run(TimeLoop):
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
-          splitting="lie", shear_passes=1):
+          splitting="lie", shear_passes=1, reconstruction="surfaces"):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes)
+    check_reconstruction(reconstruction)
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
-    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
+    fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
+                     reconstruction)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:
@@ -252,7 +257,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
         run.update_maxima()
     run.run()
     attrs = run_attrs(rec, "dilaflow.solvers.solver1d", order, cfl, limiter, splitting,
-                      shear_passes, run.h_thr)
+                      shear_passes, run.h_thr, reconstruction)
     if splitting == "strang2":
         attrs.update(source_counts(stepper.wk[timeloop1d.WK_S2]))
     return build_dataset(rec, grid, times, attrs)
@@ -279,12 +284,21 @@ def source_counts(sv):
             "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
 
 
+def check_reconstruction(reconstruction):
+    """reconstruction: a name of muscl.RECONSTRUCTIONS (ValueError naming it otherwise)."""
+    if not isinstance(reconstruction, str) or reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"reconstruction={reconstruction!r}: must be one of "
+                         + ", ".join(map(repr, RECONSTRUCTIONS)))
+
+
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
-              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1):
+              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1,
+              reconstruction="surfaces"):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
+    check_reconstruction(reconstruction)
     grid = Grid(P, x, b, bc)
-    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes)
+    stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     U = initial_state(grid, fields)
     grid.fill(U)
     rest, diag = initial_rest(U, P.h_dry), np.zeros((NDIAG, grid.N))
