@@ -8,6 +8,8 @@ from dilaflow.numerics.splitting import LAGGED, LIE, SPLITTINGS, STRANG2
 # cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
 DEFAULT_CFL = {1: 0.45, 2: 0.25}
 DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forward Euler)
+DEFAULT_LIMITER = "minmod"            # of the MUSCL slopes (transport/muscl.LIMITERS)
+DEFAULT_RECONSTRUCTION = "surfaces"   # the variables limited (transport/muscl.RECONSTRUCTIONS)
 # the splittings both dimensions run (a case file's numerics.splitting; solver1d also
 # takes "strang"), their names from numerics/splitting.py
 SPLITTINGS_BOTH = (SPLITTINGS[LIE], SPLITTINGS[STRANG2], SPLITTINGS[LAGGED])

@@ -259,8 +259,8 @@ class CheckpointError(DilaflowError, ValueError):
     """A restart file that cannot be used: unreadable, or written with other settings."""
 
 
-def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_passes=1,
-                reconstruction="surfaces"):
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, source_passes,
+                reconstruction):
     """Settings a restart must share with the run that wrote the checkpoint (the number of
     coupled passes of the source step too: another number continues another scheme)."""
     return settings_fingerprint(P, grid=[grid.nx], extent=[grid.x[0], grid.dx], bc=grid.bc,

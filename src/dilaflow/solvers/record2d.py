@@ -39,8 +39,8 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
 
 
-def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes=1,
-                splitting="lie", reconstruction="surfaces"):
+def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes, splitting,
+                reconstruction):
     """Settings a restart must share with the run that wrote the checkpoint (as
     record1d.fingerprint)."""
     return settings_fingerprint(P, grid=[grid.nx, grid.ny],

@@ -29,7 +29,8 @@ from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import EPS_PHASE, RECONSTRUCTIONS, limiter_code
 from dilaflow.numerics.transport.stage import StageWork
-from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_ORDER, check_settings
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
+    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
@@ -51,7 +52,7 @@ class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
     def __init__(self, P, grid, order, limiter, splitting, shear_passes=1,
-                 reconstruction="surfaces"):
+                 reconstruction=DEFAULT_RECONSTRUCTION):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
         self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
@@ -226,8 +227,9 @@ class _Run(TimeLoop):
 
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
-          order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None, limiter="minmod",
-          splitting="lie", shear_passes=1, reconstruction="surfaces"):
+          order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None,
+          limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING, shear_passes=1,
+          reconstruction=DEFAULT_RECONSTRUCTION):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes)
     check_reconstruction(reconstruction)
@@ -292,8 +294,8 @@ def check_reconstruction(reconstruction):
 
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
-              order=DEFAULT_ORDER, limiter="minmod", splitting="lie", shear_passes=1,
-              reconstruction="surfaces"):
+              order=DEFAULT_ORDER, limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
+              shear_passes=1, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
     check_reconstruction(reconstruction)
