@@ -36,6 +36,7 @@ from dilaflow.numerics.sources.stages import (NMEMO, SHEAR_RTOL, closures, coulo
     dilatancy_stage, ghost_coeffs, impulse_input, keep_pass, prepare, shear_update,
     stick_slip_coupled)
 from dilaflow.numerics.sources.stick import map_phi_parts, stick_set
+from dilaflow.numerics.state import NV_1D
 
 
 def new_memo(NY, NX):
@@ -195,7 +196,7 @@ def source_step1(U, b, dx, dt, ng, P, diag, rest, sc):
     ghosts filled): source_step_core on the row (serial twin); sc: new_row_scratch."""
     N = U.shape[1]
     Q, lt, used, memo = sc
-    return source_step_rows(U.reshape((U.shape[0], 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
+    return source_step_rows(U.reshape((NV_1D, 1, N)), b.reshape((1, N)), dx, dx, dt, ng, P,
                             diag.reshape((NDIAG, 1, N)), rest.reshape((1, N)), Q, lt, 1,
                             ON, used, False, memo)
 
