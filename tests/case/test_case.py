@@ -470,6 +470,13 @@ def test_override_without_equals_sign_is_an_error():
         apply_overrides({}, ["physics.closure"])
 
 
+def test_override_indexes_an_array_of_tables():
+    raw = apply_overrides({"initial": {"region": [{"h_m": 1.0}]}}, ["initial.region[0].h_m=0.2"])
+    assert raw == {"initial": {"region": [{"h_m": 0.2}]}}
+    with pytest.raises(CaseError, match=r"initial\.region\[1\]: no such entry"):
+        apply_overrides(raw, ["initial.region[1].h_m=0.2"])
+
+
 @pytest.mark.parametrize("dim", [0, 1, 2])
 def test_resolved_case_round_trips_through_toml(dim, tmp_path):
     c = load_case(write_case(tmp_path, valid(dim)))

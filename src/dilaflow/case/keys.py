@@ -21,6 +21,7 @@ REQUIRED = object()   # no default: the key must be given (when its ``only`` con
 OPTIONAL = object()   # no default: absent stays absent (cross-key rules decide)
 
 NUMBER, INTEGER, STRING, NUMBERS = "a number", "an integer", "a string", "a list of numbers"
+STRINGS, BOOLEAN = "a list of strings", "true or false"       # ensemble files
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,10 @@ def check_kind(key: str, value, kind: str):
         return check_finite(key, value)
     if kind == NUMBERS and isinstance(value, list) and value and all(map(is_number, value)):
         return [check_finite(key, v, value) for v in value]
+    if kind == STRINGS and isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return value
+    if kind == BOOLEAN and isinstance(value, bool):
+        return value
     raise CaseError(key, f"must be {kind}", value)
 
 

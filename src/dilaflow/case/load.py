@@ -11,6 +11,7 @@ everything before any numerical work and stops at the first problem with a one-l
 """
 from __future__ import annotations
 
+import re
 import tomllib
 from dataclasses import replace
 from pathlib import Path
@@ -37,13 +38,17 @@ def read_toml(path) -> dict:
         raise DilaflowError(f"{path}: TOML syntax error: {exc}") from None
 
 
-def parse_override(text: str) -> tuple[list[str], object]:
-    """``section.key=value`` -> (path, value); the value is read as TOML, else as a string."""
-    key, sep, raw = text.partition("=")
-    path = key.strip().split(".")
-    if not sep or not all(p.strip() for p in path):
-        raise CaseError("--set", "expected section.key=value", text)
-    return [p.strip() for p in path], toml_value(raw)
+def parse_override(text: str, where: str = "--set") -> tuple[str, object]:
+    """``section.key=value`` -> (key, value); the value is read as TOML, else as a string.
+    A key indexes an array of tables with ``[i]``: ``initial.region[0].h_m``."""
+    key, sep, raw = str(text).partition("=")
+    try:
+        key = key_path(split_key(key))
+    except ValueError:
+        sep = ""
+    if not sep:
+        raise CaseError(where, "expected section.key=value", text)
+    return key, toml_value(raw)
 
 
 def toml_value(text: str):
@@ -52,6 +57,56 @@ def toml_value(text: str):
         return tomllib.loads(f"v = {text.strip()}")["v"]
     except tomllib.TOMLDecodeError:
         return text.strip()
+
+
+KEY_PART = re.compile(r"([A-Za-z0-9_-]+)(?:\[(\d+)\])?")
+
+
+def split_key(key: str) -> list:
+    """``initial.region[0].h_m`` -> ["initial", "region", 0, "h_m"] (ValueError: no key)."""
+    parts: list = []
+    for text in key.split("."):
+        m = KEY_PART.fullmatch(text.strip())
+        if m is None:
+            raise ValueError(key)
+        parts.append(m.group(1))
+        if m.group(2) is not None:
+            parts.append(int(m.group(2)))
+    return parts
+
+
+def key_path(parts) -> str:
+    return "".join(f"[{p}]" if isinstance(p, int) else f".{p}" for p in parts).lstrip(".")
+
+
+def get_key(raw: dict, key: str):
+    """The value at ``key`` in ``raw`` (None where there is none)."""
+    node = raw
+    for part in split_key(key):
+        try:
+            node = node[part]
+        except (KeyError, IndexError, TypeError):
+            return None
+    return node
+
+
+def set_key(raw: dict, key: str, value) -> dict:
+    """Set ``key`` in ``raw`` (tables created as needed, array entries must exist); returns
+    the table that holds it."""
+    parts = split_key(key)
+    if isinstance(parts[-1], int):
+        raise CaseError(key, "must name a key, not an array entry")
+    node = raw
+    for depth, part in enumerate(parts):
+        if isinstance(part, int) and not (isinstance(node, list) and part < len(node)):
+            raise CaseError(key_path(parts[:depth + 1]), "no such entry")
+        if isinstance(part, str) and not isinstance(node, dict):
+            raise CaseError(key_path(parts[:depth]), "is not a table: cannot --set inside "
+                            "it", None if isinstance(node, list) else node)
+        if depth < len(parts) - 1:
+            node = node[part] if isinstance(part, int) else node.setdefault(part, {})
+    node[parts[-1]] = value
+    return node
 
 
 # Tables whose keys exist only under a choice of a sibling key (law, kind): a --set of that
@@ -63,16 +118,10 @@ SWITCHED = {"physics.p_eq": S.P_EQ, "physics.drag": S.DRAG, "bed": S.BED_2D | S.
 def apply_overrides(raw: dict, overrides) -> dict:
     """Set each ``section.key=value`` in ``raw`` (in place), creating tables as needed."""
     parsed = [parse_override(text) for text in overrides]
-    given = {".".join(path) for path, _ in parsed}
-    for path, value in parsed:
-        table = raw
-        for depth, name in enumerate(path[:-1]):
-            table = table.setdefault(name, {})
-            if not isinstance(table, dict):
-                raise CaseError(".".join(path[:depth + 1]), "is not a table: cannot --set "
-                                "inside it", None if isinstance(table, list) else table)
-        table[path[-1]] = value
-        drop_switched_keys(table, ".".join(path[:-1]), ".".join(path), value, given)
+    given = {key for key, _ in parsed}
+    for key, value in parsed:
+        table = set_key(raw, key, value)
+        drop_switched_keys(table, key.rpartition(".")[0], key, value, given)
     return raw
 
 

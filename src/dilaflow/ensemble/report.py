@@ -15,12 +15,12 @@ import xarray as xr
 from dilaflow.ensemble.member import read_member
 from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
+from dilaflow.ensemble.spec import DEFAULT_H_THRESHOLD, DEFAULT_REPORT
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import write_netcdf, write_text
+from dilaflow.io.variables import MAX_FIELDS
 
-DEFAULT_REPORT = {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}   # as spec.parse_report
-MAP_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time",
-              "h_f_max")
+MAP_FIELDS = MAX_FIELDS + ("h_f_max",)
 
 
 def gather(out) -> xr.Dataset:
@@ -82,8 +82,8 @@ def measure_names(ds: xr.Dataset) -> list[str]:
             and not k.startswith("param_") and k not in ("status", "error", "wall_s")]
 
 
-def products(ds: xr.Dataset, report: dict | None = None, h_threshold: float = 1e-4) \
-        -> xr.Dataset:
+def products(ds: xr.Dataset, report: dict | None = None,
+             h_threshold: float = DEFAULT_H_THRESHOLD) -> xr.Dataset:
     """Add the probability, percentile, envelope and sensitivity products to ``ds``."""
     import warnings
     with warnings.catch_warnings():     # cells no member reaches: NaN arrival, NaN products
@@ -183,7 +183,7 @@ def stored_settings(out: Path) -> tuple[dict, float]:
     if p.is_file():
         s = json.loads(p.read_text())
         return s["report"], s["h_threshold"]
-    return DEFAULT_REPORT, 1e-4
+    return DEFAULT_REPORT, DEFAULT_H_THRESHOLD
 
 
 def save_settings(out, ens) -> None:

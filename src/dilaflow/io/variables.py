@@ -63,6 +63,8 @@ VARIABLES: dict[str, Var] = {
     "arrival_time": Var("first time h_m exceeds the dry threshold", "s"),
 }
 VECTOR_BASES = ("v", "u", "u_f")
+# the per-cell maxima of the mixture: the max maps of a 2D run, an ensemble's kept fields
+MAX_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
 AXES = {"time": "T", "x": "X", "y": "Y"}
 
 

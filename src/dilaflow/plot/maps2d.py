@@ -17,11 +17,11 @@ from matplotlib.colors import LightSource, Normalize
 from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
+from dilaflow.io.variables import MAX_FIELDS
 from dilaflow.plot.canvas import axis_label, new_figure, set_title, title_of
 from dilaflow.plot.dataset import bed_of, dry_threshold, informative, is_unsaturated, \
     saturated_thickness
 
-MAX_NAMES = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time")
 N_DEFAULT_TIMES = 4
 KM_ABOVE = 5000.0       # m: a domain wider than this is drawn in km
 DIVERGING = ("p_e_base_max", "p_e_base_min", "p_e_base")
@@ -252,7 +252,7 @@ def max_fields(ds: xr.Dataset, var: str = "h_m") -> dict[str, np.ndarray]:
     absent; var = "h_f" for a pure-fluid run: with the fluid maps over the saved times),
     masked where ``var`` never exceeded the dry threshold; maps with nothing left dropped."""
     top = f"{var}_max"
-    names = (top,) + (MAX_NAMES[1:] if var == "h_m" else ())
+    names = (top,) + (MAX_FIELDS[1:] if var == "h_m" else ())
     maps = {n: ds[n].values for n in names if n in ds and ds[n].dims == ("y", "x")}
     if top not in maps and var in ds:
         maps = {top: ds[var].max("time").values, **maps}
