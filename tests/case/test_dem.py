@@ -218,12 +218,12 @@ def test_read_field_with_fill(tmp_path):
         dem.read_field(path, x, y)
 
 
-def test_read_release_mask(tmp_path):
+def test_nearest_pixels_make_a_release_mask(tmp_path):
     def release(X, Y):
         return ((X - X0 > 100) & (X - X0 < 200) & (Y_TOP - Y > 100) & (Y_TOP - Y < 200)) * 1.0
     path = write_tif(tmp_path / "rel.tif", release, dtype="uint8", nodata=255)
     x, y = run_grid(500050.0, 500350.0, 30, 4000020.0, 4000260.0, 24)   # 10 m cells
-    mask = dem.read_release(path, x, y)
+    mask = dem.read_field(path, x, y, method="nearest", fill=0.0) > 0
     X, Y = np.meshgrid(x, y)
     np.testing.assert_array_equal(mask, release(X, Y) > 0)
     assert mask.sum() == 100

@@ -7,7 +7,8 @@ import pytest
 
 from dilaflow.validation import data as D
 from dilaflow.validation import metrics as M
-from dilaflow.validation.report import md_table, write_text, fmt
+from dilaflow.io.output import write_text
+from dilaflow.validation.report import md_table, fmt
 
 
 def _data_missing():

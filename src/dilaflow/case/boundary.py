@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dilaflow.case import schema as S
 from dilaflow.case.fields1d import check_phi
-from dilaflow.case.keys import as_table, check_no_unknown, take_table
+from dilaflow.case.keys import as_table, check_increasing, check_no_unknown, take_table
 from dilaflow.errors import CaseError
 
 VALUES = ("q_m", "phi", "q_f", "h_m", "h_f")   # solvers/record1d.SIDE_VALUES
@@ -50,8 +50,7 @@ def validate_side(side: str, kind: str, raw, ctx: dict) -> dict:
         hp = f"{prefix}.hydrograph"
         hyd = take_table(hp, as_table(hp, raw["hydrograph"]), S.HYDROGRAPH, ctx)
         t = hyd["t"]
-        if any(b <= a for a, b in zip(t, t[1:])):
-            raise CaseError(f"{hp}.t", "must be strictly increasing", t)
+        check_increasing(f"{hp}.t", t)
         for name in VALUES:
             if name not in hyd:
                 continue
@@ -105,12 +104,8 @@ def side_entries(dom: dict, boundary: dict, sides: tuple) -> tuple:
     {"type", values, "t"} (solvers/record1d.side_table)."""
     out = []
     for side in sides:
-        kind = dom[f"bc_{side}"]
-        if side not in boundary:
-            out.append(kind)
-            continue
-        values = dict(boundary[side])
-        hyd = dict(values.pop("hydrograph", {}))
-        entry = {"type": kind, **values, **hyd}
-        out.append(entry)
+        values = dict(boundary.get(side, {}))
+        hyd = values.pop("hydrograph", {})
+        out.append({"type": dom[f"bc_{side}"], **values, **hyd} if side in boundary
+                   else dom[f"bc_{side}"])
     return tuple(out)

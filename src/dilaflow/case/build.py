@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from dilaflow.case.boundary import side_entries
-from dilaflow.case.fields1d import bed_profile, cell_centres, initial_fields
+from dilaflow.case.fields1d import bed_profile, centres, initial_fields
 from dilaflow.case.fields2d import build_grid_2d
 from dilaflow.case.schema import SIDES
 from dilaflow.errors import CaseError, CaseWarning, show
@@ -85,7 +85,8 @@ def numerics_of(num: dict, output: dict) -> Numerics:
         times = np.asarray(num["output_times"], dtype=float)
     else:
         times = np.linspace(0.0, num["t_end"], num["n_output"])
-    used = {k: num[k] for k in ("cfl", "order", "source_passes", "splitting", "rtol", "atol") if k in num}
+    used = {k: num[k] for k in ("cfl", "order", "source_passes", "splitting", "rtol", "atol")
+            if k in num}
     return Numerics(t_end=num["t_end"], times=times,
                     checkpoint_interval=output.get("checkpoint_interval", 0.0), **used)
 
@@ -107,12 +108,11 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
     if case["dimension"] == 2:
         g = build_grid_2d(resolved, simplified)
         check_built(resolved, g.b, g.fields)
-
         bc = side_entries(resolved["domain"], resolved.get("boundary", {}), SIDES[2])
         return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
-    x = cell_centres(dom)
+    x = centres(dom["x_min"], dom["x_max"], dom["nx"])
     b = bed_profile(resolved["bed"], x)
     fields = initial_fields(resolved["initial"], x, b, simplified)
     check_built(resolved, b, fields)

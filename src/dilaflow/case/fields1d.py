@@ -30,11 +30,9 @@ def check_phi(key: str, value, limit: str) -> None:
         raise CaseError(key, text + (" (every entry)" if isinstance(value, list) else ""), value)
 
 
-def cell_centres(domain: dict) -> np.ndarray:
-    """Uniform grid of ``nx`` cells on [x_min, x_max]: the centres."""
-    x_min, x_max, nx = domain["x_min"], domain["x_max"], domain["nx"]
-    dx = (x_max - x_min) / nx
-    return x_min + dx * (np.arange(nx) + 0.5)
+def centres(lo: float, hi: float, n: int) -> np.ndarray:
+    """The centres of ``n`` uniform cells on [lo, hi]."""
+    return lo + (hi - lo) / n * (np.arange(n) + 0.5)
 
 
 def bed_profile(bed: dict, x: np.ndarray) -> np.ndarray:

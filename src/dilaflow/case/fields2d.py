@@ -16,7 +16,7 @@ from typing import NamedTuple
 import numpy as np
 
 from dilaflow.io import dem
-from dilaflow.case.fields1d import FluidSurface, assign, check_phi
+from dilaflow.case.fields1d import FluidSurface, assign, centres, check_phi
 from dilaflow.errors import CaseError, DilaflowError, show
 
 SOLVER_FIELDS_2D = ("phi", "h_m", "h_f", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
@@ -27,12 +27,7 @@ class Grid2D(NamedTuple):
     y: np.ndarray
     b: np.ndarray
     fields: dict
-    bc: tuple                   # (left, right, bottom, top)
     crs_wkt: str | None         # CRS of the raster bed (None: no raster or no CRS)
-
-
-def centres(lo: float, hi: float, n: int) -> np.ndarray:
-    return lo + (hi - lo) / n * (np.arange(n) + 0.5)
 
 
 def build_grid_2d(resolved: dict, simplified: bool) -> Grid2D:
@@ -41,8 +36,7 @@ def build_grid_2d(resolved: dict, simplified: bool) -> Grid2D:
     y = centres(dom["y_min"], dom["y_max"], dom["ny"])
     b, crs_wkt = bed_2d(resolved["bed"], x, y)
     fields = initial_fields_2d(resolved["initial"], x, y, b, simplified, limit)
-    bc = tuple(dom[f"bc_{side}"] for side in ("left", "right", "bottom", "top"))
-    return Grid2D(x, y, b, fields, bc, crs_wkt)
+    return Grid2D(x, y, b, fields, crs_wkt)
 
 
 def reading(key: str, path: str, read):
@@ -83,11 +77,7 @@ def check_raster_values(i: int, ras: dict, values: np.ndarray, limit: str) -> No
         raise CaseError(key, f"{name} from this raster (times scale, plus offset) must be "
                         f">= 0; its minimum on the grid is {values.min():g}", ras["file"])
     if name == "phi":
-        try:
-            check_phi(name, [float(values.min()), float(values.max())], limit)
-        except CaseError as exc:
-            raise CaseError(key, f"phi from this raster spans [{values.min():g}, "
-                            f"{values.max():g}]; {exc.message}", ras["file"]) from None
+        check_phi_span(key, "phi from this raster", values, limit, ras["file"])
 
 
 def shape_mask(reg: dict, x, y) -> np.ndarray:
@@ -139,10 +129,15 @@ def check_wet_phi(values: dict, limit: str) -> None:
     """phi must be in the limit's range where there are grains (after every source)."""
     wet = values["h_m"] > 0
     if wet.any():
-        phi = values["phi"][wet]
-        try:
-            check_phi("phi", [float(phi.min()), float(phi.max())], limit)
-        except CaseError as exc:
-            raise CaseError("initial.phi", f"the initial phi where h_m > 0 spans "
-                            f"[{show(float(phi.min()))}, {show(float(phi.max()))}]; "
-                            f"{exc.message}") from None
+        check_phi_span("initial.phi", "the initial phi where h_m > 0", values["phi"][wet],
+                       limit)
+
+
+def check_phi_span(key: str, what: str, phi: np.ndarray, limit: str, *value) -> None:
+    """The range of ``phi`` within the limit's (check_phi), else a CaseError naming ``key``."""
+    lo, hi = float(phi.min()), float(phi.max())
+    try:
+        check_phi(key, [lo, hi], limit)
+    except CaseError as exc:
+        raise CaseError(key, f"{what} spans [{show(lo)}, {show(hi)}]; {exc.message}",
+                        *value) from None

@@ -105,6 +105,11 @@ def check_value(key: str, value, spec: Key) -> None:
                         value)
 
 
+def check_increasing(key: str, values) -> None:
+    if any(b <= a for a, b in zip(values, values[1:])):
+        raise CaseError(key, "must be strictly increasing", values)
+
+
 def only_text(only) -> str:
     path, allowed = only
     return f"only used with {path} = " + " or ".join(show(a) for a in allowed)

@@ -8,14 +8,15 @@ are data in :mod:`dilaflow.case.schema`; the 2D tables are checked in
 """
 from __future__ import annotations
 
+from itertools import accumulate
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from dilaflow.case import schema as S
 from dilaflow.case.boundary import validate_boundary
 from dilaflow.case.domain2d import default_theta, validate_grid_2d
 from dilaflow.case.fields1d import check_field_values, check_phi
-from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_no_unknown, \
-    take_table
+from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_increasing, \
+    check_no_unknown, take_table
 from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
@@ -74,17 +75,12 @@ def validate(raw: dict, base_dir=None) -> dict:
 
 def check_output_path(text: str) -> None:
     """[output] path: relative, inside the working directory (``-o`` may go anywhere)."""
-    inside = "relative path that stays inside the working directory (-o may name any path)"
     parts = PurePosixPath(text.replace("\\", "/")).parts
-    if not text.strip() or "\0" in text:
-        raise CaseError("output.path", f"must be a {inside}", text)
-    if PurePosixPath(text).is_absolute() or PureWindowsPath(text).drive or text.startswith("~"):
-        raise CaseError("output.path", f"must be a {inside}", text)
-    depth = 0
-    for part in parts:
-        depth += -1 if part == ".." else 0 if part == "." else 1
-        if depth < 0:
-            raise CaseError("output.path", f"must be a {inside}", text)
+    depths = accumulate(-1 if part == ".." else 0 if part == "." else 1 for part in parts)
+    if (not text.strip() or "\0" in text or PurePosixPath(text).is_absolute()
+            or PureWindowsPath(text).drive or text.startswith("~") or min(depths, default=0) < 0):
+        raise CaseError("output.path", "must be a relative path that stays inside the working "
+                        "directory (-o may name any path)", text)
 
 
 def check_sections(raw: dict, dimension: int) -> None:
@@ -154,11 +150,6 @@ def dilates(ctx: dict) -> bool:
     the closure "none" (model/params.py LIMITS) nor in the pure fluid (shallow_water)."""
     limit = ctx["physics.limit"]
     return limit != "shallow_water" and LIMITS[limit].get("closure") != "none"
-
-
-def check_increasing(key: str, values) -> None:
-    if any(b <= a for a, b in zip(values, values[1:])):
-        raise CaseError(key, "must be strictly increasing", values)
 
 
 def validate_initial_0d(table: dict, ctx: dict) -> dict:

@@ -17,6 +17,7 @@ import time
 import numpy as np
 import xarray as xr
 
+
 def case_of(raw: dict, base_dir, source: str):
     from dilaflow.case.load import build_case, validate
     return build_case(validate(copy.deepcopy(raw), base_dir), source)
@@ -38,7 +39,14 @@ def run_member(job: dict) -> dict:
               "nth": _IN_PROCESS["members"]}
     _IN_PROCESS["members"] += 1
     phases = result["phases"] = {}
-    clock = Phases(phases)
+
+    @contextlib.contextmanager
+    def clock(name: str):                # adds the block's duration (s) to phases[name]
+        t0 = time.perf_counter()
+        try:
+            yield
+        finally:
+            phases[name] = phases.get(name, 0.0) + time.perf_counter() - t0
     try:
         from dilaflow import api
         with clock("case"):
@@ -66,21 +74,6 @@ def run_member(job: dict) -> dict:
 _IN_PROCESS = {"members": 0}            # members run by this process so far
 
 
-class Phases:
-    """``with clock("name"):`` adds the block's duration (s) to ``phases["name"]``."""
-
-    def __init__(self, phases: dict):
-        self.phases = phases
-
-    @contextlib.contextmanager
-    def __call__(self, name: str):
-        t0 = time.perf_counter()
-        try:
-            yield
-        finally:
-            self.phases[name] = self.phases.get(name, 0.0) + time.perf_counter() - t0
-
-
 def write_member(ds: xr.Dataset, path) -> None:
     """Write a member's file atomically and annotated as ``dilaflow run`` writes its output,
     in NetCDF's classic format where it can hold the member (io/output.write_netcdf)."""
@@ -104,11 +97,8 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     "Throughput")."""
     from dilaflow.ensemble.spec import MEASURES_DOC
     names = [f for f in keep["fields"] if f in ds.data_vars]
-    for k in ("b", "crs"):                               # bed; 2D raster: the grid mapping
-        if k in ds and k not in names:
-            names.append(k)
-    for k in ("solid_volume", "fluid_volume", "energy"):
-        if k in ds and k not in names:
+    for k in ("b", "crs", "solid_volume", "fluid_volume", "energy"):   # crs: a raster's
+        if k in ds and k not in names:                                  # grid mapping
             names.append(k)
     if keep["time_series"]:
         names += [k for k, v in ds.data_vars.items() if "time" in v.dims and k not in names]
@@ -116,10 +106,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     thr = keep["h_threshold"]
     x = ds["x"].values
     wet = ds.variables["h_m"].values > thr               # (time, [y,] x)
-    if dimension == 2:
-        cols = wet.any(axis=1)
-    else:
-        cols = wet
+    cols = wet.any(axis=1) if dimension == 2 else wet
     idx = cols.shape[-1] - 1 - np.argmax(cols[..., ::-1], axis=-1)   # last wet column
     last = np.where(cols.any(axis=-1), x[idx], np.nan)
     out["front"] = xr.Variable(("time",), last, attrs={
@@ -145,7 +132,7 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     arrival = ds.variables["arrival_time"]
     for pname, where in keep["points"].items():
         # the cell nearest the point, as arrival.sel(x=.., [y=..,] method="nearest")
-        at = {"x": where[0]} if dimension != 2 else {"x": where[0], "y": where[1]}
+        at = dict(zip(("x", "y"), where))
         cell_at = tuple(int(ds.indexes[d].get_indexer([at[d]], method="nearest")[0])
                         for d in arrival.dims)
         scalars[f"arrival_{pname}"] = (float(arrival.values[cell_at]), "s")

@@ -32,7 +32,8 @@ def probability_figure(ds: xr.Dataset, name: str):
     field = name[2:]
     units = ds[field].attrs.get("units", "")
     if "y" in da.dims:
-        from dilaflow.plot.maps2d import draw_map, panel_grid
+        from dilaflow.plot.canvas import panel_grid
+        from dilaflow.plot.maps2d import draw_map
         fig = new_figure(5.5 * min(da.sizes[dim], 2), 4.5 * -(-da.sizes[dim] // 2))
         axes = panel_grid(fig, da.sizes[dim])
         for ax, thr in zip(axes, da[dim].values):

@@ -50,11 +50,6 @@ def read_field(path, x, y, *, band: int = 1, method: str = "bilinear",
     return _read_on_grid(path, x, y, band=band, method=method, fill=fill)[0]
 
 
-def read_release(path, x, y, *, band: int = 1) -> np.ndarray:
-    """A release area mask (bool, (ny, nx)): nearest pixel > 0; nodata counts as outside."""
-    return read_field(path, x, y, band=band, method="nearest", fill=0.0) > 0
-
-
 def grid_geotransform(x, y) -> tuple:
     """GDAL geotransform of the north-up raster whose pixel centres are the run's cells."""
     x, y = np.asarray(x, float), np.asarray(y, float)

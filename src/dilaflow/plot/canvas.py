@@ -52,6 +52,16 @@ def set_title(fig: Figure, text: str) -> None:
     fig.suptitle(wrapped(text, fig.get_figwidth() - 0.3), fontsize=TITLE_SIZE)
 
 
+def panel_grid(fig: Figure, n: int, sharex: bool = False) -> list:
+    """``n`` axes in two columns (one for n = 1), row by row; a spare cell of the grid is
+    removed."""
+    cols = min(n, 2)
+    axes = list(fig.subplots(-(-n // cols), cols, squeeze=False, sharex=sharex).ravel())
+    for ax in axes[n:]:
+        fig.delaxes(ax)
+    return axes[:n]
+
+
 def time_colors(n: int):
     return [cm.viridis(v) for v in np.linspace(0.0, 0.9, max(n, 1))]
 

@@ -103,11 +103,12 @@ def bed_of(ds: xr.Dataset) -> np.ndarray:
     return np.asarray(b.isel(time=0) if "time" in b.dims else b, float)
 
 
-def select_times(ds: xr.Dataset, times=None) -> np.ndarray:
-    """Indices of the saved times nearest to ``times`` (default: 5 spread over the run)."""
+def select_times(ds: xr.Dataset, times=None, count: int = N_DEFAULT_PROFILES) -> np.ndarray:
+    """Indices of the saved times nearest to ``times`` (default: ``count`` spread over the
+    run)."""
     saved = ds["time"].values
     if times is None:
-        count = min(N_DEFAULT_PROFILES, saved.size)
+        count = min(count, saved.size)
         return np.unique(np.linspace(0, saved.size - 1, count).round().astype(int))
     out = []
     for t in times:

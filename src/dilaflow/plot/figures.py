@@ -14,8 +14,8 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from dilaflow.errors import DilaflowError, OutputError
-from dilaflow.plot.canvas import axis_label, corner_text, new_figure, save_figure, set_title, \
-    span, time_colors, title_of
+from dilaflow.plot.canvas import axis_label, corner_text, new_figure, panel_grid, save_figure, \
+    set_title, span, time_colors, title_of
 from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, free_surface, \
     has_layer, is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
     water_table_inside, wet_values
@@ -65,7 +65,7 @@ def plot_0d(ds: xr.Dataset) -> Figure:
     if count == 0:
         raise OutputError("0D output without any time series to plot")
     fig = new_figure(10, 3.6 * -(-count // 2) + 0.6)
-    axes = grid_axes(fig, count, sharex=True)
+    axes = panel_grid(fig, count, sharex=True)
     for ax, (title, names, ylabel) in zip(axes, panels):
         series_panel(ax, ds, t, [(n, s) for n, s in names if n in has], title, ylabel)
     if energy:
@@ -78,15 +78,6 @@ def plot_0d(ds: xr.Dataset) -> Figure:
         ax.ticklabel_format(axis="y", useOffset=False)
     set_title(fig, title_of(ds))
     return fig
-
-
-def grid_axes(fig, n: int, sharex: bool = False) -> list:
-    cols = min(n, 2)
-    rows = -(-n // cols)
-    axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharex=sharex).ravel()))
-    for ax in axes[n:]:
-        fig.delaxes(ax)
-    return axes[:n]
 
 
 def series_panel(ax, ds, t, names, title: str, ylabel: str) -> None:

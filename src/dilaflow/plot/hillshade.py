@@ -12,12 +12,9 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 import xarray as xr
-from matplotlib.colors import Normalize
 
 from dilaflow.plot import maps2d
-from dilaflow.errors import DilaflowError
 from dilaflow.io.output import check_writable
 from dilaflow.plot.canvas import axis_label, new_figure, save_figure, set_title, time_stamp, \
     title_of, write_movie
@@ -51,15 +48,12 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
     """A figure with ``var`` (default: the run's main layer, dataset.main_layer) over the
     bed and ``draw(i)`` for frame i: the title is fixed (wrapped to the frame), the time
     stamp inside the map."""
-    maps2d.check_2d(ds)
     var = var or main_layer(ds)
-    if var not in ds or ds[var].dims != ("time", "y", "x"):
-        raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
+    maps2d.check_2d(ds, var)
     values = ds[var].values
     fig = new_figure(*maps2d.map_size(ds, 1, width=7.0))
     ax = fig.subplots()
-    wet_all = maps2d.masked_dry(ds, values)
-    norm = Normalize(0.0, float(np.ma.max(wet_all)) if wet_all.count() else 1.0)
+    norm = maps2d.norm_from_zero([maps2d.masked_dry(ds, values)])
     image = maps2d.draw_map(ax, ds, maps2d.masked_dry(ds, values[0]), label=var, norm=norm)
     fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
     ax.set_title(f"{var} over the bed")

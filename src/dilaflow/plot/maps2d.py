@@ -18,9 +18,9 @@ from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
 from dilaflow.io.variables import MAX_FIELDS
-from dilaflow.plot.canvas import axis_label, new_figure, set_title, title_of
+from dilaflow.plot.canvas import axis_label, new_figure, panel_grid, set_title, title_of
 from dilaflow.plot.dataset import bed_of, dry_threshold, informative, is_unsaturated, \
-    saturated_thickness
+    saturated_thickness, select_times
 
 N_DEFAULT_TIMES = 4
 KM_ABOVE = 5000.0       # m: a domain wider than this is drawn in km
@@ -39,10 +39,13 @@ COMPUTED_LABELS = {"fluid_speed_max": "max |u_f| [m s-1]",
 
 
 # --------------------------------------------------------------------- helpers
-def check_2d(ds: xr.Dataset) -> None:
+def check_2d(ds: xr.Dataset, var: str | None = None) -> None:
+    """A 2D output, with the field ``var`` on (time, y, x) where one is named."""
     if not {"time", "y", "x"} <= set(ds.dims):
         raise DilaflowError(f"2D maps need dims (time, y, x); this output has "
                             f"{tuple(ds.dims)}")
+    if var is not None and (var not in ds or ds[var].dims != ("time", "y", "x")):
+        raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
 
 
 class Frame(NamedTuple):
@@ -162,21 +165,15 @@ def map_size(ds: xr.Dataset, n: int, width: float = 11.0) -> tuple[float, float]
     return width, rows * (panel * aspect + 1.1) + 0.6
 
 
-def panel_grid(fig, n: int):
-    cols = min(n, 2)
-    rows = -(-n // cols)
-    axes = np.atleast_1d(fig.subplots(rows, cols, squeeze=False).ravel())
-    for ax in axes[n:]:
-        ax.set_visible(False)
-    return axes[:n]
-
-
 def nearest_times(ds: xr.Dataset, times) -> list[float]:
-    t = np.asarray(ds.time, float)
-    if times is None:
-        idx = np.unique(np.linspace(0, len(t) - 1, min(N_DEFAULT_TIMES, len(t))).round())
-        return [float(t[int(i)]) for i in idx]
-    return [float(t[np.abs(t - s).argmin()]) for s in times]
+    """The saved times nearest ``times`` (default: 4 spread over the run)."""
+    return [float(ds["time"].values[i]) for i in select_times(ds, times, N_DEFAULT_TIMES)]
+
+
+def norm_from_zero(fields) -> Normalize:
+    """Colour limits from 0 to the largest value of the masked arrays ``fields`` (1: none)."""
+    top = max((float(np.ma.max(f)) for f in fields if f.count()), default=0.0)
+    return Normalize(0.0, top if top > 0 else 1.0)
 
 
 def masked_dry(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
@@ -186,13 +183,10 @@ def masked_dry(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
 # ---------------------------------------------------------------------- figures
 def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
     """``var`` at the saved times nearest ``times`` (default: 4 spread over the run)."""
-    check_2d(ds)
-    if var not in ds or ds[var].dims != ("time", "y", "x"):
-        raise DilaflowError(f"no field {var!r} on (time, y, x) in this output")
+    check_2d(ds, var)
     chosen = nearest_times(ds, times)
-    fields = [ds[var].sel(time=t).values for t in chosen]
-    wet = [masked_dry(ds, f) for f in fields]
-    norm = Normalize(0.0, max(float(np.ma.max(w)) if w.count() else 0.0 for w in wet) or 1.0)
+    wet = [masked_dry(ds, ds[var].sel(time=t).values) for t in chosen]
+    norm = norm_from_zero(wet)
     fig = new_figure(*map_size(ds, len(chosen)))
     for ax, t, field in zip(panel_grid(fig, len(chosen)), chosen, wet):
         image = draw_map(ax, ds, field, label=f"{var} t={t:g}", norm=norm)
@@ -217,11 +211,10 @@ def water_table_maps(ds: xr.Dataset, times=None):
     if not is_unsaturated(ds):
         raise DilaflowError("no unsaturated grain column (h_f < 0) in this output: no "
                             "water-table maps")
-    chosen = nearest_times(ds, times)
-    t_all = np.asarray(ds.time, float)
-    depths = [water_table_depth(ds, int(np.abs(t_all - t).argmin())) for t in chosen]
-    top = max(float(np.ma.max(d)) if d.count() else 0.0 for d in depths)
-    norm = Normalize(0.0, top if top > 0 else 1.0)
+    idx = select_times(ds, times, N_DEFAULT_TIMES)
+    chosen = [float(ds["time"].values[i]) for i in idx]
+    depths = [water_table_depth(ds, i) for i in idx]
+    norm = norm_from_zero(depths)
     fig = new_figure(*map_size(ds, len(chosen)))
     for ax, t, depth in zip(panel_grid(fig, len(chosen)), chosen, depths):
         image = draw_map(ax, ds, depth, label=f"water_table_depth t={t:g}", cmap="YlOrBr",

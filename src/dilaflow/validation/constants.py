@@ -9,8 +9,9 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from dilaflow.case.load import dump_toml
+from dilaflow.io.output import write_text
 from dilaflow.model.params import PRESSURE_MODELS, VELOCITY_MODELS, make_params
-from dilaflow.validation.report import write_text
 
 PATH = Path(__file__).with_name("calibrated.toml")
 
@@ -61,20 +62,9 @@ def lab_params(consts: dict, setup: dict, h_ref: float, **extra):
                        delta_c=setup["d"], **extra)
 
 
-def _toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, (list, tuple)):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    return repr(float(v)) if isinstance(v, float) else repr(v)
-
-
 def dump(table: dict, path=None, header: str = "") -> Path:
     """Write the constants TOML atomically (after validation)."""
     check(table)
-    lines = [f"# {ln}" for ln in header.splitlines()]
-    for sec in ("calibration", "model", "constants"):
-        lines += ["", f"[{sec}]"] + [f"{k} = {_toml_value(v)}" for k, v in table[sec].items()]
-    return write_text(path or PATH, "\n".join(lines) + "\n")
+    text = dump_toml({sec: table[sec] for sec in ("calibration", "model", "constants")})
+    return write_text(path or PATH, "".join(f"# {ln}\n" for ln in header.splitlines())
+                      + "\n" + text)

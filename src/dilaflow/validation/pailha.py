@@ -110,7 +110,8 @@ def objective(phi0: float, ds) -> float:
 
 def figure(phi0: float, ds, path, role: str):
     """Data points over model curves: surface velocity and basal excess pressure."""
-    from dilaflow.validation.report import new_figure, pressure_panel, save_figure
+    from dilaflow.plot.canvas import save_figure
+    from dilaflow.validation.report import new_figure, pressure_panel
     vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
     fig, ax = new_figure(1, 2)
     t = ds.time.values
@@ -125,7 +126,8 @@ def figure(phi0: float, ds, path, role: str):
 
 def delay_figure(rows: list[dict], path):
     """Delay before acceleration against phi0, data vs model."""
-    from dilaflow.validation.report import new_figure, save_figure
+    from dilaflow.plot.canvas import save_figure
+    from dilaflow.validation.report import new_figure
     fig, ax = new_figure(1, 1, width=5.5)
     phi = [r["phi0"] for r in rows]
     ax[0, 0].semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")

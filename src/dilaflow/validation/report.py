@@ -1,32 +1,9 @@
-"""Report writer: markdown tables, figures and datasets, each written atomically."""
+"""Report pieces: markdown tables of numbers, the figures' grid and pressure panel."""
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
-from dilaflow.io import output
 from dilaflow.plot import canvas
-
-
-def _mkdir_for(path) -> Path:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    return path
-
-
-def write_text(path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically, its folder created."""
-    return output.write_text(_mkdir_for(path), text)
-
-
-def save_figure(fig, path) -> Path:
-    """Save a figure atomically (format from the suffix), its folder created."""
-    return canvas.save_figure(fig, _mkdir_for(path))
-
-
-def save_dataset(ds, path) -> Path:
-    """Write an xarray Dataset as NetCDF atomically, its folder created."""
-    return output.write_netcdf(ds, _mkdir_for(path))
 
 
 def fmt(x, digits: int = 3) -> str:

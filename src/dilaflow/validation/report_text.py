@@ -4,7 +4,6 @@ from __future__ import annotations
 import math
 
 from dilaflow.validation import pailha, rondon
-from dilaflow.validation import data as D
 from dilaflow.validation.report import fmt, md_table
 
 # verdict thresholds (stated in the report)
@@ -17,29 +16,26 @@ def _sign(s: int) -> str:
     return {1: "+", -1: "-", 0: "0"}[int(s)]
 
 
+def verdict(checks) -> str:
+    """"ok", or "MISSED: " and the names of the failed checks (``(passed, name)`` pairs)."""
+    missed = [name for passed, name in checks if not passed]
+    return "MISSED: " + ", ".join(missed) if missed else "ok"
+
+
 def pailha_verdict(r: dict) -> str:
-    miss = []
-    if r["sign_model"] != r["sign_data"]:
-        miss.append("early sign of p_e")
-    if math.copysign(1, r["peak_p_model"]) != math.copysign(1, r["peak_p_data"]):
-        miss.append("sign of peak p_e")
-    if not (DELAY_OK[0] <= r["delay_ratio"] <= DELAY_OK[1]):
-        miss.append("delay")
-    if not abs(r["peak_p_err_pct"]) <= PEAK_OK:
-        miss.append("peak p_e")
-    return "ok" if not miss else "MISSED: " + ", ".join(miss)
+    return verdict([
+        (r["sign_model"] == r["sign_data"], "early sign of p_e"),
+        (math.copysign(1, r["peak_p_model"]) == math.copysign(1, r["peak_p_data"]),
+         "sign of peak p_e"),
+        (DELAY_OK[0] <= r["delay_ratio"] <= DELAY_OK[1], "delay"),
+        (abs(r["peak_p_err_pct"]) <= PEAK_OK, "peak p_e")])
 
 
 def rondon_verdict(r: dict) -> str:
-    miss = []
     want = 1 if r["kind"] == "loose" else -1
-    if not (want * r["early_p_mean"] > 0):
-        miss.append("sign of early p_e")
-    if not abs(r["runout_err_pct"]) <= RUNOUT_OK:
-        miss.append("runout")
-    if not abs(r["peak_p_err_pct"]) <= PEAK_OK:
-        miss.append("peak p_e")
-    return "ok" if not miss else "MISSED: " + ", ".join(miss)
+    return verdict([(want * r["early_p_mean"] > 0, "sign of early p_e"),
+                    (abs(r["runout_err_pct"]) <= RUNOUT_OK, "runout"),
+                    (abs(r["peak_p_err_pct"]) <= PEAK_OK, "peak p_e")])
 
 
 def calibration_section(consts: dict) -> str:

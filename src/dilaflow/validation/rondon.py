@@ -14,6 +14,7 @@ import math
 
 import numpy as np
 
+from dilaflow.case.fields1d import centres
 from dilaflow.validation.constants import lab_params
 from dilaflow.validation import data as D
 from dilaflow.validation import metrics as M
@@ -37,8 +38,7 @@ def params(kind: str, consts: dict, *, setup=D.RONDON_SETUP):
 def initial_fields(kind: str, nx: int):
     """Cell centres, flat bed and the initial fields: column [0, L0) x [0, H0] at phi0."""
     case = D.RONDON_CASES[kind]
-    dx = X_MAX / nx
-    x = (np.arange(nx) + 0.5) * dx
+    x = centres(0.0, X_MAX, nx)
     col = x < D.RONDON_SETUP["L0"]
     h_m = np.where(col, case["H0"], 0.0)
     zero = np.zeros(nx)
@@ -132,7 +132,8 @@ def compare(kind: str, ds) -> dict:
 
 def figure(kind: str, ds, path):
     """Front, free-surface profiles and basal excess pressure: data points over model lines."""
-    from dilaflow.validation.report import new_figure, pressure_panel, save_figure
+    from dilaflow.plot.canvas import save_figure
+    from dilaflow.validation.report import new_figure, pressure_panel
     fig, ax = new_figure(1, 3, width=14.0, height=4.0)
     fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
     tm, xf = model_front(ds)

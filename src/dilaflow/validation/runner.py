@@ -6,10 +6,10 @@ import time
 from pathlib import Path
 
 from dilaflow import __version__
+from dilaflow.io.output import write_netcdf, write_text
 from dilaflow.validation import constants as C
 from dilaflow.validation import data as D
 from dilaflow.validation import pailha
-from dilaflow.validation.report import save_dataset, write_text
 
 
 def _cal_phis(consts: dict) -> tuple[float, ...]:
@@ -31,7 +31,7 @@ def run_pailha(out: Path, consts: dict, log=print) -> list[dict]:
         r["role"] = role_of(phi0, consts)
         r["objective"] = pailha.objective(phi0, ds)
         tag = f"pailha_{round(phi0 * 1000):03d}"
-        save_dataset(ds, out / "netcdf" / f"{tag}.nc")
+        write_netcdf(ds, out / "netcdf" / f"{tag}.nc")
         r["figure"] = pailha.figure(phi0, ds, out / "figures" / f"{tag}.png", r["role"]).name
         r["seconds"] = time.time() - t0
         log(f"pailha phi0 = {phi0:.3f}: {r['seconds']:.1f} s")
@@ -53,7 +53,7 @@ def run_rondon(out: Path, consts: dict, quick: bool, log=print) -> tuple[list[di
             log(f"rondon {kind}: FAILED ({exc})")
             continue
         r = rondon.compare(kind, ds)
-        save_dataset(ds, out / "netcdf" / f"rondon_{kind}.nc")
+        write_netcdf(ds, out / "netcdf" / f"rondon_{kind}.nc")
         r["figure"] = rondon.figure(kind, ds, out / "figures" / f"rondon_{kind}.png").name
         r["seconds"] = time.time() - t0
         log(f"rondon {kind}: {r['seconds']:.1f} s")
@@ -82,6 +82,3 @@ def validate(out, *, quick: bool = False, pailha_only: bool = False, log=print) 
 
 def environment() -> str:
     return f"dilaflow {__version__}, Python {platform.python_version()}, {platform.machine()}"
-
-
-
