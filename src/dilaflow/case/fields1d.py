@@ -58,14 +58,13 @@ def initial_fields(initial: dict, x: np.ndarray, b: np.ndarray, simplified: bool
     values = {name: np.zeros_like(x) for name in SOLVER_FIELDS}
     surface = FluidSurface(x.shape)
     everywhere = np.ones(x.shape, dtype=bool)
-    assign(values, surface, initial, everywhere, lambda v: v, prefix="initial")
+    assign(values, surface, initial, everywhere)
     if "table" in initial:
         table = initial["table"]
-        assign(values, surface, table, everywhere, lambda col: np.interp(x, table["x"], col),
-               prefix="initial.table")
+        assign(values, surface, table, everywhere, prefix="initial.table",
+               convert=lambda col: np.interp(x, table["x"], col))
     for i, region in enumerate(initial.get("region", [])):
-        assign(values, surface, region, region_mask(region, x, i), lambda v: v,
-               prefix=f"initial.region[{i}]")
+        assign(values, surface, region, region_mask(region, x, i), prefix=f"initial.region[{i}]")
     surface.apply(values, b, lambda i: f"x = {x[i]:.6g} m")
     if simplified:
         values["u_f"] = values["u"].copy()
@@ -142,10 +141,12 @@ def check_pore_volume(values: dict, surface: FluidSurface, where) -> None:
     np.copyto(h_f, np.maximum(h_f, lowest), where=h_f < lowest)
 
 
-def assign(values: dict, surface: FluidSurface, source: dict, mask: np.ndarray, convert,
-           names=SOLVER_FIELDS, prefix: str = "initial", key: str | None = None) -> None:
-    """Write each field of ``names`` that ``source`` gives into the cells of ``mask``;
-    ``prefix`` (or ``key`` for every field) names where h_f and the levels came from."""
+def assign(values: dict, surface: FluidSurface, source: dict, mask: np.ndarray,
+           names=SOLVER_FIELDS, prefix: str = "initial", key: str | None = None,
+           convert=lambda v: v) -> None:
+    """Write each field of ``names`` that ``source`` gives (``convert``-ed) into the cells of
+    ``mask``; ``prefix`` (or ``key`` for every field) names where h_f and the levels came
+    from."""
     for name in names:
         if name in source:
             values[name][mask] = np.broadcast_to(convert(source[name]), mask.shape)[mask]

@@ -108,15 +108,15 @@ def initial_fields_2d(initial: dict, x, y, b, simplified: bool, limit: str) -> d
     values = {name: np.zeros(shape) for name in SOLVER_FIELDS_2D}
     surface = FluidSurface(shape)
     everywhere = np.ones(shape, dtype=bool)
-    assign(values, surface, initial, everywhere, lambda v: v, SOLVER_FIELDS_2D)
+    assign(values, surface, initial, everywhere, SOLVER_FIELDS_2D)
     for i, ras in enumerate(initial.get("raster", [])):
         data = raster_field(i, ras, x, y)
         check_raster_values(i, ras, data, limit)
-        assign(values, surface, {ras["field"]: data}, everywhere, lambda v: v,
-               SOLVER_FIELDS_2D, key=f"initial.raster[{i}].file")
+        assign(values, surface, {ras["field"]: data}, everywhere, SOLVER_FIELDS_2D,
+               key=f"initial.raster[{i}].file")
     for i, reg in enumerate(initial.get("region", [])):
-        assign(values, surface, reg, region_mask_2d(i, reg, x, y), lambda v: v,
-               SOLVER_FIELDS_2D, prefix=f"initial.region[{i}]")
+        assign(values, surface, reg, region_mask_2d(i, reg, x, y), SOLVER_FIELDS_2D,
+               f"initial.region[{i}]")
     check_wet_phi(values, limit)
     surface.apply(values, b, lambda k: f"(x, y) = ({x[k % x.size]:.6g}, "
                                        f"{y[k // x.size]:.6g}) m")

@@ -209,21 +209,21 @@ INITIAL_2D = {**field_keys_2d(default_h_m=0.0, velocity_default=0.0),
               "phi": Key(NUMBER, REQUIRED)}
 
 REGION_KEY = "initial.region.shape"
-RECTANGLE, ROUND = ("rectangle",), ("disc", "ellipse")
+
+
+def shape_keys(shapes: tuple, names: tuple, kind=NUMBER, check=None) -> dict:
+    """Required keys of an [[initial.region]] that exist only for the ``shapes``."""
+    return {name: Key(kind, REQUIRED, check, only=(REGION_KEY, shapes)) for name in names}
+
+
 REGION_2D = {
     "shape": choice(*SHAPES),
-    "x_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "x_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "y_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "y_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "center_x": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
-    "center_y": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
-    "radius": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("disc",))),
-    "radius_x": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
-    "radius_y": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    **shape_keys(("rectangle",), ("x_min", "x_max", "y_min", "y_max")),
+    **shape_keys(("disc", "ellipse"), ("center_x", "center_y")),
+    **shape_keys(("disc",), ("radius",), check=gt(0)),
+    **shape_keys(("ellipse",), ("radius_x", "radius_y"), check=gt(0)),
     "angle_deg": Key(NUMBER, 0.0, only=(REGION_KEY, ("ellipse",))),
-    "x": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
-    "y": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    **shape_keys(("polygon",), ("x", "y"), NUMBERS),
     **field_keys_2d(),
 }
 

@@ -213,45 +213,45 @@ def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:
     return paths
 
 
+def md_table(head, rows) -> list[str]:
+    """The lines of a markdown table: the header, its rule, one line per row of texts."""
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(r) + " |" for r in rows])
+
+
 def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     lines = [f"# Ensemble {ds.attrs['ensemble']}", "",
              f"{ds.attrs['n_members']} members ({ds.attrs['sampling']}, seed "
              f"{ds.attrs['seed']}): {ds.attrs['n_done']} done, {ds.attrs['n_failed']} "
              "failed.", ""]
-    failed = [(int(m), str(e)) for m, s, e in zip(ds.member.values, ds.status.values,
-                                                   ds.error.values) if s == "failed"]
+    failed = [[str(int(m)), str(e)] for m, s, e in zip(ds.member.values, ds.status.values,
+                                                        ds.error.values) if s == "failed"]
     if failed:
-        lines += ["## Failed members", "", "| member | error |", "|---|---|"]
-        lines += [f"| {m} | {e} |" for m, e in failed] + [""]
+        lines += ["## Failed members", "", *md_table(["member", "error"], failed), ""]
     measures = list(ds.coords["measure"].values) if "measure" in ds.coords else []
     params = list(ds.coords["parameter"].values) if "parameter" in ds.coords else []
     if measures:
         done = ds.isel(member=np.nonzero((ds.status == "done").values)[0])
         pct = ds.percentile.values
-        lines += ["## Scalar measures", "", "| measure | mean | " +
-                  " | ".join(f"p{p:g}" for p in pct) + " |",
-                  "|---|---|" + "---|" * len(pct)]
+        rows = []
         for m in measures:
             v = done[m].values
             ok = np.isfinite(v).any()
             q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
-            mean = np.nanmean(v) if ok else np.nan
-            lines.append(f"| {m} | {mean:.6g} | " + " | ".join(f"{x:.6g}" for x in q) + " |")
-        lines += ["", "## Sensitivity: rank correlation (Spearman)", "",
-                  "| measure | " + " | ".join(params) + " |", "|---|" + "---|" * len(params)]
-        for i, m in enumerate(measures):
-            lines.append(f"| {m} | " + " | ".join(f"{v:+.3f}" for v in
-                                                  ds.rank_correlation.values[i]) + " |")
+            rows.append([m, f"{np.nanmean(v) if ok else np.nan:.6g}", *(f"{x:.6g}" for x in q)])
+        lines += ["## Scalar measures", "",
+                  *md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
+                  "", "## Sensitivity: rank correlation (Spearman)", "",
+                  *md_table(["measure", *params], [[m, *(f"{v:+.3f}" for v in rho)] for m, rho
+                                                   in zip(measures, ds.rank_correlation.values)])]
         if "sobol_S1" in ds:
+            s1, c1, st, ct = (ds[k].values for k in ("sobol_S1", "sobol_S1_conf", "sobol_ST",
+                                                     "sobol_ST_conf"))
+            rows = [[m, *(f"{s1[i, j]:.3f} +- {c1[i, j]:.3f} / {st[i, j]:.3f} +- "
+                          f"{ct[i, j]:.3f}" for j in range(len(params)))]
+                    for i, m in enumerate(measures)]
             lines += ["", "## Sensitivity: Sobol' indices (first order S1 / total ST, "
-                      "+- 95 % bootstrap half-width)", "",
-                      "| measure | " + " | ".join(params) + " |",
-                      "|---|" + "---|" * len(params)]
-            for i, m in enumerate(measures):
-                cells = [f"{ds.sobol_S1.values[i, j]:.3f} +- {ds.sobol_S1_conf.values[i, j]:.3f}"
-                         f" / {ds.sobol_ST.values[i, j]:.3f} +- "
-                         f"{ds.sobol_ST_conf.values[i, j]:.3f}" for j in range(len(params))]
-                lines.append(f"| {m} | " + " | ".join(cells) + " |")
+                      "+- 95 % bootstrap half-width)", "", *md_table(["measure", *params], rows)]
     if paths:
         lines += ["", "## Figures and maps", ""]
         lines += [f"- {Path(p).relative_to(out)}" for p in paths]

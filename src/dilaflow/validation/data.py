@@ -93,24 +93,21 @@ def _series(path: Path, xs: float, ys: float, y_name: str, x_name="time", time=N
 
 
 def _check_phi0(phi0: float) -> str:
-    tag = f"{round(phi0 * 1000):03d}"
     if not any(abs(phi0 - p) < 5e-4 for p in PAILHA_PHI0):
         raise DataError(f"Pailha phi0 = {phi0!r}: allowed {PAILHA_PHI0}")
-    return tag
+    return f"{round(phi0 * 1000):03d}"
 
 
 def pailha_velocity(phi0: float, root=None) -> Series:
     """Surface velocity of the layer (m/s; the file is in mm/s) against time (s)."""
-    tag = _check_phi0(phi0)
-    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{tag}.tsv", 1.0, 1e-3,
-                   "v_surface")
+    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{_check_phi0(phi0)}.tsv", 1.0,
+                   1e-3, "v_surface")
 
 
 def pailha_pressure(phi0: float, root=None) -> Series:
     """Basal excess pore pressure (Pa) against time (s)."""
-    tag = _check_phi0(phi0)
-    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{tag}.tsv", 1.0, 1.0,
-                   "p_e_base")
+    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{_check_phi0(phi0)}.tsv", 1.0,
+                   1.0, "p_e_base")
 
 
 def _rondon_stem(kind: str) -> str:
@@ -121,15 +118,14 @@ def _rondon_stem(kind: str) -> str:
 
 def rondon_front(kind: str, root=None) -> Series:
     """Front position from the back wall (m; the file is in cm) against time (s)."""
-    stem = _rondon_stem(kind)
-    return _series(data_root(root) / "rondon2011" / f"{stem}_FRONT.tsv", 1.0, 1e-2, "front")
+    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_FRONT.tsv", 1.0,
+                   1e-2, "front")
 
 
 def rondon_pressure(kind: str, root=None) -> Series:
     """Basal excess pore pressure under the column (Pa) against time (s, stored origin)."""
-    stem = _rondon_stem(kind)
-    return _series(data_root(root) / "rondon2011" / f"{stem}_Pressure.tsv", 1.0, 1.0,
-                   "p_e_base")
+    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_Pressure.tsv", 1.0,
+                   1.0, "p_e_base")
 
 
 _PROFILE = re.compile(r"_T([0-9.]+)s(_cm)?\.tsv$")

@@ -29,9 +29,9 @@ EARLY_FRAC = 0.1        # early sign of p_e: mean over the first EARLY_FRAC of t
 H_F0 = 0.05             # fluid depth above the layer (m); irrelevant with a horizontal surface
 
 
-def params(consts: dict, *, setup=D.PAILHA_SETUP):
+def params(consts: dict):
     """Params of the Pailha layer with the calibrated constants ``consts``."""
-    return lab_params(consts, setup, setup["h_m"])
+    return lab_params(consts, D.PAILHA_SETUP, D.PAILHA_SETUP["h_m"])
 
 
 def window(phi0: float) -> float:

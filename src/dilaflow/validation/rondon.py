@@ -30,9 +30,9 @@ NX = 400             # full resolution: dx = 1 mm
 NX_QUICK = 200       # --quick: dx = 2 mm
 
 
-def params(kind: str, consts: dict, *, setup=D.RONDON_SETUP):
+def params(kind: str, consts: dict):
     """Params of the Rondon case ``kind`` with the calibrated constants held fixed."""
-    return lab_params(consts, setup, D.RONDON_CASES[kind]["H0"], h_dry=1e-6)
+    return lab_params(consts, D.RONDON_SETUP, D.RONDON_CASES[kind]["H0"], h_dry=1e-6)
 
 
 def initial_fields(kind: str, nx: int):
