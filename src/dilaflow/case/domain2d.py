@@ -29,18 +29,24 @@ def default_theta(raw: dict) -> dict:
 def validate_grid_2d(tables: dict, out: dict, ctx: dict, base_dir: Path) -> None:
     """Fill out["domain"], out["bed"], out["initial"] from the raw tables."""
     dom = out["domain"] = take_table("domain", tables["domain"], S.DOMAIN_2D, ctx)
-    for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
-        if dom[hi] <= dom[lo]:
-            raise CaseError(f"domain.{hi}", f"must be > domain.{lo} = {show(dom[lo])}", dom[hi])
-    for a, b in (("bc_left", "bc_right"), ("bc_bottom", "bc_top")):
-        if (dom[a] == "periodic") != (dom[b] == "periodic"):
-            other = b if dom[a] == "periodic" else a
-            raise CaseError(f"domain.{other}", f'"periodic" must be set on both domain.{a} '
-                            f"and domain.{b}", dom[other])
+    check_domain(dom, ("x", "y"))
     bed = out["bed"] = take_table("bed", tables["bed"], S.BED_2D, ctx)
     if bed["kind"] == "raster":
         bed["file"] = raster_path("bed.file", bed["file"], base_dir)
     out["initial"] = validate_initial_2d(tables["initial"], dom, ctx, base_dir)
+
+
+def check_domain(dom: dict, axes: tuple) -> None:
+    """On each axis of a 1D or 2D [domain]: max > min, and periodic on both sides or none."""
+    for axis, (a, b) in zip(axes, (("bc_left", "bc_right"), ("bc_bottom", "bc_top"))):
+        lo, hi = f"{axis}_min", f"{axis}_max"
+        if dom[hi] <= dom[lo]:
+            raise CaseError(f"domain.{hi}", f"must be > domain.{lo} = {show(dom[lo])}", dom[hi])
+        if (dom[a] == "periodic") != (dom[b] == "periodic"):
+            other = b if dom[a] == "periodic" else a
+            both = "sides" if len(axes) == 1 else f"domain.{a} and domain.{b}"
+            raise CaseError(f"domain.{other}", f'"periodic" must be set on both {both}',
+                            dom[other])
 
 
 def raster_path(key: str, name: str, base_dir: Path) -> str:

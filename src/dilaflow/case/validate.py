@@ -13,8 +13,8 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from dilaflow.case import schema as S
 from dilaflow.case.boundary import validate_boundary
-from dilaflow.case.domain2d import default_theta, validate_grid_2d
-from dilaflow.case.fields1d import check_field_values, check_phi
+from dilaflow.case.domain2d import check_domain, default_theta, validate_grid_2d
+from dilaflow.case.fields1d import check_field_values, check_phi, h_f_of_water_table
 from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_increasing, \
     check_no_unknown, take_table
 from dilaflow.case.memory import check_memory
@@ -163,8 +163,8 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
         raise CaseError("initial.water_table", "give either initial.h_f or "
                         "initial.water_table, not both", init["water_table"])
     if "water_table" in init:        # height of the fluid surface above the bed
-        wt, h_m = init.pop("water_table"), init["h_m"]
-        init["h_f"] = wt - h_m if wt >= h_m else -(1.0 - init["phi"]) * (h_m - wt)
+        init["h_f"] = float(h_f_of_water_table(init.pop("water_table"), 0.0, init["h_m"],
+                                               init["phi"]))
     init.setdefault("h_f", 0.0)
     lowest = -(1.0 - init["phi"]) * init["h_m"]
     if init["h_f"] < lowest:
@@ -179,14 +179,7 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
 
 def validate_grid(raw: dict, out: dict, ctx: dict) -> None:
     dom = out["domain"] = take_table("domain", table_at(raw, "domain", True), S.DOMAIN, ctx)
-    if dom["x_max"] <= dom["x_min"]:
-        raise CaseError("domain.x_max", f"must be > domain.x_min = {show(dom['x_min'])}",
-                        dom["x_max"])
-    sides = (dom["bc_left"], dom["bc_right"])
-    if "periodic" in sides and sides != ("periodic", "periodic"):
-        other = "bc_right" if dom["bc_left"] == "periodic" else "bc_left"
-        raise CaseError(f"domain.{other}", '"periodic" must be set on both sides',
-                        dom[other])
+    check_domain(dom, ("x",))
     bed = out["bed"] = take_table("bed", table_at(raw, "bed", False), S.BED, ctx)
     if bed["kind"] == "table":
         check_table("bed", bed, ("b",), dom)
