@@ -198,8 +198,8 @@ def check_figure_suffix(path: Path) -> None:
 def cmd_plot(args) -> int:
     from dilaflow.io.output import read_dataset
     from dilaflow.io.variables import spatial_dimension
-    from dilaflow.plot.figures import default_figure_path, figure_for, save_figure
-    target = Path(args.figure or default_figure_path(args.output))
+    from dilaflow.plot.figures import figure_for, save_figure
+    target = Path(args.figure or Path(args.output).with_suffix(".png"))
     check_figure_suffix(target)
     ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:

@@ -8,7 +8,7 @@ grids and initial fields through :mod:`dilaflow.case.fields1d` and
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -55,7 +55,7 @@ class Case:
     y: np.ndarray | None = None        # dimension 2: cell centres in y
     crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)
     output_path: str | None = None
-    description: str = field(default="")
+    description: str = ""
     overrides: tuple = ()              # the --set overrides applied (recorded in history)
 
 

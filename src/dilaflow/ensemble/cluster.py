@@ -2,9 +2,10 @@
 and design). Without ``scheduler`` or ``client`` an embedded ``LocalCluster`` of worker
 processes (one per core, one thread each, ``NUMBA_NUM_THREADS=1``) is started under
 :data:`CLUSTER_CONFIG` (:func:`embedded_cluster`) and closed again; an external cluster
-(``scheduler``, ``client``) keeps its own settings. A worker that dies mid-member is replaced by its nanny and the scheduler reruns the
-member elsewhere (up to ``distributed.scheduler.allowed-failures`` times, then the member is
-recorded as failed). The embedded cluster forks its workers from the client where that is
+(``scheduler``, ``client``) keeps its own settings. A worker that dies mid-member is
+replaced by its nanny and the scheduler reruns the member elsewhere (up to
+``distributed.scheduler.allowed-failures`` times, then the member is recorded as failed).
+The embedded cluster forks its workers from the client where that is
 safe (:func:`worker_start_method`), so they start with all the client has loaded; spawned
 workers load the kernels from the cache on their first member.
 """

@@ -56,10 +56,10 @@ def sobol_indices(y: np.ndarray, d: int, n_boot: int = 200, seed: int = 0) -> di
     s1, st = estimate(np.arange(m))
     rng = np.random.default_rng(seed)
     boot = [estimate(rng.integers(0, m, m)) for _ in range(n_boot)]
-    b1 = np.array([b[0] for b in boot])
-    bt = np.array([b[1] for b in boot])
-    half = lambda s: 0.5 * (np.percentile(s, 97.5, axis=0) - np.percentile(s, 2.5, axis=0))  # noqa: E731
-    return {"S1": s1, "ST": st, "S1_conf": half(b1), "ST_conf": half(bt), "n": int(m)}
+    b1, bt = (np.array([b[k] for b in boot]) for k in (0, 1))
+    s1_conf, st_conf = (0.5 * (np.percentile(b, 97.5, axis=0) - np.percentile(b, 2.5, axis=0))
+                        for b in (b1, bt))
+    return {"S1": s1, "ST": st, "S1_conf": s1_conf, "ST_conf": st_conf, "n": int(m)}
 
 
 def rank_correlations(x: np.ndarray, y: np.ndarray) -> np.ndarray:

@@ -96,11 +96,6 @@ def corner_text(ax, text: str, gid: str, fontsize: str = "medium"):
                          "alpha": 0.9})
 
 
-def time_stamp(ax):
-    """The frame's time, written inside ``ax`` (:func:`corner_text`)."""
-    return corner_text(ax, "", "time")
-
-
 def write_movie(path, fps: int, frames, count: int) -> Path:
     """Write a movie of ``count`` frames to ``path`` atomically (.gif via Pillow, .mp4 via
     ffmpeg); ``frames()`` gives the figure and ``draw(i)`` for frame i, built once the path

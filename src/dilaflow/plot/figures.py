@@ -7,8 +7,6 @@ of unsaturated columns): docs/plots.md. Every line carries a label naming its va
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
@@ -161,7 +159,8 @@ def plot_1d(ds: xr.Dataset, times=None) -> Figure:
     if lay.separate_surface:
         surface_panel(axes["surface"], ds, idx)
     layers_panel(axes["layers"], ds, idx, surface=lay.fluid and not lay.separate_surface)
-    note_constants(axes["layers"], lay.notes)
+    if lay.notes:                   # fields that keep one value over the run: no panel
+        corner_text(axes["layers"], "; ".join(lay.notes), "constants", "small")
     if lay.phi:
         profile_panel(axes["phi"], ds, idx, (("phi", "-"),), "solid volume fraction "
                       "(dry bed blank)", axis_label(ds, "phi"))
@@ -236,12 +235,6 @@ def shade_grains(ax, ds: xr.Dataset, i: int, unsaturated: bool) -> list:
                             label="dry grains", **DRY_SHADE)]
 
 
-def note_constants(ax, notes) -> None:
-    """Fields that keep one value over the whole run (no panel of their own), inside ``ax``."""
-    if notes:
-        corner_text(ax, "; ".join(notes), "constants", "small")
-
-
 def surface_panel(ax, ds: xr.Dataset, idx) -> None:
     """The free surface b + h_m + h_f alone, on its own scale (far above the mixture)."""
     x, b = ds["x"].values, bed_of(ds)
@@ -275,8 +268,3 @@ def xt_panel(fig, ax, ds, name: str) -> None:
     fig.colorbar(mesh, ax=ax, label=axis_label(ds, name))
     ax.set_title(f"x-t diagram of {name} (dry: blank)")
     ax.set_ylabel("time [s]")
-
-
-def default_figure_path(nc_path) -> Path:
-    return Path(nc_path).with_suffix(".png")
-

@@ -16,7 +16,7 @@ import xarray as xr
 
 from dilaflow.plot import maps2d
 from dilaflow.io.output import check_writable
-from dilaflow.plot.canvas import axis_label, new_figure, save_figure, set_title, time_stamp, \
+from dilaflow.plot.canvas import axis_label, corner_text, new_figure, save_figure, set_title, \
     title_of, write_movie
 from dilaflow.plot.dataset import is_unsaturated, main_layer, select_times
 
@@ -57,7 +57,7 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
     image = maps2d.draw_map(ax, ds, maps2d.masked_dry(ds, values[0]), label=var, norm=norm)
     fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
     ax.set_title(f"{var} over the bed")
-    stamp = time_stamp(ax)
+    stamp = corner_text(ax, "", "time")                    # the frame's time
     stamp.set_position((0.01, 0.985))
     set_title(fig, title_of(ds))
     times = ds["time"].values

@@ -9,7 +9,7 @@ import numpy as np
 import xarray as xr
 
 from dilaflow.errors import DilaflowError
-from dilaflow.plot.canvas import axis_label, set_title, span, time_stamp, title_of, write_movie
+from dilaflow.plot.canvas import axis_label, corner_text, set_title, span, title_of, write_movie
 from dilaflow.plot.dataset import bed_of, dry_threshold, free_surface, wet_values, \
     water_table_inside
 from dilaflow.plot.figures import Layout1D, shade_grains, stacked_axes
@@ -49,7 +49,7 @@ def animation_frames(ds: xr.Dataset):
         if a.lines:
             a.legend(loc="upper right", fontsize="small")
     axes[kinds[-1]].set_xlabel(axis_label(ds, "x"))
-    stamp = time_stamp(axes[kinds[0]])
+    stamp = corner_text(axes[kinds[0]], "", "time")        # the frame's time
     set_title(fig, title_of(ds))
     thr = dry_threshold(ds)
 
