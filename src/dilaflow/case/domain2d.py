@@ -38,10 +38,8 @@ def validate_grid_2d(tables: dict, out: dict, ctx: dict, base_dir: Path) -> None
 
 def check_domain(dom: dict, axes: tuple) -> None:
     """On each axis of a 1D or 2D [domain]: max > min, and periodic on both sides or none."""
-    for axis, (a, b) in zip(axes, (("bc_left", "bc_right"), ("bc_bottom", "bc_top"))):
-        lo, hi = f"{axis}_min", f"{axis}_max"
-        if dom[hi] <= dom[lo]:
-            raise CaseError(f"domain.{hi}", f"must be > domain.{lo} = {show(dom[lo])}", dom[hi])
+    check_bounds("domain", dom, axes)
+    for a, b in (("bc_left", "bc_right"), ("bc_bottom", "bc_top"))[:len(axes)]:
         if (dom[a] == "periodic") != (dom[b] == "periodic"):
             other = b if dom[a] == "periodic" else a
             both = "sides" if len(axes) == 1 else f"domain.{a} and domain.{b}"
@@ -107,12 +105,7 @@ def check_region_geometry(prefix: str, reg: dict, dom: dict) -> None:
     """Ordered bounds, >= 3 polygon vertices, and the shape's anchor points in the domain."""
     shape = reg["shape"]
     if shape == "rectangle":
-        for lo, hi in (("x_min", "x_max"), ("y_min", "y_max")):
-            if reg[hi] <= reg[lo]:
-                raise CaseError(f"{prefix}.{hi}", f"must be > {prefix}.{lo} = "
-                                f"{show(reg[lo])}", reg[hi])
-        for end in ("x_min", "x_max", "y_min", "y_max"):
-            check_inside(f"{prefix}.{end}", reg[end], dom, end[0])
+        check_bounds(prefix, reg, ("x", "y"), dom)
     elif shape == "polygon":
         if len(reg["x"]) < 3:
             raise CaseError(f"{prefix}.x", "a polygon needs at least 3 vertices", reg["x"])
@@ -124,6 +117,17 @@ def check_region_geometry(prefix: str, reg: dict, dom: dict) -> None:
     else:
         check_inside(f"{prefix}.center_x", reg["center_x"], dom, "x")
         check_inside(f"{prefix}.center_y", reg["center_y"], dom, "y")
+
+
+def check_bounds(prefix: str, table: dict, axes: tuple, dom: dict | None = None) -> None:
+    """On each axis, ``table``'s {axis}_min < {axis}_max, and (given ``dom``) both inside it."""
+    for axis in axes:
+        lo, hi = f"{axis}_min", f"{axis}_max"
+        if table[hi] <= table[lo]:
+            raise CaseError(f"{prefix}.{hi}", f"must be > {prefix}.{lo} = {show(table[lo])}",
+                            table[hi])
+        for end in (lo, hi) if dom is not None else ():
+            check_inside(f"{prefix}.{end}", table[end], dom, axis)
 
 
 def check_inside(key: str, value, dom: dict, axis: str) -> None:

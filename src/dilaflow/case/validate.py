@@ -13,7 +13,8 @@ from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from dilaflow.case import schema as S
 from dilaflow.case.boundary import validate_boundary
-from dilaflow.case.domain2d import check_domain, default_theta, validate_grid_2d
+from dilaflow.case.domain2d import check_bounds, check_domain, default_theta, \
+    validate_grid_2d
 from dilaflow.case.fields1d import check_field_values, check_phi, h_f_of_water_table
 from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_increasing, \
     check_no_unknown, take_table
@@ -223,13 +224,7 @@ def validate_initial_1d(table: dict, dom: dict, ctx: dict) -> dict:
 def validate_region(i: int, region, dom: dict, ctx: dict) -> dict:
     prefix = f"initial.region[{i}]"
     reg = take_table(prefix, as_table(prefix, region), S.REGION, ctx)
-    if reg["x_max"] <= reg["x_min"]:
-        raise CaseError(f"{prefix}.x_max", f"must be > {prefix}.x_min = {show(reg['x_min'])}",
-                        reg["x_max"])
-    for end in ("x_min", "x_max"):
-        if not dom["x_min"] <= reg[end] <= dom["x_max"]:
-            raise CaseError(f"{prefix}.{end}", f"must lie in the domain [{show(dom['x_min'])}, "
-                            f"{show(dom['x_max'])}]", reg[end])
+    check_bounds(prefix, reg, ("x",), dom)
     if not any(name in reg for name in S.FIELDS):
         raise CaseError(prefix, "sets no field; give at least one of " + ", ".join(S.FIELDS))
     check_field_values(prefix, reg, ctx)
