@@ -79,25 +79,21 @@ def compare(phi0: float, ds) -> dict:
     t = ds.time.values
     vm, pm = ds.v_surface.values, ds.p_e_base.values
     tw = window(phi0)
-    tm_grid = t[t <= tw + 1e-9]
-    t_dp, p_dp = M.signed_peak(pd.x, pd.y)
+    _, p_dp = M.signed_peak(pd.x, pd.y)
     # the model's pressure on the data's abscissae: its peak and early sign are taken on
     # the sampling of the measurement (a sub-millisecond transient of the model at the
     # release is not a peak the gauge could record)
     p_on = np.interp(pd.x, t, pm)
-    t_mp, p_mp = M.signed_peak(pd.x, p_on, t_max=tw)
+    _, p_mp = M.signed_peak(pd.x, p_on, t_max=tw)
     tv = float(vd.x[-1])                     # the velocity record's own window
     d_data = M.delay_time(vd.x, vd.y, DELAY_FRAC, t_max=tv)
     d_model = M.delay_time(t, vm, DELAY_FRAC, t_max=tv)
     return dict(
-        phi0=phi0, window=tw, n_model=int(tm_grid.size),
-        rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),
-        vmax_model=float(vm[t <= tv + 1e-9].max()),
+        phi0=phi0, rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),
         rms_p=M.rms_error(pd.x, pd.y, t, pm), pmax_data=float(np.abs(pd.y).max()),
         delay_data=d_data, delay_model=d_model,
-        delay_ratio=d_model / d_data if d_data > 0 else math.nan,
-        peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
-        peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
+        delay_ratio=d_model / d_data if d_data > 0 else math.nan, peak_p_data=p_dp,
+        peak_p_model=p_mp, peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
         sign_data=early_sign(pd.x, pd.y, tw), sign_model=early_sign(pd.x, p_on, tw),
     )
 

@@ -98,8 +98,8 @@ def compare(kind: str, ds) -> dict:
     t_last = float(fd.x[-1])
     xf_last_model = float(np.interp(t_last, tm, xf)) if t_last <= tm[-1] else math.nan
     run_d, run_m = float(fd.y[-1]) - L0, float(xf[-1]) - L0
-    t_dp, p_dp = M.signed_peak(pd.x, pd.y)
-    t_mp, p_mp = M.signed_peak(tp, pm)
+    _, p_dp = M.signed_peak(pd.x, pd.y)
+    _, p_mp = M.signed_peak(tp, pm)
     early = tp <= EARLY_T
     foot = ds.p_e_base.values[:, ds.x.values < L0]          # under the initial column
     k_f = np.unravel_index(int(np.argmax(np.abs(foot))), foot.shape)
@@ -113,19 +113,17 @@ def compare(kind: str, ds) -> dict:
     return dict(
         kind=kind, t_end=float(tm[-1]), nx=int(ds.x.size),
         front_rms=M.rms_error(fd.x, fd.y, tm, xf),
-        front_last_data=float(fd.y[-1]), front_last_model=xf_last_model, t_front_last=t_last,
+        front_last_data=float(fd.y[-1]), front_last_model=xf_last_model,
         front_last_err=xf_last_model - float(fd.y[-1]),
         front_last_err_pct=M.rel_error(xf_last_model, float(fd.y[-1])),
         runout_data=run_d, runout_model=run_m, runout_err=run_m - run_d,
         runout_err_pct=M.rel_error(run_m, run_d),
-        peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
+        peak_p_data=p_dp, peak_p_model=p_mp,
         peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
         rms_p=M.rms_error(pd.x, pd.y, tp, pm),
         peak_p_footprint=float(foot[k_f]), t_peak_p_footprint=float(tp[k_f[0]]),
         x_peak_p_footprint=float(ds.x.values[k_f[1]]), early_p_footprint=early_foot,
         early_p_mean=float(np.mean(pm[early])) if early.any() else math.nan,
-        early_p_min=float(np.min(pm[early])) if early.any() else math.nan,
-        early_p_max=float(np.max(pm[early])) if early.any() else math.nan,
         profile_rms=prof,
     )
 
