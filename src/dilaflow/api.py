@@ -20,7 +20,6 @@ import xarray as xr
 from dilaflow import __version__
 from dilaflow.case.build import Case
 from dilaflow.case.load import dump_toml, load_case
-from dilaflow.errors import NotAvailableError
 from dilaflow.io.output import write_netcdf
 from dilaflow.io.variables import annotate
 from dilaflow.progress import ProgressBar, NullProgress
@@ -233,12 +232,9 @@ def solve(case: Case, progress, checkpoint, restart) -> xr.Dataset:
     if case.dimension == 1:
         solver = importlib.import_module("dilaflow.solvers.solver1d")
         return solver.solve(case.params, case.x, case.b, dict(case.fields), **grid)
-    if case.dimension == 2:
-        solver = importlib.import_module("dilaflow.solvers.solver2d")
-        ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), **grid)
-        return georeference(ds, case)
-    raise NotAvailableError(f"case.dimension = {case.dimension}: {case.dimension}D runs are "
-                            "not available in this version (use 0, 1 or 2)")
+    solver = importlib.import_module("dilaflow.solvers.solver2d")
+    ds = solver.solve(case.params, case.x, case.y, case.b, dict(case.fields), **grid)
+    return georeference(ds, case)
 
 
 def georeference(ds: xr.Dataset, case: Case) -> xr.Dataset:

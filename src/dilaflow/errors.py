@@ -9,7 +9,7 @@ import json
 
 
 class DilaflowError(Exception):
-    """Base of every user-facing error (bad input, unwritable path, missing feature)."""
+    """Base of every user-facing error (bad input, unwritable path, a run that cannot go on)."""
 
 
 _NO_VALUE = object()
@@ -57,10 +57,6 @@ class Interrupted(KeyboardInterrupt):
     def __init__(self, signum: int):
         self.signum = signum
         super().__init__(signum)
-
-
-class NotAvailableError(DilaflowError):
-    """A feature the case asks for is not implemented yet."""
 
 
 def shorten(text: str, limit: int = 80) -> str:
