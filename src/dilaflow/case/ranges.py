@@ -8,6 +8,7 @@ flow on Earth or another planet. Dotted key -> (lowest, highest, unit, why).
 from __future__ import annotations
 
 from dilaflow.case.keys import dotted
+from dilaflow.case.schema import VECTOR_FIELDS_2D
 from dilaflow.errors import CaseError
 
 RANGES = {
@@ -15,9 +16,7 @@ RANGES = {
     "physics.rho_s": (1.0, 1e5, "kg m-3", "density of a solid"),
     "physics.rho_f": (0.0, 1e5, "kg m-3", "density of a fluid"),
     "physics.eta_f": (1e-7, 1e3, "Pa s", "viscosity of a fluid, gases to lava"),
-    "physics.K": (0.0, 1e3, "", "dilatancy constant"),
-    "physics.K_p": (0.0, 1e3, "", "dilatancy constant"),
-    "physics.K_2": (0.0, 1e3, "", "dilatancy constant"),
+    **{f"physics.{k}": (0.0, 1e3, "", "dilatancy constant") for k in ("K", "K_p", "K_2")},
     "physics.delta_c": (1e-12, 1.0, "m", "length scale"),
     "physics.bottom_viscous": (0.0, 1e6, "", "friction coefficient"),
     "physics.p_eq.p_ref": (1e-6, 1e9, "Pa", "reference pressure"),
@@ -30,12 +29,9 @@ RANGES = {
     "numerics.n_output": (2, 10**9, "", "number of output times"),
     "numerics.h_dry": (1e-14, 1e-2, "m", "dry threshold"),
     "numerics.source_passes": (1, 1000, "", "coupled passes of the source step per step"),
-    "domain.nx": (4, 100_000_000, "", "number of cells"),
-    "domain.ny": (4, 100_000_000, "", "number of cells"),
-    "domain.x_min": (-1e8, 1e8, "m", "coordinate"),
-    "domain.x_max": (-1e8, 1e8, "m", "coordinate"),
-    "domain.y_min": (-1e8, 1e8, "m", "coordinate"),
-    "domain.y_max": (-1e8, 1e8, "m", "coordinate"),
+    **{f"domain.{k}": (4, 100_000_000, "", "number of cells") for k in ("nx", "ny")},
+    **{f"domain.{k}": (-1e8, 1e8, "m", "coordinate")
+       for k in ("x_min", "x_max", "y_min", "y_max")},
     "bed.amplitude": (-1e5, 1e5, "m", "bed elevation"),
     "bed.width": (0.0, 1e8, "m", "length"),
     "bed.offset": (-1e5, 1e5, "m", "bed elevation"),
@@ -44,15 +40,12 @@ RANGES = {
 FIELD_RANGES = {        # initial values, wherever they are given (tables, regions, rasters)
     "h_m": (0.0, 1e4, "m", "thickness"),
     "h_f": (-1e4, 1e4, "m", "thickness; < 0: fluid missing from the pores"),
-    "eta": (-1e5, 1e5, "m", "surface elevation"), "v": (-1e3, 1e3, "m s-1", "speed"),
-    "u": (-1e3, 1e3, "m s-1", "speed"), "u_f": (-1e3, 1e3, "m s-1", "speed"),
+    "eta": (-1e5, 1e5, "m", "surface elevation"),
+    **{name: (-1e3, 1e3, "m s-1", "speed") for name in ("v", "u", "u_f") + VECTOR_FIELDS_2D},
     "offset": (-1e5, 1e5, "", "offset"), "scale": (-1e5, 1e5, "", "scale factor"),
     "fill": (-1e5, 1e5, "", "fill value"),
     "water_table": (-1e5, 1e5, "m", "surface elevation"),
 }
-for _c in ("x", "y"):
-    for _base in ("v", "u", "u_f"):
-        FIELD_RANGES[f"{_base}_{_c}"] = FIELD_RANGES[_base]
 LOWEST_H_M_0D = 1e-6      # a 0D layer thinner than 1 micrometre (smaller than a grain)
 
 

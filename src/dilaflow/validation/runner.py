@@ -12,13 +12,10 @@ from dilaflow.validation import data as D
 from dilaflow.validation import pailha
 
 
-def _cal_phis(consts: dict) -> tuple[float, ...]:
-    """The Pailha phi0 the constants were calibrated on (calibrated.toml)."""
-    return tuple(float(p) for p in consts["calibration"].get("phi0", ()))
-
-
 def role_of(phi0: float, consts: dict) -> str:
-    return "calibration" if any(abs(phi0 - p) < 5e-4 for p in _cal_phis(consts)) \
+    """Whether the constants were calibrated on the Pailha layer ``phi0`` (calibrated.toml)."""
+    calibrated = consts["calibration"].get("phi0", ())
+    return "calibration" if any(abs(phi0 - float(p)) < 5e-4 for p in calibrated) \
         else "prediction"
 
 
