@@ -127,13 +127,19 @@ REGION = {"x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
           **field_keys_1d(NUMBER)}
 FIELD_TABLE = {"x": Key(NUMBERS, REQUIRED), **field_keys_1d(NUMBERS)}
 
-DOMAIN = {
-    "x_min": Key(NUMBER, REQUIRED),
-    "x_max": Key(NUMBER, REQUIRED),
-    "nx": Key(INTEGER, REQUIRED, ge(4)),
-    "bc_left": choice(*BCS, default="wall"),
-    "bc_right": choice(*BCS, default="wall"),
-}
+
+
+def domain_keys(axes: tuple, sides: tuple) -> dict:
+    """[domain]: the bounds and cell count of each axis, then the type of each side."""
+    keys = {}
+    for axis in axes:
+        keys.update({f"{axis}_min": Key(NUMBER), f"{axis}_max": Key(NUMBER),
+                     f"n{axis}": Key(INTEGER, REQUIRED, ge(4))})
+    return {**keys, **{f"bc_{side}": choice(*BCS, default="wall") for side in sides}}
+
+
+SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}
+DOMAIN = domain_keys(("x",), SIDES[1])
 
 BED = {
     "kind": choice("flat", "table", "gaussian", default="flat"),
@@ -154,7 +160,6 @@ BOUNDARY_SIDE = {
     "h_m": Key(NUMBER, OPTIONAL, ge(0)),      # prescribed depths, m
     "h_f": Key(NUMBER, OPTIONAL, ge(0)),
 }
-SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}
 HYDROGRAPH = {"t": Key(NUMBERS, REQUIRED),
               **{name: Key(NUMBERS, OPTIONAL, key.check)
                  for name, key in BOUNDARY_SIDE.items()}}
@@ -182,14 +187,7 @@ def field_keys_2d(default_h_m=OPTIONAL, velocity_default=OPTIONAL) -> dict:
     return keys
 
 
-DOMAIN_2D = {
-    "x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
-    "nx": Key(INTEGER, REQUIRED, ge(4)),
-    "y_min": Key(NUMBER, REQUIRED), "y_max": Key(NUMBER, REQUIRED),
-    "ny": Key(INTEGER, REQUIRED, ge(4)),
-    "bc_left": choice(*BCS, default="wall"), "bc_right": choice(*BCS, default="wall"),
-    "bc_bottom": choice(*BCS, default="wall"), "bc_top": choice(*BCS, default="wall"),
-}
+DOMAIN_2D = domain_keys(("x", "y"), SIDES[2])
 
 GAUSSIAN_2D = ("bed.kind", ("gaussian",))
 RASTER_BED = ("bed.kind", ("raster",))
