@@ -43,14 +43,14 @@ class Case:
     params: Params
     numerics: Numerics
     resolved: dict             # the resolved case, plain nested dict (TOML-ready)
-    source: str = "<case>"
+    source: str                # the case file
     init: dict | None = None   # dimension 0: phi, h_m, h_f, v, u, u_f
-    surface: str = "horizontal"
+    surface: str | None = None         # dimension 0: [initial] surface
     x: np.ndarray | None = None        # dimensions 1, 2: cell centres in x
     b: np.ndarray | None = None        # bed at cell centres: (nx,) in 1D, (ny, nx) in 2D
     fields: dict | None = None         # 1D: phi, h_m, h_f, v, u, u_f (nx,); 2D: the nine
                                        # solver2d fields phi, h_m, h_f, v_x, ..., u_f_y (ny, nx)
-    bc: tuple = ("wall", "wall")       # 1D: (left, right); 2D: (left, right, bottom, top);
+    bc: tuple = ()                     # 1D: (left, right); 2D: (left, right, bottom, top);
                                        # a side with values: a dict (case/boundary.py)
     y: np.ndarray | None = None        # dimension 2: cell centres in y
     crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)

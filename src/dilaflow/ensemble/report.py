@@ -7,6 +7,8 @@ and, in 2D, DIR/maps/*.tif.
 """
 from __future__ import annotations
 
+import contextlib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -82,18 +84,19 @@ def measure_names(ds: xr.Dataset) -> list[str]:
             and not k.startswith("param_") and k not in ("status", "error", "wall_s")]
 
 
+@contextlib.contextmanager
+def empty_slices_quiet():
+    """numpy's warnings on cells no member reaches (NaN arrival: NaN products) held back."""
+    with warnings.catch_warnings():
+        for text in ("All-NaN slice", "Degrees of freedom", "Mean of empty slice"):
+            warnings.filterwarnings("ignore", text, RuntimeWarning)
+        yield
+
+
+@empty_slices_quiet()
 def products(ds: xr.Dataset, report: dict | None = None,
              h_threshold: float = DEFAULT_H_THRESHOLD) -> xr.Dataset:
     """Add the probability, percentile, envelope and sensitivity products to ``ds``."""
-    import warnings
-    with warnings.catch_warnings():     # cells no member reaches: NaN arrival, NaN products
-        warnings.filterwarnings("ignore", "All-NaN slice", RuntimeWarning)
-        warnings.filterwarnings("ignore", "Degrees of freedom", RuntimeWarning)
-        warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
-        return _products(ds, report, h_threshold)
-
-
-def _products(ds: xr.Dataset, report: dict | None, h_threshold: float) -> xr.Dataset:
     report = report or DEFAULT_REPORT
     done = ds["status"] == "done"
     sub = ds.isel(member=np.nonzero(done.values)[0])
