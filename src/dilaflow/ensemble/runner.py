@@ -20,7 +20,7 @@ from dilaflow.ensemble.manifest import MEMBERS, reconcile, sweep_temporaries, wr
 from dilaflow.ensemble.member import run_member
 from dilaflow.ensemble.progress import MemberProgress
 from dilaflow.ensemble.spec import Ensemble, member_digest
-from dilaflow.errors import DilaflowError
+from dilaflow.io.output import make_folder
 
 
 def job_of(ens: Ensemble, member, out: Path) -> dict:
@@ -59,14 +59,8 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
                  serial: bool = False, n_workers: int | None = None,
                  retry_failed: bool = True, progress: bool = True, log=print) -> dict:
     """Run the members of ``ens`` that are not done yet into ``out``; return the manifest."""
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise DilaflowError(f"{out}: the ensemble output must be a folder, not a file")
-    try:
-        (out / MEMBERS).mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DilaflowError(f"{out}: cannot create the ensemble folder ({exc.strerror})") \
-            from None
+    out = make_folder(out, "ensemble folder")
+    make_folder(out / MEMBERS, "members folder")
     timing = {"started": time.time()}
     manifest = reconcile(ens, out, retry_failed)
     manifest["timing"] = timing

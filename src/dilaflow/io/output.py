@@ -39,6 +39,19 @@ def check_writable(path) -> Path:
     return path
 
 
+def make_folder(path, what: str) -> Path:
+    """Create the folder ``path`` (parents too); an OutputError naming ``what`` if it is a
+    file or cannot be created."""
+    path = Path(path)
+    if path.exists() and not path.is_dir():
+        raise OutputError(f"{path}: the {what} must be a folder, not a file")
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError(f"{path}: cannot create the {what} ({exc.strerror})") from None
+    return path
+
+
 def _to_netcdf(ds: xr.Dataset, path: str) -> None:
     """Write ``ds`` under the synchronous scheduler's process-local lock (the file is this
     process's alone): inside a Dask worker xarray would take a ``distributed.Lock``, a

@@ -2,10 +2,6 @@
 the handler is :func:`run`."""
 from __future__ import annotations
 
-from pathlib import Path
-
-from dilaflow.errors import DilaflowError
-
 
 def add_parser(sub) -> None:
     p = sub.add_parser("validate", help="run the laboratory validation cases and write "
@@ -21,13 +17,8 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from dilaflow.validation.runner import validate
-    out = Path(args.output)
-    if out.exists() and not out.is_dir():
-        raise DilaflowError(f"{out}: -o must be a folder, not a file")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise DilaflowError(f"{out}: cannot create the output folder ({exc.strerror})") from None
+    from dilaflow.io.output import make_folder
+    out = make_folder(args.output, "output folder (-o)")
     log = (lambda *a, **k: None) if args.quiet else print
     res = validate(out, quick=args.quick, pailha_only=args.pailha_only, log=log)
     if not args.quiet:
