@@ -26,7 +26,6 @@ def human_bytes(n: float) -> str:
         if n < 1024 or unit == "PiB":
             return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.3g} {unit}"
         n /= 1024
-    return f"{n:.3g} EiB"
 
 
 def check_memory(out: dict) -> None:

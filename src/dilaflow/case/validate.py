@@ -31,12 +31,14 @@ from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
 DEFAULT_SOURCE_PASSES = 12
 
 
-def table_at(raw: dict, name: str, required: bool) -> dict:
+def table_at(raw: dict, key: str, required: bool = False) -> dict:
+    """The table ``key`` (dotted: ``raw`` holds its last part) of ``raw``; {} if absent."""
+    name = key.rpartition(".")[2]
     if name not in raw:
         if required:
-            raise CaseError(name, f"required table [{name}] missing")
+            raise CaseError(key, f"required table [{key}] missing")
         return {}
-    return as_table(name, raw[name])
+    return as_table(key, raw[name])
 
 
 def validate(raw: dict, base_dir=None) -> dict:
@@ -62,7 +64,7 @@ def validate(raw: dict, base_dir=None) -> dict:
     if case["dimension"] in (1, 2):
         out["boundary"] = validate_boundary(raw.get("boundary"), out["domain"],
                                             S.SIDES[case["dimension"]], ctx)
-    out["output"] = take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
+    out["output"] = take_table("output", table_at(raw, "output"), S.OUTPUT, ctx)
     if "path" in out["output"]:
         check_output_path(out["output"]["path"])
     check_ranges(out)
@@ -95,15 +97,11 @@ def check_sections(raw: dict, dimension: int) -> None:
 
 def validate_physics(table: dict, ctx: dict) -> dict:
     phys = take_table("physics", table, S.PHYSICS, ctx, children=("p_eq", "drag"))
-    phys["p_eq"] = take_table("physics.p_eq", sub_table(table, "physics", "p_eq"), S.P_EQ, ctx)
-    phys["drag"] = take_table("physics.drag", sub_table(table, "physics", "drag"), S.DRAG, ctx)
+    phys["p_eq"] = take_table("physics.p_eq", table_at(table, "physics.p_eq"), S.P_EQ, ctx)
+    phys["drag"] = take_table("physics.drag", table_at(table, "physics.drag"), S.DRAG, ctx)
     check_densities(phys)
     ctx["physics.rho_f"] = phys["rho_f"]
     return phys
-
-
-def sub_table(table: dict, prefix: str, name: str) -> dict:
-    return as_table(f"{prefix}.{name}", table[name]) if name in table else {}
 
 
 def check_densities(phys: dict) -> None:
@@ -181,7 +179,7 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
 def validate_grid(raw: dict, out: dict, ctx: dict) -> None:
     dom = out["domain"] = take_table("domain", table_at(raw, "domain", True), S.DOMAIN, ctx)
     check_domain(dom, ("x",))
-    bed = out["bed"] = take_table("bed", table_at(raw, "bed", False), S.BED, ctx)
+    bed = out["bed"] = take_table("bed", table_at(raw, "bed"), S.BED, ctx)
     if bed["kind"] == "table":
         check_table("bed", bed, ("b",), dom)
     initial = table_at(raw, "initial", True)
