@@ -48,8 +48,6 @@ class Series:
     x: np.ndarray
     y: np.ndarray
     source: str
-    x_name: str = "time"
-    y_name: str = ""
     time: float | None = None    # for free-surface profiles: the time of the snapshot (s)
 
 
@@ -87,9 +85,9 @@ def read_table(path: Path, ncol: int = 2) -> tuple[np.ndarray, list[str]]:
     return a, header
 
 
-def _series(path: Path, xs: float, ys: float, y_name: str, x_name="time", time=None):
+def _series(path: Path, xs: float, ys: float, time=None):
     a, _ = read_table(path)
-    return Series(a[:, 0] * xs, a[:, 1] * ys, path.name, x_name, y_name, time)
+    return Series(a[:, 0] * xs, a[:, 1] * ys, path.name, time)
 
 
 def _check_phi0(phi0: float) -> str:
@@ -100,14 +98,12 @@ def _check_phi0(phi0: float) -> str:
 
 def pailha_velocity(phi0: float, root=None) -> Series:
     """Surface velocity of the layer (m/s; the file is in mm/s) against time (s)."""
-    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{_check_phi0(phi0)}.tsv", 1.0,
-                   1e-3, "v_surface")
+    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1e-3)
 
 
 def pailha_pressure(phi0: float, root=None) -> Series:
     """Basal excess pore pressure (Pa) against time (s)."""
-    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{_check_phi0(phi0)}.tsv", 1.0,
-                   1.0, "p_e_base")
+    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1.0)
 
 
 def _rondon_stem(kind: str) -> str:
@@ -118,14 +114,13 @@ def _rondon_stem(kind: str) -> str:
 
 def rondon_front(kind: str, root=None) -> Series:
     """Front position from the back wall (m; the file is in cm) against time (s)."""
-    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_FRONT.tsv", 1.0,
-                   1e-2, "front")
+    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_FRONT.tsv", 1.0, 1e-2)
 
 
 def rondon_pressure(kind: str, root=None) -> Series:
     """Basal excess pore pressure under the column (Pa) against time (s, stored origin)."""
     return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_Pressure.tsv", 1.0,
-                   1.0, "p_e_base")
+                   1.0)
 
 
 _PROFILE = re.compile(r"_T([0-9.]+)s(_cm)?\.tsv$")
@@ -141,7 +136,7 @@ def rondon_profiles(kind: str, root=None) -> list[Series]:
         if m is None:
             continue
         scale = 1e-2 if m.group(2) else 1.0
-        out.append(_series(path, scale, scale, "surface", x_name="x", time=float(m.group(1))))
+        out.append(_series(path, scale, scale, time=float(m.group(1))))
     if not out:
         raise DataError(f"no free-surface profiles {stem}_T*s.tsv in {folder}")
     return sorted(out, key=lambda s: s.time)
