@@ -92,13 +92,9 @@ def check_finite(key: str, v, shown=None) -> float:
     return float(v)
 
 
-def choices_text(choices) -> str:
-    return "must be one of " + ", ".join(show(c) for c in choices)
-
-
 def check_value(key: str, value, spec: Key) -> None:
     if spec.choices and value not in spec.choices:
-        raise CaseError(key, choices_text(spec.choices), value)
+        raise CaseError(key, "must be one of " + ", ".join(map(show, spec.choices)), value)
     values = value if isinstance(value, list) else [value]
     if spec.check is not None and not all(spec.check.ok(v) for v in values):
         raise CaseError(key, spec.check.text + (" (every entry)" if spec.kind == NUMBERS else ""),
@@ -110,26 +106,18 @@ def check_increasing(key: str, values) -> None:
         raise CaseError(key, "must be strictly increasing", values)
 
 
-def only_text(only) -> str:
-    path, allowed = only
-    return f"only used with {path} = " + " or ".join(show(a) for a in allowed)
-
-
-def unknown_key_error(prefix: str, name: str, known) -> CaseError:
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    hint = f"; did you mean {show(close[0])}?" if close else \
-        "; allowed here: " + ", ".join(sorted(known))
-    return CaseError(dotted(prefix, name), "unknown key" + hint)
-
-
 def dotted(prefix: str, name: str) -> str:
     return f"{prefix}.{name}" if prefix else name
 
 
 def check_no_unknown(prefix: str, table: dict, known) -> None:
+    """Every key of ``table`` in ``known``, else the closest known one (or all) named."""
     for name in table:
         if name not in known:
-            raise unknown_key_error(prefix, name, known)
+            close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+            hint = f"; did you mean {show(close[0])}?" if close else \
+                "; allowed here: " + ", ".join(sorted(known))
+            raise CaseError(dotted(prefix, name), "unknown key" + hint)
 
 
 def as_table(key: str, value) -> dict:
@@ -153,7 +141,9 @@ def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
         return spec.default if applies and spec.default is not REQUIRED else OPTIONAL
     value = check_kind(key, table[name], spec.kind)
     if not applies:
-        raise CaseError(key, only_text(spec.only), table[name])
+        path, allowed = spec.only
+        raise CaseError(key, f"only used with {path} = " + " or ".join(map(show, allowed)),
+                        table[name])
     check_value(key, value, spec)
     return value
 
