@@ -71,12 +71,7 @@ def write_error_reason(exc: BaseException, directory) -> str:
     return text.splitlines()[0] if text else type(exc).__name__
 
 
-def temporary_pattern(path: Path, suffix: str = ".tmp") -> re.Pattern:
-    """Names mkstemp gives the temporaries of ``path`` (``.NAME.`` 8 random chars SUFFIX)."""
-    return re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}" + re.escape(suffix))
-
-
-def remove_stale_temporaries(path, suffixes=(".tmp",)) -> list[Path]:
+def remove_stale_temporaries(path) -> list[Path]:
     """Remove the temporaries a killed writer of ``path`` left beside it; returns them.
     Call it while holding the output's :class:`OutputLock` (no live writer then)."""
     path = Path(path)
@@ -85,9 +80,10 @@ def remove_stale_temporaries(path, suffixes=(".tmp",)) -> list[Path]:
         entries = list(path.parent.iterdir())
     except OSError:
         return removed
-    patterns = [temporary_pattern(path, s) for s in suffixes]
+    # the names atomic_write's mkstemp gives: .NAME. 8 random characters .tmp
+    pattern = re.compile(re.escape(f".{path.name}.") + r"[a-z0-9_]{8}\.tmp")
     for entry in entries:
-        if any(p.fullmatch(entry.name) for p in patterns) and entry.is_file():
+        if pattern.fullmatch(entry.name) and entry.is_file():
             with contextlib.suppress(OSError):
                 entry.unlink()
                 removed.append(entry)
