@@ -131,7 +131,6 @@ REGION = {"x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
 FIELD_TABLE = {"x": Key(NUMBERS, REQUIRED), **field_keys_1d(NUMBERS)}
 
 
-
 def domain_keys(axes: tuple, sides: tuple) -> dict:
     """[domain]: the bounds and cell count of each axis, then the type of each side."""
     keys = {}
