@@ -9,6 +9,9 @@ dx/2"). Not a test. Two commands:
 run: one run of bench/convergence_dt.py (the same outputs every 0.05 s, the same
 KEY=VALUE options: closure, model, splitting, order); it prints convergence_dt's row
 and saves x, the output times and the fields h_m, v, phi and p_e_base to FILE (.npz).
+Two diagnoses, not the Rondon case: ramp=W (m) starts from a column whose face is a
+linear ramp from H0 at L0 − W/2 to 0 at L0 + W/2 (the same volume), early=1 adds
+outputs every 2.5 ms before 0.1 s (the time steps then land on them too).
 
 table: from the saved runs (give them coarse to fine), at t = 2, 5, 10 s (or the times
 of t=) and the last output, the front − L0 (cm) of each measure below, then the increments between
@@ -46,13 +49,18 @@ def run(kind, nx, t_end, cfl, passes, path, opts):
     P = cd.case_params(kind, opts.pop("closure", None), opts.pop("model", None))
     splitting = opts.pop("splitting", "lie")
     order = int(opts.pop("order", 2))
+    ramp = float(opts.pop("ramp", 0.0))
+    early = opts.pop("early", "0") == "1"
     if opts:
         raise SystemExit(f"unknown option(s) {', '.join(opts)}")
     made = cd.counting()
     x, b, f = rondon.initial_fields(kind, nx)
+    if ramp > 0.0:
+        f["h_m"] = ramp_column(x, rondon.D.RONDON_CASES[kind]["H0"], ramp)
+        f["h_f"] = rondon.ETA0 - f["h_m"]
     times = np.unique(np.round(np.concatenate(
         [np.arange(0.0, t_end + 1e-9, 0.05), [t for t in REPORT_T if t <= t_end],
-         [t_end]]), 10))
+         [t_end]] + ([np.arange(0.0, min(t_end, 0.1), 0.0025)] if early else [])), 10))
     t0, c0 = time.perf_counter(), time.process_time()
     ds = solver1d.solve(P, x, b, f, bc=("wall", "wall"), t_end=t_end, times=times,
                         cfl=cfl, order=order, shear_passes=passes, splitting=splitting)
@@ -73,6 +81,18 @@ def run(kind, nx, t_end, cfl, passes, path, opts):
                         phi=ds.phi.values, p_e_base=ds.p_e_base.values,
                         info=np.array([kind, nx, cfl, passes, splitting, order, steps, pps,
                                        sps, cpu], dtype=object), allow_pickle=True)
+
+
+def ramp_column(x, H0, w):
+    """Cell averages of the column H0 on [0, L0 − w/2], falling linearly to 0 at L0 + w/2
+    (its volume: H0 L0)."""
+    a, c = L0 - w / 2, L0 + w / 2
+
+    def G(s):                                       # ∫_0^s of the profile / H0
+        s = np.clip(s, 0.0, c)
+        return np.where(s <= a, s, a + (s - a) - (s - a) ** 2 / (2 * w))
+    dx = x[1] - x[0]
+    return H0 * (G(x + dx / 2) - G(x - dx / 2)) / dx
 
 
 def quantile_front(x, h, q):
