@@ -11,7 +11,8 @@ KEY=VALUE options: closure, model, splitting, order); it prints convergence_dt's
 and saves x, the output times and the fields h_m, v, phi and p_e_base to FILE (.npz).
 Two diagnoses, not the Rondon case: ramp=W (m) starts from a column whose face is a
 linear ramp from H0 at L0 − W/2 to 0 at L0 + W/2 (the same volume), early=1 adds
-outputs every 2.5 ms before 0.1 s (the time steps then land on them too).
+outputs every 2.5 ms before 0.1 s (the time steps then land on them too), eta0=E (m)
+puts the fluid's free surface at E instead of rondon.ETA0.
 
 table: from the saved runs (give them coarse to fine), at t = 2, 5, 10 s (or the times
 of t=) and the last output, the front − L0 (cm) of each measure below, then the increments between
@@ -51,13 +52,14 @@ def run(kind, nx, t_end, cfl, passes, path, opts):
     order = int(opts.pop("order", 2))
     ramp = float(opts.pop("ramp", 0.0))
     early = opts.pop("early", "0") == "1"
+    eta0 = float(opts.pop("eta0", rondon.ETA0))
     if opts:
         raise SystemExit(f"unknown option(s) {', '.join(opts)}")
     made = cd.counting()
     x, b, f = rondon.initial_fields(kind, nx)
     if ramp > 0.0:
         f["h_m"] = ramp_column(x, rondon.D.RONDON_CASES[kind]["H0"], ramp)
-        f["h_f"] = rondon.ETA0 - f["h_m"]
+    f["h_f"] = eta0 - f["h_m"]
     times = np.unique(np.round(np.concatenate(
         [np.arange(0.0, t_end + 1e-9, 0.05), [t for t in REPORT_T if t <= t_end],
          [t_end]] + ([np.arange(0.0, min(t_end, 0.1), 0.0025)] if early else [])), 10))
