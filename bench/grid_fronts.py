@@ -3,6 +3,7 @@ dx/2"). Not a test. Two commands:
 
     PYTHONPATH=src .venv/bin/python bench/grid_fronts.py run KIND NX T_END CFL PASSES FILE [KEY=VAL ...]
     PYTHONPATH=src .venv/bin/python bench/grid_fronts.py table FILE [FILE ...] [t=T1,T2,...]
+    PYTHONPATH=src .venv/bin/python bench/grid_fronts.py flux FILE X1,X2,... T1,T2,...
     e.g. bench/grid_fronts.py run dense 200 12 0.45 12 /tmp/d200.npz splitting=lagged
          bench/grid_fronts.py table /tmp/d100.npz /tmp/d200.npz /tmp/d400.npz
 
@@ -28,7 +29,13 @@ successive files and the ratio of successive increments:
   the same ∫ h_m².
 
 It also prints, at 2 s, how many cells the front's tongue spans: the cells with
-FRONT_H < h_m < 5 mm and those with FRONT_H < h_m < 10 mm."""
+FRONT_H < h_m < 5 mm and those with FRONT_H < h_m < 10 mm.
+
+flux: the grain volume m = phi h_m that crosses the cell face nearest each X (m) over each
+interval [T_k, T_k+1] (s), from the change of ∫ m dx beyond the face (only the transport
+moves m), per unit time, against the advective flux m v at the face (the mean of its two
+cells' m v at each saved output, integrated over the interval by the trapezoid rule):
+where the first is the larger, the transport's numerical flux carries the difference."""
 import sys
 import time
 
@@ -156,12 +163,32 @@ def table(paths, report_t=REPORT_T):
               f"{int(np.sum((h > 1e-3) & (h < 1e-2)))}")
 
 
+def flux(path, faces, bounds):
+    r = np.load(path, allow_pickle=True)
+    x, t, h, v, phi = r["x"], r["time"], r["h_m"], r["v"], r["phi"]
+    m, dx = phi * h, x[1] - x[0]
+    print(f"{path}: nx = {r['info'][1]}; grain volume flux (m²/s): net across the face, "
+          "advective m v at the face")
+    for xf in faces:
+        j = int(np.argmin(abs(x - dx / 2 - xf)))               # the face x[j] - dx/2
+        print(f"face x = {100 * (x[j] - dx / 2):.2f} cm")
+        for a, b in zip(bounds, bounds[1:]):
+            ka, kb = int(np.argmin(abs(t - a))), int(np.argmin(abs(t - b)))
+            net = (m[kb, j:].sum() - m[ka, j:].sum()) * dx / (t[kb] - t[ka])
+            s = slice(ka, kb + 1)
+            mv = 0.5 * (m[s, j - 1] * v[s, j - 1] + m[s, j] * v[s, j])
+            adv = np.sum(0.5 * (mv[1:] + mv[:-1]) * np.diff(t[s])) / (t[kb] - t[ka])
+            print(f"  {t[ka]:6.3f} .. {t[kb]:6.3f} s: net {net:10.3e}, m v {adv:10.3e}")
+
+
 if __name__ == "__main__":
     a = sys.argv[1:]
     if a and a[0] == "table":
         ts = [s for s in a[1:] if s.startswith("t=")]
         files = [s for s in a[1:] if not s.startswith("t=")]
         table(files, *[[float(v) for v in ts[-1][2:].split(",")]] if ts else [])
+    elif a and a[0] == "flux":
+        flux(a[1], [float(v) for v in a[2].split(",")], [float(v) for v in a[3].split(",")])
     elif a and a[0] == "run":
         kw = dict(s.split("=", 1) for s in a[7:])
         run(a[1], int(a[2]), float(a[3]), float(a[4]), int(a[5]), a[6], kw)
