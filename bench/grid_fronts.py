@@ -16,8 +16,8 @@ outputs every 2.5 ms before 0.1 s (the time steps then land on them too), eta0=E
 puts the fluid's free surface at E instead of rondon.ETA0.
 
 table: from the saved runs (give them coarse to fine), at t = 2, 5, 10 s (or the times
-of t=) and the last output, the front − L0 (cm) of each measure below, then the increments between
-successive files and the ratio of successive increments:
+of t=) and the last output, the front − L0 (cm) of each measure below, then the
+increments between successive files and the ratio of successive increments:
 
 - h>H: where h_m crosses H (0.5, 1 = rondon.FRONT_H, 2, 5 mm; bench/convergence_dt.py's
   interpolation);
