@@ -1,7 +1,7 @@
 """Measures of the Rondon collapse's front under dx/2 (1D; docs/convergence.md, "Under
 dx/2"). Not a test. Two commands:
 
-    PYTHONPATH=src .venv/bin/python bench/grid_fronts.py run KIND NX T_END CFL PASSES FILE [KEY=VAL ...]
+    PYTHONPATH=src .venv/bin/python bench/grid_fronts.py run KIND NX T_END CFL PASSES FILE [K=V ...]
     PYTHONPATH=src .venv/bin/python bench/grid_fronts.py table FILE [FILE ...] [t=T1,T2,...]
     PYTHONPATH=src .venv/bin/python bench/grid_fronts.py flux FILE X1,X2,... T1,T2,...
     e.g. bench/grid_fronts.py run dense 200 12 0.45 12 /tmp/d200.npz splitting=lagged
