@@ -8,12 +8,12 @@ grids and initial fields through :mod:`dilaflow.case.fields1d` and
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
 from dilaflow.case.boundary import side_entries
-from dilaflow.case.fields1d import bed_profile, cell_centres, initial_fields
+from dilaflow.case.fields1d import bed_profile, centres, initial_fields
 from dilaflow.case.fields2d import build_grid_2d
 from dilaflow.case.schema import SIDES
 from dilaflow.errors import CaseError, CaseWarning, show
@@ -44,19 +44,19 @@ class Case:
     params: Params
     numerics: Numerics
     resolved: dict             # the resolved case, plain nested dict (TOML-ready)
-    source: str = "<case>"
+    source: str                # the case file
     init: dict | None = None   # dimension 0: phi, h_m, h_f, v, u, u_f
-    surface: str = "horizontal"
+    surface: str | None = None         # dimension 0: [initial] surface
     x: np.ndarray | None = None        # dimensions 1, 2: cell centres in x
     b: np.ndarray | None = None        # bed at cell centres: (nx,) in 1D, (ny, nx) in 2D
     fields: dict | None = None         # 1D: phi, h_m, h_f, v, u, u_f (nx,); 2D: the nine
                                        # solver2d fields phi, h_m, h_f, v_x, ..., u_f_y (ny, nx)
-    bc: tuple = ("wall", "wall")       # 1D: (left, right); 2D: (left, right, bottom, top);
+    bc: tuple = ()                     # 1D: (left, right); 2D: (left, right, bottom, top);
                                        # a side with values: a dict (case/boundary.py)
     y: np.ndarray | None = None        # dimension 2: cell centres in y
     crs_wkt: str | None = None         # dimension 2: CRS of a raster bed (WKT)
     output_path: str | None = None
-    description: str = field(default="")
+    description: str = ""
     overrides: tuple = ()              # the --set overrides applied (recorded in history)
 
 
@@ -109,12 +109,11 @@ def build_case(resolved: dict, source: str = "<case>") -> Case:
     if case["dimension"] == 2:
         g = build_grid_2d(resolved, simplified)
         check_built(resolved, g.b, g.fields)
-
         bc = side_entries(resolved["domain"], resolved.get("boundary", {}), SIDES[2])
         return Case(x=g.x, y=g.y, b=g.b, fields=g.fields, bc=bc, crs_wkt=g.crs_wkt,
                     **common)
     dom = resolved["domain"]
-    x = cell_centres(dom)
+    x = centres(dom["x_min"], dom["x_max"], dom["nx"])
     b = bed_profile(resolved["bed"], x)
     fields = initial_fields(resolved["initial"], x, b, simplified)
     check_built(resolved, b, fields)

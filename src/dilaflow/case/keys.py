@@ -21,6 +21,7 @@ REQUIRED = object()   # no default: the key must be given (when its ``only`` con
 OPTIONAL = object()   # no default: absent stays absent (cross-key rules decide)
 
 NUMBER, INTEGER, STRING, NUMBERS = "a number", "an integer", "a string", "a list of numbers"
+STRINGS, BOOLEAN = "a list of strings", "true or false"       # ensemble files
 
 
 @dataclass(frozen=True)
@@ -78,6 +79,10 @@ def check_kind(key: str, value, kind: str):
         return check_finite(key, value)
     if kind == NUMBERS and isinstance(value, list) and value and all(map(is_number, value)):
         return [check_finite(key, v, value) for v in value]
+    if kind == STRINGS and isinstance(value, list) and all(isinstance(v, str) for v in value):
+        return value
+    if kind == BOOLEAN and isinstance(value, bool):
+        return value
     raise CaseError(key, f"must be {kind}", value)
 
 
@@ -87,29 +92,18 @@ def check_finite(key: str, v, shown=None) -> float:
     return float(v)
 
 
-def choices_text(choices) -> str:
-    return "must be one of " + ", ".join(show(c) for c in choices)
-
-
 def check_value(key: str, value, spec: Key) -> None:
     if spec.choices and value not in spec.choices:
-        raise CaseError(key, choices_text(spec.choices), value)
+        raise CaseError(key, "must be one of " + ", ".join(map(show, spec.choices)), value)
     values = value if isinstance(value, list) else [value]
     if spec.check is not None and not all(spec.check.ok(v) for v in values):
         raise CaseError(key, spec.check.text + (" (every entry)" if spec.kind == NUMBERS else ""),
                         value)
 
 
-def only_text(only) -> str:
-    path, allowed = only
-    return f"only used with {path} = " + " or ".join(show(a) for a in allowed)
-
-
-def unknown_key_error(prefix: str, name: str, known) -> CaseError:
-    close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
-    hint = f"; did you mean {show(close[0])}?" if close else \
-        "; allowed here: " + ", ".join(sorted(known))
-    return CaseError(dotted(prefix, name), "unknown key" + hint)
+def check_increasing(key: str, values) -> None:
+    if any(b <= a for a, b in zip(values, values[1:])):
+        raise CaseError(key, "must be strictly increasing", values)
 
 
 def dotted(prefix: str, name: str) -> str:
@@ -117,9 +111,13 @@ def dotted(prefix: str, name: str) -> str:
 
 
 def check_no_unknown(prefix: str, table: dict, known) -> None:
+    """Every key of ``table`` in ``known``, else the closest known one (or all) named."""
     for name in table:
         if name not in known:
-            raise unknown_key_error(prefix, name, known)
+            close = difflib.get_close_matches(name, list(known), n=1, cutoff=0.6)
+            hint = f"; did you mean {show(close[0])}?" if close else \
+                "; allowed here: " + ", ".join(sorted(known))
+            raise CaseError(dotted(prefix, name), "unknown key" + hint)
 
 
 def as_table(key: str, value) -> dict:
@@ -143,7 +141,9 @@ def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
         return spec.default if applies and spec.default is not REQUIRED else OPTIONAL
     value = check_kind(key, table[name], spec.kind)
     if not applies:
-        raise CaseError(key, only_text(spec.only), table[name])
+        path, allowed = spec.only
+        raise CaseError(key, f"only used with {path} = " + " or ".join(map(show, allowed)),
+                        table[name])
     check_value(key, value, spec)
     return value
 

@@ -130,13 +130,18 @@ REGION = {"x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
           **field_keys_1d(NUMBER)}
 FIELD_TABLE = {"x": Key(NUMBERS, REQUIRED), **field_keys_1d(NUMBERS)}
 
-DOMAIN = {
-    "x_min": Key(NUMBER, REQUIRED),
-    "x_max": Key(NUMBER, REQUIRED),
-    "nx": Key(INTEGER, REQUIRED, ge(4)),
-    "bc_left": choice(*BCS, default="wall"),
-    "bc_right": choice(*BCS, default="wall"),
-}
+
+def domain_keys(axes: tuple, sides: tuple) -> dict:
+    """[domain]: the bounds and cell count of each axis, then the type of each side."""
+    keys = {}
+    for axis in axes:
+        keys.update({f"{axis}_min": Key(NUMBER), f"{axis}_max": Key(NUMBER),
+                     f"n{axis}": Key(INTEGER, REQUIRED, ge(4))})
+    return {**keys, **{f"bc_{side}": choice(*BCS, default="wall") for side in sides}}
+
+
+SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}
+DOMAIN = domain_keys(("x",), SIDES[1])
 
 BED = {
     "kind": choice("flat", "table", "gaussian", default="flat"),
@@ -157,7 +162,6 @@ BOUNDARY_SIDE = {
     "h_m": Key(NUMBER, OPTIONAL, ge(0)),      # prescribed depths, m
     "h_f": Key(NUMBER, OPTIONAL, ge(0)),
 }
-SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}
 HYDROGRAPH = {"t": Key(NUMBERS, REQUIRED),
               **{name: Key(NUMBERS, OPTIONAL, key.check)
                  for name, key in BOUNDARY_SIDE.items()}}
@@ -185,14 +189,7 @@ def field_keys_2d(default_h_m=OPTIONAL, velocity_default=OPTIONAL) -> dict:
     return keys
 
 
-DOMAIN_2D = {
-    "x_min": Key(NUMBER, REQUIRED), "x_max": Key(NUMBER, REQUIRED),
-    "nx": Key(INTEGER, REQUIRED, ge(4)),
-    "y_min": Key(NUMBER, REQUIRED), "y_max": Key(NUMBER, REQUIRED),
-    "ny": Key(INTEGER, REQUIRED, ge(4)),
-    "bc_left": choice(*BCS, default="wall"), "bc_right": choice(*BCS, default="wall"),
-    "bc_bottom": choice(*BCS, default="wall"), "bc_top": choice(*BCS, default="wall"),
-}
+DOMAIN_2D = domain_keys(("x", "y"), SIDES[2])
 
 GAUSSIAN_2D = ("bed.kind", ("gaussian",))
 RASTER_BED = ("bed.kind", ("raster",))
@@ -212,21 +209,21 @@ INITIAL_2D = {**field_keys_2d(default_h_m=0.0, velocity_default=0.0),
               "phi": Key(NUMBER, REQUIRED)}
 
 REGION_KEY = "initial.region.shape"
-RECTANGLE, ROUND = ("rectangle",), ("disc", "ellipse")
+
+
+def shape_keys(shapes: tuple, names: tuple, kind=NUMBER, check=None) -> dict:
+    """Required keys of an [[initial.region]] that exist only for the ``shapes``."""
+    return {name: Key(kind, REQUIRED, check, only=(REGION_KEY, shapes)) for name in names}
+
+
 REGION_2D = {
     "shape": choice(*SHAPES),
-    "x_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "x_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "y_min": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "y_max": Key(NUMBER, REQUIRED, only=(REGION_KEY, RECTANGLE)),
-    "center_x": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
-    "center_y": Key(NUMBER, REQUIRED, only=(REGION_KEY, ROUND)),
-    "radius": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("disc",))),
-    "radius_x": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
-    "radius_y": Key(NUMBER, REQUIRED, gt(0), only=(REGION_KEY, ("ellipse",))),
+    **shape_keys(("rectangle",), ("x_min", "x_max", "y_min", "y_max")),
+    **shape_keys(("disc", "ellipse"), ("center_x", "center_y")),
+    **shape_keys(("disc",), ("radius",), check=gt(0)),
+    **shape_keys(("ellipse",), ("radius_x", "radius_y"), check=gt(0)),
     "angle_deg": Key(NUMBER, 0.0, only=(REGION_KEY, ("ellipse",))),
-    "x": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
-    "y": Key(NUMBERS, REQUIRED, only=(REGION_KEY, ("polygon",))),
+    **shape_keys(("polygon",), ("x", "y"), NUMBERS),
     **field_keys_2d(),
 }
 

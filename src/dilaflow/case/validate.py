@@ -8,14 +8,16 @@ are data in :mod:`dilaflow.case.schema`; the 2D tables are checked in
 """
 from __future__ import annotations
 
+from itertools import accumulate
 from pathlib import Path, PurePosixPath, PureWindowsPath
 
 from dilaflow.case import schema as S
 from dilaflow.case.boundary import validate_boundary
-from dilaflow.case.domain2d import default_theta, validate_grid_2d
-from dilaflow.case.fields1d import check_field_values, check_phi
-from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_no_unknown, \
-    take_table
+from dilaflow.case.domain2d import check_bounds, check_domain, default_theta, \
+    validate_grid_2d
+from dilaflow.case.fields1d import check_field_values, check_phi, h_f_of_water_table
+from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_increasing, \
+    check_no_unknown, take_table
 from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
@@ -29,12 +31,14 @@ from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
 DEFAULT_SOURCE_PASSES = 12
 
 
-def table_at(raw: dict, name: str, required: bool) -> dict:
+def table_at(raw: dict, key: str, required: bool = False) -> dict:
+    """The table ``key`` (dotted: ``raw`` holds its last part) of ``raw``; {} if absent."""
+    name = key.rpartition(".")[2]
     if name not in raw:
         if required:
-            raise CaseError(name, f"required table [{name}] missing")
+            raise CaseError(key, f"required table [{key}] missing")
         return {}
-    return as_table(name, raw[name])
+    return as_table(key, raw[name])
 
 
 def validate(raw: dict, base_dir=None) -> dict:
@@ -60,7 +64,7 @@ def validate(raw: dict, base_dir=None) -> dict:
     if case["dimension"] in (1, 2):
         out["boundary"] = validate_boundary(raw.get("boundary"), out["domain"],
                                             S.SIDES[case["dimension"]], ctx)
-    out["output"] = take_table("output", table_at(raw, "output", False), S.OUTPUT, ctx)
+    out["output"] = take_table("output", table_at(raw, "output"), S.OUTPUT, ctx)
     if "path" in out["output"]:
         check_output_path(out["output"]["path"])
     check_ranges(out)
@@ -74,17 +78,12 @@ def validate(raw: dict, base_dir=None) -> dict:
 
 def check_output_path(text: str) -> None:
     """[output] path: relative, inside the working directory (``-o`` may go anywhere)."""
-    inside = "relative path that stays inside the working directory (-o may name any path)"
     parts = PurePosixPath(text.replace("\\", "/")).parts
-    if not text.strip() or "\0" in text:
-        raise CaseError("output.path", f"must be a {inside}", text)
-    if PurePosixPath(text).is_absolute() or PureWindowsPath(text).drive or text.startswith("~"):
-        raise CaseError("output.path", f"must be a {inside}", text)
-    depth = 0
-    for part in parts:
-        depth += -1 if part == ".." else 0 if part == "." else 1
-        if depth < 0:
-            raise CaseError("output.path", f"must be a {inside}", text)
+    depths = accumulate(-1 if part == ".." else 0 if part == "." else 1 for part in parts)
+    if (not text.strip() or "\0" in text or PurePosixPath(text).is_absolute()
+            or PureWindowsPath(text).drive or text.startswith("~") or min(depths, default=0) < 0):
+        raise CaseError("output.path", "must be a relative path that stays inside the working "
+                        "directory (-o may name any path)", text)
 
 
 def check_sections(raw: dict, dimension: int) -> None:
@@ -98,15 +97,11 @@ def check_sections(raw: dict, dimension: int) -> None:
 
 def validate_physics(table: dict, ctx: dict) -> dict:
     phys = take_table("physics", table, S.PHYSICS, ctx, children=("p_eq", "drag"))
-    phys["p_eq"] = take_table("physics.p_eq", sub_table(table, "physics", "p_eq"), S.P_EQ, ctx)
-    phys["drag"] = take_table("physics.drag", sub_table(table, "physics", "drag"), S.DRAG, ctx)
+    phys["p_eq"] = take_table("physics.p_eq", table_at(table, "physics.p_eq"), S.P_EQ, ctx)
+    phys["drag"] = take_table("physics.drag", table_at(table, "physics.drag"), S.DRAG, ctx)
     check_densities(phys)
     ctx["physics.rho_f"] = phys["rho_f"]
     return phys
-
-
-def sub_table(table: dict, prefix: str, name: str) -> dict:
-    return as_table(f"{prefix}.{name}", table[name]) if name in table else {}
 
 
 def check_densities(phys: dict) -> None:
@@ -156,11 +151,6 @@ def dilates(ctx: dict) -> bool:
     return limit != "shallow_water" and LIMITS[limit].get("closure") != "none"
 
 
-def check_increasing(key: str, values) -> None:
-    if any(b <= a for a, b in zip(values, values[1:])):
-        raise CaseError(key, "must be strictly increasing", values)
-
-
 def validate_initial_0d(table: dict, ctx: dict) -> dict:
     init = take_table("initial", table, S.INITIAL_0D, ctx)
     if ctx["physics.limit"] in ("shallow_water", "two_layer"):
@@ -172,8 +162,8 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
         raise CaseError("initial.water_table", "give either initial.h_f or "
                         "initial.water_table, not both", init["water_table"])
     if "water_table" in init:        # height of the fluid surface above the bed
-        wt, h_m = init.pop("water_table"), init["h_m"]
-        init["h_f"] = wt - h_m if wt >= h_m else -(1.0 - init["phi"]) * (h_m - wt)
+        init["h_f"] = float(h_f_of_water_table(init.pop("water_table"), 0.0, init["h_m"],
+                                               init["phi"]))
     init.setdefault("h_f", 0.0)
     lowest = -(1.0 - init["phi"]) * init["h_m"]
     if init["h_f"] < lowest:
@@ -188,15 +178,8 @@ def validate_initial_0d(table: dict, ctx: dict) -> dict:
 
 def validate_grid(raw: dict, out: dict, ctx: dict) -> None:
     dom = out["domain"] = take_table("domain", table_at(raw, "domain", True), S.DOMAIN, ctx)
-    if dom["x_max"] <= dom["x_min"]:
-        raise CaseError("domain.x_max", f"must be > domain.x_min = {show(dom['x_min'])}",
-                        dom["x_max"])
-    sides = (dom["bc_left"], dom["bc_right"])
-    if "periodic" in sides and sides != ("periodic", "periodic"):
-        other = "bc_right" if dom["bc_left"] == "periodic" else "bc_left"
-        raise CaseError(f"domain.{other}", '"periodic" must be set on both sides',
-                        dom[other])
-    bed = out["bed"] = take_table("bed", table_at(raw, "bed", False), S.BED, ctx)
+    check_domain(dom, ("x",))
+    bed = out["bed"] = take_table("bed", table_at(raw, "bed"), S.BED, ctx)
     if bed["kind"] == "table":
         check_table("bed", bed, ("b",), dom)
     initial = table_at(raw, "initial", True)
@@ -239,13 +222,7 @@ def validate_initial_1d(table: dict, dom: dict, ctx: dict) -> dict:
 def validate_region(i: int, region, dom: dict, ctx: dict) -> dict:
     prefix = f"initial.region[{i}]"
     reg = take_table(prefix, as_table(prefix, region), S.REGION, ctx)
-    if reg["x_max"] <= reg["x_min"]:
-        raise CaseError(f"{prefix}.x_max", f"must be > {prefix}.x_min = {show(reg['x_min'])}",
-                        reg["x_max"])
-    for end in ("x_min", "x_max"):
-        if not dom["x_min"] <= reg[end] <= dom["x_max"]:
-            raise CaseError(f"{prefix}.{end}", f"must lie in the domain [{show(dom['x_min'])}, "
-                            f"{show(dom['x_max'])}]", reg[end])
+    check_bounds(prefix, reg, ("x",), dom)
     if not any(name in reg for name in S.FIELDS):
         raise CaseError(prefix, "sets no field; give at least one of " + ", ".join(S.FIELDS))
     check_field_values(prefix, reg, ctx)

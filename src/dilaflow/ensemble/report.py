@@ -7,6 +7,8 @@ and, in 2D, DIR/maps/*.tif.
 """
 from __future__ import annotations
 
+import contextlib
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -15,12 +17,12 @@ import xarray as xr
 from dilaflow.ensemble.member import read_member
 from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
+from dilaflow.ensemble.spec import DEFAULT_H_THRESHOLD, DEFAULT_REPORT
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import write_netcdf, write_text
+from dilaflow.io.variables import MAX_FIELDS
 
-DEFAULT_REPORT = {"thresholds": {}, "percentiles": [5.0, 50.0, 95.0]}   # as spec.parse_report
-MAP_FIELDS = ("h_m_max", "speed_max", "p_e_base_max", "p_e_base_min", "arrival_time",
-              "h_f_max")
+MAP_FIELDS = MAX_FIELDS + ("h_f_max",)
 
 
 def gather(out) -> xr.Dataset:
@@ -82,18 +84,19 @@ def measure_names(ds: xr.Dataset) -> list[str]:
             and not k.startswith("param_") and k not in ("status", "error", "wall_s")]
 
 
-def products(ds: xr.Dataset, report: dict | None = None, h_threshold: float = 1e-4) \
-        -> xr.Dataset:
+@contextlib.contextmanager
+def empty_slices_quiet():
+    """numpy's warnings on cells no member reaches (NaN arrival: NaN products) held back."""
+    with warnings.catch_warnings():
+        for text in ("All-NaN slice", "Degrees of freedom", "Mean of empty slice"):
+            warnings.filterwarnings("ignore", text, RuntimeWarning)
+        yield
+
+
+@empty_slices_quiet()
+def products(ds: xr.Dataset, report: dict | None = None,
+             h_threshold: float = DEFAULT_H_THRESHOLD) -> xr.Dataset:
     """Add the probability, percentile, envelope and sensitivity products to ``ds``."""
-    import warnings
-    with warnings.catch_warnings():     # cells no member reaches: NaN arrival, NaN products
-        warnings.filterwarnings("ignore", "All-NaN slice", RuntimeWarning)
-        warnings.filterwarnings("ignore", "Degrees of freedom", RuntimeWarning)
-        warnings.filterwarnings("ignore", "Mean of empty slice", RuntimeWarning)
-        return _products(ds, report, h_threshold)
-
-
-def _products(ds: xr.Dataset, report: dict | None, h_threshold: float) -> xr.Dataset:
     report = report or DEFAULT_REPORT
     done = ds["status"] == "done"
     sub = ds.isel(member=np.nonzero(done.values)[0])
@@ -183,7 +186,7 @@ def stored_settings(out: Path) -> tuple[dict, float]:
     if p.is_file():
         s = json.loads(p.read_text())
         return s["report"], s["h_threshold"]
-    return DEFAULT_REPORT, 1e-4
+    return DEFAULT_REPORT, DEFAULT_H_THRESHOLD
 
 
 def save_settings(out, ens) -> None:
@@ -213,45 +216,45 @@ def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:
     return paths
 
 
+def md_table(head, rows) -> list[str]:
+    """The lines of a markdown table: the header, its rule, one line per row of texts."""
+    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+            + ["| " + " | ".join(r) + " |" for r in rows])
+
+
 def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     lines = [f"# Ensemble {ds.attrs['ensemble']}", "",
              f"{ds.attrs['n_members']} members ({ds.attrs['sampling']}, seed "
              f"{ds.attrs['seed']}): {ds.attrs['n_done']} done, {ds.attrs['n_failed']} "
              "failed.", ""]
-    failed = [(int(m), str(e)) for m, s, e in zip(ds.member.values, ds.status.values,
-                                                   ds.error.values) if s == "failed"]
+    failed = [[str(int(m)), str(e)] for m, s, e in zip(ds.member.values, ds.status.values,
+                                                        ds.error.values) if s == "failed"]
     if failed:
-        lines += ["## Failed members", "", "| member | error |", "|---|---|"]
-        lines += [f"| {m} | {e} |" for m, e in failed] + [""]
+        lines += ["## Failed members", "", *md_table(["member", "error"], failed), ""]
     measures = list(ds.coords["measure"].values) if "measure" in ds.coords else []
     params = list(ds.coords["parameter"].values) if "parameter" in ds.coords else []
     if measures:
         done = ds.isel(member=np.nonzero((ds.status == "done").values)[0])
         pct = ds.percentile.values
-        lines += ["## Scalar measures", "", "| measure | mean | " +
-                  " | ".join(f"p{p:g}" for p in pct) + " |",
-                  "|---|---|" + "---|" * len(pct)]
+        rows = []
         for m in measures:
             v = done[m].values
             ok = np.isfinite(v).any()
             q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
-            mean = np.nanmean(v) if ok else np.nan
-            lines.append(f"| {m} | {mean:.6g} | " + " | ".join(f"{x:.6g}" for x in q) + " |")
-        lines += ["", "## Sensitivity: rank correlation (Spearman)", "",
-                  "| measure | " + " | ".join(params) + " |", "|---|" + "---|" * len(params)]
-        for i, m in enumerate(measures):
-            lines.append(f"| {m} | " + " | ".join(f"{v:+.3f}" for v in
-                                                  ds.rank_correlation.values[i]) + " |")
+            rows.append([m, f"{np.nanmean(v) if ok else np.nan:.6g}", *(f"{x:.6g}" for x in q)])
+        lines += ["## Scalar measures", "",
+                  *md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
+                  "", "## Sensitivity: rank correlation (Spearman)", "",
+                  *md_table(["measure", *params], [[m, *(f"{v:+.3f}" for v in rho)] for m, rho
+                                                   in zip(measures, ds.rank_correlation.values)])]
         if "sobol_S1" in ds:
+            s1, c1, st, ct = (ds[k].values for k in ("sobol_S1", "sobol_S1_conf", "sobol_ST",
+                                                     "sobol_ST_conf"))
+            rows = [[m, *(f"{s1[i, j]:.3f} +- {c1[i, j]:.3f} / {st[i, j]:.3f} +- "
+                          f"{ct[i, j]:.3f}" for j in range(len(params)))]
+                    for i, m in enumerate(measures)]
             lines += ["", "## Sensitivity: Sobol' indices (first order S1 / total ST, "
-                      "+- 95 % bootstrap half-width)", "",
-                      "| measure | " + " | ".join(params) + " |",
-                      "|---|" + "---|" * len(params)]
-            for i, m in enumerate(measures):
-                cells = [f"{ds.sobol_S1.values[i, j]:.3f} +- {ds.sobol_S1_conf.values[i, j]:.3f}"
-                         f" / {ds.sobol_ST.values[i, j]:.3f} +- "
-                         f"{ds.sobol_ST_conf.values[i, j]:.3f}" for j in range(len(params))]
-                lines.append(f"| {m} | " + " | ".join(cells) + " |")
+                      "+- 95 % bootstrap half-width)", "", *md_table(["measure", *params], rows)]
     if paths:
         lines += ["", "## Figures and maps", ""]
         lines += [f"- {Path(p).relative_to(out)}" for p in paths]

@@ -7,15 +7,13 @@ of unsaturated columns): docs/plots.md. Every line carries a label naming its va
 """
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import xarray as xr
 from matplotlib.figure import Figure
 
 from dilaflow.errors import DilaflowError, OutputError
-from dilaflow.plot.canvas import axis_label, corner_text, new_figure, save_figure, set_title, \
-    span, time_colors, title_of
+from dilaflow.plot.canvas import axis_label, corner_text, new_figure, panel_grid, save_figure, \
+    set_title, span, time_colors, title_of
 from dilaflow.plot.dataset import bed_of, constant, dry_threshold, finite_values, free_surface, \
     has_layer, is_unsaturated, layer_of_field, main_layer, saturated_thickness, select_times, \
     water_table_inside, wet_values
@@ -65,7 +63,7 @@ def plot_0d(ds: xr.Dataset) -> Figure:
     if count == 0:
         raise OutputError("0D output without any time series to plot")
     fig = new_figure(10, 3.6 * -(-count // 2) + 0.6)
-    axes = grid_axes(fig, count, sharex=True)
+    axes = panel_grid(fig, count, sharex=True)
     for ax, (title, names, ylabel) in zip(axes, panels):
         series_panel(ax, ds, t, [(n, s) for n, s in names if n in has], title, ylabel)
     if energy:
@@ -78,15 +76,6 @@ def plot_0d(ds: xr.Dataset) -> Figure:
         ax.ticklabel_format(axis="y", useOffset=False)
     set_title(fig, title_of(ds))
     return fig
-
-
-def grid_axes(fig, n: int, sharex: bool = False) -> list:
-    cols = min(n, 2)
-    rows = -(-n // cols)
-    axes = list(np.atleast_1d(fig.subplots(rows, cols, squeeze=False, sharex=sharex).ravel()))
-    for ax in axes[n:]:
-        fig.delaxes(ax)
-    return axes[:n]
 
 
 def series_panel(ax, ds, t, names, title: str, ylabel: str) -> None:
@@ -170,7 +159,8 @@ def plot_1d(ds: xr.Dataset, times=None) -> Figure:
     if lay.separate_surface:
         surface_panel(axes["surface"], ds, idx)
     layers_panel(axes["layers"], ds, idx, surface=lay.fluid and not lay.separate_surface)
-    note_constants(axes["layers"], lay.notes)
+    if lay.notes:                   # fields that keep one value over the run: no panel
+        corner_text(axes["layers"], "; ".join(lay.notes), "constants", "small")
     if lay.phi:
         profile_panel(axes["phi"], ds, idx, (("phi", "-"),), "solid volume fraction "
                       "(dry bed blank)", axis_label(ds, "phi"))
@@ -245,12 +235,6 @@ def shade_grains(ax, ds: xr.Dataset, i: int, unsaturated: bool) -> list:
                             label="dry grains", **DRY_SHADE)]
 
 
-def note_constants(ax, notes) -> None:
-    """Fields that keep one value over the whole run (no panel of their own), inside ``ax``."""
-    if notes:
-        corner_text(ax, "; ".join(notes), "constants", "small")
-
-
 def surface_panel(ax, ds: xr.Dataset, idx) -> None:
     """The free surface b + h_m + h_f alone, on its own scale (far above the mixture)."""
     x, b = ds["x"].values, bed_of(ds)
@@ -284,8 +268,3 @@ def xt_panel(fig, ax, ds, name: str) -> None:
     fig.colorbar(mesh, ax=ax, label=axis_label(ds, name))
     ax.set_title(f"x-t diagram of {name} (dry: blank)")
     ax.set_ylabel("time [s]")
-
-
-def default_figure_path(nc_path) -> Path:
-    return Path(nc_path).with_suffix(".png")
-

@@ -29,9 +29,9 @@ EARLY_FRAC = 0.1        # early sign of p_e: mean over the first EARLY_FRAC of t
 H_F0 = 0.05             # fluid depth above the layer (m); irrelevant with a horizontal surface
 
 
-def params(consts: dict, *, setup=D.PAILHA_SETUP):
+def params(consts: dict):
     """Params of the Pailha layer with the calibrated constants ``consts``."""
-    return lab_params(consts, setup, setup["h_m"])
+    return lab_params(consts, D.PAILHA_SETUP, D.PAILHA_SETUP["h_m"])
 
 
 def window(phi0: float) -> float:
@@ -79,25 +79,21 @@ def compare(phi0: float, ds) -> dict:
     t = ds.time.values
     vm, pm = ds.v_surface.values, ds.p_e_base.values
     tw = window(phi0)
-    tm_grid = t[t <= tw + 1e-9]
-    t_dp, p_dp = M.signed_peak(pd.x, pd.y)
+    _, p_dp = M.signed_peak(pd.x, pd.y)
     # the model's pressure on the data's abscissae: its peak and early sign are taken on
     # the sampling of the measurement (a sub-millisecond transient of the model at the
     # release is not a peak the gauge could record)
     p_on = np.interp(pd.x, t, pm)
-    t_mp, p_mp = M.signed_peak(pd.x, p_on, t_max=tw)
+    _, p_mp = M.signed_peak(pd.x, p_on, t_max=tw)
     tv = float(vd.x[-1])                     # the velocity record's own window
     d_data = M.delay_time(vd.x, vd.y, DELAY_FRAC, t_max=tv)
     d_model = M.delay_time(t, vm, DELAY_FRAC, t_max=tv)
     return dict(
-        phi0=phi0, window=tw, n_model=int(tm_grid.size),
-        rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),
-        vmax_model=float(vm[t <= tv + 1e-9].max()),
+        phi0=phi0, rms_v=M.rms_error(vd.x, vd.y, t, vm), vmax_data=float(vd.y.max()),
         rms_p=M.rms_error(pd.x, pd.y, t, pm), pmax_data=float(np.abs(pd.y).max()),
         delay_data=d_data, delay_model=d_model,
-        delay_ratio=d_model / d_data if d_data > 0 else math.nan,
-        peak_p_data=p_dp, peak_p_model=p_mp, t_peak_p_data=t_dp, t_peak_p_model=t_mp,
-        peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
+        delay_ratio=d_model / d_data if d_data > 0 else math.nan, peak_p_data=p_dp,
+        peak_p_model=p_mp, peak_p_err=p_mp - p_dp, peak_p_err_pct=M.rel_error(p_mp, p_dp),
         sign_data=early_sign(pd.x, pd.y, tw), sign_model=early_sign(pd.x, p_on, tw),
     )
 
@@ -110,7 +106,8 @@ def objective(phi0: float, ds) -> float:
 
 def figure(phi0: float, ds, path, role: str):
     """Data points over model curves: surface velocity and basal excess pressure."""
-    from dilaflow.validation.report import new_figure, pressure_panel, save_figure
+    from dilaflow.plot.canvas import save_figure
+    from dilaflow.validation.report import new_figure, pressure_panel
     vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
     fig, ax = new_figure(1, 2)
     t = ds.time.values
@@ -125,7 +122,8 @@ def figure(phi0: float, ds, path, role: str):
 
 def delay_figure(rows: list[dict], path):
     """Delay before acceleration against phi0, data vs model."""
-    from dilaflow.validation.report import new_figure, save_figure
+    from dilaflow.plot.canvas import save_figure
+    from dilaflow.validation.report import new_figure
     fig, ax = new_figure(1, 1, width=5.5)
     phi = [r["phi0"] for r in rows]
     ax[0, 0].semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")
