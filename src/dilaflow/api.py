@@ -68,13 +68,14 @@ def first_run_helper(case: Case):
     """On the first 2D run of a machine, the second process that compiles the kernels the
     run reaches after its first source step (solvers/warm2d.py); otherwise inert."""
     from dilaflow.progress import kernels_compiled
+    from dilaflow.solvers.defaults import DEFAULT_LIMITER
     from dilaflow.solvers.warm2d import Helper
     num = case.numerics
     needed = case.dimension == 2 and not kernels_compiled(2) and Helper.useful()
     if not needed:
         return Helper(False, *(None,) * 10)
     return Helper(True, case.params, case.x, case.y, case.b, case.fields, case.bc, num.order,
-                  "minmod", num.cfl, num.source_passes)
+                  DEFAULT_LIMITER, num.cfl, num.source_passes)
 
 
 def first_report_stops(notice, inner):
