@@ -4,6 +4,7 @@ check of the settings both solvers take."""
 import numpy as np
 
 from dilaflow.numerics.splitting import LAGGED, LIE, SPLITTINGS, STRANG2
+from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
 
 # cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
 DEFAULT_CFL = {1: 0.45, 2: 0.25}
@@ -19,12 +20,21 @@ DEFAULT_SPLITTING = SPLITTINGS[LIE]     # the solvers' keyword; a case file wher
 DEFAULT_SPLITTING_DILATING = SPLITTINGS[LAGGED]
 
 
-def check_settings(order, cfl, splitting, splittings, shear_passes):
+def check_reconstruction(reconstruction):
+    """reconstruction: a name of muscl.RECONSTRUCTIONS (ValueError naming it otherwise)."""
+    if not isinstance(reconstruction, str) or reconstruction not in RECONSTRUCTIONS:
+        raise ValueError(f"reconstruction={reconstruction!r}: must be one of "
+                         + ", ".join(map(repr, RECONSTRUCTIONS)))
+
+
+def check_settings(order, cfl, splitting, splittings, shear_passes, reconstruction):
     """ValueError naming the setting unless order is 1 or 2, 0 < cfl < 1, splitting one of
-    splittings (those of the solver) and shear_passes an integer >= 1."""
+    splittings (those of the solver), shear_passes an integer >= 1 and reconstruction a
+    name of muscl.RECONSTRUCTIONS."""
     if order not in (1, 2) or not 0.0 < cfl < 1.0 or splitting not in splittings:
         raise ValueError(f"order={order!r} (1|2), cfl={cfl!r} (0, 1), splitting="
                          f"{splitting!r} ({'|'.join(map(repr, splittings))})")
     if (isinstance(shear_passes, bool) or not isinstance(shear_passes, (int, np.integer))
             or shear_passes < 1):
         raise ValueError(f"shear_passes={shear_passes!r}: must be an integer >= 1")
+    check_reconstruction(reconstruction)

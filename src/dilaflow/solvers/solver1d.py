@@ -27,10 +27,10 @@ from dilaflow.numerics.ghosts import side_speed
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, RECONSTRUCTIONS, limiter_code
+from dilaflow.numerics.transport.muscl import EPS_PHASE, limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
-    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_settings
+    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_reconstruction, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
@@ -231,8 +231,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
           limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING, shear_passes=1,
           reconstruction=DEFAULT_RECONSTRUCTION):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
-    check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes)
-    check_reconstruction(reconstruction)
+    check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
@@ -284,13 +283,6 @@ def source_counts(sv):
     return {"source_extrapolated_steps": int(counts[sp.N_EXTRAPOLATED]),
             "source_kept_steps": int(counts[sp.N_KEPT]),
             "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
-
-
-def check_reconstruction(reconstruction):
-    """reconstruction: a name of muscl.RECONSTRUCTIONS (ValueError naming it otherwise)."""
-    if not isinstance(reconstruction, str) or reconstruction not in RECONSTRUCTIONS:
-        raise ValueError(f"reconstruction={reconstruction!r}: must be one of "
-                         + ", ".join(map(repr, RECONSTRUCTIONS)))
 
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],

@@ -27,8 +27,7 @@ from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import load_checkpoint, positivity_tol
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
-from dilaflow.solvers.solver1d import NDIAG, check_reconstruction, initial_rest, keep_lag, \
-    source_counts
+from dilaflow.solvers.solver1d import NDIAG, initial_rest, keep_lag, source_counts
 from dilaflow.solvers.stepper2d import Stepper2D
 from dilaflow.solvers.timeloop import TimeLoop, run_attrs
 
@@ -73,8 +72,7 @@ class _Run(TimeLoop):
 
 def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1,
            splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
-    check_settings(order, cfl, splitting, SPLITTINGS_BOTH, shear_passes)
-    check_reconstruction(reconstruction)
+    check_settings(order, cfl, splitting, SPLITTINGS_BOTH, shear_passes, reconstruction)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes, splitting, reconstruction)
     U = initial_state(grid, fields)
