@@ -216,10 +216,7 @@ PARALLEL = ParallelOptions(dict(prange=True, fusion=False, comprehension=False,
 
 
 def kernel(fn=None, *, cold=False, **options):
-    """``@kernel`` or ``@kernel(**options)``: numba.njit with OPTIONS and these options;
-    ``parallel=True`` is PARALLEL; ``cold=True``, and every ``forceinline=True`` or
-    ``_nrt=False`` kernel (called from compiled code only): compiled at LLVM level
-    COLD_OPT (module doc)."""
+    """``@kernel`` or ``@kernel(**options)`` (module doc)."""
     if fn is None:
         return lambda f: kernel(f, cold=cold, **options)
     if options.get("parallel") is True:
@@ -276,21 +273,14 @@ def python_callees(f, glob):
 
 
 def serial(dispatcher, one_row=False):
-    """The serial twin of a kernel: the same source compiled without ``parallel`` (a
-    ``prange`` is then a ``range``), its callees replaced by their serial twins; the kernel
-    itself where nothing in its call tree is parallel. The 1D solver runs the source step
-    of both dimensions on one row of cells inside its compiled time loop, where each
-    parallel loop would cost a thread launch (~5 us) for a few hundred cells. A twin is a
-    module-level function of its own name (``NAME_serial``), so numba caches it on disk
-    beside the parallel one. The twin sees the globals of the kernel's module as they are
-    when it is made: make it after the last kernel of that module.
-
-    one_row: the twin only ever runs on one row of cells (a 1D state as (rows, 1, N)); in
-    its tree the global ``ONE_ROW`` is True (``NAME_row``), so that the y passes of a
-    kernel, written ``if not ONE_ROW and ydim(U):``, are pruned by numba before typing
-    and their kernels are not compiled (``ONE_ROW`` is False in the kernels themselves).
-    A one-row twin is called from compiled code only (the 1D time loop, the 1D entry
-    points), which optimises its code again: it is compiled at COLD_OPT (module doc)."""
+    """The serial twin of a kernel (docs/architecture.md, "One source step, one
+    transport, one set of reductions for both dimensions"): the same source compiled
+    without ``parallel``, its callees replaced by their serial twins; the kernel itself
+    where nothing in its call tree is parallel. A twin is a module-level function of its
+    own name (``NAME_serial``, cached on disk) that sees the globals of the kernel's
+    module as they are when it is made: make it after the last kernel of that module.
+    one_row: the twin runs on one row of cells only; in its tree the global ``ONE_ROW``
+    is True (``NAME_row``), and it is compiled at COLD_OPT (module doc)."""
     key = (dispatcher, one_row)
     if key in _TWINS:
         return _TWINS[key]
@@ -325,12 +315,8 @@ _PY_TWINS = {}
 
 def python_twin(dispatcher):
     """The source of an orchestration kernel run by the Python interpreter: its
-    ``inline="always"`` callees (orchestration and small helpers of tuples and flags) by
-    their own Python twins, every other kernel through its dispatcher, which numba
-    compiles at its first call. A 2D source step runs its orchestration so
-    (step.source_step2d): one kernel call per pass over the grid, a few microseconds
-    beside the milliseconds of the pass, and only the kernels a run reaches are compiled,
-    without a module that holds their whole call tree once more (numerics/__init__.py,
+    ``inline="always"`` callees by their own Python twins, every other kernel through its
+    dispatcher, compiled at its first call (step.source_step2d; numerics/__init__.py,
     "Rules of compile time"). The kernels get the argument types they get in compiled
     code (int64, bool, tuples of int64) and so the same results."""
     if dispatcher in _PY_TWINS:

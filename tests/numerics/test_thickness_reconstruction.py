@@ -18,7 +18,8 @@ THICK = [(2, limiter_code("minmod", "thickness")), (2, limiter_code("mc", "thick
 
 
 def test_limiter_codes():
-    assert limiter_code() == LIM_MINMOD and limiter_code("mc") == LIM_MC
+    assert limiter_code("minmod", "surfaces") == LIM_MINMOD
+    assert limiter_code("mc", "surfaces") == LIM_MC
     assert limiter_code("mc", "thickness") == LIM_MC + RECON_THICKNESS
 
 

@@ -17,8 +17,7 @@ from dilaflow.case import schema as S
 from dilaflow.case.fields1d import check_phi
 from dilaflow.case.keys import as_table, check_increasing, check_no_unknown, take_table
 from dilaflow.errors import CaseError
-
-VALUES = ("q_m", "phi", "q_f", "h_m", "h_f")   # solvers/record1d.SIDE_VALUES
+from dilaflow.solvers.record1d import SIDE_VALUES as VALUES
 
 
 def validate_boundary(raw, dom: dict, sides: tuple, ctx: dict) -> dict:

@@ -1,55 +1,13 @@
 """The splittings "strang2" and "lagged" of both time loops, one code for 1D and 2D.
 
-"lagged" (docs/convergence.md, "The lagged source impulse") is the Lie step T(dt) S(dt)
-with the transport run on a state that carries half of the source step's impulse: the
-momentum change of the last source step per unit time, J (per cell, the rows m v, n u,
-h_f u_f), times dt/2 is added before the transport and the same amounts taken off after
-it (lag_in, lag_out), so the state that S(dt) starts from differs from the Lie one only
-by what the transport did with them. The transport's mass fluxes then move at the
-velocity of the step's middle, v + (F + J) dt/2 with F the transport's forces, where the
-Lie step moves them at v + F dt/2: where friction holds most of F (a mass creeping near
-its threshold, or at rest beside moving grains) that is an O(dt) velocity of the size of
-the creep itself, and the front runs ahead at large dt. It acts only in the cells where
-that matters: where |J| dt/2 on the grains is at least LAG_SHARE (a tenth) of their
-momentum; a cell sliding fast against what the sources change in half a step takes the
-Lie step (a lag in every cell moves a fast runup under dt/2: docs/convergence.md). J is
-measured per step (lag_keep: the source step's output minus its input, over dt), kept
-when the step is accepted, zero before the first step; it is part of the run's record (a
-restart continues with it). Volumes are never touched, so the step conserves them as the
-Lie step does, and a cell at rest stays exactly at rest (the source step decides v after
-the transport, as in the Lie step).
-
-"strang2" is second order in time where the sources are smooth (docs/convergence.md,
-"Second order in time").
+"lagged": the Lie step with the transport on a state carrying half of the last source
+step's impulse J (lag_in, lag_out, lag_keep; docs/convergence.md, "The lagged source
+impulse"). "strang2": T(dt/2) S2(dt) T(dt/2),
 
     S2(dt) = 2 S(dt/2) S(dt/2) - S(dt)        Richardson extrapolation of the source step S
-    one step: T(dt/2) S2(dt) T(dt/2)          Strang splitting (T: the SSP-RK2 transport)
 
-S is the implicit source step (numerics/sources/step), first order in dt; on y' = z y its
-stability function is 1/(1 - z) per pass, so S2's is 2/(1 - z/2)^2 - 1/(1 - z), which
-tends to 0 as z -> -inf (L-stable: the stiff drag and pressure relaxation stay damped).
-S2 is used where it is smooth. The volumes (rows m, n, h_f) are extrapolated where every
-cell keeps the sign of h_f (saturated or not, docs/model.md §11) along both paths and the
-extrapolated state is admissible (m >= 0, n_a = n + min(h_f, 0) >= 0, n > 0 where m > 0:
-phi in [0, 1)); otherwise the whole step keeps S(dt/2) S(dt/2), first order as the Lie
-source step. That choice is made for the whole source step: each path conserves the
-grain and fluid volumes (the pore flux is a flux difference, coupling neighbours, and
-stage A couples the cells of a line), and so does their combination with weights 2 and
--1, while a choice per cell between the two would not. The momenta, which the source
-step does not conserve (friction, bed), are chosen per cell: extrapolated where S(dt)
-and S(dt/2) S(dt/2) end with the cell in the same state, at rest or sliding (the
-stick/slip set: grains at rest in both have v = 0 in both, and so in the extrapolated
-state, exactly), else those of S(dt/2) S(dt/2) (the rest flags are its own).
-
-The source step sits in the middle of the step, with the impulse of a whole step (two
-half transports) to hold or release, as in the Lie step (docs/numerics.md §7: a source
-step after a half transport only, S(dt/2) T(dt) S(dt/2), could hold a mass only against
-driving forces below half its friction threshold, and one above would creep). The first
-half transport has the rest flags of the attempt (the release redo of
-solver1d.step_with_release, docs/numerics.md §5), the second those S2 ends with. The
-price: a step ends after a half transport, so grains held at rest carry the impulse of
-half a step's forces (v = O(dt), flagged at rest: no mass flux), which the next source
-step takes back.
+the volumes extrapolated for the whole step or not at all, the momenta per cell
+(extrapolate; docs/convergence.md, "Second order in time"; docs/numerics.md §7).
 
 The orchestration ``source_step2`` is written once and calls the source step of its
 dimension through the global ``SOURCE(U, dt, diag, rest, ctx)``, bound by ``bind``: a

@@ -5,16 +5,9 @@ time step (docs/numerics.md).
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
-Extra keywords (defaults are the documented method): limiter "minmod" | "mc",
-reconstruction "surfaces" (the surface-type variables limited) | "thickness" (the
-thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie"
-(transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) | "strang2" (T(dt/2) S2(dt)
-T(dt/2), second order where the sources are smooth) | "lagged" (Lie, the transport on the
-state with half of the last source step's impulse; a case file's default where the grains
-dilate): numerics/splitting.py, docs/convergence.md,
-shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
-coupled passes towards the shear rate of its output state, docs/convergence.md; a case
-file's numerics.source_passes).
+Further keywords: limiter, reconstruction (docs/numerics.md §2), splitting (§7:
+numerics/splitting.SPLITTINGS), shear_passes (the coupled passes of the source step,
+docs/sources.md "Coupled passes"); their defaults: solvers/defaults.py.
 """
 from __future__ import annotations
 
@@ -24,21 +17,21 @@ from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.ghosts import side_speed
+from dilaflow.numerics.sources.cells import EPS_PHASE
+from dilaflow.numerics.sources.diagnostics import NDIAG
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, limiter_code
+from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
-    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_reconstruction, check_settings
+    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           checkpoint_if_due, dt_floor, fingerprint,
                           initial_state, load_checkpoint, new_record, positivity_tol)
-
-NDIAG = 6
 
 
 def load_source_step():
@@ -290,7 +283,7 @@ def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1
               shear_passes=1, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
-    check_reconstruction(reconstruction)
+    check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     U = initial_state(grid, fields)

@@ -1,45 +1,10 @@
-"""Interphase coupling of the source step: drag + Model (II) stresses (stage A), Coulomb
-friction jointly with the drag (stage B).
-
-Stage A (implicit, linear). Per cell the grains get +F + beta h (u - v), the pore fluid
--F - beta h (u - v) (docs/model.md §5, (4.10b)), with the tangential excess-pressure force
-(h: the saturated thickness s of the cell, = h_m where h_f >= 0, docs/model.md §11.3-§11.4;
-the line layout's S_H row holds it)
-
-    F = (1 - phi) (d_x Pi + p^e|b d_x b),  Pi = h pbar^e                    (4.15)/(4.16)
-
-Both are internal forces: the mixture momentum rho_s m v + rho_f n u is unchanged, and only
-the relative velocity w = u - v moves:  mu dw/dt = -(F + beta h w),  mu = rho_s m rho_f n /
-(rho_s m + rho_f n). p^e|b and Pi are affine in q = (1 - phi) w (through A = q d_x b and
-d_x q) and in Phi (frozen at the closure value). The q-part derives from the discrete
-dissipation potential (docs/model.md §8, D_n)
-
-    Psi(q) = 1/2 sum_{j+1/2} dx [a A^2 - b A D + c D^2]_{j+1/2},   A = d_x b (q_j + q_{j+1})/2,
-             D = (q_{j+1} - q_j)/dx,  a, b, c = interface means of the cell coefficients
-             (Model II: a = beta_D h, b = beta_D h^2, c = beta_D h^3/3; Model I: 0)
-
-with F^q_i = (1 - phi_i) dPsi/dq_i / dx  (= (1 - phi)(d_x Pi^q + p^e|b^q d_x b)). Psi is a
-convex quadratic form (a c >= b^2/4 after averaging, Cauchy-Schwarz), so backward Euler
-for w is an SPD tridiagonal system (Thomas, no pivoting needed): unconditionally stable,
-and it dissipates kinetic energy like -beta h w^2 - D_n. The coefficients are read off
-model.pressure.excess_pressure_coeffs (affine in A, divq), so the model variant enters only there.
-Boundary interfaces: periodic ghosts give a cyclic system (Sherman-Morrison); a ghost that
-mirrors/copies its neighbour is folded into that row (implicit); any other ghost enters with
-its input q (lagged, Dirichlet-like: adds to the diagonal).
-
-Cells that stick (S_STK, decided by stick.stick_set on this very solve) enter
-stage A with v = 0 held by the friction: only their pore fluid relaxes (mass rho_f n_f).
-
-Stage B (Coulomb + viscous bottom friction, exact per cell: stages._coulomb_cell). Backward Euler of
-  rho_s m (v - v*) = dt [beta h (u - v) - T s - k v],  rho_f n (u - u*) = -dt beta h (u - v),
-s in Sign(v), reduces after eliminating u to a scalar projection with the effective mass
-M_e = rho_s m + kappa, kappa = c rho_f n, c = dt beta h / (rho_f n + dt beta h):
-  M_e v_A  -> shrink by T dt (0 if |M_e v_A| <= T dt), then / (M_e + k dt),
-  u += c (v - v_A)   (v_A: stage A result; the response of the implicit drag).
-So the friction holds the grains *and the pore fluid they lock* (kappa -> rho_f n for stiff
-drag: a projection on the mixture momentum; kappa -> 0 without drag), and a mass below
-threshold stays exactly at rest (v == 0.0). Above threshold the total momentum drops by
-exactly T dt.
+"""Interphase coupling of the source step along one line: stage A, the implicit drag +
+Model (II) stresses for w = u - v, F = (1 - phi)(d_x Pi + p^e|b d_x b), Pi = h pbar^e
+((4.15)/(4.16); drag (4.10b), docs/model.md §5), as the SPD tridiagonal system of the
+discrete dissipation potential Psi (Thomas; a periodic line cyclic, Sherman-Morrison), h
+the saturated thickness s (row S_H; docs/model.md §11.3-§11.4); the Psi coefficients
+(stress_coeffs), the reduced mass mu (reduced_mass). Derivation,
+boundaries, stuck cells, stage B: docs/sources.md, steps 4 and 5.
 """
 from numba import int64
 
@@ -212,7 +177,7 @@ def cyclic_solve(lo, di, up, cl, cu, r, x, r2, x2, two):
 
 
 @kernel(_nrt=False)   # no refcounts: numerics/__init__.py
-def _boundary(S, b, dx, j, inner_is_left, src, sgn, nx, ng, di, r, kin, r2, two):
+def _boundary(S, b, dx, j, inner_is_left, src, sgn, di, r, kin, r2, two):
     """Boundary interface j+1/2 (one side a ghost). Returns the corner coefficient for a
     periodic seam (src = the far interior cell), else folds the ghost into the row of the
     interior cell kin: implicit when the ghost copies that very cell (wall, copy, mirror,
@@ -327,10 +292,10 @@ def relative_assemble_n(U, S, b, N, dx, dt, ng, P, srcL, sgnL, srcR, sgnR, lo, d
         kL = int64(j) - ng
         kR = kL + 1
         if kL < 0:
-            cu = _boundary(S, b, dx, j, RIGHT, srcL, sgnL, nx, ng, di, r, kR, r2, two)
+            cu = _boundary(S, b, dx, j, RIGHT, srcL, sgnL, di, r, kR, r2, two)
             continue
         if kR >= nx:
-            cl = _boundary(S, b, dx, j, LEFT, srcR, sgnR, nx, ng, di, r, kL, r2, two)
+            cl = _boundary(S, b, dx, j, LEFT, srcR, sgnR, di, r, kL, r2, two)
             continue
         hLL, hRR, hLR, fL, fR = _interface(S, b, dx, j)
         sL, sR = 1.0 - S[S_PHI, L], 1.0 - S[S_PHI, R]    # w-units: q = (1 - phi) w

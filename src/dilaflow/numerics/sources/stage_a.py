@@ -1,13 +1,7 @@
 """Stage A of the source step: implicit drag + Model (II) stresses for the relative
-velocity w = u - v (docs/numerics2d.md §3), solved line by line (line_solve.lines).
-
-The stresses couple q_x and q_y through A = q.grad b and div q; the part of the force on
-an x-line that comes from (A_y, D_y) = (q_y d_y b, d_y q_y) (and vice versa) enters its
-right-hand side lagged: F^c = (1 - phi)(d Pi^c + p^c|b d b), Pi^c, p^c|b the pressures
-of model.pressure.excess_pressure_coeffs at (A_o, D_o) (cross_terms). The two line
-families are taken in both orders (x then y, y then x) and the results averaged: one
-symmetric block Gauss-Seidel sweep of the backward-Euler system. One row (a 1D run): the
-x-line solve alone.
+velocity w = u - v, solved line by line (line_solve.lines), the cross terms of the other
+direction lagged (cross_terms), the x-y and y-x sweeps averaged: one symmetric block
+Gauss-Seidel sweep (docs/numerics2d.md §3). One row (a 1D run): the x-line solve alone.
 """
 import numpy as np
 from numba import prange
@@ -140,7 +134,7 @@ def held_q(Q, dt, ng, GM, P, box):
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def _sweeps(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box):
     """The x-y sweep on the v, u of rows Q_V, Q_U and the y-x sweep on those of rows Q_VA,
-    Q_UA (module doc): x-lines (x-y, cross force from the input q_y), y-lines of both
+    Q_UA: x-lines (x-y, cross force from the input q_y), y-lines of both
     sweeps in one pass (x-y: from the updated q_x; y-x: from the input q_x; the same
     matrices), x-lines (y-x: from its updated q_y). Each line family of a sweep sees the
     same inputs as when the two sweeps ran one after the other."""
@@ -196,12 +190,12 @@ def _coupled_count(U, Q, j, i0, i1, P):
 
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
-def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, with_q):
-    """Stage A (module doc): mean of the x-y and y-x block Gauss-Seidel sweeps; on one
+def relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, with_q):
+    """Stage A: mean of the x-y and y-x block Gauss-Seidel sweeps; on one
     row (a 1D run) the x-line solve alone, whose cross terms (rows Q_PIC) stay 0.
     Skipped where no cell is coupled (phi = 0 limit, rho_f = 0, dry, ...:
-    coupled_cells). The whole-array passes run on box (active_box within the source box
-    sbox). with_q: also q' of both directions from the output v, u into rows Q_QN (new_q
+    coupled_cells). The passes run on box (the active region of the source box).
+    with_q: also q' of both directions from the output v, u into rows Q_QN (new_q
     on the box), in the averaging pass where the box is not the whole array."""
     fused = False                        # q' computed in the averaging pass
     GM = lt[4]

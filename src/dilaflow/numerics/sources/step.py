@@ -1,23 +1,11 @@
-"""The implicit source step, one code for 1D and 2D (docs/sources.md, "Source step";
-docs/numerics2d.md §5): its orchestration source_step_core and its entry points. The
-state is U (3 + 3 nd, NY, NX) with nd velocity components; a 1D run is one row (NY = 1,
-nd = 1), run in its compiled time loop through the one-row twin (jit.serial).
+"""The implicit source step, one code for 1D and 2D (docs/sources.md, "Method, in the
+order of the code"; docs/numerics2d.md §3): its orchestration source_step_core and its
+entry points. The state is U (3 + 3 nd, NY, NX) with nd velocity components; a 1D run is
+one row (NY = 1, nd = 1), run in its compiled time loop through the one-row twin
+(jit.serial).
 
     source_step2d(U, b2, dx, dy, dt, ng, P, diag, rest, Q, ls, ...)   2D, parallel loops
     source_step(U, b, dx, dt, ng, P, diag, rest)                       1D state U (6, N)
-
-  1. closure at the input state with the drag-relaxed q (stages.prepare, closures); the
-     drag and the Darcy balance over the saturated thickness s, the pore fluid n_a = n +
-     min(h_f, 0) (docs/model.md §11, docs/sources.md "Unsaturated columns").
-  2. stick/slip decision before any coupling (stick), then the implicit phi update (4.6)
-     of the sliding cells with its exchange momentum (stages.dilatancy_stage).
-  3. stage A: drag + Model (II) stresses, line-implicit (stage_a).
-  4. stage B: Coulomb friction jointly with the implicit drag (stages.coulomb); stages A
-     and B iterated to their fixed point where grains rest and the stresses couple cells
-     (friction_stages).
-  5. pore flux, its momentum and the exchange; write-back (pore_flux).
-  6. diag at the output state (diagnostics).
-First ghosts of every line follow the ghost map of the line (line_layout.ghost_map).
 """
 import numpy as np
 
@@ -50,24 +38,17 @@ NO_MEMO = (np.zeros((NMEMO, 1, 1)), np.zeros((1, 1)), 0, np.zeros((1, 1), np.int
 @kernel(inline="always")   # from Python (2D) a kernel; its serial twin goes into source_step1
 def source_step_core(U, b2, dx, dy, dt, ng, P, diag, rest, Q, lt, gy, full_diag, used,
                      use_used, memo):
-    """One implicit source step of length dt on the interior of U (in place), module doc.
-    diag (6, NY, NX) gets the diagnostics of the output state (only its p_e_base row
+    """One implicit source step of length dt on the interior of U (in place). diag (6,
+    NY, NX) gets the diagnostics of the output state (only its p_e_base row
     unless full_diag); Q, lt (lines.line_tuple), gy: scratch. use_used: used holds the
     rest flags of the step's transport, and the caller redoes a step that releases one of
     them (timeloop.step_with_release): then diag is not written when one is released
     (returns -1), the redo writes it. memo: (M, stk, mode, changed) of dilatancy_stage
     (NO_MEMO: no record). Returns the number of cells whose dilation turned them
     unsaturated (_dilate; 0 for dt <= 0: diag and rest of the state only, U untouched).
-
-    The cell passes run on a box (docs/numerics2d.md §5): the occupied cells widened by
-    BOX_MARGIN (one row: the cells that are not a plain fluid, cells.mixture_box),
-    joined with the same box of the previous call (the whole array on the first call of
-    a solve). Outside it every cell is empty (one row: a plain fluid), at least
-    BOX_MARGIN cells from an occupied (a mixture) one, and was so at its last pass,
-    which wrote the values of the empty state into Q (one row: those of its fluid),
-    diag and rest: the step there is the identity, and the result equals that of the
-    passes over the whole array. The boxes live in lt's state row (lines.LineScratch:
-    box, done)."""
+    The cell passes run on a box, the occupied cells (one row: cells.mixture_box) widened
+    by BOX_MARGIN and joined with the previous call's (docs/numerics2d.md §5,
+    docs/performance.md "What the one-row path does"), kept in lt's state row."""
     LU, GM, ST = lt[0], lt[4], lt[7]
     NY, NX = U.shape[1], U.shape[2]
     ghost_maps(U, ng, LU, GM, AX_X)
@@ -128,22 +109,13 @@ FIXED_POINT_MAX = 30     # stage-A re-solves at the most (each contracts the dis
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def friction_stages(U, Q, b2, dx, dy, dt, ng, P, rest, lt, gy, box, abox):
-    """Stage A (drag + stresses, implicit on the lines, stage_a.relative_stage) and stage
-    B (Coulomb jointly with the local drag, per cell, stages.coulomb) of one pass
-    (docs/sources.md, steps 4-5). Where grains rest, the friction moves the grains of a
-    cell the stick set does not hold, and the stresses couple cells
-    (stages.stick_slip_coupled), the two are iterated to their
-    fixed point: stage A again from its own input with B's friction impulse J on the
-    grains as a known force (stages.impulse_input), then B on its result, correcting J
-    by what it moves (the step of a projected gradient iteration whose metric, B's
-    local mass M_e, bounds stage A's response: it contracts). At the fixed point v, u
-    solve the backward Euler step of drag, stresses and friction together: B no longer
-    changes u - v, and the pore flux keeps the Darcy balance of A across the boundary of
-    the resting grains. Elsewhere one A and one B. Returns the
-    number of further stage-A solves (also added to lt's state row ST_FIXED_POINT)."""
+    """Stage A (stage_a.relative_stage) and stage B (stages.coulomb) of one pass,
+    iterated to their fixed point where stages.stick_slip_coupled says so
+    (docs/sources.md, step 5, "Stages A and B to their fixed point"). Returns the number
+    of further stage-A solves (also added to lt's state row ST_FIXED_POINT)."""
     ST = lt[7]
     copy_rows(Q, R_VS, R_V, 4, box)                 # v, u stage A starts from
-    relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
+    relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, abox, OFF)
     coulomb(U, Q, dt, ng, P, rest, box, OFF)
     if not stick_slip_coupled(U, Q, rest, ng, P, box):
         return 0
@@ -151,7 +123,7 @@ def friction_stages(U, Q, b2, dx, dy, dt, ng, P, rest, lt, gy, box, abox):
     while it < FIXED_POINT_MAX:
         it += 1
         impulse_input(U, Q, ng, P, box)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, abox, OFF)
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, abox, OFF)
         if coulomb(U, Q, dt, ng, P, rest, box, ON) <= FIXED_POINT_RTOL:
             break
     ST[ST_FIXED_POINT] += it

@@ -1,26 +1,7 @@
-"""Stick/slip decision of the source step, taken before the coupling (docs/sources.md,
+"""Stick/slip decision of the source step, taken before the coupling: the active set
+(removal only) of the cells whose grains end at rest, each tested with the static threshold
+at the end state of a stage-A solve with the stuck grains held at v = 0 (docs/sources.md,
 step 2).
-
-Backward Euler of drag + Model (II) stresses + Coulomb, for a cell whose grains end at rest
-(v' = 0): the shear rate vanishes, so Phi = 0 and the friction threshold is the static one,
-evaluated at the *end* state (q' = (1 - phi) u'); the grains' equation only fixes the
-friction reaction tau. The end pore velocity u' comes from the stage-A solve
-(stage_a.relative_stage) with the stuck grains held at v = 0: their pore fluid has the mass
-rho_f n_f and sees only the fluid forces (drag against fixed grains, Psi coupling), never
-the grain impulse that friction holds back.
-
-Active set, removal only: every cell with grains starts stuck; stage A (the x-/y-line
-solves) runs with the stuck grains held at v = 0 (only their pore fluid relaxes); each held
-cell is tested with the static threshold at the end state,
-
-    tau dt = rho_s m v* + rho_f n_f (u* - u')   (vectors),   |tau| <= T(phi, h_m, 0, A', div q'),
-    q' = (1 - phi)(u' - v'),  A' = q'.grad b,  div q'  (centred; first ghosts mapped),
-
-the cells that fail are dropped, and the solve is repeated until none drops (each pass
-confirms the set or shrinks it, so it ends, typically in 1-2 passes; a fluid and a granular
-mass at rest below threshold give u' = 0, q' = 0, p^e = 0 exactly). On return the
-velocities are the input ones again, the Phi-parts those of the final set (zero where
-stuck, first ghosts mapped), T = T_static in the stuck cells.
 """
 import numpy as np
 from numba import prange
@@ -130,9 +111,10 @@ def _test_row(U, Q, b2, dx, dy, dt, j, i0, i1, P):
 
 @kernel(inline="always")   # orchestration: no module of its own (numerics/__init__.py)
 def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
-    """Final stuck set in row Q_STK (module doc) on the source box sbox
-    (step.source_step_core); lt, gy: line scratch. Returns the number of stuck
-    cells."""
+    """Final stuck set in row Q_STK on the source box sbox (step.source_step_core); lt,
+    gy: line scratch. On return the velocities are the input ones, the Phi-parts those of
+    the final set (0 where stuck, first ghosts mapped), T = T_static where stuck. Returns
+    the number of stuck cells."""
     GM = lt[4]
     nstk = _start_stuck(U, Q, ng, P, sbox)
     if nstk == 0:
@@ -142,7 +124,7 @@ def stick_set(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox):
     for _ in range(MAX_PASSES):
         _restore(Q, ng, sbox)
         map_phi_parts(Q, ng, GM)
-        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, sbox, box, ON)   # and q'
+        relative_stage(U, Q, b2, dx, dy, dt, ng, P, lt, gy, box, ON)   # and q'
         dropped = _test_pass(U, Q, b2, dx, dy, dt, ng, P, sbox)
         nstk -= dropped
         if dropped == 0 or nstk == 0:     # none left to test: a further solve (no cell

@@ -1,20 +1,12 @@
-"""Pointwise cell primitives and MUSCL slopes of the transport (docs/numerics.md §2), one
-code for 1D and 2D (transport/stage.py reconstructs each cell along each direction with
-them).
-
-The surface-type variables bt (the inclined-frame bed b~ = b - x tan(theta)), zeta = bt +
-h_m and eta = zeta + h_f are reconstructed (so a horizontal free surface stays exactly
-horizontal), thicknesses are their differences; a cell whose reconstructed thicknesses
-would be negative falls back to order 1 (_surf). An unsaturated cell (h_f < 0, docs/model.md
-§11) has eta = bt + s, its water table (s = saturated thickness), below zeta: water_rise is
-eta - zeta (= h_f where h_f >= 0, s - h_m < 0 where h_f < 0), and its face values keep
-bt <= eta <= zeta (docs/numerics.md §13). On request (limiter_code(..., "thickness"))
-the thickness h_m, the column H = eta - bt and eta are limited instead, bt and zeta taken
-from them (_thick, docs/numerics.md §2).
+"""Pointwise cell primitives and MUSCL slopes of the transport, one code for 1D and 2D
+(transport/stage.py reconstructs each cell along each direction with them): the
+surface-type variables bt, zeta, eta limited (_surf) or, on request, the thickness h_m,
+the column H and eta (_thick), with the order-1 fallback (_admissible): docs/numerics.md
+§2; unsaturated cells (h_f < 0): §13.
 """
 from dilaflow.jit import kernel
 from dilaflow.model.pressure import saturated_thickness
-from dilaflow.numerics.sources.cells import pore_fluid
+from dilaflow.numerics.sources.cells import EPS_PHASE, pore_fluid
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N
 
 LIM_MINMOD = 0
@@ -23,12 +15,11 @@ RECON_SURFACES = 0      # added to the limiter code (limiter_code): the reconstr
 RECON_THICKNESS = 2
 LIMITERS = {"minmod": LIM_MINMOD, "mc": LIM_MC}
 RECONSTRUCTIONS = {"surfaces": RECON_SURFACES, "thickness": RECON_THICKNESS}
-EPS_PHASE = 1e-14   # a phase with volume <= EPS_PHASE h_m moves with the other one
 
 
-def limiter_code(limiter="minmod", reconstruction="surfaces"):
+def limiter_code(limiter, reconstruction):
     """The integer `lim` of the transport kernels: the limiter of the slopes plus the
-    reconstructed variables (docs/numerics.md §2)."""
+    reconstructed variables (docs/numerics.md §2; defaults: solvers/defaults.py)."""
     return LIMITERS[limiter] + RECONSTRUCTIONS[reconstruction]
 
 
