@@ -101,7 +101,7 @@ def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # fill (docs/performance.m
     given) a layer without one, or with q = 0, is mirrored as at a wall (no flux of it);
     on an outflow side a given depth scales the interior's layer (depth_scale) where it
     is subcritical (outflow_subcritical), else the layer is copied."""
-    nd = (A.shape[0] - 3) // COMP                # velocity components: 1 (1D), 2 (2D)
+    nd = (A.shape[0] - ROW_MV) // COMP           # velocity components: 1 (1D), 2 (2D)
     into = 1.0 if low else -1.0
     inflow_side = bv[BV_QM] >= 0.0 or bv[BV_QF] >= 0.0
     for layer in range(2):

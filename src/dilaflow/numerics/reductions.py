@@ -14,14 +14,12 @@ from numba import prange
 from dilaflow.jit import kernel, serial
 from dilaflow.model.energy import energy_density
 from dilaflow.numerics.sources.cells import ON, ONE_ROW, whole_box, within
+from dilaflow.numerics.sources.diagnostics import DIAG_PE_BASE, DIAG_R
 from dilaflow.numerics.state import COMP, ROW_HF, ROW_M, ROW_MV, ROW_N, ROW_NU, ROW_QF
 from dilaflow.numerics.hyperbolic import hyperbolicity_cells, hyperbolicity_check  # noqa: F401
 from dilaflow.numerics.transport.flux import external_depth
 from dilaflow.numerics.transport.muscl import velocities
 from dilaflow.numerics.uindex import ix
-
-DIAG_R = 4        # the row of the dissipation rate R in diag (record1d.DIAG_ROWS)
-DIAG_PE = 1       # the row of p^e|b in diag
 
 
 @kernel(forceinline=True)
@@ -197,8 +195,8 @@ def update_maxima_box(U, diag, t, ng, h_thr, P, mx, box):
             mx[0, a, c] = max(mx[0, a, c], h)
             mx[1, a, c] = max(mx[1, a, c], U[ROW_HF, j, i])
             mx[2, a, c] = max(mx[2, a, c], speed)
-            mx[3, a, c] = max(mx[3, a, c], diag[DIAG_PE, j, i])
-            mx[4, a, c] = min(mx[4, a, c], diag[DIAG_PE, j, i])
+            mx[3, a, c] = max(mx[3, a, c], diag[DIAG_PE_BASE, j, i])
+            mx[4, a, c] = min(mx[4, a, c], diag[DIAG_PE_BASE, j, i])
             if h > h_thr and np.isnan(mx[5, a, c]):
                 mx[5, a, c] = t
 

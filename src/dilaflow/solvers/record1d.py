@@ -15,6 +15,8 @@ import xarray as xr
 
 from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BV_GN, BV_HDRY, NBV, \
     fill_rest, fill_scalar, fill_sides, side_values
+from dilaflow.numerics.sources.diagnostics import DIAG_PE_BASE, DIAG_PHI, DIAG_PS_BASE, \
+    DIAG_TAN_DELTA_EFF
 from dilaflow.numerics.state import NV_1D, ROW_HF, ROW_M, ROW_N
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import atomic_write
@@ -26,7 +28,8 @@ FIELD_NAMES = ("h_m", "h_f", "phi", "v", "u", "u_f", "p_e_base", "p_s_base", "Ph
 SERIES_NAMES = ("energy", "dissipation", "solid_volume", "fluid_volume", "energy_dissipated")
 MAX_NAMES = ("h_m_max", "h_f_max", "speed_max", "p_e_base_max", "p_e_base_min",
              "arrival_time")
-DIAG_ROWS = {"p_e_base": 1, "p_s_base": 2, "Phi": 0, "tan_delta_eff": 3}
+DIAG_ROWS = {"p_e_base": DIAG_PE_BASE, "p_s_base": DIAG_PS_BASE, "Phi": DIAG_PHI,
+             "tan_delta_eff": DIAG_TAN_DELTA_EFF}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 # settings that checkpoints of earlier versions did not store, and the value they ran with
 FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie"),
@@ -217,6 +220,14 @@ def positivity_tol(U, P):
     return 1e-12 * max(float(np.max(U[ROW_M] + U[ROW_N] + U[ROW_HF])), P.h_dry)
 
 
+def run_limits(U, P, d):
+    """The clean-up tolerance (positivity_tol), the arrival threshold h_thr of the maxima
+    and the CFL floor (dt_floor, cells of size d) of a run from its initial state U."""
+    h_thr = max(10.0 * P.h_dry, 1e-3 * float(np.max(U[ROW_M] + U[ROW_N])))
+    return {"tol": np.float64(positivity_tol(U, P)), "h_thr": np.float64(h_thr),
+            "dt_min": np.float64(dt_floor(U, P, d))}
+
+
 def empty_maxima(shape):
     """The running maxima MAX_NAMES of the cells (shape) before the first step: 0, the
     p_e|b max -inf and min +inf, no arrival time (NaN); 1D and 2D."""
@@ -285,6 +296,14 @@ def save_checkpoint(path, rec, fp):
         with open(tmp, "wb") as fh:
             np.savez(fh, **{FP_PREFIX + k: v for k, v in fp.items()}, **rec)
     atomic_write(path, write, "checkpoint")
+
+
+def checkpoint_spec(checkpoint, fp):
+    """checkpoint_if_due's ckpt of a solver's keyword checkpoint=(path, interval): None
+    without one or where the interval is <= 0."""
+    if checkpoint is None or float(checkpoint[1]) <= 0.0:
+        return None
+    return checkpoint[0], float(checkpoint[1]), fp
 
 
 def checkpoint_if_due(ckpt, rec):

@@ -5,10 +5,10 @@ from __future__ import annotations
 import numpy as np
 
 from dilaflow.numerics import reductions as dg
-from dilaflow.numerics.state import NV_2D, ROW_M, ROW_N
+from dilaflow.numerics.state import NV_2D
 from dilaflow.solvers import record1d
 from dilaflow.solvers.record1d import NG, DIAG_ROWS, checked_fields, conserved_rows, \
-    dt_floor, empty_maxima, positivity_tol, record_dataset, settings_fingerprint
+    empty_maxima, record_dataset, run_limits, settings_fingerprint
 
 SERIES_NAMES = record1d.SERIES_NAMES[:4]     # no energy_dissipated
 PRIM_NAMES = ("h_m", "h_f", "phi", "v_x", "v_y", "u_x", "u_y", "u_f_x", "u_f_y")
@@ -34,9 +34,7 @@ def new_record(U, rest, diag, ntimes, grid, P, next_ckpt=np.inf):
             "series": np.full((ntimes, len(SERIES_NAMES)), np.nan),
             "maxima": empty_maxima((grid.ny, grid.nx)),
             "hyp": np.array([0.0, np.nan, np.nan, 0.0]), "next_ckpt": float(next_ckpt),
-            "tol": positivity_tol(U, P),
-            "h_thr": max(10.0 * P.h_dry, 1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))),
-            "dt_min": dt_floor(U, P, min(grid.dx, grid.dy))}
+            **run_limits(U, P, min(grid.dx, grid.dy))}
 
 
 def fingerprint(P, grid, t_end, times, cfl, order, limiter, source_passes, splitting,

@@ -1,30 +1,6 @@
-"""Uniform layer (0D): the model without x-dependence is a system of ODEs in time.
-
-State (docs/model.md §2-§5 with every x-derivative zero except d_x eta = s_eta):
-
-    y = [h_m, v, u, u_f, W, D]
-
-    m = phi h_m = const,  phi = m / h_m,  h_f = H - h_m  (H = h_m + h_f const)      mass, §2
-    d_t h_m = h_m Phi = V,  d_t phi = -phi Phi (4.6),  d_t h_f = -V
-    rho_s m d_t v  = m (rho_s g_t - rho_f g_n s_eta) - T sgn(v) - k v + beta s (u - v)   §5
-    rho_f n d_t u  = rho_f V (u_I - u) + rho_f n g_f - beta s (u - v)
-    rho_f h_f d_t u_f = -rho_f V (u_I - u_f) + rho_f h_f g_f,   g_f = g_t - g_n s_eta
-    u_I = u_f if V > 0 else u (upwind)
-    d_t W = driving power,  d_t D = R (model.energy.dissipation_s)
-
-h_f may change sign (docs/model.md §11): where h_f <= 0 the column is unsaturated, its
-pore fluid n_a = n + h_f (constant in 0D) fills the saturated thickness s <= h_m, moves
-with u (u_f := u, no exchange), and the buoyancy, drag and Darcy pressure act over s:
-    rho_s m d_t v = rho_s m g_t - rho_f g_n phi s s_eta - T sgn(v) - k v + beta s (u - v)
-    rho_f n_a d_t u = rho_f n_a g_f - beta s (u - v)
-Each phase keeps one side ("wet": h_f > 0 equations; "unsaturated": h_f <= 0) and ends
-with an event where h_f crosses 0.
-
-The 0D energy E_0D = kinetic + normal potential + skeleton energy - W satisfies
-d_t E_0D = R exactly (docs/solver0d.md).  Sliding phases (v of fixed sign s) are
-integrated with a stiff implicit solver (Radau) and stop at v = 0; stuck phases keep
-v = 0 exactly, h_m and phi frozen (gamma_dot = 0 => Phi = 0), and stop when the force
-on the grains exceeds the static threshold T(v = 0).
+"""Uniform layer (0D): the model without x-dependence, a system of ODEs in time for
+y = [h_m, v, u, u_f, W, D] (docs/solver0d.md: the ODEs, h_f of either sign, the stick-slip
+phases and events, the energy budget d_t E_0D = R).
 """
 from __future__ import annotations
 

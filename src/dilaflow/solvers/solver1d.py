@@ -30,8 +30,8 @@ from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: sol
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
-                          checkpoint_if_due, dt_floor, fingerprint,
-                          initial_state, load_checkpoint, new_record, positivity_tol)
+                          checkpoint_if_due, checkpoint_spec, fingerprint, initial_state,
+                          load_checkpoint, new_record, positivity_tol, run_limits)
 
 
 def load_source_step():
@@ -75,12 +75,8 @@ class _Stepper:
         np.copyto(self.Ub, U)
 
     def restore(self, U):
-        """U = the saved start state, before the step is tried again."""
+        """U = the saved start state, before the step is tried again or redone."""
         np.copyto(U, self.Ub)
-
-    def restart(self, U):
-        """U = the saved start state, before a release redo (step_with_release)."""
-        self.restore(U)
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the
@@ -229,22 +225,17 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
                      reconstruction)
+    ck = checkpoint_spec(checkpoint, fp)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:
         U = initial_state(grid, fields)
         grid.fill(U)
-        ck_int = float(checkpoint[1]) if checkpoint else np.inf
         diag = np.zeros((NDIAG, grid.N))       # of the initial state: dt = 0, on a copy
         stepper.sources(U.copy(), 0.0, diag, np.zeros(grid.N, dtype=np.int8))
-        rec = new_record(U, initial_rest(U, P.h_dry), diag, len(times), grid.nx, ck_int)
-        rec["tol"] = np.float64(positivity_tol(U, P))
-        rec["h_thr"] = np.float64(max(10.0 * P.h_dry,
-                                      1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))))
-        rec["dt_min"] = np.float64(dt_floor(U, P, grid.dx))
-    ck = None
-    if checkpoint is not None and float(checkpoint[1]) > 0.0:
-        ck = (checkpoint[0], float(checkpoint[1]), fp)
+        rec = new_record(U, initial_rest(U, P.h_dry), diag, len(times), grid.nx,
+                         ck[1] if ck else np.inf)
+        rec.update(run_limits(U, P, grid.dx))
     keep_lag(rec, stepper.wk[timeloop1d.WK_LAG][0], splitting)
     run = _Run(P, grid, stepper, rec, times, t_end, cfl, progress, ck)
     if restart is None:

@@ -4,15 +4,10 @@
           checkpoint=None, restart=None) -> xarray.Dataset on (time, y, x)
 
 fields: dict of (ny, nx) arrays phi, h_m, h_f, v_x, v_y, u_x, u_y, u_f_x, u_f_y; bc: dict
-(left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic". Each step:
-unsplit transport (numerics/transport/stage, SSP-RK2 + MUSCL, the 1D interface flux per
-direction), then the implicit source step (numerics/sources/step), dt halved from the same
-state if positivity is lost (as solver1d). dt = cfl min(dx/s_x, dy/s_y) with the 1D speed
-bound per direction; cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D bound.
-checkpoint=(path, interval), restart=path: as solver1d (docs/numerics2d.md §6).
-splitting: "lie" (the step above) | "strang2" (T(dt/2) S2(dt) T(dt/2), second order where
-the sources are smooth) | "lagged" (Lie, the transport on the state with half of the last
-source step's impulse): numerics/splitting.py, docs/convergence.md.
+(left, right, bottom, top) or 4-tuple, each "wall" | "outflow" | "periodic" (or a side
+with values, as solver1d's). Each step: the transport, then the source step
+(docs/numerics2d.md §2-§3); checkpoint, restart: §6; the other keywords as solver1d's
+(splitting: all of numerics/splitting.SPLITTINGS but "strang").
 """
 from __future__ import annotations
 
@@ -24,7 +19,7 @@ from dilaflow.numerics import reductions as dg
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
     DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, SPLITTINGS_BOTH, check_settings
 from dilaflow.solvers.grid2d import Grid2D
-from dilaflow.solvers.record1d import load_checkpoint, positivity_tol
+from dilaflow.solvers.record1d import checkpoint_spec, load_checkpoint, positivity_tol
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
     new_record, record_output
 from dilaflow.solvers.solver1d import NDIAG, initial_rest, keep_lag, source_counts
@@ -93,9 +88,7 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
     times = np.asarray(times, float)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, shear_passes, splitting,
                      reconstruction)
-    ck = None
-    if checkpoint is not None and float(checkpoint[1]) > 0.0:
-        ck = (checkpoint[0], float(checkpoint[1]), fp)
+    ck = checkpoint_spec(checkpoint, fp)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:

@@ -14,9 +14,8 @@ from dilaflow.numerics.state import COMP, ROW_MV
 from dilaflow.numerics.uindex import ONE, ix
 
 
-DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(6)
-
 NDIAG = 6
+DIAG_PHI, DIAG_PE_BASE, DIAG_PS_BASE, DIAG_TAN_DELTA_EFF, DIAG_R, DIAG_V = range(NDIAG)
 
 
 @kernel(inline="always")

@@ -1,14 +1,7 @@
-"""Explicit transport, one SSP-RK stage, one code for 1D and 2D (docs/numerics.md §2-§5,
-docs/numerics2d.md §2), fused kernels.
-
-State U (3 + 3 nd, NY, NX), volumetric momenta (docs/model.md §1), ng ghost cells per
-side, rows numerics/state.py. :func:`stage` is one SSP-RK2 stage: a parallel loop over
-blocks of rows reads the cell primitives W (:func:`primitives`), reconstructs each cell
-along x and y (:func:`recon_cell`), calls flux.interface_flux and flux.cell_source per
-direction and writes U_out = c0 U0 + c1 (U + dt/dx Dx + dt/dy Dy) in the same loop (the
-y-faces below a row kept from the previous row). A 1D run is one row of cells (nd = 1,
-NY = 1): it runs the one-row twins (stage_row, primitives_row), in which the y passes and
-the tangential momenta (``if not ONE_ROW``) are pruned before typing.
+"""Explicit transport, one SSP-RK stage, one code for 1D and 2D, fused kernels (the
+method: docs/numerics.md §2-§5, the loop: docs/numerics2d.md §2). State U (3 + 3 nd, NY,
+NX), volumetric momenta (docs/model.md §1), ng ghost cells per side, rows
+numerics/state.py; a 1D run is one row of cells through the one-row twins (stage1).
 """
 import numpy as np
 from numba import int64, prange
