@@ -1,11 +1,8 @@
-"""Reductions of the solvers, one code for 1D and 2D (docs/numerics.md §4, §7): CFL wave
+"""Reductions of the solvers, one code for 1D and 2D (docs/numerics.md §4, §7;
+docs/architecture.md, "One source step, one transport, one set of reductions"): CFL wave
 speeds, clean-up, finiteness, integrals, running maxima, output primitives, release of
-resting cells; the hyperbolicity check (numerics/hyperbolic.py) is imported here too.
-
-The kernels work on the state U (3 + 3 nd, NY, NX) and on cell arrays (NY, NX) with ng
-ghosts per side (none in y where NY = 1, cells.within). A 1D run calls their one-row
-twins (``*_row``, jit.serial(..., one_row=True): nd = 1, the y component pruned) on
-its arrays as one row of cells, through the 1D entry points at the end of this file."""
+resting cells, on U (3 + 3 nd, NY, NX) and cell arrays (NY, NX) with ng ghosts per side
+(none in y where NY = 1); the 1D entry points at the end call the one-row twins."""
 import math
 
 import numpy as np

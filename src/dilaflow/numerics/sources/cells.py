@@ -1,11 +1,7 @@
-"""Scratch layout and per-cell primitives of the source step (docs/numerics2d.md §5).
-
-One source step serves both dimensions: the state is U (3 + 3 nd, NY, NX), nd = 1 or 2
-velocity components (rows 3 + 3 a .. 5 + 3 a: m v_a, n u_a, h_f u_f,a). A 1D run is one
-row of cells (NY = 1, nd = 1, no y ghosts): every y-stencil is skipped there (ydim), the
-y rows of the scratch stay 0, and the x arithmetic is that of a y-invariant 2D run.
-
-The scratch Q (NQ, NY, NX) is allocated once per solve. Vector quantities take two
+"""Scratch layout and per-cell primitives of the source step (docs/numerics2d.md §5), one
+code for both dimensions (docs/architecture.md, "One source step, one transport, one set
+of reductions for both dimensions": a 1D run is one row, whose y rows of the scratch stay
+0). The scratch Q (NQ, NY, NX) is allocated once per solve; vector quantities take two
 consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
 """
 import math

@@ -1,11 +1,5 @@
-"""Dilatancy (phi update) and the relative pore flux G = n_a (u - v) with its momentum.
-
-Mass (docs/model.md §2 and §11.2, contract of docs/sources.md): in the source step
-    d_t n   = h_m Phi,     d_t h_f = -h_m Phi - d_x G,     d_t m = 0
-(h_f of either sign: where h_f < 0 the column is unsaturated, n_a = n + h_f).
-and the fluid momenta (docs/model.md §5, volumetric):
-    d_t (n u)     = -d_x (G u) + V u_I,   d_t (h_f u_f) = -V u_I,   V = h_m Phi + d_x G,
-    u_I = u_f if V > 0 else u  (upwind, [C]).
+"""The dilatancy of the source step: the implicit phi update (4.6) of one cell
+(docs/sources.md, step 3).
 """
 import math
 
@@ -57,22 +51,12 @@ def _root(sa, ga, sb, gb, s0, m, tot, v, A, divq, dt, P):
 
 @kernel
 def dilatancy_update_f0(m, n, hf, v, A, divq, dt, F0, P):
-    """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi'.
-
-    Phi is re-evaluated at phi' (v, A, divq frozen; the saturated thickness of the
-    dilated state, n + h_f kept), so with an attracting closure (Phi increasing in phi)
-    phi' lies between phi and the explicit exponential update phi e^{-Phi dt} and never
-    crosses the equilibrium (Phi(phi') has the sign of Phi(phi)). Bounds: phi' <= 1 -
-    1e-12 (n' > 0); phi' >= 1e-3 where the explicit end e^(-dt Phi) phi is not a state
-    the closure can be evaluated at (PHI_MIN_LOG). Only n_a >= 0 limits the volume the
-    dilatancy moves between n and h_f, and it holds for every phi' (docs/sources.md
-    "Unsaturated columns"): dilation draws the upper fluid and then lowers the water table
-    (h_f' < 0, n_a unchanged), compaction raises it (n_a' >= min(n_a, n')). If the closure
-    is not monotone on the bracket, the explicit exponential (clipped) is taken. Returns
-    (n', h_f'); n' + h_f' = n + h_f to round-off.
-
-    F0 is Phi at the input state (closure_state_s(m/h, h, s, v, A, divq, P)[0], h = m + n),
-    from the closure the caller has already evaluated.
+    """Implicit (4.6): ln phi' = ln phi - dt Phi(phi'), m fixed, h_m' = m / phi', v, A,
+    divq frozen, n + h_f kept (docs/sources.md, step 3: the bracket, the bounds
+    PHI_MAX_LOG, PHI_MIN_LOG, the non-monotone fallback; "Unsaturated columns"). Returns
+    (n', h_f'); n' + h_f' = n + h_f to round-off. F0 is Phi at the input state
+    (closure_state_s(m/h, h, s, v, A, divq, P)[0], h = m + n), from the closure the
+    caller has already evaluated.
     """
     h = m + n
     if m <= 0.0 or h <= P.h_dry or n <= 0.0:

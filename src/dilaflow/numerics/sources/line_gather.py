@@ -1,5 +1,5 @@
 """Stage-A line assembly: each grid line's window gathered from the scratch Q into the
-layout of one line (line_layout: U (6, N), S (NS, N), b (N)) and scattered back, lines
+layout of one line (line_layout: U (NV_1D, N), S (NS, N), b (N)) and scattered back, lines
 taken in groups of adjacent ones (_copy_in); the ghost maps of the lines."""
 from dilaflow.jit import kernel
 from dilaflow.numerics.sources.line_layout import (S_H, S_PHI, S_V, S_U, S_BETA, S_ACT, S_A,
@@ -93,8 +93,6 @@ def _copy_out(A, r, line, G, Wa, ng, row, p0, p1, D, s, dd):
             for p in range(ix(lo), ix(max(lo, hi))):
                 A[r, p, c] = D[s + g, dd, p - uo]
 
-
-# S_H takes the drag thickness: the saturated thickness s (docs/model.md §11)
 
 _ROWS = ((Q_S, S_H), (Q_PHI, S_PHI), (Q_BETA, S_BETA), (Q_ACT, S_ACT), (Q_NF, S_NF),
          (Q_STK, S_STK), (Q_CA, S_A), (Q_CB, S_B), (Q_CC, S_C), (Q_CPI, S_PIPHI),

@@ -1,9 +1,7 @@
 """The layout of one grid line, in which stage A solves its tridiagonal systems
 (line_gather gathers each line into it, coupling.relative_solve_n solves it), and the ghost
-map of a line.
-
-State rows of the line's U (volumetric momenta along the line): 0 m, 1 n, 2 h_f, 3 m v,
-4 n u, 5 h_f u_f. The scratch S (NS, N) of a line: its rows are named below.
+map of a line. The line's U has the rows of a 1D state (numerics/state.py, the momenta
+along the line); the rows of its scratch S (NS, N) are named below.
 """
 
 import numpy as np
@@ -80,13 +78,8 @@ CONTENT_SHARE = 0.25        # of the thinner side's pore fluid that one face may
 @kernel(forceinline=True)
 def content_capped(W, nA, nB, lam):
     """Face pore flux W (volume per unit width and time) capped so that lam |W| <=
-    CONTENT_SHARE min(nA, nB), lam = dt/dx: with at most four faces per cell the volume a
-    step moves through a cell's faces is at most its own pore fluid, so the upwind update of
-    its pore momentum (pore_flux.fluid_momenta) is a convex combination of the velocities
-    involved. In a thick cell the cap means a relative-velocity CFL number |u - v| dt/dx of
-    1/4 and is never met; in a film beside a thick cell the face mean W is set by the thick
-    side and without the cap the film's pore velocity flipped sign and grew ~6x per step
-    (docs/sources.md, 'Pore flux beside a film'). Shared by the 1D and 2D source steps."""
+    CONTENT_SHARE min(nA, nB), lam = dt/dx (docs/sources.md, step 6, "Pore flux beside a
+    film"). Shared by the 1D and 2D source steps."""
     cap = CONTENT_SHARE * min(nA, nB) / lam
     if W > cap:
         return cap

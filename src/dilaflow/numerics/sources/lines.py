@@ -7,6 +7,7 @@ from numba import int64, prange
 
 from dilaflow.jit import kernel
 from dilaflow.numerics.sources.line_layout import NS
+from dilaflow.numerics.state import NV_1D
 from dilaflow.numerics.uindex import ix
 from dilaflow.numerics.sources.cells import ONE_ROW, Q_ACT, Q_STK, pos, widened_box, within
 
@@ -26,7 +27,7 @@ class LineScratch:
         nb = max(min(n, NBLK), GY)           # >= GY: a group of lines (line_solve)
         if NY == 1:                          # one row (a 1D run): one line, one set
             nb = 1
-        self.U = np.zeros((nb, 6, n))
+        self.U = np.zeros((nb, NV_1D, n))
         self.S = np.zeros((nb, NS, n))
         self.b = np.zeros((nb, 1, n))
         self.tri = np.zeros((nb, 7, n))     # lo, di, up, r, x, r2, x2 (relative_solve_n)
@@ -35,13 +36,7 @@ class LineScratch:
         self.gy = GY if NY > 1 else 1        # lines per gather (line_solve)
         self.nsol = np.zeros(nb, dtype=np.int64)   # sizes of their systems (_group)
         # state (step.source_step_core): source steps so far (the stamp of the windows),
-        # the occupied box of the last source step and the box it ran on; then the
-        # switches of the active-region machinery (off = the whole array, for the tests
-        # that compare the two), the numbers of source and stage-A passes that ran on a
-        # box smaller than the array, the last stamp of a fresh window, and the number of
-        # coupled passes of the source steps, the most passes a step may take
-        # (step.source_step_core; 1: one pass at the input shear rate), and the number of
-        # stage-A re-solves of the A-B fixed points (step.friction_stages)
+        # the occupied box of the last source step and the box it ran on, then ST_*
         self.st = np.array([0, 0, NY, 0, NX, 0, NY, 0, NX, 0, 0, 0, -10, 0, 1, 0],
                            dtype=np.int64)
         self.tuple = line_tuple(self)
@@ -60,11 +55,13 @@ class LineScratch:
 
 WHOLE_SOURCE_BOX, WHOLE_STAGE_A_BOX, FRESH_WINDOWS = 1, 2, 4   # bits of LineScratch.st[9]
 
+# LineScratch.st: the switches (the bits above: off = the whole array, for the tests that
+# compare the two), the source and stage-A passes that ran on a box smaller than the
+# array, the last stamp of a fresh window, the coupled passes of the source steps, the
+# most passes a step may take (1: one pass at the input shear rate), the stage-A
+# re-solves of the A-B fixed points (step.friction_stages)
 ST_SWITCHES, ST_SOURCE_BOXES, ST_STAGE_A_BOXES, ST_FRESH, ST_PASSES = 9, 10, 11, 12, 13
-
-ST_SHEAR_PASSES = 14
-
-ST_FIXED_POINT = 15   # the stage-A re-solves of the A-B fixed points (step.friction_stages)
+ST_SHEAR_PASSES, ST_FIXED_POINT = 14, 15
 
 
 def line_tuple(ls):

@@ -1,16 +1,6 @@
-"""Pore flux, exchange and write-back of the source step (steps 5-6 of
-numerics/sources/step).
-
-Interface pore fluxes G_{face} = (G_L + G_R)/2, G = n_a (u - v) with the updated velocities
-(n_a = n + min(h_f, 0), the pore fluid present: cells.pore_fluid), zero next to a cell
-without both phases, capped by the thinner side's pore fluid (line_layout.content_capped),
-limited by the donor's fluid n + h_f = n_a + max(h_f, 0) (the upper layer refills the pore
-space the flux leaves, then the water table drops) so that n_a >= 0; d_t h_f = -div G on
-either sign of h_f. Then the pore momentum G u (upwind) and the exchange rho_f (div G) u_I
-(upwind on the sign of div G) between pore and upper fluid, dry cells, u_f of a vanishing
-upper layer, one pore velocity where h_f ends < 0 (rows n u, h_f u), one fluid velocity
-in the simplified model.
-
+"""Pore flux, exchange and write-back of the source step (docs/sources.md, steps 6-7):
+face pore fluxes G = n_a (u - v) (n_a: cells.pore_fluid), capped (line_layout.
+content_capped) and donor-limited so that n_a >= 0, then the fluid momenta and dry cells.
 Faces: Q[Q_W, j, i] is the x-face (j, i+1/2), Q[Q_W + 1, j, i] the y-face (j+1/2, i)
 (none on one row: cells.ydim).
 """
@@ -213,7 +203,7 @@ def _pore_momentum(Q, j, i, a, lx, ly):
 @kernel(parallel=True)
 def write_back(U, Q, dx, dy, dt, ng, P, box):
     """New state of the interior of the box: pore flux with its momentum, exchange, dry
-    cells (module doc)."""
+    cells."""
     NY, NX = U.shape[1], U.shape[2]
     lx, ly = dt / dx, dt / dy
     two_d, nd = ydim(U), ncomp(U)
