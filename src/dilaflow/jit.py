@@ -17,9 +17,8 @@ and every kernel that only compiled code calls (the ``forceinline=True`` helpers
 its own module never runs, since each caller links and optimises its code again at the
 caller's level (:class:`OptLevels`; docs/performance.md, "First run").
 
-Compile locks: where DILAFLOW_COMPILE_LOCKS is "1" (``compile_locks``: a first 2D run and
-its helper process, solvers/warm2d.py; ``make warm``) each kernel's compiles run under a
-file lock beside its cache index (``_locked``).
+Compile locks (``_locked``, ``compile_locks``): a first 2D run and its helper process;
+``make warm``.
 
 Stale caches: numba stamps a cached kernel with the source of its own file only, so a
 kernel whose callee in another file changed would load its old machine code. Every

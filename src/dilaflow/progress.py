@@ -39,7 +39,7 @@ class NullProgress:
 class CompileNotice:
     """The first run of a dimension on a machine compiles its kernels (minutes, silently):
     say so in one line before, with a spinner on a terminal until the solver first reports.
-    ``needed`` comes from :func:`kernels_compiled`; :meth:`done` marks them compiled."""
+    ``needed`` comes from :func:`kernels_compiled`; :func:`mark_compiled` marks them compiled."""
 
     def __init__(self, dimension: int, needed: bool, *, console: Console | None = None,
                  enabled: bool | None = None):

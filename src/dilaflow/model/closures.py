@@ -1,10 +1,8 @@
 """Dilatancy closures (A) (4.52), (A) (4.53), (B) (4.54), (C) (4.55)-(4.56).
 
-:func:`closure_state` is the one entry point: given the local state it returns the
-dilatancy rate Phi, tan psi = Phi / gamma_dot (defined also at rest), the basal and
-mean excess pore pressures and the mean and basal solid pressures. The model variant
-(I or II) enters only through the affine coefficients of
-:func:`dilaflow.model.pressure.excess_pressure_coeffs`:
+:func:`closure_state` (:func:`closure_state_s`) is the one entry point; tan psi = Phi /
+gamma_dot is defined also at rest. The model variant (I or II) enters only through the
+affine coefficients of :func:`dilaflow.model.pressure.excess_pressure_coeffs`:
 
     p_s|b = pb0 + Cb Phi,  pb0 = (rho_s - rho_f) phi g' h_m - eb0,  Cb = -eb1 >= 0   (4.48)
     p_s   = ps0 + Cm Phi,  ps0 = p_s^hydro - em0,                   Cm = -em1 >= 0   (4.48)

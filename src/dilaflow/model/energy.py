@@ -1,13 +1,6 @@
-"""Energy density and the dissipation R term by term (docs/model.md §8; claims: docs/energy.md).
-
-    dE/dt + dF/dx = R
-    R = (p_s - p_eq_c) h_m Phi - T |v| - beta h_m (u - v)^2 - D_n - rho_f |V| (u - u_f)^2 / 2
-        [+ X_I in Model (I)] [- k v^2 with bottom viscous friction]
-
-The skeleton energy m e(phi) (and the p_eq_c term in R) exists under (B) and (C) only.
-An unsaturated column (h_f < 0, docs/model.md §11.5) has the pore fluid n_a = (1 - phi) s
-moving with u, no upper layer and no exchange; the drag and the Darcy terms act over the
-saturated thickness s (``dissipation_s``).
+"""Energy density and the dissipation R term by term, dE/dt + dF/dx = R ((4.41), (4.47);
+docs/model.md §8, unsaturated columns §11.5; claims: docs/energy.md). The skeleton energy
+m e(phi) (and the p_eq_c term in R) exists under (B) and (C) only.
 """
 
 from dilaflow.jit import kernel

@@ -1,12 +1,6 @@
-"""How the velocities of the phases are tied: the velocity model and the drag limit.
-
-The two switches of :class:`dilaflow.model.params.Params` that change how the phases move
-together are read here and in the other pointwise physics of ``dilaflow.model``, never in
-the numerical scheme (``dilaflow.numerics``): the kernels ask these functions.
-
-- simplified two-velocity model (4.33)-(4.34) (docs/model.md §5): the pore fluid and the
-  upper fluid layer share one velocity, u_f = u;
-- rigid drag, beta -> infinity (limit 3, docs/model.md §6): u = v exactly, q = 0.
+"""How the velocities of the phases are tied: the velocity model ((4.33)-(4.34),
+docs/model.md §5) and the rigid drag (limit 3, §6), the switches of Params that the
+numerical scheme asks these functions about, never reads (docs/architecture.md, "Layers").
 """
 from dilaflow.jit import kernel
 

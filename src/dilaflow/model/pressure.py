@@ -1,10 +1,8 @@
 """Shear rate, excess pore pressure (4.15)/(4.16) and solid pressures (4.48).
 
-A column may be unsaturated (h_f < 0, docs/model.md §11): the pore fluid then fills its
-lower part only, of saturated thickness s <= h_m; the Darcy balance acts over s and the dry
-part above presses on the grains below (:func:`saturated_thickness`, :func:`p_s_hydro_col`,
-:func:`p_s_hydro_base`). With h_f >= 0, s = h_m and every function returns what the
-saturated formulas give, bit for bit.
+An unsaturated column (h_f < 0, docs/model.md §11.3): the Darcy balance acts over its
+saturated thickness s <= h_m (:func:`saturated_thickness`, :func:`p_s_hydro_col`,
+:func:`p_s_hydro_base`); with h_f >= 0, s = h_m, bit for bit the saturated formulas.
 
 The Darcy normal balance makes p^e parabolic in depth (docs/model.md §4). Both models give
 basal and mean values *affine* in the dilatancy rate Phi:

@@ -1,10 +1,6 @@
 """Compiled hot loops (numba: module-level ``@kernel`` functions only, dilaflow.jit, which
-is ``numba.njit`` with cache=True and error_model="numpy").
-
-Transport: ``transport`` (primitives, face fluxes, one RK stage, one code for 1D and 2D);
-``ghosts`` (ghost cells, 1D and 2D), ``reductions`` (CFL bound, clean-up, integrals,
-maxima; 1D and 2D), ``hyperbolic`` (the hyperbolicity check). Source step: ``sources``
-and its helpers (see that module).
+is ``numba.njit`` with cache=True and error_model="numpy"); its modules:
+docs/architecture.md, "Modules".
 
 The kernels follow the rules of docs/performance.md, "Rules of speed" and "First run:
 compiling the kernels", where each is measured:

@@ -1,15 +1,12 @@
 """Ghost cells, one code for 1D and 2D (docs/numerics.md §6, docs/numerics2d.md §4).
 
-Codes: BC_PERIODIC (wrap), BC_WALL (mirror, the momenta normal to the wall negated: free
-slip), BC_OUTFLOW (copy of the nearest interior cell), BC_INFLOW (the ghost state of each
-layer from the side's values: a prescribed discharge, else on an inflow side the mirror,
-on an outflow side a prescribed depth or the copy), per side. The fills work on
-arrays (nv, NY, NX); a 1D state (NV_1D, N) and a cell array are views of that shape with
-NY = 1 (no y-ghosts) and nv = 1 for a cell array (no sign change). In 2D the y-ghosts are
-filled first on the interior columns, then the x-ghosts on every row, so the corners are
-defined too. Sign rules: the axis table of numerics/state.py. These are the patterns the
-source step reads back (sources/line_layout.ghost_map; a BC_INFLOW ghost matches none of
-them unless it equals a copy, and then keeps its own values there).
+Codes per side: BC_PERIODIC, BC_WALL, BC_OUTFLOW, BC_INFLOW (the state from the side's
+values). The fills work on arrays (nv, NY, NX); a 1D state (NV_1D, N) and a cell array
+are views of that shape with NY = 1 (no y-ghosts) and nv = 1 for a cell array (no sign
+change). In 2D the y-ghosts are filled first on the interior columns, then the x-ghosts
+on every row, so the corners are defined too. Sign rules: the axis table of
+numerics/state.py. The source step reads the patterns back (sources/line_layout.ghost_map;
+a BC_INFLOW ghost matches none of them unless it equals a copy).
 
 The side values BV (nsides, NBV) (sides left, right[, bottom, top]) hold, per side, the
 entries BV_*; a negative discharge or depth is "not given". side_values sets BV at a time
@@ -95,12 +92,9 @@ def _put(A, r, line, c, a, v):
 @kernel(forceinline=True)   # a kernel of its own: numba's inlining would copy it into every
 def _given_ghost(A, line, g, src, wsrc, a, low, bv):  # fill (docs/performance.md, "First run")
     """Ghost g of a BC_INFLOW side of a state line from the nearest interior cell src (its
-    mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6): a
-    discharge q > 0 (BV_QM with BV_PHI, BV_QF) sets the depth inflow_depth and the normal
-    velocity q / h into the domain, the tangential one 0; on an inflow side (a discharge
-    given) a layer without one, or with q = 0, is mirrored as at a wall (no flux of it);
-    on an outflow side a given depth scales the interior's layer (depth_scale) where it
-    is subcritical (outflow_subcritical), else the layer is copied."""
+    mirror cell wsrc) and the side values bv, layer by layer (docs/numerics.md §6: a
+    discharge, inflow_depth; a layer without one mirrored on an inflow side; a given
+    outflow depth, depth_scale where outflow_subcritical; else the copy)."""
     nd = (A.shape[0] - ROW_MV) // COMP           # velocity components: 1 (1D), 2 (2D)
     into = 1.0 if low else -1.0
     inflow_side = bv[BV_QM] >= 0.0 or bv[BV_QF] >= 0.0

@@ -1,6 +1,5 @@
 """The hyperbolicity criterion of the fluid-over-mixture two-layer system, pointwise, and
-its check of every cell of a state, one code for 1D and 2D (docs/numerics.md §8; a 1D run
-calls the one-row twin through hyperbolicity_check, as numerics/reductions.py's)."""
+its check of every cell of a state, one code for 1D and 2D (docs/numerics.md §8)."""
 import math
 
 import numpy as np
@@ -32,10 +31,8 @@ def _middle_two(x0, x1, x2, x3):
 
 @kernel
 def two_layer_hyperbolic(h1, u1, h2, u2, r, g):
-    """Are the four eigenvalues of the two-layer system real? Characteristic polynomial
-    ((l-u1)^2 - g h1)((l-u2)^2 - g h2) = r g^2 h1 h2 (layer 1 the upper fluid): the product
-    f1 f2 is positive between its 2nd and 3rd roots, and the inner pair is real iff its
-    maximum there reaches C = r g^2 h1 h2 (golden-section search, f1 f2 unimodal there)."""
+    """Are the four eigenvalues of the two-layer system real (layer 1 the upper fluid)?
+    The golden-section test of docs/numerics.md §8 against C = r g^2 h1 h2."""
     c1, c2 = math.sqrt(g * h1), math.sqrt(g * h2)
     C = r * g * g * h1 * h2
     a, b = _middle_two(u1 - c1, u1 + c1, u2 - c2, u2 + c2)

@@ -46,9 +46,7 @@ def lag_in(U, J, app, inner, w):
     """app := w J on the momentum rows of the interior cells where the grains' part of it
     is at least LAG_SHARE of their momentum (|w J_mv| >= LAG_SHARE |m v|, the norms over
     the components; at rest: wherever J_mv != 0), 0 elsewhere; U += app ("lagged",
-    module doc). Where the grains slide fast against what the sources change in half a
-    step, the Lie step's transport velocity is off by less than that share of theirs,
-    and the step is the Lie step there."""
+    docs/convergence.md)."""
     nr = U.shape[0]
     nc = U.size // nr
     A, L, D, m = U.reshape((nr, nc)), J.reshape((nr, nc)), app.reshape((nr, nc)), \
@@ -121,12 +119,8 @@ def new_scratch(U, inner, ST):
 @kernel
 def copy_state(U, rest, U_src, rest_src):
     """U := U_src, rest := rest_src (every cell)."""
-    a, b = U.reshape(U.size), U_src.reshape(U_src.size)
-    for k in range(a.size):
-        a[k] = b[k]
-    r, s = rest.reshape(rest.size), rest_src.reshape(rest_src.size)
-    for k in range(r.size):
-        r[k] = s[k]
+    copy_rows(U, U_src)
+    copy_rows(rest, rest_src)
 
 
 @kernel

@@ -356,14 +356,9 @@ def _difference(name, old, new) -> str:
 
 
 def saturation_fields(h_m, h_f, phi, b):
-    """(s, water_table) of arrays of h_m, h_f (signed), phi and the bed b (broadcast), the
-    rule of model.pressure.saturated_thickness vectorised (docs/model.md §11.1):
-
-        s   = h_m + min(h_f, 0)/(1 - phi), within [0, h_m]        (h_m where h_f >= 0)
-        eta = b + h_m + h_f  (h_f >= 0),   b + s  (h_f < 0)        water_table
-
-    in the frame of b (the fluid surface over the grains, else the water table inside them;
-    b alone on a bare bed). Shared by the 1D and 2D outputs; NaN stays NaN."""
+    """(s, water_table) of arrays of h_m, h_f (signed), phi and the bed b (broadcast): the
+    rule of model.pressure.saturated_thickness vectorised, and b + h_m + h_f where h_f >=
+    0, else b + s (docs/model.md §11.1). Shared by the 1D and 2D outputs; NaN stays NaN."""
     h_m, h_f, phi, b = (np.asarray(a, float) for a in (h_m, h_f, phi, b))
     with np.errstate(divide="ignore", invalid="ignore"):
         inside = np.minimum(np.maximum(h_m + h_f / (1.0 - phi), 0.0), h_m)

@@ -22,7 +22,7 @@ _MAX_PHASES = 100_000
 
 # ----------------------------------------------------------------------------- compiled RHS
 @kernel
-def _layer(y, c, P):
+def _layer(y, c):
     """(phi, h_f, s, n_a, fs) of the state: solid fraction, signed h_f, saturated thickness,
     pore fluid present, driving force on the grains (its buoyancy acts over s). A column
     whose pore fluid is round-off of n + h_f (<= 1e-12 h_m) is dry: s = n_a = 0 exactly,
@@ -102,7 +102,7 @@ def _rhs(y, sd, stuck, wet, c, P):
             u_f = v
     elif P.simplified == 1 or wet == 0:
         u_f = u
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     Phi, tan_psi, peb, pem, ps, psb = closure_state_s(phi, h_m, s, v, 0.0, 0.0, P)
     T = coulomb_threshold(tan_psi, psb, P)
     beta = drag_beta(phi, P)
@@ -147,7 +147,7 @@ def _jac(y, sd, stuck, wet, c, P):
 def _stick_force(y, c, P):
     """Force on the grains at v = 0 without friction, and the static threshold T(v = 0)."""
     h_m = y[IH]
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     if P.rigid_drag == 1:                       # the locked pore fluid pushes the grains
         F = fs + P.rho_f * (n_a + max(h_f, 0.0) * P.simplified) * c[3]
     else:
@@ -160,7 +160,7 @@ def _stick_force(y, c, P):
 def _dilatancy_volume_rate(y, c, P):
     """V = h_m Phi of the moving state (d_t h_f = -V): the side h_f leaves 0 to."""
     h_m = y[IH]
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     return h_m * closure_state_s(phi, h_m, s, y[IV], 0.0, 0.0, P)[0]
 
 
@@ -317,7 +317,7 @@ def _diagnostics(Y, c, P):
     for k in range(nt):
         y = Y[:, k]
         h_m, v, u, u_f = y[IH], y[IV], y[IU], y[IUF]
-        phi, h_f, s, n_a, fs = _layer(y, c, P)
+        phi, h_f, s, n_a, fs = _layer(y, c)
         if P.rigid_drag == 1:
             u = v
         if P.simplified == 1 or h_f <= 0.0:

@@ -103,12 +103,9 @@ class _Stepper:
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One split step; halves dt (from the same state) if positivity was lost.
-        A cell flagged at rest that the source step releases (v != 0 after it) is unflagged
-        and the step redone from the same state (docs/numerics.md §5: the blocked
-        interface must not apply a force without the mass flux that pays its work).
-        Returns the dt actually used ("lagged": the impulse of the accepted attempt kept,
-        as timeloop1d.step)."""
+        """One split step with the release redo and dt halving (timeloop.step_with_release,
+        docs/numerics.md §5). Returns the dt actually used ("lagged": the impulse of the
+        accepted attempt kept, as timeloop1d.step)."""
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release)
         if self.splitting == "lagged":
             sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])

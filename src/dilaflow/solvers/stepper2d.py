@@ -246,9 +246,7 @@ class Stepper2D:
         return True
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (timeloop.step_with_release): a cell flagged at rest that the source
-        step releases is unflagged and the step redone from the same state; dt halved
-        (from the same state) if positivity was lost. Returns the dt used ("lagged": the
+        """One split step (timeloop.step_with_release); returns the dt used ("lagged": the
         impulse of the accepted attempt kept)."""
         self.saved = None                       # a new start state: redo_box
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release_all)

@@ -1,9 +1,7 @@
-"""What the 1D and 2D solvers do around the step, written once: the step's release redo
-and dt halving (step_with_release), and the Python time loop (TimeLoop: the steps up to
-each output time, the CFL step and its floor, the finiteness check, the running maxima,
-the hyperbolicity record, checkpoints, progress reports, the run's attributes). Each
-solver's run (solver1d._Run, solver2d._Run) gives the pieces of its dimension; the 1D
-solver runs the same loop compiled (numerics/timeloop1d.advance)."""
+"""What the 1D and 2D solvers do around the step, written once: the release redo and dt
+halving (step_with_release) and the Python time loop (TimeLoop), each solver's run giving
+the pieces of its dimension (docs/architecture.md, "One source step, one transport, one
+set of reductions for both dimensions")."""
 from __future__ import annotations
 
 import math

@@ -114,12 +114,9 @@ def ncomp(U):
 
 ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): there the
                    # branches "if not ONE_ROW and ydim(U):" are pruned before typing
-# Flags passed as ON / OFF rather than True / False: numba types a constant argument as a
-# literal (Literal[bool](True)) and compiles the callee, with its call tree linked in, once
-# per value; these are typed bool, one compile for both.
+# Flags, and the rows and axes that the line passes of stage A take, as typed values, not
+# literals: one compile for every value (numerics/__init__.py, "Rules of compile time").
 ON, OFF = np.True_, np.False_
-# The same for the rows and axes that the line passes of stage A take as arguments
-# (line_solve.lines, new_q, cross_terms, copy_rows, ghost_maps): one compile for every row.
 R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, R_VS, NO_ROW = (
     np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, Q_VS, -1))
 AX_X, AX_Y = np.int64(0), np.int64(1)
@@ -268,11 +265,8 @@ def occupied_box(U, ng, w):
 def plain_fluid(U, j, i, h_dry):
     """Cell (j, i) holds no mixture and nothing the source step changes: m = n = 0, the
     grain and pore momenta 0, and an upper fluid thicker than h_dry or without momentum
-    (an empty cell is one). Its step is the identity (pore_flux._dry_cell moves no
-    momentum), with the primitives of the empty state where the model gives a fluid
-    without grains no pore velocity (not one_fluid_velocity): v = u = q = G = 0, ACT =
-    STK = 0, rest 0, and the diagnostics of the empty state where its neighbours are
-    plain too (diagnostics.quiet_cross)."""
+    (an empty cell is one); its step is the identity (docs/performance.md, "What the
+    one-row path does")."""
     if U[ROW_M, j, i] != 0.0 or U[ROW_N, j, i] != 0.0 or U[ROW_HF, j, i] < 0.0:
         return False
     dry = U[ROW_HF, j, i] <= h_dry
@@ -287,12 +281,9 @@ def plain_fluid(U, j, i, h_dry):
 @kernel
 def mixture_box(U, ng, w, P):
     """One row (a 1D run, NY = 1): the box (0, 1, ia, ib) of the cells that are not a
-    plain fluid (plain_fluid), widened by w cells; a side that would come within w cells
-    of a ghost, or whose ghosts are flagged, takes the ghosts of that side (ia = 0,
-    ib = NX), as the whole row does. The whole row where no cell is flagged, or where a
-    plain fluid has a velocity in the source step's primitives (one_fluid_velocity: q = u
-    there). Outside the box every cell is a plain fluid at least w cells from a flagged
-    one (the step there is the identity, step.source_step_core)."""
+    plain fluid, widened by w cells, a side within w cells of a ghost or with flagged
+    ghosts taking that side's ghosts; the whole row where no cell is flagged or with
+    one_fluid_velocity (docs/performance.md, "What the one-row path does")."""
     NX = U.shape[2]
     z = np.int64(0)
     if one_fluid_velocity(P):

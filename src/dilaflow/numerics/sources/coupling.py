@@ -111,13 +111,8 @@ def phi_force_share(drag_k, drag_o):
     """The share of a face's Phi-force (its explicit Phi-parts of Pi and p^e|b, the
     interface means of the two cells) that acts on side k, from the drag coefficients
     beta s of side k (drag_k) and of the other side (drag_o): 1, unless drag_k <
-    drag_o / DRAG_SHARE_RATIO; then DRAG_SHARE_RATIO drag_k / drag_o. In Darcy balance
-    (beta s w = -(1 - phi) f, docs/model.md §5, §11.4) the force then moves side k's pore
-    fluid at most DRAG_SHARE_RATIO times as fast as the other side's. Where the two cells'
-    drags are within a factor DRAG_SHARE_RATIO it is 1 and the stage is unchanged; it
-    acts at fronts, on a film beside a thick cell, whose face mean is set by the thick
-    side and which only its own drag holds (docs/sources.md, step 4, 'Phi-forces beside
-    a film')."""
+    drag_o / DRAG_SHARE_RATIO; then DRAG_SHARE_RATIO drag_k / drag_o (docs/sources.md,
+    step 4, "Phi-forces beside a film")."""
     if DRAG_SHARE_RATIO * drag_k >= drag_o:
         return 1.0
     return DRAG_SHARE_RATIO * drag_k / drag_o

@@ -17,9 +17,8 @@ S_A, S_B, S_C, S_PIPHI, S_PBPHI = 9, 10, 11, 12, 13         # Psi coefficients, 
 S_V2, S_U2 = 14, 15     # a second (v, u) solved with the same matrix (line_solve._prepare_line)
 S_XP, S_XB, S_XP2, S_XB2 = 16, 17, 18, 19   # lagged cross terms Pi^c, p^c|b (stage_a)
 NS = 20
-# the two sides of a line, and _cross_shift's rows of the layout (line_solve._prepare_line), as
-# numpy bool / int64 globals: a Python constant passed in compiled code is a literal type,
-# which compiles the callee once per value (numerics/__init__.py, "Rules of compile time")
+# the two sides of a line and _cross_shift's rows of the layout (line_solve._prepare_line),
+# typed (numerics/__init__.py, "Rules of compile time")
 LEFT, RIGHT = np.True_, np.False_
 RS_XP, RS_V, RS_U, RS_XP2, RS_V2, RS_U2 = (np.int64(r) for r in (S_XP, S_V, S_U, S_XP2, S_V2,
                                                                   S_U2))
@@ -55,16 +54,11 @@ def _side_source(U, ng, left):
 
 @kernel
 def ghost_map(U, ng):
-    """Source cell and velocity sign of the first ghost on each side, read off the ghosts.
-
-    The ghosts are filled by the transport step according to the BCs; the source step needs
-    the *updated* velocities of the cell a ghost copies (mass flux of the pore fluid and
-    Model (II) stresses through a boundary interface). Recognised patterns, in this order:
-    periodic (ghost k = interior cell N-2ng+k), wall (mirror, momenta negated), copy
-    (every ghost equal to the nearest interior cell), mirror with momenta kept
-    (_side_source). Returns (srcL, sgnL, srcR, sgnR); src = -1 where no pattern matches:
-    that ghost then keeps its own (input) values.
-    """
+    """Source cell and velocity sign of the first ghost on each side, read off the ghosts
+    the transport filled, for the updated velocities the source step gives a ghost (the
+    pore flux and Model (II) stresses through a boundary interface): the patterns of
+    _side_source, in its order. Returns (srcL, sgnL, srcR, sgnR); src = -1 where no
+    pattern matches: that ghost then keeps its own (input) values."""
     if ng == 0:
         return -1, 1.0, -1, 1.0
     srcL, sgnL = _side_source(U, ng, LEFT)

@@ -81,15 +81,11 @@ def ghost_coeffs(Q, ng, GM, P):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _dilate(U, Q, dt, j, i, P, again):
-    """(4.6) implicit per cell at the input shear rate, n += h_m Phi dt, h_f -= h_m Phi dt,
-    and the exchange momentum rho_f (h_m Phi) u_I (upwind on the sign of h_m Phi; u_I = u
-    where h_f <= 0, whose u_f is u); then the state rows of Q (h_m, s, phi, beta, coupled
-    fluid, velocities) and the friction threshold T at the dilated state, and the
-    Phi-parts of stage A scaled to the dilated state's Phi. Nothing but n_a >= 0 limits
-    the dilation (docs/sources.md "Unsaturated columns"): a dilating column draws its
-    upper fluid and then lowers its water table (h_f < 0), a contracting one raises it.
-    Where h_f ends < 0 the fluid rows are written n u, h_f u (cells.pore_fluid). Returns
-    1 where the cell turned unsaturated (h_f >= 0 before, < 0 after)."""
+    """(4.6) implicit per cell at the input shear rate with its exchange momentum
+    (docs/sources.md, step 3, and step 4 for the Phi-parts scaled to the dilated state),
+    then the state rows of Q and T at the dilated state; where h_f ends < 0 the fluid
+    rows are written n u, h_f u (cells.pore_fluid). Returns 1 where the cell turned
+    unsaturated (h_f >= 0 before, < 0 after)."""
     m, n, hf = U[ROW_M, j, i], U[ROW_N, j, i], U[ROW_HF, j, i]
     sp = Q[Q_SG, j, i] if again else norm2(Q[Q_V, j, i], Q[Q_V + 1, j, i])
     F0 = Q[Q_PHI0, j, i]                                        # Phi0: the same closure
@@ -197,12 +193,10 @@ def _dilatancy_row(U, Q, dt, j, i0, i1, P, M, stk, mode, changed, again):
 
 @kernel(inline="always")   # array arguments: a call costs ~25 ns
 def _coulomb_cell(U, Q, dt, j, i, P, rest, again):
-    """Stage B of one cell (coupling.coulomb_stage with vectors) on the v_A, u_A of stage
-    A; J (rows Q_J) := the grain impulse of the friction it applied, M_e (v - v_A).
-    again: stage A ran with the impulse J of the last pass on the grains (impulse_input):
-    the projection is then taken on v_A - J / M_e (the cell's velocity without that
-    impulse, as the local response M_e of stage B sees it) and J is corrected by what
-    it changes, J += M_e (v - v_A). Returns |v - v_A| (the max norm)."""
+    """Stage B of one cell on the v_A, u_A of stage A (docs/sources.md, step 5); J (rows
+    Q_J) := the grain impulse of the friction it applied, M_e (v - v_A); again: stage A
+    ran with the impulse J on the grains (impulse_input), the projection is taken on
+    v_A - J / M_e and J += M_e (v - v_A). Returns |v - v_A| (the max norm)."""
     rs, rf = P.rho_s, P.rho_f
     m, h, nf = U[ROW_M, j, i], Q[Q_H, j, i], Q[Q_NF, j, i]
     rest[j, i] = 0
@@ -275,11 +269,7 @@ def stick_slip_coupled(U, Q, rest, ng, P, box):
     """Whether stage B's per-cell projection can break the balance stage A solved: in the
     interior of the box grains are at rest (rest), the friction of stage B moved the
     grains of a cell that the stick set does not hold (J != 0), and stage A's stresses
-    couple cells (a Psi coefficient c > 0, coupling.stress_coeffs). Where the stresses
-    are local (c = 0 everywhere: only the drag and the Phi-parts), stage B after stage A
-    is the joint backward Euler step of each cell already; where no grains rest, stage
-    B's friction impulse varies smoothly and the two stages stay split (a pass as
-    always)."""
+    couple cells (a Psi coefficient c > 0) (docs/sources.md, step 5)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call
@@ -316,9 +306,7 @@ def _coupled_row(U, Q, rest, j, i0, i1, P):
 def impulse_input(U, Q, ng, P, box):
     """The input of a further stage-A solve: v, u := those stage A started from (rows
     Q_VS), and the friction impulse J of stage B (rows Q_J) on the grains, v += J /
-    (rho_s m); stage A (linear) then solves the backward Euler step of the drag and
-    the stresses with the friction as a known force. The cells held by the stick set
-    have J = 0 (stage A holds v = 0 there)."""
+    (rho_s m) (docs/sources.md, step 5)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     for j in prange(j0, j1):
@@ -366,15 +354,11 @@ def keep_pass(U, Q, box, save):
 @kernel   # serial: little work per call (docs/performance.md, "First run")
 def shear_update(Q, ng, box, h_dry):
     """After a coupled pass: per cell, the speed s it ended with against the speed s_G its
-    dilatancy took. The end speed decreases with s_G (more dilation, more suction, more
-    friction), so the fixed point s = s_G is bracketed: s > s_G raises the lower end of
-    the bracket, s < s_G lowers the upper end. The next s_G is s where it lies inside
-    the bracket (a fixed-point step), else its middle. Returns the largest distance to
-    the fixed point, min(|s - s_G|, the bracket's width), relative to the largest speed,
-    over the cells of the box's interior that dilate (dilatancy_stage; 0 where nothing
-    moves): at a jump of the end speed (a
-    cell that sticks below the root and slides above it) the bracket closes, |s - s_G|
-    does not."""
+    dilatancy took, the bracket of the fixed point s = s_G narrowed and the next s_G
+    (docs/sources.md, "Coupled passes"). Returns the largest distance to the fixed
+    point, min(|s - s_G|, the bracket's width: it closes at a jump of the end speed),
+    relative to the largest speed, over the cells of the box's interior that dilate (0
+    where nothing moves)."""
     NY, NX = Q.shape[1], Q.shape[2]
     dmax = np.zeros(NY)
     smax = np.zeros(NY)

@@ -43,10 +43,9 @@ def layer_velocities(m, n, hf, q_m, q_n, q_f, h_dry):
     """(v, u, u_f) of a cell from its masses m, n, h_f and momenta q_m = m v, q_n = n u,
     q_f = h_f u_f: the one reading of the state in the transport and the reductions
     (docs/numerics.md §13), its pore fluid that of the source step (cells.pore_fluid).
-    h_f >= 0: cell_velocities, u_f = q_f / h_f (0 for an upper fluid thinner than h_dry).
-    h_f < 0 (docs/model.md §11.2): the pore fluid n_a = n + h_f has the one velocity
-    u = (q_n + q_f) / n_a (its momentum is the sum of both rows) and u_f := u; an absent
-    phase (m or n_a <= EPS_PHASE h_m) moves with the other one; a dry mixture has 0."""
+    h_f >= 0: cell_velocities, u_f = q_f / h_f (0 for an upper fluid thinner than h_dry);
+    h_f < 0: u = u_f = (q_n + q_f) / n_a; an absent phase (m or n_a <= EPS_PHASE h_m)
+    moves with the other one; a dry mixture has 0."""
     if hf >= 0.0:
         v, u = cell_velocities(m, n, q_m, q_n, h_dry)
         return v, u, (q_f / hf if hf > h_dry else 0.0)
@@ -146,12 +145,9 @@ def _surf(bl, bc, br, zl, zc, zr, el, ec, er, lim):
 @kernel(forceinline=True)
 def _thick(bc, zc, hl, hc, hr, wl, wc, wr, el, ec, er, lim):
     """RECON_THICKNESS: the thickness h_m, the column H = h_m + w = eta - bt (w =
-    water_rise) and the fluid surface eta limited, the lower surfaces from them, bt =
-    eta - H and zeta = eta - (H - h_m) at each face (the reconstruction of Audusse et al.
-    2004, Sec. 2.3, eta and the depth limited, the bed at the face eta - h, applied to the
-    column and to the upper fluid H - h_m). Flat at rest: eta (a lake over any bed and any
-    grains), zeta where w = 0 (H == h_m bitwise: a fluid held in h_m), bt where bt = 0
-    (eta == H bitwise: a flat bed, §5's momentum argument)."""
+    water_rise) and the fluid surface eta limited, bt = eta - H and zeta = eta - (H - h_m)
+    at each face (Audusse et al. 2004, Sec. 2.3; what stays flat at rest:
+    docs/numerics.md §2)."""
     Hl, Hc, Hr = hl + wl, hc + wc, hr + wr
     sh = 0.5 * _slope(hl, hc, hr, lim)
     sH = 0.5 * _slope(Hl, Hc, Hr, lim)
