@@ -11,6 +11,7 @@ DEFAULT_CFL = {1: 0.45, 2: 0.25}
 DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forward Euler)
 DEFAULT_LIMITER = "minmod"            # of the MUSCL slopes (transport/muscl.LIMITERS)
 DEFAULT_RECONSTRUCTION = "surfaces"   # the variables limited (transport/muscl.RECONSTRUCTIONS)
+DEFAULT_SHEAR_PASSES = 1   # coupled passes of the source step: the input shear rate only
 # the splittings both dimensions run (a case file's numerics.splitting; solver1d also
 # takes "strang"), their names from numerics/splitting.py
 SPLITTINGS_BOTH = (SPLITTINGS[LIE], SPLITTINGS[STRANG2], SPLITTINGS[LAGGED])

@@ -25,7 +25,7 @@ from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
 from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
-    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_settings
+    DEFAULT_RECONSTRUCTION, DEFAULT_SHEAR_PASSES, DEFAULT_SPLITTING, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
@@ -44,8 +44,8 @@ def load_source_step():
 class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
-    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1,
-                 reconstruction=DEFAULT_RECONSTRUCTION):
+    def __init__(self, P, grid, order, limiter, splitting,
+                 shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
         self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
@@ -214,8 +214,8 @@ class _Run(TimeLoop):
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None,
-          limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING, shear_passes=1,
-          reconstruction=DEFAULT_RECONSTRUCTION):
+          limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
+          shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)
     grid = Grid(P, x, b, bc)
@@ -268,7 +268,7 @@ def source_counts(sv):
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
               order=DEFAULT_ORDER, limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
-              shear_passes=1, reconstruction=DEFAULT_RECONSTRUCTION):
+              shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
     check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)

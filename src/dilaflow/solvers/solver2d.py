@@ -17,7 +17,8 @@ import numpy as np
 
 from dilaflow.numerics import reductions as dg
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
-    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, SPLITTINGS_BOTH, check_settings
+    DEFAULT_RECONSTRUCTION, DEFAULT_SHEAR_PASSES, DEFAULT_SPLITTING, SPLITTINGS_BOTH, \
+    check_settings
 from dilaflow.solvers.grid2d import Grid2D
 from dilaflow.solvers.record1d import checkpoint_spec, load_checkpoint, positivity_tol
 from dilaflow.solvers.record2d import NG, build_dataset, fingerprint, initial_state, \
@@ -65,8 +66,9 @@ class _Run(TimeLoop):
         record_output(self.rec, self.g, self.P, self.prim)
 
 
-def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1,
-           splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
+def _setup(P, x, y, b, fields, bc, order, cfl, limiter,
+           shear_passes=DEFAULT_SHEAR_PASSES, splitting=DEFAULT_SPLITTING,
+           reconstruction=DEFAULT_RECONSTRUCTION):
     check_settings(order, cfl, splitting, SPLITTINGS_BOTH, shear_passes, reconstruction)
     grid = Grid2D(P, x, y, b, bc)
     st = Stepper2D(P, grid, order, limiter, shear_passes, splitting, reconstruction)
@@ -80,7 +82,8 @@ def _setup(P, x, y, b, fields, bc, order, cfl, limiter, shear_passes=1,
 
 def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
           progress=None, limiter=DEFAULT_LIMITER, checkpoint=None, restart=None,
-          shear_passes=1, splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
+          shear_passes=DEFAULT_SHEAR_PASSES, splitting=DEFAULT_SPLITTING,
+          reconstruction=DEFAULT_RECONSTRUCTION):
     """Run the 2D model (module doc, docs/numerics2d.md); shear_passes, reconstruction: as
     solver1d."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,
@@ -106,8 +109,8 @@ def solve(P, x, y, b, fields, *, bc, t_end, times, cfl=DEFAULT_CFL[2], order=DEF
 
 
 def run_steps(P, x, y, b, fields, *, bc, nsteps, cfl=DEFAULT_CFL[2], order=DEFAULT_ORDER,
-              limiter=DEFAULT_LIMITER, shear_passes=1, splitting=DEFAULT_SPLITTING,
-              reconstruction=DEFAULT_RECONSTRUCTION):
+              limiter=DEFAULT_LIMITER, shear_passes=DEFAULT_SHEAR_PASSES,
+              splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (9, ny, nx), t).
     For tests and benchmarks."""
     grid, st, U, rest, diag = _setup(P, x, y, b, fields, bc, order, cfl, limiter,

@@ -19,7 +19,8 @@ from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
 from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
     stage_region
-from dilaflow.solvers.defaults import DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING
+from dilaflow.solvers.defaults import DEFAULT_RECONSTRUCTION, DEFAULT_SHEAR_PASSES, \
+    DEFAULT_SPLITTING
 from dilaflow.solvers.record2d import NG
 from dilaflow.solvers.timeloop import cfl_step, step_with_release
 
@@ -43,8 +44,8 @@ def _widen(box, w):
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
-    def __init__(self, P, grid, order, limiter, shear_passes=1, splitting=DEFAULT_SPLITTING,
-                 reconstruction=DEFAULT_RECONSTRUCTION):
+    def __init__(self, P, grid, order, limiter, shear_passes=DEFAULT_SHEAR_PASSES,
+                 splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
         self.P, self.g, self.order = P, grid, order
         self.lim = limiter_code(limiter, reconstruction)
         shape = (NV_2D, grid.NY, grid.NX)
