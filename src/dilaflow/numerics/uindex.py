@@ -11,10 +11,9 @@ unsigned index has no wrap-around. Use
         ... Q[r, j, i - ONE] ... Q[r, j, i + ONE] ...
 
 (a stop that may lie below the start clipped to it first: ``ix`` of a negative number is
-close to 2^64, and the loop would not be empty), with ``i + ONE``, ``i - ONE`` for
-neighbours (``i + 1`` is signed again: numba types it
-int64), and only where the index is >= 0: ``i - ONE`` at i = 0 is 2^64 - 1, and no bounds
-check catches it. Results are bit for bit the same (only the index arithmetic changes).
+close to 2^64), with ``i + ONE``, ``i - ONE`` for neighbours (``i + 1`` is int64 again),
+and only where the index is >= 0: ``i - ONE`` at i = 0 is 2^64 - 1, and no bounds check
+catches it. Results are bit for bit the same (only the index arithmetic changes).
 The row index of a box loop stays signed: it is loop-invariant in the inner loop, and
 LLVM hoists its check out of it.
 """

@@ -138,11 +138,6 @@ class Stepper2D:
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
 
-    # A whole transport computes the primitives (W, EXT) on stage_region(wbox), wbox = sbox
-    # joined with the previous whole transport's (pbox), and cleans up wbox; the clean-up
-    # after the source step runs on ls.done (docs/numerics2d.md §5, "The step's whole-grid
-    # passes on the occupied box").
-
     def interior(self, box):
         """The interior cells of box."""
         return within(box, NG, NG, self.g.NY, self.g.NX)

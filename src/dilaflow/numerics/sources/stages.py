@@ -154,13 +154,11 @@ def _replay(U, Q, M, j, i, record):
 @kernel(parallel=True)
 def dilatancy_stage(U, Q, dt, ng, P, box, M, stk, mode, changed, again):
     """_dilate in every sliding cell of the box; mode 0: that only, 1: recorded in (M,
-    stk), 2: as 1, but this call redoes the recorded one (same start state and dt), and
-    the state it starts from differs from the record's only in the cells flagged in
-    changed (stepper2d.Stepper2D.keep_transport). _dilate's inputs then are bit for bit
-    those of the record in a cell whose four neighbours (their q enter A and div q) and
-    itself are not flagged and whose stick flag is the recorded one: there the record is
-    replayed instead (2D only). Returns the number of cells that turned unsaturated
-    (_dilate)."""
+    stk), 2: as 1, but this call redoes the recorded one (same start state and dt), the
+    state differing from the record's only in the cells flagged in changed, and the
+    record is replayed where _dilate's inputs are bit for bit the record's (2D only;
+    docs/numerics2d.md §5, "Dilatancy"). Returns the number of cells that turned
+    unsaturated (_dilate)."""
     NY, NX = U.shape[1], U.shape[2]
     j0, j1, i0, i1 = within(box, ng, ng, NY, NX)
     if ONE_ROW:                      # one row (j0 = 0, j1 = 1): nothing allocated per call

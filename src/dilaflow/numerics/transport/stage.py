@@ -29,11 +29,7 @@ def primitives(U, W, h_dry, ext, region):
     it holds them): muscl.layer_velocities per direction; ext[j] = (first, last) column of
     row j of the region with a cell of the region that is not empty (h_m + h_f > 0),
     (NX, -1) where there is none. The other cells of W and rows of ext are left as they
-    are.
-    stage on a box reads W and ext only within the box widened by STENCIL
-    (stage_region), and its result does not change where ext spans only the region's
-    part of a row: every cell outside a span it reads is still empty with empty
-    neighbours."""
+    are (stage on a box reads them within stage_region: docs/numerics2d.md §5)."""
     j0, j1, i0, i1 = region
     for j in prange(j0, j1):
         lo, hi = U.shape[2], -1
