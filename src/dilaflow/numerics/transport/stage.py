@@ -81,7 +81,7 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     muscl.limiter_code (the limiter, plus RECON_THICKNESS: muscl._thick instead of
     muscl._surf). i, di unsigned (numerics/uindex)."""
     jl, il, jr, ir = j - dj, i - di, j + dj, i + di
-    on, ot = 3 + 3 * a, 6 - 3 * a
+    on, ot = ROW_MV + COMP * a, ROW_MV + COMP * (1 - a)   # W's normal, tangential v
     if order == 1:
         bc = bt[j, i]
         zc = bc + W[j, i, 0]
@@ -245,7 +245,7 @@ def _update_cell(U, U0, Uout, W, j, i, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lam
     else:
         sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
         for s in range(NV):
-            ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
+            ry = s if s < ROW_MV else (s + COMP if s < ROW_MV + COMP else s - COMP)  # y row
             dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
             dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
