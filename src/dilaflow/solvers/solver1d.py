@@ -75,8 +75,12 @@ class _Stepper:
         np.copyto(self.Ub, U)
 
     def restore(self, U):
-        """U = the saved start state, before the step is tried again or redone."""
+        """U = the saved start state, before the step is tried again."""
         np.copyto(U, self.Ub)
+
+    def restart(self, U):
+        """U = the saved start state, before a release redo (step_with_release)."""
+        self.restore(U)
 
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the

@@ -185,8 +185,12 @@ class Stepper2D:
         copy_box(self.Ub, U, self.ubox)
 
     def restore(self, U):
-        """U = the saved start state (save) before the step is tried again or redone."""
+        """U = the saved start state (save) before the step is tried again."""
         copy_box(U, self.Ub, self.ubox)
+
+    def restart(self, U):
+        """U = the saved start state before a release redo (step_with_release)."""
+        self.restore(U)
 
     def sources(self, U, dt, diag, rest, used=None):
         g = self.g

@@ -27,7 +27,7 @@ def step_with_release(st, U, dt, diag, rest, tol, release):
                 break
             if release(st.used, rest, NG) == 0 or k == MAX_RELEASES - 1:
                 return dt
-            st.restore(U)                        # back to the saved state for the redo
+            st.restart(U)                        # back to the saved state for the redo
         st.restore(U)
         dt *= 0.5
     raise positivity_error()
