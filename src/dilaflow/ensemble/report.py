@@ -21,6 +21,7 @@ from dilaflow.ensemble.spec import DEFAULT_H_THRESHOLD, DEFAULT_REPORT
 from dilaflow.errors import DilaflowError
 from dilaflow.io.output import write_netcdf, write_text
 from dilaflow.io.variables import MAX_FIELDS
+from dilaflow.validation.report import md_table
 
 MAP_FIELDS = MAX_FIELDS + ("h_f_max",)
 
@@ -216,12 +217,6 @@ def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:
     return paths
 
 
-def md_table(head, rows) -> list[str]:
-    """The lines of a markdown table: the header, its rule, one line per row of texts."""
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-            + ["| " + " | ".join(r) + " |" for r in rows])
-
-
 def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     lines = [f"# Ensemble {ds.attrs['ensemble']}", "",
              f"{ds.attrs['n_members']} members ({ds.attrs['sampling']}, seed "
@@ -230,7 +225,7 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     failed = [[str(int(m)), str(e)] for m, s, e in zip(ds.member.values, ds.status.values,
                                                         ds.error.values) if s == "failed"]
     if failed:
-        lines += ["## Failed members", "", *md_table(["member", "error"], failed), ""]
+        lines += ["## Failed members", "", md_table(["member", "error"], failed)]
     measures = list(ds.coords["measure"].values) if "measure" in ds.coords else []
     params = list(ds.coords["parameter"].values) if "parameter" in ds.coords else []
     if measures:
@@ -242,11 +237,12 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
             ok = np.isfinite(v).any()
             q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
             rows.append([m, f"{np.nanmean(v) if ok else np.nan:.6g}", *(f"{x:.6g}" for x in q)])
+        rho = [[m, *(f"{v:+.3f}" for v in r)] for m, r in zip(measures,
+                                                             ds.rank_correlation.values)]
         lines += ["## Scalar measures", "",
-                  *md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
-                  "", "## Sensitivity: rank correlation (Spearman)", "",
-                  *md_table(["measure", *params], [[m, *(f"{v:+.3f}" for v in rho)] for m, rho
-                                                   in zip(measures, ds.rank_correlation.values)])]
+                  md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
+                  "## Sensitivity: rank correlation (Spearman)", "",
+                  md_table(["measure", *params], rho).rstrip("\n")]
         if "sobol_S1" in ds:
             s1, c1, st, ct = (ds[k].values for k in ("sobol_S1", "sobol_S1_conf", "sobol_ST",
                                                      "sobol_ST_conf"))
@@ -254,7 +250,8 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
                           f"{ct[i, j]:.3f}" for j in range(len(params)))]
                     for i, m in enumerate(measures)]
             lines += ["", "## Sensitivity: Sobol' indices (first order S1 / total ST, "
-                      "+- 95 % bootstrap half-width)", "", *md_table(["measure", *params], rows)]
+                      "+- 95 % bootstrap half-width)", "",
+                      md_table(["measure", *params], rows).rstrip("\n")]
     if paths:
         lines += ["", "## Figures and maps", ""]
         lines += [f"- {Path(p).relative_to(out)}" for p in paths]

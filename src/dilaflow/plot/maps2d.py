@@ -165,11 +165,6 @@ def map_size(ds: xr.Dataset, n: int, width: float = 11.0) -> tuple[float, float]
     return width, rows * (panel * aspect + 1.1) + 0.6
 
 
-def nearest_times(ds: xr.Dataset, times) -> list[float]:
-    """The saved times nearest ``times`` (default: 4 spread over the run)."""
-    return [float(ds["time"].values[i]) for i in select_times(ds, times, N_DEFAULT_TIMES)]
-
-
 def norm_from_zero(fields) -> Normalize:
     """Colour limits from 0 to the largest value of the masked arrays ``fields`` (1: none)."""
     top = max((float(np.ma.max(f)) for f in fields if f.count()), default=0.0)
@@ -181,19 +176,29 @@ def masked_dry(ds: xr.Dataset, field: np.ndarray) -> np.ma.MaskedArray:
 
 
 # ---------------------------------------------------------------------- figures
-def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
-    """``var`` at the saved times nearest ``times`` (default: 4 spread over the run)."""
-    check_2d(ds, var)
-    chosen = nearest_times(ds, times)
-    wet = [masked_dry(ds, ds[var].sel(time=t).values) for t in chosen]
-    norm = norm_from_zero(wet)
-    fig = new_figure(*map_size(ds, len(chosen)))
-    for ax, t, field in zip(panel_grid(fig, len(chosen)), chosen, wet):
-        image = draw_map(ax, ds, field, label=f"{var} t={t:g}", norm=norm)
-        ax.set_title(f"{var}, t = {t:g} s")
-    fig.colorbar(image, ax=fig.axes, label=axis_label(ds, var), shrink=0.8)
+def time_maps(ds: xr.Dataset, times, field_at, name: str, title: str, colorbar: str,
+              cmap: str = "viridis"):
+    """One map per saved time nearest ``times`` (default: 4 spread over the run) of
+    ``field_at(i)`` (masked) at time index i, on one colour scale from 0; the images are
+    labelled ``"{name} t={t:g}"``."""
+    idx = select_times(ds, times, N_DEFAULT_TIMES)
+    fields = [field_at(i) for i in idx]
+    norm = norm_from_zero(fields)
+    fig = new_figure(*map_size(ds, len(idx)))
+    for ax, i, field in zip(panel_grid(fig, len(idx)), idx, fields):
+        t = float(ds["time"].values[i])
+        image = draw_map(ax, ds, field, label=f"{name} t={t:g}", cmap=cmap, norm=norm)
+        ax.set_title(f"{title}, t = {t:g} s")
+    fig.colorbar(image, ax=fig.axes, label=colorbar, shrink=0.8)
     set_title(fig, title_of(ds))
     return fig
+
+
+def thickness_maps(ds: xr.Dataset, times=None, var: str = "h_m"):
+    """``var`` at the saved times nearest ``times`` (:func:`time_maps`)."""
+    check_2d(ds, var)
+    return time_maps(ds, times, lambda i: masked_dry(ds, ds[var].values[i]), var, var,
+                     axis_label(ds, var))
 
 
 def water_table_depth(ds: xr.Dataset, index) -> np.ma.MaskedArray:
@@ -206,24 +211,14 @@ def water_table_depth(ds: xr.Dataset, index) -> np.ma.MaskedArray:
 
 def water_table_maps(ds: xr.Dataset, times=None):
     """The water-table depth below the grains' top, h_m - s, at the saved times nearest
-    ``times`` (default: 4 spread over the run), one colour scale from 0 (saturated)."""
+    ``times`` (:func:`time_maps`; 0: saturated)."""
     check_2d(ds)
     if not is_unsaturated(ds):
         raise DilaflowError("no unsaturated grain column (h_f < 0) in this output: no "
                             "water-table maps")
-    idx = select_times(ds, times, N_DEFAULT_TIMES)
-    chosen = [float(ds["time"].values[i]) for i in idx]
-    depths = [water_table_depth(ds, i) for i in idx]
-    norm = norm_from_zero(depths)
-    fig = new_figure(*map_size(ds, len(chosen)))
-    for ax, t, depth in zip(panel_grid(fig, len(chosen)), chosen, depths):
-        image = draw_map(ax, ds, depth, label=f"water_table_depth t={t:g}", cmap="YlOrBr",
-                         norm=norm)
-        ax.set_title(f"water-table depth h_m - s, t = {t:g} s")
-    fig.colorbar(image, ax=fig.axes, label="depth of the water table below the grains' "
-                 "top, h_m - s [m] (0: saturated)", shrink=0.8)
-    set_title(fig, title_of(ds))
-    return fig
+    return time_maps(ds, times, lambda i: water_table_depth(ds, i), "water_table_depth",
+                     "water-table depth h_m - s", "depth of the water table below the "
+                     "grains' top, h_m - s [m] (0: saturated)", cmap="YlOrBr")
 
 
 def fluid_maps(ds: xr.Dataset) -> dict[str, np.ndarray]:

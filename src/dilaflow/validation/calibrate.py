@@ -1,14 +1,9 @@
-"""Calibrate the model constants ONCE, on one Pailha et al. (2008) layer; write calibrated.toml.
+"""Calibrate the model constants ONCE, on Pailha et al. (2008) layers; write calibrated.toml.
 
     python -m dilaflow.validation.calibrate [--phi0 0.562 0.588] [--maxfev 300] [--dry-run]
 
-Rule (docs/validation.md): the constants the experiments do not give -- delta, K, K_2,
-phi_c^stat and the rate-friction slope b_visc -- are fitted on the single data set
-``CAL_PHI0`` (velocity and pressure series) by Nelder-Mead on the objective
-``RMS(v_surface)/max v_data + RMS(p_e_base)/max|p_e_data|``, from the start point
-``START``, in transformed coordinates (log for the positive constants). The Kozeny-Carman
-constant of beta is held at the textbook 150 (FIXED). Nothing from Rondon et al. enters.
-Every other case is then a prediction with these constants held fixed.
+The rule (what is fitted on which data, the objective, Nelder-Mead from ``START`` in log
+coordinates for the positive constants, kc held at 150): docs/validation.md.
 """
 from __future__ import annotations
 

@@ -1,9 +1,6 @@
-"""The calibrated model constants: one TOML file beside this module, ``calibrated.toml``.
-
-``python -m dilaflow.validation.calibrate`` rewrites it; ``dilaflow validate`` only reads it.
-Physical values of the experiments are never here (they come from the data README, see
-:mod:`dilaflow.validation.data`); only the constants the experiments do not give.
-"""
+"""The calibrated model constants: ``calibrated.toml`` beside this module, rewritten by
+``python -m dilaflow.validation.calibrate`` only; the physical values of the experiments
+are in :mod:`dilaflow.validation.data`."""
 from __future__ import annotations
 
 import tomllib

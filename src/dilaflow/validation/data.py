@@ -1,17 +1,9 @@
 """Loaders for the two digitized laboratory data sets (read-only; the folder: :func:`data_root`).
 
 Every loader returns SI values (s, m, m/s, Pa), rows sorted by the abscissa, and the
-source file name, so that the quirks listed in the data set's README are handled in one
-place:
-
-* rows out of order (the loose Rondon pressure file, one dense profile): sorted by the abscissa;
-* cm vs m: Rondon FRONT files are in cm, profiles in m except ``..._T9s_cm.tsv`` (cm);
-  Pailha velocities are in mm/s;
-* time origins: the Rondon pressure time origin is not documented; we keep the stored times
-  (t = 0 assumed at the gate opening, as for the front data) and say so in the report.
-
-The experimental setups (every physical value the model uses) are the constants
-:data:`PAILHA_SETUP` and :data:`RONDON_SETUP`, copied from the data README.
+source file name; the quirks of the files it handles (units, row order, time origins) and
+the setups :data:`PAILHA_SETUP`, :data:`RONDON_SETUP` (from the data README):
+docs/validation.md.
 """
 from __future__ import annotations
 

@@ -1,15 +1,5 @@
-"""Comparison metrics between a digitized series and a model curve.
-
-All functions take plain arrays (SI) and are independent of the solvers. Conventions:
-
-* the model curve is interpolated linearly onto the data abscissae that it covers;
-* ``rms`` is the root mean square of model - data on those abscissae;
-* a relative error is ``100 * (model - data) / |data|`` (sign kept: > 0 means the model
-  overshoots);
-* the *delay* of an accelerating avalanche is the first time the velocity reaches
-  ``frac`` times its maximum over the observation window ``[0, t_max]`` (linear
-  interpolation between samples); data and model use the same definition and window.
-"""
+"""Comparison metrics between a digitized series and a model curve (plain SI arrays; the
+definitions, the same for data and model: docs/validation.md, "Metrics")."""
 from __future__ import annotations
 
 import math

@@ -1,17 +1,8 @@
 """Uniform underwater avalanche, Pailha, Nicolas & Pouliquen (2008): the 0D cases.
 
-Setup (data README): glass beads d = 160 um, rho_s = 2500, layer 4.9 mm, liquid
-rho_f = 1041, nu = 9.22e-5 (eta_f = 0.096 Pa s), plane inclined to 25 deg at t = 0,
-ambient fluid at rest: ``solver0d.solve(..., surface="horizontal")``.
-
-Model/data conversions, stated in the report:
-* the lab measures the surface velocity; the model's ``v_surface`` = 1.5 v (semi-parabolic
-  profile, documented by solver0d) is compared with it;
-* bottom viscous friction k v: k = b_visc eta_f / h_m0 (the linear part b J of a
-  rate-dependent friction mu(J), J = eta_f gamma_dot / p, with gamma_dot = v / h_m0);
-* delay: first time v_surface reaches DELAY_FRAC of its maximum over the data window,
-  from model outputs fine enough to resolve it (:func:`output_times`);
-* peak and early sign of p_e_base: of the model interpolated onto the data's times.
+The setup is data.PAILHA_SETUP (ambient fluid at rest: ``surface="horizontal"``); the
+model/data conversions (v_surface = 1.5 v, k = b_visc eta_f / h_m0, the delay, the model
+sampled at the data's times): docs/validation.md.
 """
 from __future__ import annotations
 
@@ -106,28 +97,29 @@ def objective(phi0: float, ds) -> float:
 
 def figure(phi0: float, ds, path, role: str):
     """Data points over model curves: surface velocity and basal excess pressure."""
-    from dilaflow.plot.canvas import save_figure
-    from dilaflow.validation.report import new_figure, pressure_panel
+    from dilaflow.plot.canvas import new_figure, save_figure
+    from dilaflow.validation.report import pressure_panel
     vd, pd = D.pailha_velocity(phi0), D.pailha_pressure(phi0)
-    fig, ax = new_figure(1, 2)
+    fig = new_figure(10.0, 3.8)
+    ax = fig.subplots(1, 2)
     t = ds.time.values
-    ax[0, 0].plot(vd.x, vd.y * 1e3, "o", ms=4, label="Pailha et al. 2008")
-    ax[0, 0].plot(t, ds.v_surface.values * 1e3, "-", label="dilaflow 0D (1.5 v)")
-    ax[0, 0].set(xlabel="t (s)", ylabel="surface velocity (mm/s)")
-    ax[0, 0].legend(fontsize=8)
-    pressure_panel(ax[0, 1], pd, t, ds.p_e_base.values, "model")
+    ax[0].plot(vd.x, vd.y * 1e3, "o", ms=4, label="Pailha et al. 2008")
+    ax[0].plot(t, ds.v_surface.values * 1e3, "-", label="dilaflow 0D (1.5 v)")
+    ax[0].set(xlabel="t (s)", ylabel="surface velocity (mm/s)")
+    ax[0].legend(fontsize=8)
+    pressure_panel(ax[1], pd, t, ds.p_e_base.values, "model")
     fig.suptitle(f"Pailha 2008, phi0 = {phi0:.3f} ({role})")
     return save_figure(fig, path)
 
 
 def delay_figure(rows: list[dict], path):
     """Delay before acceleration against phi0, data vs model."""
-    from dilaflow.plot.canvas import save_figure
-    from dilaflow.validation.report import new_figure
-    fig, ax = new_figure(1, 1, width=5.5)
+    from dilaflow.plot.canvas import new_figure, save_figure
+    fig = new_figure(5.5, 3.8)
+    ax = fig.subplots()
     phi = [r["phi0"] for r in rows]
-    ax[0, 0].semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")
-    ax[0, 0].semilogy(phi, [r["delay_model"] for r in rows], "s-", mfc="none", label="model")
-    ax[0, 0].set(xlabel="phi0", ylabel=f"delay to {DELAY_FRAC:g} max v_surface (s)")
-    ax[0, 0].legend()
+    ax.semilogy(phi, [r["delay_data"] for r in rows], "o", label="data")
+    ax.semilogy(phi, [r["delay_model"] for r in rows], "s-", mfc="none", label="model")
+    ax.set(xlabel="phi0", ylabel=f"delay to {DELAY_FRAC:g} max v_surface (s)")
+    ax.legend()
     return save_figure(fig, path)

@@ -1,9 +1,8 @@
-"""Report pieces: markdown tables of numbers, the figures' grid and pressure panel."""
+"""Report pieces: markdown tables (of the validation and ensemble reports), the pressure
+panel of the validation figures."""
 from __future__ import annotations
 
 import math
-
-from dilaflow.plot import canvas
 
 
 def fmt(x, digits: int = 3) -> str:
@@ -27,12 +26,6 @@ def md_table(headers, rows, digits: int = 3) -> str:
             raise ValueError(f"row {r!r} has {len(r)} cells, headers {len(headers)}")
         out.append("| " + " | ".join(fmt(c, digits) for c in r) + " |")
     return "\n".join(out) + "\n"
-
-
-def new_figure(nrows: int = 1, ncols: int = 2, width: float = 10.0, height: float = 3.8):
-    """A figure with a grid of axes (always a 2-D array of axes)."""
-    fig = canvas.new_figure(width, height * nrows)
-    return fig, fig.subplots(nrows, ncols, squeeze=False)
 
 
 def pressure_panel(ax, data, t, p, label: str) -> None:

@@ -1,12 +1,7 @@
 """Granular column collapse in a viscous fluid, Rondon, Pouliquen & Aussillous (2011): 1D.
 
-Setup (data README): glass beads d = 225 um, rho_s = 2500; fluid rho_f = 1010,
-nu = 1.2e-5 (eta_f = 0.0121 Pa s); column of length L0 = 6 cm against the back wall x = 0,
-loose H0 = 4.8 cm, phi0 = 0.55; dense H0 = 4.2 cm, phi0 = 0.60; horizontal bed.
-Choices stated in the report (not in the data): the free surface of the fluid at
-ETA0 = 0.20 m (about 4 H0, "several times H0"), a closed tank of length X_MAX (walls both
-sides), pressure probe at X_PROBE under the column, front = last x with h_m > FRONT_H,
-k = b_visc eta_f / H0 (the rate-friction slope of the calibration with h = H0).
+The setup is data.RONDON_SETUP, RONDON_CASES; the choices not in the data (the constants
+below, k = b_visc eta_f / H0): docs/validation.md, "Rondon set-up choices".
 """
 from __future__ import annotations
 
@@ -130,27 +125,28 @@ def compare(kind: str, ds) -> dict:
 
 def figure(kind: str, ds, path):
     """Front, free-surface profiles and basal excess pressure: data points over model lines."""
-    from dilaflow.plot.canvas import save_figure
-    from dilaflow.validation.report import new_figure, pressure_panel
-    fig, ax = new_figure(1, 3, width=14.0, height=4.0)
+    from dilaflow.plot.canvas import new_figure, save_figure
+    from dilaflow.validation.report import pressure_panel
+    fig = new_figure(14.0, 4.0)
+    ax = fig.subplots(1, 3)
     fd, pd = D.rondon_front(kind), D.rondon_pressure(kind)
     tm, xf = model_front(ds)
-    ax[0, 0].plot(fd.x, fd.y * 100, "o", ms=4, label="Rondon et al. 2011")
-    ax[0, 0].plot(tm, xf * 100, "-", label=f"dilaflow 1D (h_m > {FRONT_H * 1e3:g} mm)")
-    ax[0, 0].set(xlabel="t (s)", ylabel="front position (cm)", xlim=(0, max(fd.x[-1], 1) * 1.3))
-    ax[0, 0].legend(fontsize=8)
+    ax[0].plot(fd.x, fd.y * 100, "o", ms=4, label="Rondon et al. 2011")
+    ax[0].plot(tm, xf * 100, "-", label=f"dilaflow 1D (h_m > {FRONT_H * 1e3:g} mm)")
+    ax[0].set(xlabel="t (s)", ylabel="front position (cm)", xlim=(0, max(fd.x[-1], 1) * 1.3))
+    ax[0].legend(fontsize=8)
     for k, p in enumerate(D.rondon_profiles(kind)):
         if p.time > tm[-1] + 1e-9:
             continue
         col = f"C{k}"
         i, ti = _nearest(ds, p.time)
-        ax[0, 1].plot(p.x * 100, p.y * 100, "o", ms=3, color=col)
-        ax[0, 1].plot(ds.x.values * 100, ds.h_m.values[i] * 100, "-", color=col,
+        ax[1].plot(p.x * 100, p.y * 100, "o", ms=3, color=col)
+        ax[1].plot(ds.x.values * 100, ds.h_m.values[i] * 100, "-", color=col,
                       label=f"t = {ti:g} s")
-    ax[0, 1].plot(ds.x.values * 100, ds.h_m.values[0] * 100, "k:", lw=1, label="t = 0")
-    ax[0, 1].set(xlabel="x (cm)", ylabel="h_m (cm)", xlim=(0, 30))
-    ax[0, 1].legend(fontsize=7)
+    ax[1].plot(ds.x.values * 100, ds.h_m.values[0] * 100, "k:", lw=1, label="t = 0")
+    ax[1].set(xlabel="x (cm)", ylabel="h_m (cm)", xlim=(0, 30))
+    ax[1].legend(fontsize=7)
     tp, pm = model_probe(ds)
-    pressure_panel(ax[0, 2], pd, tp, pm, f"model, x = {X_PROBE * 100:g} cm")
+    pressure_panel(ax[2], pd, tp, pm, f"model, x = {X_PROBE * 100:g} cm")
     fig.suptitle(f"Rondon 2011 {kind} column (prediction)")
     return save_figure(fig, path)
