@@ -1,10 +1,5 @@
-"""``dilaflow ensemble FILE -o DIR`` and ``dilaflow ensemble-report DIR``.
-
-cli.py registers them with :func:`add_ensemble` and :func:`add_report`; the handlers are
-:func:`cmd_ensemble` and :func:`cmd_report`. Exit status of ``ensemble``: 0 when every
-member finished, 1 when some failed (recorded in DIR/manifest.json and DIR/report.md; rerun
-to retry them), 2 for an invalid ensemble file (nothing run).
-"""
+"""``dilaflow ensemble FILE -o DIR`` and ``dilaflow ensemble-report DIR`` (registered by
+cli.py; options and exit status: docs/ensembles.md)."""
 from __future__ import annotations
 
 from dilaflow.errors import DilaflowError

@@ -1,14 +1,6 @@
-"""Run members on Dask distributed: one member is one task (``pure=False``, a key per member
-and design). Without ``scheduler`` or ``client`` an embedded ``LocalCluster`` of worker
-processes (one per core, one thread each, ``NUMBA_NUM_THREADS=1``) is started under
-:data:`CLUSTER_CONFIG` (:func:`embedded_cluster`) and closed again; an external cluster
-(``scheduler``, ``client``) keeps its own settings. A worker that dies mid-member is
-replaced by its nanny and the scheduler reruns the member elsewhere (up to
-``distributed.scheduler.allowed-failures`` times, then the member is recorded as failed).
-The embedded cluster forks its workers from the client where that is
-safe (:func:`worker_start_method`), so they start with all the client has loaded; spawned
-workers load the kernels from the cache on their first member.
-"""
+"""Run members on Dask distributed, one task a member: an external cluster (``scheduler``,
+``client``) as it is, else an embedded ``LocalCluster`` under :data:`CLUSTER_CONFIG`, its
+workers forked where that is safe (docs/ensembles.md, "Running")."""
 from __future__ import annotations
 
 import contextlib
@@ -21,11 +13,7 @@ from dilaflow.errors import DilaflowError
 WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "OPENBLAS_NUM_THREADS": "1"}
 
-# The embedded cluster's dask settings (they hold while it starts: its scheduler, nannies
-# and workers read them then). A member is one long task with no inputs, a small result
-# and no dashboard page to feed, so the periodic work of distributed's servers that serves
-# none of that is off or slowed down: it takes CPU from the members on a machine whose
-# every core runs one (docs/ensembles.md, "Throughput", for what each cost).
+# The embedded cluster's dask settings, read while it starts (why each: docs/ensembles.md)
 CLUSTER_CONFIG = {
     "distributed.worker.profile.enabled": False,         # a 10 ms poll of the task's stack
     "distributed.admin.tick.interval": "1s",             # event-loop ticks, 20 ms a server
@@ -102,13 +90,9 @@ def embedded_cluster(n_workers: int | None, method: str):
 
 
 def worker_start_method() -> str:
-    """How the embedded cluster starts its worker processes: ``fork`` where this process
-    can be copied safely, so that the workers inherit its imports and the kernels it has
-    loaded (``warm_kernels``) instead of paying both again (1.9-2.7 s per worker on a quiet
-    machine, 8-12 s on a loaded one); else dask's ``spawn``. Unsafe: no ``fork`` on the
-    platform, or numba's thread pool already started here (a 2D ensemble's parallel
-    kernels: an OpenMP or workqueue pool does not survive a fork). A worker that a nanny
-    restarts later is spawned (the setting holds only while the cluster starts)."""
+    """How the embedded cluster starts its workers: ``fork`` where this process can be
+    copied safely (the platform has it, numba's thread pool is not started here: it does
+    not survive a fork), so that they inherit the kernels it has loaded; else ``spawn``."""
     import multiprocessing
     if "fork" not in multiprocessing.get_all_start_methods():
         return "spawn"

@@ -1,18 +1,5 @@
-"""The manifest of an ensemble folder and the resume rule.
-
-Layout of an ensemble folder ``DIR``::
-
-    DIR/manifest.json        status, parameters, wall time, host and error of every member
-    DIR/members/m00000.nc    one NetCDF per finished member (written atomically)
-
-The manifest is rewritten atomically as members finish (at once for a failed member, at
-most once a second for finished ones, and at the end of the run, an interrupted one
-included); only the client writes it. A rerun of the same ensemble into the same folder
-resumes (:func:`reconcile`): a member whose file is there, readable and stamped with the
-member's digest is done (whatever the manifest says, so a client killed between a member's
-write and the manifest's is harmless); failed members are retried (``retry_failed=False``:
-kept as failed); the rest run. A folder that holds another design is refused.
-"""
+"""The manifest of an ensemble folder (DIR/manifest.json, DIR/members/) and the resume rule
+(:func:`reconcile`): docs/ensembles.md, "Manifest and resume"."""
 from __future__ import annotations
 
 import json

@@ -1,10 +1,8 @@
 """One member: build its case, run it, reduce it to what the ensemble keeps, write it.
 
-:func:`run_member` is the Dask task (and the serial runner's step). It never raises for a
-member that cannot run: a case error or a solver failure comes back as a result with
-``status = "failed"`` and the one-line error, and the ensemble goes on. The member's NetCDF
-is written atomically (io/output.atomic_write): a worker killed mid-member leaves no file
-under its name (at most a hidden temporary file, which the runner sweeps).
+:func:`run_member` is the Dask task (and the serial runner's step); it never raises for a
+member that cannot run: the failure comes back as a result with ``status = "failed"`` and
+the one-line error. What a member keeps: docs/ensembles.md.
 """
 from __future__ import annotations
 
@@ -24,14 +22,9 @@ def case_of(raw: dict, base_dir, source: str):
 
 
 def run_member(job: dict) -> dict:
-    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result.
-
-    The result carries ``phases``: the seconds spent in each step of the member (``case``
-    building, ``solve``, ``reduce``, ``write``), ``start`` and ``end`` (``time.time()`` at
-    the task's start and end: the runner derives the gaps between a worker's tasks from
-    them), and ``nth``, how many members this process had run before (0: its first one,
-    which pays the process's first imports and kernel loads).
-    """
+    """Run ``job`` (index, raw, base_dir, keep, path, digests, values); return its result,
+    with the timings the manifest records (``phases``, ``start``, ``end``, ``nth``:
+    docs/ensembles.md, "Manifest and resume")."""
     start = time.time()
     started = time.perf_counter()
     result = {"index": job["index"], "status": "failed", "error": None,

@@ -1,10 +1,5 @@
-"""The ensemble report (docs/ensembles.md, "The report"): :func:`gather` reads the manifest
-and the member files of an ensemble folder into one dataset over ``member`` (a member that
-failed or has not run: NaN, with its ``status`` and ``error``); :func:`products` adds, over
-the finished members, the exceedance probabilities, statistics, front envelope and
-sensitivity; :func:`write_report` writes DIR/ensemble.nc, DIR/report.md, DIR/figures/*.png
-and, in 2D, DIR/maps/*.tif.
-"""
+"""The ensemble report (docs/ensembles.md, "The report"): :func:`gather` the members of a
+folder over ``member``, :func:`products` over the finished ones, :func:`write_report`."""
 from __future__ import annotations
 
 import contextlib

@@ -1,15 +1,6 @@
-"""Run an ensemble's members on Dask distributed (or one after another) into a folder.
-
-The folder, its manifest and the resume rule are :mod:`dilaflow.ensemble.manifest`; the Dask
-side (the embedded ``LocalCluster``, forked or spawned workers) is
-:mod:`dilaflow.ensemble.cluster`; the bar over members is :mod:`dilaflow.ensemble.progress`.
-Before the workers start, the client runs the first member's case for a few steps so that
-the numba kernels are compiled into the on-disk cache once (and reduces and writes that
-run, to load the writer too); forked workers start with all of it loaded.
-
-The manifest records where each member's time went (``phases``, ``start``, ``end``,
-``nth``; docs/ensembles.md) and the run's ``timing``; bench/bench_ensemble.py reads them.
-"""
+"""Run an ensemble's members on Dask distributed (or one after another) into a folder, after
+compiling the kernels once in the client (:func:`warm_kernels`); docs/ensembles.md,
+"Running"."""
 from __future__ import annotations
 
 import time
@@ -31,10 +22,8 @@ def job_of(ens: Ensemble, member, out: Path) -> dict:
 
 
 def warm_kernels(ens: Ensemble, member) -> None:
-    """Compile (or load) the kernels a member needs, in this process, into the disk cache;
-    then reduce the warm-up run and write it to a temporary folder, so that the first
-    member of this process (or of a worker forked from it) does not pay the first imports
-    of the reduction and of the NetCDF writer (0.2-0.7 s, 1.9 s on a loaded machine)."""
+    """Compile (or load) the kernels a member needs, in this process, and reduce and write
+    a short run of it (to a temporary folder): a worker forked from here has all of it."""
     import copy
     import tempfile
     from dilaflow import api
@@ -109,9 +98,7 @@ def run_ensemble(ens: Ensemble, out, *, scheduler: str | None = None, client=Non
     return manifest
 
 
-MANIFEST_EVERY = 1.0     # s: the manifest is rewritten at most this often for finished
-#                          members (at once for a failed one, and at the end); their files
-#                          are what a rerun trusts, so one left out of it is still done
+MANIFEST_EVERY = 1.0     # s: the most often the manifest is rewritten for finished members
 
 
 def run_serial(jobs, record, bar) -> None:

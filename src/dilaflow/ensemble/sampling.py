@@ -1,8 +1,5 @@
-"""The sampling designs of an ensemble: the inverse CDF of each distribution, the grid levels,
-the unit points of the random and quasi-random designs and the (members, parameters) matrix.
-The draws depend on the seed and the parameters only (the same file gives the same members,
-bit for bit, on any machine).
-"""
+"""The sampling designs of an ensemble (docs/ensembles.md, "Sampling"): the inverse CDF of
+each distribution, the grid levels, the unit points, the (members, parameters) matrix."""
 from __future__ import annotations
 
 import itertools

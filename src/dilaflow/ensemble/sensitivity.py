@@ -1,17 +1,5 @@
-"""Global sensitivity: Sobol' indices from a Saltelli design, rank correlations otherwise.
-
-Saltelli design (``sampling = "saltelli"``): two independent (N, d) matrices A and B of
-scrambled Sobol' points and, for each parameter i, the matrix AB_i = A with column i taken
-from B; the members are the rows of A, B, AB_1, ..., AB_d in that order, N (d + 2) runs.
-The estimators (Saltelli et al. 2010, Comput. Phys. Commun. 181, 259-270, table 2) are
-
-    first order  S_i  = mean(f_B (f_ABi - f_A)) / V             (Saltelli 2010)
-    total        ST_i = mean((f_A - f_ABi)^2) / (2 V)            (Jansen 1999)
-
-with V the variance of f over the rows of A and B. A parameter that does not enter the
-model has f_ABi = f_A row by row, so both of its indices are exactly 0. Confidence: the
-half-width of the 95 % bootstrap interval over the N base rows (fixed seed).
-"""
+"""Global sensitivity: Sobol' indices from a Saltelli design (the design and the estimators:
+docs/ensembles.md, "Sensitivity: Sobol' indices"), rank correlations otherwise."""
 from __future__ import annotations
 
 import numpy as np

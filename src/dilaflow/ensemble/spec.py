@@ -1,17 +1,6 @@
-"""Ensemble files: read, validate, sample, and build every member's case before anything runs.
-
-An ensemble file (TOML, docs/ensembles.md) names a base case, the fixed overrides of every
-member, the uncertain parameters (a distribution each, applied to one or more case keys),
-the sampling design and its seed, and what each member keeps. :func:`load_ensemble` checks
-the file, draws the members (the same file gives the same members, bit for bit, on any
-machine: the draws depend on the seed and the file only) and builds and validates every
-member's case; the first problem is one :class:`DilaflowError` line naming the member and
-the key.
-
-Case keys are the dotted keys of ``--set`` (:mod:`dilaflow.case.load`), with ``[i]`` to
-index an array of tables: ``physics.K``, ``initial.phi``, ``initial.region[0].h_m``; the
-designs are drawn by :mod:`dilaflow.ensemble.sampling`.
-"""
+"""Ensemble files (docs/ensembles.md): read, validate, sample, and build every member's case
+before anything runs; the first problem is one :class:`DilaflowError` line naming the
+member and the key."""
 from __future__ import annotations
 
 import copy

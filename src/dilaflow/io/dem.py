@@ -1,16 +1,7 @@
-"""Beds and initial fields of 2D runs from rasters (GeoTIFF, ESRI ASCII grid), and shapes.
-
-A raster is read with rasterio (only the window the run needs: the crop), then interpolated
-bilinearly onto the run's uniform cell-centre grid ``x`` (nx,), ``y`` (ny,), both ascending
-and in the raster's horizontal coordinates (a projected CRS in metres). Pixel values sit at
-pixel centres; between the outermost pixel centres and the raster's edge (half a pixel) the
-edge pixels' bilinear surface is extended linearly, so a plane is reproduced exactly
-everywhere inside the raster. Results are (ny, nx) arrays, row ``j`` at ``y[j]``.
-
-Every problem the user can fix is a :class:`DemError` with one line ``<file>: <problem>``:
-missing or unreadable file, rotated raster, geographic CRS, run extent outside the raster,
-nodata (or NaN) where the run needs a value. docs/dem.md says what the run does with theta.
-"""
+"""Beds and initial fields of 2D runs from rasters (GeoTIFF, ESRI ASCII grid), and shapes:
+read on the run's cell centres (crop, bilinear or nearest, results (ny, nx), row ``j`` at
+``y[j]``); every problem is a one-line :class:`DemError` ``<file>: <problem>`` (the list:
+docs/dem.md)."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,13 +1,5 @@
-"""2D maps of an output dataset as GeoTIFF (``dilaflow export OUT.nc VAR -o FILE.tif``).
-
-The map is a variable on (y, x) (h_m_max, speed_max, p_e_base_max, arrival_time, b, ...) or
-one time of a (time, y, x) field. Georeferencing comes from the dataset's CF attributes: the
-coordinates ``x``, ``y`` (uniform cell centres, m) give the geotransform, and the grid
-mapping variable (``crs`` by default, or the one named by the variable's ``grid_mapping``)
-gives the CRS through its ``crs_wkt`` (or ``spatial_ref``) attribute. A dataset without a
-grid mapping gives a GeoTIFF without a CRS. NaN is written as the nodata value. The file
-is written atomically (io/output.atomic_write).
-"""
+"""2D maps of an output dataset as GeoTIFF (``dilaflow export OUT.nc VAR -o FILE.tif``), and
+the CF grid mapping ``crs`` of a georeferenced run (docs/dem.md, "Georeferenced output")."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,12 +1,6 @@
 """Faults around an output file: the lock that keeps two runs off one output, the temporaries
 a killed run left, a file dilaflow did not write, the cause of a failed write in words, and
-the shield that holds back the command line's signal handlers while a cleanup runs.
-
-A write error names its cause (a full disk is "no space left on device", found from errno
-or from the free space of the folder). :func:`remove_stale_temporaries` removes what a
-killed run (SIGKILL) left; :class:`OutputLock` keeps two runs off one output. Cleanups run
-under :func:`shielded`.
-"""
+the shield that holds back the command line's signal handlers while a cleanup runs."""
 from __future__ import annotations
 
 import contextlib

@@ -1,15 +1,7 @@
-"""The atomic writer of every output file, and the NetCDF writer and reader.
-
-:func:`atomic_write` fills a temporary file ``.NAME.XXXXXXXX.tmp`` in the target directory,
-fsyncs it and renames it over the target (``os.replace``): a reader never sees a partial
-file, and a failed write leaves nothing behind. :func:`write_netcdf` writes a solver's
-dataset so, with the attributes of :mod:`dilaflow.io.variables`.
-
-``write_netcdf(..., isolate=True)`` (the command line) writes in a forked child process: an
-interrupt (Ctrl-C, SIGTERM, SIGHUP) kills the child and removes its temporary file at once,
-so no lock inside the NetCDF/HDF5 libraries can hang the run, and a crash of those
-libraries is one line. The faults around a write (its cause in words, the output lock,
-stale temporaries, the signal shield) are in :mod:`dilaflow.io.faults`.
+"""The atomic writer of every output file (:func:`atomic_write`: a temporary file
+``.NAME.XXXXXXXX.tmp`` beside the target, fsynced and renamed over it), and the NetCDF
+writer and reader. ``isolate=True`` (the command line) writes in a forked child, so that an
+interrupt or a crash inside the NetCDF/HDF5 libraries is one line and never a hang.
 """
 from __future__ import annotations
 

@@ -1,9 +1,6 @@
-"""Output variables: units, long_name and CF standard_name of every name a solver writes.
-
-Every name in docs/architecture.md ("Output names") has an entry in :data:`VARIABLES`
-(2D components such as ``v_x`` take their base's entry); :func:`annotate` fills the missing
-attributes of a solver's dataset.
-"""
+"""Output variables: units, long_name and CF standard_name of every name a solver writes
+(docs/architecture.md, "Output names"; 2D components such as ``v_x`` take their base's
+entry); :func:`annotate` fills the missing attributes of a dataset."""
 from __future__ import annotations
 
 from typing import NamedTuple
