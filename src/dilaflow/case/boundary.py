@@ -1,15 +1,6 @@
-"""The [boundary] table of a case file: the values of an inflow side (a prescribed
-discharge per layer, constant or a hydrograph) and of an outflow side with a prescribed
-depth (docs/case-format.md, "Boundary values"; the ghost state: docs/numerics.md §6).
-
-    [boundary.left]              # a side whose domain.bc_left is "inflow" or "outflow"
-    q_f = 4.42                   # fluid discharge into the domain, m^2/s
-    [boundary.left.hydrograph]   # or a table of times and values (linear in time)
-    t = [0.0, 60.0]
-    q_m = [0.0, 2.0]             # with phi (a number or a column)
-
-validate_boundary checks it against the schema (case/schema.py BOUNDARY_SIDE, HYDROGRAPH)
-and the sides' types; side_entries turns it into the solvers' bc entries.
+"""The [boundary] table of a case file: the values of an inflow side and of an outflow side
+with a prescribed depth, constant or a hydrograph (docs/case-format.md, "Boundary values").
+validate_boundary checks it; side_entries turns it into the solvers' bc entries.
 """
 from __future__ import annotations
 

@@ -1,10 +1,6 @@
-"""A :class:`Case` from a resolved case dict: Params, Numerics, the grid and the fields.
-
-:func:`build_case` maps the resolved tables (:mod:`dilaflow.case.validate`) onto the
-solvers' inputs: :func:`params_of` the [physics] table onto ``make_params``, the 1D and 2D
-grids and initial fields through :mod:`dilaflow.case.fields1d` and
-:mod:`dilaflow.case.fields2d`.
-"""
+"""A :class:`Case` from a resolved case dict (:mod:`dilaflow.case.validate`): Params,
+Numerics, the grid, the bed and the initial fields (:mod:`dilaflow.case.fields1d`,
+:mod:`dilaflow.case.fields2d`)."""
 from __future__ import annotations
 
 import warnings

@@ -1,11 +1,6 @@
-"""Validation of the gridded tables of a 2D case: [domain], [bed], [initial] with
-``[[initial.region]]`` shapes and ``[[initial.raster]]`` fields (docs/case-format.md).
-
-Raster file names are resolved against the case file's folder and stored absolute in the
-resolved case, so the case kept in an output file runs again from any directory. Reading
-the rasters (crop, resampling, coverage, nodata) happens when the case is built
-(:mod:`dilaflow.case.fields2d`), still before any solver work.
-"""
+"""Validation of the gridded tables of a 2D case: [domain], [bed], [initial] with its
+``[[initial.region]]`` shapes and ``[[initial.raster]]`` fields, raster paths made absolute
+(docs/case-format.md, "dimension = 2"); the rasters are read when the case is built."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,13 +1,6 @@
-"""Gridded inputs of a 1D case (2D: case/fields2d.py): cell centres, bed b(x), initial fields.
-
-Initial fields are built in this order: the background values of ``[initial]``, then the
-columns of ``[initial.table]`` (linear interpolation), then each ``[[initial.region]]`` in
-order (cells with ``x_min <= x < x_max``). A level given anywhere turns into h_f after all
-sources are applied (:class:`FluidSurface`): a free-surface level ``eta`` into
-``h_f = max(eta - b - h_m, 0)``, a ``water_table`` level into the same h_f above the grains
-and, below their top, the water table inside them (h_f < 0, docs/model.md §11). Every h_f
-is then checked against the pore volume, h_f >= -(1 - phi) h_m.
-"""
+"""Gridded inputs of a 1D case (2D: case/fields2d.py): cell centres, bed b(x), initial fields,
+built in the order of docs/case-format.md (levels eta, water_table into h_f once every
+source is in: :class:`FluidSurface`; then the pore-volume bound h_f >= -(1 - phi) h_m)."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,14 +1,6 @@
 """Gridded inputs of a 2D case: cell centres x (nx,), y (ny,), bed b (ny, nx) and the nine
-solver fields (ny, nx), from the validated tables (:mod:`dilaflow.case.domain2d`).
-
-Rasters are read with :mod:`dilaflow.io.dem` (cropped, bilinear or nearest onto the cell
-centres); their problems (extent, nodata, CRS in degrees, ...) become one-line
-:class:`~dilaflow.errors.CaseError` naming the ``file`` key. Initial fields are built in
-order: the background of ``[initial]``, each ``[[initial.raster]]``, then each
-``[[initial.region]]`` (cells whose centre is inside the shape). A level ``eta`` or
-``water_table`` becomes h_f once all sources are applied, and every h_f is checked against
-the pore volume (as in 1D: case/fields1d.py FluidSurface).
-"""
+solver fields (ny, nx), built in the order of docs/case-format.md ("dimension = 2"); a
+raster's problem (:mod:`dilaflow.io.dem`) becomes a CaseError naming its ``file`` key."""
 from __future__ import annotations
 
 from typing import NamedTuple

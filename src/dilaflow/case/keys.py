@@ -1,12 +1,7 @@
-"""The machinery of the case-file schema: a :class:`Key` per key of a table, and the
-checks that walk a table against its keys.
-
-Each table of a case file is a ``dict`` of :class:`Key` (kind, default, range, choices,
-``only``: the condition under which the key may appear; the tables are in
-:mod:`dilaflow.case.schema`). :func:`take_table` validates one table against it and returns
-the resolved values; every failure is a one-line :class:`~dilaflow.errors.CaseError` naming
-the dotted key, the value and what is allowed.
-"""
+"""The machinery of the case-file schema: a :class:`Key` per key of a table (kind, default,
+range, choices, ``only``: the condition under which it may appear), and :func:`take_table`,
+which validates a table against its keys (a one-line CaseError naming key, value and what
+is allowed) and returns the resolved values."""
 from __future__ import annotations
 
 import difflib

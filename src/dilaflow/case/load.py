@@ -1,14 +1,6 @@
-"""Case files: read TOML, apply ``--set`` overrides, validate, build a :class:`Case`; write
-a resolved case back as TOML.
-
-``load_case(path)`` is the only way in: :func:`~dilaflow.case.validate.validate` checks
-everything before any numerical work and stops at the first problem with a one-line
-:class:`~dilaflow.errors.CaseError` that names the key, the value and what is allowed;
-:func:`~dilaflow.case.build.build_case` builds the :class:`~dilaflow.case.build.Case`.
-``Case.resolved`` is the fully resolved case (defaults filled) as a plain nested dict;
-:func:`dump_toml` writes it back as TOML that loads again. The schema itself is data in
-:mod:`dilaflow.case.schema`; docs/case-format.md documents it.
-"""
+"""Case files: read TOML, apply ``--set`` overrides, validate (:mod:`dilaflow.case.validate`),
+build a :class:`Case` (``load_case``, the only way in); write a resolved case back as TOML
+(:func:`dump_toml`, docs/case-format.md, "The resolved case")."""
 from __future__ import annotations
 
 import re

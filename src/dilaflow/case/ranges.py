@@ -1,10 +1,5 @@
-"""Ranges that keep the arithmetic finite, checked on the resolved case.
-
-Upper (and a few lower) bounds on top of the tables of :mod:`dilaflow.case.schema`, checked by
-:func:`check_ranges`: beyond them a run overflows, stalls (a stiff system that takes steps of
-1e-300 s) or produces nonsense (speeds of 1e7 m/s). Each is wide enough for any physical
-flow on Earth or another planet. Dotted key -> (lowest, highest, unit, why).
-"""
+"""Ranges that keep the arithmetic finite, checked on the resolved case (:func:`check_ranges`;
+the table and why: docs/case-format.md). Dotted key -> (lowest, highest, unit, why)."""
 from __future__ import annotations
 
 from dilaflow.case.keys import dotted

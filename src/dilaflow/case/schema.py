@@ -1,11 +1,6 @@
-"""The case-file schema as data: one ``dict`` of :class:`~dilaflow.case.keys.Key` per table.
-
-The variant choices and the physical defaults come from the one table in
-:mod:`dilaflow.model.params`; :mod:`dilaflow.case.keys` walks these tables, cross-key rules
-(rho_f < rho_s, regions inside the domain, ...) live in :mod:`dilaflow.case.validate`, and
-the ranges that keep the arithmetic finite in :mod:`dilaflow.case.ranges`. docs/case-format.md
-documents every key.
-"""
+"""The case-file schema as data: one ``dict`` of :class:`~dilaflow.case.keys.Key` per table
+(docs/case-format.md); the variant choices and physical defaults are model/params.py's, the
+cross-key rules case/validate.py's."""
 from __future__ import annotations
 
 from dilaflow.case.keys import INTEGER, NAME, NUMBER, NUMBERS, OPTIONAL, REQUIRED, STRING, \

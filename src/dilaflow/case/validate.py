@@ -1,11 +1,6 @@
-"""Validation of a raw case dict: every table against its schema, then the cross-key rules.
-
-:func:`validate` runs before any numerical work and stops at the first problem with a
-one-line :class:`~dilaflow.errors.CaseError` that names the key, the value and what is
-allowed; it returns the resolved case (defaults filled) as a plain nested dict. The tables
-are data in :mod:`dilaflow.case.schema`; the 2D tables are checked in
-:mod:`dilaflow.case.domain2d`.
-"""
+"""Validation of a raw case dict: every table against its schema (:mod:`dilaflow.case.schema`;
+2D tables: :mod:`dilaflow.case.domain2d`), then the cross-key rules (docs/case-format.md,
+"Rules beyond the per-key ranges"); the first problem is one CaseError line."""
 from __future__ import annotations
 
 from itertools import accumulate

@@ -1,9 +1,6 @@
 """The standard figure of a saved dataset (no solver imports): 0D time series, 1D profiles
-and the x-t diagram; 2D maps are drawn by :mod:`dilaflow.plot.maps2d`, the 1D movie by
-:mod:`dilaflow.plot.movie1d`. Figures are built on the Agg canvas directly (no pyplot).
-What a figure shows (panels only for what the run has, dry cells masked, the water table
-of unsaturated columns): docs/plots.md. Every line carries a label naming its variable
-(and time, for profiles), which the tests read back.
+and the x-t diagram (2D maps: :mod:`dilaflow.plot.maps2d`); what a figure shows:
+docs/plots.md. Every line carries a label naming its variable (and time, for profiles).
 """
 from __future__ import annotations
 

@@ -1,13 +1,6 @@
-"""2D outputs on the command line: ``dilaflow plot`` (two PNG files of maps over a hillshade,
-drawn by :mod:`dilaflow.plot.maps2d`) and ``dilaflow animate`` (one thickness map per saved time,
-the time stamp inside the map).
-
-``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
-the run has (maps2d.max_maps) to ``FIG_max.png``, each atomically, and, for a run with
-unsaturated grain columns (h_f < 0 somewhere), the water-table depth maps
-(maps2d.water_table_maps) to ``FIG_water_table.png``. A pure-fluid run (no grains: the
-phi = 0 limit) is mapped by h_f instead.
-"""
+"""2D outputs on the command line: ``dilaflow plot`` (:func:`save_maps`: FIG.png,
+FIG_max.png and, for unsaturated grain columns, FIG_water_table.png) and ``dilaflow
+animate`` (:func:`animate_maps`); what each shows: docs/plots.md, "2D: maps"."""
 from __future__ import annotations
 
 from pathlib import Path

@@ -1,11 +1,9 @@
-"""Maps of a saved 2D output (dims time, y, x) over the bed, from the dataset only (no solver
-imports): :func:`thickness_maps`, :func:`water_table_maps`, :func:`max_maps`, each over a
-hillshade and labelled contours of the bed (what each shows: docs/plots.md, "2D: maps").
+"""Maps of a saved 2D output (dims time, y, x) over a hillshade and labelled contours of the
+bed, from the dataset only (what each shows: docs/plots.md, "2D: maps").
 
-Images are drawn with ``origin="lower"`` on the extent of the cells (x right, y up). Each
-image carries a label (``"h_m t=1.5"``, ``"speed_max"``, ``"hillshade"``) that tests and
-callers can find it by; its array is the dataset's values, dry cells masked. The bed
-contours carry the gid ``"bed contours"``.
+Images are drawn with ``origin="lower"`` on the extent of the cells; each carries a label
+(``"h_m t=1.5"``, ``"speed_max"``, ``"hillshade"``) to be found by, its array the dataset's
+values with dry cells masked; the bed contours carry the gid ``"bed contours"``.
 """
 from __future__ import annotations
 
