@@ -20,7 +20,7 @@ import xarray as xr
 from dilaflow import __version__
 from dilaflow.case.build import Case
 from dilaflow.case.load import dump_toml, load_case
-from dilaflow.io.output import write_netcdf
+from dilaflow.io.output import write_netcdf as write   # atomic, known variables annotated
 from dilaflow.io.variables import annotate
 from dilaflow.progress import ProgressBar, NullProgress
 
@@ -263,11 +263,6 @@ def attach_metadata(ds: xr.Dataset, case: Case) -> xr.Dataset:
         references=REFERENCE, dilaflow_version=__version__, case_name=case.name,
         case=dump_toml(case.resolved))
     return ds
-
-
-def write(ds: xr.Dataset, path) -> None:
-    """Write ``ds`` as NetCDF atomically (annotating known variables first)."""
-    write_netcdf(ds, path)
 
 
 def ensemble(path, output, *, client=None, scheduler: str | None = None, serial: bool = False,

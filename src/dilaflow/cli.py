@@ -1,9 +1,6 @@
-"""The ``dilaflow`` command line: run, check, plot, animate, validate, export (``--version``).
-
-Each subcommand is one ``add_<name>(subparsers)`` function that declares its arguments and
-its handler; :data:`SUBCOMMANDS` lists them. Handlers raise :class:`DilaflowError` for
-anything the user can fix: :func:`main` prints it as one line ``error: ...`` and returns 2
-(1 for a valid run the solver cannot finish, :class:`SolverError`).
+"""The ``dilaflow`` command line: one ``add_<name>(subparsers)`` per subcommand (declaring its
+arguments and its handler), listed in :data:`SUBCOMMANDS`. :func:`main` prints a
+:class:`DilaflowError` as one line ``error: ...`` and returns 2 (1 for a :class:`SolverError`).
 """
 from __future__ import annotations
 

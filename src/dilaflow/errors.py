@@ -1,8 +1,5 @@
-"""Errors a user can fix: each carries one line that names what is wrong and what is allowed.
-
-The command line prints ``error: <message>`` and exits with status 2 on any
-:class:`DilaflowError`; the Python API lets them propagate.
-"""
+"""Errors a user can fix: each carries one line that names what is wrong and what is allowed
+(the command line prints ``error: <message>`` and exits with status 2)."""
 from __future__ import annotations
 
 import json

@@ -26,9 +26,9 @@ class Numerics:
     checkpoint_interval: float  # 0: no checkpoints (always 0 in 0D)
     cfl: float | None = None   # dimensions 1, 2
     order: int | None = None
-    reconstruction: str | None = None  # "surfaces" | "thickness" (muscl.limiter_code)
+    reconstruction: str | None = None  # muscl.RECONSTRUCTIONS
     source_passes: int | None = None   # coupled passes of the source step (shear_passes)
-    splitting: str | None = None       # "lie" | "strang2" (the solvers' splitting)
+    splitting: str | None = None       # solvers/defaults.py SPLITTINGS_BOTH
     rtol: float | None = None  # dimension 0
     atol: float | None = None
 

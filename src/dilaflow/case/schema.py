@@ -9,7 +9,7 @@ from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
     PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
 from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
-from dilaflow.solvers.defaults import DEFAULT_ORDER, SPLITTINGS_BOTH
+from dilaflow.solvers.defaults import DEFAULT_ORDER, DEFAULT_RECONSTRUCTION, SPLITTINGS_BOTH
 
 
 def names_of(family: dict, *codes) -> tuple:
@@ -20,8 +20,6 @@ def names_of(family: dict, *codes) -> tuple:
 # ---------------------------------------------------------------- the tables of a case file
 BCS = ("wall", "outflow", "periodic", "inflow")
 FIELDS = ("phi", "h_m", "h_f", "eta", "water_table", "v", "u", "u_f")
-# h_f < 0: an unsaturated grain column (docs/model.md §11); its lower bound -(1 - phi) h_m
-# is checked on the built fields (case/fields1d.py FluidSurface)
 GRIDDED = ("case.dimension", (1, 2))
 FULL_VELOCITIES = ("physics.velocity_model", names_of(VELOCITY_MODELS, VELOCITY_FULL))
 
@@ -73,17 +71,11 @@ NUMERICS = {
     "t_end": Key(NUMBER, REQUIRED, gt(0)),
     "n_output": Key(INTEGER, OPTIONAL, ge(2)),         # default 101 unless output_times
     "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
-    # cfl and source_passes: defaults by dimension (solvers/defaults.py) and variant,
-    # filled in case/validate.py
+    # the defaults of cfl, source_passes, splitting by dimension and variant: case/validate.py
     "cfl": Key(NUMBER, OPTIONAL, open_interval(0, 1), only=GRIDDED),
     "order": Key(INTEGER, DEFAULT_ORDER, None, (1, 2), only=GRIDDED),
-    # the variables the MUSCL slopes limit (numerics/transport/muscl.py, docs/numerics.md §2)
-    "reconstruction": choice(*RECONSTRUCTIONS, default="surfaces", only=GRIDDED),
-    # coupled passes of the source step per time step at the most (docs/convergence.md)
+    "reconstruction": choice(*RECONSTRUCTIONS, default=DEFAULT_RECONSTRUCTION, only=GRIDDED),
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
-    # "strang2": T(dt/2) S2(dt) T(dt/2), second order in time where the sources are smooth;
-    # "lagged": Lie with the transport on the state with half the last source impulse
-    # (numerics/splitting.py, docs/convergence.md); the default by variant, case/validate.py
     "splitting": choice(*SPLITTINGS_BOTH, default=OPTIONAL, only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
     "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
@@ -147,14 +139,12 @@ BED = {
     "width": Key(NUMBER, REQUIRED, gt(0), only=("bed.kind", ("gaussian",))),
 }
 
-# [boundary.<side>]: the values of an inflow side, or of an outflow side with a prescribed
-# depth (case/boundary.py; docs/case-format.md "Boundary values"); phi's range by
-# physics.limit as the initial phi
+# [boundary.<side>] (case/boundary.py; docs/case-format.md "Boundary values")
 BOUNDARY_SIDE = {
-    "q_m": Key(NUMBER, OPTIONAL, ge(0)),      # mixture discharge into the domain, m^2/s
-    "phi": Key(NUMBER, OPTIONAL),             # the inflowing (or prescribed) mixture's phi
-    "q_f": Key(NUMBER, OPTIONAL, ge(0)),      # fluid discharge into the domain, m^2/s
-    "h_m": Key(NUMBER, OPTIONAL, ge(0)),      # prescribed depths, m
+    "q_m": Key(NUMBER, OPTIONAL, ge(0)),
+    "phi": Key(NUMBER, OPTIONAL),
+    "q_f": Key(NUMBER, OPTIONAL, ge(0)),
+    "h_m": Key(NUMBER, OPTIONAL, ge(0)),
     "h_f": Key(NUMBER, OPTIONAL, ge(0)),
 }
 HYDROGRAPH = {"t": Key(NUMBERS, REQUIRED),

@@ -20,10 +20,7 @@ from dilaflow.model.params import LIMITS
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
     DEFAULT_SPLITTING_DILATING
 
-# numerics.source_passes by default: up to this many coupled passes of the source step
-# where the grains dilate (the dt-converged runout at the default cfl, docs/convergence.md),
-# one pass where nothing dilates (the passes would only repeat it)
-DEFAULT_SOURCE_PASSES = 12
+DEFAULT_SOURCE_PASSES = 12     # where the grains dilate (1 elsewhere): docs/case-format.md
 
 
 def table_at(raw: dict, key: str, required: bool = False) -> dict:

@@ -13,12 +13,8 @@ MANIFEST = "manifest.json"
 MEMBERS = "members"
 
 
-def manifest_path(out: Path) -> Path:
-    return Path(out) / MANIFEST
-
-
 def read_manifest(out) -> dict | None:
-    p = manifest_path(out)
+    p = Path(out) / MANIFEST
     if not p.is_file():
         return None
     try:
@@ -34,7 +30,7 @@ def write_manifest(out: Path, manifest: dict) -> None:
     lines = [json.dumps(e, allow_nan=True) for e in manifest["members"]]
     text = (json.dumps(head, allow_nan=True)[:-1] + (", " if head else "")
             + '"members": [\n' + ",\n".join(lines) + "\n]}\n")
-    write_text(manifest_path(out), text, "the ensemble manifest")
+    write_text(Path(out) / MANIFEST, text, "the ensemble manifest")
 
 
 def new_manifest(ens: Ensemble) -> dict:

@@ -141,13 +141,3 @@ def reduce_member(ds: xr.Dataset, keep: dict, dimension: int) -> xr.Dataset:
     out.attrs.update({k: v for k, v in ds.attrs.items() if k not in ("case",)})
     out.attrs["case"] = ds.attrs.get("case", "")
     return out
-
-
-def read_member(path) -> xr.Dataset | None:
-    """A member file, or None when it is missing or unreadable."""
-    from dilaflow.errors import OutputError
-    from dilaflow.io.output import read_dataset
-    try:
-        return read_dataset(path)
-    except OutputError:
-        return None

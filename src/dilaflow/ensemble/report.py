@@ -9,12 +9,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.ensemble.member import read_member
 from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
 from dilaflow.ensemble.spec import DEFAULT_H_THRESHOLD, DEFAULT_REPORT
-from dilaflow.errors import DilaflowError
-from dilaflow.io.output import write_netcdf, write_text
+from dilaflow.errors import DilaflowError, OutputError
+from dilaflow.io.output import read_dataset, write_netcdf, write_text
 from dilaflow.io.variables import MAX_FIELDS
 from dilaflow.validation.report import md_table
 
@@ -31,12 +30,12 @@ def gather(out) -> xr.Dataset:
     loaded = {}
     for e in entries:
         if e["status"] == "done":
-            ds = read_member(out / e["file"])
-            if ds is None:
+            try:
+                loaded[e["index"]] = read_dataset(out / e["file"])
+            except OutputError:
                 raise DilaflowError(f"{out / e['file']}: member {e['index']} is marked done "
                                     "but its file is missing or unreadable (rerun the "
-                                    "ensemble to redo it)")
-            loaded[e["index"]] = ds
+                                    "ensemble to redo it)") from None
     if not loaded:
         raise DilaflowError(f"{out}: no finished member to gather")
     template = next(iter(loaded.values()))
