@@ -19,7 +19,6 @@ EXIT_RUN_FAILED = 1
 EXIT_USAGE = 2
 
 
-# --------------------------------------------------------------------------- run
 def add_run(sub) -> None:
     p = sub.add_parser("run", help="run a case file and write a NetCDF output")
     p.add_argument("case", help="case file (TOML), see docs/case-format.md")
@@ -141,7 +140,6 @@ def solve_reporting_failures(run, case, **kwargs):
         raise SolverError(f"run failed: {exc} (no output written)") from exc
 
 
-# ------------------------------------------------------------------------- check
 def add_check(sub) -> None:
     p = sub.add_parser("check", help="validate a case file and print the resolved case")
     p.add_argument("case", help="case file (TOML)")
@@ -158,7 +156,6 @@ def cmd_check(args) -> int:
     return 0
 
 
-# -------------------------------------------------------------------------- plot
 def add_plot(sub) -> None:
     p = sub.add_parser("plot", help="plot a saved output (0D time series, 1D profiles, 2D "
                        "maps over a hillshade)")
@@ -209,7 +206,6 @@ def cmd_plot(args) -> int:
     return 0
 
 
-# ----------------------------------------------------------------------- animate
 def add_animate(sub) -> None:
     p = sub.add_parser("animate", help="animate a 1D output (profiles) or a 2D output "
                        "(thickness maps) as .gif or .mp4")
@@ -234,7 +230,6 @@ def cmd_animate(args) -> int:
     return 0
 
 
-# ------------------------------------------------------------------------ export
 def add_export(sub) -> None:
     p = sub.add_parser("export", help="write a 2D map of a saved output as GeoTIFF")
     p.add_argument("output", help="NetCDF file written by dilaflow run (2D)")
@@ -265,7 +260,6 @@ def check_time(flag: str, t: float, ds) -> None:
         check_saved_time(ds, flag, t)
 
 
-# -------------------------------------------------------------------------- main
 from dilaflow.validation.cli import add_parser as add_validate  # noqa: E402  (validation/)
 from dilaflow.ensemble.cli import add_ensemble, add_report  # noqa: E402  (ensemble/)
 SUBCOMMANDS = [add_run, add_check, add_plot, add_animate, add_validate, add_export,

@@ -26,8 +26,7 @@ CLUSTER_CONFIG = {
 }
 
 
-def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing=None) -> None:
-    timing = {} if timing is None else timing
+def run_dask(jobs, record, bar, *, scheduler, client, n_workers, log, timing) -> None:
     from distributed import Client, as_completed
     own_cluster = own_client = None
     try:

@@ -153,16 +153,11 @@ def sensitivity(ds: xr.Dataset) -> xr.Dataset:
 
 
 # -------------------------------------------------------------------- writing
-def write_report(out, report: dict | None = None, h_threshold: float | None = None,
-                 figures: bool = True) -> xr.Dataset:
-    """Gather ``out``, derive the products, write ensemble.nc, report.md, figures, maps."""
+def write_report(out, figures: bool = True) -> xr.Dataset:
+    """Gather ``out``, derive the products (with the settings the run saved), write
+    ensemble.nc, report.md, figures, maps."""
     out = Path(out)
-    ds = gather(out)
-    if report is None or h_threshold is None:
-        stored = stored_settings(out)
-        report = report or stored[0]
-        h_threshold = h_threshold if h_threshold is not None else stored[1]
-    ds = products(ds, report, h_threshold)
+    ds = products(gather(out), *stored_settings(out))
     write_netcdf(to_netcdf_ready(ds), out / "ensemble.nc")
     paths = []
     if figures:

@@ -37,11 +37,10 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     return paths
 
 
-def map_frames(ds: xr.Dataset, var: str | None = None):
-    """A figure with ``var`` (default: the run's main layer, dataset.main_layer) over the
-    bed and ``draw(i)`` for frame i: the title is fixed (wrapped to the frame), the time
-    stamp inside the map."""
-    var = var or main_layer(ds)
+def map_frames(ds: xr.Dataset):
+    """A figure with the run's main layer (dataset.main_layer) over the bed and ``draw(i)``
+    for frame i: the title is fixed (wrapped to the frame), the time stamp inside the map."""
+    var = main_layer(ds)
     maps2d.check_2d(ds, var)
     values = ds[var].values
     fig = new_figure(*maps2d.map_size(ds, 1, width=7.0))
@@ -63,7 +62,7 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
     return fig, draw
 
 
-def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
-    """One frame per saved time: ``var`` (default: the run's main layer) over the bed
-    (.gif via Pillow, .mp4 via ffmpeg)."""
-    return write_movie(path, fps, lambda: map_frames(ds, var), ds.sizes["time"])
+def animate_maps(ds: xr.Dataset, path, fps: int = 10) -> Path:
+    """One frame per saved time: the run's main layer over the bed (.gif via Pillow, .mp4
+    via ffmpeg)."""
+    return write_movie(path, fps, lambda: map_frames(ds), ds.sizes["time"])

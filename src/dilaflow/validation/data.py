@@ -43,11 +43,10 @@ class Series:
     time: float | None = None    # for free-surface profiles: the time of the snapshot (s)
 
 
-def data_root(root: str | os.PathLike | None = None) -> Path:
-    """The data folder: ``root``, else $DILAFLOW_DATA, else the first ``shared/data``
-    folder found beside or above the package."""
-    if root is None:
-        root = os.environ.get("DILAFLOW_DATA")
+def data_root() -> Path:
+    """The data folder: $DILAFLOW_DATA, else the first ``shared/data`` folder found beside or
+    above the package."""
+    root = os.environ.get("DILAFLOW_DATA")
     if root is not None:
         p = Path(root)
         if not p.is_dir():
@@ -88,14 +87,14 @@ def _check_phi0(phi0: float) -> str:
     return f"{round(phi0 * 1000):03d}"
 
 
-def pailha_velocity(phi0: float, root=None) -> Series:
+def pailha_velocity(phi0: float) -> Series:
     """Surface velocity of the layer (m/s; the file is in mm/s) against time (s)."""
-    return _series(data_root(root) / "pailha2008" / f"v_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1e-3)
+    return _series(data_root() / "pailha2008" / f"v_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1e-3)
 
 
-def pailha_pressure(phi0: float, root=None) -> Series:
+def pailha_pressure(phi0: float) -> Series:
     """Basal excess pore pressure (Pa) against time (s)."""
-    return _series(data_root(root) / "pailha2008" / f"p_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1.0)
+    return _series(data_root() / "pailha2008" / f"p_t_exp_{_check_phi0(phi0)}.tsv", 1.0, 1.0)
 
 
 def _rondon_stem(kind: str) -> str:
@@ -104,24 +103,23 @@ def _rondon_stem(kind: str) -> str:
     return RONDON_CASES[kind]["stem"]
 
 
-def rondon_front(kind: str, root=None) -> Series:
+def rondon_front(kind: str) -> Series:
     """Front position from the back wall (m; the file is in cm) against time (s)."""
-    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_FRONT.tsv", 1.0, 1e-2)
+    return _series(data_root() / "rondon2011" / f"{_rondon_stem(kind)}_FRONT.tsv", 1.0, 1e-2)
 
 
-def rondon_pressure(kind: str, root=None) -> Series:
+def rondon_pressure(kind: str) -> Series:
     """Basal excess pore pressure under the column (Pa) against time (s, stored origin)."""
-    return _series(data_root(root) / "rondon2011" / f"{_rondon_stem(kind)}_Pressure.tsv", 1.0,
-                   1.0)
+    return _series(data_root() / "rondon2011" / f"{_rondon_stem(kind)}_Pressure.tsv", 1.0, 1.0)
 
 
 _PROFILE = re.compile(r"_T([0-9.]+)s(_cm)?\.tsv$")
 
 
-def rondon_profiles(kind: str, root=None) -> list[Series]:
+def rondon_profiles(kind: str) -> list[Series]:
     """Free-surface profiles Y(X) (m) of the pile, one per snapshot, sorted by time."""
     stem = _rondon_stem(kind)
-    folder = data_root(root) / "rondon2011"
+    folder = data_root() / "rondon2011"
     out = []
     for path in sorted(folder.glob(f"{stem}_T*s*.tsv")):
         m = _PROFILE.search(path.name)
