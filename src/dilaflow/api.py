@@ -1,12 +1,6 @@
-"""The Python API: ``load_case``, ``run``, ``write`` (the command line is a thin layer over it).
-
-    import dilaflow
-    case = dilaflow.load_case("examples/uniform_layer_loose.toml", ["numerics.t_end=2"])
-    ds = dilaflow.run(case)          # an xarray.Dataset with CF attributes
-    dilaflow.write(ds, "out.nc")     # atomic NetCDF
-
-Solvers are imported inside :func:`run`, so loading and checking cases never compiles them.
-"""
+"""The Python API: ``load_case``, ``run``, ``write``, ``ensemble`` (README.md, "Quick start:
+Python"; the command line is a thin layer over it). Solvers are imported inside
+:func:`run`, so loading and checking cases never compiles them."""
 from __future__ import annotations
 
 import importlib

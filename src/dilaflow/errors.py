@@ -13,11 +13,8 @@ _NO_VALUE = object()
 
 
 class CaseError(DilaflowError):
-    """A case file (or a ``--set`` override) is invalid.
-
-    ``key`` is the dotted key (``physics.closure``), ``value`` the offending value (if any),
-    ``message`` what is allowed, ``source`` the file it came from.
-    """
+    """A case file (or a ``--set`` override) is invalid: ``key`` the dotted key, ``value``
+    the offending value (if any), ``message`` what is allowed, ``source`` the file."""
 
     def __init__(self, key: str, message: str, value=_NO_VALUE, source: str | None = None):
         self.key = key
@@ -66,10 +63,8 @@ def shorten(text: str, limit: int = 80) -> str:
 
 
 def show(value, limit: int | None = None) -> str:
-    """A value written the way a TOML file spells it (strings quoted, lists bracketed).
-
-    ``limit``: lists longer than this are abbreviated (for messages, not for files).
-    """
+    """A value written the way a TOML file spells it (strings quoted, lists bracketed); lists
+    longer than ``limit`` abbreviated (for messages, not for files)."""
     if isinstance(value, bool):
         return "true" if value else "false"
     if isinstance(value, str):

@@ -144,11 +144,9 @@ def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
 
 
 def take_table(prefix: str, table: dict, spec: dict, context: dict, children=()) -> dict:
-    """Validate ``table`` (the TOML table at ``prefix``) against ``spec``.
-
-    ``context`` maps dotted keys resolved so far to values (read by ``Key.only``, and
-    extended here). ``children`` names sub-tables allowed inside this table.
-    """
+    """Validate ``table`` (the TOML table at ``prefix``) against ``spec``; ``context``: the
+    dotted keys resolved so far (read by ``Key.only``, extended here); ``children``: the
+    sub-tables allowed inside."""
     check_no_unknown(prefix, table, list(spec) + list(children))
     out = {}
     for name, key_spec in spec.items():

@@ -34,10 +34,8 @@ def table_at(raw: dict, key: str, required: bool = False) -> dict:
 
 
 def validate(raw: dict, base_dir=None) -> dict:
-    """Check a raw case dict; return the resolved nested dict (defaults filled).
-
-    ``base_dir``: the folder relative raster paths are read from (default: the current one).
-    """
+    """Check a raw case dict; return the resolved nested dict (defaults filled); ``base_dir``:
+    the folder relative raster paths are read from (default: the current one)."""
     ctx: dict = {}
     case = take_table("case", table_at(raw, "case", True), S.CASE, ctx)
     check_sections(raw, case["dimension"])

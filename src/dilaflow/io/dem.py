@@ -33,11 +33,8 @@ def read_bed(path, x, y, *, band: int = 1) -> Bed:
 
 def read_field(path, x, y, *, band: int = 1, method: str = "bilinear",
                fill: float | None = None) -> np.ndarray:
-    """An initial field (h_m, phi, ...) from a raster, (ny, nx).
-
-    ``method``: "bilinear" or "nearest". ``fill``: value given to nodata pixels (None: nodata
-    where the run needs a value is an error).
-    """
+    """An initial field (h_m, phi, ...) from a raster, (ny, nx); ``fill``: the value of
+    nodata pixels (None: nodata where the run needs a value is an error)."""
     return _read_on_grid(path, x, y, band=band, method=method, fill=fill)[0]
 
 

@@ -40,9 +40,8 @@ def figure_for(ds: xr.Dataset, times=None) -> Figure:
 
 # ---------------------------------------------------------------------------- 0D
 def plot_0d(ds: xr.Dataset) -> Figure:
-    """One panel per group of series the file has (velocities, basal pressures, phi, the
-    grain column's top h_m with the fluid surface or water table when that moves, energy);
-    a series that is NaN throughout is left out, a panel without series is not drawn."""
+    """One panel per group of series the file has (docs/plots.md, "0D"); a series that is
+    NaN throughout is left out, a panel without series is not drawn."""
     t = ds["time"].values
     has = [n for n in ds.data_vars if ds[n].dims == ("time",)
            and np.isfinite(ds[n].values).any()]
@@ -176,10 +175,7 @@ def plot_1d(ds: xr.Dataset, times=None) -> Figure:
 
 
 def layers_panel(ax, ds: xr.Dataset, idx, surface: bool = True) -> None:
-    """Bed, mixture top b + h_m (solid) and, with ``surface``, the free surface
-    b + h_m + h_f (dashed); in a run with unsaturated columns the water table inside the
-    grains (dotted, where h_f < 0) and, at the last time, the dry part of the grains shaded
-    apart from the saturated part; y-limits from the mixture when there are grains."""
+    """The layers panel (docs/plots.md, "1D"), the free surface only with ``surface``."""
     x, b = ds["x"].values, bed_of(ds)
     grains = has_layer(ds, "h_m")
     unsaturated = is_unsaturated(ds)

@@ -1,6 +1,5 @@
-"""The 1D movie: one frame per saved time of the panels the run has ([free surface], layers,
-[phi], [velocities]), with fixed y-limits over the whole run and the time stamp inside the
-top panel (docs/plots.md)."""
+"""The 1D movie: one frame per saved time of the run's panels, on y-limits fixed over the
+run, the time stamp inside the top panel (docs/plots.md)."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -16,10 +15,8 @@ from dilaflow.plot.figures import Layout1D, shade_grains, stacked_axes
 
 
 def animation_frames(ds: xr.Dataset):
-    """A figure with the panels the run has ([free surface], layers, [phi], [velocities])
-    and ``draw(i)`` for frame i; the title is fixed, the time stamp inside the top panel.
-    A run with unsaturated columns also gets the water table inside the grains and, per
-    frame, their dry part shaded apart from the saturated part."""
+    """A figure with the panels the run has (:meth:`Layout1D.panels`) and ``draw(i)`` for
+    frame i (what a frame shows: docs/plots.md, "1D")."""
     lay = Layout1D(ds)
     kinds = lay.panels()
     fig, axes = stacked_axes(kinds, 9, 1.2, 2.2)
