@@ -8,7 +8,7 @@ import xarray as xr
 
 from dilaflow.io.variables import annotate
 from dilaflow.plot import figures, maps2d
-from dilaflow.plot.dataset import bed_of, dry_threshold
+from dilaflow.plot.dataset import bed_of, dry_threshold, select_times
 from dilaflow.plot.figures import figure_for
 from dilaflow.plot.movie1d import animation_frames
 from dilaflow.plot.hillshade import save_maps
@@ -150,9 +150,9 @@ def test_2d_water_table_depth_maps_show_the_dataset():
     fig = maps2d.water_table_maps(ds)
     images = {im.get_label(): im for ax in fig.axes for im in ax.get_images()
               if im.get_label().startswith("water_table_depth")}
-    assert sorted(images) == sorted(f"water_table_depth t={t:g}" for t in
-                                    maps2d.nearest_times(ds, None))
-    for t in maps2d.nearest_times(ds, None):
+    chosen = [float(t) for t in T[select_times(ds, None, maps2d.N_DEFAULT_TIMES)]]
+    assert sorted(images) == sorted(f"water_table_depth t={t:g}" for t in chosen)
+    for t in chosen:
         i = int(np.argmin(np.abs(T - t)))
         data = images[f"water_table_depth t={t:g}"].get_array()
         grains = ds.h_m.values[i] > dry_threshold(ds)

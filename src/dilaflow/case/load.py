@@ -40,15 +40,10 @@ def parse_override(text: str, where: str = "--set") -> tuple[str, object]:
         sep = ""
     if not sep:
         raise CaseError(where, "expected section.key=value", text)
-    return key, toml_value(raw)
-
-
-def toml_value(text: str):
-    """``text`` read as a TOML value, else as a string (stripped)."""
     try:
-        return tomllib.loads(f"v = {text.strip()}")["v"]
+        return key, tomllib.loads(f"v = {raw.strip()}")["v"]
     except tomllib.TOMLDecodeError:
-        return text.strip()
+        return key, raw.strip()
 
 
 KEY_PART = re.compile(r"([A-Za-z0-9_-]+)(?:\[(\d+)\])?")

@@ -70,10 +70,6 @@ def gather(out) -> xr.Dataset:
     return ds
 
 
-def space_dims(da: xr.DataArray) -> tuple:
-    return tuple(d for d in da.dims if d in ("y", "x"))
-
-
 def measure_names(ds: xr.Dataset) -> list[str]:
     return [k for k, v in ds.data_vars.items() if v.dims == ("member",)
             and not k.startswith("param_") and k not in ("status", "error", "wall_s")]
@@ -100,7 +96,7 @@ def products(ds: xr.Dataset, report: dict | None = None,
     thresholds = dict(report["thresholds"])
     thresholds.setdefault("h_m_max", [h_threshold])
     for name in MAP_FIELDS:
-        if name not in ds or not space_dims(ds[name]):
+        if name not in ds or not {"x", "y"} & set(ds[name].dims):
             continue
         field = sub[name]
         if name in thresholds:
@@ -158,7 +154,8 @@ def write_report(out, figures: bool = True) -> xr.Dataset:
     ensemble.nc, report.md, figures, maps."""
     out = Path(out)
     ds = products(gather(out), *stored_settings(out))
-    write_netcdf(to_netcdf_ready(ds), out / "ensemble.nc")
+    write_netcdf(ds.assign(status=ds.status.astype(str), error=ds.error.astype(str)),
+                 out / "ensemble.nc")
     paths = []
     if figures:
         from dilaflow.ensemble.plots import save_figures
@@ -183,13 +180,6 @@ def save_settings(out, ens) -> None:
     import json
     text = json.dumps({"report": ens.report, "h_threshold": ens.keep["h_threshold"]})
     write_text(Path(out) / "settings.json", text)
-
-
-def to_netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
-    ds = ds.copy()
-    for k in ("status", "error"):
-        ds[k] = ds[k].astype(str)
-    return ds
 
 
 def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:

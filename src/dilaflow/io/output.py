@@ -169,11 +169,6 @@ def _child_write(write, tmp: str, directory, r: int, w: int) -> None:
         os._exit(code)
 
 
-def netcdf_safe_attrs(attrs: dict) -> dict:
-    """Global attributes NetCDF can store: drop None, booleans as integers."""
-    return {k: int(v) if isinstance(v, bool) else v for k, v in attrs.items() if v is not None}
-
-
 def write_netcdf(ds: xr.Dataset, path, isolate: bool = False, classic: bool = False,
                  what: str = "") -> Path:
     """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left.
@@ -181,7 +176,8 @@ def write_netcdf(ds: xr.Dataset, path, isolate: bool = False, classic: bool = Fa
     classic format where it can hold ``ds`` (:func:`_to_netcdf_classic`); ``what`` names
     the file in errors."""
     ds = annotate(ds.copy())
-    ds.attrs = netcdf_safe_attrs(ds.attrs)
+    ds.attrs = {k: int(v) if isinstance(v, bool) else v             # what NetCDF can store
+                for k, v in ds.attrs.items() if v is not None}
 
     def write(tmp: str) -> None:                     # the writers looked up at the call
         (_to_netcdf_classic if classic else _to_netcdf)(ds, tmp)
