@@ -216,12 +216,12 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
             ok = np.isfinite(v).any()
             q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
             rows.append([m, f"{np.nanmean(v) if ok else np.nan:.6g}", *(f"{x:.6g}" for x in q)])
-        rho = [[m, *(f"{v:+.3f}" for v in r)] for m, r in zip(measures,
-                                                             ds.rank_correlation.values)]
+        rank = [[m, *(f"{v:+.3f}" for v in r)] for m, r in zip(measures,
+                                                              ds.rank_correlation.values)]
         lines += ["## Scalar measures", "",
                   md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
                   "## Sensitivity: rank correlation (Spearman)", "",
-                  md_table(["measure", *params], rho).rstrip("\n")]
+                  md_table(["measure", *params], rank).rstrip("\n")]
         if "sobol_S1" in ds:
             s1, c1, st, ct = (ds[k].values for k in ("sobol_S1", "sobol_S1_conf", "sobol_ST",
                                                      "sobol_ST_conf"))
