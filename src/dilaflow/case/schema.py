@@ -69,7 +69,7 @@ DRAG = {
 
 NUMERICS = {
     "t_end": Key(NUMBER, REQUIRED, gt(0)),
-    "n_output": Key(INTEGER, OPTIONAL, ge(2)),         # default 101 unless output_times
+    "n_output": Key(INTEGER, OPTIONAL, ge(2)),         # default: case/validate.py
     "output_times": Key(NUMBERS, OPTIONAL, ge(0)),
     # the defaults of cfl, source_passes, splitting by dimension and variant: case/validate.py
     "cfl": Key(NUMBER, OPTIONAL, open_interval(0, 1), only=GRIDDED),
