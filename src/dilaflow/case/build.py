@@ -1,10 +1,6 @@
-"""A :class:`Case` from a resolved case dict: Params, Numerics, the grid and the fields.
-
-:func:`build_case` maps the resolved tables (:mod:`dilaflow.case.validate`) onto the
-solvers' inputs: :func:`params_of` the [physics] table onto ``make_params``, the 1D and 2D
-grids and initial fields through :mod:`dilaflow.case.fields1d` and
-:mod:`dilaflow.case.fields2d`.
-"""
+"""A :class:`Case` from a resolved case dict (:mod:`dilaflow.case.validate`): Params,
+Numerics, the grid, the bed and the initial fields (:mod:`dilaflow.case.fields1d`,
+:mod:`dilaflow.case.fields2d`)."""
 from __future__ import annotations
 
 import warnings
@@ -30,9 +26,9 @@ class Numerics:
     checkpoint_interval: float  # 0: no checkpoints (always 0 in 0D)
     cfl: float | None = None   # dimensions 1, 2
     order: int | None = None
-    reconstruction: str | None = None  # "surfaces" | "thickness" (muscl.limiter_code)
+    reconstruction: str | None = None  # muscl.RECONSTRUCTIONS
     source_passes: int | None = None   # coupled passes of the source step (shear_passes)
-    splitting: str | None = None       # "lie" | "strang2" (the solvers' splitting)
+    splitting: str | None = None       # solvers/defaults.py SPLITTINGS_BOTH
     rtol: float | None = None  # dimension 0
     atol: float | None = None
 

@@ -1,11 +1,6 @@
-"""Validation of a raw case dict: every table against its schema, then the cross-key rules.
-
-:func:`validate` runs before any numerical work and stops at the first problem with a
-one-line :class:`~dilaflow.errors.CaseError` that names the key, the value and what is
-allowed; it returns the resolved case (defaults filled) as a plain nested dict. The tables
-are data in :mod:`dilaflow.case.schema`; the 2D tables are checked in
-:mod:`dilaflow.case.domain2d`.
-"""
+"""Validation of a raw case dict: every table against its schema (:mod:`dilaflow.case.schema`;
+2D tables: :mod:`dilaflow.case.domain2d`), then the cross-key rules (docs/case-format.md,
+"Rules beyond the per-key ranges"); the first problem is one CaseError line."""
 from __future__ import annotations
 
 from itertools import accumulate
@@ -25,10 +20,7 @@ from dilaflow.model.params import LIMITS
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
     DEFAULT_SPLITTING_DILATING
 
-# numerics.source_passes by default: up to this many coupled passes of the source step
-# where the grains dilate (the dt-converged runout at the default cfl, docs/convergence.md),
-# one pass where nothing dilates (the passes would only repeat it)
-DEFAULT_SOURCE_PASSES = 12
+DEFAULT_SOURCE_PASSES = 12     # where the grains dilate (1 elsewhere): docs/case-format.md
 
 
 def table_at(raw: dict, key: str, required: bool = False) -> dict:
@@ -42,10 +34,8 @@ def table_at(raw: dict, key: str, required: bool = False) -> dict:
 
 
 def validate(raw: dict, base_dir=None) -> dict:
-    """Check a raw case dict; return the resolved nested dict (defaults filled).
-
-    ``base_dir``: the folder relative raster paths are read from (default: the current one).
-    """
+    """Check a raw case dict; return the resolved nested dict (defaults filled); ``base_dir``:
+    the folder relative raster paths are read from (default: the current one)."""
     ctx: dict = {}
     case = take_table("case", table_at(raw, "case", True), S.CASE, ctx)
     check_sections(raw, case["dimension"])

@@ -1,10 +1,5 @@
-"""The ensemble report (docs/ensembles.md, "The report"): :func:`gather` reads the manifest
-and the member files of an ensemble folder into one dataset over ``member`` (a member that
-failed or has not run: NaN, with its ``status`` and ``error``); :func:`products` adds, over
-the finished members, the exceedance probabilities, statistics, front envelope and
-sensitivity; :func:`write_report` writes DIR/ensemble.nc, DIR/report.md, DIR/figures/*.png
-and, in 2D, DIR/maps/*.tif.
-"""
+"""The ensemble report (docs/ensembles.md, "The report"): :func:`gather` the members of a
+folder over ``member``, :func:`products` over the finished ones, :func:`write_report`."""
 from __future__ import annotations
 
 import contextlib
@@ -14,13 +9,13 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.ensemble.member import read_member
 from dilaflow.ensemble.manifest import read_manifest
 from dilaflow.ensemble.sensitivity import rank_correlations, sobol_indices
 from dilaflow.ensemble.spec import DEFAULT_H_THRESHOLD, DEFAULT_REPORT
-from dilaflow.errors import DilaflowError
-from dilaflow.io.output import write_netcdf, write_text
+from dilaflow.errors import DilaflowError, OutputError
+from dilaflow.io.output import read_dataset, write_netcdf, write_text
 from dilaflow.io.variables import MAX_FIELDS
+from dilaflow.validation.report import md_table
 
 MAP_FIELDS = MAX_FIELDS + ("h_f_max",)
 
@@ -35,12 +30,12 @@ def gather(out) -> xr.Dataset:
     loaded = {}
     for e in entries:
         if e["status"] == "done":
-            ds = read_member(out / e["file"])
-            if ds is None:
+            try:
+                loaded[e["index"]] = read_dataset(out / e["file"])
+            except OutputError:
                 raise DilaflowError(f"{out / e['file']}: member {e['index']} is marked done "
                                     "but its file is missing or unreadable (rerun the "
-                                    "ensemble to redo it)")
-            loaded[e["index"]] = ds
+                                    "ensemble to redo it)") from None
     if not loaded:
         raise DilaflowError(f"{out}: no finished member to gather")
     template = next(iter(loaded.values()))
@@ -75,10 +70,6 @@ def gather(out) -> xr.Dataset:
     return ds
 
 
-def space_dims(da: xr.DataArray) -> tuple:
-    return tuple(d for d in da.dims if d in ("y", "x"))
-
-
 def measure_names(ds: xr.Dataset) -> list[str]:
     return [k for k, v in ds.data_vars.items() if v.dims == ("member",)
             and not k.startswith("param_") and k not in ("status", "error", "wall_s")]
@@ -105,7 +96,7 @@ def products(ds: xr.Dataset, report: dict | None = None,
     thresholds = dict(report["thresholds"])
     thresholds.setdefault("h_m_max", [h_threshold])
     for name in MAP_FIELDS:
-        if name not in ds or not space_dims(ds[name]):
+        if name not in ds or not {"x", "y"} & set(ds[name].dims):
             continue
         field = sub[name]
         if name in thresholds:
@@ -158,17 +149,13 @@ def sensitivity(ds: xr.Dataset) -> xr.Dataset:
 
 
 # -------------------------------------------------------------------- writing
-def write_report(out, report: dict | None = None, h_threshold: float | None = None,
-                 figures: bool = True) -> xr.Dataset:
-    """Gather ``out``, derive the products, write ensemble.nc, report.md, figures, maps."""
+def write_report(out, figures: bool = True) -> xr.Dataset:
+    """Gather ``out``, derive the products (with the settings the run saved), write
+    ensemble.nc, report.md, figures, maps."""
     out = Path(out)
-    ds = gather(out)
-    if report is None or h_threshold is None:
-        stored = stored_settings(out)
-        report = report or stored[0]
-        h_threshold = h_threshold if h_threshold is not None else stored[1]
-    ds = products(ds, report, h_threshold)
-    write_netcdf(to_netcdf_ready(ds), out / "ensemble.nc")
+    ds = products(gather(out), *stored_settings(out))
+    write_netcdf(ds.assign(status=ds.status.astype(str), error=ds.error.astype(str)),
+                 out / "ensemble.nc")
     paths = []
     if figures:
         from dilaflow.ensemble.plots import save_figures
@@ -195,13 +182,6 @@ def save_settings(out, ens) -> None:
     write_text(Path(out) / "settings.json", text)
 
 
-def to_netcdf_ready(ds: xr.Dataset) -> xr.Dataset:
-    ds = ds.copy()
-    for k in ("status", "error"):
-        ds[k] = ds[k].astype(str)
-    return ds
-
-
 def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:
     from dilaflow.io.export import export_geotiff
     folder.mkdir(parents=True, exist_ok=True)
@@ -216,12 +196,6 @@ def export_maps(ds: xr.Dataset, folder: Path) -> list[Path]:
     return paths
 
 
-def md_table(head, rows) -> list[str]:
-    """The lines of a markdown table: the header, its rule, one line per row of texts."""
-    return (["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
-            + ["| " + " | ".join(r) + " |" for r in rows])
-
-
 def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     lines = [f"# Ensemble {ds.attrs['ensemble']}", "",
              f"{ds.attrs['n_members']} members ({ds.attrs['sampling']}, seed "
@@ -230,7 +204,7 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
     failed = [[str(int(m)), str(e)] for m, s, e in zip(ds.member.values, ds.status.values,
                                                         ds.error.values) if s == "failed"]
     if failed:
-        lines += ["## Failed members", "", *md_table(["member", "error"], failed), ""]
+        lines += ["## Failed members", "", md_table(["member", "error"], failed)]
     measures = list(ds.coords["measure"].values) if "measure" in ds.coords else []
     params = list(ds.coords["parameter"].values) if "parameter" in ds.coords else []
     if measures:
@@ -242,11 +216,12 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
             ok = np.isfinite(v).any()
             q = np.nanpercentile(v, pct) if ok else [np.nan] * len(pct)
             rows.append([m, f"{np.nanmean(v) if ok else np.nan:.6g}", *(f"{x:.6g}" for x in q)])
+        rank = [[m, *(f"{v:+.3f}" for v in r)] for m, r in zip(measures,
+                                                              ds.rank_correlation.values)]
         lines += ["## Scalar measures", "",
-                  *md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
-                  "", "## Sensitivity: rank correlation (Spearman)", "",
-                  *md_table(["measure", *params], [[m, *(f"{v:+.3f}" for v in rho)] for m, rho
-                                                   in zip(measures, ds.rank_correlation.values)])]
+                  md_table(["measure", "mean", *(f"p{p:g}" for p in pct)], rows),
+                  "## Sensitivity: rank correlation (Spearman)", "",
+                  md_table(["measure", *params], rank).rstrip("\n")]
         if "sobol_S1" in ds:
             s1, c1, st, ct = (ds[k].values for k in ("sobol_S1", "sobol_S1_conf", "sobol_ST",
                                                      "sobol_ST_conf"))
@@ -254,7 +229,8 @@ def report_text(ds: xr.Dataset, paths, out: Path) -> str:
                           f"{ct[i, j]:.3f}" for j in range(len(params)))]
                     for i, m in enumerate(measures)]
             lines += ["", "## Sensitivity: Sobol' indices (first order S1 / total ST, "
-                      "+- 95 % bootstrap half-width)", "", *md_table(["measure", *params], rows)]
+                      "+- 95 % bootstrap half-width)", "",
+                      md_table(["measure", *params], rows).rstrip("\n")]
     if paths:
         lines += ["", "## Figures and maps", ""]
         lines += [f"- {Path(p).relative_to(out)}" for p in paths]

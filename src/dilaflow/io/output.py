@@ -1,15 +1,7 @@
-"""The atomic writer of every output file, and the NetCDF writer and reader.
-
-:func:`atomic_write` fills a temporary file ``.NAME.XXXXXXXX.tmp`` in the target directory,
-fsyncs it and renames it over the target (``os.replace``): a reader never sees a partial
-file, and a failed write leaves nothing behind. :func:`write_netcdf` writes a solver's
-dataset so, with the attributes of :mod:`dilaflow.io.variables`.
-
-``write_netcdf(..., isolate=True)`` (the command line) writes in a forked child process: an
-interrupt (Ctrl-C, SIGTERM, SIGHUP) kills the child and removes its temporary file at once,
-so no lock inside the NetCDF/HDF5 libraries can hang the run, and a crash of those
-libraries is one line. The faults around a write (its cause in words, the output lock,
-stale temporaries, the signal shield) are in :mod:`dilaflow.io.faults`.
+"""The atomic writer of every output file (:func:`atomic_write`: a temporary file
+``.NAME.XXXXXXXX.tmp`` beside the target, fsynced and renamed over it), and the NetCDF
+writer and reader. ``isolate=True`` (the command line) writes in a forked child, so that an
+interrupt or a crash inside the NetCDF/HDF5 libraries is one line and never a hang.
 """
 from __future__ import annotations
 
@@ -177,11 +169,6 @@ def _child_write(write, tmp: str, directory, r: int, w: int) -> None:
         os._exit(code)
 
 
-def netcdf_safe_attrs(attrs: dict) -> dict:
-    """Global attributes NetCDF can store: drop None, booleans as integers."""
-    return {k: int(v) if isinstance(v, bool) else v for k, v in attrs.items() if v is not None}
-
-
 def write_netcdf(ds: xr.Dataset, path, isolate: bool = False, classic: bool = False,
                  what: str = "") -> Path:
     """Write ``ds`` to ``path`` atomically; on any failure no file (nor temp file) is left.
@@ -189,7 +176,8 @@ def write_netcdf(ds: xr.Dataset, path, isolate: bool = False, classic: bool = Fa
     classic format where it can hold ``ds`` (:func:`_to_netcdf_classic`); ``what`` names
     the file in errors."""
     ds = annotate(ds.copy())
-    ds.attrs = netcdf_safe_attrs(ds.attrs)
+    ds.attrs = {k: int(v) if isinstance(v, bool) else v             # what NetCDF can store
+                for k, v in ds.attrs.items() if v is not None}
 
     def write(tmp: str) -> None:                     # the writers looked up at the call
         (_to_netcdf_classic if classic else _to_netcdf)(ds, tmp)
