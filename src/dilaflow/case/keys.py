@@ -1,12 +1,7 @@
-"""The machinery of the case-file schema: a :class:`Key` per key of a table, and the
-checks that walk a table against its keys.
-
-Each table of a case file is a ``dict`` of :class:`Key` (kind, default, range, choices,
-``only``: the condition under which the key may appear; the tables are in
-:mod:`dilaflow.case.schema`). :func:`take_table` validates one table against it and returns
-the resolved values; every failure is a one-line :class:`~dilaflow.errors.CaseError` naming
-the dotted key, the value and what is allowed.
-"""
+"""The machinery of the case-file schema: a :class:`Key` per key of a table (kind, default,
+range, choices, ``only``: the condition under which it may appear), and :func:`take_table`,
+which validates a table against its keys (a one-line CaseError naming key, value and what
+is allowed) and returns the resolved values."""
 from __future__ import annotations
 
 import difflib
@@ -149,11 +144,9 @@ def take_key(key: str, table: dict, name: str, spec: Key, context: dict):
 
 
 def take_table(prefix: str, table: dict, spec: dict, context: dict, children=()) -> dict:
-    """Validate ``table`` (the TOML table at ``prefix``) against ``spec``.
-
-    ``context`` maps dotted keys resolved so far to values (read by ``Key.only``, and
-    extended here). ``children`` names sub-tables allowed inside this table.
-    """
+    """Validate ``table`` (the TOML table at ``prefix``) against ``spec``; ``context``: the
+    dotted keys resolved so far (read by ``Key.only``, extended here); ``children``: the
+    sub-tables allowed inside."""
     check_no_unknown(prefix, table, list(spec) + list(children))
     out = {}
     for name, key_spec in spec.items():

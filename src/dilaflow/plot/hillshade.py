@@ -1,13 +1,6 @@
-"""2D outputs on the command line: ``dilaflow plot`` (two PNG files of maps over a hillshade,
-drawn by :mod:`dilaflow.plot.maps2d`) and ``dilaflow animate`` (one thickness map per saved time,
-the time stamp inside the map).
-
-``save_maps(ds, FIG.png)`` writes the thickness maps to ``FIG.png`` and the max maps
-the run has (maps2d.max_maps) to ``FIG_max.png``, each atomically, and, for a run with
-unsaturated grain columns (h_f < 0 somewhere), the water-table depth maps
-(maps2d.water_table_maps) to ``FIG_water_table.png``. A pure-fluid run (no grains: the
-phi = 0 limit) is mapped by h_f instead.
-"""
+"""2D outputs on the command line: ``dilaflow plot`` (:func:`save_maps`: FIG.png,
+FIG_max.png and, for unsaturated grain columns, FIG_water_table.png) and ``dilaflow
+animate`` (:func:`animate_maps`); what each shows: docs/plots.md, "2D: maps"."""
 from __future__ import annotations
 
 from pathlib import Path
@@ -44,11 +37,10 @@ def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
     return paths
 
 
-def map_frames(ds: xr.Dataset, var: str | None = None):
-    """A figure with ``var`` (default: the run's main layer, dataset.main_layer) over the
-    bed and ``draw(i)`` for frame i: the title is fixed (wrapped to the frame), the time
-    stamp inside the map."""
-    var = var or main_layer(ds)
+def map_frames(ds: xr.Dataset):
+    """A figure with the run's main layer (dataset.main_layer) over the bed and ``draw(i)``
+    for frame i: the title is fixed (wrapped to the frame), the time stamp inside the map."""
+    var = main_layer(ds)
     maps2d.check_2d(ds, var)
     values = ds[var].values
     fig = new_figure(*maps2d.map_size(ds, 1, width=7.0))
@@ -70,7 +62,7 @@ def map_frames(ds: xr.Dataset, var: str | None = None):
     return fig, draw
 
 
-def animate_maps(ds: xr.Dataset, path, fps: int = 10, var: str | None = None) -> Path:
-    """One frame per saved time: ``var`` (default: the run's main layer) over the bed
-    (.gif via Pillow, .mp4 via ffmpeg)."""
-    return write_movie(path, fps, lambda: map_frames(ds, var), ds.sizes["time"])
+def animate_maps(ds: xr.Dataset, path, fps: int = 10) -> Path:
+    """One frame per saved time: the run's main layer over the bed (.gif via Pillow, .mp4
+    via ffmpeg)."""
+    return write_movie(path, fps, lambda: map_frames(ds), ds.sizes["time"])
