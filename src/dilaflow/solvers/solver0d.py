@@ -1,30 +1,6 @@
-"""Uniform layer (0D): the model without x-dependence is a system of ODEs in time.
-
-State (docs/model.md §2-§5 with every x-derivative zero except d_x eta = s_eta):
-
-    y = [h_m, v, u, u_f, W, D]
-
-    m = phi h_m = const,  phi = m / h_m,  h_f = H - h_m  (H = h_m + h_f const)      mass, §2
-    d_t h_m = h_m Phi = V,  d_t phi = -phi Phi (4.6),  d_t h_f = -V
-    rho_s m d_t v  = m (rho_s g_t - rho_f g_n s_eta) - T sgn(v) - k v + beta s (u - v)   §5
-    rho_f n d_t u  = rho_f V (u_I - u) + rho_f n g_f - beta s (u - v)
-    rho_f h_f d_t u_f = -rho_f V (u_I - u_f) + rho_f h_f g_f,   g_f = g_t - g_n s_eta
-    u_I = u_f if V > 0 else u (upwind)
-    d_t W = driving power,  d_t D = R (model.energy.dissipation_s)
-
-h_f may change sign (docs/model.md §11): where h_f <= 0 the column is unsaturated, its
-pore fluid n_a = n + h_f (constant in 0D) fills the saturated thickness s <= h_m, moves
-with u (u_f := u, no exchange), and the buoyancy, drag and Darcy pressure act over s:
-    rho_s m d_t v = rho_s m g_t - rho_f g_n phi s s_eta - T sgn(v) - k v + beta s (u - v)
-    rho_f n_a d_t u = rho_f n_a g_f - beta s (u - v)
-Each phase keeps one side ("wet": h_f > 0 equations; "unsaturated": h_f <= 0) and ends
-with an event where h_f crosses 0.
-
-The 0D energy E_0D = kinetic + normal potential + skeleton energy - W satisfies
-d_t E_0D = R exactly (docs/solver0d.md).  Sliding phases (v of fixed sign s) are
-integrated with a stiff implicit solver (Radau) and stop at v = 0; stuck phases keep
-v = 0 exactly, h_m and phi frozen (gamma_dot = 0 => Phi = 0), and stop when the force
-on the grains exceeds the static threshold T(v = 0).
+"""Uniform layer (0D): the model without x-dependence, a system of ODEs in time for
+y = [h_m, v, u, u_f, W, D] (docs/solver0d.md: the ODEs, h_f of either sign, the stick-slip
+phases and events, the energy budget d_t E_0D = R).
 """
 from __future__ import annotations
 
@@ -46,7 +22,7 @@ _MAX_PHASES = 100_000
 
 # ----------------------------------------------------------------------------- compiled RHS
 @kernel
-def _layer(y, c, P):
+def _layer(y, c):
     """(phi, h_f, s, n_a, fs) of the state: solid fraction, signed h_f, saturated thickness,
     pore fluid present, driving force on the grains (its buoyancy acts over s). A column
     whose pore fluid is round-off of n + h_f (<= 1e-12 h_m) is dry: s = n_a = 0 exactly,
@@ -126,7 +102,7 @@ def _rhs(y, sd, stuck, wet, c, P):
             u_f = v
     elif P.simplified == 1 or wet == 0:
         u_f = u
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     Phi, tan_psi, peb, pem, ps, psb = closure_state_s(phi, h_m, s, v, 0.0, 0.0, P)
     T = coulomb_threshold(tan_psi, psb, P)
     beta = drag_beta(phi, P)
@@ -171,7 +147,7 @@ def _jac(y, sd, stuck, wet, c, P):
 def _stick_force(y, c, P):
     """Force on the grains at v = 0 without friction, and the static threshold T(v = 0)."""
     h_m = y[IH]
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     if P.rigid_drag == 1:                       # the locked pore fluid pushes the grains
         F = fs + P.rho_f * (n_a + max(h_f, 0.0) * P.simplified) * c[3]
     else:
@@ -184,7 +160,7 @@ def _stick_force(y, c, P):
 def _dilatancy_volume_rate(y, c, P):
     """V = h_m Phi of the moving state (d_t h_f = -V): the side h_f leaves 0 to."""
     h_m = y[IH]
-    phi, h_f, s, n_a, fs = _layer(y, c, P)
+    phi, h_f, s, n_a, fs = _layer(y, c)
     return h_m * closure_state_s(phi, h_m, s, y[IV], 0.0, 0.0, P)[0]
 
 
@@ -341,7 +317,7 @@ def _diagnostics(Y, c, P):
     for k in range(nt):
         y = Y[:, k]
         h_m, v, u, u_f = y[IH], y[IV], y[IU], y[IUF]
-        phi, h_f, s, n_a, fs = _layer(y, c, P)
+        phi, h_f, s, n_a, fs = _layer(y, c)
         if P.rigid_drag == 1:
             u = v
         if P.simplified == 1 or h_f <= 0.0:

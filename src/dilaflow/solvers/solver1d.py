@@ -5,16 +5,9 @@ time step (docs/numerics.md).
     solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=0.45, order=2,
           progress=None, checkpoint=None, restart=None) -> xarray.Dataset
 
-Extra keywords (defaults are the documented method): limiter "minmod" | "mc",
-reconstruction "surfaces" (the surface-type variables limited) | "thickness" (the
-thicknesses and eta: muscl.limiter_code, docs/numerics.md §2), splitting "lie"
-(transport then sources) | "strang" (S(dt/2) T(dt) S(dt/2)) | "strang2" (T(dt/2) S2(dt)
-T(dt/2), second order where the sources are smooth) | "lagged" (Lie, the transport on the
-state with half of the last source step's impulse; a case file's default where the grains
-dilate): numerics/splitting.py, docs/convergence.md,
-shear_passes (1: the dilatancy at the shear rate of the step's input state; n > 1: up to n
-coupled passes towards the shear rate of its output state, docs/convergence.md; a case
-file's numerics.source_passes).
+Further keywords: limiter, reconstruction (docs/numerics.md §2), splitting (§7:
+numerics/splitting.SPLITTINGS), shear_passes (the coupled passes of the source step,
+docs/sources.md "Coupled passes"); their defaults: solvers/defaults.py.
 """
 from __future__ import annotations
 
@@ -24,21 +17,21 @@ from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
 from dilaflow.numerics.ghosts import side_speed
+from dilaflow.numerics.sources.cells import EPS_PHASE
+from dilaflow.numerics.sources.diagnostics import NDIAG
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
 from dilaflow.numerics.sources.step import new_row_scratch
 from dilaflow.numerics.state import COMP, NV_1D, ROW_M, ROW_MV, ROW_N
-from dilaflow.numerics.transport.muscl import EPS_PHASE, limiter_code
+from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.stage import StageWork
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_LIMITER, DEFAULT_ORDER, \
-    DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING, check_reconstruction, check_settings
+    DEFAULT_RECONSTRUCTION, DEFAULT_SHEAR_PASSES, DEFAULT_SPLITTING, check_settings
 from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: solver1d's name)
     HyperbolicityWarning, TimeLoop, cfl_step, nonfinite_error, positivity_error, run_attrs,
     step_with_release, warn_hyperbolicity)
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
-                          checkpoint_if_due, dt_floor, fingerprint,
-                          initial_state, load_checkpoint, new_record, positivity_tol)
-
-NDIAG = 6
+                          checkpoint_if_due, checkpoint_spec, fingerprint, initial_state,
+                          load_checkpoint, new_record, positivity_tol, run_limits)
 
 
 def load_source_step():
@@ -51,8 +44,8 @@ def load_source_step():
 class _Stepper:
     """Work arrays (allocated once) and one split time step."""
 
-    def __init__(self, P, grid, order, limiter, splitting, shear_passes=1,
-                 reconstruction=DEFAULT_RECONSTRUCTION):
+    def __init__(self, P, grid, order, limiter, splitting,
+                 shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
         self.P, self.g, self.order, self.splitting = P, grid, order, splitting
         self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
@@ -114,12 +107,9 @@ class _Stepper:
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
 
     def step(self, U, dt, diag, rest, tol):
-        """One split step; halves dt (from the same state) if positivity was lost.
-        A cell flagged at rest that the source step releases (v != 0 after it) is unflagged
-        and the step redone from the same state (docs/numerics.md §5: the blocked
-        interface must not apply a force without the mass flux that pays its work).
-        Returns the dt actually used ("lagged": the impulse of the accepted attempt kept,
-        as timeloop1d.step)."""
+        """One split step with the release redo and dt halving (timeloop.step_with_release,
+        docs/numerics.md §5). Returns the dt actually used ("lagged": the impulse of the
+        accepted attempt kept, as timeloop1d.step)."""
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release)
         if self.splitting == "lagged":
             sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])
@@ -228,30 +218,25 @@ class _Run(TimeLoop):
 
 def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None,
-          limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING, shear_passes=1,
-          reconstruction=DEFAULT_RECONSTRUCTION):
+          limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
+          shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
     """Run the 1D model (contract: docs/architecture.md); see docs/numerics.md."""
     check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     fp = fingerprint(P, grid, t_end, times, cfl, order, limiter, splitting, shear_passes,
                      reconstruction)
+    ck = checkpoint_spec(checkpoint, fp)
     if restart is not None:
         rec = load_checkpoint(restart, fp)
     else:
         U = initial_state(grid, fields)
         grid.fill(U)
-        ck_int = float(checkpoint[1]) if checkpoint else np.inf
         diag = np.zeros((NDIAG, grid.N))       # of the initial state: dt = 0, on a copy
         stepper.sources(U.copy(), 0.0, diag, np.zeros(grid.N, dtype=np.int8))
-        rec = new_record(U, initial_rest(U, P.h_dry), diag, len(times), grid.nx, ck_int)
-        rec["tol"] = np.float64(positivity_tol(U, P))
-        rec["h_thr"] = np.float64(max(10.0 * P.h_dry,
-                                      1e-3 * float(np.max(U[ROW_M] + U[ROW_N]))))
-        rec["dt_min"] = np.float64(dt_floor(U, P, grid.dx))
-    ck = None
-    if checkpoint is not None and float(checkpoint[1]) > 0.0:
-        ck = (checkpoint[0], float(checkpoint[1]), fp)
+        rec = new_record(U, initial_rest(U, P.h_dry), diag, len(times), grid.nx,
+                         ck[1] if ck else np.inf)
+        rec.update(run_limits(U, P, grid.dx))
     keep_lag(rec, stepper.wk[timeloop1d.WK_LAG][0], splitting)
     run = _Run(P, grid, stepper, rec, times, t_end, cfl, progress, ck)
     if restart is None:
@@ -287,10 +272,10 @@ def source_counts(sv):
 
 def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
               order=DEFAULT_ORDER, limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
-              shear_passes=1, reconstruction=DEFAULT_RECONSTRUCTION):
+              shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).
     For tests and benchmarks."""
-    check_reconstruction(reconstruction)
+    check_settings(order, cfl, splitting, sp.SPLITTINGS, shear_passes, reconstruction)
     grid = Grid(P, x, b, bc)
     stepper = _Stepper(P, grid, order, limiter, splitting, shear_passes, reconstruction)
     U = initial_state(grid, fields)

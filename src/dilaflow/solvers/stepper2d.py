@@ -19,7 +19,8 @@ from dilaflow.numerics.transport.muscl import limiter_code
 from dilaflow.numerics.transport.boxes import changed_box, copy_box, copy_outside, keep_changed
 from dilaflow.numerics.transport.stage import STENCIL, StageWork, primitives, stage, \
     stage_region
-from dilaflow.solvers.defaults import DEFAULT_RECONSTRUCTION, DEFAULT_SPLITTING
+from dilaflow.solvers.defaults import DEFAULT_RECONSTRUCTION, DEFAULT_SHEAR_PASSES, \
+    DEFAULT_SPLITTING
 from dilaflow.solvers.record2d import NG
 from dilaflow.solvers.timeloop import cfl_step, step_with_release
 
@@ -43,8 +44,8 @@ def _widen(box, w):
 class Stepper2D:
     """Work arrays (allocated once) and one split time step (solver1d._Stepper in 2D)."""
 
-    def __init__(self, P, grid, order, limiter, shear_passes=1, splitting=DEFAULT_SPLITTING,
-                 reconstruction=DEFAULT_RECONSTRUCTION):
+    def __init__(self, P, grid, order, limiter, shear_passes=DEFAULT_SHEAR_PASSES,
+                 splitting=DEFAULT_SPLITTING, reconstruction=DEFAULT_RECONSTRUCTION):
         self.P, self.g, self.order = P, grid, order
         self.lim = limiter_code(limiter, reconstruction)
         shape = (NV_2D, grid.NY, grid.NX)
@@ -136,11 +137,6 @@ class Stepper2D:
         return tuple((b, stage_region(b, self.g.NY, self.g.NX)) for b in boxes)
 
     REDO_MARGIN = 4   # a flag's reach through both stages (3 cells), + 1
-
-    # A whole transport computes the primitives (W, EXT) on stage_region(wbox), wbox = sbox
-    # joined with the previous whole transport's (pbox), and cleans up wbox; the clean-up
-    # after the source step runs on ls.done (docs/numerics2d.md §5, "The step's whole-grid
-    # passes on the occupied box").
 
     def interior(self, box):
         """The interior cells of box."""
@@ -250,9 +246,7 @@ class Stepper2D:
         return True
 
     def step(self, U, dt, diag, rest, tol):
-        """One Lie step (timeloop.step_with_release): a cell flagged at rest that the source
-        step releases is unflagged and the step redone from the same state; dt halved
-        (from the same state) if positivity was lost. Returns the dt used ("lagged": the
+        """One split step (timeloop.step_with_release); returns the dt used ("lagged": the
         impulse of the accepted attempt kept)."""
         self.saved = None                       # a new start state: redo_box
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release_all)

@@ -1,14 +1,7 @@
-"""Explicit transport, one SSP-RK stage, one code for 1D and 2D (docs/numerics.md §2-§5,
-docs/numerics2d.md §2), fused kernels.
-
-State U (3 + 3 nd, NY, NX), volumetric momenta (docs/model.md §1), ng ghost cells per
-side, rows numerics/state.py. :func:`stage` is one SSP-RK2 stage: a parallel loop over
-blocks of rows reads the cell primitives W (:func:`primitives`), reconstructs each cell
-along x and y (:func:`recon_cell`), calls flux.interface_flux and flux.cell_source per
-direction and writes U_out = c0 U0 + c1 (U + dt/dx Dx + dt/dy Dy) in the same loop (the
-y-faces below a row kept from the previous row). A 1D run is one row of cells (nd = 1,
-NY = 1): it runs the one-row twins (stage_row, primitives_row), in which the y passes and
-the tangential momenta (``if not ONE_ROW``) are pruned before typing.
+"""Explicit transport, one SSP-RK stage, one code for 1D and 2D, fused kernels (the
+method: docs/numerics.md §2-§5, the loop: docs/numerics2d.md §2). State U (3 + 3 nd, NY,
+NX), volumetric momenta (docs/model.md §1), ng ghost cells per side, rows
+numerics/state.py; a 1D run is one row of cells through the one-row twins (stage1).
 """
 import numpy as np
 from numba import int64, prange
@@ -36,11 +29,7 @@ def primitives(U, W, h_dry, ext, region):
     it holds them): muscl.layer_velocities per direction; ext[j] = (first, last) column of
     row j of the region with a cell of the region that is not empty (h_m + h_f > 0),
     (NX, -1) where there is none. The other cells of W and rows of ext are left as they
-    are.
-    stage on a box reads W and ext only within the box widened by STENCIL
-    (stage_region), and its result does not change where ext spans only the region's
-    part of a row: every cell outside a span it reads is still empty with empty
-    neighbours."""
+    are (stage on a box reads them within stage_region: docs/numerics2d.md §5)."""
     j0, j1, i0, i1 = region
     for j in prange(j0, j1):
         lo, hi = U.shape[2], -1
@@ -92,7 +81,7 @@ def recon_cell(W, bt, j, i, dj, di, a, R, k, order, lim, h_dry):
     muscl.limiter_code (the limiter, plus RECON_THICKNESS: muscl._thick instead of
     muscl._surf). i, di unsigned (numerics/uindex)."""
     jl, il, jr, ir = j - dj, i - di, j + dj, i + di
-    on, ot = 3 + 3 * a, 6 - 3 * a
+    on, ot = ROW_MV + COMP * a, ROW_MV + COMP * (1 - a)   # W's normal, tangential v
     if order == 1:
         bc = bt[j, i]
         zc = bc + W[j, i, 0]
@@ -256,7 +245,7 @@ def _update_cell(U, U0, Uout, W, j, i, RX, FX, RY, FYlo, FYhi, c0, c1, lamx, lam
     else:
         sy = (0.0, 0.0, 0.0) if ey else cell_src(RY, i, phi, order, P)
         for s in range(NV):
-            ry = s if s < 3 else (s + 3 if s < 6 else s - 3)   # y-line row of state row s
+            ry = s if s < ROW_MV else (s + COMP if s < ROW_MV + COMP else s - COMP)  # y row
             dx_ = cell_du(FX, i, FX, i + ONE, s, sx)
             dy_ = cell_du(FYlo, i, FYhi, i, ry, sy)
             Uout[s, j, i] = c0 * U0[s, j, i] + c1 * (U[s, j, i] + lamx * dx_ + lamy * dy_)
