@@ -9,7 +9,8 @@ from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
     PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
 from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
-from dilaflow.solvers.defaults import DEFAULT_ORDER, DEFAULT_RECONSTRUCTION, SPLITTINGS_BOTH
+from dilaflow.solvers.defaults import DEFAULT_ATOL_0D, DEFAULT_ORDER, DEFAULT_RECONSTRUCTION, \
+    DEFAULT_RTOL_0D, SPLITTINGS_BOTH
 
 
 def names_of(family: dict, *codes) -> tuple:
@@ -78,8 +79,8 @@ NUMERICS = {
     "source_passes": Key(INTEGER, OPTIONAL, ge(1), only=GRIDDED),
     "splitting": choice(*SPLITTINGS_BOTH, default=OPTIONAL, only=GRIDDED),
     "h_dry": Key(NUMBER, D["h_dry"], gt(0)),
-    "rtol": Key(NUMBER, 1e-8, open_interval(0, 1), only=("case.dimension", (0,))),
-    "atol": Key(NUMBER, 1e-12, gt(0), only=("case.dimension", (0,))),
+    "rtol": Key(NUMBER, DEFAULT_RTOL_0D, open_interval(0, 1), only=("case.dimension", (0,))),
+    "atol": Key(NUMBER, DEFAULT_ATOL_0D, gt(0), only=("case.dimension", (0,))),
 }
 
 # phi's range depends on physics.limit and is checked in case/validate.py

@@ -17,7 +17,7 @@ from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
 from dilaflow.model.params import LIMITS
-from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SPLITTING, \
+from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SHEAR_PASSES, DEFAULT_SPLITTING, \
     DEFAULT_SPLITTING_DILATING
 
 DEFAULT_SOURCE_PASSES = 12     # where the grains dilate (1 elsewhere): docs/case-format.md
@@ -117,7 +117,8 @@ def validate_numerics(table: dict, ctx: dict) -> dict:
     num = take_table("numerics", table, S.NUMERICS, ctx)
     if ctx["case.dimension"] in DEFAULT_CFL:
         num.setdefault("cfl", DEFAULT_CFL[ctx["case.dimension"]])
-        num.setdefault("source_passes", DEFAULT_SOURCE_PASSES if dilates(ctx) else 1)
+        num.setdefault("source_passes", DEFAULT_SOURCE_PASSES if dilates(ctx)
+                       else DEFAULT_SHEAR_PASSES)
         num.setdefault("splitting", DEFAULT_SPLITTING_DILATING if dilates(ctx)
                        else DEFAULT_SPLITTING)
         num = {key: num[key] for key in S.NUMERICS if key in num}     # the schema's order

@@ -1,4 +1,4 @@
-"""The numerical defaults of the 1D and 2D solvers, read by their keywords and by the case
+"""The numerical defaults of the solvers (0D: its tolerances; 1D and 2D), read by their keywords and by the case
 file (case/validate.py, case/schema.py), so that a call and a case file run alike; the
 check of the settings both solvers take."""
 import numpy as np
@@ -12,6 +12,7 @@ DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forwa
 DEFAULT_LIMITER = "minmod"            # of the MUSCL slopes (transport/muscl.LIMITERS)
 DEFAULT_RECONSTRUCTION = "surfaces"   # the variables limited (transport/muscl.RECONSTRUCTIONS)
 DEFAULT_SHEAR_PASSES = 1   # coupled passes of the source step: the input shear rate only
+DEFAULT_RTOL_0D, DEFAULT_ATOL_0D = 1e-8, 1e-12   # the 0D solver's Radau tolerances
 # the splittings both dimensions run (a case file's numerics.splitting; solver1d also
 # takes "strang"), their names from numerics/splitting.py
 SPLITTINGS_BOTH = (SPLITTINGS[LIE], SPLITTINGS[STRANG2], SPLITTINGS[LAGGED])

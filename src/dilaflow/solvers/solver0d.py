@@ -14,6 +14,7 @@ from dilaflow.model import coulomb_threshold, drag_beta, tan_delta_eff
 from dilaflow.model.closures import closure_state_s
 from dilaflow.model.energy import dissipation_s, energy_density
 from dilaflow.model.pressure import saturated_thickness
+from dilaflow.solvers.defaults import DEFAULT_ATOL_0D, DEFAULT_RTOL_0D
 from dilaflow.solvers.record0d import build_dataset
 
 IH, IV, IU, IUF, IW, ID = range(6)      # state layout
@@ -345,8 +346,8 @@ def _dataset(times, Y, flag, c, P, surface):
     return build_dataset(times, data, surface)
 
 
-def solve(P, init, *, t_end, times, surface="horizontal", rtol=1e-8, atol=1e-12,
-          progress=None) -> xr.Dataset:
+def solve(P, init, *, t_end, times, surface="horizontal", rtol=DEFAULT_RTOL_0D,
+          atol=DEFAULT_ATOL_0D, progress=None) -> xr.Dataset:
     """Uniform-layer solution at `times` (s, increasing, within [0, t_end]).
 
     init: dict with phi, h_m, h_f, v, u, u_f (SI; h_f < 0: an unsaturated column, whose
