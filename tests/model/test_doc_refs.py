@@ -1,0 +1,315 @@
+"""Every pointer from the code and the docs to a docs file leads somewhere (issue 19).
+
+Scanned: the comments and docstrings of src/ and bench/ (every .py, read as one text with
+the indentation and ``#`` of each line dropped, so that a reference may run over a line
+break), README.md, bench/README.md and docs/*.md. Forms, as the sources write them:
+
+- ``docs/NAME.md``: the file exists.
+- ``docs/NAME.md §N``, ``§N.M``, ``§N-§M``, ``§N, §M``, ``§N/§M``, ``§N and §M``: each is a
+  numbered heading of the file (``## N. ...``, ``### N.M ...``); ``§N item K``: section N
+  has a numbered list item K.
+- ``docs/NAME.md, step N`` (``steps N-M``, ``steps N and M``): the file has a numbered,
+  bold-titled item ``N. **...**`` (docs/sources.md's steps of the source step).
+- ``docs/NAME.md, "Title"`` (also ``docs/NAME.md "Title"``, ``("Title"``, after the § or
+  step numbers, and ``"A" and "B"``): a heading of the file (``#`` to ``####``, outside code
+  blocks) or a run-in title (``**Title.**`` or ``*Title:*`` opening a paragraph or a list
+  item) is the title or starts with it (at a word boundary: ``"First run"`` names ``## First run:
+  compiling the kernels``).
+- A bare ``§N`` in src/ or bench/ belongs to the docs file named last before it in the same
+  source file.
+- A markdown link ``[..](PATH#anchor)`` in README.md or docs/: PATH exists (relative to the
+  linking file), the anchor is the GitHub slug of one of its headings.
+- Any other ``*.md`` path (``numerics.md``, ``MODEL.md``, ``../shared/...``, an absolute
+  path) is a failure unless it is a file of the repository named from its root
+  (``README.md``, ``bench/README.md``): the code and the docs cite only the repository.
+  ``report.md`` is a file the program writes, not a reference.
+
+Not checked: a bare ``§N`` inside docs/ (it names the file's own section, another docs
+file's named earlier in the sentence, or a paper's section, and cannot be told apart).
+"""
+import re
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[2]
+DOCS = ROOT / "docs"
+WRITTEN = {"report.md"}          # files the program writes (validation, ensemble reports)
+
+PATH = re.compile(r"(?<![\w/.~-])(?P<path>(?:\.\.?/|~/|/)?(?:[\w.{}$-]+/)*[\w-]+\.md)\b")
+SEC = r"§(\d+(?:\.\d+)*)"
+SECS = re.compile(rf"\s*(?:\(\s*)?{SEC}((?:\s*(?:-|–|/|,|and)\s*{SEC})*)")
+MORE_SEC = re.compile(rf"\s*(?:-|–|/|,|and)\s*{SEC}")
+ITEM = re.compile(r"\s+items?\s+(\d+)")
+STEPS = re.compile(r"\s*,?\s*(?:and\s+)?steps?\s+(\d+)((?:\s*(?:-|–|,|and)\s*\d+)*)")
+TITLE = re.compile(r'(?:,\s*|\s+|\s*\(\s*|\s*,?\s*and\s+)"([^"]+)"')
+BARE_SEC = re.compile(SEC)
+LINK = re.compile(r"\]\((?P<target>[^)\s#]*)(?:#(?P<anchor>[^)\s]*))?\)")
+
+
+# ---- the docs: headings, numbered sections, steps --------------------------------------
+
+def doc_lines(path: Path) -> list:
+    """The lines of a markdown file outside its fenced code blocks."""
+    out, fence = [], False
+    for line in path.read_text().splitlines():
+        if line.lstrip().startswith("```"):
+            fence = not fence
+            continue
+        if not fence:
+            out.append(line)
+    return out
+
+
+def normal(s: str) -> str:
+    return " ".join(s.replace("`", "").split())
+
+
+class Doc:
+    """What a docs file offers a reference: headings, run-in titles, section numbers."""
+
+    def __init__(self, path: Path):
+        self.path = path
+        lines = doc_lines(path)
+        self.headings, self.titles, self.sections, self.steps = [], [], {}, set()
+        current = None
+        for line in lines:
+            h = re.match(r"^(#{1,4})\s+(.*?)\s*#*\s*$", line)
+            if h:
+                text = normal(h.group(2))
+                self.headings.append(text)
+                self.titles.append(text)
+                n = re.match(r"^§?(\d+(?:\.\d+)*)\.?(?=\s)", text)
+                if n:
+                    current = n.group(1)
+                    self.sections[current] = set()
+                elif len(h.group(1)) == 2:
+                    current = None
+                continue
+            b = re.match(r"^\s*(?:(\d+)\.\s+|[-*]\s+)?(\*\*?)([^*]+?)\2(?!\*)", line)
+            if b:
+                self.titles.append(normal(b.group(3)).rstrip(".:"))
+                if b.group(1) and b.group(2) == "**" and not line.startswith(" "):
+                    self.steps.add(int(b.group(1)))
+            k = re.match(r"^\s*(\d+)\.\s", line)
+            if k and current is not None:
+                self.sections[current].add(int(k.group(1)))
+
+    def has_title(self, title: str) -> bool:
+        t = normal(title)
+        return any(h == t or (h.startswith(t) and not h[len(t)].isalnum())
+                   for h in self.titles)
+
+    def anchors(self) -> set:
+        """GitHub's anchors of the headings."""
+        out = set()
+        for h in self.headings:
+            s = re.sub(r"[^\w\- ]", "", h.lower())
+            out.add(s.replace(" ", "-"))
+        return out
+
+
+_DOCS = {}
+
+
+def doc(path: Path):
+    key = path.resolve()
+    if key not in _DOCS:
+        _DOCS[key] = Doc(path) if path.is_file() else None
+    return _DOCS[key]
+
+
+# ---- the references -------------------------------------------------------------------
+
+def flat_py(text: str) -> str:
+    """A .py file as one line: each line without its indentation and comment marks."""
+    return " ".join(re.sub(r"^\s*#*\s?", "", line) for line in text.splitlines())
+
+
+def flat_md(text: str) -> str:
+    """A .md file as one line; in its code blocks without the comment marks."""
+    out, fence = [], False
+    for line in text.splitlines():
+        if line.lstrip().startswith("```"):
+            fence = not fence
+        out.append(re.sub(r"^\s*#*\s?", "", line) if fence else line.strip())
+    return " ".join(out)
+
+
+def inside(path: Path) -> bool:
+    try:
+        path.resolve().relative_to(ROOT)
+    except ValueError:
+        return False
+    return True
+
+
+def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) -> tuple:
+    """(problems, number of references checked) of one flattened text."""
+    problems, count = [], 0
+    used = []                      # spans of § that belong to a named file
+    last = None                    # the docs file named last (for a bare §)
+    refs = list(PATH.finditer(text))
+    bare = []
+    for i, m in enumerate(refs):
+        name = m.group("path")
+        if Path(name).name in WRITTEN and not name.startswith(("/", "~", "..")):
+            continue
+        count += 1
+        target = ROOT / name
+        if name.startswith(("/", "~")) or not inside(target) or not target.is_file():
+            problems.append(f"{where}: {name}: not a file of the repository "
+                            "(write docs/NAME.md or a path from the repository root)")
+            continue
+        if not name.startswith("docs/"):
+            continue
+        d = doc(target)
+        last = (name, d)
+        end = refs[i + 1].start() if i + 1 < len(refs) else len(text)
+        tail, pos = text[m.end():end], 0
+        s = SECS.match(tail)
+        if s:
+            secs = [s.group(1)] + [x.group(1) for x in MORE_SEC.finditer(s.group(2))]
+            used.append((m.end() + s.start(), m.end() + s.end()))
+            pos = s.end()
+            for n in secs:
+                if n not in d.sections:
+                    problems.append(f"{where}: {name} §{n}: no such section "
+                                    f"(sections: {', '.join(sorted(d.sections))})")
+            it = ITEM.match(tail, pos)
+            if it:
+                pos = it.end()
+                k, sec = int(it.group(1)), secs[-1]
+                if sec in d.sections and k not in d.sections[sec]:
+                    problems.append(f"{where}: {name} §{sec} item {k}: no such item")
+        while True:
+            st = STEPS.match(tail, pos)
+            if not st:
+                break
+            pos = st.end()
+            nums = [int(st.group(1))] + [int(x) for x in re.findall(r"\d+", st.group(2))]
+            for k in nums:
+                if k not in d.steps:
+                    problems.append(f"{where}: {name} step {k}: no such step "
+                                    f"(steps: {sorted(d.steps)})")
+        while True:
+            t = TITLE.match(tail, pos)
+            if not t:
+                break
+            pos = t.end()
+            if not d.has_title(t.group(1)):
+                problems.append(f'{where}: {name}, "{normal(t.group(1))}": no such heading')
+        if bare_sections:
+            for b in BARE_SEC.finditer(tail, pos):
+                bare.append((m.end() + b.start(), b.group(1), name, d))
+    if bare_sections:
+        first = refs[0].start() if refs else len(text)
+        for b in BARE_SEC.finditer(text[:first]):
+            problems.append(f"{where}: §{b.group(1)} before any docs file is named")
+        for at, n, name, d in bare:
+            if any(a <= at < e for a, e in used):
+                continue
+            count += 1
+            if n not in d.sections:
+                problems.append(f"{where}: §{n} (of {name}, named before it): "
+                                "no such section")
+    return problems, count
+
+
+def check_links(path: Path) -> tuple:
+    """Markdown links of a .md file to files of the repository and their anchors."""
+    problems, count = [], 0
+    for m in LINK.finditer(path.read_text()):
+        target, anchor = m.group("target"), m.group("anchor")
+        if re.match(r"^[a-z]+:", target):
+            continue
+        count += 1
+        dest = (path.parent / target) if target else path
+        where = path.relative_to(ROOT).as_posix()
+        if not inside(dest) or not dest.exists():
+            problems.append(f"{where}: link ({target}): no such file in the repository")
+            continue
+        if anchor and dest.suffix == ".md" and anchor not in doc(dest).anchors():
+            problems.append(f"{where}: link ({target}#{anchor}): no such heading")
+    return problems, count
+
+
+def sources() -> list:
+    py = sorted((ROOT / "src").rglob("*.py")) + sorted((ROOT / "bench").rglob("*.py"))
+    md = [ROOT / "README.md", ROOT / "bench" / "README.md"] + sorted(DOCS.glob("*.md"))
+    return [(p, True) for p in py] + [(p, False) for p in md]
+
+
+def check_repository() -> tuple:
+    problems, count = [], 0
+    for path, is_py in sources():
+        text = path.read_text()
+        where = path.relative_to(ROOT).as_posix()
+        if is_py:
+            p, c = check_text(flat_py(text), where, bare_sections=True)
+        else:
+            p, c = check_text(flat_md(text), where, bare_sections=False)
+            lp, lc = check_links(path)
+            p, c = p + lp, c + lc
+        problems += p
+        count += c
+    return problems, count
+
+
+# ---- the tests -------------------------------------------------------------------------
+
+def test_every_docs_reference_resolves():
+    problems, count = check_repository()
+    assert count > 300, f"only {count} references found: the parser lost its forms"
+    assert not problems, f"{len(problems)} broken references:\n" + "\n".join(problems)
+
+
+@pytest.mark.parametrize("text, found", [
+    ("see docs/model.md §4.", None),
+    ("see docs/model.md §3.1 and §11.4.", None),
+    ("see docs/model.md §11.3-§11.4.", None),
+    ("see docs/model.md §10 item 3.", None),
+    ("see docs/model.md §10 item 99.", "item 99"),
+    ("see docs/model.md §14.", "§14"),
+    ("see docs/model.md §4, §14.", "§14"),
+    ("see docs/model.md §2-§15.", "§15"),
+    ("see docs/model.md §8; unsaturated\n    # columns §11.9.", "§11.9"),
+    ("see docs/nomodel.md.", "nomodel.md"),
+    ("see model.md §4.", "model.md"),
+    ("see MODEL.md.", "MODEL.md"),
+    ("see ../shared/ENERGY.md.", "../shared/ENERGY.md"),
+    ("see /work/shared/MODEL.md.", "/work/shared/MODEL.md"),
+    ('see docs/performance.md, "First run".', None),
+    ('see docs/performance.md, "First\n    run".', None),
+    ('see docs/performance.md, "First runs".', "First runs"),
+    ('see docs/performance.md, "Rules of speed" and "Last run".', "Last run"),
+    ('see docs/sources.md, step 5, "Coupled passes".', None),
+    ('see docs/sources.md, steps 6-7.', None),
+    ('see docs/sources.md, step 3, and step 9.', "step 9"),
+    ('see docs/sources.md "Uncoupled passes".', "Uncoupled passes"),
+    ('help="case file (docs/case-format.md")', None),
+    ("writes DIR/report.md", None),
+])
+def test_checker_finds_broken_references(text, found):
+    """The checker of the test above passes good references and names broken ones."""
+    problems, count = check_text(flat_py(text), "text", bare_sections=True)
+    assert count >= 1 or "report.md" in text
+    if found is None:
+        assert not problems, problems
+    else:
+        assert len(problems) == 1 and found in problems[0], problems
+
+
+def test_checker_finds_broken_links(tmp_path, monkeypatch):
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    (tmp_path / "docs").mkdir()
+    (tmp_path / "docs" / "a.md").write_text("# A\n\n## The part\n\n```\n## Not a heading\n```\n")
+    b = tmp_path / "b.md"
+    b.write_text("[a](docs/a.md) [p](docs/a.md#the-part) [n](docs/a.md#not-a-heading) "
+                 "[c](docs/c.md) [w](https://example.org/x.md)")
+    problems, count = check_links(b)
+    assert count == 4
+    assert [p.split(": ", 1)[1] for p in problems] == [
+        "link (docs/a.md#not-a-heading): no such heading",
+        "link (docs/c.md): no such file in the repository"]
