@@ -264,7 +264,7 @@ def side_values(TT, TV, t, BV):
 @kernel(forceinline=True)
 def ghost_cell_speed(h_m, q_m, h_f, q_f, g_n, h_dry):
     """max(|v_n|, |u_f,n|) + sqrt(g' (h_m + h_f^+)) of a ghost cell (the CFL speed of
-    numerics.md §4, for the state an inflow side lets in)."""
+    docs/numerics.md §4, for the state an inflow side lets in)."""
     hf = max(h_f, 0.0)
     v = abs(q_m) / h_m if h_m > h_dry else 0.0
     u = abs(q_f) / hf if hf > h_dry else 0.0

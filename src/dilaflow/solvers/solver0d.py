@@ -333,7 +333,8 @@ def _diagnostics(Y, c, P):
 
 
 def _dataset(times, Y, flag, c, P, surface):
-    """Assemble the output Dataset (architecture.md output names) with units/long_name."""
+    """Assemble the output Dataset (docs/architecture.md, "Output names") with units and
+    long_name."""
     phi, h_f, s, u, u_f, Phi, peb, psb, tde, E, R = _diagnostics(Y, c, P)
     data = {"h_m": Y[IH], "h_f": h_f, "s": s,
             "water_table": np.where(h_f < 0.0, s, Y[IH] + h_f), "phi": phi,

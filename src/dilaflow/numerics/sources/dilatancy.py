@@ -18,7 +18,7 @@ PHI_MIN_LOG = math.log(1e-3)    # where the explicit end of a dilation step is n
 @kernel
 def _g(s, s0, m, tot, v, A, divq, dt, P):
     """Residual of backward Euler for (4.6) in s = ln phi: s - s0 + dt Phi(e^s), h_m = m e^-s,
-    the fluid n + h_f = tot kept (h_f = tot - n, its saturated thickness: §11.1)."""
+    the fluid n + h_f = tot kept (h_f = tot - n, its saturated thickness: docs/model.md §11.1)."""
     phi = math.exp(s)
     h = m / phi
     sat = saturated_thickness(phi, h, tot - (h - m))

@@ -1,7 +1,8 @@
 """The line scratch of stage A and the active region of the source step: the occupied
 box of a step, the stage-A box of the cells a line solve can change (active_box), and the
 line windows reused within a step (_line_window), with the switches that turn each off
-(LineScratch.st; docs/architecture.md, "One source step for both dimensions")."""
+(LineScratch.st; docs/architecture.md, "One source step, one transport, one set of
+reductions for both dimensions")."""
 import numpy as np
 from numba import int64, prange
 
