@@ -315,8 +315,8 @@ _PY_TWINS = {}
 def python_twin(dispatcher):
     """The source of an orchestration kernel run by the Python interpreter: its
     ``inline="always"`` callees by their own Python twins, every other kernel through its
-    dispatcher, compiled at its first call (step.source_step2d; numerics/__init__.py,
-    "Rules of compile time"). The kernels get the argument types they get in compiled
+    dispatcher, compiled at its first call (step.source_step2d; docs/performance.md,
+    "First run"). The kernels get the argument types they get in compiled
     code (int64, bool, tuples of int64) and so the same results."""
     if dispatcher in _PY_TWINS:
         return _PY_TWINS[dispatcher]

@@ -15,6 +15,9 @@ break), README.md, bench/README.md and docs/*.md. Forms, as the sources write th
   blocks) or a run-in title (``**Title.**`` or ``*Title:*`` opening a paragraph or a list
   item) is the title or starts with it (at a word boundary: ``"First run"`` names ``## First run:
   compiling the kernels``).
+- A title given with a § or a step lies in that section (or a subsection) or step.
+- ``path.py, "Title"`` (a section of a code docstring) is a failure: the explanations the
+  code cites live in docs/.
 - A bare ``§N`` in src/ or bench/ belongs to the docs file named last before it in the same
   source file.
 - A markdown link ``[..](PATH#anchor)`` in README.md or docs/: PATH exists (relative to the
@@ -45,6 +48,7 @@ ITEM = re.compile(r"\s+items?\s+(\d+)")
 STEPS = re.compile(r"\s*,?\s*(?:and\s+)?steps?\s+(\d+)((?:\s*(?:-|–|,|and)\s*\d+)*)")
 TITLE = re.compile(r'(?:,\s*|\s+|\s*\(\s*|\s*,?\s*and\s+)"([^"]+)"')
 BARE_SEC = re.compile(SEC)
+PY_TITLE = re.compile(r'(?<![\w/.])(?P<path>(?:\w+/)*\w+\.py),\s*"(?P<title>[^"]+)"')
 LINK = re.compile(r"\]\((?P<target>[^)\s#]*)(?:#(?P<anchor>[^)\s]*))?\)")
 
 
@@ -67,39 +71,56 @@ def normal(s: str) -> str:
 
 
 class Doc:
-    """What a docs file offers a reference: headings, run-in titles, section numbers."""
+    """What a docs file offers a reference: headings, run-in titles (each with the numbered
+    section and the step it lies in), section numbers and their numbered items, steps."""
 
     def __init__(self, path: Path):
         self.path = path
-        lines = doc_lines(path)
         self.headings, self.titles, self.sections, self.steps = [], [], {}, set()
-        current = None
-        for line in lines:
+        current = step = None
+        for line in doc_lines(path):
             h = re.match(r"^(#{1,4})\s+(.*?)\s*#*\s*$", line)
             if h:
                 text = normal(h.group(2))
-                self.headings.append(text)
-                self.titles.append(text)
                 n = re.match(r"^§?(\d+(?:\.\d+)*)\.?(?=\s)", text)
                 if n:
                     current = n.group(1)
                     self.sections[current] = set()
-                elif len(h.group(1)) == 2:
+                elif len(h.group(1)) <= 2:
                     current = None
+                step = None
+                self.headings.append(text)
+                self.titles.append((text, current, None))
+                if n:                                   # "3.2 Closure (B)": "Closure (B)"
+                    self.titles.append((text[n.end():].strip(), current, None))
                 continue
-            b = re.match(r"^\s*(?:(\d+)\.\s+|[-*]\s+)?(\*\*?)([^*]+?)\2(?!\*)", line)
+            top = re.match(r"^(\d+)\.\s+\*\*", line)
+            if top:
+                step = int(top.group(1))
+                self.steps.add(step)
+            elif line.strip() and not line[0].isspace():
+                step = None
+            b = re.match(r"^\s*(?:\d+\.\s+|[-*]\s+)?(\*\*?)([^*]+?)\1(?!\*)", line)
             if b:
-                self.titles.append(normal(b.group(3)).rstrip(".:"))
-                if b.group(1) and b.group(2) == "**" and not line.startswith(" "):
-                    self.steps.add(int(b.group(1)))
+                self.titles.append((normal(b.group(2)).rstrip(".:"), current, step))
             k = re.match(r"^\s*(\d+)\.\s", line)
             if k and current is not None:
                 self.sections[current].add(int(k.group(1)))
 
-    def has_title(self, title: str) -> bool:
+    def has_title(self, title: str, sections=(), steps=()) -> bool:
+        """Whether a heading or run-in title is ``title`` or starts with it, within one of
+        ``sections`` (or a subsection) and one of ``steps`` where they are given."""
         t = normal(title)
-        return any(h == t or (h.startswith(t) and not h[len(t)].isalnum())
-                   for h in self.titles)
+        for h, sec, step in self.titles:
+            if not (h == t or (h.startswith(t) and not h[len(t)].isalnum())):
+                continue
+            if sections and not any(sec is not None and (sec == n or sec.startswith(n + "."))
+                                    for n in sections):
+                continue
+            if steps and step not in steps:
+                continue
+            return True
+        return False
 
     def anchors(self) -> set:
         """GitHub's anchors of the headings."""
@@ -168,6 +189,7 @@ def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) ->
         last = (name, d)
         end = refs[i + 1].start() if i + 1 < len(refs) else len(text)
         tail, pos = text[m.end():end], 0
+        secs, steps = [], []
         s = SECS.match(tail)
         if s:
             secs = [s.group(1)] + [x.group(1) for x in MORE_SEC.finditer(s.group(2))]
@@ -189,6 +211,9 @@ def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) ->
                 break
             pos = st.end()
             nums = [int(st.group(1))] + [int(x) for x in re.findall(r"\d+", st.group(2))]
+            if re.match(r"\s*[-–]", st.group(2)):
+                nums = list(range(nums[0], nums[-1] + 1))
+            steps += nums
             for k in nums:
                 if k not in d.steps:
                     problems.append(f"{where}: {name} step {k}: no such step "
@@ -200,9 +225,16 @@ def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) ->
             pos = t.end()
             if not d.has_title(t.group(1)):
                 problems.append(f'{where}: {name}, "{normal(t.group(1))}": no such heading')
+            elif not d.has_title(t.group(1), secs, steps):
+                scope = ", ".join([f"§{n}" for n in secs] + [f"step {k}" for k in steps])
+                problems.append(f'{where}: {name}, "{normal(t.group(1))}": not in {scope}')
         if bare_sections:
             for b in BARE_SEC.finditer(tail, pos):
                 bare.append((m.end() + b.start(), b.group(1), name, d))
+    for m in PY_TITLE.finditer(text):
+        count += 1
+        problems.append(f'{where}: {m.group("path")}, "{normal(m.group("title"))}": a section '
+                        "of a code docstring; cite the docs section that explains it")
     if bare_sections:
         first = refs[0].start() if refs else len(text)
         for b in BARE_SEC.finditer(text[:first]):
@@ -284,12 +316,18 @@ def test_every_docs_reference_resolves():
     ('see docs/performance.md, "First\n    run".', None),
     ('see docs/performance.md, "First runs".', "First runs"),
     ('see docs/performance.md, "Rules of speed" and "Last run".', "Last run"),
-    ('see docs/sources.md, step 5, "Coupled passes".', None),
+    ('see docs/sources.md, step 5, "Stages A and B to their fixed point".', None),
     ('see docs/sources.md, steps 6-7.', None),
     ('see docs/sources.md, step 3, and step 9.', "step 9"),
     ('see docs/sources.md "Uncoupled passes".', "Uncoupled passes"),
     ('help="case file (docs/case-format.md")', None),
     ("writes DIR/report.md", None),
+    ('see docs/sources.md, step 2, "Coupled passes".', "not in step 2"),
+    ('see docs/sources.md, step 4, "Φ-forces beside a film".', None),
+    ('see docs/sources.md, step 6, "Φ-forces beside a film".', "not in step 6"),
+    ('see docs/model.md §3, "Closure (B)".', None),
+    ('see docs/model.md §4, "Closure (B)".', "not in §4"),
+    ('see numerics/__init__.py, "Rules of compile time".', "code docstring"),
 ])
 def test_checker_finds_broken_references(text, found):
     """The checker of the test above passes good references and names broken ones."""

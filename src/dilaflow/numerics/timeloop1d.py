@@ -15,7 +15,7 @@ from dilaflow.numerics.splitting import LAGGED, STRANG, STRANG2, bind, copy_rows
     lag_keep, lag_out, source_step2
 from dilaflow.numerics.transport.stage import stage1
 
-NG = np.int64(2)     # typed, not a literal (numerics/__init__.py, "Rules of compile time")
+NG = np.int64(2)     # typed, not a literal (docs/performance.md, "First run")
 # the work tuple wk of advance (solver1d._Stepper.wk)
 WK_BT, WK_STAGE, WK_U1, WK_BCL, WK_BCR, WK_DX, WK_ROWS, WK_S2, WK_SIDES, WK_LAG = range(10)
 # WK_S2: strang2's scratch; WK_SIDES: the side tables and values (TT, TV, BV),

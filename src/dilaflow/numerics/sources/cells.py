@@ -115,7 +115,7 @@ def ncomp(U):
 ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): there the
                    # branches "if not ONE_ROW and ydim(U):" are pruned before typing
 # Flags, and the rows and axes that the line passes of stage A take, as typed values, not
-# literals: one compile for every value (numerics/__init__.py, "Rules of compile time").
+# literals: one compile for every value (docs/performance.md, "First run").
 ON, OFF = np.True_, np.False_
 R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, R_VS, NO_ROW = (
     np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, Q_VS, -1))

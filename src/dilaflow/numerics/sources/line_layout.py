@@ -18,7 +18,7 @@ S_V2, S_U2 = 14, 15     # a second (v, u) solved with the same matrix (line_solv
 S_XP, S_XB, S_XP2, S_XB2 = 16, 17, 18, 19   # lagged cross terms Pi^c, p^c|b (stage_a)
 NS = 20
 # the two sides of a line and _cross_shift's rows of the layout (line_solve._prepare_line),
-# typed (numerics/__init__.py, "Rules of compile time")
+# typed (docs/performance.md, "First run")
 LEFT, RIGHT = np.True_, np.False_
 RS_XP, RS_V, RS_U, RS_XP2, RS_V2, RS_U2 = (np.int64(r) for r in (S_XP, S_V, S_U, S_XP2, S_V2,
                                                                   S_U2))
