@@ -1,4 +1,4 @@
-"""Ghost cells, one code for 1D and 2D (docs/numerics.md §6, docs/numerics2d.md §4).
+"""Ghost cells, one code for 1D and 2D (docs/numerics.md §6, docs/numerics2d.md §1).
 
 Codes per side: BC_PERIODIC, BC_WALL, BC_OUTFLOW, BC_INFLOW (the state from the side's
 values). The fills work on arrays (nv, NY, NX); a 1D state (NV_1D, N) and a cell array

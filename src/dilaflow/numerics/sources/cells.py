@@ -1,8 +1,9 @@
-"""Scratch layout and per-cell primitives of the source step (docs/numerics2d.md §5), one
-code for both dimensions (docs/architecture.md, "One source step, one transport, one set
-of reductions for both dimensions": a 1D run is one row, whose y rows of the scratch stay
-0). The scratch Q (NQ, NY, NX) is allocated once per solve; vector quantities take two
-consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
+"""Scratch layout and per-cell primitives of the source step (docs/sources.md, "Contract";
+its boxes: docs/numerics2d.md §5), one code for both dimensions (docs/architecture.md, "One
+source step, one transport, one set of reductions for both dimensions": a 1D run is one
+row, whose y rows of the scratch stay 0). The scratch Q (NQ, NY, NX) is allocated once per
+solve; vector quantities take two consecutive rows (x then y): Q_V + a is v_x (a = 0) or
+v_y (a = 1).
 """
 import math
 
