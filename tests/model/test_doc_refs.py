@@ -1,8 +1,9 @@
 """Every pointer from the code and the docs to a docs file leads somewhere (issue 19).
 
-Scanned: the comments and docstrings of src/ and bench/ (every .py, read as one text with
-the indentation and ``#`` of each line dropped, so that a reference may run over a line
-break), README.md, bench/README.md and docs/*.md. Forms, as the sources write them:
+Scanned: the comments and docstrings of src/, bench/ and examples/ (every .py and .toml,
+read as one text with the indentation and ``#`` of each line dropped, so that a reference
+may run over a line break), README.md, bench/README.md, validation/README.md, docs/*.md.
+Forms, as the sources write them:
 
 - ``docs/NAME.md``: the file exists.
 - ``docs/NAME.md §N``, ``§N.M``, ``§N-§M``, ``§N, §M``, ``§N/§M``, ``§N and §M``: each is a
@@ -14,11 +15,11 @@ break), README.md, bench/README.md and docs/*.md. Forms, as the sources write th
   step numbers, and ``"A" and "B"``): a heading of the file (``#`` to ``####``, outside code
   blocks) or a run-in title (``**Title.**`` or ``*Title:*`` opening a paragraph or a list
   item) is the title or starts with it (at a word boundary: ``"First run"`` names ``## First run:
-  compiling the kernels``).
+  compiling the kernels``; Greek letters match the code's spelling, ``Φ`` as ``Phi``).
 - A title given with a § or a step lies in that section (or a subsection) or step.
 - ``path.py, "Title"`` (a section of a code docstring) is a failure: the explanations the
   code cites live in docs/.
-- A bare ``§N`` in src/ or bench/ belongs to the docs file named last before it in the same
+- A bare ``§N`` in a .py or .toml file belongs to the docs file named last before it in the same
   source file.
 - A markdown link ``[..](PATH#anchor)`` in README.md or docs/: PATH exists (relative to the
   linking file), the anchor is the GitHub slug of one of its headings.
@@ -66,7 +67,14 @@ def doc_lines(path: Path) -> list:
     return out
 
 
+GREEK = {"Φ": "Phi", "φ": "phi", "Ψ": "Psi", "ψ": "psi", "β": "beta", "η": "eta", "θ": "theta",
+         "δ": "delta", "γ": "gamma", "ρ": "rho", "\u0304": ""}     # the code's spelling
+
+
 def normal(s: str) -> str:
+    """A title as the code may quote it: no backticks, one space, Greek spelled out."""
+    for k, v in GREEK.items():
+        s = s.replace(k, v)
     return " ".join(s.replace("`", "").split())
 
 
@@ -268,9 +276,11 @@ def check_links(path: Path) -> tuple:
 
 
 def sources() -> list:
-    py = sorted((ROOT / "src").rglob("*.py")) + sorted((ROOT / "bench").rglob("*.py"))
-    md = [ROOT / "README.md", ROOT / "bench" / "README.md"] + sorted(DOCS.glob("*.md"))
-    return [(p, True) for p in py] + [(p, False) for p in md]
+    """(path, is_code): the code, case files and markdown files scanned."""
+    py = [p for d in ("src", "bench", "examples") for ext in ("py", "toml")
+          for p in sorted((ROOT / d).rglob(f"*.{ext}"))]
+    md = [ROOT / "README.md", ROOT / "bench" / "README.md", ROOT / "validation" / "README.md"]
+    return [(p, True) for p in py] + [(p, False) for p in md + sorted(DOCS.glob("*.md"))]
 
 
 def check_repository() -> tuple:
@@ -323,8 +333,9 @@ def test_every_docs_reference_resolves():
     ('help="case file (docs/case-format.md")', None),
     ("writes DIR/report.md", None),
     ('see docs/sources.md, step 2, "Coupled passes".', "not in step 2"),
+    ('see docs/sources.md, step 4, "Phi-forces beside a film".', None),
     ('see docs/sources.md, step 4, "Φ-forces beside a film".', None),
-    ('see docs/sources.md, step 6, "Φ-forces beside a film".', "not in step 6"),
+    ('see docs/sources.md, step 6, "Phi-forces beside a film".', "not in step 6"),
     ('see docs/model.md §3, "Closure (B)".', None),
     ('see docs/model.md §4, "Closure (B)".', "not in §4"),
     ('see numerics/__init__.py, "Rules of compile time".', "code docstring"),

@@ -112,7 +112,7 @@ def phi_force_share(drag_k, drag_o):
     interface means of the two cells) that acts on side k, from the drag coefficients
     beta s of side k (drag_k) and of the other side (drag_o): 1, unless drag_k <
     drag_o / DRAG_SHARE_RATIO; then DRAG_SHARE_RATIO drag_k / drag_o (docs/sources.md,
-    step 4, "Φ-forces beside a film")."""
+    step 4, "Phi-forces beside a film")."""
     if DRAG_SHARE_RATIO * drag_k >= drag_o:
         return 1.0
     return DRAG_SHARE_RATIO * drag_k / drag_o
