@@ -307,6 +307,74 @@ def test_every_docs_reference_resolves():
     assert not problems, f"{len(problems)} broken references:\n" + "\n".join(problems)
 
 
+FAKE_DOCS = {
+    "model.md": """# The model
+
+## 2. Mass
+
+## 3. Dilatancy and friction
+
+### 3.1 Closure (A)
+
+### 3.2 Closure (B) [P]
+
+## 4. Excess pore pressure
+
+## 8. Energy
+
+## 10. Departures
+
+1. **Clip** [E].
+2. **Static law** [E].
+3. **Skeleton energy** [E].
+
+## 11. Unsaturated columns
+
+### 11.3 Pressures
+
+### 11.4 Momentum
+""",
+    "performance.md": """# Performance
+
+## Rules of speed
+
+```
+## Last run (a comment in a code block, not a heading)
+```
+
+## First run: compiling the kernels
+""",
+    "sources.md": """# Source step
+
+## Method, in the order of the code
+
+1. **Closure.** Text.
+2. **Stick/slip decision.** Text.
+3. **Dilatancy.** Text.
+4. **Stage A.** Text.
+
+   **Φ-forces beside a film.** Text.
+5. **Stage B.** Text, with its
+   *Stages A and B to their fixed point:* text.
+6. **Pore flux.** Text.
+7. **Clean-up.** Text.
+
+**Coupled passes.** Text.
+""",
+    "case-format.md": "# Case file format\n",
+}
+
+
+@pytest.fixture
+def fake_repo(tmp_path, monkeypatch):
+    """A repository with the docs files of FAKE_DOCS only."""
+    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
+    (tmp_path / "docs").mkdir()
+    for name, text in FAKE_DOCS.items():
+        (tmp_path / "docs" / name).write_text(text)
+    return tmp_path
+
+
 @pytest.mark.parametrize("text, found", [
     ("see docs/model.md §4.", None),
     ("see docs/model.md §3.1 and §11.4.", None),
@@ -326,6 +394,7 @@ def test_every_docs_reference_resolves():
     ('see docs/performance.md, "First\n    run".', None),
     ('see docs/performance.md, "First runs".', "First runs"),
     ('see docs/performance.md, "Rules of speed" and "Last run".', "Last run"),
+    ('see docs/performance.md, "Rules of speed", "First run".', None),
     ('see docs/sources.md, step 5, "Stages A and B to their fixed point".', None),
     ('see docs/sources.md, steps 6-7.', None),
     ('see docs/sources.md, step 3, and step 9.', "step 9"),
@@ -338,9 +407,10 @@ def test_every_docs_reference_resolves():
     ('see docs/sources.md, step 6, "Phi-forces beside a film".', "not in step 6"),
     ('see docs/model.md §3, "Closure (B)".', None),
     ('see docs/model.md §4, "Closure (B)".', "not in §4"),
+    ('see docs/model.md §3.2 "Closure (B)".', None),
     ('see numerics/__init__.py, "Rules of compile time".', "code docstring"),
 ])
-def test_checker_finds_broken_references(text, found):
+def test_checker_finds_broken_references(fake_repo, text, found):
     """The checker of the test above passes good references and names broken ones."""
     problems, count = check_text(flat_py(text), "text", bare_sections=True)
     assert count >= 1 or "report.md" in text
@@ -350,9 +420,8 @@ def test_checker_finds_broken_references(text, found):
         assert len(problems) == 1 and found in problems[0], problems
 
 
-def test_checker_finds_broken_links(tmp_path, monkeypatch):
-    monkeypatch.setattr(sys.modules[__name__], "ROOT", tmp_path)
-    (tmp_path / "docs").mkdir()
+def test_checker_finds_broken_links(fake_repo):
+    tmp_path = fake_repo
     (tmp_path / "docs" / "a.md").write_text("# A\n\n## The part\n\n```\n## Not a heading\n```\n")
     b = tmp_path / "b.md"
     b.write_text("[a](docs/a.md) [p](docs/a.md#the-part) [n](docs/a.md#not-a-heading) "
