@@ -174,13 +174,12 @@ def inside(path: Path) -> bool:
     return True
 
 
-def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) -> tuple:
+def check_text(text: str, where: str, bare_sections: bool) -> tuple:
     """(problems, number of references checked) of one flattened text."""
     problems, count = [], 0
-    used = []                      # spans of § that belong to a named file
-    last = None                    # the docs file named last (for a bare §)
+    used = []                      # spans of the § that follow a named file
+    bare = []                      # the other §: (position, number, the file named before)
     refs = list(PATH.finditer(text))
-    bare = []
     for i, m in enumerate(refs):
         name = m.group("path")
         if Path(name).name in WRITTEN and not name.startswith(("/", "~", "..")):
@@ -194,7 +193,6 @@ def check_text(text: str, where: str, bare_sections: bool, base: Path = ROOT) ->
         if not name.startswith("docs/"):
             continue
         d = doc(target)
-        last = (name, d)
         end = refs[i + 1].start() if i + 1 < len(refs) else len(text)
         tail, pos = text[m.end():end], 0
         secs, steps = [], []
@@ -285,10 +283,10 @@ def sources() -> list:
 
 def check_repository() -> tuple:
     problems, count = [], 0
-    for path, is_py in sources():
+    for path, is_code in sources():
         text = path.read_text()
         where = path.relative_to(ROOT).as_posix()
-        if is_py:
+        if is_code:
             p, c = check_text(flat_py(text), where, bare_sections=True)
         else:
             p, c = check_text(flat_md(text), where, bare_sections=False)
