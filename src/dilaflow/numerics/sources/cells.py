@@ -1,8 +1,9 @@
-"""Scratch layout and per-cell primitives of the source step (docs/numerics2d.md §5), one
-code for both dimensions (docs/architecture.md, "One source step, one transport, one set
-of reductions for both dimensions": a 1D run is one row, whose y rows of the scratch stay
-0). The scratch Q (NQ, NY, NX) is allocated once per solve; vector quantities take two
-consecutive rows (x then y): Q_V + a is v_x (a = 0) or v_y (a = 1).
+"""Scratch layout and per-cell primitives of the source step (docs/sources.md, "Contract";
+its boxes: docs/numerics2d.md §5), one code for both dimensions (docs/architecture.md, "One
+source step, one transport, one set of reductions for both dimensions": a 1D run is one
+row, whose y rows of the scratch stay 0). The scratch Q (NQ, NY, NX) is allocated once per
+solve; vector quantities take two consecutive rows (x then y): Q_V + a is v_x (a = 0) or
+v_y (a = 1).
 """
 import math
 
@@ -115,7 +116,7 @@ def ncomp(U):
 ONE_ROW = False    # True in the one-row twins (jit.serial(..., one_row=True)): there the
                    # branches "if not ONE_ROW and ydim(U):" are pruned before typing
 # Flags, and the rows and axes that the line passes of stage A take, as typed values, not
-# literals: one compile for every value (numerics/__init__.py, "Rules of compile time").
+# literals: one compile for every value (docs/performance.md, "First run").
 ON, OFF = np.True_, np.False_
 R_V, R_VA, R_VI, R_PIC, R_PIC2, R_QH, R_QN, R_VS, NO_ROW = (
     np.int64(r) for r in (Q_V, Q_VA, Q_VI, Q_PIC, Q_PIC2, Q_QH, Q_QN, Q_VS, -1))
