@@ -50,13 +50,31 @@ VELOCITY_MODELS = {"full": VELOCITY_FULL, "simplified": VELOCITY_SIMPLIFIED}
 
 # limit systems (physics.limit): what each one sets in make_params (docs/model.md §6);
 # the conditions on the initial phi of each limit are in case/fields1d.py
+LIMIT_NONE = "none"
+LIMIT_SHALLOW_WATER = "shallow_water"       # phi = 0: pure fluid
+LIMIT_TWO_LAYER = "two_layer"               # no dilatancy
+LIMIT_FERNANDEZ_NIETO = "fernandez_nieto"   # u = v (limit 3)
+LIMIT_DRY = "dry"                           # rho_f = 0 (case/validate.py)
 LIMITS = {
-    "none": {},
-    "shallow_water": {},                                   # phi = 0: pure fluid
-    "two_layer": {"closure": "none"},                      # no dilatancy
-    "fernandez_nieto": {"closure": "none", "K": 0.0, "rigid_drag": True},   # u = v (limit 3)
-    "dry": {},                                             # rho_f = 0 (case/validate.py)
+    LIMIT_NONE: {},
+    LIMIT_SHALLOW_WATER: {},
+    LIMIT_TWO_LAYER: {"closure": CLOSURE_NONE},
+    LIMIT_FERNANDEZ_NIETO: {"closure": CLOSURE_NONE, "K": 0.0, "rigid_drag": True},
+    LIMIT_DRY: {},
 }
+
+
+def names_of(family: dict, *codes) -> tuple:
+    """The names of a variant family (a name -> code table) whose code is one of ``codes``,
+    in the table's order."""
+    return tuple(name for name, code in family.items() if code in codes)
+
+
+def name_of(family: dict, code) -> str:
+    """The name of ``code`` in a variant family (a name -> code table)."""
+    name, = names_of(family, code)
+    return name
+
 
 # ------------------------------------------------------------------ physical defaults (SI)
 # A case file must give rho_s, theta_deg, delta_deg and closure, rho_f and eta_f unless
@@ -66,9 +84,10 @@ LIMITS = {
 DEFAULTS = dict(
     rho_s=2500.0, rho_f=1000.0, g=9.81, theta_deg=0.0, delta_deg=25.0,
     K=1.0, K_p=1e-3, K_2=0.5, phi_stat=0.58, eta_f=1e-3, delta_c=1.6e-4,
-    closure="C", pressure_model="II", velocity_model="full", limit="none",
-    peq_law="critical_state", p_ref=100.0, phi_ref=0.58, lam=0.02, exponent=20.0,
-    drag_law="kozeny_carman", d=1.6e-4, kc=150.0, beta_const=0.0, k_visc=0.0, h_dry=1e-8)
+    closure=name_of(CLOSURES, CLOSURE_C), pressure_model=name_of(PRESSURE_MODELS, MODEL_II),
+    velocity_model=name_of(VELOCITY_MODELS, VELOCITY_FULL), limit=LIMIT_NONE,
+    peq_law=name_of(PEQ_LAWS, PEQ_CRITICAL_STATE), p_ref=100.0, phi_ref=0.58, lam=0.02,
+    exponent=20.0, drag_law=name_of(DRAG_LAWS, DRAG_KOZENY_CARMAN), d=1.6e-4, kc=150.0, beta_const=0.0, k_visc=0.0, h_dry=1e-8)
 
 
 class Params(NamedTuple):
