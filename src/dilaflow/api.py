@@ -16,6 +16,7 @@ from dilaflow.case.build import Case
 from dilaflow.case.load import dump_toml, load_case
 from dilaflow.io.output import write_netcdf as write   # atomic, known variables annotated
 from dilaflow.io.variables import annotate
+from dilaflow.numerics.ghosts import BC_CODES, BC_PERIODIC, BC_WALL
 from dilaflow.progress import ProgressBar, NullProgress
 
 __all__ = ["load_case", "run", "write", "Checkpoint", "ensemble"]
@@ -188,7 +189,7 @@ def check_result(ds: xr.Dataset, case: Case) -> None:
             raise FloatingPointError(f"the energy grows from {float(e[0]):.4g} to "
                                      f"{float(e[0]) + growth:.4g} (t = {at:.6g} s) in a "
                                      "dissipative 0D run")
-    closed = all(side in ("wall", "periodic") for side in case.bc)
+    closed = all(BC_CODES[side] in (BC_WALL, BC_PERIODIC) for side in case.bc)
     if case.dimension in (1, 2) and "energy" in ds and closed and dissipative(case.params):
         e = ds["energy"].values
         rise, k = energy_rise(e)

@@ -8,6 +8,7 @@ from dilaflow.case import schema as S
 from dilaflow.case.fields1d import check_phi
 from dilaflow.case.keys import as_table, check_increasing, check_no_unknown, take_table
 from dilaflow.errors import CaseError
+from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BC_OUTFLOW
 from dilaflow.solvers.record1d import SIDE_VALUES as VALUES
 
 
@@ -21,11 +22,11 @@ def validate_boundary(raw, dom: dict, sides: tuple, ctx: dict) -> dict:
     for side in sides:
         kind = dom[f"bc_{side}"]
         if side not in table:
-            if kind == "inflow":
+            if BC_CODES[kind] == BC_INFLOW:
                 raise CaseError(f"domain.bc_{side}", f'"inflow" needs the table '
                                 f"[boundary.{side}] (q_f, or q_m with phi)", kind)
             continue
-        if kind not in ("inflow", "outflow"):
+        if BC_CODES[kind] not in (BC_INFLOW, BC_OUTFLOW):
             raise CaseError(f"boundary.{side}", f'only used with domain.bc_{side} = '
                             f'"inflow" or "outflow" (here {kind!r})')
         out[side] = validate_side(side, kind, table[side], ctx)
@@ -58,10 +59,11 @@ def validate_side(side: str, kind: str, raw, ctx: dict) -> dict:
     key = lambda name: (f"{prefix}.hydrograph.{name}" if name in values.get("hydrograph", {})
                         else f"{prefix}.{name}")
     value = lambda name: values[name] if name in values else values["hydrograph"][name]
-    if kind == "inflow" and not {"q_m", "q_f"} & given:
+    inflow, outflow = BC_CODES[kind] == BC_INFLOW, BC_CODES[kind] == BC_OUTFLOW
+    if inflow and not {"q_m", "q_f"} & given:
         raise CaseError(prefix, 'an "inflow" side needs q_f (fluid) and/or q_m (mixture, '
                         "with phi), m^2/s into the domain")
-    if kind == "outflow":
+    if outflow:
         for name in ("q_m", "q_f"):
             if name in given:
                 raise CaseError(key(name), 'only used on an "inflow" side (an "outflow" '
@@ -70,7 +72,7 @@ def validate_side(side: str, kind: str, raw, ctx: dict) -> dict:
             raise CaseError(prefix, 'an "outflow" side with values needs h_f and/or h_m '
                             "(a prescribed depth, m)")
     for layer, q in (("h_m", "q_m"), ("h_f", "q_f")):
-        if kind == "inflow" and layer in given and q not in given:
+        if inflow and layer in given and q not in given:
             raise CaseError(key(layer), f"a prescribed inflow depth needs {q} on the side",
                             value(layer))
     mixture = [n for n in ("q_m", "h_m") if n in given]

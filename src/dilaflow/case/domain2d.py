@@ -9,6 +9,8 @@ from dilaflow.case import schema as S
 from dilaflow.case.keys import array_of_tables, as_table, take_key, take_table
 from dilaflow.case.fields1d import check_field_values
 from dilaflow.errors import CaseError, show
+from dilaflow.model.params import VELOCITY_MODELS, VELOCITY_SIMPLIFIED
+from dilaflow.numerics.ghosts import BC_CODES, BC_PERIODIC
 
 
 def default_theta(raw: dict) -> dict:
@@ -35,8 +37,9 @@ def check_domain(dom: dict, axes: tuple) -> None:
     """On each axis of a 1D or 2D [domain]: max > min, and periodic on both sides or none."""
     check_bounds("domain", dom, axes)
     for a, b in (("bc_left", "bc_right"), ("bc_bottom", "bc_top"))[:len(axes)]:
-        if (dom[a] == "periodic") != (dom[b] == "periodic"):
-            other = b if dom[a] == "periodic" else a
+        periodic = {s: BC_CODES[dom[s]] == BC_PERIODIC for s in (a, b)}
+        if periodic[a] != periodic[b]:
+            other = b if periodic[a] else a
             both = "sides" if len(axes) == 1 else f"domain.{a} and domain.{b}"
             raise CaseError(f"domain.{other}", f'"periodic" must be set on both {both}',
                             dom[other])
@@ -72,7 +75,8 @@ def validate_initial_2d(table: dict, dom: dict, ctx: dict, base_dir: Path) -> di
 def validate_raster(i: int, raw, ctx: dict, base_dir: Path) -> dict:
     prefix = f"initial.raster[{i}]"
     ras = take_table(prefix, as_table(prefix, raw), S.RASTER_FIELD, ctx)
-    if ras["field"].startswith("u_f") and ctx["physics.velocity_model"] == "simplified":
+    if ras["field"].startswith("u_f") and (VELOCITY_MODELS[ctx["physics.velocity_model"]]
+                                            == VELOCITY_SIMPLIFIED):
         raise CaseError(f"{prefix}.field", 'only used with physics.velocity_model = "full" '
                         "(simplified: u_f = u)", ras["field"])
     if ras["field"] in ("h_f", "eta", "water_table") and ctx["physics.rho_f"] == 0:

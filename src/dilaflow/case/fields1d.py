@@ -6,10 +6,13 @@ from __future__ import annotations
 import numpy as np
 
 from dilaflow.errors import CaseError, show
+from dilaflow.model.params import LIMIT_SHALLOW_WATER, LIMIT_TWO_LAYER
 
 LIMIT_PHI_RULES = {
-    "shallow_water": (lambda v: v == 0, 'must be 0 with physics.limit = "shallow_water"'),
-    "two_layer": (lambda v: 0 < v <= 1, 'must be in (0, 1] with physics.limit = "two_layer"'),
+    LIMIT_SHALLOW_WATER: (lambda v: v == 0,
+                          f'must be 0 with physics.limit = "{LIMIT_SHALLOW_WATER}"'),
+    LIMIT_TWO_LAYER: (lambda v: 0 < v <= 1,
+                      f'must be in (0, 1] with physics.limit = "{LIMIT_TWO_LAYER}"'),
 }
 DEFAULT_PHI_RULE = (lambda v: 0 < v < 1, "must be in (0, 1)")
 SOLVER_FIELDS = ("phi", "h_m", "h_f", "v", "u", "u_f")

@@ -7,19 +7,16 @@ from dilaflow.case.keys import INTEGER, NAME, NUMBER, NUMBERS, OPTIONAL, REQUIRE
     Key, choice, ge, gt, half_open, open_interval
 from dilaflow.model.params import CASE_CLOSURES, DEFAULTS as D, DRAG_CONSTANT, \
     DRAG_KOZENY_CARMAN, DRAG_LAWS, LIMITS, PEQ_CRITICAL_STATE, PEQ_LAWS, PEQ_POWER, \
-    PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS
+    PRESSURE_MODELS, VELOCITY_FULL, VELOCITY_MODELS, name_of, names_of
+from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, BC_WALL
 from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
 from dilaflow.solvers.defaults import DEFAULT_ATOL_0D, DEFAULT_ORDER, DEFAULT_RECONSTRUCTION, \
     DEFAULT_RTOL_0D, SPLITTINGS_BOTH
 
 
-def names_of(family: dict, *codes) -> tuple:
-    """The names of a variant family (model/params.py) whose code is one of ``codes``."""
-    return tuple(name for name, code in family.items() if code in codes)
-
-
 # ---------------------------------------------------------------- the tables of a case file
-BCS = ("wall", "outflow", "periodic", "inflow")
+BCS = tuple(name_of(BC_CODES, code) for code in (BC_WALL, BC_OUTFLOW, BC_PERIODIC, BC_INFLOW))
+DEFAULT_BC = name_of(BC_CODES, BC_WALL)
 FIELDS = ("phi", "h_m", "h_f", "eta", "water_table", "v", "u", "u_f")
 GRIDDED = ("case.dimension", (1, 2))
 FULL_VELOCITIES = ("physics.velocity_model", names_of(VELOCITY_MODELS, VELOCITY_FULL))
@@ -125,7 +122,7 @@ def domain_keys(axes: tuple, sides: tuple) -> dict:
     for axis in axes:
         keys.update({f"{axis}_min": Key(NUMBER), f"{axis}_max": Key(NUMBER),
                      f"n{axis}": Key(INTEGER, REQUIRED, ge(4))})
-    return {**keys, **{f"bc_{side}": choice(*BCS, default="wall") for side in sides}}
+    return {**keys, **{f"bc_{side}": choice(*BCS, default=DEFAULT_BC) for side in sides}}
 
 
 SIDES = {1: ("left", "right"), 2: ("left", "right", "bottom", "top")}

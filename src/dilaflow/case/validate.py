@@ -16,11 +16,13 @@ from dilaflow.case.keys import NUMBER, array_of_tables, as_table, check_increasi
 from dilaflow.case.memory import check_memory
 from dilaflow.case.ranges import check_ranges
 from dilaflow.errors import CaseError, show
-from dilaflow.model.params import LIMITS
+from dilaflow.model.params import CLOSURE_NONE, LIMIT_DRY, LIMIT_SHALLOW_WATER, \
+    LIMIT_TWO_LAYER, LIMITS
 from dilaflow.solvers.defaults import DEFAULT_CFL, DEFAULT_SHEAR_PASSES, DEFAULT_SPLITTING, \
     DEFAULT_SPLITTING_DILATING
 
 DEFAULT_SOURCE_PASSES = 12     # where the grains dilate (1 elsewhere): docs/case-format.md
+LIMITS_1D = (LIMIT_SHALLOW_WATER, LIMIT_TWO_LAYER)   # no dilatancy in a uniform layer (0D)
 
 
 def table_at(raw: dict, key: str, required: bool = False) -> dict:
@@ -95,14 +97,14 @@ def validate_physics(table: dict, ctx: dict) -> dict:
 
 
 def check_densities(phys: dict) -> None:
-    dry = phys["limit"] == "dry"
+    dry = phys["limit"] == LIMIT_DRY
     if "rho_f" not in phys:
         if not dry:
             raise CaseError("physics.rho_f", f"required key missing ({NUMBER})")
         phys["rho_f"] = 0.0
     if dry and phys["rho_f"] != 0:
-        raise CaseError("physics.rho_f", 'must be 0 with physics.limit = "dry" (or left out)',
-                        phys["rho_f"])
+        raise CaseError("physics.rho_f", f'must be 0 with physics.limit = "{LIMIT_DRY}" '
+                        "(or left out)", phys["rho_f"])
     if phys["rho_f"] >= phys["rho_s"]:
         raise CaseError("physics.rho_f", f"must be < physics.rho_s = {show(phys['rho_s'])}",
                         phys["rho_f"])
@@ -139,15 +141,16 @@ def dilates(ctx: dict) -> bool:
     """Whether the grains dilate under the resolved physics: not where physics.limit sets
     the closure "none" (model/params.py LIMITS) nor in the pure fluid (shallow_water)."""
     limit = ctx["physics.limit"]
-    return limit != "shallow_water" and LIMITS[limit].get("closure") != "none"
+    return limit != LIMIT_SHALLOW_WATER and LIMITS[limit].get("closure") != CLOSURE_NONE
 
 
 def validate_initial_0d(table: dict, ctx: dict) -> dict:
     init = take_table("initial", table, S.INITIAL_0D, ctx)
-    if ctx["physics.limit"] in ("shallow_water", "two_layer"):
-        raise CaseError("physics.limit", "must be \"none\", \"fernandez_nieto\" or \"dry\" "
-                        "with case.dimension = 0 (a uniform layer of pure fluid or pure "
-                        "grains has no dilatancy: use dimension 1)", ctx["physics.limit"])
+    if ctx["physics.limit"] in LIMITS_1D:
+        *others, last = (f'"{name}"' for name in LIMITS if name not in LIMITS_1D)
+        raise CaseError("physics.limit", f"must be {', '.join(others)} or {last} with "
+                        "case.dimension = 0 (a uniform layer of pure fluid or pure grains has "
+                        "no dilatancy: use dimension 1)", ctx["physics.limit"])
     check_phi("initial.phi", init["phi"], ctx["physics.limit"])
     if "h_f" in init and "water_table" in init:
         raise CaseError("initial.water_table", "give either initial.h_f or "

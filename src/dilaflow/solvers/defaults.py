@@ -3,14 +3,16 @@ file (case/validate.py, case/schema.py), so that a call and a case file run alik
 check of the settings both solvers take."""
 import numpy as np
 
+from dilaflow.model.params import name_of
 from dilaflow.numerics.splitting import LAGGED, LIE, SPLITTINGS, STRANG2
-from dilaflow.numerics.transport.muscl import RECONSTRUCTIONS
+from dilaflow.numerics.transport.muscl import LIM_MINMOD, LIMITERS, RECON_SURFACES, \
+    RECONSTRUCTIONS
 
 # cfl by dimension; 2D: cfl <= 0.25 keeps dt (s_x/dx + s_y/dy) <= 0.5, the 1D positivity bound
 DEFAULT_CFL = {1: 0.45, 2: 0.25}
 DEFAULT_ORDER = 2      # MUSCL reconstruction and SSP-RK2 (1: first order, forward Euler)
-DEFAULT_LIMITER = "minmod"            # of the MUSCL slopes (transport/muscl.LIMITERS)
-DEFAULT_RECONSTRUCTION = "surfaces"   # the variables limited (transport/muscl.RECONSTRUCTIONS)
+DEFAULT_LIMITER = name_of(LIMITERS, LIM_MINMOD)     # of the MUSCL slopes
+DEFAULT_RECONSTRUCTION = name_of(RECONSTRUCTIONS, RECON_SURFACES)   # the variables limited
 DEFAULT_SHEAR_PASSES = 1   # coupled passes of the source step: the input shear rate only
 DEFAULT_RTOL_0D, DEFAULT_ATOL_0D = 1e-8, 1e-12   # the 0D solver's Radau tolerances
 # the splittings both dimensions run (a case file's numerics.splitting; solver1d also

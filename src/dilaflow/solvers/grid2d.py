@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from dilaflow.numerics.ghosts import fill_rest2d, fill_scalar2d, fill_sides2d
+from dilaflow.numerics.ghosts import BC_PERIODIC, fill_rest2d, fill_scalar2d, fill_sides2d
 from dilaflow.solvers.record1d import SIDE_NAMES as SIDES, Grid, side_arrays, side_table
 from dilaflow.solvers.record2d import NG
 
@@ -20,7 +20,8 @@ class Grid2D:
         raw = _bc_tuple(bc)
         sides = [side_table(s, P, k) for k, s in enumerate(raw)]
         self.bc = tuple(s[0] for s in sides)
-        if any((self.bc[k] == "periodic") != (self.bc[k + 1] == "periodic") for k in (0, 2)):
+        periodic = [s[1] == BC_PERIODIC for s in sides]
+        if any(periodic[k] != periodic[k + 1] for k in (0, 2)):
             raise ValueError(f"bc={bc!r}: each side 'wall'|'outflow'|'periodic'|'inflow' "
                              "(periodic on both sides of a direction)")
         self.codes = tuple(s[1] for s in sides)

@@ -13,8 +13,11 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BV_GN, BV_HDRY, NBV, \
-    fill_rest, fill_scalar, fill_sides, side_values
+from dilaflow.model.params import name_of
+from dilaflow.numerics.ghosts import BC_CODES, BC_INFLOW, BC_OUTFLOW, BC_PERIODIC, BC_WALL, \
+    BV_GN, BV_HDRY, NBV, fill_rest, fill_scalar, fill_sides, side_values
+from dilaflow.numerics.splitting import LIE, SPLITTINGS
+from dilaflow.numerics.transport.muscl import RECON_SURFACES, RECONSTRUCTIONS
 from dilaflow.numerics.sources.diagnostics import DIAG_PE_BASE, DIAG_PHI, DIAG_PS_BASE, \
     DIAG_TAN_DELTA_EFF
 from dilaflow.numerics.state import NV_1D, ROW_HF, ROW_M, ROW_N
@@ -32,8 +35,10 @@ DIAG_ROWS = {"p_e_base": DIAG_PE_BASE, "p_s_base": DIAG_PS_BASE, "Phi": DIAG_PHI
              "tan_delta_eff": DIAG_TAN_DELTA_EFF}
 FP_PREFIX = "fp_"     # checkpoint entries of the settings fingerprint
 # settings that checkpoints of earlier versions did not store, and the value they ran with
-FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray("lie"),
-             "bc_values": np.zeros(0), "reconstruction": np.asarray("surfaces")}
+FP_ABSENT = {"source_passes": np.asarray(1), "splitting": np.asarray(SPLITTINGS[LIE]),
+             "bc_values": np.zeros(0),
+             "reconstruction": np.asarray(name_of(RECONSTRUCTIONS, RECON_SURFACES))}
+INFLOW, OUTFLOW = name_of(BC_CODES, BC_INFLOW), name_of(BC_CODES, BC_OUTFLOW)
 DT_FLOOR = 1e-5       # a CFL time step below DT_FLOOR x cell / sqrt(g' H0): blown up
 
 
@@ -52,7 +57,8 @@ class Grid:
         self.N = self.nx + 2 * NG
         sides = [side_table(s, P, k) for k, s in enumerate(bc)]
         self.bc = tuple(s[0] for s in sides)
-        if len(self.bc) != 2 or (("periodic" in self.bc) and self.bc[0] != self.bc[1]):
+        periodic = BC_PERIODIC in (s[1] for s in sides)
+        if len(self.bc) != 2 or (periodic and self.bc[0] != self.bc[1]):
             raise ValueError(f"bc={bc!r}: two sides, each 'wall'|'outflow'|'periodic'|"
                              "'inflow' (periodic on both sides)")
         self.bcL, self.bcR = (s[1] for s in sides)
@@ -73,7 +79,7 @@ class Grid:
         bt = self.b - self.xg * math.tan(P.theta)
         mirror = self._ghosted(bt[NG:-NG])
         for side, code in ((slice(0, NG), self.bcL), (slice(-NG, None), self.bcR)):
-            if code == BC_CODES["wall"]:
+            if code == BC_WALL:
                 bt[side] = mirror[side]
         return bt
 
@@ -99,7 +105,7 @@ def side_table(side, P, k):
     dict {"type": "inflow" | "outflow", "t": [...], SIDE_VALUES ...} (docs/numerics.md §6);
     ValueError naming the side, the field and what is allowed."""
     if isinstance(side, str):
-        if side == "inflow":
+        if side == INFLOW:
             raise ValueError(f"bc {SIDE_NAMES[k]}: 'inflow' needs its values: "
                              "dict(type='inflow', q_f=..., or q_m=... with phi=...)")
         if side not in BC_CODES:
@@ -109,7 +115,7 @@ def side_table(side, P, k):
     where = f"bc {SIDE_NAMES[k]}"
     spec = dict(side)
     kind = spec.pop("type", None)
-    if kind not in ("inflow", "outflow"):
+    if kind not in (INFLOW, OUTFLOW):
         raise ValueError(f"{where}: type = {kind!r}; allowed 'inflow', 'outflow' (a side "
                          "with values)")
     times = spec.pop("t", None)
@@ -141,17 +147,17 @@ def side_table(side, P, k):
         vals[e] = v
     given = [n for n in SIDE_VALUES if n in spec]
     q_given = [n for n in ("q_m", "q_f") if n in spec]
-    if kind == "inflow" and not q_given:
+    if kind == INFLOW and not q_given:
         raise ValueError(f"{where}: an inflow side needs q_f or q_m (m^2/s); given: "
                          + (", ".join(given) or "none"))
-    if kind == "outflow" and (q_given or not {"h_m", "h_f"} & set(spec)):
+    if kind == OUTFLOW and (q_given or not {"h_m", "h_f"} & set(spec)):
         raise ValueError(f"{where}: an outflow side with values takes h_m and/or h_f (a "
                          "prescribed depth) only; given: " + (", ".join(given) or "none"))
     if ("q_m" in spec or "h_m" in spec) and "phi" not in spec:
         raise ValueError(f"{where}: {'q_m' if 'q_m' in spec else 'h_m'} needs phi, the "
                          "solid fraction of the mixture at the side")
     for layer, q in (("h_m", "q_m"), ("h_f", "q_f")):
-        if kind == "inflow" and layer in spec and q not in spec:
+        if kind == INFLOW and layer in spec and q not in spec:
             raise ValueError(f"{where}: {layer} (a prescribed inflow depth) needs {q}")
     vals[BV_GN] = P.g_n
     vals[BV_HDRY] = P.h_dry

@@ -16,7 +16,8 @@ import numpy as np
 from dilaflow.numerics import reductions as dg
 from dilaflow.numerics import splitting as sp
 from dilaflow.numerics import timeloop1d
-from dilaflow.numerics.ghosts import side_speed
+from dilaflow.model.params import name_of
+from dilaflow.numerics.ghosts import BC_CODES, BC_WALL, side_speed
 from dilaflow.numerics.sources.cells import EPS_PHASE
 from dilaflow.numerics.sources.diagnostics import NDIAG
 from dilaflow.numerics.sources.lines import ST_SHEAR_PASSES
@@ -32,6 +33,8 @@ from dilaflow.solvers.timeloop import (  # noqa: F401 (HyperbolicityWarning: sol
 from dilaflow.solvers.record1d import (FIELD_NAMES, NG, DIAG_ROWS, Grid, build_dataset,
                           checkpoint_if_due, checkpoint_spec, fingerprint, initial_state,
                           load_checkpoint, new_record, positivity_tol, run_limits)
+
+WALLS = (name_of(BC_CODES, BC_WALL),) * 2     # the default bc: closed sides
 
 
 def load_source_step():
@@ -85,11 +88,11 @@ class _Stepper:
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the
         2D stepper's; every 1D attempt writes its diag.)"""
-        if self.splitting == "strang2":
+        if self.splitting == sp.SPLITTINGS[sp.STRANG2]:
             raise NotImplementedError("splitting='strang2' runs in the compiled time loop "
                                       "only (solve, not run_steps)")
-        lagged = self.splitting == "lagged"
-        if self.splitting == "strang":
+        lagged = self.splitting == sp.SPLITTINGS[sp.LAGGED]
+        if self.splitting == sp.SPLITTINGS[sp.STRANG]:
             self.sources(U, 0.5 * dt, diag, rest)
         if lagged:                               # as timeloop1d.split
             J, _, app, U0, inner = self.wk[timeloop1d.WK_LAG]
@@ -101,7 +104,7 @@ class _Stepper:
             return False
         if lagged:
             sp.copy_rows(U0, U)
-        self.sources(U, 0.5 * dt if self.splitting == "strang" else dt, diag, rest)
+        self.sources(U, 0.5 * dt if self.splitting == sp.SPLITTINGS[sp.STRANG] else dt, diag, rest)
         if lagged:
             sp.lag_keep(self.wk[timeloop1d.WK_LAG][1], U, U0, inner, dt, self.P.h_dry)
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
@@ -111,7 +114,7 @@ class _Stepper:
         docs/numerics.md §5). Returns the dt actually used ("lagged": the impulse of the
         accepted attempt kept, as timeloop1d.step)."""
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release)
-        if self.splitting == "lagged":
+        if self.splitting == sp.SPLITTINGS[sp.LAGGED]:
             sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])
         return used
 
@@ -216,7 +219,7 @@ class _Run(TimeLoop):
                 return
 
 
-def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL[1],
+def solve(P, x, b, fields, *, bc=WALLS, t_end, times, cfl=DEFAULT_CFL[1],
           order=DEFAULT_ORDER, progress=None, checkpoint=None, restart=None,
           limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
           shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
@@ -244,7 +247,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
     run.run()
     attrs = run_attrs(rec, "dilaflow.solvers.solver1d", order, cfl, limiter, splitting,
                       shear_passes, run.h_thr, reconstruction)
-    if splitting == "strang2":
+    if splitting == sp.SPLITTINGS[sp.STRANG2]:
         attrs.update(source_counts(stepper.wk[timeloop1d.WK_S2]))
     return build_dataset(rec, grid, times, attrs)
 
@@ -252,7 +255,7 @@ def solve(P, x, b, fields, *, bc=("wall", "wall"), t_end, times, cfl=DEFAULT_CFL
 def keep_lag(rec, J, splitting):
     """"lagged": the run record holds the kept impulse J (numerics/splitting.py), the
     stepper's array itself, so that a checkpoint writes it; a restart's is copied in."""
-    if splitting != "lagged":
+    if splitting != sp.SPLITTINGS[sp.LAGGED]:
         return
     if "lag" in rec:
         np.copyto(J, rec["lag"])
@@ -270,7 +273,7 @@ def source_counts(sv):
             "source_momenta_kept_cells": int(counts[sp.N_CELLS_KEPT])}
 
 
-def run_steps(P, x, b, fields, *, bc=("wall", "wall"), nsteps, cfl=DEFAULT_CFL[1],
+def run_steps(P, x, b, fields, *, bc=WALLS, nsteps, cfl=DEFAULT_CFL[1],
               order=DEFAULT_ORDER, limiter=DEFAULT_LIMITER, splitting=DEFAULT_SPLITTING,
               shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
     """Advance ``nsteps`` CFL steps (no outputs); returns (U interior (6, nx), t).

@@ -15,6 +15,8 @@ import sys
 import numpy as np
 from scipy.optimize import minimize
 
+from dilaflow.model.params import CLOSURE_A52, CLOSURES, MODEL_I, PRESSURE_MODELS, \
+    VELOCITY_FULL, VELOCITY_MODELS, name_of
 from dilaflow.validation import data as D
 from dilaflow.validation import constants as C
 from dilaflow.validation import pailha
@@ -22,7 +24,9 @@ from dilaflow.validation import pailha
 CAL_PHI0 = (0.562, 0.588)
 START = dict(delta_deg=21.0, K=4.0, K_2=20.0, phi_stat=0.58, b_visc=300.0)
 FIXED = dict(kc=150.0)
-MODEL = dict(closure="A52", pressure_model="I", velocity_model="full")
+MODEL = dict(closure=name_of(CLOSURES, CLOSURE_A52),
+             pressure_model=name_of(PRESSURE_MODELS, MODEL_I),
+             velocity_model=name_of(VELOCITY_MODELS, VELOCITY_FULL))
 _LOG = ("K", "K_2", "b_visc")
 _THETA_DEG = 25.0
 

@@ -8,7 +8,8 @@ from pathlib import Path
 
 from dilaflow.case.load import dump_toml
 from dilaflow.io.output import write_text
-from dilaflow.model.params import PRESSURE_MODELS, VELOCITY_MODELS, make_params
+from dilaflow.model.params import CLOSURE_A52, CLOSURE_A53, CLOSURES, PRESSURE_MODELS, \
+    VELOCITY_MODELS, VELOCITY_SIMPLIFIED, make_params, names_of
 
 PATH = Path(__file__).with_name("calibrated.toml")
 
@@ -17,8 +18,8 @@ CALIBRATED = ("delta_deg", "K", "K_2", "phi_stat", "b_visc")
 #: fixed, stated choices (in [constants] too, not optimised)
 FIXED = ("kc",)
 #: model variant choices ([model])
-CHOICES = dict(closure=("A52", "A53"), pressure_model=tuple(PRESSURE_MODELS),
-               velocity_model=tuple(VELOCITY_MODELS))
+CHOICES = dict(closure=names_of(CLOSURES, CLOSURE_A52, CLOSURE_A53),
+               pressure_model=tuple(PRESSURE_MODELS), velocity_model=tuple(VELOCITY_MODELS))
 
 _BOUNDS = dict(delta_deg=(0.0, 45.0), K=(0.0, 100.0), K_2=(0.0, 1e5), phi_stat=(0.4, 0.7),
                b_visc=(0.0, 1e6), kc=(1.0, 1e4))
@@ -54,7 +55,7 @@ def lab_params(consts: dict, setup: dict, h_ref: float, **extra):
                        theta_deg=setup["theta_deg"], delta_deg=c["delta_deg"], K=c["K"],
                        K_2=c["K_2"], phi_stat=c["phi_stat"], eta_f=setup["eta_f"],
                        closure=m["closure"], pressure_model=m["pressure_model"],
-                       simplified=m["velocity_model"] == "simplified",
+                       simplified=VELOCITY_MODELS[m["velocity_model"]] == VELOCITY_SIMPLIFIED,
                        d=setup["d"], kc=c["kc"], k_visc=c["b_visc"] * setup["eta_f"] / h_ref,
                        delta_c=setup["d"], **extra)
 

@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import math
 
-from dilaflow.validation import pailha, rondon
+from dilaflow.validation import data as D, pailha, rondon
 from dilaflow.validation.report import fmt, md_table
 
 # verdict thresholds (stated in the report)
@@ -56,6 +56,22 @@ def calibration_section(consts: dict) -> str:
     return "\n".join(txt)
 
 
+def pailha_setup(s: dict) -> str:
+    """The set-up sentence of the Pailha section, from data.PAILHA_SETUP."""
+    return (f"Setup from the data README: d = {s['d'] * 1e6:g} um, rho_s = {s['rho_s']:g} "
+            f"kg/m3, h_m = {s['h_m'] * 1e3:g} mm, rho_f = {s['rho_f']:g} kg/m3, eta_f = "
+            f"{s['eta_f']:.4f} Pa s, theta = {s['theta_deg']:g} deg")
+
+
+def rondon_setup(s: dict, cases: dict) -> str:
+    """The set-up sentence of the Rondon section, from data.RONDON_SETUP, RONDON_CASES."""
+    columns = "; ".join(f"{kind} H0 = {c['H0'] * 100:g} cm, phi0 = {c['phi0']:.2f}"
+                        for kind, c in cases.items())
+    return (f"Setup from the data README: d = {s['d'] * 1e6:g} um, rho_s = {s['rho_s']:g}, "
+            f"rho_f = {s['rho_f']:g}, eta_f = {s['eta_f']:.4f} Pa s, column L0 = "
+            f"{s['L0'] * 100:g} cm at the back wall; {columns}")
+
+
 def pailha_section(rows: list[dict]) -> str:
     head = ["phi0", "role", "delay data (s)", "delay model (s)", "ratio m/d",
             "RMS v (mm/s)", "RMS v / max v", "peak p_e data (Pa)", "peak p_e model (Pa)",
@@ -68,9 +84,8 @@ def pailha_section(rows: list[dict]) -> str:
     figs = "\n".join(f"![phi0 = {r['phi0']:.3f}](figures/{r['figure']})" for r in rows)
     return "\n".join([
         "## Uniform underwater avalanche (Pailha, Nicolas & Pouliquen 2008), 0D", "",
-        "Setup from the data README: d = 160 um, rho_s = 2500 kg/m3, h_m = 4.9 mm, "
-        "rho_f = 1041 kg/m3, eta_f = 0.0960 Pa s, theta = 25 deg, fluid at rest "
-        "(`surface=\"horizontal\"`), v = 0 at t = 0.",
+        pailha_setup(D.PAILHA_SETUP) + ", fluid at rest (`surface=\"horizontal\"`), v = 0 at "
+        "t = 0.",
         "Model surface velocity `v_surface = 1.5 v` (solver0d, semi-parabolic profile). "
         f"Delay: first time v_surface reaches {pailha.DELAY_FRAC:g} x its maximum over the "
         "velocity record's window (same rule for data and model). Early sign: sign of the "
@@ -86,9 +101,8 @@ def rondon_section(rows: list[dict], note: str) -> str:
     if not rows:
         return "\n".join(out)
     out += [
-        "Setup from the data README: d = 225 um, rho_s = 2500, rho_f = 1010, eta_f = 0.0121 "
-        "Pa s, column L0 = 6 cm at the back wall; loose H0 = 4.8 cm, phi0 = 0.55; dense "
-        f"H0 = 4.2 cm, phi0 = 0.60. Choices: fluid free surface at {rondon.ETA0:g} m, tank "
+        rondon_setup(D.RONDON_SETUP, D.RONDON_CASES) + ". Choices: fluid free surface at "
+        f"{rondon.ETA0:g} m, tank "
         f"length {rondon.X_MAX:g} m (walls), front = last x with h_m > {rondon.FRONT_H * 1e3:g}"
         f" mm, pressure read at x = {rondon.X_PROBE * 100:g} cm, pressure time origin as "
         "stored (undocumented). Runout = final front - L0 (data: last FRONT sample; model: "

@@ -59,7 +59,7 @@ def run(kind: str, consts: dict, *, quick: bool = False, progress=None):
     nx = NX_QUICK if quick else NX
     t_end = (T_END_QUICK if quick else T_END)[kind]
     x, b, fields = initial_fields(kind, nx)
-    ds = solver1d.solve(params(kind, consts), x, b, fields, bc=("wall", "wall"),
+    ds = solver1d.solve(params(kind, consts), x, b, fields, bc=solver1d.WALLS,
                         t_end=t_end, times=output_times(kind, t_end), cfl=DEFAULT_CFL[1],
                         order=DEFAULT_ORDER, progress=progress,
                         shear_passes=DEFAULT_SOURCE_PASSES, splitting=DEFAULT_SPLITTING_DILATING)
