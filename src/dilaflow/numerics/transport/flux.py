@@ -11,11 +11,14 @@ Hyperbolic part of docs/model.md §2/§5 handled here, per unit rho (volumetric 
     h_f u_f : d_t(h_f u_f) + d_x(h_f u_f^2 + g' h_f^2/2) = -g' h_f d_x zeta~
 
 r = rho_f/rho_s, Dl = 1 - r, b~ = b - x tan(theta) (downslope gravity as a bed term),
-zeta~ = b~ + h_m, eta~ = zeta~ + h_f. One HLL speed pair per interface (external-mode bound)
-for all six components; mass fluxes at hydrostatically reconstructed states (Audusse et al.
-2004) of each layer on its own bed (mixture on b~, upper fluid on zeta~, Bouchut & Morales de
-Luna 2008); the fluid-pressure force on the mixture is the centred total -g' H d_x eta~ minus
-the upper fluid's share, so total momentum is conserved on a flat bed.
+zeta~ = b~ + h_m, eta~ = zeta~ + h_f. Two HLL speed pairs per interface: the upper fluid's
+rows (h_f, h_f u_f) and the time step take the external-mode bound (side_speeds), the
+mixture rows (m, n, m v, n u), the missing fluid of an unsaturated side and the grain
+pressure of a blocked face the waves of the mixture (mixture_speeds); mass fluxes at
+hydrostatically reconstructed states (Audusse et al. 2004) of each layer on its own bed
+(mixture on b~, upper fluid on zeta~, Bouchut & Morales de Luna 2008); the fluid-pressure
+force on the mixture is the centred total -g' H d_x eta~ minus the upper fluid's share, so
+total momentum is conserved on a flat bed.
 
 Unsaturated columns (h_f < 0): the terms of docs/numerics.md §13 (face_column,
 grain_pressure_jump, missing_flux, missing_momentum).
@@ -53,6 +56,35 @@ def side_speeds(hm, hf, v, uf, wf, g):
     if wf:
         return uf - c, uf + c
     return -c, c
+
+
+@kernel(forceinline=True)
+def mixture_speeds(hm, hf, phi, v, sat, g, r):
+    """(lowest, highest) speed of the waves the mixture rows (m, n, m v, n u) of one side
+    carry, v -/+ c_x (docs/numerics.md §4):
+
+        c_x = c_s + w (c_e - c_s),   w = (1 - phi) r / (phi + (1 - phi) r)
+
+    c_s: the celerity of the mixture rows' own conservative flux (m v, m v^2 + P), dP/dm =
+    (1 - r) g' h_m saturated (P = (1 - r) g' phi h_m^2/2), <= g' h_m unsaturated (P = g' phi
+    (h_m^2 - r s^2)/2, 0 <= s <= h_m); it bounds the internal (grain) mode of the two-layer
+    system. c_e = sqrt(g' (h_m + h_f^+)): the external celerity, that of the fluid-pressure
+    force -g' n d_x eta~ on the pore fluid, which the flux leaves centred (mixture_share).
+    w: the fluid's share of the mixture's mass, rho_f (1 - phi) / (rho_f (1 - phi) +
+    rho_s phi), i.e. of the momentum driven by that centred force once the drag holds
+    u = v. phi -> 0 (w = 1: the mixture is fluid, moves with u and carries the external
+    wave): the external pair; phi = 1 (w = 0, the two-layer limit): the grains' own pair;
+    rho_f = 0 (r = 0): c_s = c_e. c_s <= c_x <= c_e, so the pair bounds v (m, n >= 0 under
+    the time step of the external celerity) and lies inside the upper fluid's pair. A
+    side without mixture (h_m = 0) gives (0, 0)."""
+    if hm <= 0.0:
+        return 0.0, 0.0
+    ce = math.sqrt(g * max(hm + hf, 0.0))
+    cs = math.sqrt((1.0 - r) * g * hm) if sat else math.sqrt(g * hm)
+    den = phi + (1.0 - phi) * r
+    w = min(max((1.0 - phi) * r / den, 0.0), 1.0) if den > 0.0 else 1.0
+    c = cs + w * (ce - cs)
+    return v - c, v + c
 
 
 @kernel(forceinline=True)
@@ -231,9 +263,12 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     loR, hiR = side_speeds(hmR, hfR, vR, ufR if satR else uR, hfR > 0.0 if satR else sR > 0.0,
                            g)
     aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
+    mloL, mhiL = mixture_speeds(hmL, hfL, phiL, vL, satL, g, r)
+    mloR, mhiR = mixture_speeds(hmR, hfR, phiR, vR, satR, g, r)
+    bL, bR, e = hll_coefficients(min(mloL, mloR), max(mhiL, mhiR))
     pm = grain_pressure(phiL, hmm, smm, satL, dl, g, r)
     pp = grain_pressure(phiR, hmp, smp, satR, dl, g, r)
-    Fm, Fn, Fmv, Fnu = mixture_flux(aL, aR, d, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
+    Fm, Fn, Fmv, Fnu = mixture_flux(bL, bR, e, phiL * hmm, (1.0 - phiL) * hmm, phiR * hmp,
                                     (1.0 - phiR) * hmp, vL, uL, vR, uR, pm, pp, blocked)
     Fh, Fq = fluid_flux(aL, aR, d, hfm, ufL, hfp, ufR, g)
     mvL = Fmv + grain_pressure_jump(phiL, hmL, sL, hmm, smm, satL, dl, g, r)
@@ -244,11 +279,11 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     if not (satL and satR or blocked):
         qmL = 0.0 if satL else -(1.0 - phiL) * (hmm - smm)
         qmR = 0.0 if satR else -(1.0 - phiR) * (hmp - smp)
-        Fx, Fqx = missing_flux(aL, aR, d, qmL, qmR, vL, uL, vR, uR)
+        Fx, Fqx = missing_flux(bL, bR, e, qmL, qmR, vL, uL, vR, uR)
         Fh += Fx
         qL, qR, dnL, dnR = missing_momentum(Fx, Fqx, qL, qR, satL, satR, ufL, ufR)
     if blocked:
-        mvL, mvR = blocked_contact(mvL, mvR, aL, aR, pm, pp, hmm, hmp, phiL, phiR, dryL,
+        mvL, mvR = blocked_contact(mvL, mvR, bL, bR, pm, pp, hmm, hmp, phiL, phiR, dryL,
                                    dryR, dl * g)
     nuL, nuR = Fnu, Fnu
     if not (satL and satR or blocked):
