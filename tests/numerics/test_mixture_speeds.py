@@ -13,23 +13,28 @@ P = make_params(rho_s=2500.0, rho_f=1000.0, h_dry=1e-10)
 G, R = P.g_n, P.rho_f / P.rho_s
 
 
-def celerity(hm, hf, phi, sat=True):
-    lo, hi = mixture_speeds(hm, hf, phi, 0.0, sat, G, R)
+def celerity(hm, hf, phi, s=None):
+    lo, hi = mixture_speeds(hm, hf, hm if s is None else s, phi, 0.0, G, R)
     assert lo == -hi
     return hi
 
 
 def test_limits_of_the_pair():
     """phi = 0 (limit 1, the mixture is fluid): the external celerity; phi = 1 (limit 2,
-    two-layer): the grains' own sqrt((1 - r) g' h_m); unsaturated: sqrt(g' h_m); dry limit
-    r = 0: sqrt(g' h_m); no mixture: (0, 0)."""
+    two-layer): the grains' own sqrt((1 - r) g' h_m); unsaturated with saturated thickness
+    s: sqrt(g' (h_m - r s^2/h_m)), continuous at s = h_m; dry limit r = 0: sqrt(g' h_m); no
+    mixture: (0, 0)."""
     hm, hf = 0.01, 0.2
     assert celerity(hm, hf, 0.0) == pytest.approx(math.sqrt(G * (hm + hf)), rel=1e-15)
     assert celerity(hm, hf, 1.0) == pytest.approx(math.sqrt((1 - R) * G * hm), rel=1e-15)
-    assert celerity(hm, 0.0, 0.6, sat=False) == pytest.approx(math.sqrt(G * hm), rel=1e-15)
-    assert mixture_speeds(hm, 0.0, 0.6, 0.3, True, G, 0.0) == pytest.approx(
+    assert celerity(hm, 0.0, 0.6, s=0.0) == pytest.approx(math.sqrt(G * hm), rel=1e-15)
+    assert celerity(hm, 0.0, 1.0, s=0.5 * hm) == pytest.approx(
+        math.sqrt(G * (1 - 0.25 * R) * hm), rel=1e-15)
+    assert celerity(hm, 0.0, 0.6, s=hm * (1 - 1e-9)) == pytest.approx(
+        celerity(hm, 0.0, 0.6), rel=1e-8)
+    assert mixture_speeds(hm, 0.0, hm, 0.6, 0.3, G, 0.0) == pytest.approx(
         (0.3 - math.sqrt(G * hm), 0.3 + math.sqrt(G * hm)), rel=1e-15)
-    assert mixture_speeds(0.0, hf, 0.6, 0.3, True, G, R) == (0.0, 0.0)
+    assert mixture_speeds(0.0, hf, 0.0, 0.6, 0.3, G, R) == (0.0, 0.0)
     # grains under fluid (phi = 0.6, w = 0.4 r / (0.6 + 0.4 r) = 0.21): between both
     w = 0.4 * R / (0.6 + 0.4 * R)
     cs, ce = math.sqrt((1 - R) * G * hm), math.sqrt(G * (hm + hf))
@@ -43,8 +48,8 @@ def test_pair_bounds_v_and_lies_inside_the_external_pair(seed):
     for _ in range(200):
         hm, hf, v = rng.uniform(1e-6, 1.0), rng.uniform(0.0, 1.0), rng.normal(0.0, 1.0)
         ce = math.sqrt(G * (hm + hf))
-        c = [mixture_speeds(hm, hf, phi, v, True, G, R)[1] - v for phi in (1.0, 0.6, 0.1, 0.0)]
-        lo, hi = mixture_speeds(hm, hf, 0.6, v, True, G, R)
+        c = [mixture_speeds(hm, hf, hm, phi, v, G, R)[1] - v for phi in (1.0, 0.6, 0.1, 0.0)]
+        lo, hi = mixture_speeds(hm, hf, hm, 0.6, v, G, R)
         assert v - ce - 1e-15 <= lo <= v <= hi <= v + ce + 1e-15
         assert all(a <= b + 1e-15 for a, b in zip(c, c[1:]))
 

@@ -59,28 +59,32 @@ def side_speeds(hm, hf, v, uf, wf, g):
 
 
 @kernel(forceinline=True)
-def mixture_speeds(hm, hf, phi, v, sat, g, r):
+def mixture_speeds(hm, hf, s, phi, v, g, r):
     """(lowest, highest) speed of the waves the mixture rows (m, n, m v, n u) of one side
     carry, v -/+ c_x (docs/numerics.md §4):
 
         c_x = c_s + w (c_e - c_s),   w = (1 - phi) r / (phi + (1 - phi) r)
 
-    c_s: the celerity of the mixture rows' own conservative flux (m v, m v^2 + P), dP/dm =
-    (1 - r) g' h_m saturated (P = (1 - r) g' phi h_m^2/2), <= g' h_m unsaturated (P = g' phi
-    (h_m^2 - r s^2)/2, 0 <= s <= h_m); it bounds the internal (grain) mode of the two-layer
-    system. c_e = sqrt(g' (h_m + h_f^+)): the external celerity, that of the fluid-pressure
-    force -g' n d_x eta~ on the pore fluid, which the flux leaves centred (mixture_share).
-    w: the fluid's share of the mixture's mass, rho_f (1 - phi) / (rho_f (1 - phi) +
-    rho_s phi), i.e. of the momentum driven by that centred force once the drag holds
-    u = v. phi -> 0 (w = 1: the mixture is fluid, moves with u and carries the external
-    wave): the external pair; phi = 1 (w = 0, the two-layer limit): the grains' own pair;
-    rho_f = 0 (r = 0): c_s = c_e. c_s <= c_x <= c_e, so the pair bounds v (m, n >= 0 under
-    the time step of the external celerity) and lies inside the upper fluid's pair. A
-    side without mixture (h_m = 0) gives (0, 0)."""
+    c_s: the celerity of the mixture rows' own conservative flux (m v, m v^2 + P), P =
+    g' phi (h_m^2 - r s^2)/2 with h_m and the saturated thickness s carried at v:
+    c_s^2 = g' (h_m - r s^2/h_m), (1 - r) g' h_m saturated (s = h_m; it bounds the
+    internal mode of the two-layer system), g' h_m where s = 0. c_e = sqrt(g' (h_m +
+    h_f^+)): the external celerity, that of the fluid-pressure force -g' n d_x eta~ on the
+    pore fluid, which the flux leaves centred (mixture_share). w: the fluid's share of the
+    mixture's mass, rho_f (1 - phi) / (rho_f (1 - phi) + rho_s phi), i.e. of the momentum
+    driven by that centred force alone once the drag holds u = v. phi -> 0 (w = 1: the
+    mixture is fluid, moves with u and carries the external wave): the external pair;
+    phi = 1 (w = 0, the two-layer limit): the grains' own pair; rho_f = 0 (r = 0):
+    c_s = c_e. c_s <= c_x <= c_e, so the pair bounds v (m, n >= 0 under the time step of
+    the external celerity) and lies inside the upper fluid's pair; continuous in h_f at
+    h_f = 0 (s -> h_m). A side without mixture (h_m = 0) gives (0, 0)."""
     if hm <= 0.0:
         return 0.0, 0.0
     ce = math.sqrt(g * max(hm + hf, 0.0))
-    cs = math.sqrt((1.0 - r) * g * hm) if sat else math.sqrt(g * hm)
+    if s >= hm:
+        cs = math.sqrt((1.0 - r) * g * hm)
+    else:
+        cs = math.sqrt(g * max(hm - r * s * s / hm, 0.0))
     den = phi + (1.0 - phi) * r
     w = min(max((1.0 - phi) * r / den, 0.0), 1.0) if den > 0.0 else 1.0
     c = cs + w * (ce - cs)
@@ -263,8 +267,8 @@ def interface_flux(btL, zL, eL, phiL, vL, uL, ufL, btR, zR, eR, phiR, vR, uR, uf
     loR, hiR = side_speeds(hmR, hfR, vR, ufR if satR else uR, hfR > 0.0 if satR else sR > 0.0,
                            g)
     aL, aR, d = hll_coefficients(min(loL, loR), max(hiL, hiR))
-    mloL, mhiL = mixture_speeds(hmL, hfL, phiL, vL, satL, g, r)
-    mloR, mhiR = mixture_speeds(hmR, hfR, phiR, vR, satR, g, r)
+    mloL, mhiL = mixture_speeds(hmL, hfL, sL, phiL, vL, g, r)
+    mloR, mhiR = mixture_speeds(hmR, hfR, sR, phiR, vR, g, r)
     bL, bR, e = hll_coefficients(min(mloL, mloR), max(mhiL, mhiR))
     pm = grain_pressure(phiL, hmm, smm, satL, dl, g, r)
     pp = grain_pressure(phiR, hmp, smp, satR, dl, g, r)
