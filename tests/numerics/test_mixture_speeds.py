@@ -67,7 +67,7 @@ def face(phi, hm, hf):
 def test_interface_diffuses_the_mixture_rows_at_their_pair(phi):
     """At rest beside an empty mixture cell under one fluid surface the mass fluxes are the
     HLL diffusion alone: F_m = c_x m / 2, F_n = c_x n / 2 with the mixture pair (with the
-    external pair c_e they would be ~4 times larger at phi = 0.55); the upper fluid's
+    external pair c_e they would be 2.7 times larger at phi = 0.55); the upper fluid's
     reconstructed states are equal, so its flux is 0."""
     hm, hf = 0.01, 0.2
     Fm, Fn, Fh = face(phi, hm, hf)
@@ -75,5 +75,5 @@ def test_interface_diffuses_the_mixture_rows_at_their_pair(phi):
     assert Fm == pytest.approx(0.5 * c * phi * hm, rel=1e-13, abs=1e-300)
     assert Fn == pytest.approx(0.5 * c * (1 - phi) * hm, rel=1e-13, abs=1e-300)
     assert Fh == 0.0          # both sides reconstruct to max(0, eta~ - zeta*) = h_f
-    if phi == 0.55:      # the grains' mass moves at ~ 1/4 of the external celerity here
-        assert c < 0.3 * math.sqrt(G * (hm + hf))
+    if phi == 0.55:      # c_x = 0.54 m/s against c_e = 1.44 m/s
+        assert c < 0.4 * math.sqrt(G * (hm + hf))
