@@ -19,10 +19,11 @@ install: $(STAMP)
 # warm compiles the kernels every example needs (0D, 1D, 2D: once per machine and version;
 # a short run of each) and the 1D kernels Python calls one by one (dilaflow.solvers.warm1d:
 # the 1D loop in Python, one transport stage; the test suite calls them) in two processes
-# at once, under the kernels' compile locks (dilaflow/jit.py): the 1D ones in one (the
-# longest compile, one kernel after another), the 2D and then the 0D ones in the other
-# (a first 2D run adds a helper process of its own; the 0D run loads the model's kernels
-# the 1D run has compiled by then: docs/performance.md, "First run").
+# at once, under the kernels' compile locks (dilaflow/jit.py), so that both end together:
+# in one the 1D runs and then the 0D one (the 1D run compiles its source step first, then
+# its time loop, whose transport and reductions warm1d has compiled by then: the longest
+# chain of compiles, one kernel after another), in the other warm1d and then the 2D runs
+# (a first 2D run adds a helper process of its own; docs/performance.md, "First run").
 # Nothing to do where a run of each dimension has compiled for these sources (the
 # markers of dilaflow/progress.py).
 warm: $(STAMP)
@@ -34,9 +35,8 @@ warm: $(STAMP)
 	    $(BIN)/dilaflow run examples/$$case.toml -q -o out/warm/$$case.nc \
 	      --set numerics.t_end=0.01 --set numerics.n_output=2 || return 1; \
 	  done; }; \
-	warm dem_collapse dam_break_2d uniform_layer_loose & two=$$!; \
-	warm collapse_loose dam_break_fluid && \
-	  $(BIN)/python -m dilaflow.solvers.warm1d; one=$$?; \
+	{ $(BIN)/python -m dilaflow.solvers.warm1d && warm dem_collapse dam_break_2d; } & \
+	two=$$!; warm collapse_loose dam_break_fluid uniform_layer_loose; one=$$?; \
 	wait $$two && test $$one = 0 && rm -rf out/warm
 
 # demo compiles the kernels (warm), then runs and plots the 0D example.

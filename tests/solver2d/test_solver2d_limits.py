@@ -27,7 +27,7 @@ LIMITS = {   # name: (make_params keywords, initial phi)
     "dry": (dict(rho_f=0.0, eta_f=0.0, closure="C"), 0.56),
 }
 T_END = 0.2
-NS = (24, 48, 96)          # the last is the reference of the refinement test
+NS = (20, 40, 80)          # the last is the reference of the refinement test
 L = 2.0                    # the square [-1, 1]^2
 
 
@@ -122,12 +122,13 @@ def symmetry_errors(d):
 @pytest.mark.parametrize("name", list(LIMITS))
 def test_limit_mound_symmetries_conservation(name):
     """A radially symmetric mound over a bitwise-symmetric radial bump between walls stays
-    invariant under the 8 symmetries of the square, at n = 24, 48, 96 (the operation order
+    invariant under the 8 symmetries of the square, at n = 20, 40, 80 (the operation order
     is not mirrored, so round-off differs): h_m, h_f, m to 1e-12 of their max (measured
-    worst 4e-14, h_f of the dry run; <= 6e-15 under fluid), the momenta m v, n u, h_f u_f
-    to 1e-11 of their max, as tests/solver2d/test_solver2d.py (measured worst 1.4e-13, h_f u_f at
-    n = 96, growing with n: 9e-15, 2e-14, 1.4e-13 at phi = 1 - 1e-9; m v, n u <= 9e-15);
-    solid and total (h_m + h_f) volume conserved to 1e-12 relative (measured <= 1e-14)."""
+    worst 1.2e-14, h_f of the dry run; <= 4.8e-15 under fluid), the momenta m v, n u, h_f u_f
+    to 1e-11 of their max, as tests/solver2d/test_solver2d.py (measured worst 1.9e-13, h_f u_f
+    at n = 80 under rigid drag, growing with n: 7e-15, 3e-14, 1.9e-13; 6e-15, 2e-14, 9e-14 at
+    phi = 1 - 1e-9; m v, n u <= 5e-15); solid and total (h_m + h_f) volume conserved to
+    1e-12 relative (measured <= 1.2e-14)."""
     for n in NS:
         x, b, f = mound_fields(n, 1.0, 0.5)
         zero = np.zeros_like(b)
@@ -146,7 +147,7 @@ def test_limit_mound_symmetries_conservation(name):
 
 # ------------------------------------------------------------ refinement
 def l1_to_reference(name, var):
-    """L1 distances (m^3) of var at T_END at n = 24, 48 to the n = 96 run, block-averaged."""
+    """L1 distances (m^3) of var at T_END at n = 20, 40 to the n = 80 run, block-averaged."""
     ref = mound(name, NS[-1])[var].values[-1]
     out = []
     for n in NS[:-1]:
@@ -157,8 +158,8 @@ def l1_to_reference(name, var):
     return out
 
 
-# measured ratios e(24)/e(48) against 96 (h_m; h_f): two_layer 2.42; 2.20, two_layer_pore
-# 2.42; 2.20, fernandez_nieto 2.64; 2.42, dry 3.08 (h_m only: the dry run's h_f is the air
+# measured ratios e(20)/e(40) against 80 (h_m; h_f): two_layer 3.40; 2.93, two_layer_pore
+# 3.40; 2.93, fernandez_nieto 3.69; 3.18, dry 3.06 (h_m only: the dry run's h_f is the air
 # expelled by compaction, h_f = 0 initially)
 REFINE = {"two_layer": ("h_m", "h_f"), "two_layer_pore": ("h_m", "h_f"),
           "fernandez_nieto": ("h_m", "h_f"), "dry": ("h_m",)}
@@ -166,8 +167,8 @@ REFINE = {"two_layer": ("h_m", "h_f"), "two_layer_pore": ("h_m", "h_f"),
 
 @pytest.mark.parametrize("name", list(LIMITS))
 def test_limit_mound_refinement(name):
-    """The L1 distance of h_m (and h_f under fluid) at T_END to the n = 96 run, block
-    averaged, falls by more than 1.6 from n = 24 to 48 (measured 2.2 .. 3.1, see REFINE;
+    """The L1 distance of h_m (and h_f under fluid) at T_END to the n = 80 run, block
+    averaged, falls by more than 1.6 from n = 20 to 40 (measured 2.9 .. 3.7, see REFINE;
     against a 192 reference the h_m ratios 24 -> 48 -> 96 are 1.97, 2.02 (rigid drag),
     1.83, 2.10 (phi = 1), 2.52, 2.21 (dry): first order, the initial mound is a step)."""
     for var in REFINE[name]:
@@ -181,7 +182,7 @@ def _grains(d, P):
 
 
 def test_rigid_drag_identities():
-    """Limit 3 at T_END (n = 48, 96): where grains are (h_m > h_dry), u == v in both
+    """Limit 3 at T_END (n = 40, 80): where grains are (h_m > h_dry), u == v in both
     components to 1e-12 max|v| (measured 1e-16 m/s absolute), phi == 0.6 to 1e-12
     (measured 2e-16; closure none, K = 0: no dilatancy); everywhere p_e_base == 0 to 1e-12
     of rho_s g' H and Phi == 0 to 1e-12 1/s (measured: both exactly 0)."""
@@ -202,8 +203,8 @@ def test_rigid_drag_identities():
 
 @pytest.mark.parametrize("name", ["two_layer", "two_layer_pore"])
 def test_two_layer_identities(name):
-    """Limit 2 at T_END (n = 48, 96): phi stays at its initial value where grains are (to
-    1e-12; measured: exactly 1 at phi = 1, 1e-16 off at phi = 1 - 1e-9); everywhere
+    """Limit 2 at T_END (n = 40, 80): phi stays at its initial value where grains are (to
+    1e-12; measured: exactly 1 at phi = 1, 2e-16 off at phi = 1 - 1e-9); everywhere
     Phi == 0 to 1e-12 1/s and p_e_base == 0 to 1e-12 of rho_s g' H (measured: both exactly
     0)."""
     P = limit_params(name)
@@ -217,11 +218,11 @@ def test_two_layer_identities(name):
 
 
 def test_dry_models_coincide():
-    """Limit 4 (rho_f = 0, closure C) at n = 48: the Model (I) run equals the Model (II) run
+    """Limit 4 (rho_f = 0, closure C) at n = 40: the Model (I) run equals the Model (II) run
     (every field, series and maximum, at both output times) to 1e-12 relative (measured:
     bit-identical), with p_e_base == 0 to 1e-12 of rho_s g' H (measured exactly 0); and
-    the dilatancy acted: phi left 0.56 by more than 5e-3 (measured 0.55 .. 0.58)."""
-    a, b = mound("dry", 48, "I"), mound("dry", 48, "II")
+    the dilatancy acted: phi left 0.56 by more than 5e-3 (measured 0.26 .. 0.62)."""
+    a, b = mound("dry", NS[1], "I"), mound("dry", NS[1], "II")
     assert a.attrs["n_steps"] == b.attrs["n_steps"]
     for k in b.data_vars:
         va, vb = a[k].values, b[k].values
