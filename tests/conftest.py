@@ -18,10 +18,11 @@ TESTS = Path(__file__).resolve().parent
 sys.path.insert(0, str(TESTS))
 
 # the default suite's longest files, longest first (seconds of their tests in one
-# worker of `make test`, shared 2-core host at load ~7: 289, 243, 142, 62, 47, 42, 42, 39)
-LONGEST = ("solver2d/test_solver2d_limits.py", "solver2d/test_solver2d_box.py",
-           "numerics/test_jit_cache.py", "solver2d/test_solver2d.py", "interface/test_cli.py",
-           "validation/test_validation.py", "model/test_energy_identity2d.py",
+# worker of `make test`: docs/performance.md, "First run")
+LONGEST = ("solver2d/test_solver2d_box.py", "solver2d/test_solver2d_limits.py",
+           "numerics/test_jit_cache.py", "solver2d/test_solver2d.py",
+           "solver1d/test_lagged.py", "solver1d/test_unsaturated1d.py",
+           "validation/test_validation.py", "interface/test_cli.py",
            "interface/test_plot2d.py")
 
 
