@@ -10,8 +10,10 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
+# --no-compile: pip leaves the libraries' .pyc files to their first import (half the
+# install's time, docs/performance.md, "First run")
 $(STAMP): pyproject.toml | $(BIN)/python
-	$(BIN)/python -m pip install --quiet -e ".[test]"
+	$(BIN)/python -m pip install --quiet --no-compile -e ".[test]"
 	touch $(STAMP)
 
 install: $(STAMP)
@@ -49,8 +51,8 @@ demo: warm
 # clusters, signal loops, the case-file fuzz). CI runs both.
 # (warm first: the kernels of 1D and 2D compile side by side, not one test after another)
 # The default suite runs in two pytest-xdist workers, each taking whole test files
-# (--dist loadfile: a file's module fixtures run once), the longest files first
-# (tests/conftest.py); `make test TEST_PROCESSES=0`: one process.
+# (--dist loadfile: a file's module fixtures run once), the longest files first, numba on
+# one thread in each (tests/conftest.py); `make test TEST_PROCESSES=0`: one process.
 TEST_PROCESSES ?= 2
 test: warm
 	$(BIN)/python -m pytest -m "not slow" -n $(TEST_PROCESSES) --dist loadfile

@@ -10,20 +10,29 @@ others after them in pytest's order. `make test` runs the suite in two pytest-xd
 workers that take whole files (--dist loadfile) in the order of the collection
 (pytest_configure turns off xdist's reordering of the files by their number of tests,
 which handed out the longest files, which have few tests, last: one worker ran them alone
-at the end). Longest first, the small files fill in the time of the other worker."""
+at the end). Longest first, the small files fill in the time of the other worker.
+
+Threads. In an xdist worker numba's parallel kernels run on one thread (NUMBA_NUM_THREADS,
+unless given outside): two workers of two OpenMP threads each on two cores wait at every
+parallel region's barrier for a thread the other worker holds (the 2D files ran 5 to 7
+times slower)."""
+import os
 import sys
 from pathlib import Path
+
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    os.environ.setdefault("NUMBA_NUM_THREADS", "1")
 
 TESTS = Path(__file__).resolve().parent
 sys.path.insert(0, str(TESTS))
 
 # the default suite's longest files, longest first (seconds of their tests in one
 # worker of `make test`: docs/performance.md, "First run")
-LONGEST = ("solver2d/test_solver2d_box.py", "solver2d/test_solver2d_limits.py",
-           "numerics/test_jit_cache.py", "solver2d/test_solver2d.py",
-           "solver1d/test_lagged.py", "solver1d/test_unsaturated1d.py",
+LONGEST = ("numerics/test_jit_cache.py", "interface/test_signal_in_callback.py",
            "validation/test_validation.py", "interface/test_cli.py",
-           "interface/test_plot2d.py")
+           "solver0d/test_unsaturated0d.py", "model/test_energy_identity2d.py",
+           "interface/test_plot2d.py", "solver2d/test_solver2d_box.py",
+           "ensemble/test_ensemble_dask.py")
 
 
 def pytest_configure(config):
