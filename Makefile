@@ -10,8 +10,11 @@ $(BIN)/python:
 	$(PY) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 
-# --no-compile: pip leaves the libraries' .pyc files to their first import (half the
-# install's time, docs/performance.md, "First run")
+# --no-compile: pip leaves the libraries' bytecode (.pyc) to their first import, which
+# writes it for the modules used only (half the install's time; docs/performance.md,
+# "First run"). The targets write it whatever the environment says (an empty
+# PYTHONDONTWRITEBYTECODE): each process of the suite would parse the sources again.
+export PYTHONDONTWRITEBYTECODE =
 $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet --no-compile -e ".[test]"
 	touch $(STAMP)
