@@ -3,9 +3,14 @@ ghost cell is the mirror image of the interior cell, volumes equal and the veloc
 component normal to the wall reversed (free slip); the tangential one is kept. The ghosts
 are filled by the solvers' fills (fill_sides, fill_sides2d: sides without values, the
 argument types of record1d.Grid.fill and grid2d.Grid2D.fill, so that the kernels `make
-warm` compiled are loaded, not compiled again)."""
+warm` compiled are loaded, not compiled again). Outside the table no code indexes a state
+array by a row number written as a literal."""
+import re
+from pathlib import Path
+
 import numpy as np
 
+import dilaflow
 from dilaflow.numerics.ghosts import BC_PERIODIC, BC_WALL, NO_VALUES, fill_sides, fill_sides2d
 from dilaflow.numerics.state import NV_1D, NV_2D, ROWS_1D, ROWS_2D, STATE_1D, STATE_2D
 from dilaflow.solvers.record1d import FIELD_NAMES
@@ -51,3 +56,28 @@ def test_wall_ghost_reverses_only_the_normal_velocity_2d():
         assert np.array_equal(wx[[1, 0], i], wx[[2, 3], i])
     for r in ("m", "n", "h_f"):
         assert np.array_equal(U[ROWS_2D[r], j, [1, 0]], U[ROWS_2D[r], j, [2, 3]])
+
+
+SRC = Path(dilaflow.__file__).resolve().parent
+# a state array (U, U0, Ug, W, ...) indexed by a row number written as a literal
+LITERAL_ROW = re.compile(r"\b[UW][A-Za-z0-9_]*\[\s*\d")
+
+
+def literal_rows(root):
+    """(file, line) of every literal row index of a state array in the .py files of root
+    outside the layout table (numerics/state.py)."""
+    return [(f.relative_to(root).as_posix(), k + 1)
+            for f in sorted(root.rglob("*.py")) if f.relative_to(root).as_posix()
+            != "numerics/state.py"
+            for k, line in enumerate(f.read_text().splitlines()) if LITERAL_ROW.search(line)]
+
+
+def test_no_literal_state_row_outside_the_table():
+    assert literal_rows(SRC) == []
+
+
+def test_a_literal_state_row_is_caught(tmp_path):
+    (tmp_path / "numerics").mkdir()
+    (tmp_path / "numerics" / "state.py").write_text("U[3, i] = 0.0\n")    # the table's own
+    (tmp_path / "k.py").write_text("a = U[ROW_M, i]\nb = Ug[3, j, i]\nc = W[ 0]\n")
+    assert literal_rows(tmp_path) == [("k.py", 2), ("k.py", 3)]
