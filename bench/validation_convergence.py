@@ -26,5 +26,6 @@ for arg in sys.argv[4:]:
 t0 = time.process_time()
 r = rondon.compare(kind, rondon.run(kind, constants.load()))
 print(f"{kind} nx {nx} cfl {cfl} {' '.join(sys.argv[4:])}: runout "
-      f"{100 * r['runout_model']:.3f} cm, probe peak {r['peak_p_model']:.2f} Pa, extremum under the column {r['peak_p_footprint']:.1f} Pa, "
+      f"{100 * r['runout_model']:.3f} cm, probe peak {r['peak_p_model']:.2f} Pa, extremum "
+      f"under the column {r['peak_p_footprint']:.1f} Pa, "
       f"front RMS {100 * r['front_rms']:.3f} cm, CPU {time.process_time() - t0:.0f} s")
