@@ -197,7 +197,7 @@ def cmd_plot(args) -> int:
     check_figure_suffix(target)
     ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:
-        from dilaflow.plot.hillshade import save_maps
+        from dilaflow.plot.maps2d import save_maps
         paths = save_maps(ds, target, args.times)
     else:
         paths = [save_figure(figure_for(ds, args.times), target)]
@@ -224,7 +224,7 @@ def cmd_animate(args) -> int:
         raise DilaflowError(f"--fps {args.fps}: must be a positive integer")
     ds = read_dataset(args.output)
     if spatial_dimension(ds) == 2:
-        from dilaflow.plot.hillshade import animate_maps as animate
+        from dilaflow.plot.maps2d import animate_maps as animate
     path = animate(ds, Path(args.movie), fps=args.fps)
     print(f"wrote {path}")
     return 0

@@ -1,4 +1,4 @@
-"""plot/maps2d.py, plot/hillshade.py: maps over the bed from a saved (time, y, x) dataset:
+"""plot/maps2d.py: maps over the bed from a saved (time, y, x) dataset:
 the maps the run has, dry cells masked, distance axes, bed contours, diverging maps centred
 on 0, titles and time stamps inside the frame."""
 import numpy as np
@@ -12,7 +12,7 @@ from dilaflow.errors import DilaflowError
 from dilaflow.plot import maps2d
 from dilaflow.plot.dataset import DRY_DEFAULT
 from dilaflow.plot.figures import figure_for, save_figure
-from dilaflow.plot.hillshade import animate_maps, map_frames, save_maps
+from dilaflow.plot.maps2d import animate_maps, map_frames, save_maps
 
 NX, NY = 24, 16
 X, Y = 2.0 * (np.arange(NX) + 0.5), 2.0 * (np.arange(NY) + 0.5)

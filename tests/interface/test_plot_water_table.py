@@ -11,7 +11,7 @@ from dilaflow.plot import figures, maps2d
 from dilaflow.plot.dataset import bed_of, dry_threshold, select_times
 from dilaflow.plot.figures import figure_for
 from dilaflow.plot.movie1d import animation_frames
-from dilaflow.plot.hillshade import save_maps
+from dilaflow.plot.maps2d import save_maps
 from dilaflow.solvers.record1d import saturation_fields
 from plot_helpers import assert_texts_inside
 

@@ -4,9 +4,14 @@ bed, from the dataset only (what each shows: docs/plots.md, "2D: maps").
 Images are drawn with ``origin="lower"`` on the extent of the cells; each carries a label
 (``"h_m t=1.5"``, ``"speed_max"``, ``"hillshade"``) to be found by, its array the dataset's
 values with dry cells masked; the bed contours carry the gid ``"bed contours"``.
+
+On the command line: ``dilaflow plot`` (:func:`save_maps`: FIG.png, FIG_max.png and, for
+unsaturated grain columns, FIG_water_table.png) and ``dilaflow animate``
+(:func:`animate_maps`).
 """
 from __future__ import annotations
 
+from pathlib import Path
 from typing import NamedTuple
 
 import numpy as np
@@ -15,10 +20,12 @@ from matplotlib.colors import LightSource, Normalize
 from matplotlib.ticker import MaxNLocator
 
 from dilaflow.errors import DilaflowError
+from dilaflow.io.output import check_writable
 from dilaflow.io.variables import MAX_FIELDS
-from dilaflow.plot.canvas import axis_label, new_figure, panel_grid, set_title, title_of
+from dilaflow.plot.canvas import axis_label, corner_text, new_figure, panel_grid, \
+    save_figure, set_title, title_of, write_movie
 from dilaflow.plot.dataset import bed_of, dry_threshold, informative, is_unsaturated, \
-    saturated_thickness, select_times
+    main_layer, saturated_thickness, select_times
 
 N_DEFAULT_TIMES = 4
 KM_ABOVE = 5000.0       # m: a domain wider than this is drawn in km
@@ -275,3 +282,57 @@ def max_maps(ds: xr.Dataset, var: str = "h_m"):
         ax.set_title(TITLES.get(name, name))
     set_title(fig, title_of(ds))
     return fig
+
+
+def max_path(path: Path, kind: str = "max") -> Path:
+    return path.with_name(f"{path.stem}_{kind}{path.suffix or '.png'}")
+
+
+def save_maps(ds: xr.Dataset, path, times=None) -> list[Path]:
+    """Thickness maps (at ``times``, nearest saved) in ``path``, max maps beside it."""
+    path = Path(path)
+    if times is not None:
+        select_times(ds, times)                # saved-range check, one-line error
+    water = is_unsaturated(ds)
+    check_writable(path), check_writable(max_path(path))
+    if water:
+        check_writable(max_path(path, "water_table"))
+    var = main_layer(ds)
+    thickness = thickness_maps(ds, times, var=var)
+    maxima = max_maps(ds, var=var)
+    paths = [save_figure(thickness, path), save_figure(maxima, max_path(path))]
+    if water:
+        paths.append(save_figure(water_table_maps(ds, times),
+                                 max_path(path, "water_table")))
+    return paths
+
+
+def map_frames(ds: xr.Dataset):
+    """A figure with the run's main layer (dataset.main_layer) over the bed and ``draw(i)``
+    for frame i: the title is fixed (wrapped to the frame), the time stamp inside the map."""
+    var = main_layer(ds)
+    check_2d(ds, var)
+    values = ds[var].values
+    fig = new_figure(*map_size(ds, 1, width=7.0))
+    ax = fig.subplots()
+    norm = norm_from_zero([masked_dry(ds, values)])
+    image = draw_map(ax, ds, masked_dry(ds, values[0]), label=var, norm=norm)
+    fig.colorbar(image, ax=ax, label=axis_label(ds, var), shrink=0.8)
+    ax.set_title(f"{var} over the bed")
+    stamp = corner_text(ax, "", "time")                    # the frame's time
+    stamp.set_position((0.01, 0.985))
+    set_title(fig, title_of(ds))
+    times = ds["time"].values
+
+    def draw(i: int):
+        image.set_data(masked_dry(ds, values[i]))
+        stamp.set_text(f"t = {float(times[i]):.4g} s")
+        return [image, stamp]
+    draw(0)
+    return fig, draw
+
+
+def animate_maps(ds: xr.Dataset, path, fps: int = 10) -> Path:
+    """One frame per saved time: the run's main layer over the bed (.gif via Pillow, .mp4
+    via ffmpeg)."""
+    return write_movie(path, fps, lambda: map_frames(ds), ds.sizes["time"])
