@@ -189,7 +189,8 @@ def check_result(ds: xr.Dataset, case: Case) -> None:
             raise FloatingPointError(f"the energy grows from {float(e[0]):.4g} to "
                                      f"{float(e[0]) + growth:.4g} (t = {at:.6g} s) in a "
                                      "dissipative 0D run")
-    closed = all(BC_CODES[side] in (BC_WALL, BC_PERIODIC) for side in case.bc)
+    closed = all(isinstance(side, str) and BC_CODES[side] in (BC_WALL, BC_PERIODIC)
+                 for side in case.bc)         # a side with values (a dict) is open
     if case.dimension in (1, 2) and "energy" in ds and closed and dissipative(case.params):
         e = ds["energy"].values
         rise, k = energy_rise(e)

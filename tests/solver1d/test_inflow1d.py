@@ -549,3 +549,23 @@ def test_the_bump_example_runs_to_the_swashes_shock_flow():
     xs, hs, _ = swashes(3, 100)
     h = ds.h_f.values[-1]
     assert l1(h, hs) / np.mean(hs) < TOLERANCES[3][0]
+
+
+def test_energy_check_of_a_run_with_sides_with_values_is_that_of_an_open_domain():
+    """api.check_result on examples/inflow_bump.toml (a side with values: a dict in
+    case.bc): the energy may rise (the inflow brings it in), which the closed-domain check
+    would warn of; the same output with walls on both sides is warned of."""
+    import dataclasses
+    import warnings
+    from dilaflow import api
+    from dilaflow.case.load import load_case
+    case = load_case(str(EXAMPLES / "inflow_bump.toml"),
+                     ["numerics.t_end=0.5", "numerics.n_output=3"])
+    assert isinstance(case.bc[0], dict)
+    ds = api.run(case)
+    ds["energy"] = ds["energy"].copy(data=np.abs(ds["energy"].values[0]) * (1.0 + ds["time"]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        api.check_result(ds, case)                               # open: nothing to say
+    with pytest.warns(api.PhysicsWarning, match="energy rises"):
+        api.check_result(ds, dataclasses.replace(case, bc=("wall", "wall")))
