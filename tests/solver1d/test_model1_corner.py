@@ -41,4 +41,4 @@ def test_corner_pressure_is_the_quasi_static_balance_and_decays_like_t_half():
         lith = (P.rho_s - P.rho_f) * phi * P.g_n * h[i]
         assert -pe[i] > 5.0 * lith, (t, pe[i], lith)       # suction, well above p_s^h|b
         scaled.append(-pe[i] * np.sqrt(t))
-    assert max(scaled) < 1.1 * min(scaled), scaled          # 326, 338, 340 Pa s^1/2
+    assert max(scaled) < 1.1 * min(scaled), scaled          # 376, 376, 375 Pa s^1/2
