@@ -9,8 +9,9 @@ and 10 mm; cells with h_m > 1 mm, counted from the back wall (0 = the first cell
     e.g. bench/stick_margin.py 100 2 0.45 12
 
 splitting=lie|lagged (default lie) picks the splitting (numerics/splitting.py). Options,
-each a diagnosis, not the scheme: unblocked: the transport is given no rest flags (every face carries its mass flux, the faces between resting cells too:
-docs/numerics.md §5 blocks those); sources=K: each step's source step is K source steps
+each a diagnosis, not the scheme: unblocked: the transport is given no rest flags (every
+face carries its mass flux, the faces between resting cells too: docs/numerics.md §5
+blocks those); sources=K: each step's source step is K source steps
 of dt/K; transport=K: each step's transport is K transports of dt/K.
 
 It steps in Python (solver1d._Stepper: the compiled time loop's transport, source step and
@@ -37,16 +38,16 @@ def main(nx, t_end, cfl, passes, unblocked=False, ksrc=1, ktr=1, splitting="lie"
     grid = S.Grid(P, x, b, ("wall", "wall"))
     st = S._Stepper(P, grid, 2, "minmod", splitting, passes)
     if unblocked:
-        free, transport = np.zeros(grid.N, dtype=np.int8), st.transport
-        st.transport = lambda U, dt, rest: transport(U, dt, free)
+        free, transport = np.zeros(grid.N, dtype=np.int8), S.timeloop1d.transport
+        S.timeloop1d.transport = lambda U, dt, rest, *a: transport(U, dt, free, *a)
     if ksrc > 1:
         sources = st.sources
         st.sources = lambda U, dt, diag, rest: [sources(U, dt / ksrc, diag, rest)
                                                 for _ in range(ksrc)]
     if ktr > 1:
-        transport1 = st.transport
-        st.transport = lambda U, dt, rest: [transport1(U, dt / ktr, rest)
-                                            for _ in range(ktr)]
+        transport1 = S.timeloop1d.transport
+        S.timeloop1d.transport = lambda U, dt, rest, *a: [transport1(U, dt / ktr, rest, *a)
+                                                          for _ in range(ktr)]
     U = S.initial_state(grid, f)
     grid.fill(U)
     rest, diag = S.initial_rest(U, P.h_dry), np.zeros((S.NDIAG, grid.N))
