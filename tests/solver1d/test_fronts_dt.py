@@ -2,9 +2,9 @@
 dilate (cfl, the source step's coupled passes and the splitting "lagged") against cfl/4
 (docs/convergence.md, "Runout and front against cfl (1D)", "The lagged source impulse"):
 the front at 2 s, while the mass creeps, and the runout of the stopped mass at 6 s are
-converged in dt (issue 20: within 2 %; measured 4.056 against 4.040 cm, +0.4 %, and
-4.448 against 4.420 cm, +0.6 %). With the Lie step (splitting "lie") the front at 2 s
-moves by 5.7 % between the two (4.359 against 4.124 cm), which the last test checks, so
+converged in dt (issue 20: within 2 %; measured 3.572 against 3.565 cm, +0.2 %, and
+4.272 against 4.269 cm, +0.07 %). With the Lie step (splitting "lie") the front at 2 s
+moves by 8.4 % between the two (3.979 against 3.669 cm), which the last test checks, so
 that the comparison measures something the splitting changes."""
 import functools
 
