@@ -49,7 +49,8 @@ class _Stepper:
 
     def __init__(self, P, grid, order, limiter, splitting,
                  shear_passes=DEFAULT_SHEAR_PASSES, reconstruction=DEFAULT_RECONSTRUCTION):
-        self.P, self.g, self.order, self.splitting = P, grid, order, splitting
+        self.P, self.g, self.order = P, grid, order
+        self.split = sp.SPLITTINGS.index(splitting)     # its code (numerics/splitting.py)
         self.lim = limiter_code(limiter, reconstruction)
         N = grid.N
         work = StageWork(1, N, 1)
@@ -88,11 +89,11 @@ class _Stepper:
     def _split(self, U, dt, diag, rest, tol, last=True):
         """Transport then sources (or Strang); False if positivity was lost. (last: the
         2D stepper's; every 1D attempt writes its diag.)"""
-        if self.splitting == sp.SPLITTINGS[sp.STRANG2]:
+        if self.split == sp.STRANG2:
             raise NotImplementedError("splitting='strang2' runs in the compiled time loop "
                                       "only (solve, not run_steps)")
-        lagged = self.splitting == sp.SPLITTINGS[sp.LAGGED]
-        if self.splitting == sp.SPLITTINGS[sp.STRANG]:
+        lagged, strang = self.split == sp.LAGGED, self.split == sp.STRANG
+        if strang:
             self.sources(U, 0.5 * dt, diag, rest)
         if lagged:                               # as timeloop1d.split
             J, _, app, U0, inner = self.wk[timeloop1d.WK_LAG]
@@ -104,7 +105,7 @@ class _Stepper:
             return False
         if lagged:
             sp.copy_rows(U0, U)
-        self.sources(U, 0.5 * dt if self.splitting == sp.SPLITTINGS[sp.STRANG] else dt, diag, rest)
+        self.sources(U, 0.5 * dt if strang else dt, diag, rest)
         if lagged:
             sp.lag_keep(self.wk[timeloop1d.WK_LAG][1], U, U0, inner, dt, self.P.h_dry)
         return dg.clean_up(U, NG, self.P.h_dry, tol, self.P.rho_f <= 0.0) >= 0.0
@@ -114,7 +115,7 @@ class _Stepper:
         docs/numerics.md §5). Returns the dt actually used ("lagged": the impulse of the
         accepted attempt kept, as timeloop1d.step)."""
         used = step_with_release(self, U, dt, diag, rest, tol, dg.release)
-        if self.splitting == sp.SPLITTINGS[sp.LAGGED]:
+        if self.split == sp.LAGGED:
             sp.copy_rows(self.wk[timeloop1d.WK_LAG][0], self.wk[timeloop1d.WK_LAG][1])
         return used
 
@@ -198,7 +199,7 @@ class _Run(TimeLoop):
             code = timeloop1d.advance(rec["U"], rec["diag"], rec["rest"], g.b, g.xg, st.wk,
                                       st.sc, rec["maxima"], rec["hyp"], state, info,
                                       float(target), self.cfl, self.tol, self.h_thr,
-                                      st.order, st.lim, sp.SPLITTINGS.index(st.splitting), True,
+                                      st.order, st.lim, st.split, True,
                                       self.dt_min, self.P)
             rec["t"], rec["nstep"] = np.float64(state[0]), np.int64(state[1])
             rec["dissipated"] = np.float64(state[2])

@@ -66,7 +66,7 @@ class Stepper2D:
         self.sv, self.lag = None, None
         inner = np.zeros((grid.NY, grid.NX), dtype=np.int8)
         inner[NG:-NG, NG:-NG] = 1
-        if splitting == sp.SPLITTINGS[sp.LAGGED]:    # the impulse of the last source step: _split
+        if splitting == sp.SPLITTINGS[sp.LAGGED]:    # the last source step's impulse: _split
             self.lag = sp.new_lag(self.U1) + (inner,)
         if splitting == sp.SPLITTINGS[sp.STRANG2]:   # T(dt/2) S2(dt) T(dt/2): _strang2
             self.sv = sp.new_scratch(self.U1, inner, self.ls.st)
